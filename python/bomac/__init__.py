@@ -1,0 +1,39 @@
+"""bomac: bi-objective optimal modification adaptive control for plants with
+slow actuators (Zhu et al., IEEE Access), with a Rust core.
+
+Examples
+--------
+>>> import bomac
+>>> case = bomac.presets.turbofan("slc", t_end=1.0)
+>>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
+>>> res.x.shape
+(1001, 2)
+"""
+
+from . import metrics, presets
+from ._core import __version__
+from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
+from .design import Design, design, ideal_gains
+from .errors import InvalidInputError, SimulationDiverged
+from .plant import Plant
+from .simulate import SimulationResult, simulate
+
+__all__ = [
+    "__version__",
+    "Bomac",
+    "Controller",
+    "Design",
+    "Fixed",
+    "InvalidInputError",
+    "Mrac",
+    "Ocm",
+    "Plant",
+    "SimulationDiverged",
+    "SimulationResult",
+    "StateSpaceController",
+    "design",
+    "ideal_gains",
+    "metrics",
+    "presets",
+    "simulate",
+]

@@ -1,0 +1,345 @@
+"""Controllers accepted by :func:`bomac.simulate` (SPEC §3, §5).
+
+Each controller keeps its constructor arguments (so it can be pickled, copied
+with :meth:`replace`, or written to a case file) and builds its Rust law once,
+on first use.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .design import Design, check_model, design, lyapunov, matching_gains
+from .errors import invalid
+from .validation import as_matrix, as_nonnegative, require_hurwitz, require_spd
+
+__all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"]
+
+
+def _gain(name: str, value: Any, size: int) -> np.ndarray:
+    """An adaptation-rate matrix: symmetric positive definite, scalar = scalar·I."""
+    G = as_matrix(name, value, (size, size), identity_size=size)
+    require_spd(name, G)
+    return G
+
+
+class Controller:
+    """Base class: constructor arguments, sizes, and the cached Rust law."""
+
+    #: Short name used in reports and results.
+    kind: str = "controller"
+
+    def __init__(self, **params: Any) -> None:
+        self._params = params
+        self._core_cache: _core.LawCore | None = None
+
+    def params(self) -> dict[str, Any]:
+        """The constructor arguments."""
+        return dict(self._params)
+
+    def replace(self, **changes: Any) -> "Controller":
+        """A copy with some constructor arguments changed.
+
+        Examples
+        --------
+        >>> import bomac
+        >>> case = bomac.presets.turbofan("slc")
+        >>> case.controller.replace(gamma=0.01).gamma
+        0.01
+        """
+        unknown = set(changes) - set(self._params)
+        if unknown:
+            raise invalid("controller", f"has no field(s) {sorted(unknown)}; "
+                                        f"fields are {sorted(self._params)}")
+        return type(self)(**{**self._params, **changes})
+
+    @property
+    def sizes(self) -> tuple[int, int, int]:
+        """(n, m, q): states, actuator inputs, commands."""
+        return tuple(self._core().sizes)  # type: ignore[return-value]
+
+    def _build(self) -> _core.LawCore:  # pragma: no cover - overridden
+        raise TypeError(f"{type(self).__name__} cannot be simulated")
+
+    def _core(self) -> _core.LawCore:
+        if self._core_cache is None:
+            self._core_cache = self._build()
+        return self._core_cache
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_core_cache"] = None
+        return state
+
+    def __getattr__(self, name: str) -> Any:
+        params = self.__dict__.get("_params", {})
+        if name in params:
+            return params[name]
+        raise AttributeError(f"{type(self).__name__!s} has no attribute {name!r}")
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+class _AdaptiveBase(Controller):
+    """Shared pieces of the adaptive family."""
+
+    design: Design
+
+    def _law(self, kind: str, a_c: np.ndarray, b_c: np.ndarray, eps_c: float, P: np.ndarray,
+             U: np.ndarray, Gamma_Lambda: np.ndarray, gamma: float, kappa: float,
+             Lambda_hat0: np.ndarray) -> _core.LawCore:
+        d = self.design
+        return _core.LawCore.adaptive(
+            kind, d.Am, d.Bm, a_c, b_c, eps_c, d.K_x, d.K_r, P, U, self.Gamma_x_, self.Gamma_r_,
+            self.Gamma_Omega_, Gamma_Lambda, gamma, kappa, Lambda_hat0)
+
+    def _rates(self, Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any) -> None:
+        n, m = self.design.B.shape
+        q = self.design.Bm.shape[1]
+        self.Gamma_x_ = _gain("Gamma_x", Gamma_x, n)
+        self.Gamma_r_ = _gain("Gamma_r", Gamma_r, q)
+        self.Gamma_Omega_ = _gain("Gamma_Omega", Gamma_Omega, n)
+
+
+class Bomac(_AdaptiveBase):
+    """The bi-objective optimal modification adaptive controller (SPEC §1).
+
+    Parameters
+    ----------
+    A, B, M, eps, Am, Bm, Q, W
+        The nominal model and design weights, as in :func:`bomac.design`.
+    Gamma_x, Gamma_r, Gamma_Omega, Gamma_Lambda : array_like or float
+        Symmetric positive-definite adaptation rates (n×n, q×q, n×n, m×m);
+        a scalar means scalar·I.
+    gamma, kappa : float
+        Modification parameters γ, κ ≥ 0.
+    Lambda_hat0 : (m, m) array_like, optional
+        Initial input-effectiveness estimate Λ̂(0) (default I).
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=1.0)
+    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
+    >>> res.x.shape
+    (1001, 2)
+    """
+
+    kind = "bomac"
+
+    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any,
+                 Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, Gamma_Lambda: Any,
+                 gamma: Any, kappa: Any, Lambda_hat0: Any = None) -> None:
+        super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, Gamma_x=Gamma_x,
+                         Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, Gamma_Lambda=Gamma_Lambda,
+                         gamma=gamma, kappa=kappa, Lambda_hat0=Lambda_hat0)
+        self.design = design(A, B, M, eps, Am, Bm, Q, W)
+        m = self.design.B.shape[1]
+        self._rates(Gamma_x, Gamma_r, Gamma_Omega)
+        self.Gamma_Lambda_ = _gain("Gamma_Lambda", Gamma_Lambda, m)
+        self.gamma_ = as_nonnegative("gamma", gamma)
+        self.kappa_ = as_nonnegative("kappa", kappa)
+        self.Lambda_hat0_ = (np.eye(m) if Lambda_hat0 is None
+                             else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m))
+
+    def _build(self) -> _core.LawCore:
+        d = self.design
+        return self._law("bomac", d.A_P, d.B_P, d.eps, d.P, d.U, self.Gamma_Lambda_,
+                         self.gamma_, self.kappa_, self.Lambda_hat0_)
+
+
+class Ocm(_AdaptiveBase):
+    """Single-objective optimal control modification on the reduced model.
+
+    As :class:`Bomac` with Λ̂ fixed at ``Lambda_hat0`` (default I) and no
+    predictor term in the Ω_P law (SPEC §3). The predictor is still integrated,
+    as a monitor, so ``x_hat`` and ``e_P`` are recorded.
+
+    Parameters
+    ----------
+    A, B, M, eps, Am, Bm, Q
+        As in :func:`bomac.design`.
+    Gamma_x, Gamma_r, Gamma_Omega : array_like or float
+        Adaptation rates.
+    gamma : float
+        Modification parameter γ ≥ 0.
+    Lambda_hat0 : (m, m) array_like, optional
+        The fixed Λ̂ (default I).
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", controller="ocm", t_end=0.5)
+    >>> bomac.simulate(case.plant, case.controller, case.r, dt=case.dt).Lambda_hat[-1].tolist()
+    [[1.0, 0.0], [0.0, 1.0]]
+    """
+
+    kind = "ocm"
+
+    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
+                 Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, gamma: Any,
+                 Lambda_hat0: Any = None) -> None:
+        super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x,
+                         Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, gamma=gamma,
+                         Lambda_hat0=Lambda_hat0)
+        # W only shapes U, which OCM never uses: Q stands in for it.
+        self.design = design(A, B, M, eps, Am, Bm, Q, Q)
+        m = self.design.B.shape[1]
+        self._rates(Gamma_x, Gamma_r, Gamma_Omega)
+        self.gamma_ = as_nonnegative("gamma", gamma)
+        self.Lambda_hat0_ = (np.eye(m) if Lambda_hat0 is None
+                             else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m))
+
+    def _build(self) -> _core.LawCore:
+        d = self.design
+        m = d.B.shape[1]
+        return self._law("ocm", d.A_P, d.B_P, d.eps, d.P, np.zeros_like(d.P), np.eye(m),
+                         self.gamma_, 0.0, self.Lambda_hat0_)
+
+
+class Mrac(_AdaptiveBase):
+    """Conventional MRAC that ignores the slow actuator (SPEC §3).
+
+    The OCM structure with B in place of B_P, A in place of A_P, no ε factors,
+    P from AmᵀP + PAm = −Q and Λ̂ = I. With ``gamma=0`` (the default) it is the
+    textbook MRAC; γ > 0 adds the optimal-control modification term.
+
+    Parameters
+    ----------
+    A, B, Am, Bm, Q
+        Nominal model, reference model, Lyapunov weight.
+    Gamma_x, Gamma_r, Gamma_Omega : array_like or float
+        Adaptation rates.
+    gamma : float, default 0
+        Modification parameter.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", controller="mrac", t_end=0.5)
+    >>> case.controller.kind
+    'mrac'
+    """
+
+    kind = "mrac"
+
+    def __init__(self, A: Any, B: Any, Am: Any, Bm: Any, Q: Any, Gamma_x: Any, Gamma_r: Any,
+                 Gamma_Omega: Any, gamma: Any = 0.0) -> None:
+        super().__init__(A=A, B=B, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x, Gamma_r=Gamma_r,
+                         Gamma_Omega=Gamma_Omega, gamma=gamma)
+        A_, B_, Am_, Bm_ = check_model(A, B, Am, Bm)
+        n = A_.shape[0]
+        Q_ = as_matrix("Q", Q, (n, n), identity_size=n)
+        require_spd("Q", Q_)
+        K_x, K_r, res = matching_gains(A_, B_, Am_, Bm_)
+        P = lyapunov(Am_, Q_)
+        m = B_.shape[1]
+        # Only the fields MRAC uses are meaningful; the reduced model is unused.
+        self.design = Design(A=A_, B=B_, M=-np.eye(m), eps=1.0, Am=Am_, Bm=Bm_, Q=Q_, W=Q_,
+                             A_P=A_, B_P=B_, K_x=K_x, K_r=K_r, P=P, U=np.zeros_like(P),
+                             B_pinv=np.linalg.pinv(B_), matching_residual=res)
+        self._rates(Gamma_x, Gamma_r, Gamma_Omega)
+        self.gamma_ = as_nonnegative("gamma", gamma)
+
+    def _build(self) -> _core.LawCore:
+        d = self.design
+        m = d.B.shape[1]
+        return self._law("mrac", d.A, d.B, 1.0, d.P, d.U, np.eye(m), self.gamma_, 0.0,
+                         np.eye(m))
+
+
+class StateSpaceController(Controller):
+    """An LTI controller with input [r; x] and output v.
+
+    ẋ_c = A_c x_c + B_c [r; x],  v = C_c x_c + D_c [r; x],  x_c(0) = 0.
+
+    Parameters
+    ----------
+    A_c : (k, k) array_like
+        Controller state matrix (k may be 0: pass ``np.zeros((0, 0))``).
+    B_c : (k, q + n) array_like
+    C_c : (m, k) array_like
+    D_c : (m, q + n) array_like
+    Am, Bm : array_like
+        Reference model, used only to record x_m and e = x_m − x so results are
+        comparable with the adaptive controllers.
+    name : str, optional
+        Label used in reports.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> K = bomac.StateSpaceController(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)),
+    ...                                [[1.0, -2.0]], Am=[[-1.0]], Bm=[[1.0]])
+    >>> K.sizes
+    (1, 1, 1)
+    """
+
+    kind = "statespace"
+
+    def __init__(self, A_c: Any, B_c: Any, C_c: Any, D_c: Any, Am: Any, Bm: Any,
+                 name: str | None = None) -> None:
+        super().__init__(A_c=A_c, B_c=B_c, C_c=C_c, D_c=D_c, Am=Am, Bm=Bm, name=name)
+        self.Am_ = as_matrix("Am", Am)
+        n = self.Am_.shape[0]
+        self.Am_ = as_matrix("Am", Am, (n, n))
+        require_hurwitz("Am", self.Am_)
+        self.Bm_ = as_matrix("Bm", Bm, (n, None))
+        q = self.Bm_.shape[1]
+        D = as_matrix("D_c", D_c, (None, q + n))
+        m = D.shape[0]
+        k = int(np.asarray(A_c).shape[0]) if np.ndim(A_c) == 2 else -1
+        if k < 0:
+            raise invalid("A_c", "must be a 2-D (k, k) matrix")
+        self.A_c_ = self._block("A_c", A_c, k, k)
+        self.B_c_ = self._block("B_c", B_c, k, q + n)
+        self.C_c_ = self._block("C_c", C_c, m, k)
+        self.D_c_ = D
+        self.label = name or "statespace"
+
+    @staticmethod
+    def _block(name: str, value: Any, rows: int, cols: int) -> np.ndarray:
+        arr = np.asarray(value, dtype=float) if np.size(value) == 0 else None
+        if arr is not None:
+            if rows * cols != 0:
+                raise invalid(name, f"expected shape ({rows}, {cols}), got an empty array")
+            return np.zeros((rows, cols))
+        return as_matrix(name, value, (rows, cols))
+
+    def _build(self) -> _core.LawCore:
+        return _core.LawCore.state_space(self.A_c_, self.B_c_, self.C_c_, self.D_c_, self.Am_,
+                                         self.Bm_)
+
+
+class Fixed(StateSpaceController):
+    """The fixed-gain controller v = K_x x + K_r r of (18)–(19).
+
+    Parameters
+    ----------
+    A, B, Am, Bm
+        Nominal model and reference model; K_x, K_r solve B K_x = Am − A,
+        B K_r = Bm (least squares when B is not square).
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> K = bomac.Fixed(A=-np.eye(2), B=np.eye(2), Am=-3 * np.eye(2), Bm=3 * np.eye(2))
+    >>> K.K_x.tolist()
+    [[-2.0, 0.0], [0.0, -2.0]]
+    """
+
+    kind = "fixed"
+
+    def __init__(self, A: Any, B: Any, Am: Any, Bm: Any) -> None:
+        A_, B_, Am_, Bm_ = check_model(A, B, Am, Bm)
+        K_x, K_r, _ = matching_gains(A_, B_, Am_, Bm_)
+        m = B_.shape[1]
+        n, q = Bm_.shape
+        super().__init__(np.zeros((0, 0)), np.zeros((0, q + n)), np.zeros((m, 0)),
+                         np.hstack([K_r, K_x]), Am_, Bm_, name="fixed")
+        self._params = dict(A=A, B=B, Am=Am, Bm=Bm)
+        self.K_x, self.K_r = K_x, K_r

@@ -1,0 +1,200 @@
+"""Design quantities computed once from the nominal model (SPEC §1)."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.linalg import solve_continuous_lyapunov
+
+from .validation import (
+    as_matrix,
+    as_positive,
+    require_full_column_rank,
+    require_hurwitz,
+    require_invertible,
+    require_spd,
+)
+
+__all__ = ["Design", "design", "lyapunov", "matching_gains", "ideal_gains", "check_model"]
+
+#: Relative residual of B K_x = Am − A above which matching is reported as inexact.
+MATCHING_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Design:
+    """The design matrices of SPEC §1 and the model they came from.
+
+    Attributes
+    ----------
+    A_P, B_P : ndarray
+        Reduced-order model (16): A_P = A⁻¹ B M B⁺ A, B_P = A⁻¹ B M.
+    K_x, K_r : ndarray
+        Model-matching gains (19), least squares when B is not square.
+    P, U : ndarray
+        Lyapunov solutions (39) with Am/ε.
+    B_pinv : ndarray
+        B⁺ = (BᵀB)⁻¹Bᵀ.
+    matching_residual : tuple of float
+        ‖B K_x − (Am − A)‖_F and ‖B K_r − Bm‖_F; zero when matching is exact.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    M: np.ndarray
+    eps: float
+    Am: np.ndarray
+    Bm: np.ndarray
+    Q: np.ndarray
+    W: np.ndarray
+    A_P: np.ndarray
+    B_P: np.ndarray
+    K_x: np.ndarray
+    K_r: np.ndarray
+    P: np.ndarray
+    U: np.ndarray
+    B_pinv: np.ndarray
+    matching_residual: tuple[float, float]
+
+    @property
+    def matching_exact(self) -> bool:
+        """Whether B K_x = Am − A and B K_r = Bm hold to round-off."""
+        scale = max(1.0, float(np.max(np.abs(self.Am - self.A))), float(np.max(np.abs(self.Bm))))
+        return max(self.matching_residual) <= MATCHING_TOLERANCE * scale
+
+
+def lyapunov(F: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """The symmetric X with FᵀX + XF = −Q (F Hurwitz, Q SPD)."""
+    X = solve_continuous_lyapunov(F.T, -Q)
+    return 0.5 * (X + X.T)
+
+
+def check_model(A: Any, B: Any, Am: Any, Bm: Any) -> tuple[np.ndarray, ...]:
+    """Validates the nominal model and reference model; returns float arrays."""
+    A = as_matrix("A", A)
+    n = A.shape[0]
+    A = as_matrix("A", A, (n, n))
+    require_invertible("A", A)
+    B = as_matrix("B", B, (n, None))
+    require_full_column_rank("B", B)
+    Am = as_matrix("Am", Am, (n, n))
+    require_hurwitz("Am", Am)
+    Bm = as_matrix("Bm", Bm, (n, None))
+    return A, B, Am, Bm
+
+
+def matching_gains(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray):
+    """K_x, K_r of (19) by least squares, and the residual norms."""
+    K_x, *_ = np.linalg.lstsq(B, Am - A, rcond=None)
+    K_r, *_ = np.linalg.lstsq(B, Bm, rcond=None)
+    res = (
+        float(np.linalg.norm(B @ K_x - (Am - A))),
+        float(np.linalg.norm(B @ K_r - Bm)),
+    )
+    return K_x, K_r, res
+
+
+def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -> Design:
+    """Design matrices of the BOMAL controller from the nominal model.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        Nominal plant matrix; must be invertible.
+    B : (n, m) array_like
+        Nominal input matrix; full column rank, m ≤ n.
+    M : (m, m) array_like or float
+        Actuator matrix of u̇ = εM(u − v); Hurwitz. A scalar means scalar·I.
+    eps : float
+        Actuator time-scale ratio ε > 0.
+    Am : (n, n) array_like
+        Hurwitz reference-model matrix.
+    Bm : (n, q) array_like
+        Reference-model input matrix.
+    Q, W : (n, n) array_like or float
+        Symmetric positive-definite weights of the two Lyapunov equations.
+
+    Returns
+    -------
+    Design
+        A_P, B_P, K_x, K_r, P, U and the model.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> A = [[-6.5499, 5.5686], [0.1298, -3.7204]]
+    >>> B = [[0.4829, 1.9816], [0.6643, -0.01428]]
+    >>> d = bomac.design(A=A, B=B, M=-20.0, eps=0.1, Am=-10 * np.eye(2),
+    ...                  Bm=10 * np.eye(2), Q=10.0, W=1850.0)
+    >>> np.round(np.diag(d.P), 4).tolist(), np.round(np.diag(d.U), 4).tolist()
+    ([0.05, 0.05], [9.25, 9.25])
+    """
+    A, B, Am, Bm = check_model(A, B, Am, Bm)
+    n, m = B.shape
+    M = as_matrix("M", M, (m, m), identity_size=m)
+    require_hurwitz("M", M)
+    eps = as_positive("eps", eps)
+    Q = as_matrix("Q", Q, (n, n), identity_size=n)
+    require_spd("Q", Q)
+    W = as_matrix("W", W, (n, n), identity_size=n)
+    require_spd("W", W)
+
+    B_pinv = np.linalg.solve(B.T @ B, B.T)
+    A_inv_B_M = np.linalg.solve(A, B @ M)
+    A_P = A_inv_B_M @ B_pinv @ A
+    B_P = A_inv_B_M
+    K_x, K_r, residual = matching_gains(A, B, Am, Bm)
+    F = Am / eps
+    P = lyapunov(F, Q)
+    U = lyapunov(F, W)
+    d = Design(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, A_P=A_P, B_P=B_P,
+               K_x=K_x, K_r=K_r, P=P, U=U, B_pinv=B_pinv, matching_residual=residual)
+    if not d.matching_exact:
+        warnings.warn(
+            f"model matching B K_x = Am - A, B K_r = Bm holds only in least squares "
+            f"(residuals {residual[0]:.3g}, {residual[1]:.3g})",
+            stacklevel=2,
+        )
+    return d
+
+
+def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """The ideal gains ΔK_x*, ΔK_r* of Remark 3 for a true uncertainty Ω*.
+
+    With the true input effectiveness Λₜ, the reduced model's input matrix is
+    B_P Λ = (A + BΛₜΩ*ᵀ)⁻¹ BΛₜ M (Lemma 1 applied to (14)); the gains are
+    ΔK_x* = (B_PΛ)⁺(Am/ε − A_P) − K_x and ΔK_r* = (B_PΛ)⁺ Bm/ε − K_r.
+
+    Parameters
+    ----------
+    d : Design
+    Omega : (n, m) array_like
+        The true matched uncertainty Ω*.
+    Lambda : (m, m) array_like, optional
+        The true input effectiveness Λₜ (default I).
+
+    Returns
+    -------
+    dK_x_star, dK_r_star : ndarray
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> d = bomac.design(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=0.5,
+    ...                  Am=-2 * np.eye(2), Bm=2 * np.eye(2), Q=1.0, W=1.0)
+    >>> dKx, dKr = bomac.ideal_gains(d, np.zeros((2, 2)))
+    >>> bool(np.allclose(d.B_P @ (d.K_x + dKx), d.Am / d.eps - d.A_P))
+    True
+    """
+    n, m = d.B.shape
+    Omega = as_matrix("Omega", Omega, (n, m))
+    Lam = np.eye(m) if Lambda is None else as_matrix("Lambda", Lambda, (m, m), identity_size=m)
+    BL = d.B @ Lam
+    BPL = np.linalg.solve(d.A + BL @ Omega.T, BL @ d.M)
+    pinv = np.linalg.pinv(BPL)
+    dKx = pinv @ (d.Am / d.eps - d.A_P) - d.K_x
+    dKr = pinv @ d.Bm / d.eps - d.K_r
+    return dKx, dKr

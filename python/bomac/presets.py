@@ -1,0 +1,219 @@
+"""The paper's turbofan case (SPEC §2): model, controller, mission, conditions.
+
+Everything here marked "ours" is a choice of this package, not the paper's:
+the mission timing, the flight-condition model and the scenarios.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .atmosphere import similarity_scale
+from .controllers import Bomac, Controller, Fixed, Mrac, Ocm
+from .errors import invalid
+from .plant import Plant
+
+__all__ = [
+    "TURBOFAN",
+    "CONDITIONS",
+    "SCENARIOS",
+    "TurbofanCase",
+    "turbofan",
+    "mission",
+    "uncertainty_omega",
+]
+
+#: The paper's numbers (SPEC §2).
+TURBOFAN: dict[str, Any] = dict(
+    A=np.array([[-6.5499, 5.5686], [0.1298, -3.7204]]),
+    B=np.array([[0.4829, 1.9816], [0.6643, -0.01428]]),
+    eps=0.1,
+    M=-20.0 * np.eye(2),
+    Am=-10.0 * np.eye(2),
+    Bm=10.0 * np.eye(2),
+    Q=10.0 * np.eye(2),
+    W=1850.0 * np.eye(2),
+    Gamma_x=100.0 * np.eye(2),
+    Gamma_r=100.0 * np.eye(2),
+    Gamma_Omega=np.diag([1000.0, 50.0]),
+    Gamma_Lambda=np.diag([45.0, 673.0]),
+    gamma=0.005,
+    kappa=0.005,
+)
+
+#: Design values (trim at full thrust): N_f, N_c in rpm; W_f in kg/s, A_8 in m².
+DESIGN_X = np.array([10065.0, 12832.0])
+DESIGN_U = np.array([1.144, 0.298058])
+OUTPUT_NAMES = ("N_f", "N_c")
+INPUT_NAMES = ("W_f", "A_8")
+
+#: Flight conditions (name → Mach, altitude m); ours, after the paper's SLC and
+#: high-altitude cases.
+CONDITIONS: dict[str, tuple[float, float]] = {
+    "slc": (0.0, 0.0),
+    "ma0.5-h5": (0.5, 5000.0),
+    "ma1.0-h10": (1.0, 10000.0),
+}
+
+#: Idle command (ours): N_f = 70 %, N_c = 85 % of design.
+IDLE = (-0.30, -0.15)
+
+#: Scenarios (ours): the true plant relative to the design model.
+SCENARIOS = ("nominal", "uncertain", "degraded-actuator")
+
+#: The uncertain scenario makes A + BΩ*ᵀ = (1 − UNCERTAINTY_SLOWDOWN)·A.
+UNCERTAINTY_SLOWDOWN = 0.4
+
+#: True actuator ε in the degraded-actuator scenario (twice as slow as designed).
+DEGRADED_EPS = 0.05
+
+
+def uncertainty_omega(A: np.ndarray, B: np.ndarray,
+                      slowdown: float = UNCERTAINTY_SLOWDOWN) -> np.ndarray:
+    """The matched uncertainty Ω* of the "uncertain" scenario (ours).
+
+    Ω*ᵀ = −slowdown · B⁺A, so A + BΩ*ᵀ = (1 − slowdown)·A when B is square:
+    the rotors respond 1/(1 − slowdown) times slower and their static gain
+    from fuel flow and nozzle area grows by the same factor. It stays Hurwitz
+    (the eigenvalues only shrink toward 0) and is plainly visible in the
+    open-loop step response. With slowdown = 0.4: 40 % slower, 67 % more
+    static gain.
+    """
+    return (-slowdown * np.linalg.pinv(B) @ A).T
+
+
+def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDLE,
+            breakpoints: tuple[float, float, float, float] | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """FTS → idle → FTS command (ours; SPEC §2 "Mission").
+
+    Hold 0–5 s, ramp to idle over 5–10 s, hold to 20 s, ramp back over
+    20–25 s, hold to 35 s. A shorter ``t_end`` scales the breakpoints with it
+    (unless given), so a short mission keeps the shape.
+
+    Returns
+    -------
+    t : (N+1,) ndarray
+    r : (N+1, 2) ndarray
+        Normalised deviation from trim.
+
+    Examples
+    --------
+    >>> t, r = mission(dt=0.5)
+    >>> r[t == 15.0].tolist()
+    [[-0.3, -0.15]]
+    """
+    if not (dt > 0 and t_end > 0):
+        raise invalid("dt", f"dt and t_end must be > 0, got dt={dt}, t_end={t_end}")
+    steps = int(round(t_end / dt))
+    if steps < 1 or abs(steps * dt - t_end) > 1e-9 * max(1.0, t_end):
+        raise invalid("t_end", f"must be a whole number of steps dt={dt}, got {t_end}")
+    t = np.arange(steps + 1) * dt
+    if breakpoints is None:
+        breakpoints = tuple(b * t_end / 35.0 for b in (5.0, 10.0, 20.0, 25.0))  # type: ignore
+    b0, b1, b2, b3 = breakpoints  # type: ignore[misc]
+    if not (0 <= b0 < b1 <= b2 < b3):
+        raise invalid("breakpoints", f"must increase, got {breakpoints}")
+    frac = np.interp(t, [0.0, b0, b1, b2, b3, max(b3, t_end) + 1.0], [0, 0, 1, 1, 0, 0])
+    r = frac[:, None] * np.asarray(idle, dtype=float)[None, :]
+    return t, r
+
+
+@dataclass
+class TurbofanCase:
+    """A ready-to-run turbofan case.
+
+    Attributes
+    ----------
+    plant : Plant
+        The true plant at this condition and scenario.
+    controller : Controller
+        Designed at sea level with the paper's parameters.
+    dt : float
+    t, r : ndarray
+        Mission time and command (r sampled on t).
+    condition, scenario : str
+    scale : float
+        Similarity scale s of the condition (1 at SLC).
+    design_x, design_u : ndarray
+        Design values for physical units: rpm for x, kg/s and m² for u.
+    """
+
+    plant: Plant
+    controller: Controller
+    dt: float
+    t: np.ndarray
+    r: np.ndarray
+    condition: str
+    scenario: str
+    scale: float
+    design_x: np.ndarray = field(default_factory=lambda: DESIGN_X.copy())
+    design_u: np.ndarray = field(default_factory=lambda: DESIGN_U.copy())
+    output_names: tuple[str, ...] = OUTPUT_NAMES
+    input_names: tuple[str, ...] = INPUT_NAMES
+
+    def simulate(self, **kwargs: Any):
+        """:func:`bomac.simulate` of this case."""
+        from .simulate import simulate
+        return simulate(self.plant, self.controller, self.r, dt=self.dt, **kwargs)
+
+
+def make_controller(kind: str = "bomac", **overrides: Any) -> Controller:
+    """The paper's controller of the given kind, designed at SLC."""
+    p = {**TURBOFAN, **overrides}
+    if kind == "bomac":
+        return Bomac(**p)
+    if kind == "ocm":
+        return Ocm(**{k: p[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
+                                        "Gamma_r", "Gamma_Omega", "gamma")})
+    if kind == "mrac":
+        return Mrac(**{k: p[k] for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
+                                         "Gamma_Omega")})
+    if kind == "fixed":
+        return Fixed(A=p["A"], B=p["B"], Am=p["Am"], Bm=p["Bm"])
+    raise invalid("controller", f"must be one of 'bomac', 'ocm', 'mrac', 'fixed', got {kind!r}")
+
+
+def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any = "bomac",
+             dt: float = 1e-3, t_end: float = 35.0) -> TurbofanCase:
+    """The paper's turbofan case at a flight condition.
+
+    Parameters
+    ----------
+    condition : {"slc", "ma0.5-h5", "ma1.0-h10"}
+        Flight condition; A, B scaled by s = δₜ/√θₜ (ISA), controller at SLC.
+    scenario : {"nominal", "uncertain", "degraded-actuator"}
+        The true plant: the design model; with the matched uncertainty of
+        :func:`uncertainty_omega`; or with the actuator twice as slow (εₜ = 0.05).
+    controller : str or Controller
+        "bomac" (default), "ocm", "mrac", "fixed", or a controller object.
+    dt, t_end : float
+        Step and mission length, s.
+
+    Returns
+    -------
+    TurbofanCase
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan(condition="ma1.0-h10")
+    >>> round(case.scale, 3), case.r.shape
+    (0.512, (35001, 2))
+    """
+    if condition not in CONDITIONS:
+        raise invalid("condition", f"must be one of {sorted(CONDITIONS)}, got {condition!r}")
+    if scenario not in SCENARIOS:
+        raise invalid("scenario", f"must be one of {list(SCENARIOS)}, got {scenario!r}")
+    s = similarity_scale(*CONDITIONS[condition])
+    A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
+    Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
+    eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
+    plant = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega)
+    ctrl = make_controller(controller) if isinstance(controller, str) else controller
+    t, r = mission(dt=dt, t_end=t_end)
+    return TurbofanCase(plant=plant, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
+                        scenario=scenario, scale=s)

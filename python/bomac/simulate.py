@@ -1,0 +1,162 @@
+"""Whole closed-loop runs (SPEC §1 "Integration", §5)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .controllers import Controller
+from .errors import SimulationDiverged, invalid
+from .plant import Plant
+from .validation import as_positive, as_vector
+
+__all__ = ["SimulationResult", "simulate", "as_command"]
+
+#: Default bound on |state| beyond which a run counts as diverged.
+DIVERGENCE_BOUND = 1e6
+
+
+@dataclass
+class SimulationResult:
+    """Trajectories of one run, time first (SPEC §5).
+
+    Attributes
+    ----------
+    t : (N+1,) ndarray
+        Sample times, s.
+    x, x_m, x_hat, e, e_P : (N+1, n) ndarray
+        Plant, reference model, predictor, e = x_m − x, e_P = x̂ − x.
+    u, v : (N+1, m) ndarray
+        Actuator output and actuator command.
+    r : (N+1, q) ndarray
+        Command at the recorded times.
+    dK_x : (N+1, m, n), dK_r : (N+1, m, q), Omega_P : (N+1, n, m), Lambda_hat : (N+1, m, m)
+        Adaptive parameters (zeros, zeros, zeros and I for non-adaptive controllers).
+    dt : float
+        Integration step, s.
+    hold : str
+        "linear" or "zero".
+    controller : str
+        The controller's kind.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    x_m: np.ndarray
+    x_hat: np.ndarray
+    e: np.ndarray
+    e_P: np.ndarray
+    dK_x: np.ndarray
+    dK_r: np.ndarray
+    Omega_P: np.ndarray
+    Lambda_hat: np.ndarray
+    r: np.ndarray
+    dt: float
+    hold: str
+    controller: str = "controller"
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+def as_command(r: Any, q: int) -> np.ndarray:
+    """The command as a (N+1, q) float array; 1-D input is accepted when q = 1."""
+    arr = np.asarray(r, dtype=float) if not isinstance(r, np.ndarray) else r
+    if arr.ndim == 1 and q == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[1] != q:
+        raise invalid("r", f"expected shape (N+1, {q}) (one column per command), "
+                           f"got {np.shape(arr)}")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if arr.shape[0] < 2:
+        raise invalid("r", f"needs at least 2 samples (one step), got {arr.shape[0]}")
+    if not np.all(np.isfinite(arr)):
+        raise invalid("r", "contains NaN or infinite values")
+    return arr
+
+
+def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
+    if not isinstance(plant, Plant):
+        raise invalid("plant", f"must be a bomac.Plant, got {type(plant).__name__}")
+    if not isinstance(controller, Controller):
+        raise invalid("controller", f"must be a bomac controller (Bomac, Ocm, Mrac, Fixed, "
+                                    f"StateSpaceController), got {type(controller).__name__}")
+    n, m, q = controller.sizes
+    if (plant.n, plant.m) != (n, m):
+        raise invalid("plant", f"has n={plant.n}, m={plant.m} but the controller has "
+                               f"n={n}, m={m}")
+    return n, m, q
+
+
+def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
+             hold: str = "linear", x0: Any = None, record_every: int = 1,
+             divergence_bound: float = DIVERGENCE_BOUND) -> SimulationResult:
+    """Simulate the closed loop with fixed-step RK4.
+
+    Parameters
+    ----------
+    plant : Plant
+        The true plant and actuator.
+    controller : Controller
+        :class:`Bomac`, :class:`Ocm`, :class:`Mrac`, :class:`Fixed` or
+        :class:`StateSpaceController`.
+    r : (N+1, q) array_like
+        Command samples at t_k = k·dt; N steps are run.
+    dt : float
+        Step, s.
+    hold : {"linear", "zero"}
+        Command inside a step: linear between samples, or held at r_k.
+    x0 : (n,) array_like, optional
+        Initial state (default 0); x_m(0) = x̂(0) = x0.
+    record_every : int
+        Record every k-th sample (1 = all).
+    divergence_bound : float
+        A state entry beyond this (or non-finite) stops the run.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    InvalidInputError
+        Bad argument (a ``ValueError``); the message names it.
+    SimulationDiverged
+        The run blew up; ``err.t``, ``err.step`` and ``err.result`` (the partial
+        result) say when and keep what was computed.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=2.0)
+    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
+    >>> res.t[-1], res.dK_x.shape
+    (2.0, (2001, 2, 2))
+    """
+    n, m, q = _check_pair(plant, controller)
+    dt = as_positive("dt", dt)
+    if hold not in ("linear", "zero"):
+        raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) \
+            or record_every < 1:
+        raise invalid("record_every", f"must be an integer >= 1, got {record_every!r}")
+    divergence_bound = as_positive("divergence_bound", divergence_bound)
+    r_arr = as_command(r, q)
+    x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+    arrays, diverged = _core.simulate(plant._core(), controller._core(), r_arr, x0_arr, dt,
+                                      hold, int(record_every), divergence_bound)
+    count = arrays["t"].shape[0]
+    result = SimulationResult(**arrays, r=r_arr[::record_every][:count], dt=dt, hold=hold,
+                              controller=getattr(controller, "label", controller.kind))
+    if diverged is not None:
+        step, t, message = diverged
+        err = SimulationDiverged(message)
+        err.t, err.step, err.result = t, step, result
+        raise err
+    return result

@@ -1,0 +1,159 @@
+"""Input checks shared by every public entry point (SPEC §4).
+
+Each helper converts to a float64 array and raises
+:class:`~bomac.errors.InvalidInputError` naming the argument when the value
+is unusable.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+
+from .errors import invalid
+
+__all__ = [
+    "as_matrix",
+    "as_vector",
+    "as_positive",
+    "as_nonnegative",
+    "require_hurwitz",
+    "require_spd",
+    "require_invertible",
+    "require_full_column_rank",
+]
+
+
+def _as_float_array(name: str, value: Any) -> np.ndarray:
+    if value is None:
+        raise invalid(name, "is required, got None")
+    if isinstance(value, (bool, np.bool_)):
+        raise invalid(name, "must be numeric, got a bool")
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:  # ragged lists and the like
+        raise invalid(name, f"cannot be read as a numeric array ({exc})") from None
+    if arr.dtype == object or not (
+        np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_
+    ):
+        raise invalid(name, f"must be numeric, got dtype {arr.dtype}")
+    if np.issubdtype(arr.dtype, np.complexfloating):
+        if np.any(np.imag(arr) != 0):
+            raise invalid(name, "must be real, got complex values")
+        arr = np.real(arr)
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if arr.size and not np.all(np.isfinite(arr)):
+        raise invalid(name, "contains NaN or infinite values")
+    return arr
+
+
+def as_matrix(
+    name: str,
+    value: Any,
+    shape: tuple[int | None, int | None] | None = None,
+    *,
+    identity_size: int | None = None,
+) -> np.ndarray:
+    """A finite float64 matrix of the given shape (``None`` = any size).
+
+    With ``identity_size``, a scalar means scalar·I of that size (the
+    python-control convention for weights).
+    """
+    arr = _as_float_array(name, value)
+    if arr.ndim == 0:
+        if identity_size is None:
+            raise invalid(name, "must be a 2-D matrix, got a scalar")
+        arr = float(arr) * np.eye(identity_size)
+    if arr.ndim != 2:
+        raise invalid(name, f"must be a 2-D matrix, got {arr.ndim}-D with shape {arr.shape}")
+    if arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise invalid(name, f"must not be empty, got shape {arr.shape}")
+    if shape is not None:
+        rows, cols = shape
+        if (rows is not None and arr.shape[0] != rows) or (
+            cols is not None and arr.shape[1] != cols
+        ):
+            want = tuple("any" if s is None else s for s in shape)
+            raise invalid(name, f"expected shape {want}, got {arr.shape}")
+    return arr
+
+
+def as_vector(name: str, value: Any, length: int | None = None) -> np.ndarray:
+    """A finite float64 1-D array of the given length."""
+    arr = _as_float_array(name, value)
+    if arr.ndim != 1:
+        raise invalid(name, f"must be a 1-D array, got shape {arr.shape}")
+    if length is not None and arr.shape[0] != length:
+        raise invalid(name, f"expected {length} values, got {arr.shape[0]}")
+    return arr
+
+
+def _as_scalar(name: str, value: Any) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (numbers.Real, np.floating, np.integer)
+    ):
+        arr = np.asarray(value) if value is not None else None
+        if arr is None or arr.ndim != 0 or not np.issubdtype(arr.dtype, np.number):
+            raise invalid(name, f"must be a real number, got {value!r}")
+        value = arr.item()
+    out = float(value)
+    if not np.isfinite(out):
+        raise invalid(name, f"must be finite, got {out}")
+    return out
+
+
+def as_positive(name: str, value: Any) -> float:
+    """A finite float > 0."""
+    out = _as_scalar(name, value)
+    if out <= 0:
+        raise invalid(name, f"must be > 0, got {out}")
+    return out
+
+
+def as_nonnegative(name: str, value: Any) -> float:
+    """A finite float ≥ 0."""
+    out = _as_scalar(name, value)
+    if out < 0:
+        raise invalid(name, f"must be >= 0, got {out}")
+    return out
+
+
+def require_hurwitz(name: str, mat: np.ndarray) -> None:
+    """All eigenvalues strictly in the left half-plane."""
+    worst = float(np.max(np.linalg.eigvals(mat).real))
+    if not worst < 0:
+        raise invalid(name, f"must be Hurwitz (all eigenvalues with negative real part); "
+                            f"largest real part is {worst:.6g}")
+
+
+def require_spd(name: str, mat: np.ndarray) -> None:
+    """Symmetric (to 1e-10 relative) and positive definite."""
+    if mat.shape[0] != mat.shape[1]:
+        raise invalid(name, f"must be square, got shape {mat.shape}")
+    scale = max(1.0, float(np.max(np.abs(mat))))
+    if np.max(np.abs(mat - mat.T)) > 1e-10 * scale:
+        raise invalid(name, "must be symmetric")
+    smallest = float(np.min(np.linalg.eigvalsh(mat)))
+    if not smallest > 0:
+        raise invalid(name, f"must be positive definite; smallest eigenvalue is {smallest:.6g}")
+
+
+def require_invertible(name: str, mat: np.ndarray) -> None:
+    """Square and well conditioned enough to invert (cond < 1e12)."""
+    if mat.shape[0] != mat.shape[1]:
+        raise invalid(name, f"must be square, got shape {mat.shape}")
+    cond = np.linalg.cond(mat)
+    if not np.isfinite(cond) or cond > 1e12:
+        raise invalid(name, f"must be invertible; condition number is {cond:.3g}")
+
+
+def require_full_column_rank(name: str, mat: np.ndarray) -> None:
+    """rank = number of columns ≤ number of rows."""
+    rows, cols = mat.shape
+    if cols > rows:
+        raise invalid(name, f"must have at most as many columns as rows (m <= n), got shape {mat.shape}")
+    rank = np.linalg.matrix_rank(mat)
+    if rank < cols:
+        raise invalid(name, f"must have full column rank {cols}, got rank {rank}")

@@ -1,0 +1,201 @@
+//! The closed loop (plant, slow actuator, reference model, controller) as one
+//! ODE, and a stepper that owns its state and RK4 buffers.
+//!
+//! State layout: y = [x (n), u (m), xₘ (n), controller state].
+
+use crate::controller::ControlLaw;
+use crate::dims::Dims;
+use crate::error::{BomacError, Result};
+use crate::plant::{Plant, ReferenceModel};
+use crate::rk4::{OdeSystem, Rk4};
+use crate::with_dims;
+
+/// Offsets of x, u, xₘ and the controller state in y.
+#[derive(Clone, Copy, Debug)]
+pub struct StateLayout {
+    pub n: usize,
+    pub m: usize,
+    pub q: usize,
+    pub x: usize,
+    pub u: usize,
+    pub xm: usize,
+    pub c: usize,
+    pub len: usize,
+}
+
+impl StateLayout {
+    fn new(n: usize, m: usize, q: usize, nc: usize) -> Self {
+        StateLayout {
+            n,
+            m,
+            q,
+            x: 0,
+            u: n,
+            xm: n + m,
+            c: 2 * n + m,
+            len: 2 * n + m + nc,
+        }
+    }
+}
+
+/// Plant + actuator + reference model + controller.
+#[derive(Clone, Debug)]
+pub struct ClosedLoop<C> {
+    pub plant: Plant,
+    pub reference: ReferenceModel,
+    pub law: C,
+    pub layout: StateLayout,
+    v: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl<C: ControlLaw> ClosedLoop<C> {
+    /// Checks that the three parts agree on n, m and q.
+    pub fn new(plant: Plant, reference: ReferenceModel, law: C) -> Result<Self> {
+        let (n, m, q) = law.sizes();
+        if plant.n != n || plant.m != m {
+            return Err(BomacError::invalid(
+                "plant",
+                format!(
+                    "has n = {}, m = {} but the controller was designed for n = {n}, m = {m}",
+                    plant.n, plant.m
+                ),
+            ));
+        }
+        if reference.n != n || reference.q != q {
+            return Err(BomacError::invalid(
+                "reference model",
+                format!(
+                    "has n = {}, q = {} but the controller has n = {n}, q = {q}",
+                    reference.n, reference.q
+                ),
+            ));
+        }
+        let layout = StateLayout::new(n, m, q, law.n_states());
+        Ok(ClosedLoop {
+            plant,
+            reference,
+            law,
+            layout,
+            v: vec![0.0; m],
+            scratch: vec![0.0; m],
+        })
+    }
+
+    /// Initial state: x = xₘ = x0, u = 0, controller from `init_states`.
+    pub fn initial_state(&self, x0: &[f64], y: &mut [f64]) -> Result<()> {
+        let l = self.layout;
+        if x0.len() != l.n {
+            return Err(BomacError::invalid(
+                "x0",
+                format!("expected {} values, got {}", l.n, x0.len()),
+            ));
+        }
+        crate::matrix::check_finite("x0", x0)?;
+        for v in y.iter_mut() {
+            *v = 0.0;
+        }
+        y[l.x..l.x + l.n].copy_from_slice(x0);
+        y[l.xm..l.xm + l.n].copy_from_slice(x0);
+        self.law.init_states(x0, &mut y[l.c..l.len]);
+        Ok(())
+    }
+
+    /// The actuator command v for state y and command r.
+    pub fn control_into(&self, y: &[f64], r: &[f64], v: &mut [f64]) {
+        let l = self.layout;
+        with_dims!((l.n, l.m, l.q), d => self.law.control(d, &y[l.x..l.u], r, &y[l.c..l.len], v))
+    }
+
+    #[inline(always)]
+    fn deriv_d<D: Dims>(&mut self, d: D, r: &[f64], y: &[f64], dy: &mut [f64]) {
+        let l = self.layout;
+        let (n, m, q) = (d.n(), d.m(), d.q());
+        let (x, rest) = y.split_at(l.u);
+        let (u, rest) = rest.split_at(m);
+        let (xm, c) = rest.split_at(n);
+        let (dx, drest) = dy.split_at_mut(l.u);
+        let (du, drest) = drest.split_at_mut(m);
+        let (dxm, dc) = drest.split_at_mut(n);
+        self.law.control(d, x, r, c, &mut self.v);
+        self.plant.deriv(n, m, x, u, &self.v, &mut self.scratch, dx, du);
+        self.reference.deriv(n, q, xm, r, dxm);
+        self.law.derivative(d, x, xm, r, &self.v, c, dc);
+    }
+}
+
+/// The closed loop seen by RK4 at a given size type `D`.
+struct SizedLoop<'a, D, C> {
+    d: D,
+    cl: &'a mut ClosedLoop<C>,
+}
+
+impl<D: Dims, C: ControlLaw> OdeSystem for SizedLoop<'_, D, C> {
+    fn dim(&self) -> usize {
+        self.cl.layout.len
+    }
+    #[inline(always)]
+    fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
+        self.cl.deriv_d(self.d, input, y, dy)
+    }
+}
+
+/// A closed loop with its own state: the unit that `simulate`, sweeps and the
+/// real-time `ClosedLoop` all step.
+#[derive(Clone, Debug)]
+pub struct Stepper<C> {
+    pub cl: ClosedLoop<C>,
+    pub y: Vec<f64>,
+    rk4: Rk4,
+}
+
+impl<C: ControlLaw> Stepper<C> {
+    pub fn new(cl: ClosedLoop<C>, x0: &[f64]) -> Result<Self> {
+        let len = cl.layout.len;
+        let mut y = vec![0.0; len];
+        cl.initial_state(x0, &mut y)?;
+        Ok(Stepper {
+            cl,
+            y,
+            rk4: Rk4::new(len),
+        })
+    }
+
+    /// Resets the state to the initial state for x0.
+    pub fn reset(&mut self, x0: &[f64]) -> Result<()> {
+        self.cl.initial_state(x0, &mut self.y)
+    }
+
+    /// One RK4 step of length h with the command at the start, middle and end.
+    #[inline]
+    pub fn step(&mut self, h: f64, inputs: [&[f64]; 3]) {
+        let l = self.cl.layout;
+        with_dims!((l.n, l.m, l.q), d => {
+            let mut sys = SizedLoop { d, cl: &mut self.cl };
+            self.rk4.step(&mut sys, &mut self.y, h, inputs)
+        })
+    }
+
+    /// Checks the state: finite and within `bound` in absolute value.
+    pub fn check(&self, bound: f64) -> std::result::Result<(), String> {
+        check_state(&self.y, bound)
+    }
+}
+
+/// Finite and within `bound`; otherwise says which.
+pub fn check_state(y: &[f64], bound: f64) -> std::result::Result<(), String> {
+    let mut max = 0.0f64;
+    for v in y {
+        if !v.is_finite() {
+            return Err("the state became non-finite".to_string());
+        }
+        max = max.max(v.abs());
+    }
+    if max > bound {
+        Err(format!(
+            "|state| = {max:.3e} exceeded the divergence bound {bound:.3e}"
+        ))
+    } else {
+        Ok(())
+    }
+}

@@ -1,0 +1,542 @@
+//! The controller interface the integrator is generic over, and its
+//! implementations: the adaptive family (BOMAL, OCM, MRAC) and LTI
+//! state-space controllers (which include the fixed gain K_x, K_r).
+
+use crate::dims::Dims;
+use crate::error::{BomacError, Result};
+use crate::linalg::{matvec, matvec_add, matvec_t, outer, to_row_major};
+use crate::matrix::{check_nonnegative, check_positive, checked};
+use nalgebra::DMatrix;
+
+/// Read-only view of the adaptive parameters inside a controller state.
+pub struct AdaptiveView<'a> {
+    pub x_hat: &'a [f64],
+    pub dk_x: &'a [f64],
+    pub dk_r: &'a [f64],
+    pub omega_p: &'a [f64],
+    pub lambda_hat: &'a [f64],
+}
+
+/// A controller: v = control(x, r, c), ċ = derivative(x, xₘ, r, v, c).
+///
+/// `c` is the controller's own state, integrated by RK4 with the rest of the
+/// closed loop. Implementations keep their scratch buffers inside `self`, so
+/// neither call allocates.
+pub trait ControlLaw: Send {
+    /// (n, m, q): states, actuator inputs, commands.
+    fn sizes(&self) -> (usize, usize, usize);
+    /// Length of the controller state.
+    fn n_states(&self) -> usize;
+    /// Initial controller state for plant initial state x0.
+    fn init_states(&self, x0: &[f64], c: &mut [f64]);
+    /// The actuator command v.
+    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]);
+    /// The controller-state derivative.
+    #[allow(clippy::too_many_arguments)]
+    fn derivative<D: Dims>(
+        &mut self,
+        d: D,
+        x: &[f64],
+        xm: &[f64],
+        r: &[f64],
+        v: &[f64],
+        c: &[f64],
+        dc: &mut [f64],
+    );
+    /// The adaptive parameters, for controllers that have them.
+    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
+}
+
+/// Which member of the adaptive family a law is (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdaptiveKind {
+    /// BOMAL: predictor-driven Λ̂ and the bi-objective Ω_P law.
+    Bomac,
+    /// Optimal control modification: Λ̂ ≡ Λ̂₀, Ω̇_P from s₁ only.
+    Ocm,
+    /// Conventional MRAC (the caller passes B, A and ε = 1).
+    Mrac,
+}
+
+/// Everything an adaptive law needs, as matrices (nalgebra, column-major).
+///
+/// `a_c`, `b_c`, `eps_c` are the model the law is built on: (A_P, B_P, ε) for
+/// BOMAC and OCM, (A, B, 1) for MRAC.
+#[derive(Clone, Debug)]
+pub struct AdaptiveParams {
+    pub kind: AdaptiveKind,
+    pub am: DMatrix<f64>,
+    pub a_c: DMatrix<f64>,
+    pub b_c: DMatrix<f64>,
+    pub eps_c: f64,
+    pub k_x: DMatrix<f64>,
+    pub k_r: DMatrix<f64>,
+    pub p: DMatrix<f64>,
+    pub u: DMatrix<f64>,
+    pub gamma_x: DMatrix<f64>,
+    pub gamma_r: DMatrix<f64>,
+    pub gamma_omega: DMatrix<f64>,
+    pub gamma_lambda: DMatrix<f64>,
+    pub gamma: f64,
+    pub kappa: f64,
+    pub lambda_hat0: DMatrix<f64>,
+}
+
+/// BOMAL and its relatives, SPEC §1, with G = B_c Λ̂:
+///
+/// s₁ = P e + γ ε Aₘ⁻ᵀ P G v,  s₂ = U e_P − κ ε Aₘ⁻ᵀ U G (v + 2Ω_Pᵀx),
+/// ΔK̇_x = ε (Gᵀs₁)(Γ_x x)ᵀ,  ΔK̇_r = ε (Gᵀs₁)(Γ_r r)ᵀ,
+/// Ω̇_P = −ε (Γ_Ω x)(Gᵀ(s₁ + s₂))ᵀ,  Λ̂̇ = −ε (B_cᵀ s₂)(Γ_Λ (v + Ω_Pᵀx))ᵀ,
+/// predictor x̂̇ = Aₘx̂ + (εA_c − Aₘ)x + ε B_c Λ̂ (v + Ω_Pᵀx).
+#[derive(Clone, Debug)]
+pub struct AdaptiveLaw {
+    kind: AdaptiveKind,
+    n: usize,
+    m: usize,
+    q: usize,
+    eps: f64,
+    am: Vec<f64>,
+    /// εA_c − Aₘ, the predictor's x coefficient.
+    a_pred: Vec<f64>,
+    b_c: Vec<f64>,
+    k_x: Vec<f64>,
+    k_r: Vec<f64>,
+    p: Vec<f64>,
+    u: Vec<f64>,
+    /// γ ε Aₘ⁻ᵀ P B_c (n×m): s₁ = P e + c1 Λ̂ v.
+    c1: Vec<f64>,
+    /// κ ε Aₘ⁻ᵀ U B_c (n×m): s₂ = U e_P − c2 Λ̂ w.
+    c2: Vec<f64>,
+    gamma_x: Vec<f64>,
+    gamma_r: Vec<f64>,
+    gamma_omega: Vec<f64>,
+    gamma_lambda: Vec<f64>,
+    lambda_hat0: Vec<f64>,
+    ws: Workspace,
+}
+
+/// Scratch vectors of one derivative evaluation.
+#[derive(Clone, Debug)]
+struct Workspace {
+    e: Vec<f64>,
+    e_p: Vec<f64>,
+    s1: Vec<f64>,
+    s2: Vec<f64>,
+    om_x: Vec<f64>,
+    z: Vec<f64>,
+    w: Vec<f64>,
+    lam_v: Vec<f64>,
+    bt_s: Vec<f64>,
+    a1: Vec<f64>,
+    a12: Vec<f64>,
+    b2: Vec<f64>,
+    gx: Vec<f64>,
+    gr: Vec<f64>,
+    go: Vec<f64>,
+    gl: Vec<f64>,
+}
+
+impl Workspace {
+    fn new(n: usize, m: usize, q: usize) -> Self {
+        Workspace {
+            e: vec![0.0; n],
+            e_p: vec![0.0; n],
+            s1: vec![0.0; n],
+            s2: vec![0.0; n],
+            om_x: vec![0.0; m],
+            z: vec![0.0; m],
+            w: vec![0.0; m],
+            lam_v: vec![0.0; m],
+            bt_s: vec![0.0; m],
+            a1: vec![0.0; m],
+            a12: vec![0.0; m],
+            b2: vec![0.0; m],
+            gx: vec![0.0; n],
+            gr: vec![0.0; q],
+            go: vec![0.0; n],
+            gl: vec![0.0; m],
+        }
+    }
+}
+
+/// Offsets of the pieces of an adaptive controller state.
+#[derive(Clone, Copy)]
+struct Layout {
+    x_hat: usize,
+    dk_x: usize,
+    dk_r: usize,
+    omega: usize,
+    lambda: usize,
+    end: usize,
+}
+
+fn layout(n: usize, m: usize, q: usize) -> Layout {
+    let x_hat = 0;
+    let dk_x = x_hat + n;
+    let dk_r = dk_x + m * n;
+    let omega = dk_r + m * q;
+    let lambda = omega + n * m;
+    let end = lambda + m * m;
+    Layout {
+        x_hat,
+        dk_x,
+        dk_r,
+        omega,
+        lambda,
+        end,
+    }
+}
+
+impl AdaptiveLaw {
+    pub fn new(p: &AdaptiveParams) -> Result<Self> {
+        let n = p.am.nrows();
+        let m = p.b_c.ncols();
+        let q = p.k_r.ncols();
+        let am = checked("Am", &p.am, n, n)?;
+        checked("A_c", &p.a_c, n, n)?;
+        let b_c = checked("B_c", &p.b_c, n, m)?;
+        let k_x = checked("K_x", &p.k_x, m, n)?;
+        let k_r = checked("K_r", &p.k_r, m, q)?;
+        checked("P", &p.p, n, n)?;
+        checked("U", &p.u, n, n)?;
+        let gamma_x = checked("Gamma_x", &p.gamma_x, n, n)?;
+        let gamma_r = checked("Gamma_r", &p.gamma_r, q, q)?;
+        let gamma_omega = checked("Gamma_Omega", &p.gamma_omega, n, n)?;
+        let gamma_lambda = checked("Gamma_Lambda", &p.gamma_lambda, m, m)?;
+        let lambda_hat0 = checked("Lambda_hat0", &p.lambda_hat0, m, m)?;
+        check_positive("eps", p.eps_c)?;
+        check_nonnegative("gamma", p.gamma)?;
+        check_nonnegative("kappa", p.kappa)?;
+        let am_inv_t = p
+            .am
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| BomacError::invalid("Am", "is singular"))?
+            .transpose();
+        let c1 = &am_inv_t * &p.p * &p.b_c * (p.gamma * p.eps_c);
+        let c2 = &am_inv_t * &p.u * &p.b_c * (p.kappa * p.eps_c);
+        let a_pred = &p.a_c * p.eps_c - &p.am;
+        Ok(AdaptiveLaw {
+            kind: p.kind,
+            n,
+            m,
+            q,
+            eps: p.eps_c,
+            am,
+            a_pred: to_row_major(&a_pred),
+            b_c,
+            k_x,
+            k_r,
+            p: to_row_major(&p.p),
+            u: to_row_major(&p.u),
+            c1: to_row_major(&c1),
+            c2: to_row_major(&c2),
+            gamma_x,
+            gamma_r,
+            gamma_omega,
+            gamma_lambda,
+            lambda_hat0,
+            ws: Workspace::new(n, m, q),
+        })
+    }
+
+    pub fn kind(&self) -> AdaptiveKind {
+        self.kind
+    }
+}
+
+impl ControlLaw for AdaptiveLaw {
+    fn sizes(&self) -> (usize, usize, usize) {
+        (self.n, self.m, self.q)
+    }
+
+    fn n_states(&self) -> usize {
+        layout(self.n, self.m, self.q).end
+    }
+
+    fn init_states(&self, x0: &[f64], c: &mut [f64]) {
+        let l = layout(self.n, self.m, self.q);
+        for v in c.iter_mut() {
+            *v = 0.0;
+        }
+        c[l.x_hat..l.x_hat + self.n].copy_from_slice(&x0[..self.n]);
+        c[l.lambda..l.end].copy_from_slice(&self.lambda_hat0);
+    }
+
+    #[inline(always)]
+    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
+        let (n, m, q) = (d.n(), d.m(), d.q());
+        let l = layout(n, m, q);
+        // v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x
+        matvec(&self.k_x, m, n, x, v);
+        matvec_add(&c[l.dk_x..l.dk_r], m, n, x, v);
+        matvec_add(&self.k_r, m, q, r, v);
+        matvec_add(&c[l.dk_r..l.omega], m, q, r, v);
+        let omega = &c[l.omega..l.lambda];
+        let v = &mut v[..m];
+        for j in 0..m {
+            let mut s = 0.0;
+            for i in 0..n {
+                s += omega[i * m + j] * x[i];
+            }
+            v[j] -= s;
+        }
+    }
+
+    #[inline(always)]
+    fn derivative<D: Dims>(
+        &mut self,
+        d: D,
+        x: &[f64],
+        xm: &[f64],
+        r: &[f64],
+        v: &[f64],
+        c: &[f64],
+        dc: &mut [f64],
+    ) {
+        let (n, m, q) = (d.n(), d.m(), d.q());
+        let l = layout(n, m, q);
+        let eps = self.eps;
+        let ws = &mut self.ws;
+        let x_hat = &c[l.x_hat..l.dk_x];
+        let omega = &c[l.omega..l.lambda];
+        let lam = &c[l.lambda..l.end];
+
+        for i in 0..n {
+            ws.e[i] = xm[i] - x[i];
+            ws.e_p[i] = x_hat[i] - x[i];
+        }
+        // Ω_Pᵀx, z = v + Ω_Pᵀx, w = v + 2Ω_Pᵀx
+        matvec_t(omega, n, m, x, &mut ws.om_x);
+        for j in 0..m {
+            ws.z[j] = v[j] + ws.om_x[j];
+            ws.w[j] = v[j] + 2.0 * ws.om_x[j];
+        }
+        // s₁ = P e + c1 Λ̂ v
+        matvec(lam, m, m, v, &mut ws.lam_v);
+        matvec(&self.p, n, n, &ws.e, &mut ws.s1);
+        matvec_add(&self.c1, n, m, &ws.lam_v, &mut ws.s1);
+        // a1 = Gᵀ s₁ = Λ̂ᵀ B_cᵀ s₁
+        matvec_t(&self.b_c, n, m, &ws.s1, &mut ws.bt_s);
+        matvec_t(lam, m, m, &ws.bt_s, &mut ws.a1);
+
+        let predictor = self.kind == AdaptiveKind::Bomac;
+        if predictor {
+            // s₂ = U e_P − c2 Λ̂ w
+            matvec(lam, m, m, &ws.w, &mut ws.lam_v);
+            matvec(&self.u, n, n, &ws.e_p, &mut ws.s2);
+            for i in 0..n {
+                let row = &self.c2[i * m..(i + 1) * m];
+                let mut s = 0.0;
+                for j in 0..m {
+                    s += row[j] * ws.lam_v[j];
+                }
+                ws.s2[i] -= s;
+            }
+            // b2 = B_cᵀ s₂ ; a12 = Λ̂ᵀ B_cᵀ (s₁ + s₂) = a1 + Λ̂ᵀ b2
+            matvec_t(&self.b_c, n, m, &ws.s2, &mut ws.b2);
+            matvec_t(lam, m, m, &ws.b2, &mut ws.a12);
+            for j in 0..m {
+                ws.a12[j] += ws.a1[j];
+            }
+        } else {
+            ws.a12[..m].copy_from_slice(&ws.a1[..m]);
+        }
+
+        // Predictor.
+        {
+            let dxh = &mut dc[l.x_hat..l.dk_x];
+            matvec(&self.am, n, n, x_hat, dxh);
+            matvec_add(&self.a_pred, n, n, x, dxh);
+            matvec(lam, m, m, &ws.z, &mut ws.lam_v);
+            for i in 0..n {
+                let row = &self.b_c[i * m..(i + 1) * m];
+                let mut s = 0.0;
+                for j in 0..m {
+                    s += row[j] * ws.lam_v[j];
+                }
+                dxh[i] += eps * s;
+            }
+        }
+        // ΔK̇_x, ΔK̇_r
+        matvec(&self.gamma_x, n, n, x, &mut ws.gx);
+        outer(eps, &ws.a1, m, &ws.gx, n, &mut dc[l.dk_x..l.dk_r]);
+        matvec(&self.gamma_r, q, q, r, &mut ws.gr);
+        outer(eps, &ws.a1, m, &ws.gr, q, &mut dc[l.dk_r..l.omega]);
+        // Ω̇_P = −ε (Γ_Ω x) a12ᵀ
+        matvec(&self.gamma_omega, n, n, x, &mut ws.go);
+        outer(-eps, &ws.go, n, &ws.a12, m, &mut dc[l.omega..l.lambda]);
+        // Λ̂̇ = −ε (B_cᵀ s₂)(Γ_Λ z)ᵀ, or 0 where Λ̂ is not estimated.
+        if predictor {
+            matvec(&self.gamma_lambda, m, m, &ws.z, &mut ws.gl);
+            outer(-eps, &ws.b2, m, &ws.gl, m, &mut dc[l.lambda..l.end]);
+        } else {
+            for v in dc[l.lambda..l.end].iter_mut() {
+                *v = 0.0;
+            }
+        }
+    }
+
+    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
+        let l = layout(self.n, self.m, self.q);
+        Some(AdaptiveView {
+            x_hat: &c[l.x_hat..l.dk_x],
+            dk_x: &c[l.dk_x..l.dk_r],
+            dk_r: &c[l.dk_r..l.omega],
+            omega_p: &c[l.omega..l.lambda],
+            lambda_hat: &c[l.lambda..l.end],
+        })
+    }
+}
+
+/// An LTI controller ẋ_c = A_c x_c + B_c [r; x], v = C_c x_c + D_c [r; x].
+#[derive(Clone, Debug)]
+pub struct StateSpaceLaw {
+    n: usize,
+    m: usize,
+    q: usize,
+    nc: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: Vec<f64>,
+    /// [r; x] of the current evaluation.
+    input: Vec<f64>,
+}
+
+impl StateSpaceLaw {
+    /// `n`, `q`: plant states and commands (the input is [r; x], q + n long).
+    pub fn new(
+        a_c: &DMatrix<f64>,
+        b_c: &DMatrix<f64>,
+        c_c: &DMatrix<f64>,
+        d_c: &DMatrix<f64>,
+        n: usize,
+        q: usize,
+    ) -> Result<Self> {
+        let nc = a_c.nrows();
+        let m = d_c.nrows();
+        let p = q + n;
+        Ok(StateSpaceLaw {
+            n,
+            m,
+            q,
+            nc,
+            a: checked("A_c", a_c, nc, nc)?,
+            b: checked("B_c", b_c, nc, p)?,
+            c: checked("C_c", c_c, m, nc)?,
+            d: checked("D_c", d_c, m, p)?,
+            input: vec![0.0; p],
+        })
+    }
+}
+
+impl ControlLaw for StateSpaceLaw {
+    fn sizes(&self) -> (usize, usize, usize) {
+        (self.n, self.m, self.q)
+    }
+    fn n_states(&self) -> usize {
+        self.nc
+    }
+    fn init_states(&self, _x0: &[f64], c: &mut [f64]) {
+        for v in c.iter_mut() {
+            *v = 0.0;
+        }
+    }
+    #[inline(always)]
+    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
+        let (n, m, q) = (d.n(), d.m(), d.q());
+        let p = q + n;
+        // D_c [r; x] without building [r; x]: split D_c's columns.
+        let v = &mut v[..m];
+        for i in 0..m {
+            let row = &self.d[i * p..(i + 1) * p];
+            let mut s = 0.0;
+            for j in 0..q {
+                s += row[j] * r[j];
+            }
+            for j in 0..n {
+                s += row[q + j] * x[j];
+            }
+            v[i] = s;
+        }
+        matvec_add(&self.c, m, self.nc, c, v);
+    }
+    #[inline(always)]
+    fn derivative<D: Dims>(
+        &mut self,
+        d: D,
+        x: &[f64],
+        _xm: &[f64],
+        r: &[f64],
+        _v: &[f64],
+        c: &[f64],
+        dc: &mut [f64],
+    ) {
+        let (n, q) = (d.n(), d.q());
+        self.input[..q].copy_from_slice(&r[..q]);
+        self.input[q..q + n].copy_from_slice(&x[..n]);
+        matvec(&self.a, self.nc, self.nc, c, dc);
+        matvec_add(&self.b, self.nc, q + n, &self.input, dc);
+    }
+    fn adaptive_view<'a>(&self, _c: &'a [f64]) -> Option<AdaptiveView<'a>> {
+        None
+    }
+}
+
+/// Any controller, so one closed-loop type serves them all.
+#[derive(Clone, Debug)]
+pub enum AnyLaw {
+    Adaptive(AdaptiveLaw),
+    StateSpace(StateSpaceLaw),
+}
+
+impl ControlLaw for AnyLaw {
+    fn sizes(&self) -> (usize, usize, usize) {
+        match self {
+            AnyLaw::Adaptive(l) => l.sizes(),
+            AnyLaw::StateSpace(l) => l.sizes(),
+        }
+    }
+    fn n_states(&self) -> usize {
+        match self {
+            AnyLaw::Adaptive(l) => l.n_states(),
+            AnyLaw::StateSpace(l) => l.n_states(),
+        }
+    }
+    fn init_states(&self, x0: &[f64], c: &mut [f64]) {
+        match self {
+            AnyLaw::Adaptive(l) => l.init_states(x0, c),
+            AnyLaw::StateSpace(l) => l.init_states(x0, c),
+        }
+    }
+    #[inline(always)]
+    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
+        match self {
+            AnyLaw::Adaptive(l) => l.control(d, x, r, c, v),
+            AnyLaw::StateSpace(l) => l.control(d, x, r, c, v),
+        }
+    }
+    #[inline(always)]
+    fn derivative<D: Dims>(
+        &mut self,
+        d: D,
+        x: &[f64],
+        xm: &[f64],
+        r: &[f64],
+        v: &[f64],
+        c: &[f64],
+        dc: &mut [f64],
+    ) {
+        match self {
+            AnyLaw::Adaptive(l) => l.derivative(d, x, xm, r, v, c, dc),
+            AnyLaw::StateSpace(l) => l.derivative(d, x, xm, r, v, c, dc),
+        }
+    }
+    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
+        match self {
+            AnyLaw::Adaptive(l) => l.adaptive_view(c),
+            AnyLaw::StateSpace(l) => l.adaptive_view(c),
+        }
+    }
+}

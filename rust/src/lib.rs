@@ -1,0 +1,21 @@
+//! bomac: bi-objective optimal modification adaptive control (BOMAL) of plants
+//! with slow actuators.
+//!
+//! The numerical core knows nothing of Python: [`plant`], [`controller`],
+//! [`closed_loop`], [`rk4`] and [`simulate`] are tested with `cargo test`
+//! alone. The `python` feature adds the `bomac._core` extension module.
+
+pub mod closed_loop;
+pub mod controller;
+pub mod dims;
+pub mod error;
+pub mod linalg;
+pub mod matrix;
+pub mod plant;
+pub mod rk4;
+pub mod simulate;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::{BomacError, Result};

@@ -1,0 +1,55 @@
+//! Checked conversion of user matrices (nalgebra) into the flat row-major
+//! storage of the step loop.
+
+use crate::error::{BomacError, Result};
+use crate::linalg::to_row_major;
+use nalgebra::DMatrix;
+
+/// Checks that `m` is `rows`×`cols` and finite, and returns it row-major.
+pub fn checked(name: &str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<Vec<f64>> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(BomacError::invalid(
+            name,
+            format!(
+                "expected shape ({rows}, {cols}), got ({}, {})",
+                m.nrows(),
+                m.ncols()
+            ),
+        ));
+    }
+    check_finite(name, m.as_slice())?;
+    Ok(to_row_major(m))
+}
+
+/// Checks that every entry is finite.
+pub fn check_finite(name: &str, values: &[f64]) -> Result<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(BomacError::invalid(name, "contains NaN or infinite values"))
+    }
+}
+
+/// Checks that a scalar is finite and strictly positive.
+pub fn check_positive(name: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(BomacError::invalid(
+            name,
+            format!("must be a finite number > 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks that a scalar is finite and ≥ 0.
+pub fn check_nonnegative(name: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(BomacError::invalid(
+            name,
+            format!("must be a finite number >= 0, got {value}"),
+        ))
+    }
+}

@@ -1,0 +1,37 @@
+//! The Python exception classes and the one mapping from [`BomacError`].
+
+use crate::error::BomacError;
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::PyErr;
+
+create_exception!(
+    _core,
+    InvalidInputError,
+    PyValueError,
+    "An argument has the wrong shape, type or value; the message names it."
+);
+create_exception!(
+    _core,
+    SimulationDiverged,
+    PyRuntimeError,
+    "A run became non-finite or left the divergence bound."
+);
+
+impl From<BomacError> for PyErr {
+    fn from(e: BomacError) -> PyErr {
+        match e {
+            BomacError::InvalidArgument { .. } => InvalidInputError::new_err(e.to_string()),
+            BomacError::Diverged { .. } => SimulationDiverged::new_err(e.to_string()),
+        }
+    }
+}
+
+/// (step, t, message) of a divergence, for the Python layer to raise with the
+/// partial result attached.
+pub(crate) fn diverged_info(e: &BomacError) -> Option<(usize, f64, String)> {
+    match e {
+        BomacError::Diverged { step, t, .. } => Some((*step, *t, e.to_string())),
+        BomacError::InvalidArgument { .. } => None,
+    }
+}

@@ -1,0 +1,243 @@
+//! `bomac._core`: thin pyo3 wrappers. Arrays are converted once on the way
+//! in (to nalgebra / flat vectors) and handed back as new numpy arrays; long
+//! runs release the GIL. The numerics live in the pure-Rust modules.
+
+mod convert;
+mod errors;
+
+use crate::closed_loop::{ClosedLoop, Stepper};
+use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
+use crate::plant::{Plant, PlantParams, ReferenceModel};
+use crate::simulate::{simulate as run_simulation, Hold, Recording, RunOptions};
+use convert::{mat, vec1};
+use errors::{diverged_info, InvalidInputError, SimulationDiverged};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Runs `f` without the GIL: the one place long work leaves Python.
+pub(crate) fn detached<T: Send, F: Send + FnOnce() -> T>(py: Python<'_>, f: F) -> T {
+    py.detach(f)
+}
+
+/// The true plant and its actuator (already validated by the Python layer;
+/// checked again here so no input can reach a panic).
+#[pyclass(module = "bomac._core", name = "PlantCore", frozen)]
+#[derive(Clone)]
+pub struct PlantCore {
+    pub(crate) inner: Plant,
+}
+
+#[pymethods]
+impl PlantCore {
+    #[new]
+    #[pyo3(signature = (a, b, m, eps, omega=None, lambda_=None))]
+    fn new(
+        a: PyReadonlyArray2<'_, f64>,
+        b: PyReadonlyArray2<'_, f64>,
+        m: PyReadonlyArray2<'_, f64>,
+        eps: f64,
+        omega: Option<PyReadonlyArray2<'_, f64>>,
+        lambda_: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<Self> {
+        let params = PlantParams {
+            a: mat(&a),
+            b: mat(&b),
+            m: mat(&m),
+            eps,
+            omega: omega.as_ref().map(mat),
+            lambda: lambda_.as_ref().map(mat),
+        };
+        Ok(PlantCore {
+            inner: Plant::new(&params)?,
+        })
+    }
+}
+
+/// A controller with its reference model.
+#[pyclass(module = "bomac._core", name = "LawCore", frozen)]
+#[derive(Clone)]
+pub struct LawCore {
+    pub(crate) law: AnyLaw,
+    pub(crate) reference: ReferenceModel,
+}
+
+impl LawCore {
+    pub(crate) fn closed_loop(&self, plant: &PlantCore) -> crate::Result<ClosedLoop<AnyLaw>> {
+        ClosedLoop::new(plant.inner.clone(), self.reference.clone(), self.law.clone())
+    }
+}
+
+fn parse_kind(kind: &str) -> PyResult<AdaptiveKind> {
+    match kind {
+        "bomac" => Ok(AdaptiveKind::Bomac),
+        "ocm" => Ok(AdaptiveKind::Ocm),
+        "mrac" => Ok(AdaptiveKind::Mrac),
+        other => Err(InvalidInputError::new_err(format!(
+            "kind: must be 'bomac', 'ocm' or 'mrac', got {other:?}"
+        ))),
+    }
+}
+
+#[pymethods]
+impl LawCore {
+    /// An adaptive law (BOMAC, OCM, MRAC) on the model (a_c, b_c, eps_c).
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (kind, am, bm, a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r,
+                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0))]
+    fn adaptive(
+        kind: &str,
+        am: PyReadonlyArray2<'_, f64>,
+        bm: PyReadonlyArray2<'_, f64>,
+        a_c: PyReadonlyArray2<'_, f64>,
+        b_c: PyReadonlyArray2<'_, f64>,
+        eps_c: f64,
+        k_x: PyReadonlyArray2<'_, f64>,
+        k_r: PyReadonlyArray2<'_, f64>,
+        p: PyReadonlyArray2<'_, f64>,
+        u: PyReadonlyArray2<'_, f64>,
+        gamma_x: PyReadonlyArray2<'_, f64>,
+        gamma_r: PyReadonlyArray2<'_, f64>,
+        gamma_omega: PyReadonlyArray2<'_, f64>,
+        gamma_lambda: PyReadonlyArray2<'_, f64>,
+        gamma: f64,
+        kappa: f64,
+        lambda_hat0: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Self> {
+        let params = AdaptiveParams {
+            kind: parse_kind(kind)?,
+            am: mat(&am),
+            a_c: mat(&a_c),
+            b_c: mat(&b_c),
+            eps_c,
+            k_x: mat(&k_x),
+            k_r: mat(&k_r),
+            p: mat(&p),
+            u: mat(&u),
+            gamma_x: mat(&gamma_x),
+            gamma_r: mat(&gamma_r),
+            gamma_omega: mat(&gamma_omega),
+            gamma_lambda: mat(&gamma_lambda),
+            gamma,
+            kappa,
+            lambda_hat0: mat(&lambda_hat0),
+        };
+        let law = AdaptiveLaw::new(&params)?;
+        let reference = ReferenceModel::new(&params.am, &mat(&bm))?;
+        Ok(LawCore {
+            law: AnyLaw::Adaptive(law),
+            reference,
+        })
+    }
+
+    /// An LTI controller with input [r; x] and output v.
+    #[staticmethod]
+    #[pyo3(signature = (a_c, b_c, c_c, d_c, am, bm))]
+    fn state_space(
+        a_c: PyReadonlyArray2<'_, f64>,
+        b_c: PyReadonlyArray2<'_, f64>,
+        c_c: PyReadonlyArray2<'_, f64>,
+        d_c: PyReadonlyArray2<'_, f64>,
+        am: PyReadonlyArray2<'_, f64>,
+        bm: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Self> {
+        let reference = ReferenceModel::new(&mat(&am), &mat(&bm))?;
+        let law = StateSpaceLaw::new(
+            &mat(&a_c),
+            &mat(&b_c),
+            &mat(&c_c),
+            &mat(&d_c),
+            reference.n,
+            reference.q,
+        )?;
+        Ok(LawCore {
+            law: AnyLaw::StateSpace(law),
+            reference,
+        })
+    }
+
+    /// (n, m, q).
+    #[getter]
+    fn sizes(&self) -> (usize, usize, usize) {
+        use crate::controller::ControlLaw;
+        self.law.sizes()
+    }
+}
+
+/// Numpy arrays of a recording, time first, as a dict of SPEC §5 names.
+fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, PyDict>> {
+    let (n, m, q, len) = (rec.n, rec.m, rec.q, rec.len);
+    let out = PyDict::new(py);
+    let put = |name: &str, mut data: Vec<f64>, shape: &[usize]| -> PyResult<()> {
+        let width: usize = shape.iter().product();
+        data.truncate(len * width);
+        let arr = PyArray1::from_vec(py, data);
+        let mut dims = vec![len];
+        dims.extend_from_slice(shape);
+        out.set_item(name, arr.reshape(dims)?)
+    };
+    put("t", rec.t, &[])?;
+    put("x", rec.x, &[n])?;
+    put("u", rec.u, &[m])?;
+    put("v", rec.v, &[m])?;
+    put("x_m", rec.x_m, &[n])?;
+    put("x_hat", rec.x_hat, &[n])?;
+    put("e", rec.e, &[n])?;
+    put("e_P", rec.e_p, &[n])?;
+    put("dK_x", rec.dk_x, &[m, n])?;
+    put("dK_r", rec.dk_r, &[m, q])?;
+    put("Omega_P", rec.omega_p, &[n, m])?;
+    put("Lambda_hat", rec.lambda_hat, &[m, m])?;
+    Ok(out)
+}
+
+/// Whole run. Returns (arrays, divergence) where divergence is None or
+/// (step, t, message); a diverged run still returns what was computed.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (plant, law, r, x0, dt, hold="linear", record_every=1, divergence_bound=1e6))]
+fn simulate<'py>(
+    py: Python<'py>,
+    plant: &PlantCore,
+    law: &LawCore,
+    r: PyReadonlyArray2<'py, f64>,
+    x0: PyReadonlyArray1<'py, f64>,
+    dt: f64,
+    hold: &str,
+    record_every: usize,
+    divergence_bound: f64,
+) -> PyResult<(Bound<'py, PyDict>, Option<(usize, f64, String)>)> {
+    let hold = Hold::parse(hold)?;
+    let cl = law.closed_loop(plant)?;
+    let q = cl.layout.q;
+    let r_arr = r.as_array();
+    if r_arr.ncols() != q {
+        return Err(InvalidInputError::new_err(format!(
+            "r: expected {q} columns (one per command), got {}",
+            r_arr.ncols()
+        )));
+    }
+    let r_flat: Vec<f64> = r_arr.iter().copied().collect();
+    let x0 = vec1(&x0);
+    let mut opts = RunOptions::new(dt, hold);
+    opts.divergence_bound = divergence_bound;
+    let outcome = detached(py, move || -> crate::Result<_> {
+        let mut stepper = Stepper::new(cl, &x0)?;
+        run_simulation(&mut stepper, &x0, &r_flat, &opts, record_every)
+    })?;
+    let info = outcome.diverged.as_ref().and_then(diverged_info);
+    Ok((recording_dict(py, outcome.recording)?, info))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("InvalidInputError", py.get_type::<InvalidInputError>())?;
+    m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
+    m.add_class::<PlantCore>()?;
+    m.add_class::<LawCore>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

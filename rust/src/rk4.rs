@@ -1,0 +1,117 @@
+//! Classic fixed-step fourth-order Runge–Kutta, generic over the model.
+//!
+//! The model writes its derivative into a caller-provided buffer; all stage
+//! buffers live in [`Rk4`] and are allocated once, so a step never allocates.
+
+/// A time-invariant ODE ẏ = f(w, y) driven by an input `w` (the command).
+pub trait OdeSystem {
+    /// Length of the state vector.
+    fn dim(&self) -> usize;
+    /// Writes f(w, y) into `dy`.
+    fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]);
+}
+
+/// Stage buffers of one RK4 integrator.
+#[derive(Clone, Debug)]
+pub struct Rk4 {
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl Rk4 {
+    /// Buffers for a state of length `dim`.
+    pub fn new(dim: usize) -> Self {
+        Rk4 {
+            k1: vec![0.0; dim],
+            k2: vec![0.0; dim],
+            k3: vec![0.0; dim],
+            k4: vec![0.0; dim],
+            tmp: vec![0.0; dim],
+        }
+    }
+
+    /// Advances `y` by one step `h`. `inputs` are the input at the start,
+    /// the middle and the end of the step (equal for a zero-order hold).
+    #[inline]
+    pub fn step<S: OdeSystem>(&mut self, sys: &mut S, y: &mut [f64], h: f64, inputs: [&[f64]; 3]) {
+        let n = y.len();
+        let (k1, k2, k3, k4, tmp) = (
+            &mut self.k1[..n],
+            &mut self.k2[..n],
+            &mut self.k3[..n],
+            &mut self.k4[..n],
+            &mut self.tmp[..n],
+        );
+        let half = 0.5 * h;
+        sys.deriv(inputs[0], y, k1);
+        for i in 0..n {
+            tmp[i] = y[i] + half * k1[i];
+        }
+        sys.deriv(inputs[1], tmp, k2);
+        for i in 0..n {
+            tmp[i] = y[i] + half * k2[i];
+        }
+        sys.deriv(inputs[1], tmp, k3);
+        for i in 0..n {
+            tmp[i] = y[i] + h * k3[i];
+        }
+        sys.deriv(inputs[2], tmp, k4);
+        let sixth = h / 6.0;
+        for i in 0..n {
+            y[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// ẏ = λ y + w: exact solution known, so the order can be measured.
+    struct Linear {
+        lambda: f64,
+    }
+    impl OdeSystem for Linear {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
+            dy[0] = self.lambda * y[0] + input[0];
+        }
+    }
+
+    fn error_at_one(h: f64) -> f64 {
+        let mut sys = Linear { lambda: -2.0 };
+        let mut rk = Rk4::new(1);
+        let mut y = [1.0];
+        let steps = (1.0 / h).round() as usize;
+        let zero = [0.0];
+        for _ in 0..steps {
+            rk.step(&mut sys, &mut y, h, [&zero, &zero, &zero]);
+        }
+        (y[0] - (-2.0f64).exp()).abs()
+    }
+
+    #[test]
+    fn fourth_order_convergence() {
+        let ratio = error_at_one(0.1) / error_at_one(0.05);
+        // RK4: error ∝ h⁴, so halving h divides it by ≈ 16.
+        assert!((14.0..18.0).contains(&ratio), "ratio {ratio}");
+    }
+
+    #[test]
+    fn constant_input_steady_state() {
+        let mut sys = Linear { lambda: -1.0 };
+        let mut rk = Rk4::new(1);
+        let mut y = [0.0];
+        let w = [3.0];
+        for _ in 0..2000 {
+            rk.step(&mut sys, &mut y, 0.01, [&w, &w, &w]);
+        }
+        assert_relative_eq!(y[0], 3.0, epsilon = 1e-9);
+    }
+}

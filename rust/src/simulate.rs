@@ -1,0 +1,303 @@
+//! Whole runs: a sampled command, a stepper, and an observer that sees every
+//! sample (a full recorder for `simulate`, running indices for sweeps).
+
+use crate::closed_loop::{StateLayout, Stepper};
+use crate::controller::ControlLaw;
+use crate::error::{BomacError, Result};
+use crate::matrix::{check_finite, check_positive};
+
+/// How the command behaves inside a step (SPEC §1 "Integration").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hold {
+    /// Linear between r_k and r_{k+1}.
+    Linear,
+    /// Held at r_k.
+    Zero,
+}
+
+impl Hold {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "linear" => Ok(Hold::Linear),
+            "zero" => Ok(Hold::Zero),
+            other => Err(BomacError::invalid(
+                "hold",
+                format!("must be 'linear' or 'zero', got {other:?}"),
+            )),
+        }
+    }
+}
+
+/// Default divergence bound on |state| (states are normalised deviations, so
+/// anything near this is far outside any physical meaning).
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
+
+/// Options of one run.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    pub dt: f64,
+    pub hold: Hold,
+    pub divergence_bound: f64,
+}
+
+impl RunOptions {
+    pub fn new(dt: f64, hold: Hold) -> Self {
+        RunOptions {
+            dt,
+            hold,
+            divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        }
+    }
+    fn validate(&self) -> Result<()> {
+        check_positive("dt", self.dt)?;
+        check_positive("divergence_bound", self.divergence_bound)
+    }
+}
+
+/// What an observer is shown at sample k (time t_k = k·dt).
+pub struct Sample<'a> {
+    pub k: usize,
+    pub t: f64,
+    pub layout: StateLayout,
+    /// The whole closed-loop state.
+    pub y: &'a [f64],
+    /// The actuator command evaluated from the state and r_k.
+    pub v: &'a [f64],
+    /// The command r_k.
+    pub r: &'a [f64],
+}
+
+/// Sees every sample of a run.
+pub trait Observer<C> {
+    fn observe(&mut self, law: &C, s: &Sample<'_>);
+}
+
+/// Checks that `r` holds whole samples of q values, at least two, all finite.
+pub fn check_command(r: &[f64], q: usize) -> Result<usize> {
+    if q == 0 || r.len() % q != 0 {
+        return Err(BomacError::invalid(
+            "r",
+            format!("expected samples of {q} values, got {} values", r.len()),
+        ));
+    }
+    let samples = r.len() / q;
+    if samples < 2 {
+        return Err(BomacError::invalid(
+            "r",
+            format!("needs at least 2 samples (one step), got {samples}"),
+        ));
+    }
+    check_finite("r", r)?;
+    Ok(samples - 1)
+}
+
+/// Runs `stepper` over the sampled command `r` ((N+1)·q values, row-major)
+/// from its current state, showing every sample to `obs`.
+///
+/// Returns the number of steps done. On divergence returns
+/// [`BomacError::Diverged`]; the observer has then seen every sample up to the
+/// last good one.
+pub fn run<C: ControlLaw, O: Observer<C>>(
+    stepper: &mut Stepper<C>,
+    r: &[f64],
+    opts: &RunOptions,
+    obs: &mut O,
+) -> Result<usize> {
+    opts.validate()?;
+    let l = stepper.cl.layout;
+    let q = l.q;
+    let steps = check_command(r, q)?;
+    let mut v = vec![0.0; l.m];
+    let mut r_mid = vec![0.0; q];
+    let dt = opts.dt;
+
+    stepper.cl.control_into(&stepper.y, &r[..q], &mut v);
+    obs.observe(
+        &stepper.cl.law,
+        &Sample {
+            k: 0,
+            t: 0.0,
+            layout: l,
+            y: &stepper.y,
+            v: &v,
+            r: &r[..q],
+        },
+    );
+    for k in 0..steps {
+        let r0 = &r[k * q..(k + 1) * q];
+        let r1 = &r[(k + 1) * q..(k + 2) * q];
+        match opts.hold {
+            Hold::Linear => {
+                for j in 0..q {
+                    r_mid[j] = 0.5 * (r0[j] + r1[j]);
+                }
+                stepper.step(dt, [r0, &r_mid, r1]);
+            }
+            Hold::Zero => stepper.step(dt, [r0, r0, r0]),
+        }
+        let t = (k + 1) as f64 * dt;
+        if let Err(reason) = stepper.check(opts.divergence_bound) {
+            return Err(BomacError::Diverged {
+                step: k + 1,
+                t,
+                reason,
+            });
+        }
+        stepper.cl.control_into(&stepper.y, r1, &mut v);
+        obs.observe(
+            &stepper.cl.law,
+            &Sample {
+                k: k + 1,
+                t,
+                layout: l,
+                y: &stepper.y,
+                v: &v,
+                r: r1,
+            },
+        );
+    }
+    Ok(steps)
+}
+
+/// Preallocated trajectories of one run, time first, row-major.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    pub n: usize,
+    pub m: usize,
+    pub q: usize,
+    /// Samples written so far.
+    pub len: usize,
+    pub t: Vec<f64>,
+    pub x: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub x_m: Vec<f64>,
+    pub x_hat: Vec<f64>,
+    pub e: Vec<f64>,
+    pub e_p: Vec<f64>,
+    pub dk_x: Vec<f64>,
+    pub dk_r: Vec<f64>,
+    pub omega_p: Vec<f64>,
+    pub lambda_hat: Vec<f64>,
+}
+
+/// Records every `every`-th sample into a [`Recording`].
+pub struct Recorder {
+    pub rec: Recording,
+    every: usize,
+}
+
+impl Recorder {
+    /// Room for the samples 0, every, 2·every, … ≤ steps.
+    pub fn new(n: usize, m: usize, q: usize, steps: usize, every: usize) -> Result<Self> {
+        if every == 0 {
+            return Err(BomacError::invalid("record_every", "must be >= 1"));
+        }
+        let cap = steps / every + 1;
+        let z = |k: usize| vec![0.0; cap * k];
+        Ok(Recorder {
+            rec: Recording {
+                n,
+                m,
+                q,
+                len: 0,
+                t: z(1),
+                x: z(n),
+                u: z(m),
+                v: z(m),
+                x_m: z(n),
+                x_hat: z(n),
+                e: z(n),
+                e_p: z(n),
+                dk_x: z(m * n),
+                dk_r: z(m * q),
+                omega_p: z(n * m),
+                lambda_hat: z(m * m),
+            },
+            every,
+        })
+    }
+}
+
+fn put(dst: &mut [f64], i: usize, src: &[f64]) {
+    let w = src.len();
+    dst[i * w..(i + 1) * w].copy_from_slice(src);
+}
+
+impl<C: ControlLaw> Observer<C> for Recorder {
+    fn observe(&mut self, law: &C, s: &Sample<'_>) {
+        if s.k % self.every != 0 {
+            return;
+        }
+        let rec = &mut self.rec;
+        let i = rec.len;
+        let l = s.layout;
+        let (n, m) = (l.n, l.m);
+        let x = &s.y[l.x..l.x + n];
+        let xm = &s.y[l.xm..l.xm + n];
+        rec.t[i] = s.t;
+        put(&mut rec.x, i, x);
+        put(&mut rec.u, i, &s.y[l.u..l.u + m]);
+        put(&mut rec.v, i, s.v);
+        put(&mut rec.x_m, i, xm);
+        for j in 0..n {
+            rec.e[i * n + j] = xm[j] - x[j];
+        }
+        match law.adaptive_view(&s.y[l.c..l.len]) {
+            Some(a) => {
+                put(&mut rec.x_hat, i, a.x_hat);
+                for j in 0..n {
+                    rec.e_p[i * n + j] = a.x_hat[j] - x[j];
+                }
+                put(&mut rec.dk_x, i, a.dk_x);
+                put(&mut rec.dk_r, i, a.dk_r);
+                put(&mut rec.omega_p, i, a.omega_p);
+                put(&mut rec.lambda_hat, i, a.lambda_hat);
+            }
+            None => {
+                // No predictor or adaptive parameters: x̂ = x, ΔK = Ω_P = 0, Λ̂ = I
+                // (already zero from allocation except x̂ and Λ̂).
+                put(&mut rec.x_hat, i, x);
+                for j in 0..m {
+                    rec.lambda_hat[i * m * m + j * m + j] = 1.0;
+                }
+            }
+        }
+        rec.len += 1;
+    }
+}
+
+/// A finished or diverged run: the recording up to the last good sample and
+/// the divergence error, if any.
+pub struct RunOutcome {
+    pub recording: Recording,
+    pub diverged: Option<BomacError>,
+}
+
+/// Runs a whole simulation from x0 and records it (SPEC §5 `simulate`).
+///
+/// Bad input is an `Err`; divergence is an `Ok` outcome carrying the partial
+/// recording and the error, so callers keep what was computed.
+pub fn simulate<C: ControlLaw>(
+    stepper: &mut Stepper<C>,
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    record_every: usize,
+) -> Result<RunOutcome> {
+    let l = stepper.cl.layout;
+    let steps = check_command(r, l.q)?;
+    stepper.reset(x0)?;
+    let mut rec = Recorder::new(l.n, l.m, l.q, steps, record_every)?;
+    match run(stepper, r, opts, &mut rec) {
+        Ok(_) => Ok(RunOutcome {
+            recording: rec.rec,
+            diverged: None,
+        }),
+        Err(e @ BomacError::Diverged { .. }) => Ok(RunOutcome {
+            recording: rec.rec,
+            diverged: Some(e),
+        }),
+        Err(e) => Err(e),
+    }
+}

@@ -1,0 +1,373 @@
+"""Compare the bomac package against the independent NumPy reference.
+
+The reference (tests/reference_numpy.py) is written from SPEC.md section 1 only.
+Relative error per array: max|a - b| / max(1, max|b|), b = reference.
+Run with ``pytest -s`` to see the measured errors.
+"""
+
+import os
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+sys.path.insert(0, os.path.dirname(__file__))
+from reference_numpy import ref_design, ref_simulate  # noqa: E402
+
+try:
+    import bomac
+
+    HAVE_BOMAC = hasattr(bomac, "simulate")
+except ImportError:  # package not built yet
+    bomac = None
+    HAVE_BOMAC = False
+
+needs_bomac = pytest.mark.skipif(not HAVE_BOMAC, reason="bomac not importable")
+
+TOL_SIM = 1e-9
+TOL_DESIGN = 1e-12
+
+ARRAYS = ["t", "x", "u", "v", "x_m", "x_hat", "e", "e_P",
+          "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
+STATE = ["x", "u", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
+
+
+def rel_err(a, b):
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    if b.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
+
+
+# ----------------------------------------------------------------------------
+# cases
+# ----------------------------------------------------------------------------
+
+def paper_case():
+    """SPEC section 2 numbers, with a nonzero Omega* and Lambda_t != I."""
+    I2 = np.eye(2)
+    A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
+    B = np.array([[0.4829, 1.9816], [0.6643, -0.01428]])
+    ctrl = dict(
+        A=A, B=B, M=-20.0 * I2, eps=0.1, Am=-10.0 * I2, Bm=10.0 * I2,
+        Q=10.0, W=1850.0, Gamma_x=100.0, Gamma_r=100.0,
+        Gamma_Omega=np.diag([1000.0, 50.0]), Gamma_Lambda=np.diag([45.0, 673.0]),
+        gamma=0.005, kappa=0.005, Lambda_hat0=None,
+    )
+    plant = dict(
+        A=A, B=B, M=-20.0 * I2, eps=0.1,
+        Omega=0.3 * np.array([[1.0, -0.5], [0.2, 0.4]]),
+        Lambda=np.diag([0.8, 1.1]),
+    )
+    dt = 1e-3
+    N = 500  # 0.5 s
+    t = dt * np.arange(N + 1)
+    r = np.column_stack([-0.3 * np.sin(3.0 * t), -0.15 * t + 0.05 * np.sin(5.0 * t)])
+    return dict(name="paper", ctrl=ctrl, plant=plant, r=r, dt=dt, x0=None)
+
+
+def hurwitz(rng, n, shift):
+    """Random matrix whose symmetric part is negative definite (so Hurwitz)."""
+    G = rng.normal(size=(n, n))
+    S = rng.normal(size=(n, n))
+    return -(shift * np.eye(n) + 0.3 * G @ G.T) + 0.5 * (S - S.T)
+
+
+def spd(rng, n, scale):
+    G = rng.normal(size=(n, n))
+    return scale * (np.eye(n) + 0.2 * G @ G.T / n)
+
+
+def random_case(n, m, q, seed, N=200, dt=1e-3, gain=300.0):
+    rng = np.random.default_rng(seed)
+    A = hurwitz(rng, n, 2.0)
+    B = rng.normal(size=(n, m)) + np.eye(n, m)
+    M = hurwitz(rng, m, 10.0)
+    eps = float(rng.uniform(0.1, 0.5))
+    Am = hurwitz(rng, n, 5.0)
+    Bm = rng.normal(size=(n, q))
+    ctrl = dict(
+        A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm,
+        Q=spd(rng, n, 5.0), W=spd(rng, n, 50.0),
+        Gamma_x=spd(rng, n, gain), Gamma_r=spd(rng, q, gain),
+        Gamma_Omega=spd(rng, n, 2 * gain), Gamma_Lambda=spd(rng, m, gain),
+        gamma=0.01, kappa=0.02,
+        Lambda_hat0=np.eye(m) + 0.05 * rng.normal(size=(m, m)),
+    )
+    plant = dict(
+        A=A * (1.0 + 0.05 * rng.normal(size=(n, n))),
+        B=B * (1.0 + 0.05 * rng.normal(size=(n, m))),
+        M=M * (1.0 + 0.05 * rng.normal()),
+        eps=eps * 1.1,
+        Omega=0.1 * rng.normal(size=(n, m)),
+        Lambda=np.eye(m) + 0.1 * rng.normal(size=(m, m)),
+    )
+    t = dt * np.arange(N + 1)
+    freqs = rng.uniform(1.0, 6.0, size=q)
+    phases = rng.uniform(0, 2 * np.pi, size=q)
+    amps = rng.uniform(0.5, 1.5, size=q)
+    r = amps * np.sin(np.outer(t, freqs) + phases) + 0.3 * np.outer(t, rng.normal(size=q))
+    x0 = 0.05 * rng.normal(size=n)
+    return dict(name=f"random n={n} m={m} q={q} seed={seed}", ctrl=ctrl, plant=plant,
+                r=r, dt=dt, x0=x0)
+
+
+RANDOM_SIZES = [(3, 2, 2, 11), (3, 1, 3, 12), (1, 1, 1, 13), (4, 2, 3, 14)]
+
+
+# ----------------------------------------------------------------------------
+# running both sides
+# ----------------------------------------------------------------------------
+
+def run_reference(case, variant, hold):
+    c, p = case["ctrl"], case["plant"]
+    return ref_simulate(
+        p["A"], p["B"], p["eps"], p["M"], p["Omega"], p["Lambda"],
+        A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
+        Q=c["Q"], W=c["W"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
+        Gamma_Omega=c["Gamma_Omega"], Gamma_Lambda=c["Gamma_Lambda"],
+        gamma=c["gamma"], kappa=c["kappa"], Lambda_hat0=c["Lambda_hat0"],
+        r=case["r"], dt=case["dt"], hold=hold, x0=case["x0"], variant=variant,
+    )
+
+
+def make_controller(c, variant):
+    if variant == "bomac":
+        return bomac.Bomac(
+            A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
+            Q=c["Q"], W=c["W"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
+            Gamma_Omega=c["Gamma_Omega"], Gamma_Lambda=c["Gamma_Lambda"],
+            gamma=c["gamma"], kappa=c["kappa"], Lambda_hat0=c["Lambda_hat0"],
+        )
+    if variant == "ocm":
+        return bomac.Ocm(
+            A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
+            Q=c["Q"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
+            Gamma_Omega=c["Gamma_Omega"], gamma=c["gamma"],
+        )
+    if variant == "mrac":
+        return bomac.Mrac(
+            A=c["A"], B=c["B"], Am=c["Am"], Bm=c["Bm"], Q=c["Q"],
+            Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
+            Gamma_Omega=c["Gamma_Omega"], gamma=c["gamma"],
+        )
+    raise ValueError(variant)
+
+
+def run_package(case, variant, hold, dt=None, r=None):
+    p = case["plant"]
+    plant = bomac.Plant(A=p["A"], B=p["B"], M=p["M"], eps=p["eps"],
+                        Omega=p["Omega"], Lambda=p["Lambda"])
+    ctrl = make_controller(case["ctrl"], variant)
+    return bomac.simulate(plant, ctrl, case["r"] if r is None else r,
+                          dt=case["dt"] if dt is None else dt, hold=hold, x0=case["x0"])
+
+
+def compare(case, variant, hold):
+    ref = run_reference(case, variant, hold)
+    res = run_package(case, variant, hold)
+    errs = {k: rel_err(getattr(res, k), ref[k]) for k in ARRAYS}
+    worst = max(errs, key=errs.get)
+    print(f"\n[{case['name']} | {variant} | {hold}] worst {worst}={errs[worst]:.2e}  "
+          + " ".join(f"{k}={v:.1e}" for k, v in errs.items()))
+    # informational only: error relative to each array's own scale
+    own = {k: float(np.max(np.abs(np.asarray(getattr(res, k)) - ref[k]))
+                     / max(1e-300, float(np.max(np.abs(ref[k]))))) for k in ARRAYS}
+    print("    own-scale: " + " ".join(f"{k}={v:.1e}" for k, v in own.items()))
+    bad = {k: v for k, v in errs.items() if not v <= TOL_SIM}
+    assert not bad, f"{case['name']} {variant} {hold}: rel errors above {TOL_SIM}: {bad}"
+    # sanity: the run did something
+    assert np.max(np.abs(ref["x"])) > 1e-3
+
+
+# ----------------------------------------------------------------------------
+# reference sanity (no package needed)
+# ----------------------------------------------------------------------------
+
+PAPER_PRINTED = dict(
+    B_P=(np.array([[4.6485, 6.1684], [3.7333, 0.1384]]), 1e-4),
+    K_x=(np.array([[-0.232, -9.464], [-1.685, -0.504]]), 1e-3),
+    K_r=(np.array([[0.108, 14.975], [5.020, -3.649]]), 1e-3),
+)
+
+
+def check_paper_design(d):
+    np.testing.assert_allclose(d["A_P"], -20.0 * np.eye(2), rtol=0, atol=1e-10)
+    for name, (printed, unit) in PAPER_PRINTED.items():
+        diff = np.max(np.abs(d[name] - printed))
+        assert diff <= unit * (1 + 1e-9), f"{name}: off by {diff} > {unit}\n{d[name]}"
+    np.testing.assert_allclose(d["P"], 0.05 * np.eye(2), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d["U"], 9.25 * np.eye(2), rtol=0, atol=1e-10)
+
+
+def test_reference_design_paper():
+    c = paper_case()["ctrl"]
+    d = ref_design(c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"], c["Q"], c["W"])
+    check_paper_design(d)
+
+
+def test_reference_matching_small_error():
+    """Omega*=0, Lambda_t=I, perfect matching and a fast true actuator: e stays small."""
+    case = paper_case()
+    case["plant"].update(Omega=None, Lambda=None, M=-2000.0 * np.eye(2))
+    ref = run_reference(case, "bomac", "linear")
+    assert np.max(np.abs(ref["x"])) > 0.1
+    assert np.max(np.abs(ref["e"])) < 0.01
+
+
+def test_reference_linear_part_vs_solve_ivp():
+    """With all adaptation gains 0 the loop is linear: check RK4 against DOP853."""
+    case = paper_case()
+    c, p = case["ctrl"], case["plant"]
+    c.update(Gamma_x=0.0, Gamma_r=0.0, Gamma_Omega=0.0, Gamma_Lambda=0.0)
+    dt = case["dt"]
+    t = dt * np.arange(501)
+    rfun = lambda tt: np.array([-0.3 * tt, 0.1 + 0.2 * tt])  # exact under linear hold
+    case["r"] = np.array([rfun(tt) for tt in t])
+    ref = run_reference(case, "bomac", "linear")
+    d = ref_design(c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"], c["Q"], c["W"])
+    Om, Lt = p["Omega"], p["Lambda"]
+
+    def f(tt, z):
+        x, u, xm, xh = z[:2], z[2:4], z[4:6], z[6:8]
+        rr = rfun(tt)
+        v = d["K_x"] @ x + d["K_r"] @ rr
+        return np.concatenate([
+            p["A"] @ x + p["B"] @ Lt @ (u + Om.T @ x),
+            p["eps"] * p["M"] @ (u - v),
+            c["Am"] @ xm + c["Bm"] @ rr,
+            c["Am"] @ xh + (c["eps"] * d["A_P"] - c["Am"]) @ x + c["eps"] * d["B_P"] @ v,
+        ])
+
+    sol = solve_ivp(f, (0, t[-1]), np.zeros(8), t_eval=t, method="DOP853",
+                    rtol=1e-12, atol=1e-14)
+    for i, k in enumerate(["x", "u", "x_m", "x_hat"]):
+        assert rel_err(ref[k], sol.y[2 * i:2 * i + 2].T) < 1e-10, k
+
+
+# ----------------------------------------------------------------------------
+# design
+# ----------------------------------------------------------------------------
+
+def package_design(c):
+    return bomac.design(A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"],
+                        Bm=c["Bm"], Q=c["Q"], W=c["W"])
+
+
+@needs_bomac
+def test_design_paper_numbers():
+    d = package_design(paper_case()["ctrl"])
+    check_paper_design({k: np.asarray(getattr(d, k)) for k in
+                        ["A_P", "B_P", "K_x", "K_r", "P", "U"]})
+
+
+@needs_bomac
+@pytest.mark.parametrize("which", ["paper"] + [f"{s}" for s in RANDOM_SIZES])
+def test_design_matches_reference(which):
+    case = paper_case() if which == "paper" else random_case(*eval(which))
+    c = case["ctrl"]
+    d = package_design(c)
+    ref = ref_design(c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"], c["Q"], c["W"])
+    errs = {k: rel_err(getattr(d, k), ref[k]) for k in ref}
+    print(f"\n[design {case['name']}] " + " ".join(f"{k}={v:.1e}" for k, v in errs.items()))
+    bad = {k: v for k, v in errs.items() if not v <= TOL_DESIGN}
+    assert not bad, bad
+
+
+# ----------------------------------------------------------------------------
+# closed loop
+# ----------------------------------------------------------------------------
+
+@needs_bomac
+@pytest.mark.parametrize("hold", ["linear", "zero"])
+@pytest.mark.parametrize("variant", ["bomac", "ocm", "mrac"])
+def test_simulate_paper(variant, hold):
+    compare(paper_case(), variant, hold)
+
+
+@needs_bomac
+@pytest.mark.parametrize("hold", ["linear", "zero"])
+@pytest.mark.parametrize("variant", ["bomac", "ocm", "mrac"])
+@pytest.mark.parametrize("size", RANDOM_SIZES, ids=lambda s: "n{}m{}q{}s{}".format(*s))
+def test_simulate_random(size, variant, hold):
+    compare(random_case(*size), variant, hold)
+
+
+@needs_bomac
+def test_simulate_default_x0_and_shapes():
+    case = random_case(3, 2, 2, 21, N=50)
+    case["x0"] = None
+    res = run_package(case, "bomac", "linear")
+    ref = run_reference(case, "bomac", "linear")
+    N1 = case["r"].shape[0]
+    shapes = dict(t=(N1,), x=(N1, 3), u=(N1, 2), v=(N1, 2), x_m=(N1, 3), x_hat=(N1, 3),
+                  e=(N1, 3), e_P=(N1, 3), dK_x=(N1, 2, 3), dK_r=(N1, 2, 2),
+                  Omega_P=(N1, 3, 2), Lambda_hat=(N1, 2, 2))
+    for k, s in shapes.items():
+        assert np.shape(getattr(res, k)) == s, (k, np.shape(getattr(res, k)), s)
+        assert rel_err(getattr(res, k), ref[k]) <= TOL_SIM, k
+
+
+# ----------------------------------------------------------------------------
+# RK4 order
+# ----------------------------------------------------------------------------
+
+def convergence_case(scale):
+    """Paper case; command = piecewise-linear interpolant of a sine on a coarse
+    grid (kinks on every grid), so linear hold reproduces the same input at every
+    dt and the only error left is RK4's.  (Sampling a true sine at each dt would
+    add the O(dt^2) linear-interpolation error and give a ratio of ~4.)"""
+    case = paper_case()
+    c = case["ctrl"]
+    for k in ["Gamma_x", "Gamma_r", "Gamma_Omega", "Gamma_Lambda"]:
+        g = np.asarray(c[k], dtype=float) * scale
+        c[k] = float(g) if g.ndim == 0 else g
+    case["x0"] = np.array([0.05, -0.02])
+    return case
+
+
+def command(t, T, hc):
+    tc = hc * np.arange(int(round(T / hc)) + 1)
+    return np.column_stack([np.interp(t, tc, -0.3 * np.sin(3 * tc)),
+                            np.interp(t, tc, 0.2 * np.sin(2 * tc + 0.3))])
+
+
+def convergence_ratio(runner, T, h):
+    def final(hh):
+        N = int(round(T / hh))
+        t = hh * np.arange(N + 1)
+        return runner(command(t, T, h), hh)
+
+    fine = final(h / 16)
+    e1 = np.linalg.norm(final(h) - fine)
+    e2 = np.linalg.norm(final(h / 2) - fine)
+    return e1, e2, e1 / e2
+
+
+@needs_bomac
+def test_rk4_order_package():
+    case = convergence_case(1.0)  # the paper's gains
+
+    def runner(r, hh):
+        res = run_package(case, "bomac", "linear", dt=hh, r=r)
+        return np.concatenate([np.asarray(getattr(res, k))[-1].ravel() for k in STATE])
+
+    e1, e2, ratio = convergence_ratio(runner, T=1.0, h=1.25e-3)
+    print(f"\n[RK4 package] err(dt)={e1:.3e} err(dt/2)={e2:.3e} ratio={ratio:.2f}")
+    assert 12.0 < ratio < 20.0
+
+
+def test_rk4_order_reference():
+    case = convergence_case(0.1)  # smaller gains: asymptotic at a coarser dt
+
+    def runner(r, hh):
+        case["r"], case["dt"] = r, hh
+        ref = run_reference(case, "bomac", "linear")
+        return np.concatenate([ref[k][-1].ravel() for k in STATE])
+
+    e1, e2, ratio = convergence_ratio(runner, T=1.0, h=5e-3)
+    print(f"\n[RK4 reference] err(dt)={e1:.3e} err(dt/2)={e2:.3e} ratio={ratio:.2f}")
+    assert 12.0 < ratio < 20.0

@@ -1,0 +1,356 @@
+"""Tests of bomac.metrics on synthetic signals with answers worked out by hand."""
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+try:
+    import bomac.metrics as metrics
+except ImportError:  # the compiled package may not be built yet
+    _path = Path(__file__).resolve().parents[1] / "python" / "bomac" / "metrics.py"
+    _spec = importlib.util.spec_from_file_location("bomac_metrics", _path)
+    metrics = importlib.util.module_from_spec(_spec)
+    _spec.loader.exec_module(metrics)
+
+hold_segments = metrics.hold_segments
+ramp_ends = metrics.ramp_ends
+tracking_indices = metrics.tracking_indices
+
+NF, NC = 10065.0, 12832.0  # design values, rpm (SPEC §2)
+
+
+def mission(dt=1e-3, idle=(-0.30, -0.15)):
+    """SPEC §2 mission: hold 0-5, ramp 5-10, hold to 20, ramp 20-25, hold to 35."""
+    n = int(round(35.0 / dt))
+    t = np.arange(n + 1) / round(1.0 / dt)
+    bp = [0.0, 5.0, 10.0, 20.0, 25.0, 35.0]
+    r = np.column_stack(
+        [np.interp(t, bp, [0.0, 0.0, v, v, 0.0, 0.0]) for v in idle]
+    )
+    return t, r
+
+
+# ---------------------------------------------------------------- basics
+def test_index_names():
+    assert metrics.INDEX_NAMES == (
+        "MAE",
+        "RMSE",
+        "ITAE",
+        "max_dynamic_error_pct",
+        "overshoot_pct",
+        "steady_state_error_pct",
+    )
+
+
+def test_constant_error():
+    T, N = 4.0, 400
+    t = np.linspace(0.0, T, N + 1)
+    r = np.column_stack([np.full(N + 1, -0.1), np.full(N + 1, 0.2)])
+    c = np.array([0.003, -0.0005])
+    x = r + c
+    ind = tracking_indices(t, x, r, [NF, NC], output_names=["N_f", "N_c"])
+    assert list(ind) == ["N_f", "N_c"]
+    for i, (name, scale) in enumerate([("N_f", NF), ("N_c", NC)]):
+        d = ind[name]
+        assert tuple(d) == metrics.INDEX_NAMES
+        e = abs(c[i]) * scale
+        assert d["MAE"] == pytest.approx(e, rel=1e-12)
+        assert d["RMSE"] == pytest.approx(e, rel=1e-12)
+        # trapezoid is exact for the linear integrand t*|c|*scale
+        assert d["ITAE"] == pytest.approx(e * T**2 / 2, rel=1e-12)
+        assert d["max_dynamic_error_pct"] == pytest.approx(100 * abs(c[i]), rel=1e-12)
+        # r never moves: no overshoot
+        assert d["overshoot_pct"] == 0.0
+        # one hold (the whole run); error constant in its last second
+        assert d["steady_state_error_pct"] == pytest.approx(100 * abs(c[i]), rel=1e-12)
+        assert all(isinstance(v, float) for v in d.values())
+
+
+def test_default_output_names_and_1d_signals():
+    t = np.linspace(0.0, 1.0, 11)
+    ind = tracking_indices(t, np.full(11, 0.01), np.zeros(11), 50.0)
+    assert list(ind) == ["x1"]
+    assert ind["x1"]["MAE"] == pytest.approx(0.5)
+    ind2 = tracking_indices(t, np.zeros((11, 3)), np.zeros((11, 3)), [1, 2, 3])
+    assert list(ind2) == ["x1", "x2", "x3"]
+
+
+def test_linear_error_itae_closed_form_and_trapezoid_bound():
+    a, T, N = 0.002, 3.0, 300
+    h = T / N
+    t = np.linspace(0.0, T, N + 1)
+    r = np.zeros((N + 1, 1))
+    x = (a * t)[:, None]
+    scale = 1000.0
+    d = tracking_indices(t, x, r, [scale])["x1"]
+    A = a * scale  # |e| = A t
+    exact = A * T**3 / 3  # ∫ t·A t dt
+    # trapezoid error for f = A t²: (T h² / 12)·f'' = A T h² / 6, and it
+    # over-estimates because f is convex
+    bound = A * T * h**2 / 6
+    assert d["ITAE"] - exact == pytest.approx(bound, rel=1e-9)
+    assert abs(d["ITAE"] - exact) <= bound * (1 + 1e-9)
+    assert d["ITAE"] == pytest.approx(exact, rel=1e-4)
+    # discrete means on the uniform grid t_k = k h
+    assert d["MAE"] == pytest.approx(A * T / 2, rel=1e-12)
+    assert d["RMSE"] == pytest.approx(A * h * math.sqrt(N * (2 * N + 1) / 6), rel=1e-12)
+    assert d["max_dynamic_error_pct"] == pytest.approx(100 * a * T, rel=1e-12)
+    assert d["steady_state_error_pct"] == pytest.approx(100 * a * T, rel=1e-12)
+
+
+def test_itae_uses_absolute_time_not_start_of_record():
+    t = np.linspace(2.0, 4.0, 201)
+    r = np.zeros(201)
+    d = tracking_indices(t, r + 0.01, r, [100.0])["x1"]
+    assert d["ITAE"] == pytest.approx(1.0 * (4.0**2 - 2.0**2) / 2, rel=1e-12)
+
+
+# ---------------------------------------------------------------- overshoot
+def _step_response(rf, a, w, t_step=1.0, T=6.0, dt=1e-4):
+    N = int(round(T / dt))
+    t = np.arange(N + 1) * dt
+    k = int(round(t_step / dt))
+    r = np.where(np.arange(N + 1) >= k, rf, 0.0)
+    tau = np.clip(t - t[k], 0.0, None)
+    x = np.where(np.arange(N + 1) >= k, rf * (1 - np.exp(-a * tau) * np.cos(w * tau)), 0.0)
+    return t, x[:, None], r[:, None]
+
+
+@pytest.mark.parametrize("rf", [0.05, -0.05])
+def test_step_overshoot_analytic_peak(rf):
+    a, w = 1.5, 6.0
+    t, x, r = _step_response(rf, a, w)
+    # first peak of 1 - e^{-aτ}cos(wτ): tan(wτ) = -a/w, wτ = π - atan(a/w);
+    # there x - rf = rf e^{-aτp} w / sqrt(a² + w²); later peaks are smaller
+    tau_p = (math.pi - math.atan(a / w)) / w
+    os_expected = 100 * abs(rf) * math.exp(-a * tau_p) * w / math.hypot(a, w)
+    d = tracking_indices(t, x, r, [NF])["x1"]
+    # sampled with dt = 1e-4 s: the sampled max is within ~1e-8 of the peak
+    assert d["overshoot_pct"] == pytest.approx(os_expected, rel=1e-6)
+    assert d["overshoot_pct"] > 0.5  # a real overshoot (about 2.35 %)
+    assert d["max_dynamic_error_pct"] == pytest.approx(100 * abs(rf), rel=1e-12)
+
+
+def test_monotone_approach_has_no_overshoot():
+    t, _, r = _step_response(0.05, 1.0, 1.0)
+    tau = np.clip(t - 1.0, 0.0, None)
+    x = (np.where(t >= 1.0 - 1e-12, 0.05 * (1 - np.exp(-3.0 * tau)), 0.0))[:, None]
+    d = tracking_indices(t, x, r, [NF])["x1"]
+    assert d["overshoot_pct"] == 0.0
+
+
+def test_overshoot_only_in_direction_of_travel_and_after_a_change():
+    t, r = mission()
+    x = r.copy()
+    k = lambda s: int(round(s * 1000))  # noqa: E731  sample at time s
+    # hold 0-5 (before any change): a large bump is not an overshoot
+    x[k(2.0), 0] += 0.05
+    # hold 10-20 after the ramp down: N_f dips 0.2 % below idle -> overshoot
+    x[k(11.0), 0] -= 0.002
+    # ... and N_c rises 0.3 % above idle: against the direction of travel
+    x[k(11.5), 1] += 0.003
+    # hold 25-35 after the ramp up: N_c 0.1 % past the FTS command
+    x[k(26.0), 1] += 0.001
+    # during the ramps nothing counts as overshoot
+    x[k(7.0), 1] -= 0.004
+    ind = tracking_indices(t, x, r, [NF, NC], output_names=["N_f", "N_c"])
+    assert ind["N_f"]["overshoot_pct"] == pytest.approx(0.2, rel=1e-9)
+    assert ind["N_c"]["overshoot_pct"] == pytest.approx(0.1, rel=1e-9)
+    assert ind["N_f"]["max_dynamic_error_pct"] == pytest.approx(5.0, rel=1e-9)
+    assert ind["N_c"]["max_dynamic_error_pct"] == pytest.approx(0.4, rel=1e-9)
+    # all bumps are more than 1 s before the end of their hold
+    assert ind["N_f"]["steady_state_error_pct"] == 0.0
+    assert ind["N_c"]["steady_state_error_pct"] == 0.0
+    assert ind["N_f"]["MAE"] == pytest.approx(
+        (0.05 + 0.002) * NF / len(t), rel=1e-9
+    )
+
+
+def test_channel_whose_command_does_not_move_has_no_overshoot():
+    t = np.linspace(0.0, 4.0, 401)
+    r = np.column_stack([np.interp(t, [0, 1, 2, 4], [0, 0, 0.1, 0.1]), np.zeros(401)])
+    x = r + np.array([0.0, 0.02])
+    d = tracking_indices(t, x, r, [1.0, 1.0])
+    assert d["x1"]["overshoot_pct"] == 0.0
+    assert d["x2"]["overshoot_pct"] == 0.0
+    assert d["x2"]["steady_state_error_pct"] == pytest.approx(2.0)
+
+
+# ---------------------------------------------------------------- steady state
+def test_steady_state_error_last_second_of_each_hold():
+    t, r = mission()
+    x = r.copy()
+    k = lambda s: int(round(s * 1000))  # noqa: E731
+    # hold 10-20: error 1 % up to 19 s (before the window), 0.004 % after
+    x[k(10.0) : k(19.0), 0] += 0.01
+    x[k(19.0) : k(20.0) + 1, 0] += 4e-5
+    # hold 25-35: 0.002 % in the last second on N_f; N_c 0.003 % only at
+    # t = 34.0 exactly (the first sample of the window)
+    x[k(34.5), 0] += 2e-5
+    x[k(34.0), 1] -= 3e-5
+    x[k(33.999), 1] -= 1.0  # just outside the window
+    ind = tracking_indices(t, x, r, [NF, NC], output_names=["N_f", "N_c"])
+    assert ind["N_f"]["steady_state_error_pct"] == pytest.approx(0.004, rel=1e-9)
+    assert ind["N_c"]["steady_state_error_pct"] == pytest.approx(0.003, rel=1e-9)
+    # a longer window reaches back to the 1 % error
+    ind2 = tracking_indices(t, x, r, [NF, NC], steady_window=1.5)
+    assert ind2["x1"]["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-9)
+
+
+def test_steady_state_short_hold_uses_whole_hold():
+    t = np.arange(0, 301) * 0.01  # 0..3 s
+    r = np.interp(t, [0.0, 0.5, 2.5, 3.0], [0.0, 0.0, 0.1, 0.1])  # holds 0-0.5, 2.5-3
+    x = r.copy()
+    x[10] += 0.03  # t = 0.1, inside the 0.5 s hold
+    x[255] -= 0.01  # t = 2.55, inside the 0.5 s hold at the end
+    x[100] += 0.5  # on the ramp, never a steady-state error
+    d = tracking_indices(t, x, r, [1.0])["x1"]
+    assert d["steady_state_error_pct"] == pytest.approx(3.0, rel=1e-9)
+    assert d["overshoot_pct"] == 0.0  # the dip at 2.55 s is against the travel
+
+
+def test_no_hold_gives_nan_steady_state_and_zero_overshoot():
+    t = np.linspace(0.0, 1.0, 11)
+    r = t.copy()
+    d = tracking_indices(t, r + 0.01, r, [1.0])["x1"]
+    assert math.isnan(d["steady_state_error_pct"])
+    assert d["overshoot_pct"] == 0.0
+
+
+# ---------------------------------------------------------------- holds
+def test_hold_segments_on_mission():
+    t, r = mission()
+    assert r.shape == (35001, 2)
+    np.testing.assert_array_equal(r[15000], [-0.30, -0.15])
+    segs = hold_segments(t, r)
+    assert segs == [(0, 5000), (10000, 20000), (25000, 35000)]
+    assert all(isinstance(i, int) for s in segs for i in s)
+    np.testing.assert_allclose(t[[i for s in segs for i in s]], [0, 5, 10, 20, 25, 35])
+
+
+def test_ramp_ends_on_mission_direction():
+    t, r = mission()
+    ends = ramp_ends(t, r)
+    assert [i for i, _ in ends] == [10000, 25000]
+    np.testing.assert_array_equal(ends[0][1], [-1, -1])  # ramp down to idle
+    np.testing.assert_array_equal(ends[1][1], [1, 1])  # ramp back up to FTS
+
+
+def test_ramp_ends_mixed_directions_and_staggered_channels():
+    t = np.arange(9.0)
+    r = np.array(
+        [
+            [0, 0, 5],
+            [0, 0, 5],
+            [1, -1, 5],
+            [2, -2, 5],
+            [3, -2, 5],  # channel 1 has stopped, channel 0 still moving
+            [3, -2, 5],
+            [3, -2, 5],
+            [3, -2, 4],  # single-sample change at the end...
+            [3, -2, 4],
+        ],
+        dtype=float,
+    )
+    assert hold_segments(t, r) == [(0, 1), (4, 6), (7, 8)]
+    ends = ramp_ends(t, r)
+    assert [i for i, _ in ends] == [4, 7]
+    np.testing.assert_array_equal(ends[0][1], [1, -1, 0])
+    np.testing.assert_array_equal(ends[1][1], [0, 0, -1])
+
+
+def test_single_sample_is_not_a_hold():
+    t = np.arange(7.0)
+    r = np.array([0.0, 1.0, 2.0, 3.0, 3.0, 3.0, 4.0])
+    assert hold_segments(t, r) == [(3, 5)]
+    # strictly monotone command: no hold
+    assert hold_segments(t, np.arange(7.0)) == []
+    assert ramp_ends(t, np.arange(7.0)) == []
+    # up-down-up zigzag without a repeated sample: no hold either
+    assert hold_segments(t[:4], np.array([0.0, 1.0, 0.0, 1.0])) == []
+
+
+def test_hold_tolerance():
+    t = np.arange(4.0)
+    r = np.array([0.0, 1e-13, 0.0, 1.0])
+    assert hold_segments(t, r) == [(0, 2)]
+    assert hold_segments(t, r, tol=0.0) == []
+    # the hold is joint over channels
+    r2 = np.column_stack([np.zeros(4), [0.0, 0.0, 1.0, 1.0]])
+    assert hold_segments(t, r2) == [(0, 1), (2, 3)]
+
+
+# ---------------------------------------------------------------- validation
+def _ok():
+    t = np.linspace(0.0, 1.0, 11)
+    r = np.zeros((11, 2))
+    return t, r + 0.01, r, [NF, NC]
+
+
+@pytest.mark.parametrize(
+    "mutate, arg",
+    [
+        (lambda t, x, r, dv: (t[::-1].copy(), x, r, dv), "t"),
+        (lambda t, x, r, dv: (np.r_[t[:5], t[4], t[6:]], x, r, dv), "t"),
+        (lambda t, x, r, dv: (np.r_[t[:-1], np.nan], x, r, dv), "t"),
+        (lambda t, x, r, dv: (t[:, None], x, r, dv), "t"),
+        (lambda t, x, r, dv: (t[:1], x[:1], r[:1], dv), "t"),
+        (lambda t, x, r, dv: (t, x, r[:-1], dv), "r"),
+        (lambda t, x, r, dv: (t, x, np.where(np.eye(11, 2) > 0, np.inf, r), dv), "r"),
+        (lambda t, x, r, dv: (t, x[:, :1], r, dv), "x"),
+        (lambda t, x, r, dv: (t, x[:-1], r, dv), "x"),
+        (lambda t, x, r, dv: (t, np.full_like(x, np.nan), r, dv), "x"),
+        (lambda t, x, r, dv: (t, x, r, [NF]), "design_values"),
+        (lambda t, x, r, dv: (t, x, r, [NF, -1.0]), "design_values"),
+        (lambda t, x, r, dv: (t, x, r, [NF, np.nan]), "design_values"),
+    ],
+)
+def test_tracking_indices_value_errors_name_the_argument(mutate, arg):
+    t, x, r, dv = mutate(*_ok())
+    with pytest.raises(ValueError, match=rf"^{arg}\b"):
+        tracking_indices(t, x, r, dv)
+
+
+@pytest.mark.parametrize(
+    "kwargs, arg",
+    [
+        ({"steady_window": 0.0}, "steady_window"),
+        ({"steady_window": -1.0}, "steady_window"),
+        ({"steady_window": np.inf}, "steady_window"),
+        ({"steady_window": "long"}, "steady_window"),
+        ({"output_names": ["a"]}, "output_names"),
+        ({"output_names": "ab"}, "output_names"),
+        ({"output_names": ["a", "a"]}, "output_names"),
+        ({"output_names": ["a", 2]}, "output_names"),
+        ({"tol": -1e-3}, "tol"),
+    ],
+)
+def test_tracking_indices_option_errors(kwargs, arg):
+    t, x, r, dv = _ok()
+    with pytest.raises(ValueError, match=rf"^{arg}\b"):
+        tracking_indices(t, x, r, dv, **kwargs)
+
+
+def test_hold_functions_validate():
+    t = np.arange(5.0)
+    r = np.zeros((5, 2))
+    for fn in (hold_segments, ramp_ends):
+        with pytest.raises(ValueError, match=r"^t must be strictly increasing"):
+            fn(np.array([0.0, 1.0, 1.0, 2.0, 3.0]), r)
+        with pytest.raises(ValueError, match=r"^r must have 5 rows"):
+            fn(t, r[:4])
+        with pytest.raises(ValueError, match=r"^r must contain only finite"):
+            fn(t, np.full((5, 2), np.nan))
+        with pytest.raises(ValueError, match=r"^tol\b"):
+            fn(t, r, tol=np.nan)
+
+
+def test_docstring_examples():
+    import doctest
+
+    res = doctest.testmod(metrics, verbose=False)
+    assert res.attempted >= 3
+    assert res.failed == 0
