@@ -43,7 +43,7 @@ def _as_float_array(name: str, value: Any) -> np.ndarray:
         if np.any(np.imag(arr) != 0):
             raise invalid(name, "must be real, got complex values")
         arr = np.real(arr)
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    arr = np.asarray(arr, dtype=np.float64, order="C")  # keeps 0-d scalars 0-d
     if arr.size and not np.all(np.isfinite(arr)):
         raise invalid(name, "contains NaN or infinite values")
     return arr

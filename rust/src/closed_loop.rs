@@ -176,6 +176,13 @@ impl<C: ControlLaw> Stepper<C> {
         })
     }
 
+    /// One RK4 step at an explicit size type (tests compare the fixed-size and
+    /// dynamic paths through this).
+    pub fn step_with<D: Dims>(&mut self, d: D, h: f64, inputs: [&[f64]; 3]) {
+        let mut sys = SizedLoop { d, cl: &mut self.cl };
+        self.rk4.step(&mut sys, &mut self.y, h, inputs)
+    }
+
     /// Checks the state: finite and within `bound` in absolute value.
     pub fn check(&self, bound: f64) -> std::result::Result<(), String> {
         check_state(&self.y, bound)

@@ -14,6 +14,10 @@ pub mod matrix;
 pub mod plant;
 pub mod rk4;
 pub mod simulate;
+pub mod turbofan;
+
+#[cfg(test)]
+mod tests;
 
 #[cfg(feature = "python")]
 mod python;

@@ -109,7 +109,8 @@ mod tests {
         let mut rk = Rk4::new(1);
         let mut y = [0.0];
         let w = [3.0];
-        for _ in 0..2000 {
+        for _ in 0..4000 {
+            // 40 s: e^-40 is below round-off, so y has reached its steady state.
             rk.step(&mut sys, &mut y, 0.01, [&w, &w, &w]);
         }
         assert_relative_eq!(y[0], 3.0, epsilon = 1e-9);

@@ -1,0 +1,236 @@
+"""LTI state-space controllers with input ``[r; x]`` and output ``v``.
+
+Both of the paper's baselines (the LMI gain-scheduled state feedback and the
+μ-synthesis controller) end up as one of these::
+
+    ẋ_c = A_c x_c + B_c [r; x]
+    v   = C_c x_c + D_c [r; x]
+
+``r`` (q) is the command, ``x`` (n) the measured plant state and ``v`` (m) the
+actuator command.  This module depends on numpy only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+
+__all__ = ["BaselineInputError", "LtiController"]
+
+
+class BaselineInputError(ValueError):
+    """An argument given to a baseline design function is not acceptable.
+
+    The message names the argument and says what is wrong with it.
+    """
+
+
+# --------------------------------------------------------------------------
+# validation helpers (shared by lmi.py and mu.py)
+# --------------------------------------------------------------------------
+def _matrix(name: str, value: Any, shape: Optional[tuple] = None) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise BaselineInputError(f"{name} must be a real numeric matrix ({exc})") from None
+    if arr.ndim != 2:
+        raise BaselineInputError(f"{name} must be 2-D, got shape {arr.shape}")
+    if shape is not None:
+        for want, got in zip(shape, arr.shape):
+            if want is not None and want != got:
+                raise BaselineInputError(
+                    f"{name} must have shape {tuple('*' if s is None else s for s in shape)}, "
+                    f"got {arr.shape}"
+                )
+    if not np.all(np.isfinite(arr)):
+        raise BaselineInputError(f"{name} must be finite (has NaN or inf)")
+    return arr
+
+
+def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise BaselineInputError(f"{name} must be a real number, got {value!r}") from None
+    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise BaselineInputError(
+            f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {value!r}"
+        )
+    return v
+
+
+def _check_plant(A: Any, B: Any, *, need_rank_n: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Validate the nominal plant ẋ = A x + B u for integral tracking of every state."""
+    A = _matrix("A", A)
+    n = A.shape[0]
+    if A.shape != (n, n) or n == 0:
+        raise BaselineInputError(f"A must be square and non-empty, got shape {A.shape}")
+    B = _matrix("B", B, (n, None))
+    m = B.shape[1]
+    if m == 0:
+        raise BaselineInputError("B must have at least one column")
+    if np.linalg.matrix_rank(B) < m:
+        raise BaselineInputError(f"B must have full column rank m = {m}")
+    if np.linalg.matrix_rank(A) < n:
+        raise BaselineInputError("A must be invertible")
+    if need_rank_n and np.linalg.matrix_rank(B) < n:
+        raise BaselineInputError(
+            f"integral action on all n = {n} states needs rank(B) = n, "
+            f"but B is {n}x{m} with rank {np.linalg.matrix_rank(B)}"
+        )
+    return A, B
+
+
+# --------------------------------------------------------------------------
+@dataclass
+class LtiController:
+    """An LTI controller ``ẋ_c = A_c x_c + B_c [r; x]``, ``v = C_c x_c + D_c [r; x]``.
+
+    Attributes
+    ----------
+    A_c, B_c, C_c, D_c:
+        State-space matrices; the input is ``[r; x]`` (q + n columns of B_c and
+        D_c, the command first), the output is the actuator command v (m).
+    name:
+        Short label, e.g. ``"lmi-ogsc"`` or ``"mu"``.
+    info:
+        Design details (gains, poles, achieved bounds, weights, ...).
+    """
+
+    A_c: np.ndarray
+    B_c: np.ndarray
+    C_c: np.ndarray
+    D_c: np.ndarray
+    name: str = "lti"
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.A_c = np.array(self.A_c, dtype=float)
+        if self.A_c.size == 0:
+            self.A_c = self.A_c.reshape(0, 0)
+        nc = self.A_c.shape[0] if self.A_c.ndim == 2 else -1
+        if self.A_c.ndim != 2 or self.A_c.shape != (nc, nc):
+            raise BaselineInputError(f"A_c must be square, got shape {self.A_c.shape}")
+        self.D_c = _matrix("D_c", self.D_c)
+        m, ni = self.D_c.shape
+        self.B_c = np.array(self.B_c, dtype=float).reshape(nc, ni)
+        self.C_c = np.array(self.C_c, dtype=float).reshape(m, nc)
+        for nm in ("A_c", "B_c", "C_c"):
+            if not np.all(np.isfinite(getattr(self, nm))):
+                raise BaselineInputError(f"{nm} must be finite (has NaN or inf)")
+
+    # ---- sizes ---------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        """Controller order."""
+        return self.A_c.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        """q + n (command and plant state)."""
+        return self.B_c.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        """m (actuator commands)."""
+        return self.C_c.shape[0]
+
+    def _split(self, n: int):
+        q = self.n_inputs - n
+        if q < 0:
+            raise BaselineInputError(
+                f"plant has n = {n} states but the controller has only {self.n_inputs} inputs"
+            )
+        return q, self.B_c[:, :q], self.B_c[:, q:], self.D_c[:, :q], self.D_c[:, q:]
+
+    def _plant(self, A: Any, B: Any):
+        A = _matrix("A", A)
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise BaselineInputError(f"A must be square, got shape {A.shape}")
+        B = _matrix("B", B, (n, self.n_outputs))
+        return A, B
+
+    # ---- simulation helpers -------------------------------------------
+    def derivative(self, x_c: Any, r: Any, x: Any) -> np.ndarray:
+        """ẋ_c for controller state x_c, command r and plant state x."""
+        w = np.concatenate([np.ravel(r), np.ravel(x)])
+        return self.A_c @ np.ravel(x_c) + self.B_c @ w
+
+    def output(self, x_c: Any, r: Any, x: Any) -> np.ndarray:
+        """Actuator command v for controller state x_c, command r and plant state x."""
+        w = np.concatenate([np.ravel(r), np.ravel(x)])
+        return self.C_c @ np.ravel(x_c) + self.D_c @ w
+
+    # ---- closed loop ---------------------------------------------------
+    def closed_loop_system(self, A: Any, B: Any):
+        """Closed loop with a fast actuator (u = v) on ẋ = A x + B u.
+
+        Returns ``(A_cl, B_cl, C_cl, D_cl)`` with state ``[x; x_c]``, input r
+        and output x.
+        """
+        A, B = self._plant(A, B)
+        n = A.shape[0]
+        q, B_r, B_x, D_r, D_x = self._split(n)
+        nc = self.n_states
+        A_cl = np.block([[A + B @ D_x, B @ self.C_c], [B_x, self.A_c]])
+        B_cl = np.vstack([B @ D_r, B_r])
+        C_cl = np.hstack([np.eye(n), np.zeros((n, nc))])
+        D_cl = np.zeros((n, q))
+        return A_cl, B_cl, C_cl, D_cl
+
+    def closed_loop(self, A: Any, B: Any) -> np.ndarray:
+        """Closed-loop state matrix (state ``[x; x_c]``) with a fast actuator u = v."""
+        return self.closed_loop_system(A, B)[0]
+
+    def closed_loop_slow_actuator(self, A: Any, B: Any, eps: float, M: Any):
+        """Closed loop with the slow actuator u̇ = ε M (u − v) of the paper (2).
+
+        Returns ``(A_cl, B_cl, C_cl, D_cl)`` with state ``[x; u; x_c]``, input r
+        and output x.  The baselines were designed ignoring this actuator.
+        """
+        A, B = self._plant(A, B)
+        n, m = B.shape
+        eps = _positive("eps", eps)
+        M = _matrix("M", M, (m, m))
+        q, B_r, B_x, D_r, D_x = self._split(n)
+        nc = self.n_states
+        E = eps * M
+        A_cl = np.block(
+            [
+                [A, B, np.zeros((n, nc))],
+                [-E @ D_x, E, -E @ self.C_c],
+                [B_x, np.zeros((nc, m)), self.A_c],
+            ]
+        )
+        B_cl = np.vstack([np.zeros((n, q)), -E @ D_r, B_r])
+        C_cl = np.hstack([np.eye(n), np.zeros((n, m + nc))])
+        return A_cl, B_cl, C_cl, np.zeros((n, q))
+
+    def poles(self, A: Any, B: Any) -> np.ndarray:
+        """Closed-loop poles with a fast actuator."""
+        return np.linalg.eigvals(self.closed_loop(A, B))
+
+    def is_stable(self, A: Any, B: Any) -> bool:
+        """True when every closed-loop pole (fast actuator) has negative real part."""
+        return bool(np.all(self.poles(A, B).real < 0))
+
+    def dc_gain(self, A: Any, B: Any) -> np.ndarray:
+        """Closed-loop DC gain from r to x with a fast actuator: −C_cl A_cl⁻¹ B_cl.
+
+        Equal to I for a controller with integral action on every state (and a
+        stable closed loop).
+        """
+        A_cl, B_cl, C_cl, D_cl = self.closed_loop_system(A, B)
+        return D_cl - C_cl @ np.linalg.solve(A_cl, B_cl)
+
+    def controller_dc_gain(self) -> np.ndarray:
+        """DC gain of the controller itself (inf entries where it integrates)."""
+        if self.n_states == 0:
+            return self.D_c.copy()
+        try:
+            return self.D_c - self.C_c @ np.linalg.solve(self.A_c, self.B_c)
+        except np.linalg.LinAlgError:
+            return np.full(self.D_c.shape, np.inf)

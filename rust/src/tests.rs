@@ -1,0 +1,276 @@
+//! Core tests: the paper's design numbers, the closed loop against exact
+//! facts, fixed-size vs dynamic paths, convergence order, errors.
+
+use crate::closed_loop::{ClosedLoop, Stepper};
+use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
+use crate::dims::Dynamic;
+use crate::error::BomacError;
+use crate::plant::{Plant, PlantParams, ReferenceModel};
+use crate::simulate::{simulate, Hold, RunOptions};
+use crate::turbofan;
+use approx::assert_abs_diff_eq;
+use nalgebra::DMatrix;
+
+fn paper_design() -> turbofan::Design {
+    let (am, bm) = turbofan::reference();
+    turbofan::design(
+        &turbofan::a(),
+        &turbofan::b(),
+        &(DMatrix::identity(2, 2) * -20.0),
+        turbofan::EPS,
+        &am,
+        &bm,
+        &(DMatrix::identity(2, 2) * 10.0),
+        &(DMatrix::identity(2, 2) * 1850.0),
+    )
+    .unwrap()
+}
+
+#[test]
+fn design_reproduces_the_papers_printed_numbers() {
+    let d = paper_design();
+    // SPEC §2: within one unit of the last printed digit.
+    let close = |got: &DMatrix<f64>, want: &[f64], unit: f64| {
+        let want = DMatrix::from_row_slice(2, 2, want);
+        for (g, w) in got.iter().zip(want.iter()) {
+            assert!((g - w).abs() <= unit, "{got} vs {want}");
+        }
+    };
+    close(&d.a_p, &[-20.0, 0.0, 0.0, -20.0], 1e-4);
+    close(&d.b_p, &[4.6485, 6.1684, 3.7333, 0.1384], 1e-4);
+    close(&d.k_x, &[-0.232, -9.464, -1.685, -0.504], 1e-3);
+    close(&d.k_r, &[0.108, 14.975, 5.020, -3.649], 1e-3);
+    close(&d.p, &[0.05, 0.0, 0.0, 0.05], 1e-12);
+    close(&d.u, &[9.25, 0.0, 0.0, 9.25], 1e-12);
+}
+
+#[test]
+fn lyapunov_solution_satisfies_its_equation() {
+    let f = DMatrix::from_row_slice(3, 3, &[-2.0, 1.0, 0.0, 0.0, -3.0, 0.5, 0.2, 0.0, -1.0]);
+    let q = DMatrix::from_row_slice(3, 3, &[2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 3.0]);
+    let x = turbofan::lyapunov(&f, &q).unwrap();
+    let resid = f.transpose() * &x + &x * &f + &q;
+    assert!(resid.amax() < 1e-12, "{resid}");
+}
+
+fn run_mission(cl: ClosedLoop<AnyLaw>, dt: f64, t_end: f64, hold: Hold) -> crate::simulate::RunOutcome {
+    let r = turbofan::mission(dt, t_end);
+    let x0 = [0.0, 0.0];
+    let mut st = Stepper::new(cl, &x0).unwrap();
+    simulate(&mut st, &x0, &r, &RunOptions::new(dt, hold), 1).unwrap()
+}
+
+#[test]
+fn paper_mission_tracks_the_reference_model() {
+    let out = run_mission(turbofan::closed_loop().unwrap(), 1e-3, 35.0, Hold::Linear);
+    assert!(out.diverged.is_none());
+    let rec = out.recording;
+    assert_eq!(rec.len, 35001);
+    // At idle (t = 15 s) and back at FTS (t = 35 s) x has settled on r.
+    let at = |k: usize| [rec.x[2 * k], rec.x[2 * k + 1]];
+    let idle = at(15000);
+    assert_abs_diff_eq!(idle[0], -0.30, epsilon = 1e-3);
+    assert_abs_diff_eq!(idle[1], -0.15, epsilon = 1e-3);
+    let end = at(35000);
+    assert_abs_diff_eq!(end[0], 0.0, epsilon = 1e-3);
+    assert_abs_diff_eq!(end[1], 0.0, epsilon = 1e-3);
+    // Reference-model tracking error stays within a few % of design speed.
+    let emax = rec.e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(emax < 0.05, "max |e| = {emax}");
+}
+
+#[test]
+fn exact_matching_without_uncertainty_keeps_adaptation_quiet_at_rest() {
+    // r = 0, x0 = 0: every signal is identically zero, so every derivative is 0.
+    let dt = 1e-3;
+    let r = vec![0.0; 2 * 1001];
+    let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
+    let out = simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
+    assert!(out.recording.x.iter().all(|v| *v == 0.0));
+    assert!(out.recording.dk_x.iter().all(|v| *v == 0.0));
+}
+
+#[test]
+fn fixed_size_and_dynamic_paths_are_bit_identical() {
+    let r = turbofan::mission(1e-3, 3.5);
+    let cl = turbofan::closed_loop().unwrap();
+    let mut a = Stepper::new(cl.clone(), &[0.01, -0.02]).unwrap();
+    let mut b = Stepper::new(cl, &[0.01, -0.02]).unwrap();
+    let dyn_dims = Dynamic { n: 2, m: 2, q: 2 };
+    let mut mid = [0.0; 2];
+    for k in 0..3500 {
+        let (r0, r1) = (&r[2 * k..2 * k + 2], &r[2 * k + 2..2 * k + 4]);
+        mid[0] = 0.5 * (r0[0] + r1[0]);
+        mid[1] = 0.5 * (r0[1] + r1[1]);
+        a.step(1e-3, [r0, &mid, r1]);
+        b.step_with(dyn_dims, 1e-3, [r0, &mid, r1]);
+    }
+    assert_eq!(a.y, b.y);
+}
+
+/// Final state for step dt over 1 s on a command that is piecewise linear
+/// between knots every 0.01 s (a sine and a cosine sampled there). Every dt
+/// tested divides 0.01, so the linear hold reproduces the same input exactly
+/// at each dt and only the integration error changes with dt; sampling a
+/// true sine at each dt would add an O(dt²) interpolation error instead.
+fn smooth_final_state(dt: f64) -> Vec<f64> {
+    let steps = (1.0 / dt).round() as usize;
+    let knot = 0.01;
+    let f = |t: f64| [-0.2 * (3.0 * t).sin(), 0.1 * (1.0 - (2.0 * t).cos())];
+    let mut r = Vec::new();
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let i = ((t / knot) + 1e-9).floor();
+        let (t0, t1) = (i * knot, (i + 1.0) * knot);
+        let th = (t - t0) / knot;
+        let (a, b) = (f(t0), f(t1));
+        r.push(a[0] + th * (b[0] - a[0]));
+        r.push(a[1] + th * (b[1] - a[1]));
+    }
+    let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
+    simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
+    st.y.clone()
+}
+
+#[test]
+fn rk4_on_the_closed_loop_is_fourth_order() {
+    // dt ≤ 1.25 ms is in the asymptotic range for the paper's gains (the
+    // adaptive loop is stiff: at 10 ms the ratio is still far from 16).
+    let fine = smooth_final_state(1.0 / 25600.0);
+    let err = |dt: f64| {
+        smooth_final_state(dt)
+            .iter()
+            .zip(&fine)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max)
+    };
+    let (e1, e2) = (err(1.0 / 800.0), err(1.0 / 1600.0));
+    let ratio = e1 / e2;
+    assert!((12.0..20.0).contains(&ratio), "ratio {ratio}, errors {e1:e} {e2:e}");
+}
+
+#[test]
+fn fixed_gain_state_space_equals_adaptive_law_with_zero_rates() {
+    // With all adaptation rates 0, the adaptive law reduces to v = K_x x + K_r r,
+    // which is the state-space law with D_c = [K_r K_x] and no states.
+    let d = paper_design();
+    let (am, bm) = turbofan::reference();
+    let z = DMatrix::zeros(2, 2);
+    let quiet = AdaptiveLaw::new(&AdaptiveParams {
+        kind: AdaptiveKind::Bomac,
+        am: am.clone(),
+        a_c: d.a_p.clone(),
+        b_c: d.b_p.clone(),
+        eps_c: turbofan::EPS,
+        k_x: d.k_x.clone(),
+        k_r: d.k_r.clone(),
+        p: d.p.clone(),
+        u: d.u.clone(),
+        gamma_x: z.clone(),
+        gamma_r: z.clone(),
+        gamma_omega: z.clone(),
+        gamma_lambda: z.clone(),
+        gamma: 0.005,
+        kappa: 0.005,
+        lambda_hat0: DMatrix::identity(2, 2),
+    })
+    .unwrap();
+    let mut d_c = DMatrix::zeros(2, 4);
+    d_c.view_mut((0, 0), (2, 2)).copy_from(&d.k_r);
+    d_c.view_mut((0, 2), (2, 2)).copy_from(&d.k_x);
+    let ss = StateSpaceLaw::new(
+        &DMatrix::zeros(0, 0),
+        &DMatrix::zeros(0, 4),
+        &DMatrix::zeros(2, 0),
+        &d_c,
+        2,
+        2,
+    )
+    .unwrap();
+    let make = |law: AnyLaw| {
+        ClosedLoop::new(turbofan::plant(None).unwrap(), ReferenceModel::new(&am, &bm).unwrap(), law)
+            .unwrap()
+    };
+    let a = run_mission(make(AnyLaw::Adaptive(quiet)), 1e-3, 3.5, Hold::Zero).recording;
+    let b = run_mission(make(AnyLaw::StateSpace(ss)), 1e-3, 3.5, Hold::Zero).recording;
+    for (x, y) in a.x.iter().zip(&b.x) {
+        assert_abs_diff_eq!(x, y, epsilon = 1e-12);
+    }
+    for (x, y) in a.v.iter().zip(&b.v) {
+        assert_abs_diff_eq!(x, y, epsilon = 1e-12);
+    }
+}
+
+#[test]
+fn unstable_loop_reports_divergence_with_time_and_keeps_partial_result() {
+    // An unstable plant with the controller's feedback sign flipped blows up.
+    let (am, bm) = turbofan::reference();
+    let plant = Plant::new(&PlantParams {
+        a: turbofan::a() * -1.0 + DMatrix::identity(2, 2) * 5.0,
+        b: turbofan::b() * -1.0,
+        m: DMatrix::identity(2, 2) * -20.0,
+        eps: turbofan::EPS,
+        omega: None,
+        lambda: None,
+    })
+    .unwrap();
+    let cl = ClosedLoop::new(
+        plant,
+        ReferenceModel::new(&am, &bm).unwrap(),
+        AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap()),
+    )
+    .unwrap();
+    let out = run_mission(cl, 1e-3, 35.0, Hold::Linear);
+    match out.diverged {
+        Some(BomacError::Diverged { step, t, .. }) => {
+            assert!(step > 0 && step < 35000);
+            assert_abs_diff_eq!(t, step as f64 * 1e-3, epsilon = 1e-12);
+            // Every sample before the divergence was kept, and is finite.
+            assert_eq!(out.recording.len, step);
+            assert!(out.recording.x[..2 * step].iter().all(|v| v.is_finite()));
+        }
+        other => panic!("expected divergence, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_shapes_are_errors_naming_the_argument() {
+    let bad = Plant::new(&PlantParams {
+        a: DMatrix::zeros(2, 3),
+        b: turbofan::b(),
+        m: DMatrix::identity(2, 2),
+        eps: 0.1,
+        omega: None,
+        lambda: None,
+    });
+    assert!(matches!(bad, Err(BomacError::InvalidArgument { ref name, .. }) if name == "A"));
+    let bad_eps = Plant::new(&PlantParams {
+        a: turbofan::a(),
+        b: turbofan::b(),
+        m: DMatrix::identity(2, 2),
+        eps: -1.0,
+        omega: None,
+        lambda: None,
+    });
+    assert!(matches!(bad_eps, Err(BomacError::InvalidArgument { ref name, .. }) if name == "eps"));
+    let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
+    let short = simulate(&mut st, &[0.0, 0.0], &[0.0, 0.0], &RunOptions::new(1e-3, Hold::Linear), 1);
+    assert!(matches!(short, Err(BomacError::InvalidArgument { ref name, .. }) if name == "r"));
+    let nan = simulate(&mut st, &[f64::NAN, 0.0], &[0.0; 4], &RunOptions::new(1e-3, Hold::Linear), 1);
+    assert!(matches!(nan, Err(BomacError::InvalidArgument { ref name, .. }) if name == "x0"));
+    let zero_dt = simulate(&mut st, &[0.0, 0.0], &[0.0; 4], &RunOptions::new(0.0, Hold::Linear), 1);
+    assert!(matches!(zero_dt, Err(BomacError::InvalidArgument { ref name, .. }) if name == "dt"));
+}
+
+#[test]
+fn record_every_decimates() {
+    let r = turbofan::mission(1e-3, 1.0);
+    let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
+    let full = simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(1e-3, Hold::Linear), 1).unwrap();
+    let dec = simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(1e-3, Hold::Linear), 10).unwrap();
+    assert_eq!(dec.recording.len, 101);
+    for i in 0..101 {
+        assert_eq!(dec.recording.x[2 * i], full.recording.x[2 * i * 10]);
+        assert_eq!(dec.recording.t[i], full.recording.t[i * 10]);
+    }
+}

@@ -1,0 +1,169 @@
+//! The paper's turbofan case (SPEC §2) built in Rust, with the design
+//! quantities of SPEC §1 computed by nalgebra: used by `cargo test` and the
+//! criterion benchmark, independent of the Python design layer.
+
+use crate::closed_loop::ClosedLoop;
+use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw};
+use crate::error::{BomacError, Result};
+use crate::plant::{Plant, PlantParams, ReferenceModel};
+use nalgebra::{DMatrix, DVector};
+
+/// Nominal A of (47).
+pub fn a() -> DMatrix<f64> {
+    DMatrix::from_row_slice(2, 2, &[-6.5499, 5.5686, 0.1298, -3.7204])
+}
+
+/// Nominal B of (47).
+pub fn b() -> DMatrix<f64> {
+    DMatrix::from_row_slice(2, 2, &[0.4829, 1.9816, 0.6643, -0.01428])
+}
+
+pub const EPS: f64 = 0.1;
+
+/// Solves FᵀX + XF = −Q by vectorisation (small sizes only).
+pub fn lyapunov(f: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let n = f.nrows();
+    let eye = DMatrix::<f64>::identity(n, n);
+    // vec(FᵀX) = (I ⊗ Fᵀ) vec X, vec(XF) = (Fᵀ ⊗ I) vec X (column-major vec).
+    let k = eye.kronecker(&f.transpose()) + f.transpose().kronecker(&eye);
+    let rhs = DVector::from_iterator(n * n, (-q).iter().copied());
+    let x = k
+        .lu()
+        .solve(&rhs)
+        .ok_or_else(|| BomacError::invalid("F", "Lyapunov operator is singular"))?;
+    let x = DMatrix::from_column_slice(n, n, x.as_slice());
+    Ok((&x + x.transpose()) * 0.5)
+}
+
+/// Design quantities (16), (19), (39).
+pub struct Design {
+    pub a_p: DMatrix<f64>,
+    pub b_p: DMatrix<f64>,
+    pub k_x: DMatrix<f64>,
+    pub k_r: DMatrix<f64>,
+    pub p: DMatrix<f64>,
+    pub u: DMatrix<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn design(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    eps: f64,
+    am: &DMatrix<f64>,
+    bm: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+) -> Result<Design> {
+    let a_inv = a
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| BomacError::invalid("A", "is singular"))?;
+    let btb_inv = (b.transpose() * b)
+        .try_inverse()
+        .ok_or_else(|| BomacError::invalid("B", "is not of full column rank"))?;
+    let b_pinv = btb_inv * b.transpose();
+    let b_p = &a_inv * b * m;
+    let a_p = &b_p * &b_pinv * a;
+    let k_x = &b_pinv * (am - a);
+    let k_r = &b_pinv * bm;
+    let f = am / eps;
+    Ok(Design {
+        a_p,
+        b_p,
+        k_x,
+        k_r,
+        p: lyapunov(&f, q)?,
+        u: lyapunov(&f, w)?,
+    })
+}
+
+/// The paper's reference model Aₘ = −10I, Bₘ = 10I.
+pub fn reference() -> (DMatrix<f64>, DMatrix<f64>) {
+    (
+        DMatrix::identity(2, 2) * -10.0,
+        DMatrix::identity(2, 2) * 10.0,
+    )
+}
+
+/// The paper's BOMAC law, kind selectable (OCM uses the same numbers).
+pub fn law(kind: AdaptiveKind) -> Result<AdaptiveLaw> {
+    let (am, bm) = reference();
+    let m = DMatrix::identity(2, 2) * -20.0;
+    let d = design(
+        &a(),
+        &b(),
+        &m,
+        EPS,
+        &am,
+        &bm,
+        &(DMatrix::identity(2, 2) * 10.0),
+        &(DMatrix::identity(2, 2) * 1850.0),
+    )?;
+    AdaptiveLaw::new(&AdaptiveParams {
+        kind,
+        am,
+        a_c: d.a_p,
+        b_c: d.b_p,
+        eps_c: EPS,
+        k_x: d.k_x,
+        k_r: d.k_r,
+        p: d.p,
+        u: d.u,
+        gamma_x: DMatrix::identity(2, 2) * 100.0,
+        gamma_r: DMatrix::identity(2, 2) * 100.0,
+        gamma_omega: DMatrix::from_diagonal(&DVector::from_vec(vec![1000.0, 50.0])),
+        gamma_lambda: DMatrix::from_diagonal(&DVector::from_vec(vec![45.0, 673.0])),
+        gamma: 0.005,
+        kappa: 0.005,
+        lambda_hat0: DMatrix::identity(2, 2),
+    })
+}
+
+/// The nominal plant (true = design model), with optional Ω*.
+pub fn plant(omega: Option<DMatrix<f64>>) -> Result<Plant> {
+    Plant::new(&PlantParams {
+        a: a(),
+        b: b(),
+        m: DMatrix::identity(2, 2) * -20.0,
+        eps: EPS,
+        omega,
+        lambda: None,
+    })
+}
+
+/// The whole paper closed loop with BOMAC.
+pub fn closed_loop() -> Result<ClosedLoop<AnyLaw>> {
+    let (am, bm) = reference();
+    ClosedLoop::new(
+        plant(None)?,
+        ReferenceModel::new(&am, &bm)?,
+        AnyLaw::Adaptive(law(AdaptiveKind::Bomac)?),
+    )
+}
+
+/// The FTS → idle → FTS mission of SPEC §2 sampled at dt, row-major (N+1)×2.
+pub fn mission(dt: f64, t_end: f64) -> Vec<f64> {
+    let steps = (t_end / dt).round() as usize;
+    let scale = t_end / 35.0;
+    let (b0, b1, b2, b3) = (5.0 * scale, 10.0 * scale, 20.0 * scale, 25.0 * scale);
+    let mut r = Vec::with_capacity(2 * (steps + 1));
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let frac = if t <= b0 {
+            0.0
+        } else if t < b1 {
+            (t - b0) / (b1 - b0)
+        } else if t <= b2 {
+            1.0
+        } else if t < b3 {
+            1.0 - (t - b2) / (b3 - b2)
+        } else {
+            0.0
+        };
+        r.push(-0.30 * frac);
+        r.push(-0.15 * frac);
+    }
+    r
+}
