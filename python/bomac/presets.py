@@ -161,8 +161,30 @@ class TurbofanCase:
         return simulate(self.plant, self.controller, self.r, dt=self.dt, **kwargs)
 
 
-def make_controller(kind: str = "bomac", **overrides: Any) -> Controller:
-    """The paper's controller of the given kind, designed at SLC."""
+#: Controllers built into the package (the baselines join when their extra is installed).
+ADAPTIVE_AND_FIXED = ("bomac", "ocm", "mrac", "fixed")
+
+
+def available_controllers() -> tuple[str, ...]:
+    """Controller names :func:`turbofan` accepts here, in report order.
+
+    The LMI and μ baselines are listed only when ``bomac[baselines]`` is
+    installed.
+    """
+    names = list(ADAPTIVE_AND_FIXED)
+    try:
+        from . import baselines
+        names += list(baselines.available())
+    except (ImportError, AttributeError):
+        pass
+    return tuple(names)
+
+
+def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: Any) -> Controller:
+    """The paper's controller of the given kind, designed at SLC.
+
+    Gain-scheduled baselines use ``condition`` as their scheduling point.
+    """
     p = {**TURBOFAN, **overrides}
     if kind == "bomac":
         return Bomac(**p)
@@ -174,7 +196,14 @@ def make_controller(kind: str = "bomac", **overrides: Any) -> Controller:
                                          "Gamma_Omega")})
     if kind == "fixed":
         return Fixed(A=p["A"], B=p["B"], Am=p["Am"], Bm=p["Bm"])
-    raise invalid("controller", f"must be one of 'bomac', 'ocm', 'mrac', 'fixed', got {kind!r}")
+    if kind not in ADAPTIVE_AND_FIXED:
+        try:
+            from . import baselines
+        except ImportError:
+            baselines = None  # type: ignore[assignment]
+        if baselines is not None and kind in getattr(baselines, "KNOWN", ()):
+            return baselines.turbofan_controller(kind, condition)
+    raise invalid("controller", f"must be one of {list(available_controllers())}, got {kind!r}")
 
 
 def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any = "bomac",
@@ -213,7 +242,8 @@ def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any 
     Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
     eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
     plant = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega)
-    ctrl = make_controller(controller) if isinstance(controller, str) else controller
+    ctrl = (make_controller(controller, condition=condition) if isinstance(controller, str)
+            else controller)
     t, r = mission(dt=dt, t_end=t_end)
     return TurbofanCase(plant=plant, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
                         scenario=scenario, scale=s)

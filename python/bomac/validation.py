@@ -95,7 +95,7 @@ def _as_scalar(name: str, value: Any) -> float:
         value, (numbers.Real, np.floating, np.integer)
     ):
         arr = np.asarray(value) if value is not None else None
-        if arr is None or arr.ndim != 0 or not np.issubdtype(arr.dtype, np.number):
+        if arr is None or arr.ndim != 0 or arr.dtype.kind not in "iuf":
             raise invalid(name, f"must be a real number, got {value!r}")
         value = arr.item()
     out = float(value)

@@ -115,46 +115,83 @@ pub struct AdaptiveLaw {
     ws: Workspace,
 }
 
-/// Scratch vectors of one derivative evaluation.
+/// Scratch vectors of one derivative evaluation, in one buffer.
+///
+/// Split into exact-length slices at the start of every evaluation: with
+/// compile-time sizes that lets LLVM drop every bounds check below.
 #[derive(Clone, Debug)]
 struct Workspace {
-    e: Vec<f64>,
-    e_p: Vec<f64>,
-    s1: Vec<f64>,
-    s2: Vec<f64>,
-    om_x: Vec<f64>,
-    z: Vec<f64>,
-    w: Vec<f64>,
-    lam_v: Vec<f64>,
-    bt_s: Vec<f64>,
-    a1: Vec<f64>,
-    a12: Vec<f64>,
-    b2: Vec<f64>,
-    gx: Vec<f64>,
-    gr: Vec<f64>,
-    go: Vec<f64>,
-    gl: Vec<f64>,
+    buf: Vec<f64>,
 }
+
+/// Named views into a [`Workspace`].
+struct Scratch<'a> {
+    e: &'a mut [f64],
+    e_p: &'a mut [f64],
+    s1: &'a mut [f64],
+    s2: &'a mut [f64],
+    gx: &'a mut [f64],
+    go: &'a mut [f64],
+    om_x: &'a mut [f64],
+    lam_v: &'a mut [f64],
+    lam_o: &'a mut [f64],
+    tmp_m: &'a mut [f64],
+    z: &'a mut [f64],
+    bt_s: &'a mut [f64],
+    a1: &'a mut [f64],
+    a12: &'a mut [f64],
+    b2: &'a mut [f64],
+    gl: &'a mut [f64],
+    gr: &'a mut [f64],
+}
+
+const WS_N: usize = 6;
+const WS_M: usize = 10;
 
 impl Workspace {
     fn new(n: usize, m: usize, q: usize) -> Self {
         Workspace {
-            e: vec![0.0; n],
-            e_p: vec![0.0; n],
-            s1: vec![0.0; n],
-            s2: vec![0.0; n],
-            om_x: vec![0.0; m],
-            z: vec![0.0; m],
-            w: vec![0.0; m],
-            lam_v: vec![0.0; m],
-            bt_s: vec![0.0; m],
-            a1: vec![0.0; m],
-            a12: vec![0.0; m],
-            b2: vec![0.0; m],
-            gx: vec![0.0; n],
-            gr: vec![0.0; q],
-            go: vec![0.0; n],
-            gl: vec![0.0; m],
+            buf: vec![0.0; WS_N * n + WS_M * m + q],
+        }
+    }
+
+    #[inline(always)]
+    fn split(&mut self, n: usize, m: usize, q: usize) -> Scratch<'_> {
+        let b = &mut self.buf[..WS_N * n + WS_M * m + q];
+        let (e, b) = b.split_at_mut(n);
+        let (e_p, b) = b.split_at_mut(n);
+        let (s1, b) = b.split_at_mut(n);
+        let (s2, b) = b.split_at_mut(n);
+        let (gx, b) = b.split_at_mut(n);
+        let (go, b) = b.split_at_mut(n);
+        let (om_x, b) = b.split_at_mut(m);
+        let (lam_v, b) = b.split_at_mut(m);
+        let (lam_o, b) = b.split_at_mut(m);
+        let (tmp_m, b) = b.split_at_mut(m);
+        let (z, b) = b.split_at_mut(m);
+        let (bt_s, b) = b.split_at_mut(m);
+        let (a1, b) = b.split_at_mut(m);
+        let (a12, b) = b.split_at_mut(m);
+        let (b2, b) = b.split_at_mut(m);
+        let (gl, gr) = b.split_at_mut(m);
+        Scratch {
+            e,
+            e_p,
+            s1,
+            s2,
+            gx,
+            go,
+            om_x,
+            lam_v,
+            lam_o,
+            tmp_m,
+            z,
+            bt_s,
+            a1,
+            a12,
+            b2,
+            gl,
+            gr,
         }
     }
 }
@@ -267,13 +304,13 @@ impl ControlLaw for AdaptiveLaw {
     fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
         let (n, m, q) = (d.n(), d.m(), d.q());
         let l = layout(n, m, q);
+        let (x, r, c, v) = (&x[..n], &r[..q], &c[..l.end], &mut v[..m]);
         // v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x
         matvec(&self.k_x, m, n, x, v);
         matvec_add(&c[l.dk_x..l.dk_r], m, n, x, v);
         matvec_add(&self.k_r, m, q, r, v);
         matvec_add(&c[l.dk_r..l.omega], m, q, r, v);
         let omega = &c[l.omega..l.lambda];
-        let v = &mut v[..m];
         for j in 0..m {
             let mut s = 0.0;
             for i in 0..n {
@@ -297,81 +334,76 @@ impl ControlLaw for AdaptiveLaw {
         let (n, m, q) = (d.n(), d.m(), d.q());
         let l = layout(n, m, q);
         let eps = self.eps;
-        let ws = &mut self.ws;
+        let ws = self.ws.split(n, m, q);
+        let (x, xm, r, v) = (&x[..n], &xm[..n], &r[..q], &v[..m]);
+        let c = &c[..l.end];
         let x_hat = &c[l.x_hat..l.dk_x];
         let omega = &c[l.omega..l.lambda];
         let lam = &c[l.lambda..l.end];
+        let dc = &mut dc[..l.end];
+        let (dxh, dc) = dc.split_at_mut(l.dk_x);
+        let (dkx, dc) = dc.split_at_mut(m * n);
+        let (dkr, dc) = dc.split_at_mut(m * q);
+        let (dom, dlam) = dc.split_at_mut(n * m);
 
         for i in 0..n {
             ws.e[i] = xm[i] - x[i];
             ws.e_p[i] = x_hat[i] - x[i];
         }
-        // Ω_Pᵀx, z = v + Ω_Pᵀx, w = v + 2Ω_Pᵀx
-        matvec_t(omega, n, m, x, &mut ws.om_x);
+        // Ω_Pᵀx; z = v + Ω_Pᵀx and w = v + 2Ω_Pᵀx enter only through Λ̂z, Λ̂w,
+        // built from Λ̂v and Λ̂Ω_Pᵀx.
+        matvec_t(omega, n, m, x, ws.om_x);
         for j in 0..m {
             ws.z[j] = v[j] + ws.om_x[j];
-            ws.w[j] = v[j] + 2.0 * ws.om_x[j];
         }
+        matvec(lam, m, m, v, ws.lam_v);
+        matvec(lam, m, m, ws.om_x, ws.lam_o);
         // s₁ = P e + c1 Λ̂ v
-        matvec(lam, m, m, v, &mut ws.lam_v);
-        matvec(&self.p, n, n, &ws.e, &mut ws.s1);
-        matvec_add(&self.c1, n, m, &ws.lam_v, &mut ws.s1);
+        matvec(&self.p, n, n, ws.e, ws.s1);
+        matvec_add(&self.c1, n, m, ws.lam_v, ws.s1);
         // a1 = Gᵀ s₁ = Λ̂ᵀ B_cᵀ s₁
-        matvec_t(&self.b_c, n, m, &ws.s1, &mut ws.bt_s);
-        matvec_t(lam, m, m, &ws.bt_s, &mut ws.a1);
+        matvec_t(&self.b_c, n, m, ws.s1, ws.bt_s);
+        matvec_t(lam, m, m, ws.bt_s, ws.a1);
 
         let predictor = self.kind == AdaptiveKind::Bomac;
         if predictor {
-            // s₂ = U e_P − c2 Λ̂ w
-            matvec(lam, m, m, &ws.w, &mut ws.lam_v);
-            matvec(&self.u, n, n, &ws.e_p, &mut ws.s2);
-            for i in 0..n {
-                let row = &self.c2[i * m..(i + 1) * m];
-                let mut s = 0.0;
-                for j in 0..m {
-                    s += row[j] * ws.lam_v[j];
-                }
-                ws.s2[i] -= s;
+            // s₂ = U e_P − c2 Λ̂ w, Λ̂ w = Λ̂ v + 2 Λ̂ Ω_Pᵀx
+            for j in 0..m {
+                ws.tmp_m[j] = -(ws.lam_v[j] + 2.0 * ws.lam_o[j]);
             }
+            matvec(&self.u, n, n, ws.e_p, ws.s2);
+            matvec_add(&self.c2, n, m, ws.tmp_m, ws.s2);
             // b2 = B_cᵀ s₂ ; a12 = Λ̂ᵀ B_cᵀ (s₁ + s₂) = a1 + Λ̂ᵀ b2
-            matvec_t(&self.b_c, n, m, &ws.s2, &mut ws.b2);
-            matvec_t(lam, m, m, &ws.b2, &mut ws.a12);
+            matvec_t(&self.b_c, n, m, ws.s2, ws.b2);
+            matvec_t(lam, m, m, ws.b2, ws.a12);
             for j in 0..m {
                 ws.a12[j] += ws.a1[j];
             }
         } else {
-            ws.a12[..m].copy_from_slice(&ws.a1[..m]);
+            ws.a12.copy_from_slice(ws.a1);
         }
 
-        // Predictor.
-        {
-            let dxh = &mut dc[l.x_hat..l.dk_x];
-            matvec(&self.am, n, n, x_hat, dxh);
-            matvec_add(&self.a_pred, n, n, x, dxh);
-            matvec(lam, m, m, &ws.z, &mut ws.lam_v);
-            for i in 0..n {
-                let row = &self.b_c[i * m..(i + 1) * m];
-                let mut s = 0.0;
-                for j in 0..m {
-                    s += row[j] * ws.lam_v[j];
-                }
-                dxh[i] += eps * s;
-            }
+        // Predictor: x̂̇ = Aₘx̂ + (εA_c − Aₘ)x + ε B_c Λ̂ z, Λ̂ z = Λ̂ v + Λ̂ Ω_Pᵀx
+        for j in 0..m {
+            ws.tmp_m[j] = eps * (ws.lam_v[j] + ws.lam_o[j]);
         }
+        matvec(&self.am, n, n, x_hat, dxh);
+        matvec_add(&self.a_pred, n, n, x, dxh);
+        matvec_add(&self.b_c, n, m, ws.tmp_m, dxh);
         // ΔK̇_x, ΔK̇_r
-        matvec(&self.gamma_x, n, n, x, &mut ws.gx);
-        outer(eps, &ws.a1, m, &ws.gx, n, &mut dc[l.dk_x..l.dk_r]);
-        matvec(&self.gamma_r, q, q, r, &mut ws.gr);
-        outer(eps, &ws.a1, m, &ws.gr, q, &mut dc[l.dk_r..l.omega]);
+        matvec(&self.gamma_x, n, n, x, ws.gx);
+        outer(eps, ws.a1, m, ws.gx, n, dkx);
+        matvec(&self.gamma_r, q, q, r, ws.gr);
+        outer(eps, ws.a1, m, ws.gr, q, dkr);
         // Ω̇_P = −ε (Γ_Ω x) a12ᵀ
-        matvec(&self.gamma_omega, n, n, x, &mut ws.go);
-        outer(-eps, &ws.go, n, &ws.a12, m, &mut dc[l.omega..l.lambda]);
+        matvec(&self.gamma_omega, n, n, x, ws.go);
+        outer(-eps, ws.go, n, ws.a12, m, dom);
         // Λ̂̇ = −ε (B_cᵀ s₂)(Γ_Λ z)ᵀ, or 0 where Λ̂ is not estimated.
         if predictor {
-            matvec(&self.gamma_lambda, m, m, &ws.z, &mut ws.gl);
-            outer(-eps, &ws.b2, m, &ws.gl, m, &mut dc[l.lambda..l.end]);
+            matvec(&self.gamma_lambda, m, m, ws.z, ws.gl);
+            outer(-eps, ws.b2, m, ws.gl, m, dlam);
         } else {
-            for v in dc[l.lambda..l.end].iter_mut() {
+            for v in dlam.iter_mut() {
                 *v = 0.0;
             }
         }

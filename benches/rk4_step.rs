@@ -1,0 +1,33 @@
+//! One RK4 step of the paper's 2×2 BOMAC closed loop (target ≤ 200 ns on one
+//! core), and the same step forced through the dynamic-size path.
+
+use bomac::closed_loop::Stepper;
+use bomac::dims::Dynamic;
+use bomac::turbofan;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn bench_step(c: &mut Criterion) {
+    let cl = turbofan::closed_loop().expect("paper case builds");
+    let r = [-0.1, -0.05];
+    let mut group = c.benchmark_group("rk4_step_paper_2x2");
+    let mut fixed = Stepper::new(cl.clone(), &[0.0, 0.0]).expect("stepper");
+    group.bench_function("fixed_size", |b| {
+        b.iter(|| {
+            fixed.step(black_box(1e-3), [&r, &r, &r]);
+            black_box(&fixed.y);
+        })
+    });
+    let mut dynamic = Stepper::new(cl, &[0.0, 0.0]).expect("stepper");
+    let d = Dynamic { n: 2, m: 2, q: 2 };
+    group.bench_function("dynamic_size", |b| {
+        b.iter(|| {
+            dynamic.step_with(d, black_box(1e-3), [&r, &r, &r]);
+            black_box(&dynamic.y);
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_step);
+criterion_main!(benches);

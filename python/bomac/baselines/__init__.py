@@ -1,0 +1,36 @@
+"""The paper's two baseline controllers, as LTI state-space controllers.
+
+Both are designed on the *nominal* plant ẋ = A x + B u with a *fast* actuator
+(u = v, the slow actuator ignored), as the paper's were, and both return an
+:class:`LtiController` with input ``[r; x]`` (q + n) and output ``v`` (m):
+
+* :func:`design_lmi_ogsc` / :func:`design_lmi_gain_scheduled` — LMI-optimised
+  (gain-scheduled) state feedback with integral action (needs cvxpy);
+* :func:`design_mu` — μ-synthesis by D–K iteration (dkpy on python-control,
+  slycot and cvxpy), or the H∞ mixed-sensitivity fallback.
+
+The optional packages are imported only inside those functions; a missing one
+raises :class:`MissingDependencyError` (an ImportError) saying what to install:
+``pip install 'bomac[baselines]'``.  This subpackage depends on numpy (and
+scipy for μ) only, not on the rest of ``bomac``.
+"""
+
+from ._deps import INSTALL_HINT, MissingDependencyError, require
+from .statespace import BaselineInputError, LtiController
+from .lmi import GainScheduled, design_lmi_gain_scheduled, design_lmi_ogsc, lmi_controller
+from .mu import design_mu, error_feedback_controller, mu_generalized_plant
+
+__all__ = [
+    "INSTALL_HINT",
+    "MissingDependencyError",
+    "require",
+    "BaselineInputError",
+    "LtiController",
+    "GainScheduled",
+    "design_lmi_ogsc",
+    "design_lmi_gain_scheduled",
+    "lmi_controller",
+    "design_mu",
+    "error_feedback_controller",
+    "mu_generalized_plant",
+]

@@ -1,0 +1,590 @@
+"""Figures of the paper's turbofan study, from your own results.
+
+Every function returns a :class:`matplotlib.figure.Figure` built directly
+(``matplotlib.figure.Figure``, no pyplot and no global state), so it works the
+same in a script, a notebook (the figure displays as the cell's value) or a
+headless server; save it with ``fig.savefig("name.png")``.
+
+Signals are drawn in physical units: N = design·(1 + x) rpm,
+W_f = 1.144·(1 + u) kg/s, A_8 = 0.298058·(1 + u) m² (``case.design_x``,
+``case.design_u``), time in s.
+
+========================  =====================================================
+function                  the paper's figure
+========================  =====================================================
+:func:`response`          Figs 3/4 (SLC), 8–11 (altitude): N_f, N_c and ΔN
+:func:`actuators`         Figs 5/6, 12–15: W_f, A_8 commanded (v) and actual (u)
+:func:`adaptation`        Figs 7, 16, 17: norms of errors and adaptive parameters
+:func:`comparison`        Figs 18/19: N and ΔN for several controllers
+:func:`summary`           (ours) indices across conditions, scenarios, controllers
+========================  =====================================================
+
+A result whose ``meta`` has ``"diverged_at"`` (set by
+:func:`bomac.report.reproduce` for a run that raised
+:class:`bomac.SimulationDiverged`) is drawn up to where it stopped and
+labelled as diverged.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = [
+    "actuator_reference",
+    "display_name",
+    "response",
+    "actuators",
+    "adaptation",
+    "comparison",
+    "summary",
+]
+
+#: Names shown in legends, by controller kind.
+DISPLAY_NAMES: dict[str, str] = {
+    "bomac": "BOMAC",
+    "ocm": "OCM",
+    "mrac": "MRAC",
+    "fixed": "fixed gain",
+    "lmi-ogsc": "LMI-OGSC",
+    "mu-synthesis": "μ-synthesis",
+}
+
+#: Fixed colours per controller so every figure uses the same one.
+_COLOURS: dict[str, str] = {
+    "bomac": "tab:red",
+    "ocm": "tab:blue",
+    "mrac": "tab:purple",
+    "fixed": "tab:green",
+    "lmi-ogsc": "tab:orange",
+    "mu-synthesis": "tab:brown",
+}
+_SPARE_COLOURS = ("tab:cyan", "tab:olive", "tab:pink", "tab:gray", "gold", "navy")
+_LINESTYLES = ("--", "-", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
+
+#: Physical units of the turbofan signals.
+_OUTPUT_UNITS = "rpm"
+_INPUT_UNITS = {"W_f": "kg/s", "A_8": "m²"}
+_TEX = {"N_f": "$N_f$", "N_c": "$N_c$", "W_f": "$W_f$", "A_8": "$A_8$"}
+
+#: Similarity-model flight conditions, for titles.
+_CONDITION_TITLES = {
+    "slc": "SLC (sea level, Ma 0)",
+    "ma0.5-h5": "Ma 0.5, H 5 km",
+    "ma1.0-h10": "Ma 1.0, H 10 km",
+}
+
+
+def display_name(kind: str) -> str:
+    """The legend name of a controller kind.
+
+    Parameters
+    ----------
+    kind : str
+        Controller kind or report name, e.g. ``"bomac"``.
+
+    Returns
+    -------
+    str
+        ``"BOMAC"``, ``"LMI-OGSC"``, … or ``kind`` itself when unknown.
+
+    Examples
+    --------
+    >>> display_name("bomac"), display_name("mu-synthesis"), display_name("mine")
+    ('BOMAC', 'μ-synthesis', 'mine')
+    """
+    return DISPLAY_NAMES.get(kind, kind)
+
+
+def _colour(kind: str, index: int) -> str:
+    return _COLOURS.get(kind, _SPARE_COLOURS[index % len(_SPARE_COLOURS)])
+
+
+def _tex(name: str) -> str:
+    return _TEX.get(name, name)
+
+
+def _case_title(case: Any) -> str:
+    cond = getattr(case, "condition", None)
+    scen = getattr(case, "scenario", None)
+    parts = []
+    if cond is not None:
+        parts.append(_CONDITION_TITLES.get(cond, str(cond)))
+    if scen is not None:
+        parts.append(f"{scen} scenario")
+    return ", ".join(parts)
+
+
+def _diverged_at(result: Any) -> float | None:
+    meta = getattr(result, "meta", None) or {}
+    t = meta.get("diverged_at")
+    return None if t is None else float(t)
+
+
+def _label(name: str, result: Any) -> str:
+    t = _diverged_at(result)
+    return f"{name} (diverged at {t:.3g} s)" if t is not None else name
+
+
+def _axes_grid(ax: Any, rows: int, cols: int, figsize: tuple[float, float],
+               sharex: bool = True) -> tuple[Figure, np.ndarray]:
+    """Axes (rows, cols): new ones on a new Figure, or the user's reshaped."""
+    if ax is None:
+        fig = Figure(figsize=figsize, layout="constrained")
+        axes = np.asarray(fig.subplots(rows, cols, sharex=sharex, squeeze=False), dtype=object)
+        return fig, axes
+    axes = np.asarray(ax, dtype=object).ravel()
+    if axes.size != rows * cols:
+        raise ValueError(f"ax: expected {rows * cols} Axes ({rows} rows × {cols} columns), "
+                         f"got {axes.size}")
+    return axes[0].figure, axes.reshape(rows, cols)
+
+
+def _pick_outputs(case: Any, output: str | Sequence[str] | None) -> list[int]:
+    names = list(getattr(case, "output_names", ()))
+    if output is None:
+        return list(range(len(names)))
+    wanted = [output] if isinstance(output, str) else list(output)
+    idx = []
+    for w in wanted:
+        if w not in names:
+            raise ValueError(f"output: must be one of {names}, got {w!r}")
+        idx.append(names.index(w))
+    return idx
+
+
+def _nominal_actuator(case: Any) -> tuple[float, np.ndarray]:
+    """The controller's nominal ε and M (the paper's 0.1, −20 I if it has none)."""
+    from .presets import TURBOFAN
+    ctrl = getattr(case, "controller", None)
+    params: Mapping[str, Any] = {}
+    if ctrl is not None and hasattr(ctrl, "params"):
+        params = ctrl.params()
+    eps = params.get("eps", TURBOFAN["eps"])
+    M = params.get("M", TURBOFAN["M"])
+    return float(eps), M
+
+
+def actuator_reference(t: Any, r: Any, eps: float = 0.1, M: Any = -20.0) -> np.ndarray:
+    """The command passed through the slow actuator alone: ẏ = εM(y − r), y(0) = r(0).
+
+    The paper's "actuator reference" (its Figs 3, 4, 8–11, after its eq. (48)):
+    what the outputs would do if they followed the actuator with no plant
+    dynamics. Integrated exactly for a command linear between samples
+    (:func:`scipy.signal.lsim`).
+
+    Parameters
+    ----------
+    t : (N+1,) array_like
+        Sample times, s, increasing (uniform spacing is fastest).
+    r : (N+1, q) array_like
+        Command samples (normalised deviations from trim).
+    eps : float, default 0.1
+        Actuator time-scale ratio ε > 0 (the controller's nominal value).
+    M : (q, q) array_like or float, default −20
+        Hurwitz actuator matrix; a scalar means scalar·I.
+
+    Returns
+    -------
+    (N+1, q) ndarray
+        y at the sample times, in the units of ``r``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 5.0, 501)
+    >>> y = actuator_reference(t, np.ones((501, 1)) * (t > 0)[:, None])
+    >>> round(float(y[-1, 0]), 4)   # time constant 1/(0.1·20) = 0.5 s
+    1.0
+    """
+    from scipy import signal
+
+    t = np.asarray(t, dtype=float)
+    r = np.asarray(r, dtype=float)
+    if r.ndim == 1:
+        r = r[:, None]
+    if t.ndim != 1 or r.ndim != 2 or r.shape[0] != t.shape[0]:
+        raise ValueError(f"r: expected shape ({t.shape[0]}, q) matching t, got {r.shape}")
+    q = r.shape[1]
+    Mm = np.asarray(M, dtype=float)
+    Mm = Mm * np.eye(q) if Mm.ndim == 0 else Mm
+    if Mm.shape != (q, q):
+        raise ValueError(f"M: expected a scalar or shape ({q}, {q}), got {Mm.shape}")
+    if not eps > 0:
+        raise ValueError(f"eps: must be > 0, got {eps}")
+    F = eps * Mm
+    t0 = t - t[0]
+    _, y, _ = signal.lsim((F, -F, np.eye(q), np.zeros((q, q))), r, t0, X0=r[0])
+    return np.asarray(y, dtype=float).reshape(t.shape[0], q)
+
+
+def response(result: Any, case: Any, ax: Any = None, *, output: str | Sequence[str] | None = None
+             ) -> Figure:
+    """Speeds and their errors: the paper's Figs 3/4 (SLC) and 8–11 (altitude).
+
+    Top row: command, the controller's response, the reference model x_m and
+    the actuator reference (:func:`actuator_reference` with the controller's
+    nominal ε, M), in rpm. Bottom row: ΔN = response − command, in rpm, for
+    the same three.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of ``case`` (e.g. ``case.simulate()``).
+    case : TurbofanCase
+        Gives design values, output names and the controller's nominal ε, M.
+    ax : sequence of Axes, optional
+        Draw here instead of on a new figure: 2·k Axes for k outputs, laid out
+        as ``fig.subplots(2, k)`` (row 0 responses, row 1 ΔN).
+    output : str or sequence of str, optional
+        Outputs to draw (e.g. ``"N_f"`` for Fig. 3 alone); default all.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac, bomac.plot
+    >>> case = bomac.presets.turbofan("slc", t_end=3.5)
+    >>> fig = bomac.plot.response(case.simulate(), case, output="N_f")
+    >>> len(fig.axes)
+    2
+    """
+    outs = _pick_outputs(case, output)
+    k = len(outs)
+    fig, axes = _axes_grid(ax, 2, k, (6.4 * k, 6.4))
+    t, x, r, xm = result.t, result.x, result.r, result.x_m
+    eps, M = _nominal_actuator(case)
+    y = actuator_reference(t, r, eps, M)
+    dv = np.asarray(case.design_x, dtype=float)
+    name = display_name(getattr(result, "controller", "controller"))
+    for col, i in enumerate(outs):
+        out = case.output_names[i]
+        top, bot = axes[0, col], axes[1, col]
+        phys = lambda s: dv[i] * (1.0 + s[:, i])  # noqa: E731
+        top.plot(t, phys(r), color="black", lw=1.6, label="command")
+        top.plot(t, phys(x), color="tab:red", ls="--", lw=1.6, label=_label(name, result))
+        top.plot(t, phys(xm), color="tab:blue", ls=":", lw=1.8, label="reference model $x_m$")
+        top.plot(t, phys(y), color="tab:green", ls="-.", lw=1.4, label="actuator reference")
+        top.set_ylabel(f"{_tex(out)} ({_OUTPUT_UNITS})")
+        top.set_title(f"(a) {_tex(out)}" if k == 1 else _tex(out))
+        top.legend(loc="best", fontsize="small")
+        err = lambda s: dv[i] * (s[:, i] - r[:, i])  # noqa: E731
+        bot.axhline(0.0, color="black", lw=0.8)
+        bot.plot(t, err(x), color="tab:red", ls="--", lw=1.4, label=name)
+        bot.plot(t, err(xm), color="tab:blue", ls=":", lw=1.6, label="reference model")
+        bot.plot(t, err(y), color="tab:green", ls="-.", lw=1.2, label="actuator reference")
+        bot.set_ylabel(f"Δ{_tex(out)} = response − command ({_OUTPUT_UNITS})")
+        bot.set_xlabel("time (s)")
+        bot.set_title(f"(b) Δ{_tex(out)}" if k == 1 else f"Δ{_tex(out)}")
+        bot.legend(loc="best", fontsize="small")
+        for a in (top, bot):
+            a.grid(True, alpha=0.3)
+    if ax is None:
+        fig.suptitle(f"{name}: rotor speeds, {_case_title(case)}")
+    return fig
+
+
+def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
+    """Actuator command v and actual u: the paper's Figs 5/6 (SLC) and 12–15.
+
+    One panel per actuator: W_f in kg/s and A_8 in m² (``case.design_u``),
+    commanded (v, from the controller) and actual (u, after the slow actuator).
+
+    Parameters
+    ----------
+    result : SimulationResult
+    case : TurbofanCase
+        Gives ``design_u`` and ``input_names``.
+    ax : sequence of Axes, optional
+        One Axes per actuator input.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac, bomac.plot
+    >>> case = bomac.presets.turbofan("slc", t_end=3.5)
+    >>> fig = bomac.plot.actuators(case.simulate(), case)
+    >>> [a.get_ylabel() for a in fig.axes]
+    ['$W_f$ (kg/s)', '$A_8$ (m²)']
+    """
+    du = np.asarray(case.design_u, dtype=float)
+    names = list(getattr(case, "input_names", [f"u{j + 1}" for j in range(du.size)]))
+    m = du.size
+    fig, axes = _axes_grid(ax, m, 1, (9.0, 3.2 * m))
+    t = result.t
+    name = display_name(getattr(result, "controller", "controller"))
+    for j in range(m):
+        a = axes[j, 0]
+        a.plot(t, du[j] * (1.0 + result.v[:, j]), color="tab:orange", lw=1.2,
+               label=f"commanded $v$ ({name})")
+        a.plot(t, du[j] * (1.0 + result.u[:, j]), color="black", ls="--", lw=1.6,
+               label=_label("actual $u$ (after slow actuator)", result))
+        unit = _INPUT_UNITS.get(names[j], "")
+        a.set_ylabel(f"{_tex(names[j])} ({unit})" if unit else _tex(names[j]))
+        a.set_title({"W_f": "fuel flow rate", "A_8": "nozzle throat area"}.get(names[j],
+                                                                               names[j]))
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize="small")
+    axes[-1, 0].set_xlabel("time (s)")
+    if ax is None:
+        fig.suptitle(f"{name}: actuators, {_case_title(case)}")
+    return fig
+
+
+def _norms(result: Any) -> list[tuple[str, np.ndarray]]:
+    vec = lambda a: np.linalg.norm(a, axis=1)  # noqa: E731
+    mat = lambda a: np.linalg.norm(a, ord=2, axis=(1, 2))  # noqa: E731
+    return [
+        (r"$\|e\|_2$,  $e = x_m - x$", vec(result.e)),
+        (r"$\|e_P\|_2$,  $e_P = \hat{x} - x$", vec(result.e_P)),
+        (r"$\|\Delta K_x\|_2$", mat(result.dK_x)),
+        (r"$\|\Delta K_r\|_2$", mat(result.dK_r)),
+        (r"$\|\Omega_P\|_2$", mat(result.Omega_P)),
+        (r"$\|\hat{\Lambda}\|_2$", mat(result.Lambda_hat)),
+    ]
+
+
+def adaptation(result: Any, ax: Any = None) -> Figure:
+    """Norms of the errors and adaptive parameters: the paper's Figs 7, 16, 17.
+
+    ‖e‖₂, ‖e_P‖₂ (Euclidean, normalised units) and the spectral norms
+    ‖ΔK_x‖₂, ‖ΔK_r‖₂, ‖Ω_P‖₂, ‖Λ̂‖₂ over time; bounded curves are the
+    simulation evidence of the paper's Theorem 1.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    ax : sequence of 6 Axes, optional
+        Laid out as ``fig.subplots(3, 2)``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac, bomac.plot
+    >>> case = bomac.presets.turbofan("slc", t_end=3.5)
+    >>> fig = bomac.plot.adaptation(case.simulate())
+    >>> len(fig.axes)
+    6
+    """
+    fig, axes = _axes_grid(ax, 3, 2, (11.0, 8.0))
+    flat = axes.ravel()
+    name = display_name(getattr(result, "controller", "controller"))
+    for k, (label, values) in enumerate(_norms(result)):
+        a = flat[k]
+        a.plot(result.t, values, color="tab:red", lw=1.4)
+        a.set_title(f"({'abcdef'[k]}) {label}")
+        a.set_ylabel("normalised" if k < 2 else "norm")
+        a.grid(True, alpha=0.3)
+        a.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
+    for a in axes[-1]:
+        a.set_xlabel("time (s)")
+    if ax is None:
+        title = f"{name}: tracking/predictor errors and adaptive parameters"
+        if _diverged_at(result) is not None:
+            title += f" (diverged at {_diverged_at(result):.3g} s)"
+        fig.suptitle(title)
+    return fig
+
+
+def _robust_ylim(curves: list[np.ndarray], keep: list[bool]) -> tuple[float, float] | None:
+    data = [c for c, k in zip(curves, keep) if k and c.size]
+    if not data:
+        return None
+    lo = min(float(np.nanmin(c)) for c in data)
+    hi = max(float(np.nanmax(c)) for c in data)
+    pad = 0.06 * (hi - lo) if hi > lo else max(1.0, 0.05 * abs(hi))
+    return lo - pad, hi + pad
+
+
+def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
+               output: str | Sequence[str] | None = None) -> Figure:
+    """Several controllers on one case: the paper's Figs 18 (N_f) and 19 (N_c).
+
+    Top row: command and each controller's response in rpm; bottom row: ΔN
+    (response − command) in rpm. A diverged result (``meta["diverged_at"]``)
+    is drawn up to where it stopped but the axis limits follow the others.
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        Controller name (e.g. ``"bomac"``, ``"lmi-ogsc"``) → its run of ``case``.
+    case : TurbofanCase
+        The case all the runs share (design values, command).
+    ax : sequence of Axes, optional
+        2·k Axes for k outputs, laid out as ``fig.subplots(2, k)``.
+    output : str or sequence of str, optional
+        Outputs to draw (``"N_f"`` for Fig. 18, ``"N_c"`` for Fig. 19);
+        default all.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac, bomac.plot
+    >>> runs = {k: bomac.presets.turbofan("slc", controller=k, t_end=3.5).simulate()
+    ...         for k in ("bomac", "fixed")}
+    >>> fig = bomac.plot.comparison(runs, bomac.presets.turbofan("slc", t_end=3.5))
+    >>> len(fig.axes)
+    4
+    """
+    if not results:
+        raise ValueError("results: needs at least one controller's result")
+    outs = _pick_outputs(case, output)
+    k = len(outs)
+    fig, axes = _axes_grid(ax, 2, k, (6.4 * k, 6.4))
+    dv = np.asarray(case.design_x, dtype=float)
+    # the command: the longest run's (a diverged run stops early)
+    longest = max(results.values(), key=lambda res: len(res.t))
+    t_r, r = longest.t, longest.r
+    keep = [_diverged_at(res) is None for res in results.values()]
+    for col, i in enumerate(outs):
+        out = case.output_names[i]
+        top, bot = axes[0, col], axes[1, col]
+        cmd = dv[i] * (1.0 + r[:, i])
+        top.plot(t_r, cmd, color="black", lw=1.8, label="command")
+        bot.axhline(0.0, color="black", lw=0.8)
+        ys, es = [cmd], [np.zeros(1)]
+        for j, (kind, res) in enumerate(results.items()):
+            style = dict(color=_colour(kind, j), ls=_LINESTYLES[j % len(_LINESTYLES)], lw=1.5)
+            y = dv[i] * (1.0 + res.x[:, i])
+            e = dv[i] * (res.x[:, i] - res.r[:, i])
+            top.plot(res.t, y, label=_label(display_name(kind), res), **style)
+            bot.plot(res.t, e, label=_label(display_name(kind), res), **style)
+            ys.append(y)
+            es.append(e)
+        lim = _robust_ylim(ys, [True] + keep)
+        if lim is not None and not all(keep):
+            top.set_ylim(*lim)
+        lim = _robust_ylim(es, [True] + keep)
+        if lim is not None and not all(keep):
+            bot.set_ylim(*lim)
+        top.set_ylabel(f"{_tex(out)} ({_OUTPUT_UNITS})")
+        top.set_title(f"(a) {_tex(out)}" if k == 1 else _tex(out))
+        bot.set_ylabel(f"Δ{_tex(out)} = response − command ({_OUTPUT_UNITS})")
+        bot.set_title(f"(b) Δ{_tex(out)}" if k == 1 else f"Δ{_tex(out)}")
+        bot.set_xlabel("time (s)")
+        top.legend(loc="best", fontsize="small")
+        bot.legend(loc="best", fontsize="small")
+        for a in (top, bot):
+            a.grid(True, alpha=0.3)
+    if ax is None:
+        fig.suptitle(f"Controller comparison, {_case_title(case)}")
+    return fig
+
+
+_INDEX_LABELS = {
+    "MAE": "MAE (rpm)",
+    "RMSE": "RMSE (rpm)",
+    "ITAE": "ITAE (rpm·s²)",
+    "max_dynamic_error_pct": "max dynamic error (%)",
+    "overshoot_pct": "overshoot (%)",
+    "steady_state_error_pct": "steady-state error (%)",
+}
+
+
+def _unique(seq: Sequence[Any]) -> list[Any]:
+    seen: dict[Any, None] = {}
+    for s in seq:
+        seen.setdefault(s, None)
+    return list(seen)
+
+
+def summary(rows: Sequence[Mapping[str, Any]],
+            indices: Sequence[str] = ("MAE", "max_dynamic_error_pct"),
+            log: bool | None = None) -> Figure:
+    """Grouped bars of tracking indices across conditions, scenarios and controllers.
+
+    One panel per index (rows of panels) and output (columns); along x one
+    group per condition × scenario, one bar per controller. Diverged runs
+    (NaN) are marked "div." at the bottom of their slot.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`bomac.report.reproduce` (keys ``condition``,
+        ``scenario``, ``controller``, ``output`` and the indices).
+    indices : sequence of str, default ("MAE", "max_dynamic_error_pct")
+        Index keys to show.
+    log : bool, optional
+        Logarithmic y axis; by default when a panel's values span more than a
+        factor 30.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac.plot
+    >>> rows = [dict(condition="slc", scenario="nominal", controller=c, output=o,
+    ...              MAE=v, max_dynamic_error_pct=v / 10, diverged=False)
+    ...         for c, v in (("bomac", 40.0), ("fixed", 50.0)) for o in ("N_f", "N_c")]
+    >>> len(bomac.plot.summary(rows).axes)
+    4
+    """
+    rows = list(rows)
+    if not rows:
+        raise ValueError("rows: needs at least one row")
+    for key in ("condition", "scenario", "controller", "output"):
+        if any(key not in row for row in rows):
+            raise ValueError(f"rows: every row needs the key {key!r}")
+    indices = list(indices)
+    for ind in indices:
+        if any(ind not in row for row in rows):
+            raise ValueError(f"indices: {ind!r} is missing from some rows")
+    groups = _unique([(row["condition"], row["scenario"]) for row in rows])
+    ctrls = _unique([row["controller"] for row in rows])
+    outs = _unique([row["output"] for row in rows])
+    table = {(row["condition"], row["scenario"], row["controller"], row["output"]): row
+             for row in rows}
+    width_in = max(9.0, 0.32 * len(groups) * (len(ctrls) + 1) * len(outs) + 3.0)
+    fig = Figure(figsize=(min(width_in, 22.0), 3.6 * len(indices) + 0.8),
+                 layout="constrained")
+    axes = np.asarray(fig.subplots(len(indices), len(outs), squeeze=False), dtype=object)
+    bar_w = 0.8 / len(ctrls)
+    xs = np.arange(len(groups))
+    for ri, ind in enumerate(indices):
+        for ci, out in enumerate(outs):
+            a = axes[ri, ci]
+            vals = np.array([[float(table[(g[0], g[1], c, out)][ind])
+                              if (g[0], g[1], c, out) in table else math.nan
+                              for g in groups] for c in ctrls])
+            finite = vals[np.isfinite(vals) & (vals > 0)]
+            use_log = log if log is not None else (
+                finite.size > 0 and finite.max() / finite.min() > 30.0)
+            for j, c in enumerate(ctrls):
+                pos = xs - 0.4 + bar_w * (j + 0.5)
+                v = vals[j]
+                a.bar(pos, np.where(np.isfinite(v), v, 0.0), width=bar_w * 0.95,
+                      color=_colour(c, j), label=display_name(c))
+                for p, val, g in zip(pos, v, groups):
+                    row = table.get((g[0], g[1], c, out))
+                    if row is not None and (row.get("diverged") or not np.isfinite(val)):
+                        a.annotate("div.", (p, 0), xytext=(0, 2), textcoords="offset points",
+                                   rotation=90, ha="center", va="bottom", fontsize=7,
+                                   color="darkred")
+            if use_log:
+                a.set_yscale("log")
+            a.set_xticks(xs)
+            a.set_xticklabels([f"{_CONDITION_TITLES.get(g[0], g[0]).split(' (')[0]}\n{g[1]}"
+                               for g in groups], fontsize=8)
+            a.set_ylabel(_INDEX_LABELS.get(ind, ind))
+            a.set_title(f"{_tex(out)}: {_INDEX_LABELS.get(ind, ind)}")
+            a.grid(True, axis="y", alpha=0.3, which="both")
+    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small",
+                       title="controller")
+    fig.suptitle("Tracking indices per flight condition and scenario (FTS → idle → FTS)")
+    return fig
