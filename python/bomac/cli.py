@@ -45,6 +45,43 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    import math
+    import time
+
+    from .report import claim_checks, reproduce
+
+    t0 = time.perf_counter()
+    rows = reproduce(args.out, conditions=args.conditions, scenarios=args.scenarios,
+                     controllers=args.controllers, dt=args.dt, t_end=args.t_end,
+                     progress=not args.no_progress)
+    elapsed = time.perf_counter() - t0
+    runs = {(r["condition"], r["scenario"], r["controller"]) for r in rows}
+    diverged = sorted({(r["condition"], r["scenario"], r["controller"]) for r in rows
+                       if r["diverged"]})
+    print(f"bomac reproduce: {len(runs)} runs, {len(rows)} rows in {elapsed:.1f} s -> {args.out}")
+    print(f"  report:  {args.out}/report.md")
+    print(f"  metrics: {args.out}/metrics.json, {args.out}/metrics.csv; figures: "
+          f"{args.out}/figures/")
+    if diverged:
+        print("  diverged: " + ", ".join(" ".join(d) for d in diverged))
+    checks = claim_checks(rows, "bomac")
+    for scen in dict.fromkeys(c["scenario"] for c in checks):
+        sub = [c for c in checks if c["scenario"] == scen]
+        print(f"  paper's claims for BOMAC holding on our plant ({scen}): "
+              f"{sum(c['holds'] for c in sub)} of {len(sub)}")
+    slc = [r for r in rows if r["condition"] == "slc" and r["scenario"] == "nominal"
+           and r["controller"] == "bomac"]
+    for r in slc:
+        paper = TABLES.get(r["output"], {}).get("bomac", {})
+        cells = []
+        for k in ("MAE", "RMSE", "ITAE"):
+            ours = "NaN" if math.isnan(r[k]) else f"{r[k]:.2f}"
+            cells.append(f"{k} {ours}" + (f" [paper {paper[k]:.2f}]" if k in paper else ""))
+        print(f"  SLC nominal BOMAC {r['output']}: " + ", ".join(cells))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``bomac``."""
     p = argparse.ArgumentParser(
@@ -68,6 +105,52 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--t-end", type=float, default=35.0, help="mission length, s (default: 35)")
     run.add_argument("--config", metavar="CASE.toml", help="run a case file instead of a preset")
     run.set_defaults(func=_cmd_run)
+
+    rep = sub.add_parser(
+        "reproduce", help="run the paper's study and write metrics, figures and a report",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run the FTS -> idle -> FTS mission at every flight condition, in every "
+                    "scenario\n(nominal; uncertain: a matched uncertainty; degraded-actuator: "
+                    "true actuator\ntwice as slow), with every controller, and write to DIR:\n"
+                    "  metrics.json, metrics.csv  one row per condition x scenario x "
+                    "controller x output\n"
+                    "                             (MAE, RMSE rpm; ITAE rpm*s^2; max dynamic "
+                    "error,\n"
+                    "                             overshoot, steady-state error %; diverged)\n"
+                    "  figures/*.png              equivalents of the paper's Figs 3-19 and a "
+                    "summary\n"
+                    "  report.md                  parameters (the paper's and ours), figures, "
+                    "our indices\n"
+                    "                             beside the paper's Tables 1-2, its claims "
+                    "checked\n\n"
+                    "Our plant is the paper's linear model scaled by flight-condition "
+                    "similarity, not its\nnonlinear engine: the numbers differ from the "
+                    "paper's and are never adjusted to match.\nA run that diverges is marked "
+                    "diverged (NaN indices) and the study goes on.",
+        epilog="example: bomac reproduce --out results/  (about 20 s for the full study)\n"
+               "         bomac reproduce --out /tmp/quick --t-end 3.5 --dt 0.002 "
+               "--conditions slc")
+    rep.add_argument("--out", required=True, metavar="DIR",
+                     help="output directory (created if needed; files in it are overwritten)")
+    rep.add_argument("--t-end", type=float, default=35.0, metavar="S",
+                     help="mission length, s; a shorter mission keeps the shape, scaled "
+                          "(default: 35)")
+    rep.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                     help="RK4 step, s (default: 0.001)")
+    rep.add_argument("--conditions", nargs="+", choices=list(presets.CONDITIONS),
+                     metavar="COND",
+                     help="flight conditions, among: " + ", ".join(presets.CONDITIONS)
+                          + " (default: all)")
+    rep.add_argument("--scenarios", nargs="+", choices=list(presets.SCENARIOS),
+                     metavar="SCENARIO",
+                     help="scenarios, among: " + ", ".join(presets.SCENARIOS)
+                          + " (default: all)")
+    rep.add_argument("--controllers", nargs="+", metavar="NAME",
+                     help="controllers, among: bomac, ocm, mrac, fixed, and lmi-ogsc, "
+                          "mu-synthesis when bomac[baselines] is installed (default: every "
+                          "available one)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rep.set_defaults(func=_cmd_reproduce)
     return p
 
 

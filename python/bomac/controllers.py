@@ -290,25 +290,14 @@ class StateSpaceController(Controller):
         require_hurwitz("Am", self.Am_)
         self.Bm_ = as_matrix("Bm", Bm, (n, None))
         q = self.Bm_.shape[1]
-        D = as_matrix("D_c", D_c, (None, q + n))
-        m = D.shape[0]
-        k = int(np.asarray(A_c).shape[0]) if np.ndim(A_c) == 2 else -1
-        if k < 0:
-            raise invalid("A_c", "must be a 2-D (k, k) matrix")
-        self.A_c_ = self._block("A_c", A_c, k, k)
-        self.B_c_ = self._block("B_c", B_c, k, q + n)
-        self.C_c_ = self._block("C_c", C_c, m, k)
-        self.D_c_ = D
+        self.A_c_ = as_matrix("A_c", A_c, allow_empty=True)
+        k = self.A_c_.shape[0]
+        self.A_c_ = as_matrix("A_c", A_c, (k, k), allow_empty=True)
+        self.D_c_ = as_matrix("D_c", D_c, (None, q + n))
+        m = self.D_c_.shape[0]
+        self.B_c_ = as_matrix("B_c", B_c, (k, q + n), allow_empty=True)
+        self.C_c_ = as_matrix("C_c", C_c, (m, k), allow_empty=True)
         self.label = name or "statespace"
-
-    @staticmethod
-    def _block(name: str, value: Any, rows: int, cols: int) -> np.ndarray:
-        arr = np.asarray(value, dtype=float) if np.size(value) == 0 else None
-        if arr is not None:
-            if rows * cols != 0:
-                raise invalid(name, f"expected shape ({rows}, {cols}), got an empty array")
-            return np.zeros((rows, cols))
-        return as_matrix(name, value, (rows, cols))
 
     def _build(self) -> _core.LawCore:
         return _core.LawCore.state_space(self.A_c_, self.B_c_, self.C_c_, self.D_c_, self.Am_,

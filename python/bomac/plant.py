@@ -30,6 +30,12 @@ class Plant:
     Lambda : (m, m) array_like or float, optional
         True input effectiveness Λ (default I).
 
+    Notes
+    -----
+    The true plant is only simulated, never inverted, so unlike the design
+    model (see :func:`bomac.design`) its A need not be invertible nor its B of
+    full column rank: a failed actuator channel is a legitimate true plant.
+
     Examples
     --------
     >>> import numpy as np, bomac

@@ -215,6 +215,8 @@ def actuator_reference(t: Any, r: Any, eps: float = 0.1, M: Any = -20.0) -> np.n
         raise ValueError(f"M: expected a scalar or shape ({q}, {q}), got {Mm.shape}")
     if not eps > 0:
         raise ValueError(f"eps: must be > 0, got {eps}")
+    if t.shape[0] < 2:
+        return r.copy()
     F = eps * Mm
     t0 = t - t[0]
     _, y, _ = signal.lsim((F, -F, np.eye(q), np.zeros((q, q))), r, t0, X0=r[0])
@@ -408,12 +410,15 @@ def _robust_ylim(curves: list[np.ndarray], keep: list[bool]) -> tuple[float, flo
 
 
 def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
-               output: str | Sequence[str] | None = None) -> Figure:
+               output: str | Sequence[str] | None = None, clip: float | None = 5.0) -> Figure:
     """Several controllers on one case: the paper's Figs 18 (N_f) and 19 (N_c).
 
     Top row: command and each controller's response in rpm; bottom row: ΔN
     (response − command) in rpm. A diverged result (``meta["diverged_at"]``)
-    is drawn up to where it stopped but the axis limits follow the others.
+    is drawn up to where it stopped, and the axis limits follow the others.
+    So that one poor controller does not flatten the rest, a ΔN curve whose
+    peak is more than ``clip`` times the median peak is drawn off scale and
+    its legend entry gives its peak.
 
     Parameters
     ----------
@@ -426,6 +431,8 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
     output : str or sequence of str, optional
         Outputs to draw (``"N_f"`` for Fig. 18, ``"N_c"`` for Fig. 19);
         default all.
+    clip : float or None, default 5.0
+        Off-scale factor for the ΔN panels; None draws every curve in full.
 
     Returns
     -------
@@ -449,28 +456,38 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
     # the command: the longest run's (a diverged run stops early)
     longest = max(results.values(), key=lambda res: len(res.t))
     t_r, r = longest.t, longest.r
-    keep = [_diverged_at(res) is None for res in results.values()]
+    finished = [_diverged_at(res) is None for res in results.values()]
     for col, i in enumerate(outs):
         out = case.output_names[i]
         top, bot = axes[0, col], axes[1, col]
         cmd = dv[i] * (1.0 + r[:, i])
+        ys = [dv[i] * (1.0 + res.x[:, i]) for res in results.values()]
+        es = [dv[i] * (res.x[:, i] - res.r[:, i]) for res in results.values()]
+        peaks = [float(np.nanmax(np.abs(e))) if e.size else 0.0 for e in es]
+        done = [p for p, f in zip(peaks, finished) if f]
+        med = float(np.median(done)) if done else 0.0
+        in_scale = [f and (clip is None or med <= 0 or p <= clip * med)
+                    for p, f in zip(peaks, finished)]
         top.plot(t_r, cmd, color="black", lw=1.8, label="command")
         bot.axhline(0.0, color="black", lw=0.8)
-        ys, es = [cmd], [np.zeros(1)]
-        for j, (kind, res) in enumerate(results.items()):
+        for j, ((kind, res), y, e, peak, ok) in enumerate(
+                zip(results.items(), ys, es, peaks, in_scale)):
             style = dict(color=_colour(kind, j), ls=_LINESTYLES[j % len(_LINESTYLES)], lw=1.5)
-            y = dv[i] * (1.0 + res.x[:, i])
-            e = dv[i] * (res.x[:, i] - res.r[:, i])
-            top.plot(res.t, y, label=_label(display_name(kind), res), **style)
-            bot.plot(res.t, e, label=_label(display_name(kind), res), **style)
-            ys.append(y)
-            es.append(e)
-        lim = _robust_ylim(ys, [True] + keep)
-        if lim is not None and not all(keep):
-            top.set_ylim(*lim)
-        lim = _robust_ylim(es, [True] + keep)
-        if lim is not None and not all(keep):
-            bot.set_ylim(*lim)
+            label = _label(display_name(kind), res)
+            top.plot(res.t, y, label=label, **style)
+            if not ok:
+                style.update(lw=1.0, alpha=0.5)
+                if _diverged_at(res) is None:
+                    label += f" (off scale: peak {peak:.0f} rpm)"
+            bot.plot(res.t, e, label=label, **style)
+        if not all(finished):
+            lim = _robust_ylim([cmd] + ys, [True] + finished)
+            if lim is not None:
+                top.set_ylim(*lim)
+        if not all(in_scale):
+            lim = _robust_ylim([np.zeros(1)] + es, [True] + in_scale)
+            if lim is not None:
+                bot.set_ylim(*lim)
         top.set_ylabel(f"{_tex(out)} ({_OUTPUT_UNITS})")
         top.set_title(f"(a) {_tex(out)}" if k == 1 else _tex(out))
         bot.set_ylabel(f"Δ{_tex(out)} = response − command ({_OUTPUT_UNITS})")
@@ -493,6 +510,11 @@ _INDEX_LABELS = {
     "overshoot_pct": "overshoot (%)",
     "steady_state_error_pct": "steady-state error (%)",
 }
+
+
+def _float(v: Any) -> float:
+    """A row value as float; None (NaN written to JSON) is NaN."""
+    return math.nan if v is None else float(v)
 
 
 def _unique(seq: Sequence[Any]) -> list[Any]:
@@ -551,7 +573,7 @@ def summary(rows: Sequence[Mapping[str, Any]],
     table = {(row["condition"], row["scenario"], row["controller"], row["output"]): row
              for row in rows}
     width_in = max(9.0, 0.32 * len(groups) * (len(ctrls) + 1) * len(outs) + 3.0)
-    fig = Figure(figsize=(min(width_in, 22.0), 3.6 * len(indices) + 0.8),
+    fig = Figure(figsize=(min(width_in, 16.0), 3.8 * len(indices) + 0.8),
                  layout="constrained")
     axes = np.asarray(fig.subplots(len(indices), len(outs), squeeze=False), dtype=object)
     bar_w = 0.8 / len(ctrls)
@@ -559,7 +581,7 @@ def summary(rows: Sequence[Mapping[str, Any]],
     for ri, ind in enumerate(indices):
         for ci, out in enumerate(outs):
             a = axes[ri, ci]
-            vals = np.array([[float(table[(g[0], g[1], c, out)][ind])
+            vals = np.array([[_float(table[(g[0], g[1], c, out)][ind])
                               if (g[0], g[1], c, out) in table else math.nan
                               for g in groups] for c in ctrls])
             finite = vals[np.isfinite(vals) & (vals > 0)]

@@ -11,7 +11,7 @@ from . import _core
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .plant import Plant
-from .validation import as_positive, as_vector
+from .validation import as_array, as_positive, as_vector
 
 __all__ = ["SimulationResult", "simulate", "as_command"]
 
@@ -67,18 +67,15 @@ class SimulationResult:
 
 def as_command(r: Any, q: int) -> np.ndarray:
     """The command as a (N+1, q) float array; 1-D input is accepted when q = 1."""
-    arr = np.asarray(r, dtype=float) if not isinstance(r, np.ndarray) else r
+    arr = as_array("r", r)
     if arr.ndim == 1 and q == 1:
         arr = arr[:, None]
     if arr.ndim != 2 or arr.shape[1] != q:
         raise invalid("r", f"expected shape (N+1, {q}) (one column per command), "
-                           f"got {np.shape(arr)}")
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
+                           f"got {arr.shape}")
     if arr.shape[0] < 2:
         raise invalid("r", f"needs at least 2 samples (one step), got {arr.shape[0]}")
-    if not np.all(np.isfinite(arr)):
-        raise invalid("r", "contains NaN or infinite values")
-    return arr
+    return np.ascontiguousarray(arr)
 
 
 def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
@@ -141,7 +138,7 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     """
     n, m, q = _check_pair(plant, controller)
     dt = as_positive("dt", dt)
-    if hold not in ("linear", "zero"):
+    if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
     if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) \
             or record_every < 1:

@@ -15,6 +15,7 @@ import numpy as np
 from .errors import invalid
 
 __all__ = [
+    "as_array",
     "as_matrix",
     "as_vector",
     "as_positive",
@@ -49,17 +50,24 @@ def _as_float_array(name: str, value: Any) -> np.ndarray:
     return arr
 
 
+def as_array(name: str, value: Any) -> np.ndarray:
+    """A finite real float64 array of any shape (the common first check)."""
+    return _as_float_array(name, value)
+
+
 def as_matrix(
     name: str,
     value: Any,
     shape: tuple[int | None, int | None] | None = None,
     *,
     identity_size: int | None = None,
+    allow_empty: bool = False,
 ) -> np.ndarray:
     """A finite float64 matrix of the given shape (``None`` = any size).
 
     With ``identity_size``, a scalar means scalar·I of that size (the
-    python-control convention for weights).
+    python-control convention for weights). ``allow_empty`` accepts a zero
+    dimension (a controller without states), still of the exact shape.
     """
     arr = _as_float_array(name, value)
     if arr.ndim == 0:
@@ -68,15 +76,15 @@ def as_matrix(
         arr = float(arr) * np.eye(identity_size)
     if arr.ndim != 2:
         raise invalid(name, f"must be a 2-D matrix, got {arr.ndim}-D with shape {arr.shape}")
-    if arr.shape[0] == 0 or arr.shape[1] == 0:
-        raise invalid(name, f"must not be empty, got shape {arr.shape}")
     if shape is not None:
         rows, cols = shape
         if (rows is not None and arr.shape[0] != rows) or (
             cols is not None and arr.shape[1] != cols
         ):
-            want = tuple("any" if s is None else s for s in shape)
+            want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
             raise invalid(name, f"expected shape {want}, got {arr.shape}")
+    if (arr.shape[0] == 0 or arr.shape[1] == 0) and not allow_empty:
+        raise invalid(name, f"must not be empty, got shape {arr.shape}")
     return arr
 
 

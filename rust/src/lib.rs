@@ -12,8 +12,10 @@ pub mod error;
 pub mod linalg;
 pub mod matrix;
 pub mod plant;
+pub mod realtime;
 pub mod rk4;
 pub mod simulate;
+pub mod sweep;
 pub mod turbofan;
 
 #[cfg(test)]

@@ -4,6 +4,8 @@
 
 mod convert;
 mod errors;
+mod realtime;
+mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
@@ -237,7 +239,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
     m.add_class::<PlantCore>()?;
     m.add_class::<LawCore>()?;
+    m.add_class::<realtime::ClosedLoopCore>()?;
+    m.add_class::<realtime::RealTimeCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

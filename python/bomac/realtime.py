@@ -1,0 +1,111 @@
+"""Step-by-step use: the closed loop one RK4 step at a time, and the
+controller alone inside a real-time (hardware-in-the-loop) loop.
+
+Both are thin subclasses of Rust classes: ``step`` goes straight to Rust, with
+no Python code on the per-call path.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .controllers import Controller
+from .errors import invalid
+from .plant import Plant
+from .simulate import DIVERGENCE_BOUND, _check_pair
+from .validation import as_positive, as_vector
+
+__all__ = ["ClosedLoop", "RealTimeController"]
+
+
+class ClosedLoop(_core.ClosedLoopCore):
+    """The closed loop (plant, actuator, reference model, controller), stepped by hand.
+
+    ``step(r)`` advances one RK4 step of length ``dt`` with the command held
+    at ``r`` (zero-order hold) and returns x. N calls reproduce
+    ``simulate(..., hold="zero")`` exactly.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : Controller
+    dt : float
+        Step, s.
+    x0 : (n,) array_like, optional
+        Initial state (default 0).
+    divergence_bound : float
+        A state entry beyond this (or non-finite) raises ``SimulationDiverged``.
+
+    Attributes
+    ----------
+    t, x, u, x_m, state, adaptive
+        Current time (s), plant state, actuator output, reference state, the
+        whole closed-loop state, and a dict of the adaptive parameters
+        (``x_hat``, ``dK_x``, ``dK_r``, ``Omega_P``, ``Lambda_hat``; None for
+        non-adaptive controllers).
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc")
+    >>> loop = bomac.ClosedLoop(case.plant, case.controller, dt=1e-3)
+    >>> for _ in range(100):
+    ...     x = loop.step([-0.1, -0.05])
+    >>> round(loop.t, 6), x.shape
+    (0.1, (2,))
+    """
+
+    def __new__(cls, plant: Plant, controller: Controller, dt: float, x0: Any = None,
+                divergence_bound: float = DIVERGENCE_BOUND) -> "ClosedLoop":
+        n, _, _ = _check_pair(plant, controller)
+        dt = as_positive("dt", dt)
+        bound = as_positive("divergence_bound", divergence_bound)
+        x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+        obj = super().__new__(cls, plant._core(), controller._core(), dt, x0_arr, bound)
+        obj.plant, obj.controller = plant, controller
+        return obj
+
+
+class RealTimeController(_core.RealTimeCore):
+    """The controller alone, for a real-time or hardware-in-the-loop loop.
+
+    ``step(x_measured, r)`` returns the actuator command v for the measured
+    state and the current command, then integrates the reference model,
+    predictor and adaptive parameters over one step ``dt`` (RK4) with x and r
+    held. Send v to the actuator until the next call.
+
+    Parameters
+    ----------
+    controller : Controller
+    dt : float
+        Control period, s.
+    x0 : (n,) array_like, optional
+        Initial reference/predictor state (default 0).
+    divergence_bound : float
+        A controller-state entry beyond this raises ``SimulationDiverged``.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc")
+    >>> ctrl = bomac.RealTimeController(case.controller, dt=1e-3)
+    >>> v = ctrl.step([0.0, 0.0], [-0.1, -0.05])
+    >>> v.shape
+    (2,)
+    """
+
+    def __new__(cls, controller: Controller, dt: float, x0: Any = None,
+                divergence_bound: float = DIVERGENCE_BOUND) -> "RealTimeController":
+        if not isinstance(controller, Controller):
+            raise invalid("controller", f"must be a bomac controller, got "
+                                        f"{type(controller).__name__}")
+        n, _, _ = controller.sizes
+        dt = as_positive("dt", dt)
+        bound = as_positive("divergence_bound", divergence_bound)
+        x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+        obj = super().__new__(cls, controller._core(), dt, x0_arr, bound)
+        obj.controller = controller
+        return obj

@@ -1,0 +1,74 @@
+//! Parallel sweeps: a list of (plant, law) cases run on rayon threads with
+//! the GIL released, each reduced to tracking indices.
+
+use super::errors::InvalidInputError;
+use super::{detached, LawCore, PlantCore};
+use crate::simulate::{Hold, RunOptions};
+use crate::sweep::{run_cases, ErrorSignal};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Runs the cases; returns a dict of (cases, n) arrays MAE, RMSE, ITAE,
+/// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=1e6))]
+pub fn sweep<'py>(
+    py: Python<'py>,
+    cases: Vec<(PyRef<'py, PlantCore>, PyRef<'py, LawCore>)>,
+    r: PyReadonlyArray2<'py, f64>,
+    x0: PyReadonlyArray1<'py, f64>,
+    dt: f64,
+    hold: &str,
+    scale: PyReadonlyArray1<'py, f64>,
+    error: &str,
+    workers: usize,
+    divergence_bound: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let signal = match error {
+        "command" => ErrorSignal::Command,
+        "reference" => ErrorSignal::Reference,
+        other => {
+            return Err(InvalidInputError::new_err(format!(
+                "error: must be 'command' or 'reference', got {other:?}"
+            )))
+        }
+    };
+    let mut loops = Vec::with_capacity(cases.len());
+    for (i, (p, l)) in cases.iter().enumerate() {
+        loops.push(l.closed_loop(p).map_err(|e| {
+            InvalidInputError::new_err(format!("cases[{i}]: {e}"))
+        })?);
+    }
+    let r_flat: Vec<f64> = r.as_array().iter().copied().collect();
+    let x0 = super::convert::vec1(&x0);
+    let scale = super::convert::vec1(&scale);
+    let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
+    opts.divergence_bound = divergence_bound;
+    let n = loops.first().map(|c| c.layout.n).unwrap_or(0);
+    let results = detached(py, move || {
+        run_cases(&loops, &x0, &r_flat, &opts, &scale, signal, workers)
+    })?;
+    let count = results.len();
+    let out = PyDict::new(py);
+    let grid = |f: &dyn Fn(&crate::sweep::CaseIndices) -> &Vec<f64>| -> Vec<f64> {
+        results.iter().flat_map(|c| f(c).iter().copied()).collect()
+    };
+    for (name, data) in [
+        ("MAE", grid(&|c| &c.mae)),
+        ("RMSE", grid(&|c| &c.rmse)),
+        ("ITAE", grid(&|c| &c.itae)),
+        ("max_abs_error", grid(&|c| &c.max_abs)),
+    ] {
+        out.set_item(name, PyArray1::from_vec(py, data).reshape([count, n])?)?;
+    }
+    let diverged: Vec<bool> = results.iter().map(|c| c.diverged.is_some()).collect();
+    let t: Vec<f64> = results
+        .iter()
+        .map(|c| c.diverged.map(|d| d.1).unwrap_or(f64::NAN))
+        .collect();
+    out.set_item("diverged", PyArray1::from_vec(py, diverged))?;
+    out.set_item("diverged_t", PyArray1::from_vec(py, t))?;
+    Ok(out)
+}

@@ -1,0 +1,132 @@
+//! The controller alone, for hardware-in-the-loop: each step takes the
+//! measured x, returns v, and integrates the reference model, predictor and
+//! adaptive parameters over one step with x and r held (RK4).
+
+use crate::closed_loop::check_state;
+use crate::controller::ControlLaw;
+use crate::dims::Dims;
+use crate::error::{BomacError, Result};
+use crate::matrix::check_finite;
+use crate::plant::ReferenceModel;
+use crate::rk4::{OdeSystem, Rk4};
+use crate::with_dims;
+
+/// What the held-measurement ODE reads and writes while `y` is integrated.
+#[derive(Clone, Debug)]
+pub struct HeldParts<C> {
+    pub reference: ReferenceModel,
+    pub law: C,
+    /// The measured x, held over the current step.
+    x: Vec<f64>,
+    v: Vec<f64>,
+}
+
+struct Held<'a, D, C> {
+    d: D,
+    h: &'a mut HeldParts<C>,
+}
+
+impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
+    fn dim(&self) -> usize {
+        self.d.n() + self.h.law.n_states()
+    }
+    #[inline(always)]
+    fn deriv(&mut self, r: &[f64], y: &[f64], dy: &mut [f64]) {
+        let d = self.d;
+        let (n, q) = (d.n(), d.q());
+        let (xm, c) = y.split_at(n);
+        let (dxm, dc) = dy.split_at_mut(n);
+        let h = &mut *self.h;
+        h.law.control(d, &h.x, r, c, &mut h.v);
+        h.reference.deriv(n, q, xm, r, dxm);
+        h.law.derivative(d, &h.x, xm, r, &h.v, c, dc);
+    }
+}
+
+/// Reference model + controller state [xₘ, c], driven by a held measurement.
+#[derive(Clone, Debug)]
+pub struct HeldController<C> {
+    pub parts: HeldParts<C>,
+    pub y: Vec<f64>,
+    n: usize,
+    m: usize,
+    q: usize,
+    rk4: Rk4,
+}
+
+impl<C: ControlLaw> HeldController<C> {
+    pub fn new(reference: ReferenceModel, law: C, x0: &[f64]) -> Result<Self> {
+        let (n, m, q) = law.sizes();
+        if reference.n != n || reference.q != q {
+            return Err(BomacError::invalid(
+                "reference model",
+                format!(
+                    "has n = {}, q = {} but the controller has n = {n}, q = {q}",
+                    reference.n, reference.q
+                ),
+            ));
+        }
+        let len = n + law.n_states();
+        let mut s = HeldController {
+            parts: HeldParts {
+                reference,
+                law,
+                x: vec![0.0; n],
+                v: vec![0.0; m],
+            },
+            y: vec![0.0; len],
+            n,
+            m,
+            q,
+            rk4: Rk4::new(len),
+        };
+        s.reset(x0)?;
+        Ok(s)
+    }
+
+    /// xₘ = x̂ = x0, adaptive parameters at their initial values.
+    pub fn reset(&mut self, x0: &[f64]) -> Result<()> {
+        if x0.len() != self.n {
+            return Err(BomacError::invalid(
+                "x0",
+                format!("expected {} values, got {}", self.n, x0.len()),
+            ));
+        }
+        check_finite("x0", x0)?;
+        let n = self.n;
+        self.y[..n].copy_from_slice(x0);
+        self.parts.law.init_states(x0, &mut self.y[n..]);
+        Ok(())
+    }
+
+    pub fn sizes(&self) -> (usize, usize, usize) {
+        (self.n, self.m, self.q)
+    }
+
+    /// Writes into `v_out` the command for measurement `x` and command `r`
+    /// now, then advances the controller by `dt` with both held.
+    pub fn step(&mut self, x: &[f64], r: &[f64], dt: f64, bound: f64, v_out: &mut [f64]) -> Result<()> {
+        let (n, m, q) = (self.n, self.m, self.q);
+        for (name, got, want) in [("x", x.len(), n), ("r", r.len(), q), ("v", v_out.len(), m)] {
+            if got != want {
+                return Err(BomacError::invalid(
+                    name,
+                    format!("expected {want} values, got {got}"),
+                ));
+            }
+        }
+        check_finite("x", x)?;
+        check_finite("r", r)?;
+        self.parts.x.copy_from_slice(x);
+        with_dims!((n, m, q), d => {
+            self.parts.law.control(d, x, r, &self.y[n..], v_out);
+            let mut sys = Held { d, h: &mut self.parts };
+            self.rk4.step(&mut sys, &mut self.y, dt, [r, r, r]);
+        });
+        check_state(&self.y, bound).map_err(|reason| BomacError::Diverged {
+            step: 0,
+            t: f64::NAN,
+            reason,
+        })
+    }
+}

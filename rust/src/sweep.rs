@@ -1,0 +1,215 @@
+//! Many closed loops over one command, in parallel, each reduced on the fly
+//! to tracking indices: no trajectories are kept, so memory does not grow
+//! with the number of steps, and per case it is a few small vectors.
+
+use crate::closed_loop::{ClosedLoop, Stepper};
+use crate::controller::ControlLaw;
+use crate::error::{BomacError, Result};
+use crate::simulate::{check_command, run, Observer, RunOptions, Sample};
+use rayon::prelude::*;
+
+/// What the indices measure per output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorSignal {
+    /// x − r (SPEC §2 indices; needs q = n).
+    Command,
+    /// x − xₘ (any q).
+    Reference,
+}
+
+/// Indices of one case, per output, in the units of `scale`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseIndices {
+    pub mae: Vec<f64>,
+    pub rmse: Vec<f64>,
+    pub itae: Vec<f64>,
+    pub max_abs: Vec<f64>,
+    /// (step, t) of a divergence; the indices are then NaN.
+    pub diverged: Option<(usize, f64)>,
+}
+
+/// Running sums of |e|, e², trapezoid t|e|, max |e|.
+struct Accumulator<'a> {
+    scale: &'a [f64],
+    signal: ErrorSignal,
+    dt: f64,
+    count: usize,
+    sum_abs: Vec<f64>,
+    sum_sq: Vec<f64>,
+    itae: Vec<f64>,
+    max_abs: Vec<f64>,
+    /// t|e| at the previous sample, for the trapezoid.
+    prev_tae: Vec<f64>,
+}
+
+impl<'a> Accumulator<'a> {
+    fn new(n: usize, scale: &'a [f64], signal: ErrorSignal, dt: f64) -> Self {
+        Accumulator {
+            scale,
+            signal,
+            dt,
+            count: 0,
+            sum_abs: vec![0.0; n],
+            sum_sq: vec![0.0; n],
+            itae: vec![0.0; n],
+            max_abs: vec![0.0; n],
+            prev_tae: vec![0.0; n],
+        }
+    }
+
+    fn finish(self) -> CaseIndices {
+        let c = self.count as f64;
+        CaseIndices {
+            mae: self.sum_abs.iter().map(|s| s / c).collect(),
+            rmse: self.sum_sq.iter().map(|s| (s / c).sqrt()).collect(),
+            itae: self.itae,
+            max_abs: self.max_abs,
+            diverged: None,
+        }
+    }
+}
+
+impl<C: ControlLaw> Observer<C> for Accumulator<'_> {
+    fn observe(&mut self, _law: &C, s: &Sample<'_>) {
+        let l = s.layout;
+        for i in 0..l.n {
+            let x = s.y[l.x + i];
+            let target = match self.signal {
+                ErrorSignal::Command => s.r[i],
+                ErrorSignal::Reference => s.y[l.xm + i],
+            };
+            let e = ((x - target) * self.scale[i]).abs();
+            self.sum_abs[i] += e;
+            self.sum_sq[i] += e * e;
+            self.max_abs[i] = self.max_abs[i].max(e);
+            let tae = s.t * e;
+            if s.k > 0 {
+                self.itae[i] += 0.5 * self.dt * (self.prev_tae[i] + tae);
+            }
+            self.prev_tae[i] = tae;
+        }
+        self.count += 1;
+    }
+}
+
+/// Runs one case to its indices; a divergence gives NaN indices and its time.
+pub fn run_case<C: ControlLaw + Clone>(
+    cl: &ClosedLoop<C>,
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    scale: &[f64],
+    signal: ErrorSignal,
+) -> Result<CaseIndices> {
+    let n = cl.layout.n;
+    let mut stepper = Stepper::new(cl.clone(), x0)?;
+    let mut acc = Accumulator::new(n, scale, signal, opts.dt);
+    match run(&mut stepper, r, opts, &mut acc) {
+        Ok(_) => Ok(acc.finish()),
+        Err(BomacError::Diverged { step, t, .. }) => Ok(CaseIndices {
+            mae: vec![f64::NAN; n],
+            rmse: vec![f64::NAN; n],
+            itae: vec![f64::NAN; n],
+            max_abs: vec![f64::NAN; n],
+            diverged: Some((step, t)),
+        }),
+        Err(e) => Err(e),
+    }
+}
+
+/// Runs every case on `threads` worker threads (rayon). Results are in case
+/// order and do not depend on the thread count: each case is computed alone,
+/// by the same sequence of floating-point operations.
+pub fn run_cases<C: ControlLaw + Clone + Sync>(
+    cases: &[ClosedLoop<C>],
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    scale: &[f64],
+    signal: ErrorSignal,
+    threads: usize,
+) -> Result<Vec<CaseIndices>> {
+    let Some(first) = cases.first() else {
+        return Ok(Vec::new());
+    };
+    let l = first.layout;
+    check_command(r, l.q)?;
+    if scale.len() != l.n {
+        return Err(BomacError::invalid(
+            "scale",
+            format!("expected {} values, got {}", l.n, scale.len()),
+        ));
+    }
+    if signal == ErrorSignal::Command && l.q != l.n {
+        return Err(BomacError::invalid(
+            "error",
+            format!("'command' compares x with r and needs q = n, got q = {}, n = {}", l.q, l.n),
+        ));
+    }
+    for (i, c) in cases.iter().enumerate() {
+        let cl = c.layout;
+        if (cl.n, cl.m, cl.q) != (l.n, l.m, l.q) {
+            return Err(BomacError::invalid(
+                "cases",
+                format!("case {i} has sizes {:?}, case 0 has {:?}", (cl.n, cl.m, cl.q), (l.n, l.m, l.q)),
+            ));
+        }
+    }
+    if threads == 0 {
+        return Err(BomacError::invalid("workers", "must be >= 1"));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| BomacError::invalid("workers", format!("cannot start threads: {e}")))?;
+    pool.install(|| {
+        cases
+            .par_iter()
+            .map(|cl| run_case(cl, x0, r, opts, scale, signal))
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulate::{simulate, Hold};
+    use crate::turbofan;
+
+    #[test]
+    fn indices_equal_those_of_the_recorded_trajectory() {
+        let dt = 1e-3;
+        let r = turbofan::mission(dt, 3.5);
+        let cl = turbofan::closed_loop().unwrap();
+        let opts = RunOptions::new(dt, Hold::Linear);
+        let scale = [10065.0, 12832.0];
+        let got = run_case(&cl, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command).unwrap();
+        let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
+        let rec = simulate(&mut st, &[0.0, 0.0], &r, &opts, 1).unwrap().recording;
+        for i in 0..2 {
+            let e: Vec<f64> = (0..rec.len)
+                .map(|k| ((rec.x[2 * k + i] - r[2 * k + i]) * scale[i]).abs())
+                .collect();
+            let mae = e.iter().sum::<f64>() / e.len() as f64;
+            let itae: f64 = (1..rec.len)
+                .map(|k| 0.5 * dt * (rec.t[k - 1] * e[k - 1] + rec.t[k] * e[k]))
+                .sum();
+            approx::assert_relative_eq!(got.mae[i], mae, max_relative = 1e-12);
+            approx::assert_relative_eq!(got.itae[i], itae, max_relative = 1e-12);
+            let max = e.iter().cloned().fold(0.0, f64::max);
+            assert_eq!(got.max_abs[i], max);
+        }
+    }
+
+    #[test]
+    fn thread_count_does_not_change_results() {
+        let dt = 2e-3;
+        let r = turbofan::mission(dt, 3.5);
+        let cases: Vec<_> = (0..6).map(|_| turbofan::closed_loop().unwrap()).collect();
+        let opts = RunOptions::new(dt, Hold::Linear);
+        let scale = [1.0, 1.0];
+        let one = run_cases(&cases, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command, 1).unwrap();
+        let two = run_cases(&cases, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command, 2).unwrap();
+        assert_eq!(one, two);
+    }
+}
