@@ -16,11 +16,18 @@ from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceControll
 from .design import Design, design, ideal_gains
 from .errors import InvalidInputError, SimulationDiverged
 from .plant import Plant
+from .realtime import ClosedLoop, RealTimeController
 from .simulate import SimulationResult, simulate
+from .sweep import SweepResult, monte_carlo, sweep
 
 __all__ = [
     "__version__",
     "Bomac",
+    "ClosedLoop",
+    "RealTimeController",
+    "SweepResult",
+    "monte_carlo",
+    "sweep",
     "Controller",
     "Design",
     "Fixed",

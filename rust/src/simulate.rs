@@ -61,7 +61,8 @@ pub struct Sample<'a> {
     pub layout: StateLayout,
     /// The whole closed-loop state.
     pub y: &'a [f64],
-    /// The actuator command evaluated from the state and r_k.
+    /// The actuator command evaluated from the state and r_k (zeros when the
+    /// observer does not need it, see [`Observer::NEEDS_V`]).
     pub v: &'a [f64],
     /// The command r_k.
     pub r: &'a [f64],
@@ -69,6 +70,9 @@ pub struct Sample<'a> {
 
 /// Sees every sample of a run.
 pub trait Observer<C> {
+    /// Whether `Sample::v` is needed: computing it costs one more control
+    /// evaluation per step, which index-only observers skip.
+    const NEEDS_V: bool = true;
     fn observe(&mut self, law: &C, s: &Sample<'_>);
 }
 
@@ -143,7 +147,9 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
                 reason,
             });
         }
-        stepper.cl.control_into(&stepper.y, r1, &mut v);
+        if O::NEEDS_V {
+            stepper.cl.control_into(&stepper.y, r1, &mut v);
+        }
         obs.observe(
             &stepper.cl.law,
             &Sample {

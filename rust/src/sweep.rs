@@ -70,6 +70,7 @@ impl<'a> Accumulator<'a> {
 }
 
 impl<C: ControlLaw> Observer<C> for Accumulator<'_> {
+    const NEEDS_V: bool = false;
     fn observe(&mut self, _law: &C, s: &Sample<'_>) {
         let l = s.layout;
         for i in 0..l.n {

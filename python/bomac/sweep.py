@@ -1,0 +1,365 @@
+"""Parameter sweeps and Monte Carlo robustness studies, run in parallel in Rust.
+
+Each case is reduced to tracking indices on the fly (no trajectories kept),
+so memory does not grow with the number of cases or steps.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+from .controllers import Controller
+from .errors import invalid
+from .plant import Plant
+from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
+from .validation import as_positive, as_vector
+
+__all__ = ["SweepResult", "sweep", "monte_carlo", "expand_grid", "SWEEP_INDICES"]
+
+#: Indices a sweep computes per case and output.
+SWEEP_INDICES = ("MAE", "RMSE", "ITAE", "max_abs_error")
+
+
+@dataclass
+class SweepResult:
+    """Indices of every case of a sweep.
+
+    Attributes
+    ----------
+    params : dict of str to ndarray
+        Swept name → value per case (object array when values are arrays).
+    metrics : dict of str to ndarray
+        "MAE", "RMSE", "ITAE", "max_abs_error" → (cases, outputs), in the units
+        of ``scale`` (rpm for the turbofan presets). NaN for diverged cases.
+    diverged : (cases,) bool ndarray
+    diverged_t : (cases,) ndarray
+        Time of divergence, s (NaN where the case finished).
+    output_names : tuple of str
+    cases : list of dict
+        The per-case overrides, as given to :func:`sweep`.
+    """
+
+    params: dict[str, np.ndarray]
+    metrics: dict[str, np.ndarray]
+    diverged: np.ndarray
+    diverged_t: np.ndarray
+    output_names: tuple[str, ...]
+    cases: list[dict[str, Any]] = field(repr=False, default_factory=list)
+
+    def __len__(self) -> int:
+        return int(self.diverged.shape[0])
+
+    def to_pandas(self):
+        """One row per case: the swept parameters (scalars) and each index per output.
+
+        Examples
+        --------
+        >>> import bomac
+        >>> case = bomac.presets.turbofan("slc", t_end=0.5)
+        >>> res = bomac.sweep(case.plant, case.controller, case.r, case.dt,
+        ...                   grid={"controller.gamma": [0.0, 0.01]}, progress=False)
+        >>> list(res.to_pandas().columns)[:3]
+        ['controller.gamma', 'diverged', 'diverged_t']
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from exc
+        cols: dict[str, Any] = {}
+        for name, values in self.params.items():
+            cols[name] = list(values) if values.dtype == object else values
+        cols["diverged"] = self.diverged
+        cols["diverged_t"] = self.diverged_t
+        for idx, arr in self.metrics.items():
+            for j, out in enumerate(self.output_names):
+                cols[f"{idx}_{out}"] = arr[:, j]
+        return pd.DataFrame(cols)
+
+
+def expand_grid(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
+    """The cartesian product of a grid, as a list of case dicts (last name fastest).
+
+    Examples
+    --------
+    >>> expand_grid({"controller.gamma": [0, 1], "controller.kappa": [2, 3]})[1]
+    {'controller.gamma': 0, 'controller.kappa': 3}
+    """
+    if not isinstance(grid, Mapping) or not grid:
+        raise invalid("grid", "must be a non-empty dict of name -> sequence of values")
+    names = list(grid)
+    values = []
+    for name in names:
+        seq = grid[name]
+        if isinstance(seq, (str, bytes)) or not isinstance(seq, Iterable):
+            raise invalid("grid", f"{name!r} must map to a sequence of values")
+        seq = list(seq)
+        if not seq:
+            raise invalid("grid", f"{name!r} has no values")
+        values.append(seq)
+    return [dict(zip(names, combo)) for combo in itertools.product(*values)]
+
+
+def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
+    plant_kw: dict[str, Any] = {}
+    ctrl_kw: dict[str, Any] = {}
+    for name, value in case.items():
+        target, _, fld = str(name).partition(".")
+        if target == "plant" and fld:
+            plant_kw[fld] = value
+        elif target == "controller" and fld:
+            ctrl_kw[fld] = value
+        else:
+            raise invalid(source,
+                          f"names must look like 'controller.<field>' or 'plant.<field>', "
+                          f"got {name!r}")
+    return plant_kw, ctrl_kw
+
+
+def _build_pairs(plant: Plant, controller: Controller, cases: Sequence[Mapping[str, Any]],
+                 source: str) -> list[tuple[Plant, Controller]]:
+    pairs = []
+    for i, case in enumerate(cases):
+        plant_kw, ctrl_kw = _split_overrides(case, source)
+        try:
+            p = plant.replace(**plant_kw) if plant_kw else plant
+            c = controller.replace(**ctrl_kw) if ctrl_kw else controller
+        except ValueError as exc:
+            raise invalid("cases", f"case {i} ({dict(case)}): {exc}") from None
+        pairs.append((p, c))
+    return pairs
+
+
+def _run_chunk(pairs: list[tuple[Plant, Controller]], r: np.ndarray, x0: np.ndarray, dt: float,
+               hold: str, scale: np.ndarray, error: str, workers: int,
+               bound: float) -> dict[str, np.ndarray]:
+    """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
+    cores = [(p._core(), c._core()) for p, c in pairs]
+    return _core.sweep(cores, r, x0, dt, hold, scale, error, workers, bound)
+
+
+def _param_array(values: list[Any]) -> np.ndarray:
+    if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+           for v in values):
+        return np.asarray(values, dtype=float)
+    out = np.empty(len(values), dtype=object)
+    for i, v in enumerate(values):
+        out[i] = v
+    return out
+
+
+def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
+          grid: Mapping[str, Sequence[Any]] | None = None,
+          cases: Sequence[Mapping[str, Any]] | None = None, workers: int | None = None,
+          progress: bool = True, hold: str = "linear", x0: Any = None, scale: Any = None,
+          error: str = "command", output_names: Sequence[str] | None = None,
+          executor: Any = None, chunk_size: int | None = None,
+          divergence_bound: float = DIVERGENCE_BOUND) -> SweepResult:
+    """Run many variants of one closed loop in parallel and reduce each to indices.
+
+    Parameters
+    ----------
+    plant : Plant
+        The base true plant.
+    controller : Controller
+        The base controller.
+    r : (N+1, q) array_like
+        Command samples, shared by all cases.
+    dt : float
+        Step, s.
+    grid : dict, optional
+        ``"controller.<field>"`` / ``"plant.<field>"`` → sequence of values
+        (scalars or arrays); their cartesian product is run.
+    cases : list of dict, optional
+        Explicit per-case overrides instead of ``grid``.
+    workers : int, optional
+        Threads per chunk (default: all cores).
+    progress : bool
+        Show a progress bar.
+    hold, x0, divergence_bound
+        As in :func:`bomac.simulate`.
+    scale : (n,) array_like, optional
+        Multiplies the error per output (design values give physical units).
+    error : {"command", "reference"}
+        Indices of x − r (SPEC §2; needs q = n) or of x − x_m.
+    output_names : sequence of str, optional
+    executor : concurrent.futures.Executor, optional
+        Hands chunks of cases to this executor (e.g. Dask's
+        ``client.get_executor()``); each chunk still runs in Rust.
+    chunk_size : int, optional
+        Cases per chunk (default: about 1/20 of the cases, at least 2·workers).
+
+    Returns
+    -------
+    SweepResult
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=1.0)
+    >>> res = bomac.sweep(case.plant, case.controller, case.r, case.dt,
+    ...                   grid={"controller.gamma": [0.001, 0.005],
+    ...                         "controller.kappa": [0.001, 0.005]},
+    ...                   scale=case.design_x, progress=False)
+    >>> res.metrics["MAE"].shape, bool(res.diverged.any())
+    ((4, 2), False)
+    """
+    n, m, q = _check_pair(plant, controller)
+    if (grid is None) == (cases is None):
+        raise invalid("grid", "give exactly one of grid= or cases=")
+    case_list = expand_grid(grid) if grid is not None else list(cases or [])
+    if grid is None:
+        if not case_list or not all(isinstance(c, Mapping) for c in case_list):
+            raise invalid("cases", "must be a non-empty list of dicts")
+    dt = as_positive("dt", dt)
+    if not isinstance(hold, str) or hold not in ("linear", "zero"):
+        raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
+    if not isinstance(error, str) or error not in ("command", "reference"):
+        raise invalid("error", f"must be 'command' or 'reference', got {error!r}")
+    if error == "command" and q != n:
+        raise invalid("error", f"'command' compares x with r and needs q = n (q={q}, n={n}); "
+                               f"use error='reference'")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise invalid("workers", f"must be an integer >= 1, got {workers!r}")
+    bound = as_positive("divergence_bound", divergence_bound)
+    r_arr = as_command(r, q)
+    x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+    scale_arr = np.ones(n) if scale is None else as_vector("scale", scale, n)
+    names = tuple(output_names) if output_names is not None else tuple(
+        f"x{i + 1}" for i in range(n))
+    if len(names) != n:
+        raise invalid("output_names", f"expected {n} names, got {len(names)}")
+
+    pairs = _build_pairs(plant, controller, case_list, "grid" if grid is not None else "cases")
+    for i, (p, c) in enumerate(pairs):
+        if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
+            raise invalid("cases", f"case {i} changes the sizes of the loop")
+    total = len(pairs)
+    if chunk_size is None:
+        chunk_size = max(2 * workers, math.ceil(total / 20))
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
+            or chunk_size < 1:
+        raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
+    chunks = [pairs[i:i + chunk_size] for i in range(0, total, chunk_size)]
+    args = (r_arr, x0_arr, dt, hold, scale_arr, error, int(workers), bound)
+
+    from tqdm.auto import tqdm
+    bar = tqdm(total=total, desc="sweep", unit="case", disable=not progress)
+    parts: list[dict[str, np.ndarray]] = []
+    try:
+        if executor is None:
+            for chunk in chunks:
+                parts.append(_run_chunk(chunk, *args))
+                bar.update(len(chunk))
+        else:
+            futures = [executor.submit(_run_chunk, chunk, *args) for chunk in chunks]
+            for fut, chunk in zip(futures, chunks):
+                parts.append(fut.result())
+                bar.update(len(chunk))
+    finally:
+        bar.close()
+
+    metrics = {k: np.concatenate([p[k] for p in parts]) for k in SWEEP_INDICES}
+    keys = list(dict.fromkeys(k for c in case_list for k in c))
+    params = {k: _param_array([c.get(k) for c in case_list]) for k in keys}
+    return SweepResult(params=params, metrics=metrics,
+                       diverged=np.concatenate([p["diverged"] for p in parts]),
+                       diverged_t=np.concatenate([p["diverged_t"] for p in parts]),
+                       output_names=names, cases=case_list)
+
+
+def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: np.ndarray,
+                  bound: float, max_tries: int = 1000) -> np.ndarray:
+    """A random Ω* with entries within ±bound·‖B⁺A‖ and A + BΛΩ*ᵀ Hurwitz."""
+    n, m = B.shape
+    size = bound * float(np.linalg.norm(np.linalg.pinv(B) @ A, 2))
+    for _ in range(max_tries):
+        omega = rng.uniform(-size, size, (n, m))
+        if np.max(np.linalg.eigvals(A + B @ Lam @ omega.T).real) < 0:
+            return omega
+    raise invalid("omega_bound", f"no Hurwitz A + BΩ*ᵀ found in {max_tries} draws; "
+                                 f"use a smaller bound")
+
+
+def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
+                eps_range: tuple[float, float] | None = None,
+                scale_range: tuple[float, float] = (0.5, 1.0), workers: int | None = None,
+                progress: bool = True, executor: Any = None, **sweep_kw: Any) -> SweepResult:
+    """Monte Carlo robustness study of a case, on top of :func:`sweep`.
+
+    Each draw (seeded, reproducible) changes the true plant only:
+
+    - a matched uncertainty Ω* with entries uniform in ±omega_bound·‖B⁺A‖₂,
+      redrawn until A + BΛΩ*ᵀ is Hurwitz;
+    - an actuator degradation εₜ uniform in ``eps_range`` (default: from half
+      the case's ε to its ε);
+    - a flight-condition scale s uniform in ``scale_range`` applied to the
+      case's A and B (corrected-parameter similarity, SPEC §2).
+
+    Parameters
+    ----------
+    case : TurbofanCase or any object with plant, controller, r, dt, design_x
+    n : int
+        Number of draws.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    omega_bound, eps_range, scale_range
+        Distributions, as above.
+    workers, progress, executor, **sweep_kw
+        Passed to :func:`sweep`.
+
+    Returns
+    -------
+    SweepResult
+        ``params`` holds ``plant.Omega``, ``plant.eps``, ``plant.A``, ``plant.B``
+        and ``scale`` per draw.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=0.5)
+    >>> a = bomac.monte_carlo(case, n=4, seed=1, progress=False)
+    >>> b = bomac.monte_carlo(case, n=4, seed=1, progress=False)
+    >>> bool((a.metrics["MAE"] == b.metrics["MAE"]).all())
+    True
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise invalid("n", f"must be an integer >= 1, got {n!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise invalid("seed", f"must be an integer, got {seed!r}")
+    omega_bound = float(omega_bound)
+    if not (np.isfinite(omega_bound) and omega_bound >= 0):
+        raise invalid("omega_bound", f"must be a finite number >= 0, got {omega_bound}")
+    base: Plant = case.plant
+    if eps_range is None:
+        eps_range = (0.5 * base.eps, base.eps)
+    lo, hi = (float(v) for v in eps_range)
+    if not (0 < lo <= hi):
+        raise invalid("eps_range", f"must satisfy 0 < low <= high, got {eps_range}")
+    s_lo, s_hi = (float(v) for v in scale_range)
+    if not (0 < s_lo <= s_hi):
+        raise invalid("scale_range", f"must satisfy 0 < low <= high, got {scale_range}")
+    rng = np.random.default_rng(int(seed))
+    draws = []
+    scales = []
+    for _ in range(int(n)):
+        s = rng.uniform(s_lo, s_hi)
+        A, B = s * base.A, s * base.B
+        omega = _random_omega(rng, A, B, base.Lambda, omega_bound)
+        eps = rng.uniform(lo, hi)
+        draws.append({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps})
+        scales.append(s)
+    sweep_kw.setdefault("scale", getattr(case, "design_x", None))
+    sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
+    res = sweep(base, case.controller, case.r, case.dt, cases=draws, workers=workers,
+                progress=progress, executor=executor, **sweep_kw)
+    res.params["scale"] = np.asarray(scales)
+    return res

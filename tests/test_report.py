@@ -1,0 +1,350 @@
+"""Tests of ``bomac reproduce``: bomac.report, bomac.plot and the CLI subcommand.
+
+Short missions (t_end = 3.5 s, dt = 2 ms) keep these fast; the shape of the
+mission (hold, ramp, hold, ramp, hold) is the full one, scaled.
+"""
+
+import csv
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bomac
+import bomac.plot
+import bomac.report
+from bomac import presets
+from bomac.metrics import INDEX_NAMES, tracking_indices
+from bomac.paper import CLAIMS, TABLES
+
+DT, T_END = 2e-3, 3.5
+CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
+KEYS = {"condition", "scenario", "controller", "output", "MAE", "RMSE", "ITAE",
+        "max_dynamic_error_pct", "overshoot_pct", "steady_state_error_pct", "diverged"}
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    rows = bomac.report.reproduce(out, controllers=CONTROLLERS, dt=DT, t_end=T_END,
+                                  progress=False)
+    return out, rows
+
+
+def _same(a, b):
+    """Equal, with NaN equal to NaN (or to None, JSON's stand-in)."""
+    fa = a if a is not None else math.nan
+    fb = b if b is not None else math.nan
+    if isinstance(fa, float) or isinstance(fb, float):
+        return (math.isnan(fa) and math.isnan(fb)) or fa == fb
+    return fa == fb
+
+
+def _md_tables(text, heading):
+    """The markdown tables (list of list-of-cells rows, header first) under a heading."""
+    start = text.index(heading)
+    nxt = text.find("\n## ", start + len(heading))
+    section = text[start: nxt if nxt >= 0 else len(text)]
+    tables, cur = [], []
+    for line in section.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if not all(set(c) <= {"-"} for c in cells):
+                cur.append(cells)
+        elif cur:
+            tables.append(cur)
+            cur = []
+    if cur:
+        tables.append(cur)
+    return tables
+
+
+# ---------------------------------------------------------------- files and schema
+def test_every_file_is_written(study):
+    out, _ = study
+    for name in ("metrics.json", "metrics.csv", "report.md", "figures/summary.png"):
+        assert (out / name).is_file(), name
+    for cond in presets.CONDITIONS:
+        for stem in ("response_N_f", "response_N_c", "actuators", "adaptation"):
+            assert (out / "figures" / f"{stem}_{cond}.png").is_file()
+        for scen in presets.SCENARIOS:
+            assert (out / "figures" / f"comparison_{cond}_{scen}.png").is_file()
+
+
+def test_json_rows_match_schema(study):
+    out, rows = study
+    data = json.loads((out / "metrics.json").read_text())
+    assert isinstance(data, list)
+    n_expected = len(presets.CONDITIONS) * len(presets.SCENARIOS) * len(CONTROLLERS) * 2
+    assert len(data) == len(rows) == n_expected
+    combos = set()
+    for row in data:
+        assert set(row) == KEYS
+        for k in ("condition", "scenario", "controller", "output"):
+            assert isinstance(row[k], str)
+        for k in INDEX_NAMES:
+            assert row[k] is None or isinstance(row[k], float)
+        assert isinstance(row["diverged"], bool)
+        combos.add((row["condition"], row["scenario"], row["controller"], row["output"]))
+    assert combos == {(c, s, k, o) for c in presets.CONDITIONS for s in presets.SCENARIOS
+                      for k in CONTROLLERS for o in ("N_f", "N_c")}
+    # the returned rows are the written ones (NaN written as null), in order
+    for ret, written in zip(rows, data):
+        assert set(ret) == KEYS
+        assert all(_same(ret[k], written[k]) for k in KEYS)
+        assert all(isinstance(ret[k], float) for k in INDEX_NAMES)
+
+
+def test_csv_has_the_same_rows(study):
+    out, _ = study
+    data = json.loads((out / "metrics.json").read_text())
+    with (out / "metrics.csv").open(newline="") as f:
+        reader = csv.DictReader(f)
+        assert set(reader.fieldnames) == KEYS
+        csv_rows = list(reader)
+    assert len(csv_rows) == len(data)
+    for c, j in zip(csv_rows, data):
+        for k in ("condition", "scenario", "controller", "output"):
+            assert c[k] == j[k]
+        for k in INDEX_NAMES:
+            assert _same(float(c[k]), j[k])  # full precision: bit-identical
+        assert c["diverged"] == str(j["diverged"])
+
+
+def test_pngs_open_and_are_not_trivial(study):
+    out, _ = study
+    from matplotlib.image import imread
+    pngs = sorted((out / "figures").glob("*.png"))
+    assert len(pngs) == 4 * 3 + 3 * 3 + 1
+    for p in pngs:
+        img = imread(p)
+        assert img.ndim == 3 and img.shape[0] >= 400 and img.shape[1] >= 500, p.name
+        rgb = img[..., :3].reshape(-1, 3)
+        assert rgb.std() > 0.02, p.name
+        packed = (rgb * 255).astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], np.uint32)
+        assert np.unique(packed).size > 20, p.name  # lines, text, not a blank canvas
+
+
+def test_report_links_every_figure_and_states_the_caveats(study):
+    out, _ = study
+    text = (out / "report.md").read_text()
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert sorted(links) == sorted(f"figures/{p.name}" for p in (out / "figures").glob("*.png"))
+    assert "not** the paper's nonlinear" in text or "not the paper's nonlinear" in text
+    assert "never adjusted to match" in text
+    assert "∫ t·|e(t)| dt" in text
+    assert "Why this Ω" in text  # the uncertainty is explained
+
+
+def test_claim_table_is_consistent_with_json(study):
+    out, _ = study
+    data = json.loads((out / "metrics.json").read_text())
+    by = {(r["condition"], r["scenario"], r["controller"], r["output"]): r for r in data}
+    text = (out / "report.md").read_text()
+    (table,) = _md_tables(text, "## The paper's claims")
+    header, body = table[0], table[1:]
+    assert header[:4] == ["condition", "output", "claim", "paper"]
+    scen_cols = {}
+    for i, h in enumerate(header[4:], start=4):
+        m = re.fullmatch(r"(.+): ours \(%\)", h)
+        if m:
+            scen_cols[m.group(1)] = i
+            assert header[i + 1] == f"{m.group(1)}: holds"
+    assert list(scen_cols) == list(presets.SCENARIOS)
+    label_to_index = {v: k for k, v in bomac.report.CLAIM_LABELS.items()}
+    seen = set()
+    for cells in body:
+        cond, out_name, label, paper = cells[:4]
+        index = label_to_index[label]
+        group = bomac.report.CLAIM_GROUPS[cond]
+        (bound, inclusive), = [(b, inc) for ix, b, inc in CLAIMS[group][out_name]
+                               if ix == index]
+        assert paper == f"{'≤' if inclusive else '<'} {bound:g} %"
+        for scen, i in scen_cols.items():
+            row = by[(cond, scen, "bomac", out_name)]
+            value, holds = cells[i], cells[i + 1].strip("*")
+            if row["diverged"]:
+                assert value == "diverged" and holds == "no"
+                continue
+            assert float(value) == pytest.approx(row[index], abs=5.1e-5)
+            truth = row[index] <= bound if inclusive else row[index] < bound
+            assert holds == ("yes" if truth else "no")
+            seen.add((cond, out_name, index, scen))
+    n_claims = sum(len(CLAIMS[bomac.report.CLAIM_GROUPS[c]][o])
+                   for c in presets.CONDITIONS for o in ("N_f", "N_c"))
+    assert len(seen) == n_claims * len(presets.SCENARIOS)
+
+
+def test_tables_1_2_show_ours_beside_the_papers(study):
+    out, _ = study
+    data = json.loads((out / "metrics.json").read_text())
+    by = {(r["condition"], r["scenario"], r["controller"], r["output"]): r for r in data}
+    text = (out / "report.md").read_text()
+    tables = _md_tables(text, "## Tables 1–2")
+    assert len(tables) == 2
+    for out_name, table in zip(("N_f", "N_c"), tables):
+        header = table[0]
+        assert header == ["controller", "MAE ours", "MAE paper", "RMSE ours", "RMSE paper",
+                          "ITAE ours", "ITAE paper"]
+        rows = {cells[0]: cells for cells in table[1:]}
+        for kind in CONTROLLERS:
+            cells = rows[bomac.plot.display_name(kind)]
+            row = by[("slc", "nominal", kind, out_name)]
+            for j, k in enumerate(("MAE", "RMSE", "ITAE")):
+                assert float(cells[1 + 2 * j]) == pytest.approx(row[k], abs=0.0051)
+                paper = TABLES[out_name].get(kind)
+                assert cells[2 + 2 * j] == (f"{paper[k]:.2f}" if paper else "—")
+        for kind in TABLES[out_name]:  # the paper's baselines appear even when not run
+            assert bomac.plot.display_name(kind) in rows
+
+
+# ---------------------------------------------------------------- same numbers as direct use
+def test_slc_nominal_indices_equal_a_direct_run(study):
+    _, rows = study
+    for kind in CONTROLLERS:
+        case = presets.turbofan(condition="slc", scenario="nominal", controller=kind, dt=DT,
+                                t_end=T_END)
+        res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
+        direct = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
+        for out_name in ("N_f", "N_c"):
+            (row,) = [r for r in rows if (r["condition"], r["scenario"], r["controller"],
+                                          r["output"]) == ("slc", "nominal", kind, out_name)]
+            assert row["diverged"] is False
+            for k in INDEX_NAMES:
+                assert row[k] == pytest.approx(direct[out_name][k], rel=1e-12, abs=1e-12)
+
+
+# ---------------------------------------------------------------- divergence
+def _exploding(monkeypatch):
+    """Make the fixed-gain controller diverge in the uncertain scenario."""
+    real = presets.turbofan
+
+    def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
+                t_end=35.0):
+        case = real(condition=condition, scenario=scenario, controller=controller, dt=dt,
+                    t_end=t_end)
+        if controller == "fixed" and scenario == "uncertain":
+            B = case.plant.B
+            omega = (np.linalg.pinv(B) @ (60.0 * np.eye(2))).T  # A + BΩᵀ = A + 60 I
+            case.plant = case.plant.replace(Omega=omega)
+        return case
+
+    monkeypatch.setattr(presets, "turbofan", patched)
+    return patched
+
+
+def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch):
+    patched = _exploding(monkeypatch)
+    case = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END)
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        case.simulate()
+    t_div = info.value.t
+
+    rows = bomac.report.reproduce(tmp_path, conditions=["slc"],
+                                  scenarios=["nominal", "uncertain"],
+                                  controllers=["bomac", "fixed"], dt=DT, t_end=T_END,
+                                  progress=False)
+    assert len(rows) == 8
+    for r in rows:
+        bad = r["controller"] == "fixed" and r["scenario"] == "uncertain"
+        assert r["diverged"] is bad
+        vals = [r[k] for k in INDEX_NAMES]
+        assert all(math.isnan(v) for v in vals) if bad else all(math.isfinite(v) for v in vals)
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert [r["diverged"] for r in data] == [r["diverged"] for r in rows]
+    assert all(r["MAE"] is None for r in data if r["diverged"])
+    text = (tmp_path / "report.md").read_text()
+    (div_table,) = _md_tables(text, "## Divergence")
+    assert div_table[1][:4] == ["slc", "uncertain", "fixed", f"{t_div:.4g}"]
+    assert f"yes, at t = {t_div:.4g} s" in text
+    # the rest of the report and the figures are still there
+    assert "## The paper's claims" in text and "## All indices" in text
+    for name in ("comparison_slc_uncertain", "comparison_slc_nominal", "response_N_f_slc",
+                 "summary"):
+        assert (tmp_path / "figures" / f"{name}.png").is_file()
+
+
+# ---------------------------------------------------------------- arguments
+def test_default_controllers_are_the_available_ones(tmp_path, monkeypatch):
+    monkeypatch.setattr(presets, "available_controllers", lambda: ("fixed", "bomac"))
+    rows = bomac.report.reproduce(tmp_path, conditions="slc", scenarios=["nominal"], dt=DT,
+                                  t_end=T_END, progress=False)
+    assert [(r["controller"], r["output"]) for r in rows] == [
+        ("fixed", "N_f"), ("fixed", "N_c"), ("bomac", "N_f"), ("bomac", "N_c")]
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(conditions=["mars"]), "conditions"),
+    (dict(scenarios=["broken"]), "scenarios"),
+    (dict(controllers=["pid"]), "controllers"),
+    (dict(controllers=[]), "controllers"),
+    (dict(dt=-1.0), "dt"),
+])
+def test_bad_arguments_name_themselves(tmp_path, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        bomac.report.reproduce(tmp_path, progress=False, t_end=T_END, **kwargs)
+    assert not (tmp_path / "metrics.json").exists()
+
+
+# ---------------------------------------------------------------- plotting API
+def test_plot_functions_return_figures_and_accept_axes():
+    from matplotlib.figure import Figure
+    case = presets.turbofan("ma0.5-h5", t_end=T_END, dt=DT)
+    res = case.simulate()
+    assert len(bomac.plot.response(res, case).axes) == 4
+    fig = Figure()
+    axes = fig.subplots(2, 1)
+    assert bomac.plot.response(res, case, ax=axes, output="N_c") is fig
+    assert axes[0].get_ylabel() == "$N_c$ (rpm)"
+    assert isinstance(bomac.plot.actuators(res, case), Figure)
+    assert len(bomac.plot.adaptation(res).axes) == 6
+    fixed = presets.turbofan("ma0.5-h5", controller="fixed", t_end=T_END, dt=DT).simulate()
+    assert len(bomac.plot.comparison({"bomac": res, "fixed": fixed}, case).axes) == 4
+    with pytest.raises(ValueError, match="output"):
+        bomac.plot.response(res, case, output="N_x")
+    with pytest.raises(ValueError, match="ax"):
+        bomac.plot.adaptation(res, ax=axes)
+
+
+def test_summary_reads_json_rows(study):
+    out, _ = study
+    data = json.loads((out / "metrics.json").read_text())
+    data[0]["MAE"] = None  # as a diverged row comes back from JSON
+    fig = bomac.plot.summary(data, indices=("MAE", "ITAE"))
+    assert len(fig.axes) == 4
+
+
+def test_actuator_reference_is_exact_for_a_ramp():
+    # y' = -2 (y - r), r = a t from y(0) = 0: y = a (t - (1 - exp(-2 t)) / 2)
+    t = np.linspace(0.0, 3.0, 301)
+    a = 0.7
+    y = bomac.plot.actuator_reference(t, a * t[:, None], eps=0.1, M=-20.0)
+    assert np.allclose(y[:, 0], a * (t - (1.0 - np.exp(-2.0 * t)) / 2.0), atol=1e-12)
+
+
+# ---------------------------------------------------------------- CLI
+def test_cli_reproduce(tmp_path, capsys):
+    from bomac.cli import main
+    code = main(["reproduce", "--out", str(tmp_path), "--t-end", "3.5", "--dt", "0.002",
+                 "--conditions", "slc", "--scenarios", "nominal", "degraded-actuator",
+                 "--controllers", "bomac", "fixed", "--no-progress"])
+    assert code == 0
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert len(data) == 1 * 2 * 2 * 2
+    printed = capsys.readouterr().out
+    assert "report.md" in printed and "SLC nominal BOMAC N_f" in printed
+    assert main(["reproduce", "--out", str(tmp_path / "x"), "--controllers", "pid",
+                 "--no-progress"]) == 2
+    assert "controllers" in capsys.readouterr().err
+
+
+def test_cli_help_mentions_reproduce(capsys):
+    from bomac.cli import build_parser
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["reproduce", "--help"])
+    text = capsys.readouterr().out
+    for word in ("--out", "--t-end", "--dt", "--conditions", "--scenarios", "--controllers"):
+        assert word in text
