@@ -14,7 +14,7 @@ import numpy as np
 from . import _core
 from .design import Design, check_model, design, lyapunov, matching_gains
 from .errors import invalid
-from .validation import as_matrix, as_nonnegative, require_hurwitz, require_spd
+from .validation import as_matrix, as_nonnegative, as_positive, require_hurwitz, require_spd
 
 __all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"]
 
@@ -95,7 +95,10 @@ class _AdaptiveBase(Controller):
         d = self.design
         return _core.LawCore.adaptive(
             kind, d.Am, d.Bm, a_c, b_c, eps_c, d.K_x, d.K_r, P, U, self.Gamma_x_, self.Gamma_r_,
-            self.Gamma_Omega_, Gamma_Lambda, gamma, kappa, Lambda_hat0)
+            self.Gamma_Omega_, Gamma_Lambda, gamma, kappa, Lambda_hat0, self.theta_max_)
+
+    def _projection(self, theta_max: Any) -> None:
+        self.theta_max_ = None if theta_max is None else as_positive("theta_max", theta_max)
 
     def _rates(self, Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any) -> None:
         n, m = self.design.B.shape
@@ -119,6 +122,11 @@ class Bomac(_AdaptiveBase):
         Modification parameters γ, κ ≥ 0.
     Lambda_hat0 : (m, m) array_like, optional
         Initial input-effectiveness estimate Λ̂(0) (default I).
+    theta_max : float, optional
+        Projection bound (an extension, off by default): ΔK_x, ΔK_r, Ω_P and
+        Λ̂ − Λ̂(0) are each kept in a Frobenius ball of this radius, which keeps
+        the parameters bounded whatever the plant does (e.g. under actuator
+        saturation). ``None`` is the paper's law.
 
     Examples
     --------
@@ -133,10 +141,12 @@ class Bomac(_AdaptiveBase):
 
     def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any,
                  Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, Gamma_Lambda: Any,
-                 gamma: Any, kappa: Any, Lambda_hat0: Any = None) -> None:
+                 gamma: Any, kappa: Any, Lambda_hat0: Any = None,
+                 theta_max: Any = None) -> None:
         super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, Gamma_x=Gamma_x,
                          Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, Gamma_Lambda=Gamma_Lambda,
-                         gamma=gamma, kappa=kappa, Lambda_hat0=Lambda_hat0)
+                         gamma=gamma, kappa=kappa, Lambda_hat0=Lambda_hat0, theta_max=theta_max)
+        self._projection(theta_max)
         self.design = design(A, B, M, eps, Am, Bm, Q, W)
         m = self.design.B.shape[1]
         self._rates(Gamma_x, Gamma_r, Gamma_Omega)
@@ -169,6 +179,8 @@ class Ocm(_AdaptiveBase):
         Modification parameter γ ≥ 0.
     Lambda_hat0 : (m, m) array_like, optional
         The fixed Λ̂ (default I).
+    theta_max : float, optional
+        Projection bound, as in :class:`Bomac`.
 
     Examples
     --------
@@ -182,10 +194,11 @@ class Ocm(_AdaptiveBase):
 
     def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
                  Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, gamma: Any,
-                 Lambda_hat0: Any = None) -> None:
+                 Lambda_hat0: Any = None, theta_max: Any = None) -> None:
         super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x,
                          Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, gamma=gamma,
-                         Lambda_hat0=Lambda_hat0)
+                         Lambda_hat0=Lambda_hat0, theta_max=theta_max)
+        self._projection(theta_max)
         # W only shapes U, which OCM never uses: Q stands in for it.
         self.design = design(A, B, M, eps, Am, Bm, Q, Q)
         m = self.design.B.shape[1]
@@ -216,6 +229,8 @@ class Mrac(_AdaptiveBase):
         Adaptation rates.
     gamma : float, default 0
         Modification parameter.
+    theta_max : float, optional
+        Projection bound, as in :class:`Bomac`.
 
     Examples
     --------
@@ -228,9 +243,10 @@ class Mrac(_AdaptiveBase):
     kind = "mrac"
 
     def __init__(self, A: Any, B: Any, Am: Any, Bm: Any, Q: Any, Gamma_x: Any, Gamma_r: Any,
-                 Gamma_Omega: Any, gamma: Any = 0.0) -> None:
+                 Gamma_Omega: Any, gamma: Any = 0.0, theta_max: Any = None) -> None:
         super().__init__(A=A, B=B, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x, Gamma_r=Gamma_r,
-                         Gamma_Omega=Gamma_Omega, gamma=gamma)
+                         Gamma_Omega=Gamma_Omega, gamma=gamma, theta_max=theta_max)
+        self._projection(theta_max)
         A_, B_, Am_, Bm_ = check_model(A, B, Am, Bm)
         n = A_.shape[0]
         Q_ = as_matrix("Q", Q, (n, n), identity_size=n)

@@ -529,7 +529,7 @@ def summary(rows: Sequence[Mapping[str, Any]],
             log: bool | None = None) -> Figure:
     """Grouped bars of tracking indices across conditions, scenarios and controllers.
 
-    One panel per index (rows of panels) and output (columns); along x one
+    One panel per index and output, stacked (index-major); along x one
     group per condition × scenario, one bar per controller. Diverged runs
     (NaN) are marked "div." at the bottom of their slot.
 
@@ -572,10 +572,11 @@ def summary(rows: Sequence[Mapping[str, Any]],
     outs = _unique([row["output"] for row in rows])
     table = {(row["condition"], row["scenario"], row["controller"], row["output"]): row
              for row in rows}
-    width_in = max(9.0, 0.32 * len(groups) * (len(ctrls) + 1) * len(outs) + 3.0)
-    fig = Figure(figsize=(min(width_in, 16.0), 3.8 * len(indices) + 0.8),
-                 layout="constrained")
-    axes = np.asarray(fig.subplots(len(indices), len(outs), squeeze=False), dtype=object)
+    n_panels = len(indices) * len(outs)
+    width_in = min(16.0, max(8.0, 0.22 * len(groups) * (len(ctrls) + 1) + 2.5))
+    fig = Figure(figsize=(width_in, 2.9 * n_panels + 0.6), layout="constrained")
+    axes = np.asarray(fig.subplots(n_panels, 1, squeeze=False), dtype=object).reshape(
+        len(indices), len(outs))
     bar_w = 0.8 / len(ctrls)
     xs = np.arange(len(groups))
     for ri, ind in enumerate(indices):
@@ -606,7 +607,7 @@ def summary(rows: Sequence[Mapping[str, Any]],
             a.set_ylabel(_INDEX_LABELS.get(ind, ind))
             a.set_title(f"{_tex(out)}: {_INDEX_LABELS.get(ind, ind)}")
             a.grid(True, axis="y", alpha=0.3, which="both")
-    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small",
+    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small",
                        title="controller")
     fig.suptitle("Tracking indices per flight condition and scenario (FTS → idle → FTS)")
     return fig

@@ -180,6 +180,46 @@ def available_controllers() -> tuple[str, ...]:
     return tuple(names)
 
 
+def actuator_limits(W_f: tuple[float, float] | None = None,
+                    A_8: tuple[float, float] | None = None,
+                    W_f_rate: float | None = None,
+                    A_8_rate: float | None = None) -> dict[str, np.ndarray]:
+    """Turbofan actuator limits in physical units → :class:`Plant` keywords.
+
+    Parameters
+    ----------
+    W_f : (min, max) kg/s, optional
+        Fuel-flow limits.
+    A_8 : (min, max) m², optional
+        Nozzle-area limits.
+    W_f_rate : float, optional
+        Fuel-flow rate limit, kg/s per s.
+    A_8_rate : float, optional
+        Nozzle-area rate limit, m² per s.
+
+    Returns
+    -------
+    dict
+        ``u_min``, ``u_max``, ``u_rate`` in normalised units (u = value/design − 1).
+
+    Examples
+    --------
+    >>> lim = actuator_limits(W_f=(0.5, 1.2), W_f_rate=0.2)
+    >>> [round(v, 4) for v in lim["u_min"]], [round(v, 4) for v in lim["u_rate"]]
+    ([-0.5629, -inf], [0.1748, inf])
+    """
+    u_min = np.full(2, -np.inf)
+    u_max = np.full(2, np.inf)
+    u_rate = np.full(2, np.inf)
+    for i, (pos, rate) in enumerate(((W_f, W_f_rate), (A_8, A_8_rate))):
+        if pos is not None:
+            lo, hi = pos
+            u_min[i], u_max[i] = lo / DESIGN_U[i] - 1.0, hi / DESIGN_U[i] - 1.0
+        if rate is not None:
+            u_rate[i] = rate / DESIGN_U[i]
+    return {"u_min": u_min, "u_max": u_max, "u_rate": u_rate}
+
+
 def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: Any) -> Controller:
     """The paper's controller of the given kind, designed at SLC.
 

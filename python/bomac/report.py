@@ -500,8 +500,9 @@ def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
         a("The paper claims these bounds for BOMAC from its Figs 3–4 (SLC) and 8–11 "
           "(Ma 0.5/H 5 km and Ma 1.0/H 10 km, 'high altitude'). Ours: the same index on "
           "our run in %, with 'yes' where our value is within the paper's bound and "
-          "'**no**' where it is not. The paper's setting corresponds to our nominal "
-          "scenario; the other scenarios are harder than anything the paper claims.")
+          "'**no**' where it is not. The claims are the paper's for its own engine model; "
+          "our nominal scenario is the closest setting to it, the uncertain and "
+          "degraded-actuator scenarios are ours (harder), shown for completeness.")
         a("")
         by_key = {(c["condition"], c["output"], c["index"], c["scenario"]): c for c in checks}
         scen_run = [s for s in scenarios if any(c["scenario"] == s for c in checks)]

@@ -35,6 +35,8 @@ class SimulationResult:
         Command at the recorded times.
     dK_x : (N+1, m, n), dK_r : (N+1, m, q), Omega_P : (N+1, n, m), Lambda_hat : (N+1, m, m)
         Adaptive parameters (zeros, zeros, zeros and I for non-adaptive controllers).
+    u_at_limit, u_rate_limited : (N+1, m) bool ndarray
+        Per channel, whether the actuator is at a position limit / rate limited.
     dt : float
         Integration step, s.
     hold : str
@@ -55,6 +57,8 @@ class SimulationResult:
     dK_r: np.ndarray
     Omega_P: np.ndarray
     Lambda_hat: np.ndarray
+    u_at_limit: np.ndarray
+    u_rate_limited: np.ndarray
     r: np.ndarray
     dt: float
     hold: str
@@ -93,7 +97,7 @@ def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
 
 def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
              hold: str = "linear", x0: Any = None, record_every: int = 1,
-             divergence_bound: float = DIVERGENCE_BOUND) -> SimulationResult:
+             divergence_bound: float = DIVERGENCE_BOUND, d: Any = None) -> SimulationResult:
     """Simulate the closed loop with fixed-step RK4.
 
     Parameters
@@ -115,6 +119,9 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
         Record every k-th sample (1 = all).
     divergence_bound : float
         A state entry beyond this (or non-finite) stops the run.
+    d : (N+1, m) array_like, optional
+        Additive input disturbance, ẋ = A x + BΛ(u + d + Ωᵀx), sampled and held
+        like ``r``.
 
     Returns
     -------
@@ -146,8 +153,17 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     divergence_bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+    d_arr = None
+    if d is not None:
+        d_arr = as_array("d", d)
+        if d_arr.ndim == 1 and m == 1:
+            d_arr = d_arr[:, None]
+        if d_arr.shape != (r_arr.shape[0], m):
+            raise invalid("d", f"expected shape {(r_arr.shape[0], m)} (as many samples as r, "
+                               f"one column per actuator), got {d_arr.shape}")
+        d_arr = np.ascontiguousarray(d_arr)
     arrays, diverged = _core.simulate(plant._core(), controller._core(), r_arr, x0_arr, dt,
-                                      hold, int(record_every), divergence_bound)
+                                      hold, int(record_every), divergence_bound, d_arr)
     count = arrays["t"].shape[0]
     result = SimulationResult(**arrays, r=r_arr[::record_every][:count], dt=dt, hold=hold,
                               controller=getattr(controller, "label", controller.kind))

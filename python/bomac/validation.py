@@ -27,7 +27,7 @@ __all__ = [
 ]
 
 
-def _as_float_array(name: str, value: Any) -> np.ndarray:
+def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarray:
     if value is None:
         raise invalid(name, "is required, got None")
     if isinstance(value, (bool, np.bool_)):
@@ -45,14 +45,16 @@ def _as_float_array(name: str, value: Any) -> np.ndarray:
             raise invalid(name, "must be real, got complex values")
         arr = np.real(arr)
     arr = np.asarray(arr, dtype=np.float64, order="C")  # keeps 0-d scalars 0-d
-    if arr.size and not np.all(np.isfinite(arr)):
+    if arr.size and np.any(np.isnan(arr)):
+        raise invalid(name, "contains NaN or infinite values" if not allow_inf else "contains NaN")
+    if arr.size and not allow_inf and not np.all(np.isfinite(arr)):
         raise invalid(name, "contains NaN or infinite values")
     return arr
 
 
-def as_array(name: str, value: Any) -> np.ndarray:
-    """A finite real float64 array of any shape (the common first check)."""
-    return _as_float_array(name, value)
+def as_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarray:
+    """A finite (or, with ``allow_inf``, non-NaN) real float64 array of any shape."""
+    return _as_float_array(name, value, allow_inf)
 
 
 def as_matrix(

@@ -8,6 +8,7 @@ use crate::dims::Dims;
 use crate::error::{BomacError, Result};
 use crate::plant::{Plant, ReferenceModel};
 use crate::rk4::{OdeSystem, Rk4};
+use crate::rng::Rng;
 use crate::with_dims;
 
 /// Offsets of x, u, xₘ and the controller state in y.
@@ -47,6 +48,11 @@ pub struct ClosedLoop<C> {
     pub layout: StateLayout,
     v: Vec<f64>,
     scratch: Vec<f64>,
+    /// Sensor noise held over the current step (zeros without noise).
+    noise_now: Vec<f64>,
+    /// x + noise: what the controller measures.
+    x_meas: Vec<f64>,
+    has_noise: bool,
 }
 
 impl<C: ControlLaw> ClosedLoop<C> {
@@ -72,6 +78,7 @@ impl<C: ControlLaw> ClosedLoop<C> {
             ));
         }
         let layout = StateLayout::new(n, m, q, law.n_states());
+        let has_noise = plant.noise.as_ref().is_some_and(|s| s.std.iter().any(|v| *v > 0.0));
         Ok(ClosedLoop {
             plant,
             reference,
@@ -79,6 +86,9 @@ impl<C: ControlLaw> ClosedLoop<C> {
             layout,
             v: vec![0.0; m],
             scratch: vec![0.0; m],
+            noise_now: vec![0.0; n],
+            x_meas: vec![0.0; n],
+            has_noise,
         })
     }
 
@@ -101,26 +111,55 @@ impl<C: ControlLaw> ClosedLoop<C> {
         Ok(())
     }
 
-    /// The actuator command v for state y and command r.
-    pub fn control_into(&self, y: &[f64], r: &[f64], v: &mut [f64]) {
+    /// The actuator command v for state y and command r (with the current
+    /// sensor noise, as the controller sees it).
+    pub fn control_into(&mut self, y: &[f64], r: &[f64], v: &mut [f64]) {
         let l = self.layout;
-        with_dims!((l.n, l.m, l.q), d => self.law.control(d, &y[l.x..l.u], r, &y[l.c..l.len], v))
+        let x = &y[l.x..l.u];
+        let xs: &[f64] = if self.has_noise {
+            for i in 0..l.n {
+                self.x_meas[i] = x[i] + self.noise_now[i];
+            }
+            &self.x_meas
+        } else {
+            x
+        };
+        with_dims!((l.n, l.m, l.q), d => self.law.control(d, xs, &r[..l.q], &y[l.c..l.len], v))
     }
 
+    /// Draws the sensor noise for the next step.
+    fn draw_noise(&mut self, rng: &mut Rng) {
+        if let Some(noise) = &self.plant.noise {
+            for (now, std) in self.noise_now.iter_mut().zip(&noise.std) {
+                *now = std * rng.normal();
+            }
+        }
+    }
+
+    /// `input` is r (q values) followed by the input disturbance d (m values) if any.
     #[inline(always)]
-    fn deriv_d<D: Dims>(&mut self, d: D, r: &[f64], y: &[f64], dy: &mut [f64]) {
+    fn deriv_d<D: Dims>(&mut self, d: D, input: &[f64], y: &[f64], dy: &mut [f64]) {
         let l = self.layout;
         let (n, m, q) = (d.n(), d.m(), d.q());
+        let (r, dist) = input.split_at(q);
         let (x, rest) = y.split_at(l.u);
         let (u, rest) = rest.split_at(m);
         let (xm, c) = rest.split_at(n);
         let (dx, drest) = dy.split_at_mut(l.u);
         let (du, drest) = drest.split_at_mut(m);
         let (dxm, dc) = drest.split_at_mut(n);
-        self.law.control(d, x, r, c, &mut self.v);
-        self.plant.deriv(n, m, x, u, &self.v, &mut self.scratch, dx, du);
+        let xs: &[f64] = if self.has_noise {
+            for i in 0..n {
+                self.x_meas[i] = x[i] + self.noise_now[i];
+            }
+            &self.x_meas
+        } else {
+            x
+        };
+        self.law.control(d, xs, r, c, &mut self.v);
+        self.plant.deriv(n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
         self.reference.deriv(n, q, xm, r, dxm);
-        self.law.derivative(d, x, xm, r, &self.v, c, dc);
+        self.law.derivative(d, xs, xm, r, &self.v, c, dc);
     }
 }
 
@@ -147,23 +186,29 @@ pub struct Stepper<C> {
     pub cl: ClosedLoop<C>,
     pub y: Vec<f64>,
     rk4: Rk4,
+    rng: Rng,
 }
 
 impl<C: ControlLaw> Stepper<C> {
     pub fn new(cl: ClosedLoop<C>, x0: &[f64]) -> Result<Self> {
         let len = cl.layout.len;
-        let mut y = vec![0.0; len];
-        cl.initial_state(x0, &mut y)?;
-        Ok(Stepper {
+        let seed = cl.plant.noise.as_ref().map_or(0, |s| s.seed);
+        let mut s = Stepper {
             cl,
-            y,
+            y: vec![0.0; len],
             rk4: Rk4::new(len),
-        })
+            rng: Rng::new(seed),
+        };
+        s.reset(x0)?;
+        Ok(s)
     }
 
-    /// Resets the state to the initial state for x0.
+    /// Resets the state to the initial state for x0, and the noise to its seed.
     pub fn reset(&mut self, x0: &[f64]) -> Result<()> {
-        self.cl.initial_state(x0, &mut self.y)
+        self.cl.initial_state(x0, &mut self.y)?;
+        self.rng = Rng::new(self.cl.plant.noise.as_ref().map_or(0, |s| s.seed));
+        self.cl.draw_noise(&mut self.rng);
+        Ok(())
     }
 
     /// One RK4 step of length h with the command at the start, middle and end.
@@ -173,14 +218,31 @@ impl<C: ControlLaw> Stepper<C> {
         with_dims!((l.n, l.m, l.q), d => {
             let mut sys = SizedLoop { d, cl: &mut self.cl };
             self.rk4.step(&mut sys, &mut self.y, h, inputs)
-        })
+        });
+        self.after_step();
+    }
+
+    /// Position limits exactly (RK4's last stage can step past a bound by
+    /// up to one step's travel), then the noise of the next step.
+    fn after_step(&mut self) {
+        if let Some(lim) = &self.cl.plant.limits {
+            let l = self.cl.layout;
+            for i in 0..l.m {
+                let u = &mut self.y[l.u + i];
+                *u = u.clamp(lim.u_min[i], lim.u_max[i]);
+            }
+        }
+        if self.cl.has_noise {
+            self.cl.draw_noise(&mut self.rng);
+        }
     }
 
     /// One RK4 step at an explicit size type (tests compare the fixed-size and
     /// dynamic paths through this).
     pub fn step_with<D: Dims>(&mut self, d: D, h: f64, inputs: [&[f64]; 3]) {
         let mut sys = SizedLoop { d, cl: &mut self.cl };
-        self.rk4.step(&mut sys, &mut self.y, h, inputs)
+        self.rk4.step(&mut sys, &mut self.y, h, inputs);
+        self.after_step();
     }
 
     /// Checks the state: finite and within `bound` in absolute value.

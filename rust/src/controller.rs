@@ -80,6 +80,9 @@ pub struct AdaptiveParams {
     pub gamma: f64,
     pub kappa: f64,
     pub lambda_hat0: DMatrix<f64>,
+    /// Optional projection bound: each of ΔK_x, ΔK_r, Ω_P and Λ̂ − Λ̂₀ is kept
+    /// inside a Frobenius ball of this radius (None: the paper's law as is).
+    pub theta_max: Option<f64>,
 }
 
 /// BOMAL and its relatives, SPEC §1, with G = B_c Λ̂:
@@ -112,7 +115,28 @@ pub struct AdaptiveLaw {
     gamma_omega: Vec<f64>,
     gamma_lambda: Vec<f64>,
     lambda_hat0: Vec<f64>,
+    theta_max: Option<f64>,
     ws: Workspace,
+}
+
+/// Projection onto a Frobenius ball: where ‖θ‖ ≥ bound and θ̇ points outward,
+/// drop θ̇'s outward component, so ‖θ‖ can never grow past the bound.
+#[inline]
+fn project(theta: &[f64], offset: Option<&[f64]>, dtheta: &mut [f64], bound: f64) {
+    let dev = |i: usize| theta[i] - offset.map_or(0.0, |o| o[i]);
+    let mut norm2 = 0.0;
+    let mut dot = 0.0;
+    for (i, d) in dtheta.iter().enumerate() {
+        let t = dev(i);
+        norm2 += t * t;
+        dot += t * d;
+    }
+    if norm2 >= bound * bound && dot > 0.0 {
+        let k = dot / norm2;
+        for (i, d) in dtheta.iter_mut().enumerate() {
+            *d -= k * dev(i);
+        }
+    }
 }
 
 /// Scratch vectors of one derivative evaluation, in one buffer.
@@ -244,6 +268,9 @@ impl AdaptiveLaw {
         check_positive("eps", p.eps_c)?;
         check_nonnegative("gamma", p.gamma)?;
         check_nonnegative("kappa", p.kappa)?;
+        if let Some(b) = p.theta_max {
+            check_positive("theta_max", b)?;
+        }
         let am_inv_t = p
             .am
             .clone()
@@ -273,6 +300,7 @@ impl AdaptiveLaw {
             gamma_omega,
             gamma_lambda,
             lambda_hat0,
+            theta_max: p.theta_max,
             ws: Workspace::new(n, m, q),
         })
     }
@@ -406,6 +434,12 @@ impl ControlLaw for AdaptiveLaw {
             for v in dlam.iter_mut() {
                 *v = 0.0;
             }
+        }
+        if let Some(bound) = self.theta_max {
+            project(&c[l.dk_x..l.dk_r], None, dkx, bound);
+            project(&c[l.dk_r..l.omega], None, dkr, bound);
+            project(omega, None, dom, bound);
+            project(lam, Some(&self.lambda_hat0[..m * m]), dlam, bound);
         }
     }
 

@@ -13,6 +13,7 @@ pub mod linalg;
 pub mod matrix;
 pub mod plant;
 pub mod realtime;
+pub mod rng;
 pub mod rk4;
 pub mod simulate;
 pub mod sweep;

@@ -5,6 +5,7 @@ use crate::closed_loop::{StateLayout, Stepper};
 use crate::controller::ControlLaw;
 use crate::error::{BomacError, Result};
 use crate::matrix::{check_finite, check_positive};
+use crate::plant::Plant;
 
 /// How the command behaves inside a step (SPEC §1 "Integration").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,6 +67,8 @@ pub struct Sample<'a> {
     pub v: &'a [f64],
     /// The command r_k.
     pub r: &'a [f64],
+    /// The true plant (for its limits).
+    pub plant: &'a Plant,
 }
 
 /// Sees every sample of a run.
@@ -96,6 +99,7 @@ pub fn check_command(r: &[f64], q: usize) -> Result<usize> {
 }
 
 /// Runs `stepper` over the sampled command `r` ((N+1)·q values, row-major)
+/// and optional input disturbance `d` ((N+1)·m values, same sampling and hold)
 /// from its current state, showing every sample to `obs`.
 ///
 /// Returns the number of steps done. On divergence returns
@@ -104,18 +108,44 @@ pub fn check_command(r: &[f64], q: usize) -> Result<usize> {
 pub fn run<C: ControlLaw, O: Observer<C>>(
     stepper: &mut Stepper<C>,
     r: &[f64],
+    d: Option<&[f64]>,
     opts: &RunOptions,
     obs: &mut O,
 ) -> Result<usize> {
     opts.validate()?;
     let l = stepper.cl.layout;
-    let q = l.q;
+    let (q, m) = (l.q, l.m);
     let steps = check_command(r, q)?;
-    let mut v = vec![0.0; l.m];
-    let mut r_mid = vec![0.0; q];
+    let md = match d {
+        Some(d) => {
+            if d.len() != (steps + 1) * m {
+                return Err(BomacError::invalid(
+                    "d",
+                    format!("expected {} samples of {m} values (as many as r), got {} values",
+                            steps + 1, d.len()),
+                ));
+            }
+            check_finite("d", d)?;
+            m
+        }
+        None => 0,
+    };
+    let w = q + md;
+    // Stage inputs [r; d] at the start, middle and end of a step.
+    let mut in0 = vec![0.0; w];
+    let mut in_mid = vec![0.0; w];
+    let mut in1 = vec![0.0; w];
+    let fill = |k: usize, out: &mut [f64]| {
+        out[..q].copy_from_slice(&r[k * q..(k + 1) * q]);
+        if let Some(d) = d {
+            out[q..].copy_from_slice(&d[k * m..(k + 1) * m]);
+        }
+    };
+    let mut v = vec![0.0; m];
     let dt = opts.dt;
 
-    stepper.cl.control_into(&stepper.y, &r[..q], &mut v);
+    fill(0, &mut in1);
+    stepper.cl.control_into(&stepper.y, &in1, &mut v);
     obs.observe(
         &stepper.cl.law,
         &Sample {
@@ -125,19 +155,20 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
             y: &stepper.y,
             v: &v,
             r: &r[..q],
+            plant: &stepper.cl.plant,
         },
     );
     for k in 0..steps {
-        let r0 = &r[k * q..(k + 1) * q];
-        let r1 = &r[(k + 1) * q..(k + 2) * q];
+        std::mem::swap(&mut in0, &mut in1);
+        fill(k + 1, &mut in1);
         match opts.hold {
             Hold::Linear => {
-                for j in 0..q {
-                    r_mid[j] = 0.5 * (r0[j] + r1[j]);
+                for j in 0..w {
+                    in_mid[j] = 0.5 * (in0[j] + in1[j]);
                 }
-                stepper.step(dt, [r0, &r_mid, r1]);
+                stepper.step(dt, [&in0, &in_mid, &in1]);
             }
-            Hold::Zero => stepper.step(dt, [r0, r0, r0]),
+            Hold::Zero => stepper.step(dt, [&in0, &in0, &in0]),
         }
         let t = (k + 1) as f64 * dt;
         if let Err(reason) = stepper.check(opts.divergence_bound) {
@@ -148,7 +179,7 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
             });
         }
         if O::NEEDS_V {
-            stepper.cl.control_into(&stepper.y, r1, &mut v);
+            stepper.cl.control_into(&stepper.y, &in1, &mut v);
         }
         obs.observe(
             &stepper.cl.law,
@@ -158,7 +189,8 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
                 layout: l,
                 y: &stepper.y,
                 v: &v,
-                r: r1,
+                r: &in1[..q],
+                plant: &stepper.cl.plant,
             },
         );
     }
@@ -185,6 +217,10 @@ pub struct Recording {
     pub dk_r: Vec<f64>,
     pub omega_p: Vec<f64>,
     pub lambda_hat: Vec<f64>,
+    /// Per channel: the actuator at or beyond a position limit.
+    pub u_at_limit: Vec<bool>,
+    /// Per channel: the actuator rate limited.
+    pub u_rate_limited: Vec<bool>,
 }
 
 /// Records every `every`-th sample into a [`Recording`].
@@ -219,6 +255,8 @@ impl Recorder {
                 dk_r: z(m * q),
                 omega_p: z(n * m),
                 lambda_hat: z(m * m),
+                u_at_limit: vec![false; cap * m],
+                u_rate_limited: vec![false; cap * m],
             },
             every,
         })
@@ -243,7 +281,14 @@ impl<C: ControlLaw> Observer<C> for Recorder {
         let xm = &s.y[l.xm..l.xm + n];
         rec.t[i] = s.t;
         put(&mut rec.x, i, x);
-        put(&mut rec.u, i, &s.y[l.u..l.u + m]);
+        let u = &s.y[l.u..l.u + m];
+        put(&mut rec.u, i, u);
+        s.plant.limit_flags(
+            u,
+            s.v,
+            &mut rec.u_at_limit[i * m..(i + 1) * m],
+            &mut rec.u_rate_limited[i * m..(i + 1) * m],
+        );
         put(&mut rec.v, i, s.v);
         put(&mut rec.x_m, i, xm);
         for j in 0..n {
@@ -288,6 +333,7 @@ pub fn simulate<C: ControlLaw>(
     stepper: &mut Stepper<C>,
     x0: &[f64],
     r: &[f64],
+    d: Option<&[f64]>,
     opts: &RunOptions,
     record_every: usize,
 ) -> Result<RunOutcome> {
@@ -295,7 +341,7 @@ pub fn simulate<C: ControlLaw>(
     let steps = check_command(r, l.q)?;
     stepper.reset(x0)?;
     let mut rec = Recorder::new(l.n, l.m, l.q, steps, record_every)?;
-    match run(stepper, r, opts, &mut rec) {
+    match run(stepper, r, d, opts, &mut rec) {
         Ok(_) => Ok(RunOutcome {
             recording: rec.rec,
             diverged: None,

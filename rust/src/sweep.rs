@@ -105,7 +105,7 @@ pub fn run_case<C: ControlLaw + Clone>(
     let n = cl.layout.n;
     let mut stepper = Stepper::new(cl.clone(), x0)?;
     let mut acc = Accumulator::new(n, scale, signal, opts.dt);
-    match run(&mut stepper, r, opts, &mut acc) {
+    match run(&mut stepper, r, None, opts, &mut acc) {
         Ok(_) => Ok(acc.finish()),
         Err(BomacError::Diverged { step, t, .. }) => Ok(CaseIndices {
             mae: vec![f64::NAN; n],
@@ -186,7 +186,7 @@ mod tests {
         let scale = [10065.0, 12832.0];
         let got = run_case(&cl, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command).unwrap();
         let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
-        let rec = simulate(&mut st, &[0.0, 0.0], &r, &opts, 1).unwrap().recording;
+        let rec = simulate(&mut st, &[0.0, 0.0], &r, None, &opts, 1).unwrap().recording;
         for i in 0..2 {
             let e: Vec<f64> = (0..rec.len)
                 .map(|k| ((rec.x[2 * k + i] - r[2 * k + i]) * scale[i]).abs())

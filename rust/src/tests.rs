@@ -57,7 +57,7 @@ fn run_mission(cl: ClosedLoop<AnyLaw>, dt: f64, t_end: f64, hold: Hold) -> crate
     let r = turbofan::mission(dt, t_end);
     let x0 = [0.0, 0.0];
     let mut st = Stepper::new(cl, &x0).unwrap();
-    simulate(&mut st, &x0, &r, &RunOptions::new(dt, hold), 1).unwrap()
+    simulate(&mut st, &x0, &r, None, &RunOptions::new(dt, hold), 1).unwrap()
 }
 
 #[test]
@@ -85,7 +85,7 @@ fn exact_matching_without_uncertainty_keeps_adaptation_quiet_at_rest() {
     let dt = 1e-3;
     let r = vec![0.0; 2 * 1001];
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let out = simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
+    let out = simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
     assert!(out.recording.x.iter().all(|v| *v == 0.0));
     assert!(out.recording.dk_x.iter().all(|v| *v == 0.0));
 }
@@ -128,7 +128,7 @@ fn smooth_final_state(dt: f64) -> Vec<f64> {
         r.push(a[1] + th * (b[1] - a[1]));
     }
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
+    simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
     st.y.clone()
 }
 
@@ -173,6 +173,7 @@ fn fixed_gain_state_space_equals_adaptive_law_with_zero_rates() {
         gamma: 0.005,
         kappa: 0.005,
         lambda_hat0: DMatrix::identity(2, 2),
+        theta_max: None,
     })
     .unwrap();
     let mut d_c = DMatrix::zeros(2, 4);
@@ -212,6 +213,8 @@ fn unstable_loop_reports_divergence_with_time_and_keeps_partial_result() {
         eps: turbofan::EPS,
         omega: None,
         lambda: None,
+        limits: None,
+        noise: None,
     })
     .unwrap();
     let cl = ClosedLoop::new(
@@ -242,6 +245,8 @@ fn bad_shapes_are_errors_naming_the_argument() {
         eps: 0.1,
         omega: None,
         lambda: None,
+        limits: None,
+        noise: None,
     });
     assert!(matches!(bad, Err(BomacError::InvalidArgument { ref name, .. }) if name == "A"));
     let bad_eps = Plant::new(&PlantParams {
@@ -251,14 +256,16 @@ fn bad_shapes_are_errors_naming_the_argument() {
         eps: -1.0,
         omega: None,
         lambda: None,
+        limits: None,
+        noise: None,
     });
     assert!(matches!(bad_eps, Err(BomacError::InvalidArgument { ref name, .. }) if name == "eps"));
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let short = simulate(&mut st, &[0.0, 0.0], &[0.0, 0.0], &RunOptions::new(1e-3, Hold::Linear), 1);
+    let short = simulate(&mut st, &[0.0, 0.0], &[0.0, 0.0], None, &RunOptions::new(1e-3, Hold::Linear), 1);
     assert!(matches!(short, Err(BomacError::InvalidArgument { ref name, .. }) if name == "r"));
-    let nan = simulate(&mut st, &[f64::NAN, 0.0], &[0.0; 4], &RunOptions::new(1e-3, Hold::Linear), 1);
+    let nan = simulate(&mut st, &[f64::NAN, 0.0], &[0.0; 4], None, &RunOptions::new(1e-3, Hold::Linear), 1);
     assert!(matches!(nan, Err(BomacError::InvalidArgument { ref name, .. }) if name == "x0"));
-    let zero_dt = simulate(&mut st, &[0.0, 0.0], &[0.0; 4], &RunOptions::new(0.0, Hold::Linear), 1);
+    let zero_dt = simulate(&mut st, &[0.0, 0.0], &[0.0; 4], None, &RunOptions::new(0.0, Hold::Linear), 1);
     assert!(matches!(zero_dt, Err(BomacError::InvalidArgument { ref name, .. }) if name == "dt"));
 }
 
@@ -266,8 +273,8 @@ fn bad_shapes_are_errors_naming_the_argument() {
 fn record_every_decimates() {
     let r = turbofan::mission(1e-3, 1.0);
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let full = simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(1e-3, Hold::Linear), 1).unwrap();
-    let dec = simulate(&mut st, &[0.0, 0.0], &r, &RunOptions::new(1e-3, Hold::Linear), 10).unwrap();
+    let full = simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(1e-3, Hold::Linear), 1).unwrap();
+    let dec = simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(1e-3, Hold::Linear), 10).unwrap();
     assert_eq!(dec.recording.len, 101);
     for i in 0..101 {
         assert_eq!(dec.recording.x[2 * i], full.recording.x[2 * i * 10]);

@@ -118,6 +118,7 @@ pub fn law(kind: AdaptiveKind) -> Result<AdaptiveLaw> {
         gamma: 0.005,
         kappa: 0.005,
         lambda_hat0: DMatrix::identity(2, 2),
+        theta_max: None,
     })
 }
 
@@ -130,6 +131,8 @@ pub fn plant(omega: Option<DMatrix<f64>>) -> Result<Plant> {
         eps: EPS,
         omega,
         lambda: None,
+        limits: None,
+        noise: None,
     })
 }
 

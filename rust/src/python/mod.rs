@@ -9,7 +9,7 @@ mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
-use crate::plant::{Plant, PlantParams, ReferenceModel};
+use crate::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
 use crate::simulate::{simulate as run_simulation, Hold, Recording, RunOptions};
 use convert::{mat, vec1};
 use errors::{diverged_info, InvalidInputError, SimulationDiverged};
@@ -32,8 +32,12 @@ pub struct PlantCore {
 
 #[pymethods]
 impl PlantCore {
+    /// Limits are in the normalised units of u (±inf for none); all three or
+    /// none. `noise_std` is per state.
     #[new]
-    #[pyo3(signature = (a, b, m, eps, omega=None, lambda_=None))]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (a, b, m, eps, omega=None, lambda_=None, u_min=None, u_max=None,
+                        u_rate=None, noise_std=None, noise_seed=0))]
     fn new(
         a: PyReadonlyArray2<'_, f64>,
         b: PyReadonlyArray2<'_, f64>,
@@ -41,7 +45,25 @@ impl PlantCore {
         eps: f64,
         omega: Option<PyReadonlyArray2<'_, f64>>,
         lambda_: Option<PyReadonlyArray2<'_, f64>>,
+        u_min: Option<PyReadonlyArray1<'_, f64>>,
+        u_max: Option<PyReadonlyArray1<'_, f64>>,
+        u_rate: Option<PyReadonlyArray1<'_, f64>>,
+        noise_std: Option<PyReadonlyArray1<'_, f64>>,
+        noise_seed: u64,
     ) -> PyResult<Self> {
+        let limits = match (u_min, u_max, u_rate) {
+            (None, None, None) => None,
+            (Some(lo), Some(hi), Some(rate)) => Some(Limits {
+                u_min: vec1(&lo),
+                u_max: vec1(&hi),
+                rate: vec1(&rate),
+            }),
+            _ => {
+                return Err(InvalidInputError::new_err(
+                    "u_min: u_min, u_max and u_rate go together (use ±inf for no limit)",
+                ))
+            }
+        };
         let params = PlantParams {
             a: mat(&a),
             b: mat(&b),
@@ -49,6 +71,11 @@ impl PlantCore {
             eps,
             omega: omega.as_ref().map(mat),
             lambda: lambda_.as_ref().map(mat),
+            limits,
+            noise: noise_std.map(|s| SensorNoise {
+                std: vec1(&s),
+                seed: noise_seed,
+            }),
         };
         Ok(PlantCore {
             inner: Plant::new(&params)?,
@@ -87,7 +114,7 @@ impl LawCore {
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (kind, am, bm, a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r,
-                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0))]
+                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0, theta_max=None))]
     fn adaptive(
         kind: &str,
         am: PyReadonlyArray2<'_, f64>,
@@ -106,6 +133,7 @@ impl LawCore {
         gamma: f64,
         kappa: f64,
         lambda_hat0: PyReadonlyArray2<'_, f64>,
+        theta_max: Option<f64>,
     ) -> PyResult<Self> {
         let params = AdaptiveParams {
             kind: parse_kind(kind)?,
@@ -124,6 +152,7 @@ impl LawCore {
             gamma,
             kappa,
             lambda_hat0: mat(&lambda_hat0),
+            theta_max,
         };
         let law = AdaptiveLaw::new(&params)?;
         let reference = ReferenceModel::new(&params.am, &mat(&bm))?;
@@ -191,6 +220,10 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
     put("dK_r", rec.dk_r, &[m, q])?;
     put("Omega_P", rec.omega_p, &[n, m])?;
     put("Lambda_hat", rec.lambda_hat, &[m, m])?;
+    for (name, mut flags) in [("u_at_limit", rec.u_at_limit), ("u_rate_limited", rec.u_rate_limited)] {
+        flags.truncate(len * m);
+        out.set_item(name, PyArray1::from_vec(py, flags).reshape([len, m])?)?;
+    }
     Ok(out)
 }
 
@@ -198,7 +231,8 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
 /// (step, t, message); a diverged run still returns what was computed.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (plant, law, r, x0, dt, hold="linear", record_every=1, divergence_bound=1e6))]
+#[pyo3(signature = (plant, law, r, x0, dt, hold="linear", record_every=1, divergence_bound=1e6,
+                    d=None))]
 fn simulate<'py>(
     py: Python<'py>,
     plant: &PlantCore,
@@ -209,6 +243,7 @@ fn simulate<'py>(
     hold: &str,
     record_every: usize,
     divergence_bound: f64,
+    d: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<(Bound<'py, PyDict>, Option<(usize, f64, String)>)> {
     let hold = Hold::parse(hold)?;
     let cl = law.closed_loop(plant)?;
@@ -221,12 +256,13 @@ fn simulate<'py>(
         )));
     }
     let r_flat: Vec<f64> = r_arr.iter().copied().collect();
+    let d_flat: Option<Vec<f64>> = d.map(|d| d.as_array().iter().copied().collect());
     let x0 = vec1(&x0);
     let mut opts = RunOptions::new(dt, hold);
     opts.divergence_bound = divergence_bound;
     let outcome = detached(py, move || -> crate::Result<_> {
         let mut stepper = Stepper::new(cl, &x0)?;
-        run_simulation(&mut stepper, &x0, &r_flat, &opts, record_every)
+        run_simulation(&mut stepper, &x0, &r_flat, d_flat.as_deref(), &opts, record_every)
     })?;
     let info = outcome.diverged.as_ref().and_then(diverged_info);
     Ok((recording_dict(py, outcome.recording)?, info))

@@ -1,0 +1,149 @@
+"""Real-world plant effects (issue 6): actuator position and rate limits,
+sensor noise, input disturbance, and bounded adaptation when limits bite."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import bomac
+from bomac.presets import actuator_limits, mission
+
+
+@pytest.fixture(scope="module")
+def case():
+    return bomac.presets.turbofan("slc")
+
+
+#: Limits that bite during the idle ramp of the paper's mission (ours): the
+#: nominal run needs up to 0.27 kg/s² of fuel-flow rate, 0.03 m²/s of nozzle
+#: rate, and 0.21 kg/s of fuel flow at idle.
+BITING = actuator_limits(W_f=(0.3, 1.2), W_f_rate=0.15, A_8_rate=0.02)
+
+
+def test_no_limits_by_default_and_infinite_limits_change_nothing(case):
+    base = case.simulate()
+    assert not base.u_at_limit.any() and not base.u_rate_limited.any()
+    loose = bomac.simulate(case.plant.replace(**actuator_limits(W_f=(0.0, 10.0), W_f_rate=100.0)),
+                           case.controller, case.r, dt=case.dt)
+    # Limits never reached: the same trajectory to round-off.
+    np.testing.assert_allclose(loose.x, base.x, rtol=0, atol=1e-12)
+
+
+def test_limits_hold_and_are_recorded_during_the_idle_ramp(case):
+    res = bomac.simulate(case.plant.replace(**BITING), case.controller, case.r, dt=case.dt)
+    W_f = case.design_u[0] * (1 + res.u[:, 0])
+    A_8 = case.design_u[1] * (1 + res.u[:, 1])
+    assert W_f.min() >= 0.3 - 1e-12 and W_f.max() <= 1.2 + 1e-12
+    # Rates: RK4 with the clipped derivative never exceeds the limit.
+    assert np.max(np.abs(np.diff(W_f))) / case.dt <= 0.15 * (1 + 1e-9)
+    assert np.max(np.abs(np.diff(A_8))) / case.dt <= 0.02 * (1 + 1e-9)
+    ramp = (res.t > 5.0) & (res.t < 10.0)
+    assert res.u_rate_limited[ramp, 0].mean() > 0.5       # W_f rate-limited on the ramp
+    assert res.u_at_limit[res.t > 12.0, 0].any()          # idle fuel flow floor reached
+    assert not res.u_at_limit[res.t < 5.0].any()          # nothing bites at FTS
+    # Recorded flags agree with the recorded signals.
+    at_floor = W_f <= 0.3 + 1e-12
+    assert np.array_equal(res.u_at_limit[:, 0], at_floor | (W_f >= 1.2 - 1e-12))
+
+
+def frob(a):
+    return np.sqrt((a ** 2).sum(axis=tuple(range(1, a.ndim))))
+
+
+def test_adaptation_stays_bounded_when_limits_bite(case):
+    # A long idle hold that the fuel-flow floor makes unreachable: the error
+    # persists and the paper's law lets Ω_P drift; projection bounds it.
+    t, r = mission(dt=1e-3, t_end=150.0, breakpoints=(5.0, 10.0, 140.0, 145.0))
+    plant = case.plant.replace(**BITING)
+    free = bomac.simulate(plant, case.controller, r, dt=1e-3, record_every=50)
+    for name in ("dK_x", "dK_r", "Omega_P", "Lambda_hat"):
+        assert np.isfinite(getattr(free, name)).all()
+    nominal = case.simulate()
+    assert frob(free.Omega_P).max() > 10 * frob(nominal.Omega_P).max()  # drift is real
+    bounded = bomac.simulate(plant, case.controller.replace(theta_max=2.0), r, dt=1e-3,
+                             record_every=50)
+    # The projection acts on the continuous-time law; RK4's stages can carry
+    # the discrete state past the ball by O(dt·|θ̇|): 1e-4 relative here.
+    for name in ("dK_x", "dK_r", "Omega_P"):
+        assert frob(getattr(bounded, name)).max() <= 2.0 * (1 + 1e-4)
+    assert frob(bounded.Lambda_hat - np.eye(2)).max() <= 2.0 * (1 + 1e-4)
+
+
+def test_projection_inactive_inside_the_ball_changes_nothing(case):
+    base = case.simulate()
+    big = bomac.simulate(case.plant, case.controller.replace(theta_max=1e6), case.r, dt=case.dt)
+    assert np.array_equal(base.x, big.x)
+
+
+def measuring_controller(n=2):
+    """v = x as measured: v − x of the record is the sensor noise itself."""
+    return bomac.StateSpaceController(np.zeros((0, 0)), np.zeros((0, 2 * n)),
+                                      np.zeros((n, 0)), np.hstack([np.zeros((n, n)), np.eye(n)]),
+                                      Am=-np.eye(n), Bm=np.eye(n))
+
+
+def test_sensor_noise_is_seeded_zero_mean_with_the_given_std():
+    plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1,
+                        noise_std=[0.01, 0.002], noise_seed=3)
+    r = np.zeros((20001, 2))
+    ctrl = measuring_controller()
+    a = bomac.simulate(plant, ctrl, r, dt=1e-3)
+    b = bomac.simulate(plant, ctrl, r, dt=1e-3)
+    c = bomac.simulate(plant.replace(noise_seed=4), ctrl, r, dt=1e-3)
+    assert np.array_equal(a.v, b.v) and not np.array_equal(a.v, c.v)
+    noise = a.v - a.x
+    # 20001 samples: std error of the mean σ/√N ≈ 0.007σ; of the std ≈ 0.005σ.
+    for j, sigma in enumerate([0.01, 0.002]):
+        assert abs(noise[:, j].mean()) < 4 * 0.007 * sigma
+    np.testing.assert_allclose(noise.std(axis=0), [0.01, 0.002], rtol=0.03)
+    quiet = bomac.simulate(plant.replace(noise_std=0.0), ctrl, r, dt=1e-3)
+    assert np.array_equal(quiet.v, quiet.x)
+
+
+def test_noise_also_drives_the_step_by_step_loop_identically(case):
+    plant = case.plant.replace(noise_std=1e-3, noise_seed=11)
+    short = case.r[:501]
+    res = bomac.simulate(plant, case.controller, short, dt=case.dt, hold="zero")
+    loop = bomac.ClosedLoop(plant, case.controller, dt=case.dt)
+    xs = np.array([loop.step(rk) for rk in short[:-1]])
+    assert np.array_equal(xs, res.x[1:])
+
+
+def test_input_disturbance_matches_an_independent_integration():
+    # Fixed gains on a scalar plant: ẋ = a x + b(u + d), u̇ = εM(u − v),
+    # v = k_x x + k_r r, solved by scipy from the equations alone.
+    a, b, epsM = -1.0, 2.0, -5.0
+    ctrl = bomac.Fixed(A=[[a]], B=[[b]], Am=[[-3.0]], Bm=[[3.0]])
+    kx, kr = (-3.0 - a) / b, 3.0 / b
+    plant = bomac.Plant(A=[[a]], B=[[b]], M=[[epsM]], eps=1.0)
+    dt, T = 1e-3, 2.0
+    t = np.arange(int(T / dt) + 1) * dt
+    r = np.full((t.size, 1), 0.5)
+    dist = 0.3 * np.sin(2 * t)[:, None]
+    res = bomac.simulate(plant, ctrl, r, dt=dt, d=dist)
+
+    def f(tt, z):
+        x, u = z
+        v = kx * x + kr * 0.5
+        return [a * x + b * (u + 0.3 * np.sin(2 * tt)), epsM * (u - v)]
+
+    sol = solve_ivp(f, (0, T), [0.0, 0.0], t_eval=t, rtol=1e-11, atol=1e-13)
+    # Linear hold of a sine sampled at 1 ms: O(dt²) ≈ 1e-7 input error.
+    np.testing.assert_allclose(res.x[:, 0], sol.y[0], atol=1e-6)
+    with pytest.raises(bomac.InvalidInputError, match=r"^d\b"):
+        bomac.simulate(plant, ctrl, r, dt=dt, d=dist[:-1])
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(u_min=[0.0, 0.0], u_max=[0.0, 1.0]), "u_min"),
+    (dict(u_rate=[-1.0, 1.0]), "u_rate"),
+    (dict(u_min=[np.nan, 0.0]), "u_min"),
+    (dict(u_max=[1.0, 2.0, 3.0]), "u_max"),
+    (dict(noise_std=[-0.1, 0.0]), "noise_std"),
+    (dict(noise_std=np.inf), "noise_std"),
+    (dict(noise_seed=-1), "noise_seed"),
+    (dict(noise_seed=1.5), "noise_seed"),
+])
+def test_bad_effect_parameters_name_the_argument(kw, name):
+    with pytest.raises(bomac.InvalidInputError, match=rf"^{name}\b"):
+        bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1, **kw)
