@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import bomac
+import bomac.casefile
 import bomac.cli
 from bomac.casefile import Case, load_case, loads_case
 
@@ -393,6 +394,8 @@ def test_bad_values_from_the_constructors():
     assert error_of(tiny(replace={13: 'kind = "pid"'})).startswith(
         "case.toml:13: controller.kind: must be one of 'bomac', 'ocm', 'mrac', 'fixed', "
         "'statespace'")
+    assert error_of(tiny(replace={13: "kind = ['bomac']"})).startswith(
+        "case.toml:13: controller.kind: must be one of")
 
 
 def test_output_errors():
@@ -445,3 +448,12 @@ def test_extension_keywords_of_the_constructors_are_keys():
     msg = error_of(tiny(insert={27: "theta_max = -1.0"}))
     assert msg.startswith("case.toml:28: controller.theta_max: must be > 0")
     assert "theta_max" in error_of(tiny(insert={27: "bogus = 1"}))  # listed as allowed
+
+
+def test_the_module_docstring_example_is_the_paper_case(example):
+    doc = bomac.casefile.__doc__
+    block = doc[doc.index("of the repository)::") + len("of the repository)::"):]
+    block = block[:block.index("\n\n``tomllib``")]
+    text = "\n".join(line[4:] for line in block.splitlines())
+    case = loads_case(text)
+    np.testing.assert_array_equal(case.simulate().x, example.simulate().x)

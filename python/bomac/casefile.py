@@ -30,18 +30,18 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
     arguments, with the names of SPEC §5 (required unless a default is shown;
     the adaptive kinds also take the optional projection bound ``theta_max``):
 
-    ==============  ==========================================================
-    ``"bomac"``     A, B, M, eps, Am, Bm, Q, W, Gamma_x, Gamma_r, Gamma_Omega,
-                    Gamma_Lambda, gamma, kappa, Lambda_hat0 (default I)
-    ``"ocm"``       A, B, M, eps, Am, Bm, Q, Gamma_x, Gamma_r, Gamma_Omega,
-                    gamma, Lambda_hat0 (default I)
-    ``"mrac"``      A, B, Am, Bm, Q, Gamma_x, Gamma_r, Gamma_Omega,
-                    gamma (default 0)
-    ``"fixed"``     A, B, Am, Bm
-    ``"statespace"`` D_c, Am, Bm; A_c, B_c, C_c (omit them, or write ``[]``,
-                    for a static controller v = D_c [r; x], which TOML cannot
-                    write as 0×k matrices); name (default "statespace")
-    ==============  ==========================================================
+    ================  ========================================================
+    ``"bomac"``       A, B, M, eps, Am, Bm, Q, W, Gamma_x, Gamma_r, Gamma_Omega,
+                      Gamma_Lambda, gamma, kappa, Lambda_hat0 (default I)
+    ``"ocm"``         A, B, M, eps, Am, Bm, Q, Gamma_x, Gamma_r, Gamma_Omega,
+                      gamma, Lambda_hat0 (default I)
+    ``"mrac"``        A, B, Am, Bm, Q, Gamma_x, Gamma_r, Gamma_Omega,
+                      gamma (default 0)
+    ``"fixed"``       A, B, Am, Bm
+    ``"statespace"``  D_c, Am, Bm; A_c, B_c, C_c (omit them, or write ``[]``,
+                      for a static controller v = D_c [r; x], which TOML cannot
+                      write as 0×k matrices); name (default "statespace")
+    ================  ========================================================
 
     A, B, M, eps here are the controller's *design model*; they may differ
     from ``[plant]`` (that is the point of adaptive control).
@@ -139,10 +139,10 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
-from .errors import InvalidInputError
+from .errors import InvalidInputError, invalid
 from .plant import Plant
-from .presets import TurbofanCase, mission
-from .validation import as_positive, as_vector
+from .presets import IDLE, TurbofanCase, mission
+from .validation import as_array, as_positive, as_vector
 
 __all__ = ["Case", "load_case", "loads_case", "CONTROLLER_KINDS"]
 
@@ -419,7 +419,7 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
         raise ctx.error(("case", "t_end"), f"must be a whole number of steps dt={dt}, "
                                            f"got {t_end}")
     hold = sec.get("hold", "linear")
-    if hold not in ("linear", "zero"):
+    if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise ctx.error(("case", "hold"), f"must be 'linear' or 'zero', got {hold!r}")
 
     plant = _build_plant(ctx, doc["plant"])
@@ -463,7 +463,7 @@ def _build_controller(ctx: _Context, sec: dict[str, Any]) -> Controller:
         raise ctx.error(("controller",), "missing required key controller.kind (one of "
                                          f"{', '.join(map(repr, CONTROLLER_KINDS))})")
     kind = sec["kind"]
-    if kind not in CONTROLLER_KINDS:
+    if not isinstance(kind, str) or kind not in CONTROLLER_KINDS:
         raise ctx.error(("controller", "kind"), f"must be one of "
                                                 f"{', '.join(map(repr, CONTROLLER_KINDS))}, "
                                                 f"got {kind!r}")
@@ -509,14 +509,14 @@ def _build_command(ctx: _Context, sec: dict[str, Any], dt: float, t_end: float,
                                                   "mission (with idle, breakpoints) or t and r")
         _check_keys(ctx, ("command",), sec, _MISSION_KEYS, ("mission",))
         kind = sec["mission"]
-        if kind not in _MISSIONS:
+        if not isinstance(kind, str) or kind not in _MISSIONS:
             raise ctx.error(("command", "mission"), f"must be one of "
                                                     f"{', '.join(map(repr, _MISSIONS))}, "
                                                     f"got {kind!r}")
         kwargs: dict[str, Any] = {}
         if "idle" in sec:
             kwargs["idle"] = tuple(_vector(ctx, ("command", "idle"), sec["idle"]))
-        idle_len = len(kwargs.get("idle", (0.0, 0.0)))
+        idle_len = len(kwargs.get("idle", IDLE))
         if idle_len != q:
             key = "idle" if "idle" in sec else "mission"
             raise ctx.error(("command", key), f"the mission has {idle_len} commands but the "
@@ -545,7 +545,8 @@ def _build_command(ctx: _Context, sec: dict[str, Any], dt: float, t_end: float,
     if abs(tk[-1] - t_end) > tol:
         raise ctx.error(("command", "t"), f"must end at case.t_end = {t_end:g}, "
                                           f"got {tk[-1]:g}")
-    rk = _call(ctx, "command", lambda: _knot_values(ctx.number(("command", "r"), sec["r"])), {"r"})
+    rk = _call(ctx, "command", lambda: _knot_values(ctx.number(("command", "r"), sec["r"])),
+               {"r"})
     if rk.ndim == 1 and q == 1:
         rk = rk[:, None]
     if rk.shape != (tk.size, q):
@@ -558,10 +559,8 @@ def _build_command(ctx: _Context, sec: dict[str, Any], dt: float, t_end: float,
 
 
 def _knot_values(value: Any) -> np.ndarray:
-    from .validation import as_array
     arr = as_array("r", value)
     if arr.ndim not in (1, 2):
-        from .errors import invalid
         raise invalid("r", f"must be a list of rows, got shape {arr.shape}")
     return arr
 

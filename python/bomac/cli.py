@@ -127,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "similarity, not its\nnonlinear engine: the numbers differ from the "
                     "paper's and are never adjusted to match.\nA run that diverges is marked "
                     "diverged (NaN indices) and the study goes on.",
-        epilog="example: bomac reproduce --out results/  (about 20 s for the full study)\n"
+        epilog="example: bomac reproduce --out results/  (the full study: well under a minute)\n"
                "         bomac reproduce --out /tmp/quick --t-end 3.5 --dt 0.002 "
                "--conditions slc")
     rep.add_argument("--out", required=True, metavar="DIR",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
@@ -97,6 +98,25 @@ def matching_gains(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray)
     return K_x, K_r, res
 
 
+#: Recent designs by their exact inputs: sweeps rebuild controllers that share
+#: one design (only γ, κ or the Γs change), so they reuse it.
+_DESIGN_CACHE: "OrderedDict[tuple, Design]" = OrderedDict()
+_DESIGN_CACHE_SIZE = 64
+
+
+def _cache_key(values: tuple[Any, ...]) -> tuple | None:
+    parts = []
+    for value in values:
+        try:
+            arr = np.asarray(value)
+        except Exception:  # noqa: BLE001 - uncachable input: validation will report it
+            return None
+        if arr.dtype == object:
+            return None
+        parts.append((arr.dtype.str, arr.shape, arr.tobytes()))
+    return tuple(parts)
+
+
 def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -> Design:
     """Design matrices of the BOMAL controller from the nominal model.
 
@@ -132,6 +152,20 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     >>> np.round(np.diag(d.P), 4).tolist(), np.round(np.diag(d.U), 4).tolist()
     ([0.05, 0.05], [9.25, 9.25])
     """
+    key = _cache_key((A, B, M, eps, Am, Bm, Q, W))
+    if key is not None and key in _DESIGN_CACHE:
+        _DESIGN_CACHE.move_to_end(key)
+        return _DESIGN_CACHE[key]
+    d = _compute_design(A, B, M, eps, Am, Bm, Q, W)
+    if key is not None:
+        _DESIGN_CACHE[key] = d
+        if len(_DESIGN_CACHE) > _DESIGN_CACHE_SIZE:
+            _DESIGN_CACHE.popitem(last=False)
+    return d
+
+
+def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
+                    W: Any) -> Design:
     A, B, Am, Bm = check_model(A, B, Am, Bm)
     n, m = B.shape
     M = as_matrix("M", M, (m, m), identity_size=m)
@@ -150,6 +184,10 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     F = Am / eps
     P = lyapunov(F, Q)
     U = lyapunov(F, W)
+    # A Design is shared (cached): own copies of the inputs, all read-only.
+    A, B, M, Am, Bm, Q, W = (np.array(a) for a in (A, B, M, Am, Bm, Q, W))
+    for arr in (A, B, M, Am, Bm, Q, W, A_P, B_P, K_x, K_r, P, U, B_pinv):
+        arr.setflags(write=False)
     d = Design(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, A_P=A_P, B_P=B_P,
                K_x=K_x, K_r=K_r, P=P, U=U, B_pinv=B_pinv, matching_residual=residual)
     if not d.matching_exact:

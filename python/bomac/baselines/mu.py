@@ -159,45 +159,88 @@ def _is_solver_panic(exc: BaseException) -> bool:
     return type(exc).__name__ == "PanicException"
 
 
-# SSV solver settings tried in turn: Clarabel with cvxpy's default tolerances
-# (dkpy's own default, 1e-9, makes Clarabel panic on some frequencies here),
-# then tighter Clarabel, then SCS.
-_SSV_SOLVER_CHAIN = (
-    {"solver": "CLARABEL"},
-    {"solver": "CLARABEL", "tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
-     "tol_infeas_abs": 1e-9, "tol_infeas_rel": 1e-9},
-    {"solver": "SCS", "eps": 1e-7},
-)
+def _ssv_direct(N: np.ndarray, block_sizes: list) -> tuple:
+    """μ upper bound min_d σ̄(D_l N D_r⁻¹) by direct minimisation over the D-scales.
+
+    For the block structure used here: complex full blocks, one positive scalar
+    d_k per block (the last one fixed to 1, as in dkpy).  ``block_sizes`` is
+    ``[(n_in, n_out), ...]``.  Any D gives a valid upper bound; a local
+    minimiser (Nelder–Mead on log d) is enough.  Used only where dkpy's LMI
+    bisection fails (Clarabel can panic on the rank-deficient N(jω) here).
+    """
+    from scipy.optimize import minimize
+
+    k = len(block_sizes) - 1
+    outs = np.array([b[1] for b in block_sizes])
+    ins = np.array([b[0] for b in block_sizes])
+
+    def scales(x):
+        d = np.exp(np.append(x, 0.0))
+        return np.repeat(d, outs), np.repeat(d, ins)
+
+    def f(x):
+        dl, dr = scales(x)
+        return np.log(np.linalg.norm((dl[:, None] * N) / dr[None, :], 2))
+
+    if k == 0:
+        x = np.zeros(0)
+    else:
+        best = None
+        for x0 in (np.zeros(k),):
+            res = minimize(f, x0, method="Nelder-Mead",
+                           options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000 * k})
+            if best is None or res.fun < best.fun:
+                best = res
+        x = best.x
+    dl, dr = scales(x)
+    return float(np.exp(f(x))), np.diag(dl).astype(complex), np.diag(dr).astype(complex)
 
 
 def _make_ssv(dkpy, n_jobs):
-    """dkpy's LMI SSV upper bound, retried with other solver settings on failure."""
+    """dkpy's LMI SSV upper bound (Clarabel, cvxpy-default tolerances) with a
+    per-frequency fallback to :func:`_ssv_direct` where it fails."""
 
     class SsvLmiBisectionRobust(dkpy.SsvLmiBisection):
         def __init__(self):
-            super().__init__(bisection_rtol=1e-3, n_jobs=n_jobs)
+            # dkpy's default Clarabel tolerances (1e-9) panic more often here.
+            super().__init__(bisection_rtol=1e-3, n_jobs=n_jobs, solver_params={"solver": "CLARABEL"})
             self.fallbacks = 0
 
+        def _one(self, N_omega, block_structure):
+            try:
+                out = super().compute_ssv(N_omega, block_structure)
+            except BaseException as exc:  # noqa: BLE001 - see _is_solver_panic
+                if not (_is_solver_panic(exc) or isinstance(exc, Exception)):
+                    raise
+                return None
+            if out[0] is None or any(v is None for v in np.atleast_1d(out[0])):
+                return None
+            return out
+
         def compute_ssv(self, N_omega, block_structure=None):
-            last = None
-            for k, params in enumerate(_SSV_SOLVER_CHAIN):
-                self.solver_params = params
-                self.lmi_strictness = None
-                try:
-                    out = super().compute_ssv(N_omega, block_structure)
-                except BaseException as exc:  # noqa: BLE001 - see _is_solver_panic
-                    if not (_is_solver_panic(exc) or isinstance(exc, Exception)):
-                        raise
-                    last = exc
-                    self.fallbacks += 1
-                    continue
-                mu_w = out[0]
-                if mu_w is None or any(v is None for v in np.atleast_1d(mu_w)):
-                    last = RuntimeError("SSV bisection did not converge")
-                    self.fallbacks += 1
-                    continue
+            out = self._one(N_omega, block_structure)
+            if out is not None:
                 return out
-            raise RuntimeError(f"structured singular value computation failed: {last}")
+            bs = block_structure
+            sizes = [(b.n_exogenous_inputs, b.n_exogenous_outputs) for b in bs]
+            if not all(isinstance(b, dkpy.ComplexFullBlock) for b in bs):
+                raise RuntimeError("structured singular value computation failed")
+            mus, dls, drs = [], [], []
+            for i in range(N_omega.shape[2]):
+                r = self._one(N_omega[:, :, i:i + 1], bs)
+                if r is not None:
+                    mus.append(float(np.ravel(r[0])[0]))
+                    dls.append(np.asarray(r[1])[:, :, 0])
+                    drs.append(np.asarray(r[2])[:, :, 0])
+                else:
+                    self.fallbacks += 1
+                    mu_i, dl, dr = _ssv_direct(N_omega[:, :, i], sizes)
+                    mus.append(mu_i)
+                    dls.append(dl)
+                    drs.append(dr)
+            D_l = np.array(dls, dtype=complex).transpose(1, 2, 0)
+            D_r = np.array(drs, dtype=complex).transpose(1, 2, 0)
+            return np.array(mus), D_l, D_r, {"fallback_frequencies": self.fallbacks}
 
     return SsvLmiBisectionRobust()
 
