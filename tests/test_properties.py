@@ -55,17 +55,26 @@ What the property tests try:
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import bomac
 from bomac import _core
+
+#: BOMAC_PROPERTY_SCALE=20 runs 20x the examples (a long fuzzing run).
+SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
+
+
+def examples(n: int) -> int:
+    return max(1, int(n * SCALE))
+
 
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                       HealthCheck.data_too_large,
@@ -157,7 +166,8 @@ def configs(draw, max_n: int = 5, max_samples: int = 60, kinds=KINDS):
         r = r[:, 0]                              # 1-D r is accepted when q = 1
     sim = dict(r=r, dt=draw(fl(1e-4, 1e-2)), hold=draw(st.sampled_from(["linear", "zero"])),
                x0=None if draw(st.booleans()) else draw(mat(1, n, -0.5, 0.5))[0],
-               record_every=draw(st.sampled_from([1, 1, 1, 2, 3])), divergence_bound=1e6)
+               record_every=draw(st.sampled_from([1, 1, 1, 2, 3])),
+               divergence_bound=1e6 if draw(st.integers(0, 3)) else draw(fl(1.5, 5.0)))
     return dict(n=n, m=m, q=q, kind=kind, ctrl=ctrl, plant=plant, sim=sim)
 
 
@@ -245,6 +255,7 @@ def run_checked(cfg, plant, ctrl):
     steps = np.asarray(sim["r"]).shape[0] - 1
     every = sim["record_every"]
     outcome, value = attempt(lambda: bomac.simulate(plant, ctrl, **sim))
+    event(f"simulate {cfg['kind']}: {outcome}")
     assert outcome != "invalid", f"valid configuration rejected: {value}"
     if outcome == "ok":
         check_result(value, cfg, steps // every + 1)
@@ -260,7 +271,7 @@ def run_checked(cfg, plant, ctrl):
 
 
 # ====================================================== 1. valid configurations
-@settings(max_examples=120, **SETTINGS)
+@settings(max_examples=examples(120), **SETTINGS)
 @given(cfg=configs())
 def test_simulate_random_valid_configurations(cfg):
     plant, ctrl = build(cfg)
@@ -268,7 +279,7 @@ def test_simulate_random_valid_configurations(cfg):
     run_checked(cfg, plant, ctrl)
 
 
-@settings(max_examples=80, **SETTINGS)
+@settings(max_examples=examples(80), **SETTINGS)
 @given(cfg=configs(max_samples=30), data=st.data())
 def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
     n, m, q = cfg["n"], cfg["m"], cfg["q"]
@@ -282,7 +293,8 @@ def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
     dt, x0 = sim["dt"], sim["x0"]
 
     # ClosedLoop: N steps reproduce simulate(hold="zero") exactly.
-    loop = bomac.ClosedLoop(plant, ctrl, dt=dt, x0=x0)
+    bound = sim["divergence_bound"]
+    loop = bomac.ClosedLoop(plant, ctrl, dt=dt, x0=x0, divergence_bound=bound)
     done = 0
     for k in range(steps):
         try:
@@ -310,7 +322,7 @@ def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
     assert done <= steps
 
     # RealTimeController fed the recorded (or random) measurements.
-    rt = bomac.RealTimeController(ctrl, dt=dt, x0=x0)
+    rt = bomac.RealTimeController(ctrl, dt=dt, x0=x0, divergence_bound=bound)
     xs = data.draw(mat(steps, n, -1.0, 1.0))
     xs[: len(res)] = res.x[: min(len(res), steps)]
     for k in range(steps):
@@ -333,7 +345,7 @@ def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
                 assert ad[name].shape == shape and np.all(np.isfinite(ad[name]))
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=examples(60), **SETTINGS)
 @given(cfg=configs(max_samples=40), data=st.data())
 def test_sweep_two_cases_flags_divergence(cfg, data):
     n, q = cfg["n"], cfg["q"]
@@ -352,6 +364,7 @@ def test_sweep_two_cases_flags_divergence(cfg, data):
         plant, ctrl, sim["r"], sim["dt"], cases=[{"plant.eps": plant.eps}, second],
         workers=2, progress=False, hold=sim["hold"], x0=x0, error=error))
     assert outcome == "ok", f"sweep raised {res!r}"
+    event(f"sweep diverged: {res.diverged.tolist()}")
     assert len(res) == 2
     assert res.diverged.dtype == np.bool_ and res.diverged.shape == (2,)
     assert res.diverged_t.shape == (2,)
@@ -557,7 +570,12 @@ def corruption(draw, cfg, target, name, value):
     raise AssertionError(how)
 
 
-@settings(max_examples=150, **SETTINGS)
+NAMED_BY_MESSAGE = {"nan", "string", "none", "object", "object_none", "complex", "3d", "bool",
+                    "neg", "zero", "list", "array1", "nonhurwitz", "indefinite",
+                    "nonsymmetric", "singular"}
+
+
+@settings(max_examples=examples(150), **SETTINGS)
 @given(cfg=configs(max_n=3, max_samples=8), data=st.data())
 def test_invalid_inputs_rejected_with_invalid_input_error(cfg, data):
     kind = cfg["kind"]
@@ -568,10 +586,13 @@ def test_invalid_inputs_rejected_with_invalid_input_error(cfg, data):
     bad, must_reject, label = data.draw(corruption(cfg, target, name, kw[target].get(name)))
     kw[target][name] = bad
     outcome, value = pipeline(kind, kw["ctrl"], kw["plant"], kw["sim"])
+    event(f"{'must' if must_reject else 'may'} reject: {outcome}")
     if must_reject:
         assert outcome == "invalid", (
             f"{target}.{name} ({label}) = {bad!r} was not rejected: {outcome} {value!r}")
         assert isinstance(value, ValueError)
+        if label in NAMED_BY_MESSAGE:     # the message starts with the argument's name
+            assert str(value).startswith(f"{name}:"), (label, name, str(value))
     elif outcome == "ok" and label != "huge":
         steps = np.asarray(kw["sim"]["r"]).shape[0] - 1
         check_result(value, {**cfg, **kw}, steps // kw["sim"]["record_every"] + 1)
@@ -603,14 +624,14 @@ STEP_BAD = [
 ]
 
 
-@settings(max_examples=100, **SETTINGS)
+@pytest.mark.parametrize("which", ["loop_r", "rt_x", "rt_r"])
+@pytest.mark.parametrize("label, make, must_reject", STEP_BAD, ids=[b[0] for b in STEP_BAD])
+@settings(max_examples=examples(4), **SETTINGS)
 @given(cfg=configs(max_n=3, max_samples=5), data=st.data())
-def test_invalid_step_arguments(cfg, data):
+def test_invalid_step_arguments(which, label, make, must_reject, cfg, data):
     n, q = cfg["n"], cfg["q"]
     plant, ctrl = build(cfg)
     dt = cfg["sim"]["dt"]
-    which = data.draw(st.sampled_from(["loop_r", "rt_x", "rt_r"]))
-    label, make, must_reject = data.draw(st.sampled_from(STEP_BAD))
     x = data.draw(mat(1, n))[0]
     r = data.draw(mat(1, q))[0]
     good = {"loop_r": r, "rt_x": x, "rt_r": r}[which]
@@ -633,7 +654,7 @@ def test_invalid_step_arguments(cfg, data):
         np.testing.assert_array_equal(value, ref_val)
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=examples(60), **SETTINGS)
 @given(cfg=configs(max_n=3, max_samples=5), data=st.data())
 def test_invalid_constructor_arguments_of_step_objects(cfg, data):
     plant, ctrl = build(cfg)
@@ -785,7 +806,7 @@ def same_outcome(a, b):
         np.testing.assert_array_equal(getattr(va, name), getattr(vb, name), err_msg=name)
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=examples(60), **SETTINGS)
 @given(cfg=int_configs())
 def test_int_and_nested_list_inputs_equal_float_inputs(cfg):
     kind = cfg["kind"]
@@ -815,7 +836,7 @@ def relayout(draw, value, allowed=tuple(LAYOUTS)):
     return LAYOUTS[draw(st.sampled_from(allowed))](value)
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=examples(60), **SETTINGS)
 @given(cfg=configs(max_n=4, max_samples=20), data=st.data())
 def test_memory_layouts_give_identical_results(cfg, data):
     kind = cfg["kind"]
@@ -842,115 +863,158 @@ def raw(fn, *args, diverged_ok=False, **kwargs):
         return False, err
 
 
-@st.composite
-def raw_array(draw, shape, kind="rand", p_wrong=0.15):
-    """A float64 array of ``shape`` — or, sometimes, of a random wrong shape,
-    with a NaN/inf, or not a float64 2-D array at all."""
-    roll = draw(st.integers(0, 99))
-    if roll < 4:     # wrong type / dtype / ndim -> pyo3 TypeError
-        return draw(st.sampled_from([
-            None, "abc", [[1.0]], np.ones(shape, dtype=np.int64), np.ones(shape, np.float32),
-            np.ones(shape[:1]), np.ones((1, *shape)), np.ones(shape, dtype=complex),
-            np.ones(shape, dtype=object), np.ones(shape, ">f8")]))
-    if roll < 4 + int(100 * p_wrong):
-        shape = tuple(draw(st.integers(0, 4)) for _ in shape)
+def _good_array(draw, shape, kind="rand"):
     arr = draw(hnp.arrays(np.float64, shape, elements=fl(-1.0, 1.0)))
-    if kind == "am" and len(shape) == 2 and shape[0] == shape[1]:
-        arr = arr * 0.1 - 2.0 * np.eye(shape[0])
-    if kind == "eye" and len(shape) == 2 and shape[0] == shape[1]:
-        arr = arr * 0.1 + np.eye(shape[0])
-    if arr.size and draw(st.integers(0, 19)) == 0:
-        arr[_entry(draw, arr.shape)] = draw(st.sampled_from([np.nan, np.inf, -np.inf]))
-    if draw(st.integers(0, 9)) == 0 and arr.ndim == 2:
+    if len(shape) == 2 and shape[0] == shape[1]:
+        if kind == "am":                              # invertible, Hurwitz
+            arr = arr * 0.1 - 2.0 * np.eye(shape[0])
+        elif kind == "eye":
+            arr = arr * 0.1 + np.eye(shape[0])
+    if arr.ndim == 2 and draw(st.integers(0, 4)) == 0:
         arr = np.asfortranarray(arr)
     return arr
 
 
-RAW_SCALAR = st.sampled_from([0.5, 0.5, 0.5, 1e-3, 0.0, -1.0, np.nan, np.inf, -np.inf,
-                              1e300, 5e-324])
+def _bad_array(draw, shape):
+    """A wrong type / dtype / ndim (pyo3 TypeError), a wrong shape, or a NaN/inf."""
+    how = draw(st.sampled_from(["type", "shape", "shape", "nan"]))
+    if how == "type":
+        return draw(st.sampled_from([
+            None, "abc", [[1.0]], 1.0, np.ones(shape, dtype=np.int64),
+            np.ones(shape, np.float32), np.ones((1, *shape)), np.ones(shape, dtype=complex),
+            np.ones(shape, dtype=object), np.ones(shape, ">f8"), np.ones(shape, dtype=bool)]
+            + ([np.ones(shape[:1])] if len(shape) == 2 else [np.ones((1, 1))])))
+    if how == "nan" and math.prod(shape):
+        arr = np.ones(shape)
+        arr[_entry(draw, shape)] = draw(st.sampled_from([np.nan, np.inf, -np.inf]))
+        return arr
+    new = draw(st.tuples(*[st.integers(0, 4) for _ in shape]).filter(lambda s: s != shape))
+    return draw(hnp.arrays(np.float64, new, elements=fl(-1.0, 1.0)))
 
 
-@settings(max_examples=150, **SETTINGS)
+def _args(draw, arrays, scalars):
+    """Keyword arguments with at most one fault; returns (kwargs, faulty name or None).
+
+    ``arrays``: name -> (shape, kind); ``scalars``: name -> (good values, bad values)."""
+    names = list(arrays) + list(scalars)
+    fault = draw(st.one_of(st.none(), st.sampled_from(names)))
+    kw = {}
+    for name, (shape, kind) in arrays.items():
+        kw[name] = _bad_array(draw, shape) if name == fault else _good_array(draw, shape, kind)
+    for name, (good, bad) in scalars.items():
+        kw[name] = draw(st.sampled_from(bad if name == fault else good))
+    return kw, fault
+
+
+def _raw_vector(size):
+    """A step() argument: right or wrong length, list or array, or not a vector."""
+    return st.one_of(
+        st.lists(fl(-1, 1), min_size=size, max_size=size),
+        hnp.arrays(np.float64, (size,), elements=fl(-1, 1)),
+        st.lists(fl(-1, 1), max_size=4),
+        st.sampled_from([None, "ab", [np.nan] * max(size, 1), [np.inf] * max(size, 1),
+                         np.ones((size, 1)), np.ones(size)[::-1], 1.0, {}, [[1.0]]]))
+
+
+@settings(max_examples=examples(200), **SETTINGS)
 @given(data=st.data())
 def test_raw_core_never_panics(data):
     d = data.draw
     n, m, q, k = d(st.integers(0, 3)), d(st.integers(0, 3)), d(st.integers(0, 3)), \
         d(st.integers(0, 2))
+    pos_good, pos_bad = [0.5, 1.0, 1e-3, 1e300], [0.0, -1.0, np.nan, np.inf, -np.inf]
 
-    ok_p, plant = raw(_core.PlantCore, a=d(raw_array((n, n), "am")), b=d(raw_array((n, m))),
-                      m=d(raw_array((m, m), "am")), eps=d(RAW_SCALAR),
-                      omega=d(st.one_of(st.none(), raw_array((n, m)))),
-                      lambda_=d(st.one_of(st.none(), raw_array((m, m), "eye"))))
-    if d(st.booleans()):
-        ok_l, law = raw(_core.LawCore.adaptive,
-                        kind=d(st.sampled_from(["bomac", "ocm", "mrac", "nope"])),
-                        am=d(raw_array((n, n), "am")), bm=d(raw_array((n, q))),
-                        a_c=d(raw_array((n, n), "am")), b_c=d(raw_array((n, m))),
-                        eps_c=d(RAW_SCALAR), k_x=d(raw_array((m, n))),
-                        k_r=d(raw_array((m, q))), p=d(raw_array((n, n), "eye")),
-                        u=d(raw_array((n, n), "eye")), gamma_x=d(raw_array((n, n), "eye")),
-                        gamma_r=d(raw_array((q, q), "eye")),
-                        gamma_omega=d(raw_array((n, n), "eye")),
-                        gamma_lambda=d(raw_array((m, m), "eye")),
-                        gamma=d(st.sampled_from([0.0, 0.01, -1.0, np.nan])),
-                        kappa=d(st.sampled_from([0.0, 0.01, -1.0, np.inf])),
-                        lambda_hat0=d(raw_array((m, m), "eye")))
+    # Plant (possibly of other sizes than the law: a mismatched pair).
+    pn, pm = (n, m) if d(st.integers(0, 4)) else (d(st.integers(0, 3)), d(st.integers(0, 3)))
+    pkw, pfault = _args(d, {"a": ((pn, pn), "am"), "b": ((pn, pm), "rand"),
+                            "m": ((pm, pm), "am")}, {"eps": (pos_good, pos_bad)})
+    extra_fault = False
+    for name, shape, kind in (("omega", (pn, pm), "rand"), ("lambda_", (pm, pm), "eye")):
+        if d(st.booleans()):                          # optional: absent or given
+            if pfault is None and not extra_fault and d(st.integers(0, 5)) == 0:
+                pkw[name], extra_fault = _bad_array(d, shape), True
+            else:
+                pkw[name] = _good_array(d, shape, kind)
+    ok_p, plant = raw(_core.PlantCore, **pkw)
+    if pfault is None and not extra_fault:
+        assert ok_p, f"valid PlantCore rejected: {plant}"
+
+    # Law.
+    adaptive = d(st.booleans())
+    if adaptive:
+        arrays = {"am": ((n, n), "am"), "bm": ((n, q), "rand"), "a_c": ((n, n), "am"),
+                  "b_c": ((n, m), "rand"), "k_x": ((m, n), "rand"), "k_r": ((m, q), "rand"),
+                  "p": ((n, n), "eye"), "u": ((n, n), "eye"), "gamma_x": ((n, n), "eye"),
+                  "gamma_r": ((q, q), "eye"), "gamma_omega": ((n, n), "eye"),
+                  "gamma_lambda": ((m, m), "eye"), "lambda_hat0": ((m, m), "eye")}
+        scalars = {"kind": (["bomac", "ocm", "mrac"], ["nope", "BOMAC", ""]),
+                   "eps_c": (pos_good, pos_bad), "gamma": ([0.0, 0.01], [-1.0, np.nan]),
+                   "kappa": ([0.0, 0.01], [-1e-9, np.inf])}
+        lkw, lfault = _args(d, arrays, scalars)
+        ok_l, law = raw(_core.LawCore.adaptive, **lkw)
     else:
-        ok_l, law = raw(_core.LawCore.state_space, a_c=d(raw_array((k, k), "am")),
-                        b_c=d(raw_array((k, q + n))), c_c=d(raw_array((m, k))),
-                        d_c=d(raw_array((m, q + n))), am=d(raw_array((n, n), "am")),
-                        bm=d(raw_array((n, q))))
-    if ok_l:
-        sizes = law.sizes
-        assert isinstance(sizes, tuple) and len(sizes) == 3
+        arrays = {"a_c": ((k, k), "am"), "b_c": ((k, q + n), "rand"), "c_c": ((m, k), "rand"),
+                  "d_c": ((m, q + n), "rand"), "am": ((n, n), "am"), "bm": ((n, q), "rand")}
+        lkw, lfault = _args(d, arrays, {})
+        ok_l, law = raw(_core.LawCore.state_space, **lkw)
+    if lfault is None:
+        assert ok_l, f"valid LawCore rejected: {law}"
+        assert law.sizes == (n, m, q)
     if not (ok_p and ok_l):
         return
-    ln, lm, lq = law.sizes
-    rows = d(st.integers(0, 6))
-    r = d(raw_array((rows, q), p_wrong=0.2))
-    x0 = d(raw_array((n,), p_wrong=0.2))
-    dt = d(st.sampled_from([1e-3, 1e-3, 1e-2, 0.0, -1e-3, np.nan, np.inf, 1e300]))
-    hold = d(st.sampled_from(["linear", "zero", "cubic", ""]))
-    every = d(st.sampled_from([1, 1, 2, 7, 0, -1, 2**64 - 1, 2**64]))
-    bound = d(st.sampled_from([1e6, 1e6, 1.0, 0.0, -1.0, np.nan, np.inf]))
+    valid_pair = (pn, pm) == (n, m) and pfault is None and lfault is None
+    event(f"raw: built, {'valid' if valid_pair else 'mismatched'} pair")
 
-    ok, out = raw(_core.simulate, plant=plant, law=law, r=r, x0=x0, dt=dt, hold=hold,
-                  record_every=every, divergence_bound=bound)
+    every_good, every_bad = [1, 2, 7, 2**64 - 1], [0, -1, 2**64]
+    skw, sfault = _args(d, {"r": ((d(st.integers(2, 6)), q), "rand"), "x0": ((n,), "rand")},
+                        {"dt": ([1e-3, 1e-2, 0.5, 1e300], pos_bad),
+                         "hold": (["linear", "zero"], ["cubic", "", "ZERO"]),
+                         "record_every": (every_good, every_bad),
+                         "divergence_bound": ([1e6, 1.0, 1e-3, 1e300], pos_bad)})
+    ok, out = raw(_core.simulate, plant=plant, law=law, **skw)
+    event(f"raw simulate: {'ok' if ok else type(out).__name__}")
+    if valid_pair and sfault is None and q > 0:
+        assert ok, f"valid raw simulate rejected: {out}"
     if ok:
-        arrays, div = out
-        count = arrays["t"].shape[0]
-        for name, shape in spec_shapes(ln, lm, lq).items():
+        arrays_out, div = out
+        count = arrays_out["t"].shape[0]
+        for name, shape in spec_shapes(n, m, q).items():
             if name != "r":
-                assert arrays[name].shape == (count, *shape), name
-        steps = r.shape[0] - 1
-        assert 1 <= count <= steps // every + 1
+                assert arrays_out[name].shape == (count, *shape), name
+        steps = skw["r"].shape[0] - 1
+        every = skw["record_every"]
         if div is None:
             assert count == steps // every + 1
-            assert all(np.all(np.isfinite(arrays[a])) for a in ("x", "u", "x_m"))
+            assert all(np.all(np.isfinite(arrays_out[a])) for a in ("x", "u", "x_m", "x_hat"))
         else:
             step, t, message = div
             assert isinstance(message, str) and 1 <= step <= steps
+            assert count == (step - 1) // every + 1
 
-    ok, loop = raw(_core.ClosedLoopCore, plant=plant, law=law, dt=dt, x0=x0,
-                   divergence_bound=bound)
+    ckw, cfault = _args(d, {"x0": ((n,), "rand")},
+                        {"dt": ([1e-3, 0.5], pos_bad), "divergence_bound": ([1e6, 1.0], pos_bad)})
+    ok, loop = raw(_core.ClosedLoopCore, plant=plant, law=law, **ckw)
+    if valid_pair and cfault is None:
+        assert ok, f"valid ClosedLoopCore rejected: {loop}"
     if ok:
         for _ in range(d(st.integers(1, 3))):
-            rv = d(st.one_of(raw_array((lq,), p_wrong=0.3), st.lists(fl(-1, 1), max_size=4)))
-            ok_s, x = raw(loop.step, rv, diverged_ok=True)
+            ok_s, x = raw(loop.step, d(_raw_vector(q)), diverged_ok=True)
             if ok_s:
-                assert x.shape == (ln,)
-        raw(loop.reset, d(st.one_of(st.none(), raw_array((ln,), p_wrong=0.3))))
+                assert x.shape == (n,)
+        raw(loop.reset, d(st.one_of(st.none(), st.just(np.zeros(n)),
+                                    st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]))))
         loop.state, loop.adaptive, loop.x, loop.u, loop.x_m, loop.t   # getters never fail
 
-    ok, rt = raw(_core.RealTimeCore, law=law, dt=dt, x0=x0, divergence_bound=bound)
+    ok, rt = raw(_core.RealTimeCore, law=law, **ckw)
+    if lfault is None and cfault is None:
+        assert ok, f"valid RealTimeCore rejected: {rt}"
     if ok:
         for _ in range(d(st.integers(1, 3))):
-            xv = d(st.one_of(raw_array((ln,), p_wrong=0.3), st.lists(fl(-1, 1), max_size=4)))
-            rv = d(st.one_of(raw_array((lq,), p_wrong=0.3), st.lists(fl(-1, 1), max_size=4)))
-            ok_s, v = raw(rt.step, xv, rv, diverged_ok=True)
+            ok_s, v = raw(rt.step, d(_raw_vector(n)), d(_raw_vector(q)), diverged_ok=True)
             if ok_s:
-                assert v.shape == (lm,)
-        raw(rt.reset, d(st.one_of(st.none(), raw_array((ln,), p_wrong=0.3))))
+                assert v.shape == (m,)
+        raw(rt.reset, d(st.one_of(st.none(), st.just(np.zeros(n)),
+                                  st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]))))
         rt.adaptive, rt.x_m, rt.t
 
     other = d(st.sampled_from(["same", "same", "empty", "mixed"]))
@@ -961,18 +1025,26 @@ def test_raw_core_never_panics(data):
                                        c_c=np.zeros((1, 0)), d_c=np.zeros((1, 2)),
                                        am=-np.eye(1), bm=np.eye(1))
         cases = [(plant, law), (p2, l2), (p2, law)]
-    ok, res = raw(_core.sweep, cases=cases, r=r, x0=x0, dt=dt, hold=hold,
-                  scale=d(raw_array((ln,), p_wrong=0.3)),
-                  error=d(st.sampled_from(["reference", "command", "bad"])),
-                  workers=d(st.sampled_from([1, 2, 0, -1, 2**64])), divergence_bound=bound)
+    wkw, wfault = _args(d, {"r": ((d(st.integers(2, 6)), q), "rand"), "x0": ((n,), "rand"),
+                            "scale": ((n,), "rand")},
+                        {"dt": ([1e-3, 0.5], pos_bad), "hold": (["linear", "zero"], ["x"]),
+                         "error": (["reference"] + (["command"] if q == n else []), ["bad"]),
+                         "workers": ([1, 2], [0, -1, 2**64]),
+                         "divergence_bound": ([1e6, 1.0], pos_bad)})
+    ok, res = raw(_core.sweep, cases=cases, **wkw)
+    event(f"raw sweep: {'ok' if ok else type(res).__name__}")
+    if valid_pair and wfault is None and other == "same" and q > 0:
+        assert ok, f"valid raw sweep rejected: {res}"
+    if other == "mixed" and (n, m, q) != (1, 1, 1):
+        assert not ok, "a sweep mixing loop sizes was accepted"
     if ok:
         c = len(cases)
         assert res["diverged"].shape == (c,) and res["diverged_t"].shape == (c,)
         for name in ("MAE", "RMSE", "ITAE", "max_abs_error"):
-            assert res[name].shape[0] == c
+            assert res[name].shape == (c, n if c else 0)
 
 
-@settings(max_examples=40, **SETTINGS)
+@settings(max_examples=examples(40), **SETTINGS)
 @given(cfg=configs(max_n=4, max_samples=15, kinds=("bomac", "statespace")), data=st.data())
 def test_raw_core_memory_layouts_identical(cfg, data):
     plant, ctrl = build(cfg)

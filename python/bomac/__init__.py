@@ -10,9 +10,10 @@ Examples
 (1001, 2)
 """
 
-from . import metrics, presets
+from . import casefile, metrics, plot, presets, report
 from ._core import __version__
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
+from .casefile import Case, load_case, loads_case
 from .design import Design, design, ideal_gains
 from .errors import InvalidInputError, SimulationDiverged
 from .plant import Plant
@@ -23,6 +24,12 @@ from .sweep import SweepResult, monte_carlo, sweep
 __all__ = [
     "__version__",
     "Bomac",
+    "Case",
+    "casefile",
+    "load_case",
+    "loads_case",
+    "plot",
+    "report",
     "ClosedLoop",
     "RealTimeController",
     "SweepResult",

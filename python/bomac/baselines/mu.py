@@ -24,7 +24,12 @@ Generalised plant (weights are ours; the paper does not give its own)::
   a full complex performance block from [z_p; z_u] to r.
 
 D–K iteration: dkpy's :class:`~dkpy.DkIteration` with dkpy's SSV upper bound
-(:class:`~dkpy.SsvLmiBisection`) and D-scale fit (:class:`~dkpy.DScaleFitSlicot`).
+(:class:`~dkpy.SsvLmiBisection`, Clarabel with cvxpy's default tolerances) and
+D-scale fit (:class:`~dkpy.DScaleFitSlicot`).  Where the LMI bisection fails
+at a frequency (Clarabel can panic on the rank-deficient N(jω) of this
+problem; Rust prints the panic on stderr, we recover), the bound there is
+computed by direct minimisation of σ̄(D_l N D_r⁻¹) over the D-scales (any D
+gives a valid upper bound); ``info["ssv_solver_fallbacks"]`` counts them.
 The K-step is our own :class:`dkpy.ControllerSynthesis`: SLICOT SB10FD (the
 H∞ controller for a given γ, via slycot) inside a bisection on γ, then the
 controller at γ = (1 + gamma_margin)·γ_min (a slightly suboptimal controller
