@@ -10,7 +10,7 @@ Examples
 (1001, 2)
 """
 
-from . import casefile, metrics, plot, presets, report
+from . import casefile, metrics, presets
 from ._core import __version__
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .casefile import Case, load_case, loads_case
@@ -51,3 +51,12 @@ __all__ = [
     "presets",
     "simulate",
 ]
+
+
+def __getattr__(name: str):
+    # plot and report load matplotlib (~0.7 s): import them on first use only.
+    if name in ("plot", "report"):
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'bomac' has no attribute {name!r}")
