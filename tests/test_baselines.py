@@ -304,3 +304,29 @@ def test_mu_bad_method():
     _need_mu_packages()
     with pytest.raises(bl.BaselineInputError, match="method"):
         bl.design_mu(A, B, method="magic")
+
+
+# ---------------------------------------------------------------------------
+# turbofan adapter used by bomac.presets
+# ---------------------------------------------------------------------------
+def test_available_respects_missing_packages(monkeypatch):
+    assert set(bl.available()) <= set(bl.KNOWN)
+    monkeypatch.setitem(sys.modules, "cvxpy", None)
+    assert bl.available() == ()  # both baselines need cvxpy
+
+
+def test_turbofan_lmi_controller_in_bomac():
+    pytest.importorskip("cvxpy")
+    try:
+        import bomac  # noqa: PLC0415
+        import bomac.baselines as real  # noqa: PLC0415
+        from bomac.atmosphere import similarity_scale  # noqa: PLC0415
+    except ImportError:
+        pytest.skip("bomac (Rust core) not importable")
+    ctrl = real.turbofan_controller("lmi-ogsc", "ma1.0-h10")
+    assert isinstance(ctrl, bomac.StateSpaceController)
+    s = similarity_scale(1.0, 10000.0)
+    d = real.turbofan_design("lmi-ogsc", "ma1.0-h10")
+    _check_region(d.poles(s * A, s * B), **REGION)
+    with pytest.raises(ValueError, match="controller"):
+        real.turbofan_controller("h2", "slc")

@@ -6,6 +6,8 @@ import argparse
 import sys
 from typing import Sequence
 
+import numpy as np
+
 from . import presets
 from .metrics import tracking_indices
 from .paper import TABLES
@@ -82,6 +84,79 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _parse_range(text: str) -> tuple[str, np.ndarray]:
+    """``controller.gamma=0.001:0.02:20`` → (name, linspace)."""
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or len(parts) != 3:
+        raise argparse.ArgumentTypeError(
+            f"expected NAME=START:STOP:NUM (e.g. controller.gamma=0.001:0.02:20), got {text!r}")
+    try:
+        start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"START, STOP must be numbers and NUM an integer: "
+                                         f"{text!r}") from None
+    if num < 1:
+        raise argparse.ArgumentTypeError(f"NUM must be >= 1: {text!r}")
+    return name.strip(), np.linspace(start, stop, num)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .sweep import sweep
+
+    case = presets.turbofan(condition=args.condition, scenario=args.scenario,
+                            controller=args.controller, dt=args.dt, t_end=args.t_end)
+    grid = dict(args.grid or [("controller.gamma", np.linspace(0.0005, 0.02, 20)),
+                              ("controller.kappa", np.linspace(0.0005, 0.02, 20))])
+    res = sweep(case.plant, case.controller, case.r, case.dt, grid=grid, workers=args.workers,
+                progress=not args.no_progress, scale=case.design_x,
+                output_names=case.output_names)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(grid)
+    with open(out / "sweep.csv", "w", encoding="utf-8") as fh:
+        cols = names + ["diverged", "diverged_t"] + [
+            f"{k}_{o}" for k in res.metrics for o in case.output_names]
+        fh.write(",".join(cols) + "\n")
+        for i in range(len(res)):
+            row = [repr(float(res.params[k][i])) for k in names]
+            row += [str(bool(res.diverged[i])), repr(float(res.diverged_t[i]))]
+            row += [repr(float(res.metrics[k][i, j])) for k in res.metrics
+                    for j in range(len(case.output_names))]
+            fh.write(",".join(row) + "\n")
+    print(f"{len(res)} cases ({int(res.diverged.sum())} diverged) -> {out / 'sweep.csv'}")
+    if len(names) == 2:
+        from .plot import sweep_heatmap
+        for j, o in enumerate(case.output_names):
+            fig = sweep_heatmap(res, names[0], names[1], index="MAE", output=j)
+            path = out / f"sweep_MAE_{o}.png"
+            fig.savefig(path, dpi=120)
+            print(f"heatmap -> {path}")
+    best = int(np.nanargmin(res.metrics["MAE"].sum(axis=1))) if not res.diverged.all() else None
+    if best is not None:
+        print("lowest total MAE: " + ", ".join(f"{k}={res.params[k][best]:.6g}" for k in names)
+              + " -> " + ", ".join(f"{o} {res.metrics['MAE'][best, j]:.2f} rpm"
+                                   for j, o in enumerate(case.output_names)))
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+
+    print("timing on this machine (medians; the machine may be shared and noisy) ...")
+    b = run_bench(sweep_side=args.sweep_side)
+    n = int(b["sweep_cases"])
+    print(f"simulate, 35 s mission at 1 kHz   {b['simulate_s'] * 1e3:8.2f} ms")
+    print(f"ClosedLoop.step                   {b['closed_loop_step_s'] * 1e6:8.2f} us/call")
+    print(f"RealTimeController.step           {b['real_time_step_s'] * 1e6:8.2f} us/call")
+    print(f"sweep of {n} missions, 1 worker    {b['sweep_1_worker_s']:8.2f} s")
+    print(f"sweep of {n} missions, 2 workers   {b['sweep_2_workers_s']:8.2f} s  "
+          f"(speed-up {b['sweep_1_worker_s'] / b['sweep_2_workers_s']:.2f}x)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``bomac``."""
     p = argparse.ArgumentParser(
@@ -151,6 +226,35 @@ def build_parser() -> argparse.ArgumentParser:
                           "available one)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)
+
+    sw = sub.add_parser(
+        "sweep", help="sweep controller/plant parameters in parallel; CSV and heatmaps",
+        description="Run the turbofan mission for every combination of the given parameter "
+                    "ranges (in parallel, in Rust), write DIR/sweep.csv with MAE/RMSE/ITAE/max "
+                    "|e| per output (rpm) and, for two parameters, heatmaps of MAE. Default: "
+                    "20 gamma x 20 kappa values in [0.0005, 0.02].")
+    sw.add_argument("--grid", action="append", type=_parse_range, metavar="NAME=START:STOP:NUM",
+                    help="a swept parameter, e.g. controller.gamma=0.001:0.02:50 or "
+                         "plant.eps=0.05:0.1:6 (repeatable; the cartesian product is run)")
+    sw.add_argument("--condition", default="slc", choices=sorted(presets.CONDITIONS))
+    sw.add_argument("--scenario", default="nominal", choices=presets.SCENARIOS)
+    sw.add_argument("--controller", default="bomac", choices=["bomac", "ocm", "mrac"])
+    sw.add_argument("--dt", type=float, default=1e-3, help="RK4 step, s (default: 0.001)")
+    sw.add_argument("--t-end", type=float, default=35.0, help="mission length, s (default: 35)")
+    sw.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
+    sw.add_argument("--out", default="sweep-out", metavar="DIR",
+                    help="output directory (default: sweep-out)")
+    sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    sw.set_defaults(func=_cmd_sweep)
+
+    be = sub.add_parser("bench", help="time simulate, step-by-step calls and sweeps here",
+                        description="Quick timings on this machine: the 35 s mission, "
+                                    "ClosedLoop.step and RealTimeController.step per call, and "
+                                    "a sweep with 1 and 2 workers. The full comparison against "
+                                    "NumPy and SciPy is benches/compare.py in the repository.")
+    be.add_argument("--sweep-side", type=int, default=10,
+                    help="the sweep is SIDE x SIDE gamma/kappa cases (default: 10)")
+    be.set_defaults(func=_cmd_bench)
     return p
 
 

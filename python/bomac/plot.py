@@ -41,6 +41,7 @@ __all__ = [
     "adaptation",
     "comparison",
     "summary",
+    "sweep_heatmap",
 ]
 
 #: Names shown in legends, by controller kind.
@@ -610,4 +611,59 @@ def summary(rows: Sequence[Mapping[str, Any]],
     axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small",
                        title="controller")
     fig.suptitle("Tracking indices per flight condition and scenario (FTS → idle → FTS)")
+    return fig
+
+
+def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
+                  output: int = 0, unit: str = "rpm") -> Figure:
+    """Heatmap of one index over a two-parameter grid sweep.
+
+    Parameters
+    ----------
+    result : SweepResult
+        From :func:`bomac.sweep` with a two-name ``grid``.
+    x_param, y_param : str
+        The swept names for the horizontal and vertical axes.
+    index : str
+        "MAE", "RMSE", "ITAE" or "max_abs_error".
+    output : int
+        Output column.
+    unit : str
+        Unit of the index, for the colour bar (rpm·s² for ITAE).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=0.5)
+    >>> res = bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False,
+    ...                   grid={"controller.gamma": [0.001, 0.01],
+    ...                         "controller.kappa": [0.001, 0.01, 0.02]})
+    >>> fig = bomac.plot.sweep_heatmap(res, "controller.gamma", "controller.kappa")
+    >>> len(fig.axes)
+    2
+    """
+    xs = np.unique(np.asarray(result.params[x_param], dtype=float))
+    ys = np.unique(np.asarray(result.params[y_param], dtype=float))
+    grid = np.full((ys.size, xs.size), np.nan)
+    px = np.asarray(result.params[x_param], dtype=float)
+    py = np.asarray(result.params[y_param], dtype=float)
+    vals = result.metrics[index][:, output]
+    for i in range(len(vals)):
+        grid[np.searchsorted(ys, py[i]), np.searchsorted(xs, px[i])] = vals[i]
+    fig = Figure(figsize=(6.4, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    mesh = ax.pcolormesh(xs, ys, grid, shading="nearest", cmap="viridis")
+    name = result.output_names[output] if output < len(result.output_names) else str(output)
+    unit = "rpm·s²" if index == "ITAE" and unit == "rpm" else unit
+    fig.colorbar(mesh, ax=ax, label=f"{index} of {name} ({unit})")
+    if result.diverged.any():
+        ax.plot(px[result.diverged], py[result.diverged], "x", color="red", label="diverged")
+        ax.legend(loc="upper right")
+    ax.set_xlabel(x_param.replace("controller.", "").replace("plant.", "plant "))
+    ax.set_ylabel(y_param.replace("controller.", "").replace("plant.", "plant "))
+    ax.set_title(f"{index} of {name} over the sweep ({len(vals)} cases)")
     return fig

@@ -12,13 +12,16 @@ Both are designed on the *nominal* plant ẋ = A x + B u with a *fast* actuator
 The optional packages are imported only inside those functions; a missing one
 raises :class:`MissingDependencyError` (an ImportError) saying what to install:
 ``pip install 'bomac[baselines]'``.  This subpackage depends on numpy (and
-scipy for μ) only, not on the rest of ``bomac``.
+scipy for μ) only, not on the rest of ``bomac`` — except :mod:`.turbofan`
+(:func:`turbofan_controller`, :func:`available`, :data:`KNOWN`, used by
+:mod:`bomac.presets`), which imports ``bomac`` inside its functions.
 """
 
 from ._deps import INSTALL_HINT, MissingDependencyError, require
 from .statespace import BaselineInputError, LtiController
 from .lmi import GainScheduled, design_lmi_gain_scheduled, design_lmi_ogsc, lmi_controller
 from .mu import design_mu, error_feedback_controller, mu_generalized_plant
+from .turbofan import KNOWN, available, turbofan_controller, turbofan_design
 
 __all__ = [
     "INSTALL_HINT",
@@ -33,4 +36,8 @@ __all__ = [
     "design_mu",
     "error_feedback_controller",
     "mu_generalized_plant",
+    "KNOWN",
+    "available",
+    "turbofan_design",
+    "turbofan_controller",
 ]

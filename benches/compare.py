@@ -1,0 +1,170 @@
+"""One-run comparison of bomac against the alternatives (issue 5).
+
+Times, on the same machine in one run (medians of repeats):
+
+- the 35 s FTS -> idle -> FTS mission at 1 kHz (35,000 RK4 steps) with
+  ``bomac.simulate``, a plain NumPy RK4 loop of the same equations
+  (``tests/reference_numpy.py``), and ``scipy.integrate.solve_ivp`` (RK45,
+  rtol 1e-6) on a NumPy right-hand side;
+- a sweep of 50 γ × 50 κ = 2,500 cases of that mission with 1 and 2 workers,
+  and the peak resident memory of sweeps of growing size;
+- ``ClosedLoop.step`` and ``RealTimeController.step`` per call.
+
+Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import bomac
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from reference_numpy import ref_simulate  # noqa: E402  (the independent NumPy loop)
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def numpy_rhs(case):
+    """The closed-loop right-hand side in NumPy, for solve_ivp."""
+    c, p = case.controller, case.plant
+    d = c.design
+    n, m = d.B.shape
+    eps = d.eps
+    Am, Bm, A_P, B_P, P, U = d.Am, d.Bm, d.A_P, d.B_P, d.P, d.U
+    Kx, Kr = d.K_x, d.K_r
+    Gx, Gr, Go, Gl = c.Gamma_x_, c.Gamma_r_, c.Gamma_Omega_, c.Gamma_Lambda_
+    gamma, kappa = c.gamma_, c.kappa_
+    AmiT = np.linalg.inv(Am).T
+    At = p.A + p.B @ p.Lambda @ p.Omega.T
+    Bt = p.B @ p.Lambda
+    EM = p.eps * p.M
+    t_grid, r_grid = case.t, case.r
+
+    def rhs(t, y):
+        r = np.array([np.interp(t, t_grid, r_grid[:, j]) for j in range(r_grid.shape[1])])
+        x, u, xm, xh = y[0:2], y[2:4], y[4:6], y[6:8]
+        dKx = y[8:12].reshape(m, n)
+        dKr = y[12:16].reshape(m, 2)
+        Om = y[16:20].reshape(n, m)
+        Lam = y[20:24].reshape(m, m)
+        v = (Kx + dKx) @ x + (Kr + dKr) @ r - Om.T @ x
+        e, ep = xm - x, xh - x
+        G = B_P @ Lam
+        s1 = P @ e + gamma * eps * AmiT @ P @ G @ v
+        w = v + 2 * Om.T @ x
+        s2 = U @ ep - kappa * eps * AmiT @ U @ G @ w
+        z = v + Om.T @ x
+        return np.concatenate([
+            At @ x + Bt @ u, EM @ (u - v), Am @ xm + Bm @ r,
+            Am @ xh + (eps * A_P - Am) @ x + eps * G @ z,
+            (eps * np.outer(G.T @ s1, Gx @ x)).ravel(),
+            (eps * np.outer(G.T @ s1, Gr @ r)).ravel(),
+            (-eps * np.outer(Go @ x, G.T @ (s1 + s2))).ravel(),
+            (-eps * np.outer(B_P.T @ s2, Gl @ z)).ravel(),
+        ])
+
+    y0 = np.zeros(24)
+    y0[20:24] = np.eye(2).ravel()
+    return rhs, y0
+
+
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="10 x 10 sweep instead of 50 x 50")
+    args = ap.parse_args()
+    case = bomac.presets.turbofan("slc")
+    print(f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
+          f"({len(case.t) - 1} steps)")
+
+    t_bomac = median_time(case.simulate, 7)
+    P = bomac.presets.TURBOFAN
+    pl = case.plant
+
+    def numpy_loop():
+        ref_simulate(pl.A, pl.B, pl.eps, pl.M, pl.Omega, pl.Lambda,
+                     P["A"], P["B"], P["M"], P["eps"], P["Am"], P["Bm"], P["Q"], P["W"],
+                     P["Gamma_x"], P["Gamma_r"], P["Gamma_Omega"], case.r, case.dt,
+                     Gamma_Lambda=P["Gamma_Lambda"], gamma=P["gamma"], kappa=P["kappa"])
+
+    t_numpy = median_time(numpy_loop, 1)
+    rhs, y0 = numpy_rhs(case)
+    sol_holder = {}
+
+    def scipy_run():
+        sol_holder["sol"] = solve_ivp(rhs, (0, case.t[-1]), y0, method="RK45", rtol=1e-6,
+                                      t_eval=case.t)
+
+    t_scipy = median_time(scipy_run, 1)
+    res = case.simulate()
+    sol = sol_holder["sol"]
+    agree = np.max(np.abs(sol.y[0:2].T - res.x))
+    print("\n35 s mission, single run (median):")
+    print(f"  bomac.simulate            {t_bomac * 1e3:9.1f} ms")
+    print(f"  plain NumPy RK4 loop      {t_numpy * 1e3:9.1f} ms   ratio {t_numpy / t_bomac:7.0f}x")
+    print(f"  solve_ivp RK45 rtol 1e-6  {t_scipy * 1e3:9.1f} ms   ratio {t_scipy / t_bomac:7.0f}x"
+          f"   (max |x - x_bomac| = {agree:.1e})")
+
+    k = 10 if args.quick else 50
+    grid = {"controller.gamma": np.linspace(0.0005, 0.02, k),
+            "controller.kappa": np.linspace(0.0005, 0.02, k)}
+    times = {}
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        sw = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
+                         workers=workers, progress=False, scale=case.design_x)
+        times[workers] = time.perf_counter() - t0
+    print(f"\nsweep {k} x {k} = {k * k} cases of the mission:")
+    print(f"  1 worker   {times[1]:7.2f} s")
+    print(f"  2 workers  {times[2]:7.2f} s   speed-up {times[1] / times[2]:.2f}x   "
+          f"diverged {int(sw.diverged.sum())}")
+
+    print("\npeak RSS while sweeps grow (MB, this process):")
+    for cases in (100, 400, 1600):
+        g = {"controller.gamma": np.linspace(0.001, 0.02, cases)}
+        bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=g, progress=False)
+        print(f"  after {cases:5d} cases: {peak_rss_mb():8.1f}")
+
+    loop = bomac.ClosedLoop(case.plant, case.controller, dt=case.dt)
+    rt = bomac.RealTimeController(case.controller, dt=case.dt)
+    r = np.array([-0.1, -0.05])
+    x = np.zeros(2)
+    N = 200_000
+    per = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(N):
+            loop.step(r)
+        per.append((time.perf_counter() - t0) / N)
+    per_rt = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(N):
+            rt.step(x, r)
+        per_rt.append((time.perf_counter() - t0) / N)
+    print("\nper call from Python (median of 5 x 200k calls):")
+    print(f"  ClosedLoop.step          {statistics.median(per) * 1e6:6.2f} us")
+    print(f"  RealTimeController.step  {statistics.median(per_rt) * 1e6:6.2f} us")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+"""Quick performance figures of this machine (``bomac bench``).
+
+The full comparison against NumPy and SciPy is ``benches/compare.py``; the
+criterion benchmark of one Rust step is ``cargo bench``.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Callable
+
+import numpy as np
+
+from . import presets
+from .realtime import ClosedLoop, RealTimeController
+from .sweep import sweep
+
+__all__ = ["median_time", "per_call", "run_bench"]
+
+
+def median_time(fn: Callable[[], object], repeats: int) -> float:
+    """Median wall time of ``fn()`` over ``repeats`` calls, s.
+
+    Examples
+    --------
+    >>> median_time(lambda: None, 3) >= 0
+    True
+    """
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def per_call(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
+    """Median over ``repeats`` of the mean time per call of ``calls`` calls, s."""
+    def block() -> None:
+        for _ in range(calls):
+            fn()
+    return median_time(block, repeats) / calls
+
+
+def run_bench(sweep_side: int = 10, calls: int = 100_000) -> dict[str, float]:
+    """Times the paper's mission, the step-by-step calls and a sweep.
+
+    Returns
+    -------
+    dict
+        ``simulate_s``, ``closed_loop_step_s``, ``real_time_step_s``,
+        ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_cases``.
+    """
+    case = presets.turbofan("slc")
+    out: dict[str, float] = {"simulate_s": median_time(case.simulate, 5)}
+    loop = ClosedLoop(case.plant, case.controller, dt=case.dt)
+    rt = RealTimeController(case.controller, dt=case.dt)
+    r, x = np.array([-0.1, -0.05]), np.zeros(2)
+    out["closed_loop_step_s"] = per_call(lambda: loop.step(r), calls)
+    out["real_time_step_s"] = per_call(lambda: rt.step(x, r), calls)
+    g = np.linspace(0.0005, 0.02, sweep_side)
+    grid = {"controller.gamma": g, "controller.kappa": g}
+    for workers, key in ((1, "sweep_1_worker_s"), (2, "sweep_2_workers_s")):
+        out[key] = median_time(lambda: sweep(case.plant, case.controller, case.r, case.dt,
+                                             grid=grid, workers=workers, progress=False), 1)
+    out["sweep_cases"] = float(sweep_side**2)
+    return out

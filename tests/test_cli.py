@@ -1,0 +1,64 @@
+"""The command line: run, sweep, bench and every --help."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import bomac
+from bomac.cli import main
+from bomac.metrics import tracking_indices
+
+
+def test_run_prints_the_indices_of_a_direct_simulation(capsys):
+    assert main(["run", "--condition", "ma0.5-h5", "--t-end", "3.5"]) == 0
+    out = capsys.readouterr().out
+    case = bomac.presets.turbofan("ma0.5-h5", t_end=3.5)
+    res = case.simulate()
+    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
+    for name in case.output_names:
+        line = next(ln for ln in out.splitlines() if ln.startswith(name))
+        assert f"{idx[name]['MAE']:.2f}" in line and f"{idx[name]['ITAE']:.2f}" in line
+
+
+def test_sweep_writes_csv_and_heatmaps(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert main(["sweep", "--grid", "controller.gamma=0.001:0.01:3",
+                 "--grid", "controller.kappa=0.001:0.01:2", "--t-end", "0.5",
+                 "--out", str(out), "--no-progress"]) == 0
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert len(rows) == 6
+    assert sorted({float(r["controller.gamma"]) for r in rows}) == pytest.approx([0.001, 0.0055, 0.01])
+    case = bomac.presets.turbofan("slc", t_end=0.5)
+    first = bomac.simulate(case.plant, case.controller.replace(gamma=0.001, kappa=0.001),
+                           case.r, dt=case.dt)
+    e = np.abs(first.x - first.r) * case.design_x
+    assert float(rows[0]["MAE_N_f"]) == pytest.approx(e[:, 0].mean(), rel=1e-12)
+    for o in ("N_f", "N_c"):
+        assert (out / f"sweep_MAE_{o}.png").stat().st_size > 10_000
+
+
+def test_sweep_rejects_a_malformed_range():
+    with pytest.raises(SystemExit):
+        main(["sweep", "--grid", "controller.gamma=0.001:0.01"])
+
+
+def test_bench_prints_its_figures(capsys):
+    assert main(["bench", "--sweep-side", "2"]) == 0
+    out = capsys.readouterr().out
+    for key in ("simulate", "ClosedLoop.step", "RealTimeController.step", "2 workers"):
+        assert key in out
+
+
+@pytest.mark.parametrize("cmd", [[], ["run"], ["reproduce"], ["sweep"], ["bench"]])
+def test_every_help_explains_itself(cmd, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(cmd + ["--help"])
+    assert exit_.value.code == 0
+    text = capsys.readouterr().out
+    assert text.startswith("usage: bomac") and len(text) > 300
+
+
+def test_bad_input_is_an_error_message_not_a_traceback(capsys):
+    assert main(["run", "--dt", "-1"]) == 2
+    assert "error" in capsys.readouterr().err
