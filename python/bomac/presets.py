@@ -205,7 +205,7 @@ def actuator_limits(W_f: tuple[float, float] | None = None,
     Examples
     --------
     >>> lim = actuator_limits(W_f=(0.5, 1.2), W_f_rate=0.2)
-    >>> [round(v, 4) for v in lim["u_min"]], [round(v, 4) for v in lim["u_rate"]]
+    >>> [round(float(v), 4) for v in lim["u_min"]], [round(float(v), 4) for v in lim["u_rate"]]
     ([-0.5629, -inf], [0.1748, inf])
     """
     u_min = np.full(2, -np.inf)

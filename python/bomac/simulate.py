@@ -140,7 +140,7 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     >>> import numpy as np, bomac
     >>> case = bomac.presets.turbofan("slc", t_end=2.0)
     >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
-    >>> res.t[-1], res.dK_x.shape
+    >>> float(res.t[-1]), res.dK_x.shape
     (2.0, (2001, 2, 2))
     """
     n, m, q = _check_pair(plant, controller)

@@ -78,7 +78,10 @@ impl<C: ControlLaw> ClosedLoop<C> {
             ));
         }
         let layout = StateLayout::new(n, m, q, law.n_states());
-        let has_noise = plant.noise.as_ref().is_some_and(|s| s.std.iter().any(|v| *v > 0.0));
+        let has_noise = plant
+            .noise
+            .as_ref()
+            .is_some_and(|s| s.std.iter().any(|v| *v > 0.0));
         Ok(ClosedLoop {
             plant,
             reference,
@@ -157,7 +160,8 @@ impl<C: ControlLaw> ClosedLoop<C> {
             x
         };
         self.law.control(d, xs, r, c, &mut self.v);
-        self.plant.deriv(n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
+        self.plant
+            .deriv(n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
         self.reference.deriv(n, q, xm, r, dxm);
         self.law.derivative(d, xs, xm, r, &self.v, c, dc);
     }
@@ -240,7 +244,10 @@ impl<C: ControlLaw> Stepper<C> {
     /// One RK4 step at an explicit size type (tests compare the fixed-size and
     /// dynamic paths through this).
     pub fn step_with<D: Dims>(&mut self, d: D, h: f64, inputs: [&[f64]; 3]) {
-        let mut sys = SizedLoop { d, cl: &mut self.cl };
+        let mut sys = SizedLoop {
+            d,
+            cl: &mut self.cl,
+        };
         self.rk4.step(&mut sys, &mut self.y, h, inputs);
         self.after_step();
     }

@@ -271,12 +271,11 @@ impl AdaptiveLaw {
         if let Some(b) = p.theta_max {
             check_positive("theta_max", b)?;
         }
-        let am_inv_t = p
-            .am
-            .clone()
-            .try_inverse()
-            .ok_or_else(|| BomacError::invalid("Am", "is singular"))?
-            .transpose();
+        let am_inv_t =
+            p.am.clone()
+                .try_inverse()
+                .ok_or_else(|| BomacError::invalid("Am", "is singular"))?
+                .transpose();
         let c1 = &am_inv_t * &p.p * &p.b_c * (p.gamma * p.eps_c);
         let c2 = &am_inv_t * &p.u * &p.b_c * (p.kappa * p.eps_c);
         let a_pred = &p.a_c * p.eps_c - &p.am;
@@ -551,6 +550,9 @@ impl ControlLaw for StateSpaceLaw {
 }
 
 /// Any controller, so one closed-loop type serves them all.
+// One per closed loop: boxing the large variant would only add an indirection
+// to every derivative evaluation.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum AnyLaw {
     Adaptive(AdaptiveLaw),

@@ -5,6 +5,10 @@
 //! [`closed_loop`], [`rk4`] and [`simulate`] are tested with `cargo test`
 //! alone. The `python` feature adds the `bomac._core` extension module.
 
+// The numerical kernels index several slices in lockstep (A[i][j], x[j], y[i]);
+// iterator zips would hide the linear algebra they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod closed_loop;
 pub mod controller;
 pub mod dims;
@@ -13,8 +17,8 @@ pub mod linalg;
 pub mod matrix;
 pub mod plant;
 pub mod realtime;
-pub mod rng;
 pub mod rk4;
+pub mod rng;
 pub mod simulate;
 pub mod sweep;
 pub mod turbofan;

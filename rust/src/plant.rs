@@ -68,7 +68,11 @@ impl PlantParams {
 }
 
 fn check_limits(l: &Limits, m: usize) -> Result<()> {
-    for (name, v) in [("u_min", &l.u_min), ("u_max", &l.u_max), ("u_rate", &l.rate)] {
+    for (name, v) in [
+        ("u_min", &l.u_min),
+        ("u_max", &l.u_max),
+        ("u_rate", &l.rate),
+    ] {
         if v.len() != m {
             return Err(BomacError::invalid(
                 name,
@@ -80,13 +84,16 @@ fn check_limits(l: &Limits, m: usize) -> Result<()> {
         }
     }
     for i in 0..m {
-        if !(l.u_min[i] < l.u_max[i]) {
+        if l.u_min[i] >= l.u_max[i] {
             return Err(BomacError::invalid(
                 "u_min",
-                format!("channel {i}: u_min = {} must be < u_max = {}", l.u_min[i], l.u_max[i]),
+                format!(
+                    "channel {i}: u_min = {} must be < u_max = {}",
+                    l.u_min[i], l.u_max[i]
+                ),
             ));
         }
-        if !(l.rate[i] > 0.0) {
+        if l.rate[i] <= 0.0 {
             return Err(BomacError::invalid(
                 "u_rate",
                 format!("channel {i}: must be > 0, got {}", l.rate[i]),
@@ -194,7 +201,13 @@ impl Plant {
 
     /// Which limits are active at (u, v): position (at or beyond a bound) and
     /// rate (the unlimited rate exceeds the limit), per channel.
-    pub(crate) fn limit_flags(&self, u: &[f64], v: &[f64], position: &mut [bool], rate: &mut [bool]) {
+    pub(crate) fn limit_flags(
+        &self,
+        u: &[f64],
+        v: &[f64],
+        position: &mut [bool],
+        rate: &mut [bool],
+    ) {
         let m = self.m;
         let Some(l) = &self.limits else {
             position[..m].fill(false);

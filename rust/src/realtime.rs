@@ -105,7 +105,14 @@ impl<C: ControlLaw> HeldController<C> {
 
     /// Writes into `v_out` the command for measurement `x` and command `r`
     /// now, then advances the controller by `dt` with both held.
-    pub fn step(&mut self, x: &[f64], r: &[f64], dt: f64, bound: f64, v_out: &mut [f64]) -> Result<()> {
+    pub fn step(
+        &mut self,
+        x: &[f64],
+        r: &[f64],
+        dt: f64,
+        bound: f64,
+        v_out: &mut [f64],
+    ) -> Result<()> {
         let (n, m, q) = (self.n, self.m, self.q);
         for (name, got, want) in [("x", x.len(), n), ("r", r.len(), q), ("v", v_out.len(), m)] {
             if got != want {

@@ -81,7 +81,7 @@ pub trait Observer<C> {
 
 /// Checks that `r` holds whole samples of q values, at least two, all finite.
 pub fn check_command(r: &[f64], q: usize) -> Result<usize> {
-    if q == 0 || r.len() % q != 0 {
+    if q == 0 || !r.len().is_multiple_of(q) {
         return Err(BomacError::invalid(
             "r",
             format!("expected samples of {q} values, got {} values", r.len()),
@@ -121,8 +121,11 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
             if d.len() != (steps + 1) * m {
                 return Err(BomacError::invalid(
                     "d",
-                    format!("expected {} samples of {m} values (as many as r), got {} values",
-                            steps + 1, d.len()),
+                    format!(
+                        "expected {} samples of {m} values (as many as r), got {} values",
+                        steps + 1,
+                        d.len()
+                    ),
                 ));
             }
             check_finite("d", d)?;
@@ -270,7 +273,7 @@ fn put(dst: &mut [f64], i: usize, src: &[f64]) {
 
 impl<C: ControlLaw> Observer<C> for Recorder {
     fn observe(&mut self, law: &C, s: &Sample<'_>) {
-        if s.k % self.every != 0 {
+        if !s.k.is_multiple_of(self.every) {
             return;
         }
         let rec = &mut self.rec;

@@ -144,7 +144,10 @@ pub fn run_cases<C: ControlLaw + Clone + Sync>(
     if signal == ErrorSignal::Command && l.q != l.n {
         return Err(BomacError::invalid(
             "error",
-            format!("'command' compares x with r and needs q = n, got q = {}, n = {}", l.q, l.n),
+            format!(
+                "'command' compares x with r and needs q = n, got q = {}, n = {}",
+                l.q, l.n
+            ),
         ));
     }
     for (i, c) in cases.iter().enumerate() {
@@ -152,7 +155,11 @@ pub fn run_cases<C: ControlLaw + Clone + Sync>(
         if (cl.n, cl.m, cl.q) != (l.n, l.m, l.q) {
             return Err(BomacError::invalid(
                 "cases",
-                format!("case {i} has sizes {:?}, case 0 has {:?}", (cl.n, cl.m, cl.q), (l.n, l.m, l.q)),
+                format!(
+                    "case {i} has sizes {:?}, case 0 has {:?}",
+                    (cl.n, cl.m, cl.q),
+                    (l.n, l.m, l.q)
+                ),
             ));
         }
     }
@@ -186,7 +193,9 @@ mod tests {
         let scale = [10065.0, 12832.0];
         let got = run_case(&cl, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command).unwrap();
         let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
-        let rec = simulate(&mut st, &[0.0, 0.0], &r, None, &opts, 1).unwrap().recording;
+        let rec = simulate(&mut st, &[0.0, 0.0], &r, None, &opts, 1)
+            .unwrap()
+            .recording;
         for i in 0..2 {
             let e: Vec<f64> = (0..rec.len)
                 .map(|k| ((rec.x[2 * k + i] - r[2 * k + i]) * scale[i]).abs())
@@ -209,8 +218,26 @@ mod tests {
         let cases: Vec<_> = (0..6).map(|_| turbofan::closed_loop().unwrap()).collect();
         let opts = RunOptions::new(dt, Hold::Linear);
         let scale = [1.0, 1.0];
-        let one = run_cases(&cases, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command, 1).unwrap();
-        let two = run_cases(&cases, &[0.0, 0.0], &r, &opts, &scale, ErrorSignal::Command, 2).unwrap();
+        let one = run_cases(
+            &cases,
+            &[0.0, 0.0],
+            &r,
+            &opts,
+            &scale,
+            ErrorSignal::Command,
+            1,
+        )
+        .unwrap();
+        let two = run_cases(
+            &cases,
+            &[0.0, 0.0],
+            &r,
+            &opts,
+            &scale,
+            ErrorSignal::Command,
+            2,
+        )
+        .unwrap();
         assert_eq!(one, two);
     }
 }

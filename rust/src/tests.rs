@@ -53,7 +53,12 @@ fn lyapunov_solution_satisfies_its_equation() {
     assert!(resid.amax() < 1e-12, "{resid}");
 }
 
-fn run_mission(cl: ClosedLoop<AnyLaw>, dt: f64, t_end: f64, hold: Hold) -> crate::simulate::RunOutcome {
+fn run_mission(
+    cl: ClosedLoop<AnyLaw>,
+    dt: f64,
+    t_end: f64,
+    hold: Hold,
+) -> crate::simulate::RunOutcome {
     let r = turbofan::mission(dt, t_end);
     let x0 = [0.0, 0.0];
     let mut st = Stepper::new(cl, &x0).unwrap();
@@ -85,7 +90,15 @@ fn exact_matching_without_uncertainty_keeps_adaptation_quiet_at_rest() {
     let dt = 1e-3;
     let r = vec![0.0; 2 * 1001];
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let out = simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
+    let out = simulate(
+        &mut st,
+        &[0.0, 0.0],
+        &r,
+        None,
+        &RunOptions::new(dt, Hold::Linear),
+        1,
+    )
+    .unwrap();
     assert!(out.recording.x.iter().all(|v| *v == 0.0));
     assert!(out.recording.dk_x.iter().all(|v| *v == 0.0));
 }
@@ -128,7 +141,15 @@ fn smooth_final_state(dt: f64) -> Vec<f64> {
         r.push(a[1] + th * (b[1] - a[1]));
     }
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(dt, Hold::Linear), 1).unwrap();
+    simulate(
+        &mut st,
+        &[0.0, 0.0],
+        &r,
+        None,
+        &RunOptions::new(dt, Hold::Linear),
+        1,
+    )
+    .unwrap();
     st.y.clone()
 }
 
@@ -146,7 +167,10 @@ fn rk4_on_the_closed_loop_is_fourth_order() {
     };
     let (e1, e2) = (err(1.0 / 800.0), err(1.0 / 1600.0));
     let ratio = e1 / e2;
-    assert!((12.0..20.0).contains(&ratio), "ratio {ratio}, errors {e1:e} {e2:e}");
+    assert!(
+        (12.0..20.0).contains(&ratio),
+        "ratio {ratio}, errors {e1:e} {e2:e}"
+    );
 }
 
 #[test]
@@ -189,8 +213,12 @@ fn fixed_gain_state_space_equals_adaptive_law_with_zero_rates() {
     )
     .unwrap();
     let make = |law: AnyLaw| {
-        ClosedLoop::new(turbofan::plant(None).unwrap(), ReferenceModel::new(&am, &bm).unwrap(), law)
-            .unwrap()
+        ClosedLoop::new(
+            turbofan::plant(None).unwrap(),
+            ReferenceModel::new(&am, &bm).unwrap(),
+            law,
+        )
+        .unwrap()
     };
     let a = run_mission(make(AnyLaw::Adaptive(quiet)), 1e-3, 3.5, Hold::Zero).recording;
     let b = run_mission(make(AnyLaw::StateSpace(ss)), 1e-3, 3.5, Hold::Zero).recording;
@@ -261,11 +289,32 @@ fn bad_shapes_are_errors_naming_the_argument() {
     });
     assert!(matches!(bad_eps, Err(BomacError::InvalidArgument { ref name, .. }) if name == "eps"));
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let short = simulate(&mut st, &[0.0, 0.0], &[0.0, 0.0], None, &RunOptions::new(1e-3, Hold::Linear), 1);
+    let short = simulate(
+        &mut st,
+        &[0.0, 0.0],
+        &[0.0, 0.0],
+        None,
+        &RunOptions::new(1e-3, Hold::Linear),
+        1,
+    );
     assert!(matches!(short, Err(BomacError::InvalidArgument { ref name, .. }) if name == "r"));
-    let nan = simulate(&mut st, &[f64::NAN, 0.0], &[0.0; 4], None, &RunOptions::new(1e-3, Hold::Linear), 1);
+    let nan = simulate(
+        &mut st,
+        &[f64::NAN, 0.0],
+        &[0.0; 4],
+        None,
+        &RunOptions::new(1e-3, Hold::Linear),
+        1,
+    );
     assert!(matches!(nan, Err(BomacError::InvalidArgument { ref name, .. }) if name == "x0"));
-    let zero_dt = simulate(&mut st, &[0.0, 0.0], &[0.0; 4], None, &RunOptions::new(0.0, Hold::Linear), 1);
+    let zero_dt = simulate(
+        &mut st,
+        &[0.0, 0.0],
+        &[0.0; 4],
+        None,
+        &RunOptions::new(0.0, Hold::Linear),
+        1,
+    );
     assert!(matches!(zero_dt, Err(BomacError::InvalidArgument { ref name, .. }) if name == "dt"));
 }
 
@@ -273,8 +322,24 @@ fn bad_shapes_are_errors_naming_the_argument() {
 fn record_every_decimates() {
     let r = turbofan::mission(1e-3, 1.0);
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let full = simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(1e-3, Hold::Linear), 1).unwrap();
-    let dec = simulate(&mut st, &[0.0, 0.0], &r, None, &RunOptions::new(1e-3, Hold::Linear), 10).unwrap();
+    let full = simulate(
+        &mut st,
+        &[0.0, 0.0],
+        &r,
+        None,
+        &RunOptions::new(1e-3, Hold::Linear),
+        1,
+    )
+    .unwrap();
+    let dec = simulate(
+        &mut st,
+        &[0.0, 0.0],
+        &r,
+        None,
+        &RunOptions::new(1e-3, Hold::Linear),
+        10,
+    )
+    .unwrap();
     assert_eq!(dec.recording.len, 101);
     for i in 0..101 {
         assert_eq!(dec.recording.x[2 * i], full.recording.x[2 * i * 10]);

@@ -93,7 +93,11 @@ pub struct LawCore {
 
 impl LawCore {
     pub(crate) fn closed_loop(&self, plant: &PlantCore) -> crate::Result<ClosedLoop<AnyLaw>> {
-        ClosedLoop::new(plant.inner.clone(), self.reference.clone(), self.law.clone())
+        ClosedLoop::new(
+            plant.inner.clone(),
+            self.reference.clone(),
+            self.law.clone(),
+        )
     }
 }
 
@@ -220,12 +224,18 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
     put("dK_r", rec.dk_r, &[m, q])?;
     put("Omega_P", rec.omega_p, &[n, m])?;
     put("Lambda_hat", rec.lambda_hat, &[m, m])?;
-    for (name, mut flags) in [("u_at_limit", rec.u_at_limit), ("u_rate_limited", rec.u_rate_limited)] {
+    for (name, mut flags) in [
+        ("u_at_limit", rec.u_at_limit),
+        ("u_rate_limited", rec.u_rate_limited),
+    ] {
         flags.truncate(len * m);
         out.set_item(name, PyArray1::from_vec(py, flags).reshape([len, m])?)?;
     }
     Ok(out)
 }
+
+/// The arrays of a run and its divergence (step, t, message), if any.
+type Simulated<'py> = (Bound<'py, PyDict>, Option<(usize, f64, String)>);
 
 /// Whole run. Returns (arrays, divergence) where divergence is None or
 /// (step, t, message); a diverged run still returns what was computed.
@@ -244,7 +254,7 @@ fn simulate<'py>(
     record_every: usize,
     divergence_bound: f64,
     d: Option<PyReadonlyArray2<'py, f64>>,
-) -> PyResult<(Bound<'py, PyDict>, Option<(usize, f64, String)>)> {
+) -> PyResult<Simulated<'py>> {
     let hold = Hold::parse(hold)?;
     let cl = law.closed_loop(plant)?;
     let q = cl.layout.q;
@@ -262,7 +272,14 @@ fn simulate<'py>(
     opts.divergence_bound = divergence_bound;
     let outcome = detached(py, move || -> crate::Result<_> {
         let mut stepper = Stepper::new(cl, &x0)?;
-        run_simulation(&mut stepper, &x0, &r_flat, d_flat.as_deref(), &opts, record_every)
+        run_simulation(
+            &mut stepper,
+            &x0,
+            &r_flat,
+            d_flat.as_deref(),
+            &opts,
+            record_every,
+        )
     })?;
     let info = outcome.diverged.as_ref().and_then(diverged_info);
     Ok((recording_dict(py, outcome.recording)?, info))

@@ -47,7 +47,12 @@ fn diverged(t: f64, step: u64, e: BomacError) -> PyErr {
     }
 }
 
-fn matrix<'py>(py: Python<'py>, data: &[f64], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn matrix<'py>(
+    py: Python<'py>,
+    data: &[f64],
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_slice(py, data).reshape([rows, cols])
 }
 
@@ -90,7 +95,11 @@ impl ClosedLoopCore {
     }
 
     /// One RK4 step with the command held at `r`; returns the new x.
-    fn step<'py>(&mut self, py: Python<'py>, r: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        r: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let l = self.stepper.cl.layout;
         read_vec("r", r, &mut self.r)?;
         if self.r.len() != l.q {
@@ -106,7 +115,15 @@ impl ClosedLoopCore {
         self.k += 1;
         if let Err(reason) = self.stepper.check(self.bound) {
             let t = self.k as f64 * self.dt;
-            return Err(diverged(t, self.k, BomacError::Diverged { step: self.k as usize, t, reason }));
+            return Err(diverged(
+                t,
+                self.k,
+                BomacError::Diverged {
+                    step: self.k as usize,
+                    t,
+                    reason,
+                },
+            ));
         }
         Ok(PyArray1::from_slice(py, &self.stepper.y[l.x..l.x + l.n]))
     }
@@ -159,7 +176,14 @@ impl ClosedLoopCore {
     #[getter]
     fn adaptive<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
         let l = self.stepper.cl.layout;
-        adaptive_dict(py, &self.stepper.cl.law, &self.stepper.y[l.c..l.len], l.n, l.m, l.q)
+        adaptive_dict(
+            py,
+            &self.stepper.cl.law,
+            &self.stepper.y[l.c..l.len],
+            l.n,
+            l.m,
+            l.q,
+        )
     }
 }
 
@@ -201,7 +225,12 @@ pub struct RealTimeCore {
 impl RealTimeCore {
     #[new]
     #[pyo3(signature = (law, dt, x0, divergence_bound=1e6))]
-    fn new(law: &LawCore, dt: f64, x0: PyReadonlyArray1<'_, f64>, divergence_bound: f64) -> PyResult<Self> {
+    fn new(
+        law: &LawCore,
+        dt: f64,
+        x0: PyReadonlyArray1<'_, f64>,
+        divergence_bound: f64,
+    ) -> PyResult<Self> {
         crate::matrix::check_positive("dt", dt)?;
         crate::matrix::check_positive("divergence_bound", divergence_bound)?;
         let x0 = super::convert::vec1(&x0);
@@ -228,7 +257,9 @@ impl RealTimeCore {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         read_vec("x", x, &mut self.x)?;
         read_vec("r", r, &mut self.r)?;
-        let res = self.held.step(&self.x, &self.r, self.dt, self.bound, &mut self.v);
+        let res = self
+            .held
+            .step(&self.x, &self.r, self.dt, self.bound, &mut self.v);
         match res {
             Ok(()) => {
                 self.k += 1;

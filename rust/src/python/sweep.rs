@@ -37,9 +37,10 @@ pub fn sweep<'py>(
     };
     let mut loops = Vec::with_capacity(cases.len());
     for (i, (p, l)) in cases.iter().enumerate() {
-        loops.push(l.closed_loop(p).map_err(|e| {
-            InvalidInputError::new_err(format!("cases[{i}]: {e}"))
-        })?);
+        loops.push(
+            l.closed_loop(p)
+                .map_err(|e| InvalidInputError::new_err(format!("cases[{i}]: {e}")))?,
+        );
     }
     let r_flat: Vec<f64> = r.as_array().iter().copied().collect();
     let x0 = super::convert::vec1(&x0);

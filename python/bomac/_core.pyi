@@ -1,0 +1,142 @@
+"""Type stubs of the Rust extension ``bomac._core`` (hand-written).
+
+Use the Python API (``bomac.simulate``, ``bomac.Plant``, …): it validates input
+and builds these objects. The functions here expect float64 arrays of
+consistent shapes; they check shapes and values again and raise
+``InvalidInputError`` rather than panic.
+"""
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__version__: str
+
+class InvalidInputError(ValueError):
+    """An argument has the wrong shape, type or value; the message names it."""
+
+class SimulationDiverged(RuntimeError):
+    """A run became non-finite or left the divergence bound."""
+
+    t: float
+    step: int
+    result: Any
+
+class PlantCore:
+    def __init__(
+        self,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        m: NDArray[np.float64],
+        eps: float,
+        omega: NDArray[np.float64] | None = None,
+        lambda_: NDArray[np.float64] | None = None,
+        u_min: NDArray[np.float64] | None = None,
+        u_max: NDArray[np.float64] | None = None,
+        u_rate: NDArray[np.float64] | None = None,
+        noise_std: NDArray[np.float64] | None = None,
+        noise_seed: int = 0,
+    ) -> None: ...
+
+class LawCore:
+    @staticmethod
+    def adaptive(
+        kind: str,
+        am: NDArray[np.float64],
+        bm: NDArray[np.float64],
+        a_c: NDArray[np.float64],
+        b_c: NDArray[np.float64],
+        eps_c: float,
+        k_x: NDArray[np.float64],
+        k_r: NDArray[np.float64],
+        p: NDArray[np.float64],
+        u: NDArray[np.float64],
+        gamma_x: NDArray[np.float64],
+        gamma_r: NDArray[np.float64],
+        gamma_omega: NDArray[np.float64],
+        gamma_lambda: NDArray[np.float64],
+        gamma: float,
+        kappa: float,
+        lambda_hat0: NDArray[np.float64],
+        theta_max: float | None = None,
+    ) -> LawCore: ...
+    @staticmethod
+    def state_space(
+        a_c: NDArray[np.float64],
+        b_c: NDArray[np.float64],
+        c_c: NDArray[np.float64],
+        d_c: NDArray[np.float64],
+        am: NDArray[np.float64],
+        bm: NDArray[np.float64],
+    ) -> LawCore: ...
+    @property
+    def sizes(self) -> tuple[int, int, int]: ...
+
+def simulate(
+    plant: PlantCore,
+    law: LawCore,
+    r: NDArray[np.float64],
+    x0: NDArray[np.float64],
+    dt: float,
+    hold: str = "linear",
+    record_every: int = 1,
+    divergence_bound: float = 1e6,
+    d: NDArray[np.float64] | None = None,
+) -> tuple[dict[str, NDArray[Any]], tuple[int, float, str] | None]: ...
+def sweep(
+    cases: list[tuple[PlantCore, LawCore]],
+    r: NDArray[np.float64],
+    x0: NDArray[np.float64],
+    dt: float,
+    hold: str,
+    scale: NDArray[np.float64],
+    error: str,
+    workers: int,
+    divergence_bound: float = 1e6,
+) -> dict[str, NDArray[Any]]: ...
+
+class ClosedLoopCore:
+    def __new__(
+        cls,
+        plant: PlantCore,
+        law: LawCore,
+        dt: float,
+        x0: NDArray[np.float64],
+        divergence_bound: float = 1e6,
+    ) -> ClosedLoopCore: ...
+    def step(self, r: Any) -> NDArray[np.float64]: ...
+    def reset(self, x0: NDArray[np.float64] | None = None) -> None: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def x(self) -> NDArray[np.float64]: ...
+    @property
+    def u(self) -> NDArray[np.float64]: ...
+    @property
+    def x_m(self) -> NDArray[np.float64]: ...
+    @property
+    def state(self) -> NDArray[np.float64]: ...
+    @property
+    def adaptive(self) -> dict[str, NDArray[np.float64]] | None: ...
+
+class RealTimeCore:
+    def __new__(
+        cls,
+        law: LawCore,
+        dt: float,
+        x0: NDArray[np.float64],
+        divergence_bound: float = 1e6,
+    ) -> RealTimeCore: ...
+    def step(self, x: Any, r: Any) -> NDArray[np.float64]: ...
+    def reset(self, x0: NDArray[np.float64] | None = None) -> None: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def x_m(self) -> NDArray[np.float64]: ...
+    @property
+    def adaptive(self) -> dict[str, NDArray[np.float64]] | None: ...

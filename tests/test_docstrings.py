@@ -1,0 +1,19 @@
+"""Every Examples section of the public modules runs and prints what it says."""
+
+import doctest
+import importlib
+
+import pytest
+
+MODULES = [
+    "bomac", "bomac.atmosphere", "bomac.bench", "bomac.casefile", "bomac.controllers",
+    "bomac.design", "bomac.metrics", "bomac.plant", "bomac.plot", "bomac.presets",
+    "bomac.realtime", "bomac.report", "bomac.simulate", "bomac.sweep",
+]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_examples(name):
+    mod = importlib.import_module(name)
+    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed in {name}"
