@@ -846,6 +846,74 @@ def test_memory_layouts_give_identical_results(cfg, data):
     same_outcome(ref, pipeline(kind, kw["ctrl"], kw["plant"], kw["sim"]))
 
 
+# ------------------------- actuator limits, sensor noise, input disturbance
+_PLANT_SIG = getattr(_core.PlantCore, "__text_signature__", "") or ""
+_SIM_SIG = getattr(_core.simulate, "__text_signature__", "") or ""
+HAS_LIMITS = "u_min" in _PLANT_SIG and "noise_std" in _PLANT_SIG
+HAS_DISTURBANCE = "d=" in _SIM_SIG
+
+
+@pytest.mark.skipif(not (HAS_LIMITS and HAS_DISTURBANCE),
+                    reason="this build has no actuator limits / sensor noise / disturbance")
+@settings(max_examples=examples(60), **SETTINGS)
+@given(cfg=configs(max_n=4, max_samples=30), data=st.data())
+def test_limits_noise_and_disturbance_random_valid_configurations(cfg, data):
+    n, m, q = cfg["n"], cfg["m"], cfg["q"]
+    d = data.draw
+
+    def per_channel(size, lo, hi, none_value):
+        how = d(st.sampled_from(["none", "scalar", "vector", "inf"]))
+        if how == "none":
+            return None, np.full(size, none_value)
+        if how == "inf":
+            return none_value, np.full(size, none_value)
+        if how == "scalar":
+            v = d(fl(lo, hi))
+            return v, np.full(size, v)
+        v = d(hnp.arrays(np.float64, (size,), elements=fl(lo, hi)))
+        return v, v
+
+    u_min, lo = per_channel(m, -2.0, -0.01, -np.inf)
+    u_max, hi = per_channel(m, 0.01, 2.0, np.inf)
+    u_rate, _ = per_channel(m, 0.1, 100.0, np.inf)
+    noise, _ = per_channel(n, 0.0, 0.1, 0.0)
+    extra = dict(u_min=u_min, u_max=u_max, u_rate=u_rate, noise_std=noise,
+                 noise_seed=d(st.integers(0, 2**64 - 1)))
+    plant = bomac.Plant(**cfg["plant"], **extra)
+    ctrl = quiet(CONTROLLERS[cfg["kind"]], **cfg["ctrl"])
+    rows = np.asarray(cfg["sim"]["r"]).shape[0]
+    dist = None if d(st.booleans()) else d(mat(rows, m, -0.5, 0.5))
+    sim = dict(cfg["sim"])
+    steps, every = rows - 1, sim["record_every"]
+    outcome, value = attempt(lambda: bomac.simulate(plant, ctrl, **sim, d=dist))
+    assert outcome != "invalid", f"valid configuration rejected: {value}"
+    res = value if outcome == "ok" else value.result
+    count = steps // every + 1 if outcome == "ok" else (value.step - 1) // every + 1
+    check_result(res, cfg, count)
+    assert np.all(res.u >= lo) and np.all(res.u <= hi), "u left its position limits"
+    for flag in ("u_at_limit", "u_rate_limited"):
+        arr = getattr(res, flag)
+        assert arr.shape == (count, m) and arr.dtype == np.bool_
+    if not (np.isfinite(lo).any() or np.isfinite(hi).any()):
+        assert not res.u_at_limit.any()
+
+    # The step objects and a sweep over a limited, noisy plant.
+    loop = bomac.ClosedLoop(plant, ctrl, dt=sim["dt"], x0=sim["x0"])
+    r = np.asarray(sim["r"], dtype=float).reshape(-1, q)
+    for k in range(steps):
+        try:
+            x = loop.step(r[k])
+        except bomac.SimulationDiverged:
+            break
+        assert x.shape == (n,) and np.all(np.isfinite(x))
+        assert np.all(loop.u >= lo) and np.all(loop.u <= hi)
+    outcome, res = attempt(lambda: bomac.sweep(
+        plant, ctrl, sim["r"], sim["dt"], cases=[{}, {"plant.u_rate": 1.0}], workers=2,
+        progress=False, hold=sim["hold"], x0=sim["x0"], error="reference"))
+    assert outcome == "ok", f"sweep raised {res!r}"
+    assert res.diverged.shape == (2,)
+
+
 # ================================================== 5. raw bomac._core fuzzing
 RAW_ALLOWED = (bomac.InvalidInputError, TypeError, OverflowError)
 
@@ -935,6 +1003,26 @@ def test_raw_core_never_panics(data):
                 pkw[name], extra_fault = _bad_array(d, shape), True
             else:
                 pkw[name] = _good_array(d, shape, kind)
+    if HAS_LIMITS and d(st.booleans()):
+        lim_fault = pfault is None and not extra_fault and d(st.integers(0, 3)) == 0
+        lo = d(hnp.arrays(np.float64, (pm,), elements=fl(-2.0, -0.01)))
+        lim = dict(u_min=lo, u_max=-lo, u_rate=np.full(pm, d(st.sampled_from([0.5, np.inf]))))
+        if lim_fault:
+            which = d(st.sampled_from(sorted(lim)))
+            lim[which] = d(st.sampled_from([
+                np.full(pm + 1, 1.0), np.full(max(pm, 1), np.nan), None, np.ones((pm, 1)),
+                np.zeros(pm) if which == "u_rate" else np.full(max(pm, 1), np.nan)]))
+            extra_fault = True
+        pkw.update(lim)
+    if HAS_LIMITS and d(st.booleans()):
+        std_fault = pfault is None and not extra_fault and d(st.integers(0, 3)) == 0
+        pkw["noise_std"] = d(st.sampled_from(
+            [np.full(pn + 1, 0.1), np.full(max(pn, 1), -0.1), np.full(max(pn, 1), np.inf),
+             np.full(max(pn, 1), np.nan)])) if std_fault else \
+            d(hnp.arrays(np.float64, (pn,), elements=fl(0.0, 0.1)))
+        pkw["noise_seed"] = d(st.sampled_from([0, 1, 2**64 - 1] + ([-1, 2**64] if std_fault
+                                                                   else [])))
+        extra_fault = extra_fault or std_fault
     ok_p, plant = raw(_core.PlantCore, **pkw)
     if pfault is None and not extra_fault:
         assert ok_p, f"valid PlantCore rejected: {plant}"
@@ -971,6 +1059,12 @@ def test_raw_core_never_panics(data):
                          "hold": (["linear", "zero"], ["cubic", "", "ZERO"]),
                          "record_every": (every_good, every_bad),
                          "divergence_bound": ([1e6, 1.0, 1e-3, 1e300], pos_bad)})
+    if HAS_DISTURBANCE and d(st.booleans()):
+        rows = skw["r"].shape[0] if isinstance(skw["r"], np.ndarray) and skw["r"].ndim else 2
+        if sfault is None and d(st.integers(0, 3)) == 0:
+            skw["d"], sfault = _bad_array(d, (rows, m)), "d"
+        else:
+            skw["d"] = _good_array(d, (rows, m))
     ok, out = raw(_core.simulate, plant=plant, law=law, **skw)
     event(f"raw simulate: {'ok' if ok else type(out).__name__}")
     if valid_pair and sfault is None and q > 0:

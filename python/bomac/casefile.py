@@ -611,7 +611,7 @@ def _call(ctx: _Context, table: str, fn: Callable[[], Any], known: set[str]) -> 
 def _located(err: InvalidInputError, source: str, line: int | None,
              key: str | None) -> InvalidInputError:
     """``err`` with ``source``, ``line`` and ``key`` attributes."""
-    err.source, err.line, err.key = source, line, key
+    err.source, err.line, err.key = source, line, key  # type: ignore[attr-defined]
     return err
 
 
@@ -637,7 +637,7 @@ def _check_keys(ctx: _Context, path: tuple[str, ...], sec: dict[str, Any],
 
 def _signature(cls: type) -> tuple[list[str], list[str]]:
     """Required and optional constructor arguments of ``cls``."""
-    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    params = list(inspect.signature(cls).parameters.values())
     required = [p.name for p in params if p.default is inspect.Parameter.empty]
     optional = [p.name for p in params if p.default is not inspect.Parameter.empty]
     return required, optional

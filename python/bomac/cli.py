@@ -16,6 +16,7 @@ __all__ = ["main"]
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    case: presets.TurbofanCase
     if args.config:
         from .casefile import load_case
         case = load_case(args.config)

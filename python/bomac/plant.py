@@ -140,10 +140,12 @@ class Plant:
 
     def _core(self) -> _core.PlantCore:
         if self._core_cache is None:
-            limits = (self.u_min, self.u_max, self.u_rate) if self.has_limits else (None,) * 3
+            lim = self.has_limits
             noise = self.noise_std if np.any(self.noise_std > 0) else None
-            self._core_cache = _core.PlantCore(self.A, self.B, self.M, self.eps, self.Omega,
-                                               self.Lambda, *limits, noise, self.noise_seed)
+            self._core_cache = _core.PlantCore(
+                self.A, self.B, self.M, self.eps, self.Omega, self.Lambda,
+                self.u_min if lim else None, self.u_max if lim else None,
+                self.u_rate if lim else None, noise, self.noise_seed)
         return self._core_cache
 
     def __getstate__(self) -> dict[str, Any]:

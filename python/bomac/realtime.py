@@ -7,7 +7,7 @@ no Python code on the per-call path.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -58,13 +58,17 @@ class ClosedLoop(_core.ClosedLoopCore):
     (0.1, (2,))
     """
 
+    plant: Plant
+    controller: Controller
+
     def __new__(cls, plant: Plant, controller: Controller, dt: float, x0: Any = None,
                 divergence_bound: float = DIVERGENCE_BOUND) -> "ClosedLoop":
         n, _, _ = _check_pair(plant, controller)
         dt = as_positive("dt", dt)
         bound = as_positive("divergence_bound", divergence_bound)
         x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
-        obj = super().__new__(cls, plant._core(), controller._core(), dt, x0_arr, bound)
+        obj = cast("ClosedLoop", super().__new__(cls, plant._core(), controller._core(), dt,
+                                                 x0_arr, bound))
         obj.plant, obj.controller = plant, controller
         return obj
 
@@ -97,6 +101,8 @@ class RealTimeController(_core.RealTimeCore):
     (2,)
     """
 
+    controller: Controller
+
     def __new__(cls, controller: Controller, dt: float, x0: Any = None,
                 divergence_bound: float = DIVERGENCE_BOUND) -> "RealTimeController":
         if not isinstance(controller, Controller):
@@ -106,6 +112,7 @@ class RealTimeController(_core.RealTimeCore):
         dt = as_positive("dt", dt)
         bound = as_positive("divergence_bound", divergence_bound)
         x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
-        obj = super().__new__(cls, controller._core(), dt, x0_arr, bound)
+        obj = cast("RealTimeController", super().__new__(cls, controller._core(), dt, x0_arr,
+                                                          bound))
         obj.controller = controller
         return obj

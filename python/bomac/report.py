@@ -520,15 +520,15 @@ def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
                              _bound_text(bound, inclusive)]
                     present = False
                     for s in scen_run:
-                        c = by_key.get((cond, out, index, s))
-                        if c is None:
+                        chk = by_key.get((cond, out, index, s))
+                        if chk is None:
                             cells += ["not run", "—"]
                             continue
                         present = True
-                        if c["diverged"]:
+                        if chk["diverged"]:
                             cells += ["diverged", "**no**"]
                         else:
-                            cells += [f"{c['value']:.4f}", "yes" if c["holds"] else "**no**"]
+                            cells += [f"{chk['value']:.4f}", "yes" if chk["holds"] else "**no**"]
                     if present:
                         body.append(cells)
         a("\n".join(_md_table(header, body)))

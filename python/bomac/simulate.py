@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -165,7 +165,7 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     arrays, diverged = _core.simulate(plant._core(), controller._core(), r_arr, x0_arr, dt,
                                       hold, int(record_every), divergence_bound, d_arr)
     count = arrays["t"].shape[0]
-    result = SimulationResult(**arrays, r=r_arr[::record_every][:count], dt=dt, hold=hold,
+    result = SimulationResult(**cast("dict[str, Any]", arrays), r=r_arr[::record_every][:count], dt=dt, hold=hold,
                               controller=getattr(controller, "label", controller.kind))
     if diverged is not None:
         step, t, message = diverged

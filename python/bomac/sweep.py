@@ -56,7 +56,7 @@ class SweepResult:
     def __len__(self) -> int:
         return int(self.diverged.shape[0])
 
-    def to_pandas(self):
+    def to_pandas(self) -> Any:
         """One row per case: the swept parameters (scalars) and each index per output.
 
         Examples
@@ -83,7 +83,7 @@ class SweepResult:
         return pd.DataFrame(cols)
 
 
-def expand_grid(grid: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
+def expand_grid(grid: Mapping[str, Any]) -> list[dict[str, Any]]:
     """The cartesian product of a grid, as a list of case dicts (last name fastest).
 
     Examples
@@ -155,7 +155,7 @@ def _param_array(values: list[Any]) -> np.ndarray:
 
 
 def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
-          grid: Mapping[str, Sequence[Any]] | None = None,
+          grid: Mapping[str, Any] | None = None,
           cases: Sequence[Mapping[str, Any]] | None = None, workers: int | None = None,
           progress: bool = True, hold: str = "linear", x0: Any = None, scale: Any = None,
           error: str = "command", output_names: Sequence[str] | None = None,
@@ -273,7 +273,7 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     return SweepResult(params=params, metrics=metrics,
                        diverged=np.concatenate([p["diverged"] for p in parts]),
                        diverged_t=np.concatenate([p["diverged_t"] for p in parts]),
-                       output_names=names, cases=case_list)
+                       output_names=names, cases=[dict(c) for c in case_list])
 
 
 def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: np.ndarray,
