@@ -17,39 +17,48 @@ What the property tests try:
    ``SimulationDiverged`` with t = step·dt and a finite partial result of the
    right length.
 2. On the same configurations: ``ClosedLoop.step`` N times reproduces
-   ``simulate(hold="zero")`` bit for bit (and diverges at the same step);
-   ``RealTimeController.step`` returns finite (m,) commands (its first v equals
-   the recorded v₀) or raises ``SimulationDiverged``; ``bomac.sweep`` with two
-   cases (one possibly forced to blow up) never raises for divergence, flags it
-   per case, agrees with ``simulate`` on case 0, and has NaN indices exactly
-   where it diverged.
+   ``simulate(hold="zero")`` bit for bit (and diverges at the same step), and
+   ``reset()`` replays it; ``RealTimeController.step`` returns finite (m,)
+   commands (its first v equals the recorded v₀, also after ``reset()``) or
+   raises ``SimulationDiverged``; ``bomac.sweep`` with two cases (one possibly
+   forced to blow up) never raises for divergence, flags it per case, agrees
+   with ``simulate`` on case 0, and has NaN indices exactly where it diverged.
+   When the build has them: random actuator position/rate limits, sensor noise
+   and input disturbances — finite or diverged, u always within its limits.
 3. Random INVALID inputs, one argument of Plant / controller / simulate
    corrupted at a time: wrong shapes, empty arrays, NaN/±inf in a random
    entry, non-Hurwitz Am/M, indefinite or non-symmetric Q/W/Γ, singular A or
    rank-deficient B of the design model, negative or zero ε/dt/bound, negative
    γ/κ, bad record_every/hold, strings, None, object arrays, complex arrays,
-   3-D arrays, bools, and huge values (1e300) and numpy scalar types. Every
-   case is rejected with ``InvalidInputError`` when it must be, and otherwise
-   is either accepted or rejected with ``InvalidInputError`` (or the run
+   3-D arrays, bools, huge values (1e300) and numpy scalar types. Every case
+   is rejected with ``InvalidInputError`` (message starting with the
+   argument's name) when it must be, and otherwise is either accepted (with a
+   correct result) or rejected with ``InvalidInputError`` (or the run
    diverges); no other exception type, never a panic. The same for the
-   arguments of ``ClosedLoop.step``/``RealTimeController.step`` and of
-   ``bomac.sweep`` (workers, chunk_size, cases, grid, error, scale, ...).
+   arguments of ``ClosedLoop.step``/``RealTimeController.step`` (x, r) and
+   their constructors, and of ``bomac.sweep`` (workers, chunk_size, cases,
+   grid, error, scale, output_names, ...).
 4. Integer inputs and nested lists are accepted and give results identical to
    the float64 arrays; Fortran-order, non-contiguous, negative-stride,
-   read-only and big-endian arrays give identical results.
+   read-only, broadcast and big-endian arrays give identical results.
 5. The raw ``bomac._core`` functions (PlantCore, LawCore.adaptive/state_space,
    simulate, ClosedLoopCore, RealTimeCore, sweep) called directly, bypassing
-   the Python validation, with inconsistent matrix sizes, zero-size
-   dimensions, NaN/inf entries, wrong dtypes/ndims, NaN/negative/zero dt and
-   bounds, record_every = 0 / negative / huge, bad hold/error/kind strings,
-   workers = 0 / negative, mismatched (plant, law) pairs: only
+   the Python validation, with one fault at a time or none: inconsistent
+   matrix sizes, zero-size dimensions (n, m, q, k = 0), NaN/inf entries,
+   wrong dtypes/ndims/types, NaN/negative/zero dt and bounds, record_every =
+   0 / negative / 2**64, bad hold/error/kind strings, workers = 0 / negative /
+   2**64, mismatched (plant, law) pairs and sweeps mixing loop sizes, bad
+   step()/reset() vectors, bad limits/noise/disturbance: only
    ``InvalidInputError`` (or pyo3's TypeError/OverflowError from argument
    conversion; ``SimulationDiverged`` from step) — never a
-   ``pyo3_runtime.PanicException``, never a crash; successful raw calls
-   return consistently shaped arrays; any memory layout gives identical
-   results in Rust too.
-6. Regression tests for the bugs these properties found (strict xfail until
-   fixed): see the ``test_bug_*`` functions at the end.
+   ``pyo3_runtime.PanicException``, never a crash; fault-free raw calls
+   succeed and return consistently shaped arrays; any memory layout gives
+   identical results in Rust too, and the same as the Python wrappers.
+6. Regression tests for the bugs these properties found (strict xfail, pinned
+   to today's exception, until fixed): the ``test_bug_*`` functions at the end.
+
+``BOMAC_PROPERTY_SCALE=20`` multiplies every example count (a long fuzzing run);
+the default keeps this file under ~25 s.
 """
 
 from __future__ import annotations
@@ -320,6 +329,10 @@ def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
             for name in ("dK_x", "dK_r", "Omega_P", "Lambda_hat"):
                 np.testing.assert_array_equal(ad[name], getattr(res, name)[-1])
     assert done <= steps
+    loop.reset()                                   # back to t = 0 and x0
+    assert loop.t == 0.0
+    if steps and (outcome == "ok" or ref.step > 1):
+        np.testing.assert_array_equal(loop.step(r[0]), res.x[1])
 
     # RealTimeController fed the recorded (or random) measurements.
     rt = bomac.RealTimeController(ctrl, dt=dt, x0=x0, divergence_bound=bound)
@@ -335,6 +348,10 @@ def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
             np.testing.assert_array_equal(v, res.v[0])
         assert rt.t == pytest.approx((k + 1) * dt, rel=1e-12)
         assert rt.x_m.shape == (n,) and np.all(np.isfinite(rt.x_m))
+        if k == 0:
+            rt.reset()                               # the same first step again
+            assert rt.t == 0.0
+            np.testing.assert_array_equal(rt.step(xs[0], r[0]), v)
         ad = rt.adaptive
         if cfg["kind"] in ("fixed", "statespace"):
             assert ad is None
@@ -599,7 +616,7 @@ def test_invalid_inputs_rejected_with_invalid_input_error(cfg, data):
 
 
 STEP_BAD = [
-    # (value builder from (correct vector), must_reject)
+    # (label, bad value from the correct vector, must be rejected)
     ("short", lambda v: v[:-1], True),
     ("long", lambda v: np.append(v, 0.0), True),
     ("nan", lambda v: np.where(np.arange(v.size) == 0, np.nan, v), True),
@@ -714,7 +731,18 @@ SWEEP_BAD = [
 ]
 
 
-@pytest.mark.parametrize("bad", SWEEP_BAD, ids=lambda d: ",".join(f"{k}" for k in d))
+_SWEEP_TYPEERROR = pytest.mark.xfail(
+    strict=True, raises=TypeError,
+    reason="sweep(): a non-iterable cases= or output_names= raises TypeError ('int' object "
+           "is not iterable) instead of InvalidInputError")
+
+
+@pytest.mark.parametrize("bad", [*SWEEP_BAD,
+                                 pytest.param(dict(cases=5), marks=_SWEEP_TYPEERROR,
+                                              id="bug-cases=5"),
+                                 pytest.param(dict(output_names=5), marks=_SWEEP_TYPEERROR,
+                                              id="bug-output_names=5")],
+                         ids=lambda d: ",".join(f"{k}" for k in d))
 def test_invalid_sweep_arguments(bad):
     plant, ctrl, r = _small_case()
     kw = dict(plant=plant, controller=ctrl, r=r, dt=1e-3, cases=[{"plant.eps": 0.3}],
@@ -1181,13 +1209,17 @@ def test_raw_core_memory_layouts_identical(cfg, data):
 
 
 # ====================================================== 6. bugs found (xfail)
+# Each reproduces one package bug found by the properties above, as a strict xfail
+# pinned to the exception it raises today: it turns into a failure (XPASS) as soon
+# as the bug is fixed, so the mark can then be removed.
 def _one(v=1.0):
     return v * np.eye(1)
 
 
-@pytest.mark.xfail(strict=True, reason="design(): Am/eps overflows to inf and scipy raises a "
-                                       "plain ValueError ('array must not contain infs or "
-                                       "NaNs') instead of InvalidInputError")
+@pytest.mark.xfail(strict=True, raises=ValueError,
+                   reason="design(): Am/eps overflows to inf and scipy's Lyapunov solver "
+                          "raises a plain ValueError ('array must not contain infs or "
+                          "NaNs') instead of InvalidInputError")
 @pytest.mark.parametrize("eps, Am", [(5e-324, -1.0), (1e-310, -1.0), (0.05, -1e308)])
 def test_bug_design_tiny_eps_or_huge_am_raises_plain_valueerror(eps, Am):
     with pytest.raises(bomac.InvalidInputError):
@@ -1195,18 +1227,20 @@ def test_bug_design_tiny_eps_or_huge_am_raises_plain_valueerror(eps, Am):
                      Q=1.0, W=1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="design(): B passes the rank check but BᵀB underflows "
-                                       "to 0 and np.linalg.solve raises LinAlgError instead "
-                                       "of InvalidInputError")
+@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError,
+                   reason="design(): a tiny B passes the rank check but BᵀB underflows to 0 "
+                          "and np.linalg.solve raises LinAlgError instead of "
+                          "InvalidInputError")
 def test_bug_design_tiny_b_raises_linalgerror():
-    outcome, value = attempt(lambda: bomac.design(A=-_one(), B=_one(1e-170), M=-1.0, eps=0.5,
-                                                  Am=-_one(), Bm=_one(), Q=1.0, W=1.0))
+    outcome, _ = attempt(lambda: bomac.design(A=-_one(), B=_one(1e-170), M=-1.0, eps=0.5,
+                                              Am=-_one(), Bm=_one(), Q=1.0, W=1.0))
     assert outcome in ("ok", "invalid")
 
 
-@pytest.mark.xfail(strict=True, reason="RealTimeController.step / ClosedLoop.step read a "
-                                       "complex array through float(): the imaginary part "
-                                       "is silently dropped (SPEC §4: must be real)")
+@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception,
+                   reason="RealTimeController.step / ClosedLoop.step read a complex array "
+                          "element by element through float(): the imaginary part is "
+                          "silently dropped (SPEC §4: must be real)")
 def test_bug_step_accepts_complex_arrays():
     ctrl = bomac.Fixed(A=-_one(), B=_one(), Am=-2 * _one(), Bm=2 * _one())
     rt = bomac.RealTimeController(ctrl, dt=1e-3)
@@ -1214,8 +1248,9 @@ def test_bug_step_accepts_complex_arrays():
         rt.step(np.array([1 + 5j]), [0.0])
 
 
-@pytest.mark.xfail(strict=True, reason="ClosedLoop.step / RealTimeController.step accept bytes "
-                                       "as a sequence of numbers (b'ab' -> [97, 98])")
+@pytest.mark.xfail(strict=True, raises=(pytest.fail.Exception, bomac.SimulationDiverged),
+                   reason="ClosedLoop.step / RealTimeController.step accept bytes as a "
+                          "sequence of numbers (b'ab' -> [97.0, 98.0])")
 def test_bug_step_accepts_bytes():
     ctrl = bomac.Fixed(A=-np.eye(2), B=np.eye(2), Am=-2 * np.eye(2), Bm=2 * np.eye(2))
     plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=0.5)
@@ -1224,9 +1259,10 @@ def test_bug_step_accepts_bytes():
         loop.step(b"ab")
 
 
-@pytest.mark.xfail(strict=True, reason="simulate(record_every=2**70) / sweep(workers=2**70) "
-                                       "pass the int to Rust unchecked: OverflowError instead "
-                                       "of InvalidInputError")
+@pytest.mark.xfail(strict=True, raises=OverflowError,
+                   reason="simulate(record_every=2**70) / sweep(workers=2**70) hand the int "
+                          "to Rust unchecked: pyo3's OverflowError instead of "
+                          "InvalidInputError")
 @pytest.mark.parametrize("which", ["simulate", "sweep"])
 def test_bug_huge_integer_arguments_overflow(which):
     plant, ctrl, r = _small_case()
@@ -1237,9 +1273,9 @@ def test_bug_huge_integer_arguments_overflow(which):
             bomac.sweep(plant, ctrl, r, 1e-3, cases=[{}], workers=2**70, progress=False)
 
 
-@pytest.mark.xfail(strict=True, reason="_core.sweep does not check r.shape[1] == q (simulate "
-                                       "does): a (3, 2) r for q = 1 is silently read as 6 "
-                                       "samples")
+@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception,
+                   reason="_core.sweep does not check r.shape[1] == q (_core.simulate does): "
+                          "a (3, 2) r for q = 1 is silently read as 6 samples")
 def test_bug_raw_sweep_accepts_r_with_wrong_column_count():
     plant = _core.PlantCore(a=-_one(), b=_one(), m=-_one(), eps=1.0)
     law = _core.LawCore.state_space(a_c=np.zeros((0, 0)), b_c=np.zeros((0, 2)),
@@ -1248,3 +1284,27 @@ def test_bug_raw_sweep_accepts_r_with_wrong_column_count():
     with pytest.raises(bomac.InvalidInputError):
         _core.sweep(cases=[(plant, law)], r=np.ones((3, 2)), x0=np.zeros(1), dt=0.1,
                     hold="linear", scale=np.ones(1), error="reference", workers=1)
+
+
+@pytest.mark.xfail(strict=True, raises=(ValueError, TypeError, OverflowError),
+                   reason="monte_carlo(): omega_bound / eps_range / scale_range go through "
+                          "bare float(), tuple unpacking and rng.uniform: ValueError, "
+                          "TypeError or OverflowError instead of InvalidInputError")
+@pytest.mark.parametrize("bad", [dict(omega_bound="x"), dict(omega_bound=None),
+                                 dict(eps_range=(0.1,)), dict(eps_range=5),
+                                 dict(scale_range=(1.0, np.inf))],
+                         ids=lambda d: next(iter(d)))
+def test_bug_monte_carlo_bad_ranges(bad):
+    case = bomac.presets.turbofan("slc", t_end=0.01)
+    with pytest.raises(bomac.InvalidInputError):
+        bomac.monte_carlo(case, n=2, seed=1, progress=False, workers=1, **bad)
+
+
+@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError,
+                   reason="ideal_gains(): a singular A + BΛΩ*ᵀ raises numpy's LinAlgError "
+                          "instead of InvalidInputError")
+def test_bug_ideal_gains_singular_uncertainty():
+    d = bomac.design(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=0.5, Am=-2 * np.eye(2),
+                     Bm=2 * np.eye(2), Q=1.0, W=1.0)
+    with pytest.raises(bomac.InvalidInputError):
+        bomac.ideal_gains(d, np.eye(2))          # A + BΩᵀ = 0

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import importlib
 from types import ModuleType
-from typing import Iterable, Union
+from typing import Iterable, Union, overload
 
 __all__ = ["MissingDependencyError", "require", "INSTALL_HINT"]
 
@@ -23,6 +23,12 @@ class MissingDependencyError(ImportError):
     def __init__(self, message: str, missing: tuple[str, ...] = ()):
         super().__init__(message)
         self.missing = tuple(missing)
+
+
+@overload
+def require(extra_pkgs: str, what: str = ...) -> ModuleType: ...  # type: ignore[overload-overlap]
+@overload
+def require(extra_pkgs: Iterable[str], what: str = ...) -> list[ModuleType]: ...
 
 
 def require(
@@ -48,7 +54,7 @@ def require(
         ``the LMI baseline needs cvxpy: pip install 'bomac[baselines]'``.
     """
     single = isinstance(extra_pkgs, str)
-    names = [extra_pkgs] if single else list(extra_pkgs)
+    names: list[str] = [extra_pkgs] if isinstance(extra_pkgs, str) else list(extra_pkgs)
     modules: list[ModuleType] = []
     missing: list[str] = []
     reasons: list[str] = []

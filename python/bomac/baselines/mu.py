@@ -196,6 +196,7 @@ def _ssv_direct(N: np.ndarray, block_sizes: list) -> tuple:
                            options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000 * k})
             if best is None or res.fun < best.fun:
                 best = res
+        assert best is not None  # the loop above ran at least once
         x = best.x
     dl, dr = scales(x)
     return float(np.exp(f(x))), np.diag(dl).astype(complex), np.diag(dr).astype(complex)
@@ -467,7 +468,7 @@ def design_mu(
         syn = _make_hinf_synthesis(dkpy, control, slycot, gamma_margin, 1e-3)
         records: list = []
 
-        class _DkIterBest(dkpy.DkIteration):
+        class _DkIterBest(dkpy.DkIteration):  # type: ignore[name-defined,misc]
             def _get_fit_order(self, iteration, omega_, mu_omega, D_l_omega, D_r_omega, P_, K, bs):
                 records.append((float(np.max(mu_omega)), K, iteration))
                 if iteration >= max_iterations:
