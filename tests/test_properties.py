@@ -54,8 +54,8 @@ What the property tests try:
    ``pyo3_runtime.PanicException``, never a crash; fault-free raw calls
    succeed and return consistently shaped arrays; any memory layout gives
    identical results in Rust too, and the same as the Python wrappers.
-6. Regression tests for the bugs these properties found (strict xfail, pinned
-   to today's exception, until fixed): the ``test_bug_*`` functions at the end.
+6. Regression tests for the nine validation bugs these properties found (all
+   fixed): the ``test_regression_*`` functions at the end.
 
 ``BOMAC_PROPERTY_SCALE=20`` multiplies every example count (a long fuzzing run);
 the default keeps this file under ~25 s.
@@ -731,17 +731,7 @@ SWEEP_BAD = [
 ]
 
 
-_SWEEP_TYPEERROR = pytest.mark.xfail(
-    strict=True, raises=TypeError,
-    reason="sweep(): a non-iterable cases= or output_names= raises TypeError ('int' object "
-           "is not iterable) instead of InvalidInputError")
-
-
-@pytest.mark.parametrize("bad", [*SWEEP_BAD,
-                                 pytest.param(dict(cases=5), marks=_SWEEP_TYPEERROR,
-                                              id="bug-cases=5"),
-                                 pytest.param(dict(output_names=5), marks=_SWEEP_TYPEERROR,
-                                              id="bug-output_names=5")],
+@pytest.mark.parametrize("bad", [*SWEEP_BAD, dict(cases=5), dict(output_names=5)],
                          ids=lambda d: ",".join(f"{k}" for k in d))
 def test_invalid_sweep_arguments(bad):
     plant, ctrl, r = _small_case()
@@ -1208,50 +1198,34 @@ def test_raw_core_memory_layouts_identical(cfg, data):
         np.testing.assert_array_equal(a[name], b0[name], err_msg=name)
 
 
-# ====================================================== 6. bugs found (xfail)
-# Each reproduces one package bug found by the properties above, as a strict xfail
-# pinned to the exception it raises today: it turns into a failure (XPASS) as soon
-# as the bug is fixed, so the mark can then be removed.
+# ====================================================== 6. regressions
+# Each reproduces one package bug the properties above found (all fixed): the bad
+# input must now be an InvalidInputError naming it, not a stray exception.
 def _one(v=1.0):
     return v * np.eye(1)
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="design(): Am/eps overflows to inf and scipy's Lyapunov solver "
-                          "raises a plain ValueError ('array must not contain infs or "
-                          "NaNs') instead of InvalidInputError")
 @pytest.mark.parametrize("eps, Am", [(5e-324, -1.0), (1e-310, -1.0), (0.05, -1e308)])
-def test_bug_design_tiny_eps_or_huge_am_raises_plain_valueerror(eps, Am):
+def test_regression_design_tiny_eps_or_huge_am_raises_plain_valueerror(eps, Am):
     with pytest.raises(bomac.InvalidInputError):
         bomac.design(A=-_one(), B=_one(), M=-1.0, eps=eps, Am=Am * _one(), Bm=_one(),
                      Q=1.0, W=1.0)
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError,
-                   reason="design(): a tiny B passes the rank check but BᵀB underflows to 0 "
-                          "and np.linalg.solve raises LinAlgError instead of "
-                          "InvalidInputError")
-def test_bug_design_tiny_b_raises_linalgerror():
+def test_regression_design_tiny_b_raises_linalgerror():
     outcome, _ = attempt(lambda: bomac.design(A=-_one(), B=_one(1e-170), M=-1.0, eps=0.5,
                                               Am=-_one(), Bm=_one(), Q=1.0, W=1.0))
     assert outcome in ("ok", "invalid")
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception,
-                   reason="RealTimeController.step / ClosedLoop.step read a complex array "
-                          "element by element through float(): the imaginary part is "
-                          "silently dropped (SPEC §4: must be real)")
-def test_bug_step_accepts_complex_arrays():
+def test_regression_step_accepts_complex_arrays():
     ctrl = bomac.Fixed(A=-_one(), B=_one(), Am=-2 * _one(), Bm=2 * _one())
     rt = bomac.RealTimeController(ctrl, dt=1e-3)
     with pytest.raises(bomac.InvalidInputError):
         rt.step(np.array([1 + 5j]), [0.0])
 
 
-@pytest.mark.xfail(strict=True, raises=(pytest.fail.Exception, bomac.SimulationDiverged),
-                   reason="ClosedLoop.step / RealTimeController.step accept bytes as a "
-                          "sequence of numbers (b'ab' -> [97.0, 98.0])")
-def test_bug_step_accepts_bytes():
+def test_regression_step_accepts_bytes():
     ctrl = bomac.Fixed(A=-np.eye(2), B=np.eye(2), Am=-2 * np.eye(2), Bm=2 * np.eye(2))
     plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=0.5)
     loop = bomac.ClosedLoop(plant, ctrl, dt=1e-3)
@@ -1259,24 +1233,19 @@ def test_bug_step_accepts_bytes():
         loop.step(b"ab")
 
 
-@pytest.mark.xfail(strict=True, raises=OverflowError,
-                   reason="simulate(record_every=2**70) / sweep(workers=2**70) hand the int "
-                          "to Rust unchecked: pyo3's OverflowError instead of "
-                          "InvalidInputError")
 @pytest.mark.parametrize("which", ["simulate", "sweep"])
-def test_bug_huge_integer_arguments_overflow(which):
+def test_regression_huge_integer_arguments_overflow(which):
     plant, ctrl, r = _small_case()
-    with pytest.raises(bomac.InvalidInputError):
-        if which == "simulate":
-            bomac.simulate(plant, ctrl, r, dt=1e-3, record_every=2**70)
-        else:
+    if which == "simulate":
+        # Any record_every beyond N + 1 records sample 0 alone: accepted as such.
+        res = bomac.simulate(plant, ctrl, r, dt=1e-3, record_every=2**70)
+        assert len(res) == 1 and res.t[0] == 0.0
+    else:
+        with pytest.raises(bomac.InvalidInputError, match=r"^workers\b"):
             bomac.sweep(plant, ctrl, r, 1e-3, cases=[{}], workers=2**70, progress=False)
 
 
-@pytest.mark.xfail(strict=True, raises=pytest.fail.Exception,
-                   reason="_core.sweep does not check r.shape[1] == q (_core.simulate does): "
-                          "a (3, 2) r for q = 1 is silently read as 6 samples")
-def test_bug_raw_sweep_accepts_r_with_wrong_column_count():
+def test_regression_raw_sweep_accepts_r_with_wrong_column_count():
     plant = _core.PlantCore(a=-_one(), b=_one(), m=-_one(), eps=1.0)
     law = _core.LawCore.state_space(a_c=np.zeros((0, 0)), b_c=np.zeros((0, 2)),
                                     c_c=np.zeros((1, 0)), d_c=np.zeros((1, 2)), am=-_one(),
@@ -1286,24 +1255,17 @@ def test_bug_raw_sweep_accepts_r_with_wrong_column_count():
                     hold="linear", scale=np.ones(1), error="reference", workers=1)
 
 
-@pytest.mark.xfail(strict=True, raises=(ValueError, TypeError, OverflowError),
-                   reason="monte_carlo(): omega_bound / eps_range / scale_range go through "
-                          "bare float(), tuple unpacking and rng.uniform: ValueError, "
-                          "TypeError or OverflowError instead of InvalidInputError")
 @pytest.mark.parametrize("bad", [dict(omega_bound="x"), dict(omega_bound=None),
                                  dict(eps_range=(0.1,)), dict(eps_range=5),
                                  dict(scale_range=(1.0, np.inf))],
                          ids=lambda d: next(iter(d)))
-def test_bug_monte_carlo_bad_ranges(bad):
+def test_regression_monte_carlo_bad_ranges(bad):
     case = bomac.presets.turbofan("slc", t_end=0.01)
     with pytest.raises(bomac.InvalidInputError):
         bomac.monte_carlo(case, n=2, seed=1, progress=False, workers=1, **bad)
 
 
-@pytest.mark.xfail(strict=True, raises=np.linalg.LinAlgError,
-                   reason="ideal_gains(): a singular A + BΛΩ*ᵀ raises numpy's LinAlgError "
-                          "instead of InvalidInputError")
-def test_bug_ideal_gains_singular_uncertainty():
+def test_regression_ideal_gains_singular_uncertainty():
     d = bomac.design(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=0.5, Am=-2 * np.eye(2),
                      Bm=2 * np.eye(2), Q=1.0, W=1.0)
     with pytest.raises(bomac.InvalidInputError):

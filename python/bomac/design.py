@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
+from .errors import invalid
 from .validation import (
     as_matrix,
     as_positive,
@@ -176,12 +177,20 @@ def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
     W = as_matrix("W", W, (n, n), identity_size=n)
     require_spd("W", W)
 
-    B_pinv = np.linalg.solve(B.T @ B, B.T)
+    try:
+        B_pinv = np.linalg.solve(B.T @ B, B.T)
+    except np.linalg.LinAlgError:
+        raise invalid("B", "BᵀB is numerically singular (B too small or nearly rank "
+                           "deficient)") from None
     A_inv_B_M = np.linalg.solve(A, B @ M)
     A_P = A_inv_B_M @ B_pinv @ A
     B_P = A_inv_B_M
     K_x, K_r, residual = matching_gains(A, B, Am, Bm)
-    F = Am / eps
+    with np.errstate(over="ignore"):
+        F = Am / eps
+    if not np.all(np.isfinite(F)) or not np.all(np.isfinite(B_pinv)):
+        raise invalid("eps", f"Am/eps overflows (eps = {eps:g}, max |Am| = "
+                             f"{float(np.max(np.abs(Am))):g}): rescale the model")
     P = lyapunov(F, Q)
     U = lyapunov(F, W)
     # A Design is shared (cached): own copies of the inputs, all read-only.
@@ -231,7 +240,11 @@ def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, 
     Omega = as_matrix("Omega", Omega, (n, m))
     Lam = np.eye(m) if Lambda is None else as_matrix("Lambda", Lambda, (m, m), identity_size=m)
     BL = d.B @ Lam
-    BPL = np.linalg.solve(d.A + BL @ Omega.T, BL @ d.M)
+    try:
+        BPL = np.linalg.solve(d.A + BL @ Omega.T, BL @ d.M)
+    except np.linalg.LinAlgError:
+        raise invalid("Omega", "A + BΛΩ*ᵀ is singular: the reduced model (16) does not "
+                               "exist for this uncertainty") from None
     pinv = np.linalg.pinv(BPL)
     dKx = pinv @ (d.Am / d.eps - d.A_P) - d.K_x
     dKr = pinv @ d.Bm / d.eps - d.K_r

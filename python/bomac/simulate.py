@@ -152,6 +152,9 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
         raise invalid("record_every", f"must be an integer >= 1, got {record_every!r}")
     divergence_bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
+    # Beyond N + 1 every value records sample 0 alone: clamp, so a huge int
+    # never has to fit Rust's usize.
+    record_every = min(int(record_every), r_arr.shape[0])
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
     d_arr = None
     if d is not None:

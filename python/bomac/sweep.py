@@ -19,9 +19,12 @@ from .controllers import Controller
 from .errors import invalid
 from .plant import Plant
 from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
-from .validation import as_positive, as_vector
+from .validation import as_array, as_nonnegative, as_positive, as_vector
 
 __all__ = ["SweepResult", "sweep", "monte_carlo", "expand_grid", "SWEEP_INDICES"]
+
+#: Upper bound on threads per chunk (a typo like 10**6 must not start a million threads).
+MAX_WORKERS = 1024
 
 #: Indices a sweep computes per case and output.
 SWEEP_INDICES = ("MAE", "RMSE", "ITAE", "max_abs_error")
@@ -213,6 +216,9 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     n, m, q = _check_pair(plant, controller)
     if (grid is None) == (cases is None):
         raise invalid("grid", "give exactly one of grid= or cases=")
+    if grid is None and (isinstance(cases, (str, bytes, Mapping))
+                         or not isinstance(cases, Iterable)):
+        raise invalid("cases", f"must be a non-empty list of dicts, got {type(cases).__name__}")
     case_list = expand_grid(grid) if grid is not None else list(cases or [])
     if grid is None:
         if not case_list or not all(isinstance(c, Mapping) for c in case_list):
@@ -227,13 +233,17 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
                                f"use error='reference'")
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise invalid("workers", f"must be an integer >= 1, got {workers!r}")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
+            or not 1 <= workers <= MAX_WORKERS:
+        raise invalid("workers", f"must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
     bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
     scale_arr = np.ones(n) if scale is None else as_vector("scale", scale, n)
-    names = tuple(output_names) if output_names is not None else tuple(
+    if output_names is not None and (isinstance(output_names, (str, bytes))
+                                     or not isinstance(output_names, Iterable)):
+        raise invalid("output_names", f"must be a sequence of {n} names, got {output_names!r}")
+    names = tuple(str(o) for o in output_names) if output_names is not None else tuple(
         f"x{i + 1}" for i in range(n))
     if len(names) != n:
         raise invalid("output_names", f"expected {n} names, got {len(names)}")
@@ -289,6 +299,17 @@ def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: n
                                  f"use a smaller bound")
 
 
+def _positive_range(name: str, value: Any) -> tuple[float, float]:
+    """(low, high) with 0 < low <= high, both finite."""
+    arr = as_array(name, value)
+    if arr.shape != (2,):
+        raise invalid(name, f"must be a (low, high) pair, got {value!r}")
+    lo, hi = float(arr[0]), float(arr[1])
+    if not 0 < lo <= hi:
+        raise invalid(name, f"must satisfy 0 < low <= high, got {value!r}")
+    return lo, hi
+
+
 def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
                 eps_range: tuple[float, float] | None = None,
                 scale_range: tuple[float, float] = (0.5, 1.0), workers: int | None = None,
@@ -335,18 +356,12 @@ def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
         raise invalid("n", f"must be an integer >= 1, got {n!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise invalid("seed", f"must be an integer, got {seed!r}")
-    omega_bound = float(omega_bound)
-    if not (np.isfinite(omega_bound) and omega_bound >= 0):
-        raise invalid("omega_bound", f"must be a finite number >= 0, got {omega_bound}")
+    omega_bound = as_nonnegative("omega_bound", omega_bound)
     base: Plant = case.plant
     if eps_range is None:
         eps_range = (0.5 * base.eps, base.eps)
-    lo, hi = (float(v) for v in eps_range)
-    if not (0 < lo <= hi):
-        raise invalid("eps_range", f"must satisfy 0 < low <= high, got {eps_range}")
-    s_lo, s_hi = (float(v) for v in scale_range)
-    if not (0 < s_lo <= s_hi):
-        raise invalid("scale_range", f"must satisfy 0 < low <= high, got {scale_range}")
+    lo, hi = _positive_range("eps_range", eps_range)
+    s_lo, s_hi = _positive_range("scale_range", scale_range)
     rng = np.random.default_rng(int(seed))
     draws = []
     scales = []

@@ -8,6 +8,9 @@ use crate::error::{BomacError, Result};
 use crate::simulate::{check_command, run, Observer, RunOptions, Sample};
 use rayon::prelude::*;
 
+/// Upper bound on worker threads (a typo must not start a million threads).
+pub const MAX_THREADS: usize = 1024;
+
 /// What the indices measure per output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorSignal {
@@ -163,8 +166,11 @@ pub fn run_cases<C: ControlLaw + Clone + Sync>(
             ));
         }
     }
-    if threads == 0 {
-        return Err(BomacError::invalid("workers", "must be >= 1"));
+    if !(1..=MAX_THREADS).contains(&threads) {
+        return Err(BomacError::invalid(
+            "workers",
+            format!("must be in [1, {MAX_THREADS}], got {threads}"),
+        ));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

@@ -9,32 +9,51 @@ use crate::closed_loop::Stepper;
 use crate::controller::{AnyLaw, ControlLaw};
 use crate::error::BomacError;
 use crate::realtime::HeldController;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{
+    PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyReadonlyArray1, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyString};
 
-/// A vector argument: a float64 numpy array is read in place; anything else
-/// (list, tuple, int array) goes through a float sequence.
+/// A vector argument: a float64 numpy array is read in place; an integer,
+/// bool or other float array, a list or a tuple goes through float
+/// conversion. Complex arrays, strings and bytes are refused (float() would
+/// silently drop an imaginary part or read bytes as numbers).
 fn read_vec(name: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<f64>) -> PyResult<()> {
     out.clear();
     if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
         out.extend(a.as_array().iter().copied());
         return Ok(());
     }
+    let refuse = |what: String| {
+        Err(super::errors::InvalidInputError::new_err(format!(
+            "{name}: must be a 1-D sequence of real numbers, got {what}"
+        )))
+    };
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        let kind = arr.dtype().kind();
+        if !matches!(kind, b'i' | b'u' | b'f' | b'b') {
+            return refuse(format!("an array of dtype {}", arr.dtype()));
+        }
+    } else if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return refuse(obj.get_type().name()?.to_string());
+    }
+    if obj.is_instance_of::<pyo3::types::PyComplex>() {
+        return refuse("a complex number".to_string());
+    }
     match obj.extract::<Vec<f64>>() {
         Ok(v) => {
             out.extend(v);
             Ok(())
         }
-        Err(_) => {
-            if let Ok(f) = obj.extract::<f64>() {
+        Err(_) => match obj.extract::<f64>() {
+            Ok(f) => {
                 out.push(f);
-                return Ok(());
+                Ok(())
             }
-            Err(super::errors::InvalidInputError::new_err(format!(
-                "{name}: must be a 1-D sequence of numbers, got {}",
-                obj.get_type().name()?
-            )))
-        }
+            Err(_) => refuse(obj.get_type().name()?.to_string()),
+        },
     }
 }
 

@@ -42,6 +42,15 @@ pub fn sweep<'py>(
                 .map_err(|e| InvalidInputError::new_err(format!("cases[{i}]: {e}")))?,
         );
     }
+    if let Some(first) = loops.first() {
+        let q = first.layout.q;
+        if r.as_array().ncols() != q {
+            return Err(InvalidInputError::new_err(format!(
+                "r: expected {q} columns (one per command), got {}",
+                r.as_array().ncols()
+            )));
+        }
+    }
     let r_flat: Vec<f64> = r.as_array().iter().copied().collect();
     let x0 = super::convert::vec1(&x0);
     let scale = super::convert::vec1(&scale);
