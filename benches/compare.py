@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import resource
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -26,18 +25,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import bomac
+from bomac.bench import median_time, per_call
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from reference_numpy import ref_simulate  # noqa: E402  (the independent NumPy loop)
-
-
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def numpy_rhs(case):
@@ -148,22 +139,11 @@ def main() -> None:
     rt = bomac.RealTimeController(case.controller, dt=case.dt)
     r = np.array([-0.1, -0.05])
     x = np.zeros(2)
-    N = 200_000
-    per = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(N):
-            loop.step(r)
-        per.append((time.perf_counter() - t0) / N)
-    per_rt = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(N):
-            rt.step(x, r)
-        per_rt.append((time.perf_counter() - t0) / N)
+    per = per_call(lambda: loop.step(r), 200_000)
+    per_rt = per_call(lambda: rt.step(x, r), 200_000)
     print("\nper call from Python (median of 5 x 200k calls):")
-    print(f"  ClosedLoop.step          {statistics.median(per) * 1e6:6.2f} us")
-    print(f"  RealTimeController.step  {statistics.median(per_rt) * 1e6:6.2f} us")
+    print(f"  ClosedLoop.step          {per * 1e6:6.2f} us")
+    print(f"  RealTimeController.step  {per_rt * 1e6:6.2f} us")
 
 
 if __name__ == "__main__":

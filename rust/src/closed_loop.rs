@@ -68,15 +68,7 @@ impl<C: ControlLaw> ClosedLoop<C> {
                 ),
             ));
         }
-        if reference.n != n || reference.q != q {
-            return Err(BomacError::invalid(
-                "reference model",
-                format!(
-                    "has n = {}, q = {} but the controller has n = {n}, q = {q}",
-                    reference.n, reference.q
-                ),
-            ));
-        }
+        check_reference(&reference, n, q)?;
         let layout = StateLayout::new(n, m, q, law.n_states());
         let has_noise = plant
             .noise
@@ -118,15 +110,12 @@ impl<C: ControlLaw> ClosedLoop<C> {
     /// sensor noise, as the controller sees it).
     pub fn control_into(&mut self, y: &[f64], r: &[f64], v: &mut [f64]) {
         let l = self.layout;
-        let x = &y[l.x..l.u];
-        let xs: &[f64] = if self.has_noise {
-            for i in 0..l.n {
-                self.x_meas[i] = x[i] + self.noise_now[i];
-            }
-            &self.x_meas
-        } else {
-            x
-        };
+        let xs = measured(
+            self.has_noise,
+            &y[l.x..l.u],
+            &self.noise_now,
+            &mut self.x_meas,
+        );
         with_dims!((l.n, l.m, l.q), d => self.law.control(d, xs, &r[..l.q], &y[l.c..l.len], v))
     }
 
@@ -151,20 +140,39 @@ impl<C: ControlLaw> ClosedLoop<C> {
         let (dx, drest) = dy.split_at_mut(l.u);
         let (du, drest) = drest.split_at_mut(m);
         let (dxm, dc) = drest.split_at_mut(n);
-        let xs: &[f64] = if self.has_noise {
-            for i in 0..n {
-                self.x_meas[i] = x[i] + self.noise_now[i];
-            }
-            &self.x_meas
-        } else {
-            x
-        };
+        let xs = measured(self.has_noise, &x[..n], &self.noise_now, &mut self.x_meas);
         self.law.control(d, xs, r, c, &mut self.v);
         self.plant
             .deriv(n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
         self.reference.deriv(n, q, xm, r, dxm);
         self.law.derivative(d, xs, xm, r, &self.v, c, dc);
     }
+}
+
+/// What the controller measures: x itself, or x + noise written into `buf`.
+#[inline(always)]
+fn measured<'a>(noisy: bool, x: &'a [f64], noise: &[f64], buf: &'a mut [f64]) -> &'a [f64] {
+    if !noisy {
+        return x;
+    }
+    for ((b, xi), ni) in buf.iter_mut().zip(x).zip(noise) {
+        *b = xi + ni;
+    }
+    buf
+}
+
+/// Checks that a reference model has the controller's n and q.
+pub(crate) fn check_reference(reference: &ReferenceModel, n: usize, q: usize) -> Result<()> {
+    if reference.n != n || reference.q != q {
+        return Err(BomacError::invalid(
+            "reference model",
+            format!(
+                "has n = {}, q = {} but the controller has n = {n}, q = {q}",
+                reference.n, reference.q
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The closed loop seen by RK4 at a given size type `D`.

@@ -2,7 +2,7 @@
 //! measured x, returns v, and integrates the reference model, predictor and
 //! adaptive parameters over one step with x and r held (RK4).
 
-use crate::closed_loop::check_state;
+use crate::closed_loop::{check_reference, check_state};
 use crate::controller::ControlLaw;
 use crate::dims::Dims;
 use crate::error::{BomacError, Result};
@@ -57,15 +57,7 @@ pub struct HeldController<C> {
 impl<C: ControlLaw> HeldController<C> {
     pub fn new(reference: ReferenceModel, law: C, x0: &[f64]) -> Result<Self> {
         let (n, m, q) = law.sizes();
-        if reference.n != n || reference.q != q {
-            return Err(BomacError::invalid(
-                "reference model",
-                format!(
-                    "has n = {}, q = {} but the controller has n = {n}, q = {q}",
-                    reference.n, reference.q
-                ),
-            ));
-        }
+        check_reference(&reference, n, q)?;
         let len = n + law.n_states();
         let mut s = HeldController {
             parts: HeldParts {
