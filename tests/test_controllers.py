@@ -1,0 +1,56 @@
+"""The controller family (issue 4): structural identities between members and
+every controller running the paper's mission."""
+
+import numpy as np
+import pytest
+
+import bomac
+from bomac.presets import TURBOFAN
+
+
+def test_fixed_equals_a_static_state_space_controller_with_kr_kx():
+    case = bomac.presets.turbofan("slc", scenario="uncertain")
+    fixed = bomac.Fixed(A=TURBOFAN["A"], B=TURBOFAN["B"], Am=TURBOFAN["Am"], Bm=TURBOFAN["Bm"])
+    d = case.controller.design
+    ss = bomac.StateSpaceController(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((2, 0)),
+                                    np.hstack([d.K_r, d.K_x]), Am=TURBOFAN["Am"],
+                                    Bm=TURBOFAN["Bm"])
+    a = bomac.simulate(case.plant, fixed, case.r, dt=case.dt)
+    b = bomac.simulate(case.plant, ss, case.r, dt=case.dt)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v)
+    # ...and v really is K_x x + K_r r at every recorded sample.
+    np.testing.assert_allclose(a.v, a.x @ d.K_x.T + a.r @ d.K_r.T, rtol=0, atol=1e-14)
+
+
+def test_bomac_with_vanishing_rates_is_the_fixed_gain_loop():
+    # With tiny rates BOMAC stays within O(rate) of the fixed-gain loop.
+    case = bomac.presets.turbofan("slc", t_end=3.5)
+    quiet = case.controller.replace(Gamma_x=1e-12, Gamma_r=1e-12, Gamma_Omega=1e-12,
+                                    Gamma_Lambda=1e-12)
+    fixed = bomac.presets.make_controller("fixed")
+    a = bomac.simulate(case.plant, quiet, case.r, dt=case.dt)
+    b = bomac.simulate(case.plant, fixed, case.r, dt=case.dt)
+    assert np.max(np.abs(a.x - b.x)) < 1e-9
+
+
+def test_ocm_is_bomac_without_predictor_terms():
+    # OCM keeps Λ̂ = I and drops s₂ from Ω̇_P; with W → 0 and κ = 0, Γ_Λ → 0
+    # BOMAC's s₂ vanishes and the two laws coincide.
+    case = bomac.presets.turbofan("slc", t_end=3.5, scenario="uncertain")
+    p = {**TURBOFAN}
+    bomac_like = bomac.Bomac(**{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300})
+    ocm = bomac.presets.make_controller("ocm")
+    a = bomac.simulate(case.plant, bomac_like, case.r, dt=case.dt)
+    b = bomac.simulate(case.plant, ocm, case.r, dt=case.dt)
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.Omega_P, b.Omega_P, rtol=0, atol=1e-12)
+    assert np.array_equal(b.Lambda_hat[-1], np.eye(2))
+
+
+@pytest.mark.parametrize("kind", bomac.presets.available_controllers())
+def test_every_controller_runs_the_slc_mission_without_divergence(kind):
+    case = bomac.presets.turbofan("slc", controller=kind)
+    res = case.simulate()
+    assert len(res) == 35001 and np.isfinite(res.x).all()
+    # Every controller brings the engine back to full thrust at the end.
+    assert np.max(np.abs(res.x[-1])) < 5e-3
