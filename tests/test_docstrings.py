@@ -9,6 +9,8 @@ MODULES = [
     "bomac", "bomac.atmosphere", "bomac.bench", "bomac.casefile", "bomac.controllers",
     "bomac.design", "bomac.metrics", "bomac.plant", "bomac.plot", "bomac.presets",
     "bomac.realtime", "bomac.report", "bomac.simulate", "bomac.sweep",
+    "bomac.baselines", "bomac.baselines._deps", "bomac.baselines.lmi", "bomac.baselines.mu",
+    "bomac.baselines.statespace", "bomac.baselines.turbofan",
 ]
 
 

@@ -18,6 +18,16 @@ GAMMA_AIR = 1.4
 def isa(altitude_m: float) -> tuple[float, float]:
     """Static temperature (K) and pressure (Pa) of the ISA up to 20 km.
 
+    Parameters
+    ----------
+    altitude_m : float
+        Geometric altitude, m, within [-1000, 20000].
+
+    Returns
+    -------
+    T, p : float
+        Static temperature, K, and static pressure, Pa.
+
     Examples
     --------
     >>> T, p = isa(5000.0)
@@ -40,7 +50,28 @@ def isa(altitude_m: float) -> tuple[float, float]:
 
 
 def total_ratios(mach: float, altitude_m: float) -> tuple[float, float]:
-    """θₜ = Tₜ/T₀ and δₜ = pₜ/p₀ at flight Mach number and altitude."""
+    """θₜ = Tₜ/T₀ and δₜ = pₜ/p₀ at flight Mach number and altitude.
+
+    Parameters
+    ----------
+    mach : float
+        Flight Mach number, within [0, 5].
+    altitude_m : float
+        Geometric altitude, m, within [-1000, 20000] (ISA, :func:`isa`).
+
+    Returns
+    -------
+    theta_t, delta_t : float
+        Total temperature and total pressure over their sea-level static values.
+
+    Examples
+    --------
+    >>> total_ratios(0.0, 0.0)
+    (1.0, 1.0)
+    >>> theta_t, delta_t = total_ratios(0.5, 5000.0)
+    >>> round(theta_t, 4), round(delta_t, 4)
+    (0.9316, 0.6324)
+    """
     if not (0.0 <= mach <= 5.0):
         from .errors import invalid
         raise invalid("mach", f"must be within [0, 5], got {mach}")
@@ -53,6 +84,18 @@ def total_ratios(mach: float, altitude_m: float) -> tuple[float, float]:
 
 def similarity_scale(mach: float, altitude_m: float) -> float:
     """s = δₜ/√θₜ: rotor dynamics at altitude are A·s, B·s (SPEC §2).
+
+    Parameters
+    ----------
+    mach : float
+        Flight Mach number, within [0, 5].
+    altitude_m : float
+        Altitude, m, within [-1000, 20000].
+
+    Returns
+    -------
+    float
+        The similarity scale s (1 at sea-level static).
 
     Examples
     --------

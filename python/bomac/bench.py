@@ -22,6 +22,18 @@ __all__ = ["median_time", "per_call", "run_bench"]
 def median_time(fn: Callable[[], object], repeats: int) -> float:
     """Median wall time of ``fn()`` over ``repeats`` calls, s.
 
+    Parameters
+    ----------
+    fn : callable
+        Called with no arguments.
+    repeats : int
+        Number of timed calls.
+
+    Returns
+    -------
+    float
+        Median seconds per call.
+
     Examples
     --------
     >>> median_time(lambda: None, 3) >= 0
@@ -36,7 +48,28 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
 
 
 def per_call(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
-    """Median over ``repeats`` of the mean time per call of ``calls`` calls, s."""
+    """Median over ``repeats`` of the mean time per call of ``calls`` calls, s.
+
+    Parameters
+    ----------
+    fn : callable
+        Called with no arguments.
+    calls : int
+        Calls per timed block.
+    repeats : int, default 5
+        Timed blocks; the median block time is used.
+
+    Returns
+    -------
+    float
+        Seconds per call.
+
+    Examples
+    --------
+    >>> t = per_call(lambda: sum(range(100)), calls=1000, repeats=3)
+    >>> 0 < t < 1
+    True
+    """
     def block() -> None:
         for _ in range(calls):
             fn()
@@ -46,11 +79,31 @@ def per_call(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
 def run_bench(sweep_side: int = 10, calls: int = 100_000) -> dict[str, float]:
     """Times the paper's mission, the step-by-step calls and a sweep.
 
+    Parameters
+    ----------
+    sweep_side : int, default 10
+        The sweep is a ``sweep_side`` × ``sweep_side`` grid over γ and κ.
+    calls : int, default 100000
+        Calls per timed block of :meth:`ClosedLoop.step` and
+        :meth:`RealTimeController.step`.
+
     Returns
     -------
     dict
         ``simulate_s``, ``closed_loop_step_s``, ``real_time_step_s``,
         ``sweep_1_worker_s``, ``sweep_2_workers_s``, ``sweep_cases``.
+
+    Examples
+    --------
+    The run takes a few seconds, so it is not run here. It returns a dict of
+    seconds (per run, per step, per sweep) and the number of sweep cases:
+
+    >>> from bomac.bench import run_bench
+    >>> out = run_bench(sweep_side=4, calls=10_000)  # doctest: +SKIP
+    >>> sorted(out)  # doctest: +SKIP
+    ['closed_loop_step_s', 'real_time_step_s', 'simulate_s', 'sweep_1_worker_s', 'sweep_2_workers_s', 'sweep_cases']
+    >>> out["sweep_cases"]  # doctest: +SKIP
+    16.0
     """
     case = presets.turbofan("slc")
     out: dict[str, float] = {"simulate_s": median_time(case.simulate, 5)}

@@ -190,6 +190,37 @@ class Case(TurbofanCase):
         The case's name (same as ``condition``).
     source : str
         Where the case was read from.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.loads_case('''
+    ... [case]
+    ... name = "lag"
+    ... dt = 0.01
+    ... t_end = 1.0
+    ... hold = "zero"
+    ... [plant]
+    ... A = [[-1.0]]
+    ... B = [[1.0]]
+    ... M = -20.0
+    ... eps = 0.1
+    ... [controller]
+    ... kind = "fixed"
+    ... A = [[-1.0]]
+    ... B = [[1.0]]
+    ... Am = [[-2.0]]
+    ... Bm = [[2.0]]
+    ... [command]
+    ... t = [0.0, 1.0]
+    ... r = [1.0, 1.0]
+    ... ''')
+    >>> isinstance(case, bomac.presets.TurbofanCase), case.name, case.scenario, case.scale
+    (True, 'lag', 'custom', 1.0)
+    >>> case.controller.kind, case.hold, case.r.shape, case.output_names
+    ('fixed', 'zero', (101, 1), ('x1',))
+    >>> case.simulate().hold
+    'zero'
     """
 
     hold: str = "linear"

@@ -27,7 +27,28 @@ def _gain(name: str, value: Any, size: int) -> np.ndarray:
 
 
 class Controller:
-    """Base class: constructor arguments, sizes, and the cached Rust law."""
+    """Base class: constructor arguments, sizes, and the cached Rust law.
+
+    Not used directly: :class:`Bomac`, :class:`Ocm`, :class:`Mrac`,
+    :class:`Fixed` and :class:`StateSpaceController` derive from it, and
+    :func:`bomac.simulate` accepts any of them.
+
+    Parameters
+    ----------
+    **params
+        The subclass's constructor arguments, kept as given: :meth:`params`
+        returns them, :meth:`replace` rebuilds from them, and they are readable
+        as attributes (``ctrl.gamma``).
+
+    Examples
+    --------
+    >>> import bomac
+    >>> ctrl = bomac.presets.turbofan("slc").controller
+    >>> isinstance(ctrl, bomac.Controller), ctrl.kind, ctrl.sizes
+    (True, 'bomac', (2, 2, 2))
+    >>> ctrl.params()["gamma"], ctrl.kappa
+    (0.005, 0.005)
+    """
 
     #: Short name used in reports and results.
     kind: str = "controller"

@@ -42,6 +42,18 @@ class Design:
         B⁺ = (BᵀB)⁻¹Bᵀ.
     matching_residual : tuple of float
         ‖B K_x − (Am − A)‖_F and ‖B K_r − Bm‖_F; zero when matching is exact.
+    A, B, M, eps, Am, Bm, Q, W
+        The (validated, read-only) inputs of :func:`design`.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> d = bomac.design(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=0.5,
+    ...                  Am=-3 * np.eye(2), Bm=3 * np.eye(2), Q=1.0, W=1.0)
+    >>> d.K_x.tolist(), d.K_r.tolist()
+    ([[-2.0, 0.0], [0.0, -2.0]], [[3.0, 0.0], [0.0, 3.0]])
+    >>> d.matching_exact, d.P.shape
+    (True, (2, 2))
     """
 
     A: np.ndarray
@@ -69,13 +81,69 @@ class Design:
 
 
 def lyapunov(F: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """The symmetric X with FᵀX + XF = −Q (F Hurwitz, Q SPD)."""
+    """The symmetric X with FᵀX + XF = −Q (F Hurwitz, Q SPD).
+
+    Parameters
+    ----------
+    F : (n, n) ndarray
+        Hurwitz matrix.
+    Q : (n, n) ndarray
+        Symmetric positive-definite right-hand side.
+
+    Returns
+    -------
+    X : (n, n) ndarray
+        The symmetric (positive-definite) solution.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> F = np.array([[-1.0, 1.0], [0.0, -2.0]])
+    >>> X = lyapunov(F, np.eye(2))
+    >>> bool(np.allclose(F.T @ X + X @ F, -np.eye(2))), bool(np.allclose(X, X.T))
+    (True, True)
+    >>> lyapunov(-np.eye(2), 2 * np.eye(2)).tolist()
+    [[1.0, 0.0], [0.0, 1.0]]
+    """
     X = solve_continuous_lyapunov(F.T, -Q)
     return 0.5 * (X + X.T)
 
 
 def check_model(A: Any, B: Any, Am: Any, Bm: Any) -> tuple[np.ndarray, ...]:
-    """Validates the nominal model and reference model; returns float arrays."""
+    """Validates the nominal model and reference model; returns float arrays.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        Nominal plant matrix; must be invertible.
+    B : (n, m) array_like
+        Nominal input matrix; full column rank.
+    Am : (n, n) array_like
+        Hurwitz reference-model matrix.
+    Bm : (n, q) array_like
+        Reference-model input matrix.
+
+    Returns
+    -------
+    A, B, Am, Bm : ndarray
+        The inputs as 2-D float arrays.
+
+    Raises
+    ------
+    InvalidInputError
+        A wrong shape, a singular A, a rank-deficient B or a non-Hurwitz Am.
+
+    Examples
+    --------
+    >>> A, B, Am, Bm = check_model([[-1]], [[1]], [[-2]], [[2]])
+    >>> A.dtype.name, Bm.tolist()
+    ('float64', [[2.0]])
+    >>> try:
+    ...     check_model([[-1.0]], [[1.0]], [[2.0]], [[2.0]])
+    ... except ValueError:
+    ...     print("Am is not Hurwitz")
+    Am is not Hurwitz
+    """
     A = as_matrix("A", A)
     n = A.shape[0]
     A = as_matrix("A", A, (n, n))
@@ -89,7 +157,35 @@ def check_model(A: Any, B: Any, Am: Any, Bm: Any) -> tuple[np.ndarray, ...]:
 
 
 def matching_gains(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray):
-    """K_x, K_r of (19) by least squares, and the residual norms."""
+    """K_x, K_r of (19) by least squares, and the residual norms.
+
+    Parameters
+    ----------
+    A : (n, n) ndarray
+    B : (n, m) ndarray
+    Am : (n, n) ndarray
+    Bm : (n, q) ndarray
+        Validated model and reference model (see :func:`check_model`).
+
+    Returns
+    -------
+    K_x : (m, n) ndarray
+        Least-squares solution of B K_x = Am − A.
+    K_r : (m, q) ndarray
+        Least-squares solution of B K_r = Bm.
+    residual : tuple of float
+        ‖B K_x − (Am − A)‖_F and ‖B K_r − Bm‖_F (zero for exact matching).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K_x, K_r, res = matching_gains(-np.eye(2), np.eye(2), -3 * np.eye(2), 3 * np.eye(2))
+    >>> K_x.tolist(), K_r.tolist(), res
+    ([[-2.0, 0.0], [0.0, -2.0]], [[3.0, 0.0], [0.0, 3.0]], (0.0, 0.0))
+    >>> _, _, res = matching_gains(-np.eye(2), np.ones((2, 1)), -3 * np.eye(2), 3 * np.eye(2))
+    >>> res[0] > 0  # one input cannot match two states exactly
+    True
+    """
     K_x, *_ = np.linalg.lstsq(B, Am - A, rcond=None)
     K_r, *_ = np.linalg.lstsq(B, Bm, rcond=None)
     res = (

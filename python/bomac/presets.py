@@ -81,6 +81,30 @@ def uncertainty_omega(A: np.ndarray, B: np.ndarray,
     (the eigenvalues only shrink toward 0) and is plainly visible in the
     open-loop step response. With slowdown = 0.4: 40 % slower, 67 % more
     static gain.
+
+    Parameters
+    ----------
+    A : (n, n) ndarray
+        Nominal plant matrix (at the flight condition).
+    B : (n, m) ndarray
+        Nominal input matrix.
+    slowdown : float, default 0.4
+        Fraction by which A + BΩ*ᵀ shrinks A.
+
+    Returns
+    -------
+    Omega : (n, m) ndarray
+        The matched uncertainty Ω*, as :class:`~bomac.Plant` takes it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A, B = TURBOFAN["A"], TURBOFAN["B"]
+    >>> Omega = uncertainty_omega(A, B)
+    >>> Omega.shape, bool(np.allclose(A + B @ Omega.T, 0.6 * A))
+    ((2, 2), True)
+    >>> bool(np.allclose(uncertainty_omega(A, B, slowdown=0.0), 0.0))
+    True
     """
     return (-slowdown * np.linalg.pinv(B) @ A).T
 
@@ -93,6 +117,18 @@ def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDL
     Hold 0–5 s, ramp to idle over 5–10 s, hold to 20 s, ramp back over
     20–25 s, hold to 35 s. A shorter ``t_end`` scales the breakpoints with it
     (unless given), so a short mission keeps the shape.
+
+    Parameters
+    ----------
+    dt : float, default 1e-3
+        Sample step, s.
+    t_end : float, default 35
+        Mission length, s; a whole number of steps ``dt``.
+    idle : tuple of float
+        The idle command, one value per output (default ``IDLE``).
+    breakpoints : (4,) tuple of float, optional
+        Start and end of the ramp down, start and end of the ramp up, s
+        (default 5, 10, 20, 25 scaled by t_end/35).
 
     Returns
     -------
@@ -140,6 +176,19 @@ class TurbofanCase:
         Similarity scale s of the condition (1 at SLC).
     design_x, design_u : ndarray
         Design values for physical units: rpm for x, kg/s and m² for u.
+    output_names, input_names : tuple of str
+        ("N_f", "N_c") and ("W_f", "A_8").
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("ma0.5-h5", scenario="uncertain", t_end=1.0)
+    >>> case.condition, case.scenario, round(case.scale, 3), case.r.shape
+    ('ma0.5-h5', 'uncertain', 0.655, (1001, 2))
+    >>> case.design_x.tolist(), case.output_names
+    ([10065.0, 12832.0], ('N_f', 'N_c'))
+    >>> case.simulate(record_every=100).x.shape
+    (11, 2)
     """
 
     plant: Plant

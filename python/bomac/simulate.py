@@ -42,7 +42,19 @@ class SimulationResult:
     hold : str
         "linear" or "zero".
     controller : str
-        The controller's kind.
+        The controller's kind (or a :class:`StateSpaceController`'s name).
+    meta : dict
+        Free-form extra information (empty unless a caller fills it).
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=1.0)
+    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt, record_every=10)
+    >>> len(res), res.x.shape, res.Lambda_hat.shape, res.controller
+    (101, (101, 2), (101, 2, 2), 'bomac')
+    >>> float(res.t[1]), float(res.t[-1]), res.u.shape == res.v.shape
+    (0.01, 1.0, True)
     """
 
     t: np.ndarray
@@ -70,7 +82,37 @@ class SimulationResult:
 
 
 def as_command(r: Any, q: int) -> np.ndarray:
-    """The command as a (N+1, q) float array; 1-D input is accepted when q = 1."""
+    """The command as a (N+1, q) float array; 1-D input is accepted when q = 1.
+
+    Parameters
+    ----------
+    r : (N+1, q) array_like, or (N+1,) when q = 1
+        Command samples, one row per time step.
+    q : int
+        Number of commands (columns) the controller expects.
+
+    Returns
+    -------
+    (N+1, q) ndarray
+        C-contiguous float array.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong number of columns or fewer than 2 samples.
+
+    Examples
+    --------
+    >>> as_command([0.0, 0.5, 1.0], 1).tolist()
+    [[0.0], [0.5], [1.0]]
+    >>> as_command([[0, 1], [2, 3]], 2).dtype.name
+    'float64'
+    >>> try:
+    ...     as_command([[0.0, 1.0]], 2)
+    ... except ValueError as exc:
+    ...     print(exc)
+    r: needs at least 2 samples (one step), got 1
+    """
     arr = as_array("r", r)
     if arr.ndim == 1 and q == 1:
         arr = arr[:, None]

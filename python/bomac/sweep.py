@@ -47,6 +47,17 @@ class SweepResult:
     output_names : tuple of str
     cases : list of dict
         The per-case overrides, as given to :func:`sweep`.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=0.5)
+    >>> res = bomac.sweep(case.plant, case.controller, case.r, case.dt,
+    ...                   grid={"controller.gamma": [0.0, 0.01]}, progress=False)
+    >>> len(res), res.params["controller.gamma"].tolist(), res.diverged.tolist()
+    (2, [0.0, 0.01], [False, False])
+    >>> sorted(res.metrics), res.metrics["RMSE"].shape
+    (['ITAE', 'MAE', 'RMSE', 'max_abs_error'], (2, 2))
     """
 
     params: dict[str, np.ndarray]
@@ -88,6 +99,16 @@ class SweepResult:
 
 def expand_grid(grid: Mapping[str, Any]) -> list[dict[str, Any]]:
     """The cartesian product of a grid, as a list of case dicts (last name fastest).
+
+    Parameters
+    ----------
+    grid : dict of str to sequence
+        Name (``"plant.<field>"`` or ``"controller.<field>"``) → values; non-empty.
+
+    Returns
+    -------
+    list of dict
+        One dict of name → value per combination.
 
     Examples
     --------

@@ -15,6 +15,16 @@ raises :class:`MissingDependencyError` (an ImportError) saying what to install:
 scipy for μ) only, not on the rest of ``bomac`` — except :mod:`.turbofan`
 (:func:`turbofan_controller`, :func:`available`, :data:`KNOWN`, used by
 :mod:`bomac.presets`), which imports ``bomac`` inside its functions.
+
+Examples
+--------
+>>> import numpy as np
+>>> from bomac import baselines
+>>> from bomac.presets import TURBOFAN
+>>> A, B = TURBOFAN["A"], TURBOFAN["B"]
+>>> c = baselines.design_lmi_ogsc(A, B)
+>>> c.n_inputs, c.n_outputs, c.is_stable(A, B)
+(4, 2, True)
 """
 
 from ._deps import INSTALL_HINT, MissingDependencyError, require

@@ -18,7 +18,29 @@ INSTALL_HINT = "pip install 'bomac[baselines]'"
 
 
 class MissingDependencyError(ImportError):
-    """An optional package needed by a baseline controller is not installed."""
+    """An optional package needed by a baseline controller is not installed.
+
+    An :class:`ImportError`, raised by :func:`require`; the message says what
+    to install.
+
+    Parameters
+    ----------
+    message : str
+        The error message.
+    missing : tuple of str, optional
+        The importable names that failed (also the ``missing`` attribute).
+
+    Examples
+    --------
+    >>> from bomac.baselines import MissingDependencyError, require
+    >>> try:
+    ...     require("no_such_package_xyz", "the demo")
+    ... except MissingDependencyError as exc:
+    ...     print(exc.missing, isinstance(exc, ImportError))
+    ...     print(str(exc).split(" (")[0])
+    ('no_such_package_xyz',) True
+    the demo needs no_such_package_xyz: pip install 'bomac[baselines]'
+    """
 
     def __init__(self, message: str, missing: tuple[str, ...] = ()):
         super().__init__(message)
@@ -38,20 +60,34 @@ def require(
 
     Parameters
     ----------
-    extra_pkgs:
+    extra_pkgs : str or iterable of str
         One importable module name, or several.
-    what:
+    what : str, optional
         Who needs them, for the message (e.g. ``"the LMI baseline"``).
 
     Returns
     -------
-    The imported module (a single name was given) or the list of modules.
+    module or list of module
+        The imported module (a single name was given) or the list of modules.
 
     Raises
     ------
     MissingDependencyError
         Naming every missing package and how to install them, e.g.
         ``the LMI baseline needs cvxpy: pip install 'bomac[baselines]'``.
+
+    Examples
+    --------
+    >>> from bomac.baselines import require
+    >>> require("math").__name__
+    'math'
+    >>> [m.__name__ for m in require(["json", "numpy"], "the demo")]
+    ['json', 'numpy']
+    >>> try:
+    ...     require(["json", "no_such_package_xyz"], "the demo")
+    ... except ImportError as exc:
+    ...     print(exc.missing)
+    ('no_such_package_xyz',)
     """
     single = isinstance(extra_pkgs, str)
     names: list[str] = [extra_pkgs] if isinstance(extra_pkgs, str) else list(extra_pkgs)

@@ -58,6 +58,33 @@ def lmi_controller(K_x: Any, K_i: Any, name: str = "lmi-ogsc", info: Optional[di
     """Realise v = K_x x + K_i x_c, ẋ_c = r − x as an :class:`LtiController`.
 
     A_c = 0 (n×n), B_c = [I, −I], C_c = K_i, D_c = [0, K_x]; input [r; x].
+
+    Parameters
+    ----------
+    K_x : (m, n) array_like
+        State-feedback gain.
+    K_i : (m, n) array_like
+        Gain on the integral x_c of the tracking error r − x.
+    name : str, default "lmi-ogsc"
+        Label of the controller.
+    info : dict, optional
+        Design details to attach (default empty).
+
+    Returns
+    -------
+    LtiController
+        Order n, input [r; x] (2n), output v (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bomac.baselines import lmi_controller
+    >>> I = np.eye(2)
+    >>> c = lmi_controller(K_x=-2 * I, K_i=4 * I, name="pi")
+    >>> c.n_states, c.n_inputs, c.n_outputs, c.name
+    (2, 4, 2, 'pi')
+    >>> c.is_stable(-I, I), bool(np.allclose(c.dc_gain(-I, I), I))
+    (True, True)
     """
     K_x = _matrix("K_x", K_x)
     m, n = K_x.shape
@@ -150,6 +177,24 @@ def design_lmi_ogsc(
         A bad argument.
     RuntimeError
         No solver found a feasible solution (region too tight).
+
+    Examples
+    --------
+    On the paper's nominal turbofan model (the fast-actuator design model):
+
+    >>> import numpy as np
+    >>> from bomac.baselines import design_lmi_ogsc
+    >>> from bomac.presets import TURBOFAN
+    >>> A, B = TURBOFAN["A"], TURBOFAN["B"]
+    >>> c = design_lmi_ogsc(A, B, decay=5.0, damping_deg=45.0, radius=30.0)
+    >>> c.name, c.n_states, c.info["K_x"].shape
+    ('lmi-ogsc', 2, (2, 2))
+    >>> c.info["region_ok"]
+    {'decay': True, 'sector': True, 'disk': True}
+    >>> c.is_stable(A, B), bool(np.allclose(c.dc_gain(A, B), np.eye(2)))
+    (True, True)
+    >>> bool(np.all(c.poles(A, B).real <= -5.0 + 1e-6))
+    True
     """
     cp = require("cvxpy", "the LMI baseline")
     A, B = _check_plant(A, B)
@@ -259,6 +304,35 @@ class GainScheduled:
     the gains are interpolated linearly; outside they are held at the nearest
     end (no extrapolation).  Interpolated gains are not re-checked against the
     LMI region: check ``at(v).poles(A, B)`` if it matters.
+
+    Built by :func:`design_lmi_gain_scheduled`.
+
+    Attributes
+    ----------
+    names : list of str
+        Condition names, in increasing order of ``values``.
+    values : (k,) ndarray
+        Scheduling values of the design points.
+    K_x, K_i : (k, m, n) ndarray
+        Gains per design point.
+    designs : dict of str to LtiController
+        The per-condition designs.
+    name : str
+        Label of the controllers :meth:`at` returns.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from bomac.baselines import GainScheduled
+    >>> I = np.eye(1)
+    >>> gs = GainScheduled(names=["low", "high"], values=np.array([0.5, 1.0]),
+    ...                    K_x=np.array([-4 * I, -2 * I]), K_i=np.array([8 * I, 4 * I]))
+    >>> [k.tolist() for k in gs.gains(0.75)]
+    [[[-3.0]], [[6.0]]]
+    >>> [k.tolist() for k in gs.gains(2.0)]  # held at the last design point
+    [[[-2.0]], [[4.0]]]
+    >>> gs.at(0.75).info["interpolated"], gs.at(1.0).info["design_point"]
+    (True, 'high')
     """
 
     names: list
@@ -314,8 +388,37 @@ def design_lmi_gain_scheduled(
     conditions:
         ``{name: (A, B, sched_value)}``; the scheduling values must be distinct
         finite scalars (e.g. the flight-condition scale s: SLC 1.0, ...).
+    name : str, default "lmi-ogsc"
+        Label of the designs and of the scheduled controller.
     **design_kwargs:
         Passed to :func:`design_lmi_ogsc` for every condition (same region).
+
+    Returns
+    -------
+    GainScheduled
+        Design points sorted by scheduling value; ``designs`` holds each
+        condition's :class:`LtiController` (``info`` also records
+        ``schedule_value`` and ``condition``).
+
+    Raises
+    ------
+    BaselineInputError
+        Empty or malformed ``conditions``, repeated scheduling values, or a
+        bad plant (the message names the condition).
+
+    Examples
+    --------
+    Two design points of a plant whose dynamics scale with s:
+
+    >>> import numpy as np
+    >>> from bomac.baselines import design_lmi_gain_scheduled
+    >>> I = np.eye(2)
+    >>> gs = design_lmi_gain_scheduled({"high": (-I, I, 1.0), "low": (-0.5 * I, 0.5 * I, 0.5)})
+    >>> gs.names, gs.values.tolist(), gs.K_x.shape
+    (['low', 'high'], [0.5, 1.0], (2, 2, 2))
+    >>> c = gs.at(0.75)  # gains interpolated halfway
+    >>> bool(np.allclose(c.info["K_x"], gs.K_x.mean(axis=0))), c.is_stable(-0.75 * I, 0.75 * I)
+    (True, True)
     """
     if not isinstance(conditions, Mapping) or len(conditions) == 0:
         raise BaselineInputError("conditions must be a non-empty dict {name: (A, B, sched_value)}")

@@ -82,6 +82,37 @@ def error_feedback_controller(
     """Realise an error-feedback controller v = K(s) e, e = r − x, with input [r; x].
 
     B_c = [B_k, −B_k], D_c = [D_k, −D_k].
+
+    Parameters
+    ----------
+    A_k : (k, k) array_like
+        State matrix of K(s) (k may be 0).
+    B_k : (k, n) array_like
+        Input matrix of K(s), input e.
+    C_k : (m, k) array_like
+        Output matrix of K(s).
+    D_k : (m, n) array_like
+        Feedthrough of K(s).
+    name : str, default "mu"
+        Label of the controller.
+    info : dict, optional
+        Design details to attach (default empty).
+
+    Returns
+    -------
+    LtiController
+        Order k, input [r; x] (2n), output v (m).
+
+    Examples
+    --------
+    A PI controller v = 3 e + 2 ∫e on ẋ = −x + u:
+
+    >>> from bomac.baselines import error_feedback_controller
+    >>> c = error_feedback_controller([[0.0]], [[1.0]], [[2.0]], [[3.0]], name="pi")
+    >>> c.B_c.tolist(), c.D_c.tolist()
+    ([[1.0, -1.0]], [[3.0, -3.0]])
+    >>> c.is_stable([[-1.0]], [[1.0]]), c.dc_gain([[-1.0]], [[1.0]]).tolist()
+    (True, [[1.0]])
     """
     A_k = np.array(A_k, dtype=float)
     B_k = np.atleast_2d(np.array(B_k, dtype=float))
@@ -116,6 +147,33 @@ def mu_generalized_plant(A: Any, B: Any, weights: dict):
 
     Inputs ``[w_Δ (m); r (n); v (m)]``, outputs ``[z_Δ (m); z_p (n); z_u (m); e (n)]``,
     states ``[x (n); W_p (n); W_Δ (m)]``.  Returns ``(A_P, B_P, C_P, D_P)``.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        Nominal plant matrix (invertible).
+    B : (n, m) array_like
+        Nominal input matrix (rank n).
+    weights : dict
+        ``bandwidth``, ``peak_sensitivity``, ``low_freq_leak`` (W_p),
+        ``effort_weight`` (W_u) and ``uncertainty_low``, ``uncertainty_high``,
+        ``uncertainty_tau`` (W_Δ), as the keywords of :func:`design_mu`.
+
+    Returns
+    -------
+    A_P : (2n + m, 2n + m) ndarray
+    B_P : (2n + m, 2m + n) ndarray
+    C_P : (2n + 2m, 2n + m) ndarray
+    D_P : (2n + 2m, 2m + n) ndarray
+
+    Examples
+    --------
+    >>> from bomac.baselines import mu_generalized_plant
+    >>> from bomac.presets import TURBOFAN
+    >>> w = dict(bandwidth=5.0, peak_sensitivity=2.0, low_freq_leak=1e-4, effort_weight=0.01,
+    ...          uncertainty_low=0.1, uncertainty_high=2.0, uncertainty_tau=0.02)
+    >>> [M.shape for M in mu_generalized_plant(TURBOFAN["A"], TURBOFAN["B"], w)]
+    [(6, 6), (6, 6), (8, 6), (8, 6)]
     """
     A, B = _check_plant(A, B)
     n, m = B.shape
@@ -417,6 +475,24 @@ def design_mu(
         A bad argument.
     RuntimeError
         The synthesis or the order reduction failed.
+
+    Examples
+    --------
+    The design takes some 10–20 s (either method), so it is not run here. On
+    the paper's nominal turbofan model it returns a stable order-3 controller
+    (two integrators and one reduced mode, from order 14 before reduction)
+    with unit closed-loop DC gain and a μ peak of about 0.79 (< 1: robust
+    performance):
+
+    >>> import numpy as np
+    >>> from bomac.baselines import design_mu
+    >>> from bomac.presets import TURBOFAN
+    >>> A, B = TURBOFAN["A"], TURBOFAN["B"]
+    >>> c = design_mu(A, B, name="mu-synthesis")  # doctest: +SKIP
+    >>> c.n_states, c.is_stable(A, B), bool(np.allclose(c.dc_gain(A, B), np.eye(2)))  # doctest: +SKIP
+    (3, True, True)
+    >>> c.info["method"], c.info["robust_performance"]  # doctest: +SKIP
+    ('dk-iteration', True)
     """
     t0 = time.perf_counter()
     if method not in ("dk-iteration", "hinf-mixsyn"):

@@ -23,7 +23,17 @@ __all__ = ["BaselineInputError", "LtiController"]
 class BaselineInputError(ValueError):
     """An argument given to a baseline design function is not acceptable.
 
-    The message names the argument and says what is wrong with it.
+    The message names the argument and says what is wrong with it. It is a
+    :class:`ValueError`.
+
+    Examples
+    --------
+    >>> from bomac.baselines import BaselineInputError, lmi_controller
+    >>> try:
+    ...     lmi_controller([[1.0, 2.0]], [[1.0]])
+    ... except BaselineInputError as exc:
+    ...     print(exc, isinstance(exc, ValueError))
+    K_i must have shape (1, 2), got (1, 1) True
     """
 
 
@@ -97,6 +107,21 @@ class LtiController:
         Short label, e.g. ``"lmi-ogsc"`` or ``"mu"``.
     info:
         Design details (gains, poles, achieved bounds, weights, ...).
+
+    Examples
+    --------
+    A static state feedback v = −2 x + 3 r on ẋ = −x + u (no controller state):
+
+    >>> import numpy as np
+    >>> from bomac.baselines import LtiController
+    >>> c = LtiController(A_c=np.zeros((0, 0)), B_c=np.zeros((0, 2)), C_c=np.zeros((1, 0)),
+    ...                   D_c=[[3.0, -2.0]], name="static")
+    >>> c.n_states, c.n_inputs, c.n_outputs
+    (0, 2, 1)
+    >>> c.output([], r=[1.0], x=[0.5]).tolist()
+    [2.0]
+    >>> c.poles([[-1.0]], [[1.0]]).real.tolist(), c.dc_gain([[-1.0]], [[1.0]]).tolist()
+    ([-3.0], [[1.0]])
     """
 
     A_c: np.ndarray

@@ -44,7 +44,22 @@ def _installed(name: str) -> bool:
 
 
 def available() -> tuple:
-    """The names in :data:`KNOWN` whose optional packages are installed (no import)."""
+    """The names in :data:`KNOWN` whose optional packages are installed (no import).
+
+    Returns
+    -------
+    tuple of str
+        A subset of :data:`KNOWN`, in its order: ``"lmi-ogsc"`` needs cvxpy,
+        ``"mu-synthesis"`` needs python-control, slycot, cvxpy and dkpy.
+
+    Examples
+    --------
+    >>> from bomac.baselines import KNOWN, available
+    >>> KNOWN
+    ('lmi-ogsc', 'mu-synthesis')
+    >>> set(available()) <= set(KNOWN)
+    True
+    """
     return tuple(k for k in KNOWN if all(_installed(p) for p in _NEEDS[k]))
 
 
@@ -55,7 +70,38 @@ def _check_kind(kind: Any) -> str:
 
 
 def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
-    """The baseline's :class:`LtiController` for the turbofan case at a condition."""
+    """The baseline's :class:`LtiController` for the turbofan case at a condition.
+
+    Parameters
+    ----------
+    kind : {"lmi-ogsc", "mu-synthesis"}
+        Which baseline.
+    condition : str, default "slc"
+        A key of :data:`bomac.presets.CONDITIONS`: the scheduling point of
+        ``"lmi-ogsc"`` (``"mu-synthesis"`` is the same at every condition).
+
+    Returns
+    -------
+    LtiController
+        Input [r; x], output v. Designs are cached per process.
+
+    Raises
+    ------
+    BaselineInputError
+        Unknown ``kind`` or ``condition``.
+    MissingDependencyError
+        The baseline's optional packages are not installed.
+
+    Examples
+    --------
+    >>> from bomac.baselines import turbofan_design
+    >>> c = turbofan_design("lmi-ogsc", "ma0.5-h5")
+    >>> c.name, c.n_states, c.info["design_point"], round(c.info["schedule_value"], 3)
+    ('lmi-ogsc', 2, 'ma0.5-h5', 0.655)
+
+    ``turbofan_design("mu-synthesis")`` runs :func:`~bomac.baselines.design_mu`
+    (10–20 s) on first use and returns its order-3 controller.
+    """
     from ..atmosphere import similarity_scale
     from ..presets import CONDITIONS, TURBOFAN
 
@@ -86,7 +132,38 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
 def turbofan_controller(kind: str, condition: str = "slc"):
     """The baseline as a :class:`bomac.StateSpaceController` (reference model Aₘ, Bₘ
-    of the paper, used only to record x_m and e)."""
+    of the paper, used only to record x_m and e).
+
+    Parameters
+    ----------
+    kind : {"lmi-ogsc", "mu-synthesis"}
+        Which baseline.
+    condition : str, default "slc"
+        Flight condition, as in :func:`turbofan_design`.
+
+    Returns
+    -------
+    bomac.StateSpaceController
+        Named ``kind``; ready for :func:`bomac.simulate`.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> from bomac.baselines import turbofan_controller
+    >>> ctrl = turbofan_controller("lmi-ogsc", "slc")
+    >>> ctrl.label, ctrl.sizes
+    ('lmi-ogsc', (2, 2, 2))
+    >>> case = bomac.presets.turbofan("slc", controller=ctrl, t_end=1.0)
+    >>> case.simulate().controller
+    'lmi-ogsc'
+
+    The μ controller is designed on first use (10–20 s), so it is not run
+    here; it is a :class:`bomac.StateSpaceController` of the same sizes:
+
+    >>> mu = turbofan_controller("mu-synthesis")  # doctest: +SKIP
+    >>> mu.label, mu.sizes  # doctest: +SKIP
+    ('mu-synthesis', (2, 2, 2))
+    """
     from ..controllers import StateSpaceController
     from ..presets import TURBOFAN
 
