@@ -29,5 +29,32 @@ fn bench_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_step);
+criterion_group!(benches, bench_step, bench_mission);
 criterion_main!(benches);
+
+fn bench_mission(c: &mut Criterion) {
+    use bomac::simulate::{simulate, Hold, RunOptions};
+    use bomac::sweep::{run_case, ErrorSignal};
+    let cl = turbofan::closed_loop().expect("paper case builds");
+    let r = turbofan::mission(1e-3, 35.0);
+    let opts = RunOptions::new(1e-3, Hold::Linear);
+    let mut group = c.benchmark_group("mission_35s_1khz");
+    group.sample_size(20);
+    group.bench_function("indices_only", |b| {
+        b.iter(|| {
+            run_case(
+                &cl,
+                &[0.0, 0.0],
+                &r,
+                &opts,
+                &[1.0, 1.0],
+                ErrorSignal::Command,
+            )
+        })
+    });
+    let mut st = Stepper::new(cl.clone(), &[0.0, 0.0]).expect("stepper");
+    group.bench_function("recorded", |b| {
+        b.iter(|| simulate(&mut st, &[0.0, 0.0], &r, None, &opts, 1))
+    });
+    group.finish();
+}

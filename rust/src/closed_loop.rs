@@ -267,19 +267,23 @@ impl<C: ControlLaw> Stepper<C> {
 }
 
 /// Finite and within `bound`; otherwise says which.
+///
+/// The fast path is one branch-free pass: `!(|v| <= bound)` is true for NaN,
+/// ±inf and values past the bound alike, so it vectorises; the reason is
+/// worked out only when something is wrong.
 pub fn check_state(y: &[f64], bound: f64) -> std::result::Result<(), String> {
-    let mut max = 0.0f64;
+    let mut bad = false;
     for v in y {
-        if !v.is_finite() {
-            return Err("the state became non-finite".to_string());
-        }
-        max = max.max(v.abs());
+        bad |= !(v.abs() <= bound);
     }
-    if max > bound {
-        Err(format!(
-            "|state| = {max:.3e} exceeded the divergence bound {bound:.3e}"
-        ))
-    } else {
-        Ok(())
+    if !bad {
+        return Ok(());
     }
+    if y.iter().any(|v| !v.is_finite()) {
+        return Err("the state became non-finite".to_string());
+    }
+    let max = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    Err(format!(
+        "|state| = {max:.3e} exceeded the divergence bound {bound:.3e}"
+    ))
 }
