@@ -271,6 +271,7 @@ impl<C: ControlLaw> Stepper<C> {
 /// The fast path is one branch-free pass: `!(|v| <= bound)` is true for NaN,
 /// ±inf and values past the bound alike, so it vectorises; the reason is
 /// worked out only when something is wrong.
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // the NaN-catching negation is the point
 pub fn check_state(y: &[f64], bound: f64) -> std::result::Result<(), String> {
     let mut bad = false;
     for v in y {
