@@ -23,9 +23,6 @@ pub mod simulate;
 pub mod sweep;
 pub mod turbofan;
 
-#[cfg(test)]
-mod tests;
-
 #[cfg(feature = "python")]
 mod python;
 

@@ -1,14 +1,14 @@
 //! Core tests: the paper's design numbers, the closed loop against exact
 //! facts, fixed-size vs dynamic paths, convergence order, errors.
 
-use crate::closed_loop::{ClosedLoop, Stepper};
-use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
-use crate::dims::Dynamic;
-use crate::error::BomacError;
-use crate::plant::{Plant, PlantParams, ReferenceModel};
-use crate::simulate::{simulate, Hold, RunOptions};
-use crate::turbofan;
 use approx::assert_abs_diff_eq;
+use bomac::closed_loop::{ClosedLoop, Stepper};
+use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
+use bomac::dims::Dynamic;
+use bomac::error::BomacError;
+use bomac::plant::{Plant, PlantParams, ReferenceModel};
+use bomac::simulate::{simulate, Hold, RunOptions};
+use bomac::turbofan;
 use nalgebra::DMatrix;
 
 fn paper_design() -> turbofan::Design {
@@ -58,7 +58,7 @@ fn run_mission(
     dt: f64,
     t_end: f64,
     hold: Hold,
-) -> crate::simulate::RunOutcome {
+) -> bomac::simulate::RunOutcome {
     let r = turbofan::mission(dt, t_end);
     let x0 = [0.0, 0.0];
     let mut st = Stepper::new(cl, &x0).unwrap();
