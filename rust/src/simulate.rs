@@ -234,32 +234,59 @@ pub struct Recorder {
 
 impl Recorder {
     /// Room for the samples 0, every, 2·every, … ≤ steps.
+    ///
+    /// The buffers are reserved fallibly: a run too long to record is an
+    /// error that says so, never an allocation abort of the interpreter.
     pub fn new(n: usize, m: usize, q: usize, steps: usize, every: usize) -> Result<Self> {
         if every == 0 {
             return Err(BomacError::invalid("record_every", "must be >= 1"));
         }
         let cap = steps / every + 1;
-        let z = |k: usize| vec![0.0; cap * k];
+        let widths = 1 + 6 * n + 2 * m + m * n + m * q + n * m + m * m;
+        let too_big = || {
+            let gib = (cap as f64) * (widths as f64) * 8.0 / (1u64 << 30) as f64;
+            BomacError::invalid(
+                "record_every",
+                format!(
+                    "recording {cap} samples needs {gib:.1} GiB, more than can be allocated: \
+                     record every k-th step, or use bomac.sweep for indices only"
+                ),
+            )
+        };
+        let zeros = |k: usize| -> Result<Vec<f64>> {
+            let len = cap.checked_mul(k).ok_or_else(too_big)?;
+            let mut v = Vec::new();
+            v.try_reserve_exact(len).map_err(|_| too_big())?;
+            v.resize(len, 0.0);
+            Ok(v)
+        };
+        let flags = || -> Result<Vec<bool>> {
+            let len = cap.checked_mul(m).ok_or_else(too_big)?;
+            let mut v = Vec::new();
+            v.try_reserve_exact(len).map_err(|_| too_big())?;
+            v.resize(len, false);
+            Ok(v)
+        };
         Ok(Recorder {
             rec: Recording {
                 n,
                 m,
                 q,
                 len: 0,
-                t: z(1),
-                x: z(n),
-                u: z(m),
-                v: z(m),
-                x_m: z(n),
-                x_hat: z(n),
-                e: z(n),
-                e_p: z(n),
-                dk_x: z(m * n),
-                dk_r: z(m * q),
-                omega_p: z(n * m),
-                lambda_hat: z(m * m),
-                u_at_limit: vec![false; cap * m],
-                u_rate_limited: vec![false; cap * m],
+                t: zeros(1)?,
+                x: zeros(n)?,
+                u: zeros(m)?,
+                v: zeros(m)?,
+                x_m: zeros(n)?,
+                x_hat: zeros(n)?,
+                e: zeros(n)?,
+                e_p: zeros(n)?,
+                dk_x: zeros(m * n)?,
+                dk_r: zeros(m * q)?,
+                omega_p: zeros(n * m)?,
+                lambda_hat: zeros(m * m)?,
+                u_at_limit: flags()?,
+                u_rate_limited: flags()?,
             },
             every,
         })

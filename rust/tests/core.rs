@@ -346,3 +346,16 @@ fn record_every_decimates() {
         assert_eq!(dec.recording.t[i], full.recording.t[i * 10]);
     }
 }
+
+#[test]
+fn a_recording_too_large_to_allocate_is_an_error_not_an_abort() {
+    use bomac::simulate::Recorder;
+    // 2⁶⁰ samples: the byte count overflows, or the reservation fails.
+    let err = Recorder::new(2, 2, 2, 1usize << 60, 1).err();
+    assert!(
+        matches!(err, Some(BomacError::InvalidArgument { ref name, ref message })
+                 if name == "record_every" && message.contains("GiB")),
+        "{err:?}"
+    );
+    assert!(Recorder::new(2, 2, 2, 1000, 1).is_ok());
+}
