@@ -145,9 +145,10 @@ class Bomac(_AdaptiveBase):
         Initial input-effectiveness estimate Λ̂(0) (default I).
     theta_max : float, optional
         Projection bound (an extension, off by default): ΔK_x, ΔK_r, Ω_P and
-        Λ̂ − Λ̂(0) are each kept in a Frobenius ball of this radius, which keeps
-        the parameters bounded whatever the plant does (e.g. under actuator
-        saturation). ``None`` is the paper's law.
+        Λ̂ − Λ̂(0) are each kept in a Frobenius ball of this radius (to within
+        the O(dt²) of the RK4 step), which keeps the parameters bounded whatever
+        the plant does (e.g. under actuator saturation). ``None`` is the
+        paper's law.
 
     Examples
     --------
@@ -176,6 +177,7 @@ class Bomac(_AdaptiveBase):
         self.kappa_ = as_nonnegative("kappa", kappa)
         self.Lambda_hat0_ = (np.eye(m) if Lambda_hat0 is None
                              else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m))
+        self.Lambda_hat0_.setflags(write=False)
 
     def _build(self) -> _core.LawCore:
         d = self.design
@@ -227,6 +229,7 @@ class Ocm(_AdaptiveBase):
         self.gamma_ = as_nonnegative("gamma", gamma)
         self.Lambda_hat0_ = (np.eye(m) if Lambda_hat0 is None
                              else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m))
+        self.Lambda_hat0_.setflags(write=False)
 
     def _build(self) -> _core.LawCore:
         d = self.design
@@ -279,6 +282,8 @@ class Mrac(_AdaptiveBase):
         self.design = Design(A=A_, B=B_, M=-np.eye(m), eps=1.0, Am=Am_, Bm=Bm_, Q=Q_, W=Q_,
                              A_P=A_, B_P=B_, K_x=K_x, K_r=K_r, P=P, U=np.zeros_like(P),
                              B_pinv=np.linalg.pinv(B_), matching_residual=res)
+        for arr in (self.design.M, K_x, K_r, P, self.design.U, self.design.B_pinv):
+            arr.setflags(write=False)
         self._rates(Gamma_x, Gamma_r, Gamma_Omega)
         self.gamma_ = as_nonnegative("gamma", gamma)
 

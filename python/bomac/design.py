@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -250,15 +250,34 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     ([0.05, 0.05], [9.25, 9.25])
     """
     key = _cache_key((A, B, M, eps, Am, Bm, Q, W))
-    if key is not None and key in _DESIGN_CACHE:
-        _DESIGN_CACHE.move_to_end(key)
-        return _DESIGN_CACHE[key]
-    d = _compute_design(A, B, M, eps, Am, Bm, Q, W)
-    if key is not None:
-        _DESIGN_CACHE[key] = d
-        if len(_DESIGN_CACHE) > _DESIGN_CACHE_SIZE:
-            _DESIGN_CACHE.popitem(last=False)
-    return d
+    cached = _DESIGN_CACHE.get(key) if key is not None else None
+    if cached is None:
+        cached = _compute_design(A, B, M, eps, Am, Bm, Q, W)
+        if key is not None:
+            _DESIGN_CACHE[key] = cached
+            while len(_DESIGN_CACHE) > _DESIGN_CACHE_SIZE:
+                _DESIGN_CACHE.popitem(last=False)
+    if not cached.matching_exact:
+        res = cached.matching_residual
+        warnings.warn(
+            f"model matching B K_x = Am - A, B K_r = Bm holds only in least squares "
+            f"(residuals {res[0]:.3g}, {res[1]:.3g})",
+            stacklevel=2,
+        )
+    # Each caller gets its own read-only arrays: the cached ones stay pristine
+    # even if a caller forces its copies writable.
+    return _frozen_copy(cached)
+
+
+def _frozen_copy(d: Design) -> Design:
+    arrays = {}
+    for f in fields(d):
+        value = getattr(d, f.name)
+        if isinstance(value, np.ndarray):
+            value = value.copy()
+            value.setflags(write=False)
+        arrays[f.name] = value
+    return Design(**arrays)
 
 
 def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
@@ -293,15 +312,8 @@ def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
     A, B, M, Am, Bm, Q, W = (np.array(a) for a in (A, B, M, Am, Bm, Q, W))
     for arr in (A, B, M, Am, Bm, Q, W, A_P, B_P, K_x, K_r, P, U, B_pinv):
         arr.setflags(write=False)
-    d = Design(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, A_P=A_P, B_P=B_P,
-               K_x=K_x, K_r=K_r, P=P, U=U, B_pinv=B_pinv, matching_residual=residual)
-    if not d.matching_exact:
-        warnings.warn(
-            f"model matching B K_x = Am - A, B K_r = Bm holds only in least squares "
-            f"(residuals {residual[0]:.3g}, {residual[1]:.3g})",
-            stacklevel=2,
-        )
-    return d
+    return Design(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, A_P=A_P, B_P=B_P,
+                  K_x=K_x, K_r=K_r, P=P, U=U, B_pinv=B_pinv, matching_residual=residual)
 
 
 def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, np.ndarray]:

@@ -98,6 +98,8 @@ class Plant:
                 or not 0 <= int(noise_seed) < 2**64:
             raise invalid("noise_seed", f"must be an integer in [0, 2**64), got {noise_seed!r}")
         self.noise_seed = int(noise_seed)
+        for arr in (self.Omega, self.Lambda, self.u_min, self.u_max, self.u_rate, self.noise_std):
+            arr.setflags(write=False)  # validated once, then built lazily: keep it as checked
         self._core_cache: _core.PlantCore | None = None
 
     @property

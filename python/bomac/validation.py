@@ -44,7 +44,11 @@ def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarra
         if np.any(np.imag(arr) != 0):
             raise invalid(name, "must be real, got complex values")
         arr = np.real(arr)
-    arr = np.asarray(arr, dtype=np.float64, order="C")  # keeps 0-d scalars 0-d
+    # A private, read-only copy (0-d scalars stay 0-d): the caller's array can
+    # change later without silently changing, or bypassing the checks of, a
+    # plant or controller that was validated and built from it.
+    arr = np.array(arr, dtype=np.float64, order="C", copy=True)
+    arr.setflags(write=False)
     if arr.size and np.any(np.isnan(arr)):
         raise invalid(name, "contains NaN or infinite values" if not allow_inf else "contains NaN")
     if arr.size and not allow_inf and not np.all(np.isfinite(arr)):
@@ -76,6 +80,7 @@ def as_matrix(
         if identity_size is None:
             raise invalid(name, "must be a 2-D matrix, got a scalar")
         arr = float(arr) * np.eye(identity_size)
+        arr.setflags(write=False)
     if arr.ndim != 2:
         raise invalid(name, f"must be a 2-D matrix, got {arr.ndim}-D with shape {arr.shape}")
     if shape is not None:

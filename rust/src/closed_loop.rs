@@ -182,9 +182,6 @@ struct SizedLoop<'a, D, C> {
 }
 
 impl<D: Dims, C: ControlLaw> OdeSystem for SizedLoop<'_, D, C> {
-    fn dim(&self) -> usize {
-        self.cl.layout.len
-    }
     #[inline(always)]
     fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
         self.cl.deriv_d(self.d, input, y, dy)

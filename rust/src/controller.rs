@@ -120,7 +120,9 @@ pub struct AdaptiveLaw {
 }
 
 /// Projection onto a Frobenius ball: where ‖θ‖ ≥ bound and θ̇ points outward,
-/// drop θ̇'s outward component, so ‖θ‖ can never grow past the bound.
+/// drop θ̇'s outward component. In continuous time ‖θ‖ then never grows past
+/// the bound; RK4's tangential steps can still carry it past by O(dt²)
+/// (measured: 1e-4 relative at 1 ms on the paper's case).
 #[inline]
 fn project(theta: &[f64], offset: Option<&[f64]>, dtheta: &mut [f64], bound: f64) {
     let dev = |i: usize| theta[i] - offset.map_or(0.0, |o| o[i]);

@@ -27,9 +27,6 @@ struct Held<'a, D, C> {
 }
 
 impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
-    fn dim(&self) -> usize {
-        self.d.n() + self.h.law.n_states()
-    }
     #[inline(always)]
     fn deriv(&mut self, r: &[f64], y: &[f64], dy: &mut [f64]) {
         let d = self.d;

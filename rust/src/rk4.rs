@@ -5,9 +5,7 @@
 
 /// A time-invariant ODE ẏ = f(w, y) driven by an input `w` (the command).
 pub trait OdeSystem {
-    /// Length of the state vector.
-    fn dim(&self) -> usize;
-    /// Writes f(w, y) into `dy`.
+    /// Writes f(w, y) into `dy` (both as long as the state the integrator holds).
     fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]);
 }
 
@@ -76,9 +74,6 @@ mod tests {
         lambda: f64,
     }
     impl OdeSystem for Linear {
-        fn dim(&self) -> usize {
-            1
-        }
         fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
             dy[0] = self.lambda * y[0] + input[0];
         }

@@ -266,6 +266,15 @@ fn simulate<'py>(
         )));
     }
     let r_flat: Vec<f64> = r_arr.iter().copied().collect();
+    if let Some(d) = &d {
+        let m = cl.layout.m;
+        if d.as_array().ncols() != m {
+            return Err(InvalidInputError::new_err(format!(
+                "d: expected {m} columns (one per actuator), got {}",
+                d.as_array().ncols()
+            )));
+        }
+    }
     let d_flat: Option<Vec<f64>> = d.map(|d| d.as_array().iter().copied().collect());
     let x0 = vec1(&x0);
     let mut opts = RunOptions::new(dt, hold);

@@ -1,0 +1,42 @@
+"""Validated inputs cannot change behind the package's back: plants and
+controllers keep read-only private copies, and cached designs stay pristine."""
+
+import numpy as np
+import pytest
+
+import bomac
+from bomac.presets import TURBOFAN
+
+
+def test_changing_the_callers_arrays_later_changes_nothing():
+    A = TURBOFAN["A"].copy()
+    M = -20.0 * np.eye(2)
+    G = 100.0 * np.eye(2)
+    plant = bomac.Plant(A=A, B=TURBOFAN["B"], M=M, eps=0.1)
+    ctrl = bomac.Bomac(**{**TURBOFAN, "Gamma_x": G})
+    r = bomac.presets.turbofan("slc", t_end=1.0).r
+    before = bomac.simulate(plant, ctrl, r, dt=1e-3)
+    A[0, 0], M[:] = 100.0, 20.0 * np.eye(2)   # an unstable plant, a non-Hurwitz actuator
+    G[:] = -1000.0 * np.eye(2)                # an indefinite rate
+    after = bomac.simulate(plant, ctrl, r, dt=1e-3)
+    assert np.array_equal(before.x, after.x)
+    assert plant.A[0, 0] == TURBOFAN["A"][0, 0] and ctrl.Gamma_x_[0, 0] == 100.0
+
+
+@pytest.mark.parametrize("get", [lambda p, c: p.A, lambda p, c: p.M, lambda p, c: p.u_max,
+                                 lambda p, c: c.Gamma_x_, lambda p, c: c.design.P,
+                                 lambda p, c: c.Lambda_hat0_])
+def test_stored_arrays_are_read_only(get):
+    case = bomac.presets.turbofan("slc")
+    arr = get(case.plant, case.controller)
+    with pytest.raises(ValueError, match="read-only"):
+        arr[0] = 1.0
+
+
+def test_a_forced_writable_design_does_not_corrupt_the_cache():
+    args = [TURBOFAN[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "W")]
+    d1 = bomac.design(*args)
+    d1.P.setflags(write=True)
+    d1.P[:] = 0.0
+    d2 = bomac.design(*args)
+    np.testing.assert_array_equal(d2.P, 0.05 * np.eye(2))
