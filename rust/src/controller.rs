@@ -173,17 +173,25 @@ struct Scratch<'a> {
 
 const WS_N: usize = 6;
 const WS_M: usize = 10;
+/// Largest scratch kept on the stack (fixed sizes up to 3×3×3 need 51).
+const STACK_SCRATCH: usize = 64;
 
 impl Workspace {
     fn new(n: usize, m: usize, q: usize) -> Self {
         Workspace {
-            buf: vec![0.0; WS_N * n + WS_M * m + q],
+            buf: vec![0.0; Self::len(n, m, q)],
         }
     }
 
+    /// Scratch length for sizes (n, m, q).
     #[inline(always)]
-    fn split(&mut self, n: usize, m: usize, q: usize) -> Scratch<'_> {
-        let b = &mut self.buf[..WS_N * n + WS_M * m + q];
+    fn len(n: usize, m: usize, q: usize) -> usize {
+        WS_N * n + WS_M * m + q
+    }
+
+    #[inline(always)]
+    fn split(buf: &mut [f64], n: usize, m: usize, q: usize) -> Scratch<'_> {
+        let b = &mut buf[..Self::len(n, m, q)];
         let (e, b) = b.split_at_mut(n);
         let (e_p, b) = b.split_at_mut(n);
         let (s1, b) = b.split_at_mut(n);
@@ -361,9 +369,49 @@ impl ControlLaw for AdaptiveLaw {
         dc: &mut [f64],
     ) {
         let (n, m, q) = (d.n(), d.m(), d.q());
+        if D::FIXED && Workspace::len(n, m, q) <= STACK_SCRATCH {
+            // Compile-time sizes: scratch on the stack, which LLVM keeps in
+            // registers instead of storing and reloading every intermediate.
+            let mut local = [0.0; STACK_SCRATCH];
+            self.derivative_in(d, &mut local, x, xm, r, v, c, dc);
+        } else {
+            let mut buf = std::mem::take(&mut self.ws.buf);
+            self.derivative_in(d, &mut buf, x, xm, r, v, c, dc);
+            self.ws.buf = buf;
+        }
+    }
+
+    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
+        let l = layout(self.n, self.m, self.q);
+        Some(AdaptiveView {
+            x_hat: &c[l.x_hat..l.dk_x],
+            dk_x: &c[l.dk_x..l.dk_r],
+            dk_r: &c[l.dk_r..l.omega],
+            omega_p: &c[l.omega..l.lambda],
+            lambda_hat: &c[l.lambda..l.end],
+        })
+    }
+}
+
+impl AdaptiveLaw {
+    /// The controller-state derivative with `buf` as scratch.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn derivative_in<D: Dims>(
+        &self,
+        d: D,
+        buf: &mut [f64],
+        x: &[f64],
+        xm: &[f64],
+        r: &[f64],
+        v: &[f64],
+        c: &[f64],
+        dc: &mut [f64],
+    ) {
+        let (n, m, q) = (d.n(), d.m(), d.q());
         let l = layout(n, m, q);
         let eps = self.eps;
-        let ws = self.ws.split(n, m, q);
+        let ws = Workspace::split(buf, n, m, q);
         let (x, xm, r, v) = (&x[..n], &xm[..n], &r[..q], &v[..m]);
         let c = &c[..l.end];
         let x_hat = &c[l.x_hat..l.dk_x];
@@ -442,17 +490,6 @@ impl ControlLaw for AdaptiveLaw {
             project(omega, None, dom, bound);
             project(lam, Some(&self.lambda_hat0[..m * m]), dlam, bound);
         }
-    }
-
-    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
-        let l = layout(self.n, self.m, self.q);
-        Some(AdaptiveView {
-            x_hat: &c[l.x_hat..l.dk_x],
-            dk_x: &c[l.dk_x..l.dk_r],
-            dk_r: &c[l.dk_r..l.omega],
-            omega_p: &c[l.omega..l.lambda],
-            lambda_hat: &c[l.lambda..l.end],
-        })
     }
 }
 

@@ -9,6 +9,8 @@
 
 /// Sizes of one closed loop.
 pub trait Dims: Copy + Send + Sync {
+    /// Whether the sizes are compile-time constants.
+    const FIXED: bool;
     fn n(self) -> usize;
     fn m(self) -> usize;
     fn q(self) -> usize;
@@ -19,6 +21,7 @@ pub trait Dims: Copy + Send + Sync {
 pub struct Fixed<const N: usize, const M: usize, const Q: usize>;
 
 impl<const N: usize, const M: usize, const Q: usize> Dims for Fixed<N, M, Q> {
+    const FIXED: bool = true;
     #[inline(always)]
     fn n(self) -> usize {
         N
@@ -42,6 +45,7 @@ pub struct Dynamic {
 }
 
 impl Dims for Dynamic {
+    const FIXED: bool = false;
     #[inline(always)]
     fn n(self) -> usize {
         self.n

@@ -3,9 +3,11 @@
 
 use crate::closed_loop::{StateLayout, Stepper};
 use crate::controller::ControlLaw;
+use crate::dims::Dims;
 use crate::error::{BomacError, Result};
 use crate::matrix::{check_finite, check_positive};
 use crate::plant::Plant;
+use crate::with_dims;
 
 /// How the command behaves inside a step (SPEC §1 "Integration").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -293,9 +295,59 @@ impl Recorder {
     }
 }
 
-fn put(dst: &mut [f64], i: usize, src: &[f64]) {
-    let w = src.len();
-    dst[i * w..(i + 1) * w].copy_from_slice(src);
+/// Writes row `i` of width `w` (a compile-time constant on the fixed-size
+/// paths, so the copy is a few moves rather than a `memcpy` call).
+#[inline(always)]
+fn put(dst: &mut [f64], i: usize, w: usize, src: &[f64]) {
+    dst[i * w..(i + 1) * w].copy_from_slice(&src[..w]);
+}
+
+impl Recorder {
+    #[inline(always)]
+    fn record<C: ControlLaw, D: Dims>(&mut self, d: D, law: &C, s: &Sample<'_>) {
+        let rec = &mut self.rec;
+        let i = rec.len;
+        let l = s.layout;
+        let (n, m, q) = (d.n(), d.m(), d.q());
+        let x = &s.y[l.x..l.x + n];
+        let xm = &s.y[l.xm..l.xm + n];
+        rec.t[i] = s.t;
+        put(&mut rec.x, i, n, x);
+        let u = &s.y[l.u..l.u + m];
+        put(&mut rec.u, i, m, u);
+        s.plant.limit_flags(
+            u,
+            s.v,
+            &mut rec.u_at_limit[i * m..(i + 1) * m],
+            &mut rec.u_rate_limited[i * m..(i + 1) * m],
+        );
+        put(&mut rec.v, i, m, s.v);
+        put(&mut rec.x_m, i, n, xm);
+        for j in 0..n {
+            rec.e[i * n + j] = xm[j] - x[j];
+        }
+        match law.adaptive_view(&s.y[l.c..l.len]) {
+            Some(a) => {
+                put(&mut rec.x_hat, i, n, a.x_hat);
+                for j in 0..n {
+                    rec.e_p[i * n + j] = a.x_hat[j] - x[j];
+                }
+                put(&mut rec.dk_x, i, m * n, a.dk_x);
+                put(&mut rec.dk_r, i, m * q, a.dk_r);
+                put(&mut rec.omega_p, i, n * m, a.omega_p);
+                put(&mut rec.lambda_hat, i, m * m, a.lambda_hat);
+            }
+            None => {
+                // No predictor or adaptive parameters: x̂ = x, ΔK = Ω_P = 0, Λ̂ = I
+                // (already zero from allocation except x̂ and Λ̂).
+                put(&mut rec.x_hat, i, n, x);
+                for j in 0..m {
+                    rec.lambda_hat[i * m * m + j * m + j] = 1.0;
+                }
+            }
+        }
+        rec.len += 1;
+    }
 }
 
 impl<C: ControlLaw> Observer<C> for Recorder {
@@ -303,48 +355,8 @@ impl<C: ControlLaw> Observer<C> for Recorder {
         if !s.k.is_multiple_of(self.every) {
             return;
         }
-        let rec = &mut self.rec;
-        let i = rec.len;
         let l = s.layout;
-        let (n, m) = (l.n, l.m);
-        let x = &s.y[l.x..l.x + n];
-        let xm = &s.y[l.xm..l.xm + n];
-        rec.t[i] = s.t;
-        put(&mut rec.x, i, x);
-        let u = &s.y[l.u..l.u + m];
-        put(&mut rec.u, i, u);
-        s.plant.limit_flags(
-            u,
-            s.v,
-            &mut rec.u_at_limit[i * m..(i + 1) * m],
-            &mut rec.u_rate_limited[i * m..(i + 1) * m],
-        );
-        put(&mut rec.v, i, s.v);
-        put(&mut rec.x_m, i, xm);
-        for j in 0..n {
-            rec.e[i * n + j] = xm[j] - x[j];
-        }
-        match law.adaptive_view(&s.y[l.c..l.len]) {
-            Some(a) => {
-                put(&mut rec.x_hat, i, a.x_hat);
-                for j in 0..n {
-                    rec.e_p[i * n + j] = a.x_hat[j] - x[j];
-                }
-                put(&mut rec.dk_x, i, a.dk_x);
-                put(&mut rec.dk_r, i, a.dk_r);
-                put(&mut rec.omega_p, i, a.omega_p);
-                put(&mut rec.lambda_hat, i, a.lambda_hat);
-            }
-            None => {
-                // No predictor or adaptive parameters: x̂ = x, ΔK = Ω_P = 0, Λ̂ = I
-                // (already zero from allocation except x̂ and Λ̂).
-                put(&mut rec.x_hat, i, x);
-                for j in 0..m {
-                    rec.lambda_hat[i * m * m + j * m + j] = 1.0;
-                }
-            }
-        }
-        rec.len += 1;
+        with_dims!((l.n, l.m, l.q), d => self.record(d, law, s))
     }
 }
 
