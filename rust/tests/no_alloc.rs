@@ -38,3 +38,39 @@ fn ten_thousand_steps_allocate_nothing() {
     assert_eq!(after - before, 0, "the step loop allocated");
     assert!(st.y.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+fn dynamic_size_path_allocates_nothing_either() {
+    use bomac::dims::Dynamic;
+    let cl = turbofan::closed_loop().unwrap();
+    let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
+    let r = [-0.1, -0.05];
+    let d = Dynamic { n: 2, m: 2, q: 2 };
+    let before = ALLOCS.with(|c| c.get());
+    for _ in 0..10_000 {
+        st.step_with(d, 1e-3, [&r, &r, &r]);
+    }
+    let after = ALLOCS.with(|c| c.get());
+    assert_eq!(after - before, 0, "the dynamic-size step allocated");
+    assert!(st.y.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn real_time_controller_step_allocates_nothing() {
+    use bomac::controller::{AdaptiveKind, AnyLaw};
+    use bomac::plant::ReferenceModel;
+    use bomac::realtime::HeldController;
+    let (am, bm) = turbofan::reference();
+    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
+    let mut rt = HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0])
+        .unwrap();
+    let (x, r) = ([0.01, -0.02], [-0.1, -0.05]);
+    let mut v = [0.0; 2];
+    let before = ALLOCS.with(|c| c.get());
+    for _ in 0..10_000 {
+        rt.step(&x, &r, 1e-3, 1e6, &mut v).unwrap();
+    }
+    let after = ALLOCS.with(|c| c.get());
+    assert_eq!(after - before, 0, "RealTimeController's step allocated");
+    assert!(v.iter().all(|v| v.is_finite()) && v.iter().any(|v| *v != 0.0));
+}
