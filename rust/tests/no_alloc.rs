@@ -62,8 +62,8 @@ fn real_time_controller_step_allocates_nothing() {
     use bomac::realtime::HeldController;
     let (am, bm) = turbofan::reference();
     let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-    let mut rt = HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0])
-        .unwrap();
+    let mut rt =
+        HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0]).unwrap();
     let (x, r) = ([0.01, -0.02], [-0.1, -0.05]);
     let mut v = [0.0; 2];
     let before = ALLOCS.with(|c| c.get());
