@@ -172,6 +172,14 @@ def test_cli_run_config_reports_errors_with_the_line(tmp_path, capsys):
     assert f"{bad}:22: controller.Gamma_x: must be positive definite" in err
 
 
+def test_cli_run_config_refuses_preset_flags_it_would_ignore(capsys):
+    assert bomac.cli.main(["run", "--config", str(EXAMPLE), "--controller", "ocm",
+                           "--t-end", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--config" in err and "--controller" in err and "--t-end" in err
+    assert "--dt" not in err  # only the flags actually given are named
+
+
 # ------------------------------------------------------------------ features
 
 

@@ -15,14 +15,27 @@ from .paper import TABLES
 __all__ = ["main"]
 
 
+#: What ``bomac run`` simulates without --config, flag by flag.
+_RUN_PRESET_DEFAULTS = {"condition": "slc", "scenario": "nominal", "controller": "bomac",
+                        "dt": 1e-3, "t_end": 35.0}
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     case: presets.TurbofanCase
+    preset = {name: getattr(args, name) for name in _RUN_PRESET_DEFAULTS}
     if args.config:
+        given = [f"--{name.replace('_', '-')}" for name, value in preset.items()
+                 if value is not None]
+        if given:
+            # A case file fixes all of these; silently dropping a flag would
+            # run a different case from the one asked for.
+            raise ValueError(f"--config: the case file sets the case; drop {', '.join(given)}")
         from .casefile import load_case
         case = load_case(args.config)
     else:
-        case = presets.turbofan(condition=args.condition, scenario=args.scenario,
-                                controller=args.controller, dt=args.dt, t_end=args.t_end)
+        opts = {name: _RUN_PRESET_DEFAULTS[name] if value is None else value
+                for name, value in preset.items()}
+        case = presets.turbofan(**opts)
     res = case.simulate()
     idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
     print(f"bomac {case.controller.kind}: condition={case.condition} scenario={case.scenario} "
@@ -171,15 +184,17 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Simulate the turbofan FTS -> idle -> FTS mission (or a "
                                      "case file) and print MAE/RMSE/ITAE (rpm), max dynamic "
                                      "error, overshoot and steady-state error (%) for N_f, N_c.")
-    run.add_argument("--condition", default="slc", choices=sorted(presets.CONDITIONS),
+    # Defaults are filled in by _cmd_run, so it can tell a flag given with --config.
+    run.add_argument("--condition", choices=sorted(presets.CONDITIONS),
                      help="flight condition (default: slc)")
-    run.add_argument("--scenario", default="nominal", choices=presets.SCENARIOS,
+    run.add_argument("--scenario", choices=presets.SCENARIOS,
                      help="true plant relative to the design model (default: nominal)")
-    run.add_argument("--controller", default="bomac", choices=["bomac", "ocm", "mrac", "fixed"],
+    run.add_argument("--controller", choices=["bomac", "ocm", "mrac", "fixed"],
                      help="controller (default: bomac)")
-    run.add_argument("--dt", type=float, default=1e-3, help="RK4 step, s (default: 0.001)")
-    run.add_argument("--t-end", type=float, default=35.0, help="mission length, s (default: 35)")
-    run.add_argument("--config", metavar="CASE.toml", help="run a case file instead of a preset")
+    run.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
+    run.add_argument("--t-end", type=float, help="mission length, s (default: 35)")
+    run.add_argument("--config", metavar="CASE.toml",
+                     help="run a case file instead of a preset (not combined with the flags above)")
     run.set_defaults(func=_cmd_run)
 
     rep = sub.add_parser(
