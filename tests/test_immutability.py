@@ -40,3 +40,19 @@ def test_a_forced_writable_design_does_not_corrupt_the_cache():
     d1.P[:] = 0.0
     d2 = bomac.design(*args)
     np.testing.assert_array_equal(d2.P, 0.05 * np.eye(2))
+
+
+def test_cached_adaptation_rates_are_private_and_follow_the_input():
+    # Γs are cached by their exact input (sweeps rebuild controllers with the
+    # same Γs): the cache must not share arrays or outlive a changed input.
+    G = np.diag([1000.0, 50.0])
+    c1 = bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G})
+    c2 = bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G})
+    assert c1.Gamma_Omega_ is not c2.Gamma_Omega_
+    assert np.array_equal(c1.Gamma_Omega_, G) and not c2.Gamma_Omega_.flags.writeable
+    c2.Gamma_Omega_.setflags(write=True)
+    c2.Gamma_Omega_[0, 0] = -5.0   # forcing one copy writable leaves the cache intact
+    assert bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G}).Gamma_Omega_[0, 0] == 1000.0
+    G[0, 0] = -1.0                 # the same array object, now indefinite
+    with pytest.raises(bomac.InvalidInputError, match="Gamma_Omega.*positive definite"):
+        bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G})

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -16,8 +16,8 @@ __all__ = ["main"]
 
 
 #: What ``bomac run`` simulates without --config, flag by flag.
-_RUN_PRESET_DEFAULTS = {"condition": "slc", "scenario": "nominal", "controller": "bomac",
-                        "dt": 1e-3, "t_end": 35.0}
+_RUN_PRESET_DEFAULTS: dict[str, Any] = {"condition": "slc", "scenario": "nominal", "controller": "bomac",
+                                         "dt": 1e-3, "t_end": 35.0}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -7,22 +7,42 @@ on first use.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Any
 
 import numpy as np
 
 from . import _core
-from .design import Design, check_model, design, lyapunov, matching_gains
+from .design import Design, _cache_key, check_model, design, lyapunov, matching_gains
 from .errors import invalid
 from .validation import as_matrix, as_nonnegative, as_positive, require_hurwitz, require_spd
 
 __all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"]
 
 
+#: Recently validated adaptation rates by their exact input: a sweep over γ or
+#: κ rebuilds thousands of controllers whose Γs are the same, and the symmetry
+#: and eigenvalue checks were most of the cost of each rebuild.
+_GAIN_CACHE: "OrderedDict[tuple, np.ndarray]" = OrderedDict()
+_GAIN_CACHE_SIZE = 64
+
+
 def _gain(name: str, value: Any, size: int) -> np.ndarray:
     """An adaptation-rate matrix: symmetric positive definite, scalar = scalar·I."""
-    G = as_matrix(name, value, (size, size), identity_size=size)
-    require_spd(name, G)
+    key = _cache_key((value,))
+    if key is not None:
+        key = (size, *key)
+    G = _GAIN_CACHE.get(key) if key is not None else None
+    if G is None:
+        G = as_matrix(name, value, (size, size), identity_size=size)
+        require_spd(name, G)
+        if key is not None:
+            _GAIN_CACHE[key] = G
+            while len(_GAIN_CACHE) > _GAIN_CACHE_SIZE:
+                _GAIN_CACHE.popitem(last=False)
+    # Each controller gets its own read-only copy, as with cached designs.
+    G = G.copy()
+    G.setflags(write=False)
     return G
 
 
