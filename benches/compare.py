@@ -6,8 +6,9 @@ Times, on the same machine in one run (medians of repeats):
   ``bomac.simulate``, a plain NumPy RK4 loop of the same equations
   (``tests/reference_numpy.py``), and ``scipy.integrate.solve_ivp`` (RK45,
   rtol 1e-6) on a NumPy right-hand side;
-- a sweep of 50 γ × 50 κ = 2,500 cases of that mission with 1 and 2 workers,
-  and the peak resident memory of sweeps of growing size;
+- a sweep of 50 γ × 50 κ = 2,500 cases of that mission with 1 and 2 workers
+  (interleaved repeats, medians), and the peak resident memory of fresh
+  processes running sweeps of growing size;
 - ``ClosedLoop.step`` and ``RealTimeController.step`` per call.
 
 Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep).
@@ -16,7 +17,8 @@ Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep).
 from __future__ import annotations
 
 import argparse
-import resource
+import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -75,13 +77,27 @@ def numpy_rhs(case):
     return rhs, y0
 
 
-def peak_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+_RSS_CHILD = """
+import resource, sys, numpy as np, bomac
+case = bomac.presets.turbofan("slc")
+g = {"controller.gamma": np.linspace(0.001, 0.02, int(sys.argv[1]))}
+bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=g, progress=False)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+"""
+
+
+def sweep_peak_rss_mb(cases: int) -> float:
+    """Peak RSS of a new interpreter that runs one sweep of ``cases`` missions."""
+    out = subprocess.run([sys.executable, "-c", _RSS_CHILD, str(cases)], check=True,
+                         capture_output=True, text=True).stdout
+    return float(out.split()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="10 x 10 sweep instead of 50 x 50")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="timed sweeps per worker count (default: 3)")
     args = ap.parse_args()
     case = bomac.presets.turbofan("slc")
     print(f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
@@ -118,22 +134,24 @@ def main() -> None:
     k = 10 if args.quick else 50
     grid = {"controller.gamma": np.linspace(0.0005, 0.02, k),
             "controller.kappa": np.linspace(0.0005, 0.02, k)}
-    times = {}
-    for workers in (1, 2):
-        t0 = time.perf_counter()
-        sw = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
-                         workers=workers, progress=False, scale=case.design_x)
-        times[workers] = time.perf_counter() - t0
-    print(f"\nsweep {k} x {k} = {k * k} cases of the mission:")
-    print(f"  1 worker   {times[1]:7.2f} s")
-    print(f"  2 workers  {times[2]:7.2f} s   speed-up {times[1] / times[2]:.2f}x   "
+    times: dict[int, list[float]] = {1: [], 2: []}
+    for _ in range(args.repeats):
+        for workers in (1, 2):   # interleaved, so a slow spell of the machine hits both
+            t0 = time.perf_counter()
+            sw = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
+                             workers=workers, progress=False, scale=case.design_x)
+            times[workers].append(time.perf_counter() - t0)
+    t1, t2 = (statistics.median(times[w]) for w in (1, 2))
+    ratios = sorted(a / b for a, b in zip(times[1], times[2]))
+    print(f"\nsweep {k} x {k} = {k * k} cases of the mission (median of {args.repeats}):")
+    print(f"  1 worker   {t1:7.2f} s")
+    print(f"  2 workers  {t2:7.2f} s   speed-up {t1 / t2:.2f}x "
+          f"(per repeat {', '.join(f'{x:.2f}' for x in ratios)})   "
           f"diverged {int(sw.diverged.sum())}")
 
-    print("\npeak RSS while sweeps grow (MB, this process):")
+    print("\npeak RSS of a fresh process running one sweep (MB):")
     for cases in (100, 400, 1600):
-        g = {"controller.gamma": np.linspace(0.001, 0.02, cases)}
-        bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=g, progress=False)
-        print(f"  after {cases:5d} cases: {peak_rss_mb():8.1f}")
+        print(f"  {cases:5d} cases: {sweep_peak_rss_mb(cases):8.1f}")
 
     loop = bomac.ClosedLoop(case.plant, case.controller, dt=case.dt)
     rt = bomac.RealTimeController(case.controller, dt=case.dt)

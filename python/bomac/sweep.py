@@ -217,7 +217,8 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
         Hands chunks of cases to this executor (e.g. Dask's
         ``client.get_executor()``); each chunk still runs in Rust.
     chunk_size : int, optional
-        Cases per chunk (default: about 1/20 of the cases, at least 2·workers).
+        Cases per chunk (default: about 1/20 of the cases, a multiple of
+        ``workers``, at least 2·workers).
 
     Returns
     -------
@@ -275,7 +276,9 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
             raise invalid("cases", f"case {i} changes the sizes of the loop")
     total = len(pairs)
     if chunk_size is None:
-        chunk_size = max(2 * workers, math.ceil(total / 20))
+        # About 20 chunks (progress updates), each a whole number of cases per
+        # thread, so no thread idles at the end of a chunk.
+        chunk_size = workers * max(2, math.ceil(total / (20 * workers)))
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
             or chunk_size < 1:
         raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
