@@ -81,10 +81,38 @@ def test_real_time_controller_validates_and_resets(case):
     assert ctrl.adaptive["dK_x"].shape == (2, 2)
 
 
-def test_closed_loop_divergence_raises_with_time():
+def test_closed_loop_divergence_raises_with_time_and_undoes_the_step():
     case = bomac.presets.turbofan("slc", controller="fixed")
     plant = case.plant.replace(B=-case.plant.B)
     loop = bomac.ClosedLoop(plant, case.controller, dt=1e-2, divergence_bound=10.0)
-    with pytest.raises(bomac.SimulationDiverged, match=r"t = "):
+    good_state, good_t = loop.state, loop.t
+    with pytest.raises(bomac.SimulationDiverged, match=r"t = ") as info:
         for rk in case.r[::10]:
+            good_state, good_t = loop.state, loop.t
             loop.step(rk)
+    err = info.value
+    # The failed step is reported and undone: the loop keeps its last good state.
+    assert err.step == round(good_t / 1e-2) + 1 and err.t == pytest.approx(good_t + 1e-2)
+    assert err.result is None
+    assert loop.t == good_t and np.array_equal(loop.state, good_state)
+    assert np.all(np.abs(loop.state) <= 10.0)
+    loop.reset()
+    assert loop.t == 0.0 and np.array_equal(loop.x, np.zeros(2))
+
+
+def test_real_time_controller_divergence_keeps_the_last_good_state():
+    case = bomac.presets.turbofan("slc")
+    ctrl = bomac.RealTimeController(case.controller, dt=1e-3, divergence_bound=10.0)
+    r = [-0.1, -0.05]
+    for _ in range(5):
+        ctrl.step([0.0, 0.0], r)
+    x_m, adaptive, t = ctrl.x_m, ctrl.adaptive, ctrl.t
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        ctrl.step([100.0, 100.0], r)   # a wild measurement: the adaptive law blows up
+    assert info.value.step == 6 and info.value.t == pytest.approx(6e-3)
+    assert ctrl.t == t and np.array_equal(ctrl.x_m, x_m)
+    for name, value in adaptive.items():
+        assert np.array_equal(ctrl.adaptive[name], value), name
+    # It goes on from there with a sane measurement.
+    v = ctrl.step([0.0, 0.0], r)
+    assert np.all(np.isfinite(v)) and ctrl.t == pytest.approx(6e-3)

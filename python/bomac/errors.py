@@ -4,7 +4,9 @@
 a message that starts with the argument's name. ``SimulationDiverged`` (a
 ``RuntimeError``) is raised when a run's state becomes non-finite or leaves
 the divergence bound; it carries ``t`` (s), ``step`` and ``result`` (the
-partial :class:`~bomac.SimulationResult` up to the last good sample).
+partial :class:`~bomac.SimulationResult` up to the last good sample, from
+:func:`~bomac.simulate`; None from the step-by-step objects, which undo the
+failed step and keep their last good state).
 """
 
 from ._core import InvalidInputError, SimulationDiverged

@@ -37,7 +37,9 @@ class ClosedLoop(_core.ClosedLoopCore):
     x0 : (n,) array_like, optional
         Initial state (default 0).
     divergence_bound : float
-        A state entry beyond this (or non-finite) raises ``SimulationDiverged``.
+        A state entry beyond this (or non-finite) raises ``SimulationDiverged``
+        (with ``t`` and ``step`` of the failed step); that step is undone, so
+        the loop keeps its last good state and time.
 
     Attributes
     ----------
@@ -89,7 +91,10 @@ class RealTimeController(_core.RealTimeCore):
     x0 : (n,) array_like, optional
         Initial reference/predictor state (default 0).
     divergence_bound : float
-        A controller-state entry beyond this raises ``SimulationDiverged``.
+        A controller-state entry beyond this (or non-finite) raises
+        ``SimulationDiverged`` (with ``t`` and ``step`` of the failed step);
+        that step is undone, so the controller keeps its last good state and
+        the next call goes on from there.
 
     Examples
     --------

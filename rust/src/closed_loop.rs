@@ -194,6 +194,8 @@ impl<D: Dims, C: ControlLaw> OdeSystem for SizedLoop<'_, D, C> {
 pub struct Stepper<C> {
     pub cl: ClosedLoop<C>,
     pub y: Vec<f64>,
+    /// The state before the last [`Stepper::step_checked`], to undo it.
+    y_prev: Vec<f64>,
     rk4: Rk4,
     rng: Rng,
 }
@@ -205,6 +207,7 @@ impl<C: ControlLaw> Stepper<C> {
         let mut s = Stepper {
             cl,
             y: vec![0.0; len],
+            y_prev: vec![0.0; len],
             rk4: Rk4::new(len),
             rng: Rng::new(seed),
         };
@@ -255,6 +258,24 @@ impl<C: ControlLaw> Stepper<C> {
         };
         self.rk4.step(&mut sys, &mut self.y, h, inputs);
         self.after_step();
+    }
+
+    /// One step, undone if the new state fails [`check_state`]: the stepper
+    /// then keeps its last good state (sensor-noise draws still advance).
+    /// Used by the step-by-step objects, which live on after a divergence.
+    pub fn step_checked(
+        &mut self,
+        h: f64,
+        inputs: [&[f64]; 3],
+        bound: f64,
+    ) -> std::result::Result<(), String> {
+        self.y_prev.copy_from_slice(&self.y);
+        self.step(h, inputs);
+        let checked = self.check(bound);
+        if checked.is_err() {
+            self.y.copy_from_slice(&self.y_prev);
+        }
+        checked
     }
 
     /// Checks the state: finite and within `bound` in absolute value.

@@ -45,6 +45,8 @@ impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
 pub struct HeldController<C> {
     pub parts: HeldParts<C>,
     pub y: Vec<f64>,
+    /// The state before the current step, to undo a diverged one.
+    y_prev: Vec<f64>,
     n: usize,
     m: usize,
     q: usize,
@@ -64,6 +66,7 @@ impl<C: ControlLaw> HeldController<C> {
                 v: vec![0.0; m],
             },
             y: vec![0.0; len],
+            y_prev: vec![0.0; len],
             n,
             m,
             q,
@@ -94,6 +97,10 @@ impl<C: ControlLaw> HeldController<C> {
 
     /// Writes into `v_out` the command for measurement `x` and command `r`
     /// now, then advances the controller by `dt` with both held.
+    ///
+    /// If the new state fails [`check_state`] the step is undone (the
+    /// controller keeps its last good state) and the reason is returned;
+    /// `v_out` still holds the command computed from that good state.
     pub fn step(
         &mut self,
         x: &[f64],
@@ -101,7 +108,7 @@ impl<C: ControlLaw> HeldController<C> {
         dt: f64,
         bound: f64,
         v_out: &mut [f64],
-    ) -> Result<()> {
+    ) -> Result<std::result::Result<(), String>> {
         let (n, m, q) = (self.n, self.m, self.q);
         for (name, got, want) in [("x", x.len(), n), ("r", r.len(), q), ("v", v_out.len(), m)] {
             if got != want {
@@ -114,15 +121,16 @@ impl<C: ControlLaw> HeldController<C> {
         check_finite("x", x)?;
         check_finite("r", r)?;
         self.parts.x.copy_from_slice(x);
+        self.y_prev.copy_from_slice(&self.y);
         with_dims!((n, m, q), d => {
             self.parts.law.control(d, x, r, &self.y[n..], v_out);
             let mut sys = Held { d, h: &mut self.parts };
             self.rk4.step(&mut sys, &mut self.y, dt, [r, r, r]);
         });
-        check_state(&self.y, bound).map_err(|reason| BomacError::Diverged {
-            step: 0,
-            t: f64::NAN,
-            reason,
-        })
+        let checked = check_state(&self.y, bound);
+        if checked.is_err() {
+            self.y.copy_from_slice(&self.y_prev);
+        }
+        Ok(checked)
     }
 }

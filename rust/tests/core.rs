@@ -359,3 +359,30 @@ fn a_recording_too_large_to_allocate_is_an_error_not_an_abort() {
     );
     assert!(Recorder::new(2, 2, 2, 1000, 1).is_ok());
 }
+
+#[test]
+fn step_by_step_objects_undo_a_diverged_step() {
+    use bomac::realtime::HeldController;
+    let (am, bm) = turbofan::reference();
+    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
+    let mut rt =
+        HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0]).unwrap();
+    let r = [-0.1, -0.05];
+    let mut v = [0.0; 2];
+    for _ in 0..5 {
+        rt.step(&[0.0, 0.0], &r, 1e-3, 10.0, &mut v)
+            .unwrap()
+            .unwrap();
+    }
+    let good = rt.y.clone();
+    let out = rt.step(&[100.0, 100.0], &r, 1e-3, 10.0, &mut v).unwrap();
+    assert!(out.is_err(), "a wild measurement must trip the bound");
+    assert_eq!(rt.y, good);
+
+    let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
+    st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+    let good = st.y.clone();
+    // Λ̂ ≈ I is part of the state, so a bound of 0.5 fails at once.
+    assert!(st.step_checked(1e-3, [&r, &r, &r], 0.5).is_err());
+    assert_eq!(st.y, good);
+}

@@ -68,7 +68,7 @@ fn real_time_controller_step_allocates_nothing() {
     let mut v = [0.0; 2];
     let before = ALLOCS.with(|c| c.get());
     for _ in 0..10_000 {
-        rt.step(&x, &r, 1e-3, 1e6, &mut v).unwrap();
+        rt.step(&x, &r, 1e-3, 1e6, &mut v).unwrap().unwrap();
     }
     let after = ALLOCS.with(|c| c.get());
     assert_eq!(after - before, 0, "RealTimeController's step allocated");

@@ -3,6 +3,7 @@
 use crate::error::BomacError;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
 use pyo3::PyErr;
 
 create_exception!(
@@ -22,7 +23,26 @@ impl From<BomacError> for PyErr {
     fn from(e: BomacError) -> PyErr {
         match e {
             BomacError::InvalidArgument { .. } => InvalidInputError::new_err(e.to_string()),
-            BomacError::Diverged { .. } => SimulationDiverged::new_err(e.to_string()),
+            BomacError::Diverged { step, t, .. } => {
+                let err = SimulationDiverged::new_err(e.to_string());
+                // `t`, `step` and `result` as documented; `simulate` replaces
+                // `result` with the partial run.
+                Python::attach(|py| {
+                    let value = err.value(py);
+                    for (name, set) in [
+                        ("t", value.setattr("t", t)),
+                        ("step", value.setattr("step", step)),
+                        ("result", value.setattr("result", py.None())),
+                    ] {
+                        if let Err(failed) = set {
+                            return PyRuntimeError::new_err(format!(
+                                "{e} (and setting SimulationDiverged.{name} failed: {failed})"
+                            ));
+                        }
+                    }
+                    err
+                })
+            }
         }
     }
 }

@@ -3,7 +3,6 @@
 //! RK4 step of the same code `simulate` runs, with no allocation inside Rust
 //! beyond the returned numpy array.
 
-use super::errors::SimulationDiverged;
 use super::{LawCore, PlantCore};
 use crate::closed_loop::Stepper;
 use crate::controller::{AnyLaw, ControlLaw};
@@ -57,13 +56,14 @@ fn read_vec(name: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<f64>) -> PyResult<
     }
 }
 
-fn diverged(t: f64, step: u64, e: BomacError) -> PyErr {
-    match e {
-        BomacError::Diverged { reason, .. } => SimulationDiverged::new_err(format!(
-            "simulation diverged at t = {t} s (step {step}): {reason}"
-        )),
-        other => other.into(),
+/// The error of a step that diverged (and was undone) at step `k` of `dt`.
+fn diverged(k: u64, dt: f64, reason: String) -> PyErr {
+    BomacError::Diverged {
+        step: k as usize,
+        t: k as f64 * dt,
+        reason,
     }
+    .into()
 }
 
 fn matrix<'py>(
@@ -130,20 +130,10 @@ impl ClosedLoopCore {
         }
         crate::matrix::check_finite("r", &self.r)?;
         let r = &self.r;
-        self.stepper.step(self.dt, [r, r, r]);
+        self.stepper
+            .step_checked(self.dt, [r, r, r], self.bound)
+            .map_err(|reason| diverged(self.k + 1, self.dt, reason))?;
         self.k += 1;
-        if let Err(reason) = self.stepper.check(self.bound) {
-            let t = self.k as f64 * self.dt;
-            return Err(diverged(
-                t,
-                self.k,
-                BomacError::Diverged {
-                    step: self.k as usize,
-                    t,
-                    reason,
-                },
-            ));
-        }
         Ok(PyArray1::from_slice(py, &self.stepper.y[l.x..l.x + l.n]))
     }
 
@@ -276,20 +266,11 @@ impl RealTimeCore {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         read_vec("x", x, &mut self.x)?;
         read_vec("r", r, &mut self.r)?;
-        let res = self
-            .held
-            .step(&self.x, &self.r, self.dt, self.bound, &mut self.v);
-        match res {
-            Ok(()) => {
-                self.k += 1;
-                Ok(PyArray1::from_slice(py, &self.v))
-            }
-            Err(e @ BomacError::Diverged { .. }) => {
-                self.k += 1;
-                Err(diverged(self.k as f64 * self.dt, self.k, e))
-            }
-            Err(e) => Err(e.into()),
-        }
+        self.held
+            .step(&self.x, &self.r, self.dt, self.bound, &mut self.v)?
+            .map_err(|reason| diverged(self.k + 1, self.dt, reason))?;
+        self.k += 1;
+        Ok(PyArray1::from_slice(py, &self.v))
     }
 
     #[pyo3(signature = (x0=None))]
