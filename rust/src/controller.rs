@@ -173,8 +173,8 @@ struct Scratch<'a> {
 
 const WS_N: usize = 6;
 const WS_M: usize = 10;
-/// Largest scratch kept on the stack (fixed sizes up to 3×3×3 need 51).
-const STACK_SCRATCH: usize = 64;
+/// Largest scratch kept on the stack (the largest fixed size, 4×4×4, needs 68).
+const STACK_SCRATCH: usize = 68;
 
 impl Workspace {
     fn new(n: usize, m: usize, q: usize) -> Self {

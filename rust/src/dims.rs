@@ -61,6 +61,23 @@ impl Dims for Dynamic {
 }
 
 /// Calls `$body` with `$d` bound to the fastest [`Dims`] for `(n, m, q)`.
+/// The sizes with a compile-time path: n ≤ 4 states with m = q inputs and
+/// commands, the usual square-command MRAC shapes (kept in step with
+/// `with_dims!`; each one compiles the whole step loop once more).
+pub const FIXED_SIZES: [(usize, usize, usize); 9] = [
+    (1, 1, 1),
+    (2, 1, 1),
+    (2, 2, 2),
+    (3, 1, 1),
+    (3, 2, 2),
+    (3, 3, 3),
+    (4, 1, 1),
+    (4, 2, 2),
+    (4, 4, 4),
+];
+
+/// Runs `$body` with `$d` bound to the [`Fixed`] size type for (n, m, q) if
+/// it is one of [`FIXED_SIZES`], else to [`Dynamic`].
 #[macro_export]
 macro_rules! with_dims {
     (($n:expr, $m:expr, $q:expr), $d:ident => $body:expr) => {{
@@ -69,12 +86,36 @@ macro_rules! with_dims {
                 let $d = $crate::dims::Fixed::<1, 1, 1>;
                 $body
             }
+            (2, 1, 1) => {
+                let $d = $crate::dims::Fixed::<2, 1, 1>;
+                $body
+            }
             (2, 2, 2) => {
                 let $d = $crate::dims::Fixed::<2, 2, 2>;
                 $body
             }
+            (3, 1, 1) => {
+                let $d = $crate::dims::Fixed::<3, 1, 1>;
+                $body
+            }
+            (3, 2, 2) => {
+                let $d = $crate::dims::Fixed::<3, 2, 2>;
+                $body
+            }
             (3, 3, 3) => {
                 let $d = $crate::dims::Fixed::<3, 3, 3>;
+                $body
+            }
+            (4, 1, 1) => {
+                let $d = $crate::dims::Fixed::<4, 1, 1>;
+                $body
+            }
+            (4, 2, 2) => {
+                let $d = $crate::dims::Fixed::<4, 2, 2>;
+                $body
+            }
+            (4, 4, 4) => {
+                let $d = $crate::dims::Fixed::<4, 4, 4>;
                 $body
             }
             (n, m, q) => {
