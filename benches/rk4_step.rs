@@ -1,5 +1,6 @@
 //! One RK4 step of the paper's 2×2 BOMAC closed loop (target ≤ 200 ns on one
-//! core), and the same step forced through the dynamic-size path.
+//! core), and the same step forced through the dynamic-size path; one step of
+//! synthetic loops of other sizes on both paths; the whole 35 s mission.
 
 use bomac::closed_loop::Stepper;
 use bomac::dims::Dynamic;
@@ -29,7 +30,33 @@ fn bench_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_step, bench_mission);
+/// One step at other sizes, fixed-size path against the dynamic one.
+fn bench_sizes(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rk4_step_sizes");
+    for (n, m, q) in [(3, 2, 2), (4, 2, 2), (4, 4, 4)] {
+        let cl = bomac::synthetic::closed_loop(n, m, q).expect("synthetic loop builds");
+        let x0 = vec![0.0; n];
+        let r = vec![0.1; q];
+        let mut fixed = Stepper::new(cl.clone(), &x0).expect("stepper");
+        group.bench_function(format!("{n}x{m}x{q}_fixed"), |b| {
+            b.iter(|| {
+                fixed.step(black_box(1e-4), [&r, &r, &r]);
+                black_box(&fixed.y);
+            })
+        });
+        let mut dynamic = Stepper::new(cl, &x0).expect("stepper");
+        let d = Dynamic { n, m, q };
+        group.bench_function(format!("{n}x{m}x{q}_dynamic"), |b| {
+            b.iter(|| {
+                dynamic.step_with(d, black_box(1e-4), [&r, &r, &r]);
+                black_box(&dynamic.y);
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_step, bench_sizes, bench_mission);
 criterion_main!(benches);
 
 fn bench_mission(c: &mut Criterion) {

@@ -21,6 +21,7 @@ pub mod rk4;
 pub mod rng;
 pub mod simulate;
 pub mod sweep;
+pub mod synthetic;
 pub mod turbofan;
 
 #[cfg(feature = "python")]

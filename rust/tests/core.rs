@@ -121,72 +121,11 @@ fn fixed_size_and_dynamic_paths_are_bit_identical() {
     assert_eq!(a.y, b.y);
 }
 
-/// A deterministic, non-symmetric (n, m, q) BOMAC loop with Ω* and Λ ≠ I, so
-/// every term of the step is exercised.
-fn shaped_loop(n: usize, m: usize, q: usize) -> ClosedLoop<AnyLaw> {
-    let mat = |r: usize, c: usize, f: &dyn Fn(usize, usize) -> f64| DMatrix::from_fn(r, c, f);
-    let diag = |k: usize, v: f64| DMatrix::<f64>::identity(k, k) * v;
-    let am = mat(n, n, &|i, j| {
-        if i == j {
-            -3.0 - i as f64
-        } else {
-            0.2 * (i as f64 - j as f64)
-        }
-    });
-    let bm = mat(n, q, &|i, j| 1.0 + 0.1 * (i + 2 * j) as f64);
-    let b = mat(n, m, &|i, j| {
-        if i == j {
-            1.5
-        } else {
-            0.3 - 0.05 * (i * m + j) as f64
-        }
-    });
-    let a = mat(n, n, &|i, j| {
-        if i == j {
-            -2.0
-        } else {
-            0.1 * ((i + j) % 3) as f64
-        }
-    });
-    let law = AdaptiveLaw::new(&AdaptiveParams {
-        kind: AdaptiveKind::Bomac,
-        am: am.clone(),
-        a_c: &a * 0.9,
-        b_c: &b * 1.1,
-        eps_c: 0.1,
-        k_x: mat(m, n, &|i, j| 0.2 - 0.1 * (i + j) as f64),
-        k_r: mat(m, q, &|i, j| 0.5 + 0.1 * (i * q + j) as f64),
-        p: diag(n, 0.05),
-        u: diag(n, 2.0),
-        gamma_x: diag(n, 10.0),
-        gamma_r: diag(q, 10.0),
-        gamma_omega: diag(n, 20.0),
-        gamma_lambda: diag(m, 5.0),
-        gamma: 0.01,
-        kappa: 0.02,
-        lambda_hat0: DMatrix::identity(m, m),
-        theta_max: None,
-    })
-    .unwrap();
-    let plant = Plant::new(&PlantParams {
-        omega: Some(mat(n, m, &|i, j| 0.05 * (1 + i + j) as f64)),
-        lambda: Some(mat(m, m, &|i, j| if i == j { 0.8 } else { 0.05 })),
-        ..PlantParams::ideal(a, b, diag(m, -20.0), 0.1)
-    })
-    .unwrap();
-    ClosedLoop::new(
-        plant,
-        ReferenceModel::new(&am, &bm).unwrap(),
-        AnyLaw::Adaptive(law),
-    )
-    .unwrap()
-}
-
 #[test]
 fn every_fixed_size_is_bit_identical_to_the_dynamic_path() {
     use bomac::dims::FIXED_SIZES;
     for (n, m, q) in FIXED_SIZES {
-        let cl = shaped_loop(n, m, q);
+        let cl = bomac::synthetic::closed_loop(n, m, q).unwrap();
         let x0: Vec<f64> = (0..n).map(|i| 0.01 * (i as f64 + 1.0)).collect();
         let mut fixed = Stepper::new(cl.clone(), &x0).unwrap();
         let mut dynamic = Stepper::new(cl, &x0).unwrap();
