@@ -99,6 +99,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3,
                     help="timed sweeps per worker count (default: 3)")
     args = ap.parse_args()
+    if args.repeats < 1:
+        ap.error("--repeats must be at least 1")
     case = bomac.presets.turbofan("slc")
     print(f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
           f"({len(case.t) - 1} steps)")

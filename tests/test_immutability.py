@@ -56,3 +56,16 @@ def test_cached_adaptation_rates_are_private_and_follow_the_input():
     G[0, 0] = -1.0                 # the same array object, now indefinite
     with pytest.raises(bomac.InvalidInputError, match="Gamma_Omega.*positive definite"):
         bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G})
+
+
+@pytest.mark.parametrize("field", ["Gamma_x", "Q"])
+def test_validation_caches_never_let_a_bool_through(field):
+    # A 0-d bool array and a plain bool have the same bytes, dtype and shape;
+    # the first may be validated (and cached), the second must still be refused.
+    try:
+        bomac.Bomac(**{**TURBOFAN, field: np.array(True)})
+    except bomac.InvalidInputError:
+        pass
+    for value in (True, np.True_):
+        with pytest.raises(bomac.InvalidInputError, match=rf"^{field}: must be numeric"):
+            bomac.Bomac(**{**TURBOFAN, field: value})

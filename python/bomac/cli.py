@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -15,27 +15,24 @@ from .paper import TABLES
 __all__ = ["main"]
 
 
-#: What ``bomac run`` simulates without --config, flag by flag.
-_RUN_PRESET_DEFAULTS: dict[str, Any] = {"condition": "slc", "scenario": "nominal", "controller": "bomac",
-                                         "dt": 1e-3, "t_end": 35.0}
+#: ``bomac run`` flags that pick a preset (unset ones take presets.turbofan's defaults).
+_RUN_PRESET_FLAGS = ("condition", "scenario", "controller", "dt", "t_end")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     case: presets.TurbofanCase
-    preset = {name: getattr(args, name) for name in _RUN_PRESET_DEFAULTS}
+    preset = {name: getattr(args, name) for name in _RUN_PRESET_FLAGS
+              if getattr(args, name) is not None}
     if args.config:
-        given = [f"--{name.replace('_', '-')}" for name, value in preset.items()
-                 if value is not None]
-        if given:
+        if preset:
             # A case file fixes all of these; silently dropping a flag would
             # run a different case from the one asked for.
-            raise ValueError(f"--config: the case file sets the case; drop {', '.join(given)}")
+            given = ", ".join(f"--{name.replace('_', '-')}" for name in preset)
+            raise ValueError(f"--config: the case file sets the case; drop {given}")
         from .casefile import load_case
         case = load_case(args.config)
     else:
-        opts = {name: _RUN_PRESET_DEFAULTS[name] if value is None else value
-                for name, value in preset.items()}
-        case = presets.turbofan(**opts)
+        case = presets.turbofan(**preset)
     res = case.simulate()
     idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
     print(f"bomac {case.controller.kind}: condition={case.condition} scenario={case.scenario} "
@@ -184,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Simulate the turbofan FTS -> idle -> FTS mission (or a "
                                      "case file) and print MAE/RMSE/ITAE (rpm), max dynamic "
                                      "error, overshoot and steady-state error (%) for N_f, N_c.")
-    # Defaults are filled in by _cmd_run, so it can tell a flag given with --config.
+    # No argparse defaults: _cmd_run tells a flag given with --config from one left out.
     run.add_argument("--condition", choices=sorted(presets.CONDITIONS),
                      help="flight condition (default: slc)")
     run.add_argument("--scenario", choices=presets.SCENARIOS,

@@ -32,7 +32,10 @@ def _gain(name: str, value: Any, size: int) -> np.ndarray:
     key = _cache_key((value,))
     if key is not None:
         key = (size, *key)
-    G = _GAIN_CACHE.get(key) if key is not None else None
+    G = None
+    if key is not None and key in _GAIN_CACHE:
+        _GAIN_CACHE.move_to_end(key)   # least recently used goes first
+        G = _GAIN_CACHE[key]
     if G is None:
         G = as_matrix(name, value, (size, size), identity_size=size)
         require_spd(name, G)

@@ -202,8 +202,15 @@ _DESIGN_CACHE_SIZE = 64
 
 
 def _cache_key(values: tuple[Any, ...]) -> tuple | None:
+    """Exact-input key of a validation cache, or None for an input not to cache.
+
+    Bools are never cached: validation refuses ``True`` but accepts a 0-d bool
+    array, and both would share one key.
+    """
     parts = []
     for value in values:
+        if isinstance(value, (bool, np.bool_)):
+            return None
         try:
             arr = np.asarray(value)
         except Exception:  # noqa: BLE001 - uncachable input: validation will report it
@@ -250,7 +257,10 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     ([0.05, 0.05], [9.25, 9.25])
     """
     key = _cache_key((A, B, M, eps, Am, Bm, Q, W))
-    cached = _DESIGN_CACHE.get(key) if key is not None else None
+    cached = None
+    if key is not None and key in _DESIGN_CACHE:
+        _DESIGN_CACHE.move_to_end(key)   # least recently used goes first
+        cached = _DESIGN_CACHE[key]
     if cached is None:
         cached = _compute_design(A, B, M, eps, Am, Bm, Q, W)
         if key is not None:
