@@ -38,8 +38,9 @@ class ClosedLoop(_core.ClosedLoopCore):
         Initial state (default 0).
     divergence_bound : float
         A state entry beyond this (or non-finite) raises ``SimulationDiverged``
-        (with ``t`` and ``step`` of the failed step); that step is undone, so
-        the loop keeps its last good state and time.
+        (with ``t`` and ``step`` of the failed step); that step is undone
+        (state and sensor-noise draws), so the loop keeps its last good state
+        and time, and a retry repeats the same step.
 
     Attributes
     ----------

@@ -194,20 +194,25 @@ impl<D: Dims, C: ControlLaw> OdeSystem for SizedLoop<'_, D, C> {
 pub struct Stepper<C> {
     pub cl: ClosedLoop<C>,
     pub y: Vec<f64>,
-    /// The state before the last [`Stepper::step_checked`], to undo it.
+    /// State, noise generator and held noise before the last
+    /// [`Stepper::step_checked`], to undo it.
     y_prev: Vec<f64>,
+    rng_prev: Rng,
+    noise_prev: Vec<f64>,
     rk4: Rk4,
     rng: Rng,
 }
 
 impl<C: ControlLaw> Stepper<C> {
     pub fn new(cl: ClosedLoop<C>, x0: &[f64]) -> Result<Self> {
-        let len = cl.layout.len;
+        let (len, n) = (cl.layout.len, cl.layout.n);
         let seed = cl.plant.noise.as_ref().map_or(0, |s| s.seed);
         let mut s = Stepper {
             cl,
             y: vec![0.0; len],
             y_prev: vec![0.0; len],
+            rng_prev: Rng::new(seed),
+            noise_prev: vec![0.0; n],
             rk4: Rk4::new(len),
             rng: Rng::new(seed),
         };
@@ -261,8 +266,9 @@ impl<C: ControlLaw> Stepper<C> {
     }
 
     /// One step, undone if the new state fails [`check_state`]: the stepper
-    /// then keeps its last good state (sensor-noise draws still advance).
-    /// Used by the step-by-step objects, which live on after a divergence.
+    /// then is exactly as before the call (state, held sensor noise and noise
+    /// generator), so a retry repeats the same step. Used by the step-by-step
+    /// objects, which live on after a divergence.
     pub fn step_checked(
         &mut self,
         h: f64,
@@ -270,10 +276,14 @@ impl<C: ControlLaw> Stepper<C> {
         bound: f64,
     ) -> std::result::Result<(), String> {
         self.y_prev.copy_from_slice(&self.y);
+        self.noise_prev.copy_from_slice(&self.cl.noise_now);
+        self.rng_prev.clone_from(&self.rng);
         self.step(h, inputs);
         let checked = self.check(bound);
         if checked.is_err() {
             self.y.copy_from_slice(&self.y_prev);
+            self.cl.noise_now.copy_from_slice(&self.noise_prev);
+            self.rng.clone_from(&self.rng_prev);
         }
         checked
     }

@@ -2,7 +2,7 @@
 //! implementations: the adaptive family (BOMAL, OCM, MRAC) and LTI
 //! state-space controllers (which include the fixed gain K_x, K_r).
 
-use crate::dims::Dims;
+use crate::dims::{Dims, FIXED_SIZES};
 use crate::error::{BomacError, Result};
 use crate::linalg::{matvec, matvec_add, matvec_t, outer, to_row_major};
 use crate::matrix::{check_nonnegative, check_positive, checked};
@@ -173,8 +173,22 @@ struct Scratch<'a> {
 
 const WS_N: usize = 6;
 const WS_M: usize = 10;
-/// Largest scratch kept on the stack (the largest fixed size, 4×4×4, needs 68).
-const STACK_SCRATCH: usize = 68;
+/// Scratch kept on the stack: enough for every compile-time size.
+const STACK_SCRATCH: usize = largest_fixed_scratch();
+
+const fn largest_fixed_scratch() -> usize {
+    let mut most = 0;
+    let mut i = 0;
+    while i < FIXED_SIZES.len() {
+        let (n, m, q) = FIXED_SIZES[i];
+        let len = Workspace::len(n, m, q);
+        if len > most {
+            most = len;
+        }
+        i += 1;
+    }
+    most
+}
 
 impl Workspace {
     fn new(n: usize, m: usize, q: usize) -> Self {
@@ -185,7 +199,7 @@ impl Workspace {
 
     /// Scratch length for sizes (n, m, q).
     #[inline(always)]
-    fn len(n: usize, m: usize, q: usize) -> usize {
+    const fn len(n: usize, m: usize, q: usize) -> usize {
         WS_N * n + WS_M * m + q
     }
 

@@ -60,10 +60,10 @@ impl Dims for Dynamic {
     }
 }
 
-/// Calls `$body` with `$d` bound to the fastest [`Dims`] for `(n, m, q)`.
-/// The sizes with a compile-time path: n ≤ 4 states with m = q inputs and
-/// commands, the usual square-command MRAC shapes (kept in step with
-/// `with_dims!`; each one compiles the whole step loop once more).
+/// The sizes with a compile-time path: n ≤ 4 states with m = q ∈ {1, 2, n}
+/// inputs and commands, the usual square-command MRAC shapes. Kept in step
+/// with the arms of `with_dims!` (tested); each one compiles the whole step
+/// loop once more.
 pub const FIXED_SIZES: [(usize, usize, usize); 9] = [
     (1, 1, 1),
     (2, 1, 1),

@@ -410,3 +410,60 @@ fn step_by_step_objects_undo_a_diverged_step() {
     assert!(st.step_checked(1e-3, [&r, &r, &r], 0.5).is_err());
     assert_eq!(st.y, good);
 }
+
+#[test]
+fn with_dims_has_a_compile_time_arm_for_every_listed_size() {
+    use bomac::dims::{Dims, FIXED_SIZES};
+    fn fixed<D: Dims>(_: D) -> bool {
+        D::FIXED
+    }
+    for (n, m, q) in FIXED_SIZES {
+        assert!(
+            bomac::with_dims!((n, m, q), d => fixed(d)),
+            "{:?}",
+            (n, m, q)
+        );
+    }
+    for (n, m, q) in [(4usize, 3usize, 3usize), (5, 1, 1), (2, 2, 1)] {
+        assert!(
+            !bomac::with_dims!((n, m, q), d => fixed(d)),
+            "{:?}",
+            (n, m, q)
+        );
+    }
+}
+
+#[test]
+fn an_undone_step_with_sensor_noise_retries_identically() {
+    use bomac::plant::SensorNoise;
+    let (am, bm) = turbofan::reference();
+    let noisy = Plant::new(&PlantParams {
+        noise: Some(SensorNoise {
+            std: vec![0.01, 0.02],
+            seed: 7,
+        }),
+        ..PlantParams::ideal(
+            turbofan::a(),
+            turbofan::b(),
+            DMatrix::identity(2, 2) * -20.0,
+            0.1,
+        )
+    })
+    .unwrap();
+    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
+    let cl = ClosedLoop::new(noisy, ReferenceModel::new(&am, &bm).unwrap(), law).unwrap();
+    let r = [-0.1, -0.05];
+    let mut retried = Stepper::new(cl.clone(), &[0.0, 0.0]).unwrap();
+    let mut straight = Stepper::new(cl, &[0.0, 0.0]).unwrap();
+    for _ in 0..3 {
+        retried.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+        straight.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+    }
+    // Λ̂ ≈ I trips a bound of 0.5: the step is undone, noise draws included.
+    assert!(retried.step_checked(1e-3, [&r, &r, &r], 0.5).is_err());
+    for _ in 0..3 {
+        retried.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+        straight.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+    }
+    assert_eq!(retried.y, straight.y);
+}

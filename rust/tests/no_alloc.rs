@@ -34,6 +34,11 @@ fn ten_thousand_steps_allocate_nothing() {
     for _ in 0..10_000 {
         st.step(1e-3, [&r, &r, &r]);
     }
+    // The checked step of the step-by-step ClosedLoop (only a divergence,
+    // which writes its message, allocates).
+    for _ in 0..1_000 {
+        st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+    }
     let after = ALLOCS.with(|c| c.get());
     assert_eq!(after - before, 0, "the step loop allocated");
     assert!(st.y.iter().all(|v| v.is_finite()));

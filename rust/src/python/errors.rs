@@ -25,20 +25,18 @@ impl From<BomacError> for PyErr {
             BomacError::InvalidArgument { .. } => InvalidInputError::new_err(e.to_string()),
             BomacError::Diverged { step, t, .. } => {
                 let err = SimulationDiverged::new_err(e.to_string());
-                // `t`, `step` and `result` as documented; `simulate` replaces
-                // `result` with the partial run.
+                // `t`, `step` and `result` as documented; a diverged
+                // `simulate` raises its own instance, with the partial result,
+                // from the Python layer (see `diverged_info`).
                 Python::attach(|py| {
                     let value = err.value(py);
-                    for (name, set) in [
-                        ("t", value.setattr("t", t)),
-                        ("step", value.setattr("step", step)),
-                        ("result", value.setattr("result", py.None())),
-                    ] {
-                        if let Err(failed) = set {
-                            return PyRuntimeError::new_err(format!(
-                                "{e} (and setting SimulationDiverged.{name} failed: {failed})"
-                            ));
-                        }
+                    let set = value
+                        .setattr("t", t)
+                        .and_then(|()| value.setattr("step", step))
+                        .and_then(|()| value.setattr("result", py.None()));
+                    if let Err(failed) = set {
+                        // Still a SimulationDiverged; the failure is its cause.
+                        err.set_cause(py, Some(failed));
                     }
                     err
                 })
