@@ -13,9 +13,10 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .design import Design, _cache_key, check_model, design, lyapunov, matching_gains
+from .design import Design, check_model, design, lyapunov, matching_gains
 from .errors import invalid
-from .validation import as_matrix, as_nonnegative, as_positive, require_hurwitz, require_spd
+from .validation import (as_matrix, as_nonnegative, as_positive, cache_key, require_hurwitz,
+                         require_spd)
 
 __all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"]
 
@@ -29,7 +30,7 @@ _GAIN_CACHE_SIZE = 64
 
 def _gain(name: str, value: Any, size: int) -> np.ndarray:
     """An adaptation-rate matrix: symmetric positive definite, scalar = scalar·I."""
-    key = _cache_key((value,))
+    key = cache_key((value,))
     if key is not None:
         key = (size, *key)
     G = None

@@ -14,6 +14,7 @@ from .errors import invalid
 from .validation import (
     as_matrix,
     as_positive,
+    cache_key,
     require_full_column_rank,
     require_hurwitz,
     require_invertible,
@@ -201,26 +202,6 @@ _DESIGN_CACHE: "OrderedDict[tuple, Design]" = OrderedDict()
 _DESIGN_CACHE_SIZE = 64
 
 
-def _cache_key(values: tuple[Any, ...]) -> tuple | None:
-    """Exact-input key of a validation cache, or None for an input not to cache.
-
-    Bools are never cached: validation refuses ``True`` but accepts a 0-d bool
-    array, and both would share one key.
-    """
-    parts = []
-    for value in values:
-        if isinstance(value, (bool, np.bool_)):
-            return None
-        try:
-            arr = np.asarray(value)
-        except Exception:  # noqa: BLE001 - uncachable input: validation will report it
-            return None
-        if arr.dtype == object:
-            return None
-        parts.append((arr.dtype.str, arr.shape, arr.tobytes()))
-    return tuple(parts)
-
-
 def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -> Design:
     """Design matrices of the BOMAL controller from the nominal model.
 
@@ -256,7 +237,7 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     >>> np.round(np.diag(d.P), 4).tolist(), np.round(np.diag(d.U), 4).tolist()
     ([0.05, 0.05], [9.25, 9.25])
     """
-    key = _cache_key((A, B, M, eps, Am, Bm, Q, W))
+    key = cache_key((A, B, M, eps, Am, Bm, Q, W))
     cached = None
     if key is not None and key in _DESIGN_CACHE:
         _DESIGN_CACHE.move_to_end(key)   # least recently used goes first

@@ -24,6 +24,7 @@ __all__ = [
     "require_spd",
     "require_invertible",
     "require_full_column_rank",
+    "cache_key",
 ]
 
 
@@ -172,3 +173,24 @@ def require_full_column_rank(name: str, mat: np.ndarray) -> None:
     rank = np.linalg.matrix_rank(mat)
     if rank < cols:
         raise invalid(name, f"must have full column rank {cols}, got rank {rank}")
+
+
+def cache_key(values: tuple[Any, ...]) -> tuple | None:
+    """Exact-input key of a validation cache, or None for an input not to cache.
+
+    The key holds each input's dtype, shape and bytes, so equal keys mean
+    equal inputs. Bools are never cached: validation refuses ``True`` but
+    accepts a 0-d bool array, and both would share one key.
+    """
+    parts = []
+    for value in values:
+        if isinstance(value, (bool, np.bool_)):
+            return None
+        try:
+            arr = np.asarray(value)
+        except Exception:  # noqa: BLE001 - uncachable input: validation will report it
+            return None
+        if arr.dtype == object:
+            return None
+        parts.append((arr.dtype.str, arr.shape, arr.tobytes()))
+    return tuple(parts)
