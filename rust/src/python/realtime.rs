@@ -56,14 +56,64 @@ fn read_vec(name: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<f64>) -> PyResult<
     }
 }
 
-/// The error of a step that diverged (and was undone) at step `k` of `dt`.
-fn diverged(k: u64, dt: f64, reason: String) -> PyErr {
-    BomacError::Diverged {
-        step: k as usize,
-        t: k as f64 * dt,
-        reason,
+/// Time keeping, divergence bound and initial state of a step-by-step object.
+struct Clock {
+    x0: Vec<f64>,
+    dt: f64,
+    bound: f64,
+    /// Steps done since the last reset.
+    k: u64,
+}
+
+impl Clock {
+    fn new(x0: &PyReadonlyArray1<'_, f64>, dt: f64, bound: f64) -> PyResult<Self> {
+        crate::matrix::check_positive("dt", dt)?;
+        crate::matrix::check_positive("divergence_bound", bound)?;
+        Ok(Clock {
+            x0: super::convert::vec1(x0),
+            dt,
+            bound,
+            k: 0,
+        })
     }
-    .into()
+
+    fn t(&self) -> f64 {
+        self.k as f64 * self.dt
+    }
+
+    /// Counts a step, or turns the reason its state failed the bound (the
+    /// step was undone) into the error naming its step and time.
+    fn tick(&mut self, checked: std::result::Result<(), String>) -> PyResult<()> {
+        let next = self.k + 1;
+        checked.map_err(|reason| {
+            PyErr::from(BomacError::Diverged {
+                step: next as usize,
+                t: next as f64 * self.dt,
+                reason,
+            })
+        })?;
+        self.k = next;
+        Ok(())
+    }
+
+    /// Back to step 0 through `reset_to`, from a new x0 (kept for later
+    /// resets) or the last one.
+    fn reset(
+        &mut self,
+        x0: Option<PyReadonlyArray1<'_, f64>>,
+        reset_to: impl FnOnce(&[f64]) -> crate::Result<()>,
+    ) -> PyResult<()> {
+        match x0 {
+            Some(x0) => {
+                let v = super::convert::vec1(&x0);
+                reset_to(&v)?;
+                self.x0 = v;
+            }
+            None => reset_to(&self.x0)?,
+        }
+        self.k = 0;
+        Ok(())
+    }
 }
 
 fn matrix<'py>(
@@ -80,10 +130,7 @@ fn matrix<'py>(
 #[pyclass(module = "bomac._core", name = "ClosedLoopCore", subclass)]
 pub struct ClosedLoopCore {
     stepper: Stepper<AnyLaw>,
-    x0: Vec<f64>,
-    dt: f64,
-    bound: f64,
-    k: u64,
+    clock: Clock,
     r: Vec<f64>,
 }
 
@@ -98,17 +145,12 @@ impl ClosedLoopCore {
         x0: PyReadonlyArray1<'_, f64>,
         divergence_bound: f64,
     ) -> PyResult<Self> {
-        crate::matrix::check_positive("dt", dt)?;
-        crate::matrix::check_positive("divergence_bound", divergence_bound)?;
-        let x0 = super::convert::vec1(&x0);
+        let clock = Clock::new(&x0, dt, divergence_bound)?;
         let cl = law.closed_loop(plant)?;
         let q = cl.layout.q;
         Ok(ClosedLoopCore {
-            stepper: Stepper::new(cl, &x0)?,
-            x0,
-            dt,
-            bound: divergence_bound,
-            k: 0,
+            stepper: Stepper::new(cl, &clock.x0)?,
+            clock,
             r: Vec::with_capacity(q),
         })
     }
@@ -130,35 +172,27 @@ impl ClosedLoopCore {
         }
         crate::matrix::check_finite("r", &self.r)?;
         let r = &self.r;
-        self.stepper
-            .step_checked(self.dt, [r, r, r], self.bound)
-            .map_err(|reason| diverged(self.k + 1, self.dt, reason))?;
-        self.k += 1;
+        let (dt, bound) = (self.clock.dt, self.clock.bound);
+        self.clock
+            .tick(self.stepper.step_checked(dt, [r, r, r], bound))?;
         Ok(PyArray1::from_slice(py, &self.stepper.y[l.x..l.x + l.n]))
     }
 
     /// Back to t = 0 and the initial state (optionally a new x0).
     #[pyo3(signature = (x0=None))]
     fn reset(&mut self, x0: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<()> {
-        if let Some(x0) = x0 {
-            let v = super::convert::vec1(&x0);
-            self.stepper.reset(&v)?;
-            self.x0 = v;
-        } else {
-            self.stepper.reset(&self.x0)?;
-        }
-        self.k = 0;
-        Ok(())
+        let stepper = &mut self.stepper;
+        self.clock.reset(x0, |x0| stepper.reset(x0))
     }
 
     /// Time of the current state, s.
     #[getter]
     fn t(&self) -> f64 {
-        self.k as f64 * self.dt
+        self.clock.t()
     }
     #[getter]
     fn dt(&self) -> f64 {
-        self.dt
+        self.clock.dt
     }
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -221,10 +255,7 @@ fn adaptive_dict<'py>(
 #[pyclass(module = "bomac._core", name = "RealTimeCore", subclass)]
 pub struct RealTimeCore {
     held: HeldController<AnyLaw>,
-    x0: Vec<f64>,
-    dt: f64,
-    bound: f64,
-    k: u64,
+    clock: Clock,
     x: Vec<f64>,
     r: Vec<f64>,
     v: Vec<f64>,
@@ -240,17 +271,12 @@ impl RealTimeCore {
         x0: PyReadonlyArray1<'_, f64>,
         divergence_bound: f64,
     ) -> PyResult<Self> {
-        crate::matrix::check_positive("dt", dt)?;
-        crate::matrix::check_positive("divergence_bound", divergence_bound)?;
-        let x0 = super::convert::vec1(&x0);
-        let held = HeldController::new(law.reference.clone(), law.law.clone(), &x0)?;
+        let clock = Clock::new(&x0, dt, divergence_bound)?;
+        let held = HeldController::new(law.reference.clone(), law.law.clone(), &clock.x0)?;
         let (n, m, q) = held.sizes();
         Ok(RealTimeCore {
             held,
-            x0,
-            dt,
-            bound: divergence_bound,
-            k: 0,
+            clock,
             x: Vec::with_capacity(n),
             r: Vec::with_capacity(q),
             v: vec![0.0; m],
@@ -266,33 +292,25 @@ impl RealTimeCore {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         read_vec("x", x, &mut self.x)?;
         read_vec("r", r, &mut self.r)?;
-        self.held
-            .step(&self.x, &self.r, self.dt, self.bound, &mut self.v)?
-            .map_err(|reason| diverged(self.k + 1, self.dt, reason))?;
-        self.k += 1;
+        let (dt, bound) = (self.clock.dt, self.clock.bound);
+        let checked = self.held.step(&self.x, &self.r, dt, bound, &mut self.v)?;
+        self.clock.tick(checked)?;
         Ok(PyArray1::from_slice(py, &self.v))
     }
 
     #[pyo3(signature = (x0=None))]
     fn reset(&mut self, x0: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<()> {
-        if let Some(x0) = x0 {
-            let v = super::convert::vec1(&x0);
-            self.held.reset(&v)?;
-            self.x0 = v;
-        } else {
-            self.held.reset(&self.x0)?;
-        }
-        self.k = 0;
-        Ok(())
+        let held = &mut self.held;
+        self.clock.reset(x0, |x0| held.reset(x0))
     }
 
     #[getter]
     fn t(&self) -> f64 {
-        self.k as f64 * self.dt
+        self.clock.t()
     }
     #[getter]
     fn dt(&self) -> f64 {
-        self.dt
+        self.clock.dt
     }
     #[getter]
     fn x_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
