@@ -707,3 +707,16 @@ def test_divergence_bound_stops_a_normal_run(controller):
     _check_diverged(info.value, case.dt, 10.0)
     # Everything kept is the normal run's trajectory.
     np.testing.assert_array_equal(info.value.result.x, res.x[: info.value.step])
+
+
+def test_a_bound_the_initial_state_already_breaks_says_so():
+    # Λ̂(0) = I is part of an adaptive controller's state, so a bound below 1
+    # stops the run at step 1; the message must explain that, not just the size.
+    case = bomac.presets.turbofan("slc", t_end=1.0)
+    with pytest.raises(bomac.SimulationDiverged, match="initial state was already outside") as info:
+        case.simulate(divergence_bound=0.5)
+    assert info.value.step == 1
+    fixed = bomac.presets.turbofan("slc", controller="fixed", t_end=1.0)
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        fixed.simulate(divergence_bound=1e-3)   # x0 = 0 is inside: a genuine excursion
+    assert "initial state" not in str(info.value) and info.value.step > 1

@@ -35,6 +35,11 @@ impl Hold {
 /// anything near this is far outside any physical meaning).
 pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
 
+/// Added to a divergence at step 1 when the initial state was already outside
+/// the bound.
+const INITIAL_OUTSIDE_NOTE: &str = " (the initial state was already outside the bound: \
+     the state holds x0, u, x_m and the controller's states, such as an adaptive law's Λ̂(0))";
+
 /// Options of one run.
 #[derive(Clone, Copy, Debug)]
 pub struct RunOptions {
@@ -148,6 +153,9 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
     };
     let mut v = vec![0.0; m];
     let dt = opts.dt;
+    // A bound the initial state already breaks stops every run at step 1;
+    // the error then says why, since the state includes more than x.
+    let initial_outside = stepper.check(opts.divergence_bound).is_err();
 
     fill(0, &mut in1);
     stepper.cl.control_into(&stepper.y, &in1, &mut v);
@@ -176,7 +184,10 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
             Hold::Zero => stepper.step(dt, [&in0, &in0, &in0]),
         }
         let t = (k + 1) as f64 * dt;
-        if let Err(reason) = stepper.check(opts.divergence_bound) {
+        if let Err(mut reason) = stepper.check(opts.divergence_bound) {
+            if k == 0 && initial_outside {
+                reason.push_str(INITIAL_OUTSIDE_NOTE);
+            }
             return Err(BomacError::Diverged {
                 step: k + 1,
                 t,
