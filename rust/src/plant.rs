@@ -1,5 +1,8 @@
 //! The true plant with its slow actuator, and the reference model.
 
+pub mod model;
+pub use model::PlantModel;
+
 use crate::error::{BomacError, Result};
 use crate::linalg::{matvec, matvec_add};
 use crate::matrix::{check_positive, checked};
