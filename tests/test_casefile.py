@@ -93,8 +93,10 @@ def preset():
     return bomac.presets.turbofan("slc")
 
 
-def test_example_is_a_turbofan_case_with_the_file_name(example):
-    assert isinstance(example, Case) and isinstance(example, bomac.presets.TurbofanCase)
+def test_example_is_a_generic_case_named_by_its_file(example):
+    # A file is a generic case: only the preset is "the paper's case".
+    assert isinstance(example, Case) and not isinstance(example, bomac.presets.TurbofanCase)
+    assert not example.paper
     assert example.condition == example.name == "turbofan-slc"
     assert example.scenario == "custom"
     assert example.source == str(EXAMPLE)
@@ -148,7 +150,7 @@ def _index_rows(out):
     for line in out.splitlines():
         words = line.split()
         if words and words[0] in ("N_f", "N_c"):
-            rows[words[0]] = [float(w) for w in re.sub(r"\[[^]]*\]", "", line).split()[1:]]
+            rows[words[0]] = [float(w) for w in re.sub(r"\[[^]]*\]", "", line).split()[2:]]
     return rows
 
 
@@ -160,8 +162,11 @@ def test_cli_run_config_prints_the_preset_indices(capsys):
     got, want = _index_rows(from_file), _index_rows(from_preset)
     assert set(got) == {"N_f", "N_c"} and all(len(v) == 6 for v in got.values())
     assert got == want
-    assert "condition=turbofan-slc scenario=custom" in from_file
+    assert "bomac bomac: turbofan-slc," in from_file
     assert "35000 steps" in from_file
+    # Only the preset is the paper's case: the file's run prints no paper tables.
+    assert "[" not in "".join(ln for ln in from_file.splitlines() if ln.startswith("N_"))
+    assert "[" in "".join(ln for ln in from_preset.splitlines() if ln.startswith("N_"))
 
 
 def test_cli_run_config_reports_errors_with_the_line(tmp_path, capsys):
@@ -189,7 +194,7 @@ def test_tiny_case_interpolates_knots_on_the_grid():
     np.testing.assert_array_equal(case.t, np.arange(101) * 0.01)
     np.testing.assert_allclose(case.r[:, 0], np.interp(case.t, [0, 0.5, 1], [0, 1, 1]),
                                rtol=0, atol=0)
-    assert case.output_names == ("x1",) and case.design_x.tolist() == [1.0]
+    assert case.output_names == ("y1",) and case.design_x.tolist() == [1.0]
     assert case.input_names == ("u1",) and case.design_u.tolist() == [1.0]
     res = case.simulate()
     assert res.x.shape == (101, 1) and np.all(np.isfinite(res.x))

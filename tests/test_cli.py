@@ -15,10 +15,13 @@ def test_run_prints_the_indices_of_a_direct_simulation(capsys):
     out = capsys.readouterr().out
     case = bomac.presets.turbofan("ma0.5-h5", t_end=3.5)
     res = case.simulate()
-    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
+    idx = tracking_indices(res.t, res.y, res.r, case.design_x, case.output_names)
     for name in case.output_names:
-        line = next(ln for ln in out.splitlines() if ln.startswith(name))
-        assert f"{idx[name]['MAE']:.2f}" in line and f"{idx[name]['ITAE']:.2f}" in line
+        words = next(ln for ln in out.splitlines() if ln.startswith(name)).split()
+        assert words[1] == "rpm"
+        # MAE, RMSE, ITAE printed to 4 significant digits.
+        for k, key in enumerate(("MAE", "RMSE", "ITAE")):
+            assert float(words[2 + k]) == pytest.approx(idx[name][key], rel=5e-4)
 
 
 def test_sweep_writes_csv_and_heatmaps(tmp_path, capsys):
@@ -32,7 +35,7 @@ def test_sweep_writes_csv_and_heatmaps(tmp_path, capsys):
     case = bomac.presets.turbofan("slc", t_end=0.5)
     first = bomac.simulate(case.plant, case.controller.replace(gamma=0.001, kappa=0.001),
                            case.r, dt=case.dt)
-    e = np.abs(first.x - first.r) * case.design_x
+    e = np.abs(first.y - first.r) * case.design_x
     assert float(rows[0]["MAE_N_f"]) == pytest.approx(e[:, 0].mean(), rel=1e-12)
     for o in ("N_f", "N_c"):
         assert (out / f"sweep_MAE_{o}.png").stat().st_size > 10_000

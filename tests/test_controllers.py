@@ -54,3 +54,19 @@ def test_every_controller_runs_the_slc_mission_without_divergence(kind):
     assert len(res) == 35001 and np.isfinite(res.x).all()
     # Every controller brings the engine back to full thrust at the end.
     assert np.max(np.abs(res.x[-1])) < 5e-3
+
+
+def test_every_design_family_class_takes_the_same_arguments():
+    import bomac.presets
+    kw = dict(bomac.presets.TURBOFAN)
+    case = bomac.presets.turbofan("slc", t_end=0.5)
+    for cls in (bomac.Bomac, bomac.Ocm, bomac.Mrac, bomac.Fixed):
+        ctrl = cls(**kw)
+        res = bomac.simulate(case.plant, ctrl, case.r, dt=case.dt)
+        assert np.all(np.isfinite(res.x)), cls
+    # The ignored arguments change nothing: Fixed from Bomac's kwargs is Fixed.
+    a = bomac.simulate(case.plant, bomac.Fixed(**kw), case.r, dt=case.dt)
+    b = bomac.simulate(case.plant, bomac.presets.make_controller("fixed"), case.r, dt=case.dt)
+    np.testing.assert_array_equal(a.x, b.x)
+    with pytest.raises(bomac.InvalidInputError, match=r"^controller: Fixed got unknown"):
+        bomac.Fixed(**kw, Gamma_typo=1.0)

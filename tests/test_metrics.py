@@ -5,6 +5,8 @@ import math
 from pathlib import Path
 
 import numpy as np
+
+import bomac
 import pytest
 
 try:
@@ -72,10 +74,10 @@ def test_constant_error():
 def test_default_output_names_and_1d_signals():
     t = np.linspace(0.0, 1.0, 11)
     ind = tracking_indices(t, np.full(11, 0.01), np.zeros(11), 50.0)
-    assert list(ind) == ["x1"]
-    assert ind["x1"]["MAE"] == pytest.approx(0.5)
+    assert list(ind) == ["y1"]
+    assert ind["y1"]["MAE"] == pytest.approx(0.5)
     ind2 = tracking_indices(t, np.zeros((11, 3)), np.zeros((11, 3)), [1, 2, 3])
-    assert list(ind2) == ["x1", "x2", "x3"]
+    assert list(ind2) == ["y1", "y2", "y3"]
 
 
 def test_linear_error_itae_closed_form_and_trapezoid_bound():
@@ -85,7 +87,7 @@ def test_linear_error_itae_closed_form_and_trapezoid_bound():
     r = np.zeros((N + 1, 1))
     x = (a * t)[:, None]
     scale = 1000.0
-    d = tracking_indices(t, x, r, [scale])["x1"]
+    d = tracking_indices(t, x, r, [scale])["y1"]
     A = a * scale  # |e| = A t
     exact = A * T**3 / 3  # ∫ t·A t dt
     # trapezoid error for f = A t²: (T h² / 12)·f'' = A T h² / 6, and it
@@ -104,7 +106,7 @@ def test_linear_error_itae_closed_form_and_trapezoid_bound():
 def test_itae_uses_absolute_time_not_start_of_record():
     t = np.linspace(2.0, 4.0, 201)
     r = np.zeros(201)
-    d = tracking_indices(t, r + 0.01, r, [100.0])["x1"]
+    d = tracking_indices(t, r + 0.01, r, [100.0])["y1"]
     assert d["ITAE"] == pytest.approx(1.0 * (4.0**2 - 2.0**2) / 2, rel=1e-12)
 
 
@@ -127,7 +129,7 @@ def test_step_overshoot_analytic_peak(rf):
     # there x - rf = rf e^{-aτp} w / sqrt(a² + w²); later peaks are smaller
     tau_p = (math.pi - math.atan(a / w)) / w
     os_expected = 100 * abs(rf) * math.exp(-a * tau_p) * w / math.hypot(a, w)
-    d = tracking_indices(t, x, r, [NF])["x1"]
+    d = tracking_indices(t, x, r, [NF])["y1"]
     # sampled with dt = 1e-4 s: the sampled max is within ~1e-8 of the peak
     assert d["overshoot_pct"] == pytest.approx(os_expected, rel=1e-6)
     assert d["overshoot_pct"] > 0.5  # a real overshoot (about 2.35 %)
@@ -138,7 +140,7 @@ def test_monotone_approach_has_no_overshoot():
     t, _, r = _step_response(0.05, 1.0, 1.0)
     tau = np.clip(t - 1.0, 0.0, None)
     x = (np.where(t >= 1.0 - 1e-12, 0.05 * (1 - np.exp(-3.0 * tau)), 0.0))[:, None]
-    d = tracking_indices(t, x, r, [NF])["x1"]
+    d = tracking_indices(t, x, r, [NF])["y1"]
     assert d["overshoot_pct"] == 0.0
 
 
@@ -174,9 +176,9 @@ def test_channel_whose_command_does_not_move_has_no_overshoot():
     r = np.column_stack([np.interp(t, [0, 1, 2, 4], [0, 0, 0.1, 0.1]), np.zeros(401)])
     x = r + np.array([0.0, 0.02])
     d = tracking_indices(t, x, r, [1.0, 1.0])
-    assert d["x1"]["overshoot_pct"] == 0.0
-    assert d["x2"]["overshoot_pct"] == 0.0
-    assert d["x2"]["steady_state_error_pct"] == pytest.approx(2.0)
+    assert d["y1"]["overshoot_pct"] == 0.0
+    assert d["y2"]["overshoot_pct"] == 0.0
+    assert d["y2"]["steady_state_error_pct"] == pytest.approx(2.0)
 
 
 # ---------------------------------------------------------------- steady state
@@ -197,7 +199,7 @@ def test_steady_state_error_last_second_of_each_hold():
     assert ind["N_c"]["steady_state_error_pct"] == pytest.approx(0.003, rel=1e-9)
     # a longer window reaches back to the 1 % error
     ind2 = tracking_indices(t, x, r, [NF, NC], steady_window=1.5)
-    assert ind2["x1"]["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-9)
+    assert ind2["y1"]["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-9)
 
 
 def test_steady_state_short_hold_uses_whole_hold():
@@ -207,7 +209,7 @@ def test_steady_state_short_hold_uses_whole_hold():
     x[10] += 0.03  # t = 0.1, inside the 0.5 s hold
     x[255] -= 0.01  # t = 2.55, inside the 0.5 s hold at the end
     x[100] += 0.5  # on the ramp, never a steady-state error
-    d = tracking_indices(t, x, r, [1.0])["x1"]
+    d = tracking_indices(t, x, r, [1.0])["y1"]
     assert d["steady_state_error_pct"] == pytest.approx(3.0, rel=1e-9)
     assert d["overshoot_pct"] == 0.0  # the dip at 2.55 s is against the travel
 
@@ -215,7 +217,7 @@ def test_steady_state_short_hold_uses_whole_hold():
 def test_no_hold_gives_nan_steady_state_and_zero_overshoot():
     t = np.linspace(0.0, 1.0, 11)
     r = t.copy()
-    d = tracking_indices(t, r + 0.01, r, [1.0])["x1"]
+    d = tracking_indices(t, r + 0.01, r, [1.0])["y1"]
     assert math.isnan(d["steady_state_error_pct"])
     assert d["overshoot_pct"] == 0.0
 
@@ -300,9 +302,9 @@ def _ok():
         (lambda t, x, r, dv: (t[:1], x[:1], r[:1], dv), "t"),
         (lambda t, x, r, dv: (t, x, r[:-1], dv), "r"),
         (lambda t, x, r, dv: (t, x, np.where(np.eye(11, 2) > 0, np.inf, r), dv), "r"),
-        (lambda t, x, r, dv: (t, x[:, :1], r, dv), "x"),
-        (lambda t, x, r, dv: (t, x[:-1], r, dv), "x"),
-        (lambda t, x, r, dv: (t, np.full_like(x, np.nan), r, dv), "x"),
+        (lambda t, x, r, dv: (t, x[:, :1], r, dv), "y"),
+        (lambda t, x, r, dv: (t, x[:-1], r, dv), "y"),
+        (lambda t, x, r, dv: (t, np.full_like(x, np.nan), r, dv), "y"),
         (lambda t, x, r, dv: (t, x, r, [NF]), "design_values"),
         (lambda t, x, r, dv: (t, x, r, [NF, -1.0]), "design_values"),
         (lambda t, x, r, dv: (t, x, r, [NF, np.nan]), "design_values"),
@@ -310,7 +312,7 @@ def _ok():
 )
 def test_tracking_indices_value_errors_name_the_argument(mutate, arg):
     t, x, r, dv = mutate(*_ok())
-    with pytest.raises(ValueError, match=rf"^{arg}\b"):
+    with pytest.raises(bomac.InvalidInputError, match=rf"^{arg}: "):
         tracking_indices(t, x, r, dv)
 
 
@@ -330,7 +332,7 @@ def test_tracking_indices_value_errors_name_the_argument(mutate, arg):
 )
 def test_tracking_indices_option_errors(kwargs, arg):
     t, x, r, dv = _ok()
-    with pytest.raises(ValueError, match=rf"^{arg}\b"):
+    with pytest.raises(bomac.InvalidInputError, match=rf"^{arg}: "):
         tracking_indices(t, x, r, dv, **kwargs)
 
 
@@ -338,11 +340,11 @@ def test_hold_functions_validate():
     t = np.arange(5.0)
     r = np.zeros((5, 2))
     for fn in (hold_segments, ramp_ends):
-        with pytest.raises(ValueError, match=r"^t must be strictly increasing"):
+        with pytest.raises(ValueError, match=r"^t: must be strictly increasing"):
             fn(np.array([0.0, 1.0, 1.0, 2.0, 3.0]), r)
-        with pytest.raises(ValueError, match=r"^r must have 5 rows"):
+        with pytest.raises(ValueError, match=r"^r: must have 5 rows"):
             fn(t, r[:4])
-        with pytest.raises(ValueError, match=r"^r must contain only finite"):
+        with pytest.raises(ValueError, match=r"^r: must contain only finite"):
             fn(t, np.full((5, 2), np.nan))
         with pytest.raises(ValueError, match=r"^tol\b"):
             fn(t, r, tol=np.nan)

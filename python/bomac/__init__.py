@@ -10,15 +10,20 @@ Examples
 (1001, 2)
 """
 
-from . import casefile, metrics, presets
+from . import casefile, commands, metrics, presets
 from ._core import __version__
+from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
-from .casefile import Case, load_case, loads_case
+from .casefile import load_case, loads_case
 from .design import Design, design, ideal_gains
-from .errors import InvalidInputError, SimulationDiverged
+from .errors import InvalidInputError, MissingDependencyError, SimulationDiverged
+from .nonlinear import FunctionPlant, Linearization, linearize
 from .plant import Plant
 from .realtime import ClosedLoop, RealTimeController
-from .simulate import SimulationResult, simulate
+from .refmodel import reference_model
+from .results import SimulationResult, load_result
+from .signals import Signals
+from .simulate import simulate
 from .sweep import SweepResult, monte_carlo, sweep
 
 __all__ = [
@@ -26,6 +31,14 @@ __all__ = [
     "Bomac",
     "Case",
     "casefile",
+    "commands",
+    "FunctionPlant",
+    "Linearization",
+    "linearize",
+    "load_result",
+    "MissingDependencyError",
+    "reference_model",
+    "Signals",
     "load_case",
     "loads_case",
     "plot",

@@ -21,13 +21,14 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
 ``[plant]``
     The *true* plant, :class:`bomac.Plant`: ``A``, ``B``, ``M``, ``eps``
     required; ``Omega`` (matched uncertainty Ω*, default 0) and ``Lambda``
-    (input effectiveness, default I) optional, and so are the plant's
-    extension keywords (actuator limits ``u_min``, ``u_max``, ``u_rate``,
+    (input effectiveness, default I) optional, and so is ``C`` (the output
+    matrix, one row per command; default I, which needs as many commands as
+    states), and so are the plant's extension keywords (actuator limits ``u_min``, ``u_max``, ``u_rate``,
     where TOML's ``inf`` / ``-inf`` mean no limit; sensor noise
     ``noise_std``, ``noise_seed``).
 ``[controller]``
     ``kind`` selects the class; the other keys are that class's constructor
-    arguments, with the names of SPEC §5 (required unless a default is shown;
+    arguments, with the names of the Python API (required unless a default is shown;
     the adaptive kinds also take the optional projection bound ``theta_max``):
 
     ================  ========================================================
@@ -56,9 +57,10 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
     onto the grid 0, dt, ..., t_end. For a step, use a ramp one ``dt`` long.
 ``[output]``
     Optional, for indices and plots in physical units: ``names`` (one string
-    per state, default x1, x2, ...), ``design_values`` (state scale, > 0,
-    default 1: physical value = design·(1 + x)), ``input_names`` (default u1,
-    u2, ...) and ``input_design_values`` (default 1).
+    per tracked output y = C x, default y1, y2, ...), ``units`` (default
+    normalised), ``design_values`` (output scale, > 0, default 1: physical
+    value = design·(1 + y)), ``input_names`` (default u1, u2, ...),
+    ``input_units`` and ``input_design_values`` (default 1).
 
 The allowed keys are read from the constructors' signatures, so a keyword
 added to :class:`bomac.Plant` or a controller class is a case-file key too.
@@ -69,7 +71,7 @@ and the dotted key, then says what is wrong, e.g.::
 
     case.toml:27: controller.Gamma_x: must be positive definite; smallest eigenvalue is -1
 
-Full example (the paper's case, SPEC §2, as in ``examples/turbofan_slc.toml``
+Full example (the paper's case, its section IV, as in ``examples/turbofan_slc.toml``
 of the repository)::
 
     [case]
@@ -116,8 +118,10 @@ of the repository)::
     [output]
     names = ["N_f", "N_c"]
     design_values = [10065.0, 12832.0]      # rpm
+    units = ["rpm", "rpm"]
     input_names = ["W_f", "A_8"]
-    input_design_values = [1.144, 0.298058]  # kg/s, m^2
+    input_units = ["kg/s", "m²"]
+    input_design_values = [1.144, 0.298058]
 
 ``tomllib`` (Python ≥ 3.11) reads the file; on Python 3.10 the ``tomli``
 package stands in for it.
@@ -127,7 +131,6 @@ from __future__ import annotations
 
 import inspect
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -141,7 +144,8 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .errors import InvalidInputError, invalid
 from .plant import Plant
-from .presets import IDLE, TurbofanCase, mission
+from .case import Case
+from .presets import IDLE, mission
 from .validation import as_array, as_positive, as_vector
 
 __all__ = ["Case", "load_case", "loads_case", "CONTROLLER_KINDS"]
@@ -160,109 +164,11 @@ _REQUIRED_TABLES = ("case", "plant", "controller", "command")
 _CASE_KEYS = ("name", "dt", "t_end", "hold", "x0")
 _MISSION_KEYS = ("mission", "idle", "breakpoints")
 _KNOT_KEYS = ("t", "r")
-_OUTPUT_KEYS = ("names", "design_values", "input_names", "input_design_values")
+_OUTPUT_KEYS = ("names", "units", "design_values", "input_names", "input_units",
+                "input_design_values")
 #: State-space blocks that may be omitted (or []) for a static controller.
 _EMPTY_BLOCKS = ("A_c", "B_c", "C_c")
 _MISSIONS = ("turbofan",)
-
-
-@dataclass
-class Case(TurbofanCase):
-    """A case read from a file: a :class:`~bomac.presets.TurbofanCase` for any plant.
-
-    Attributes
-    ----------
-    plant, controller, dt, t, r
-        As in :class:`~bomac.presets.TurbofanCase`.
-    condition : str
-        The file's ``[case] name``.
-    scenario : str
-        ``"custom"``.
-    scale : float
-        1.0 (no flight-condition scaling).
-    design_x, design_u, output_names, input_names
-        From ``[output]`` (defaults: ones, and x1…/u1… names).
-    hold : str
-        Command hold used by :meth:`simulate`.
-    x0 : ndarray or None
-        Initial state used by :meth:`simulate` (None = 0).
-    name : str
-        The case's name (same as ``condition``).
-    source : str
-        Where the case was read from.
-
-    Examples
-    --------
-    >>> import bomac
-    >>> case = bomac.loads_case('''
-    ... [case]
-    ... name = "lag"
-    ... dt = 0.01
-    ... t_end = 1.0
-    ... hold = "zero"
-    ... [plant]
-    ... A = [[-1.0]]
-    ... B = [[1.0]]
-    ... M = -20.0
-    ... eps = 0.1
-    ... [controller]
-    ... kind = "fixed"
-    ... A = [[-1.0]]
-    ... B = [[1.0]]
-    ... Am = [[-2.0]]
-    ... Bm = [[2.0]]
-    ... [command]
-    ... t = [0.0, 1.0]
-    ... r = [1.0, 1.0]
-    ... ''')
-    >>> isinstance(case, bomac.presets.TurbofanCase), case.name, case.scenario, case.scale
-    (True, 'lag', 'custom', 1.0)
-    >>> case.controller.kind, case.hold, case.r.shape, case.output_names
-    ('fixed', 'zero', (101, 1), ('x1',))
-    >>> case.simulate().hold
-    'zero'
-    """
-
-    hold: str = "linear"
-    x0: np.ndarray | None = None
-    name: str = "case"
-    source: str = "<string>"
-
-    def simulate(self, **kwargs: Any):
-        """:func:`bomac.simulate` of this case, with its ``hold`` and ``x0``.
-
-        Keyword arguments override them (and pass others through).
-
-        Examples
-        --------
-        >>> import bomac.casefile
-        >>> case = bomac.casefile.loads_case('''
-        ... [case]
-        ... dt = 0.01
-        ... t_end = 0.5
-        ... x0 = [0.1]
-        ... [plant]
-        ... A = [[-1.0]]
-        ... B = [[1.0]]
-        ... M = -20.0
-        ... eps = 0.1
-        ... [controller]
-        ... kind = "fixed"
-        ... A = [[-1.0]]
-        ... B = [[1.0]]
-        ... Am = [[-2.0]]
-        ... Bm = [[2.0]]
-        ... [command]
-        ... t = [0.0, 0.5]
-        ... r = [0.0, 0.0]
-        ... ''')
-        >>> res = case.simulate()
-        >>> float(res.x[0, 0])
-        0.1
-        """
-        kwargs.setdefault("hold", self.hold)
-        kwargs.setdefault("x0", self.x0)
-        return super().simulate(**kwargs)
 
 
 # --------------------------------------------------------------------- public
@@ -471,15 +377,19 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
 
     out = doc.get("output", {})
     _check_keys(ctx, ("output",), out, _OUTPUT_KEYS, ())
-    names = _names(ctx, out, "names", n, "x")
-    design_x = _scales(ctx, out, "design_values", n)
-    input_names = _names(ctx, out, "input_names", m, "u")
-    design_u = _scales(ctx, out, "input_design_values", m)
-
-    return Case(plant=plant, controller=controller, dt=dt, t=t, r=r, condition=name,
-                scenario="custom", scale=1.0, design_x=design_x, design_u=design_u,
-                output_names=names, input_names=input_names, hold=hold, x0=x0, name=name,
-                source=ctx.source)
+    if plant.q != q:
+        raise ctx.error(("plant",), f"has q={plant.q} tracked outputs (rows of C) but the "
+                                    f"command has q={q}: give plant.C with one row per "
+                                    f"command")
+    plant = plant.replace(
+        output_names=_names(ctx, out, "names", plant.q, "y"),
+        output_units=_names(ctx, out, "units", plant.q, None),
+        output_scale=_scales(ctx, out, "design_values", plant.q),
+        input_names=_names(ctx, out, "input_names", m, "u"),
+        input_units=_names(ctx, out, "input_units", m, None),
+        input_scale=_scales(ctx, out, "input_design_values", m))
+    return Case(plant=plant, controller=controller, dt=dt, t=t, r=r, name=name, hold=hold,
+                x0=x0, source=ctx.source)
 
 
 def _build_plant(ctx: _Context, sec: dict[str, Any]) -> Plant:
@@ -597,15 +507,16 @@ def _knot_values(value: Any) -> np.ndarray:
 
 
 def _names(ctx: _Context, sec: dict[str, Any], key: str, size: int,
-           prefix: str) -> tuple[str, ...]:
+           prefix: str | None) -> tuple[str, ...] | None:
+    """Names (or units, with no prefix: then None means normalised)."""
     if key not in sec:
-        return tuple(f"{prefix}{i + 1}" for i in range(size))
+        return None if prefix is None else tuple(f"{prefix}{i + 1}" for i in range(size))
     names = sec[key]
     if not (isinstance(names, list) and all(isinstance(s, str) and s for s in names)):
         raise ctx.error(("output", key), f"must be a list of non-empty strings, got {names!r}")
     if len(names) != size:
         raise ctx.error(("output", key), f"expected {size} names, got {len(names)}")
-    if len(set(names)) != len(names):
+    if prefix is not None and len(set(names)) != len(names):
         raise ctx.error(("output", key), f"names must be distinct, got {names!r}")
     return tuple(names)
 
@@ -668,7 +579,8 @@ def _check_keys(ctx: _Context, path: tuple[str, ...], sec: dict[str, Any],
 
 def _signature(cls: type) -> tuple[list[str], list[str]]:
     """Required and optional constructor arguments of ``cls``."""
-    params = list(inspect.signature(cls).parameters.values())
+    params = [p for p in inspect.signature(cls).parameters.values()
+              if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)]
     required = [p.name for p in params if p.default is inspect.Parameter.empty]
     optional = [p.name for p in params if p.default is not inspect.Parameter.empty]
     return required, optional

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
 from . import presets
-from .metrics import tracking_indices
+from .metrics import result_indices
 from .paper import TABLES
 
 __all__ = ["main"]
@@ -19,42 +19,84 @@ __all__ = ["main"]
 _RUN_PRESET_FLAGS = ("condition", "scenario", "controller", "dt", "t_end")
 
 
-def _cmd_run(args: argparse.Namespace) -> int:
-    case: presets.TurbofanCase
+def _load_run_case(args: argparse.Namespace) -> Any:
+    """The case of ``bomac run`` / ``bomac sweep``: a case file or a preset."""
     preset = {name: getattr(args, name) for name in _RUN_PRESET_FLAGS
-              if getattr(args, name) is not None}
-    if args.config:
+              if getattr(args, name, None) is not None}
+    if getattr(args, "config", None):
         if preset:
             # A case file fixes all of these; silently dropping a flag would
             # run a different case from the one asked for.
             given = ", ".join(f"--{name.replace('_', '-')}" for name in preset)
             raise ValueError(f"--config: the case file sets the case; drop {given}")
         from .casefile import load_case
-        case = load_case(args.config)
-    else:
-        case = presets.turbofan(**preset)
-    res = case.simulate()
-    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
-    print(f"bomac {case.controller.kind}: condition={case.condition} scenario={case.scenario} "
-          f"dt={case.dt} s, {len(res) - 1} steps, t_end={res.t[-1]:g} s")
-    print("Our indices (this package's linear plant); the paper's Tables 1-2 (its nonlinear "
-          "engine, SLC) in brackets where it gives them:")
-    header = f"{'output':6} {'MAE rpm':>16} {'RMSE rpm':>16} {'ITAE rpm*s^2':>18} " \
-             f"{'max dyn err %':>14} {'overshoot %':>12} {'steady err %':>13}"
-    print(header)
-    for name in case.output_names:
+        return load_case(args.config)
+    return presets.turbofan(**preset)
+
+
+def _index_table(case: Any, idx: dict[str, dict[str, float]]) -> list[str]:
+    """The indices as text lines, in the case's own units; the paper's
+    Tables 1-2 in brackets only for the paper's case at SLC."""
+    sig = case.outputs
+    paper_case = getattr(case, "paper", False) and case.condition == "slc"
+    lines = []
+    if paper_case:
+        lines.append("Our indices (this package's linear plant); the paper's Tables 1-2 (its "
+                     "nonlinear engine, SLC) in brackets where it gives them:")
+    elif not sig.physical:
+        lines.append("Indices in normalised units (the case gives no physical units):")
+    lines.append(f"{'output':10} {'unit':>10} {'MAE':>16} {'RMSE':>16} {'ITAE (·s²)':>18} "
+                 f"{'max dyn err %':>14} {'overshoot %':>12} {'steady err %':>13}")
+    for i, name in enumerate(sig.names):
         row = idx[name]
-        paper = TABLES.get(name, {}).get(case.controller.kind) if case.condition == "slc" else None
+        paper = TABLES.get(name, {}).get(case.controller.kind) if paper_case else None
 
         def cell(key: str, width: int) -> str:
-            ours = f"{row[key]:.2f}"
+            ours = f"{row[key]:.4g}"
             if paper and key in paper:
                 ours += f" [{paper[key]:.2f}]"
             return f"{ours:>{width}}"
 
-        print(f"{name:6} {cell('MAE', 16)} {cell('RMSE', 16)} {cell('ITAE', 18)} "
-              f"{row['max_dynamic_error_pct']:>14.3f} {row['overshoot_pct']:>12.3f} "
-              f"{row['steady_state_error_pct']:>13.4f}")
+        lines.append(f"{name:10} {sig.units[i]:>10} {cell('MAE', 16)} {cell('RMSE', 16)} "
+                     f"{cell('ITAE', 18)} {row['max_dynamic_error_pct']:>14.3f} "
+                     f"{row['overshoot_pct']:>12.3f} {row['steady_state_error_pct']:>13.4f}")
+    return lines
+
+
+def _write_run(out: Any, case: Any, res: Any, idx: dict[str, dict[str, float]]) -> list[Any]:
+    """indices.json, indices.csv and response/actuator figures in ``out``."""
+    import json
+
+    from .files import save_figure, write_text
+    from .plot import actuators, response
+
+    sig = case.outputs
+    rows = [dict(output=name, unit=sig.units[i], **idx[name]) for i, name in enumerate(sig.names)]
+    doc = dict(case=case.name, controller=case.controller.kind, dt=case.dt,
+               t_end=float(res.t[-1]), indices=rows)
+    written = [write_text(out / "indices.json", json.dumps(doc, indent=2) + "\n")]
+    keys = list(rows[0])
+    csv = [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in rows]
+    written.append(write_text(out / "indices.csv", "\n".join(csv) + "\n"))
+    written.append(save_figure(response(res, case), out / "response.png"))
+    written.append(save_figure(actuators(res, case), out / "actuators.png"))
+    return written
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    out = None
+    if args.out is not None:
+        from .files import output_dir
+        out = output_dir(args.out, "--out")
+    case = _load_run_case(args)
+    res = case.simulate()
+    idx = result_indices(res)
+    print(f"bomac {case.controller.kind}: {case.name}, dt={case.dt} s, {len(res) - 1} steps, "
+          f"t_end={res.t[-1]:g} s")
+    print("\n".join(_index_table(case, idx)))
+    if out is not None:
+        for path in _write_run(out, case, res, idx):
+            print(f"  wrote {path}")
     return 0
 
 
@@ -117,39 +159,37 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from .sweep import sweep
 
-    case = presets.turbofan(condition=args.condition, scenario=args.scenario,
-                            controller=args.controller, dt=args.dt, t_end=args.t_end)
+    from .files import output_dir, save_figure, write_text
+
+    out = output_dir(args.out, "--out")
+    case = _load_run_case(args)
     grid = dict(args.grid or [("controller.gamma", np.linspace(0.0005, 0.02, 20)),
                               ("controller.kappa", np.linspace(0.0005, 0.02, 20))])
     res = sweep(case.plant, case.controller, case.r, case.dt, grid=grid, workers=args.workers,
-                progress=not args.no_progress, scale=case.design_x,
-                output_names=case.output_names)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+                progress=not args.no_progress, hold=case.hold, x0=case.x0)
     names = list(grid)
-    with open(out / "sweep.csv", "w", encoding="utf-8") as fh:
-        cols = names + ["diverged", "diverged_t"] + [
-            f"{k}_{o}" for k in res.metrics for o in case.output_names]
-        fh.write(",".join(cols) + "\n")
-        for i in range(len(res)):
-            row = [repr(float(res.params[k][i])) for k in names]
-            row += [str(bool(res.diverged[i])), repr(float(res.diverged_t[i]))]
-            row += [repr(float(res.metrics[k][i, j])) for k in res.metrics
-                    for j in range(len(case.output_names))]
-            fh.write(",".join(row) + "\n")
-    print(f"{len(res)} cases ({int(res.diverged.sum())} diverged) -> {out / 'sweep.csv'}")
+    outputs = case.output_names
+    cols = names + ["diverged", "diverged_t"] + [f"{k}_{o}" for k in res.metrics for o in outputs]
+    lines = [",".join(cols)]
+    for i in range(len(res)):
+        row = [repr(float(res.params[k][i])) for k in names]
+        row += [str(bool(res.diverged[i])), repr(float(res.diverged_t[i]))]
+        row += [repr(float(res.metrics[k][i, j])) for k in res.metrics
+                for j in range(len(outputs))]
+        lines.append(",".join(row))
+    csv_path = write_text(out / "sweep.csv", "\n".join(lines) + "\n")
+    print(f"{len(res)} cases ({int(res.diverged.sum())} diverged) -> {csv_path}")
     if len(names) == 2:
         from .plot import sweep_heatmap
-        for j, o in enumerate(case.output_names):
+        for j, o in enumerate(outputs):
             fig = sweep_heatmap(res, names[0], names[1], index="MAE", output=j)
-            path = out / f"sweep_MAE_{o}.png"
-            fig.savefig(path, dpi=120)
-            print(f"heatmap -> {path}")
+            print(f"heatmap -> {save_figure(fig, out / f'sweep_MAE_{o}.png')}")
     best = int(np.nanargmin(res.metrics["MAE"].sum(axis=1))) if not res.diverged.all() else None
     if best is not None:
+        units = res.output_units
         print("lowest total MAE: " + ", ".join(f"{k}={res.params[k][best]:.6g}" for k in names)
-              + " -> " + ", ".join(f"{o} {res.metrics['MAE'][best, j]:.2f} rpm"
-                                   for j, o in enumerate(case.output_names)))
+              + " -> " + ", ".join(f"{o} {res.metrics['MAE'][best, j]:.4g} {units[j]}"
+                                   for j, o in enumerate(outputs)))
     return 0
 
 
@@ -179,8 +219,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="simulate one case and print its tracking indices",
                          description="Simulate the turbofan FTS -> idle -> FTS mission (or a "
-                                     "case file) and print MAE/RMSE/ITAE (rpm), max dynamic "
-                                     "error, overshoot and steady-state error (%) for N_f, N_c.")
+                                     "case file) and print MAE/RMSE/ITAE in each output's own "
+                                     "unit, max dynamic error, overshoot and steady-state error "
+                                     "(%); with --out, also write indices.json, indices.csv and "
+                                     "figures.")
     # No argparse defaults: _cmd_run tells a flag given with --config from one left out.
     run.add_argument("--condition", choices=sorted(presets.CONDITIONS),
                      help="flight condition (default: slc)")
@@ -192,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--t-end", type=float, help="mission length, s (default: 35)")
     run.add_argument("--config", metavar="CASE.toml",
                      help="run a case file instead of a preset (not combined with the flags above)")
+    run.add_argument("--out", metavar="DIR",
+                     help="also write indices.json, indices.csv, response.png and "
+                          "actuators.png here")
     run.set_defaults(func=_cmd_run)
 
     rep = sub.add_parser(
@@ -244,16 +289,22 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="sweep controller/plant parameters in parallel; CSV and heatmaps",
         description="Run the turbofan mission for every combination of the given parameter "
                     "ranges (in parallel, in Rust), write DIR/sweep.csv with MAE/RMSE/ITAE/max "
-                    "|e| per output (rpm) and, for two parameters, heatmaps of MAE. Default: "
+                    "|e| per output (in its own unit) and, for two parameters, heatmaps of "
+                    "MAE. Default: "
                     "20 gamma x 20 kappa values in [0.0005, 0.02].")
     sw.add_argument("--grid", action="append", type=_parse_range, metavar="NAME=START:STOP:NUM",
                     help="a swept parameter, e.g. controller.gamma=0.001:0.02:50 or "
                          "plant.eps=0.05:0.1:6 (repeatable; the cartesian product is run)")
-    sw.add_argument("--condition", default="slc", choices=sorted(presets.CONDITIONS))
-    sw.add_argument("--scenario", default="nominal", choices=presets.SCENARIOS)
-    sw.add_argument("--controller", default="bomac", choices=["bomac", "ocm", "mrac"])
-    sw.add_argument("--dt", type=float, default=1e-3, help="RK4 step, s (default: 0.001)")
-    sw.add_argument("--t-end", type=float, default=35.0, help="mission length, s (default: 35)")
+    # No defaults: a flag given with --config is refused, as for `bomac run`.
+    sw.add_argument("--condition", choices=sorted(presets.CONDITIONS),
+                    help="flight condition (default: slc)")
+    sw.add_argument("--scenario", choices=presets.SCENARIOS, help="default: nominal")
+    sw.add_argument("--controller", choices=["bomac", "ocm", "mrac"], help="default: bomac")
+    sw.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
+    sw.add_argument("--t-end", type=float, help="mission length, s (default: 35)")
+    sw.add_argument("--config", metavar="CASE.toml",
+                    help="sweep a case file instead of a preset (not combined with the flags "
+                         "above)")
     sw.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
     sw.add_argument("--out", default="sweep-out", metavar="DIR",
                     help="output directory (default: sweep-out)")
@@ -272,13 +323,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``bomac`` console script."""
+    """Entry point of the ``bomac`` console script: every failure is one
+    ``bomac: error:`` line and a non-zero exit, Ctrl-C exits 130."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as exc:
-        print(f"bomac: error: {exc}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("bomac: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, RuntimeError, OSError, MemoryError, RecursionError, ImportError) as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"bomac: error: {message}", file=sys.stderr)
         return 2
 
 

@@ -1,8 +1,13 @@
-"""Controllers accepted by :func:`bomac.simulate` (SPEC §3, §5).
+"""Controllers accepted by :func:`bomac.simulate`: the adaptive family of
+docs/theory.md (BOMAL (43), OCM, MRAC), the fixed gains of (18)–(19) and any
+LTI state-space controller.
 
 Each controller keeps its constructor arguments (so it can be pickled, copied
 with :meth:`replace`, or written to a case file) and builds its Rust law once,
-on first use.
+on first use. Every design-family class (:class:`Bomac`, :class:`Ocm`,
+:class:`Mrac`, :class:`Fixed`) accepts the whole set of :class:`Bomac`'s
+arguments and ignores the ones it does not use, so switching controller is a
+one-word change: ``bomac.Fixed(**kwargs)`` with the kwargs of a ``Bomac``.
 """
 
 from __future__ import annotations
@@ -18,7 +23,22 @@ from .errors import invalid
 from .validation import (as_matrix, as_nonnegative, as_positive, cache_key, require_hurwitz,
                          require_spd)
 
-__all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"]
+__all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController",
+           "DESIGN_ARGUMENTS"]
+
+#: The arguments of the design family (those of :class:`Bomac`); the other
+#: classes accept and ignore the ones they do not use.
+DESIGN_ARGUMENTS = ("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x", "Gamma_r",
+                    "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa", "Lambda_hat0",
+                    "theta_max")
+
+
+def _unused(cls: str, extra: dict[str, Any]) -> None:
+    """Accepts the design-family arguments a class does not use; refuses others."""
+    unknown = sorted(set(extra) - set(DESIGN_ARGUMENTS))
+    if unknown:
+        raise invalid("controller", f"{cls} got unknown argument(s) {unknown}; the design "
+                                    f"family takes {list(DESIGN_ARGUMENTS)}")
 
 
 #: Recently validated adaptation rates by their exact input: a sweep over γ or
@@ -241,7 +261,8 @@ class Ocm(_AdaptiveBase):
 
     def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
                  Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, gamma: Any,
-                 Lambda_hat0: Any = None, theta_max: Any = None) -> None:
+                 Lambda_hat0: Any = None, theta_max: Any = None, **unused: Any) -> None:
+        _unused("Ocm", unused)
         super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x,
                          Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, gamma=gamma,
                          Lambda_hat0=Lambda_hat0, theta_max=theta_max)
@@ -291,7 +312,9 @@ class Mrac(_AdaptiveBase):
     kind = "mrac"
 
     def __init__(self, A: Any, B: Any, Am: Any, Bm: Any, Q: Any, Gamma_x: Any, Gamma_r: Any,
-                 Gamma_Omega: Any, gamma: Any = 0.0, theta_max: Any = None) -> None:
+                 Gamma_Omega: Any, gamma: Any = 0.0, theta_max: Any = None,
+                 **unused: Any) -> None:
+        _unused("Mrac", unused)
         super().__init__(A=A, B=B, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x, Gamma_r=Gamma_r,
                          Gamma_Omega=Gamma_Omega, gamma=gamma, theta_max=theta_max)
         self._projection(theta_max)
@@ -389,7 +412,8 @@ class Fixed(StateSpaceController):
 
     kind = "fixed"
 
-    def __init__(self, A: Any, B: Any, Am: Any, Bm: Any) -> None:
+    def __init__(self, A: Any, B: Any, Am: Any, Bm: Any, **unused: Any) -> None:
+        _unused("Fixed", unused)
         A_, B_, Am_, Bm_ = check_model(A, B, Am, Bm)
         K_x, K_r, _ = matching_gains(A_, B_, Am_, Bm_)
         m = B_.shape[1]

@@ -250,9 +250,14 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
                 _DESIGN_CACHE.popitem(last=False)
     if not cached.matching_exact:
         res = cached.matching_residual
+        tol = MATCHING_TOLERANCE * max(1.0, float(np.max(np.abs(cached.Am - cached.A))),
+                                       float(np.max(np.abs(cached.Bm))))
+        failing = [cond for cond, r in (("B K_x = Am - A", res[0]), ("B K_r = Bm", res[1]))
+                   if r > tol]
         warnings.warn(
-            f"model matching B K_x = Am - A, B K_r = Bm holds only in least squares "
-            f"(residuals {res[0]:.3g}, {res[1]:.3g})",
+            f"model matching (19) holds only in least squares: {' and '.join(failing)} "
+            f"(residuals {res[0]:.3g}, {res[1]:.3g}); bomac.reference_model(A, B, C) gives "
+            f"Am, Bm that match exactly",
             stacklevel=2,
         )
     # Each caller gets its own read-only arrays: the cached ones stay pristine

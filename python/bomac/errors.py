@@ -11,9 +11,33 @@ failed step and keep their last good state).
 
 from ._core import InvalidInputError, SimulationDiverged
 
-__all__ = ["InvalidInputError", "SimulationDiverged", "invalid"]
+__all__ = ["InvalidInputError", "SimulationDiverged", "MissingDependencyError", "invalid"]
 
 
 def invalid(name: str, message: str) -> InvalidInputError:
     """An :class:`InvalidInputError` whose message names ``name``."""
     return InvalidInputError(f"{name}: {message}")
+
+
+class MissingDependencyError(ImportError):
+    """An optional package is not installed; the message says what to install.
+
+    An :class:`ImportError`.
+
+    Parameters
+    ----------
+    message : str
+        The error message.
+    missing : tuple of str, optional
+        The importable names that failed (also the ``missing`` attribute).
+
+    Examples
+    --------
+    >>> err = MissingDependencyError("needs control: pip install 'bomac[control]'", ("control",))
+    >>> err.missing, isinstance(err, ImportError)
+    (('control',), True)
+    """
+
+    def __init__(self, message: str, missing: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.missing = tuple(missing)

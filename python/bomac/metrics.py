@@ -1,23 +1,23 @@
-"""Tracking-performance indices (SPEC §2 "Indices").
+"""Tracking-performance indices (docs/theory.md, "Indices").
 
-Pure numpy; imports no other ``bomac`` module.
+Pure numpy; imports only :mod:`bomac.errors`.
 
-All signals are normalised deviations from trim, time first: ``x`` and ``r``
+All signals are normalised deviations from trim, time first: ``y`` and ``r``
 have shape ``(N+1, q)`` and ``t`` has shape ``(N+1,)``. A deviation of
-``x_i - r_i = 0.01`` is 1 % of the design value of output ``i``; multiplied by
+``y_i - r_i = 0.01`` is 1 % of the design value of output ``i``; multiplied by
 the design value (e.g. 10065 rpm) it is the error in physical units.
 
 Definitions used here (per output ``i``):
 
-* ``e_i(t) = (x_i - r_i) * design_values[i]`` (physical units);
+* ``e_i(t) = (y_i - r_i) * design_values[i]`` (physical units);
 * ``MAE = mean |e_i|`` and ``RMSE = sqrt(mean e_i**2)`` over all samples;
 * ``ITAE = integral of t * |e_i| dt`` by the trapezoid rule (``t`` in s);
-* ``max_dynamic_error_pct = 100 * max |x_i - r_i|`` over all samples;
+* ``max_dynamic_error_pct = 100 * max |y_i - r_i|`` over all samples;
 * ``overshoot_pct``: for every hold of the command that follows a change
-  of ``r_i``, ``100 * max(0, d_i * (x_i - r_i))`` over the hold, where
+  of ``r_i``, ``100 * max(0, d_i * (y_i - r_i))`` over the hold, where
   ``d_i`` is the direction of travel of ``r_i`` as it arrived at the hold
   (+1 up, -1 down, 0 did not move); the max over such holds, 0 if none;
-* ``steady_state_error_pct = 100 * max |x_i - r_i|`` over the last
+* ``steady_state_error_pct = 100 * max |y_i - r_i|`` over the last
   ``steady_window`` seconds of each hold (the whole hold if it is shorter),
   max over holds; NaN if the command has no hold at all.
 
@@ -29,11 +29,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import invalid
+
 __all__ = [
     "INDEX_NAMES",
     "hold_segments",
     "ramp_ends",
     "tracking_indices",
+    "result_indices",
 ]
 
 INDEX_NAMES = (
@@ -52,13 +55,13 @@ INDEX_NAMES = (
 def _check_t(t):
     t = np.asarray(t, dtype=float)
     if t.ndim != 1:
-        raise ValueError(f"t must be 1-D with shape (N+1,), got shape {t.shape}")
+        raise invalid("t", f"must be 1-D with shape (N+1,), got shape {t.shape}")
     if t.shape[0] < 2:
-        raise ValueError(f"t must have at least 2 samples, got {t.shape[0]}")
+        raise invalid("t", f"must have at least 2 samples, got {t.shape[0]}")
     if not np.all(np.isfinite(t)):
-        raise ValueError("t must contain only finite values")
+        raise invalid("t", "must contain only finite values")
     if not np.all(np.diff(t) > 0):
-        raise ValueError("t must be strictly increasing")
+        raise invalid("t", "must be strictly increasing")
     return t
 
 
@@ -67,18 +70,16 @@ def _check_signal(name, a, n_samples):
     if a.ndim == 1:
         a = a[:, None]
     if a.ndim != 2:
-        raise ValueError(
-            f"{name} must have shape (N+1, q) or (N+1,), got shape {a.shape}"
+        raise invalid(name, f"must have shape (N+1, q) or (N+1,), got shape {a.shape}"
         )
     if a.shape[0] != n_samples:
-        raise ValueError(
-            f"{name} must have {n_samples} rows (one per sample of t), "
+        raise invalid(name, f"must have {n_samples} rows (one per sample of t), "
             f"got shape {a.shape}"
         )
     if a.shape[1] < 1:
-        raise ValueError(f"{name} must have at least one channel, got shape {a.shape}")
+        raise invalid(name, f"must have at least one channel, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must contain only finite values")
+        raise invalid(name, f"must contain only finite values")
     return a
 
 
@@ -86,9 +87,9 @@ def _check_tol(tol):
     try:
         tol = float(tol)
     except (TypeError, ValueError):
-        raise ValueError(f"tol must be a real number, got {tol!r}") from None
+        raise invalid("tol", f"must be a real number, got {tol!r}") from None
     if not np.isfinite(tol) or tol < 0:
-        raise ValueError(f"tol must be finite and >= 0, got {tol}")
+        raise invalid("tol", f"must be finite and >= 0, got {tol}")
     return tol
 
 
@@ -211,24 +212,24 @@ def ramp_ends(t, r, tol=1e-12):
 # indices
 # --------------------------------------------------------------------------
 def tracking_indices(
-    t, x, r, design_values, output_names=None, steady_window=1.0, tol=1e-12
+    t, y, r, design_values, output_names=None, steady_window=1.0, tol=1e-12
 ):
-    """Tracking indices of SPEC §2 for every output.
+    """Tracking indices of every output y against its command r.
 
     Parameters
     ----------
     t : array_like, shape (N+1,)
         Sample times in s, finite and strictly increasing.
-    x : array_like, shape (N+1, q) or (N+1,)
-        Measured outputs, normalised deviations from trim (same layout as
-        ``r``).
+    y : array_like, shape (N+1, q) or (N+1,)
+        Tracked outputs (``res.y``), normalised deviations from trim (same
+        layout as ``r``).
     r : array_like, shape (N+1, q) or (N+1,)
         Commands, normalised deviations from trim.
     design_values : array_like, shape (q,)
         Design value of each output in physical units (e.g.
         ``(10065, 12832)`` rpm); finite and > 0.
     output_names : sequence of str, optional
-        One name per output; default ``("x1", "x2", ...)``.
+        One name per output; default ``("y1", "y2", ...)``.
     steady_window : float, optional
         Length in s of the end-of-hold window for the steady-state error;
         finite and > 0. Default 1.0.
@@ -246,8 +247,8 @@ def tracking_indices(
 
     Raises
     ------
-    ValueError
-        If any argument is malformed (the message names it): wrong shape,
+    InvalidInputError
+        If any argument is malformed (a ``ValueError``; the message names it): wrong shape,
         non-finite values, ``t`` not strictly increasing, non-positive design
         value or window.
 
@@ -256,59 +257,55 @@ def tracking_indices(
     >>> import numpy as np
     >>> t = np.linspace(0.0, 2.0, 3)
     >>> r = np.zeros((3, 1))
-    >>> x = r + 0.01
-    >>> ind = tracking_indices(t, x, r, [100.0], output_names=["y"])
+    >>> y = r + 0.01
+    >>> ind = tracking_indices(t, y, r, [100.0], output_names=["y"])
     >>> {k: round(v, 9) for k, v in ind["y"].items()}  # doctest: +NORMALIZE_WHITESPACE
     {'MAE': 1.0, 'RMSE': 1.0, 'ITAE': 2.0, 'max_dynamic_error_pct': 1.0,
      'overshoot_pct': 0.0, 'steady_state_error_pct': 1.0}
     """
     t = _check_t(t)
     r = _check_signal("r", r, t.shape[0])
-    x = _check_signal("x", x, t.shape[0])
-    if x.shape != r.shape:
-        raise ValueError(
-            f"x must have the same shape as r {r.shape}, got shape {x.shape}"
-        )
+    y = _check_signal("y", y, t.shape[0])
+    if y.shape != r.shape:
+        raise invalid("y", f"must have the same shape as r {r.shape} (one tracked output per "
+                           f"command: pass res.y, not res.x), got shape {y.shape}")
     q = r.shape[1]
 
     dv = np.asarray(design_values, dtype=float)
     if dv.ndim == 0:
         dv = dv.reshape(1)
     if dv.shape != (q,):
-        raise ValueError(
-            f"design_values must have shape ({q},) (one per output), "
+        raise invalid("design_values", f"must have shape ({q},) (one per output), "
             f"got shape {dv.shape}"
         )
     if not np.all(np.isfinite(dv)) or not np.all(dv > 0):
-        raise ValueError(f"design_values must be finite and > 0, got {dv.tolist()}")
+        raise invalid("design_values", f"must be finite and > 0, got {dv.tolist()}")
 
     if output_names is None:
-        names = tuple(f"x{i + 1}" for i in range(q))
+        names = tuple(f"y{i + 1}" for i in range(q))
     else:
         if isinstance(output_names, str):
-            raise ValueError("output_names must be a sequence of strings, not a str")
+            raise invalid("output_names", "must be a sequence of strings, not a str")
         names = tuple(output_names)
         if len(names) != q:
-            raise ValueError(
-                f"output_names must have {q} entries (one per output), "
+            raise invalid("output_names", f"must have {q} entries (one per output), "
                 f"got {len(names)}"
             )
         if not all(isinstance(s, str) for s in names):
-            raise ValueError("output_names must contain only strings")
+            raise invalid("output_names", "must contain only strings")
         if len(set(names)) != q:
-            raise ValueError("output_names must be unique")
+            raise invalid("output_names", "must be unique")
 
     try:
         steady_window = float(steady_window)
     except (TypeError, ValueError):
-        raise ValueError(
-            f"steady_window must be a real number, got {steady_window!r}"
+        raise invalid("steady_window", f"must be a real number, got {steady_window!r}"
         ) from None
     if not np.isfinite(steady_window) or steady_window <= 0:
-        raise ValueError(f"steady_window must be finite and > 0, got {steady_window}")
+        raise invalid("steady_window", f"must be finite and > 0, got {steady_window}")
     tol = _check_tol(tol)
 
-    dev = x - r  # normalised deviation
+    dev = y - r  # normalised deviation
     err = dev * dv  # physical units
     aerr = np.abs(err)
     dt = np.diff(t)
@@ -351,3 +348,20 @@ def tracking_indices(
             "steady_state_error_pct": float(steady[i]),
         }
     return out
+
+
+def result_indices(result, steady_window=1.0, tol=1e-12):
+    """:func:`tracking_indices` of a :class:`~bomac.SimulationResult`: its
+    outputs ``y`` against ``r``, in the units and with the names of its plant.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> res = bomac.presets.turbofan("slc", t_end=1.0).simulate()
+    >>> idx = result_indices(res)
+    >>> list(idx), round(idx["N_f"]["MAE"], 2) > 0
+    (['N_f', 'N_c'], True)
+    """
+    out = result.outputs
+    return tracking_indices(result.t, result.y, result.r, out.scale, out.names,
+                            steady_window=steady_window, tol=tol)

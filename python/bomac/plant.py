@@ -1,4 +1,5 @@
-"""The true plant with its slow actuator."""
+"""The true plant with its slow actuator: the linear plant (1) and what every
+plant shares (actuator (2), limits, sensor noise, signal names and units)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import numpy as np
 
 from . import _core
 from .errors import invalid
+from .signals import Signals
 from .validation import as_array, as_matrix, as_positive, require_hurwitz
 
-__all__ = ["Plant"]
+__all__ = ["Plant", "ActuatedPlant"]
 
 
 def _per_channel(name: str, value: Any, size: int, default: float) -> np.ndarray:
@@ -25,63 +27,21 @@ def _per_channel(name: str, value: Any, size: int, default: float) -> np.ndarray
     return arr
 
 
-class Plant:
-    """True plant ẋ = A x + B Λ (u + Ωᵀ x) with slow actuator u̇ = ε M (u − v).
-
-    Parameters
-    ----------
-    A : (n, n) array_like
-        True state matrix.
-    B : (n, m) array_like
-        True input matrix.
-    M : (m, m) array_like or float
-        Hurwitz actuator matrix (scalar means scalar·I).
-    eps : float
-        True actuator time-scale ratio ε > 0 (smaller is slower).
-    Omega : (n, m) array_like, optional
-        Matched uncertainty Ω* (default 0).
-    Lambda : (m, m) array_like or float, optional
-        True input effectiveness Λ (default I).
-    u_min, u_max : (m,) array_like or float, optional
-        Actuator position limits in the normalised units of u (default none,
-        i.e. ∓inf). The plant sees u clipped to them and u stops at them.
-        :func:`bomac.presets.actuator_limits` converts physical units.
-    u_rate : (m,) array_like or float, optional
-        Actuator rate limit |u̇| ≤ u_rate, normalised units per second.
-    noise_std : (n,) array_like or float, optional
-        Standard deviation of zero-mean Gaussian sensor noise on the x the
-        controller measures (drawn once per step, held over it; default none).
-    noise_seed : int
-        Seed of the sensor noise.
-
-    Notes
-    -----
-    The true plant is only simulated, never inverted, so unlike the design
-    model (see :func:`bomac.design`) its A need not be invertible nor its B of
-    full column rank: a failed actuator channel is a legitimate true plant.
-
-    Examples
-    --------
-    >>> import numpy as np, bomac
-    >>> plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1)
-    >>> plant.n, plant.m
-    (2, 2)
+class ActuatedPlant:
+    """What every plant shares: the slow actuator u̇ = ε M (u − v) of (2) with
+    optional limits, sensor noise, and the names, units and scales of its
+    outputs and inputs. Subclasses set ``n``, ``m``, ``q`` and build the core.
     """
 
-    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Omega: Any = None,
-                 Lambda: Any = None, u_min: Any = None, u_max: Any = None,
-                 u_rate: Any = None, noise_std: Any = None, noise_seed: int = 0) -> None:
-        A = as_matrix("A", A)
-        n = A.shape[0]
-        self.A = as_matrix("A", A, (n, n))
-        self.B = as_matrix("B", B, (n, None))
-        m = self.B.shape[1]
+    n: int
+    m: int
+    q: int
+
+    def _init_actuator(self, n: int, m: int, M: Any, eps: Any, u_min: Any, u_max: Any,
+                       u_rate: Any, noise_std: Any, noise_seed: Any) -> None:
         self.M = as_matrix("M", M, (m, m), identity_size=m)
         require_hurwitz("M", self.M)
         self.eps = as_positive("eps", eps)
-        self.Omega = np.zeros((n, m)) if Omega is None else as_matrix("Omega", Omega, (n, m))
-        self.Lambda = (np.eye(m) if Lambda is None
-                       else as_matrix("Lambda", Lambda, (m, m), identity_size=m))
         self.u_min = _per_channel("u_min", u_min, m, -np.inf)
         self.u_max = _per_channel("u_max", u_max, m, np.inf)
         self.u_rate = _per_channel("u_rate", u_rate, m, np.inf)
@@ -98,9 +58,29 @@ class Plant:
                 or not 0 <= int(noise_seed) < 2**64:
             raise invalid("noise_seed", f"must be an integer in [0, 2**64), got {noise_seed!r}")
         self.noise_seed = int(noise_seed)
-        for arr in (self.Omega, self.Lambda, self.u_min, self.u_max, self.u_rate, self.noise_std):
+        for arr in (self.u_min, self.u_max, self.u_rate, self.noise_std):
             arr.setflags(write=False)  # validated once, then built lazily: keep it as checked
-        self._core_cache: _core.PlantCore | None = None
+        self._core_cache: Any = None
+
+    def _init_signals(self, q: int, m: int, output_names: Any, output_units: Any,
+                      output_scale: Any, input_names: Any, input_units: Any,
+                      input_scale: Any) -> None:
+        self.outputs = Signals.make("output", q, output_names, output_units, output_scale)
+        self.inputs = Signals.make("input", m, input_names, input_units, input_scale)
+
+    def _actuator_params(self) -> dict[str, Any]:
+        o, i = self.outputs, self.inputs
+        return dict(M=self.M, eps=self.eps, u_min=self.u_min, u_max=self.u_max,
+                    u_rate=self.u_rate, noise_std=self.noise_std, noise_seed=self.noise_seed,
+                    output_names=o.names, output_units=o.units, output_scale=o.scale,
+                    input_names=i.names, input_units=i.units, input_scale=i.scale)
+
+    def _actuator_core_args(self) -> tuple[Any, ...]:
+        """(u_min, u_max, u_rate, noise_std, noise_seed) as the core takes them."""
+        lim = self.has_limits
+        noise = self.noise_std if np.any(self.noise_std > 0) else None
+        return (self.u_min if lim else None, self.u_max if lim else None,
+                self.u_rate if lim else None, noise, self.noise_seed)
 
     @property
     def has_limits(self) -> bool:
@@ -109,22 +89,15 @@ class Plant:
                     or np.isfinite(self.u_rate).any())
 
     @property
-    def n(self) -> int:
-        """Number of states."""
-        return int(self.A.shape[0])
-
-    @property
-    def m(self) -> int:
-        """Number of actuator inputs."""
-        return int(self.B.shape[1])
+    def output_names(self) -> tuple[str, ...]:
+        """Names of the tracked outputs."""
+        return self.outputs.names
 
     def params(self) -> dict[str, Any]:
         """Constructor arguments, for :meth:`replace` and case files."""
-        return dict(A=self.A, B=self.B, M=self.M, eps=self.eps, Omega=self.Omega,
-                    Lambda=self.Lambda, u_min=self.u_min, u_max=self.u_max, u_rate=self.u_rate,
-                    noise_std=self.noise_std, noise_seed=self.noise_seed)
+        raise NotImplementedError
 
-    def replace(self, **changes: Any) -> "Plant":
+    def replace(self, **changes: Any) -> Any:
         """A copy with some constructor arguments changed.
 
         Examples
@@ -138,22 +111,148 @@ class Plant:
         if unknown:
             raise invalid("plant", f"has no field(s) {sorted(unknown)}; "
                                    f"fields are {sorted(self.params())}")
-        return Plant(**{**self.params(), **changes})
+        return type(self)(**{**self.params(), **changes})
 
-    def _core(self) -> _core.PlantCore:
+    def _core(self) -> Any:
         if self._core_cache is None:
-            lim = self.has_limits
-            noise = self.noise_std if np.any(self.noise_std > 0) else None
-            self._core_cache = _core.PlantCore(
-                self.A, self.B, self.M, self.eps, self.Omega, self.Lambda,
-                self.u_min if lim else None, self.u_max if lim else None,
-                self.u_rate if lim else None, noise, self.noise_seed)
+            self._core_cache = self._build_core()
         return self._core_cache
+
+    def _build_core(self) -> Any:
+        raise NotImplementedError
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_core_cache"] = None
         return state
 
+
+class Plant(ActuatedPlant):
+    """True plant ẋ = A x + B Λ (u + Ωᵀ x), y = C x, with slow actuator u̇ = ε M (u − v).
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        True state matrix.
+    B : (n, m) array_like
+        True input matrix.
+    M : (m, m) array_like or float
+        Hurwitz actuator matrix (scalar means scalar·I).
+    eps : float
+        True actuator time-scale ratio ε > 0 (smaller is slower).
+    Omega : (n, m) array_like, optional
+        Matched uncertainty Ω* (default 0).
+    Lambda : (m, m) array_like or float, optional
+        True input effectiveness Λ (default I).
+    C : (q, n) array_like, optional
+        Output matrix: the tracked outputs y = C x, one per command (default
+        I, so y = x and q = n).
+    u_min, u_max : (m,) array_like or float, optional
+        Actuator position limits in the normalised units of u (default none,
+        i.e. ∓inf). The plant sees u clipped to them and u stops at them.
+        :func:`bomac.presets.actuator_limits` converts physical units.
+    u_rate : (m,) array_like or float, optional
+        Actuator rate limit |u̇| ≤ u_rate, normalised units per second.
+    noise_std : (n,) array_like or float, optional
+        Standard deviation of zero-mean Gaussian sensor noise on the x the
+        controller measures (drawn once per step, held over it; default none).
+    noise_seed : int
+        Seed of the sensor noise.
+    output_names, output_units : sequence of str, optional
+        Per tracked output (default ``y1…yq``, normalised units).
+    output_scale : (q,) array_like, optional
+        Design value of each output: physical value = scale·(1 + y), error
+        = scale·(y − r) (default 1).
+    input_names, input_units, input_scale
+        The same for the actuator inputs (default ``u1…um``).
+
+    Notes
+    -----
+    The true plant is only simulated, never inverted, so unlike the design
+    model (see :func:`bomac.design`) its A need not be invertible nor its B of
+    full column rank: a failed actuator channel is a legitimate true plant.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=-np.eye(3), B=np.ones((3, 2)), M=-20.0, eps=0.1,
+    ...                     C=[[1.0, 0, 0], [0, 1.0, 0]])
+    >>> plant.n, plant.m, plant.q, plant.output_names
+    (3, 2, 2, ('y1', 'y2'))
+    """
+
+    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Omega: Any = None,
+                 Lambda: Any = None, u_min: Any = None, u_max: Any = None,
+                 u_rate: Any = None, noise_std: Any = None, noise_seed: int = 0,
+                 C: Any = None, output_names: Any = None, output_units: Any = None,
+                 output_scale: Any = None, input_names: Any = None, input_units: Any = None,
+                 input_scale: Any = None) -> None:
+        A = as_matrix("A", A)
+        n = A.shape[0]
+        self.A = as_matrix("A", A, (n, n))
+        self.B = as_matrix("B", B, (n, None))
+        m = self.B.shape[1]
+        self.Omega = np.zeros((n, m)) if Omega is None else as_matrix("Omega", Omega, (n, m))
+        self.Lambda = (np.eye(m) if Lambda is None
+                       else as_matrix("Lambda", Lambda, (m, m), identity_size=m))
+        self.C = np.eye(n) if C is None else as_matrix("C", C, (None, n))
+        if self.C.shape[0] == 0:
+            raise invalid("C", "needs at least one row (one tracked output)")
+        for arr in (self.Omega, self.Lambda, self.C):
+            arr.setflags(write=False)
+        self._init_actuator(n, m, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
+        self._init_signals(self.C.shape[0], m, output_names, output_units, output_scale,
+                           input_names, input_units, input_scale)
+
+    @property
+    def n(self) -> int:  # type: ignore[override]
+        """Number of states."""
+        return int(self.A.shape[0])
+
+    @property
+    def m(self) -> int:  # type: ignore[override]
+        """Number of actuator inputs."""
+        return int(self.B.shape[1])
+
+    @property
+    def q(self) -> int:  # type: ignore[override]
+        """Number of tracked outputs (rows of C)."""
+        return int(self.C.shape[0])
+
+    @classmethod
+    def from_statespace(cls, sys: Any, M: Any, eps: Any, **kwargs: Any) -> "Plant":
+        """The plant of a ``control.StateSpace`` (A, B, C taken from it; D must be 0).
+
+        Signal names come from the system's ``output_labels`` and
+        ``input_labels`` unless given.
+
+        Examples
+        --------
+        >>> import control, numpy as np, bomac
+        >>> sys = control.ss(-np.eye(2), np.eye(2), [[1.0, 1.0]], 0, outputs=["speed"])
+        >>> p = bomac.Plant.from_statespace(sys, M=-20.0, eps=0.1)
+        >>> p.q, p.output_names
+        (1, ('speed',))
+        """
+        from .interop import statespace_matrices
+        A, B, C, out_labels, in_labels = statespace_matrices(sys)
+        kwargs.setdefault("output_names", out_labels)
+        kwargs.setdefault("input_names", in_labels)
+        return cls(A=A, B=B, M=M, eps=eps, C=C, **kwargs)
+
+    def params(self) -> dict[str, Any]:
+        """Constructor arguments, for :meth:`replace` and case files."""
+        return dict(A=self.A, B=self.B, Omega=self.Omega, Lambda=self.Lambda, C=self.C,
+                    **self._actuator_params())
+
+    def _build_core(self) -> _core.PlantCore:
+        u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
+        C = None if self.q == self.n and np.array_equal(self.C, np.eye(self.n)) else self.C
+        return _core.PlantCore(self.A, self.B, self.M, self.eps, self.Omega, self.Lambda,
+                               u_min, u_max, u_rate, noise, seed, c=C)
+
     def __repr__(self) -> str:
-        return f"Plant(n={self.n}, m={self.m}, eps={self.eps})"
+        omega = "" if not np.any(self.Omega) else ", Omega≠0"
+        lim = ", limits" if self.has_limits else ""
+        return (f"Plant(n={self.n}, m={self.m}, q={self.q}, eps={self.eps}{omega}{lim}, "
+                f"outputs={list(self.outputs.names)})")

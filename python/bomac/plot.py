@@ -1,13 +1,14 @@
-"""Figures of the paper's turbofan study, from your own results.
+"""Figures of a case's runs (the paper's turbofan study or your own plant).
 
 Every function returns a :class:`matplotlib.figure.Figure` built directly
 (``matplotlib.figure.Figure``, no pyplot and no global state), so it works the
 same in a script, a notebook (the figure displays as the cell's value) or a
 headless server; save it with ``fig.savefig("name.png")``.
 
-Signals are drawn in physical units: N = design·(1 + x) rpm,
-W_f = 1.144·(1 + u) kg/s, A_8 = 0.298058·(1 + u) m² (``case.design_x``,
-``case.design_u``), time in s.
+Signals are drawn with the case's own names and units (the plant's
+``outputs`` and ``inputs``): a signal with a physical unit as design·(1 + y)
+(for the turbofan N_f = 10065·(1 + y₁) rpm, W_f = 1.144·(1 + u₁) kg/s), a
+normalised one as the deviation y itself; time in s.
 
 ========================  =====================================================
 function                  the paper's figure
@@ -32,6 +33,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+
+from .signals import NORMALISED, Signals
 
 __all__ = [
     "actuator_reference",
@@ -66,9 +69,6 @@ _COLOURS: dict[str, str] = {
 _SPARE_COLOURS = ("tab:cyan", "tab:olive", "tab:pink", "tab:gray", "gold", "navy")
 _LINESTYLES = ("--", "-", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
 
-#: Physical units of the turbofan signals.
-_OUTPUT_UNITS = "rpm"
-_INPUT_UNITS = {"W_f": "kg/s", "A_8": "m²"}
 _TEX = {"N_f": "$N_f$", "N_c": "$N_c$", "W_f": "$W_f$", "A_8": "$A_8$"}
 
 #: Similarity-model flight conditions, for titles.
@@ -142,6 +142,21 @@ def _axes_grid(ax: Any, rows: int, cols: int, figsize: tuple[float, float],
         raise ValueError(f"ax: expected {rows * cols} Axes ({rows} rows × {cols} columns), "
                          f"got {axes.size}")
     return axes[0].figure, axes.reshape(rows, cols)
+
+
+def _signals(case: Any, kind: str) -> Signals:
+    """The case's output or input signals (names, units, scales)."""
+    sig = getattr(case, kind, None)
+    if isinstance(sig, Signals):
+        return sig
+    count = len(getattr(case, "output_names" if kind == "outputs" else "input_names", ()))
+    return Signals.make(kind[:-1], count)
+
+
+def _value(sig: Signals, i: int, s: np.ndarray) -> np.ndarray:
+    """Signal i in its physical unit, scale·(1 + s); the deviation s itself
+    when it has none (a normalised signal's trim value means nothing)."""
+    return sig.scale[i] * (1.0 + s) if sig.units[i] != NORMALISED else s
 
 
 def _pick_outputs(case: Any, output: str | Sequence[str] | None) -> list[int]:
@@ -230,7 +245,7 @@ def response(result: Any, case: Any, ax: Any = None, *, output: str | Sequence[s
 
     Top row: command, the controller's response, the reference model x_m and
     the actuator reference (:func:`actuator_reference` with the controller's
-    nominal ε, M), in rpm. Bottom row: ΔN = response − command, in rpm, for
+    nominal ε, M), in the output's unit. Bottom row: response − command, for
     the same three.
 
     Parameters
@@ -260,35 +275,43 @@ def response(result: Any, case: Any, ax: Any = None, *, output: str | Sequence[s
     outs = _pick_outputs(case, output)
     k = len(outs)
     fig, axes = _axes_grid(ax, 2, k, (6.4 * k, 6.4))
-    t, x, r, xm = result.t, result.x, result.r, result.x_m
+    t, x, r, xm = result.t, result.y, result.r, result.y_m
     eps, M = _nominal_actuator(case)
-    y = actuator_reference(t, r, eps, M)
-    dv = np.asarray(case.design_x, dtype=float)
+    # The actuator reference passes the command through the actuator: only
+    # meaningful with one actuator per command.
+    y = (actuator_reference(t, r, eps, M) if np.ndim(M) == 0 or np.shape(M)[0] == r.shape[1]
+         else None)
+    sig = _signals(case, "outputs")
+    dv = np.asarray(sig.scale, dtype=float)
     name = display_name(getattr(result, "controller", "controller"))
     for col, i in enumerate(outs):
-        out = case.output_names[i]
+        out = sig.names[i]
+        unit = sig.units[i]
         top, bot = axes[0, col], axes[1, col]
-        phys = lambda s: dv[i] * (1.0 + s[:, i])  # noqa: E731
+        phys = lambda s: _value(sig, i, s[:, i])  # noqa: E731
         top.plot(t, phys(r), color="black", lw=1.6, label="command")
         top.plot(t, phys(x), color="tab:red", ls="--", lw=1.6, label=_label(name, result))
-        top.plot(t, phys(xm), color="tab:blue", ls=":", lw=1.8, label="reference model $x_m$")
-        top.plot(t, phys(y), color="tab:green", ls="-.", lw=1.4, label="actuator reference")
-        top.set_ylabel(f"{_tex(out)} ({_OUTPUT_UNITS})")
+        top.plot(t, phys(xm), color="tab:blue", ls=":", lw=1.8, label="reference model $y_m$")
+        if y is not None:
+            top.plot(t, phys(y), color="tab:green", ls="-.", lw=1.4, label="actuator reference")
+        top.set_ylabel(f"{_tex(out)} ({unit})")
         top.set_title(f"(a) {_tex(out)}" if k == 1 else _tex(out))
         top.legend(loc="best", fontsize="small")
         err = lambda s: dv[i] * (s[:, i] - r[:, i])  # noqa: E731
         bot.axhline(0.0, color="black", lw=0.8)
         bot.plot(t, err(x), color="tab:red", ls="--", lw=1.4, label=name)
         bot.plot(t, err(xm), color="tab:blue", ls=":", lw=1.6, label="reference model")
-        bot.plot(t, err(y), color="tab:green", ls="-.", lw=1.2, label="actuator reference")
-        bot.set_ylabel(f"Δ{_tex(out)} = response − command ({_OUTPUT_UNITS})")
+        if y is not None:
+            bot.plot(t, err(y), color="tab:green", ls="-.", lw=1.2, label="actuator reference")
+        bot.set_ylabel(f"Δ{_tex(out)} = response − command ({unit})")
         bot.set_xlabel("time (s)")
         bot.set_title(f"(b) Δ{_tex(out)}" if k == 1 else f"Δ{_tex(out)}")
         bot.legend(loc="best", fontsize="small")
         for a in (top, bot):
             a.grid(True, alpha=0.3)
     if ax is None:
-        fig.suptitle(f"{name}: rotor speeds, {_case_title(case)}")
+        what = "rotor speeds" if getattr(case, "paper", False) else "tracked outputs"
+        fig.suptitle(f"{name}: {what}, {_case_title(case)}")
     return fig
 
 
@@ -318,20 +341,19 @@ def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
     >>> [a.get_ylabel() for a in fig.axes]
     ['$W_f$ (kg/s)', '$A_8$ (m²)']
     """
-    du = np.asarray(case.design_u, dtype=float)
-    names = list(getattr(case, "input_names", [f"u{j + 1}" for j in range(du.size)]))
-    m = du.size
+    sig = _signals(case, "inputs")
+    names = list(sig.names)
+    m = len(names)
     fig, axes = _axes_grid(ax, m, 1, (9.0, 3.2 * m))
     t = result.t
     name = display_name(getattr(result, "controller", "controller"))
     for j in range(m):
         a = axes[j, 0]
-        a.plot(t, du[j] * (1.0 + result.v[:, j]), color="tab:orange", lw=1.2,
+        a.plot(t, _value(sig, j, result.v[:, j]), color="tab:orange", lw=1.2,
                label=f"commanded $v$ ({name})")
-        a.plot(t, du[j] * (1.0 + result.u[:, j]), color="black", ls="--", lw=1.6,
+        a.plot(t, _value(sig, j, result.u[:, j]), color="black", ls="--", lw=1.6,
                label=_label("actual $u$ (after slow actuator)", result))
-        unit = _INPUT_UNITS.get(names[j], "")
-        a.set_ylabel(f"{_tex(names[j])} ({unit})" if unit else _tex(names[j]))
+        a.set_ylabel(f"{_tex(names[j])} ({sig.units[j]})")
         a.set_title({"W_f": "fuel flow rate", "A_8": "nozzle throat area"}.get(names[j],
                                                                                names[j]))
         a.grid(True, alpha=0.3)
@@ -414,8 +436,8 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
                output: str | Sequence[str] | None = None, clip: float | None = 5.0) -> Figure:
     """Several controllers on one case: the paper's Figs 18 (N_f) and 19 (N_c).
 
-    Top row: command and each controller's response in rpm; bottom row: ΔN
-    (response − command) in rpm. A diverged result (``meta["diverged_at"]``)
+    Top row: command and each controller's response; bottom row: response −
+    command, in the outputs' units. A diverged result (``meta["diverged_at"]``)
     is drawn up to where it stopped, and the axis limits follow the others.
     So that one poor controller does not flatten the rest, a ΔN curve whose
     peak is more than ``clip`` times the median peak is drawn off scale and
@@ -453,17 +475,18 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
     outs = _pick_outputs(case, output)
     k = len(outs)
     fig, axes = _axes_grid(ax, 2, k, (6.4 * k, 6.4))
-    dv = np.asarray(case.design_x, dtype=float)
+    sig = _signals(case, "outputs")
+    dv = np.asarray(sig.scale, dtype=float)
     # the command: the longest run's (a diverged run stops early)
     longest = max(results.values(), key=lambda res: len(res.t))
     t_r, r = longest.t, longest.r
     finished = [_diverged_at(res) is None for res in results.values()]
     for col, i in enumerate(outs):
-        out = case.output_names[i]
+        out, unit = sig.names[i], sig.units[i]
         top, bot = axes[0, col], axes[1, col]
-        cmd = dv[i] * (1.0 + r[:, i])
-        ys = [dv[i] * (1.0 + res.x[:, i]) for res in results.values()]
-        es = [dv[i] * (res.x[:, i] - res.r[:, i]) for res in results.values()]
+        cmd = _value(sig, i, r[:, i])
+        ys = [_value(sig, i, res.y[:, i]) for res in results.values()]
+        es = [dv[i] * (res.y[:, i] - res.r[:, i]) for res in results.values()]
         peaks = [float(np.nanmax(np.abs(e))) if e.size else 0.0 for e in es]
         done = [p for p, f in zip(peaks, finished) if f]
         med = float(np.median(done)) if done else 0.0
@@ -479,7 +502,7 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
             if not ok:
                 style.update(lw=1.0, alpha=0.5)
                 if _diverged_at(res) is None:
-                    label += f" (off scale: peak {peak:.0f} rpm)"
+                    label += f" (off scale: peak {peak:.3g} {unit})"
             bot.plot(res.t, e, label=label, **style)
         if not all(finished):
             lim = _robust_ylim([cmd] + ys, [True] + finished)
@@ -489,9 +512,9 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
             lim = _robust_ylim([np.zeros(1)] + es, [True] + in_scale)
             if lim is not None:
                 bot.set_ylim(*lim)
-        top.set_ylabel(f"{_tex(out)} ({_OUTPUT_UNITS})")
+        top.set_ylabel(f"{_tex(out)} ({unit})")
         top.set_title(f"(a) {_tex(out)}" if k == 1 else _tex(out))
-        bot.set_ylabel(f"Δ{_tex(out)} = response − command ({_OUTPUT_UNITS})")
+        bot.set_ylabel(f"Δ{_tex(out)} = response − command ({unit})")
         bot.set_title(f"(b) Δ{_tex(out)}" if k == 1 else f"Δ{_tex(out)}")
         bot.set_xlabel("time (s)")
         top.legend(loc="best", fontsize="small")
@@ -615,7 +638,7 @@ def summary(rows: Sequence[Mapping[str, Any]],
 
 
 def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
-                  output: int = 0, unit: str = "rpm") -> Figure:
+                  output: int = 0, unit: str | None = None) -> Figure:
     """Heatmap of one index over a two-parameter grid sweep.
 
     Parameters
@@ -628,8 +651,9 @@ def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
         "MAE", "RMSE", "ITAE" or "max_abs_error".
     output : int
         Output column.
-    unit : str
-        Unit of the index, for the colour bar (rpm·s² for ITAE).
+    unit : str, optional
+        Unit of the output's error (e.g. "rpm"; default the sweep's own, or
+        normalised); ITAE shows it times s².
 
     Returns
     -------
@@ -658,7 +682,10 @@ def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
     ax = fig.add_subplot()
     mesh = ax.pcolormesh(xs, ys, grid, shading="nearest", cmap="viridis")
     name = result.output_names[output] if output < len(result.output_names) else str(output)
-    unit = "rpm·s²" if index == "ITAE" and unit == "rpm" else unit
+    if unit is None:
+        units = getattr(result, "output_units", ())
+        unit = units[output] if output < len(units) else NORMALISED
+    unit = f"{unit}·s²" if index == "ITAE" else unit
     fig.colorbar(mesh, ax=ax, label=f"{index} of {name} ({unit})")
     if result.diverged.any():
         ax.plot(px[result.diverged], py[result.diverged], "x", color="red", label="diverged")

@@ -1,4 +1,5 @@
-"""The paper's turbofan case (SPEC §2): model, controller, mission, conditions.
+"""The paper's turbofan case (its section IV): model (47), controller, mission,
+flight conditions.
 
 Everything here marked "ours" is a choice of this package, not the paper's:
 the mission timing, the flight-condition model and the scenarios.
@@ -6,12 +7,14 @@ the mission timing, the flight-condition model and the scenarios.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from . import commands
 from .atmosphere import similarity_scale
+from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm
 from .errors import invalid
 from .plant import Plant
@@ -26,7 +29,7 @@ __all__ = [
     "uncertainty_omega",
 ]
 
-#: The paper's numbers (SPEC §2).
+#: The paper's numbers (its section IV, (47)-(50)).
 TURBOFAN: dict[str, Any] = dict(
     A=np.array([[-6.5499, 5.5686], [0.1298, -3.7204]]),
     B=np.array([[0.4829, 1.9816], [0.6643, -0.01428]]),
@@ -49,6 +52,13 @@ DESIGN_X = np.array([10065.0, 12832.0])
 DESIGN_U = np.array([1.144, 0.298058])
 OUTPUT_NAMES = ("N_f", "N_c")
 INPUT_NAMES = ("W_f", "A_8")
+OUTPUT_UNITS = ("rpm", "rpm")
+INPUT_UNITS = ("kg/s", "m²")
+
+#: The turbofan's signal names, units and scales, as :class:`~bomac.Plant` keywords.
+SIGNALS: dict[str, Any] = dict(output_names=OUTPUT_NAMES, output_units=OUTPUT_UNITS,
+                               output_scale=tuple(DESIGN_X), input_names=INPUT_NAMES,
+                               input_units=INPUT_UNITS, input_scale=tuple(DESIGN_U))
 
 #: Flight conditions (name → Mach, altitude m); ours, after the paper's SLC and
 #: high-altitude cases.
@@ -144,28 +154,28 @@ def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDL
     """
     if not (dt > 0 and t_end > 0):
         raise invalid("dt", f"dt and t_end must be > 0, got dt={dt}, t_end={t_end}")
-    steps = int(round(t_end / dt))
-    if steps < 1 or abs(steps * dt - t_end) > 1e-9 * max(1.0, t_end):
-        raise invalid("t_end", f"must be a whole number of steps dt={dt}, got {t_end}")
-    t = np.arange(steps + 1) * dt
     if breakpoints is None:
         breakpoints = tuple(b * t_end / 35.0 for b in (5.0, 10.0, 20.0, 25.0))  # type: ignore
     b0, b1, b2, b3 = breakpoints  # type: ignore[misc]
     if not (0 <= b0 < b1 <= b2 < b3):
         raise invalid("breakpoints", f"must increase, got {breakpoints}")
-    frac = np.interp(t, [0.0, b0, b1, b2, b3, max(b3, t_end) + 1.0], [0, 0, 1, 1, 0, 0])
-    r = frac[:, None] * np.asarray(idle, dtype=float)[None, :]
+    # The fraction of the way to idle, as a breakpoint profile; r = frac·idle.
+    t, frac = commands.profile([(0.0, 0.0), (b0, 0.0), (b1, 1.0), (b2, 1.0), (b3, 0.0)],
+                               dt, t_end)
+    r = frac * np.asarray(idle, dtype=float)[None, :]
     return t, r
 
 
-@dataclass
-class TurbofanCase:
-    """A ready-to-run turbofan case.
+@dataclass(kw_only=True, repr=False)
+class TurbofanCase(Case):
+    """A ready-to-run turbofan case: a :class:`~bomac.Case` with a flight
+    condition and a scenario.
 
     Attributes
     ----------
     plant : Plant
-        The true plant at this condition and scenario.
+        The true plant at this condition and scenario, with the turbofan's
+        names, units and design values (N_f, N_c in rpm; W_f in kg/s, A_8 in m²).
     controller : Controller
         Designed at sea level with the paper's parameters.
     dt : float
@@ -174,10 +184,6 @@ class TurbofanCase:
     condition, scenario : str
     scale : float
         Similarity scale s of the condition (1 at SLC).
-    design_x, design_u : ndarray
-        Design values for physical units: rpm for x, kg/s and m² for u.
-    output_names, input_names : tuple of str
-        ("N_f", "N_c") and ("W_f", "A_8").
 
     Examples
     --------
@@ -185,29 +191,13 @@ class TurbofanCase:
     >>> case = bomac.presets.turbofan("ma0.5-h5", scenario="uncertain", t_end=1.0)
     >>> case.condition, case.scenario, round(case.scale, 3), case.r.shape
     ('ma0.5-h5', 'uncertain', 0.655, (1001, 2))
-    >>> case.design_x.tolist(), case.output_names
-    ([10065.0, 12832.0], ('N_f', 'N_c'))
+    >>> case.design_x.tolist(), case.output_names, case.outputs.units
+    ([10065.0, 12832.0], ('N_f', 'N_c'), ('rpm', 'rpm'))
     >>> case.simulate(record_every=100).x.shape
     (11, 2)
     """
 
-    plant: Plant
-    controller: Controller
-    dt: float
-    t: np.ndarray
-    r: np.ndarray
-    condition: str
-    scenario: str
-    scale: float
-    design_x: np.ndarray = field(default_factory=lambda: DESIGN_X.copy())
-    design_u: np.ndarray = field(default_factory=lambda: DESIGN_U.copy())
-    output_names: tuple[str, ...] = OUTPUT_NAMES
-    input_names: tuple[str, ...] = INPUT_NAMES
-
-    def simulate(self, **kwargs: Any):
-        """:func:`bomac.simulate` of this case."""
-        from .simulate import simulate
-        return simulate(self.plant, self.controller, self.r, dt=self.dt, **kwargs)
+    paper: bool = True
 
 
 #: Controllers built into the package (the baselines join when their extra is installed).
@@ -330,9 +320,9 @@ def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any 
     A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
     Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
     eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
-    plant = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega)
+    plant = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega, **SIGNALS)
     ctrl = (make_controller(controller, condition=condition) if isinstance(controller, str)
             else controller)
     t, r = mission(dt=dt, t_end=t_end)
     return TurbofanCase(plant=plant, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
-                        scenario=scenario, scale=s)
+                        scenario=scenario, scale=s, name=f"turbofan {condition} {scenario}")

@@ -1,8 +1,8 @@
-"""Whole closed-loop runs (SPEC §1 "Integration", §5)."""
+"""Whole closed-loop runs: fixed-step RK4 of plant, actuator, reference model
+and controller (docs/theory.md, "Integration")."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
@@ -10,75 +10,14 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
-from .plant import Plant
+from .plant import ActuatedPlant
+from .results import SimulationResult
 from .validation import as_array, as_positive, as_vector
 
 __all__ = ["SimulationResult", "simulate", "as_command"]
 
 #: Default bound on |state| beyond which a run counts as diverged.
 DIVERGENCE_BOUND = 1e6
-
-
-@dataclass
-class SimulationResult:
-    """Trajectories of one run, time first (SPEC §5).
-
-    Attributes
-    ----------
-    t : (N+1,) ndarray
-        Sample times, s.
-    x, x_m, x_hat, e, e_P : (N+1, n) ndarray
-        Plant, reference model, predictor, e = x_m − x, e_P = x̂ − x.
-    u, v : (N+1, m) ndarray
-        Actuator output and actuator command.
-    r : (N+1, q) ndarray
-        Command at the recorded times.
-    dK_x : (N+1, m, n), dK_r : (N+1, m, q), Omega_P : (N+1, n, m), Lambda_hat : (N+1, m, m)
-        Adaptive parameters (zeros, zeros, zeros and I for non-adaptive controllers).
-    u_at_limit, u_rate_limited : (N+1, m) bool ndarray
-        Per channel, whether the actuator is at a position limit / rate limited.
-    dt : float
-        Integration step, s.
-    hold : str
-        "linear" or "zero".
-    controller : str
-        The controller's kind (or a :class:`StateSpaceController`'s name).
-    meta : dict
-        Free-form extra information (empty unless a caller fills it).
-
-    Examples
-    --------
-    >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", t_end=1.0)
-    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt, record_every=10)
-    >>> len(res), res.x.shape, res.Lambda_hat.shape, res.controller
-    (101, (101, 2), (101, 2, 2), 'bomac')
-    >>> float(res.t[1]), float(res.t[-1]), res.u.shape == res.v.shape
-    (0.01, 1.0, True)
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    v: np.ndarray
-    x_m: np.ndarray
-    x_hat: np.ndarray
-    e: np.ndarray
-    e_P: np.ndarray
-    dK_x: np.ndarray
-    dK_r: np.ndarray
-    Omega_P: np.ndarray
-    Lambda_hat: np.ndarray
-    u_at_limit: np.ndarray
-    u_rate_limited: np.ndarray
-    r: np.ndarray
-    dt: float
-    hold: str
-    controller: str = "controller"
-    meta: dict[str, Any] = field(default_factory=dict)
-
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
 
 
 def as_command(r: Any, q: int) -> np.ndarray:
@@ -125,8 +64,9 @@ def as_command(r: Any, q: int) -> np.ndarray:
 
 
 def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
-    if not isinstance(plant, Plant):
-        raise invalid("plant", f"must be a bomac.Plant, got {type(plant).__name__}")
+    if not isinstance(plant, ActuatedPlant):
+        raise invalid("plant", f"must be a bomac plant (Plant, FunctionPlant or an engine), "
+                               f"got {type(plant).__name__}")
     if not isinstance(controller, Controller):
         raise invalid("controller", f"must be a bomac controller (Bomac, Ocm, Mrac, Fixed, "
                                     f"StateSpaceController), got {type(controller).__name__}")
@@ -137,14 +77,14 @@ def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
     return n, m, q
 
 
-def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
+def simulate(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3,
              hold: str = "linear", x0: Any = None, record_every: int = 1,
              divergence_bound: float = DIVERGENCE_BOUND, d: Any = None) -> SimulationResult:
     """Simulate the closed loop with fixed-step RK4.
 
     Parameters
     ----------
-    plant : Plant
+    plant : Plant, FunctionPlant or engine plant
         The true plant and actuator.
     controller : Controller
         :class:`Bomac`, :class:`Ocm`, :class:`Mrac`, :class:`Fixed` or
@@ -210,8 +150,11 @@ def simulate(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     arrays, diverged = _core.simulate(plant._core(), controller._core(), r_arr, x0_arr, dt,
                                       hold, int(record_every), divergence_bound, d_arr)
     count = arrays["t"].shape[0]
-    result = SimulationResult(**cast("dict[str, Any]", arrays), r=r_arr[::record_every][:count], dt=dt, hold=hold,
-                              controller=getattr(controller, "label", controller.kind))
+    result = SimulationResult(**cast("dict[str, Any]", arrays), r=r_arr[::record_every][:count],
+                              dt=dt, hold=hold,
+                              controller=getattr(controller, "label", controller.kind),
+                              outputs=plant.outputs, inputs=plant.inputs,
+                              monitored=tuple(getattr(plant, "monitored_labels", ())))
     if diverged is not None:
         step, t, message = diverged
         err = SimulationDiverged(message)

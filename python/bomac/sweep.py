@@ -17,7 +17,7 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import invalid
-from .plant import Plant
+from .plant import ActuatedPlant, Plant
 from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
 from .validation import as_array, as_nonnegative, as_positive, as_vector
 
@@ -40,11 +40,13 @@ class SweepResult:
         Swept name → value per case (object array when values are arrays).
     metrics : dict of str to ndarray
         "MAE", "RMSE", "ITAE", "max_abs_error" → (cases, outputs), in the units
-        of ``scale`` (rpm for the turbofan presets). NaN for diverged cases.
+        of ``scale`` (the plant's output units by default). NaN for diverged cases.
     diverged : (cases,) bool ndarray
     diverged_t : (cases,) ndarray
         Time of divergence, s (NaN where the case finished).
     output_names : tuple of str
+    output_units : tuple of str
+        Unit of each output's error ("normalised" without a physical scale).
     cases : list of dict
         The per-case overrides, as given to :func:`sweep`.
 
@@ -66,9 +68,38 @@ class SweepResult:
     diverged_t: np.ndarray
     output_names: tuple[str, ...]
     cases: list[dict[str, Any]] = field(repr=False, default_factory=list)
+    output_units: tuple[str, ...] = ()
+
+    def __repr__(self) -> str:
+        swept = ", ".join(self.params) or "none"
+        return (f"SweepResult({len(self)} cases over {swept}, outputs={list(self.output_names)}, "
+                f"{int(self.diverged.sum())} diverged)")
 
     def __len__(self) -> int:
         return int(self.diverged.shape[0])
+
+    def summary(self, percentiles: Sequence[float] = (5.0, 50.0, 95.0)) -> dict[str, Any]:
+        """Per index and output: the given percentiles over the cases that
+        finished, and how many diverged (a Monte Carlo study's summary).
+
+        Examples
+        --------
+        >>> import bomac
+        >>> mc = bomac.monte_carlo(bomac.presets.turbofan("slc", t_end=0.5), n=4, seed=1,
+        ...                        progress=False)
+        >>> s = mc.summary()
+        >>> sorted(s["MAE"]["N_f"]), s["diverged"]
+        (['p5', 'p50', 'p95'], 0)
+        """
+        ok = ~self.diverged
+        out: dict[str, Any] = {"cases": len(self), "diverged": int(self.diverged.sum())}
+        for idx, arr in self.metrics.items():
+            out[idx] = {}
+            for j, name in enumerate(self.output_names):
+                vals = arr[ok, j]
+                out[idx][name] = {f"p{p:g}": (float(np.percentile(vals, p)) if vals.size
+                                              else float("nan")) for p in percentiles}
+        return out
 
     def to_pandas(self) -> Any:
         """One row per case: the swept parameters (scalars) and each index per output.
@@ -178,7 +209,7 @@ def _param_array(values: list[Any]) -> np.ndarray:
     return out
 
 
-def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
+def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3,
           grid: Mapping[str, Any] | None = None,
           cases: Sequence[Mapping[str, Any]] | None = None, workers: int | None = None,
           progress: bool = True, hold: str = "linear", x0: Any = None, scale: Any = None,
@@ -208,11 +239,14 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
         Show a progress bar.
     hold, x0, divergence_bound
         As in :func:`bomac.simulate`.
-    scale : (n,) array_like, optional
-        Multiplies the error per output (design values give physical units).
+    scale : (q,) array_like, optional
+        Multiplies the error per tracked output (default: the plant's
+        ``outputs.scale``, its design values).
     error : {"command", "reference"}
-        Indices of x − r (SPEC §2; needs q = n) or of x − x_m.
+        Indices of y − r (the tracked outputs against the command) or of
+        y − y_m (against the reference model's outputs).
     output_names : sequence of str, optional
+        Default: the plant's output names.
     executor : concurrent.futures.Executor, optional
         Hands chunks of cases to this executor (e.g. Dask's
         ``client.get_executor()``); each chunk still runs in Rust.
@@ -250,9 +284,11 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
     if not isinstance(error, str) or error not in ("command", "reference"):
         raise invalid("error", f"must be 'command' or 'reference', got {error!r}")
-    if error == "command" and q != n:
-        raise invalid("error", f"'command' compares x with r and needs q = n (q={q}, n={n}); "
-                               f"use error='reference'")
+    ny = plant.q
+    if error == "command" and q != ny:
+        raise invalid("error", f"'command' compares the outputs y with r and needs one output "
+                               f"per command (plant has {ny} outputs, the command {q}); give "
+                               f"the plant C, or use error='reference'")
     if workers is None:
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
@@ -261,14 +297,18 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
-    scale_arr = np.ones(n) if scale is None else as_vector("scale", scale, n)
+    scale_arr = (plant.outputs.scale_array if scale is None
+                 else as_vector("scale", scale, ny))
     if output_names is not None and (isinstance(output_names, (str, bytes))
                                      or not isinstance(output_names, Iterable)):
-        raise invalid("output_names", f"must be a sequence of {n} names, got {output_names!r}")
-    names = tuple(str(o) for o in output_names) if output_names is not None else tuple(
-        f"x{i + 1}" for i in range(n))
-    if len(names) != n:
-        raise invalid("output_names", f"expected {n} names, got {len(names)}")
+        raise invalid("output_names", f"must be a sequence of {ny} names, got {output_names!r}")
+    names = (tuple(str(o) for o in output_names) if output_names is not None
+             else plant.outputs.names)
+    if len(names) != ny:
+        raise invalid("output_names", f"expected {ny} names, got {len(names)}")
+    # A scale other than the plant's own puts the indices in units we do not know.
+    own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)
+    units = plant.outputs.units if own_scale else ("",) * ny
 
     pairs = _build_pairs(plant, controller, case_list, "grid" if grid is not None else "cases")
     for i, (p, c) in enumerate(pairs):
@@ -307,7 +347,8 @@ def sweep(plant: Plant, controller: Controller, r: Any, dt: float = 1e-3,
     return SweepResult(params=params, metrics=metrics,
                        diverged=np.concatenate([p["diverged"] for p in parts]),
                        diverged_t=np.concatenate([p["diverged_t"] for p in parts]),
-                       output_names=names, cases=[dict(c) for c in case_list])
+                       output_names=names, cases=[dict(c) for c in case_list],
+                       output_units=units)
 
 
 def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: np.ndarray,

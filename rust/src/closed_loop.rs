@@ -6,7 +6,7 @@
 use crate::controller::ControlLaw;
 use crate::dims::Dims;
 use crate::error::{BomacError, Result};
-use crate::plant::{Plant, ReferenceModel};
+use crate::plant::{LinearPlant, Plant, PlantModel, ReferenceModel};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::rng::Rng;
 use crate::with_dims;
@@ -41,8 +41,8 @@ impl StateLayout {
 
 /// Plant + actuator + reference model + controller.
 #[derive(Clone, Debug)]
-pub struct ClosedLoop<C> {
-    pub plant: Plant,
+pub struct ClosedLoop<C, P = LinearPlant> {
+    pub plant: Plant<P>,
     pub reference: ReferenceModel,
     pub law: C,
     pub layout: StateLayout,
@@ -55,9 +55,11 @@ pub struct ClosedLoop<C> {
     has_noise: bool,
 }
 
-impl<C: ControlLaw> ClosedLoop<C> {
-    /// Checks that the three parts agree on n, m and q.
-    pub fn new(plant: Plant, reference: ReferenceModel, law: C) -> Result<Self> {
+impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
+    /// Checks that the three parts agree on n, m and q (the plant's tracked
+    /// outputs may differ from the commands: only indices on y − r need them
+    /// equal, and they check it).
+    pub fn new(plant: Plant<P>, reference: ReferenceModel, law: C) -> Result<Self> {
         let (n, m, q) = law.sizes();
         if plant.n != n || plant.m != m {
             return Err(BomacError::invalid(
@@ -130,7 +132,7 @@ impl<C: ControlLaw> ClosedLoop<C> {
 
     /// `input` is r (q values) followed by the input disturbance d (m values) if any.
     #[inline(always)]
-    fn deriv_d<D: Dims>(&mut self, d: D, input: &[f64], y: &[f64], dy: &mut [f64]) {
+    fn deriv_d<D: Dims>(&mut self, d: D, t: f64, input: &[f64], y: &[f64], dy: &mut [f64]) {
         let l = self.layout;
         let (n, m, q) = (d.n(), d.m(), d.q());
         let (r, dist) = input.split_at(q);
@@ -143,7 +145,7 @@ impl<C: ControlLaw> ClosedLoop<C> {
         let xs = measured(self.has_noise, &x[..n], &self.noise_now, &mut self.x_meas);
         self.law.control(d, xs, r, c, &mut self.v);
         self.plant
-            .deriv(n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
+            .deriv(t, n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
         self.reference.deriv(n, q, xm, r, dxm);
         self.law.derivative(d, xs, xm, r, &self.v, c, dc);
     }
@@ -176,24 +178,27 @@ pub(crate) fn check_reference(reference: &ReferenceModel, n: usize, q: usize) ->
 }
 
 /// The closed loop seen by RK4 at a given size type `D`.
-struct SizedLoop<'a, D, C> {
+struct SizedLoop<'a, D, C, P> {
     d: D,
-    cl: &'a mut ClosedLoop<C>,
+    cl: &'a mut ClosedLoop<C, P>,
 }
 
-impl<D: Dims, C: ControlLaw> OdeSystem for SizedLoop<'_, D, C> {
+impl<D: Dims, C: ControlLaw, P: PlantModel> OdeSystem for SizedLoop<'_, D, C, P> {
     #[inline(always)]
-    fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
-        self.cl.deriv_d(self.d, input, y, dy)
+    fn deriv(&mut self, t: f64, input: &[f64], y: &[f64], dy: &mut [f64]) {
+        self.cl.deriv_d(self.d, t, input, y, dy)
     }
 }
 
 /// A closed loop with its own state: the unit that `simulate`, sweeps and the
 /// real-time `ClosedLoop` all step.
 #[derive(Clone, Debug)]
-pub struct Stepper<C> {
-    pub cl: ClosedLoop<C>,
+pub struct Stepper<C, P = LinearPlant> {
+    pub cl: ClosedLoop<C, P>,
     pub y: Vec<f64>,
+    /// Steps taken since the last reset; the time is `steps`·h (the steps of
+    /// one run share one h), so it stays on the grid without rounding drift.
+    steps: u64,
     /// State, noise generator and held noise before the last
     /// [`Stepper::step_checked`], to undo it.
     y_prev: Vec<f64>,
@@ -203,13 +208,14 @@ pub struct Stepper<C> {
     rng: Rng,
 }
 
-impl<C: ControlLaw> Stepper<C> {
-    pub fn new(cl: ClosedLoop<C>, x0: &[f64]) -> Result<Self> {
+impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
+    pub fn new(cl: ClosedLoop<C, P>, x0: &[f64]) -> Result<Self> {
         let (len, n) = (cl.layout.len, cl.layout.n);
         let seed = cl.plant.noise.as_ref().map_or(0, |s| s.seed);
         let mut s = Stepper {
             cl,
             y: vec![0.0; len],
+            steps: 0,
             y_prev: vec![0.0; len],
             rng_prev: Rng::new(seed),
             noise_prev: vec![0.0; n],
@@ -223,6 +229,7 @@ impl<C: ControlLaw> Stepper<C> {
     /// Resets the state to the initial state for x0, and the noise to its seed.
     pub fn reset(&mut self, x0: &[f64]) -> Result<()> {
         self.cl.initial_state(x0, &mut self.y)?;
+        self.steps = 0;
         self.rng = Rng::new(self.cl.plant.noise.as_ref().map_or(0, |s| s.seed));
         self.cl.draw_noise(&mut self.rng);
         Ok(())
@@ -232,16 +239,29 @@ impl<C: ControlLaw> Stepper<C> {
     #[inline]
     pub fn step(&mut self, h: f64, inputs: [&[f64]; 3]) {
         let l = self.cl.layout;
+        let t = self.time(h);
         with_dims!((l.n, l.m, l.q), d => {
             let mut sys = SizedLoop { d, cl: &mut self.cl };
-            self.rk4.step(&mut sys, &mut self.y, h, inputs)
+            self.rk4.step(&mut sys, t, &mut self.y, h, inputs)
         });
         self.after_step();
+    }
+
+    /// The time at the start of the next step of length h.
+    #[inline(always)]
+    fn time(&self, h: f64) -> f64 {
+        self.steps as f64 * h
+    }
+
+    /// The reason the plant could not be evaluated in the last step, if so.
+    pub fn take_plant_failure(&mut self) -> Option<String> {
+        self.cl.plant.dynamics.take_failure()
     }
 
     /// Position limits exactly (RK4's last stage can step past a bound by
     /// up to one step's travel), then the noise of the next step.
     fn after_step(&mut self) {
+        self.steps += 1;
         if let Some(lim) = &self.cl.plant.limits {
             let l = self.cl.layout;
             for i in 0..l.m {
@@ -257,11 +277,12 @@ impl<C: ControlLaw> Stepper<C> {
     /// One RK4 step at an explicit size type (tests compare the fixed-size and
     /// dynamic paths through this).
     pub fn step_with<D: Dims>(&mut self, d: D, h: f64, inputs: [&[f64]; 3]) {
+        let t = self.time(h);
         let mut sys = SizedLoop {
             d,
             cl: &mut self.cl,
         };
-        self.rk4.step(&mut sys, &mut self.y, h, inputs);
+        self.rk4.step(&mut sys, t, &mut self.y, h, inputs);
         self.after_step();
     }
 
@@ -279,8 +300,11 @@ impl<C: ControlLaw> Stepper<C> {
         self.noise_prev.copy_from_slice(&self.cl.noise_now);
         self.rng_prev.clone_from(&self.rng);
         self.step(h, inputs);
-        let checked = self.check(bound);
+        let checked = self
+            .check(bound)
+            .map_err(|reason| self.take_plant_failure().unwrap_or(reason));
         if checked.is_err() {
+            self.steps -= 1;
             self.y.copy_from_slice(&self.y_prev);
             self.cl.noise_now.copy_from_slice(&self.noise_prev);
             self.rng.clone_from(&self.rng_prev);

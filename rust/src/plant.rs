@@ -1,6 +1,10 @@
 //! The true plant with its slow actuator, and the reference model.
 
+pub mod any;
+pub mod linear;
 pub mod model;
+pub use any::{AnyPlant, SharedModel};
+pub use linear::LinearPlant;
 pub use model::PlantModel;
 
 use crate::error::{BomacError, Result};
@@ -24,24 +28,24 @@ pub struct SensorNoise {
     pub seed: u64,
 }
 
-/// The true plant ẋ = Aₜx + BₜΛₜ(sat(u) + d + Ω*ᵀx) and actuator
-/// u̇ = rate-limit(εₜMₜ(u − v)), held inside its position limits.
+/// The true plant with its slow actuator: ẋ = f(t, x, sat(u) + d) from the
+/// dynamics `P`, and u̇ = rate-limit(εₜMₜ(u − v)), held inside the position
+/// limits (2). Sensor noise is drawn by the stepper from `noise`.
 #[derive(Clone, Debug)]
-pub struct Plant {
+pub struct Plant<P = LinearPlant> {
     pub(crate) n: usize,
     pub(crate) m: usize,
     pub(crate) limits: Option<Limits>,
     pub(crate) noise: Option<SensorNoise>,
-    /// Aₜ + BₜΛₜΩ*ᵀ (n×n): the uncertainty folded into the state matrix once.
-    a_eff: Vec<f64>,
-    /// BₜΛₜ (n×m).
-    b_eff: Vec<f64>,
     /// εₜMₜ (m×m).
     act: Vec<f64>,
+    /// ẋ = f(t, x, u) and the outputs.
+    pub dynamics: P,
 }
 
-/// Parameters of [`Plant::new`]; `omega` (n×m) and `lambda` (m×m) default to
-/// 0 and I; no limits and no noise by default.
+/// Parameters of [`Plant::new`], the linear plant (1) with optional output
+/// matrix C (q×n; None means y = x). `omega` (n×m) and `lambda` (m×m) default
+/// to 0 and I; no limits and no noise by default.
 #[derive(Clone, Debug)]
 pub struct PlantParams {
     pub a: DMatrix<f64>,
@@ -50,12 +54,13 @@ pub struct PlantParams {
     pub eps: f64,
     pub omega: Option<DMatrix<f64>>,
     pub lambda: Option<DMatrix<f64>>,
+    pub c: Option<DMatrix<f64>>,
     pub limits: Option<Limits>,
     pub noise: Option<SensorNoise>,
 }
 
 impl PlantParams {
-    /// The ideal plant: no uncertainty, limits or noise.
+    /// The ideal plant: no uncertainty, limits or noise, y = x.
     pub fn ideal(a: DMatrix<f64>, b: DMatrix<f64>, m: DMatrix<f64>, eps: f64) -> Self {
         PlantParams {
             a,
@@ -64,10 +69,21 @@ impl PlantParams {
             eps,
             omega: None,
             lambda: None,
+            c: None,
             limits: None,
             noise: None,
         }
     }
+}
+
+/// The actuator and sensor parts shared by every plant: M (m×m), ε, limits
+/// and noise.
+#[derive(Clone, Debug)]
+pub struct ActuatorParams {
+    pub m: DMatrix<f64>,
+    pub eps: f64,
+    pub limits: Option<Limits>,
+    pub noise: Option<SensorNoise>,
 }
 
 fn check_limits(l: &Limits, m: usize) -> Result<()> {
@@ -106,61 +122,87 @@ fn check_limits(l: &Limits, m: usize) -> Result<()> {
     Ok(())
 }
 
-impl Plant {
+fn check_noise(noise: &SensorNoise, n: usize) -> Result<()> {
+    if noise.std.len() != n {
+        return Err(BomacError::invalid(
+            "noise_std",
+            format!("expected {n} values, got {}", noise.std.len()),
+        ));
+    }
+    if noise.std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
+        return Err(BomacError::invalid("noise_std", "must be finite and >= 0"));
+    }
+    Ok(())
+}
+
+impl Plant<LinearPlant> {
+    /// The linear plant (1) with its actuator.
     pub fn new(p: &PlantParams) -> Result<Self> {
-        let n = p.a.nrows();
-        let m = p.b.ncols();
-        checked("A", &p.a, n, n)?;
-        checked("B", &p.b, n, m)?;
-        checked("M", &p.m, m, m)?;
-        check_positive("eps", p.eps)?;
-        let lambda = match &p.lambda {
-            Some(l) => {
-                checked("Lambda", l, m, m)?;
-                l.clone()
-            }
-            None => DMatrix::identity(m, m),
-        };
-        let b_eff = &p.b * &lambda;
-        let a_eff = match &p.omega {
-            Some(o) => {
-                checked("Omega", o, n, m)?;
-                &p.a + &b_eff * o.transpose()
-            }
-            None => p.a.clone(),
-        };
-        let act = &p.m * p.eps;
-        if let Some(l) = &p.limits {
+        let dynamics = LinearPlant::new(
+            &p.a,
+            &p.b,
+            p.omega.as_ref(),
+            p.lambda.as_ref(),
+            p.c.as_ref(),
+        )?;
+        Plant::with_dynamics(
+            dynamics,
+            &ActuatorParams {
+                m: p.m.clone(),
+                eps: p.eps,
+                limits: p.limits.clone(),
+                noise: p.noise.clone(),
+            },
+        )
+    }
+}
+
+impl<P: PlantModel> Plant<P> {
+    /// Any dynamics behind the slow actuator (2).
+    pub fn with_dynamics(dynamics: P, a: &ActuatorParams) -> Result<Self> {
+        let (n, m) = (dynamics.n(), dynamics.m());
+        checked("M", &a.m, m, m)?;
+        check_positive("eps", a.eps)?;
+        if let Some(l) = &a.limits {
             check_limits(l, m)?;
         }
-        if let Some(noise) = &p.noise {
-            if noise.std.len() != n {
-                return Err(BomacError::invalid(
-                    "noise_std",
-                    format!("expected {n} values, got {}", noise.std.len()),
-                ));
-            }
-            if noise.std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
-                return Err(BomacError::invalid("noise_std", "must be finite and >= 0"));
-            }
+        if let Some(noise) = &a.noise {
+            check_noise(noise, n)?;
         }
         Ok(Plant {
             n,
             m,
-            limits: p.limits.clone(),
-            noise: p.noise.clone(),
-            a_eff: crate::linalg::to_row_major(&a_eff),
-            b_eff: crate::linalg::to_row_major(&b_eff),
-            act: crate::linalg::to_row_major(&act),
+            limits: a.limits.clone(),
+            noise: a.noise.clone(),
+            act: crate::linalg::to_row_major(&(&a.m * a.eps)),
+            dynamics,
         })
     }
 
-    /// ẋ and u̇ for state (x, u), actuator command v and input disturbance d
-    /// (empty for none). `scratch` holds m values.
+    /// The same actuator in front of other dynamics (e.g. [`AnyPlant`]).
+    pub fn map_dynamics<Q: PlantModel>(self, f: impl FnOnce(P) -> Q) -> Plant<Q> {
+        Plant {
+            n: self.n,
+            m: self.m,
+            limits: self.limits,
+            noise: self.noise,
+            act: self.act,
+            dynamics: f(self.dynamics),
+        }
+    }
+
+    /// Number of tracked outputs.
+    pub fn q(&self) -> usize {
+        self.dynamics.q()
+    }
+
+    /// ẋ and u̇ at time t for state (x, u), actuator command v and input
+    /// disturbance d (empty for none). `scratch` holds m values.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn deriv(
-        &self,
+        &mut self,
+        t: f64,
         n: usize,
         m: usize,
         x: &[f64],
@@ -172,11 +214,11 @@ impl Plant {
         du: &mut [f64],
     ) {
         let scratch = &mut scratch[..m];
+        let (x, dx) = (&x[..n], &mut dx[..n]);
         let (u, v, du) = (&u[..m], &v[..m], &mut du[..m]);
-        matvec(&self.a_eff, n, n, x, dx);
         // The plant sees the actuator inside its position limits, plus d.
         match &self.limits {
-            None if d.is_empty() => matvec_add(&self.b_eff, n, m, u, dx),
+            None if d.is_empty() => self.dynamics.derivative(t, x, u, dx),
             _ => {
                 for i in 0..m {
                     let ui = match &self.limits {
@@ -185,7 +227,7 @@ impl Plant {
                     };
                     scratch[i] = ui + if d.is_empty() { 0.0 } else { d[i] };
                 }
-                matvec_add(&self.b_eff, n, m, scratch, dx);
+                self.dynamics.derivative(t, x, scratch, dx);
             }
         }
         for i in 0..m {

@@ -28,7 +28,7 @@ struct Held<'a, D, C> {
 
 impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
     #[inline(always)]
-    fn deriv(&mut self, r: &[f64], y: &[f64], dy: &mut [f64]) {
+    fn deriv(&mut self, _t: f64, r: &[f64], y: &[f64], dy: &mut [f64]) {
         let d = self.d;
         let (n, q) = (d.n(), d.q());
         let (xm, c) = y.split_at(n);
@@ -125,7 +125,8 @@ impl<C: ControlLaw> HeldController<C> {
         with_dims!((n, m, q), d => {
             self.parts.law.control(d, x, r, &self.y[n..], v_out);
             let mut sys = Held { d, h: &mut self.parts };
-            self.rk4.step(&mut sys, &mut self.y, dt, [r, r, r]);
+            // The held controller is time-invariant: its clock does not enter.
+            self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);
         });
         let checked = check_state(&self.y, bound);
         if checked.is_err() {

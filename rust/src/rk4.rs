@@ -3,10 +3,10 @@
 //! The model writes its derivative into a caller-provided buffer; all stage
 //! buffers live in [`Rk4`] and are allocated once, so a step never allocates.
 
-/// A time-invariant ODE ẏ = f(w, y) driven by an input `w` (the command).
+/// An ODE ẏ = f(t, w, y) driven by an input `w` (the command).
 pub trait OdeSystem {
-    /// Writes f(w, y) into `dy` (both as long as the state the integrator holds).
-    fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]);
+    /// Writes f(t, w, y) into `dy` (both as long as the state the integrator holds).
+    fn deriv(&mut self, t: f64, input: &[f64], y: &[f64], dy: &mut [f64]);
 }
 
 /// Stage buffers of one RK4 integrator.
@@ -31,10 +31,18 @@ impl Rk4 {
         }
     }
 
-    /// Advances `y` by one step `h`. `inputs` are the input at the start,
-    /// the middle and the end of the step (equal for a zero-order hold).
+    /// Advances `y` from time `t` by one step `h`. `inputs` are the input at
+    /// the start, the middle and the end of the step (equal for a zero-order
+    /// hold).
     #[inline]
-    pub fn step<S: OdeSystem>(&mut self, sys: &mut S, y: &mut [f64], h: f64, inputs: [&[f64]; 3]) {
+    pub fn step<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t: f64,
+        y: &mut [f64],
+        h: f64,
+        inputs: [&[f64]; 3],
+    ) {
         let n = y.len();
         let (k1, k2, k3, k4, tmp) = (
             &mut self.k1[..n],
@@ -44,19 +52,19 @@ impl Rk4 {
             &mut self.tmp[..n],
         );
         let half = 0.5 * h;
-        sys.deriv(inputs[0], y, k1);
+        sys.deriv(t, inputs[0], y, k1);
         for i in 0..n {
             tmp[i] = y[i] + half * k1[i];
         }
-        sys.deriv(inputs[1], tmp, k2);
+        sys.deriv(t + half, inputs[1], tmp, k2);
         for i in 0..n {
             tmp[i] = y[i] + half * k2[i];
         }
-        sys.deriv(inputs[1], tmp, k3);
+        sys.deriv(t + half, inputs[1], tmp, k3);
         for i in 0..n {
             tmp[i] = y[i] + h * k3[i];
         }
-        sys.deriv(inputs[2], tmp, k4);
+        sys.deriv(t + h, inputs[2], tmp, k4);
         let sixth = h / 6.0;
         for i in 0..n {
             y[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -74,7 +82,7 @@ mod tests {
         lambda: f64,
     }
     impl OdeSystem for Linear {
-        fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
+        fn deriv(&mut self, _t: f64, input: &[f64], y: &[f64], dy: &mut [f64]) {
             dy[0] = self.lambda * y[0] + input[0];
         }
     }
@@ -86,7 +94,7 @@ mod tests {
         let steps = (1.0 / h).round() as usize;
         let zero = [0.0];
         for _ in 0..steps {
-            rk.step(&mut sys, &mut y, h, [&zero, &zero, &zero]);
+            rk.step(&mut sys, 0.0, &mut y, h, [&zero, &zero, &zero]);
         }
         (y[0] - (-2.0f64).exp()).abs()
     }
@@ -106,7 +114,7 @@ mod tests {
         let w = [3.0];
         for _ in 0..4000 {
             // 40 s: e^-40 is below round-off, so y has reached its steady state.
-            rk.step(&mut sys, &mut y, 0.01, [&w, &w, &w]);
+            rk.step(&mut sys, 0.0, &mut y, 0.01, [&w, &w, &w]);
         }
         assert_relative_eq!(y[0], 3.0, epsilon = 1e-9);
     }

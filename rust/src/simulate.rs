@@ -6,7 +6,7 @@ use crate::controller::ControlLaw;
 use crate::dims::Dims;
 use crate::error::{BomacError, Result};
 use crate::matrix::{check_finite, check_positive};
-use crate::plant::Plant;
+use crate::plant::{LinearPlant, Plant, PlantModel};
 use crate::with_dims;
 
 /// How the command behaves inside a step (SPEC §1 "Integration").
@@ -63,7 +63,7 @@ impl RunOptions {
 }
 
 /// What an observer is shown at sample k (time t_k = k·dt).
-pub struct Sample<'a> {
+pub struct Sample<'a, P = LinearPlant> {
     pub k: usize,
     pub t: f64,
     pub layout: StateLayout,
@@ -74,16 +74,59 @@ pub struct Sample<'a> {
     pub v: &'a [f64],
     /// The command r_k.
     pub r: &'a [f64],
+    /// The tracked outputs y = h(x, u) and h(xₘ, u), the reference model's
+    /// prediction of them.
+    pub out: &'a [f64],
+    pub out_m: &'a [f64],
+    /// The monitored outputs (empty when the observer does not need them,
+    /// see [`Observer::NEEDS_MONITORED`]).
+    pub monitored: &'a [f64],
     /// The true plant (for its limits).
-    pub plant: &'a Plant,
+    pub plant: &'a Plant<P>,
 }
 
 /// Sees every sample of a run.
-pub trait Observer<C> {
+pub trait Observer<C, P = LinearPlant> {
     /// Whether `Sample::v` is needed: computing it costs one more control
     /// evaluation per step, which index-only observers skip.
     const NEEDS_V: bool = true;
-    fn observe(&mut self, law: &C, s: &Sample<'_>);
+    /// Whether `Sample::monitored` is needed (a nonlinear model may have to
+    /// solve its gas path again for them).
+    const NEEDS_MONITORED: bool = true;
+    fn observe(&mut self, law: &C, s: &Sample<'_, P>);
+}
+
+/// Buffers for the outputs a sample shows, filled from the state.
+struct Outputs {
+    out: Vec<f64>,
+    out_m: Vec<f64>,
+    monitored: Vec<f64>,
+}
+
+impl Outputs {
+    fn new<P: PlantModel>(plant: &Plant<P>) -> Self {
+        Outputs {
+            out: vec![0.0; plant.dynamics.q()],
+            out_m: vec![0.0; plant.dynamics.q()],
+            monitored: vec![0.0; plant.dynamics.n_monitored()],
+        }
+    }
+
+    #[inline(always)]
+    fn fill<C: ControlLaw, P: PlantModel>(&mut self, st: &mut Stepper<C, P>, monitored: bool) {
+        let l = st.cl.layout;
+        let (x, u, xm) = (
+            &st.y[l.x..l.x + l.n],
+            &st.y[l.u..l.u + l.m],
+            &st.y[l.xm..l.xm + l.n],
+        );
+        let dynamics = &mut st.cl.plant.dynamics;
+        dynamics.outputs(x, u, &mut self.out);
+        dynamics.outputs(xm, u, &mut self.out_m);
+        if monitored {
+            dynamics.monitored(x, u, &mut self.monitored);
+        }
+    }
 }
 
 /// Checks that `r` holds whole samples of q values, at least two, all finite.
@@ -112,8 +155,8 @@ pub fn check_command(r: &[f64], q: usize) -> Result<usize> {
 /// Returns the number of steps done. On divergence returns
 /// [`BomacError::Diverged`]; the observer has then seen every sample up to the
 /// last good one.
-pub fn run<C: ControlLaw, O: Observer<C>>(
-    stepper: &mut Stepper<C>,
+pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
+    stepper: &mut Stepper<C, P>,
     r: &[f64],
     d: Option<&[f64]>,
     opts: &RunOptions,
@@ -157,8 +200,11 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
     // the error then says why, since the state includes more than x.
     let initial_outside = stepper.check(opts.divergence_bound).is_err();
 
+    let mut outs = Outputs::new(&stepper.cl.plant);
+    let watch = O::NEEDS_MONITORED;
     fill(0, &mut in1);
     stepper.cl.control_into(&stepper.y, &in1, &mut v);
+    outs.fill(stepper, watch);
     obs.observe(
         &stepper.cl.law,
         &Sample {
@@ -168,6 +214,9 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
             y: &stepper.y,
             v: &v,
             r: &r[..q],
+            out: &outs.out,
+            out_m: &outs.out_m,
+            monitored: &outs.monitored,
             plant: &stepper.cl.plant,
         },
     );
@@ -185,7 +234,9 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
         }
         let t = (k + 1) as f64 * dt;
         if let Err(mut reason) = stepper.check(opts.divergence_bound) {
-            if k == 0 && initial_outside {
+            if let Some(why) = stepper.take_plant_failure() {
+                reason = why;
+            } else if k == 0 && initial_outside {
                 reason.push_str(INITIAL_OUTSIDE_NOTE);
             }
             return Err(BomacError::Diverged {
@@ -197,6 +248,7 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
         if O::NEEDS_V {
             stepper.cl.control_into(&stepper.y, &in1, &mut v);
         }
+        outs.fill(stepper, watch);
         obs.observe(
             &stepper.cl.law,
             &Sample {
@@ -206,6 +258,9 @@ pub fn run<C: ControlLaw, O: Observer<C>>(
                 y: &stepper.y,
                 v: &v,
                 r: &in1[..q],
+                out: &outs.out,
+                out_m: &outs.out_m,
+                monitored: &outs.monitored,
                 plant: &stepper.cl.plant,
             },
         );
@@ -219,6 +274,9 @@ pub struct Recording {
     pub n: usize,
     pub m: usize,
     pub q: usize,
+    /// Tracked outputs and monitored outputs per sample.
+    pub ny: usize,
+    pub nz: usize,
     /// Samples written so far.
     pub len: usize,
     pub t: Vec<f64>,
@@ -233,10 +291,39 @@ pub struct Recording {
     pub dk_r: Vec<f64>,
     pub omega_p: Vec<f64>,
     pub lambda_hat: Vec<f64>,
+    /// y = h(x, u), h(xₘ, u) and the monitored outputs.
+    pub y: Vec<f64>,
+    pub y_m: Vec<f64>,
+    pub z: Vec<f64>,
     /// Per channel: the actuator at or beyond a position limit.
     pub u_at_limit: Vec<bool>,
     /// Per channel: the actuator rate limited.
     pub u_rate_limited: Vec<bool>,
+}
+
+/// What a [`Recorder`] records per sample: states, inputs, commands,
+/// tracked outputs and monitored outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct RecordSizes {
+    pub n: usize,
+    pub m: usize,
+    pub q: usize,
+    pub ny: usize,
+    pub nz: usize,
+}
+
+impl RecordSizes {
+    /// The sizes of a closed loop's recording.
+    pub fn of<C, P: PlantModel>(st: &Stepper<C, P>) -> Self {
+        let l = st.cl.layout;
+        RecordSizes {
+            n: l.n,
+            m: l.m,
+            q: l.q,
+            ny: st.cl.plant.dynamics.q(),
+            nz: st.cl.plant.dynamics.n_monitored(),
+        }
+    }
 }
 
 /// Records every `every`-th sample into a [`Recording`].
@@ -250,12 +337,13 @@ impl Recorder {
     ///
     /// The buffers are reserved fallibly: a run too long to record is an
     /// error that says so, never an allocation abort of the interpreter.
-    pub fn new(n: usize, m: usize, q: usize, steps: usize, every: usize) -> Result<Self> {
+    pub fn new(sizes: RecordSizes, steps: usize, every: usize) -> Result<Self> {
+        let RecordSizes { n, m, q, ny, nz } = sizes;
         if every == 0 {
             return Err(BomacError::invalid("record_every", "must be >= 1"));
         }
         let cap = steps / every + 1;
-        let widths = 1 + 6 * n + 2 * m + m * n + m * q + n * m + m * m;
+        let widths = 1 + 6 * n + 2 * m + m * n + m * q + n * m + m * m + 2 * ny + nz;
         let too_big = || {
             let gib = (cap as f64) * (widths as f64) * 8.0 / (1u64 << 30) as f64;
             BomacError::invalid(
@@ -285,6 +373,8 @@ impl Recorder {
                 n,
                 m,
                 q,
+                ny,
+                nz,
                 len: 0,
                 t: zeros(1)?,
                 x: zeros(n)?,
@@ -298,6 +388,9 @@ impl Recorder {
                 dk_r: zeros(m * q)?,
                 omega_p: zeros(n * m)?,
                 lambda_hat: zeros(m * m)?,
+                y: zeros(ny)?,
+                y_m: zeros(ny)?,
+                z: zeros(nz)?,
                 u_at_limit: flags()?,
                 u_rate_limited: flags()?,
             },
@@ -315,7 +408,7 @@ fn put(dst: &mut [f64], i: usize, w: usize, src: &[f64]) {
 
 impl Recorder {
     #[inline(always)]
-    fn record<C: ControlLaw, D: Dims>(&mut self, d: D, law: &C, s: &Sample<'_>) {
+    fn record<C: ControlLaw, P: PlantModel, D: Dims>(&mut self, d: D, law: &C, s: &Sample<'_, P>) {
         let rec = &mut self.rec;
         let i = rec.len;
         let l = s.layout;
@@ -334,6 +427,9 @@ impl Recorder {
         );
         put(&mut rec.v, i, m, s.v);
         put(&mut rec.x_m, i, n, xm);
+        put(&mut rec.y, i, rec.ny, s.out);
+        put(&mut rec.y_m, i, rec.ny, s.out_m);
+        put(&mut rec.z, i, rec.nz, s.monitored);
         for j in 0..n {
             rec.e[i * n + j] = xm[j] - x[j];
         }
@@ -361,8 +457,8 @@ impl Recorder {
     }
 }
 
-impl<C: ControlLaw> Observer<C> for Recorder {
-    fn observe(&mut self, law: &C, s: &Sample<'_>) {
+impl<C: ControlLaw, P: PlantModel> Observer<C, P> for Recorder {
+    fn observe(&mut self, law: &C, s: &Sample<'_, P>) {
         if !s.k.is_multiple_of(self.every) {
             return;
         }
@@ -382,8 +478,8 @@ pub struct RunOutcome {
 ///
 /// Bad input is an `Err`; divergence is an `Ok` outcome carrying the partial
 /// recording and the error, so callers keep what was computed.
-pub fn simulate<C: ControlLaw>(
-    stepper: &mut Stepper<C>,
+pub fn simulate<C: ControlLaw, P: PlantModel>(
+    stepper: &mut Stepper<C, P>,
     x0: &[f64],
     r: &[f64],
     d: Option<&[f64]>,
@@ -393,7 +489,7 @@ pub fn simulate<C: ControlLaw>(
     let l = stepper.cl.layout;
     let steps = check_command(r, l.q)?;
     stepper.reset(x0)?;
-    let mut rec = Recorder::new(l.n, l.m, l.q, steps, record_every)?;
+    let mut rec = Recorder::new(RecordSizes::of(stepper), steps, record_every)?;
     match run(stepper, r, d, opts, &mut rec) {
         Ok(_) => Ok(RunOutcome {
             recording: rec.rec,

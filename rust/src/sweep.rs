@@ -5,6 +5,7 @@
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::ControlLaw;
 use crate::error::{BomacError, Result};
+use crate::plant::PlantModel;
 use crate::simulate::{check_command, run, Observer, RunOptions, Sample};
 use rayon::prelude::*;
 
@@ -14,9 +15,10 @@ pub const MAX_THREADS: usize = 1024;
 /// What the indices measure per output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorSignal {
-    /// x − r (SPEC §2 indices; needs q = n).
+    /// y − r, the tracked outputs against the command (needs as many
+    /// outputs as commands).
     Command,
-    /// x − xₘ (any q).
+    /// y − h(xₘ), the outputs against the reference model's.
     Reference,
 }
 
@@ -72,17 +74,16 @@ impl<'a> Accumulator<'a> {
     }
 }
 
-impl<C: ControlLaw> Observer<C> for Accumulator<'_> {
+impl<C: ControlLaw, P: PlantModel> Observer<C, P> for Accumulator<'_> {
     const NEEDS_V: bool = false;
-    fn observe(&mut self, _law: &C, s: &Sample<'_>) {
-        let l = s.layout;
-        for i in 0..l.n {
-            let x = s.y[l.x + i];
+    const NEEDS_MONITORED: bool = false;
+    fn observe(&mut self, _law: &C, s: &Sample<'_, P>) {
+        for i in 0..s.out.len() {
             let target = match self.signal {
                 ErrorSignal::Command => s.r[i],
-                ErrorSignal::Reference => s.y[l.xm + i],
+                ErrorSignal::Reference => s.out_m[i],
             };
-            let e = ((x - target) * self.scale[i]).abs();
+            let e = ((s.out[i] - target) * self.scale[i]).abs();
             self.sum_abs[i] += e;
             self.sum_sq[i] += e * e;
             self.max_abs[i] = self.max_abs[i].max(e);
@@ -97,15 +98,15 @@ impl<C: ControlLaw> Observer<C> for Accumulator<'_> {
 }
 
 /// Runs one case to its indices; a divergence gives NaN indices and its time.
-pub fn run_case<C: ControlLaw + Clone>(
-    cl: &ClosedLoop<C>,
+pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
+    cl: &ClosedLoop<C, P>,
     x0: &[f64],
     r: &[f64],
     opts: &RunOptions,
     scale: &[f64],
     signal: ErrorSignal,
 ) -> Result<CaseIndices> {
-    let n = cl.layout.n;
+    let n = cl.plant.dynamics.q();
     let mut stepper = Stepper::new(cl.clone(), x0)?;
     let mut acc = Accumulator::new(n, scale, signal, opts.dt);
     match run(&mut stepper, r, None, opts, &mut acc) {
@@ -124,8 +125,8 @@ pub fn run_case<C: ControlLaw + Clone>(
 /// Runs every case on `threads` worker threads (rayon). Results are in case
 /// order and do not depend on the thread count: each case is computed alone,
 /// by the same sequence of floating-point operations.
-pub fn run_cases<C: ControlLaw + Clone + Sync>(
-    cases: &[ClosedLoop<C>],
+pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
+    cases: &[ClosedLoop<C, P>],
     x0: &[f64],
     r: &[f64],
     opts: &RunOptions,
@@ -137,31 +138,36 @@ pub fn run_cases<C: ControlLaw + Clone + Sync>(
         return Ok(Vec::new());
     };
     let l = first.layout;
+    let ny = first.plant.dynamics.q();
     check_command(r, l.q)?;
-    if scale.len() != l.n {
+    if scale.len() != ny {
         return Err(BomacError::invalid(
             "scale",
-            format!("expected {} values, got {}", l.n, scale.len()),
+            format!(
+                "expected {ny} values (one per tracked output), got {}",
+                scale.len()
+            ),
         ));
     }
-    if signal == ErrorSignal::Command && l.q != l.n {
+    if signal == ErrorSignal::Command && l.q != ny {
         return Err(BomacError::invalid(
             "error",
             format!(
-                "'command' compares x with r and needs q = n, got q = {}, n = {}",
-                l.q, l.n
+                "'command' compares the tracked outputs y with r and needs one output per \
+                 command, got {ny} outputs and q = {} commands",
+                l.q
             ),
         ));
     }
     for (i, c) in cases.iter().enumerate() {
         let cl = c.layout;
-        if (cl.n, cl.m, cl.q) != (l.n, l.m, l.q) {
+        if (cl.n, cl.m, cl.q, c.plant.dynamics.q()) != (l.n, l.m, l.q, ny) {
             return Err(BomacError::invalid(
                 "cases",
                 format!(
-                    "case {i} has sizes {:?}, case 0 has {:?}",
-                    (cl.n, cl.m, cl.q),
-                    (l.n, l.m, l.q)
+                    "case {i} has sizes (n, m, q, outputs) {:?}, case 0 has {:?}",
+                    (cl.n, cl.m, cl.q, c.plant.dynamics.q()),
+                    (l.n, l.m, l.q, ny)
                 ),
             ));
         }

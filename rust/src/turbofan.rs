@@ -125,14 +125,8 @@ pub fn law(kind: AdaptiveKind) -> Result<AdaptiveLaw> {
 /// The nominal plant (true = design model), with optional Ω*.
 pub fn plant(omega: Option<DMatrix<f64>>) -> Result<Plant> {
     Plant::new(&PlantParams {
-        a: a(),
-        b: b(),
-        m: DMatrix::identity(2, 2) * -20.0,
-        eps: EPS,
         omega,
-        lambda: None,
-        limits: None,
-        noise: None,
+        ..PlantParams::ideal(a(), b(), DMatrix::identity(2, 2) * -20.0, EPS)
     })
 }
 

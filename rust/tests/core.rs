@@ -265,6 +265,7 @@ fn unstable_loop_reports_divergence_with_time_and_keeps_partial_result() {
         eps: turbofan::EPS,
         omega: None,
         lambda: None,
+        c: None,
         limits: None,
         noise: None,
     })
@@ -297,6 +298,7 @@ fn bad_shapes_are_errors_naming_the_argument() {
         eps: 0.1,
         omega: None,
         lambda: None,
+        c: None,
         limits: None,
         noise: None,
     });
@@ -308,6 +310,7 @@ fn bad_shapes_are_errors_naming_the_argument() {
         eps: -1.0,
         omega: None,
         lambda: None,
+        c: None,
         limits: None,
         noise: None,
     });
@@ -373,15 +376,22 @@ fn record_every_decimates() {
 
 #[test]
 fn a_recording_too_large_to_allocate_is_an_error_not_an_abort() {
-    use bomac::simulate::Recorder;
+    use bomac::simulate::{RecordSizes, Recorder};
+    let sizes = RecordSizes {
+        n: 2,
+        m: 2,
+        q: 2,
+        ny: 2,
+        nz: 0,
+    };
     // 2⁶⁰ samples: the byte count overflows, or the reservation fails.
-    let err = Recorder::new(2, 2, 2, 1usize << 60, 1).err();
+    let err = Recorder::new(sizes, 1usize << 60, 1).err();
     assert!(
         matches!(err, Some(BomacError::InvalidArgument { ref name, ref message })
                  if name == "record_every" && message.contains("GiB")),
         "{err:?}"
     );
-    assert!(Recorder::new(2, 2, 2, 1000, 1).is_ok());
+    assert!(Recorder::new(sizes, 1000, 1).is_ok());
 }
 
 #[test]

@@ -12,39 +12,14 @@ import importlib
 from types import ModuleType
 from typing import Iterable, Union, overload
 
+from ..errors import MissingDependencyError
+
 __all__ = ["MissingDependencyError", "require", "INSTALL_HINT"]
 
 INSTALL_HINT = "pip install 'bomac[baselines]'"
 
 
-class MissingDependencyError(ImportError):
-    """An optional package needed by a baseline controller is not installed.
-
-    An :class:`ImportError`, raised by :func:`require`; the message says what
-    to install.
-
-    Parameters
-    ----------
-    message : str
-        The error message.
-    missing : tuple of str, optional
-        The importable names that failed (also the ``missing`` attribute).
-
-    Examples
-    --------
-    >>> from bomac.baselines import MissingDependencyError, require
-    >>> try:
-    ...     require("no_such_package_xyz", "the demo")
-    ... except MissingDependencyError as exc:
-    ...     print(exc.missing, isinstance(exc, ImportError))
-    ...     print(str(exc).split(" (")[0])
-    ('no_such_package_xyz',) True
-    the demo needs no_such_package_xyz: pip install 'bomac[baselines]'
-    """
-
-    def __init__(self, message: str, missing: tuple[str, ...] = ()):
-        super().__init__(message)
-        self.missing = tuple(missing)
+# One class for every optional extra, defined with the other errors.
 
 
 @overload

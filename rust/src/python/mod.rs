@@ -4,83 +4,25 @@
 
 mod convert;
 mod errors;
+mod function_plant;
+mod plant;
 mod realtime;
 mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
-use crate::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
+use crate::plant::{AnyPlant, ReferenceModel};
 use crate::simulate::{simulate as run_simulation, Hold, Recording, RunOptions};
 use convert::{mat, vec1};
 use errors::{diverged_info, InvalidInputError, SimulationDiverged};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+pub(crate) use plant::PlantCore;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Runs `f` without the GIL: the one place long work leaves Python.
 pub(crate) fn detached<T: Send, F: Send + FnOnce() -> T>(py: Python<'_>, f: F) -> T {
     py.detach(f)
-}
-
-/// The true plant and its actuator (already validated by the Python layer;
-/// checked again here so no input can reach a panic).
-#[pyclass(module = "bomac._core", name = "PlantCore", frozen)]
-#[derive(Clone)]
-pub struct PlantCore {
-    pub(crate) inner: Plant,
-}
-
-#[pymethods]
-impl PlantCore {
-    /// Limits are in the normalised units of u (±inf for none); all three or
-    /// none. `noise_std` is per state.
-    #[new]
-    #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (a, b, m, eps, omega=None, lambda_=None, u_min=None, u_max=None,
-                        u_rate=None, noise_std=None, noise_seed=0))]
-    fn new(
-        a: PyReadonlyArray2<'_, f64>,
-        b: PyReadonlyArray2<'_, f64>,
-        m: PyReadonlyArray2<'_, f64>,
-        eps: f64,
-        omega: Option<PyReadonlyArray2<'_, f64>>,
-        lambda_: Option<PyReadonlyArray2<'_, f64>>,
-        u_min: Option<PyReadonlyArray1<'_, f64>>,
-        u_max: Option<PyReadonlyArray1<'_, f64>>,
-        u_rate: Option<PyReadonlyArray1<'_, f64>>,
-        noise_std: Option<PyReadonlyArray1<'_, f64>>,
-        noise_seed: u64,
-    ) -> PyResult<Self> {
-        let limits = match (u_min, u_max, u_rate) {
-            (None, None, None) => None,
-            (Some(lo), Some(hi), Some(rate)) => Some(Limits {
-                u_min: vec1(&lo),
-                u_max: vec1(&hi),
-                rate: vec1(&rate),
-            }),
-            _ => {
-                return Err(InvalidInputError::new_err(
-                    "u_min: u_min, u_max and u_rate go together (use ±inf for no limit)",
-                ))
-            }
-        };
-        let params = PlantParams {
-            a: mat(&a),
-            b: mat(&b),
-            m: mat(&m),
-            eps,
-            omega: omega.as_ref().map(mat),
-            lambda: lambda_.as_ref().map(mat),
-            limits,
-            noise: noise_std.map(|s| SensorNoise {
-                std: vec1(&s),
-                seed: noise_seed,
-            }),
-        };
-        Ok(PlantCore {
-            inner: Plant::new(&params)?,
-        })
-    }
 }
 
 /// A controller with its reference model.
@@ -92,7 +34,10 @@ pub struct LawCore {
 }
 
 impl LawCore {
-    pub(crate) fn closed_loop(&self, plant: &PlantCore) -> crate::Result<ClosedLoop<AnyLaw>> {
+    pub(crate) fn closed_loop(
+        &self,
+        plant: &PlantCore,
+    ) -> crate::Result<ClosedLoop<AnyLaw, AnyPlant>> {
         ClosedLoop::new(
             plant.inner.clone(),
             self.reference.clone(),
@@ -224,6 +169,9 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
     put("dK_r", rec.dk_r, &[m, q])?;
     put("Omega_P", rec.omega_p, &[n, m])?;
     put("Lambda_hat", rec.lambda_hat, &[m, m])?;
+    put("y", rec.y, &[rec.ny])?;
+    put("y_m", rec.y_m, &[rec.ny])?;
+    put("z", rec.z, &[rec.nz])?;
     for (name, mut flags) in [
         ("u_at_limit", rec.u_at_limit),
         ("u_rate_limited", rec.u_rate_limited),
@@ -290,6 +238,7 @@ fn simulate<'py>(
             record_every,
         )
     })?;
+    plant.raise_callback_error(py)?;
     let info = outcome.diverged.as_ref().and_then(diverged_info);
     Ok((recording_dict(py, outcome.recording)?, info))
 }

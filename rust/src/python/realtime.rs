@@ -129,7 +129,7 @@ fn matrix<'py>(
 /// r held and returns x.
 #[pyclass(module = "bomac._core", name = "ClosedLoopCore", subclass)]
 pub struct ClosedLoopCore {
-    stepper: Stepper<AnyLaw>,
+    stepper: Stepper<AnyLaw, crate::plant::AnyPlant>,
     clock: Clock,
     r: Vec<f64>,
 }

@@ -9,7 +9,7 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Runs the cases; returns a dict of (cases, n) arrays MAE, RMSE, ITAE,
+/// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, ITAE,
 /// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
@@ -56,7 +56,14 @@ pub fn sweep<'py>(
     let scale = super::convert::vec1(&scale);
     let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
     opts.divergence_bound = divergence_bound;
-    let n = loops.first().map(|c| c.layout.n).unwrap_or(0);
+    // Indices are per tracked output.
+    let n = loops
+        .first()
+        .map(|c| {
+            use crate::plant::PlantModel;
+            c.plant.dynamics.q()
+        })
+        .unwrap_or(0);
     let results = detached(py, move || {
         run_cases(&loops, &x0, &r_flat, &opts, &scale, signal, workers)
     })?;

@@ -1,0 +1,214 @@
+"""Nonlinear plants: a user's ẋ = f(t, x, u) in Python behind the slow
+actuator (2), and linearisation of any plant for :func:`bomac.design`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from . import _core
+from .errors import invalid
+from .plant import ActuatedPlant, Plant
+from .validation import as_positive, as_vector
+
+__all__ = ["FunctionPlant", "Linearization", "linearize"]
+
+
+def _as_size(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise invalid(name, f"must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+class FunctionPlant(ActuatedPlant):
+    """A plant ẋ = f(t, x, u), y = h(x, u) given as Python functions.
+
+    The RK4 loop stays in Rust and calls ``f`` (NumPy arrays in, a NumPy
+    array or sequence out) four times per step, taking the GIL only for the
+    call; the slow actuator (2), its limits and the sensor noise are those of
+    :class:`Plant`. An exception raised in ``f`` or ``h`` stops the run and
+    surfaces as itself, with a note of the time it was raised at.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(t, x, u) -> xdot`` with t in s, x (n,), u (m,) the actuator output
+        after its limits (plus the disturbance), all in normalised units.
+    n, m : int
+        Numbers of states and inputs.
+    M, eps
+        The slow actuator, as in :class:`Plant`.
+    h : callable, optional
+        ``h(x, u) -> y`` (q values); default y = x.
+    q : int, optional
+        Number of tracked outputs (required with ``h``; default n).
+    u_min, u_max, u_rate, noise_std, noise_seed
+        As in :class:`Plant`.
+    output_names, output_units, output_scale, input_names, input_units, input_scale
+        As in :class:`Plant`.
+
+    Notes
+    -----
+    Each call crosses into Python and builds two small arrays, so a step
+    costs a few microseconds (see the README's speed table) instead of
+    ~0.15 µs for the Rust linear plant: write the model in NumPy-free scalar
+    code if speed matters, or linearise it (:func:`linearize`) for design.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.FunctionPlant(lambda t, x, u: -x + u, n=1, m=1, M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> res = bomac.simulate(plant, ctrl, np.ones((101, 1)), dt=0.01)
+    >>> round(float(res.y[-1, 0]), 3)
+    0.624
+    """
+
+    def __init__(self, f: Callable[..., Any], n: int, m: int, M: Any, eps: Any,
+                 h: Callable[..., Any] | None = None, q: int | None = None,
+                 u_min: Any = None, u_max: Any = None, u_rate: Any = None,
+                 noise_std: Any = None, noise_seed: int = 0, output_names: Any = None,
+                 output_units: Any = None, output_scale: Any = None, input_names: Any = None,
+                 input_units: Any = None, input_scale: Any = None) -> None:
+        if not callable(f):
+            raise invalid("f", f"must be callable f(t, x, u), got {type(f).__name__}")
+        if h is not None and not callable(h):
+            raise invalid("h", f"must be callable h(x, u) or None, got {type(h).__name__}")
+        self.f, self.h = f, h
+        self._n, self._m = _as_size("n", n), _as_size("m", m)
+        if q is None:
+            if h is not None:
+                raise invalid("q", "is required with h (the number of outputs h returns)")
+            q = self._n
+        self._q = _as_size("q", q)
+        if h is None and self._q != self._n:
+            raise invalid("q", f"must equal n = {self._n} without h (then y = x), got {q}")
+        self._init_actuator(self._n, self._m, M, eps, u_min, u_max, u_rate, noise_std,
+                            noise_seed)
+        self._init_signals(self._q, self._m, output_names, output_units, output_scale,
+                           input_names, input_units, input_scale)
+
+    @property
+    def n(self) -> int:  # type: ignore[override]
+        return self._n
+
+    @property
+    def m(self) -> int:  # type: ignore[override]
+        return self._m
+
+    @property
+    def q(self) -> int:  # type: ignore[override]
+        return self._q
+
+    def params(self) -> dict[str, Any]:
+        """Constructor arguments, for :meth:`replace`."""
+        return dict(f=self.f, h=self.h, n=self._n, m=self._m, q=self._q,
+                    **self._actuator_params())
+
+    def _build_core(self) -> Any:
+        u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
+        return _core.PlantCore.function(self.f, self.h, self._n, self._m, self._q, self.M,
+                                        self.eps, u_min, u_max, u_rate, noise, seed)
+
+    def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:
+        """f(t, x, u) as an array (for :func:`linearize`)."""
+        return np.asarray(self.f(t, np.asarray(x, float), np.asarray(u, float)), dtype=float)
+
+    def output(self, x: Any, u: Any) -> np.ndarray:
+        """h(x, u) as an array (x itself without h)."""
+        x = np.asarray(x, float)
+        return x.copy() if self.h is None else np.asarray(self.h(x, np.asarray(u, float)), float)
+
+    def __repr__(self) -> str:
+        name = getattr(self.f, "__qualname__", type(self.f).__name__)
+        return (f"FunctionPlant({name}, n={self._n}, m={self._m}, q={self._q}, eps={self.eps}, "
+                f"outputs={list(self.outputs.names)})")
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """ẋ ≈ A δx + B δu, y ≈ C δx + D δu about (x0, u0); also unpacks as (A, B, C, D)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    x0: np.ndarray
+    u0: np.ndarray
+
+    def __iter__(self):
+        return iter((self.A, self.B, self.C, self.D))
+
+
+def linearize(plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0,
+              step: float = 1e-6) -> Linearization:
+    """A, B, C, D of a plant about (x0, u0) by central differences.
+
+    Parameters
+    ----------
+    plant : FunctionPlant, Plant or any object with ``n``, ``m``,
+        ``derivative(t, x, u)`` and ``output(x, u)``
+        For a :class:`Plant` the exact matrices are returned.
+    x0, u0 : array_like, optional
+        The operating point (default 0, i.e. trim in normalised units).
+    t : float
+        Time at which f is evaluated.
+    step : float
+        Relative perturbation; each entry j is moved by ±step·max(1, |x0_j|).
+        Central differences have error O(step²)·f''' and round-off
+        O(eps_mach/step), balanced near 1e-5…1e-6 for smooth models.
+
+    Returns
+    -------
+    Linearization
+        Unpacks as ``A, B, C, D``; :func:`bomac.design` takes A and B.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> f = lambda t, x, u: np.array([-x[0] ** 3 - x[0] + u[0]])
+    >>> lin = bomac.linearize(bomac.FunctionPlant(f, n=1, m=1, M=-1.0, eps=1.0), [1.0], [2.0])
+    >>> np.round(lin.A, 6).tolist(), np.round(lin.B, 6).tolist()
+    ([[-4.0]], [[1.0]])
+    """
+    if isinstance(plant, Plant):
+        return _linear_exact(plant)
+    for attr in ("n", "m", "derivative", "output"):
+        if not hasattr(plant, attr):
+            raise invalid("plant", f"must have n, m, derivative(t, x, u) and output(x, u); "
+                                   f"{type(plant).__name__} has no {attr}")
+    n, m = int(plant.n), int(plant.m)
+    x0a = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+    u0a = np.zeros(m) if u0 is None else as_vector("u0", u0, m)
+    step = as_positive("step", step)
+    f = lambda x, u: np.asarray(plant.derivative(t, x, u), dtype=float)  # noqa: E731
+    h = lambda x, u: np.asarray(plant.output(x, u), dtype=float)  # noqa: E731
+    A, C = _jacobians(f, h, x0a, u0a, step, wrt="x")
+    B, D = _jacobians(f, h, x0a, u0a, step, wrt="u")
+    return Linearization(A, B, C, D, x0a, u0a)
+
+
+def _jacobians(f: Callable[..., np.ndarray], h: Callable[..., np.ndarray], x0: np.ndarray,
+               u0: np.ndarray, step: float, wrt: str) -> tuple[np.ndarray, np.ndarray]:
+    """∂f/∂v and ∂h/∂v for v = x or u, one central difference per column."""
+    base = x0 if wrt == "x" else u0
+    cols_f, cols_h = [], []
+    for j in range(base.size):
+        dv = step * max(1.0, abs(base[j]))
+        hi, lo = base.copy(), base.copy()
+        hi[j] += dv
+        lo[j] -= dv
+        args_hi = (hi, u0) if wrt == "x" else (x0, hi)
+        args_lo = (lo, u0) if wrt == "x" else (x0, lo)
+        cols_f.append((f(*args_hi) - f(*args_lo)) / (2 * dv))
+        cols_h.append((h(*args_hi) - h(*args_lo)) / (2 * dv))
+    return np.column_stack(cols_f), np.column_stack(cols_h)
+
+
+def _linear_exact(plant: Plant) -> Linearization:
+    """A linear plant is its own linearisation: A + BΛΩᵀ, BΛ, C, 0."""
+    BL = plant.B @ plant.Lambda
+    return Linearization(plant.A + BL @ plant.Omega.T, BL, np.array(plant.C),
+                         np.zeros((plant.q, plant.m)), np.zeros(plant.n), np.zeros(plant.m))

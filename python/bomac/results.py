@@ -1,0 +1,232 @@
+"""The trajectories of one run, and how to keep them: pandas, python-control,
+and ``.npz`` files that round-trip every array and name exactly."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import invalid
+from .signals import Signals
+
+__all__ = ["SimulationResult", "load_result"]
+
+#: Array fields, in the order they are saved.
+ARRAY_FIELDS = ("t", "x", "u", "v", "x_m", "x_hat", "e", "e_P", "dK_x", "dK_r", "Omega_P",
+                "Lambda_hat", "u_at_limit", "u_rate_limited", "r", "y", "y_m", "z")
+
+#: Format tag of saved results (bumped when the layout changes).
+FORMAT = "bomac-result-1"
+
+
+@dataclass
+class SimulationResult:
+    """Trajectories of one run, time first.
+
+    Attributes
+    ----------
+    t : (N+1,) ndarray
+        Sample times, s.
+    x, x_m, x_hat, e, e_P : (N+1, n) ndarray
+        Plant, reference model, predictor, e = x_m − x, e_P = x̂ − x.
+    u, v : (N+1, m) ndarray
+        Actuator output and actuator command.
+    r : (N+1, q) ndarray
+        Command at the recorded times.
+    y, y_m : (N+1, q) ndarray
+        Tracked outputs h(x) (= C x for a linear plant) and the reference
+        model's, h(x_m); the indices compare y with r.
+    z : (N+1, k) ndarray
+        Monitored outputs (e.g. an engine's T₄ and surge margins; k = 0 for
+        a linear plant), named by ``monitored``.
+    dK_x : (N+1, m, n), dK_r : (N+1, m, q), Omega_P : (N+1, n, m), Lambda_hat : (N+1, m, m)
+        Adaptive parameters (zeros, zeros, zeros and I for non-adaptive controllers).
+    u_at_limit, u_rate_limited : (N+1, m) bool ndarray
+        Per channel, whether the actuator is at a position limit / rate limited.
+    dt : float
+        Integration step, s.
+    hold : str
+        "linear" or "zero".
+    controller : str
+        The controller's kind (or a :class:`StateSpaceController`'s name).
+    outputs, inputs : Signals
+        Names, units and scales of y and u (the plant's).
+    monitored : tuple of str
+        ``"name (unit)"`` of each column of z.
+    meta : dict
+        Free-form extra information (empty unless a caller fills it).
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=1.0)
+    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt, record_every=10)
+    >>> len(res), res.x.shape, res.y.shape, res.Lambda_hat.shape, res.controller
+    (101, (101, 2), (101, 2), (101, 2, 2), 'bomac')
+    >>> float(res.t[1]), float(res.t[-1]), res.outputs.names
+    (0.01, 1.0, ('N_f', 'N_c'))
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    x_m: np.ndarray
+    x_hat: np.ndarray
+    e: np.ndarray
+    e_P: np.ndarray
+    dK_x: np.ndarray
+    dK_r: np.ndarray
+    Omega_P: np.ndarray
+    Lambda_hat: np.ndarray
+    u_at_limit: np.ndarray
+    u_rate_limited: np.ndarray
+    r: np.ndarray
+    dt: float
+    hold: str
+    y: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    y_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    z: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    controller: str = "controller"
+    outputs: Signals | None = None
+    inputs: Signals | None = None
+    monitored: tuple[str, ...] = ()
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.outputs is None:
+            self.outputs = Signals.make("output", self.y.shape[1] if self.y.ndim == 2 else 0)
+        if self.inputs is None:
+            self.inputs = Signals.make("input", self.u.shape[1])
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def __repr__(self) -> str:
+        n, m, q = self.x.shape[1], self.u.shape[1], self.r.shape[1]
+        span = f"t = {self.t[0]:g}…{self.t[-1]:g} s" if len(self) else "empty"
+        return (f"SimulationResult({self.controller}, {len(self)} samples, {span}, dt={self.dt:g}, "
+                f"n={n}, m={m}, q={q}, outputs={list(self.outputs.names)})")  # type: ignore[union-attr]
+
+    # ----------------------------------------------------------------- export
+
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` indexed by t, one column per named signal.
+
+        Columns: the outputs y and commands ``r_<name>``, the states
+        ``x1…``, the actuator outputs and commands ``<input>`` and
+        ``v_<input>``, the reference model's outputs ``<name>_m``, and the
+        monitored outputs. Values are the normalised ones the run integrated.
+        """
+        import pandas as pd
+
+        out, inp = self.outputs, self.inputs
+        assert out is not None and inp is not None
+        cols: dict[str, np.ndarray] = {}
+        for j, name in enumerate(out.names):
+            cols[name] = self.y[:, j]
+            cols[f"r_{name}"] = self.r[:, j]
+            cols[f"{name}_m"] = self.y_m[:, j]
+        for j in range(self.x.shape[1]):
+            cols[f"x{j + 1}"] = self.x[:, j]
+        for j, name in enumerate(inp.names):
+            cols[name] = self.u[:, j]
+            cols[f"v_{name}"] = self.v[:, j]
+        for j, name in enumerate(self.monitored):
+            cols[name] = self.z[:, j]
+        return pd.DataFrame(cols, index=pd.Index(self.t, name="t (s)"))
+
+    def to_timeresponse(self) -> Any:
+        """A ``control.TimeResponseData`` with named outputs, states and inputs.
+
+        Outputs are y, states x, inputs u (the actuator output the plant saw).
+        """
+        from .interop import require_control
+
+        control = require_control("SimulationResult.to_timeresponse")
+        out, inp = self.outputs, self.inputs
+        assert out is not None and inp is not None
+        return control.TimeResponseData(
+            self.t, self.y.T, self.x.T, self.u.T,
+            output_labels=list(out.names), input_labels=list(inp.names),
+            state_labels=[f"x{j + 1}" for j in range(self.x.shape[1])],
+            title=f"bomac {self.controller}")
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Writes every array and name to a ``.npz`` file (no pickle), whole or not at all.
+
+        Returns the path written (``.npz`` is appended if missing).
+        """
+        target = Path(path)
+        if target.suffix != ".npz":
+            target = target.with_name(target.name + ".npz")
+        arrays = {name: np.asarray(getattr(self, name)) for name in ARRAY_FIELDS}
+        header = dict(format=FORMAT, dt=self.dt, hold=self.hold, controller=self.controller,
+                      outputs=_signals_dict(self.outputs), inputs=_signals_dict(self.inputs),
+                      monitored=list(self.monitored), meta=_jsonable(self.meta))
+        arrays["header"] = np.array(json.dumps(header))
+        directory = target.parent if str(target.parent) else Path(".")
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, **arrays)  # type: ignore[arg-type]
+            os.replace(tmp, target)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return target
+
+
+def load_result(path: str | os.PathLike[str]) -> SimulationResult:
+    """Reads a result written by :meth:`SimulationResult.save`, bit for bit.
+
+    Examples
+    --------
+    >>> import bomac, tempfile, pathlib, numpy as np
+    >>> case = bomac.presets.turbofan("slc", t_end=0.5)
+    >>> res = case.simulate(record_every=50)
+    >>> path = res.save(pathlib.Path(tempfile.mkdtemp()) / "run")
+    >>> back = bomac.load_result(path)
+    >>> bool(np.array_equal(back.x, res.x)), back.outputs == res.outputs
+    (True, True)
+    """
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["header"]))
+            arrays = {name: data[name] for name in ARRAY_FIELDS}
+    except (OSError, KeyError, ValueError) as exc:
+        raise invalid("path", f"cannot read a bomac result from {path}: {exc}") from None
+    if header.get("format") != FORMAT:
+        raise invalid("path", f"{path} is not a {FORMAT} file (format {header.get('format')!r})")
+    return SimulationResult(**arrays, dt=header["dt"], hold=header["hold"],
+                            controller=header["controller"],
+                            outputs=Signals(**_tuples(header["outputs"])),
+                            inputs=Signals(**_tuples(header["inputs"])),
+                            monitored=tuple(header["monitored"]), meta=header["meta"])
+
+
+def _signals_dict(s: Signals | None) -> dict[str, list[Any]]:
+    assert s is not None
+    return {f.name: list(getattr(s, f.name)) for f in fields(s)}
+
+
+def _tuples(d: dict[str, list[Any]]) -> dict[str, tuple[Any, ...]]:
+    return {k: tuple(v) for k, v in d.items()}
+
+
+def _jsonable(meta: dict[str, Any]) -> dict[str, Any]:
+    """The JSON-representable part of ``meta`` (numbers, strings, lists)."""
+    out: dict[str, Any] = {}
+    for k, v in meta.items():
+        try:
+            json.dumps(v)
+        except TypeError:
+            continue
+        out[str(k)] = v
+    return out

@@ -1,0 +1,142 @@
+//! `PlantCore`: the true plant (any dynamics) behind the slow actuator, as
+//! built by `bomac.Plant`, `bomac.FunctionPlant` and the engine presets.
+
+use super::convert::{mat, vec1};
+use super::errors::InvalidInputError;
+use super::function_plant::{CallbackError, PyFunctionPlant};
+use crate::plant::{ActuatorParams, AnyPlant, Limits, LinearPlant, Plant, SensorNoise};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+
+/// The true plant and its actuator (already validated by the Python layer;
+/// checked again here so no input can reach a panic).
+#[pyclass(module = "bomac._core", name = "PlantCore", frozen)]
+#[derive(Clone)]
+pub struct PlantCore {
+    pub(crate) inner: Plant<AnyPlant>,
+    /// Where a Python callback plant keeps the exception its function raised.
+    callback_error: Option<CallbackError>,
+}
+
+/// The actuator's limits (all three or none) and sensor noise.
+fn actuator(
+    m: PyReadonlyArray2<'_, f64>,
+    eps: f64,
+    limits: [Option<PyReadonlyArray1<'_, f64>>; 3],
+    noise_std: Option<PyReadonlyArray1<'_, f64>>,
+    noise_seed: u64,
+) -> PyResult<ActuatorParams> {
+    let limits = match limits {
+        [None, None, None] => None,
+        [Some(lo), Some(hi), Some(rate)] => Some(Limits {
+            u_min: vec1(&lo),
+            u_max: vec1(&hi),
+            rate: vec1(&rate),
+        }),
+        _ => {
+            return Err(InvalidInputError::new_err(
+                "u_min: u_min, u_max and u_rate go together (use ±inf for no limit)",
+            ))
+        }
+    };
+    Ok(ActuatorParams {
+        m: mat(&m),
+        eps,
+        limits,
+        noise: noise_std.map(|s| SensorNoise {
+            std: vec1(&s),
+            seed: noise_seed,
+        }),
+    })
+}
+
+impl PlantCore {
+    /// Raises the exception a Python callback raised during the last run, if
+    /// any (it takes precedence over the divergence it caused).
+    pub(crate) fn raise_callback_error(&self, py: Python<'_>) -> PyResult<()> {
+        match &self.callback_error {
+            Some(slot) => slot.raise(py),
+            None => Ok(()),
+        }
+    }
+}
+
+#[pymethods]
+impl PlantCore {
+    /// The linear plant (1). Limits are in the normalised units of u (±inf
+    /// for none); all three or none. `noise_std` is per state; `c` (q×n) the
+    /// output matrix (None: y = x).
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (a, b, m, eps, omega=None, lambda_=None, u_min=None, u_max=None,
+                        u_rate=None, noise_std=None, noise_seed=0, c=None))]
+    fn new(
+        a: PyReadonlyArray2<'_, f64>,
+        b: PyReadonlyArray2<'_, f64>,
+        m: PyReadonlyArray2<'_, f64>,
+        eps: f64,
+        omega: Option<PyReadonlyArray2<'_, f64>>,
+        lambda_: Option<PyReadonlyArray2<'_, f64>>,
+        u_min: Option<PyReadonlyArray1<'_, f64>>,
+        u_max: Option<PyReadonlyArray1<'_, f64>>,
+        u_rate: Option<PyReadonlyArray1<'_, f64>>,
+        noise_std: Option<PyReadonlyArray1<'_, f64>>,
+        noise_seed: u64,
+        c: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<Self> {
+        let (omega, lambda, c) = (
+            omega.as_ref().map(mat),
+            lambda_.as_ref().map(mat),
+            c.as_ref().map(mat),
+        );
+        let dynamics = LinearPlant::new(
+            &mat(&a),
+            &mat(&b),
+            omega.as_ref(),
+            lambda.as_ref(),
+            c.as_ref(),
+        )?;
+        let act = actuator(m, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
+        Ok(PlantCore {
+            inner: Plant::with_dynamics(AnyPlant::Linear(dynamics), &act)?,
+            callback_error: None,
+        })
+    }
+
+    /// A plant ẋ = f(t, x, u) with outputs y = h(x, u) (None: y = x) given
+    /// as Python callables of NumPy arrays.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (f, h, n, m, q, m_act, eps, u_min=None, u_max=None, u_rate=None,
+                        noise_std=None, noise_seed=0))]
+    fn function(
+        f: Py<PyAny>,
+        h: Option<Py<PyAny>>,
+        n: usize,
+        m: usize,
+        q: usize,
+        m_act: PyReadonlyArray2<'_, f64>,
+        eps: f64,
+        u_min: Option<PyReadonlyArray1<'_, f64>>,
+        u_max: Option<PyReadonlyArray1<'_, f64>>,
+        u_rate: Option<PyReadonlyArray1<'_, f64>>,
+        noise_std: Option<PyReadonlyArray1<'_, f64>>,
+        noise_seed: u64,
+    ) -> PyResult<Self> {
+        let model = PyFunctionPlant::new(f, h, n, m, q)?;
+        let slot = model.error_slot();
+        let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
+        Ok(PlantCore {
+            inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
+            callback_error: Some(slot),
+        })
+    }
+
+    /// (n, m, q, monitored): states, inputs, tracked outputs, monitored outputs.
+    #[getter]
+    fn sizes(&self) -> (usize, usize, usize, usize) {
+        use crate::plant::PlantModel;
+        let d = &self.inner.dynamics;
+        (d.n(), d.m(), d.q(), d.n_monitored())
+    }
+}

@@ -1,0 +1,110 @@
+"""Results you can keep: pandas, python-control in and out, .npz round trips."""
+
+import numpy as np
+import pytest
+
+import bomac
+
+
+@pytest.fixture(scope="module")
+def run():
+    case = bomac.presets.turbofan("slc", t_end=0.5)
+    return case, case.simulate(record_every=10)
+
+
+def test_save_and_load_round_trip_bit_for_bit(run, tmp_path):
+    _, res = run
+    res.meta["note"] = "kept"
+    path = res.save(tmp_path / "run")
+    assert path.name == "run.npz" and not list(tmp_path.glob(".*tmp"))
+    back = bomac.load_result(path)
+    for name in bomac.results.ARRAY_FIELDS:
+        a, b = getattr(res, name), getattr(back, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b), name
+    assert back.outputs == res.outputs and back.inputs == res.inputs
+    assert (back.dt, back.hold, back.controller) == (res.dt, res.hold, res.controller)
+    assert back.meta == {"note": "kept"}
+
+
+def test_load_refuses_what_it_did_not_write(tmp_path):
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(bomac.InvalidInputError, match=r"^path: cannot read"):
+        bomac.load_result(tmp_path / "other.npz")
+    with pytest.raises(bomac.InvalidInputError, match=r"^path: "):
+        bomac.load_result(tmp_path / "missing.npz")
+
+
+def test_to_pandas_has_one_named_column_per_signal(run):
+    _, res = run
+    df = res.to_pandas()
+    assert df.index.name == "t (s)" and len(df) == len(res)
+    for col in ("N_f", "r_N_f", "N_f_m", "N_c", "x1", "x2", "W_f", "v_W_f", "A_8"):
+        assert col in df.columns, col
+    np.testing.assert_array_equal(df["N_c"].to_numpy(), res.y[:, 1])
+    np.testing.assert_array_equal(df["v_A_8"].to_numpy(), res.v[:, 1])
+
+
+def test_reprs_are_short_and_say_the_shapes(run):
+    case, res = run
+    for obj in (res, case.plant, case, case.controller):
+        text = repr(obj)
+        assert len(text) < 300 and "\n" not in text, text
+    assert "51 samples" in repr(res) and "N_f" in repr(res)
+
+
+def test_from_statespace_and_to_timeresponse_round_trip():
+    control = pytest.importorskip("control", reason="python-control is an optional extra")
+    A = np.array([[-2.0, 1.0, 0.0], [0.5, -3.0, 1.0], [0.0, 0.4, -1.5]])
+    B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0]])
+    C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    sys = control.ss(A, B, C, 0, outputs=["level", "temp"], inputs=["valve", "heater"])
+    plant = bomac.Plant.from_statespace(sys, M=-20.0, eps=0.1)
+    assert np.array_equal(plant.A, A) and np.array_equal(plant.C, C)
+    assert plant.output_names == ("level", "temp") and plant.inputs.names == ("valve", "heater")
+    Am, Bm = bomac.reference_model(A, B, C, poles=[-3.0, -4.0, -5.0])
+    ctrl = bomac.Fixed(A=A, B=B, Am=Am, Bm=Bm)
+    t, r = bomac.commands.step(dt=1e-3, t_end=1.0, t_step=0.1, amplitude=[0.1, 0.0])
+    res = bomac.simulate(plant, ctrl, r, dt=1e-3)
+    tr = res.to_timeresponse()
+    assert isinstance(tr, control.TimeResponseData)
+    np.testing.assert_array_equal(tr.time, res.t)
+    np.testing.assert_array_equal(tr.outputs, res.y.T)
+    np.testing.assert_array_equal(tr.states, res.x.T)
+    np.testing.assert_array_equal(tr.inputs, res.u.T)
+    assert list(tr.output_labels) == ["level", "temp"]
+    assert list(tr.input_labels) == ["valve", "heater"]
+
+
+def test_from_statespace_refuses_feedthrough_and_discrete_time():
+    control = pytest.importorskip("control", reason="python-control is an optional extra")
+    with pytest.raises(bomac.InvalidInputError, match=r"^sys: D must be 0"):
+        bomac.Plant.from_statespace(control.ss(-1.0, 1.0, 1.0, 0.5), M=-1.0, eps=0.1)
+    with pytest.raises(bomac.InvalidInputError, match=r"^sys: must be continuous-time"):
+        bomac.Plant.from_statespace(control.ss(0.5, 1.0, 1.0, 0.0, dt=0.1), M=-1.0, eps=0.1)
+    with pytest.raises(bomac.InvalidInputError, match=r"^sys: must be a control.StateSpace"):
+        bomac.Plant.from_statespace("plant", M=-1.0, eps=0.1)
+
+
+def test_without_python_control_the_error_names_the_extra(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_control(name, *args, **kwargs):
+        if name == "control" or name.startswith("control."):
+            raise ImportError("no control here")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_control)
+    with pytest.raises(bomac.MissingDependencyError, match=r"bomac\[control\]"):
+        bomac.Plant.from_statespace(object(), M=-1.0, eps=0.1)
+
+
+def test_monte_carlo_summary_gives_percentiles():
+    case = bomac.presets.turbofan("slc", t_end=0.5)
+    mc = bomac.monte_carlo(case, n=6, seed=3, progress=False)
+    s = mc.summary(percentiles=(0, 50, 100))
+    mae = mc.metrics["MAE"][:, 0]
+    assert s["MAE"]["N_f"]["p0"] == mae.min() and s["MAE"]["N_f"]["p100"] == mae.max()
+    assert s["MAE"]["N_f"]["p50"] == pytest.approx(np.median(mae), rel=1e-12)
+    assert s["cases"] == 6
