@@ -37,7 +37,25 @@ class PlantCore:
         u_rate: NDArray[np.float64] | None = None,
         noise_std: NDArray[np.float64] | None = None,
         noise_seed: int = 0,
+        c: NDArray[np.float64] | None = None,
     ) -> None: ...
+    @staticmethod
+    def function(
+        f: Any,
+        h: Any,
+        n: int,
+        m: int,
+        q: int,
+        m_act: NDArray[np.float64],
+        eps: float,
+        u_min: NDArray[np.float64] | None = None,
+        u_max: NDArray[np.float64] | None = None,
+        u_rate: NDArray[np.float64] | None = None,
+        noise_std: NDArray[np.float64] | None = None,
+        noise_seed: int = 0,
+    ) -> PlantCore: ...
+    @property
+    def sizes(self) -> tuple[int, int, int, int]: ...
 
 class LawCore:
     @staticmethod

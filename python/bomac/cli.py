@@ -155,7 +155,6 @@ def _parse_range(text: str) -> tuple[str, np.ndarray]:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
     from .sweep import sweep
 

@@ -42,8 +42,8 @@ def write_atomic(path: Path, write: Callable[[Any], None], binary: bool = False)
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else
-                                                         {"encoding": "utf-8"})) as fh:
+        fh: Any = os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8")
+        with fh:
             write(fh)
         os.replace(tmp, path)
     except BaseException:

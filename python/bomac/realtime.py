@@ -14,7 +14,7 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import invalid
-from .plant import Plant
+from .plant import ActuatedPlant
 from .simulate import DIVERGENCE_BOUND, _check_pair
 from .validation import as_positive, as_vector
 
@@ -61,10 +61,10 @@ class ClosedLoop(_core.ClosedLoopCore):
     (0.1, (2,))
     """
 
-    plant: Plant
+    plant: ActuatedPlant
     controller: Controller
 
-    def __new__(cls, plant: Plant, controller: Controller, dt: float, x0: Any = None,
+    def __new__(cls, plant: ActuatedPlant, controller: Controller, dt: float, x0: Any = None,
                 divergence_bound: float = DIVERGENCE_BOUND) -> "ClosedLoop":
         n, _, _ = _check_pair(plant, controller)
         dt = as_positive("dt", dt)

@@ -177,8 +177,9 @@ def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
     return plant_kw, ctrl_kw
 
 
-def _build_pairs(plant: Plant, controller: Controller, cases: Sequence[Mapping[str, Any]],
-                 source: str) -> list[tuple[Plant, Controller]]:
+def _build_pairs(plant: ActuatedPlant, controller: Controller,
+                 cases: Sequence[Mapping[str, Any]],
+                 source: str) -> list[tuple[ActuatedPlant, Controller]]:
     pairs = []
     for i, case in enumerate(cases):
         plant_kw, ctrl_kw = _split_overrides(case, source)
@@ -191,7 +192,7 @@ def _build_pairs(plant: Plant, controller: Controller, cases: Sequence[Mapping[s
     return pairs
 
 
-def _run_chunk(pairs: list[tuple[Plant, Controller]], r: np.ndarray, x0: np.ndarray, dt: float,
+def _run_chunk(pairs: list[tuple[ActuatedPlant, Controller]], r: np.ndarray, x0: np.ndarray, dt: float,
                hold: str, scale: np.ndarray, error: str, workers: int,
                bound: float) -> dict[str, np.ndarray]:
     """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
