@@ -65,3 +65,10 @@ def test_every_help_explains_itself(cmd, capsys):
 def test_bad_input_is_an_error_message_not_a_traceback(capsys):
     assert main(["run", "--dt", "-1"]) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_a_divergence_is_one_error_line_not_a_traceback(capsys):
+    assert main(["run", "--dt", "0.5", "--t-end", "35"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bomac: error: simulation diverged") and "Traceback" not in err
+    assert err.count("\n") == 1

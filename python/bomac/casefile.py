@@ -326,13 +326,15 @@ class _Context:
         return _array(value)
 
     def wrap(self, table: str, exc: Exception, known: set[str]) -> InvalidInputError:
-        """A constructor's error ``"name: message"`` located at ``table.name``."""
+        """A constructor's error located at ``table.<its .name>``."""
         msg = str(exc)
-        m = re.match(r"([A-Za-z_][A-Za-z0-9_]*): (.*)\Z", msg, re.S)
-        if m and m.group(1) in known:
-            return self.error((table, m.group(1)), m.group(2))
-        if m and m.group(1) == table:
-            return self.error((table,), m.group(2))
+        name = getattr(exc, "name", None)
+        if isinstance(name, str) and msg.startswith(f"{name}: "):
+            detail = msg[len(name) + 2:]
+            if name in known:
+                return self.error((table, name), detail)
+            if name == table:
+                return self.error((table,), detail)
         return self.error((table,), msg)
 
 
@@ -554,6 +556,7 @@ def _located(err: InvalidInputError, source: str, line: int | None,
              key: str | None) -> InvalidInputError:
     """``err`` with ``source``, ``line`` and ``key`` attributes."""
     err.source, err.line, err.key = source, line, key  # type: ignore[attr-defined]
+    err.name = key  # type: ignore[attr-defined]
     return err
 
 

@@ -15,8 +15,18 @@ __all__ = ["InvalidInputError", "SimulationDiverged", "MissingDependencyError", 
 
 
 def invalid(name: str, message: str) -> InvalidInputError:
-    """An :class:`InvalidInputError` whose message names ``name``."""
-    return InvalidInputError(f"{name}: {message}")
+    """An :class:`InvalidInputError` whose message starts with ``name``, which
+    it also carries as ``.name``.
+
+    Examples
+    --------
+    >>> err = invalid("dt", "must be > 0")
+    >>> str(err), err.name
+    ('dt: must be > 0', 'dt')
+    """
+    err = InvalidInputError(f"{name}: {message}")
+    err.name = name
+    return err
 
 
 class MissingDependencyError(ImportError):

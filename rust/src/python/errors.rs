@@ -6,14 +6,16 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::PyErr;
 
+// The qualified name is importable (`bomac._core.X`), so instances pickle:
+// across a process pool or a Dask cluster they arrive as the same class.
 create_exception!(
-    _core,
+    bomac._core,
     InvalidInputError,
     PyValueError,
     "An argument has the wrong shape, type or value; the message names it."
 );
 create_exception!(
-    _core,
+    bomac._core,
     SimulationDiverged,
     PyRuntimeError,
     "A run became non-finite or left the divergence bound."
@@ -22,7 +24,14 @@ create_exception!(
 impl From<BomacError> for PyErr {
     fn from(e: BomacError) -> PyErr {
         match e {
-            BomacError::InvalidArgument { .. } => InvalidInputError::new_err(e.to_string()),
+            BomacError::InvalidArgument { ref name, .. } => {
+                let err = InvalidInputError::new_err(e.to_string());
+                // `.name`: the argument, for callers that locate the error.
+                Python::attach(|py| {
+                    let _ = err.value(py).setattr("name", name.as_str());
+                });
+                err
+            }
             BomacError::Diverged { step, t, .. } => {
                 let err = SimulationDiverged::new_err(e.to_string());
                 // `t`, `step` and `result` as documented; a diverged
