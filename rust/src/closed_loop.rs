@@ -296,6 +296,7 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
         inputs: [&[f64]; 3],
         bound: f64,
     ) -> std::result::Result<(), String> {
+        let _flush = crate::denormals::FlushDenormals::new();
         self.y_prev.copy_from_slice(&self.y);
         self.noise_prev.copy_from_slice(&self.cl.noise_now);
         self.rng_prev.clone_from(&self.rng);

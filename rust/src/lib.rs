@@ -11,6 +11,7 @@
 
 pub mod closed_loop;
 pub mod controller;
+pub mod denormals;
 pub mod dims;
 pub mod error;
 pub mod linalg;

@@ -120,6 +120,7 @@ impl<C: ControlLaw> HeldController<C> {
         }
         check_finite("x", x)?;
         check_finite("r", r)?;
+        let _flush = crate::denormals::FlushDenormals::new();
         self.parts.x.copy_from_slice(x);
         self.y_prev.copy_from_slice(&self.y);
         with_dims!((n, m, q), d => {

@@ -163,6 +163,7 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     obs: &mut O,
 ) -> Result<usize> {
     opts.validate()?;
+    let _flush = crate::denormals::FlushDenormals::new();
     let l = stepper.cl.layout;
     let (q, m) = (l.q, l.m);
     let steps = check_command(r, q)?;
