@@ -336,9 +336,15 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
                 bar.update(len(chunk))
         else:
             futures = [executor.submit(_run_chunk, chunk, *args) for chunk in chunks]
-            for fut, chunk in zip(futures, chunks):
-                parts.append(fut.result())
-                bar.update(len(chunk))
+            try:
+                for fut, chunk in zip(futures, chunks):
+                    parts.append(fut.result())
+                    bar.update(len(chunk))
+            except BaseException:
+                # Ctrl-C or a failed chunk: the chunks not yet started never run.
+                for fut in futures:
+                    fut.cancel()
+                raise
     finally:
         bar.close()
 

@@ -12,6 +12,9 @@ pub enum BomacError {
     /// The integrated state became non-finite or left the divergence bound.
     #[error("simulation diverged at t = {t} s (step {step}): {reason}")]
     Diverged { step: usize, t: f64, reason: String },
+    /// The caller asked the run to stop (e.g. Ctrl-C), at this step.
+    #[error("interrupted at t = {t} s (step {step})")]
+    Interrupted { step: usize, t: f64 },
 }
 
 impl BomacError {

@@ -40,12 +40,19 @@ pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
 const INITIAL_OUTSIDE_NOTE: &str = " (the initial state was already outside the bound: \
      the state holds x0, u, x_m and the controller's states, such as an adaptive law's Λ̂(0))";
 
+/// Steps between two polls of [`RunOptions::interrupt`] (about 1 ms of a
+/// small loop: Ctrl-C is seen at once, and the poll costs nothing per step).
+pub const INTERRUPT_POLL_STEPS: usize = 4096;
+
 /// Options of one run.
 #[derive(Clone, Copy, Debug)]
 pub struct RunOptions {
     pub dt: f64,
     pub hold: Hold,
     pub divergence_bound: f64,
+    /// Polled every [`INTERRUPT_POLL_STEPS`] steps; `true` stops the run with
+    /// [`BomacError::Interrupted`] (the bindings poll Python's signals).
+    pub interrupt: Option<fn() -> bool>,
 }
 
 impl RunOptions {
@@ -54,6 +61,7 @@ impl RunOptions {
             dt,
             hold,
             divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+            interrupt: None,
         }
     }
     fn validate(&self) -> Result<()> {
@@ -222,6 +230,14 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
         },
     );
     for k in 0..steps {
+        if let Some(stop) = opts.interrupt {
+            if k % INTERRUPT_POLL_STEPS == INTERRUPT_POLL_STEPS - 1 && stop() {
+                return Err(BomacError::Interrupted {
+                    step: k,
+                    t: k as f64 * dt,
+                });
+            }
+        }
         std::mem::swap(&mut in0, &mut in1);
         fill(k + 1, &mut in1);
         match opts.hold {

@@ -2,7 +2,7 @@
 
 use crate::error::BomacError;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::PyErr;
 
@@ -32,6 +32,7 @@ impl From<BomacError> for PyErr {
                 });
                 err
             }
+            BomacError::Interrupted { .. } => PyKeyboardInterrupt::new_err(e.to_string()),
             BomacError::Diverged { step, t, .. } => {
                 let err = SimulationDiverged::new_err(e.to_string());
                 // `t`, `step` and `result` as documented; a diverged
@@ -59,6 +60,41 @@ impl From<BomacError> for PyErr {
 pub(crate) fn diverged_info(e: &BomacError) -> Option<(usize, f64, String)> {
     match e {
         BomacError::Diverged { step, t, .. } => Some((*step, *t, e.to_string())),
-        BomacError::InvalidArgument { .. } => None,
+        BomacError::InvalidArgument { .. } | BomacError::Interrupted { .. } => None,
     }
+}
+
+/// Set when Python reported a pending signal (Ctrl-C) to a running loop, so
+/// every worker of a sweep stops, not only the one that saw it.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// [`crate::simulate::RunOptions::interrupt`] for a run in the calling
+/// thread: asks the interpreter whether a signal is pending (briefly taking
+/// the GIL; a no-op outside the main thread), and reads the shared flag.
+pub(crate) fn python_interrupt() -> bool {
+    use std::sync::atomic::Ordering;
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        return true;
+    }
+    let raised = Python::attach(|py| py.check_signals().is_err());
+    if raised {
+        INTERRUPTED.store(true, Ordering::Relaxed);
+    }
+    raised
+}
+
+/// [`crate::simulate::RunOptions::interrupt`] for sweep workers: the shared
+/// flag only (the main thread polls the signals, see `sweep`).
+pub(crate) fn flag_interrupt() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Marks an interruption seen outside a run loop (the sweep's main thread).
+pub(crate) fn set_interrupted() {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Clears the flag at the start of a run from Python.
+pub(crate) fn clear_interrupted() {
+    INTERRUPTED.store(false, std::sync::atomic::Ordering::Relaxed);
 }

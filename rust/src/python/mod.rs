@@ -227,6 +227,8 @@ fn simulate<'py>(
     let x0 = vec1(&x0);
     let mut opts = RunOptions::new(dt, hold);
     opts.divergence_bound = divergence_bound;
+    opts.interrupt = Some(errors::python_interrupt);
+    errors::clear_interrupted();
     let outcome = detached(py, move || -> crate::Result<_> {
         let mut stepper = Stepper::new(cl, &x0)?;
         run_simulation(

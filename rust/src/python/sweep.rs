@@ -8,6 +8,8 @@ use crate::sweep::{run_cases, ErrorSignal};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::mpsc::{channel, RecvTimeoutError};
+use std::time::Duration;
 
 /// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, ITAE,
 /// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
@@ -56,6 +58,8 @@ pub fn sweep<'py>(
     let scale = super::convert::vec1(&scale);
     let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
     opts.divergence_bound = divergence_bound;
+    opts.interrupt = Some(super::errors::flag_interrupt);
+    super::errors::clear_interrupted();
     // Indices are per tracked output.
     let n = loops
         .first()
@@ -64,7 +68,7 @@ pub fn sweep<'py>(
             c.plant.dynamics.q()
         })
         .unwrap_or(0);
-    let results = detached(py, move || {
+    let results = run_watching_signals(py, move || {
         run_cases(&loops, &x0, &r_flat, &opts, &scale, signal, workers)
     })?;
     let count = results.len();
@@ -88,4 +92,43 @@ pub fn sweep<'py>(
     out.set_item("diverged", PyArray1::from_vec(py, diverged))?;
     out.set_item("diverged_t", PyArray1::from_vec(py, t))?;
     Ok(out)
+}
+
+/// Runs `work` on a scoped thread while this (the calling) thread polls
+/// Python's signals every 20 ms: on Ctrl-C the workers are told to stop (they
+/// poll a shared flag) and the signal's exception is raised once they have.
+fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
+    py: Python<'_>,
+    work: F,
+) -> PyResult<T> {
+    std::thread::scope(|s| {
+        let (tx, rx) = channel();
+        s.spawn(move || {
+            let _ = tx.send(work());
+        });
+        // The receiver moves into each wait and back (a detached closure must be Send).
+        let mut rx = rx;
+        loop {
+            let (got, back) = detached(py, move || {
+                let got = rx.recv_timeout(Duration::from_millis(20));
+                (got, rx)
+            });
+            rx = back;
+            match got {
+                Ok(result) => return result.map_err(PyErr::from),
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(signal) = py.check_signals() {
+                        super::errors::set_interrupted();
+                        let _ = detached(py, move || rx.recv());
+                        return Err(signal);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(pyo3::exceptions::PyRuntimeError::new_err(
+                        "sweep: the worker thread stopped without a result",
+                    ))
+                }
+            }
+        }
+    })
 }

@@ -1,0 +1,43 @@
+"""Ctrl-C stops long runs inside Rust within half a second, with
+KeyboardInterrupt (tested in a subprocess that sends itself SIGINT)."""
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+SCRIPT = textwrap.dedent("""
+    import os, signal, threading, time
+    import numpy as np
+    import bomac
+
+    case = bomac.presets.turbofan("slc", t_end=1.0)
+    def long_simulate():
+        r = np.zeros((3_500_001, 2))
+        bomac.simulate(case.plant, case.controller, r, dt=1e-3, record_every=1000)
+    def long_sweep():
+        r = np.zeros((200_001, 2))
+        bomac.sweep(case.plant, case.controller, r, 1e-3, progress=False, workers=2,
+                    grid={"controller.gamma": np.linspace(0, 0.01, 40)}, chunk_size=40)
+    work = {"simulate": long_simulate, "sweep": long_sweep}[WHAT]
+    threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    t0 = time.perf_counter()
+    try:
+        work()
+        print("finished", time.perf_counter() - t0)
+    except KeyboardInterrupt:
+        print("interrupted", time.perf_counter() - t0 - 0.5)
+""")
+
+
+@pytest.mark.parametrize("what", ["simulate", "sweep"])
+def test_sigint_stops_a_long_run_promptly(what):
+    code = SCRIPT.replace("WHAT", repr(what))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    word, seconds = out.stdout.split()
+    # Uninterrupted, these take ~1 s (simulate) and ~4 s (sweep) on this machine.
+    assert word == "interrupted", out.stdout
+    assert float(seconds) < 0.5
