@@ -50,3 +50,59 @@ def test_a_worker_process_error_is_caught_as_the_same_class():
         with pytest.raises(bomac.SimulationDiverged) as info:
             fut.result()
     assert info.value.step >= 1 and len(info.value.result) == info.value.step
+
+
+def test_validation_caches_are_thread_safe():
+    import sys
+    import threading
+
+    case = bomac.presets.turbofan("slc", t_end=0.1)
+    errors = []
+
+    def build(seed):
+        try:
+            for k in range(300):
+                case.controller.replace(gamma=0.001 * ((seed * 300 + k) % 97)).sizes
+        except Exception as exc:  # noqa: BLE001 - any failure is the finding
+            errors.append(exc)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=build, args=(i,)) for i in range(4)]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert errors == []
+
+
+def test_small_argument_errors_name_the_argument(tmp_path):
+    case = bomac.presets.turbofan("slc", t_end=0.1)
+    loop = bomac.ClosedLoop(case.plant, case.controller, dt=1e-3)
+    for x0 in ([0.1, 0.1], (0.1, 0.1), np.array([1, 1]), np.array([0.1, 0.1], np.float32)):
+        loop.reset(x0)                      # what the constructor takes, reset takes
+    with pytest.raises(bomac.InvalidInputError, match=r"^x0: "):
+        loop.reset("ab")
+    with pytest.raises(bomac.InvalidInputError, match=r"^seed: "):
+        bomac.monte_carlo(case, n=2, seed=-1, progress=False)
+    with pytest.raises(bomac.InvalidInputError, match=r"^executor: "):
+        bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False,
+                    grid={"controller.gamma": [0.0]}, executor=object())
+    with pytest.raises(bomac.InvalidInputError, match=r"^t_end: "):
+        bomac.presets.mission(dt=1e-3, t_end=-1.0)
+    # A byte-order mark is not a syntax error.
+    text = (tmp_path / "x.toml")
+    import pathlib
+    src = pathlib.Path(__file__).resolve().parents[1] / "examples" / "turbofan_slc.toml"
+    text.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
+    assert bomac.load_case(text).name == "turbofan-slc"
+
+
+def test_a_divergence_at_a_huge_time_prints_a_short_time():
+    case = bomac.presets.turbofan("slc", t_end=0.1)
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        bomac.simulate(case.plant, case.controller, np.full((3, 2), -0.3), dt=1e300)
+    assert len(str(info.value)) < 300 and "e300" in str(info.value)

@@ -209,7 +209,8 @@ def load_case(path: str | Path) -> Case:
         raise _located(InvalidInputError(f"{source}: cannot read case file: "
                                          f"{exc.strerror or exc}"), source, None, None) from exc
     try:
-        text = data.decode("utf-8")
+        # utf-8-sig: a byte-order mark (as some Windows editors write) is not TOML syntax.
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise _located(InvalidInputError(f"{source}: case file is not UTF-8 text ({exc})"),
                        source, None, None) from None

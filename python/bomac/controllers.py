@@ -12,7 +12,6 @@ one-word change: ``bomac.Fixed(**kwargs)`` with the kwargs of a ``Bomac``.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from typing import Any
 
 import numpy as np
@@ -20,8 +19,8 @@ import numpy as np
 from . import _core
 from .design import Design, check_model, design, lyapunov, matching_gains
 from .errors import invalid
-from .validation import (as_matrix, as_nonnegative, as_positive, cache_key, require_hurwitz,
-                         require_spd)
+from .validation import (LruCache, as_matrix, as_nonnegative, as_positive, cache_key,
+                         require_hurwitz, require_spd)
 
 __all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController",
            "DESIGN_ARGUMENTS"]
@@ -44,26 +43,19 @@ def _unused(cls: str, extra: dict[str, Any]) -> None:
 #: Recently validated adaptation rates by their exact input: a sweep over γ or
 #: κ rebuilds thousands of controllers whose Γs are the same, and the symmetry
 #: and eigenvalue checks were most of the cost of each rebuild.
-_GAIN_CACHE: "OrderedDict[tuple, np.ndarray]" = OrderedDict()
-_GAIN_CACHE_SIZE = 64
+_GAIN_CACHE = LruCache(64)
 
 
 def _gain(name: str, value: Any, size: int) -> np.ndarray:
     """An adaptation-rate matrix: symmetric positive definite, scalar = scalar·I."""
     key = cache_key((value,))
-    if key is not None:
-        key = (size, *key)
-    G = None
-    if key is not None and key in _GAIN_CACHE:
-        _GAIN_CACHE.move_to_end(key)   # least recently used goes first
-        G = _GAIN_CACHE[key]
-    if G is None:
+
+    def validate() -> np.ndarray:
         G = as_matrix(name, value, (size, size), identity_size=size)
         require_spd(name, G)
-        if key is not None:
-            _GAIN_CACHE[key] = G
-            while len(_GAIN_CACHE) > _GAIN_CACHE_SIZE:
-                _GAIN_CACHE.popitem(last=False)
+        return G
+
+    G = _GAIN_CACHE.get_or_compute(None if key is None else (size, *key), validate)
     # Each controller gets its own read-only copy, as with cached designs.
     G = G.copy()
     G.setflags(write=False)

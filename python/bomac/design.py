@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import warnings
-from collections import OrderedDict
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -12,6 +11,7 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from .errors import invalid
 from .validation import (
+    LruCache,
     as_matrix,
     as_positive,
     cache_key,
@@ -198,8 +198,7 @@ def matching_gains(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray)
 
 #: Recent designs by their exact inputs: sweeps rebuild controllers that share
 #: one design (only γ, κ or the Γs change), so they reuse it.
-_DESIGN_CACHE: "OrderedDict[tuple, Design]" = OrderedDict()
-_DESIGN_CACHE_SIZE = 64
+_DESIGN_CACHE = LruCache(64)
 
 
 def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -> Design:
@@ -237,17 +236,8 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     >>> np.round(np.diag(d.P), 4).tolist(), np.round(np.diag(d.U), 4).tolist()
     ([0.05, 0.05], [9.25, 9.25])
     """
-    key = cache_key((A, B, M, eps, Am, Bm, Q, W))
-    cached = None
-    if key is not None and key in _DESIGN_CACHE:
-        _DESIGN_CACHE.move_to_end(key)   # least recently used goes first
-        cached = _DESIGN_CACHE[key]
-    if cached is None:
-        cached = _compute_design(A, B, M, eps, Am, Bm, Q, W)
-        if key is not None:
-            _DESIGN_CACHE[key] = cached
-            while len(_DESIGN_CACHE) > _DESIGN_CACHE_SIZE:
-                _DESIGN_CACHE.popitem(last=False)
+    cached = _DESIGN_CACHE.get_or_compute(cache_key((A, B, M, eps, Am, Bm, Q, W)),
+                                          lambda: _compute_design(A, B, M, eps, Am, Bm, Q, W))
     if not cached.matching_exact:
         res = cached.matching_residual
         tol = MATCHING_TOLERANCE * max(1.0, float(np.max(np.abs(cached.Am - cached.A))),

@@ -152,8 +152,10 @@ def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDL
     >>> r[t == 15.0].tolist()
     [[-0.3, -0.15]]
     """
-    if not (dt > 0 and t_end > 0):
-        raise invalid("dt", f"dt and t_end must be > 0, got dt={dt}, t_end={t_end}")
+    if not dt > 0:
+        raise invalid("dt", f"must be > 0, got {dt}")
+    if not t_end > 0:
+        raise invalid("t_end", f"must be > 0, got {t_end}")
     if breakpoints is None:
         breakpoints = tuple(b * t_end / 35.0 for b in (5.0, 10.0, 20.0, 25.0))  # type: ignore
     b0, b1, b2, b3 = breakpoints  # type: ignore[misc]

@@ -271,6 +271,9 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
     ((4, 2), False)
     """
     n, m, q = _check_pair(plant, controller)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise invalid("executor", f"must have a submit() method like a "
+                                  f"concurrent.futures.Executor, got {type(executor).__name__}")
     if (grid is None) == (cases is None):
         raise invalid("grid", "give exactly one of grid= or cases=")
     if grid is None and (isinstance(cases, (str, bytes, Mapping))
@@ -426,8 +429,8 @@ def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise invalid("n", f"must be an integer >= 1, got {n!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise invalid("seed", f"must be an integer, got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise invalid("seed", f"must be an integer >= 0, got {seed!r}")
     omega_bound = as_nonnegative("omega_bound", omega_bound)
     base: Plant = case.plant
     if eps_range is None:

@@ -25,6 +25,7 @@ __all__ = [
     "require_invertible",
     "require_full_column_rank",
     "cache_key",
+    "LruCache",
 ]
 
 
@@ -194,3 +195,41 @@ def cache_key(values: tuple[Any, ...]) -> tuple | None:
             return None
         parts.append((arr.dtype.str, arr.shape, arr.tobytes()))
     return tuple(parts)
+
+
+class LruCache:
+    """A small thread-safe least-recently-used cache of validated values.
+
+    Sweeps rebuild thousands of controllers from the same inputs; validating
+    them again (symmetry, eigenvalues, Lyapunov solves) was most of the cost.
+    Keys come from :func:`cache_key`; a ``None`` key is never cached.
+
+    Examples
+    --------
+    >>> c = LruCache(2)
+    >>> c.get_or_compute(("a",), lambda: 1), c.get_or_compute(("a",), lambda: 2)
+    (1, 1)
+    """
+
+    def __init__(self, size: int) -> None:
+        import threading
+        from collections import OrderedDict
+
+        self._size = size
+        self._items: "OrderedDict[tuple, Any]" = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get_or_compute(self, key: tuple | None, compute: Any) -> Any:
+        """The cached value for ``key``, or ``compute()`` (cached under it)."""
+        if key is None:
+            return compute()
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)  # least recently used goes first
+                return self._items[key]
+        value = compute()  # outside the lock: a slow validation blocks no one
+        with self._lock:
+            self._items[key] = value
+            while len(self._items) > self._size:
+                self._items.popitem(last=False)
+        return value

@@ -10,11 +10,21 @@ pub enum BomacError {
     #[error("{name}: {message}")]
     InvalidArgument { name: String, message: String },
     /// The integrated state became non-finite or left the divergence bound.
-    #[error("simulation diverged at t = {t} s (step {step}): {reason}")]
+    #[error("simulation diverged at t = {} s (step {step}): {reason}", short(*t))]
     Diverged { step: usize, t: f64, reason: String },
     /// The caller asked the run to stop (e.g. Ctrl-C), at this step.
-    #[error("interrupted at t = {t} s (step {step})")]
+    #[error("interrupted at t = {} s (step {step})", short(*t))]
     Interrupted { step: usize, t: f64 },
+}
+
+/// A time for a message: as is when short, in exponent form when huge (a
+/// divergence at dt = 1e300 would otherwise print 300 digits).
+fn short(t: f64) -> String {
+    if t.abs() < 1e9 {
+        format!("{t}")
+    } else {
+        format!("{t:e}")
+    }
 }
 
 impl BomacError {

@@ -152,6 +152,9 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
     let put = |name: &str, mut data: Vec<f64>, shape: &[usize]| -> PyResult<()> {
         let width: usize = shape.iter().product();
         data.truncate(len * width);
+        // A diverged run's buffers were sized for the whole run: keep only what
+        // was recorded (a no-op for a finished run).
+        data.shrink_to_fit();
         let arr = PyArray1::from_vec(py, data);
         let mut dims = vec![len];
         dims.extend_from_slice(shape);
@@ -177,6 +180,7 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
         ("u_rate_limited", rec.u_rate_limited),
     ] {
         flags.truncate(len * m);
+        flags.shrink_to_fit();
         out.set_item(name, PyArray1::from_vec(py, flags).reshape([len, m])?)?;
     }
     Ok(out)

@@ -100,12 +100,14 @@ impl Clock {
     /// resets) or the last one.
     fn reset(
         &mut self,
-        x0: Option<PyReadonlyArray1<'_, f64>>,
+        x0: Option<&Bound<'_, PyAny>>,
         reset_to: impl FnOnce(&[f64]) -> crate::Result<()>,
     ) -> PyResult<()> {
         match x0 {
             Some(x0) => {
-                let v = super::convert::vec1(&x0);
+                // Anything the constructor takes: arrays of any real dtype, lists, tuples.
+                let mut v = Vec::new();
+                read_vec("x0", x0, &mut v)?;
                 reset_to(&v)?;
                 self.x0 = v;
             }
@@ -180,9 +182,9 @@ impl ClosedLoopCore {
 
     /// Back to t = 0 and the initial state (optionally a new x0).
     #[pyo3(signature = (x0=None))]
-    fn reset(&mut self, x0: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<()> {
+    fn reset(&mut self, x0: Option<Bound<'_, PyAny>>) -> PyResult<()> {
         let stepper = &mut self.stepper;
-        self.clock.reset(x0, |x0| stepper.reset(x0))
+        self.clock.reset(x0.as_ref(), |x0| stepper.reset(x0))
     }
 
     /// Time of the current state, s.
@@ -299,9 +301,9 @@ impl RealTimeCore {
     }
 
     #[pyo3(signature = (x0=None))]
-    fn reset(&mut self, x0: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<()> {
+    fn reset(&mut self, x0: Option<Bound<'_, PyAny>>) -> PyResult<()> {
         let held = &mut self.held;
-        self.clock.reset(x0, |x0| held.reset(x0))
+        self.clock.reset(x0.as_ref(), |x0| held.reset(x0))
     }
 
     #[getter]
