@@ -12,6 +12,7 @@
 pub mod closed_loop;
 pub mod controller;
 pub mod dims;
+pub mod engine;
 pub mod error;
 pub mod linalg;
 pub mod matrix;

@@ -1,0 +1,151 @@
+//! Analytic turbomachinery maps scaled to the design point: TASOPT speed
+//! lines and efficiency for the fan and HPC, TASOPT turbine efficiency, the
+//! Stodola ellipse for the LPT (the HPT is choked: fixed flow capacity).
+//!
+//! Compressor coordinates are ratios to design: N = Nc/Nc_D, m = Wc/Wc_D,
+//! p = (PR − 1)/(PR_D − 1). The speed line p = N^(ab) + 2Nk ln(1 − (m − N^b)/k)
+//! is inverted here for m(p, N), so p can be the Newton unknown and m stays
+//! left of the choke asymptote N^b + k for every p.
+
+use super::params::{CompressorShape, TurbineShape};
+
+/// One compressor operating point read from the map.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CompressorPoint {
+    /// Pressure ratio.
+    pub pr: f64,
+    /// Corrected flow, ratio to design.
+    pub m: f64,
+    /// Polytropic efficiency.
+    pub eff: f64,
+    /// Surge margin, % (SAE form at constant corrected speed).
+    pub surge_margin: f64,
+}
+
+/// A compressor map scaled to its design PR and efficiency.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompressorMap {
+    pub shape: CompressorShape,
+    pub pr_design: f64,
+    pub eff_design: f64,
+    /// Unscaled efficiency factor at the design point, so eff = eff_design there.
+    eff_norm: f64,
+    /// Map coordinates of the design point on the N = 1 line: the design sits
+    /// a fraction `design_beta` of k right of the spine (0 = on the spine).
+    p_map_design: f64,
+    m_map_design: f64,
+}
+
+impl CompressorMap {
+    pub fn new(shape: CompressorShape, pr_design: f64, eff_design: f64) -> Self {
+        let mut map = CompressorMap {
+            shape,
+            pr_design,
+            eff_design,
+            eff_norm: 1.0,
+            p_map_design: 1.0 + 2.0 * shape.k * (1.0 - shape.design_beta).ln(),
+            m_map_design: 1.0 + shape.design_beta * shape.k,
+        };
+        map.eff_norm = map.eff_factor(map.p_map_design, map.m_map_design);
+        map
+    }
+
+    /// Flow on the speed line N at normalised pressure rise p.
+    #[inline]
+    pub fn flow(&self, p: f64, n: f64) -> f64 {
+        let s = &self.shape;
+        let spine_m = n.powf(s.b);
+        let spine_p = spine_m.powf(s.a);
+        spine_m + s.k * (1.0 - ((p - spine_p) / (2.0 * n * s.k)).exp())
+    }
+
+    /// TASOPT efficiency shape (unscaled): 1 − C|p/m^(a+da−1) − m|^c − D|m/m_o − 1|^d.
+    #[inline]
+    fn eff_factor(&self, p: f64, m: f64) -> f64 {
+        let s = &self.shape;
+        let ridge = (p / m.powf(s.a + s.da - 1.0) - m).abs();
+        let peak = (m / s.m_o - 1.0).abs();
+        1.0 - s.cc * ridge.powf(s.c) - s.dd * peak.powf(s.d)
+    }
+
+    /// Reads the map at normalised pressure rise p and corrected speed n
+    /// (both ratios to design; the map's own coordinates are rescaled).
+    pub fn point(&self, p: f64, n: f64) -> CompressorPoint {
+        let p_map = p * self.p_map_design;
+        let m_map = self.flow(p_map, n);
+        let pr = 1.0 + p * (self.pr_design - 1.0);
+        let eff = self.eff_design * self.eff_factor(p_map, m_map) / self.eff_norm;
+        CompressorPoint {
+            pr,
+            m: m_map / self.m_map_design,
+            eff,
+            surge_margin: self.surge_margin(pr, m_map, n),
+        }
+    }
+
+    /// Surge margin (%) = (PR_s/PR · m/m_s − 1)·100 at constant speed, with
+    /// the imposed surge line m_s = N^b (1 − offset) (map coordinates).
+    fn surge_margin(&self, pr: f64, m: f64, n: f64) -> f64 {
+        let s = &self.shape;
+        let spine_m = n.powf(s.b);
+        let m_surge = spine_m * (1.0 - s.surge_offset);
+        let p_surge = spine_m.powf(s.a) + 2.0 * n * s.k * (1.0 - (m_surge - spine_m) / s.k).ln();
+        let pr_surge = 1.0 + p_surge / self.p_map_design * (self.pr_design - 1.0);
+        (pr_surge / pr * m / m_surge - 1.0) * 100.0
+    }
+}
+
+/// Turbine polytropic efficiency with TASOPT fall-off, at pressure ratio
+/// ratio `pr_ratio` = π/π_D and speed-flow ratio `nm_ratio` = N m/(N m)_D.
+#[inline]
+pub fn turbine_efficiency(
+    shape: &TurbineShape,
+    eff_design: f64,
+    pr_ratio: f64,
+    nm_ratio: f64,
+) -> f64 {
+    let dp = 1.0 - pr_ratio;
+    let dn = 1.0 - nm_ratio;
+    eff_design * (1.0 - shape.pcon * dp * dp - shape.ncon * dn * dn)
+}
+
+/// Stodola ellipse flow capacity, ratio to design, at turbine pressure
+/// ratio `pr`: √(1 − 1/π²)/√(1 − 1/π_D²).
+#[inline]
+pub fn stodola_capacity(pr: f64, pr_design: f64) -> f64 {
+    let ellipse = |x: f64| (1.0 - 1.0 / (x * x)).max(0.0).sqrt();
+    ellipse(pr) / ellipse(pr_design)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::params::{FAN_TASOPT, HPC_TASOPT};
+
+    #[test]
+    fn design_point_reads_back_design_values() {
+        for shape in [FAN_TASOPT, HPC_TASOPT] {
+            let map = CompressorMap::new(shape, 4.0, 0.89);
+            let pt = map.point(1.0, 1.0);
+            assert!((pt.m - 1.0).abs() < 1e-14 && (pt.pr - 4.0).abs() < 1e-14);
+            assert!((pt.eff - 0.89).abs() < 1e-14);
+            assert!(pt.surge_margin > 5.0);
+        }
+    }
+
+    #[test]
+    fn speed_line_inverts_the_tasopt_form() {
+        let map = CompressorMap::new(FAN_TASOPT, 4.0, 0.89);
+        assert_eq!(FAN_TASOPT.design_beta, 0.0);
+        let (n, m) = (0.8, 0.78);
+        let s = FAN_TASOPT;
+        let p = n.powf(s.a * s.b) + 2.0 * n * s.k * (1.0 - (m - n.powf(s.b)) / s.k).ln();
+        assert!((map.flow(p, n) - m).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stodola_is_one_at_design_and_rises_with_pressure_ratio() {
+        assert!((stodola_capacity(2.5, 2.5) - 1.0).abs() < 1e-15);
+        assert!(stodola_capacity(3.0, 2.5) > 1.0 && stodola_capacity(1.5, 2.5) < 1.0);
+    }
+}

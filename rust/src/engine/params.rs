@@ -1,0 +1,272 @@
+//! Every constant of the engine model, with its source.
+//!
+//! Sources are abbreviated as: [paper] the seed paper's section IV and (47);
+//! [TASOPT] MIT-LAE/TASOPT.jl `src/engine/turbomachinery/maps.jl` (Drela's
+//! tfmap constants); [pyCycle] OpenMDAO/pyCycle `mixedflow_turbofan.py`;
+//! [F404-pyCycle] Jhawk414/F404-pyCycle `run_design_od.py`; [ISA] ISO 2533;
+//! [MIL-E-5008B] the standard inlet recovery schedule. "ours" marks a value we
+//! chose (a GUESS for a dry F404-class mixed-flow turbofan, no public source);
+//! "calibrated" marks a value written by `examples/calibrate_engine.rs`.
+
+/// Gas constant of air and combustion gas, J/(kg K) [ISA] (ours: the same
+/// for the gas, so the mixer needs no composition tracking).
+pub const R_GAS: f64 = 287.052_87;
+/// Ratio of specific heats of cold air (fan, HPC, bypass) [ISA].
+pub const GAMMA_AIR: f64 = 1.4;
+/// Ratio of specific heats of hot gas (burner to mixer), a common
+/// constant-cp textbook value (ours).
+pub const GAMMA_GAS: f64 = 4.0 / 3.0;
+/// Lower heating value of the fuel, J/kg (ours: a Jet-A/JP-8 value).
+pub const FUEL_LHV: f64 = 43.0e6;
+/// Burner efficiency (ours).
+pub const BURNER_EFFICIENCY: f64 = 0.99;
+/// Mechanical efficiency of both shafts (ours).
+pub const MECH_EFFICIENCY: f64 = 0.99;
+/// Lean flame-out fuel–air ratio (ours, GUESS: a typical lean blow-out
+/// limit of an aero combustor at idle).
+pub const FLAMEOUT_FAR: f64 = 0.004;
+
+/// Design point: the paper's full-thrust state at sea level, Mach 0 [paper]
+/// and a cycle around it (ours, an F404-class GUESS close to [F404-pyCycle]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CycleDesign {
+    /// Fan speed at the design point, rpm [paper].
+    pub n_fan_rpm: f64,
+    /// Core (HP) speed at the design point, rpm [paper].
+    pub n_core_rpm: f64,
+    /// Fuel flow at the design point, kg/s [paper].
+    pub fuel_flow: f64,
+    /// Fan pressure ratio (ours; [F404-pyCycle] uses 4.1).
+    pub fan_pr: f64,
+    /// HPC pressure ratio [F404-pyCycle].
+    pub hpc_pr: f64,
+    /// Turbine inlet total temperature T4, K [F404-pyCycle] (1722 K).
+    pub t4: f64,
+    /// Fan polytropic efficiency (ours).
+    pub fan_eff: f64,
+    /// HPC polytropic efficiency (ours).
+    pub hpc_eff: f64,
+    /// HPT polytropic efficiency (ours).
+    pub hpt_eff: f64,
+    /// LPT polytropic efficiency (ours).
+    pub lpt_eff: f64,
+    /// Burner total-pressure loss fraction ([pyCycle] 5.4 %; ours 5 %).
+    pub burner_dp: f64,
+    /// Bypass-duct total-pressure loss fraction (ours).
+    pub bypass_dp: f64,
+    /// Core duct (LPT exit to mixer) loss fraction (ours).
+    pub core_duct_dp: f64,
+    /// Mixer total-pressure loss fraction (ours).
+    pub mixer_dp: f64,
+    /// HP shaft power offtake, W (ours: none).
+    pub hp_offtake: f64,
+}
+
+/// The design point used everywhere unless a caller gives another.
+pub const DESIGN: CycleDesign = CycleDesign {
+    n_fan_rpm: 10065.0,
+    n_core_rpm: 12832.0,
+    fuel_flow: 1.144,
+    fan_pr: 4.0,
+    hpc_pr: 6.5,
+    t4: 1720.0,
+    fan_eff: 0.89,
+    hpc_eff: 0.90,
+    hpt_eff: 0.90,
+    lpt_eff: 0.91,
+    burner_dp: 0.05,
+    bypass_dp: 0.02,
+    core_duct_dp: 0.01,
+    mixer_dp: 0.01,
+    hp_offtake: 0.0,
+};
+
+/// TASOPT analytic compressor map shape (see `maps.rs` for the forms).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompressorShape {
+    /// PR–speed exponent of the spine, p_s = N^(a b).
+    pub a: f64,
+    /// Flow–speed exponent of the spine, m_s = N^b.
+    pub b: f64,
+    /// Speed-line curvature: choke asymptote at m = N^b + k.
+    pub k: f64,
+    /// Flow of peak efficiency along the spine.
+    pub m_o: f64,
+    /// Exponent correction of the efficiency ridge.
+    pub da: f64,
+    /// Exponent of the off-ridge efficiency loss.
+    pub c: f64,
+    /// Exponent of the off-peak-flow efficiency loss.
+    pub d: f64,
+    /// Weight of the off-ridge loss.
+    pub cc: f64,
+    /// Weight of the off-peak-flow loss.
+    pub dd: f64,
+    /// Imposed surge line: flow fraction left of the spine at each speed,
+    /// m_surge = N^b (1 − surge_offset) (ours; TASOPT has no surge line).
+    pub surge_offset: f64,
+    /// Position of the design point on its speed line, as a fraction of k
+    /// right of the spine (0: on the spine as in TASOPT; → 1: choke). The
+    /// "design R-line" of map scaling (GSPy, T-MATS, pyCycle); calibrated.
+    pub design_beta: f64,
+}
+
+/// [TASOPT] fan constants; surge offset ours.
+pub const FAN_TASOPT: CompressorShape = CompressorShape {
+    a: 3.50,
+    b: 0.80,
+    k: 0.03,
+    m_o: 0.75,
+    da: -0.50,
+    c: 3.0,
+    d: 6.0,
+    cc: 2.5,
+    dd: 15.0,
+    surge_offset: 0.10,
+    design_beta: 0.0,
+};
+
+/// [TASOPT] HPC constants ("best match the E3 compressor data"); surge
+/// offset ours.
+pub const HPC_TASOPT: CompressorShape = CompressorShape {
+    a: 1.5,
+    b: 5.0,
+    k: 0.03,
+    m_o: 0.75,
+    da: -0.35,
+    c: 3.0,
+    d: 5.0,
+    cc: 10.5,
+    dd: 3.0,
+    surge_offset: 0.08,
+    design_beta: 0.0,
+};
+
+/// TASOPT turbine efficiency fall-off e = e_D [1 − pcon (1 − π/π_D)² −
+/// ncon (1 − N m/(N m)_D)²].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurbineShape {
+    pub pcon: f64,
+    pub ncon: f64,
+    /// Flow capacity = (Stodola ellipse ratio)^ellipse_weight: 0 is a choked
+    /// turbine (TASOPT's vertical-line map), 1 the Stodola ellipse (ours: the
+    /// blend lets the calibration choose how choked each turbine is).
+    pub ellipse_weight: f64,
+}
+
+/// HPT: [TASOPT] pcon = ncon = 0.15, choked.
+pub const HPT_TASOPT: TurbineShape = TurbineShape {
+    pcon: 0.15,
+    ncon: 0.15,
+    ellipse_weight: 0.0,
+};
+
+/// LPT: [TASOPT] pcon = ncon = 0.15, Stodola ellipse [BasicAeroEngines].
+pub const LPT_STODOLA: TurbineShape = TurbineShape {
+    pcon: 0.15,
+    ncon: 0.15,
+    ellipse_weight: 1.0,
+};
+
+/// Engine health: multipliers of fan and HPC efficiency and flow capacity
+/// (1.0 = new engine; health studies use 0.95–0.98).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Health {
+    pub fan_eff: f64,
+    pub fan_flow: f64,
+    pub hpc_eff: f64,
+    pub hpc_flow: f64,
+}
+
+impl Default for Health {
+    fn default() -> Self {
+        Health {
+            fan_eff: 1.0,
+            fan_flow: 1.0,
+            hpc_eff: 1.0,
+            hpc_flow: 1.0,
+        }
+    }
+}
+
+/// Everything the model needs: cycle, maps, inertias.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EngineParams {
+    pub design: CycleDesign,
+    pub fan: CompressorShape,
+    pub hpc: CompressorShape,
+    pub hpt: TurbineShape,
+    pub lpt: TurbineShape,
+    /// LP rotor (fan + LPT) polar inertia, kg m² (calibrated).
+    pub j_fan: f64,
+    /// HP rotor (HPC + HPT) polar inertia, kg m² (calibrated).
+    pub j_core: f64,
+    /// Trim power term of the HP shaft, the calibration's last resort:
+    /// extra HP power hp_fuel_trim · P_HPT · (W_f,corr/W_f,D − 1), with the
+    /// corrected fuel flow W_f/(δ₂√θ₂). Zero at the design point; it only
+    /// raises ∂(HP power)/∂W_f, which no map shape reaches (see docs/engine.md).
+    pub hp_fuel_trim: f64,
+}
+
+impl EngineParams {
+    /// The TASOPT shapes with unit inertias: the calibration's starting point.
+    pub fn uncalibrated() -> Self {
+        EngineParams {
+            design: DESIGN,
+            fan: FAN_TASOPT,
+            hpc: HPC_TASOPT,
+            hpt: HPT_TASOPT,
+            lpt: LPT_STODOLA,
+            j_fan: 1.0,
+            j_core: 1.0,
+            hp_fuel_trim: 0.0,
+        }
+    }
+}
+
+// Calibrated constants: the output of `cargo run --release --example
+// calibrate_engine` (bounded LM from the TASOPT shapes and the cycle above,
+// order of `calibration::FIT_PARAMETERS`: fan b, β, a, k, D; HPC b, β, a, k,
+// D; design T4, fan PR, HPC PR; HPT and LPT ellipse weights). Three cycle
+// values end on their bounds (T4 1500 K, fan PR 3.0, HPC PR 5.0) and the fan
+// on its steepest allowed speed line near choke; see docs/engine.md.
+pub const CALIBRATED_SHAPE: [f64; 15] = [
+    2.172225151591909,
+    0.9,
+    1.0,
+    0.01,
+    1.9302083481761507,
+    3.497970309007692,
+    -0.8102194715207476,
+    1.0297887806641042,
+    0.04688977341937385,
+    7.8357171666440895,
+    1500.0,
+    3.0,
+    5.0,
+    0.22042110898221398,
+    0.9041294073632905,
+];
+/// LP rotor inertia by row projection, kg m² (calibrated).
+pub const CALIBRATED_J_FAN: f64 = 7.814864527020909;
+/// HP rotor inertia by row projection, kg m² (calibrated).
+pub const CALIBRATED_J_CORE: f64 = 9.269434927767362;
+/// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
+pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.22274736572228906;
+
+impl EngineParams {
+    /// The calibrated engine: its SLC full-thrust linearisation meets (47).
+    pub fn calibrated() -> Self {
+        let mut p = super::calibration::with_fitted(&Self::uncalibrated(), &CALIBRATED_SHAPE);
+        p.j_fan = CALIBRATED_J_FAN;
+        p.j_core = CALIBRATED_J_CORE;
+        p.hp_fuel_trim = CALIBRATED_HP_FUEL_TRIM;
+        p
+    }
+}
+
+impl Default for EngineParams {
+    fn default() -> Self {
+        Self::calibrated()
+    }
+}

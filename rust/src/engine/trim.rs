@@ -1,0 +1,179 @@
+//! Steady states: both shaft power balances closed together with the gas
+//! path, for a target fan speed or fuel flow at a given A₈.
+
+use super::cycle::{Engine, GasPath, Operating, NV};
+use super::gas::{Ambient, FlightCondition};
+use super::newton::{Newton, NewtonOptions};
+use super::params::Health;
+use super::solver::{lower_bounds, UPPER_BOUNDS};
+use crate::error::{BomacError, Result};
+
+/// What a trim holds fixed besides A₈.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TrimTarget {
+    /// Fan speed, rpm (fuel flow is solved for).
+    FanSpeed(f64),
+    /// Fuel flow, kg/s (fan speed is solved for).
+    FuelFlow(f64),
+}
+
+/// A steady state and the inputs that hold it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrimPoint {
+    pub condition: FlightCondition,
+    pub health: Health,
+    pub op: Operating,
+    /// Gas-path unknowns at the trim (a warm start for the dynamics).
+    pub v: [f64; NV],
+    pub path: GasPath,
+    /// max |residual| of the 6 trim equations.
+    pub residual: f64,
+    pub iterations: usize,
+}
+
+const NT: usize = NV + 2;
+
+/// Trim options: tighter than the dynamic solves (ours).
+fn trim_options() -> NewtonOptions {
+    NewtonOptions {
+        tol: 1e-11,
+        max_iter: 60,
+        max_step: 0.05,
+        fd_step: 1e-7,
+        refresh_ratio: 0.1,
+    }
+}
+
+/// Six residuals: the gas path and both power balances (ratio to the
+/// design compressor powers).
+fn trim_residual(
+    engine: &Engine,
+    amb: &Ambient,
+    health: &Health,
+    target: TrimTarget,
+    a8: f64,
+    w: &[f64; NT],
+    path: &mut GasPath,
+    r: &mut [f64; NT],
+) -> bool {
+    let op = operating(engine, target, a8, w);
+    let v = [w[0], w[1], w[2], w[3]];
+    let ok = engine.gas_path(amb, health, &op, &v, path);
+    r[..NV].copy_from_slice(&path.residual);
+    r[NV] = path.surplus_lp / engine.design.point.power_fan;
+    r[NV + 1] = path.surplus_hp / engine.design.point.power_hpc;
+    ok && op.fuel > 0.0
+}
+
+/// The operating point the trim unknowns w describe (w[4] = N_c/N_cD, w[5]
+/// the free one of N_f/N_fD and W_f/W_fD).
+fn operating(engine: &Engine, target: TrimTarget, a8: f64, w: &[f64; NT]) -> Operating {
+    let d = &engine.params.design;
+    let (n_fan, fuel) = match target {
+        TrimTarget::FanSpeed(n) => (n, w[5] * d.fuel_flow),
+        TrimTarget::FuelFlow(f) => (w[5] * d.n_fan_rpm, f),
+    };
+    Operating {
+        n_fan,
+        n_core: w[4] * d.n_core_rpm,
+        fuel,
+        a8,
+    }
+}
+
+/// Trims the engine at `cond` for `target`, with A₈ = `a8_ratio` · A₈d.
+/// The solve is continued from the design point in small steps of
+/// condition and target, so idle at altitude starts from a converged point.
+pub fn trim(
+    engine: &Engine,
+    cond: FlightCondition,
+    health: Health,
+    target: TrimTarget,
+    a8_ratio: f64,
+) -> Result<TrimPoint> {
+    check_target(engine, target, a8_ratio)?;
+    let d = &engine.params.design;
+    let mut lower = [0.05; NT];
+    lower[..NV].copy_from_slice(&lower_bounds(engine));
+    let mut upper = [3.0; NT];
+    upper[..NV].copy_from_slice(&UPPER_BOUNDS);
+    let mut newton = Newton::<NT>::new(trim_options(), lower, upper);
+    let mut w = [1.0; NT];
+    let mut r = [0.0; NT];
+    let mut path = engine.design.point;
+    let steps = 20;
+    let mut iterations = 0;
+    for k in 1..=steps {
+        let s = k as f64 / steps as f64;
+        let c = FlightCondition {
+            mach: s * cond.mach,
+            altitude: s * cond.altitude,
+        };
+        let amb = Ambient::new(c);
+        let t = match target {
+            TrimTarget::FanSpeed(n) => TrimTarget::FanSpeed(d.n_fan_rpm + s * (n - d.n_fan_rpm)),
+            TrimTarget::FuelFlow(f) => TrimTarget::FuelFlow(d.fuel_flow + s * (f - d.fuel_flow)),
+        };
+        let a8 = engine.design.a8 * (1.0 + s * (a8_ratio - 1.0));
+        let solved = newton.solve(
+            |w, r| trim_residual(engine, &amb, &health, t, a8, w, &mut path, r),
+            &mut w,
+            &mut r,
+        );
+        match solved {
+            Ok(it) => iterations += it,
+            Err(e) => {
+                return Err(BomacError::invalid("target", format!(
+                    "trim did not converge at {:.0} % of the way from the design point ({} iterations, residual {:.3e}): {target:?} may be outside the engine's range",
+                    100.0 * s, e.iterations, e.residual)));
+            }
+        }
+    }
+    let amb = Ambient::new(cond);
+    let op = operating(engine, target, engine.design.a8 * a8_ratio, &w);
+    let v = [w[0], w[1], w[2], w[3]];
+    engine.gas_path(&amb, &health, &op, &v, &mut path);
+    let residual = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    Ok(TrimPoint {
+        condition: cond,
+        health,
+        op,
+        v,
+        path,
+        residual,
+        iterations,
+    })
+}
+
+fn check_target(engine: &Engine, target: TrimTarget, a8_ratio: f64) -> Result<()> {
+    let d = &engine.params.design;
+    if !(a8_ratio.is_finite() && a8_ratio > 0.2 && a8_ratio < 3.0) {
+        return Err(BomacError::invalid(
+            "a8_ratio",
+            format!("A8/A8d must be in (0.2, 3), got {a8_ratio}"),
+        ));
+    }
+    match target {
+        TrimTarget::FanSpeed(n)
+            if !(n.is_finite() && n > 0.3 * d.n_fan_rpm && n < 1.3 * d.n_fan_rpm) =>
+        {
+            Err(BomacError::invalid(
+                "target",
+                format!(
+                    "fan speed must be within 30–130 % of {} rpm, got {n}",
+                    d.n_fan_rpm
+                ),
+            ))
+        }
+        TrimTarget::FuelFlow(f) if !(f.is_finite() && f > 0.0 && f < 3.0 * d.fuel_flow) => {
+            Err(BomacError::invalid(
+                "target",
+                format!(
+                    "fuel flow must be in (0, {}) kg/s, got {f}",
+                    3.0 * d.fuel_flow
+                ),
+            ))
+        }
+        _ => Ok(()),
+    }
+}
