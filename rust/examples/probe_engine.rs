@@ -8,6 +8,8 @@ use bomac::engine::params::EngineParams;
 use bomac::engine::*;
 
 fn main() {
+    gas_path_time();
+    newton_stats();
     let p = EngineParams::calibrated();
     let e = Engine::new(p.clone()).expect("design closes");
     let d = &e.design.point;
@@ -24,4 +26,79 @@ fn main() {
             }
         }
     }
+}
+
+/// Newton statistics along an open-loop fuel ramp at several tolerances.
+pub fn newton_stats() {
+    use bomac::plant::PlantModel;
+    for tol in [1e-8, 1e-9, 1e-10] {
+        let mut plant = EnginePlant::new(
+            EngineParams::calibrated(),
+            FlightCondition::SLS,
+            Health::default(),
+        )
+        .unwrap();
+        plant.solver.newton.options.tol = tol;
+        let (mut x, dt) = ([0.0f64; 2], 1e-3);
+        let mut residual_evals = 0usize;
+        let t0 = std::time::Instant::now();
+        for k in 0..20000 {
+            let t = k as f64 * dt;
+            let u = [-0.6 * (t / 5.0).min(1.0), 0.05 * (t).sin()];
+            let mut k1 = [0.0; 2];
+            let mut k2 = [0.0; 2];
+            let mut k3 = [0.0; 2];
+            let mut k4 = [0.0; 2];
+            plant.derivative(t, &x, &u, &mut k1);
+            residual_evals += plant.solver.newton.last_evaluations;
+            let xa = [x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1]];
+            plant.derivative(t, &xa, &u, &mut k2);
+            residual_evals += plant.solver.newton.last_evaluations;
+            let xb = [x[0] + 0.5 * dt * k2[0], x[1] + 0.5 * dt * k2[1]];
+            plant.derivative(t, &xb, &u, &mut k3);
+            residual_evals += plant.solver.newton.last_evaluations;
+            let xc = [x[0] + dt * k3[0], x[1] + dt * k3[1]];
+            plant.derivative(t, &xc, &u, &mut k4);
+            residual_evals += plant.solver.newton.last_evaluations;
+            for i in 0..2 {
+                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        let per_step = t0.elapsed().as_secs_f64() / 20000.0 * 1e6;
+        let failure = plant.take_failure();
+        println!("tol {tol:e}: {:.3} iterations and {:.3} residual evaluations per derivative, {} refreshes, {per_step:.2} µs per RK4 step, x {x:?}, failure {:?}",
+            plant.iterations as f64 / plant.evaluations as f64, residual_evals as f64 / plant.evaluations as f64, plant.solver.newton.refreshes, failure);
+    }
+}
+
+/// Time of one gas-path evaluation.
+pub fn gas_path_time() {
+    use bomac::engine::cycle::{Engine, GasPath, Operating};
+    use bomac::engine::gas::Ambient;
+    let e = Engine::new(EngineParams::calibrated()).unwrap();
+    let amb = Ambient::new(FlightCondition::SLS);
+    let mut path = GasPath::default();
+    let t0 = std::time::Instant::now();
+    let mut acc = 0.0;
+    for k in 0..1_000_000 {
+        let s = 1.0 + 1e-7 * (k % 100) as f64;
+        let op = Operating {
+            n_fan: 10065.0 * s,
+            n_core: 12832.0,
+            fuel: 1.144,
+            a8: e.design.a8,
+        };
+        e.gas_path(
+            &amb,
+            &Health::default(),
+            &op,
+            &[s, 1.0, 1.0, 1.0],
+            &mut path,
+        );
+        acc += path.residual[0];
+    }
+    println!(
+        "gas path: {:.1} ns per evaluation ({acc:e})",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
 }

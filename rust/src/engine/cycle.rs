@@ -61,8 +61,13 @@ pub struct GasPath {
     /// Net shaft power η_m P_turb − P_comp (+ trim term on HP), W.
     pub surplus_lp: f64,
     pub surplus_hp: f64,
-    /// Net thrust, N.
+    /// Net thrust, N (set by [`Engine::finish`]).
     pub thrust: f64,
+    /// Corrected speeds of fan and HPC as ratios to design.
+    pub n_fan_map: f64,
+    pub n_hpc_map: f64,
+    /// Ratio of specific heats of the mixed nozzle stream.
+    pub gamma8: f64,
     /// Fuel–air ratio of the burner.
     pub far: f64,
 }
@@ -203,6 +208,7 @@ impl Engine {
             &[1.0; NV],
             &mut scales.point,
         );
+        engine.finish(&amb, &design_op, &mut scales.point);
         Ok(scales)
     }
 
@@ -283,10 +289,20 @@ impl Engine {
         out.surplus_hp =
             MECH_EFFICIENCY * out.power_hpt - out.power_hpc - d.hp_offtake + out.trim_power_hp;
         out.far = op.fuel / w25;
-        out.thrust = net_thrust(amb, w2, w8, t8, p8, op.a8, gamma8);
+        (out.n_fan_map, out.n_hpc_map, out.gamma8) = (n_fan_map, n_hpc_map, gamma8);
         let physical =
             fan.pr > 1.0 && hpc.pr > 1.0 && pr_hpt > 1.0 && pr_lpt > 1.0 && w25 > 0.0 && w13 > 0.0;
         physical && out.residual.iter().all(|r| r.is_finite())
+    }
+}
+
+impl Engine {
+    /// Completes a converged gas path with what Newton does not need:
+    /// surge margins and thrust.
+    pub fn finish(&self, amb: &Ambient, op: &Operating, out: &mut GasPath) {
+        out.fan.surge_margin = self.fan_map.surge_margin_at(&out.fan, out.n_fan_map);
+        out.hpc.surge_margin = self.hpc_map.surge_margin_at(&out.hpc, out.n_hpc_map);
+        out.thrust = net_thrust(amb, out.w2, out.w8, out.t8, out.p8, op.a8, out.gamma8);
     }
 }
 

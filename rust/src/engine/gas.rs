@@ -140,10 +140,19 @@ pub fn flow_function(pr: f64, gamma: f64) -> f64 {
             f64::NAN
         };
     }
-    let pr = pr.min(critical_pressure_ratio(gamma));
-    let x = pr.powf(-1.0 / gamma);
-    let inner = 2.0 * gamma / (R_GAS * (gamma - 1.0)) * (x * x - x * x * x.powf(gamma - 1.0));
-    inner.max(0.0).sqrt()
+    // One logarithm serves the critical ratio and both branches.
+    let ln_half_gp1 = (0.5 * (gamma + 1.0)).ln();
+    let ln_critical = ln_half_gp1 * gamma / (gamma - 1.0);
+    let ln_pr = pr.ln();
+    if ln_pr >= ln_critical {
+        return (gamma / R_GAS).sqrt()
+            * (-ln_half_gp1 * (gamma + 1.0) / (2.0 * (gamma - 1.0))).exp();
+    }
+    let x2 = (-2.0 * ln_pr / gamma).exp();
+    let xg = (-(gamma + 1.0) * ln_pr / gamma).exp();
+    (2.0 * gamma / (R_GAS * (gamma - 1.0)) * (x2 - xg))
+        .max(0.0)
+        .sqrt()
 }
 
 #[cfg(test)]
@@ -156,7 +165,9 @@ mod tests {
         let choked = (g / R_GAS).sqrt() * (2.0 / (g + 1.0)).powf((g + 1.0) / (2.0 * (g - 1.0)));
         let at_critical = flow_function(critical_pressure_ratio(g), g);
         assert!((at_critical - choked).abs() < 1e-12 * choked);
-        assert_eq!(flow_function(5.0, g), at_critical);
+        assert!((flow_function(5.0, g) - at_critical).abs() < 1e-15);
+        let just_below = flow_function(critical_pressure_ratio(g) * (1.0 - 1e-9), g);
+        assert!((just_below - choked).abs() < 1e-6 * choked);
         assert!(flow_function(1.0, g).abs() < 1e-12);
     }
 }

@@ -57,3 +57,50 @@ pub fn eigenvalues(a: &Mat2) -> [(f64, f64); 2] {
         [(0.5 * tr, -s), (0.5 * tr, s)]
     }
 }
+
+/// (A, B) by the implicit-function theorem at the plant's trim: with gas-path
+/// residuals R(v, w) = 0 and shaft terms f(v, w), w = (x, u),
+/// d f/d w = ∂f/∂w − ∂f/∂v (∂R/∂v)⁻¹ ∂R/∂w, every partial by central
+/// differences of the gas path at fixed unknowns (no Newton re-solve). An
+/// independent check of [`linearize`].
+pub fn linearize_implicit(plant: &EnginePlant, delta: f64) -> (Mat2, Mat2) {
+    use nalgebra::{SMatrix, SVector};
+    let mut p = plant.clone();
+    let v0 = plant.trim.v;
+    // Columns 0..4: unknowns v (step delta); 4..8: w = (x, u).
+    let mut dr = SMatrix::<f64, 4, 8>::zeros();
+    let mut df = SMatrix::<f64, 2, 8>::zeros();
+    for j in 0..8 {
+        let mut col_r = SVector::<f64, 4>::zeros();
+        let mut col_f = SVector::<f64, 2>::zeros();
+        for sign in [1.0, -1.0] {
+            let (mut v, mut w) = (v0, [0.0; 4]);
+            if j < 4 {
+                v[j] += sign * delta;
+            } else {
+                w[j - 4] = sign * delta;
+            }
+            let (r, f) = p.raw_terms(&v, &w[..2], &w[2..]);
+            col_r += SVector::<f64, 4>::from(r) * (0.5 * sign / delta);
+            col_f += SVector::<f64, 2>::from(f) * (0.5 * sign / delta);
+        }
+        dr.set_column(j, &col_r);
+        df.set_column(j, &col_f);
+    }
+    let drv = dr.fixed_view::<4, 4>(0, 0).into_owned();
+    let drw = dr.fixed_view::<4, 4>(0, 4).into_owned();
+    let sens = drv
+        .lu()
+        .solve(&drw)
+        .unwrap_or_else(SMatrix::<f64, 4, 4>::zeros);
+    let total = df.fixed_view::<2, 4>(0, 4) - df.fixed_view::<2, 4>(0, 0) * sens;
+    let a = [
+        [total[(0, 0)], total[(0, 1)]],
+        [total[(1, 0)], total[(1, 1)]],
+    ];
+    let b = [
+        [total[(0, 2)], total[(0, 3)]],
+        [total[(1, 2)], total[(1, 3)]],
+    ];
+    (a, b)
+}

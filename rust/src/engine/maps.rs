@@ -54,8 +54,10 @@ impl CompressorMap {
     #[inline]
     pub fn flow(&self, p: f64, n: f64) -> f64 {
         let s = &self.shape;
-        let spine_m = n.powf(s.b);
-        let spine_p = spine_m.powf(s.a);
+        // N^b and N^(ab) from one logarithm.
+        let ln_n = n.ln();
+        let spine_m = (s.b * ln_n).exp();
+        let spine_p = (s.a * s.b * ln_n).exp();
         spine_m + s.k * (1.0 - ((p - spine_p) / (2.0 * n * s.k)).exp())
     }
 
@@ -65,11 +67,13 @@ impl CompressorMap {
         let s = &self.shape;
         let ridge = (p / m.powf(s.a + s.da - 1.0) - m).abs();
         let peak = (m / s.m_o - 1.0).abs();
-        1.0 - s.cc * ridge.powf(s.c) - s.dd * peak.powf(s.d)
+        1.0 - s.cc * power(ridge, s.c) - s.dd * power(peak, s.d)
     }
 
     /// Reads the map at normalised pressure rise p and corrected speed n
-    /// (both ratios to design; the map's own coordinates are rescaled).
+    /// (both ratios to design; the map's own coordinates are rescaled). The
+    /// surge margin is left at 0: it is not needed inside Newton, see
+    /// [`CompressorMap::surge_margin_at`].
     pub fn point(&self, p: f64, n: f64) -> CompressorPoint {
         let p_map = p * self.p_map_design;
         let m_map = self.flow(p_map, n);
@@ -79,8 +83,13 @@ impl CompressorMap {
             pr,
             m: m_map / self.m_map_design,
             eff,
-            surge_margin: self.surge_margin(pr, m_map, n),
+            surge_margin: 0.0,
         }
+    }
+
+    /// Surge margin (%) of a point read at corrected speed n.
+    pub fn surge_margin_at(&self, pt: &CompressorPoint, n: f64) -> f64 {
+        self.surge_margin(pt.pr, pt.m * self.m_map_design, n)
     }
 
     /// Surge margin (%) = (PR_s/PR · m/m_s − 1)·100 at constant speed, with
@@ -92,6 +101,17 @@ impl CompressorMap {
         let p_surge = spine_m.powf(s.a) + 2.0 * n * s.k * (1.0 - (m_surge - spine_m) / s.k).ln();
         let pr_surge = 1.0 + p_surge / self.p_map_design * (self.pr_design - 1.0);
         (pr_surge / pr * m / m_surge - 1.0) * 100.0
+    }
+}
+
+/// x^e for x ≥ 0, by repeated multiplication when e is a small integer
+/// (TASOPT's exponents are), which is several times cheaper than powf.
+#[inline]
+fn power(x: f64, e: f64) -> f64 {
+    if e == e.trunc() && (0.0..=8.0).contains(&e) {
+        x.powi(e as i32)
+    } else {
+        x.powf(e)
     }
 }
 
@@ -129,7 +149,7 @@ mod tests {
             let pt = map.point(1.0, 1.0);
             assert!((pt.m - 1.0).abs() < 1e-14 && (pt.pr - 4.0).abs() < 1e-14);
             assert!((pt.eff - 0.89).abs() < 1e-14);
-            assert!(pt.surge_margin > 5.0);
+            assert!(map.surge_margin_at(&pt, 1.0) > 5.0);
         }
     }
 
@@ -137,7 +157,7 @@ mod tests {
     fn speed_line_inverts_the_tasopt_form() {
         let map = CompressorMap::new(FAN_TASOPT, 4.0, 0.89);
         assert_eq!(FAN_TASOPT.design_beta, 0.0);
-        let (n, m) = (0.8, 0.78);
+        let (n, m): (f64, f64) = (0.8, 0.78);
         let s = FAN_TASOPT;
         let p = n.powf(s.a * s.b) + 2.0 * n * s.k * (1.0 - (m - n.powf(s.b)) / s.k).ln();
         assert!((map.flow(p, n) - m).abs() < 1e-12);

@@ -26,7 +26,7 @@ impl Default for NewtonOptions {
             max_iter: 30,
             max_step: 0.1,
             fd_step: 1e-7,
-            refresh_ratio: 0.2,
+            refresh_ratio: 0.02,
         }
     }
 }
@@ -57,7 +57,7 @@ impl<const N: usize> Lu<N> {
                     p = i;
                 }
             }
-            if !(a[p][k].abs() > 1e-300) {
+            if a[p][k].is_nan() || a[p][k].abs() <= 1e-300 {
                 return None;
             }
             a.swap(k, p);
@@ -130,6 +130,17 @@ impl<const N: usize> Newton<N> {
             last_iterations: 0,
             last_evaluations: 0,
             refreshes: 0,
+        }
+    }
+
+    /// Solves J x = b with the frozen Jacobian, in place; false if none.
+    pub fn solve_linear(&self, b: &mut [f64; N]) -> bool {
+        match &self.lu {
+            Some(lu) => {
+                lu.solve(b);
+                true
+            }
+            None => false,
         }
     }
 

@@ -138,7 +138,7 @@ pub const HPC_TASOPT: CompressorShape = CompressorShape {
     d: 5.0,
     cc: 10.5,
     dd: 3.0,
-    surge_offset: 0.08,
+    surge_offset: 0.18,
     design_beta: 0.0,
 };
 

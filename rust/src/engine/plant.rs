@@ -15,6 +15,10 @@ use crate::plant::PlantModel;
 /// Number of monitored outputs.
 pub const N_MONITORED: usize = 4;
 
+/// Gas-path tolerance inside `derivative` (ours): max |residual| 1e-9 moves
+/// ẋ by ~1e-8 /s, far below what a 1 ms step resolves; trims use 1e-11.
+pub const DYNAMIC_TOLERANCE: f64 = 1e-9;
+
 /// Lowest speed (fraction of design) the maps are evaluated at (ours).
 const MIN_SPEED_FRACTION: f64 = 0.3;
 
@@ -42,9 +46,12 @@ impl EnginePlant {
 
     /// The engine about a given trim point.
     pub fn at_trim(engine: Engine, trim: TrimPoint) -> Self {
-        let mut solver = GasPathSolver::new(&engine, NewtonOptions::default());
-        solver.v = trim.v;
-        solver.path = trim.path;
+        let options = NewtonOptions {
+            tol: DYNAMIC_TOLERANCE,
+            ..NewtonOptions::default()
+        };
+        let mut solver = GasPathSolver::new(&engine, options);
+        solver.warm_start(&engine, &trim.op, trim.v, trim.path);
         EnginePlant {
             ambient: Ambient::new(trim.condition),
             engine,
@@ -141,6 +148,27 @@ impl EnginePlant {
         Ok(())
     }
 
+    /// Gas-path residuals and normalised shaft accelerations at fixed
+    /// gas-path unknowns `v` (no Newton solve): the terms of the
+    /// implicit-function linearisation.
+    pub fn raw_terms(&mut self, v: &[f64; 4], x: &[f64], u: &[f64]) -> ([f64; 4], [f64; 2]) {
+        let op = self.operating(x, u);
+        let health = self.trim.health;
+        let path = &mut self.solver.path;
+        self.engine.gas_path(&self.ambient, &health, &op, v, path);
+        (path.residual, self.accelerations(&op))
+    }
+
+    /// dx/dt from the current gas path at `op`.
+    fn accelerations(&self, op: &Operating) -> [f64; 2] {
+        let d = &self.engine.params.design;
+        let (p, prm) = (&self.solver.path, &self.engine.params);
+        [
+            spool_acceleration(p.surplus_lp, prm.j_fan, op.n_fan) / d.n_fan_rpm,
+            spool_acceleration(p.surplus_hp, prm.j_core, op.n_core) / d.n_core_rpm,
+        ]
+    }
+
     /// The reason of the last failure, without clearing it.
     pub fn failure(&self) -> Option<&str> {
         self.failure.as_deref()
@@ -161,10 +189,9 @@ impl PlantModel for EnginePlant {
     fn derivative(&mut self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
         match self.evaluate(x, u) {
             Ok(op) => {
-                let d = &self.engine.params.design;
-                let (p, prm) = (&self.solver.path, &self.engine.params);
-                dx[0] = spool_acceleration(p.surplus_lp, prm.j_fan, op.n_fan) / d.n_fan_rpm;
-                dx[1] = spool_acceleration(p.surplus_hp, prm.j_core, op.n_core) / d.n_core_rpm;
+                let acc = self.accelerations(&op);
+                dx[0] = acc[0];
+                dx[1] = acc[1];
             }
             Err(reason) => {
                 dx[0] = f64::NAN;

@@ -1,5 +1,10 @@
 //! The gas path at given speeds and inputs, solved by the warm-started
 //! damped Newton, and the shaft dynamics J ω dω/dt = η_m P_turb − P_comp.
+//!
+//! The warm start is the previous solution moved along the frozen
+//! sensitivity dv/dw = −(∂R/∂v)⁻¹ ∂R/∂w of the unknowns v to the drivers
+//! w = (N_f, N_c, W_f, A₈): the four evaluations of one RK4 step are close,
+//! so the predicted start is already within O(|Δw|²) of the answer.
 
 use super::cycle::{Engine, GasPath, Operating, NV};
 use super::gas::Ambient;
@@ -9,6 +14,9 @@ use super::params::Health;
 /// (60/2π)²: converts ΔP/(J N) from rad²/s² to rpm²/s² units.
 pub const RPM_PER_RAD_S_SQ: f64 =
     (60.0 / (2.0 * std::f64::consts::PI)) * (60.0 / (2.0 * std::f64::consts::PI));
+
+/// Relative step of the driver sensitivity's forward differences.
+const SENSITIVITY_STEP: f64 = 1e-6;
 
 /// Lower bounds of the gas-path unknowns: a pressure ratio stays above 1.
 pub fn lower_bounds(engine: &Engine) -> [f64; NV] {
@@ -25,8 +33,36 @@ pub struct GasPathSolver {
     pub newton: Newton<NV>,
     /// The last solution (warm start of the next solve).
     pub v: [f64; NV],
-    /// The gas path at the last evaluation.
+    /// The gas path at the last solution.
     pub path: GasPath,
+    /// Drivers of the last solution, as ratios to design.
+    drivers: [f64; NV],
+    /// dv/dw at the last Jacobian refresh (row i: unknown, column j: driver).
+    sensitivity: [[f64; NV]; NV],
+    /// Jacobian refresh count the sensitivity belongs to.
+    sensitivity_at: u64,
+}
+
+/// Drivers of the gas path as ratios to design.
+fn drivers(engine: &Engine, op: &Operating) -> [f64; NV] {
+    let d = &engine.params.design;
+    [
+        op.n_fan / d.n_fan_rpm,
+        op.n_core / d.n_core_rpm,
+        op.fuel / d.fuel_flow,
+        op.a8 / engine.design.a8,
+    ]
+}
+
+/// The operating point of drivers w.
+fn operating(engine: &Engine, w: &[f64; NV]) -> Operating {
+    let d = &engine.params.design;
+    Operating {
+        n_fan: w[0] * d.n_fan_rpm,
+        n_core: w[1] * d.n_core_rpm,
+        fuel: w[2] * d.fuel_flow,
+        a8: w[3] * engine.design.a8,
+    }
 }
 
 impl GasPathSolver {
@@ -36,11 +72,22 @@ impl GasPathSolver {
             newton: Newton::new(options, lower_bounds(engine), UPPER_BOUNDS),
             v: [1.0; NV],
             path: engine.design.point,
+            drivers: [1.0; NV],
+            sensitivity: [[0.0; NV]; NV],
+            sensitivity_at: u64::MAX,
         }
     }
 
-    /// Solves the gas path at `op` from the previous solution. On failure the
-    /// warm start is kept at the last converged point.
+    /// Moves the warm start to a known solution (e.g. a trim point).
+    pub fn warm_start(&mut self, engine: &Engine, op: &Operating, v: [f64; NV], path: GasPath) {
+        self.v = v;
+        self.path = path;
+        self.drivers = drivers(engine, op);
+        self.sensitivity_at = u64::MAX;
+    }
+
+    /// Solves the gas path at `op` from the predicted warm start. On failure
+    /// the warm start stays at the last converged point.
     pub fn solve(
         &mut self,
         engine: &Engine,
@@ -48,7 +95,8 @@ impl GasPathSolver {
         health: &Health,
         op: &Operating,
     ) -> Result<usize, NewtonFailure> {
-        let mut v = self.v;
+        let w = drivers(engine, op);
+        let mut v = self.predict(&w);
         let mut r = [0.0; NV];
         let path = &mut self.path;
         let result = self.newton.solve(
@@ -60,15 +108,94 @@ impl GasPathSolver {
             &mut v,
             &mut r,
         );
-        if result.is_ok() {
-            self.v = v;
-            // The path holds the last trial, which may be a Jacobian column:
-            // re-evaluate at the answer so every reported quantity matches it.
-            engine.gas_path(amb, health, op, &self.v, &mut self.path);
-        } else {
-            self.newton.reset_jacobian();
+        match result {
+            Ok(_) => {
+                self.secant_update(&w, &v);
+                self.v = v;
+                self.drivers = w;
+                if self.sensitivity_at != self.newton.refreshes {
+                    self.update_sensitivity(engine, amb, health, &r);
+                    engine.gas_path(amb, health, op, &self.v, &mut self.path);
+                }
+                engine.finish(amb, op, &mut self.path);
+            }
+            Err(_) => {
+                self.newton.reset_jacobian();
+                self.sensitivity_at = u64::MAX;
+            }
         }
         result
+    }
+
+    /// The previous solution moved along dv/dw, inside the bounds.
+    fn predict(&self, w: &[f64; NV]) -> [f64; NV] {
+        let mut v = self.v;
+        if self.sensitivity_at == self.newton.refreshes {
+            for i in 0..NV {
+                for j in 0..NV {
+                    v[i] += self.sensitivity[i][j] * (w[j] - self.drivers[j]);
+                }
+            }
+        }
+        v
+    }
+
+    /// Broyden's rank-one correction of dv/dw from the step just solved, so
+    /// the predictor follows the trajectory between Jacobian refreshes.
+    fn secant_update(&mut self, w: &[f64; NV], v: &[f64; NV]) {
+        if self.sensitivity_at != self.newton.refreshes {
+            return;
+        }
+        let mut dw = [0.0; NV];
+        let mut norm2 = 0.0;
+        for j in 0..NV {
+            dw[j] = w[j] - self.drivers[j];
+            norm2 += dw[j] * dw[j];
+        }
+        if norm2 < 1e-24 {
+            return;
+        }
+        for i in 0..NV {
+            let mut predicted = 0.0;
+            for j in 0..NV {
+                predicted += self.sensitivity[i][j] * dw[j];
+            }
+            let miss = (v[i] - self.v[i] - predicted) / norm2;
+            for j in 0..NV {
+                self.sensitivity[i][j] += miss * dw[j];
+            }
+        }
+    }
+
+    /// dv/dw = −(∂R/∂v)⁻¹ ∂R/∂w at the solution just found, with the
+    /// Jacobian Newton froze; r holds the residual there.
+    fn update_sensitivity(
+        &mut self,
+        engine: &Engine,
+        amb: &Ambient,
+        health: &Health,
+        r: &[f64; NV],
+    ) {
+        let mut scratch = self.path;
+        for j in 0..NV {
+            let mut w = self.drivers;
+            let h = SENSITIVITY_STEP * w[j].abs().max(1.0);
+            w[j] += h;
+            let op = operating(engine, &w);
+            let ok = engine.gas_path(amb, health, &op, &self.v, &mut scratch);
+            let mut col = [0.0; NV];
+            for i in 0..NV {
+                col[i] = -(scratch.residual[i] - r[i]) / h;
+            }
+            if !ok || !self.newton.solve_linear(&mut col) {
+                self.sensitivity_at = u64::MAX;
+                return;
+            }
+            for i in 0..NV {
+                self.sensitivity[i][j] = col[i];
+            }
+        }
+        self.sensitivity_at = self.newton.refreshes;
     }
 }
 

@@ -44,25 +44,27 @@ fn trim_options() -> NewtonOptions {
     }
 }
 
-/// Six residuals: the gas path and both power balances (ratio to the
-/// design compressor powers).
-fn trim_residual(
-    engine: &Engine,
-    amb: &Ambient,
-    health: &Health,
+/// One trim problem: where, how healthy, what is held.
+struct TrimProblem<'a> {
+    engine: &'a Engine,
+    amb: Ambient,
+    health: Health,
     target: TrimTarget,
     a8: f64,
-    w: &[f64; NT],
-    path: &mut GasPath,
-    r: &mut [f64; NT],
-) -> bool {
-    let op = operating(engine, target, a8, w);
-    let v = [w[0], w[1], w[2], w[3]];
-    let ok = engine.gas_path(amb, health, &op, &v, path);
-    r[..NV].copy_from_slice(&path.residual);
-    r[NV] = path.surplus_lp / engine.design.point.power_fan;
-    r[NV + 1] = path.surplus_hp / engine.design.point.power_hpc;
-    ok && op.fuel > 0.0
+}
+
+impl TrimProblem<'_> {
+    /// Six residuals: the gas path and both power balances, relative to the
+    /// local compressor powers.
+    fn residual(&self, w: &[f64; NT], path: &mut GasPath, r: &mut [f64; NT]) -> bool {
+        let op = operating(self.engine, self.target, self.a8, w);
+        let v = [w[0], w[1], w[2], w[3]];
+        let ok = self.engine.gas_path(&self.amb, &self.health, &op, &v, path);
+        r[..NV].copy_from_slice(&path.residual);
+        r[NV] = path.surplus_lp / path.power_fan;
+        r[NV + 1] = path.surplus_hp / path.power_hpc;
+        ok && op.fuel > 0.0 && path.power_fan > 0.0 && path.power_hpc > 0.0
+    }
 }
 
 /// The operating point the trim unknowns w describe (w[4] = N_c/N_cD, w[5]
@@ -115,11 +117,14 @@ pub fn trim(
             TrimTarget::FuelFlow(f) => TrimTarget::FuelFlow(d.fuel_flow + s * (f - d.fuel_flow)),
         };
         let a8 = engine.design.a8 * (1.0 + s * (a8_ratio - 1.0));
-        let solved = newton.solve(
-            |w, r| trim_residual(engine, &amb, &health, t, a8, w, &mut path, r),
-            &mut w,
-            &mut r,
-        );
+        let problem = TrimProblem {
+            engine,
+            amb,
+            health,
+            target: t,
+            a8,
+        };
+        let solved = newton.solve(|w, r| problem.residual(w, &mut path, r), &mut w, &mut r);
         match solved {
             Ok(it) => iterations += it,
             Err(e) => {
@@ -133,6 +138,7 @@ pub fn trim(
     let op = operating(engine, target, engine.design.a8 * a8_ratio, &w);
     let v = [w[0], w[1], w[2], w[3]];
     engine.gas_path(&amb, &health, &op, &v, &mut path);
+    engine.finish(&amb, &op, &mut path);
     let residual = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     Ok(TrimPoint {
         condition: cond,

@@ -1,0 +1,508 @@
+//! The nonlinear turbofan: balances at trim, the calibrated linearisation
+//! against (47), full-thrust → idle → full-thrust runs at three flight
+//! conditions, failure reasons, ISA, and no allocation in `derivative`.
+
+use bomac::engine::calibration::{self, meets_bounds, TARGET_A, TARGET_B};
+use bomac::engine::cycle::{Engine, GasPath};
+use bomac::engine::gas::{self, cp, Ambient};
+use bomac::engine::linearize::{eigenvalues, linearize, linearize_implicit, DEFAULT_DELTA};
+use bomac::engine::params::{
+    EngineParams, BURNER_EFFICIENCY, FUEL_LHV, GAMMA_AIR, GAMMA_GAS, MECH_EFFICIENCY,
+};
+use bomac::engine::*;
+use bomac::plant::PlantModel;
+use bomac::rk4::{OdeSystem, Rk4};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    // Per thread, so the harness's other test threads don't count.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn conditions() -> [FlightCondition; 3] {
+    [
+        FlightCondition::SLS,
+        FlightCondition::new(0.5, 5000.0).unwrap(),
+        FlightCondition::new(1.0, 10000.0).unwrap(),
+    ]
+}
+
+fn engine() -> Engine {
+    Engine::new(EngineParams::calibrated()).unwrap()
+}
+
+/// Idle: the paper's mission's 70 % fan speed.
+const IDLE_FAN: f64 = 0.70;
+
+/// Component and whole-engine energy identities and the mass flows.
+fn assert_balances(amb: &Ambient, fuel: f64, p: &GasPath) {
+    let (cpa, cpg) = (cp(GAMMA_AIR), cp(GAMMA_GAS));
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(rel(p.power_fan, p.w2 * cpa * (p.t13 - amb.t2)) < 1e-12);
+    assert!(
+        p.surplus_lp.abs() / p.power_fan < 1e-9,
+        "LP balance {}",
+        p.surplus_lp
+    );
+    assert!(
+        p.surplus_hp.abs() / p.power_hpc < 1e-9,
+        "HP balance {}",
+        p.surplus_hp
+    );
+    assert!(rel(MECH_EFFICIENCY * p.power_lpt, p.power_fan) < 1e-9);
+    let w4 = p.w25 + fuel;
+    assert!(rel(p.w8, w4 + p.w13) < 1e-12 && rel(p.w2, p.w25 + p.w13) < 1e-12);
+    // Burner: air enthalpy plus fuel heat is the gas enthalpy at T4.
+    assert!(
+        rel(
+            w4 * cpg * p.t4,
+            p.w25 * cpa * p.t3 + BURNER_EFFICIENCY * fuel * FUEL_LHV
+        ) < 1e-12
+    );
+    // Whole engine: inflow enthalpy + fuel heat + compressor work − turbine
+    // work = nozzle enthalpy flow.
+    let nozzle = p.w4_cp_t5_plus_bypass();
+    let inflow =
+        p.w2 * cpa * amb.t2 + BURNER_EFFICIENCY * fuel * FUEL_LHV + p.power_fan + p.power_hpc
+            - p.power_hpt
+            - p.power_lpt;
+    assert!(rel(nozzle, inflow) < 1e-9, "energy {nozzle} vs {inflow}");
+}
+
+trait NozzleEnthalpy {
+    fn w4_cp_t5_plus_bypass(&self) -> f64;
+}
+impl NozzleEnthalpy for GasPath {
+    /// W8 h8 from the mixer's mixed temperature and mixed cp.
+    fn w4_cp_t5_plus_bypass(&self) -> f64 {
+        let (cpa, cpg) = (cp(GAMMA_AIR), cp(GAMMA_GAS));
+        let w4 = self.w8 - self.w13;
+        (w4 * cpg + self.w13 * cpa) * self.t8
+    }
+}
+
+#[test]
+fn design_point_is_the_papers_full_thrust_state() {
+    let e = engine();
+    let t = trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FanSpeed(10065.0),
+        1.0,
+    )
+    .unwrap();
+    assert!(t.residual <= 1e-10, "trim residual {}", t.residual);
+    assert!((t.op.n_core - 12832.0).abs() < 1e-5, "N_c {}", t.op.n_core);
+    assert!((t.op.fuel - 1.144).abs() < 1e-9, "W_f {}", t.op.fuel);
+    assert!((t.op.a8 / e.design.a8 - 1.0).abs() < 1e-15);
+    // The fuel-flow target gives the same point back.
+    let f = trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FuelFlow(1.144),
+        1.0,
+    )
+    .unwrap();
+    assert!((f.op.n_fan - 10065.0).abs() < 1e-5 && (f.op.n_core - 12832.0).abs() < 1e-5);
+}
+
+#[test]
+fn balances_close_at_trim_from_idle_to_full_thrust_at_three_conditions() {
+    let e = engine();
+    for cond in conditions() {
+        let amb = Ambient::new(cond);
+        for frac in [1.0, 0.85, IDLE_FAN] {
+            let t = trim(
+                &e,
+                cond,
+                Health::default(),
+                TrimTarget::FanSpeed(frac * 10065.0),
+                1.0,
+            )
+            .unwrap();
+            assert!(
+                t.residual <= 1e-10,
+                "{cond:?} {frac}: residual {}",
+                t.residual
+            );
+            assert!(t.path.residual.iter().all(|r| r.abs() <= 1e-10));
+            assert_balances(&amb, t.op.fuel, &t.path);
+            assert!(
+                t.path.thrust > 0.0
+                    && t.path.fan.surge_margin > 0.0
+                    && t.path.hpc.surge_margin > 0.0
+            );
+        }
+    }
+}
+
+#[test]
+fn idle_is_near_the_papers_idle_and_below_full_thrust() {
+    let e = engine();
+    let idle = trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FanSpeed(IDLE_FAN * 10065.0),
+        1.0,
+    )
+    .unwrap();
+    let nc = idle.op.n_core / 12832.0;
+    assert!((0.70..0.90).contains(&nc), "idle N_c {nc}");
+    assert!(idle.op.fuel < 0.4 * 1.144 && idle.path.t4 < e.design.point.t4);
+}
+
+#[test]
+fn calibrated_linearisation_meets_47() {
+    let (a, b) = calibration::linearization_at_design(&EngineParams::calibrated()).unwrap();
+    assert!(meets_bounds(&a, &b), "A {a:?} B {b:?}");
+    let (ours, target) = (eigenvalues(&a), eigenvalues(&TARGET_A));
+    for k in 0..2 {
+        assert!(ours[k].1 == 0.0 && (ours[k].0 / target[k].0 - 1.0).abs() < 0.15);
+    }
+    assert!(a[1][0] > 0.0 && b[1][1] < 0.0 && TARGET_B[1][1] < 0.0);
+}
+
+#[test]
+fn linearisation_agrees_with_the_implicit_function_form_and_another_step() {
+    let plant = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    let (a, b) = linearize(&plant, DEFAULT_DELTA).unwrap();
+    let (ai, bi) = linearize_implicit(&plant, 1e-5);
+    let (a3, b3) = linearize(&plant, 1e-3).unwrap();
+    for i in 0..2 {
+        for j in 0..2 {
+            // The implicit form is exact up to rounding: tight.
+            for (x, y) in [(a[i][j], ai[i][j]), (b[i][j], bi[i][j])] {
+                assert!(
+                    (x - y).abs() <= 1e-5 * x.abs().max(0.1),
+                    "{x} vs {y} (implicit)"
+                );
+            }
+            // A ten times larger step carries its O(δ²) truncation error.
+            for (x, y) in [(a[i][j], a3[i][j]), (b[i][j], b3[i][j])] {
+                assert!(
+                    (x - y).abs() <= 1e-3 * x.abs().max(0.1),
+                    "{x} vs {y} (δ = 1e-3)"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn committed_inertias_and_trim_term_are_a_fixed_point_of_the_calibration() {
+    let committed = EngineParams::calibrated();
+    let mut physics = committed.clone();
+    physics.hp_fuel_trim = 0.0;
+    let rows = calibration::unit_inertia_rows(&physics).unwrap();
+    let mut again = physics.clone();
+    calibration::close_with_trim(&mut again, &rows).unwrap();
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(again.j_fan, committed.j_fan) < 1e-5,
+        "{} vs {}",
+        again.j_fan,
+        committed.j_fan
+    );
+    assert!(rel(again.j_core, committed.j_core) < 1e-5);
+    assert!(rel(again.hp_fuel_trim, committed.hp_fuel_trim) < 1e-4);
+}
+
+/// RK4 through the `PlantModel` interface with an open-loop input schedule.
+struct OpenLoop<'a> {
+    plant: &'a mut EnginePlant,
+}
+impl OdeSystem for OpenLoop<'_> {
+    fn deriv(&mut self, input: &[f64], y: &[f64], dy: &mut [f64]) {
+        self.plant.derivative(0.0, y, input, dy);
+    }
+}
+
+/// Full thrust → idle fuel → full thrust: hold 1 s, ramp 4 s, hold 10 s,
+/// ramp 4 s, hold 7 s.
+fn fuel_schedule(t: f64, idle_u: f64) -> f64 {
+    let ramp = |t0: f64| ((t - t0) / 4.0).clamp(0.0, 1.0);
+    idle_u * (ramp(1.0) - ramp(15.0))
+}
+
+#[test]
+fn full_thrust_to_idle_and_back_at_three_conditions() {
+    let e = engine();
+    for cond in conditions() {
+        let full = trim(
+            &e,
+            cond,
+            Health::default(),
+            TrimTarget::FanSpeed(10065.0),
+            1.0,
+        )
+        .unwrap();
+        let idle = trim(
+            &e,
+            cond,
+            Health::default(),
+            TrimTarget::FanSpeed(IDLE_FAN * 10065.0),
+            1.0,
+        )
+        .unwrap();
+        let idle_u = (idle.op.fuel - full.op.fuel) / 1.144;
+        let mut plant = EnginePlant::at_trim(e.clone(), full);
+        let mut rk = Rk4::new(2);
+        let (dt, mut x, mut z) = (1e-3, [0.0; 2], [0.0; 4]);
+        let mut t4_max = 0.0f64;
+        for k in 0..26_000 {
+            let t = k as f64 * dt;
+            let u = |t: f64| [fuel_schedule(t, idle_u), 0.0];
+            let (u0, u1, u2) = (u(t), u(t + 0.5 * dt), u(t + dt));
+            rk.step(
+                &mut OpenLoop { plant: &mut plant },
+                &mut x,
+                dt,
+                [&u0, &u1, &u2],
+            );
+            assert!(
+                plant.failure().is_none(),
+                "{cond:?} t = {t}: {:?}",
+                plant.failure()
+            );
+            if k % 100 == 0 {
+                plant.monitored(&x, &u2, &mut z);
+                assert!(z.iter().all(|v| v.is_finite()), "{cond:?} t = {t}: {z:?}");
+                // An open-loop fuel ramp has no acceleration schedule: T4
+                // overshoots on the way back up, most at altitude.
+                assert!(
+                    (600.0..2300.0).contains(&z[0]),
+                    "{cond:?} t = {t}: T4 {}",
+                    z[0]
+                );
+                t4_max = t4_max.max(z[0]);
+                assert!(z[1] > 0.0 && z[1] < 100.0, "thrust {}", z[1]);
+                assert!(
+                    z[2] > 0.0 && z[2] < 200.0 && z[3] > 0.0 && z[3] < 200.0,
+                    "SM {z:?}"
+                );
+            }
+            if k == 15_000 {
+                // Near the idle trim: idle time constants are seconds, and
+                // longer at altitude where the power surplus is smaller.
+                let nf_idle = (idle.op.n_fan - plant.trim.op.n_fan) / 10065.0;
+                let nc_idle = (idle.op.n_core - plant.trim.op.n_core) / 12832.0;
+                assert!(
+                    (x[0] - nf_idle).abs() < 2e-2 && (x[1] - nc_idle).abs() < 2e-2,
+                    "{cond:?}: idle {x:?} vs trim {nf_idle}, {nc_idle}"
+                );
+            }
+        }
+        assert!(
+            x[0].abs() < 2e-3 && x[1].abs() < 2e-3,
+            "{cond:?}: back at full thrust {x:?}"
+        );
+        let per_eval = plant.iterations as f64 / plant.evaluations as f64;
+        eprintln!(
+            "{cond:?}: peak T4 {t4_max:.0} K, {per_eval:.3} Newton iterations per evaluation"
+        );
+        assert!(
+            per_eval < 2.0,
+            "{per_eval} Newton iterations per evaluation"
+        );
+    }
+}
+
+fn expect_failure(plant: &mut EnginePlant, x: [f64; 2], u: [f64; 2], needle: &str) {
+    let mut dx = [0.0; 2];
+    plant.derivative(0.0, &x, &u, &mut dx);
+    assert!(dx.iter().all(|v| v.is_nan()), "{dx:?}");
+    let reason = plant.take_failure().expect("a failure reason");
+    assert!(reason.contains(needle), "{reason}");
+    assert!(plant.take_failure().is_none(), "take_failure clears");
+    // The plant recovers at a good point.
+    plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
+    assert!(dx.iter().all(|v| v.is_finite() && v.abs() < 1e-6), "{dx:?}");
+}
+
+#[test]
+fn out_of_range_inputs_give_a_reason_not_a_silent_nan() {
+    let mut plant = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    expect_failure(&mut plant, [0.0, 0.0], [-0.95, 0.0], "below flame-out");
+    expect_failure(&mut plant, [0.0, 0.0], [0.0, -1.2], "nozzle area");
+    expect_failure(&mut plant, [0.0, 0.0], [f64::NAN, 0.0], "non-finite");
+    expect_failure(
+        &mut plant,
+        [-0.9, 0.0],
+        [0.0, 0.0],
+        "speed outside the maps",
+    );
+    // A nozzle far too small to pass the flow, and a core far off its
+    // working line: the gas path has no solution or a compressor surges.
+    for (x, u) in [
+        ([0.0, 0.0], [0.0, -0.8]),
+        ([0.0, -0.4], [0.0, 0.0]),
+        ([0.0, 0.0], [1.5, 0.0]),
+    ] {
+        let mut dx = [0.0; 2];
+        plant.derivative(0.0, &x, &u, &mut dx);
+        let reason = plant.take_failure().unwrap_or_default();
+        assert!(dx.iter().all(|v| v.is_nan()), "{x:?} {u:?}: {dx:?}");
+        assert!(
+            reason.contains("surge margin") || reason.contains("did not converge"),
+            "{reason}"
+        );
+    }
+}
+
+#[test]
+fn trim_rejects_targets_outside_the_range() {
+    let e = engine();
+    let err = trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FanSpeed(0.1),
+        1.0,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("fan speed"));
+    assert!(trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FuelFlow(-1.0),
+        1.0
+    )
+    .is_err());
+    assert!(trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FuelFlow(1.144),
+        f64::NAN
+    )
+    .is_err());
+    assert!(
+        FlightCondition::new(3.0, 0.0).is_err() && FlightCondition::new(0.5, 30_000.0).is_err()
+    );
+}
+
+#[test]
+fn degraded_engine_needs_more_fuel_and_runs_hotter() {
+    let e = engine();
+    let health = Health {
+        fan_eff: 0.97,
+        fan_flow: 0.97,
+        hpc_eff: 0.97,
+        hpc_flow: 0.97,
+    };
+    let new = trim(
+        &e,
+        FlightCondition::SLS,
+        Health::default(),
+        TrimTarget::FanSpeed(10065.0),
+        1.0,
+    )
+    .unwrap();
+    let worn = trim(
+        &e,
+        FlightCondition::SLS,
+        health,
+        TrimTarget::FanSpeed(10065.0),
+        1.0,
+    )
+    .unwrap();
+    assert!(worn.residual <= 1e-10);
+    assert!(
+        worn.path.t4 > new.path.t4 + 5.0,
+        "T4 {} vs {}",
+        worn.path.t4,
+        new.path.t4
+    );
+    assert!(worn.path.w2 < new.path.w2);
+    let plant = EnginePlant::new(EngineParams::calibrated(), FlightCondition::SLS, health).unwrap();
+    assert!(linearize(&plant, DEFAULT_DELTA).is_ok());
+}
+
+#[test]
+fn isa_and_ram_match_closed_forms() {
+    let (t0, p0) = gas::isa(0.0);
+    assert!((t0 - 288.15).abs() < 1e-12 && (p0 - 101_325.0).abs() < 1e-9);
+    let (t11, p11) = gas::isa(11_000.0);
+    assert!((t11 - 216.65).abs() < 1e-9);
+    assert!((p11 - 22_632.0).abs() < 2.0, "p(11 km) {p11}");
+    let (t20, p20) = gas::isa(20_000.0);
+    assert!(
+        (t20 - 216.65).abs() < 1e-9 && (p20 - 5474.9).abs() < 2.0,
+        "p(20 km) {p20}"
+    );
+    assert!((gas::total_temperature_ratio(1.0, 1.4) - 1.2).abs() < 1e-15);
+    assert!((gas::total_pressure_ratio(1.0, 1.4) - 1.892_929_158_737_854).abs() < 1e-12);
+    let amb = Ambient::new(FlightCondition::new(1.0, 11_000.0).unwrap());
+    assert!(
+        (amb.t2 - 216.65 * 1.2).abs() < 1e-9
+            && (amb.speed - (1.4 * 287.052_87 * 216.65f64).sqrt()).abs() < 1e-9
+    );
+}
+
+#[test]
+fn derivative_allocates_nothing_after_the_first_call() {
+    let mut plant = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    let mut dx = [0.0; 2];
+    let mut z = [0.0; 4];
+    plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
+    let before = ALLOCS.with(|c| c.get());
+    for k in 0..2000 {
+        let s = (k as f64 * 1e-3).sin();
+        plant.derivative(0.0, &[0.01 * s, 0.005 * s], &[-0.02 * s, 0.01 * s], &mut dx);
+        plant.monitored(&[0.01 * s, 0.005 * s], &[-0.02 * s, 0.01 * s], &mut z);
+    }
+    let after = ALLOCS.with(|c| c.get());
+    assert_eq!(after - before, 0, "derivative allocated");
+    assert!(dx.iter().chain(&z).all(|v| v.is_finite()));
+}
+
+#[test]
+fn plant_is_clone_and_send_with_the_papers_dimensions() {
+    fn assert_send<T: Send + Clone>(_: &T) {}
+    let plant = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    assert_send(&plant);
+    assert_eq!(
+        (plant.n(), plant.m(), plant.q(), plant.n_monitored()),
+        (2, 2, 2, 4)
+    );
+}
