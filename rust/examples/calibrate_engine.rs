@@ -46,8 +46,8 @@ fn table(a: &Mat2, b: &Mat2, pa: &Mat2, pb: &Mat2) {
 }
 
 fn main() {
-    let start = EngineParams::uncalibrated();
-    let cal = match calibrate(&start, 300) {
+    let anchor = EngineParams::uncalibrated();
+    let cal = match calibrate(&anchor, &fitted_values(&anchor), 500) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("calibration failed: {e}");

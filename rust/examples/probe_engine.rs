@@ -18,10 +18,10 @@ fn main() {
         d.power_fan / 1e6, d.power_hpc / 1e6, d.power_hpt / 1e6, d.power_lpt / 1e6, d.thrust / 1e3, e.design.a8, d.pr_hpt, d.pr_lpt, d.fan.surge_margin, d.hpc.surge_margin);
     for (mach, alt) in [(0.0, 0.0), (0.5, 5000.0), (1.0, 10000.0)] {
         let cond = FlightCondition::new(mach, alt).expect("condition");
-        for frac in [1.0, 0.9, 0.8, 0.7] {
+        for frac in [1.0, 0.8, 0.75, 0.72, 0.7] {
             match trim(&e, cond, Health::default(), TrimTarget::FanSpeed(frac * p.design.n_fan_rpm), 1.0) {
-                Ok(t) => println!("M{mach} H{alt}: Nf {:.3} Nc {:.3} Wf {:.4} T4 {:.0} F {:.2} kN SM {:.1}/{:.1} far {:.4} res {:.1e}",
-                    t.op.n_fan / p.design.n_fan_rpm, t.op.n_core / p.design.n_core_rpm, t.op.fuel, t.path.t4, t.path.thrust / 1e3, t.path.fan.surge_margin, t.path.hpc.surge_margin, t.path.far, t.residual),
+                Ok(t) => println!("M{mach} H{alt}: Nf {:.3} Nc {:.3} Wf {:.4} T4 {:.0} F {:.2} kN SM {:.1}/{:.1} far {:.4} res {:.1e} v {:?}",
+                    t.op.n_fan / p.design.n_fan_rpm, t.op.n_core / p.design.n_core_rpm, t.op.fuel, t.path.t4, t.path.thrust / 1e3, t.path.fan.surge_margin, t.path.hpc.surge_margin, t.path.far, t.residual, t.v),
                 Err(err) => println!("M{mach} H{alt} {frac}: {err}"),
             }
         }

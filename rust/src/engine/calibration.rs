@@ -188,14 +188,28 @@ pub struct Calibration {
     /// The same with the shapes and inertias but without the trim term.
     pub physics_a: Mat2,
     pub physics_b: Mat2,
-    /// Sum of squared scaled errors of the shape fit (before the trim term).
+    /// Cost of the shape fit: squared scaled errors (before the trim term)
+    /// plus the regularisation.
     pub cost: f64,
     pub iterations: usize,
 }
 
-/// Scaled errors of shape θ with its best inertias.
-fn fit_errors(base: &EngineParams, theta: &[f64; NP]) -> Result<([f64; 10], [f64; 2])> {
-    let p = with_fitted(base, theta);
+/// Weight of the pull of each fitted parameter towards its starting value,
+/// per full bound range (ours). Many shapes fit (47) about equally well;
+/// the pull picks the one nearest the TASOPT maps and the guessed cycle, so
+/// the fit has one answer and reruns reproduce it.
+pub const REGULARIZATION: f64 = 0.2;
+
+/// Index of B₂₁ among the scaled errors: no map shape moves it (the physics
+/// holds B₂₁/A₂₂ near 0.13 against (47)'s 0.18), so the fit leaves it to
+/// the trim term instead of bending every shape to its bounds chasing it.
+const B21_INDEX: usize = 6;
+
+/// Residuals of the fit: the scaled (47) errors of the physics alone (no
+/// trim term, B₂₁ weighted 0) with the best inertias, then the
+/// regularisation pull of each parameter towards `anchor`.
+pub fn fit_residuals(anchor: &EngineParams, theta: &[f64; NP]) -> Result<Vec<f64>> {
+    let p = with_fitted(anchor, theta);
     let rows = unit_inertia_rows(&p)?;
     let j = project_inertias(&rows);
     if !(j[0] > 0.0 && j[1] > 0.0) {
@@ -205,71 +219,112 @@ fn fit_errors(base: &EngineParams, theta: &[f64; NP]) -> Result<([f64; 10], [f64
         ));
     }
     let (a, b) = scaled(&rows, j);
-    Ok((scaled_errors(&a, &b), j))
+    let mut e = scaled_errors(&a, &b).to_vec();
+    e[B21_INDEX] = 0.0;
+    let theta0 = fitted_values(anchor);
+    for (k, (_, lo, hi)) in FIT_PARAMETERS.iter().enumerate() {
+        e.push(REGULARIZATION * (theta[k] - theta0[k]) / (hi - lo));
+    }
+    Ok(e)
 }
 
-fn cost(e: &[f64; 10]) -> f64 {
+fn cost(e: &[f64]) -> f64 {
     e.iter().map(|v| v * v).sum()
 }
 
-/// Bounded Levenberg–Marquardt on the shape parameters from `start`, J by
-/// row projection at every evaluation. Deterministic.
-pub fn calibrate(start: &EngineParams, max_iter: usize) -> Result<Calibration> {
+fn clamp(t: &mut [f64; NP]) {
+    for k in 0..NP {
+        t[k] = t[k].clamp(FIT_PARAMETERS[k].1, FIT_PARAMETERS[k].2);
+    }
+}
+
+/// One accepted LM step from θ (or None when no damping improves the cost).
+fn lm_step(
+    anchor: &EngineParams,
+    theta: &[f64; NP],
+    e: &[f64],
+    c: f64,
+    lambda: &mut f64,
+) -> Result<Option<([f64; NP], Vec<f64>, f64)>> {
     use nalgebra::{DMatrix, DVector};
-    let clamp = |t: &mut [f64; NP]| {
-        for k in 0..NP {
-            t[k] = t[k].clamp(FIT_PARAMETERS[k].1, FIT_PARAMETERS[k].2);
+    let mut jac = DMatrix::<f64>::zeros(e.len(), NP);
+    for k in 0..NP {
+        let h = 1e-5 * (FIT_PARAMETERS[k].2 - FIT_PARAMETERS[k].1);
+        let mut t = *theta;
+        // Difference away from a bound, so the column stays inside the box.
+        let h = if t[k] + h > FIT_PARAMETERS[k].2 {
+            -h
+        } else {
+            h
+        };
+        t[k] += h;
+        let ek = fit_residuals(anchor, &t)?;
+        for i in 0..e.len() {
+            jac[(i, k)] = (ek[i] - e[i]) / h;
         }
-    };
-    let mut theta = fitted_values(start);
-    clamp(&mut theta);
-    let (mut e, _) = fit_errors(start, &theta)?;
-    let mut c = cost(&e);
-    let mut lambda = 1e-2;
-    let mut iterations = 0;
-    for _ in 0..max_iter {
-        iterations += 1;
-        let mut jac = DMatrix::<f64>::zeros(10, NP);
-        for k in 0..NP {
-            let h = 1e-5 * theta[k].abs().max(0.1);
-            let mut t = theta;
-            t[k] += h;
-            let (ek, _) = fit_errors(start, &t)?;
-            for i in 0..10 {
-                jac[(i, k)] = (ek[i] - e[i]) / h;
-            }
+    }
+    let mut jtj = jac.transpose() * &jac;
+    let mut jte = jac.transpose() * DVector::from_column_slice(e);
+    // Active set: a parameter on a bound whose descent direction points out
+    // of the box is held there (projected LM; clamping alone stalls).
+    for k in 0..NP {
+        let (lo, hi) = (FIT_PARAMETERS[k].1, FIT_PARAMETERS[k].2);
+        if (theta[k] <= lo && jte[k] > 0.0) || (theta[k] >= hi && jte[k] < 0.0) {
+            jtj.row_mut(k).fill(0.0);
+            jtj.column_mut(k).fill(0.0);
+            jtj[(k, k)] = 1.0;
+            jte[k] = 0.0;
         }
-        let jtj = jac.transpose() * &jac;
-        let jte = jac.transpose() * DVector::from_column_slice(&e);
-        let mut improved = false;
-        for _ in 0..12 {
-            let mut m = jtj.clone();
-            for k in 0..NP {
-                m[(k, k)] += lambda * jtj[(k, k)].max(1e-12);
-            }
-            let Some(step) = m.lu().solve(&(-&jte)) else {
-                break;
-            };
-            let mut t = theta;
+    }
+    for _ in 0..16 {
+        let mut m = jtj.clone();
+        for k in 0..NP {
+            m[(k, k)] += *lambda * jtj[(k, k)].max(1e-12);
+        }
+        if let Some(step) = m.lu().solve(&(-&jte)) {
+            let mut t = *theta;
             for k in 0..NP {
                 t[k] += step[k];
             }
             clamp(&mut t);
-            if let Ok((et, _)) = fit_errors(start, &t) {
-                if cost(&et) < c {
-                    (theta, e, c) = (t, et, cost(&et));
-                    lambda = (lambda / 3.0).max(1e-9);
-                    improved = true;
+            if let Ok(et) = fit_residuals(anchor, &t) {
+                let ct = cost(&et);
+                if ct < c {
+                    *lambda = (*lambda / 3.0).max(1e-9);
+                    return Ok(Some((t, et, ct)));
+                }
+            }
+        }
+        *lambda *= 4.0;
+    }
+    Ok(None)
+}
+
+/// Bounded, regularised Levenberg–Marquardt on the shape parameters,
+/// starting at `from` and pulled towards `anchor`'s values; J by row
+/// projection at every evaluation; stops when a step gains less than 1e-6
+/// of the cost. Then the inertias and, if needed, the HP trim term.
+pub fn calibrate(anchor: &EngineParams, from: &[f64; NP], max_iter: usize) -> Result<Calibration> {
+    let mut theta = *from;
+    clamp(&mut theta);
+    let mut e = fit_residuals(anchor, &theta)?;
+    let mut c = cost(&e);
+    let mut lambda = 1e-2;
+    let mut iterations = 0;
+    while iterations < max_iter {
+        iterations += 1;
+        match lm_step(anchor, &theta, &e, c, &mut lambda)? {
+            Some((t, et, ct)) => {
+                let gain = (c - ct) / c;
+                (theta, e, c) = (t, et, ct);
+                if gain < 1e-6 {
                     break;
                 }
             }
-            lambda *= 4.0;
-        }
-        if !improved || c < 1e-10 {
-            break;
+            None => break,
         }
     }
-    let mut params = with_fitted(start, &theta);
+    let mut params = with_fitted(anchor, &theta);
     params.hp_fuel_trim = 0.0;
     let physics_rows = unit_inertia_rows(&params)?;
     close_with_trim(&mut params, &physics_rows)?;
@@ -286,26 +341,32 @@ pub fn calibrate(start: &EngineParams, max_iter: usize) -> Result<Calibration> {
     })
 }
 
-/// The last resort: if the shape fit leaves B₂₁ outside its bound, the HP
-/// trim term supplies exactly the missing ∂(HP power)/∂W_f; the inertias
-/// are then re-projected on the rows with the term included.
-pub fn close_with_trim(params: &mut EngineParams, physics_rows: &[[f64; 4]; 2]) -> Result<()> {
+/// The last resort: if the shapes leave B₂₁ outside its bound, the HP trim
+/// term supplies exactly the missing unit-inertia ∂(HP power)/∂W_f. Sets
+/// `params.hp_fuel_trim` and returns the increment of row 2's B₂₁ entry.
+fn trim_row_increment(params: &mut EngineParams, physics_rows: &[[f64; 4]; 2]) -> Result<f64> {
     let j = project_inertias(physics_rows);
-    (params.j_fan, params.j_core) = (j[0], j[1]);
-    let b21 = physics_rows[1][2] / j[1];
     params.hp_fuel_trim = 0.0;
-    if (b21 - TARGET_B[1][0]).abs() > entry_tolerance(1, 2) {
-        // Unit-inertia B₂₁ per unit hp_fuel_trim: P_HPT,D over ω_D² (times
-        // (60/2π)² / N_D², which is 1/ω_D² in rad/s).
-        let engine = Engine::new(params.clone())?;
-        let omega = params.design.n_core_rpm * std::f64::consts::PI / 30.0;
-        let per_unit = engine.design.point.power_hpt / (omega * omega);
-        let mut rows = *physics_rows;
-        let needed = TARGET_B[1][0] * j[1] - physics_rows[1][2];
-        params.hp_fuel_trim = needed / per_unit;
-        rows[1][2] += needed;
-        let j = project_inertias(&rows);
-        (params.j_fan, params.j_core) = (j[0], j[1]);
+    let b21 = physics_rows[1][2] / j[1];
+    if (b21 - TARGET_B[1][0]).abs() <= entry_tolerance(1, 2) {
+        return Ok(0.0);
     }
+    // Unit-inertia B₂₁ per unit hp_fuel_trim: P_HPT,D/ω_D² (at SLC the
+    // corrected fuel flow is the fuel flow).
+    let engine = Engine::new(params.clone())?;
+    let omega = params.design.n_core_rpm * std::f64::consts::PI / 30.0;
+    let per_unit = engine.design.point.power_hpt / (omega * omega);
+    let needed = TARGET_B[1][0] * j[1] - physics_rows[1][2];
+    params.hp_fuel_trim = needed / per_unit;
+    Ok(needed)
+}
+
+/// Sets the trim term (if needed) and the inertias projected on the rows
+/// with the term included.
+pub fn close_with_trim(params: &mut EngineParams, physics_rows: &[[f64; 4]; 2]) -> Result<()> {
+    let mut rows = *physics_rows;
+    rows[1][2] += trim_row_increment(params, physics_rows)?;
+    let j = project_inertias(&rows);
+    (params.j_fan, params.j_core) = (j[0], j[1]);
     Ok(())
 }

@@ -225,34 +225,35 @@ impl EngineParams {
 }
 
 // Calibrated constants: the output of `cargo run --release --example
-// calibrate_engine` (bounded LM from the TASOPT shapes and the cycle above,
-// order of `calibration::FIT_PARAMETERS`: fan b, β, a, k, D; HPC b, β, a, k,
-// D; design T4, fan PR, HPC PR; HPT and LPT ellipse weights). Three cycle
-// values end on their bounds (T4 1500 K, fan PR 3.0, HPC PR 5.0) and the fan
-// on its steepest allowed speed line near choke; see docs/engine.md.
+// calibrate_engine` (bounded, regularised LM from the TASOPT shapes and the
+// cycle above; order of `calibration::FIT_PARAMETERS`: fan b, β, a, k, D;
+// HPC b, β, a, k, D; design T4, fan PR, HPC PR; HPT and LPT ellipse
+// weights). On their bounds: fan β 0.9, a 1, k 0.01 (a steep fan near
+// choke), HPC a 1 and D 0, fan PR 3.0 and HPC PR 5.0; the HPT ends choked.
+// See docs/engine.md.
 pub const CALIBRATED_SHAPE: [f64; 15] = [
-    2.172225151591909,
+    2.4977845878504596,
     0.9,
     1.0,
     0.01,
-    1.9302083481761507,
-    3.497970309007692,
-    -0.8102194715207476,
-    1.0297887806641042,
-    0.04688977341937385,
-    7.8357171666440895,
-    1500.0,
+    1.4307466759771166,
+    5.994340631257474,
+    0.855042934346582,
+    1.0,
+    0.030352786381624856,
+    0.0,
+    1727.2970165319878,
     3.0,
     5.0,
-    0.22042110898221398,
-    0.9041294073632905,
+    1.083144481400865e-5,
+    0.6612497608533563,
 ];
 /// LP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_FAN: f64 = 7.814864527020909;
+pub const CALIBRATED_J_FAN: f64 = 11.43890097046501;
 /// HP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_CORE: f64 = 9.269434927767362;
+pub const CALIBRATED_J_CORE: f64 = 8.546025773867164;
 /// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
-pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.22274736572228906;
+pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.26162316377312766;
 
 impl EngineParams {
     /// The calibrated engine: its SLC full-thrust linearisation meets (47).
