@@ -50,17 +50,6 @@ fn engine() -> Engine {
 /// Idle: the paper's mission's 70 % fan speed.
 const IDLE_FAN: f64 = 0.70;
 
-/// Idle fan speed per condition: 70 % except at Mach 1 / 10 km, where the
-/// ram pressure ratio (1.89) unloads the fan to PR ≈ 1 at 72 % and a 70 %
-/// steady state does not exist (the fan would turbine); 75 % there.
-fn idle_fan(cond: &FlightCondition) -> f64 {
-    if cond.mach >= 1.0 {
-        0.75
-    } else {
-        IDLE_FAN
-    }
-}
-
 /// Component and whole-engine energy identities and the mass flows.
 fn assert_balances(amb: &Ambient, fuel: f64, p: &GasPath) {
     let (cpa, cpg) = (cp(GAMMA_AIR), cp(GAMMA_GAS));
@@ -140,7 +129,7 @@ fn balances_close_at_trim_from_idle_to_full_thrust_at_three_conditions() {
     let e = engine();
     for cond in conditions() {
         let amb = Ambient::new(cond);
-        for frac in [1.0, 0.85, idle_fan(&cond)] {
+        for frac in [1.0, 0.85, IDLE_FAN] {
             let t = trim(
                 &e,
                 cond,
@@ -275,7 +264,7 @@ fn full_thrust_to_idle_and_back_at_three_conditions() {
             &e,
             cond,
             Health::default(),
-            TrimTarget::FanSpeed(idle_fan(&cond) * 10065.0),
+            TrimTarget::FanSpeed(IDLE_FAN * 10065.0),
             1.0,
         )
         .unwrap();

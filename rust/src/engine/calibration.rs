@@ -134,9 +134,9 @@ pub const FIT_PARAMETERS: [(&str, f64, f64); 15] = [
     ("hpc.a", 1.0, 3.0),
     ("hpc.k", 0.01, 0.1),
     ("hpc.dd", 0.0, 20.0),
-    ("design.t4", 1500.0, 1800.0),
-    ("design.fan_pr", 3.0, 4.5),
-    ("design.hpc_pr", 5.0, 8.0),
+    ("design.t4", 1650.0, 1800.0),
+    ("design.fan_pr", 3.6, 4.4),
+    ("design.hpc_pr", 6.0, 7.5),
     ("hpt.ellipse_weight", 0.0, 1.0),
     ("lpt.ellipse_weight", 0.0, 1.0),
 ];
@@ -239,13 +239,16 @@ fn clamp(t: &mut [f64; NP]) {
 }
 
 /// One accepted LM step from θ (or None when no damping improves the cost).
+/// One accepted LM step: parameters, residuals, cost.
+type LmStep = ([f64; NP], Vec<f64>, f64);
+
 fn lm_step(
     anchor: &EngineParams,
     theta: &[f64; NP],
     e: &[f64],
     c: f64,
     lambda: &mut f64,
-) -> Result<Option<([f64; NP], Vec<f64>, f64)>> {
+) -> Result<Option<LmStep>> {
     use nalgebra::{DMatrix, DVector};
     let mut jac = DMatrix::<f64>::zeros(e.len(), NP);
     for k in 0..NP {

@@ -229,31 +229,31 @@ impl EngineParams {
 // cycle above; order of `calibration::FIT_PARAMETERS`: fan b, β, a, k, D;
 // HPC b, β, a, k, D; design T4, fan PR, HPC PR; HPT and LPT ellipse
 // weights). On their bounds: fan β 0.9, a 1, k 0.01 (a steep fan near
-// choke), HPC a 1 and D 0, fan PR 3.0 and HPC PR 5.0; the HPT ends choked.
-// See docs/engine.md.
+// choke), HPC a 1 and D 0, fan PR 3.6 and HPC PR 6.0; both turbines end
+// choked. See docs/engine.md.
 pub const CALIBRATED_SHAPE: [f64; 15] = [
-    2.4977845878504596,
+    2.564194837378946,
     0.9,
     1.0,
     0.01,
-    1.4307466759771166,
-    5.994340631257474,
-    0.855042934346582,
+    1.1384696007229145,
+    5.176084687621212,
+    0.7105516573201713,
     1.0,
-    0.030352786381624856,
+    0.04537513277614669,
     0.0,
-    1727.2970165319878,
-    3.0,
-    5.0,
-    1.083144481400865e-5,
-    0.6612497608533563,
+    1746.3688180024449,
+    3.6,
+    6.0,
+    0.0,
+    0.0,
 ];
 /// LP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_FAN: f64 = 11.43890097046501;
+pub const CALIBRATED_J_FAN: f64 = 11.768826490169031;
 /// HP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_CORE: f64 = 8.546025773867164;
+pub const CALIBRATED_J_CORE: f64 = 10.009128707014;
 /// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
-pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.26162316377312766;
+pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.24088871655125935;
 
 impl EngineParams {
     /// The calibrated engine: its SLC full-thrust linearisation meets (47).
