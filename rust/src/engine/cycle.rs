@@ -300,9 +300,15 @@ impl Engine {
     /// Completes a converged gas path with what Newton does not need:
     /// surge margins and thrust.
     pub fn finish(&self, amb: &Ambient, op: &Operating, out: &mut GasPath) {
+        self.surge_margins(out);
+        out.thrust = net_thrust(amb, out.w2, out.w8, out.t8, out.p8, op.a8, out.gamma8);
+    }
+
+    /// Surge margins only: what `derivative` checks (thrust waits for
+    /// `monitored`).
+    pub fn surge_margins(&self, out: &mut GasPath) {
         out.fan.surge_margin = self.fan_map.surge_margin_at(&out.fan, out.n_fan_map);
         out.hpc.surge_margin = self.hpc_map.surge_margin_at(&out.hpc, out.n_hpc_map);
-        out.thrust = net_thrust(amb, out.w2, out.w8, out.t8, out.p8, op.a8, out.gamma8);
     }
 }
 

@@ -34,6 +34,9 @@ pub struct CompressorMap {
     /// a fraction `design_beta` of k right of the spine (0 = on the spine).
     p_map_design: f64,
     m_map_design: f64,
+    /// Imposed surge line m_s = N^b (1 − surge_offset), placed so the design
+    /// point has the shape's design surge margin.
+    surge_offset: f64,
 }
 
 impl CompressorMap {
@@ -45,9 +48,34 @@ impl CompressorMap {
             eff_norm: 1.0,
             p_map_design: 1.0 + 2.0 * shape.k * (1.0 - shape.design_beta).ln(),
             m_map_design: 1.0 + shape.design_beta * shape.k,
+            surge_offset: 0.1,
         };
         map.eff_norm = map.eff_factor(map.p_map_design, map.m_map_design);
+        map.surge_offset = map.offset_for_design_margin();
         map
+    }
+
+    /// The surge-line offset giving the design surge margin, by bisection
+    /// (the margin grows monotonically with the offset).
+    fn offset_for_design_margin(&self) -> f64 {
+        let target = self.shape.design_surge_margin;
+        let margin = |offset: f64| {
+            let probe = CompressorMap {
+                surge_offset: offset,
+                ..*self
+            };
+            probe.surge_margin(self.pr_design, self.m_map_design, 1.0)
+        };
+        let (mut lo, mut hi) = (1e-4, 0.9);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if margin(mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
     }
 
     /// Flow on the speed line N at normalised pressure rise p.
@@ -97,7 +125,7 @@ impl CompressorMap {
     fn surge_margin(&self, pr: f64, m: f64, n: f64) -> f64 {
         let s = &self.shape;
         let spine_m = n.powf(s.b);
-        let m_surge = spine_m * (1.0 - s.surge_offset);
+        let m_surge = spine_m * (1.0 - self.surge_offset);
         let p_surge = spine_m.powf(s.a) + 2.0 * n * s.k * (1.0 - (m_surge - spine_m) / s.k).ln();
         let pr_surge = 1.0 + p_surge / self.p_map_design * (self.pr_design - 1.0);
         (pr_surge / pr * m / m_surge - 1.0) * 100.0
@@ -149,7 +177,8 @@ mod tests {
             let pt = map.point(1.0, 1.0);
             assert!((pt.m - 1.0).abs() < 1e-14 && (pt.pr - 4.0).abs() < 1e-14);
             assert!((pt.eff - 0.89).abs() < 1e-14);
-            assert!(map.surge_margin_at(&pt, 1.0) > 5.0);
+            let sm = map.surge_margin_at(&pt, 1.0);
+            assert!((sm - shape.design_surge_margin).abs() < 1e-9, "{sm}");
         }
     }
 

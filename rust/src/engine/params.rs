@@ -102,9 +102,10 @@ pub struct CompressorShape {
     pub cc: f64,
     /// Weight of the off-peak-flow loss.
     pub dd: f64,
-    /// Imposed surge line: flow fraction left of the spine at each speed,
-    /// m_surge = N^b (1 − surge_offset) (ours; TASOPT has no surge line).
-    pub surge_offset: f64,
+    /// Surge margin at the design point, %, which places the imposed surge
+    /// line m_surge = N^b (1 − offset) (ours; TASOPT has no surge line; the
+    /// values are typical design margins of a fan and an HPC, GUESS).
+    pub design_surge_margin: f64,
     /// Position of the design point on its speed line, as a fraction of k
     /// right of the spine (0: on the spine as in TASOPT; → 1: choke). The
     /// "design R-line" of map scaling (GSPy, T-MATS, pyCycle); calibrated.
@@ -122,7 +123,7 @@ pub const FAN_TASOPT: CompressorShape = CompressorShape {
     d: 6.0,
     cc: 2.5,
     dd: 15.0,
-    surge_offset: 0.10,
+    design_surge_margin: 20.0,
     design_beta: 0.0,
 };
 
@@ -138,7 +139,7 @@ pub const HPC_TASOPT: CompressorShape = CompressorShape {
     d: 5.0,
     cc: 10.5,
     dd: 3.0,
-    surge_offset: 0.18,
+    design_surge_margin: 25.0,
     design_beta: 0.0,
 };
 

@@ -212,7 +212,9 @@ impl PlantModel for EnginePlant {
 
     fn monitored(&mut self, x: &[f64], u: &[f64], z: &mut [f64]) {
         match self.evaluate(x, u) {
-            Ok(_) => {
+            Ok(op) => {
+                self.engine
+                    .finish(&self.ambient, &op, &mut self.solver.path);
                 let p = &self.solver.path;
                 z[0] = p.t4;
                 z[1] = p.thrust / 1000.0;

@@ -33,7 +33,8 @@ pub struct GasPathSolver {
     pub newton: Newton<NV>,
     /// The last solution (warm start of the next solve).
     pub v: [f64; NV],
-    /// The gas path at the last solution.
+    /// The gas path at the last solution (thrust is only set by
+    /// [`Engine::finish`]).
     pub path: GasPath,
     /// Drivers of the last solution, as ratios to design.
     drivers: [f64; NV],
@@ -117,7 +118,7 @@ impl GasPathSolver {
                     self.update_sensitivity(engine, amb, health, &r);
                     engine.gas_path(amb, health, op, &self.v, &mut self.path);
                 }
-                engine.finish(amb, op, &mut self.path);
+                engine.surge_margins(&mut self.path);
             }
             Err(_) => {
                 self.newton.reset_jacobian();
