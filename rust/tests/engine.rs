@@ -506,3 +506,20 @@ fn plant_is_clone_and_send_with_the_papers_dimensions() {
         (2, 2, 2, 4)
     );
 }
+
+#[test]
+fn committed_shapes_are_inside_their_bounds_and_near_a_fixed_point_of_the_fit() {
+    use bomac::engine::params::CALIBRATED_SHAPE;
+    for (k, (name, lo, hi)) in calibration::FIT_PARAMETERS.iter().enumerate() {
+        assert!((*lo..=*hi).contains(&CALIBRATED_SHAPE[k]), "{name}");
+    }
+    let anchor = EngineParams::uncalibrated();
+    let cost = |e: &[f64]| e.iter().map(|v| v * v).sum::<f64>();
+    let before = cost(&calibration::fit_residuals(&anchor, &CALIBRATED_SHAPE).unwrap());
+    let again = calibration::calibrate(&anchor, &CALIBRATED_SHAPE, 1).unwrap();
+    assert!(
+        again.cost <= before && (before - again.cost) / before < 1e-3,
+        "{before} → {}",
+        again.cost
+    );
+}
