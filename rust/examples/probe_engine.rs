@@ -1,5 +1,6 @@
-//! Prints the calibrated engine's design point and trims at the three
-//! flight conditions from idle to full thrust.
+//! Prints the cost of one gas-path evaluation, Newton statistics of a fuel
+//! ramp at three tolerances, the calibrated engine's design point, and
+//! trims at the three flight conditions from idle to full thrust.
 //!
 //!     cargo run --release --example probe_engine
 
@@ -8,6 +9,7 @@ use bomac::engine::params::EngineParams;
 use bomac::engine::*;
 
 fn main() {
+    domain_map();
     gas_path_time();
     newton_stats();
     let p = EngineParams::calibrated();
@@ -101,4 +103,42 @@ pub fn gas_path_time() {
         "gas path: {:.1} ns per evaluation ({acc:e})",
         t0.elapsed().as_secs_f64() * 1e3
     );
+}
+
+/// Where `derivative` works: a grid of fuel, nozzle and speed deviations.
+pub fn domain_map() {
+    use bomac::plant::PlantModel;
+    let fresh = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    for x1 in [-0.3, -0.15, 0.0, 0.05] {
+        for x2 in [-0.2, -0.1, 0.0, 0.03] {
+            let mut line = format!("x = ({x1:+.2}, {x2:+.2}):");
+            for u1 in [-0.7, -0.3, 0.0, 0.2] {
+                for u2 in [-0.3, 0.0, 0.3] {
+                    let mut dx = [0.0; 2];
+                    let mut plant = fresh.clone();
+                    plant.solver.newton.options.max_iter = 200;
+                    plant.derivative(0.0, &[x1, x2], &[u1, u2], &mut dx);
+                    let failure = plant.take_failure();
+                    if x1 == -0.3 && x2 == 0.0 && u1 == 0.0 && u2 == 0.0 {
+                        println!("{failure:?}");
+                    }
+                    let mark = match failure {
+                        None => "ok".to_string(),
+                        Some(r) if r.contains("surge") => "S".to_string(),
+                        Some(r) if r.contains("flame") => "F".to_string(),
+                        Some(r) if r.contains("converge") => "N".to_string(),
+                        Some(_) => "?".to_string(),
+                    };
+                    line += &format!(" {mark:>2}");
+                }
+                line += " |";
+            }
+            println!("{line}");
+        }
+    }
 }

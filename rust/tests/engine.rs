@@ -523,3 +523,30 @@ fn committed_shapes_are_inside_their_bounds_and_near_a_fixed_point_of_the_fit() 
         again.cost
     );
 }
+
+#[test]
+fn derivative_solves_after_a_jump_far_from_its_warm_start() {
+    // The direct warm start fails here (the fan's steep speed line puts it
+    // outside the map): the spine start or the continuation must take over.
+    let mut plant = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    let mut dx = [0.0; 2];
+    for (x, u) in [
+        ([-0.15, -0.10], [-0.3, 0.0]),
+        ([0.0, 0.0], [0.0, 0.0]),
+        ([-0.15, -0.20], [-0.7, 0.3]),
+    ] {
+        plant.derivative(0.0, &x, &u, &mut dx);
+        assert!(
+            plant.take_failure().is_none() && dx.iter().all(|v| v.is_finite()),
+            "{x:?} {u:?}"
+        );
+    }
+    // Deceleration: less fuel than the operating point needs.
+    plant.derivative(0.0, &[-0.15, -0.10], &[-0.7, 0.0], &mut dx);
+    assert!(dx[0] < 0.0 && dx[1] < 0.0, "{dx:?}");
+}

@@ -115,11 +115,6 @@ pub fn linearization_at_design(params: &EngineParams) -> Result<(Mat2, Mat2)> {
     linearize(&plant, DEFAULT_DELTA).map_err(|e| BomacError::invalid("params", e))
 }
 
-/// Sizes the engine only (a cheap validity check of the design).
-pub fn check_design(params: &EngineParams) -> Result<()> {
-    Engine::new(params.clone()).map(|_| ())
-}
-
 /// Shape parameters the fit adjusts, with their bounds (ours: wide enough to
 /// cover the TASOPT fan, LPC and HPC sets, narrow enough to keep the speed
 /// lines and efficiency islands well formed).

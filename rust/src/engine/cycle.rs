@@ -312,6 +312,28 @@ impl Engine {
     }
 }
 
+/// What makes a gas path unphysical (None when it is physical): the
+/// Newton domain, also reported in failure messages.
+pub fn domain_violation(p: &GasPath) -> Option<&'static str> {
+    // NaN fails every `above`, so a NaN station is a violation too.
+    let above = |x: f64, limit: f64| x > limit;
+    if !above(p.fan.pr, 1.0) {
+        Some("fan pressure ratio at or below 1")
+    } else if !above(p.hpc.pr, 1.0) {
+        Some("HPC pressure ratio at or below 1")
+    } else if !(above(p.pr_hpt, 1.0) && above(p.pr_lpt, 1.0)) {
+        Some("turbine expansion ratio at or below 1")
+    } else if !above(p.w25, 0.0) {
+        Some("no core flow")
+    } else if !above(p.w13, 0.0) {
+        Some("bypass flow reversed (core flow exceeds fan flow)")
+    } else if !p.residual.iter().all(|r| r.is_finite()) {
+        Some("non-finite gas-path residual")
+    } else {
+        None
+    }
+}
+
 /// Turbine flow capacity, ratio to design: the Stodola ellipse raised to
 /// the turbine's ellipse weight (0 = choked).
 #[inline]

@@ -115,6 +115,13 @@ impl CompressorMap {
         }
     }
 
+    /// Normalised pressure rise of the spine (m = N^b) at corrected speed n:
+    /// a start that is always inside the map.
+    pub fn spine_pressure_rise(&self, n: f64) -> f64 {
+        let s = &self.shape;
+        n.powf(s.a * s.b) / self.p_map_design
+    }
+
     /// Surge margin (%) of a point read at corrected speed n.
     pub fn surge_margin_at(&self, pt: &CompressorPoint, n: f64) -> f64 {
         self.surge_margin(pt.pr, pt.m * self.m_map_design, n)

@@ -3,7 +3,7 @@
 //! x = (N − N_trim)/N_design, u₁ = (W_f − W_f,trim)/W_f,design,
 //! u₂ = (A₈ − A₈,trim)/A₈d; y = x; z = [T₄ K, thrust kN, fan SM %, HPC SM %].
 
-use super::cycle::{Engine, Operating};
+use super::cycle::{domain_violation, Engine, Operating};
 use super::gas::{Ambient, FlightCondition};
 use super::newton::NewtonOptions;
 use super::params::{EngineParams, Health, FLAMEOUT_FAR};
@@ -85,8 +85,12 @@ impl EnginePlant {
         let solved = self.solver.solve(&self.engine, &self.ambient, &health, &op);
         self.iterations += self.solver.newton.last_iterations as u64;
         if let Err(e) = solved {
+            let why = match domain_violation(&self.solver.path) {
+                Some(v) => format!("; last trial: {v}"),
+                None => String::new(),
+            };
             return Err(format!(
-                "gas-path Newton did not converge in {} iterations (residual {:.3e}) at N_f = {:.0} rpm, N_c = {:.0} rpm, W_f = {:.4} kg/s, A8 = {:.4} m²",
+                "gas-path Newton did not converge in {} iterations (residual {:.3e}) at N_f = {:.0} rpm, N_c = {:.0} rpm, W_f = {:.4} kg/s, A8 = {:.4} m²{why}",
                 e.iterations, e.residual, op.n_fan, op.n_core, op.fuel, op.a8
             ));
         }
@@ -150,7 +154,8 @@ impl EnginePlant {
 
     /// Gas-path residuals and normalised shaft accelerations at fixed
     /// gas-path unknowns `v` (no Newton solve): the terms of the
-    /// implicit-function linearisation.
+    /// implicit-function linearisation. Overwrites the stored gas path (not
+    /// the warm start); meant for a clone.
     pub fn raw_terms(&mut self, v: &[f64; 4], x: &[f64], u: &[f64]) -> ([f64; 4], [f64; 2]) {
         let op = self.operating(x, u);
         let health = self.trim.health;

@@ -7,13 +7,16 @@
 //! so the predicted start is already within O(|Δw|²) of the answer.
 
 use super::cycle::{Engine, GasPath, Operating, NV};
-use super::gas::Ambient;
+use super::gas::{Ambient, T_SL};
 use super::newton::{Newton, NewtonFailure, NewtonOptions};
 use super::params::Health;
 
 /// (60/2π)²: converts ΔP/(J N) from rad²/s² to rpm²/s² units.
 pub const RPM_PER_RAD_S_SQ: f64 =
     (60.0 / (2.0 * std::f64::consts::PI)) * (60.0 / (2.0 * std::f64::consts::PI));
+
+/// Steps of the fallback continuation after a failed direct solve (ours).
+pub const CONTINUATION_STEPS: usize = 8;
 
 /// Relative step of the driver sensitivity's forward differences.
 const SENSITIVITY_STEP: f64 = 1e-6;
@@ -42,6 +45,8 @@ pub struct GasPathSolver {
     sensitivity: [[f64; NV]; NV],
     /// Jacobian refresh count the sensitivity belongs to.
     sensitivity_at: u64,
+    /// Unknowns and residual of the last attempt.
+    candidate: ([f64; NV], [f64; NV]),
 }
 
 /// Drivers of the gas path as ratios to design.
@@ -52,6 +57,25 @@ fn drivers(engine: &Engine, op: &Operating) -> [f64; NV] {
         op.n_core / d.n_core_rpm,
         op.fuel / d.fuel_flow,
         op.a8 / engine.design.a8,
+    ]
+}
+
+/// A start on both compressor spines at the new corrected speeds (the HPC
+/// inlet temperature taken from `last`), turbines at design ratios.
+fn spine_start(engine: &Engine, amb: &Ambient, op: &Operating, last: &GasPath) -> [f64; NV] {
+    let s = &engine.design;
+    let n_fan = op.n_fan / (amb.t2 / T_SL).sqrt() / s.nc_fan;
+    let t13 = if last.t13.is_finite() && last.t13 > 0.0 {
+        last.t13
+    } else {
+        amb.t2
+    };
+    let n_hpc = op.n_core / (t13 / T_SL).sqrt() / s.nc_hpc;
+    [
+        engine.fan_map.spine_pressure_rise(n_fan),
+        engine.hpc_map.spine_pressure_rise(n_hpc),
+        1.0,
+        1.0,
     ]
 }
 
@@ -76,6 +100,7 @@ impl GasPathSolver {
             drivers: [1.0; NV],
             sensitivity: [[0.0; NV]; NV],
             sensitivity_at: u64::MAX,
+            candidate: ([1.0; NV], [0.0; NV]),
         }
     }
 
@@ -87,8 +112,11 @@ impl GasPathSolver {
         self.sensitivity_at = u64::MAX;
     }
 
-    /// Solves the gas path at `op` from the predicted warm start. On failure
-    /// the warm start stays at the last converged point.
+    /// Solves the gas path at `op` from the predicted warm start. If that
+    /// fails (a jump too far for the warm start), it retries from the map
+    /// spines, then by continuation from the last solution in
+    /// [`CONTINUATION_STEPS`] steps. On failure the warm start stays at the
+    /// last converged point.
     pub fn solve(
         &mut self,
         engine: &Engine,
@@ -97,7 +125,41 @@ impl GasPathSolver {
         op: &Operating,
     ) -> Result<usize, NewtonFailure> {
         let w = drivers(engine, op);
-        let mut v = self.predict(&w);
+        let start = self.predict(&w);
+        let mut result = self.attempt(engine, amb, health, op, start);
+        if result.is_err() {
+            self.newton.reset_jacobian();
+            result = self.attempt(
+                engine,
+                amb,
+                health,
+                op,
+                spine_start(engine, amb, op, &self.path),
+            );
+        }
+        if result.is_err() {
+            result = self.continuation(engine, amb, health, &w);
+        }
+        match result {
+            Ok(_) => self.accept(engine, amb, health, op, &w),
+            Err(_) => {
+                self.newton.reset_jacobian();
+                self.sensitivity_at = u64::MAX;
+            }
+        }
+        result
+    }
+
+    /// One Newton solve from `start`; the answer is left in `self.candidate`.
+    fn attempt(
+        &mut self,
+        engine: &Engine,
+        amb: &Ambient,
+        health: &Health,
+        op: &Operating,
+        start: [f64; NV],
+    ) -> Result<usize, NewtonFailure> {
+        let mut v = start;
         let mut r = [0.0; NV];
         let path = &mut self.path;
         let result = self.newton.solve(
@@ -109,23 +171,48 @@ impl GasPathSolver {
             &mut v,
             &mut r,
         );
-        match result {
-            Ok(_) => {
-                self.secant_update(&w, &v);
-                self.v = v;
-                self.drivers = w;
-                if self.sensitivity_at != self.newton.refreshes {
-                    self.update_sensitivity(engine, amb, health, &r);
-                    engine.gas_path(amb, health, op, &self.v, &mut self.path);
-                }
-                engine.surge_margins(&mut self.path);
-            }
-            Err(_) => {
-                self.newton.reset_jacobian();
-                self.sensitivity_at = u64::MAX;
-            }
-        }
+        self.candidate = (v, r);
         result
+    }
+
+    /// Walks the drivers from the last solution to `w` in equal steps.
+    fn continuation(
+        &mut self,
+        engine: &Engine,
+        amb: &Ambient,
+        health: &Health,
+        w: &[f64; NV],
+    ) -> Result<usize, NewtonFailure> {
+        let (v0, w0) = (self.v, self.drivers);
+        let mut start = v0;
+        let mut total = 0;
+        for k in 1..=CONTINUATION_STEPS {
+            let s = k as f64 / CONTINUATION_STEPS as f64;
+            let wk: [f64; NV] = std::array::from_fn(|j| w0[j] + s * (w[j] - w0[j]));
+            total += self.attempt(engine, amb, health, &operating(engine, &wk), start)?;
+            start = self.candidate.0;
+        }
+        Ok(total)
+    }
+
+    /// Takes the candidate as the new solution and warm start.
+    fn accept(
+        &mut self,
+        engine: &Engine,
+        amb: &Ambient,
+        health: &Health,
+        op: &Operating,
+        w: &[f64; NV],
+    ) {
+        let (v, r) = self.candidate;
+        self.secant_update(w, &v);
+        self.v = v;
+        self.drivers = *w;
+        if self.sensitivity_at != self.newton.refreshes {
+            self.update_sensitivity(engine, amb, health, &r);
+            engine.gas_path(amb, health, op, &self.v, &mut self.path);
+        }
+        engine.surge_margins(&mut self.path);
     }
 
     /// The previous solution moved along dv/dw, inside the bounds.
