@@ -9,6 +9,7 @@ use bomac::engine::params::EngineParams;
 use bomac::engine::*;
 
 fn main() {
+    linearizations();
     domain_map();
     gas_path_time();
     newton_stats();
@@ -140,5 +141,20 @@ pub fn domain_map() {
             }
             println!("{line}");
         }
+    }
+}
+
+/// (A, B) at design N_f at each condition, against s·(47) with the
+/// corrected-parameter factor s = δ₂/√θ₂ of SPEC §2.
+pub fn linearizations() {
+    use bomac::engine::gas::{Ambient, P_SL, T_SL};
+    use bomac::engine::linearize::{eigenvalues, linearize, DEFAULT_DELTA};
+    for (mach, alt) in [(0.0, 0.0), (0.5, 5000.0), (1.0, 10000.0)] {
+        let cond = FlightCondition::new(mach, alt).unwrap();
+        let plant = EnginePlant::new(EngineParams::calibrated(), cond, Health::default()).unwrap();
+        let (a, b) = linearize(&plant, DEFAULT_DELTA).unwrap();
+        let amb = Ambient::new(cond);
+        let s = (amb.p2 / P_SL) / (amb.t2 / T_SL).sqrt();
+        println!("M{mach} H{alt}: s = {s:.3}; A/s = {:.3?}, B/s = {:.3?}, eig {:.3?}", a.map(|r| r.map(|v| v / s)), b.map(|r| r.map(|v| v / s)), eigenvalues(&a));
     }
 }
