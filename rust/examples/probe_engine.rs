@@ -155,6 +155,11 @@ pub fn linearizations() {
         let (a, b) = linearize(&plant, DEFAULT_DELTA).unwrap();
         let amb = Ambient::new(cond);
         let s = (amb.p2 / P_SL) / (amb.t2 / T_SL).sqrt();
-        println!("M{mach} H{alt}: s = {s:.3}; A/s = {:.3?}, B/s = {:.3?}, eig {:.3?}", a.map(|r| r.map(|v| v / s)), b.map(|r| r.map(|v| v / s)), eigenvalues(&a));
+        println!(
+            "M{mach} H{alt}: s = {s:.3}; A/s = {:.3?}, B/s = {:.3?}, eig {:.3?}",
+            a.map(|r| r.map(|v| v / s)),
+            b.map(|r| r.map(|v| v / s)),
+            eigenvalues(&a)
+        );
     }
 }

@@ -550,3 +550,20 @@ fn derivative_solves_after_a_jump_far_from_its_warm_start() {
     plant.derivative(0.0, &[-0.15, -0.10], &[-0.7, 0.0], &mut dx);
     assert!(dx[0] < 0.0 && dx[1] < 0.0, "{dx:?}");
 }
+
+#[test]
+fn bad_parameters_are_rejected_by_name() {
+    let mut p = EngineParams::calibrated();
+    p.fan.design_beta = 1.0;
+    let err = Engine::new(p).unwrap_err();
+    assert!(err.to_string().contains("fan.design_beta"), "{err}");
+    let mut p = EngineParams::calibrated();
+    p.j_core = -1.0;
+    assert!(EnginePlant::new(p, FlightCondition::SLS, Health::default()).is_err());
+    let sick = Health {
+        hpc_flow: f64::NAN,
+        ..Health::default()
+    };
+    let err = EnginePlant::new(EngineParams::calibrated(), FlightCondition::SLS, sick).unwrap_err();
+    assert!(err.to_string().contains("health.hpc_flow"), "{err}");
+}

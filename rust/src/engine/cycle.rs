@@ -120,6 +120,7 @@ fn turbine_temperature_ratio(pr: f64, eff: f64) -> f64 {
 impl Engine {
     /// Sizes the engine at the design point (sea level static).
     pub fn new(params: EngineParams) -> Result<Self> {
+        validate(&params)?;
         let d = &params.design;
         let fan_map = CompressorMap::new(params.fan, d.fan_pr, d.fan_eff);
         let hpc_map = CompressorMap::new(params.hpc, d.hpc_pr, d.hpc_eff);
@@ -310,6 +311,65 @@ impl Engine {
         out.fan.surge_margin = self.fan_map.surge_margin_at(&out.fan, out.n_fan_map);
         out.hpc.surge_margin = self.hpc_map.surge_margin_at(&out.hpc, out.n_hpc_map);
     }
+}
+
+/// Rejects parameters the maps or the cycle cannot use.
+fn validate(p: &EngineParams) -> Result<()> {
+    let d = &p.design;
+    let positive = [
+        ("design.n_fan_rpm", d.n_fan_rpm),
+        ("design.n_core_rpm", d.n_core_rpm),
+        ("design.fuel_flow", d.fuel_flow),
+        ("design.t4", d.t4),
+        ("j_fan", p.j_fan),
+        ("j_core", p.j_core),
+        ("fan.k", p.fan.k),
+        ("hpc.k", p.hpc.k),
+        ("fan.b", p.fan.b),
+        ("hpc.b", p.hpc.b),
+    ];
+    for (name, value) in positive {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(BomacError::invalid(
+                name,
+                format!("must be positive and finite, got {value}"),
+            ));
+        }
+    }
+    for (name, value) in [("design.fan_pr", d.fan_pr), ("design.hpc_pr", d.hpc_pr)] {
+        if !(value.is_finite() && value > 1.0) {
+            return Err(BomacError::invalid(
+                name,
+                format!("must exceed 1, got {value}"),
+            ));
+        }
+    }
+    let fractions = [
+        ("design.fan_eff", d.fan_eff),
+        ("design.hpc_eff", d.hpc_eff),
+        ("design.hpt_eff", d.hpt_eff),
+        ("design.lpt_eff", d.lpt_eff),
+    ];
+    for (name, value) in fractions {
+        if !(value > 0.0 && value <= 1.0) {
+            return Err(BomacError::invalid(
+                name,
+                format!("must be in (0, 1], got {value}"),
+            ));
+        }
+    }
+    for (name, value) in [
+        ("fan.design_beta", p.fan.design_beta),
+        ("hpc.design_beta", p.hpc.design_beta),
+    ] {
+        if !(value.is_finite() && value < 1.0) {
+            return Err(BomacError::invalid(
+                name,
+                format!("must be below 1 (the choke asymptote), got {value}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// What makes a gas path unphysical (None when it is physical): the

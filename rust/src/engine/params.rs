@@ -179,6 +179,28 @@ pub struct Health {
     pub hpc_flow: f64,
 }
 
+impl Health {
+    /// Each factor must be in (0.5, 1.5] (ours: beyond that the maps are
+    /// not an engine any more).
+    pub fn validate(&self) -> crate::error::Result<()> {
+        let factors = [
+            ("health.fan_eff", self.fan_eff),
+            ("health.fan_flow", self.fan_flow),
+            ("health.hpc_eff", self.hpc_eff),
+            ("health.hpc_flow", self.hpc_flow),
+        ];
+        for (name, value) in factors {
+            if !(value > 0.5 && value <= 1.5) {
+                return Err(crate::error::BomacError::invalid(
+                    name,
+                    format!("must be in (0.5, 1.5], got {value}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for Health {
     fn default() -> Self {
         Health {

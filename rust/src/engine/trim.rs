@@ -94,6 +94,7 @@ pub fn trim(
     a8_ratio: f64,
 ) -> Result<TrimPoint> {
     check_target(engine, target, a8_ratio)?;
+    health.validate()?;
     let d = &engine.params.design;
     let mut lower = [0.05; NT];
     lower[..NV].copy_from_slice(&lower_bounds(engine));
