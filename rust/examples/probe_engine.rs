@@ -9,6 +9,7 @@ use bomac::engine::params::EngineParams;
 use bomac::engine::*;
 
 fn main() {
+    idle_pair();
     linearizations();
     domain_map();
     gas_path_time();
@@ -161,5 +162,33 @@ pub fn linearizations() {
             b.map(|r| r.map(|v| v / s)),
             eigenvalues(&a)
         );
+    }
+}
+
+/// Speed pairs held by fuel and nozzle together, up to the paper's idle
+/// pair (70 %, 85 %).
+pub fn idle_pair() {
+    let e = bomac::engine::cycle::Engine::new(EngineParams::calibrated()).unwrap();
+    let pairs = [
+        (0.0, 0.0, 0.95, 0.97),
+        (0.0, 0.0, 0.95, 0.96),
+        (0.0, 0.0, 0.9, 0.95),
+        (0.0, 0.0, 0.9, 0.91),
+        (0.0, 0.0, 0.7, 0.75),
+        (0.0, 0.0, 0.7, 0.80),
+        (0.0, 0.0, 0.7, 0.85),
+        (0.5, 5000.0, 0.7, 0.85),
+        (1.0, 10000.0, 0.7, 0.85),
+    ];
+    for (mach, alt, nf, nc) in pairs {
+        let cond = FlightCondition::new(mach, alt).unwrap();
+        let target = TrimTarget::Speeds {
+            n_fan: nf * 10065.0,
+            n_core: nc * 12832.0,
+        };
+        match trim(&e, cond, Health::default(), target, 1.0) {
+            Ok(t) => println!("pair M{mach} ({nf}, {nc}): W_f {:.4} kg/s, A8/A8d {:.3}, T4 {:.0} K, SM {:.1}/{:.1} %, res {:.1e}", t.op.fuel, t.op.a8 / e.design.a8, t.path.t4, t.path.fan.surge_margin, t.path.hpc.surge_margin, t.residual),
+            Err(err) => println!("pair M{mach} ({nf}, {nc}): {err}"),
+        }
     }
 }

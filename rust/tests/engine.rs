@@ -567,3 +567,23 @@ fn bad_parameters_are_rejected_by_name() {
     let err = EnginePlant::new(EngineParams::calibrated(), FlightCondition::SLS, sick).unwrap_err();
     assert!(err.to_string().contains("health.hpc_flow"), "{err}");
 }
+
+#[test]
+fn both_speeds_can_be_held_by_fuel_and_nozzle_near_the_working_line() {
+    let e = engine();
+    let target = TrimTarget::Speeds {
+        n_fan: 0.9 * 10065.0,
+        n_core: 0.95 * 12832.0,
+    };
+    let t = trim(&e, FlightCondition::SLS, Health::default(), target, 1.0).unwrap();
+    assert!(t.residual <= 1e-10);
+    assert!(
+        (t.op.n_fan / 10065.0 - 0.9).abs() < 1e-12 && (t.op.n_core / 12832.0 - 0.95).abs() < 1e-12
+    );
+    // Off the A8 = A8d working line: the nozzle must close to hold N_c up.
+    assert!(t.op.a8 < e.design.a8);
+    let mut plant = EnginePlant::at_trim(e, t);
+    let mut dx = [1.0; 2];
+    plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
+    assert!(dx.iter().all(|v| v.abs() < 1e-7), "{dx:?}");
+}

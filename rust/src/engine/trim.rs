@@ -15,6 +15,10 @@ pub enum TrimTarget {
     FanSpeed(f64),
     /// Fuel flow, kg/s (fan speed is solved for).
     FuelFlow(f64),
+    /// Both speeds, rpm: fuel flow and A₈ are solved for (the given A₈ ratio
+    /// only starts the solve). The two inputs set the two speeds, so a
+    /// commanded pair such as the paper's idle (70 %, 85 %) has a trim.
+    Speeds { n_fan: f64, n_core: f64 },
 }
 
 /// A steady state and the inputs that hold it.
@@ -67,19 +71,31 @@ impl TrimProblem<'_> {
     }
 }
 
-/// The operating point the trim unknowns w describe (w[4] = N_c/N_cD, w[5]
-/// the free one of N_f/N_fD and W_f/W_fD).
+/// The operating point the trim unknowns w describe: w[4] = N_c/N_cD and
+/// w[5] the free one of N_f/N_fD and W_f/W_fD, or for `Speeds` w[4] =
+/// W_f/W_fD and w[5] = A₈/A₈d.
 fn operating(engine: &Engine, target: TrimTarget, a8: f64, w: &[f64; NT]) -> Operating {
     let d = &engine.params.design;
-    let (n_fan, fuel) = match target {
-        TrimTarget::FanSpeed(n) => (n, w[5] * d.fuel_flow),
-        TrimTarget::FuelFlow(f) => (w[5] * d.n_fan_rpm, f),
-    };
-    Operating {
-        n_fan,
-        n_core: w[4] * d.n_core_rpm,
-        fuel,
-        a8,
+    let n_core = w[4] * d.n_core_rpm;
+    match target {
+        TrimTarget::FanSpeed(n_fan) => Operating {
+            n_fan,
+            n_core,
+            fuel: w[5] * d.fuel_flow,
+            a8,
+        },
+        TrimTarget::FuelFlow(fuel) => Operating {
+            n_fan: w[5] * d.n_fan_rpm,
+            n_core,
+            fuel,
+            a8,
+        },
+        TrimTarget::Speeds { n_fan, n_core } => Operating {
+            n_fan,
+            n_core,
+            fuel: w[4] * d.fuel_flow,
+            a8: w[5] * engine.design.a8,
+        },
     }
 }
 
@@ -95,7 +111,6 @@ pub fn trim(
 ) -> Result<TrimPoint> {
     check_target(engine, target, a8_ratio)?;
     health.validate()?;
-    let d = &engine.params.design;
     let mut lower = [0.05; NT];
     lower[..NV].copy_from_slice(&lower_bounds(engine));
     let mut upper = [3.0; NT];
@@ -113,10 +128,7 @@ pub fn trim(
             altitude: s * cond.altitude,
         };
         let amb = Ambient::new(c);
-        let t = match target {
-            TrimTarget::FanSpeed(n) => TrimTarget::FanSpeed(d.n_fan_rpm + s * (n - d.n_fan_rpm)),
-            TrimTarget::FuelFlow(f) => TrimTarget::FuelFlow(d.fuel_flow + s * (f - d.fuel_flow)),
-        };
+        let t = partway(engine, target, s);
         let a8 = engine.design.a8 * (1.0 + s * (a8_ratio - 1.0));
         let problem = TrimProblem {
             engine,
@@ -152,6 +164,25 @@ pub fn trim(
     })
 }
 
+/// The target a fraction s of the way from the design point.
+fn partway(engine: &Engine, target: TrimTarget, s: f64) -> TrimTarget {
+    let d = &engine.params.design;
+    let lerp = |from: f64, to: f64| from + s * (to - from);
+    match target {
+        TrimTarget::FanSpeed(n) => TrimTarget::FanSpeed(lerp(d.n_fan_rpm, n)),
+        TrimTarget::FuelFlow(f) => TrimTarget::FuelFlow(lerp(d.fuel_flow, f)),
+        TrimTarget::Speeds { n_fan, n_core } => TrimTarget::Speeds {
+            n_fan: lerp(d.n_fan_rpm, n_fan),
+            n_core: lerp(d.n_core_rpm, n_core),
+        },
+    }
+}
+
+/// A speed within 30–130 % of its design value.
+fn in_range(n: f64, design: f64) -> bool {
+    n.is_finite() && n > 0.3 * design && n < 1.3 * design
+}
+
 fn check_target(engine: &Engine, target: TrimTarget, a8_ratio: f64) -> Result<()> {
     let d = &engine.params.design;
     if !(a8_ratio.is_finite() && a8_ratio > 0.2 && a8_ratio < 3.0) {
@@ -170,6 +201,14 @@ fn check_target(engine: &Engine, target: TrimTarget, a8_ratio: f64) -> Result<()
                     "fan speed must be within 30–130 % of {} rpm, got {n}",
                     d.n_fan_rpm
                 ),
+            ))
+        }
+        TrimTarget::Speeds { n_fan, n_core }
+            if !(in_range(n_fan, d.n_fan_rpm) && in_range(n_core, d.n_core_rpm)) =>
+        {
+            Err(BomacError::invalid(
+                "target",
+                format!("speeds must be within 30–130 % of design, got N_f = {n_fan}, N_c = {n_core} rpm"),
             ))
         }
         TrimTarget::FuelFlow(f) if !(f.is_finite() && f > 0.0 && f < 3.0 * d.fuel_flow) => {
