@@ -241,11 +241,14 @@ impl OdeSystem for OpenLoop<'_> {
     }
 }
 
-/// Full thrust → idle fuel → full thrust: hold 1 s, ramp 4 s, hold 10 s,
-/// ramp 4 s, hold 7 s.
+/// Full thrust → idle fuel → full thrust: hold 1 s, ramp down 4 s, hold
+/// 10 s, ramp up 8 s, hold 7 s. Open loop there is no acceleration
+/// schedule, and a 4 s ramp up surges the HPC at Mach 0.5 / 5 km (the
+/// plant reports it); 8 s stays clear.
 fn fuel_schedule(t: f64, idle_u: f64) -> f64 {
-    let ramp = |t0: f64| ((t - t0) / 4.0).clamp(0.0, 1.0);
-    idle_u * (ramp(1.0) - ramp(15.0))
+    let down = ((t - 1.0) / 4.0).clamp(0.0, 1.0);
+    let up = ((t - 15.0) / 8.0).clamp(0.0, 1.0);
+    idle_u * (down - up)
 }
 
 #[test]
@@ -273,7 +276,7 @@ fn full_thrust_to_idle_and_back_at_three_conditions() {
         let mut rk = Rk4::new(2);
         let (dt, mut x, mut z) = (1e-3, [0.0; 2], [0.0; 4]);
         let mut t4_max = 0.0f64;
-        for k in 0..26_000 {
+        for k in 0..30_000 {
             let t = k as f64 * dt;
             let u = |t: f64| [fuel_schedule(t, idle_u), 0.0];
             let (u0, u1, u2) = (u(t), u(t + 0.5 * dt), u(t + dt));

@@ -193,7 +193,7 @@ pub struct Calibration {
 /// per full bound range (ours). Many shapes fit (47) about equally well;
 /// the pull picks the one nearest the TASOPT maps and the guessed cycle, so
 /// the fit has one answer and reruns reproduce it.
-pub const REGULARIZATION: f64 = 0.2;
+pub const REGULARIZATION: f64 = 0.5;
 
 /// Index of B₂₁ among the scaled errors: no map shape moves it (the physics
 /// holds B₂₁/A₂₂ near 0.13 against (47)'s 0.18), so the fit leaves it to

@@ -252,31 +252,31 @@ impl EngineParams {
 // cycle above; order of `calibration::FIT_PARAMETERS`: fan b, β, a, k, D;
 // HPC b, β, a, k, D; design T4, fan PR, HPC PR; HPT and LPT ellipse
 // weights). On their bounds: fan β 0.9, a 1, k 0.01 (a steep fan near
-// choke), HPC a 1 and D 0, fan PR 3.6 and HPC PR 6.0; both turbines end
-// choked. See docs/engine.md.
+// choke), HPC D 0, fan PR 3.6 and HPC PR 6.0; the HPT ends choked and the
+// LPT on the Stodola ellipse. See docs/engine.md.
 pub const CALIBRATED_SHAPE: [f64; 15] = [
-    2.564194837378946,
+    2.4251054037012745,
     0.9,
     1.0,
     0.01,
-    1.1384696007229145,
-    5.176084687621212,
-    0.7105516573201713,
-    1.0,
-    0.04537513277614669,
+    1.2315862534068995,
+    4.292386034521304,
+    0.09362259353632055,
+    1.3537677554200345,
+    0.03130538385265977,
     0.0,
-    1746.3688180024449,
+    1706.8277768881999,
     3.6,
     6.0,
     0.0,
-    0.0,
+    1.0,
 ];
 /// LP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_FAN: f64 = 11.768826490169031;
+pub const CALIBRATED_J_FAN: f64 = 10.07091842097556;
 /// HP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_CORE: f64 = 10.009128707014;
+pub const CALIBRATED_J_CORE: f64 = 8.917834440677698;
 /// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
-pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.24088871655125935;
+pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.20786748727107876;
 
 impl EngineParams {
     /// The calibrated engine: its SLC full-thrust linearisation meets (47).

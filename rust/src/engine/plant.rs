@@ -174,6 +174,14 @@ impl EnginePlant {
         ]
     }
 
+    /// Keeps the first reason until it is taken: later evaluations at the
+    /// NaN states it caused would only report "non-finite state".
+    fn record_failure(&mut self, reason: String) {
+        if self.failure.is_none() {
+            self.failure = Some(reason);
+        }
+    }
+
     /// The reason of the last failure, without clearing it.
     pub fn failure(&self) -> Option<&str> {
         self.failure.as_deref()
@@ -201,7 +209,7 @@ impl PlantModel for EnginePlant {
             Err(reason) => {
                 dx[0] = f64::NAN;
                 dx[1] = f64::NAN;
-                self.failure = Some(reason);
+                self.record_failure(reason);
             }
         }
     }
@@ -228,7 +236,7 @@ impl PlantModel for EnginePlant {
             }
             Err(reason) => {
                 z[..N_MONITORED].fill(f64::NAN);
-                self.failure = Some(reason);
+                self.record_failure(reason);
             }
         }
     }
