@@ -590,3 +590,20 @@ fn both_speeds_can_be_held_by_fuel_and_nozzle_near_the_working_line() {
     plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
     assert!(dx.iter().all(|v| v.abs() < 1e-7), "{dx:?}");
 }
+
+#[test]
+fn the_first_failure_reason_survives_later_nan_stages() {
+    // RK4 evaluates three more stages at the NaN states a failure leaves;
+    // the reason reported must be the cause, not "non-finite state".
+    let mut plant = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    let mut dx = [0.0; 2];
+    plant.derivative(0.0, &[0.0; 2], &[-0.95, 0.0], &mut dx);
+    plant.derivative(0.0, &[f64::NAN; 2], &[-0.95, 0.0], &mut dx);
+    let reason = plant.take_failure().unwrap_or_default();
+    assert!(reason.contains("flame-out"), "{reason}");
+}
