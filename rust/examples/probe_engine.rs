@@ -2,13 +2,18 @@
 //! ramp at three tolerances, the calibrated engine's design point, and
 //! trims at the three flight conditions from idle to full thrust.
 //!
-//!     cargo run --release --example probe_engine
+//!     cargo run --release --example probe_engine [steps]
 
 use bomac::engine::cycle::Engine;
 use bomac::engine::params::EngineParams;
 use bomac::engine::*;
 
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("steps") {
+        // Only the stepping, for `perf stat` (cycles per step do not
+        // depend on how loaded the machine is).
+        return newton_stats();
+    }
     idle_pair();
     linearizations();
     domain_map();

@@ -398,8 +398,11 @@ pub fn domain_violation(p: &GasPath) -> Option<&'static str> {
 /// the turbine's ellipse weight (0 = choked).
 #[inline]
 fn capacity(shape: &TurbineShape, pr: f64, pr_design: f64) -> f64 {
+    // The two ends of the weight skip the pow (x^1 is exactly x).
     if shape.ellipse_weight == 0.0 {
         1.0
+    } else if shape.ellipse_weight == 1.0 {
+        stodola_capacity(pr, pr_design)
     } else {
         stodola_capacity(pr, pr_design).powf(shape.ellipse_weight)
     }

@@ -15,9 +15,10 @@ use crate::plant::PlantModel;
 /// Number of monitored outputs.
 pub const N_MONITORED: usize = 4;
 
-/// Gas-path tolerance inside `derivative` (ours): max |residual| 1e-9 moves
-/// ẋ by ~1e-8 /s, far below what a 1 ms step resolves; trims use 1e-11.
-pub const DYNAMIC_TOLERANCE: f64 = 1e-9;
+/// Gas-path tolerance inside `derivative` (ours): a 20 s fuel ramp at 1 ms
+/// ends within 1.3e-10 (normalised speed) of the same run at 1e-10, while
+/// the solves need a third fewer Newton iterations; trims use 1e-11.
+pub const DYNAMIC_TOLERANCE: f64 = 1e-8;
 
 /// Lowest speed (fraction of design) the maps are evaluated at (ours).
 const MIN_SPEED_FRACTION: f64 = 0.3;
