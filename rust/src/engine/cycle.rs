@@ -223,77 +223,101 @@ impl Engine {
         v: &[f64; NV],
         out: &mut GasPath,
     ) -> bool {
-        let d = &self.params.design;
+        self.compressors(amb, health, op, v, out);
+        self.hot_section(op, v, out);
+        self.mixer_and_nozzle(amb, op, out);
+        self.shafts(amb, op, out);
+        domain_violation(out).is_none()
+    }
+
+    /// Fan (one map for core and bypass streams) and HPC.
+    fn compressors(
+        &self,
+        amb: &Ambient,
+        health: &Health,
+        op: &Operating,
+        v: &[f64; NV],
+        out: &mut GasPath,
+    ) {
         let s = &self.design;
-        let (cpa, cpg) = (cp(GAMMA_AIR), cp(GAMMA_GAS));
+        let cpa = cp(GAMMA_AIR);
         let (theta2, delta2) = (amb.t2 / T_SL, amb.p2 / P_SL);
-        // Fan and splitter (one map for core and bypass streams).
         let n_fan_map = op.n_fan / theta2.sqrt() / s.nc_fan;
         let mut fan = self.fan_map.point(v[0], n_fan_map);
         fan.eff *= health.fan_eff;
         let w2 = health.fan_flow * fan.m * s.wc_fan * delta2 / theta2.sqrt();
         let t13 = amb.t2 * compressor_temperature_ratio(fan.pr, fan.eff);
         let p13 = amb.p2 * fan.pr;
-        // HPC.
         let theta25 = t13 / T_SL;
         let n_hpc_map = op.n_core / theta25.sqrt() / s.nc_hpc;
         let mut hpc = self.hpc_map.point(v[1], n_hpc_map);
         hpc.eff *= health.hpc_eff;
         let w25 = health.hpc_flow * hpc.m * s.wc_hpc * (p13 / P_SL) / theta25.sqrt();
         let t3 = t13 * compressor_temperature_ratio(hpc.pr, hpc.eff);
-        let p3 = p13 * hpc.pr;
-        // Burner: fuel flow is the input, T4 follows from the energy balance.
-        let w4 = w25 + op.fuel;
-        let t4 = (w25 * cpa * t3 + BURNER_EFFICIENCY * op.fuel * FUEL_LHV) / (w4 * cpg);
-        let p4 = p3 * (1.0 - d.burner_dp);
-        // HPT: choked, fixed flow capacity.
+        (out.fan, out.hpc, out.n_fan_map, out.n_hpc_map) = (fan, hpc, n_fan_map, n_hpc_map);
+        (out.w2, out.w25, out.t13, out.t3, out.p13, out.p3) = (w2, w25, t13, t3, p13, p13 * hpc.pr);
+        out.power_fan = w2 * cpa * (t13 - amb.t2);
+        out.power_hpc = w25 * cpa * (t3 - t13);
+    }
+
+    /// Burner (fuel flow is the input, T4 follows from the energy balance),
+    /// HPT and LPT with their flow-capacity residuals.
+    fn hot_section(&self, op: &Operating, v: &[f64; NV], out: &mut GasPath) {
+        let d = &self.params.design;
+        let s = &self.design;
+        let (cpa, cpg) = (cp(GAMMA_AIR), cp(GAMMA_GAS));
+        let w4 = out.w25 + op.fuel;
+        let t4 = (out.w25 * cpa * out.t3 + BURNER_EFFICIENCY * op.fuel * FUEL_LHV) / (w4 * cpg);
+        let p4 = out.p3 * (1.0 - d.burner_dp);
         let pr_hpt = v[2] * s.pr_hpt;
         let nm_hpt = op.n_core / t4.sqrt() / s.nm_hpt;
         let eff_hpt = turbine_efficiency(&self.params.hpt, d.hpt_eff, v[2], nm_hpt);
         let t45 = t4 * turbine_temperature_ratio(pr_hpt, eff_hpt);
         let p45 = p4 / pr_hpt;
-        // LPT: Stodola ellipse.
         let pr_lpt = v[3] * s.pr_lpt;
         let phi_lpt = w4 * t45.sqrt() / p45;
         let nm_lpt = op.n_fan / t45.sqrt() / s.nm_lpt * (phi_lpt / s.phi_lpt);
         let eff_lpt = turbine_efficiency(&self.params.lpt, d.lpt_eff, v[3], nm_lpt);
         let t5 = t45 * turbine_temperature_ratio(pr_lpt, eff_lpt);
-        let p5 = p45 / pr_lpt;
-        // Ducts and total-pressure mixer.
-        let w13 = w2 - w25;
-        let p6 = p5 * (1.0 - d.core_duct_dp);
-        let p16 = p13 * (1.0 - d.bypass_dp);
+        out.residual[0] =
+            w4 * t4.sqrt() / p4 / (s.phi_hpt * capacity(&self.params.hpt, pr_hpt, s.pr_hpt)) - 1.0;
+        out.residual[1] =
+            phi_lpt / (s.phi_lpt * capacity(&self.params.lpt, pr_lpt, s.pr_lpt)) - 1.0;
+        (out.t4, out.t45, out.t5, out.p4, out.p45, out.p5) = (t4, t45, t5, p4, p45, p45 / pr_lpt);
+        (out.pr_hpt, out.pr_lpt) = (pr_hpt, pr_lpt);
+        out.power_hpt = w4 * cpg * (t4 - t45);
+        out.power_lpt = w4 * cpg * (t45 - t5);
+        out.far = op.fuel / out.w25;
+    }
+
+    /// Core and bypass ducts, total-pressure mixer and A8 nozzle, with the
+    /// mixer balance and nozzle flow residuals.
+    fn mixer_and_nozzle(&self, amb: &Ambient, op: &Operating, out: &mut GasPath) {
+        let d = &self.params.design;
+        let (cpa, cpg) = (cp(GAMMA_AIR), cp(GAMMA_GAS));
+        let w4 = out.w25 + op.fuel;
+        let w13 = out.w2 - out.w25;
+        let p6 = out.p5 * (1.0 - d.core_duct_dp);
+        let p16 = out.p13 * (1.0 - d.bypass_dp);
         let w8 = w4 + w13;
-        let t8 = (w4 * cpg * t5 + w13 * cpa * t13) / (w4 * cpg + w13 * cpa);
+        let t8 = (w4 * cpg * out.t5 + w13 * cpa * out.t13) / (w4 * cpg + w13 * cpa);
         let p8 = (w4 * p6 + w13 * p16) / w8 * (1.0 - d.mixer_dp);
         let gamma8 = mixed_gamma(w4, w13);
         let w8_nozzle = op.a8 * p8 / t8.sqrt() * flow_function(p8 / amb.p_static, gamma8);
-        out.residual = [
-            w4 * t4.sqrt() / p4 / (s.phi_hpt * capacity(&self.params.hpt, pr_hpt, s.pr_hpt)) - 1.0,
-            phi_lpt / (s.phi_lpt * capacity(&self.params.lpt, pr_lpt, s.pr_lpt)) - 1.0,
-            p6 / p16 - 1.0,
-            (w8 - w8_nozzle) / s.w8,
-        ];
-        out.fan = fan;
-        out.hpc = hpc;
-        (out.w2, out.w25, out.w13, out.w8) = (w2, w25, w13, w8);
-        (out.t13, out.t3, out.t4, out.t45, out.t5, out.t8) = (t13, t3, t4, t45, t5, t8);
-        (out.p13, out.p3, out.p4, out.p45, out.p5, out.p8) = (p13, p3, p4, p45, p5, p8);
-        (out.pr_hpt, out.pr_lpt) = (pr_hpt, pr_lpt);
-        out.power_fan = w2 * cpa * (t13 - amb.t2);
-        out.power_hpc = w25 * cpa * (t3 - t13);
-        out.power_hpt = w4 * cpg * (t4 - t45);
-        out.power_lpt = w4 * cpg * (t45 - t5);
+        out.residual[2] = p6 / p16 - 1.0;
+        out.residual[3] = (w8 - w8_nozzle) / self.design.w8;
+        (out.w13, out.w8, out.t8, out.p8, out.gamma8) = (w13, w8, t8, p8, gamma8);
+    }
+
+    /// Net shaft powers, with the calibration's HP trim term.
+    fn shafts(&self, amb: &Ambient, op: &Operating, out: &mut GasPath) {
+        let d = &self.params.design;
+        let (theta2, delta2) = (amb.t2 / T_SL, amb.p2 / P_SL);
         out.surplus_lp = MECH_EFFICIENCY * out.power_lpt - out.power_fan;
         let corrected_fuel = op.fuel / (delta2 * theta2.sqrt()) / d.fuel_flow;
         out.trim_power_hp = self.params.hp_fuel_trim * out.power_hpt * (corrected_fuel - 1.0);
         out.surplus_hp =
             MECH_EFFICIENCY * out.power_hpt - out.power_hpc - d.hp_offtake + out.trim_power_hp;
-        out.far = op.fuel / w25;
-        (out.n_fan_map, out.n_hpc_map, out.gamma8) = (n_fan_map, n_hpc_map, gamma8);
-        let physical =
-            fan.pr > 1.0 && hpc.pr > 1.0 && pr_hpt > 1.0 && pr_lpt > 1.0 && w25 > 0.0 && w13 > 0.0;
-        physical && out.residual.iter().all(|r| r.is_finite())
     }
 }
 
