@@ -3,6 +3,7 @@
 //! runs release the GIL. The numerics live in the pure-Rust modules.
 
 mod convert;
+mod engine;
 mod errors;
 mod function_plant;
 mod plant;
@@ -260,6 +261,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<realtime::RealTimeCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

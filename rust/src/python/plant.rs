@@ -132,6 +132,38 @@ impl PlantCore {
         })
     }
 
+    /// The nonlinear turbofan at (mach, altitude_m) with engine health
+    /// factors, about its trim at fan speed `n_f` rpm (or fuel flow `w_f`)
+    /// with A₈ = `a8`·A₈d: x, u are the paper's normalised deviations from
+    /// that trim.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (mach, altitude_m, health, n_f, w_f, a8, m_act, eps, u_min=None,
+                        u_max=None, u_rate=None, noise_std=None, noise_seed=0))]
+    fn engine(
+        mach: f64,
+        altitude_m: f64,
+        health: (f64, f64, f64, f64),
+        n_f: Option<f64>,
+        w_f: Option<f64>,
+        a8: f64,
+        m_act: PyReadonlyArray2<'_, f64>,
+        eps: f64,
+        u_min: Option<PyReadonlyArray1<'_, f64>>,
+        u_max: Option<PyReadonlyArray1<'_, f64>>,
+        u_rate: Option<PyReadonlyArray1<'_, f64>>,
+        noise_std: Option<PyReadonlyArray1<'_, f64>>,
+        noise_seed: u64,
+    ) -> PyResult<Self> {
+        let (engine, point) = super::engine::trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
+        let model = super::engine::plant(engine, point);
+        let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
+        Ok(PlantCore {
+            inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
+            callback_error: None,
+        })
+    }
+
     /// (n, m, q, monitored): states, inputs, tracked outputs, monitored outputs.
     #[getter]
     fn sizes(&self) -> (usize, usize, usize, usize) {

@@ -1,0 +1,116 @@
+//! The nonlinear turbofan for `bomac.engine`: the plant, its trims and its
+//! linearisation.
+
+use super::errors::InvalidInputError;
+use crate::engine::gas::FlightCondition;
+use crate::engine::linearize::{linearize, DEFAULT_DELTA};
+use crate::engine::params::{EngineParams, Health};
+use crate::engine::plant::EnginePlant;
+use crate::engine::trim::{trim, TrimPoint, TrimTarget};
+use crate::engine::cycle::Engine;
+use crate::plant::PlantModel;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Health from (fan_eff, fan_flow, hpc_eff, hpc_flow), checked.
+pub(crate) fn health(h: (f64, f64, f64, f64)) -> crate::Result<Health> {
+    let health = Health {
+        fan_eff: h.0,
+        fan_flow: h.1,
+        hpc_eff: h.2,
+        hpc_flow: h.3,
+    };
+    health.validate()?;
+    Ok(health)
+}
+
+/// The target of a trim: exactly one of a fan speed (rpm) and a fuel flow (kg/s).
+fn target(n_f: Option<f64>, w_f: Option<f64>) -> PyResult<TrimTarget> {
+    match (n_f, w_f) {
+        (Some(n), None) => Ok(TrimTarget::FanSpeed(n)),
+        (None, Some(w)) => Ok(TrimTarget::FuelFlow(w)),
+        _ => Err(InvalidInputError::new_err(
+            "N_f: give exactly one of N_f (rpm) and W_f (kg/s)",
+        )),
+    }
+}
+
+/// The calibrated engine trimmed at the condition for the target.
+pub(crate) fn trimmed(
+    mach: f64,
+    altitude_m: f64,
+    health_factors: (f64, f64, f64, f64),
+    n_f: Option<f64>,
+    w_f: Option<f64>,
+    a8: f64,
+) -> PyResult<(Engine, TrimPoint)> {
+    let cond = FlightCondition::new(mach, altitude_m)?;
+    let engine = Engine::new(EngineParams::calibrated())?;
+    let point = trim(&engine, cond, health(health_factors)?, target(n_f, w_f)?, a8)?;
+    Ok((engine, point))
+}
+
+/// The engine as a plant about the trim point (x = 0, u = 0 there).
+pub(crate) fn plant(engine: Engine, point: TrimPoint) -> EnginePlant {
+    EnginePlant::at_trim(engine, point)
+}
+
+/// Steady state at a flight condition: speeds and inputs that hold it, and
+/// the monitored outputs there.
+#[pyfunction]
+#[pyo3(signature = (mach, altitude_m, n_f=None, w_f=None, a8=1.0, health=(1.0, 1.0, 1.0, 1.0)))]
+pub fn engine_trim<'py>(
+    py: Python<'py>,
+    mach: f64,
+    altitude_m: f64,
+    n_f: Option<f64>,
+    w_f: Option<f64>,
+    a8: f64,
+    health: (f64, f64, f64, f64),
+) -> PyResult<Bound<'py, PyDict>> {
+    let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
+    let mut p = plant(engine.clone(), point);
+    let mut z = [0.0; 4];
+    p.monitored(&[0.0, 0.0], &[0.0, 0.0], &mut z);
+    let out = PyDict::new(py);
+    out.set_item("N_f", point.op.n_fan)?;
+    out.set_item("N_c", point.op.n_core)?;
+    out.set_item("W_f", point.op.fuel)?;
+    out.set_item("A_8", point.op.a8)?;
+    out.set_item("A_8_design", engine.design.a8)?;
+    out.set_item("T_4", z[0])?;
+    out.set_item("thrust_kN", z[1])?;
+    out.set_item("fan_surge_margin", z[2])?;
+    out.set_item("hpc_surge_margin", z[3])?;
+    out.set_item("residual", point.residual)?;
+    out.set_item("iterations", point.iterations)?;
+    Ok(out)
+}
+
+/// (A, B) in the paper's normalised units about a trim, by central
+/// differences with the gas path re-solved at each perturbation.
+#[pyfunction]
+#[pyo3(signature = (mach, altitude_m, n_f=None, w_f=None, a8=1.0, health=(1.0, 1.0, 1.0, 1.0),
+                    delta=DEFAULT_DELTA))]
+#[allow(clippy::too_many_arguments)]
+pub fn engine_linearize<'py>(
+    py: Python<'py>,
+    mach: f64,
+    altitude_m: f64,
+    n_f: Option<f64>,
+    w_f: Option<f64>,
+    a8: f64,
+    health: (f64, f64, f64, f64),
+    delta: f64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    crate::matrix::check_positive("delta", delta)?;
+    let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
+    let (a, b) = linearize(&plant(engine, point), delta)
+        .map_err(|why| InvalidInputError::new_err(format!("x0: cannot linearise here: {why}")))?;
+    let flat = |m: [[f64; 2]; 2]| vec![m[0][0], m[0][1], m[1][0], m[1][1]];
+    Ok((
+        PyArray1::from_vec(py, flat(a)).reshape([2, 2])?,
+        PyArray1::from_vec(py, flat(b)).reshape([2, 2])?,
+    ))
+}
