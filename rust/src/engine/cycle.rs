@@ -176,7 +176,7 @@ impl Engine {
         let gamma8 = mixed_gamma(w4, w13);
         let a8 = w8 * t8.sqrt() / (p8 * flow_function(p8 / P_SL, gamma8));
         let nc_hpc = d.n_core_rpm / (t13 / T_SL).sqrt();
-        let mut scales = DesignScales {
+        let scales = DesignScales {
             wc_fan: w2,
             wc_hpc: w25 * (t13 / T_SL).sqrt() / (p13 / P_SL),
             nc_fan: d.n_fan_rpm,
@@ -191,11 +191,18 @@ impl Engine {
             w8,
             point: GasPath::default(),
         };
+        Ok(self.with_design_point(scales))
+    }
+
+    /// The scales with the off-design gas path evaluated at the design
+    /// point (all unknowns 1), which must close by construction.
+    fn with_design_point(&self, mut scales: DesignScales) -> DesignScales {
+        let d = &self.params.design;
         let design_op = Operating {
             n_fan: d.n_fan_rpm,
             n_core: d.n_core_rpm,
             fuel: d.fuel_flow,
-            a8,
+            a8: scales.a8,
         };
         let amb = Ambient::new(super::gas::FlightCondition::SLS);
         let engine = Engine {
@@ -210,7 +217,7 @@ impl Engine {
             &mut scales.point,
         );
         engine.finish(&amb, &design_op, &mut scales.point);
-        Ok(scales)
+        scales
     }
 
     /// Evaluates the gas path at unknowns `v`; residuals go to `out.residual`.

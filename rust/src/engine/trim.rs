@@ -138,14 +138,7 @@ pub fn trim(
             a8,
         };
         let solved = newton.solve(|w, r| problem.residual(w, &mut path, r), &mut w, &mut r);
-        match solved {
-            Ok(it) => iterations += it,
-            Err(e) => {
-                return Err(BomacError::invalid("target", format!(
-                    "trim did not converge at {:.0} % of the way from the design point ({} iterations, residual {:.3e}): {target:?} may be outside the engine's range",
-                    100.0 * s, e.iterations, e.residual)));
-            }
-        }
+        iterations += solved.map_err(|e| not_converged(target, s, e))?;
     }
     let amb = Ambient::new(cond);
     let op = operating(engine, target, engine.design.a8 * a8_ratio, &w);
@@ -162,6 +155,19 @@ pub fn trim(
         residual,
         iterations,
     })
+}
+
+/// The error of a trim whose solve stalled a fraction s of the way.
+fn not_converged(target: TrimTarget, s: f64, e: super::newton::NewtonFailure) -> BomacError {
+    BomacError::invalid(
+        "target",
+        format!(
+            "trim did not converge at {:.0} % of the way from the design point ({} iterations, residual {:.3e}): {target:?} may be outside the engine's range",
+            100.0 * s,
+            e.iterations,
+            e.residual
+        ),
+    )
 }
 
 /// The target a fraction s of the way from the design point.
