@@ -3,9 +3,10 @@
 //! variable-area convergent nozzle, and the residuals Newton drives to zero.
 //!
 //! Unknowns v (all ≈ 1 at design): fan and HPC normalised pressure rise p,
-//! HPT and LPT pressure ratio as ratios to design. Residuals: HPT flow
-//! capacity (choked), LPT flow capacity (Stodola), mixer total-pressure
-//! balance, nozzle flow. Speeds, fuel flow and A₈ are given.
+//! HPT and LPT pressure ratio as ratios to design. Residuals: HPT and LPT
+//! flow capacities (each choked, Stodola, or a blend: see `capacity`),
+//! mixer total-pressure balance, nozzle flow. Speeds, fuel flow and A₈ are
+//! given.
 
 use super::gas::{cp, critical_pressure_ratio, flow_function, Ambient, P_SL, T_SL};
 use super::maps::{stodola_capacity, turbine_efficiency, CompressorMap, CompressorPoint};

@@ -1,6 +1,6 @@
 //! Analytic turbomachinery maps scaled to the design point: TASOPT speed
 //! lines and efficiency for the fan and HPC, TASOPT turbine efficiency, the
-//! Stodola ellipse for the LPT (the HPT is choked: fixed flow capacity).
+//! Stodola ellipse of turbine flow capacity (choked = fixed capacity).
 //!
 //! Compressor coordinates are ratios to design: N = Nc/Nc_D, m = Wc/Wc_D,
 //! p = (PR − 1)/(PR_D − 1). The speed line p = N^(ab) + 2Nk ln(1 − (m − N^b)/k)
