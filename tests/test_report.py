@@ -22,7 +22,7 @@ from bomac.paper import CLAIMS, TABLES
 
 DT, T_END = 2e-3, 3.5
 CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
-KEYS = {"condition", "scenario", "controller", "output", "MAE", "RMSE", "ITAE",
+KEYS = {"plant", "condition", "scenario", "controller", "output", "MAE", "RMSE", "ITAE",
         "max_dynamic_error_pct", "overshoot_pct", "steady_state_error_pct", "diverged"}
 
 
@@ -30,7 +30,7 @@ KEYS = {"condition", "scenario", "controller", "output", "MAE", "RMSE", "ITAE",
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     rows = bomac.report.reproduce(out, controllers=CONTROLLERS, dt=DT, t_end=T_END,
-                                  progress=False)
+                                  progress=False, plants=["linear"])
     return out, rows
 
 
@@ -223,9 +223,9 @@ def _exploding(monkeypatch):
     real = presets.turbofan
 
     def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
-                t_end=35.0):
+                t_end=35.0, plant="linear"):
         case = real(condition=condition, scenario=scenario, controller=controller, dt=dt,
-                    t_end=t_end)
+                    t_end=t_end, plant=plant)
         if controller == "fixed" and scenario == "uncertain":
             B = case.plant.B
             omega = (np.linalg.pinv(B) @ (60.0 * np.eye(2))).T  # A + BΩᵀ = A + 60 I
@@ -246,7 +246,7 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
     rows = bomac.report.reproduce(tmp_path, conditions=["slc"],
                                   scenarios=["nominal", "uncertain"],
                                   controllers=["bomac", "fixed"], dt=DT, t_end=T_END,
-                                  progress=False)
+                                  progress=False, plants=["linear"])
     assert len(rows) == 8
     for r in rows:
         bad = r["controller"] == "fixed" and r["scenario"] == "uncertain"
@@ -271,7 +271,7 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
 def test_default_controllers_are_the_available_ones(tmp_path, monkeypatch):
     monkeypatch.setattr(presets, "available_controllers", lambda: ("fixed", "bomac"))
     rows = bomac.report.reproduce(tmp_path, conditions="slc", scenarios=["nominal"], dt=DT,
-                                  t_end=T_END, progress=False)
+                                  t_end=T_END, progress=False, plants="linear")
     assert [(r["controller"], r["output"]) for r in rows] == [
         ("fixed", "N_f"), ("fixed", "N_c"), ("bomac", "N_f"), ("bomac", "N_c")]
 
@@ -330,7 +330,7 @@ def test_cli_reproduce(tmp_path, capsys):
     from bomac.cli import main
     code = main(["reproduce", "--out", str(tmp_path), "--t-end", "3.5", "--dt", "0.002",
                  "--conditions", "slc", "--scenarios", "nominal", "degraded-actuator",
-                 "--controllers", "bomac", "fixed", "--no-progress"])
+                 "--controllers", "bomac", "fixed", "--no-progress", "--plants", "linear"])
     assert code == 0
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert len(data) == 1 * 2 * 2 * 2
@@ -348,3 +348,27 @@ def test_cli_help_mentions_reproduce(capsys):
     text = capsys.readouterr().out
     for word in ("--out", "--t-end", "--dt", "--conditions", "--scenarios", "--controllers"):
         assert word in text
+
+
+def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
+    # The engine at the full mission's ramp rates (a 3.5 s mission surges its HPC).
+    rows = bomac.report.reproduce(tmp_path, conditions=["slc"], scenarios=["nominal", "uncertain"],
+                                  controllers=["bomac", "fixed"], dt=DT, t_end=35.0,
+                                  progress=False)
+    engine = [r for r in rows if r["plant"] == "nonlinear"]
+    assert {r["scenario"] for r in engine} == {"nominal", "degraded-engine"}
+    # Engine rows are the engine's own indices, computed from a direct run.
+    case = presets.turbofan("slc", "nominal", "fixed", dt=DT, t_end=35.0, plant="nonlinear")
+    res = case.simulate()
+    idx = tracking_indices(res.t, res.y, res.r, case.design_x, case.output_names)
+    row = next(r for r in engine if r["controller"] == "fixed" and r["output"] == "N_f"
+               and r["scenario"] == "nominal")
+    assert row["MAE"] == pytest.approx(idx["N_f"]["MAE"], rel=1e-12)
+    text = (tmp_path / "report.md").read_text()
+    table = _md_tables(text, "## On the nonlinear engine")[0]
+    A, B = bomac.engine.EnginePlant().linearization()
+    got = {r[0]: float(r[1]) for r in table[1:] if r[0][0] in "AB"}
+    assert got["A11"] == pytest.approx(A[0, 0], abs=1e-4)
+    assert got["B22"] == pytest.approx(B[1, 1], abs=1e-4)
+    for name in ("comparison_engine_slc_nominal.png", "engine_limits_slc_degraded-engine.png"):
+        assert (tmp_path / "figures" / name).stat().st_size > 10_000

@@ -10,7 +10,7 @@ Examples
 (1001, 2)
 """
 
-from . import casefile, commands, metrics, presets
+from . import casefile, commands, engine, metrics, presets
 from ._core import __version__
 from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
@@ -32,6 +32,7 @@ __all__ = [
     "Case",
     "casefile",
     "commands",
+    "engine",
     "FunctionPlant",
     "Linearization",
     "linearize",

@@ -109,11 +109,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     rows = reproduce(args.out, conditions=args.conditions, scenarios=args.scenarios,
                      controllers=args.controllers, dt=args.dt, t_end=args.t_end,
-                     progress=not args.no_progress)
+                     progress=not args.no_progress, plants=args.plants)
     elapsed = time.perf_counter() - t0
-    runs = {(r["condition"], r["scenario"], r["controller"]) for r in rows}
-    diverged = sorted({(r["condition"], r["scenario"], r["controller"]) for r in rows
-                       if r["diverged"]})
+    runs = {(r["plant"], r["condition"], r["scenario"], r["controller"]) for r in rows}
+    diverged = sorted({(r["plant"], r["condition"], r["scenario"], r["controller"])
+                       for r in rows if r["diverged"]})
     print(f"bomac reproduce: {len(runs)} runs, {len(rows)} rows in {elapsed:.1f} s -> {args.out}")
     print(f"  report:  {args.out}/report.md")
     print(f"  metrics: {args.out}/metrics.json, {args.out}/metrics.csv; figures: "
@@ -255,11 +255,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "our indices\n"
                     "                             beside the paper's Tables 1-2, its claims "
                     "checked\n\n"
-                    "Our plant is the paper's linear model scaled by flight-condition "
-                    "similarity, not its\nnonlinear engine: the numbers differ from the "
-                    "paper's and are never adjusted to match.\nA run that diverges is marked "
-                    "diverged (NaN indices) and the study goes on.",
-        epilog="example: bomac reproduce --out results/  (the full study: well under a minute)\n"
+                    "The plants are the paper's linear model scaled by flight-condition "
+                    "similarity, and\nour nonlinear engine (not the paper's, which it does "
+                    "not publish): the numbers\ndiffer from the paper's and are never "
+                    "adjusted to match. A run that diverges (or\nan engine run that "
+                    "surges) is marked diverged (NaN indices) and the study goes on.",
+        epilog="example: bomac reproduce --out results/  (the full study: a few minutes)\n"
                "         bomac reproduce --out /tmp/quick --t-end 3.5 --dt 0.002 "
                "--conditions slc")
     rep.add_argument("--out", required=True, metavar="DIR",
@@ -281,6 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="controllers, among: bomac, ocm, mrac, fixed, and lmi-ogsc, "
                           "mu-synthesis when bomac[baselines] is installed (default: every "
                           "available one)")
+    rep.add_argument("--plants", nargs="+", choices=list(presets.PLANTS), metavar="PLANT",
+                     help="true plants: linear (the paper's (47), similarity-scaled) and/or "
+                          "nonlinear (our component-level engine) (default: both)")
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)
 

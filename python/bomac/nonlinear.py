@@ -175,6 +175,13 @@ def linearize(plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0,
     """
     if isinstance(plant, Plant):
         return _linear_exact(plant)
+    if hasattr(plant, "linearization") and x0 is None and u0 is None:
+        # The engine: differences taken in Rust with the gas path re-solved at
+        # every perturbation (its trim is x = 0, u = 0).
+        A, B = plant.linearization()
+        q, m = plant.q, plant.m
+        return Linearization(A, B, np.eye(q, plant.n), np.zeros((q, m)), np.zeros(plant.n),
+                             np.zeros(m))
     for attr in ("n", "m", "derivative", "output"):
         if not hasattr(plant, attr):
             raise invalid("plant", f"must have n, m, derivative(t, x, u) and output(x, u); "

@@ -694,3 +694,54 @@ def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
     ax.set_ylabel(y_param.replace("controller.", "").replace("plant.", "plant "))
     ax.set_title(f"{index} of {name} over the sweep ({len(vals)} cases)")
     return fig
+
+
+def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Figure:
+    """The monitored outputs of a nonlinear plant (the engine's T₄, thrust and
+    surge margins), one panel each, for one result or several controllers'.
+
+    A surge-margin panel marks 0 %, where the engine would surge.
+
+    Parameters
+    ----------
+    results : SimulationResult or dict of str to SimulationResult
+        Runs with monitored outputs (``result.z``, named by ``result.monitored``).
+    case : Case
+        For the title.
+    ax : sequence of Axes, optional
+        One per monitored output.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac, bomac.plot
+    >>> case = bomac.presets.turbofan("slc", plant="nonlinear", t_end=1.0)
+    >>> fig = bomac.plot.monitored(case.simulate(record_every=10), case)
+    >>> [a.get_ylabel() for a in fig.axes][:2]
+    ['T_4 (K)', 'thrust (kN)']
+    """
+    runs = dict(results) if isinstance(results, Mapping) else {
+        getattr(results, "controller", "controller"): results}
+    first = next(iter(runs.values()))
+    labels = list(getattr(first, "monitored", ()))
+    if not labels:
+        raise ValueError("results: the plant has no monitored outputs (a linear plant)")
+    k = len(labels)
+    fig, axes = _axes_grid(ax, k, 1, (9.0, 2.6 * k))
+    for j, label in enumerate(labels):
+        a = axes[j, 0]
+        for i, (kind, res) in enumerate(runs.items()):
+            a.plot(res.t, res.z[:, j], color=_colour(kind, i), lw=1.4,
+                   ls=_LINESTYLES[i % len(_LINESTYLES)], label=_label(display_name(kind), res))
+        if "surge margin" in label:
+            a.axhline(0.0, color="red", lw=0.8, ls=":", label="surge")
+        a.set_ylabel(label)
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize="small")
+    axes[-1, 0].set_xlabel("time (s)")
+    if ax is None:
+        fig.suptitle(f"Engine limits: {_case_title(case)}")
+    return fig

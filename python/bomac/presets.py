@@ -71,8 +71,14 @@ CONDITIONS: dict[str, tuple[float, float]] = {
 #: Idle command (ours): N_f = 70 %, N_c = 85 % of design.
 IDLE = (-0.30, -0.15)
 
-#: Scenarios (ours): the true plant relative to the design model.
+#: Scenarios (ours): the true plant relative to the design model. On the
+#: engine, "degraded-engine" (fan and HPC efficiency and flow capacity 3 % down)
+#: takes the place of "uncertain", the linear plant's hand-picked Ω*.
 SCENARIOS = ("nominal", "uncertain", "degraded-actuator")
+ENGINE_SCENARIOS = ("nominal", "degraded-engine", "degraded-actuator")
+
+#: The true plants a case can fly: the linear model (47), or the nonlinear engine.
+PLANTS = ("linear", "nonlinear")
 
 #: The uncertain scenario makes A + BΩ*ᵀ = (1 − UNCERTAINTY_SLOWDOWN)·A.
 UNCERTAINTY_SLOWDOWN = 0.4
@@ -288,7 +294,7 @@ def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: An
 
 
 def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any = "bomac",
-             dt: float = 1e-3, t_end: float = 35.0) -> TurbofanCase:
+             dt: float = 1e-3, t_end: float = 35.0, plant: str = "linear") -> TurbofanCase:
     """The paper's turbofan case at a flight condition.
 
     Parameters
@@ -302,6 +308,12 @@ def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any 
         "bomac" (default), "ocm", "mrac", "fixed", or a controller object.
     dt, t_end : float
         Step and mission length, s.
+    plant : {"linear", "nonlinear"}
+        The true plant: the paper's (47), scaled by s at altitude; or the
+        nonlinear engine (:class:`bomac.engine.EnginePlant`) trimmed at design
+        fan speed at the condition's own Mach and altitude (no scale factor),
+        with scenarios "nominal", "degraded-engine" and "degraded-actuator".
+        The controller is the paper's, designed on (47) either way.
 
     Returns
     -------
@@ -316,15 +328,29 @@ def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any 
     """
     if condition not in CONDITIONS:
         raise invalid("condition", f"must be one of {sorted(CONDITIONS)}, got {condition!r}")
-    if scenario not in SCENARIOS:
-        raise invalid("scenario", f"must be one of {list(SCENARIOS)}, got {scenario!r}")
-    s = similarity_scale(*CONDITIONS[condition])
-    A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
-    Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
-    eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
-    plant = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega, **SIGNALS)
+    if plant not in PLANTS:
+        raise invalid("plant", f"must be one of {list(PLANTS)}, got {plant!r}")
+    allowed = SCENARIOS if plant == "linear" else ENGINE_SCENARIOS
+    if scenario not in allowed:
+        raise invalid("scenario", f"must be one of {list(allowed)} on the {plant} plant, "
+                                  f"got {scenario!r}")
     ctrl = (make_controller(controller, condition=condition) if isinstance(controller, str)
             else controller)
     t, r = mission(dt=dt, t_end=t_end)
-    return TurbofanCase(plant=plant, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
+    s = similarity_scale(*CONDITIONS[condition])
+    if plant == "nonlinear":
+        from .engine import DEGRADED, EnginePlant
+        mach, altitude = CONDITIONS[condition]
+        true = EnginePlant(mach=mach, altitude_m=altitude,
+                           health=DEGRADED if scenario == "degraded-engine" else None,
+                           M=TURBOFAN["M"], eps=DEGRADED_EPS if scenario == "degraded-actuator"
+                           else TURBOFAN["eps"])
+        return TurbofanCase(plant=true, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
+                            scenario=scenario, scale=1.0,
+                            name=f"turbofan {condition} {scenario} (engine)")
+    A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
+    Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
+    eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
+    linear = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega, **SIGNALS)
+    return TurbofanCase(plant=linear, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
                         scenario=scenario, scale=s, name=f"turbofan {condition} {scenario}")

@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 #: Keys of every row of ``metrics.json`` / ``metrics.csv``, in column order.
-ROW_KEYS: tuple[str, ...] = ("condition", "scenario", "controller", "output",
+ROW_KEYS: tuple[str, ...] = ("plant", "condition", "scenario", "controller", "output",
                              *INDEX_NAMES, "diverged")
 
 #: Which of the paper's claim sets (:data:`bomac.paper.CLAIMS`) applies to a condition.
@@ -96,6 +96,7 @@ class _Run:
     diverged_at: float | None = None
     step: int | None = None
     message: str = ""
+    plant: str = "linear"
 
 
 # ----------------------------------------------------------------------------
@@ -122,13 +123,13 @@ def _names(arg: str, given: Iterable[str] | str | None, allowed: Sequence[str],
 # ----------------------------------------------------------------------------
 def _rows_for(case: Any, result: Any, run: _Run) -> list[dict[str, Any]]:
     if run.diverged_at is None:
-        idx = tracking_indices(result.t, result.x, result.r, case.design_x, case.output_names)
+        idx = tracking_indices(result.t, result.y, result.r, case.design_x, case.output_names)
     else:
         idx = {name: {k: math.nan for k in INDEX_NAMES} for name in case.output_names}
     rows = []
     for name in case.output_names:
-        row: dict[str, Any] = dict(condition=run.condition, scenario=run.scenario,
-                                   controller=run.controller, output=name)
+        row: dict[str, Any] = dict(plant=run.plant, condition=run.condition,
+                                   scenario=run.scenario, controller=run.controller, output=name)
         row.update({k: float(idx[name][k]) for k in INDEX_NAMES})
         row["diverged"] = run.diverged_at is not None
         rows.append(row)
@@ -292,7 +293,7 @@ def _condition_line(cond: str) -> tuple[str, str, str, str]:
 def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
                   figures: list[tuple[str, str, str]], conditions: list[str],
                   scenarios: list[str], controllers: list[str], dt: float, t_end: float,
-                  elapsed: float) -> None:
+                  elapsed: float, extra: Sequence[str] = ()) -> None:
     from . import __version__
     P = presets.TURBOFAN
     L: list[str] = []
@@ -573,19 +574,22 @@ def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
                            "ITAE", "max dyn. err. %", "overshoot %", "steady-state err. %",
                            "diverged"], body)))
     a("")
-    path.write_text("\n".join(L), encoding="utf-8")
+    L.extend(extra)
+    from .files import write_text
+    write_text(path, "\n".join(L))
 
 
 def _save(fig: Any, path: Path) -> None:
-    fig.savefig(path, dpi=110)
+    from .files import save_figure
+    save_figure(fig, path, dpi=110)
     fig.clear()
 
 
-def _run_one(condition: str, scenario: str, controller: str, dt: float, t_end: float
-             ) -> tuple[Any, Any, _Run]:
+def _run_one(condition: str, scenario: str, controller: str, dt: float, t_end: float,
+             plant: str = "linear") -> tuple[Any, Any, _Run]:
     case = presets.turbofan(condition=condition, scenario=scenario, controller=controller,
-                            dt=dt, t_end=t_end)
-    run = _Run(condition, scenario, controller)
+                            dt=dt, t_end=t_end, plant=plant)
+    run = _Run(condition, scenario, controller, plant=plant)
     try:
         result = case.simulate()
     except SimulationDiverged as err:
@@ -601,7 +605,8 @@ def _run_one(condition: str, scenario: str, controller: str, dt: float, t_end: f
 def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
               scenarios: Iterable[str] | None = None,
               controllers: Iterable[str] | None = None, dt: float = 1e-3,
-              t_end: float = 35.0, progress: bool = True) -> list[dict[str, Any]]:
+              t_end: float = 35.0, progress: bool = True,
+              plants: Iterable[str] | None = None) -> list[dict[str, Any]]:
     """Run the paper's turbofan study and write metrics, figures and a report.
 
     For every flight condition × scenario × controller, the FTS → idle → FTS
@@ -637,12 +642,19 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
         Mission length, s (a shorter mission keeps the shape, scaled).
     progress : bool, default True
         Show a tqdm progress bar of the runs.
+    plants : iterable of str, optional
+        Among ``"linear"`` (the paper's (47), scaled by flight-condition
+        similarity) and ``"nonlinear"`` (our component-level engine, with
+        "degraded-engine" in place of "uncertain"); default both. The engine
+        runs add ``figures/comparison_engine_<condition>_<scenario>.png``,
+        ``figures/engine_limits_<condition>_<scenario>.png`` (T₄, thrust and
+        surge margins) and a report section beside the linear study.
 
     Returns
     -------
     list of dict
-        One row per condition × scenario × controller × output, in that
-        order, with the keys :data:`ROW_KEYS`: ``condition``, ``scenario``,
+        One row per plant × condition × scenario × controller × output, in
+        that order, with the keys :data:`ROW_KEYS`: ``plant``, ``condition``, ``scenario``,
         ``controller``, ``output`` (str), ``MAE``, ``RMSE`` (rpm), ``ITAE``
         (rpm·s²), ``max_dynamic_error_pct``, ``overshoot_pct``,
         ``steady_state_error_pct`` (%, float; NaN for a diverged run) and
@@ -658,9 +670,10 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
     >>> import tempfile, bomac.report
     >>> rows = bomac.report.reproduce(tempfile.mkdtemp(), conditions=["slc"],
     ...                               scenarios=["nominal"], controllers=["bomac"],
-    ...                               dt=2e-3, t_end=3.5, progress=False)
-    >>> [(r["output"], r["diverged"]) for r in rows]
-    [('N_f', False), ('N_c', False)]
+    ...                               dt=2e-3, t_end=3.5, progress=False,
+    ...                               plants=["linear"])
+    >>> [(r["plant"], r["output"], r["diverged"]) for r in rows]
+    [('linear', 'N_f', False), ('linear', 'N_c', False)]
     """
     from tqdm.auto import tqdm
 
@@ -669,10 +682,11 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
     scens = _names("scenarios", scenarios, list(presets.SCENARIOS))
     ctrls = _names("controllers", controllers, list(presets.available_controllers()),
                    " (the LMI and μ baselines need `pip install 'bomac[baselines]'`)")
+    kinds = _names("plants", plants, list(presets.PLANTS))
     presets.mission(dt=dt, t_end=t_end)  # checks dt and t_end before any run
-    out = Path(out_dir)
-    figdir = out / "figures"
-    figdir.mkdir(parents=True, exist_ok=True)
+    from .files import output_dir
+    out = output_dir(out_dir, "out_dir")   # checked before any work is done
+    figdir = output_dir(out / "figures", "out_dir")
 
     main_ctrl = "bomac" if "bomac" in ctrls else ctrls[0]
     main_scen = "nominal" if "nominal" in scens else scens[0]
@@ -680,10 +694,10 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
     runs: list[_Run] = []
     figures: list[tuple[str, str, str]] = []
     comparison_figs: list[tuple[str, str, str]] = []
-    total = len(conds) * len(scens) * len(ctrls)
+    total = len(conds) * len(scens) * len(ctrls) * len(kinds)
     bar = tqdm(total=total, desc="bomac reproduce", unit="run", disable=not progress)
     try:
-        for cond in conds:
+        for cond in (conds if "linear" in kinds else []):
             for scen in scens:
                 results: dict[str, Any] = {}
                 cases: dict[str, Any] = {}
@@ -727,15 +741,51 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
                                     f"(paper's Fig. {pf.get('adaptation', '—')}): {cond}, "
                                     f"{scen}", "adaptation"))
                 del results, cases
+        engine_rows, extra = ([], []) if "nonlinear" not in kinds else _engine_study(
+            out, conds, scens, ctrls, dt, t_end, bar, rows)
     finally:
         bar.close()
 
-    rel = "figures/summary.png"
-    _save(plot.summary(rows), out / rel)
-    figures = figures + comparison_figs + [
-        (rel, "Summary: MAE and max dynamic error per condition, scenario and controller "
-              "(ours)", "summary")]
-    write_rows(rows, out)
+    if rows:
+        rel = "figures/summary.png"
+        _save(plot.summary(rows), out / rel)
+        figures = figures + comparison_figs + [
+            (rel, "Summary: MAE and max dynamic error per condition, scenario and controller "
+                  "(ours)", "summary")]
+    write_rows(rows + engine_rows, out)
     _write_report(out / "report.md", rows, runs, figures, conds, scens, ctrls, dt, t_end,
-                  time.perf_counter() - t_start)
-    return rows
+                  time.perf_counter() - t_start, extra=extra)
+    return rows + engine_rows
+
+
+def _engine_study(out: Path, conds: list[str], scens: list[str], ctrls: list[str], dt: float,
+                  t_end: float, bar: Any, linear_rows: Sequence[Mapping[str, Any]]
+                  ) -> tuple[list[dict[str, Any]], list[str]]:
+    """The engine's runs: rows, and the report section (figures written), with
+    the linear study's rows beside them."""
+    from .report_engine import engine_scenario, engine_section
+
+    rows: list[dict[str, Any]] = []
+    failures: list[tuple[str, str]] = []
+    figures: list[tuple[str, str]] = []
+    for cond in conds:
+        for scen in [engine_scenario(s) for s in scens]:
+            results: dict[str, Any] = {}
+            case = None
+            for ctrl in ctrls:
+                bar.set_postfix_str(f"engine {cond} {scen} {ctrl}")
+                case, result, run = _run_one(cond, scen, ctrl, dt, t_end, plant="nonlinear")
+                rows += _rows_for(case, result, run)
+                if run.diverged_at is not None:
+                    failures.append((f"{cond} {scen} {plot.display_name(ctrl)}", run.message))
+                if result is not None and len(result) >= 2:
+                    results[ctrl] = result
+                bar.update(1)
+            if results and case is not None:
+                for kind, make, what in (("comparison_engine", plot.comparison, "N and ΔN"),
+                                         ("engine_limits", plot.monitored,
+                                          "T₄, thrust and surge margins")):
+                    rel = f"figures/{kind}_{cond}_{scen}.png"
+                    _save(make(results, case), out / rel)
+                    figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))
+    return rows, engine_section(rows + list(linear_rows), failures, figures, conds)
