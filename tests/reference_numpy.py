@@ -1,10 +1,12 @@
 """Independent plain-NumPy reference of the bomac closed loop.
 
-Written only from SPEC.md section 1 (equations) and section 3 (variants), as an
-independent check of the Rust core.  Deliberately simple: one Python loop over
-time, classic RK4, the whole state carried as a dict of arrays.
+Written only from the equations (the paper's (1)-(3), (16)-(20), (23)-(27) and
+the real-time law (43)) and the documented behaviour of the package's
+extensions, as an independent check of the Rust core: it never calls bomac.
+Deliberately simple: one Python loop over time, classic RK4, the whole state
+carried as a dict of arrays.
 
-Conventions (SPEC section 1):
+Conventions:
 
     plant      x'   = At x + Bt Lt (u + Om*^T x)
     actuator   u'   = epst Mt (u - v)
@@ -22,11 +24,30 @@ Conventions (SPEC section 1):
     Om_P' = -eps (GO x) (G^T (s1 + s2))^T
     Lh'   = -eps (B_P^T s2) (GL (v + Om_P^T x))^T
 
-Variants (SPEC section 3):
-    ocm : Lh fixed at I (Lh' = 0), Om_P' uses s1 only.
+Variants:
+    ocm : Lh fixed at Lambda_hat0 (default I; Lh' = 0), Om_P' uses s1 only.
     mrac: as ocm, but B for B_P, A for A_P, every eps of the adaptive laws and
-          the predictor replaced by 1, and P from Am^T P + P Am = -Q.
+          the predictor replaced by 1, P from Am^T P + P Am = -Q, Lh = I.
+    fixed: v = K_x x + K_r r (18)-(19).
+    statespace: xc' = A_c xc + B_c [r; x], v = C_c xc + D_c [r; x], xc(0) = 0.
+
+Extensions of the package, reproduced here:
+    actuator limits: the plant sees clip(u, u_min, u_max) (+ the input
+        disturbance d); u' = eps M (u - v) clipped to +-u_rate, and set to 0
+        where u is at or past a position bound and u' points further out;
+        after every RK4 step u is clipped to [u_min, u_max].
+    projection (theta_max): each of dK_x, dK_r, Om_P and Lh - Lh(0), taken as
+        one vector, keeps its derivative unless its norm is >= theta_max and
+        the derivative points outward (<theta, theta'> > 0); then the radial
+        component is removed: theta' -= <theta, theta'> / |theta|^2 theta.
+    sensor noise: the controller (law, predictor, v) sees x + n_k during step
+        k; n_k = std * N(0, 1) drawn per state from :class:`Rng`, n_0 at the
+        start, n_{k+1} after step k.  Plant, reference model and the recorded
+        e, e_P use the true x.
+    input disturbance d: sampled and held like r, added to u in the plant.
 """
+
+import math
 
 import numpy as np
 import scipy.linalg
@@ -48,7 +69,7 @@ def lyapunov(F, Q):
 
 
 def ref_design(A, B, M, eps, Am, Bm, Q, W):
-    """Design quantities of SPEC section 1."""
+    """Design quantities: B^+, (16) A_P, B_P, (19) K_x, K_r, (39) P, U."""
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     Am = np.asarray(Am, dtype=float)
@@ -95,16 +116,124 @@ def controller_matrices(variant, A, B, M, eps, Am, Bm, Q, W=None):
     raise ValueError(f"unknown variant {variant!r}")
 
 
+# ----------------------------------------------------------------------------
+# seeded normal draws: xoshiro256++ seeded through SplitMix64, Box-Muller
+# ----------------------------------------------------------------------------
+
+_MASK = (1 << 64) - 1
+
+
+def _rotl(x, k):
+    return ((x << k) | (x >> (64 - k))) & _MASK
+
+
+class Rng:
+    """xoshiro256++ (Blackman & Vigna) seeded by four SplitMix64 outputs.
+
+    uniform() = ((next >> 11) + 1) / 2^53, in (0, 1]; normal() is Box-Muller:
+    with u1, u2 drawn in that order, r = sqrt(-2 ln u1), th = 2 pi u2, it
+    returns r cos th and keeps r sin th for the next call.
+    """
+
+    def __init__(self, seed):
+        st = int(seed) & _MASK
+        s = []
+        for _ in range(4):
+            st = (st + 0x9E3779B97F4A7C15) & _MASK
+            z = st
+            z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
+            z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
+            s.append(z ^ (z >> 31))
+        self.s = s
+        self.spare = None
+
+    def next_u64(self):
+        s = self.s
+        result = (_rotl((s[0] + s[3]) & _MASK, 23) + s[0]) & _MASK
+        t = (s[1] << 17) & _MASK
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        s[3] = _rotl(s[3], 45)
+        return result
+
+    def uniform(self):
+        return (float(self.next_u64() >> 11) + 1.0) * (1.0 / float(1 << 53))
+
+    def normal(self):
+        if self.spare is not None:
+            z, self.spare = self.spare, None
+            return z
+        r = math.sqrt(-2.0 * math.log(self.uniform()))
+        th = 2.0 * math.pi * self.uniform()
+        self.spare = r * math.sin(th)
+        return r * math.cos(th)
+
+
+# ----------------------------------------------------------------------------
+# ideal gains of Remark 3
+# ----------------------------------------------------------------------------
+
+def ref_ideal_gains(A, B, M, eps, Am, Bm, Omega_star, Lambda_t=None):
+    """Delta K_x*, Delta K_r* of Remark 3 for the true Omega*, Lambda_t.
+
+    The true input matrix of the reduced model, B_P Lambda = (A^-1 - Psi^T) B L M,
+    with Psi^T = A^-1 B L (I + Om^T A^-1 B L)^-1 Om^T A^-1 (Lemma 1 on
+    (A + B L Om^T)^-1, (13)-(14), B L in place of B), and the right inverse
+    X^-R = (X^T X)^-1 X^T:
+        dK_x* = X^-R (Am/eps - A_P) - K_x,   dK_r* = X^-R Bm/eps - K_r.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n, m = B.shape
+    M = as_matrix(M, m)
+    Am = np.asarray(Am, dtype=float)
+    Bm = np.asarray(Bm, dtype=float)
+    Om = np.asarray(Omega_star, dtype=float).reshape(n, m)
+    L = np.eye(m) if Lambda_t is None else as_matrix(Lambda_t, m)
+    d = ref_design(A, B, M, eps, Am, Bm, 1.0, 1.0)
+    Ai = np.linalg.inv(A)
+    BL = B @ L
+    Psi_T = Ai @ BL @ np.linalg.inv(np.eye(m) + Om.T @ Ai @ BL) @ Om.T @ Ai
+    X = (Ai - Psi_T) @ BL @ M
+    X_R = np.linalg.inv(X.T @ X) @ X.T
+    dKx = X_R @ (Am / eps - d["A_P"]) - d["K_x"]
+    dKr = X_R @ Bm / eps - d["K_r"]
+    return dKx, dKr, X
+
+
+# ----------------------------------------------------------------------------
+# closed loop
+# ----------------------------------------------------------------------------
+
+def _project(theta, dtheta, bound):
+    """Remove the outward radial part of dtheta where |theta| >= bound."""
+    norm2 = float(np.sum(theta * theta))
+    dot = float(np.sum(theta * dtheta))
+    if norm2 >= bound * bound and dot > 0.0:
+        return dtheta - (dot / norm2) * theta
+    return dtheta
+
+
 def ref_simulate(
     At, Bt, epst, Mt, Omega_star, Lambda_t,
-    A, B, M, eps, Am, Bm, Q, W, Gamma_x, Gamma_r, Gamma_Omega,
-    r, dt, Gamma_Lambda=None, gamma=0.0, kappa=0.0, Lambda_hat0=None,
-    hold="linear", x0=None, variant="bomac",
+    A=None, B=None, M=None, eps=None, Am=None, Bm=None, Q=None, W=None,
+    Gamma_x=None, Gamma_r=None, Gamma_Omega=None,
+    r=None, dt=None, Gamma_Lambda=None, gamma=0.0, kappa=0.0, Lambda_hat0=None,
+    hold="linear", x0=None, variant="bomac", theta_max=None,
+    u_min=None, u_max=None, u_rate=None, noise_std=None, noise_seed=0, d=None,
+    statespace=None,
 ):
     """Closed-loop simulation by classic RK4.
 
-    True plant: At, Bt, epst, Mt, Omega_star (n x m), Lambda_t (m x m).
-    Controller (nominal): A, B, M, eps, Am, Bm, Q, W, Gammas, gamma, kappa.
+    True plant: At, Bt, epst, Mt, Omega_star (n x m), Lambda_t (m x m), the
+    optional actuator limits u_min, u_max, u_rate (m,), sensor noise noise_std
+    (n,) with noise_seed, and input disturbance d ((N+1, m) samples).
+    Controller: variant "bomac", "ocm", "mrac" (nominal A, B, M, eps, Am, Bm,
+    Q, W, Gammas, gamma, kappa, Lambda_hat0, theta_max), "fixed" (A, B, Am,
+    Bm) or "statespace" (statespace=(A_c, B_c, C_c, D_c), Am, Bm).
     r: (N+1, q) samples at t_k = k dt.  Returns dict of arrays, time first.
     """
     At = np.asarray(At, dtype=float)
@@ -120,93 +249,160 @@ def ref_simulate(
         r = r[:, None]
     N = r.shape[0] - 1
     q = r.shape[1]
+    adaptive = variant in ("bomac", "ocm", "mrac")
 
-    c = controller_matrices(variant, A, B, M, eps, Am, Bm, Q, W)
-    A_P, B_P, K_x, K_r, P, U, e_c = (
-        c["A_P"], c["B_P"], c["K_x"], c["K_r"], c["P"], c["U"], c["eps"]
-    )
-    Am_invT = np.linalg.inv(Am).T
-    Gx = as_matrix(Gamma_x, n)
-    Gr = as_matrix(Gamma_r, q)
-    GO = as_matrix(Gamma_Omega, n)
-    GL = np.zeros((m, m)) if Gamma_Lambda is None else as_matrix(Gamma_Lambda, m)
+    limited = not (u_min is None and u_max is None and u_rate is None)
+    lo = np.full(m, -np.inf) if u_min is None else np.broadcast_to(np.asarray(u_min, float), (m,))
+    hi = np.full(m, np.inf) if u_max is None else np.broadcast_to(np.asarray(u_max, float), (m,))
+    rate = (np.full(m, np.inf) if u_rate is None
+            else np.broadcast_to(np.asarray(u_rate, float), (m,)))
+    std = np.zeros(n) if noise_std is None else np.broadcast_to(np.asarray(noise_std, float), (n,))
+    noisy = bool(np.any(std > 0))
+    dist = None if d is None else np.asarray(d, dtype=float).reshape(N + 1, m)
 
-    if variant == "bomac":
-        Lh0 = np.eye(m) if Lambda_hat0 is None else as_matrix(Lambda_hat0, m)
+    if adaptive:
+        c = controller_matrices(variant, A, B, M, eps, Am, Bm, Q, W)
+        A_P, B_P, K_x, K_r, P, U, e_c = (
+            c["A_P"], c["B_P"], c["K_x"], c["K_r"], c["P"], c["U"], c["eps"]
+        )
+        Am_invT = np.linalg.inv(Am).T
+        Gx = as_matrix(Gamma_x, n)
+        Gr = as_matrix(Gamma_r, q)
+        GO = as_matrix(Gamma_Omega, n)
+        GL = np.zeros((m, m)) if Gamma_Lambda is None else as_matrix(Gamma_Lambda, m)
+        if variant in ("bomac", "ocm") and Lambda_hat0 is not None:
+            Lh0 = as_matrix(Lambda_hat0, m)
+        else:
+            Lh0 = np.eye(m)
+        nc = 0
+    elif variant == "fixed":
+        K_x = np.linalg.lstsq(np.asarray(B, float), Am - np.asarray(A, float), rcond=None)[0]
+        K_r = np.linalg.lstsq(np.asarray(B, float), Bm, rcond=None)[0]
+        Ac, Bc, Cc, Dc = np.zeros((0, 0)), np.zeros((0, q + n)), np.zeros((m, 0)), None
+        nc = 0
+    elif variant == "statespace":
+        Ac, Bc, Cc, Dc = (np.asarray(a, dtype=float) for a in statespace)
+        nc = Ac.shape[0]
+        Ac, Bc, Cc, Dc = (Ac.reshape(nc, nc), Bc.reshape(nc, q + n), Cc.reshape(m, nc),
+                          Dc.reshape(m, q + n))
     else:
-        Lh0 = np.eye(m)
+        raise ValueError(f"unknown variant {variant!r}")
 
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(n)
 
-    def control(s, rr):
-        return (K_x + s["dK_x"]) @ s["x"] + (K_r + s["dK_r"]) @ rr - s["Omega_P"].T @ s["x"]
+    def control(s, rr, xs):
+        if variant == "fixed":
+            return K_x @ xs + K_r @ rr
+        if variant == "statespace":
+            return Cc @ s["x_c"] + Dc @ np.concatenate([rr, xs])
+        return (K_x + s["dK_x"]) @ xs + (K_r + s["dK_r"]) @ rr - s["Omega_P"].T @ xs
 
-    def deriv(s, rr):
-        x, u, xm, xh = s["x"], s["u"], s["x_m"], s["x_hat"]
-        OmP, Lh = s["Omega_P"], s["Lambda_hat"]
-        v = control(s, rr)
-        e = xm - x
-        eP = xh - x
+    def deriv(s, rr, dd, noise):
+        x, u, xm = s["x"], s["u"], s["x_m"]
+        xs = x + noise                    # what the controller measures
+        v = control(s, rr, xs)
+        out = {}
+        u_seen = np.clip(u, lo, hi) if limited else u
+        if dd is not None:
+            u_seen = u_seen + dd
+        out["x"] = At @ x + Bt @ Lambda_t @ (u_seen + Omega_star.T @ x)
+        du = epst * (Mt @ (u - v))
+        if limited:
+            du = np.clip(du, -rate, rate)
+            du = np.where(((u >= hi) & (du > 0)) | ((u <= lo) & (du < 0)), 0.0, du)
+        out["u"] = du
+        out["x_m"] = Am @ xm + Bm @ rr
+        if variant == "statespace":
+            out["x_c"] = Ac @ s["x_c"] + Bc @ np.concatenate([rr, xs])
+        if not adaptive:
+            return out
+
+        xh, OmP, Lh = s["x_hat"], s["Omega_P"], s["Lambda_hat"]
+        e = xm - xs
+        eP = xh - xs
         G = B_P @ Lh
-
-        d = {}
-        d["x"] = At @ x + Bt @ Lambda_t @ (u + Omega_star.T @ x)
-        d["u"] = epst * (Mt @ (u - v))
-        d["x_m"] = Am @ xm + Bm @ rr
-        d["x_hat"] = Am @ xh + (e_c * A_P - Am) @ x + e_c * (G @ (v + OmP.T @ x))
+        out["x_hat"] = Am @ xh + (e_c * A_P - Am) @ xs + e_c * (G @ (v + OmP.T @ xs))
 
         s1 = P @ e + gamma * e_c * (Am_invT @ (P @ (G @ v)))
-        w = v + 2.0 * (OmP.T @ x)
+        w = v + 2.0 * (OmP.T @ xs)
         s2 = U @ eP - kappa * e_c * (Am_invT @ (U @ (G @ w)))
 
-        d["dK_x"] = e_c * np.outer(G.T @ s1, Gx @ x)
-        d["dK_r"] = e_c * np.outer(G.T @ s1, Gr @ rr)
+        dKx = e_c * np.outer(G.T @ s1, Gx @ xs)
+        dKr = e_c * np.outer(G.T @ s1, Gr @ rr)
         if variant == "bomac":
-            d["Omega_P"] = -e_c * np.outer(GO @ x, G.T @ (s1 + s2))
-            d["Lambda_hat"] = -e_c * np.outer(B_P.T @ s2, GL @ (v + OmP.T @ x))
+            dOm = -e_c * np.outer(GO @ xs, G.T @ (s1 + s2))
+            dLh = -e_c * np.outer(B_P.T @ s2, GL @ (v + OmP.T @ xs))
         else:
-            d["Omega_P"] = -e_c * np.outer(GO @ x, G.T @ s1)
-            d["Lambda_hat"] = np.zeros((m, m))
-        return d
+            dOm = -e_c * np.outer(GO @ xs, G.T @ s1)
+            dLh = np.zeros((m, m))
+        if theta_max is not None:
+            dKx = _project(s["dK_x"], dKx, theta_max)
+            dKr = _project(s["dK_r"], dKr, theta_max)
+            dOm = _project(OmP, dOm, theta_max)
+            dLh = _project(Lh - Lh0, dLh, theta_max)
+        out.update(dK_x=dKx, dK_r=dKr, Omega_P=dOm, Lambda_hat=dLh)
+        return out
 
-    def add(s, d, h):
-        return {k: s[k] + h * d[k] for k in s}
+    def add(s, dv, h):
+        return {k: s[k] + h * dv[k] for k in s}
 
-    state = dict(
-        x=x0.copy(), u=np.zeros(m), x_m=x0.copy(), x_hat=x0.copy(),
-        dK_x=np.zeros((m, n)), dK_r=np.zeros((m, q)),
-        Omega_P=np.zeros((n, m)), Lambda_hat=Lh0.copy(),
-    )
+    state = dict(x=x0.copy(), u=np.zeros(m), x_m=x0.copy())
+    if adaptive:
+        state.update(x_hat=x0.copy(), dK_x=np.zeros((m, n)), dK_r=np.zeros((m, q)),
+                     Omega_P=np.zeros((n, m)), Lambda_hat=Lh0.copy())
+    if variant == "statespace":
+        state["x_c"] = np.zeros(nc)
+
+    rng = Rng(noise_seed)
+
+    def draw():
+        if not noisy:
+            return np.zeros(n)
+        return np.array([std[i] * rng.normal() for i in range(n)])
 
     names = ["x", "u", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
-    out = {k: np.zeros((N + 1,) + state[k].shape) for k in names}
+    shapes = dict(x=(n,), u=(m,), x_m=(n,), x_hat=(n,), dK_x=(m, n), dK_r=(m, q),
+                  Omega_P=(n, m), Lambda_hat=(m, m))
+    out = {k: np.zeros((N + 1,) + shapes[k]) for k in names}
     out["v"] = np.zeros((N + 1, m))
 
-    def record(k, s):
+    def record(k, s, noise):
         for name in names:
-            out[name][k] = s[name]
-        out["v"][k] = control(s, r[k])
+            if name in s:
+                out[name][k] = s[name]
+        if not adaptive:                 # no predictor: x_hat = x; Lh = I
+            out["x_hat"][k] = s["x"]
+            out["Lambda_hat"][k] = np.eye(m)
+        out["v"][k] = control(s, r[k], s["x"] + noise)
 
-    record(0, state)
+    noise = draw()
+    record(0, state, noise)
     for k in range(N):
-        r0 = r[k]
+        if dist is None:
+            d0 = d_half = d1 = None
         if hold == "linear":
-            r_half = 0.5 * (r[k] + r[k + 1])
-            r1 = r[k + 1]
+            r0, r_half, r1 = r[k], 0.5 * (r[k] + r[k + 1]), r[k + 1]
+            if dist is not None:
+                d0, d_half, d1 = dist[k], 0.5 * (dist[k] + dist[k + 1]), dist[k + 1]
         elif hold == "zero":
-            r_half = r[k]
-            r1 = r[k]
+            r0 = r_half = r1 = r[k]
+            if dist is not None:
+                d0 = d_half = d1 = dist[k]
         else:
             raise ValueError(f"unknown hold {hold!r}")
-        k1 = deriv(state, r0)
-        k2 = deriv(add(state, k1, dt / 2), r_half)
-        k3 = deriv(add(state, k2, dt / 2), r_half)
-        k4 = deriv(add(state, k3, dt), r1)
+        k1 = deriv(state, r0, d0, noise)
+        k2 = deriv(add(state, k1, dt / 2), r_half, d_half, noise)
+        k3 = deriv(add(state, k2, dt / 2), r_half, d_half, noise)
+        k4 = deriv(add(state, k3, dt), r1, d1, noise)
         state = {
             key: state[key] + dt / 6.0 * (k1[key] + 2 * k2[key] + 2 * k3[key] + k4[key])
             for key in state
         }
-        record(k + 1, state)
+        if limited:
+            state["u"] = np.clip(state["u"], lo, hi)
+        if noisy:
+            noise = draw()
+        record(k + 1, state, noise)
 
     out["t"] = dt * np.arange(N + 1)
     out["e"] = out["x_m"] - out["x"]

@@ -146,7 +146,7 @@ def make_controller(c, variant):
         return bomac.Ocm(
             A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
             Q=c["Q"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
-            Gamma_Omega=c["Gamma_Omega"], gamma=c["gamma"],
+            Gamma_Omega=c["Gamma_Omega"], gamma=c["gamma"], Lambda_hat0=c["Lambda_hat0"],
         )
     if variant == "mrac":
         return bomac.Mrac(
