@@ -1,6 +1,8 @@
 """Compare the bomac package against the independent NumPy reference.
 
-The reference (tests/reference_numpy.py) is written from SPEC.md section 1 only.
+The reference (tests/reference_numpy.py) is written from the paper's equations
+and the documented behaviour of the extensions (limits, projection, noise,
+disturbance), never from the package.
 Relative error per array: max|a - b| / max(1, max|b|), b = reference.
 Run with ``pytest -s`` to see the measured errors.
 """
@@ -13,18 +15,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, os.path.dirname(__file__))
-from reference_numpy import ref_design, ref_simulate  # noqa: E402
+from reference_numpy import ref_design, ref_ideal_gains, ref_simulate  # noqa: E402
 
-try:
-    import bomac
+import bomac  # noqa: E402  (a missing build is an error here, never a skip)
 
-    HAVE_BOMAC = hasattr(bomac, "simulate")
-except ImportError:  # package not built yet
-    bomac = None
-    HAVE_BOMAC = False
-
-needs_bomac = pytest.mark.skipif(not HAVE_BOMAC, reason="bomac not importable")
-
+# Both sides integrate the same RK4 steps in float64 with differently ordered
+# sums (the package folds Omega* into A once, keeps row-major kernels): they
+# differ by round-off amplified by the adaptive loop, measured at <= 1e-12 on
+# these cases (pytest -s prints it); 1e-9 leaves room for that and for BLAS
+# differences, while any change to the law moves the arrays by far more.
 TOL_SIM = 1e-9
 TOL_DESIGN = 1e-12
 
@@ -47,7 +46,7 @@ def rel_err(a, b):
 # ----------------------------------------------------------------------------
 
 def paper_case():
-    """SPEC section 2 numbers, with a nonzero Omega* and Lambda_t != I."""
+    """The paper's turbofan numbers (section IV), with a nonzero Omega* and Lambda_t != I."""
     I2 = np.eye(2)
     A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
     B = np.array([[0.4829, 1.9816], [0.6643, -0.01428]])
@@ -122,10 +121,15 @@ RANDOM_SIZES = [(3, 2, 2, 11), (3, 1, 3, 12), (1, 1, 1, 13), (4, 2, 3, 14)]
 # running both sides
 # ----------------------------------------------------------------------------
 
-def run_reference(case, variant, hold):
+PLANT_EXT = ("u_min", "u_max", "u_rate", "noise_std", "noise_seed")
+
+
+def run_reference(case, variant, hold, **ext):
+    """ext: theta_max, statespace, d and the plant extensions of PLANT_EXT."""
     c, p = case["ctrl"], case["plant"]
     return ref_simulate(
-        p["A"], p["B"], p["eps"], p["M"], p["Omega"], p["Lambda"],
+        At=p["A"], Bt=p["B"], epst=p["eps"], Mt=p["M"], Omega_star=p["Omega"],
+        Lambda_t=p["Lambda"], **ext,
         A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
         Q=c["Q"], W=c["W"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
         Gamma_Omega=c["Gamma_Omega"], Gamma_Lambda=c["Gamma_Lambda"],
@@ -134,7 +138,18 @@ def run_reference(case, variant, hold):
     )
 
 
-def make_controller(c, variant):
+def make_controller(c, variant, theta_max=None, statespace=None):
+    if variant in ("bomac", "ocm", "mrac"):
+        ctrl = _make_adaptive(c, variant)
+        return ctrl if theta_max is None else ctrl.replace(theta_max=theta_max)
+    if variant == "fixed":
+        return bomac.Fixed(A=c["A"], B=c["B"], Am=c["Am"], Bm=c["Bm"])
+    if variant == "statespace":
+        return bomac.StateSpaceController(*statespace, Am=c["Am"], Bm=c["Bm"])
+    raise ValueError(variant)
+
+
+def _make_adaptive(c, variant):
     if variant == "bomac":
         return bomac.Bomac(
             A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
@@ -157,18 +172,21 @@ def make_controller(c, variant):
     raise ValueError(variant)
 
 
-def run_package(case, variant, hold, dt=None, r=None):
+def run_package(case, variant, hold, dt=None, r=None, **ext):
     p = case["plant"]
     plant = bomac.Plant(A=p["A"], B=p["B"], M=p["M"], eps=p["eps"],
-                        Omega=p["Omega"], Lambda=p["Lambda"])
-    ctrl = make_controller(case["ctrl"], variant)
+                        Omega=p["Omega"], Lambda=p["Lambda"],
+                        **{k: ext[k] for k in PLANT_EXT if k in ext})
+    ctrl = make_controller(case["ctrl"], variant, ext.get("theta_max"), ext.get("statespace"))
     return bomac.simulate(plant, ctrl, case["r"] if r is None else r,
-                          dt=case["dt"] if dt is None else dt, hold=hold, x0=case["x0"])
+                          dt=case["dt"] if dt is None else dt, hold=hold, x0=case["x0"],
+                          d=ext.get("d"))
 
 
-def compare(case, variant, hold):
-    ref = run_reference(case, variant, hold)
-    res = run_package(case, variant, hold)
+def compare(case, variant, hold, **ext):
+    """Package and reference agree to TOL_SIM on every recorded array; returns both."""
+    ref = run_reference(case, variant, hold, **ext)
+    res = run_package(case, variant, hold, **ext)
     errs = {k: rel_err(getattr(res, k), ref[k]) for k in ARRAYS}
     worst = max(errs, key=errs.get)
     print(f"\n[{case['name']} | {variant} | {hold}] worst {worst}={errs[worst]:.2e}  "
@@ -181,6 +199,7 @@ def compare(case, variant, hold):
     assert not bad, f"{case['name']} {variant} {hold}: rel errors above {TOL_SIM}: {bad}"
     # sanity: the run did something
     assert np.max(np.abs(ref["x"])) > 1e-3
+    return res, ref
 
 
 # ----------------------------------------------------------------------------
@@ -257,14 +276,12 @@ def package_design(c):
                         Bm=c["Bm"], Q=c["Q"], W=c["W"])
 
 
-@needs_bomac
 def test_design_paper_numbers():
     d = package_design(paper_case()["ctrl"])
     check_paper_design({k: np.asarray(getattr(d, k)) for k in
                         ["A_P", "B_P", "K_x", "K_r", "P", "U"]})
 
 
-@needs_bomac
 @pytest.mark.parametrize("which", ["paper"] + [f"{s}" for s in RANDOM_SIZES])
 def test_design_matches_reference(which):
     case = paper_case() if which == "paper" else random_case(*eval(which))
@@ -281,14 +298,12 @@ def test_design_matches_reference(which):
 # closed loop
 # ----------------------------------------------------------------------------
 
-@needs_bomac
 @pytest.mark.parametrize("hold", ["linear", "zero"])
 @pytest.mark.parametrize("variant", ["bomac", "ocm", "mrac"])
 def test_simulate_paper(variant, hold):
     compare(paper_case(), variant, hold)
 
 
-@needs_bomac
 @pytest.mark.parametrize("hold", ["linear", "zero"])
 @pytest.mark.parametrize("variant", ["bomac", "ocm", "mrac"])
 @pytest.mark.parametrize("size", RANDOM_SIZES, ids=lambda s: "n{}m{}q{}s{}".format(*s))
@@ -296,7 +311,6 @@ def test_simulate_random(size, variant, hold):
     compare(random_case(*size), variant, hold)
 
 
-@needs_bomac
 def test_simulate_default_x0_and_shapes():
     case = random_case(3, 2, 2, 21, N=50)
     case["x0"] = None
@@ -347,7 +361,6 @@ def convergence_ratio(runner, T, h):
     return e1, e2, e1 / e2
 
 
-@needs_bomac
 def test_rk4_order_package():
     case = convergence_case(1.0)  # the paper's gains
 
@@ -371,3 +384,137 @@ def test_rk4_order_reference():
     e1, e2, ratio = convergence_ratio(runner, T=1.0, h=5e-3)
     print(f"\n[RK4 reference] err(dt)={e1:.3e} err(dt/2)={e2:.3e} ratio={ratio:.2f}")
     assert 12.0 < ratio < 20.0
+
+
+# ----------------------------------------------------------------------------
+# the extensions: actuator limits, projection, noise, disturbance, LTI laws
+# ----------------------------------------------------------------------------
+
+def _disturbance(case, seed=3, scale=0.2):
+    rng = np.random.default_rng(seed)
+    m = np.asarray(case["plant"]["B"]).shape[1]
+    return scale * rng.normal(size=(case["r"].shape[0], m))
+
+
+@pytest.mark.parametrize("hold", ["linear", "zero"])
+@pytest.mark.parametrize("variant", ["bomac", "ocm", "mrac", "fixed"])
+def test_position_limits_stop_the_actuator_like_the_reference(variant, hold):
+    """|u| <= 0.05 is reached within a few ms on the paper's case; the
+    actuator then rests on the bound (u' = 0 there) while v keeps pushing."""
+    lim = dict(u_min=-0.05, u_max=np.array([0.05, 0.03]), u_rate=np.inf)
+    res, ref = compare(paper_case(), variant, hold, **lim)
+    assert res.u_at_limit.any(), "the limits were never active: the test checks nothing"
+    lo, hi = np.full(2, -0.05), lim["u_max"]
+    resting = (ref["u"] <= lo) | (ref["u"] >= hi)
+    pushing = resting & ((ref["v"] < lo) | (ref["v"] > hi))
+    assert pushing.sum() > 20, "v never pushed past a bound the actuator rests on"
+
+
+@pytest.mark.parametrize("variant", ["bomac", "mrac"])
+def test_rate_limit_like_the_reference(variant):
+    res, ref = compare(paper_case(), variant, "linear", u_rate=np.array([0.3, 0.2]))
+    assert res.u_rate_limited.any()
+    du = np.diff(ref["u"], axis=0) / paper_case()["dt"]
+    # the rate bound holds for the integrated u (to RK4's averaging, exactly)
+    assert np.all(np.abs(du) <= np.array([0.3, 0.2]) * (1 + 1e-12))
+
+
+def test_position_and_rate_limits_with_noise_and_disturbance_like_the_reference():
+    case = paper_case()
+    compare(case, "bomac", "zero", u_min=np.array([-0.05, -1.0]), u_max=np.array([0.02, 1.0]),
+            u_rate=np.array([0.5, 0.2]), noise_std=np.array([0.01, 0.02]), noise_seed=11,
+            d=_disturbance(case))
+
+
+@pytest.mark.parametrize("seed", [0, 7, 2**64 - 1])
+def test_seeded_sensor_noise_gives_the_references_draws(seed):
+    """The controller sees the same noise sequence as the reference's
+    reimplementation of the generator; a different seed gives another run."""
+    case = random_case(3, 2, 2, 31, N=200)
+    res, ref = compare(case, "bomac", "linear", noise_std=np.array([0.01, 0.0, 0.02]),
+                       noise_seed=seed)
+    other = run_reference(case, "bomac", "linear", noise_std=np.array([0.01, 0.0, 0.02]),
+                          noise_seed=seed ^ 1)
+    assert rel_err(res.v, other["v"]) > 1e-4
+
+
+@pytest.mark.parametrize("hold", ["linear", "zero"])
+def test_input_disturbance_like_the_reference(hold):
+    case = random_case(3, 2, 2, 32, N=200)
+    res, ref = compare(case, "bomac", hold, d=_disturbance(case))
+    plain = run_reference(case, "bomac", hold)
+    assert rel_err(res.x, plain["x"]) > 1e-5      # the disturbance did act
+
+
+def test_projection_holds_parameters_on_the_bound_like_the_reference():
+    """theta_max = 0.03 on the paper's case: Omega_P and Lambda_hat - I reach
+    the ball and move along it (outward component removed)."""
+    case = paper_case()
+    res, ref = compare(case, "bomac", "linear", theta_max=0.03)
+    norm = np.sqrt((ref["Omega_P"] ** 2).sum(axis=(1, 2)))
+    assert np.sum(norm >= 0.03) > 100
+    free = run_reference(case, "bomac", "linear")
+    assert np.sqrt((free["Omega_P"] ** 2).sum(axis=(1, 2))).max() > 0.1   # free: 3x further
+
+
+def test_projection_lets_parameters_move_back_inside_like_the_reference():
+    """A parameter on the bound whose derivative points inward keeps it:
+    on this case Lambda_hat - Lambda_hat(0) reaches |.| = 1.0 and then falls to
+    about half of it, in package and reference alike."""
+    case = random_case(3, 2, 2, 12, N=300)
+    res, ref = compare(case, "bomac", "linear", theta_max=1.0)
+    dev = ref["Lambda_hat"] - case["ctrl"]["Lambda_hat0"]
+    norm = np.sqrt((dev ** 2).sum(axis=(1, 2)))
+    hit = int(np.argmax(norm >= 1.0))
+    assert norm[hit] >= 1.0 and norm[hit:].min() < 0.7, (hit, norm[hit:].min())
+    pkg = np.sqrt(((res.Lambda_hat - case["ctrl"]["Lambda_hat0"]) ** 2).sum(axis=(1, 2)))
+    assert pkg[-1] < 0.7
+
+
+@pytest.mark.parametrize("variant", ["ocm", "mrac"])
+def test_projection_of_ocm_and_mrac_like_the_reference(variant):
+    compare(paper_case(), variant, "zero", theta_max=0.01)
+
+
+@pytest.mark.parametrize("size", RANDOM_SIZES, ids=lambda s: "n{}m{}q{}s{}".format(*s))
+def test_fixed_gain_controller_like_the_reference(size):
+    case = random_case(*size)
+    res, ref = compare(case, "fixed", "linear")
+    assert np.all(res.dK_x == 0) and np.all(res.Lambda_hat == np.eye(size[1]))
+
+
+def test_state_space_controller_like_the_reference():
+    case = random_case(3, 2, 2, 33, N=200)
+    rng = np.random.default_rng(5)
+    k, n, m, q = 2, 3, 2, 2
+    ss = (-2.0 * np.eye(k) + 0.3 * rng.normal(size=(k, k)), rng.normal(size=(k, q + n)),
+          0.5 * rng.normal(size=(m, k)), 0.5 * rng.normal(size=(m, q + n)))
+    for hold in ("linear", "zero"):
+        res, ref = compare(case, "statespace", hold, statespace=ss)
+        assert np.array_equal(res.x_hat, res.x)
+
+
+# ----------------------------------------------------------------------------
+# ideal gains of Remark 3
+# ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("which", ["paper", "zero_omega", "random"])
+def test_ideal_gains_match_the_reference_with_omega_and_lambda(which):
+    case = paper_case() if which != "random" else random_case(3, 3, 2, 41)
+    c, p = case["ctrl"], case["plant"]
+    Om = np.zeros_like(p["Omega"]) if which == "zero_omega" else p["Omega"]
+    Lam = p["Lambda"]
+    assert not np.allclose(Lam, np.eye(Lam.shape[0]))
+    d = bomac.design(A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
+                     Q=1.0, W=1.0)
+    dKx, dKr = bomac.ideal_gains(d, Om, Lam)
+    rx, rr, X = ref_ideal_gains(c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"], Om, Lam)
+    # Both solve the same small linear systems; 1e-10 allows their conditioning.
+    assert rel_err(dKx, rx) < 1e-10 and rel_err(dKr, rr) < 1e-10
+    # and (21) holds exactly for square B_P Lambda
+    np.testing.assert_allclose(X @ (d.K_x + dKx), np.asarray(c["Am"]) / c["eps"] - d.A_P,
+                               atol=1e-9 * max(1.0, np.abs(d.A_P).max()))
+    np.testing.assert_allclose(X @ (d.K_r + dKr), np.asarray(c["Bm"]) / c["eps"], atol=1e-9)
+    # Lambda matters: with Lambda = I the gains differ
+    dKx_I, _ = bomac.ideal_gains(d, Om, None)
+    assert rel_err(dKx_I, dKx) > 1e-3
