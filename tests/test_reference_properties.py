@@ -1,0 +1,157 @@
+"""Property test: on random valid closed loops the package equals the NumPy reference.
+
+Hypothesis draws the structure of a configuration (sizes n, m, q; controller;
+hold; which of Omega*, Lambda_t != I, x0, Lambda_hat(0), actuator position and
+rate limits, projection, sensor noise and input disturbance are present; the
+number of steps) and a seed from which the matrices are drawn: Hurwitz A, Am,
+M with a negative-definite symmetric part; B of full column rank; SPD Q, W and
+adaptation rates; a true plant perturbed from the nominal one.  The package
+(``bomac.simulate``) and the independent reference (``reference_numpy``) must
+agree on every recorded array to the tolerance of ``test_against_numpy``.
+
+``BOMAC_PROPERTY_SCALE=20`` multiplies the example count.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import warnings
+
+import numpy as np
+from hypothesis import HealthCheck, assume, given, note, settings
+from hypothesis import strategies as st
+
+sys.path.insert(0, os.path.dirname(__file__))
+from reference_numpy import ref_simulate  # noqa: E402
+from test_against_numpy import ARRAYS, TOL_SIM, rel_err  # noqa: E402
+
+import bomac  # noqa: E402
+
+SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
+KINDS = ("bomac", "ocm", "mrac", "fixed", "statespace")
+
+
+def _hurwitz(rng, n, shift):
+    G = rng.normal(size=(n, n))
+    S = rng.normal(size=(n, n))
+    return -(shift * np.eye(n) + 0.3 * G @ G.T) + 0.5 * (S - S.T)
+
+
+def _spd(rng, n, scale):
+    if rng.random() < 0.3:
+        return float(scale * rng.uniform(0.5, 1.5))       # a scalar means scalar * I
+    G = rng.normal(size=(n, n))
+    S = scale * (np.eye(n) + 0.2 * G @ G.T / n)
+    return 0.5 * (S + S.T)
+
+
+@st.composite
+def configurations(draw):
+    n = draw(st.integers(1, 4))
+    m = draw(st.integers(1, n))
+    q = draw(st.integers(1, 3))
+    kind = draw(st.sampled_from(KINDS))
+    hold = draw(st.sampled_from(["linear", "zero"]))
+    flags = {f: draw(st.booleans()) for f in
+             ("omega", "lambda", "x0", "lambda_hat0", "position", "rate", "projection",
+              "noise", "disturbance")}
+    steps = draw(st.integers(100, 300))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+
+    dt = 1e-3
+    A = _hurwitz(rng, n, 1.0)
+    B = rng.normal(size=(n, m)) + 2.0 * np.eye(n, m)
+    M = _hurwitz(rng, m, 10.0)
+    eps = float(rng.uniform(0.1, 0.5))
+    Am = _hurwitz(rng, n, 4.0)
+    Bm = rng.normal(size=(n, q))
+    gain = float(rng.uniform(10.0, 300.0))
+    ctrl = dict(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=_spd(rng, n, 5.0),
+                W=_spd(rng, n, 100.0), Gamma_x=_spd(rng, n, gain), Gamma_r=_spd(rng, q, gain),
+                Gamma_Omega=_spd(rng, n, 2 * gain), Gamma_Lambda=_spd(rng, m, gain),
+                gamma=float(rng.uniform(0, 0.05)), kappa=float(rng.uniform(0, 0.05)),
+                Lambda_hat0=(np.eye(m) + 0.1 * rng.normal(size=(m, m))
+                             if flags["lambda_hat0"] else None))
+    plant = dict(A=A * (1 + 0.05 * rng.normal(size=(n, n))),
+                 B=B * (1 + 0.05 * rng.normal(size=(n, m))),
+                 M=M * (1 + 0.05 * rng.normal()), eps=eps * float(rng.uniform(0.8, 1.2)),
+                 Omega=0.2 * rng.normal(size=(n, m)) if flags["omega"] else None,
+                 Lambda=(np.eye(m) + 0.15 * rng.normal(size=(m, m))
+                         if flags["lambda"] else None))
+    ext = {}
+    if flags["position"]:
+        ext["u_min"] = -rng.uniform(0.02, 0.5, size=m)
+        ext["u_max"] = rng.uniform(0.02, 0.5, size=m)
+    if flags["rate"]:
+        ext["u_rate"] = rng.uniform(0.1, 5.0, size=m)
+    if flags["noise"]:
+        ext["noise_std"] = rng.uniform(0.0, 0.02, size=n)
+        ext["noise_seed"] = int(rng.integers(0, 2**63))
+    t = dt * np.arange(steps + 1)
+    freqs = rng.uniform(1.0, 8.0, size=q)
+    r = rng.uniform(0.2, 1.0, size=q) * np.sin(np.outer(t, freqs) + rng.uniform(0, 6, size=q))
+    d = 0.2 * rng.normal(size=(steps + 1, m)) if flags["disturbance"] else None
+    x0 = 0.1 * rng.normal(size=n) if flags["x0"] else None
+    theta_max = float(rng.uniform(0.01, 0.5)) if flags["projection"] else None
+    ss = None
+    if kind == "statespace":
+        k = int(rng.integers(0, 3))
+        ss = (_hurwitz(rng, k, 2.0) if k else np.zeros((0, 0)), rng.normal(size=(k, q + n)),
+              0.5 * rng.normal(size=(m, k)), 0.5 * rng.normal(size=(m, q + n)))
+    return dict(n=n, m=m, q=q, kind=kind, hold=hold, ctrl=ctrl, plant=plant, ext=ext, r=r,
+                d=d, x0=x0, dt=dt, theta_max=theta_max, statespace=ss, flags=flags, seed=seed)
+
+
+def _package(cfg):
+    c, p = cfg["ctrl"], cfg["plant"]
+    plant = bomac.Plant(**p, **cfg["ext"])
+    kind = cfg["kind"]
+    adaptive = dict(theta_max=cfg["theta_max"])
+    if kind == "bomac":
+        ctrl = bomac.Bomac(**c, **adaptive)
+    elif kind == "ocm":
+        ctrl = bomac.Ocm(**{k: c[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
+                                              "Gamma_r", "Gamma_Omega", "gamma",
+                                              "Lambda_hat0")}, **adaptive)
+    elif kind == "mrac":
+        ctrl = bomac.Mrac(**{k: c[k] for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
+                                               "Gamma_Omega", "gamma")}, **adaptive)
+    elif kind == "fixed":
+        ctrl = bomac.Fixed(A=c["A"], B=c["B"], Am=c["Am"], Bm=c["Bm"])
+    else:
+        ctrl = bomac.StateSpaceController(*cfg["statespace"], Am=c["Am"], Bm=c["Bm"])
+    return bomac.simulate(plant, ctrl, cfg["r"], dt=cfg["dt"], hold=cfg["hold"], x0=cfg["x0"],
+                          d=cfg["d"])
+
+
+def _reference(cfg):
+    c, p = cfg["ctrl"], cfg["plant"]
+    return ref_simulate(
+        p["A"], p["B"], p["eps"], p["M"], p["Omega"], p["Lambda"], **c, r=cfg["r"],
+        dt=cfg["dt"], hold=cfg["hold"], x0=cfg["x0"], variant=cfg["kind"],
+        theta_max=cfg["theta_max"], statespace=cfg["statespace"], d=cfg["d"], **cfg["ext"])
+
+
+@settings(max_examples=max(1, int(40 * SCALE)), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(cfg=configurations())
+def test_package_equals_reference_on_random_valid_configurations(cfg):
+    note(f"kind={cfg['kind']} n,m,q={cfg['n'], cfg['m'], cfg['q']} hold={cfg['hold']} "
+         f"flags={cfg['flags']} seed={cfg['seed']}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")             # least-squares matching warnings
+        with np.errstate(all="ignore"):
+            ref = _reference(cfg)
+    # A run that grows large amplifies round-off beyond any fixed tolerance:
+    # compare only runs that stay in a physically meaningful range.
+    assume(all(np.all(np.isfinite(ref[k])) and np.max(np.abs(ref[k])) < 1e3 for k in ARRAYS))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = _package(cfg)
+    errs = {k: rel_err(getattr(res, k), ref[k]) for k in ARRAYS}
+    bad = {k: v for k, v in errs.items() if not v <= TOL_SIM}
+    assert not bad, f"package and reference differ: {bad}"
+    if "u_min" in cfg["ext"]:
+        assert np.all(res.u >= cfg["ext"]["u_min"]) and np.all(res.u <= cfg["ext"]["u_max"])
