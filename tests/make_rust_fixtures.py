@@ -1,0 +1,260 @@
+"""Write the reference trajectories that `cargo test --test reference` compares with.
+
+Every fixture is produced by the independent NumPy reference
+(``tests/reference_numpy.py``), never by the package, so a change to the law
+in the Rust core fails the Rust suite on its own. Run from the repository root:
+
+    python tests/make_rust_fixtures.py            # rewrite rust/tests/fixtures/
+    python tests/make_rust_fixtures.py --check    # also print the package's deviation
+
+File format (one item per line, '#' starts a comment line):
+
+    s <key> <text>                          a string (kind, hold, a u64 seed)
+    m <key> <rows> <cols> <v> <v> ...       a matrix, row-major, repr() floats
+
+Inputs: the true plant (plant_a, plant_b, plant_m, plant_eps, optional
+plant_omega, plant_lambda, u_min/u_max/u_rate, noise_std + s noise_seed), the
+reference model (am, bm), the law either as the adaptive parameters the core
+takes (a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r, gamma_omega,
+gamma_lambda, gamma, kappa, lambda_hat0, optional theta_max) or as an LTI
+controller (ss_a, ss_b, ss_c, ss_d); the run (r, optional d, x0, dt, s hold,
+record_every). Expected: x, u, v, x_m, x_hat, dk_x, dk_r, omega_p, lambda_hat,
+one row per recorded sample (every record_every-th step), each matrix
+flattened row-major.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from reference_numpy import as_matrix, controller_matrices, ref_simulate  # noqa: E402
+
+OUT = os.path.join(os.path.dirname(HERE), "rust", "tests", "fixtures")
+RECORD_EVERY = 10
+EXPECTED = ["x", "u", "v", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
+KEY = dict(dK_x="dk_x", dK_r="dk_r", Omega_P="omega_p", Lambda_hat="lambda_hat")
+
+
+# ----------------------------------------------------------------------------
+# cases
+# ----------------------------------------------------------------------------
+
+def paper(steps=300):
+    """The paper's turbofan numbers (section IV), with Omega* != 0 and Lambda_t != I."""
+    I2 = np.eye(2)
+    A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
+    B = np.array([[0.4829, 1.9816], [0.6643, -0.01428]])
+    ctrl = dict(A=A, B=B, M=-20.0 * I2, eps=0.1, Am=-10.0 * I2, Bm=10.0 * I2, Q=10.0,
+                W=1850.0, Gamma_x=100.0, Gamma_r=100.0, Gamma_Omega=np.diag([1000.0, 50.0]),
+                Gamma_Lambda=np.diag([45.0, 673.0]), gamma=0.005, kappa=0.005,
+                Lambda_hat0=None)
+    plant = dict(A=A, B=B, M=-20.0 * I2, eps=0.1,
+                 Omega=0.3 * np.array([[1.0, -0.5], [0.2, 0.4]]), Lambda=np.diag([0.8, 1.1]))
+    t = 1e-3 * np.arange(steps + 1)
+    r = np.column_stack([-0.3 * np.sin(3.0 * t), -0.15 * t + 0.05 * np.sin(5.0 * t)])
+    return dict(ctrl=ctrl, plant=plant, r=r, dt=1e-3, x0=None)
+
+
+def _hurwitz(rng, n, shift):
+    G = rng.normal(size=(n, n))
+    S = rng.normal(size=(n, n))
+    return -(shift * np.eye(n) + 0.3 * G @ G.T) + 0.5 * (S - S.T)
+
+
+def _spd(rng, n, scale):
+    G = rng.normal(size=(n, n))
+    return scale * (np.eye(n) + 0.2 * G @ G.T / n)
+
+
+def random(n, m, q, seed, steps=300, gain=300.0):
+    """A random non-square loop (same construction as test_against_numpy.random_case)."""
+    rng = np.random.default_rng(seed)
+    A = _hurwitz(rng, n, 2.0)
+    B = rng.normal(size=(n, m)) + np.eye(n, m)
+    M = _hurwitz(rng, m, 10.0)
+    eps = float(rng.uniform(0.1, 0.5))
+    Am = _hurwitz(rng, n, 5.0)
+    Bm = rng.normal(size=(n, q))
+    ctrl = dict(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=_spd(rng, n, 5.0),
+                W=_spd(rng, n, 50.0), Gamma_x=_spd(rng, n, gain), Gamma_r=_spd(rng, q, gain),
+                Gamma_Omega=_spd(rng, n, 2 * gain), Gamma_Lambda=_spd(rng, m, gain),
+                gamma=0.01, kappa=0.02, Lambda_hat0=np.eye(m) + 0.05 * rng.normal(size=(m, m)))
+    plant = dict(A=A * (1.0 + 0.05 * rng.normal(size=(n, n))),
+                 B=B * (1.0 + 0.05 * rng.normal(size=(n, m))),
+                 M=M * (1.0 + 0.05 * rng.normal()), eps=eps * 1.1,
+                 Omega=0.1 * rng.normal(size=(n, m)),
+                 Lambda=np.eye(m) + 0.1 * rng.normal(size=(m, m)))
+    t = 1e-3 * np.arange(steps + 1)
+    freqs = rng.uniform(1.0, 6.0, size=q)
+    phases = rng.uniform(0, 2 * np.pi, size=q)
+    amps = rng.uniform(0.5, 1.5, size=q)
+    r = amps * np.sin(np.outer(t, freqs) + phases) + 0.3 * np.outer(t, rng.normal(size=q))
+    return dict(ctrl=ctrl, plant=plant, r=r, dt=1e-3, x0=0.05 * rng.normal(size=n))
+
+
+def cases():
+    """name -> (case, variant, hold, extensions): what each fixture covers."""
+    out = {}
+    c = paper()
+    c["x0"] = np.array([0.05, -0.02])
+    c["ctrl"]["Lambda_hat0"] = np.array([[1.05, 0.02], [-0.03, 0.95]])
+    out["bomac_paper_linear"] = (c, "bomac", "linear", {})
+    out["bomac_paper_zero"] = (paper(), "bomac", "zero", {})
+    c = paper()
+    c["ctrl"]["gamma"] = 0.02
+    out["ocm_paper_linear"] = (c, "ocm", "linear", {})
+    c = paper()
+    c["ctrl"]["gamma"] = 0.01
+    out["mrac_paper_zero"] = (c, "mrac", "zero", {})
+    c = paper()
+    dist = 0.2 * np.random.default_rng(3).normal(size=(c["r"].shape[0], 2))
+    out["bomac_paper_limits_disturbance"] = (c, "bomac", "linear", dict(
+        u_min=np.array([-0.05, -1.0]), u_max=np.array([0.05, 0.03]),
+        u_rate=np.array([np.inf, 0.2]), d=dist))
+    # Lambda_hat - Lambda_hat(0) reaches the bound 1.0, moves along it, then
+    # comes back inside (inward motion is kept).
+    out["bomac_n3m2q2_projection"] = (random(3, 2, 2, 12), "bomac", "linear",
+                                      dict(theta_max=1.0))
+    out["bomac_n3m2q2_noise_zero"] = (random(3, 2, 2, 31), "bomac", "zero", dict(
+        noise_std=np.array([0.01, 0.0, 0.02]), noise_seed=2**64 - 1))
+    out["ocm_n3m1q2_linear"] = (random(3, 1, 2, 15), "ocm", "linear", {})
+    out["mrac_n4m2q3_projection_zero"] = (random(4, 2, 3, 14), "mrac", "zero",
+                                          dict(theta_max=0.05))
+    c = random(3, 2, 2, 33)
+    rng = np.random.default_rng(5)
+    # k = 2 controller states, input [r; x] of q + n = 5
+    ss = (-2.0 * np.eye(2) + 0.3 * rng.normal(size=(2, 2)), rng.normal(size=(2, 5)),
+          0.5 * rng.normal(size=(2, 2)), 0.5 * rng.normal(size=(2, 5)))
+    out["statespace_n3m2q2_limits"] = (c, "statespace", "linear", dict(
+        statespace=ss, u_min=-0.3, u_max=0.3, u_rate=3.0))
+    return out
+
+
+# ----------------------------------------------------------------------------
+# writing
+# ----------------------------------------------------------------------------
+
+def _law_inputs(case, variant, ext):
+    """The adaptive parameters as the core takes them, from the reference's design."""
+    c = case["ctrl"]
+    n, m = np.asarray(c["B"]).shape
+    q = np.asarray(c["Bm"]).shape[1]
+    if variant == "statespace":
+        a, b, cc, d = ext["statespace"]
+        return dict(ss_a=a, ss_b=b, ss_c=cc, ss_d=d)
+    mats = controller_matrices(variant, c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"],
+                               c["Q"], c["W"])
+    out = dict(eps_c=mats["eps"], k_x=mats["K_x"], k_r=mats["K_r"], p=mats["P"],
+               gamma_x=as_matrix(c["Gamma_x"], n), gamma_r=as_matrix(c["Gamma_r"], q),
+               gamma_omega=as_matrix(c["Gamma_Omega"], n), gamma=c["gamma"])
+    if variant == "mrac":
+        out.update(a_c=np.asarray(c["A"], float), b_c=np.asarray(c["B"], float),
+                   u=np.zeros((n, n)), gamma_lambda=np.eye(m), kappa=0.0,
+                   lambda_hat0=np.eye(m))
+    else:
+        lh0 = np.eye(m) if c["Lambda_hat0"] is None else np.asarray(c["Lambda_hat0"], float)
+        bomac_ = variant == "bomac"
+        out.update(a_c=mats["A_P"], b_c=mats["B_P"],
+                   u=mats["U"] if bomac_ else np.zeros((n, n)),
+                   gamma_lambda=as_matrix(c["Gamma_Lambda"], m) if bomac_ else np.eye(m),
+                   kappa=c["kappa"] if bomac_ else 0.0, lambda_hat0=lh0)
+    if ext.get("theta_max") is not None:
+        out["theta_max"] = ext["theta_max"]
+    return out
+
+
+def _m(key, value):
+    a = np.atleast_2d(np.asarray(value, dtype=float))
+    vals = " ".join(repr(float(v)) for v in a.ravel())
+    return f"m {key} {a.shape[0]} {a.shape[1]} {vals}".rstrip()
+
+
+def run_reference(case, variant, hold, ext):
+    c, p = case["ctrl"], case["plant"]
+    return ref_simulate(p["A"], p["B"], p["eps"], p["M"], p["Omega"], p["Lambda"], **c,
+                        r=case["r"], dt=case["dt"], hold=hold, x0=case["x0"],
+                        variant=variant, **ext)
+
+
+def fixture_text(name, case, variant, hold, ext):
+    c, p = case["ctrl"], case["plant"]
+    n, m = np.asarray(p["B"]).shape
+    ref = run_reference(case, variant, hold, ext)
+    lines = [f"# {name}: generated by tests/make_rust_fixtures.py from tests/reference_numpy.py",
+             f"s kind {variant}", f"s hold {hold}", _m("dt", case["dt"]),
+             _m("record_every", RECORD_EVERY),
+             _m("plant_a", p["A"]), _m("plant_b", p["B"]), _m("plant_m", as_matrix(p["M"], m)),
+             _m("plant_eps", p["eps"])]
+    if p.get("Omega") is not None:
+        lines.append(_m("plant_omega", p["Omega"]))
+    if p.get("Lambda") is not None:
+        lines.append(_m("plant_lambda", as_matrix(p["Lambda"], m)))
+    if any(k in ext for k in ("u_min", "u_max", "u_rate")):
+        for k, default in (("u_min", -np.inf), ("u_max", np.inf), ("u_rate", np.inf)):
+            lines.append(_m(k, np.broadcast_to(np.asarray(ext.get(k, default), float), (m,))))
+    if "noise_std" in ext:
+        lines.append(_m("noise_std", ext["noise_std"]))
+        lines.append(f"s noise_seed {int(ext['noise_seed'])}")
+    lines += [_m("am", c["Am"]), _m("bm", c["Bm"])]
+    lines += [_m(k, v) for k, v in _law_inputs(case, variant, ext).items()]
+    lines.append(_m("r", case["r"]))
+    if ext.get("d") is not None:
+        lines.append(_m("d", ext["d"]))
+    lines.append(_m("x0", np.zeros(n) if case["x0"] is None else case["x0"]))
+    for k in EXPECTED:
+        arr = ref[k][::RECORD_EVERY]
+        lines.append(_m("expected_" + KEY.get(k, k), arr.reshape(arr.shape[0], -1)))
+    return "\n".join(lines) + "\n", ref
+
+
+def package_deviation(case, variant, hold, ext, ref):
+    """For --check only: max relative deviation of the installed package."""
+    import bomac
+    c, p = case["ctrl"], case["plant"]
+    plant = bomac.Plant(**p, **{k: ext[k] for k in ("u_min", "u_max", "u_rate", "noise_std",
+                                                    "noise_seed") if k in ext})
+    keys = dict(bomac=("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x", "Gamma_r",
+                       "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa", "Lambda_hat0"),
+                ocm=("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
+                     "Gamma_Omega", "gamma", "Lambda_hat0"),
+                mrac=("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"))
+    if variant == "statespace":
+        ctrl = bomac.StateSpaceController(*ext["statespace"], Am=c["Am"], Bm=c["Bm"])
+    else:
+        cls = dict(bomac=bomac.Bomac, ocm=bomac.Ocm, mrac=bomac.Mrac)[variant]
+        ctrl = cls(**{k: c[k] for k in keys[variant]}, theta_max=ext.get("theta_max"))
+    res = bomac.simulate(plant, ctrl, case["r"], dt=case["dt"], hold=hold, x0=case["x0"],
+                         d=ext.get("d"))
+    return max(float(np.max(np.abs(getattr(res, k) - ref[k]))
+                     / max(1.0, float(np.max(np.abs(ref[k]))))) for k in EXPECTED)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true",
+                    help="also report how far the installed package is from each fixture")
+    ap.add_argument("--out", default=OUT)
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    for old in os.listdir(args.out):
+        if old.endswith(".txt"):
+            os.remove(os.path.join(args.out, old))
+    for name, (case, variant, hold, ext) in cases().items():
+        text, ref = fixture_text(name, case, variant, hold, ext)
+        path = os.path.join(args.out, name + ".txt")
+        with open(path, "w") as f:
+            f.write(text)
+        msg = f"{path}: {len(text) // 1024} KiB, max |x| {np.max(np.abs(ref['x'])):.3g}"
+        if args.check:
+            msg += f", package deviation {package_deviation(case, variant, hold, ext, ref):.2e}"
+        print(msg)
+
+
+if __name__ == "__main__":
+    main()
