@@ -1,4 +1,4 @@
-"""Case files (issue 6): ``bomac.casefile.load_case`` / ``loads_case`` and
+"""Case files: ``bomac.casefile.load_case`` / ``loads_case`` and
 ``bomac run --config``.
 
 The repository's example, ``examples/turbofan_slc.toml``, must reproduce the
@@ -9,7 +9,6 @@ key; the small cases below are written out with their line numbers.
 
 from __future__ import annotations
 
-import inspect
 import re
 from pathlib import Path
 
@@ -441,9 +440,6 @@ def test_errors_carry_source_line_and_key():
     assert (info.value.line, info.value.key) == (9, None)
 
 
-@pytest.mark.skipif(not {"u_min", "u_max"} <= set(inspect.signature(bomac.Plant).parameters)
-                    or "theta_max" not in inspect.signature(bomac.Bomac).parameters,
-                    reason="this bomac has no actuator limits or projection")
 def test_extension_keywords_of_the_constructors_are_keys():
     text = tiny(insert={10: "u_min = [-inf]\nu_max = [0.5]", 27: "theta_max = 10.0"})
     case = loads_case(text)

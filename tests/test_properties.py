@@ -1,4 +1,4 @@
-"""Property tests (hypothesis) for hardened input (issue 6, SPEC §4, §5).
+"""Property tests (hypothesis) for hardened input: validation and the result contract.
 
 What the property tests try:
 
@@ -11,7 +11,7 @@ What the property tests try:
    and Λₜ near I; r of 2..60 samples; dt in [1e-4, 1e-2]; both holds; random
    x0 and record_every; every controller (Bomac, Ocm, Mrac, Fixed, and a
    random StateSpaceController with k = 0..3 states). ``bomac.simulate``
-   never crashes and either returns finite arrays of the SPEC §5 shapes (time
+   never crashes and either returns finite arrays of the documented shapes (time
    first, t = k·record_every·dt, e = x_m − x, e_P = x̂ − x, the fixed
    parameters of non-adaptive/OCM/MRAC laws unchanged) or raises
    ``SimulationDiverged`` with t = step·dt and a finite partial result of the
@@ -213,7 +213,7 @@ def pipeline(kind, ctrl_kw, plant_kw, sim_kw):
     return attempt(run)
 
 
-#: SPEC §5 result arrays and their per-sample shapes.
+#: The result arrays of ``bomac.simulate`` and their per-sample shapes.
 def spec_shapes(n, m, q):
     return dict(t=(), x=(n,), x_m=(n,), x_hat=(n,), e=(n,), e_P=(n,), u=(m,), v=(m,),
                 dK_x=(m, n), dK_r=(m, q), Omega_P=(n, m), Lambda_hat=(m, m), r=(q,))
@@ -259,7 +259,7 @@ def check_result(res, cfg, count):
 
 
 def run_checked(cfg, plant, ctrl):
-    """Runs simulate and checks every SPEC §5 property of the outcome."""
+    """Runs simulate and checks every documented property of the outcome."""
     sim = cfg["sim"]
     steps = np.asarray(sim["r"]).shape[0] - 1
     every = sim["record_every"]
@@ -865,14 +865,6 @@ def test_memory_layouts_give_identical_results(cfg, data):
 
 
 # ------------------------- actuator limits, sensor noise, input disturbance
-_PLANT_SIG = getattr(_core.PlantCore, "__text_signature__", "") or ""
-_SIM_SIG = getattr(_core.simulate, "__text_signature__", "") or ""
-HAS_LIMITS = "u_min" in _PLANT_SIG and "noise_std" in _PLANT_SIG
-HAS_DISTURBANCE = "d=" in _SIM_SIG
-
-
-@pytest.mark.skipif(not (HAS_LIMITS and HAS_DISTURBANCE),
-                    reason="this build has no actuator limits / sensor noise / disturbance")
 @settings(max_examples=examples(60), **SETTINGS)
 @given(cfg=configs(max_n=4, max_samples=30), data=st.data())
 def test_limits_noise_and_disturbance_random_valid_configurations(cfg, data):
@@ -992,6 +984,18 @@ def _args(draw, arrays, scalars):
     return kw, fault
 
 
+def _benign_r(fault, kw, q):
+    """Whether a 'faulty' r drawn as a wrong shape is in fact a valid command:
+    float64, 2-D, q columns, at least 2 rows, finite, as long as any d."""
+    r = kw.get("r")
+    if fault != "r" or not isinstance(r, np.ndarray) or r.dtype != np.float64 \
+            or not r.dtype.isnative or r.ndim != 2:
+        return False
+    rows_ok = "d" not in kw or (isinstance(kw["d"], np.ndarray) and kw["d"].ndim == 2
+                                and kw["d"].shape[0] == r.shape[0])
+    return r.shape[1] == q and r.shape[0] >= 2 and bool(np.all(np.isfinite(r))) and rows_ok
+
+
 def _raw_vector(size):
     """A step() argument: right or wrong length, list or array, or not a vector."""
     return st.one_of(
@@ -1018,10 +1022,11 @@ def test_raw_core_never_panics(data):
     for name, shape, kind in (("omega", (pn, pm), "rand"), ("lambda_", (pm, pm), "eye")):
         if d(st.booleans()):                          # optional: absent or given
             if pfault is None and not extra_fault and d(st.integers(0, 5)) == 0:
-                pkw[name], extra_fault = _bad_array(d, shape), True
+                pkw[name] = _bad_array(d, shape)
+                extra_fault = pkw[name] is not None       # None is "absent": valid
             else:
                 pkw[name] = _good_array(d, shape, kind)
-    if HAS_LIMITS and d(st.booleans()):
+    if d(st.booleans()):
         lim_fault = pfault is None and not extra_fault and d(st.integers(0, 3)) == 0
         lo = d(hnp.arrays(np.float64, (pm,), elements=fl(-2.0, -0.01)))
         lim = dict(u_min=lo, u_max=-lo, u_rate=np.full(pm, d(st.sampled_from([0.5, np.inf]))))
@@ -1029,10 +1034,10 @@ def test_raw_core_never_panics(data):
             which = d(st.sampled_from(sorted(lim)))
             lim[which] = d(st.sampled_from([
                 np.full(pm + 1, 1.0), np.full(max(pm, 1), np.nan), None, np.ones((pm, 1)),
-                np.zeros(pm) if which == "u_rate" else np.full(max(pm, 1), np.nan)]))
+                np.zeros(max(pm, 1)) if which == "u_rate" else np.full(max(pm, 1), np.nan)]))
             extra_fault = True
         pkw.update(lim)
-    if HAS_LIMITS and d(st.booleans()):
+    if d(st.booleans()):
         std_fault = pfault is None and not extra_fault and d(st.integers(0, 3)) == 0
         pkw["noise_std"] = d(st.sampled_from(
             [np.full(pn + 1, 0.1), np.full(max(pn, 1), -0.1), np.full(max(pn, 1), np.inf),
@@ -1044,6 +1049,8 @@ def test_raw_core_never_panics(data):
     ok_p, plant = raw(_core.PlantCore, **pkw)
     if pfault is None and not extra_fault:
         assert ok_p, f"valid PlantCore rejected: {plant}"
+    else:
+        assert not ok_p, f"PlantCore accepted a fault ({pfault or 'omega/lambda/limits/noise'})"
 
     # Law.
     adaptive = d(st.booleans())
@@ -1066,6 +1073,8 @@ def test_raw_core_never_panics(data):
     if lfault is None:
         assert ok_l, f"valid LawCore rejected: {law}"
         assert law.sizes == (n, m, q)
+    else:
+        assert not ok_l, f"LawCore accepted the fault in {lfault}: {lkw[lfault]!r}"
     if not (ok_p and ok_l):
         return
     valid_pair = (pn, pm) == (n, m) and pfault is None and lfault is None
@@ -1077,16 +1086,19 @@ def test_raw_core_never_panics(data):
                          "hold": (["linear", "zero"], ["cubic", "", "ZERO"]),
                          "record_every": (every_good, every_bad),
                          "divergence_bound": ([1e6, 1.0, 1e-3, 1e300], pos_bad)})
-    if HAS_DISTURBANCE and d(st.booleans()):
+    if d(st.booleans()):
         rows = skw["r"].shape[0] if isinstance(skw["r"], np.ndarray) and skw["r"].ndim else 2
         if sfault is None and d(st.integers(0, 3)) == 0:
-            skw["d"], sfault = _bad_array(d, (rows, m)), "d"
+            skw["d"] = _bad_array(d, (rows, m))
+            sfault = "d" if skw["d"] is not None else None   # None is "absent": valid
         else:
             skw["d"] = _good_array(d, (rows, m))
     ok, out = raw(_core.simulate, plant=plant, law=law, **skw)
     event(f"raw simulate: {'ok' if ok else type(out).__name__}")
     if valid_pair and sfault is None and q > 0:
         assert ok, f"valid raw simulate rejected: {out}"
+    if not valid_pair or q == 0 or (sfault is not None and not _benign_r(sfault, skw, q)):
+        assert not ok, f"raw simulate accepted a fault ({sfault or 'sizes'})"
     if ok:
         arrays_out, div = out
         count = arrays_out["t"].shape[0]
@@ -1108,6 +1120,8 @@ def test_raw_core_never_panics(data):
     ok, loop = raw(_core.ClosedLoopCore, plant=plant, law=law, **ckw)
     if valid_pair and cfault is None:
         assert ok, f"valid ClosedLoopCore rejected: {loop}"
+    else:
+        assert not ok, f"ClosedLoopCore accepted a fault ({cfault or 'sizes'})"
     if ok:
         for _ in range(d(st.integers(1, 3))):
             ok_s, x = raw(loop.step, d(_raw_vector(q)), diverged_ok=True)
@@ -1120,6 +1134,8 @@ def test_raw_core_never_panics(data):
     ok, rt = raw(_core.RealTimeCore, law=law, **ckw)
     if lfault is None and cfault is None:
         assert ok, f"valid RealTimeCore rejected: {rt}"
+    else:
+        assert not ok, f"RealTimeCore accepted the fault in {cfault}"
     if ok:
         for _ in range(d(st.integers(1, 3))):
             ok_s, v = raw(rt.step, d(_raw_vector(n)), d(_raw_vector(q)), diverged_ok=True)
@@ -1147,6 +1163,9 @@ def test_raw_core_never_panics(data):
     event(f"raw sweep: {'ok' if ok else type(res).__name__}")
     if valid_pair and wfault is None and other == "same" and q > 0:
         assert ok, f"valid raw sweep rejected: {res}"
+    if other == "same" and (not valid_pair or q == 0
+                            or (wfault is not None and not _benign_r(wfault, wkw, q))):
+        assert not ok, f"raw sweep accepted a fault ({wfault or 'sizes'})"
     if other == "mixed" and (n, m, q) != (1, 1, 1):
         assert not ok, "a sweep mixing loop sizes was accepted"
     if ok:
@@ -1212,10 +1231,12 @@ def test_regression_design_tiny_eps_or_huge_am_raises_plain_valueerror(eps, Am):
                      Q=1.0, W=1.0)
 
 
-def test_regression_design_tiny_b_raises_linalgerror():
-    outcome, _ = attempt(lambda: bomac.design(A=-_one(), B=_one(1e-170), M=-1.0, eps=0.5,
-                                              Am=-_one(), Bm=_one(), Q=1.0, W=1.0))
-    assert outcome in ("ok", "invalid")
+def test_regression_design_with_b_whose_gram_matrix_underflows_names_b():
+    # B = 1e-170: BᵀB = 1e-340 underflows to 0, so B⁺ does not exist in float64
+    # (this used to escape as numpy's LinAlgError).
+    with pytest.raises(bomac.InvalidInputError, match=r"^B: "):
+        bomac.design(A=-_one(), B=_one(1e-170), M=-1.0, eps=0.5, Am=-_one(), Bm=_one(),
+                     Q=1.0, W=1.0)
 
 
 def test_regression_step_accepts_complex_arrays():

@@ -1,4 +1,4 @@
-"""SPEC §4 input rules: every public entry point rejects bad input with a
+"""Input rules: every public entry point rejects bad input with a
 ``bomac.InvalidInputError`` (a ``ValueError``) whose message starts with the
 argument's name, accepts the documented conveniences (scalar·I weights, ints,
 nested lists, any memory layout) with identical results, and a run that blows
@@ -24,7 +24,7 @@ T = {k: (np.array(v, dtype=float) if isinstance(v, np.ndarray) else v)
      for k, v in TURBOFAN.items()}
 N, M_IN, Q_CMD = 2, 2, 2  # states, actuator inputs, commands of the turbofan case
 
-#: Valid values of every argument of every constructor (SPEC §2 numbers).
+#: Valid values of every argument of every constructor (the paper's turbofan numbers).
 BASE = {
     **T,
     "Omega": np.zeros((N, M_IN)),
@@ -412,13 +412,8 @@ def test_simulate_r_of_wrong_type_names_r(short, value):
 
 
 def test_simulate_hold_array_names_hold(short):
-    try:
-        bomac.simulate(short.plant, short.controller, short.r, dt=short.dt,
-                       hold=np.array(["linear", "zero"]))
-    except bomac.InvalidInputError as err:
-        assert re.match(named("hold"), str(err))
-    except ValueError as err:
-        raise AssertionError(f"{type(err).__name__}: {err}") from None
+    expect_invalid("hold", bomac.simulate, short.plant, short.controller, short.r, dt=short.dt,
+                   hold=np.array(["linear", "zero"]))
 
 
 @pytest.mark.parametrize("plant", ["x", None, 3, bomac.presets.TURBOFAN],
