@@ -305,6 +305,29 @@ def test_not_spd_names_argument(entry, arg, overrides):
     assert "symmetric" in str(err) or "positive definite" in str(err)
 
 
+def _asymmetric(scale, rel):
+    """An SPD matrix of size 2 and entries ~scale whose off-diagonal pair
+    differs by rel * scale."""
+    return scale * np.array([[2.0, 0.5 + rel], [0.5, 1.0]])
+
+
+@pytest.mark.parametrize("arg", SPD_ARGS)
+@pytest.mark.parametrize("scale", [1.0, 1000.0])
+def test_weight_asymmetric_beyond_rounding_is_rejected_as_not_symmetric(arg, scale):
+    # 1e-8 relative asymmetry is 100x the rounding allowed (1e-10) and far
+    # from any matrix meant to be symmetric: it must be refused by name.
+    entry = "Bomac"
+    err = expect_invalid(arg, build, entry, **{arg: _asymmetric(scale, 1e-8)})
+    assert "symmetric" in str(err)
+
+
+@pytest.mark.parametrize("arg", SPD_ARGS)
+def test_weight_symmetric_to_rounding_is_accepted(arg):
+    # 1e-13 relative: the rounding of a product like G Gᵀ computed in float64
+    ctrl = build("Bomac", **{arg: _asymmetric(1000.0, 1e-13)})
+    assert ctrl.sizes == (2, 2, 2)
+
+
 # ------------------------------------------------------------------ scalars eps, gamma, kappa
 BAD_EPS = {"zero": 0.0, "negative": -0.1, "nan": np.nan, "inf": np.inf, "-inf": -np.inf,
            "int-zero": 0, "string": "0.1", "None": None, "list": [0.1], "array-1": np.array([0.1]),

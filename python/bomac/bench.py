@@ -36,8 +36,13 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
 
     Examples
     --------
-    >>> median_time(lambda: None, 3) >= 0
-    True
+    Every call is timed, and the middle time is returned: three calls that
+    sleep 20 ms take a median of 20 ms (plus scheduling noise, well under 0.2 s).
+
+    >>> calls = []
+    >>> t = median_time(lambda: (calls.append(1), time.sleep(0.02)), 3)
+    >>> len(calls), 0.02 <= t < 0.2
+    (3, True)
     """
     times = []
     for _ in range(repeats):
@@ -66,9 +71,13 @@ def per_call(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
 
     Examples
     --------
-    >>> t = per_call(lambda: sum(range(100)), calls=1000, repeats=3)
-    >>> 0 < t < 1
-    True
+    The block time is divided by ``calls``: 5 calls of 10 ms each in a block
+    are 10 ms per call, not 50 ms.
+
+    >>> calls = []
+    >>> t = per_call(lambda: (calls.append(1), time.sleep(0.01)), calls=5, repeats=3)
+    >>> len(calls), 0.01 <= t < 0.05
+    (15, True)
     """
     def block() -> None:
         for _ in range(calls):
