@@ -115,8 +115,13 @@ def cases():
     c = paper()
     dist = 0.2 * np.random.default_rng(3).normal(size=(c["r"].shape[0], 2))
     out["bomac_paper_limits_disturbance"] = (c, "bomac", "linear", dict(
-        u_min=np.array([-0.05, -1.0]), u_max=np.array([0.05, 0.03]),
+        u_min=np.array([-0.05, -0.03]), u_max=np.array([0.03, 0.05]),
         u_rate=np.array([np.inf, 0.2]), d=dist))
+    # A coupled actuator (M not diagonal): a channel resting on its bound must
+    # have u' = 0 in every RK4 stage, or the coupling carries it into the other.
+    out["bomac_n3m2q2_limits_coupled_zero"] = (random(3, 2, 2, 32), "bomac", "zero", dict(
+        u_min=np.array([-0.08, -0.08]), u_max=np.array([0.08, 0.08]),
+        u_rate=np.array([2.0, np.inf])))
     # Lambda_hat - Lambda_hat(0) reaches the bound 1.0, moves along it, then
     # comes back inside (inward motion is kept).
     out["bomac_n3m2q2_projection"] = (random(3, 2, 2, 12), "bomac", "linear",
@@ -132,7 +137,7 @@ def cases():
     ss = (-2.0 * np.eye(2) + 0.3 * rng.normal(size=(2, 2)), rng.normal(size=(2, 5)),
           0.5 * rng.normal(size=(2, 2)), 0.5 * rng.normal(size=(2, 5)))
     out["statespace_n3m2q2_limits"] = (c, "statespace", "linear", dict(
-        statespace=ss, u_min=-0.3, u_max=0.3, u_rate=3.0))
+        statespace=ss, u_min=-0.05, u_max=0.05, u_rate=3.0))
     return out
 
 
@@ -251,6 +256,10 @@ def main():
         with open(path, "w") as f:
             f.write(text)
         msg = f"{path}: {len(text) // 1024} KiB, max |x| {np.max(np.abs(ref['x'])):.3g}"
+        if "u_min" in ext:
+            lo = np.broadcast_to(ext["u_min"], ref["u"].shape[1:])
+            hi = np.broadcast_to(ext["u_max"], ref["u"].shape[1:])
+            msg += f", samples at a bound {int(np.sum((ref['u'] <= lo) | (ref['u'] >= hi)))}"
         if args.check:
             msg += f", package deviation {package_deviation(case, variant, hold, ext, ref):.2e}"
         print(msg)

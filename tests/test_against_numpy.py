@@ -518,3 +518,13 @@ def test_ideal_gains_match_the_reference_with_omega_and_lambda(which):
     # Lambda matters: with Lambda = I the gains differ
     dKx_I, _ = bomac.ideal_gains(d, Om, None)
     assert rel_err(dKx_I, dKx) > 1e-3
+
+
+@pytest.mark.parametrize("hold", ["linear", "zero"])
+def test_position_limits_of_a_coupled_actuator_like_the_reference(hold):
+    """M not diagonal: a channel resting on its bound has u' = 0 in every RK4
+    stage, or the coupling would carry its overshoot into the other channel."""
+    case = random_case(3, 2, 2, 32, N=300)
+    assert abs(case["plant"]["M"][0, 1]) > 0.1 and abs(case["plant"]["M"][1, 0]) > 0.1
+    res, ref = compare(case, "bomac", hold, u_min=-0.08, u_max=0.08, u_rate=np.array([2.0, np.inf]))
+    assert res.u_at_limit.sum() > 50

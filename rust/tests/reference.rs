@@ -33,6 +33,7 @@ const FIXTURES: &[&str] = &[
     "ocm_paper_linear",
     "mrac_paper_zero",
     "bomac_paper_limits_disturbance",
+    "bomac_n3m2q2_limits_coupled_zero",
     "bomac_n3m2q2_projection",
     "bomac_n3m2q2_noise_zero",
     "ocm_n3m1q2_linear",
@@ -282,6 +283,11 @@ fn mrac_paper_case_zero_hold_with_gamma() {
 #[test]
 fn bomac_position_and_rate_limits_with_input_disturbance() {
     check("bomac_paper_limits_disturbance");
+}
+
+#[test]
+fn bomac_position_limits_of_a_coupled_actuator_zero_hold() {
+    check("bomac_n3m2q2_limits_coupled_zero");
 }
 
 #[test]
