@@ -51,8 +51,10 @@ What the property tests try:
    step()/reset() vectors, bad limits/noise/disturbance: only
    ``InvalidInputError`` (or pyo3's TypeError/OverflowError from argument
    conversion; ``SimulationDiverged`` from step) — never a
-   ``pyo3_runtime.PanicException``, never a crash; fault-free raw calls
-   succeed and return consistently shaped arrays; any memory layout gives
+   ``pyo3_runtime.PanicException``, never a crash; every call with a fault
+   is rejected (a draw that is in fact valid, such as ``None`` for an
+   optional argument or an ``r`` of another valid length, is not a fault);
+   fault-free raw calls succeed and return consistently shaped arrays; any memory layout gives
    identical results in Rust too, and the same as the Python wrappers.
 6. Regression tests for the nine validation bugs these properties found (all
    fixed): the ``test_regression_*`` functions at the end.
