@@ -244,6 +244,8 @@ fn check(name: &str) {
     for (key, values) in got {
         let want = f.rows(&format!("expected_{key}"));
         let err = rel_err(&values[..want.len()], &want);
+        // NaN-safe: a NaN error fails too.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(err <= TOL) {
             bad.push(format!("{key}: {err:.3e}"));
         }
