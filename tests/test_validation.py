@@ -1,4 +1,4 @@
-"""SPEC §4 input rules: every public entry point rejects bad input with a
+"""Input rules: every public entry point rejects bad input with a
 ``bomac.InvalidInputError`` (a ``ValueError``) whose message starts with the
 argument's name, accepts the documented conveniences (scalar·I weights, ints,
 nested lists, any memory layout) with identical results, and a run that blows
@@ -24,7 +24,7 @@ T = {k: (np.array(v, dtype=float) if isinstance(v, np.ndarray) else v)
      for k, v in TURBOFAN.items()}
 N, M_IN, Q_CMD = 2, 2, 2  # states, actuator inputs, commands of the turbofan case
 
-#: Valid values of every argument of every constructor (SPEC §2 numbers).
+#: Valid values of every argument of every constructor (the paper's turbofan numbers).
 BASE = {
     **T,
     "Omega": np.zeros((N, M_IN)),
@@ -305,6 +305,29 @@ def test_not_spd_names_argument(entry, arg, overrides):
     assert "symmetric" in str(err) or "positive definite" in str(err)
 
 
+def _asymmetric(scale, rel):
+    """An SPD matrix of size 2 and entries ~scale whose off-diagonal pair
+    differs by rel * scale."""
+    return scale * np.array([[2.0, 0.5 + rel], [0.5, 1.0]])
+
+
+@pytest.mark.parametrize("arg", SPD_ARGS)
+@pytest.mark.parametrize("scale", [1.0, 1000.0])
+def test_weight_asymmetric_beyond_rounding_is_rejected_as_not_symmetric(arg, scale):
+    # 1e-8 relative asymmetry is 100x the rounding allowed (1e-10) and far
+    # from any matrix meant to be symmetric: it must be refused by name.
+    entry = "Bomac"
+    err = expect_invalid(arg, build, entry, **{arg: _asymmetric(scale, 1e-8)})
+    assert "symmetric" in str(err)
+
+
+@pytest.mark.parametrize("arg", SPD_ARGS)
+def test_weight_symmetric_to_rounding_is_accepted(arg):
+    # 1e-13 relative: the rounding of a product like G Gᵀ computed in float64
+    ctrl = build("Bomac", **{arg: _asymmetric(1000.0, 1e-13)})
+    assert ctrl.sizes == (2, 2, 2)
+
+
 # ------------------------------------------------------------------ scalars eps, gamma, kappa
 BAD_EPS = {"zero": 0.0, "negative": -0.1, "nan": np.nan, "inf": np.inf, "-inf": -np.inf,
            "int-zero": 0, "string": "0.1", "None": None, "list": [0.1], "array-1": np.array([0.1]),
@@ -412,13 +435,8 @@ def test_simulate_r_of_wrong_type_names_r(short, value):
 
 
 def test_simulate_hold_array_names_hold(short):
-    try:
-        bomac.simulate(short.plant, short.controller, short.r, dt=short.dt,
-                       hold=np.array(["linear", "zero"]))
-    except bomac.InvalidInputError as err:
-        assert re.match(named("hold"), str(err))
-    except ValueError as err:
-        raise AssertionError(f"{type(err).__name__}: {err}") from None
+    expect_invalid("hold", bomac.simulate, short.plant, short.controller, short.r, dt=short.dt,
+                   hold=np.array(["linear", "zero"]))
 
 
 @pytest.mark.parametrize("plant", ["x", None, 3, bomac.presets.TURBOFAN],
