@@ -1,4 +1,4 @@
-"""One-run comparison of bomac against the alternatives (issue 5).
+"""One-run comparison of bomac against the alternatives.
 
 Times, on the same machine in one run (medians of repeats):
 

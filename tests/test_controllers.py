@@ -1,4 +1,4 @@
-"""The controller family (issue 4): structural identities between members and
+"""The controller family: structural identities between members and
 every controller running the paper's mission."""
 
 import numpy as np

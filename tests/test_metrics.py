@@ -21,11 +21,11 @@ hold_segments = metrics.hold_segments
 ramp_ends = metrics.ramp_ends
 tracking_indices = metrics.tracking_indices
 
-NF, NC = 10065.0, 12832.0  # design values, rpm (SPEC §2)
+NF, NC = 10065.0, 12832.0  # design values, rpm (section IV of the paper)
 
 
 def mission(dt=1e-3, idle=(-0.30, -0.15)):
-    """SPEC §2 mission: hold 0-5, ramp 5-10, hold to 20, ramp 20-25, hold to 35."""
+    """section IV of the paper mission: hold 0-5, ramp 5-10, hold to 20, ramp 20-25, hold to 35."""
     n = int(round(35.0 / dt))
     t = np.arange(n + 1) / round(1.0 / dt)
     bp = [0.0, 5.0, 10.0, 20.0, 25.0, 35.0]

@@ -1,4 +1,4 @@
-"""Real-world plant effects (issue 6): actuator position and rate limits,
+"""Real-world plant effects: actuator position and rate limits,
 sensor noise, input disturbance, and bounded adaptation when limits bite."""
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Step-by-step use (issue 5): ClosedLoop.step equals simulate(hold="zero");
+"""Step-by-step use: ClosedLoop.step equals simulate(hold="zero");
 RealTimeController with a plant integrated alongside converges to the loop."""
 
 import numpy as np

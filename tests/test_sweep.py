@@ -1,4 +1,4 @@
-"""Sweeps and Monte Carlo (issue 5): indices equal separate simulate runs,
+"""Sweeps and Monte Carlo: indices equal separate simulate runs,
 worker count does not change results, divergence is flagged, seeds reproduce."""
 
 import numpy as np

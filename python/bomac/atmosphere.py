@@ -1,4 +1,4 @@
-"""ISA atmosphere and the corrected-parameter scale of SPEC §2."""
+"""ISA atmosphere and the corrected-parameter scale of section IV of the paper."""
 
 from __future__ import annotations
 
@@ -83,7 +83,7 @@ def total_ratios(mach: float, altitude_m: float) -> tuple[float, float]:
 
 
 def similarity_scale(mach: float, altitude_m: float) -> float:
-    """s = δₜ/√θₜ: rotor dynamics at altitude are A·s, B·s (SPEC §2).
+    """s = δₜ/√θₜ: rotor dynamics at altitude are A·s, B·s (section IV of the paper).
 
     Parameters
     ----------

@@ -166,7 +166,7 @@ class _AdaptiveBase(Controller):
 
 
 class Bomac(_AdaptiveBase):
-    """The bi-objective optimal modification adaptive controller (SPEC §1).
+    """The bi-objective optimal modification adaptive controller, BOMAL (43).
 
     Parameters
     ----------
@@ -225,7 +225,7 @@ class Ocm(_AdaptiveBase):
     """Single-objective optimal control modification on the reduced model.
 
     As :class:`Bomac` with Λ̂ fixed at ``Lambda_hat0`` (default I) and no
-    predictor term in the Ω_P law (SPEC §3). The predictor is still integrated,
+    predictor term in the Ω_P law (docs/theory.md, "Adaptive laws"). The predictor is still integrated,
     as a monitor, so ``x_hat`` and ``e_P`` are recorded.
 
     Parameters
@@ -276,7 +276,7 @@ class Ocm(_AdaptiveBase):
 
 
 class Mrac(_AdaptiveBase):
-    """Conventional MRAC that ignores the slow actuator (SPEC §3).
+    """Conventional MRAC that ignores the slow actuator (docs/theory.md, "Adaptive laws").
 
     The OCM structure with B in place of B_P, A in place of A_P, no ε factors,
     P from AmᵀP + PAm = −Q and Λ̂ = I. With ``gamma=0`` (the default) it is the

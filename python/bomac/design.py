@@ -1,4 +1,4 @@
-"""Design quantities computed once from the nominal model (SPEC §1)."""
+"""Design quantities computed once from the nominal model ((16), (19), (39))."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ MATCHING_TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class Design:
-    """The design matrices of SPEC §1 and the model they came from.
+    """The design matrices of docs/theory.md and the model they came from.
 
     Attributes
     ----------

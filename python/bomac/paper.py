@@ -1,4 +1,4 @@
-"""The numbers the paper reports (SPEC §2), for comparison only.
+"""The numbers the paper reports (section IV of the paper), for comparison only.
 
 Nothing in bomac computes or tunes toward these: reports print them beside
 our own results, labelled as the paper's.

@@ -128,7 +128,7 @@ def uncertainty_omega(A: np.ndarray, B: np.ndarray,
 def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDLE,
             breakpoints: tuple[float, float, float, float] | None = None
             ) -> tuple[np.ndarray, np.ndarray]:
-    """FTS → idle → FTS command (ours; SPEC §2 "Mission").
+    """FTS → idle → FTS command (ours; docs/theory.md, "The paper's turbofan case").
 
     Hold 0–5 s, ramp to idle over 5–10 s, hold to 20 s, ramp back over
     20–25 s, hold to 35 s. A shorter ``t_end`` scales the breakpoints with it

@@ -1,6 +1,6 @@
 """Reproduce the paper's turbofan study: runs, indices, figures and a report.
 
-:func:`reproduce` runs the FTS → idle → FTS mission (SPEC §2) at every flight
+:func:`reproduce` runs the FTS → idle → FTS mission (section IV of the paper) at every flight
 condition, in every scenario, with every controller, and writes to ``out_dir``:
 
 * ``metrics.json`` and ``metrics.csv`` — one row per condition × scenario ×
@@ -74,9 +74,9 @@ _CONTROLLER_NOTES: dict[str, str] = {
     "bomac": "the paper's bi-objective optimal modification adaptive law (43) on the "
              "reduced model (16), all the paper's parameters",
     "ocm": "single-objective optimal control modification on the reduced model (our "
-           "baseline, SPEC §3): Λ̂ fixed at I, no predictor term; the paper's Γ_x, Γ_r, "
+           "baseline, docs/theory.md, Adaptive laws): Λ̂ fixed at I, no predictor term; the paper's Γ_x, Γ_r, "
            "Γ_Ω, γ",
-    "mrac": "conventional MRAC that ignores the slow actuator (our baseline, SPEC §3): B "
+    "mrac": "conventional MRAC that ignores the slow actuator (our baseline, docs/theory.md, Adaptive laws): B "
             "in place of B_P, no ε, P from A_mᵀP + PA_m = −Q, Λ̂ = I, γ = 0; the paper's "
             "Γ_x, Γ_r, Γ_Ω",
     "fixed": "the fixed gains K_x, K_r of (18)–(19) alone, no adaptation",
@@ -307,14 +307,14 @@ def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
       f"runs, figures and report took {elapsed:.1f} s.")
     a("")
     a("> **Read this first.** Our plant is the paper's *linear* model (47) — the "
-      "sea-level A, B of SPEC §2 — scaled to the other flight conditions by "
+      "sea-level A, B of (47) — scaled to the other flight conditions by "
       "corrected-parameter similarity (A·s, B·s with s = δₜ/√θₜ). It is **not** the "
       "paper's nonlinear turbofan engine model, which the paper does not publish, and our "
       "mission timing is ours. So our numbers differ from the paper's. They are shown "
       "beside the paper's, labelled, and were never adjusted to match. Where a claim of "
       "the paper does not hold on our plant, the tables below say so.")
     a("")
-    a("> **ITAE** here is SPEC's definition, ∫ t·|e(t)| dt with e in rpm and t in s from "
+    a("> **ITAE** here is the usual definition (docs/theory.md, Indices), ∫ t·|e(t)| dt with e in rpm and t in s from "
       "the start of the mission (unit rpm·s², trapezoid rule). The paper does not define "
       "its ITAE, normalisation or time origin, so our ITAE values are not on the same "
       "scale as its Tables 1–2; compare ratios between controllers, not the numbers.")
@@ -331,7 +331,7 @@ def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
       f"design speeds (r = ({presets.IDLE[0]:g}, {presets.IDLE[1]:g})). Classic RK4 with "
       f"fixed step dt = {dt:g} s, command linear between samples, x(0) = 0 (trim), "
       "x_m(0) = x̂(0) = 0, ΔK_x = ΔK_r = Ω_P = 0, Λ̂(0) = I. "
-      + ("(The breakpoints are the SPEC's 5/10/20/25 s of a 35 s mission scaled to the "
+      + ("(The breakpoints are the default 5/10/20/25 s of a 35 s mission scaled to the "
          f"{t_end:g} s run.)" if abs(t_end - 35.0) > 1e-12 else ""))
     a("")
     a("**Physical units (the paper's scaling).** N_f = 10065·(1 + x₁) rpm, "
@@ -410,10 +410,10 @@ def _write_report(path: Path, rows: list[dict[str, Any]], runs: list[_Run],
         ("flight-condition model", "A·s, B·s, s = δₜ/√θₜ (ISA)", "ours"),
         ("uncertain scenario", f"Ω*ᵀ = −{sd:g}·B⁺A", "ours"),
         ("degraded-actuator scenario", f"εₜ = {presets.DEGRADED_EPS:g}", "ours"),
-        ("Λ̂(0), x(0)", "I, 0", "ours (SPEC defaults)"),
+        ("Λ̂(0), x(0)", "I, 0", "ours (the package's defaults)"),
         ("MRAC γ", "0", "ours"),
         ("divergence bound", "any |state| > 1e6 or non-finite", "ours"),
-        ("steady-state window", "last 1 s of each hold", "ours (SPEC §2)"),
+        ("steady-state window", "last 1 s of each hold", "ours (docs/theory.md, Indices)"),
     ]
     a("\n".join(_md_table(["parameter", "value", "source"], prow)))
     a("")

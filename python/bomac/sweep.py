@@ -398,7 +398,7 @@ def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
     - an actuator degradation εₜ uniform in ``eps_range`` (default: from half
       the case's ε to its ε);
     - a flight-condition scale s uniform in ``scale_range`` applied to the
-      case's A and B (corrected-parameter similarity, SPEC §2).
+      case's A and B (corrected-parameter similarity, section IV of the paper).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Input checks shared by every public entry point (SPEC §4).
+"""Input checks shared by every public entry point (docs/theory.md, "Conventions").
 
 Each helper converts to a float64 array and raises
 :class:`~bomac.errors.InvalidInputError` naming the argument when the value

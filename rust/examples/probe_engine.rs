@@ -151,7 +151,7 @@ pub fn domain_map() {
 }
 
 /// (A, B) at design N_f at each condition, against s·(47) with the
-/// corrected-parameter factor s = δ₂/√θ₂ of SPEC §2.
+/// corrected-parameter factor s = δ₂/√θ₂ of section IV of the paper.
 pub fn linearizations() {
     use bomac::engine::gas::{Ambient, P_SL, T_SL};
     use bomac::engine::linearize::{eigenvalues, linearize, DEFAULT_DELTA};

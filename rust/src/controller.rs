@@ -47,7 +47,7 @@ pub trait ControlLaw: Send {
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
 }
 
-/// Which member of the adaptive family a law is (SPEC §3).
+/// Which member of the adaptive family a law is (docs/theory.md, "Adaptive laws").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AdaptiveKind {
     /// BOMAL: predictor-driven Λ̂ and the bi-objective Ω_P law.
@@ -85,7 +85,7 @@ pub struct AdaptiveParams {
     pub theta_max: Option<f64>,
 }
 
-/// BOMAL and its relatives, SPEC §1, with G = B_c Λ̂:
+/// BOMAL and its relatives, (43), with G = B_c Λ̂:
 ///
 /// s₁ = P e + γ ε Aₘ⁻ᵀ P G v,  s₂ = U e_P − κ ε Aₘ⁻ᵀ U G (v + 2Ω_Pᵀx),
 /// ΔK̇_x = ε (Gᵀs₁)(Γ_x x)ᵀ,  ΔK̇_r = ε (Gᵀs₁)(Γ_r r)ᵀ,

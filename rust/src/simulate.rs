@@ -9,7 +9,7 @@ use crate::matrix::{check_finite, check_positive};
 use crate::plant::{LinearPlant, Plant, PlantModel};
 use crate::with_dims;
 
-/// How the command behaves inside a step (SPEC §1 "Integration").
+/// How the command behaves inside a step (docs/theory.md, "Integration").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Hold {
     /// Linear between r_k and r_{k+1}.
@@ -491,7 +491,7 @@ pub struct RunOutcome {
     pub diverged: Option<BomacError>,
 }
 
-/// Runs a whole simulation from x0 and records it (SPEC §5 `simulate`).
+/// Runs a whole simulation from x0 and records it (the public `bomac.simulate`).
 ///
 /// Bad input is an `Err`; divergence is an `Ok` outcome carrying the partial
 /// recording and the error, so callers keep what was computed.

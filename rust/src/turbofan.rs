@@ -1,5 +1,5 @@
-//! The paper's turbofan case (SPEC §2) built in Rust, with the design
-//! quantities of SPEC §1 computed by nalgebra: used by `cargo test` and the
+//! The paper's turbofan case (section IV of the paper) built in Rust, with the design
+//! quantities (16), (19), (39) computed by nalgebra: used by `cargo test` and the
 //! criterion benchmark, independent of the Python design layer.
 
 use crate::closed_loop::ClosedLoop;
@@ -140,7 +140,7 @@ pub fn closed_loop() -> Result<ClosedLoop<AnyLaw>> {
     )
 }
 
-/// The FTS → idle → FTS mission of SPEC §2 sampled at dt, row-major (N+1)×2.
+/// The FTS → idle → FTS mission of section IV of the paper sampled at dt, row-major (N+1)×2.
 pub fn mission(dt: f64, t_end: f64) -> Vec<f64> {
     let steps = (t_end / dt).round() as usize;
     let scale = t_end / 35.0;

@@ -29,7 +29,7 @@ fn paper_design() -> turbofan::Design {
 #[test]
 fn design_reproduces_the_papers_printed_numbers() {
     let d = paper_design();
-    // SPEC §2: within one unit of the last printed digit.
+    // section IV of the paper: within one unit of the last printed digit.
     let close = |got: &DMatrix<f64>, want: &[f64], unit: f64| {
         let want = DMatrix::from_row_slice(2, 2, want);
         for (g, w) in got.iter().zip(want.iter()) {

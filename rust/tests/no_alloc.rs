@@ -79,3 +79,43 @@ fn real_time_controller_step_allocates_nothing() {
     assert_eq!(after - before, 0, "RealTimeController's step allocated");
     assert!(v.iter().all(|v| v.is_finite()) && v.iter().any(|v| *v != 0.0));
 }
+
+#[test]
+fn the_engine_in_the_closed_loop_allocates_nothing_per_step() {
+    use bomac::closed_loop::ClosedLoop;
+    use bomac::controller::{AdaptiveKind, AnyLaw};
+    use bomac::engine::gas::FlightCondition;
+    use bomac::engine::params::{EngineParams, Health};
+    use bomac::engine::plant::EnginePlant;
+    use bomac::plant::{ActuatorParams, AnyPlant, Plant, ReferenceModel};
+    use nalgebra::DMatrix;
+
+    let engine = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
+    let act = ActuatorParams {
+        m: DMatrix::identity(2, 2) * -20.0,
+        eps: turbofan::EPS,
+        limits: None,
+        noise: None,
+    };
+    // Boxed behind AnyPlant, as the Python bindings fly it.
+    let plant = Plant::with_dynamics(AnyPlant::Model(Box::new(engine)), &act).unwrap();
+    let (am, bm) = turbofan::reference();
+    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
+    let cl = ClosedLoop::new(plant, ReferenceModel::new(&am, &bm).unwrap(), law).unwrap();
+    let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
+    let r = [-0.02, -0.01];
+    for _ in 0..100 {
+        st.step(1e-3, [&r, &r, &r]); // the solver's warm start settles
+    }
+    let before = ALLOCS.with(|c| c.get());
+    for _ in 0..1_000 {
+        st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+    }
+    let after = ALLOCS.with(|c| c.get());
+    assert_eq!(after - before, 0, "the engine's closed-loop step allocated");
+}

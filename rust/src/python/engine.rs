@@ -2,12 +2,12 @@
 //! linearisation.
 
 use super::errors::InvalidInputError;
+use crate::engine::cycle::Engine;
 use crate::engine::gas::FlightCondition;
 use crate::engine::linearize::{linearize, DEFAULT_DELTA};
 use crate::engine::params::{EngineParams, Health};
 use crate::engine::plant::EnginePlant;
 use crate::engine::trim::{trim, TrimPoint, TrimTarget};
-use crate::engine::cycle::Engine;
 use crate::plant::PlantModel;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -47,7 +47,13 @@ pub(crate) fn trimmed(
 ) -> PyResult<(Engine, TrimPoint)> {
     let cond = FlightCondition::new(mach, altitude_m)?;
     let engine = Engine::new(EngineParams::calibrated())?;
-    let point = trim(&engine, cond, health(health_factors)?, target(n_f, w_f)?, a8)?;
+    let point = trim(
+        &engine,
+        cond,
+        health(health_factors)?,
+        target(n_f, w_f)?,
+        a8,
+    )?;
     Ok((engine, point))
 }
 

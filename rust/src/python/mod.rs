@@ -146,7 +146,7 @@ impl LawCore {
     }
 }
 
-/// Numpy arrays of a recording, time first, as a dict of SPEC §5 names.
+/// Numpy arrays of a recording, time first, as a dict of the names of the public API.
 fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, PyDict>> {
     let (n, m, q, len) = (rec.n, rec.m, rec.q, rec.len);
     let out = PyDict::new(py);
