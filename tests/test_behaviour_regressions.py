@@ -30,13 +30,13 @@ def test_steady_state_window_includes_its_first_sample_despite_rounding_in_t():
     # rounding slack the window would lose its first sample and report 0 %.
     t, x, r = _hold_with_one_error(501)
     assert t[1501] - 1.0 > t[501]                  # the rounding this is about
-    ind = tracking_indices(t, x, r, [1.0])["x1"]
+    ind = tracking_indices(t, x, r, [1.0])["y1"]
     assert ind["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-12)
 
 
 def test_steady_state_window_excludes_the_sample_before_it():
     t, x, r = _hold_with_one_error(500)            # t = 0.500 is outside [0.501, 1.501]
-    ind = tracking_indices(t, x, r, [1.0])["x1"]
+    ind = tracking_indices(t, x, r, [1.0])["y1"]
     assert ind["steady_state_error_pct"] == 0.0
     assert ind["max_dynamic_error_pct"] == pytest.approx(1.0, rel=1e-12)
 

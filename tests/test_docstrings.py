@@ -9,6 +9,9 @@ MODULES = [
     "bomac", "bomac.atmosphere", "bomac.bench", "bomac.casefile", "bomac.controllers",
     "bomac.design", "bomac.metrics", "bomac.plant", "bomac.plot", "bomac.presets",
     "bomac.realtime", "bomac.report", "bomac.simulate", "bomac.sweep",
+    "bomac.case", "bomac.commands", "bomac.engine", "bomac.errors", "bomac.files",
+    "bomac.interop", "bomac.nonlinear", "bomac.refmodel", "bomac.report_engine",
+    "bomac.results", "bomac.signals", "bomac.validation",
     "bomac.baselines", "bomac.baselines._deps", "bomac.baselines.lmi", "bomac.baselines.mu",
     "bomac.baselines.statespace", "bomac.baselines.turbofan",
 ]

@@ -111,10 +111,10 @@ class EnginePlant(ActuatedPlant):
     Examples
     --------
     >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", plant="nonlinear", t_end=1.0)
-    >>> res = case.simulate(record_every=100)
-    >>> res.monitored[0], res.z.shape
-    ('T_4 (K)', (11, 4))
+    >>> case = bomac.presets.turbofan("slc", controller="fixed", plant="nonlinear")
+    >>> res = case.simulate(record_every=1000)
+    >>> res.monitored[0], res.z.shape, bool(res.z[:, 3].min() > 0)
+    ('T_4 (K)', (36, 4), True)
     """
 
     def __init__(self, mach: float = 0.0, altitude_m: float = 0.0,

@@ -62,8 +62,8 @@ class FunctionPlant(ActuatedPlant):
     >>> plant = bomac.FunctionPlant(lambda t, x, u: -x + u, n=1, m=1, M=-20.0, eps=0.1)
     >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
     >>> res = bomac.simulate(plant, ctrl, np.ones((101, 1)), dt=0.01)
-    >>> round(float(res.y[-1, 0]), 3)
-    0.624
+    >>> round(float(res.y[-1, 0]), 3)   # on its way to 1 through the slow actuator
+    0.7
     """
 
     def __init__(self, f: Callable[..., Any], n: int, m: int, M: Any, eps: Any,

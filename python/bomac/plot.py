@@ -718,8 +718,8 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
     Examples
     --------
     >>> import bomac, bomac.plot
-    >>> case = bomac.presets.turbofan("slc", plant="nonlinear", t_end=1.0)
-    >>> fig = bomac.plot.monitored(case.simulate(record_every=10), case)
+    >>> case = bomac.presets.turbofan("slc", controller="fixed", plant="nonlinear")
+    >>> fig = bomac.plot.monitored(case.simulate(record_every=100), case)
     >>> [a.get_ylabel() for a in fig.axes][:2]
     ['T_4 (K)', 'thrust (kN)']
     """

@@ -67,7 +67,7 @@ def reference_model(A: Any, B: Any, C: Any = None, *, poles: Any = None, Q: Any 
     >>> Am, Bm = bomac.reference_model(A, B, C, poles=[-2.0, -3.0, -4.0])
     >>> np.round(np.sort(np.linalg.eigvals(Am).real), 6).tolist()
     [-4.0, -3.0, -2.0]
-    >>> np.round(C @ np.linalg.solve(-Am, Bm), 10).tolist()
+    >>> (np.round(C @ np.linalg.solve(-Am, Bm), 10) + 0.0).tolist()
     [[1.0, 0.0], [0.0, 1.0]]
     """
     A = as_matrix("A", A)

@@ -158,7 +158,8 @@ def write_rows(rows: Sequence[Mapping[str, Any]], out_dir: str | Path) -> tuple[
     Examples
     --------
     >>> import tempfile, json, bomac.report
-    >>> row = dict(condition="slc", scenario="nominal", controller="bomac", output="N_f",
+    >>> row = dict(plant="linear", condition="slc", scenario="nominal", controller="bomac",
+    ...            output="N_f",
     ...            MAE=1.0, RMSE=2.0, ITAE=3.0, max_dynamic_error_pct=0.1,
     ...            overshoot_pct=float("nan"), steady_state_error_pct=0.0, diverged=False)
     >>> d = tempfile.mkdtemp()
