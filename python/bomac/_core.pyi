@@ -16,6 +16,8 @@ __version__: str
 class InvalidInputError(ValueError):
     """An argument has the wrong shape, type or value; the message names it."""
 
+    name: str
+
 class SimulationDiverged(RuntimeError):
     """A run became non-finite or left the divergence bound."""
 
@@ -46,6 +48,22 @@ class PlantCore:
         n: int,
         m: int,
         q: int,
+        m_act: NDArray[np.float64],
+        eps: float,
+        u_min: NDArray[np.float64] | None = None,
+        u_max: NDArray[np.float64] | None = None,
+        u_rate: NDArray[np.float64] | None = None,
+        noise_std: NDArray[np.float64] | None = None,
+        noise_seed: int = 0,
+    ) -> PlantCore: ...
+    @staticmethod
+    def engine(
+        mach: float,
+        altitude_m: float,
+        health: tuple[float, float, float, float],
+        n_f: float | None,
+        w_f: float | None,
+        a8: float,
         m_act: NDArray[np.float64],
         eps: float,
         u_min: NDArray[np.float64] | None = None,
@@ -158,3 +176,21 @@ class RealTimeCore:
     def x_m(self) -> NDArray[np.float64]: ...
     @property
     def adaptive(self) -> dict[str, NDArray[np.float64]] | None: ...
+
+def engine_trim(
+    mach: float,
+    altitude_m: float,
+    n_f: float | None = None,
+    w_f: float | None = None,
+    a8: float = 1.0,
+    health: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
+) -> dict[str, float]: ...
+def engine_linearize(
+    mach: float,
+    altitude_m: float,
+    n_f: float | None = None,
+    w_f: float | None = None,
+    a8: float = 1.0,
+    health: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
+    delta: float = 1e-4,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
