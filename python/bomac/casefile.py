@@ -557,7 +557,7 @@ def _located(err: InvalidInputError, source: str, line: int | None,
              key: str | None) -> InvalidInputError:
     """``err`` with ``source``, ``line`` and ``key`` attributes."""
     err.source, err.line, err.key = source, line, key  # type: ignore[attr-defined]
-    err.name = key  # type: ignore[attr-defined]
+    err.name = key or ""  # the dotted key, "" when the error is the whole file
     return err
 
 
