@@ -372,3 +372,35 @@ def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
     assert got["B22"] == pytest.approx(B[1, 1], abs=1e-4)
     for name in ("comparison_engine_slc_nominal.png", "engine_limits_slc_degraded-engine.png"):
         assert (tmp_path / "figures" / name).stat().st_size > 10_000
+
+
+def test_output_directory_is_checked_first_and_locked(tmp_path, capsys):
+    from bomac.cli import main
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    assert main(["reproduce", "--out", str(afile), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bomac: error: out_dir:") and "not a directory" in err
+    assert main(["reproduce", "--out", "", "--no-progress"]) == 2
+    # A second run into a directory another run holds fails at once.
+    from bomac.files import exclusive
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    with exclusive(busy):
+        with pytest.raises(bomac.InvalidInputError, match="another bomac run"):
+            bomac.report.reproduce(busy, conditions=["slc"], scenarios=["nominal"],
+                                   controllers=["fixed"], dt=DT, t_end=T_END,
+                                   progress=False, plants=["linear"])
+    assert not (busy / "metrics.json").exists()
+
+
+def test_a_run_writes_its_manifest_last(study):
+    out, _ = study
+    manifest = json.loads((out / "manifest.json").read_text())
+    listed = {f["path"] for f in manifest["files"]}
+    assert {"metrics.json", "metrics.csv", "report.md"} <= listed
+    assert {f"figures/{p.name}" for p in (out / "figures").glob("*.png")} == \
+        {p for p in listed if p.startswith("figures/")}
+    for f in manifest["files"]:
+        assert (out / f["path"]).stat().st_size == f["bytes"]
+    assert not list(out.rglob("*.tmp"))

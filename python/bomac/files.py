@@ -4,14 +4,16 @@ never leaves a truncated file behind."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from .errors import invalid
 
-__all__ = ["output_dir", "write_atomic", "write_text", "save_figure"]
+__all__ = ["output_dir", "write_atomic", "write_text", "save_figure", "exclusive",
+           "write_manifest"]
 
 
 def output_dir(path: Any, name: str = "out") -> Path:
@@ -61,3 +63,39 @@ def save_figure(fig: Any, path: Path, dpi: int = 120) -> Path:
     """Saves a matplotlib figure to ``path`` (format from its suffix) whole or not at all."""
     fmt = Path(path).suffix.lstrip(".") or "png"
     return write_atomic(path, lambda fh: fig.savefig(fh, dpi=dpi, format=fmt), binary=True)
+
+
+@contextlib.contextmanager
+def exclusive(out: Path, what: str = "out") -> Iterator[None]:
+    """Holds ``out/.bomac.lock`` for the duration: a second run into the same
+    directory fails at once instead of mixing its files with this one's."""
+    path = Path(out) / ".bomac.lock"
+    fh = open(path, "a+")
+    try:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - no advisory locks on this platform
+            yield
+            return
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise invalid(what, f"another bomac run is writing to {out}; wait for it or "
+                                f"choose another directory") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+    finally:
+        fh.close()
+
+
+def write_manifest(out: Path, files: list[Path], **info: Any) -> Path:
+    """``manifest.json``: what a run wrote (relative paths and sizes), written
+    last, so a directory without it holds an interrupted or failed run."""
+    import json
+
+    entries = [dict(path=str(Path(f).relative_to(out)), bytes=Path(f).stat().st_size)
+               for f in files]
+    return write_text(out / "manifest.json",
+                      json.dumps(dict(info, files=entries), indent=2) + "\n")

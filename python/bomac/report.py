@@ -175,15 +175,18 @@ def write_rows(rows: Sequence[Mapping[str, Any]], out_dir: str | Path) -> tuple[
             raise invalid("rows", f"a row lacks the key(s) {sorted(missing)}")
         clean.append({k: (None if isinstance(row[k], float) and math.isnan(row[k]) else row[k])
                       for k in ROW_KEYS})
-    js = out / "metrics.json"
-    js.write_text(json.dumps(clean, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    cs = out / "metrics.csv"
-    with cs.open("w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=list(ROW_KEYS))
+    from .files import write_atomic, write_text
+
+    js = write_text(out / "metrics.json", json.dumps(clean, indent=2, allow_nan=False) + "\n")
+
+    def write_csv(f: Any) -> None:
+        w = csv.DictWriter(f, fieldnames=list(ROW_KEYS), lineterminator="\r\n")
         w.writeheader()
         for row in rows:
             w.writerow({k: (repr(row[k]) if isinstance(row[k], float) else row[k])
                         for k in ROW_KEYS})
+
+    cs = write_atomic(out / "metrics.csv", write_csv)
     return js, cs
 
 
@@ -624,7 +627,13 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
       not); ``figures/comparison_<condition>_<scenario>.png`` (Figs 18/19) and
       ``figures/summary.png``;
     * ``report.md`` — parameters (the paper's and ours), figures, our indices
-      beside the paper's Tables 1–2 and the paper's claims checked.
+      beside the paper's Tables 1–2 and the paper's claims checked;
+    * ``manifest.json`` — what this run wrote, written last (a directory
+      without it holds an unfinished run).
+
+    Every file is written to a temporary name and renamed into place, and the
+    run holds ``out_dir/.bomac.lock``: a second run into the same directory
+    fails at once instead of mixing its files with this one's.
 
     Parameters
     ----------
@@ -676,8 +685,6 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
     >>> [(r["plant"], r["output"], r["diverged"]) for r in rows]
     [('linear', 'N_f', False), ('linear', 'N_c', False)]
     """
-    from tqdm.auto import tqdm
-
     t_start = time.perf_counter()
     conds = _names("conditions", conditions, list(presets.CONDITIONS))
     scens = _names("scenarios", scenarios, list(presets.SCENARIOS))
@@ -685,9 +692,22 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
                    " (the LMI and μ baselines need `pip install 'bomac[baselines]'`)")
     kinds = _names("plants", plants, list(presets.PLANTS))
     presets.mission(dt=dt, t_end=t_end)  # checks dt and t_end before any run
-    from .files import output_dir
+    from .files import exclusive, output_dir
     out = output_dir(out_dir, "out_dir")   # checked before any work is done
-    figdir = output_dir(out / "figures", "out_dir")
+    output_dir(out / "figures", "out_dir")
+    with exclusive(out, "out_dir"):
+        return _reproduce_into(out, conds, scens, ctrls, kinds, dt, t_end, progress, t_start)
+
+
+def _reproduce_into(out: Path, conds: list[str], scens: list[str], ctrls: list[str],
+                    kinds: list[str], dt: float, t_end: float, progress: bool,
+                    t_start: float) -> list[dict[str, Any]]:
+    """The study, written into ``out`` (which this run holds exclusively)."""
+    from tqdm.auto import tqdm
+
+    from .files import write_manifest
+    (out / "manifest.json").unlink(missing_ok=True)  # written last: absent = unfinished
+    wall_start = time.time()
 
     main_ctrl = "bomac" if "bomac" in ctrls else ctrls[0]
     main_scen = "nominal" if "nominal" in scens else scens[0]
@@ -753,9 +773,15 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
         figures = figures + comparison_figs + [
             (rel, "Summary: MAE and max dynamic error per condition, scenario and controller "
                   "(ours)", "summary")]
-    write_rows(rows + engine_rows, out)
+    written = list(write_rows(rows + engine_rows, out))
     _write_report(out / "report.md", rows, runs, figures, conds, scens, ctrls, dt, t_end,
                   time.perf_counter() - t_start, extra=extra)
+    written.append(out / "report.md")
+    # This run's figures (an earlier run's, e.g. of other conditions, stay out of it).
+    written += sorted(p for p in (out / "figures").glob("*.png")
+                      if p.stat().st_mtime >= wall_start - 1.0)
+    write_manifest(out, written, conditions=conds, scenarios=scens, controllers=ctrls,
+                   plants=kinds, dt=dt, t_end=t_end)
     return rows + engine_rows
 
 
