@@ -132,6 +132,9 @@ def test_missing_cvxpy_raises_helpful_error(monkeypatch):
 
 
 def test_missing_dkpy_raises_helpful_error(monkeypatch):
+    # Only dkpy missing: the others must be there for design_mu to get that far.
+    for pkg in ("cvxpy", "control", "slycot"):
+        pytest.importorskip(pkg, reason=f"{pkg}: optional extra (bomac[baselines])")
     monkeypatch.setitem(sys.modules, "dkpy", None)
     with pytest.raises(bl.MissingDependencyError, match=r"needs dkpy: pip install 'bomac\[baselines\]'"):
         bl.design_mu(A, B)
@@ -317,12 +320,10 @@ def test_available_respects_missing_packages(monkeypatch):
 
 def test_turbofan_lmi_controller_in_bomac():
     pytest.importorskip("cvxpy")
-    try:
-        import bomac  # noqa: PLC0415
-        import bomac.baselines as real  # noqa: PLC0415
-        from bomac.atmosphere import similarity_scale  # noqa: PLC0415
-    except ImportError:
-        pytest.skip("bomac (Rust core) not importable")
+    # A missing Rust core is a failure here, not a skip.
+    import bomac  # noqa: PLC0415
+    import bomac.baselines as real  # noqa: PLC0415
+    from bomac.atmosphere import similarity_scale  # noqa: PLC0415
     ctrl = real.turbofan_controller("lmi-ogsc", "ma1.0-h10")
     assert isinstance(ctrl, bomac.StateSpaceController)
     s = similarity_scale(1.0, 10000.0)

@@ -17,8 +17,20 @@ MODULES = [
 ]
 
 
+#: Modules whose examples need an optional extra's packages.
+NEEDS = {"bomac.baselines": ("cvxpy", "control", "slycot", "dkpy"),
+         "bomac.baselines.lmi": ("cvxpy",),
+         "bomac.baselines.mu": ("cvxpy", "control", "slycot", "dkpy"),
+         "bomac.baselines.turbofan": ("cvxpy", "control", "slycot", "dkpy"),
+         "bomac.baselines.statespace": ("control",),
+         "bomac.baselines._deps": (),
+         "bomac.interop": ("control",)}
+
+
 @pytest.mark.parametrize("name", MODULES)
 def test_examples(name):
+    for pkg in NEEDS.get(name, ()):
+        pytest.importorskip(pkg, reason=f"{pkg}: optional extra (bomac[baselines])")
     mod = importlib.import_module(name)
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed in {name}"
