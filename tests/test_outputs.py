@@ -6,6 +6,7 @@ the independent NumPy reference to 1e-10."""
 import json
 import os
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -66,10 +67,9 @@ def build(name):
 @pytest.mark.parametrize("name", CASES)
 def test_runs_match_the_reference_with_outputs(name):
     ctrl_kw, plant, t, r = build(name)
-    with np.testing.suppress_warnings() as sup:
-        sup.record(UserWarning)  # none expected: the reference model matches exactly
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no matching warning: the reference model matches
         ctrl = bomac.Bomac(**ctrl_kw)
-        assert not sup.log
     res = bomac.simulate(plant, ctrl, r, dt=1e-3)
     ref = ref_simulate(plant.A, plant.B, plant.eps, plant.M, plant.Omega, plant.Lambda,
                        r=r, dt=1e-3, **{k: v for k, v in ctrl_kw.items()})

@@ -228,10 +228,12 @@ class Plant(ActuatedPlant):
 
         Examples
         --------
-        >>> import control, numpy as np, bomac
-        >>> sys = control.ss(-np.eye(2), np.eye(2), [[1.0, 1.0]], 0, outputs=["speed"])
-        >>> p = bomac.Plant.from_statespace(sys, M=-20.0, eps=0.1)
-        >>> p.q, p.output_names
+        With the ``control`` extra installed (``tests/test_results.py`` runs this):
+
+        >>> import control, numpy as np, bomac  # doctest: +SKIP
+        >>> sys = control.ss(-np.eye(2), np.eye(2), [[1.0, 1.0]], 0, outputs=["speed"])  # doctest: +SKIP
+        >>> p = bomac.Plant.from_statespace(sys, M=-20.0, eps=0.1)  # doctest: +SKIP
+        >>> p.q, p.output_names  # doctest: +SKIP
         (1, ('speed',))
         """
         from .interop import statespace_matrices
