@@ -113,9 +113,16 @@ def test_sweep_and_realtime_work_with_fewer_outputs_than_states():
     np.testing.assert_array_equal(np.array(x), zero.x[1:])
 
 
-def _case_toml(tmp_path):
-    A, B, C = plant_3x2x2()
-    Am, Bm = bomac.reference_model(A, B, C, poles=[-3.0, -4.0, -5.0])
+def _case_toml(tmp_path, name="3x2x2"):
+    """The case as a file: the 3×2×2 plant tracks a level and a temperature,
+    the 4×1×1 lag chain one level."""
+    make, poles, step, gain = CASES[name]
+    A, B, C = make()
+    Am, Bm = bomac.reference_model(A, B, C, poles=poles)
+    q = C.shape[0]
+    knots = [[0.0] * q, [0.0] * q, step["amplitude"], step["amplitude"]]
+    names, units, values = (["level", "temperature"], ["mm", "degC"], [50.0, 20.0])
+    names, units, values = names[:q], units[:q], values[:q]
 
     def mat(M):
         return "[" + ", ".join("[" + ", ".join(repr(float(v)) for v in row) + "]"
@@ -144,25 +151,38 @@ Am = {mat(Am)}
 Bm = {mat(Bm)}
 Q = 10.0
 W = 100.0
-Gamma_x = 50.0
-Gamma_r = 50.0
-Gamma_Omega = 50.0
-Gamma_Lambda = 20.0
+Gamma_x = {gain}
+Gamma_r = {gain}
+Gamma_Omega = {gain}
+Gamma_Lambda = {gain / 2}
 gamma = 0.01
 kappa = 0.01
 
 [command]
 t = [0.0, 0.2, 0.201, 0.6]
-r = [[0.0, 0.0], [0.0, 0.0], [0.1, -0.05], [0.1, -0.05]]
+r = {mat(knots)}
 
 [output]
-names = ["level", "temperature"]
-units = ["mm", "degC"]
-design_values = [50.0, 20.0]
-"""
-    path = tmp_path / "tank.toml"
+names = {names!r}
+units = {units!r}
+design_values = {values!r}
+""".replace("'", '"')
+    path = tmp_path / f"tank{name}.toml"
     path.write_text(text)
     return path
+
+
+def test_the_lag_chain_runs_from_a_case_file_through_the_cli(tmp_path, capsys):
+    path = _case_toml(tmp_path, "4x1x1")
+    case = bomac.load_case(path)
+    assert (case.plant.n, case.plant.m, case.plant.q) == (4, 1, 1)
+    out = tmp_path / "chain"
+    assert main(["run", "--config", str(path), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "rpm" not in text and "level" in text and "mm" in text
+    doc = json.loads((out / "indices.json").read_text())
+    idx = bomac.metrics.result_indices(case.simulate())
+    assert doc["indices"][0]["MAE"] == pytest.approx(idx["level"]["MAE"], rel=1e-12)
 
 
 def test_case_file_and_cli_speak_the_case_units_never_rpm(tmp_path, capsys):
