@@ -94,6 +94,9 @@ pub fn engine_trim<'py>(
     Ok(out)
 }
 
+/// Two 2×2 matrices handed back to Python.
+type MatrixPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// (A, B) in the paper's normalised units about a trim, by central
 /// differences with the gas path re-solved at each perturbation.
 #[pyfunction]
@@ -109,7 +112,7 @@ pub fn engine_linearize<'py>(
     a8: f64,
     health: (f64, f64, f64, f64),
     delta: f64,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<MatrixPair<'py>> {
     crate::matrix::check_positive("delta", delta)?;
     let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
     let (a, b) = linearize(&plant(engine, point), delta)
