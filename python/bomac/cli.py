@@ -118,14 +118,21 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     print(f"  report:  {args.out}/report.md")
     print(f"  metrics: {args.out}/metrics.json, {args.out}/metrics.csv; figures: "
           f"{args.out}/figures/")
-    if diverged:
-        print("  diverged: " + ", ".join(" ".join(d) for d in diverged))
-    checks = claim_checks(rows, "bomac")
+    linear = [r for r in rows if r["plant"] == "linear"]
+    lin_div = [d[1:] for d in diverged if d[0] == "linear"]
+    if lin_div:
+        print("  diverged (linear plant): " + ", ".join(" ".join(d) for d in lin_div))
+    engine_runs = {k for k in runs if k[0] == "nonlinear"}
+    if engine_runs:
+        stopped = sorted({d[1:] for d in diverged if d[0] == "nonlinear"})
+        print(f"  engine (ours): {len(engine_runs) - len(stopped)} of {len(engine_runs)} runs "
+              f"flew the whole mission; the others stopped (reasons in report.md)")
+    checks = claim_checks(linear, "bomac")
     for scen in dict.fromkeys(c["scenario"] for c in checks):
         sub = [c for c in checks if c["scenario"] == scen]
         print(f"  paper's claims for BOMAC holding on our plant ({scen}): "
               f"{sum(c['holds'] for c in sub)} of {len(sub)}")
-    slc = [r for r in rows if r["condition"] == "slc" and r["scenario"] == "nominal"
+    slc = [r for r in linear if r["condition"] == "slc" and r["scenario"] == "nominal"
            and r["controller"] == "bomac"]
     for r in slc:
         paper = TABLES.get(r["output"], {}).get("bomac", {})
