@@ -179,9 +179,9 @@ def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
 
 def _build_pairs(plant: ActuatedPlant, controller: Controller,
                  cases: Sequence[Mapping[str, Any]],
-                 source: str) -> list[tuple[ActuatedPlant, Controller]]:
+                 source: str, offset: int = 0) -> list[tuple[ActuatedPlant, Controller]]:
     pairs = []
-    for i, case in enumerate(cases):
+    for i, case in enumerate(cases, start=offset):
         plant_kw, ctrl_kw = _split_overrides(case, source)
         try:
             p = plant.replace(**plant_kw) if plant_kw else plant
@@ -190,6 +190,45 @@ def _build_pairs(plant: ActuatedPlant, controller: Controller,
             raise invalid("cases", f"case {i} ({dict(case)}): {exc}") from None
         pairs.append((p, c))
     return pairs
+
+
+def _iter_pairs(plant: ActuatedPlant, controller: Controller,
+                cases: Sequence[Mapping[str, Any]], source: str) -> Iterable[tuple[Any, Any]]:
+    """The (plant, controller) of each case, one at a time."""
+    for i, case in enumerate(cases):
+        yield _build_pairs(plant, controller, [case], source, offset=i)[0]
+
+
+#: Chunks handed to an executor ahead of the results being collected: enough
+#: to keep a cluster busy, few enough that memory stays one chunk per slot.
+MAX_IN_FLIGHT = 8
+
+
+def _run_on_executor(executor: Any, spans: list[tuple[int, int]], chunk: Any,
+                     args: tuple[Any, ...], bar: Any) -> list[dict[str, np.ndarray]]:
+    """Runs the chunks on ``executor``, at most ``MAX_IN_FLIGHT`` at a time, in order."""
+    from collections import deque
+
+    parts: list[dict[str, np.ndarray]] = []
+    pending: Any = deque()
+    todo = iter(spans)
+    try:
+        for span in todo:
+            pending.append((span, executor.submit(_run_chunk, chunk(span), *args)))
+            if len(pending) >= MAX_IN_FLIGHT:
+                done_span, fut = pending.popleft()
+                parts.append(fut.result())
+                bar.update(done_span[1] - done_span[0])
+        while pending:
+            done_span, fut = pending.popleft()
+            parts.append(fut.result())
+            bar.update(done_span[1] - done_span[0])
+    except BaseException:
+        # Ctrl-C or a failed chunk: the chunks not yet started never run.
+        for _, fut in pending:
+            fut.cancel()
+        raise
+    return parts
 
 
 def _run_chunk(pairs: list[tuple[ActuatedPlant, Controller]], r: np.ndarray, x0: np.ndarray, dt: float,
@@ -314,11 +353,13 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
     own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)
     units = plant.outputs.units if own_scale else ("",) * ny
 
-    pairs = _build_pairs(plant, controller, case_list, "grid" if grid is not None else "cases")
-    for i, (p, c) in enumerate(pairs):
+    source = "grid" if grid is not None else "cases"
+    # Every case is built and checked before any work, then dropped: memory
+    # holds one chunk's plants and controllers at a time, whatever the count.
+    for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_list, source)):
         if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
             raise invalid("cases", f"case {i} changes the sizes of the loop")
-    total = len(pairs)
+    total = len(case_list)
     if chunk_size is None:
         # About 20 chunks (progress updates), each a whole number of cases per
         # thread, so no thread idles at the end of a chunk.
@@ -326,28 +367,22 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
             or chunk_size < 1:
         raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
-    chunks = [pairs[i:i + chunk_size] for i in range(0, total, chunk_size)]
+    spans = [(i, min(i + chunk_size, total)) for i in range(0, total, chunk_size)]
     args = (r_arr, x0_arr, dt, hold, scale_arr, error, int(workers), bound)
+
+    def chunk(span: tuple[int, int]) -> list[tuple[ActuatedPlant, Controller]]:
+        return _build_pairs(plant, controller, case_list[span[0]:span[1]], source, offset=span[0])
 
     from tqdm.auto import tqdm
     bar = tqdm(total=total, desc="sweep", unit="case", disable=not progress)
     parts: list[dict[str, np.ndarray]] = []
     try:
         if executor is None:
-            for chunk in chunks:
-                parts.append(_run_chunk(chunk, *args))
-                bar.update(len(chunk))
+            for span in spans:
+                parts.append(_run_chunk(chunk(span), *args))
+                bar.update(span[1] - span[0])
         else:
-            futures = [executor.submit(_run_chunk, chunk, *args) for chunk in chunks]
-            try:
-                for fut, chunk in zip(futures, chunks):
-                    parts.append(fut.result())
-                    bar.update(len(chunk))
-            except BaseException:
-                # Ctrl-C or a failed chunk: the chunks not yet started never run.
-                for fut in futures:
-                    fut.cancel()
-                raise
+            parts = _run_on_executor(executor, spans, chunk, args, bar)
     finally:
         bar.close()
 
