@@ -12,6 +12,10 @@ SCRIPT = textwrap.dedent("""
     import numpy as np
     import bomac
 
+    # A process started in the background inherits SIGINT ignored; a user's
+    # terminal delivers it. Install Python's handler as a terminal session has it.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
     case = bomac.presets.turbofan("slc", t_end=1.0)
     def long_simulate():
         r = np.zeros((3_500_001, 2))
