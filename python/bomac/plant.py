@@ -3,6 +3,8 @@ plant shares (actuator (2), limits, sensor noise, signal names and units)."""
 
 from __future__ import annotations
 
+import abc
+
 from typing import Any
 
 import numpy as np
@@ -27,7 +29,7 @@ def _per_channel(name: str, value: Any, size: int, default: float) -> np.ndarray
     return arr
 
 
-class ActuatedPlant:
+class ActuatedPlant(abc.ABC):
     """What every plant shares: the slow actuator u̇ = ε M (u − v) of (2) with
     optional limits, sensor noise, and the names, units and scales of its
     outputs and inputs. Subclasses set ``n``, ``m``, ``q`` and build the core.
@@ -93,9 +95,9 @@ class ActuatedPlant:
         """Names of the tracked outputs."""
         return self.outputs.names
 
+    @abc.abstractmethod
     def params(self) -> dict[str, Any]:
         """Constructor arguments, for :meth:`replace` and case files."""
-        raise NotImplementedError
 
     def replace(self, **changes: Any) -> Any:
         """A copy with some constructor arguments changed.
@@ -118,8 +120,9 @@ class ActuatedPlant:
             self._core_cache = self._build_core()
         return self._core_cache
 
+    @abc.abstractmethod
     def _build_core(self) -> Any:
-        raise NotImplementedError
+        """The Rust plant (``_core.PlantCore``) this plant stands for."""
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
