@@ -255,7 +255,11 @@ def check_result(res, cfg, count):
             if lam.ndim == 0:
                 lam = float(lam) * np.eye(m)
         if kind in ("mrac", "ocm"):                # Λ̂ fixed
-            np.testing.assert_array_equal(res.Lambda_hat, np.broadcast_to(lam, (count, m, m)))
+            # Runs flush subnormals to zero (FTZ/DAZ): a subnormal entry of
+            # Λ̂(0) is kept at sample 0 (a copy) and reads 0 after a step.
+            fixed = np.broadcast_to(lam, (count, m, m)).copy()
+            fixed[1:] = np.where(np.abs(lam) < np.finfo(float).tiny, 0.0, lam)
+            np.testing.assert_array_equal(res.Lambda_hat, fixed)
         else:
             np.testing.assert_array_equal(res.Lambda_hat[0], lam)
 
