@@ -163,8 +163,10 @@ def _law_inputs(case, variant, ext):
                    u=np.zeros((n, n)), gamma_lambda=np.eye(m), kappa=0.0,
                    lambda_hat0=np.eye(m))
     else:
-        lh0 = np.eye(m) if c["Lambda_hat0"] is None else np.asarray(c["Lambda_hat0"], float)
         bomac_ = variant == "bomac"
+        # OCM's Λ̂ slot holds sgnΛ (I here); only BOMAL starts from Λ̂₀.
+        lh0 = (np.asarray(c["Lambda_hat0"], float) if bomac_ and c["Lambda_hat0"] is not None
+               else np.eye(m))
         out.update(a_c=mats["A_P"], b_c=mats["B_P"],
                    u=mats["U"] if bomac_ else np.zeros((n, n)),
                    gamma_lambda=as_matrix(c["Gamma_Lambda"], m) if bomac_ else np.eye(m),

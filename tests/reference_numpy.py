@@ -25,7 +25,12 @@ Conventions:
     Lh'   = -eps (B_P^T s2) (GL (v + Om_P^T x))^T
 
 Variants:
-    ocm : Lh fixed at Lambda_hat0 (default I; Lh' = 0), Om_P' uses s1 only.
+    ocm : the optimal control modification (24), with Theta^T = [Om_P^T - dK_x, -dK_r]
+          and Phi = [x; r]:
+              Theta' = -eps GT Phi [e^T P B_P S - eps gamma Phi^T Theta B_P^T P Am^-1 B_P]
+          GT = blockdiag(Gx, Gr), S = sgn(Lambda) (argument sign_Lambda, default I).
+          Theta is kept as dK_x = -Theta_x^T, dK_r = -Theta_r^T with Om_P = 0;
+          Lh = S (not estimated); the predictor runs with G = B_P S as a monitor.
     mrac: as ocm, but B for B_P, A for A_P, every eps of the adaptive laws and
           the predictor replaced by 1, P from Am^T P + P Am = -Q, Lh = I.
     fixed: v = K_x x + K_r r (18)-(19).
@@ -222,7 +227,7 @@ def ref_simulate(
     A=None, B=None, M=None, eps=None, Am=None, Bm=None, Q=None, W=None,
     Gamma_x=None, Gamma_r=None, Gamma_Omega=None,
     r=None, dt=None, Gamma_Lambda=None, gamma=0.0, kappa=0.0, Lambda_hat0=None,
-    hold="linear", x0=None, variant="bomac", theta_max=None,
+    hold="linear", x0=None, variant="bomac", theta_max=None, sign_Lambda=None,
     u_min=None, u_max=None, u_rate=None, noise_std=None, noise_seed=0, d=None,
     statespace=None,
 ):
@@ -270,10 +275,13 @@ def ref_simulate(
         Gr = as_matrix(Gamma_r, q)
         GO = as_matrix(Gamma_Omega, n)
         GL = np.zeros((m, m)) if Gamma_Lambda is None else as_matrix(Gamma_Lambda, m)
-        if variant in ("bomac", "ocm") and Lambda_hat0 is not None:
+        if variant == "bomac" and Lambda_hat0 is not None:
             Lh0 = as_matrix(Lambda_hat0, m)
+        elif variant == "ocm" and sign_Lambda is not None:
+            Lh0 = np.diag(np.asarray(sign_Lambda, dtype=float).reshape(m))
         else:
             Lh0 = np.eye(m)
+        GT = scipy.linalg.block_diag(Gx, Gr)
         nc = 0
     elif variant == "fixed":
         K_x = np.linalg.lstsq(np.asarray(B, float), Am - np.asarray(A, float), rcond=None)[0]
@@ -332,6 +340,15 @@ def ref_simulate(
         if variant == "bomac":
             dOm = -e_c * np.outer(GO @ xs, G.T @ (s1 + s2))
             dLh = -e_c * np.outer(B_P.T @ s2, GL @ (v + OmP.T @ xs))
+        elif variant == "ocm":
+            Theta = np.vstack([OmP - s["dK_x"].T, -s["dK_r"].T])
+            Phi = np.concatenate([xs, rr])
+            row = (e @ P @ B_P @ Lh0
+                   - e_c * gamma * (Phi @ Theta) @ B_P.T @ P @ np.linalg.inv(Am) @ B_P)
+            dTheta = -e_c * GT @ np.outer(Phi, row)
+            dKx, dKr = -dTheta[:n].T, -dTheta[n:].T
+            dOm = np.zeros((n, m))
+            dLh = np.zeros((m, m))
         else:
             dOm = -e_c * np.outer(GO @ xs, G.T @ s1)
             dLh = np.zeros((m, m))

@@ -311,6 +311,33 @@ def test_simulate_random(size, variant, hold):
     compare(random_case(*size), variant, hold)
 
 
+def test_ocm_with_a_negative_input_sign_follows_24():
+    """OCM (24) with sgnΛ = diag(1, −1) on a plant whose second input acts
+    reversed: the package and the reference agree, and the sign matters (the
+    same run with sgnΛ = I adapts differently)."""
+    case = paper_case()
+    case["plant"]["Lambda"] = np.diag([0.8, -1.1])
+    c = case["ctrl"]
+    ctrl = bomac.Ocm(**{k: c[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
+                                          "Gamma_r", "gamma")}, sign_Lambda=[1.0, -1.0])
+    p = case["plant"]
+    plant = bomac.Plant(A=p["A"], B=p["B"], M=p["M"], eps=p["eps"], Omega=p["Omega"],
+                        Lambda=p["Lambda"])
+    res = bomac.simulate(plant, ctrl, case["r"], dt=case["dt"])
+    ref = ref_simulate(
+        At=p["A"], Bt=p["B"], epst=p["eps"], Mt=p["M"], Omega_star=p["Omega"],
+        Lambda_t=p["Lambda"], A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"],
+        Bm=c["Bm"], Q=c["Q"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
+        Gamma_Omega=c["Gamma_Omega"], r=case["r"], dt=case["dt"], gamma=c["gamma"],
+        variant="ocm", sign_Lambda=[1.0, -1.0])
+    for k in ARRAYS:
+        assert rel_err(getattr(res, k), ref[k]) <= TOL_SIM, k
+    np.testing.assert_array_equal(res.Lambda_hat[-1], np.diag([1.0, -1.0]))
+    assert not np.any(res.Omega_P)
+    plus = bomac.simulate(plant, ctrl.replace(sign_Lambda=None), case["r"], dt=case["dt"])
+    assert rel_err(plus.dK_x, res.dK_x) > 1e-3
+
+
 def test_simulate_default_x0_and_shapes():
     case = random_case(3, 2, 2, 21, N=50)
     case["x0"] = None

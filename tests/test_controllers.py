@@ -33,25 +33,45 @@ def test_bomac_with_vanishing_rates_is_the_fixed_gain_loop():
     assert np.max(np.abs(a.x - b.x)) < 1e-9
 
 
-def test_ocm_is_bomac_without_predictor_terms():
-    # OCM keeps Λ̂ = I and drops s₂ from Ω̇_P; with W → 0 and κ = 0, Γ_Λ → 0
-    # BOMAC's s₂ vanishes and the two laws coincide.
+def test_ocm_without_modification_is_bomac_without_predictor_and_omega_laws():
+    # With γ = 0, (24) adapts ΔK_x − Ω_Pᵀ by ε(B_PᵀPe)(Γ_x x)ᵀ: BOMAL's ΔK_x
+    # law once s₂ (W, κ, Γ_Λ → 0) and the separate Ω_P law (Γ_Ω → 0) vanish.
     case = bomac.presets.turbofan("slc", t_end=3.5, scenario="uncertain")
-    p = {**TURBOFAN}
-    bomac_like = bomac.Bomac(**{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300})
-    ocm = bomac.presets.make_controller("ocm")
+    p = {**TURBOFAN, "gamma": 0.0}
+    bomac_like = bomac.Bomac(**{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300,
+                                "Gamma_Omega": 1e-300})
+    ocm = bomac.Ocm(**p)
     a = bomac.simulate(case.plant, bomac_like, case.r, dt=case.dt)
     b = bomac.simulate(case.plant, ocm, case.r, dt=case.dt)
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a.Omega_P, b.Omega_P, rtol=0, atol=1e-12)
-    assert np.array_equal(b.Lambda_hat[-1], np.eye(2))
+    np.testing.assert_allclose(a.dK_x, b.dK_x, rtol=0, atol=1e-9)
+    assert np.max(np.abs(b.dK_x[-1])) > 1e-3
+    assert not np.any(b.Omega_P) and np.array_equal(b.Lambda_hat[-1], np.eye(2))
+
+
+def test_ocm_modification_acts_on_the_adaptive_part_of_v_only():
+    # γ > 0: BOMAL's s₁ modification uses the whole v, (24) only −ΘᵀΦ, so the
+    # same γ pulls the two laws apart while their γ = 0 versions coincide.
+    case = bomac.presets.turbofan("slc", t_end=3.5, scenario="uncertain")
+    p = {**TURBOFAN, "gamma": 0.5}
+    bomac_like = bomac.Bomac(**{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300,
+                                "Gamma_Omega": 1e-300})
+    a = bomac.simulate(case.plant, bomac_like, case.r, dt=case.dt)
+    b = bomac.simulate(case.plant, bomac.Ocm(**p), case.r, dt=case.dt)
+    assert np.max(np.abs(a.dK_x - b.dK_x)) > 1e-3 * np.max(np.abs(b.dK_x))
+
+
+@pytest.mark.parametrize("sign", [[1.0, 0.5], [[1.0, 1.0], [0.0, -1.0]], [1.0], [0.0, 1.0]])
+def test_ocm_sign_of_lambda_must_be_plus_or_minus_one_on_a_diagonal(sign):
+    with pytest.raises(bomac.InvalidInputError, match=r"^sign_Lambda: "):
+        bomac.Ocm(**TURBOFAN, sign_Lambda=sign)
 
 
 @pytest.mark.parametrize("kind", bomac.presets.available_controllers())
 def test_every_controller_runs_the_slc_mission_without_divergence(kind):
     case = bomac.presets.turbofan("slc", controller=kind)
     res = case.simulate()
-    assert len(res) == 35001 and np.isfinite(res.x).all()
+    assert len(res) == 30001 and np.isfinite(res.x).all()
     # Every controller brings the engine back to full thrust at the end.
     assert np.max(np.abs(res.x[-1])) < 5e-3
 

@@ -34,8 +34,8 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
     ================  ========================================================
     ``"bomac"``       A, B, M, eps, Am, Bm, Q, W, Gamma_x, Gamma_r, Gamma_Omega,
                       Gamma_Lambda, gamma, kappa, Lambda_hat0 (default I)
-    ``"ocm"``         A, B, M, eps, Am, Bm, Q, Gamma_x, Gamma_r, Gamma_Omega,
-                      gamma, Lambda_hat0 (default I)
+    ``"ocm"``         A, B, M, eps, Am, Bm, Q, Gamma_x, Gamma_r, gamma,
+                      sign_Lambda (default all +1)
     ``"mrac"``        A, B, Am, Bm, Q, Gamma_x, Gamma_r, Gamma_Omega,
                       gamma (default 0)
     ``"fixed"``       A, B, Am, Bm

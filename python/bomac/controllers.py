@@ -29,7 +29,7 @@ __all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"
 #: classes accept and ignore the ones they do not use.
 DESIGN_ARGUMENTS = ("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x", "Gamma_r",
                     "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa", "Lambda_hat0",
-                    "theta_max")
+                    "sign_Lambda", "theta_max")
 
 
 def _unused(cls: str, extra: dict[str, Any]) -> None:
@@ -151,8 +151,10 @@ class _AdaptiveBase(Controller):
              Lambda_hat0: np.ndarray) -> _core.LawCore:
         d = self.design
         return _core.LawCore.adaptive(
-            kind, d.Am, d.Bm, a_c, b_c, eps_c, d.K_x, d.K_r, P, U, self.Gamma_x_, self.Gamma_r_,
-            self.Gamma_Omega_, Gamma_Lambda, gamma, kappa, Lambda_hat0, self.theta_max_)
+            kind, am=d.Am, bm=d.Bm, a_c=a_c, b_c=b_c, eps_c=eps_c, k_x=d.K_x, k_r=d.K_r, p=P,
+            u=U, gamma_x=self.Gamma_x_, gamma_r=self.Gamma_r_, gamma_omega=self.Gamma_Omega_,
+            gamma_lambda=Gamma_Lambda, gamma=gamma, kappa=kappa, lambda_hat0=Lambda_hat0,
+            theta_max=self.theta_max_)
 
     def _projection(self, theta_max: Any) -> None:
         self.theta_max_ = None if theta_max is None else as_positive("theta_max", theta_max)
@@ -222,57 +224,85 @@ class Bomac(_AdaptiveBase):
 
 
 class Ocm(_AdaptiveBase):
-    """Single-objective optimal control modification on the reduced model.
+    """The optimal control modification (24) on the reduced model.
 
-    As :class:`Bomac` with Λ̂ fixed at ``Lambda_hat0`` (default I) and no
-    predictor term in the Ω_P law (docs/theory.md, "Adaptive laws"). The predictor is still integrated,
-    as a monitor, so ``x_hat`` and ``e_P`` are recorded.
+    One adaptive gain Θᵀ = [Ω_Pᵀ − ΔK_x, −ΔK_r] on Φ = [x; r], with the sign
+    of Λ known and no estimate of it, no predictor in the law, and the
+    modification acting on the adaptive part of v only (docs/theory.md,
+    "Adaptive laws")::
+
+        Θ̇ = −ε Γ_Θ Φ [eᵀ P B_P sgnΛ − ε γ Φᵀ Θ B_Pᵀ P Aₘ⁻¹ B_P],  Γ_Θ = blockdiag(Γ_x, Γ_r)
+
+    The gain is recorded as ``dK_x`` and ``dK_r`` (ΔK_x − Ω_Pᵀ is adapted as
+    one matrix, so ``Omega_P`` stays 0); ``Lambda_hat`` reads sgnΛ. The
+    predictor is still integrated, as a monitor, so ``x_hat`` and ``e_P`` are
+    recorded. ``W``, ``Gamma_Omega``, ``Gamma_Lambda``, ``kappa`` and
+    ``Lambda_hat0`` are accepted (so a case can switch controllers) and unused.
 
     Parameters
     ----------
     A, B, M, eps, Am, Bm, Q
         As in :func:`bomac.design`.
-    Gamma_x, Gamma_r, Gamma_Omega : array_like or float
-        Adaptation rates.
+    Gamma_x, Gamma_r : array_like or float
+        Adaptation rates, the blocks of Γ_Θ.
     gamma : float
         Modification parameter γ ≥ 0.
-    Lambda_hat0 : (m, m) array_like, optional
-        The fixed Λ̂ (default I).
+    sign_Lambda : (m,) or (m, m) array_like, optional
+        sgnΛ, the known sign of each diagonal entry of Λ (default all +1):
+        a vector of ±1 or a diagonal matrix of them.
     theta_max : float, optional
-        Projection bound, as in :class:`Bomac`.
+        Projection bound, as in :class:`Bomac`, on ΔK_x and ΔK_r.
 
     Examples
     --------
     >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", controller="ocm", t_end=0.5)
-    >>> bomac.simulate(case.plant, case.controller, case.r, dt=case.dt).Lambda_hat[-1].tolist()
-    [[1.0, 0.0], [0.0, 1.0]]
+    >>> case = bomac.presets.turbofan("slc", controller="ocm", t_end=8.0)
+    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
+    >>> res.Lambda_hat[-1].tolist(), float(abs(res.Omega_P).max())
+    ([[1.0, 0.0], [0.0, 1.0]], 0.0)
+    >>> bool(abs(res.dK_x[-1]).max() > 0)
+    True
     """
 
     kind = "ocm"
 
     def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
-                 Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, gamma: Any,
-                 Lambda_hat0: Any = None, theta_max: Any = None, **unused: Any) -> None:
+                 Gamma_x: Any, Gamma_r: Any, gamma: Any, sign_Lambda: Any = None,
+                 theta_max: Any = None, **unused: Any) -> None:
         _unused("Ocm", unused)
         super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x,
-                         Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, gamma=gamma,
-                         Lambda_hat0=Lambda_hat0, theta_max=theta_max)
+                         Gamma_r=Gamma_r, gamma=gamma, sign_Lambda=sign_Lambda,
+                         theta_max=theta_max)
         self._projection(theta_max)
         # W only shapes U, which OCM never uses: Q stands in for it.
         self.design = design(A, B, M, eps, Am, Bm, Q, Q)
-        m = self.design.B.shape[1]
-        self._rates(Gamma_x, Gamma_r, Gamma_Omega)
+        n, m = self.design.B.shape
+        # Γ_Ω has no role in (24); I keeps the shared rate check satisfied.
+        self._rates(Gamma_x, Gamma_r, np.eye(n))
         self.gamma_ = as_nonnegative("gamma", gamma)
-        self.Lambda_hat0_ = (np.eye(m) if Lambda_hat0 is None
-                             else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m))
-        self.Lambda_hat0_.setflags(write=False)
+        self.sign_Lambda_ = _signs("sign_Lambda", sign_Lambda, m)
 
     def _build(self) -> _core.LawCore:
         d = self.design
         m = d.B.shape[1]
         return self._law("ocm", d.A_P, d.B_P, d.eps, d.P, np.zeros_like(d.P), np.eye(m),
-                         self.gamma_, 0.0, self.Lambda_hat0_)
+                         self.gamma_, 0.0, self.sign_Lambda_)
+
+
+def _signs(name: str, value: Any, m: int) -> np.ndarray:
+    """A known sign per input, as the diagonal matrix sgnΛ (default I)."""
+    if value is None:
+        out = np.eye(m)
+    else:
+        arr = np.asarray(value, dtype=float)
+        if arr.shape == (m,):
+            arr = np.diag(arr)
+        out = as_matrix(name, arr, (m, m))
+        if np.any(out != np.diag(np.diag(out))) or not np.all(np.abs(np.diag(out)) == 1.0):
+            raise invalid(name, f"must be a vector of ±1 or a diagonal matrix of them (the "
+                                f"known sign of each diagonal entry of Λ), got {arr.tolist()}")
+    out.setflags(write=False)
+    return out
 
 
 class Mrac(_AdaptiveBase):

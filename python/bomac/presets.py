@@ -26,6 +26,8 @@ __all__ = [
     "TurbofanCase",
     "turbofan",
     "mission",
+    "mission_breakpoints",
+    "MISSION_T_END",
     "uncertainty_omega",
 ]
 
@@ -125,26 +127,50 @@ def uncertainty_omega(A: np.ndarray, B: np.ndarray,
     return (-slowdown * np.linalg.pinv(B) @ A).T
 
 
-def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDLE,
+#: The mission's default length and the start and end of its two ramps, s.
+MISSION_T_END = 30.0
+MISSION_BREAKPOINTS = (5.0, 10.0, 20.0, 25.0)
+
+
+def mission_breakpoints(t_end: float = MISSION_T_END) -> tuple[float, float, float, float]:
+    """The ramps' start and end times of a mission of length ``t_end``.
+
+    The default 5, 10, 20, 25 s for a mission of 30 s or longer (a longer
+    one holds FTS longer at the end); scaled by ``t_end``/30 for a shorter
+    one, so a short mission keeps the shape.
+
+    Examples
+    --------
+    >>> mission_breakpoints(), mission_breakpoints(35.0), mission_breakpoints(3.0)
+    ((5.0, 10.0, 20.0, 25.0), (5.0, 10.0, 20.0, 25.0), (0.5, 1.0, 2.0, 2.5))
+    """
+    if t_end >= MISSION_T_END:
+        return MISSION_BREAKPOINTS
+    b0, b1, b2, b3 = (b * t_end / MISSION_T_END for b in MISSION_BREAKPOINTS)
+    return b0, b1, b2, b3
+
+
+def mission(dt: float = 1e-3, t_end: float = MISSION_T_END, idle: tuple[float, ...] = IDLE,
             breakpoints: tuple[float, float, float, float] | None = None
             ) -> tuple[np.ndarray, np.ndarray]:
     """FTS → idle → FTS command (ours; docs/theory.md, "The paper's turbofan case").
 
     Hold 0–5 s, ramp to idle over 5–10 s, hold to 20 s, ramp back over
-    20–25 s, hold to 35 s. A shorter ``t_end`` scales the breakpoints with it
-    (unless given), so a short mission keeps the shape.
+    20–25 s, hold to 30 s: the 30 s record the paper's indices imply. A
+    shorter ``t_end`` scales the breakpoints with it (unless given), so a
+    short mission keeps the shape; a longer one holds FTS longer at the end.
 
     Parameters
     ----------
     dt : float, default 1e-3
         Sample step, s.
-    t_end : float, default 35
+    t_end : float, default 30
         Mission length, s; a whole number of steps ``dt``.
     idle : tuple of float
         The idle command, one value per output (default ``IDLE``).
     breakpoints : (4,) tuple of float, optional
         Start and end of the ramp down, start and end of the ramp up, s
-        (default 5, 10, 20, 25 scaled by t_end/35).
+        (default :func:`mission_breakpoints` of ``t_end``).
 
     Returns
     -------
@@ -155,15 +181,15 @@ def mission(dt: float = 1e-3, t_end: float = 35.0, idle: tuple[float, ...] = IDL
     Examples
     --------
     >>> t, r = mission(dt=0.5)
-    >>> r[t == 15.0].tolist()
-    [[-0.3, -0.15]]
+    >>> float(t[-1]), r[t == 15.0].tolist()
+    (30.0, [[-0.3, -0.15]])
     """
     if not dt > 0:
         raise invalid("dt", f"must be > 0, got {dt}")
     if not t_end > 0:
         raise invalid("t_end", f"must be > 0, got {t_end}")
     if breakpoints is None:
-        breakpoints = tuple(b * t_end / 35.0 for b in (5.0, 10.0, 20.0, 25.0))  # type: ignore
+        breakpoints = mission_breakpoints(t_end)
     b0, b1, b2, b3 = breakpoints  # type: ignore[misc]
     if not (0 <= b0 < b1 <= b2 < b3):
         raise invalid("breakpoints", f"must increase, got {breakpoints}")
@@ -277,7 +303,7 @@ def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: An
         return Bomac(**p)
     if kind == "ocm":
         return Ocm(**{k: p[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
-                                        "Gamma_r", "Gamma_Omega", "gamma")})
+                                        "Gamma_r", "gamma")})
     if kind == "mrac":
         return Mrac(**{k: p[k] for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
                                          "Gamma_Omega")})
@@ -294,7 +320,8 @@ def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: An
 
 
 def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any = "bomac",
-             dt: float = 1e-3, t_end: float = 35.0, plant: str = "linear") -> TurbofanCase:
+             dt: float = 1e-3, t_end: float = MISSION_T_END, plant: str = "linear"
+             ) -> TurbofanCase:
     """The paper's turbofan case at a flight condition.
 
     Parameters
@@ -324,7 +351,7 @@ def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any 
     >>> import bomac
     >>> case = bomac.presets.turbofan(condition="ma1.0-h10")
     >>> round(case.scale, 3), case.r.shape
-    (0.512, (35001, 2))
+    (0.512, (30001, 2))
     """
     if condition not in CONDITIONS:
         raise invalid("condition", f"must be one of {sorted(CONDITIONS)}, got {condition!r}")

@@ -73,9 +73,9 @@ _PAPER_FIGS: dict[str, dict[str, str]] = {
 _CONTROLLER_NOTES: dict[str, str] = {
     "bomac": "the paper's bi-objective optimal modification adaptive law (43) on the "
              "reduced model (16), all the paper's parameters",
-    "ocm": "single-objective optimal control modification on the reduced model (our "
-           "baseline, docs/theory.md, Adaptive laws): Λ̂ fixed at I, no predictor term; the paper's Γ_x, Γ_r, "
-           "Γ_Ω, γ",
+    "ocm": "the paper's optimal control modification (24) on the reduced model, sgnΛ = I, "
+           "Γ_Θ = blockdiag(Γ_x, Γ_r) (ours: the paper does not simulate it; docs/theory.md, "
+           "Adaptive laws); the paper's Γ_x, Γ_r, γ",
     "mrac": "conventional MRAC that ignores the slow actuator (our baseline, docs/theory.md, Adaptive laws): B "
             "in place of B_P, no ε, P from A_mᵀP + PA_m = −Q, Λ̂ = I, γ = 0; the paper's "
             "Γ_x, Γ_r, Γ_Ω",

@@ -52,7 +52,8 @@ pub trait ControlLaw: Send {
 pub enum AdaptiveKind {
     /// BOMAL: predictor-driven Λ̂ and the bi-objective Ω_P law.
     Bomac,
-    /// Optimal control modification: Λ̂ ≡ Λ̂₀, Ω̇_P from s₁ only.
+    /// The optimal control modification (24): one gain Θ, the modification
+    /// on its own part of v, sgnΛ (passed as Λ̂₀) in place of Λ̂, no Ω_P.
     Ocm,
     /// Conventional MRAC (the caller passes B, A and ε = 1).
     Mrac,
@@ -91,6 +92,9 @@ pub struct AdaptiveParams {
 /// ΔK̇_x = ε (Gᵀs₁)(Γ_x x)ᵀ,  ΔK̇_r = ε (Gᵀs₁)(Γ_r r)ᵀ,
 /// Ω̇_P = −ε (Γ_Ω x)(Gᵀ(s₁ + s₂))ᵀ,  Λ̂̇ = −ε (B_cᵀ s₂)(Γ_Λ (v + Ω_Pᵀx))ᵀ,
 /// predictor x̂̇ = Aₘx̂ + (εA_c − Aₘ)x + ε B_c Λ̂ (v + Ω_Pᵀx).
+///
+/// OCM (24) reuses the same state with Λ̂ ≡ Λ̂₀ = sgnΛ, s₂ = 0, Ω_P ≡ 0 and
+/// the modification on the adaptive part of v only (docs/theory.md).
 #[derive(Clone, Debug)]
 pub struct AdaptiveLaw {
     kind: AdaptiveKind,
@@ -110,6 +114,8 @@ pub struct AdaptiveLaw {
     c1: Vec<f64>,
     /// κ ε Aₘ⁻ᵀ U B_c (n×m): s₂ = U e_P − c2 Λ̂ w.
     c2: Vec<f64>,
+    /// γ ε B_cᵀ Aₘ⁻ᵀ P B_c (m×m), OCM's modification matrix of (24).
+    c3: Vec<f64>,
     gamma_x: Vec<f64>,
     gamma_r: Vec<f64>,
     gamma_omega: Vec<f64>,
@@ -302,6 +308,7 @@ impl AdaptiveLaw {
                 .transpose();
         let c1 = &am_inv_t * &p.p * &p.b_c * (p.gamma * p.eps_c);
         let c2 = &am_inv_t * &p.u * &p.b_c * (p.kappa * p.eps_c);
+        let c3 = p.b_c.transpose() * &c1;
         let a_pred = &p.a_c * p.eps_c - &p.am;
         Ok(AdaptiveLaw {
             kind: p.kind,
@@ -318,6 +325,7 @@ impl AdaptiveLaw {
             u: to_row_major(&p.u),
             c1: to_row_major(&c1),
             c2: to_row_major(&c2),
+            c3: to_row_major(&c3),
             gamma_x,
             gamma_r,
             gamma_omega,
@@ -328,9 +336,6 @@ impl AdaptiveLaw {
         })
     }
 
-    pub fn kind(&self) -> AdaptiveKind {
-        self.kind
-    }
 }
 
 impl ControlLaw for AdaptiveLaw {
@@ -449,12 +454,25 @@ impl AdaptiveLaw {
         }
         matvec(lam, m, m, v, ws.lam_v);
         matvec(lam, m, m, ws.om_x, ws.lam_o);
-        // s₁ = P e + c1 Λ̂ v
+        let ocm = self.kind == AdaptiveKind::Ocm;
+        // s₁ = P e + c1 Λ̂ v (OCM: s₁ = P e, its modification follows)
         matvec(&self.p, n, n, ws.e, ws.s1);
-        matvec_add(&self.c1, n, m, ws.lam_v, ws.s1);
-        // a1 = Gᵀ s₁ = Λ̂ᵀ B_cᵀ s₁
+        if !ocm {
+            matvec_add(&self.c1, n, m, ws.lam_v, ws.s1);
+        }
+        // a1 = Gᵀ s₁ = Λ̂ᵀ B_cᵀ s₁ (OCM: sgnΛ B_Pᵀ P e)
         matvec_t(&self.b_c, n, m, ws.s1, ws.bt_s);
         matvec_t(lam, m, m, ws.bt_s, ws.a1);
+        if ocm {
+            // (24): a1 += γ ε B_Pᵀ Aₘ⁻ᵀ P B_P (−ΘᵀΦ), where −ΘᵀΦ is the
+            // adaptive part of v, ΔK_x x + ΔK_r r − Ω_Pᵀ x.
+            for j in 0..m {
+                ws.tmp_m[j] = -ws.om_x[j];
+            }
+            matvec_add(&c[l.dk_x..l.dk_r], m, n, x, ws.tmp_m);
+            matvec_add(&c[l.dk_r..l.omega], m, q, r, ws.tmp_m);
+            matvec_add(&self.c3, m, m, ws.tmp_m, ws.a1);
+        }
 
         let predictor = self.kind == AdaptiveKind::Bomac;
         if predictor {
@@ -486,17 +504,20 @@ impl AdaptiveLaw {
         outer(eps, ws.a1, m, ws.gx, n, dkx);
         matvec(&self.gamma_r, q, q, r, ws.gr);
         outer(eps, ws.a1, m, ws.gr, q, dkr);
-        // Ω̇_P = −ε (Γ_Ω x) a12ᵀ
-        matvec(&self.gamma_omega, n, n, x, ws.go);
-        outer(-eps, ws.go, n, ws.a12, m, dom);
+        // Ω̇_P = −ε (Γ_Ω x) a12ᵀ. OCM adapts Ω_Pᵀ − ΔK_x as one gain (24),
+        // kept in ΔK_x, so Ω_P stays 0.
+        if ocm {
+            dom.fill(0.0);
+        } else {
+            matvec(&self.gamma_omega, n, n, x, ws.go);
+            outer(-eps, ws.go, n, ws.a12, m, dom);
+        }
         // Λ̂̇ = −ε (B_cᵀ s₂)(Γ_Λ z)ᵀ, or 0 where Λ̂ is not estimated.
         if predictor {
             matvec(&self.gamma_lambda, m, m, ws.z, ws.gl);
             outer(-eps, ws.b2, m, ws.gl, m, dlam);
         } else {
-            for v in dlam.iter_mut() {
-                *v = 0.0;
-            }
+            dlam.fill(0.0);
         }
         if let Some(bound) = self.theta_max {
             project(&c[l.dk_x..l.dk_r], None, dkx, bound);

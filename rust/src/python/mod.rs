@@ -61,9 +61,10 @@ fn parse_kind(kind: &str) -> PyResult<AdaptiveKind> {
 #[pymethods]
 impl LawCore {
     /// An adaptive law (BOMAC, OCM, MRAC) on the model (a_c, b_c, eps_c).
+    /// Keyword-only after `kind`: swapping two matrices must not pass silently.
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (kind, am, bm, a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r,
+    #[pyo3(signature = (kind, *, am, bm, a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r,
                         gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0, theta_max=None))]
     fn adaptive(
         kind: &str,
