@@ -40,10 +40,12 @@ def test_index_names():
     assert metrics.INDEX_NAMES == (
         "MAE",
         "RMSE",
+        "IAE",
         "ITAE",
         "max_dynamic_error_pct",
         "overshoot_pct",
         "steady_state_error_pct",
+        "final_steady_state_error_pct",
     )
 
 
@@ -61,6 +63,8 @@ def test_constant_error():
         e = abs(c[i]) * scale
         assert d["MAE"] == pytest.approx(e, rel=1e-12)
         assert d["RMSE"] == pytest.approx(e, rel=1e-12)
+        # rectangle sum over all N+1 samples: (N+1)·|e|·T/N
+        assert d["IAE"] == pytest.approx(e * (N + 1) * T / N, rel=1e-12)
         # trapezoid is exact for the linear integrand t*|c|*scale
         assert d["ITAE"] == pytest.approx(e * T**2 / 2, rel=1e-12)
         assert d["max_dynamic_error_pct"] == pytest.approx(100 * abs(c[i]), rel=1e-12)
@@ -68,6 +72,7 @@ def test_constant_error():
         assert d["overshoot_pct"] == 0.0
         # one hold (the whole run); error constant in its last second
         assert d["steady_state_error_pct"] == pytest.approx(100 * abs(c[i]), rel=1e-12)
+        assert d["final_steady_state_error_pct"] == d["steady_state_error_pct"]
         assert all(isinstance(v, float) for v in d.values())
 
 
@@ -200,6 +205,78 @@ def test_steady_state_error_last_second_of_each_hold():
     # a longer window reaches back to the 1 % error
     ind2 = tracking_indices(t, x, r, [NF, NC], steady_window=1.5)
     assert ind2["y1"]["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-9)
+
+
+def test_iae_over_mae_is_the_sample_count_times_the_step():
+    # Σ|e_k|·Δt over mean|e_k|: (N+1)·Δt, 30.01 for 3,001 samples at 100 Hz,
+    # whatever the error history: the ratio of the paper's Tables 1–2.
+    rng = np.random.default_rng(3)
+    t = np.arange(3001) * 0.01
+    for _ in range(3):
+        y = rng.normal(size=3001) * rng.uniform(0.001, 0.1)
+        d = tracking_indices(t, y, np.zeros(3001), [10065.0])["y1"]
+        assert d["IAE"] / d["MAE"] == pytest.approx(30.01, rel=1e-12)
+
+
+def test_steady_state_per_hold_and_the_final_hold():
+    t, r = mission()
+    x = r.copy()
+    k = lambda s: int(round(s * 1000))  # noqa: E731
+    x[k(4.5) : k(5.0) + 1, 0] += 2e-4       # FTS hold 0-5: 0.02 %
+    x[k(19.5) : k(20.0) + 1, 0] += 6e-4     # idle hold 10-20: 0.06 %
+    x[k(34.9), 0] += 1e-6                   # final hold 25-35: 0.0001 %
+    holds = metrics.hold_steady_state_errors(t, x, r)
+    assert [(a, b) for a, b, _ in holds] == [(0.0, 5.0), (10.0, 20.0), (25.0, 35.0)]
+    np.testing.assert_allclose([p[0] for _, _, p in holds], [0.02, 0.06, 1e-4], rtol=1e-9)
+    assert all(p[1] == 0.0 for _, _, p in holds)
+    ind = tracking_indices(t, x, r, [NF, NC])["y1"]
+    assert ind["steady_state_error_pct"] == pytest.approx(0.06, rel=1e-9)
+    assert ind["final_steady_state_error_pct"] == pytest.approx(1e-4, rel=1e-9)
+
+
+def test_steady_state_window_keeps_its_last_sample_at_a_rounded_hold_end():
+    # A hold ending at t = 1.501 on a 1 ms grid: the last 1 s window starts at
+    # 0.501, which k·1e-3 rounding can put a hair above; the sample there counts.
+    t = np.arange(1502) * 1e-3
+    r = np.zeros(1502)
+    y = r.copy()
+    y[501] = 0.01
+    d = tracking_indices(t, y, r, [1.0])["y1"]
+    assert d["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_stability_envelope_time_and_growth_over_the_last_hold():
+    t = np.arange(0, 10001) * 1e-3
+    r = np.zeros(10001)
+    assert metrics.stability(t, 0.05 * np.exp(-t), r) == (True, pytest.approx(math.nan,
+                                                          nan_ok=True), "")
+    v = metrics.stability(t, 1e-3 * np.exp(t), r, output_names=["N_f"])
+    assert not v.stable and v.t_unstable == pytest.approx(math.log(200.0), abs=1e-3)
+    assert v.reason.startswith("N_f left the ±20 % envelope")
+    # inside the envelope but growing: 1 % at 8 s, 2.7 % at 10 s
+    g = metrics.stability(t, 0.01 * np.exp(np.maximum(t - 8.0, 0.0) / 2.0), r)
+    assert not g.stable and g.t_unstable == pytest.approx(9.0) and "grows" in g.reason
+    # a small residual wobble is not growth (below the floor)
+    w = metrics.stability(t, 1e-4 * (1 + t), r)
+    assert w.stable
+
+
+@pytest.mark.parametrize("kw, arg", [(dict(envelope_pct=0), "envelope_pct"),
+                                     (dict(growth=0.5), "growth"),
+                                     (dict(window=math.nan), "window"),
+                                     (dict(floor_pct=-1), "floor_pct")])
+def test_stability_options_name_the_argument(kw, arg):
+    t = np.linspace(0.0, 1.0, 11)
+    with pytest.raises(ValueError, match=rf"^{arg}: "):
+        metrics.stability(t, t, t, **kw)
+
+
+def test_at_rate_takes_every_kth_sample_and_refuses_a_fractional_step():
+    t = np.arange(30001) * 1e-3
+    ts, ys = metrics.at_rate(t, 100.0, np.arange(30001.0))
+    assert ts.shape == (3001,) and ts[-1] == pytest.approx(30.0) and ys[1] == 10.0
+    with pytest.raises(ValueError, match=r"^rate_hz: "):
+        metrics.at_rate(t, 300.0)
 
 
 def test_steady_state_short_hold_uses_whole_hold():

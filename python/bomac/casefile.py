@@ -50,7 +50,8 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
     Either the turbofan mission of :func:`bomac.presets.mission`,
     ``mission = "turbofan"`` with optional ``idle`` (the idle command, one
     value per command; default ``[-0.30, -0.15]``) and ``breakpoints`` (the
-    four times of the ramps, s; default 5, 10, 20, 25 scaled by t_end/35);
+    four times of the ramps, s; default 5, 10, 20, 25, scaled by t_end/30 when
+    t_end < 30);
     or explicit knots ``t = [...]`` (s, strictly increasing, from 0 to
     ``t_end``) and ``r = [[...], ...]`` (one row per knot, one column per
     command; a flat list when there is one command), linearly interpolated
@@ -77,7 +78,7 @@ of the repository)::
     [case]
     name = "turbofan-slc"
     dt = 0.001                  # s
-    t_end = 35.0                # s
+    t_end = 30.0                # s
     hold = "linear"
     x0 = [0.0, 0.0]
 
@@ -112,7 +113,7 @@ of the repository)::
     mission = "turbofan"
     idle = [-0.30, -0.15]
     breakpoints = [5.0, 10.0, 20.0, 25.0]
-    # or instead: t = [0.0, 5.0, 10.0, 35.0]
+    # or instead: t = [0.0, 5.0, 10.0, 30.0]
     #             r = [[0.0, 0.0], [0.0, 0.0], [-0.3, -0.15], [-0.3, -0.15]]
 
     [output]
@@ -200,7 +201,7 @@ def load_case(path: str | Path) -> Case:
     >>> import bomac.casefile
     >>> case = bomac.casefile.load_case("examples/turbofan_slc.toml")  # doctest: +SKIP
     >>> case.controller.kind, case.r.shape  # doctest: +SKIP
-    ('bomac', (35001, 2))
+    ('bomac', (30001, 2))
     """
     source = str(path)
     try:

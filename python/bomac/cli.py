@@ -205,7 +205,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print("timing on this machine (medians; the machine may be shared and noisy) ...")
     b = run_bench(sweep_side=args.sweep_side)
     n = int(b["sweep_cases"])
-    print(f"simulate, 35 s mission at 1 kHz   {b['simulate_s'] * 1e3:8.2f} ms")
+    print(f"simulate, 30 s mission at 1 kHz   {b['simulate_s'] * 1e3:8.2f} ms")
     print(f"ClosedLoop.step                   {b['closed_loop_step_s'] * 1e6:8.2f} us/call")
     print(f"RealTimeController.step           {b['real_time_step_s'] * 1e6:8.2f} us/call")
     print(f"sweep of {n} missions, 1 worker    {b['sweep_1_worker_s']:8.2f} s")
@@ -237,7 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", choices=["bomac", "ocm", "mrac", "fixed"],
                      help="controller (default: bomac)")
     run.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
-    run.add_argument("--t-end", type=float, help="mission length, s (default: 35)")
+    run.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
     run.add_argument("--config", metavar="CASE.toml",
                      help="run a case file instead of a preset (not combined with the flags above)")
     run.add_argument("--out", metavar="DIR",
@@ -272,9 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
                "--conditions slc")
     rep.add_argument("--out", required=True, metavar="DIR",
                      help="output directory (created if needed; files in it are overwritten)")
-    rep.add_argument("--t-end", type=float, default=35.0, metavar="S",
-                     help="mission length, s; a shorter mission keeps the shape, scaled "
-                          "(default: 35)")
+    rep.add_argument("--t-end", type=float, default=presets.MISSION_T_END, metavar="S",
+                     help="mission length, s; a shorter mission keeps the shape, scaled; the "
+                          "paper-comparable indices need 30 s (default: 30)")
     rep.add_argument("--dt", type=float, default=1e-3, metavar="S",
                      help="RK4 step, s (default: 0.001)")
     rep.add_argument("--conditions", nargs="+", choices=list(presets.CONDITIONS),
@@ -311,7 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scenario", choices=presets.SCENARIOS, help="default: nominal")
     sw.add_argument("--controller", choices=["bomac", "ocm", "mrac"], help="default: bomac")
     sw.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
-    sw.add_argument("--t-end", type=float, help="mission length, s (default: 35)")
+    sw.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
     sw.add_argument("--config", metavar="CASE.toml",
                     help="sweep a case file instead of a preset (not combined with the flags "
                          "above)")
@@ -322,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.set_defaults(func=_cmd_sweep)
 
     be = sub.add_parser("bench", help="time simulate, step-by-step calls and sweeps here",
-                        description="Quick timings on this machine: the 35 s mission, "
+                        description="Quick timings on this machine: the 30 s mission, "
                                     "ClosedLoop.step and RealTimeController.step per call, and "
                                     "a sweep with 1 and 2 workers. The full comparison against "
                                     "NumPy and SciPy is benches/compare.py in the repository.")

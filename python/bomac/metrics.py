@@ -11,15 +11,27 @@ Definitions used here (per output ``i``):
 
 * ``e_i(t) = (y_i - r_i) * design_values[i]`` (physical units);
 * ``MAE = mean |e_i|`` and ``RMSE = sqrt(mean e_i**2)`` over all samples;
+* ``IAE = sum_k |e_i(t_k)| * dt`` over all N+1 samples, with ``dt`` the mean
+  sample step (t_N - t_0)/N: a rectangle sum, as the paper's Tables 1-2 are
+  computed (their "ITAE" column is this IAE of 100 Hz samples of a 30 s
+  record; docs/theory.md, "Indices");
 * ``ITAE = integral of t * |e_i| dt`` by the trapezoid rule (``t`` in s);
 * ``max_dynamic_error_pct = 100 * max |y_i - r_i|`` over all samples;
 * ``overshoot_pct``: for every hold of the command that follows a change
   of ``r_i``, ``100 * max(0, d_i * (y_i - r_i))`` over the hold, where
   ``d_i`` is the direction of travel of ``r_i`` as it arrived at the hold
   (+1 up, -1 down, 0 did not move); the max over such holds, 0 if none;
-* ``steady_state_error_pct = 100 * max |y_i - r_i|`` over the last
-  ``steady_window`` seconds of each hold (the whole hold if it is shorter),
-  max over holds; NaN if the command has no hold at all.
+* steady-state error of a hold: ``100 * max |y_i - r_i|`` over its last
+  ``steady_window`` seconds (the whole hold if it is shorter);
+  :func:`hold_steady_state_errors` gives it for every hold,
+  ``steady_state_error_pct`` is the worst over the holds and
+  ``final_steady_state_error_pct`` the last hold's (where the paper's
+  steady-state claims apply: back at full thrust); NaN if the command has no
+  hold at all.
+
+:func:`stability` gives a run's verdict: unstable from the first sample where
+an error leaves the envelope ``envelope_pct``, or when the error envelope grows
+over the last hold.
 
 A *hold* is a maximal run of at least two consecutive samples over which the
 command is constant in all channels jointly (to within ``tol``).
@@ -27,13 +39,21 @@ command is constant in all channels jointly (to within ``tol``).
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
 import numpy as np
 
 from .errors import invalid
 
 __all__ = [
     "INDEX_NAMES",
+    "PAPER_RATE_HZ",
+    "Stability",
+    "at_rate",
     "hold_segments",
+    "hold_steady_state_errors",
+    "stability",
     "ramp_ends",
     "tracking_indices",
     "result_indices",
@@ -42,11 +62,16 @@ __all__ = [
 INDEX_NAMES = (
     "MAE",
     "RMSE",
+    "IAE",
     "ITAE",
     "max_dynamic_error_pct",
     "overshoot_pct",
     "steady_state_error_pct",
+    "final_steady_state_error_pct",
 )
+
+#: The sample rate of the paper's Tables 1–2 (3,001 samples over 30 s).
+PAPER_RATE_HZ = 100.0
 
 
 # --------------------------------------------------------------------------
@@ -241,9 +266,9 @@ def tracking_indices(
     dict
         ``{name: {index: value}}`` with the indices of :data:`INDEX_NAMES`,
         as floats: ``MAE`` and ``RMSE`` in the physical unit of the design
-        value, ``ITAE`` in that unit times s², and the ``*_pct`` ones in % of
-        the design value. ``steady_state_error_pct`` is NaN if ``r`` has no
-        hold.
+        value, ``IAE`` in that unit times s, ``ITAE`` in that unit times s²,
+        and the ``*_pct`` ones in % of the design value. The steady-state
+        errors are NaN if ``r`` has no hold.
 
     Raises
     ------
@@ -260,49 +285,15 @@ def tracking_indices(
     >>> y = r + 0.01
     >>> ind = tracking_indices(t, y, r, [100.0], output_names=["y"])
     >>> {k: round(v, 9) for k, v in ind["y"].items()}  # doctest: +NORMALIZE_WHITESPACE
-    {'MAE': 1.0, 'RMSE': 1.0, 'ITAE': 2.0, 'max_dynamic_error_pct': 1.0,
-     'overshoot_pct': 0.0, 'steady_state_error_pct': 1.0}
+    {'MAE': 1.0, 'RMSE': 1.0, 'IAE': 3.0, 'ITAE': 2.0, 'max_dynamic_error_pct': 1.0,
+     'overshoot_pct': 0.0, 'steady_state_error_pct': 1.0,
+     'final_steady_state_error_pct': 1.0}
     """
-    t = _check_t(t)
-    r = _check_signal("r", r, t.shape[0])
-    y = _check_signal("y", y, t.shape[0])
-    if y.shape != r.shape:
-        raise invalid("y", f"must have the same shape as r {r.shape} (one tracked output per "
-                           f"command: pass res.y, not res.x), got shape {y.shape}")
+    t, y, r = _check_run(t, y, r)
     q = r.shape[1]
-
-    dv = np.asarray(design_values, dtype=float)
-    if dv.ndim == 0:
-        dv = dv.reshape(1)
-    if dv.shape != (q,):
-        raise invalid("design_values", f"must have shape ({q},) (one per output), "
-            f"got shape {dv.shape}"
-        )
-    if not np.all(np.isfinite(dv)) or not np.all(dv > 0):
-        raise invalid("design_values", f"must be finite and > 0, got {dv.tolist()}")
-
-    if output_names is None:
-        names = tuple(f"y{i + 1}" for i in range(q))
-    else:
-        if isinstance(output_names, str):
-            raise invalid("output_names", "must be a sequence of strings, not a str")
-        names = tuple(output_names)
-        if len(names) != q:
-            raise invalid("output_names", f"must have {q} entries (one per output), "
-                f"got {len(names)}"
-            )
-        if not all(isinstance(s, str) for s in names):
-            raise invalid("output_names", "must contain only strings")
-        if len(set(names)) != q:
-            raise invalid("output_names", "must be unique")
-
-    try:
-        steady_window = float(steady_window)
-    except (TypeError, ValueError):
-        raise invalid("steady_window", f"must be a real number, got {steady_window!r}"
-        ) from None
-    if not np.isfinite(steady_window) or steady_window <= 0:
-        raise invalid("steady_window", f"must be finite and > 0, got {steady_window}")
+    dv = _check_design_values(design_values, q)
+    names = _output_names(output_names, q)
+    steady_window = _check_window(steady_window)
     tol = _check_tol(tol)
 
     dev = y - r  # normalised deviation
@@ -312,6 +303,7 @@ def tracking_indices(
 
     mae = aerr.mean(axis=0)
     rmse = np.sqrt((err**2).mean(axis=0))
+    iae = aerr.sum(axis=0) * (t[-1] - t[0]) / (t.shape[0] - 1)
     f = t[:, None] * aerr
     itae = (0.5 * (f[1:] + f[:-1]) * dt[:, None]).sum(axis=0)
     max_dyn = 100.0 * np.abs(dev).max(axis=0)
@@ -326,28 +318,116 @@ def tracking_indices(
         exc = 100.0 * np.max(direction[None, :] * seg, axis=0)
         overshoot = np.maximum(overshoot, np.where(direction != 0, exc, 0.0))
 
-    if segments:
-        steady = np.zeros(q)
-        for i0, i1 in segments:
-            # small slack so that a window of exactly k samples is not lost to
-            # rounding in t (e.g. t = k * 1e-3)
-            slack = 1e-9 * max(1.0, abs(t[i1]))
-            j0 = i0 + int(np.searchsorted(t[i0 : i1 + 1], t[i1] - steady_window - slack))
-            steady = np.maximum(steady, 100.0 * np.abs(dev[j0 : i1 + 1]).max(axis=0))
-    else:
-        steady = np.full(q, np.nan)
+    per_hold = [_steady(t, dev, i0, i1, steady_window) for i0, i1 in segments]
+    steady = np.max(per_hold, axis=0) if per_hold else np.full(q, np.nan)
+    final = per_hold[-1] if per_hold else np.full(q, np.nan)
 
     out = {}
     for i, name in enumerate(names):
         out[name] = {
             "MAE": float(mae[i]),
             "RMSE": float(rmse[i]),
+            "IAE": float(iae[i]),
             "ITAE": float(itae[i]),
             "max_dynamic_error_pct": float(max_dyn[i]),
             "overshoot_pct": float(overshoot[i]),
             "steady_state_error_pct": float(steady[i]),
+            "final_steady_state_error_pct": float(final[i]),
         }
     return out
+
+
+def _steady(t, dev, i0, i1, window):
+    """100·max|dev| per output over the last ``window`` s of the hold i0..i1."""
+    # small slack so that a window of exactly k samples is not lost to
+    # rounding in t (e.g. t = k * 1e-3)
+    slack = 1e-9 * max(1.0, abs(t[i1]))
+    j0 = i0 + int(np.searchsorted(t[i0 : i1 + 1], t[i1] - window - slack))
+    return 100.0 * np.abs(dev[j0 : i1 + 1]).max(axis=0)
+
+
+def _check_run(t, y, r):
+    """Checked t, y, r: y with r's shape, one sample per t."""
+    t = _check_t(t)
+    r = _check_signal("r", r, t.shape[0])
+    y = _check_signal("y", y, t.shape[0])
+    if y.shape != r.shape:
+        raise invalid("y", f"must have the same shape as r {r.shape} (one tracked output per "
+                           f"command: pass res.y, not res.x), got shape {y.shape}")
+    return t, y, r
+
+
+def _check_design_values(design_values, q):
+    dv = np.asarray(design_values, dtype=float)
+    if dv.ndim == 0:
+        dv = dv.reshape(1)
+    if dv.shape != (q,):
+        raise invalid("design_values", f"must have shape ({q},) (one per output), "
+                                       f"got shape {dv.shape}")
+    if not np.all(np.isfinite(dv)) or not np.all(dv > 0):
+        raise invalid("design_values", f"must be finite and > 0, got {dv.tolist()}")
+    return dv
+
+
+def _output_names(output_names, q):
+    if output_names is None:
+        return tuple(f"y{i + 1}" for i in range(q))
+    if isinstance(output_names, str):
+        raise invalid("output_names", "must be a sequence of strings, not a str")
+    names = tuple(output_names)
+    if len(names) != q:
+        raise invalid("output_names", f"must have {q} entries (one per output), "
+                                      f"got {len(names)}")
+    if not all(isinstance(s, str) for s in names):
+        raise invalid("output_names", "must contain only strings")
+    if len(set(names)) != q:
+        raise invalid("output_names", "must be unique")
+    return names
+
+
+def _check_positive(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise invalid(name, f"must be a real number, got {value!r}") from None
+    if not np.isfinite(value) or value <= 0:
+        raise invalid(name, f"must be finite and > 0, got {value}")
+    return value
+
+
+def _check_window(steady_window):
+    return _check_positive("steady_window", steady_window)
+
+
+def hold_steady_state_errors(t, y, r, steady_window=1.0, tol=1e-12):
+    """The steady-state error of every hold of the command.
+
+    Parameters
+    ----------
+    t, y, r, steady_window, tol
+        As in :func:`tracking_indices`.
+
+    Returns
+    -------
+    list of tuple (float, float, numpy.ndarray)
+        ``(t_start, t_end, pct)`` per hold, in time order: the hold's first
+        and last sample times and, per output, ``100 * max |y_i - r_i|`` over
+        its last ``steady_window`` seconds (% of the design value).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(6.0)
+    >>> r = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 1.0])
+    >>> y = r + np.array([0.0, 0.0, 0.02, 0.0, 0.0, 0.001])
+    >>> [(a, b, p.round(3).tolist()) for a, b, p in hold_steady_state_errors(t, y, r)]
+    [(0.0, 2.0, [2.0]), (3.0, 5.0, [0.1])]
+    """
+    t, y, r = _check_run(t, y, r)
+    window = _check_window(steady_window)
+    dev = y - r
+    return [(float(t[i0]), float(t[i1]), _steady(t, dev, i0, i1, window))
+            for i0, i1 in _holds(r, _check_tol(tol))]
 
 
 def result_indices(result, steady_window=1.0, tol=1e-12):
@@ -365,3 +445,145 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     out = result.outputs
     return tracking_indices(result.t, result.y, result.r, out.scale, out.names,
                             steady_window=steady_window, tol=tol)
+
+
+# --------------------------------------------------------------------------
+# stability
+# --------------------------------------------------------------------------
+class Stability(NamedTuple):
+    """A run's stability verdict (:func:`stability`).
+
+    Attributes
+    ----------
+    stable : bool
+    t_unstable : float
+        When the run went unstable, s (NaN if stable).
+    reason : str
+        Why it is unstable ("" if stable).
+    """
+
+    stable: bool
+    t_unstable: float
+    reason: str
+
+
+def stability(t, y, r, envelope_pct=20.0, window=1.0, growth=1.5, floor_pct=0.5,
+              output_names=None, tol=1e-12):
+    """Is the run stable? Unstable if an error leaves the envelope, or grows at the end.
+
+    Two tests, per output, on the normalised error ``y_i - r_i``:
+
+    * **envelope**: unstable from the first sample where ``100·|y_i - r_i|``
+      exceeds ``envelope_pct`` (default 20 %: far outside any tracking
+      specification; the paper's largest claimed dynamic error is 3 %);
+    * **growth**: on the last hold of the command, if it lasts at least
+      ``2·window`` s, unstable if the largest error over its last ``window``
+      s is more than ``growth`` times the largest over the ``window`` s before
+      and above ``floor_pct`` % (a small residual that wobbles is not
+      growth); ``t_unstable`` is then the start of that last window.
+
+    A run that stopped early (:class:`bomac.SimulationDiverged`) is unstable
+    at the time it stopped; the caller knows that time, this function sees
+    only the samples.
+
+    Parameters
+    ----------
+    t, y, r
+        As in :func:`tracking_indices`.
+    envelope_pct, window, growth, floor_pct : float
+        The thresholds above (all > 0; ``growth`` ≥ 1).
+    output_names : sequence of str, optional
+        Names used in ``reason`` (default ``y1``, ``y2``, ...).
+    tol : float
+        Equality tolerance used to find holds of ``r``.
+
+    Returns
+    -------
+    Stability
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 10.0, 1001)
+    >>> r = np.zeros(1001)
+    >>> stability(t, 0.01 * np.exp(-t), r).stable
+    True
+    >>> v = stability(t, 0.01 * np.exp(t), r)      # leaves 20 % at t = ln 20
+    >>> v.stable, round(v.t_unstable, 2), v.reason.split(":")[0]
+    (False, 3.0, 'y1 left the ±20 % envelope')
+    """
+    t, y, r = _check_run(t, y, r)
+    envelope = _check_positive("envelope_pct", envelope_pct)
+    window = _check_positive("window", window)
+    growth = _check_positive("growth", growth)
+    if growth < 1.0:
+        raise invalid("growth", f"must be >= 1, got {growth}")
+    floor = _check_positive("floor_pct", floor_pct)
+    dev = 100.0 * np.abs(y - r)
+    names = _output_names(output_names, r.shape[1])
+    out = np.nonzero(np.any(dev > envelope, axis=1))[0]
+    if out.size:
+        k = int(out[0])
+        i = int(np.argmax(dev[k] > envelope))
+        return Stability(False, float(t[k]), f"{names[i]} left the ±{envelope:g} % envelope: "
+                                             f"{dev[k, i]:.3g} % at t = {t[k]:.4g} s")
+    segments = _holds(r, _check_tol(tol))
+    if segments and t[segments[-1][1]] - t[segments[-1][0]] >= 2.0 * window - 1e-9:
+        i0, i1 = segments[-1]
+        t_end = t[i1]
+        last = (t >= t_end - window) & (np.arange(t.shape[0]) <= i1)
+        prev = (t >= t_end - 2.0 * window) & (t < t_end - window)
+        e_last, e_prev = dev[last].max(axis=0), dev[prev].max(axis=0)
+        grows = (e_last > growth * e_prev) & (e_last > floor)
+        if np.any(grows):
+            i = int(np.argmax(grows))
+            return Stability(False, float(t_end - window),
+                             f"{names[i]}'s error grows over the last hold: {e_prev[i]:.3g} % "
+                             f"then {e_last[i]:.3g} % in the last {window:g} s")
+    return Stability(True, math.nan, "")
+
+
+def at_rate(t, rate_hz, *signals):
+    """Every k-th sample of ``t`` and the signals, for a sample rate ``rate_hz``.
+
+    The paper's Tables 1–2 are indices of 100 Hz samples
+    (:data:`PAPER_RATE_HZ`); a run recorded at 1 kHz gives them with
+    ``tracking_indices(*at_rate(res.t, 100.0, res.y, res.r), ...)``.
+
+    Parameters
+    ----------
+    t : array_like, shape (N+1,)
+        Uniform sample times, s.
+    rate_hz : float
+        The rate wanted; ``1 / (rate_hz · Δt)`` must be a whole number k.
+    *signals : array_like, shape (N+1, ...)
+
+    Returns
+    -------
+    tuple of ndarray
+        ``t[::k]`` and each signal's ``[::k]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(3001) * 1e-3
+    >>> ts, ys = at_rate(t, 100.0, np.ones((3001, 2)))
+    >>> ts.shape, ys.shape, float(ts[-1])
+    ((301,), (301, 2), 3.0)
+    """
+    t = _check_t(t)
+    rate = _check_positive("rate_hz", rate_hz)
+    dt = (t[-1] - t[0]) / (t.shape[0] - 1)
+    k = 1.0 / (rate * dt)
+    if abs(k - round(k)) > 1e-6 * k or round(k) < 1:
+        raise invalid("rate_hz", f"must divide the sample rate {1 / dt:g} Hz into whole steps, "
+                                 f"got {rate:g} Hz")
+    step = int(round(k))
+    out = [t[::step]]
+    for i, sig in enumerate(signals):
+        a = np.asarray(sig)
+        if a.shape[:1] != t.shape:
+            raise invalid(f"signals[{i}]", f"must have {t.shape[0]} samples, got shape "
+                                           f"{a.shape}")
+        out.append(a[::step])
+    return tuple(out)

@@ -45,6 +45,7 @@ __all__ = [
     "comparison",
     "summary",
     "sweep_heatmap",
+    "grid_heatmap",
 ]
 
 #: Names shown in legends, by controller kind.
@@ -125,9 +126,20 @@ def _diverged_at(result: Any) -> float | None:
     return None if t is None else float(t)
 
 
+def _unstable_at(result: Any) -> float | None:
+    """When a run went unstable (``meta["unstable_at"]``, set by the report
+    from :func:`bomac.metrics.stability`), or diverged; None if it is stable."""
+    meta = getattr(result, "meta", None) or {}
+    t = meta.get("unstable_at")
+    return _diverged_at(result) if t is None else float(t)
+
+
 def _label(name: str, result: Any) -> str:
     t = _diverged_at(result)
-    return f"{name} (diverged at {t:.3g} s)" if t is not None else name
+    if t is not None:
+        return f"{name} (diverged at {t:.3g} s)"
+    u = _unstable_at(result)
+    return f"{name} (unstable from {u:.3g} s, clipped)" if u is not None else name
 
 
 def _axes_grid(ax: Any, rows: int, cols: int, figsize: tuple[float, float],
@@ -377,7 +389,7 @@ def _norms(result: Any) -> list[tuple[str, np.ndarray]]:
     ]
 
 
-def adaptation(result: Any, ax: Any = None) -> Figure:
+def adaptation(result: Any, ax: Any = None, case: Any = None) -> Figure:
     """Norms of the errors and adaptive parameters: the paper's Figs 7, 16, 17.
 
     ‖e‖₂, ‖e_P‖₂ (Euclidean, normalised units) and the spectral norms
@@ -389,6 +401,8 @@ def adaptation(result: Any, ax: Any = None) -> Figure:
     result : SimulationResult
     ax : sequence of 6 Axes, optional
         Laid out as ``fig.subplots(3, 2)``.
+    case : Case, optional
+        The run's case: its flight condition and scenario go into the title.
 
     Returns
     -------
@@ -398,9 +412,9 @@ def adaptation(result: Any, ax: Any = None) -> Figure:
     --------
     >>> import bomac, bomac.plot
     >>> case = bomac.presets.turbofan("slc", t_end=3.5)
-    >>> fig = bomac.plot.adaptation(case.simulate())
-    >>> len(fig.axes)
-    6
+    >>> fig = bomac.plot.adaptation(case.simulate(), case=case)
+    >>> len(fig.axes), fig.get_suptitle().split(", ")[-1]
+    (6, 'nominal scenario')
     """
     fig, axes = _axes_grid(ax, 3, 2, (11.0, 8.0))
     flat = axes.ravel()
@@ -416,6 +430,8 @@ def adaptation(result: Any, ax: Any = None) -> Figure:
         a.set_xlabel("time (s)")
     if ax is None:
         title = f"{name}: tracking/predictor errors and adaptive parameters"
+        if case is not None:
+            title += f", {_case_title(case)}"
         if _diverged_at(result) is not None:
             title += f" (diverged at {_diverged_at(result):.3g} s)"
         fig.suptitle(title)
@@ -437,11 +453,14 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
     """Several controllers on one case: the paper's Figs 18 (N_f) and 19 (N_c).
 
     Top row: command and each controller's response; bottom row: response −
-    command, in the outputs' units. A diverged result (``meta["diverged_at"]``)
-    is drawn up to where it stopped, and the axis limits follow the others.
-    So that one poor controller does not flatten the rest, a ΔN curve whose
-    peak is more than ``clip`` times the median peak is drawn off scale and
-    its legend entry gives its peak.
+    command, in the outputs' units. The axis limits come from the stable runs
+    only: a diverged result (``meta["diverged_at"]``) is drawn up to where it
+    stopped and an unstable one (``meta["unstable_at"]``, from
+    :func:`bomac.metrics.stability`) is drawn clipped to the axes, its legend
+    entry giving the time it went unstable. So that one poor stable
+    controller does not flatten the rest, a ΔN curve whose peak is more than
+    ``clip`` times the median peak is drawn off scale and its legend entry
+    gives its peak.
 
     Parameters
     ----------
@@ -480,7 +499,7 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
     # the command: the longest run's (a diverged run stops early)
     longest = max(results.values(), key=lambda res: len(res.t))
     t_r, r = longest.t, longest.r
-    finished = [_diverged_at(res) is None for res in results.values()]
+    finished = [_unstable_at(res) is None for res in results.values()]
     for col, i in enumerate(outs):
         out, unit = sig.names[i], sig.units[i]
         top, bot = axes[0, col], axes[1, col]
@@ -501,9 +520,13 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
             top.plot(res.t, y, label=label, **style)
             if not ok:
                 style.update(lw=1.0, alpha=0.5)
-                if _diverged_at(res) is None:
+                if _unstable_at(res) is None:
                     label += f" (off scale: peak {peak:.3g} {unit})"
             bot.plot(res.t, e, label=label, **style)
+            t_bad = _unstable_at(res)
+            if t_bad is not None and _diverged_at(res) is None:
+                for a in (top, bot):
+                    a.axvline(t_bad, color=style["color"], lw=0.8, ls=":")
         if not all(finished):
             lim = _robust_ylim([cmd] + ys, [True] + finished)
             if lim is not None:
@@ -529,10 +552,12 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
 _INDEX_LABELS = {
     "MAE": "MAE (rpm)",
     "RMSE": "RMSE (rpm)",
+    "IAE": "IAE (rpm·s)",
     "ITAE": "ITAE (rpm·s²)",
     "max_dynamic_error_pct": "max dynamic error (%)",
     "overshoot_pct": "overshoot (%)",
-    "steady_state_error_pct": "steady-state error (%)",
+    "steady_state_error_pct": "steady-state error, worst hold (%)",
+    "final_steady_state_error_pct": "steady-state error, final hold (%)",
 }
 
 
@@ -551,11 +576,14 @@ def _unique(seq: Sequence[Any]) -> list[Any]:
 def summary(rows: Sequence[Mapping[str, Any]],
             indices: Sequence[str] = ("MAE", "max_dynamic_error_pct"),
             log: bool | None = None) -> Figure:
-    """Grouped bars of tracking indices across conditions, scenarios and controllers.
+    """Tracking indices across conditions, scenarios and controllers.
 
     One panel per index and output, stacked (index-major); along x one
-    group per condition × scenario, one bar per controller. Diverged runs
-    (NaN) are marked "div." at the bottom of their slot.
+    group per condition × scenario, one slot per controller. On a linear
+    axis each value is a bar from 0; on a logarithmic one (values spanning
+    decades) a marker at the value, since a bar would start at an arbitrary
+    floor. Diverged runs (NaN) are marked "div." at the bottom of their slot,
+    unstable ones (``stable`` false in the row) "unst." above their value.
 
     Parameters
     ----------
@@ -615,12 +643,22 @@ def summary(rows: Sequence[Mapping[str, Any]],
             for j, c in enumerate(ctrls):
                 pos = xs - 0.4 + bar_w * (j + 0.5)
                 v = vals[j]
-                a.bar(pos, np.where(np.isfinite(v), v, 0.0), width=bar_w * 0.95,
-                      color=_colour(c, j), label=display_name(c))
+                if use_log:
+                    a.plot(pos, np.where(v > 0, v, np.nan), "o", ms=6,
+                           color=_colour(c, j), label=display_name(c))
+                else:
+                    a.bar(pos, np.where(np.isfinite(v), v, 0.0), width=bar_w * 0.95,
+                          color=_colour(c, j), label=display_name(c))
                 for p, val, g in zip(pos, v, groups):
                     row = table.get((g[0], g[1], c, out))
-                    if row is not None and (row.get("diverged") or not np.isfinite(val)):
-                        a.annotate("div.", (p, 0), xytext=(0, 2), textcoords="offset points",
+                    if row is None:
+                        continue
+                    if row.get("diverged") or not np.isfinite(val):
+                        a.annotate("div.", (p, 0), xycoords=("data", "axes fraction"),
+                                   xytext=(0, 2), textcoords="offset points", rotation=90,
+                                   ha="center", va="bottom", fontsize=7, color="darkred")
+                    elif row.get("stable") is False:
+                        a.annotate("unst.", (p, val), xytext=(0, 3), textcoords="offset points",
                                    rotation=90, ha="center", va="bottom", fontsize=7,
                                    color="darkred")
             if use_log:
@@ -678,21 +716,54 @@ def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
     vals = result.metrics[index][:, output]
     for i in range(len(vals)):
         grid[np.searchsorted(ys, py[i]), np.searchsorted(xs, px[i])] = vals[i]
-    fig = Figure(figsize=(6.4, 5.0), layout="constrained")
-    ax = fig.add_subplot()
-    mesh = ax.pcolormesh(xs, ys, grid, shading="nearest", cmap="viridis")
     name = result.output_names[output] if output < len(result.output_names) else str(output)
     if unit is None:
         units = getattr(result, "output_units", ())
         unit = units[output] if output < len(units) else NORMALISED
-    unit = f"{unit}·s²" if index == "ITAE" else unit
-    fig.colorbar(mesh, ax=ax, label=f"{index} of {name} ({unit})")
+    unit = {"ITAE": f"{unit}·s²", "IAE": f"{unit}·s"}.get(index, unit)
+    fig = grid_heatmap(xs, ys, grid, x_param.replace("controller.", "").replace("plant.", "plant "),
+                       y_param.replace("controller.", "").replace("plant.", "plant "),
+                       f"{index} of {name} ({unit})",
+                       title=f"{index} of {name} over the sweep ({len(vals)} cases)")
     if result.diverged.any():
+        ax = fig.axes[0]
         ax.plot(px[result.diverged], py[result.diverged], "x", color="red", label="diverged")
         ax.legend(loc="upper right")
-    ax.set_xlabel(x_param.replace("controller.", "").replace("plant.", "plant "))
-    ax.set_ylabel(y_param.replace("controller.", "").replace("plant.", "plant "))
-    ax.set_title(f"{index} of {name} over the sweep ({len(vals)} cases)")
+    return fig
+
+
+def grid_heatmap(xs: Any, ys: Any, values: Any, x_label: str, y_label: str, label: str,
+                 title: str = "") -> Figure:
+    """Heatmap of ``values[i, j]`` at (``xs[j]``, ``ys[i]``), its range in the title.
+
+    The axes are evenly spaced by index (grids such as γ ∈ {0, 0.001, 0.01}
+    are not uniform), ticked with the values; NaN cells (e.g. diverged runs)
+    stay blank.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac.plot
+    >>> fig = bomac.plot.grid_heatmap([0.0, 0.1], [1.0, 2.0, 3.0], np.arange(6.0).reshape(3, 2),
+    ...                               "γ", "κ", "MAE (rpm)", title="demo")
+    >>> fig.axes[0].get_title()
+    'demo\nrange 0–5 MAE (rpm)'
+    """
+    xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    values = np.asarray(values, dtype=float)
+    if values.shape != (ys.size, xs.size):
+        raise ValueError(f"values: must have shape ({ys.size}, {xs.size}), got {values.shape}")
+    fig = Figure(figsize=(6.4, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    mesh = ax.pcolormesh(np.arange(xs.size), np.arange(ys.size), values, shading="nearest",
+                         cmap="viridis")
+    ax.set_xticks(np.arange(xs.size), [f"{v:g}" for v in xs])
+    ax.set_yticks(np.arange(ys.size), [f"{v:g}" for v in ys])
+    fig.colorbar(mesh, ax=ax, label=label)
+    fin = values[np.isfinite(values)]
+    rng = f"range {fin.min():.4g}–{fin.max():.4g} {label}" if fin.size else "no finite value"
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    ax.set_title(f"{title}\n{rng}" if title else rng)
     return fig
 
 

@@ -27,7 +27,7 @@ __all__ = ["SweepResult", "sweep", "monte_carlo", "expand_grid", "SWEEP_INDICES"
 MAX_WORKERS = 1024
 
 #: Indices a sweep computes per case and output.
-SWEEP_INDICES = ("MAE", "RMSE", "ITAE", "max_abs_error")
+SWEEP_INDICES = ("MAE", "RMSE", "IAE", "ITAE", "max_abs_error")
 
 
 @dataclass
@@ -39,7 +39,7 @@ class SweepResult:
     params : dict of str to ndarray
         Swept name → value per case (object array when values are arrays).
     metrics : dict of str to ndarray
-        "MAE", "RMSE", "ITAE", "max_abs_error" → (cases, outputs), in the units
+        "MAE", "RMSE", "IAE", "ITAE", "max_abs_error" → (cases, outputs), in the units
         of ``scale`` (the plant's output units by default). NaN for diverged cases.
     diverged : (cases,) bool ndarray
     diverged_t : (cases,) ndarray
@@ -59,7 +59,7 @@ class SweepResult:
     >>> len(res), res.params["controller.gamma"].tolist(), res.diverged.tolist()
     (2, [0.0, 0.01], [False, False])
     >>> sorted(res.metrics), res.metrics["RMSE"].shape
-    (['ITAE', 'MAE', 'RMSE', 'max_abs_error'], (2, 2))
+    (['IAE', 'ITAE', 'MAE', 'RMSE', 'max_abs_error'], (2, 2))
     """
 
     params: dict[str, np.ndarray]

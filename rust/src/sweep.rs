@@ -27,6 +27,8 @@ pub enum ErrorSignal {
 pub struct CaseIndices {
     pub mae: Vec<f64>,
     pub rmse: Vec<f64>,
+    /// Σ|e_k|·dt over every step's sample (docs/theory.md, Indices).
+    pub iae: Vec<f64>,
     pub itae: Vec<f64>,
     pub max_abs: Vec<f64>,
     /// (step, t) of a divergence; the indices are then NaN.
@@ -67,6 +69,7 @@ impl<'a> Accumulator<'a> {
         CaseIndices {
             mae: self.sum_abs.iter().map(|s| s / c).collect(),
             rmse: self.sum_sq.iter().map(|s| (s / c).sqrt()).collect(),
+            iae: self.sum_abs.iter().map(|s| s * self.dt).collect(),
             itae: self.itae,
             max_abs: self.max_abs,
             diverged: None,
@@ -114,6 +117,7 @@ pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
         Err(BomacError::Diverged { step, t, .. }) => Ok(CaseIndices {
             mae: vec![f64::NAN; n],
             rmse: vec![f64::NAN; n],
+            iae: vec![f64::NAN; n],
             itae: vec![f64::NAN; n],
             max_abs: vec![f64::NAN; n],
             diverged: Some((step, t)),

@@ -140,10 +140,12 @@ pub fn closed_loop() -> Result<ClosedLoop<AnyLaw>> {
     )
 }
 
-/// The FTS → idle → FTS mission of section IV of the paper sampled at dt, row-major (N+1)×2.
+/// The FTS → idle → FTS mission of section IV of the paper sampled at dt, row-major (N+1)×2:
+/// ramps at 5–10 s and 20–25 s of a 30 s (or longer) mission, scaled by t_end/30 for a
+/// shorter one (as `bomac.presets.mission`).
 pub fn mission(dt: f64, t_end: f64) -> Vec<f64> {
     let steps = (t_end / dt).round() as usize;
-    let scale = t_end / 35.0;
+    let scale = (t_end / 30.0).min(1.0);
     let (b0, b1, b2, b3) = (5.0 * scale, 10.0 * scale, 20.0 * scale, 25.0 * scale);
     let mut r = Vec::with_capacity(2 * (steps + 1));
     for k in 0..=steps {

@@ -29,6 +29,9 @@ fn indices_equal_those_of_the_recorded_trajectory() {
             .sum();
         approx::assert_relative_eq!(got.mae[i], mae, max_relative = 1e-12);
         approx::assert_relative_eq!(got.itae[i], itae, max_relative = 1e-12);
+        // IAE: the rectangle sum Σ|e_k|·dt over every sample, = MAE·(N+1)·dt.
+        let iae = mae * e.len() as f64 * dt;
+        approx::assert_relative_eq!(got.iae[i], iae, max_relative = 1e-12);
         let max = e.iter().cloned().fold(0.0, f64::max);
         assert_eq!(got.max_abs[i], max);
     }

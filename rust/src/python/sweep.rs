@@ -11,7 +11,7 @@ use pyo3::types::PyDict;
 use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::time::Duration;
 
-/// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, ITAE,
+/// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, IAE, ITAE,
 /// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
@@ -79,6 +79,7 @@ pub fn sweep<'py>(
     for (name, data) in [
         ("MAE", grid(&|c| &c.mae)),
         ("RMSE", grid(&|c| &c.rmse)),
+        ("IAE", grid(&|c| &c.iae)),
         ("ITAE", grid(&|c| &c.itae)),
         ("max_abs_error", grid(&|c| &c.max_abs)),
     ] {
