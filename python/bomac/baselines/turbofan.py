@@ -10,7 +10,9 @@ baseline design code itself stays independent of it.
 * ``"mu-synthesis"`` — one :func:`~bomac.baselines.design_mu` on the SLC
   nominal plant, used unchanged at every condition (a robust design, not scheduled).
 
-Designs are computed once per process and cached (the μ design takes ~10–20 s).
+Designs are computed once per process; the μ design (10–20 s of D–K iteration)
+is also cached on disk (:mod:`bomac.baselines.design_cache`), so a second run
+reads it back.
 """
 
 from __future__ import annotations
@@ -121,11 +123,15 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
             gs = design_lmi_gain_scheduled(conds, name="lmi-ogsc")
             _CACHE["lmi-ogsc"] = gs
         return gs.at(similarity_scale(*CONDITIONS[condition]))
-    from .mu import design_mu
-
     c = _CACHE.get("mu-synthesis")
     if c is None:
-        c = design_mu(A, B, name="mu-synthesis")
+        from .design_cache import cached_design
+
+        def design() -> LtiController:
+            from .mu import design_mu
+            return design_mu(A, B, name="mu-synthesis")
+
+        c = cached_design("mu-synthesis", design, [A, B], _NEEDS["mu-synthesis"])
         _CACHE["mu-synthesis"] = c
     return c
 
