@@ -22,8 +22,12 @@ from bomac.paper import CLAIMS, TABLES
 
 DT, T_END = 2e-3, 3.5
 CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
-KEYS = {"plant", "condition", "scenario", "controller", "output", "MAE", "RMSE", "ITAE",
-        "max_dynamic_error_pct", "overshoot_pct", "steady_state_error_pct", "diverged"}
+#: The figures of the report's theory sections (Remark 5's grid, Theorem 1).
+THEORY_FIGURES = ("remark5_tracking.png", "remark5_predictor.png")
+KEYS = {"plant", "condition", "scenario", "controller", "output", "MAE", "RMSE", "IAE", "ITAE",
+        "max_dynamic_error_pct", "overshoot_pct", "steady_state_error_pct",
+        "final_steady_state_error_pct", "MAE_100Hz", "RMSE_100Hz", "IAE_100Hz",
+        "steady_state_error_pct_by_hold", "stable", "unstable_at", "diverged"}
 
 
 @pytest.fixture(scope="module")
@@ -87,7 +91,14 @@ def test_json_rows_match_schema(study):
             assert isinstance(row[k], str)
         for k in INDEX_NAMES:
             assert row[k] is None or isinstance(row[k], float)
-        assert isinstance(row["diverged"], bool)
+        assert isinstance(row["diverged"], bool) and isinstance(row["stable"], bool)
+        # a 3.5 s record is not the paper's 30 s one: no paper-comparable indices
+        assert all(row[k] is None for k in bomac.report.PAPER_TABLE_KEYS)
+        holds = row["steady_state_error_pct_by_hold"]
+        assert len(holds) == 3 and all(isinstance(v, float) for v in holds)
+        assert max(holds) == pytest.approx(row["steady_state_error_pct"], rel=1e-12)
+        assert holds[-1] == pytest.approx(row["final_steady_state_error_pct"], rel=1e-12)
+        assert row["stable"] == (row["unstable_at"] is None)
         combos.add((row["condition"], row["scenario"], row["controller"], row["output"]))
     assert combos == {(c, s, k, o) for c in presets.CONDITIONS for s in presets.SCENARIOS
                       for k in CONTROLLERS for o in ("N_f", "N_c")}
@@ -111,14 +122,16 @@ def test_csv_has_the_same_rows(study):
             assert c[k] == j[k]
         for k in INDEX_NAMES:
             assert _same(float(c[k]), j[k])  # full precision: bit-identical
-        assert c["diverged"] == str(j["diverged"])
+        assert [float(v) for v in c["steady_state_error_pct_by_hold"].split()] == \
+            j["steady_state_error_pct_by_hold"]
+        assert c["diverged"] == str(j["diverged"]) and c["stable"] == str(j["stable"])
 
 
 def test_pngs_open_and_are_not_trivial(study):
     out, _ = study
     from matplotlib.image import imread
     pngs = sorted((out / "figures").glob("*.png"))
-    assert len(pngs) == 4 * 3 + 3 * 3 + 1
+    assert len(pngs) == 4 * 3 + 3 * 3 + 1 + len(THEORY_FIGURES)
     for p in pngs:
         img = imread(p)
         assert img.ndim == 3 and img.shape[0] >= 400 and img.shape[1] >= 500, p.name
@@ -135,7 +148,7 @@ def test_report_links_every_figure_and_states_the_caveats(study):
     assert sorted(links) == sorted(f"figures/{p.name}" for p in (out / "figures").glob("*.png"))
     assert "not** the paper's nonlinear" in text or "not the paper's nonlinear" in text
     assert "never adjusted to match" in text
-    assert "∫ t·|e(t)| dt" in text
+    assert "∫ t·|e| dt" in text and "30.01" in text  # which "ITAE" is which
     assert "Why this Ω" in text  # the uncertainty is explained
 
 
@@ -178,27 +191,71 @@ def test_claim_table_is_consistent_with_json(study):
     assert len(seen) == n_claims * len(presets.SCENARIOS)
 
 
-def test_tables_1_2_show_ours_beside_the_papers(study):
+def test_tables_1_2_show_the_paper_beside_nan_for_a_short_record(study):
     out, _ = study
-    data = json.loads((out / "metrics.json").read_text())
-    by = {(r["condition"], r["scenario"], r["controller"], r["output"]): r for r in data}
     text = (out / "report.md").read_text()
     tables = _md_tables(text, "## Tables 1–2")
-    assert len(tables) == 2
+    assert len(tables) == 2 and "is not the paper's 30 s at 100 Hz" in text
     for out_name, table in zip(("N_f", "N_c"), tables):
-        header = table[0]
-        assert header == ["controller", "MAE ours", "MAE paper", "RMSE ours", "RMSE paper",
-                          "ITAE ours", "ITAE paper"]
+        assert table[0] == ["controller", "MAE ours", "MAE paper", "RMSE ours", "RMSE paper",
+                            "IAE ours", "paper's 'ITAE' (= IAE)", "MAE ours / paper"]
         rows = {cells[0]: cells for cells in table[1:]}
         for kind in CONTROLLERS:
             cells = rows[bomac.plot.display_name(kind)]
-            row = by[("slc", "nominal", kind, out_name)]
-            for j, k in enumerate(("MAE", "RMSE", "ITAE")):
-                assert float(cells[1 + 2 * j]) == pytest.approx(row[k], abs=0.0051)
-                paper = TABLES[out_name].get(kind)
-                assert cells[2 + 2 * j] == (f"{paper[k]:.2f}" if paper else "—")
+            assert all(cells[j].split()[0] == "NaN" for j in (1, 3, 5))
+            paper = TABLES[out_name].get(kind)
+            assert cells[2] == (f"{paper['MAE']:.2f}" if paper else "—")
         for kind in TABLES[out_name]:  # the paper's baselines appear even when not run
             assert bomac.plot.display_name(kind) in rows
+
+
+@pytest.fixture(scope="module")
+def paper_record(tmp_path_factory):
+    """BOMAC at SLC, nominal, on the paper's 30 s record (dt 5 ms: every 2nd sample is
+    on the 100 Hz grid)."""
+    out = tmp_path_factory.mktemp("paper-record")
+    rows = bomac.report.reproduce(out, conditions=["slc"], scenarios=["nominal"],
+                                  controllers=["bomac"], dt=5e-3, progress=False,
+                                  plants=["linear"])
+    return out, rows
+
+
+def test_paper_comparable_indices_equal_the_numpy_reference_at_100_hz(paper_record):
+    from reference_numpy import ref_simulate
+    out, rows = paper_record
+    P = presets.TURBOFAN
+    t, r = presets.mission(dt=5e-3)
+    ref = ref_simulate(At=P["A"], Bt=P["B"], epst=P["eps"], Mt=P["M"], Omega_star=None,
+                       Lambda_t=None, A=P["A"], B=P["B"], M=P["M"], eps=P["eps"], Am=P["Am"],
+                       Bm=P["Bm"], Q=P["Q"], W=P["W"], Gamma_x=P["Gamma_x"],
+                       Gamma_r=P["Gamma_r"], Gamma_Omega=P["Gamma_Omega"],
+                       Gamma_Lambda=P["Gamma_Lambda"], gamma=P["gamma"], kappa=P["kappa"],
+                       r=r, dt=5e-3)
+    assert t[-1] == 30.0
+    e = (ref["x"] - r)[::2] * np.array([10065.0, 12832.0])   # 3,001 samples, 0-30 s
+    assert e.shape == (3001, 2)
+    text = (out / "report.md").read_text()
+    tables = _md_tables(text, "## Tables 1–2")
+    for i, name in enumerate(("N_f", "N_c")):
+        (row,) = [w for w in rows if w["output"] == name]
+        mae, rmse = np.abs(e[:, i]).mean(), np.sqrt((e[:, i] ** 2).mean())
+        iae = np.abs(e[:, i]).sum() * 0.01
+        # the package and the reference agree to ~1e-9 relative on x (test_against_numpy)
+        assert row["MAE_100Hz"] == pytest.approx(mae, rel=1e-7)
+        assert row["RMSE_100Hz"] == pytest.approx(rmse, rel=1e-7)
+        assert row["IAE_100Hz"] == pytest.approx(iae, rel=1e-7)
+        assert row["IAE_100Hz"] / row["MAE_100Hz"] == pytest.approx(30.01, rel=1e-12)
+        cells = {c[0]: c for c in tables[i][1:]}["BOMAC"]
+        assert float(cells[1]) == pytest.approx(mae, abs=0.0051)
+        assert float(cells[5]) == pytest.approx(iae, abs=0.0051)
+        assert float(cells[7]) == pytest.approx(mae / TABLES[name]["bomac"]["MAE"], abs=0.0051)
+
+
+def test_the_design_table_matches_the_printed_digits(paper_record):
+    out, _ = paper_record
+    (table,) = _md_tables((out / "report.md").read_text(), "## The design matrices")
+    assert [c[0] for c in table[1:]] == ["A_P", "B_P", "K_x", "K_r", "P", "U"]
+    assert all(c[-1] == "yes" for c in table[1:])
 
 
 # ---------------------------------------------------------------- same numbers as direct use
@@ -223,7 +280,7 @@ def _exploding(monkeypatch):
     real = presets.turbofan
 
     def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
-                t_end=35.0, plant="linear"):
+                t_end=30.0, plant="linear"):
         case = real(condition=condition, scenario=scenario, controller=controller, dt=dt,
                     t_end=t_end, plant=plant)
         if controller == "fixed" and scenario == "uncertain":
@@ -256,15 +313,75 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert [r["diverged"] for r in data] == [r["diverged"] for r in rows]
     assert all(r["MAE"] is None for r in data if r["diverged"])
+    assert all(r["stable"] is not (r["controller"] == "fixed" and r["scenario"] == "uncertain")
+               for r in rows)
+    assert all(r["unstable_at"] == pytest.approx(t_div) for r in rows if not r["stable"])
     text = (tmp_path / "report.md").read_text()
-    (div_table,) = _md_tables(text, "## Divergence")
-    assert div_table[1][:4] == ["slc", "uncertain", "fixed", f"{t_div:.4g}"]
-    assert f"yes, at t = {t_div:.4g} s" in text
+    (div_table,) = _md_tables(text, "## Stability of every run")
+    assert div_table[1][:4] == ["slc", "uncertain", "fixed gain", f"{t_div:.4g}"]
+    assert f"diverged at {t_div:.4g} s" in text
     # the rest of the report and the figures are still there
     assert "## The paper's claims" in text and "## All indices" in text
     for name in ("comparison_slc_uncertain", "comparison_slc_nominal", "response_N_f_slc",
                  "summary"):
         assert (tmp_path / "figures" / f"{name}.png").is_file()
+
+
+def _unstable_fixed(monkeypatch, shift):
+    """Make the fixed-gain loop unstable in the uncertain scenario (A + BΩᵀ = A + shift·I)
+    without reaching the divergence bound."""
+    real = presets.turbofan
+
+    def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
+                t_end=30.0, plant="linear"):
+        case = real(condition=condition, scenario=scenario, controller=controller, dt=dt,
+                    t_end=t_end, plant=plant)
+        if controller == "fixed" and scenario == "uncertain":
+            omega = (np.linalg.pinv(case.plant.B) @ (shift * np.eye(2))).T
+            case.plant = case.plant.replace(Omega=omega)
+        return case
+
+    monkeypatch.setattr(presets, "turbofan", patched)
+    return patched
+
+
+def test_a_run_that_leaves_the_envelope_is_never_labelled_stable(tmp_path, monkeypatch):
+    patched = _unstable_fixed(monkeypatch, 7.0)
+    res = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END).simulate()
+    dev = 100 * np.abs(res.y - res.r).max(axis=1)
+    assert dev.max() > 20.0 and np.isfinite(res.x).all()   # unstable, not diverged
+    t_out = res.t[np.argmax(dev > 20.0)]
+    rows = bomac.report.reproduce(tmp_path, conditions=["slc"], scenarios=["uncertain"],
+                                  controllers=["bomac", "fixed"], dt=DT, t_end=T_END,
+                                  progress=False, plants=["linear"])
+    for r in rows:
+        bad = r["controller"] == "fixed"
+        assert r["diverged"] is False and r["stable"] is not bad
+        if bad:
+            assert r["unstable_at"] == pytest.approx(t_out)
+    text = (tmp_path / "report.md").read_text()
+    (table,) = _md_tables(text, "## Stability of every run")
+    assert table[1][:4] == ["slc", "uncertain", "fixed gain", f"{t_out:.4g}"]
+    assert "left the ±20 % envelope" in table[1][4]
+
+
+def test_comparison_axes_come_from_the_stable_runs():
+    case = presets.turbofan("slc", "uncertain", t_end=T_END, dt=DT)
+    good = case.simulate()
+    bad = case.simulate()
+    bad.y = bad.y.copy()
+    bad.y[len(bad.t) // 2:] += 10.0        # 1,000 % of design: far off any stable axis
+    bad.meta["unstable_at"] = float(bad.t[len(bad.t) // 2])
+    fig = bomac.plot.comparison({"bomac": good, "fixed": bad}, case)
+    top, bot = fig.axes[0], fig.axes[2]   # N_f response and its error
+    y_good = good.y[:, 0] * 10065.0 + 10065.0
+    lo, hi = top.get_ylim()
+    assert lo <= y_good.min() and hi >= y_good.max()
+    assert hi - lo < 0.5 * 10065.0       # not stretched to the unstable run's 110,000 rpm
+    e_good = 10065.0 * (good.y[:, 0] - good.r[:, 0])
+    assert bot.get_ylim()[1] < 10 * max(abs(e_good).max(), 1.0)
+    labels = [t.get_text() for t in top.get_legend().get_texts()]
+    assert any("unstable from" in s and "clipped" in s for s in labels)
 
 
 # ---------------------------------------------------------------- arguments
