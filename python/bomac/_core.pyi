@@ -6,10 +6,25 @@ consistent shapes; they check shapes and values again and raise
 ``InvalidInputError`` rather than panic.
 """
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 from numpy.typing import NDArray
+from typing_extensions import disjoint_base
+
+__all__ = [
+    "InvalidInputError",
+    "SimulationDiverged",
+    "PlantCore",
+    "LawCore",
+    "ClosedLoopCore",
+    "RealTimeCore",
+    "simulate",
+    "sweep",
+    "engine_trim",
+    "engine_linearize",
+    "__version__",
+]
 
 __version__: str
 
@@ -25,9 +40,12 @@ class SimulationDiverged(RuntimeError):
     step: int
     result: Any
 
+# pyo3 classes are final unless declared `subclass`; those are disjoint bases
+# (their instances have no __dict__ to share a layout with another base).
+@final
 class PlantCore:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         a: NDArray[np.float64],
         b: NDArray[np.float64],
         m: NDArray[np.float64],
@@ -40,7 +58,7 @@ class PlantCore:
         noise_std: NDArray[np.float64] | None = None,
         noise_seed: int = 0,
         c: NDArray[np.float64] | None = None,
-    ) -> None: ...
+    ) -> PlantCore: ...
     @staticmethod
     def function(
         f: Any,
@@ -75,6 +93,7 @@ class PlantCore:
     @property
     def sizes(self) -> tuple[int, int, int, int]: ...
 
+@final
 class LawCore:
     @staticmethod
     def adaptive(
@@ -132,6 +151,7 @@ def sweep(
     divergence_bound: float = 1e6,
 ) -> dict[str, NDArray[Any]]: ...
 
+@disjoint_base
 class ClosedLoopCore:
     def __new__(
         cls,
@@ -158,6 +178,7 @@ class ClosedLoopCore:
     @property
     def adaptive(self) -> dict[str, NDArray[np.float64]] | None: ...
 
+@disjoint_base
 class RealTimeCore:
     def __new__(
         cls,
@@ -177,13 +198,16 @@ class RealTimeCore:
     @property
     def adaptive(self) -> dict[str, NDArray[np.float64]] | None: ...
 
+# The runtime signature shows health and delta as "..." (pyo3 cannot render a
+# tuple or constant default); the defaults are health=(1.0, 1.0, 1.0, 1.0) and
+# delta=1e-4.
 def engine_trim(
     mach: float,
     altitude_m: float,
     n_f: float | None = None,
     w_f: float | None = None,
     a8: float = 1.0,
-    health: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
+    health: tuple[float, float, float, float] = ...,
 ) -> dict[str, float]: ...
 def engine_linearize(
     mach: float,
@@ -191,6 +215,6 @@ def engine_linearize(
     n_f: float | None = None,
     w_f: float | None = None,
     a8: float = 1.0,
-    health: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
-    delta: float = 1e-4,
+    health: tuple[float, float, float, float] = ...,
+    delta: float = ...,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
