@@ -27,14 +27,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 import numpy as np
+# Found in the script's own folder, which Python puts first on sys.path.
+from reference_numpy import as_matrix, controller_matrices, ref_simulate
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-from reference_numpy import as_matrix, controller_matrices, ref_simulate  # noqa: E402
-
 OUT = os.path.join(os.path.dirname(HERE), "rust", "tests", "fixtures")
 RECORD_EVERY = 10
 EXPECTED = ["x", "u", "v", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]

@@ -7,17 +7,12 @@ Relative error per array: max|a - b| / max(1, max|b|), b = reference.
 Run with ``pytest -s`` to see the measured errors.
 """
 
-import os
-import sys
-
 import numpy as np
 import pytest
+from reference_numpy import ref_design, ref_ideal_gains, ref_simulate
 from scipy.integrate import solve_ivp
 
-sys.path.insert(0, os.path.dirname(__file__))
-from reference_numpy import ref_design, ref_ideal_gains, ref_simulate  # noqa: E402
-
-import bomac  # noqa: E402  (a missing build is an error here, never a skip)
+import bomac  # a missing build is an error here, never a skip
 
 # Both sides integrate the same RK4 steps in float64 with differently ordered
 # sums (the package folds Omega* into A once, keeps row-major kernels): they

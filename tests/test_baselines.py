@@ -1,42 +1,24 @@
 """Tests for the paper's baseline controllers (bomac.baselines).
 
 The baselines need optional packages (cvxpy; python-control, slycot, dkpy):
-tests that need them skip when they are missing.  ``bomac.baselines`` does not
-depend on the rest of ``bomac``, so it is loaded by path when ``bomac`` itself
-cannot be imported (e.g. the Rust core is not built).
+tests that need them carry the ``requires`` marker and skip, naming the extra,
+when they are missing.  A missing compiled core is an error here, not a skip.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+import bomac
+import bomac.baselines as bl
+from bomac.atmosphere import similarity_scale
 
-def _load_baselines():
-    try:
-        import bomac.baselines as bl  # noqa: PLC0415
-
-        return bl
-    except ImportError:
-        pass
-    path = Path(__file__).resolve().parents[1] / "python" / "bomac" / "baselines"
-    name = "bomac_baselines_standalone"
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(
-        name, path / "__init__.py", submodule_search_locations=[str(path)]
-    )
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-bl = _load_baselines()
+#: The packages of each baseline design.
+LMI = pytest.mark.requires("cvxpy")
+MU = pytest.mark.requires("cvxpy", "control", "slycot", "dkpy")
 
 # The paper's plant (47) at SLC.
 A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
@@ -131,10 +113,9 @@ def test_missing_cvxpy_raises_helpful_error(monkeypatch):
         bl.design_mu(A, B)
 
 
+@pytest.mark.requires("cvxpy", "control", "slycot")
 def test_missing_dkpy_raises_helpful_error(monkeypatch):
     # Only dkpy missing: the others must be there for design_mu to get that far.
-    for pkg in ("cvxpy", "control", "slycot"):
-        pytest.importorskip(pkg, reason=f"{pkg}: optional extra (bomac[baselines])")
     monkeypatch.setitem(sys.modules, "dkpy", None)
     with pytest.raises(bl.MissingDependencyError, match=r"needs dkpy: pip install 'bomac\[baselines\]'"):
         bl.design_mu(A, B)
@@ -155,10 +136,10 @@ def _check_region(poles, decay, damping_deg, radius, tol=1e-6):
 
 @pytest.fixture(scope="module")
 def lmi_ctrl():
-    pytest.importorskip("cvxpy")
     return bl.design_lmi_ogsc(A, B, **REGION)
 
 
+@LMI
 def test_lmi_poles_in_region(lmi_ctrl):
     K_x, K_i = lmi_ctrl.info["K_x"], lmi_ctrl.info["K_i"]
     A_a, B_a = _augmented(A, B)
@@ -169,6 +150,7 @@ def test_lmi_poles_in_region(lmi_ctrl):
     assert lmi_ctrl.info["solver"] in ("CLARABEL", "SCS")
 
 
+@LMI
 def test_lmi_realisation_and_sensible_gains(lmi_ctrl):
     K_x, K_i = lmi_ctrl.info["K_x"], lmi_ctrl.info["K_i"]
     np.testing.assert_array_equal(lmi_ctrl.A_c, np.zeros((n, n)))
@@ -180,6 +162,7 @@ def test_lmi_realisation_and_sensible_gains(lmi_ctrl):
     assert poles.real.max() < -5.0 and poles.real.min() > -30.0
 
 
+@LMI
 def test_lmi_zero_steady_state_error(lmi_ctrl):
     G0, poles = _dc_gain_numpy(lmi_ctrl, A, B)
     assert np.all(poles.real < 0)
@@ -187,29 +170,29 @@ def test_lmi_zero_steady_state_error(lmi_ctrl):
     np.testing.assert_allclose(lmi_ctrl.dc_gain(A, B), np.eye(n), atol=1e-8)
 
 
+@LMI
 def test_lmi_other_region_is_respected():
-    pytest.importorskip("cvxpy")
     region = dict(decay=3.0, damping_deg=30.0, radius=20.0)
     c = bl.design_lmi_ogsc(A, B, **region)
     _check_region(c.poles(A, B), **region)
 
 
+@LMI
 def test_lmi_infeasible_region_raises():
-    pytest.importorskip("cvxpy")
     with pytest.raises(bl.BaselineInputError, match="radius"):
         bl.design_lmi_ogsc(A, B, decay=10.0, radius=5.0)
     with pytest.raises(bl.BaselineInputError, match="damping_deg"):
         bl.design_lmi_ogsc(A, B, damping_deg=95.0)
 
 
+@LMI
 def test_lmi_rejects_too_few_inputs():
-    pytest.importorskip("cvxpy")
     with pytest.raises(bl.BaselineInputError, match="rank"):
         bl.design_lmi_ogsc(A, B[:, :1])
 
 
+@LMI
 def test_gain_scheduled_exact_at_design_points():
-    pytest.importorskip("cvxpy")
     conds = {"slc": (A, B, 1.0), "ma0.5-h5": (0.655 * A, 0.655 * B, 0.655),
              "ma1.0-h10": (0.512 * A, 0.512 * B, 0.512)}
     gs = bl.design_lmi_gain_scheduled(conds, **REGION)
@@ -233,8 +216,8 @@ def test_gain_scheduled_exact_at_design_points():
     np.testing.assert_array_equal(gs.gains(0.1)[1], gs.designs["ma1.0-h10"].info["K_i"])
 
 
+@LMI
 def test_gain_scheduled_rejects_duplicate_values():
-    pytest.importorskip("cvxpy")
     with pytest.raises(bl.BaselineInputError, match="distinct"):
         bl.design_lmi_gain_scheduled({"a": (A, B, 1.0), "b": (A, B, 1.0)})
 
@@ -242,17 +225,12 @@ def test_gain_scheduled_rejects_duplicate_values():
 # ---------------------------------------------------------------------------
 # mu-synthesis (needs control, slycot, cvxpy, dkpy)
 # ---------------------------------------------------------------------------
-def _need_mu_packages():
-    for pkg in ("cvxpy", "control", "slycot", "dkpy"):
-        pytest.importorskip(pkg)
-
-
 @pytest.fixture(scope="module")
 def mu_ctrl():
-    _need_mu_packages()
     return bl.design_mu(A, B)
 
 
+@MU
 def test_mu_dk_iteration_bound(mu_ctrl):
     info = mu_ctrl.info
     assert info["method"] == "dk-iteration"
@@ -267,6 +245,7 @@ def test_mu_dk_iteration_bound(mu_ctrl):
     assert info["order"] <= info["order_full"]
 
 
+@MU
 def test_mu_closed_loop_stable_and_sensible(mu_ctrl):
     _, poles = _dc_gain_numpy(mu_ctrl, A, B)
     assert np.all(poles.real < 0)
@@ -276,6 +255,7 @@ def test_mu_closed_loop_stable_and_sensible(mu_ctrl):
     assert np.abs(mu_ctrl.info["K_integral"]).max() < 100.0
 
 
+@MU
 def test_mu_structure_error_feedback(mu_ctrl):
     q = n
     B_k = mu_ctrl.B_c[:, :q]
@@ -287,14 +267,15 @@ def test_mu_structure_error_feedback(mu_ctrl):
     np.testing.assert_array_equal(B_k[:n], np.eye(n))
 
 
+@MU
 def test_mu_zero_steady_state_error(mu_ctrl):
     G0, _ = _dc_gain_numpy(mu_ctrl, A, B)
     np.testing.assert_allclose(G0, np.eye(n), atol=1e-8)
     np.testing.assert_allclose(mu_ctrl.dc_gain(A, B), np.eye(n), atol=1e-8)
 
 
+@MU
 def test_hinf_mixsyn_fallback():
-    _need_mu_packages()
     c = bl.design_mu(A, B, method="hinf-mixsyn", omega=np.logspace(-2, 3, 16))
     assert c.info["method"] == "hinf-mixsyn"
     assert np.isfinite(c.info["gamma"]) and np.isfinite(c.info["mu_peak"])
@@ -303,8 +284,8 @@ def test_hinf_mixsyn_fallback():
     np.testing.assert_allclose(G0, np.eye(n), atol=1e-8)
 
 
+@MU
 def test_mu_bad_method():
-    _need_mu_packages()
     with pytest.raises(bl.BaselineInputError, match="method"):
         bl.design_mu(A, B, method="magic")
 
@@ -318,16 +299,12 @@ def test_available_respects_missing_packages(monkeypatch):
     assert bl.available() == ()  # both baselines need cvxpy
 
 
+@LMI
 def test_turbofan_lmi_controller_in_bomac():
-    pytest.importorskip("cvxpy")
-    # A missing Rust core is a failure here, not a skip.
-    import bomac  # noqa: PLC0415
-    import bomac.baselines as real  # noqa: PLC0415
-    from bomac.atmosphere import similarity_scale  # noqa: PLC0415
-    ctrl = real.turbofan_controller("lmi-ogsc", "ma1.0-h10")
+    ctrl = bl.turbofan_controller("lmi-ogsc", "ma1.0-h10")
     assert isinstance(ctrl, bomac.StateSpaceController)
     s = similarity_scale(1.0, 10000.0)
-    d = real.turbofan_design("lmi-ogsc", "ma1.0-h10")
+    d = bl.turbofan_design("lmi-ogsc", "ma1.0-h10")
     _check_region(d.poles(s * A, s * B), **REGION)
     with pytest.raises(ValueError, match="controller"):
-        real.turbofan_controller("h2", "slc")
+        bl.turbofan_controller("h2", "slc")

@@ -27,10 +27,10 @@ NEEDS = {"bomac.baselines": ("cvxpy", "control", "slycot", "dkpy"),
          "bomac.interop": ("control",)}
 
 
-@pytest.mark.parametrize("name", MODULES)
+@pytest.mark.parametrize("name", [
+    pytest.param(name, marks=[pytest.mark.requires(*NEEDS[name])] if NEEDS.get(name) else [])
+    for name in MODULES])
 def test_examples(name):
-    for pkg in NEEDS.get(name, ()):
-        pytest.importorskip(pkg, reason=f"{pkg}: optional extra (bomac[baselines])")
     mod = importlib.import_module(name)
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed in {name}"

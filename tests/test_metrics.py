@@ -1,21 +1,12 @@
 """Tests of bomac.metrics on synthetic signals with answers worked out by hand."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
-
-import bomac
 import pytest
 
-try:
-    import bomac.metrics as metrics
-except ImportError:  # the compiled package may not be built yet
-    _path = Path(__file__).resolve().parents[1] / "python" / "bomac" / "metrics.py"
-    _spec = importlib.util.spec_from_file_location("bomac_metrics", _path)
-    metrics = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(metrics)
+import bomac
+import bomac.metrics as metrics
 
 hold_segments = metrics.hold_segments
 ramp_ends = metrics.ramp_ends

@@ -4,18 +4,14 @@ figures and text with the case's own names and units; the package against
 the independent NumPy reference to 1e-10."""
 
 import json
-import os
-import sys
 import warnings
 
 import numpy as np
 import pytest
+from reference_numpy import ref_simulate
 
 import bomac
 from bomac.cli import main
-
-sys.path.insert(0, os.path.dirname(__file__))
-from reference_numpy import ref_simulate  # noqa: E402
 
 #: Relative agreement with the reference: both run the same RK4 in float64, so
 #: only the order of floating-point operations differs (measured ~1e-15).

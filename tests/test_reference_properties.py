@@ -15,18 +15,15 @@ agree on every recorded array to the tolerance of ``test_against_numpy``.
 from __future__ import annotations
 
 import os
-import sys
 import warnings
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
+from reference_numpy import ref_simulate
+from test_against_numpy import ARRAYS, TOL_SIM, rel_err
 
-sys.path.insert(0, os.path.dirname(__file__))
-from reference_numpy import ref_simulate  # noqa: E402
-from test_against_numpy import ARRAYS, TOL_SIM, rel_err  # noqa: E402
-
-import bomac  # noqa: E402
+import bomac
 
 SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
 KINDS = ("bomac", "ocm", "mrac", "fixed", "statespace")

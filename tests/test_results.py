@@ -34,6 +34,7 @@ def test_load_refuses_what_it_did_not_write(tmp_path):
         bomac.load_result(tmp_path / "missing.npz")
 
 
+@pytest.mark.requires("pandas")
 def test_to_pandas_has_one_named_column_per_signal(run):
     _, res = run
     df = res.to_pandas()
@@ -52,8 +53,9 @@ def test_reprs_are_short_and_say_the_shapes(run):
     assert "51 samples" in repr(res) and "N_f" in repr(res)
 
 
+@pytest.mark.requires("control")
 def test_from_statespace_and_to_timeresponse_round_trip():
-    control = pytest.importorskip("control", reason="python-control is an optional extra")
+    import control
     A = np.array([[-2.0, 1.0, 0.0], [0.5, -3.0, 1.0], [0.0, 0.4, -1.5]])
     B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0]])
     C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
@@ -75,8 +77,9 @@ def test_from_statespace_and_to_timeresponse_round_trip():
     assert list(tr.input_labels) == ["valve", "heater"]
 
 
+@pytest.mark.requires("control")
 def test_from_statespace_refuses_feedthrough_and_discrete_time():
-    control = pytest.importorskip("control", reason="python-control is an optional extra")
+    import control
     with pytest.raises(bomac.InvalidInputError, match=r"^sys: D must be 0"):
         bomac.Plant.from_statespace(control.ss(-1.0, 1.0, 1.0, 0.5), M=-1.0, eps=0.1)
     with pytest.raises(bomac.InvalidInputError, match=r"^sys: must be continuous-time"):

@@ -95,8 +95,9 @@ def test_monte_carlo_is_reproducible_and_seed_dependent(case):
     assert np.all((a.params["plant.eps"] >= 0.05) & (a.params["plant.eps"] <= 0.1))
 
 
+@pytest.mark.requires("pandas")
 def test_to_pandas_has_a_row_per_case(case):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     res = bomac.sweep(case.plant, case.controller, case.r, case.dt,
                       grid={"controller.gamma": [0.0, 0.01]}, progress=False,
                       output_names=case.output_names)
@@ -105,8 +106,9 @@ def test_to_pandas_has_a_row_per_case(case):
     assert df["MAE_N_f"].tolist() == res.metrics["MAE"][:, 0].tolist()
 
 
+@pytest.mark.requires("distributed")
 def test_dask_local_cluster_gives_identical_results(case):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     grid = {"controller.gamma": [0.0, 0.005, 0.01, 0.02]}
     local = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
                         progress=False)

@@ -1,0 +1,64 @@
+"""Shared test configuration: the ``requires`` marker for optional extras.
+
+``@pytest.mark.requires("cvxpy", "dkpy")`` skips a test unless each module
+imports; the reason names the optional extra that installs it, so a skip in CI
+is always an absent extra, never a broken build.  ``bomac`` itself is never a
+"requirement": a missing compiled core is an error, not a skip.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+
+#: Module -> the extras of ``pyproject.toml`` that install it.
+EXTRA_OF = {
+    "cvxpy": ("baselines",),
+    "clarabel": ("baselines",),
+    "slycot": ("baselines",),
+    "dkpy": ("baselines",),
+    "control": ("control", "baselines"),
+    "distributed": ("distributed",),
+    "dask": ("distributed",),
+    "pandas": ("test",),
+}
+
+_importable: dict[str, bool] = {}
+
+
+def _imports(module: str) -> bool:
+    if module not in _importable:
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            _importable[module] = False
+        else:
+            _importable[module] = True
+    return _importable[module]
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers",
+        "requires(*modules): skip unless each module imports (each belongs to an optional "
+        "extra of bomac, listed in tests/conftest.py)",
+    )
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        for mark in item.iter_markers(name="requires"):
+            unknown = [m for m in mark.args if m not in EXTRA_OF]
+            if unknown or not mark.args:
+                raise pytest.UsageError(
+                    f"{item.nodeid}: requires({', '.join(map(repr, mark.args))}) names no "
+                    f"module of an optional extra (known: {', '.join(sorted(EXTRA_OF))})"
+                )
+            missing = [m for m in mark.args if not _imports(m)]
+            if missing:
+                extras = sorted({f"bomac[{e}]" for m in missing for e in EXTRA_OF[m]})
+                item.add_marker(pytest.mark.skip(
+                    reason=f"{', '.join(missing)} not installed: optional extra "
+                           f"{' or '.join(extras)}"
+                ))
