@@ -29,6 +29,7 @@ import argparse
 import os
 
 import numpy as np
+
 # Found in the script's own folder, which Python puts first on sys.path.
 from reference_numpy import as_matrix, controller_matrices, ref_simulate
 

@@ -9,10 +9,10 @@ Run with ``pytest -s`` to see the measured errors.
 
 import numpy as np
 import pytest
-from reference_numpy import ref_design, ref_ideal_gains, ref_simulate
 from scipy.integrate import solve_ivp
 
 import bomac  # a missing build is an error here, never a skip
+from reference_numpy import ref_design, ref_ideal_gains, ref_simulate
 
 # Both sides integrate the same RK4 steps in float64 with differently ordered
 # sums (the package folds Omega* into A once, keeps row-major kernels): they

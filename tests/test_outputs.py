@@ -8,10 +8,10 @@ import warnings
 
 import numpy as np
 import pytest
-from reference_numpy import ref_simulate
 
 import bomac
 from bomac.cli import main
+from reference_numpy import ref_simulate
 
 #: Relative agreement with the reference: both run the same RK4 in float64, so
 #: only the order of floating-point operations differs (measured ~1e-15).

@@ -20,10 +20,10 @@ import warnings
 import numpy as np
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
-from reference_numpy import ref_simulate
-from test_against_numpy import ARRAYS, TOL_SIM, rel_err
 
 import bomac
+from reference_numpy import ref_simulate
+from test_against_numpy import ARRAYS, TOL_SIM, rel_err
 
 SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
 KINDS = ("bomac", "ocm", "mrac", "fixed", "statespace")

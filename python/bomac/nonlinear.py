@@ -156,7 +156,7 @@ def linearize(plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0,
     t : float
         Time at which f is evaluated.
     step : float
-        Relative perturbation; each entry j is moved by ±step·max(1, |x0_j|).
+        Relative perturbation; each entry j is moved by ``±step·max(1, |x0_j|)``.
         Central differences have error O(step²)·f''' and round-off
         O(eps_mach/step), balanced near 1e-5…1e-6 for smooth models.
 

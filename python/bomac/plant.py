@@ -155,7 +155,7 @@ class Plant(ActuatedPlant):
         i.e. ∓inf). The plant sees u clipped to them and u stops at them.
         :func:`bomac.presets.actuator_limits` converts physical units.
     u_rate : (m,) array_like or float, optional
-        Actuator rate limit |u̇| ≤ u_rate, normalised units per second.
+        Actuator rate limit ``|u̇| ≤ u_rate``, normalised units per second.
     noise_std : (n,) array_like or float, optional
         Standard deviation of zero-mean Gaussian sensor noise on the x the
         controller measures (drawn once per step, held over it; default none).

@@ -17,7 +17,7 @@ style) in the variables X = Xᵀ ≻ 0, Y = K X, W = Wᵀ, with M = A_a X + B_a 
 * decay rate α (Re λ ≤ −α):              M + Mᵀ + 2αX ≺ 0
 * conic sector, half-angle θ (damping ζ ≥ cos θ):
   [[sin θ (M + Mᵀ), cos θ (M − Mᵀ)], [cos θ (Mᵀ − M), sin θ (M + Mᵀ)]] ≺ 0
-* disk of radius ρ centred at 0 (|λ| ≤ ρ, bounds the bandwidth and the gains):
+* disk of radius ρ centred at 0 (``|λ| ≤ ρ``, bounds the bandwidth and the gains):
   [[−ρX, M], [Mᵀ, −ρX]] ≺ 0
 * H2 bound:  M + Mᵀ + B_w B_wᵀ ⪯ 0,  [[W, R^½ Y], [Yᵀ R^½, X]] ⪰ 0
 
@@ -148,9 +148,9 @@ def design_lmi_ogsc(
         α > 0: every closed-loop pole has Re λ ≤ −α (settling ~ 4/α s).
     damping_deg:
         Half-angle θ of the conic sector, in degrees (0 < θ < 90): poles with
-        |Im λ| ≤ tan θ · |Re λ|, i.e. damping ζ ≥ cos θ (45° → ζ ≥ 0.707).
+        ``|Im λ| ≤ tan θ · |Re λ|``, i.e. damping ζ ≥ cos θ (45° → ζ ≥ 0.707).
     radius:
-        ρ > α: every pole has |λ| ≤ ρ (bounds bandwidth and gain size).
+        ρ > α: every pole has ``|λ| ≤ ρ`` (bounds bandwidth and gain size).
     state_weight, integral_weight, control_weight:
         Q = diag(Q_x, Q_i) on [x; x_c] and R on v in the H2 bound (scalar → s·I).
     disturbance:
