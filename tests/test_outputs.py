@@ -4,8 +4,6 @@ figures and text with the case's own names and units; the package against
 the independent NumPy reference to 1e-10."""
 
 import json
-import os
-import sys
 import warnings
 
 import numpy as np
@@ -13,9 +11,7 @@ import pytest
 
 import bomac
 from bomac.cli import main
-
-sys.path.insert(0, os.path.dirname(__file__))
-from reference_numpy import ref_simulate  # noqa: E402
+from reference_numpy import ref_simulate
 
 #: Relative agreement with the reference: both run the same RK4 in float64, so
 #: only the order of floating-point operations differs (measured ~1e-15).
