@@ -10,13 +10,13 @@ Examples
 (1001, 2)
 """
 
-from . import casefile, commands, engine, metrics, presets
+from . import analysis, casefile, commands, engine, metrics, presets
 from ._core import __version__
 from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .casefile import load_case, loads_case
 from .design import Design, design, ideal_gains
-from .errors import InvalidInputError, MissingDependencyError, SimulationDiverged
+from .errors import InvalidInputError, MatchingWarning, MissingDependencyError, SimulationDiverged
 from .nonlinear import FunctionPlant, Linearization, linearize
 from .plant import Plant
 from .realtime import ClosedLoop, RealTimeController
@@ -28,6 +28,7 @@ from .sweep import SweepResult, monte_carlo, sweep
 
 __all__ = [
     "__version__",
+    "analysis",
     "Bomac",
     "Case",
     "casefile",
@@ -53,6 +54,7 @@ __all__ = [
     "Design",
     "Fixed",
     "InvalidInputError",
+    "MatchingWarning",
     "Mrac",
     "Ocm",
     "Plant",

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
-from .errors import invalid
+from .errors import MatchingWarning, invalid
 from .validation import (
     LruCache,
     as_matrix,
@@ -309,6 +309,12 @@ def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, 
     B_P Λ = (A + BΛₜΩ*ᵀ)⁻¹ BΛₜ M (Lemma 1 applied to (14)); the gains are
     ΔK_x* = (B_PΛ)⁺(Am/ε − A_P) − K_x and ΔK_r* = (B_PΛ)⁺ Bm/ε − K_r.
 
+    Remark 3's existence condition is that B_P Λ (n×m) has full row rank n,
+    which needs m ≥ n; with m < n it cannot hold, and (21) is then met in
+    least squares only. When the rank is short *and* the residual of (21)
+    with these gains is above round-off, a :class:`~bomac.MatchingWarning`
+    gives the rank and the residuals (the gains are still returned).
+
     Parameters
     ----------
     d : Design
@@ -320,6 +326,11 @@ def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, 
     Returns
     -------
     dK_x_star, dK_r_star : ndarray
+
+    Warns
+    -----
+    MatchingWarning
+        B_P Λ is rank deficient (always when m < n) and (21) has a residual.
 
     Examples
     --------
@@ -339,7 +350,50 @@ def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, 
     except np.linalg.LinAlgError:
         raise invalid("Omega", "A + BΛΩ*ᵀ is singular: the reduced model (16) does not "
                                "exist for this uncertainty") from None
-    pinv = np.linalg.pinv(BPL)
-    dKx = pinv @ (d.Am / d.eps - d.A_P) - d.K_x
-    dKr = pinv @ d.Bm / d.eps - d.K_r
+    dKx, dKr = gains_for(d, BPL)
+    warn_if_unmatched(d, BPL, dKx, dKr, stacklevel=3)
     return dKx, dKr
+
+
+def gains_for(d: Design, BPL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ΔK_x*, ΔK_r* of Remark 3 for a given reduced input matrix B_P Λ (n×m),
+    in least squares: (B_PΛ)⁺(Am/ε − A_P) − K_x and (B_PΛ)⁺ Bm/ε − K_r.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> d = bomac.design(A=-np.eye(1), B=np.eye(1), M=-1.0, eps=0.5,
+    ...                  Am=-2 * np.eye(1), Bm=2 * np.eye(1), Q=1.0, W=1.0)
+    >>> [g.tolist() for g in gains_for(d, d.B_P)]   # (Am/ε − A_P)/B_P − K_x = 3 − (−1)
+    [[[4.0]], [[3.0]]]
+    """
+    pinv = np.linalg.pinv(BPL)
+    return pinv @ (d.Am / d.eps - d.A_P) - d.K_x, pinv @ d.Bm / d.eps - d.K_r
+
+
+def matching21_residual(d: Design, BPL: np.ndarray, dKx: np.ndarray,
+                        dKr: np.ndarray) -> tuple[float, float]:
+    """‖B_PΛ(K_x + ΔK_x*) − (Am/ε − A_P)‖_F and ‖B_PΛ(K_r + ΔK_r*) − Bm/ε‖_F, (21)."""
+    return (float(np.linalg.norm(BPL @ (d.K_x + dKx) - (d.Am / d.eps - d.A_P))),
+            float(np.linalg.norm(BPL @ (d.K_r + dKr) - d.Bm / d.eps)))
+
+
+def warn_if_unmatched(d: Design, BPL: np.ndarray, dKx: np.ndarray, dKr: np.ndarray,
+                      stacklevel: int = 2) -> None:
+    """Warns (:class:`~bomac.MatchingWarning`) when Remark 3's rank condition fails
+    and (21) keeps a residual above round-off."""
+    n = BPL.shape[0]
+    rank = int(np.linalg.matrix_rank(BPL))
+    if rank == n:
+        return
+    res = matching21_residual(d, BPL, dKx, dKr)
+    scale = max(1.0, float(np.max(np.abs(d.Am / d.eps - d.A_P))),
+                float(np.max(np.abs(d.Bm))) / d.eps)
+    if max(res) <= MATCHING_TOLERANCE * scale:
+        return  # rank short, but (21) happens to hold: the gains are exact
+    warnings.warn(
+        f"Remark 3: B_P Λ has rank {rank} < n = {n} (not of full row rank), so the ideal "
+        f"gains satisfy (21) only in least squares: residuals "
+        f"‖B_PΛ(K_x + ΔK_x*) − (Am/ε − A_P)‖ = {res[0]:.3g}, "
+        f"‖B_PΛ(K_r + ΔK_r*) − Bm/ε‖ = {res[1]:.3g}",
+        MatchingWarning, stacklevel=stacklevel)

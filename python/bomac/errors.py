@@ -11,7 +11,8 @@ failed step and keep their last good state).
 
 from ._core import InvalidInputError, SimulationDiverged
 
-__all__ = ["InvalidInputError", "SimulationDiverged", "MissingDependencyError", "invalid"]
+__all__ = ["InvalidInputError", "SimulationDiverged", "MissingDependencyError", "MatchingWarning",
+           "invalid"]
 
 
 def invalid(name: str, message: str) -> InvalidInputError:
@@ -51,3 +52,17 @@ class MissingDependencyError(ImportError):
     def __init__(self, message: str, missing: tuple[str, ...] = ()):
         super().__init__(message)
         self.missing = tuple(missing)
+
+
+class MatchingWarning(UserWarning):
+    """The ideal gains of Remark 3 do not exist exactly.
+
+    Issued by :func:`bomac.ideal_gains` (and :func:`bomac.analysis.lyapunov`)
+    when B_P Λ is not of full row rank n, so the matching conditions (21)
+    hold only in least squares; the message gives the rank and the residuals.
+
+    Examples
+    --------
+    >>> issubclass(MatchingWarning, UserWarning)
+    True
+    """
