@@ -6,7 +6,7 @@ import importlib
 import pytest
 
 MODULES = [
-    "bomac", "bomac.atmosphere", "bomac.bench", "bomac.casefile", "bomac.controllers",
+    "bomac", "bomac.analysis", "bomac.atmosphere", "bomac.bench", "bomac.casefile", "bomac.controllers",
     "bomac.design", "bomac.metrics", "bomac.plant", "bomac.plot", "bomac.presets",
     "bomac.realtime", "bomac.report", "bomac.simulate", "bomac.sweep",
     "bomac.case", "bomac.commands", "bomac.engine", "bomac.errors", "bomac.files",
