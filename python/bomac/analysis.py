@@ -79,11 +79,14 @@ def ideal_parameters(design: Design, plant: Plant) -> IdealParameters:
 
     Examples
     --------
+    The "uncertain" turbofan has A + BΩ*ᵀ = 0.6 A: in (16) that is Λ = I/0.6
+    and Ω_P* = 0, a pure change of input effectiveness:
+
     >>> import numpy as np, bomac
-    >>> case = bomac.presets.turbofan("slc")
+    >>> case = bomac.presets.turbofan("slc", scenario="uncertain")
     >>> ip = ideal_parameters(case.controller.design, case.plant)
-    >>> np.round(ip.Lambda, 12).tolist(), float(np.abs(ip.Omega_P).max()) < 1e-9
-    ([[1.0, 0.0], [0.0, 1.0]], True)
+    >>> np.round(np.diag(ip.Lambda), 4).tolist(), float(np.abs(ip.Omega_P).max()) < 1e-12
+    ([1.6667, 1.6667], True)
     """
     d = design
     BL = plant.B @ plant.Lambda

@@ -364,8 +364,9 @@ def gains_for(d: Design, BPL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> import numpy as np, bomac
     >>> d = bomac.design(A=-np.eye(1), B=np.eye(1), M=-1.0, eps=0.5,
     ...                  Am=-2 * np.eye(1), Bm=2 * np.eye(1), Q=1.0, W=1.0)
-    >>> [g.tolist() for g in gains_for(d, d.B_P)]   # (Am/ε − A_P)/B_P − K_x = 3 − (−1)
-    [[[4.0]], [[3.0]]]
+    >>> # B_P = 1, A_P = −1, K_x = −1, K_r = 2: ΔK_x* = (−4 + 1) + 1, ΔK_r* = 4 − 2
+    >>> [g.tolist() for g in gains_for(d, d.B_P)]
+    [[[-2.0]], [[2.0]]]
     """
     pinv = np.linalg.pinv(BPL)
     return pinv @ (d.Am / d.eps - d.A_P) - d.K_x, pinv @ d.Bm / d.eps - d.K_r
