@@ -23,7 +23,7 @@ from bomac.paper import CLAIMS, TABLES
 DT, T_END = 2e-3, 3.5
 CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
 #: The figures of the report's theory sections (Remark 5's grid, Theorem 1).
-THEORY_FIGURES = ("remark5_tracking.png", "remark5_predictor.png")
+THEORY_FIGURES = ("remark5_tracking.png", "remark5_predictor.png", "theorem1_slc_nominal.png")
 KEYS = {"plant", "condition", "scenario", "controller", "output", "MAE", "RMSE", "IAE", "ITAE",
         "max_dynamic_error_pct", "overshoot_pct", "steady_state_error_pct",
         "final_steady_state_error_pct", "MAE_100Hz", "RMSE_100Hz", "IAE_100Hz",

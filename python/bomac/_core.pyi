@@ -98,6 +98,7 @@ class LawCore:
     @staticmethod
     def adaptive(
         kind: str,
+        *,
         am: NDArray[np.float64],
         bm: NDArray[np.float64],
         a_c: NDArray[np.float64],

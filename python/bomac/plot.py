@@ -46,6 +46,7 @@ __all__ = [
     "summary",
     "sweep_heatmap",
     "grid_heatmap",
+    "lyapunov",
 ]
 
 #: Names shown in legends, by controller kind.
@@ -815,4 +816,57 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
     axes[-1, 0].set_xlabel("time (s)")
     if ax is None:
         fig.suptitle(f"Engine limits: {_case_title(case)}")
+    return fig
+
+
+def lyapunov(analysis: Any, case: Any = None) -> Figure:
+    """V(t) of (51) and its derivative against the bound (57), shaded where the
+    run is outside the set (62): :func:`bomac.analysis.lyapunov` drawn.
+
+    Parameters
+    ----------
+    analysis : LyapunovAnalysis
+    case : Case, optional
+        For the title (flight condition and scenario).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import bomac, bomac.analysis, bomac.plot
+    >>> case = bomac.presets.turbofan("slc", t_end=1.0)
+    >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt, record_every=10)
+    >>> fig = bomac.plot.lyapunov(bomac.analysis.lyapunov(res, case.controller, case.plant), case)
+    >>> len(fig.axes)
+    2
+    """
+    fig, axes = _axes_grid(None, 2, 1, (9.0, 6.4))
+    top, bot = axes[0, 0], axes[1, 0]
+    t = analysis.t
+    # V is dominated by the constant part of the ideal-gain errors: its change reads better.
+    top.plot(t, analysis.V - analysis.V[0], color="tab:red", lw=1.5, label="V(t) − V(0), (51)")
+    top.set_ylabel("V(t) − V(0)")
+    top.set_title(f"(a) the Lyapunov function (51) along the run, V(0) = {analysis.V[0]:.6g}")
+    top.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
+    bot.plot(t, analysis.V_dot, color="tab:red", lw=1.3, label="dV/dt, the true loop")
+    bot.plot(t, analysis.V_dot_reduced, color="tab:blue", lw=1.0, ls="--",
+             label="ε·(53), the reduced model (16)")
+    bot.plot(t, analysis.bound, color="black", lw=1.0, ls=":", label="ε·(57), the bound")
+    bot.axhline(0.0, color="grey", lw=0.6)
+    bot.set_ylabel("dV/dt (1/s)")
+    bot.set_xlabel("time (s)")
+    bot.set_title("(b) its derivative and the bound (57)")
+    for a in (top, bot):
+        ymin, ymax = a.get_ylim()
+        a.fill_between(t, ymin, ymax, where=analysis.outside, color="orange", alpha=0.2,
+                       lw=0, label="outside the set (62)")
+        a.set_ylim(ymin, ymax)
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize="small")
+    title = "Theorem 1 along the run"
+    if case is not None:
+        title += f": {_case_title(case)}"
+    fig.suptitle(title)
     return fig

@@ -142,5 +142,46 @@ def claim_causes(rows: Sequence[Mapping[str, Any]], dt: float, t_end: float
 # ----------------------------------------------------------------------------
 def theorem_section(out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: float,
                     t_end: float) -> list[str]:
-    """V(t) of (51) along the paper's case with its bound (57)."""
-    return []
+    """V(t) of (51) along BOMAC at SLC, nominal, with the bound (57) and the set (62)."""
+    if "slc" not in conds or "bomac" not in ctrls:
+        return []
+    from .analysis import lyapunov
+    from .errors import SimulationDiverged
+    from .plot import lyapunov as plot_lyapunov
+    from .simulate import simulate
+    case = presets.turbofan("slc", "nominal", dt=dt, t_end=t_end)
+    try:
+        res = simulate(case.plant, case.controller, case.r, dt=dt,
+                       record_every=max(1, int(round(0.01 / dt))))
+    except SimulationDiverged as err:
+        return ["## Theorem 1 along the paper's case", "", f"(Not analysed: {err}.)", ""]
+    lv = lyapunov(res, case.controller, case.plant)
+    rel = "figures/theorem1_slc_nominal.png"
+    _save(plot_lyapunov(lv, case), out / rel)
+    n_out = int(lv.outside.sum())
+    bl = float(np.max(np.abs(lv.boundary_layer)))
+    rise = float(np.max(lv.V_dot[lv.outside])) if n_out else float("nan")
+    L = ["## Theorem 1 along the paper's case", "",
+         "Theorem 1 rests on the Lyapunov function (51), the bound (57) on its derivative and "
+         "the set (62) outside which V must decrease. `bomac.analysis.lyapunov` evaluates them "
+         "along BOMAC's run at SLC, nominal scenario (100 Hz samples), with the ideal "
+         "parameters of Remark 3 and (15)–(16) for the true plant (docs/theory.md, "
+         "'Theorem 1 along a run', for the real-time forms and how the printed proof was "
+         "read). Ours, measured:", "",
+         f"- V goes from {g(float(lv.V[0]), 5)} to {g(float(lv.V[-1]), 5)} (max "
+         f"{g(float(lv.V.max()), 5)}); the run is outside the set (62) at {n_out} of "
+         f"{lv.outside.size} samples" + (f" (during the ramps), where dV/dt reaches "
+                                         f"{g(rise, 3)}/s." if n_out else "."),
+         f"- The derivative of the reduced model (16), which the proof differentiates, obeys "
+         f"(57) at every sample: {'yes' if lv.bound_holds else '**no**'}.",
+         f"- The true loop adds the boundary-layer term dV/dt − ε·(53) (the actuator's fast "
+         f"transient that (16) neglects), up to {g(bl, 3)}/s here.",
+         "- V decreases wherever the run is outside (62): "
+         + ("yes, so the run stays within what the theorem predicts." if lv.decreasing_outside
+            else "**no**: at some samples outside the set V still rises"
+                 + (", while the reduced model's derivative is negative there: the rise is "
+                    "the boundary-layer term, which the theorem's reduced model leaves out"
+                    if np.all(lv.V_dot_reduced[lv.outside] <= 0) else "")
+                 + "; the run is not fully consistent with Theorem 1 on our plant."),
+         "", f"![Theorem 1 along the paper's case]({rel})", ""]
+    return L
