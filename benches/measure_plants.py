@@ -11,7 +11,7 @@ def med(f, n=5):
     for _ in range(n):
         t0=time.perf_counter(); f(); ts.append(time.perf_counter()-t0)
     return st.median(ts)
-case = bomac.presets.turbofan("slc", scenario="uncertain")
+case = bomac.presets.turbofan("slc", scenario="uncertain", t_end=35.0)
 p = case.plant
 A_eff = p.A + p.B @ p.Lambda @ p.Omega.T; B_eff = p.B @ p.Lambda
 fp = bomac.FunctionPlant(lambda t, x, u: A_eff @ x + B_eff @ u, n=2, m=2, M=p.M, eps=p.eps)

@@ -11,7 +11,7 @@ import bomac
 
 @pytest.fixture(scope="module")
 def case():
-    return bomac.presets.turbofan("slc")
+    return bomac.presets.turbofan("slc", t_end=35.0)
 
 
 def test_simulate_35s_mission(benchmark, case):
