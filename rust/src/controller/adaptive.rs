@@ -1,51 +1,11 @@
-//! The controller interface the integrator is generic over, and its
-//! implementations: the adaptive family (BOMAL, OCM, MRAC) and LTI
-//! state-space controllers (which include the fixed gain K_x, K_r).
+//! The adaptive family: BOMAL (43), OCM (24) and MRAC, on one state layout.
 
+use super::{AdaptiveView, ControlLaw};
 use crate::dims::{Dims, FIXED_SIZES};
 use crate::error::{BomacError, Result};
 use crate::linalg::{matvec, matvec_add, matvec_t, outer, to_row_major};
 use crate::matrix::{check_nonnegative, check_positive, checked};
 use nalgebra::DMatrix;
-
-/// Read-only view of the adaptive parameters inside a controller state.
-pub struct AdaptiveView<'a> {
-    pub x_hat: &'a [f64],
-    pub dk_x: &'a [f64],
-    pub dk_r: &'a [f64],
-    pub omega_p: &'a [f64],
-    pub lambda_hat: &'a [f64],
-}
-
-/// A controller: v = control(x, r, c), ċ = derivative(x, xₘ, r, v, c).
-///
-/// `c` is the controller's own state, integrated by RK4 with the rest of the
-/// closed loop. Implementations keep their scratch buffers inside `self`, so
-/// neither call allocates.
-pub trait ControlLaw: Send {
-    /// (n, m, q): states, actuator inputs, commands.
-    fn sizes(&self) -> (usize, usize, usize);
-    /// Length of the controller state.
-    fn n_states(&self) -> usize;
-    /// Initial controller state for plant initial state x0.
-    fn init_states(&self, x0: &[f64], c: &mut [f64]);
-    /// The actuator command v.
-    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]);
-    /// The controller-state derivative.
-    #[allow(clippy::too_many_arguments)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    );
-    /// The adaptive parameters, for controllers that have them.
-    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
-}
 
 /// Which member of the adaptive family a law is (docs/theory.md, "Adaptive laws").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -335,7 +295,6 @@ impl AdaptiveLaw {
             ws: Workspace::new(n, m, q),
         })
     }
-
 }
 
 impl ControlLaw for AdaptiveLaw {
@@ -524,161 +483,6 @@ impl AdaptiveLaw {
             project(&c[l.dk_r..l.omega], None, dkr, bound);
             project(omega, None, dom, bound);
             project(lam, Some(&self.lambda_hat0[..m * m]), dlam, bound);
-        }
-    }
-}
-
-/// An LTI controller ẋ_c = A_c x_c + B_c [r; x], v = C_c x_c + D_c [r; x].
-#[derive(Clone, Debug)]
-pub struct StateSpaceLaw {
-    n: usize,
-    m: usize,
-    q: usize,
-    nc: usize,
-    a: Vec<f64>,
-    b: Vec<f64>,
-    c: Vec<f64>,
-    d: Vec<f64>,
-    /// [r; x] of the current evaluation.
-    input: Vec<f64>,
-}
-
-impl StateSpaceLaw {
-    /// `n`, `q`: plant states and commands (the input is [r; x], q + n long).
-    pub fn new(
-        a_c: &DMatrix<f64>,
-        b_c: &DMatrix<f64>,
-        c_c: &DMatrix<f64>,
-        d_c: &DMatrix<f64>,
-        n: usize,
-        q: usize,
-    ) -> Result<Self> {
-        let nc = a_c.nrows();
-        let m = d_c.nrows();
-        let p = q + n;
-        Ok(StateSpaceLaw {
-            n,
-            m,
-            q,
-            nc,
-            a: checked("A_c", a_c, nc, nc)?,
-            b: checked("B_c", b_c, nc, p)?,
-            c: checked("C_c", c_c, m, nc)?,
-            d: checked("D_c", d_c, m, p)?,
-            input: vec![0.0; p],
-        })
-    }
-}
-
-impl ControlLaw for StateSpaceLaw {
-    fn sizes(&self) -> (usize, usize, usize) {
-        (self.n, self.m, self.q)
-    }
-    fn n_states(&self) -> usize {
-        self.nc
-    }
-    fn init_states(&self, _x0: &[f64], c: &mut [f64]) {
-        for v in c.iter_mut() {
-            *v = 0.0;
-        }
-    }
-    #[inline(always)]
-    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
-        let (n, m, q) = (d.n(), d.m(), d.q());
-        let p = q + n;
-        // D_c [r; x] without building [r; x]: split D_c's columns.
-        let v = &mut v[..m];
-        for i in 0..m {
-            let row = &self.d[i * p..(i + 1) * p];
-            let mut s = 0.0;
-            for j in 0..q {
-                s += row[j] * r[j];
-            }
-            for j in 0..n {
-                s += row[q + j] * x[j];
-            }
-            v[i] = s;
-        }
-        matvec_add(&self.c, m, self.nc, c, v);
-    }
-    #[inline(always)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        _xm: &[f64],
-        r: &[f64],
-        _v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
-        let (n, q) = (d.n(), d.q());
-        self.input[..q].copy_from_slice(&r[..q]);
-        self.input[q..q + n].copy_from_slice(&x[..n]);
-        matvec(&self.a, self.nc, self.nc, c, dc);
-        matvec_add(&self.b, self.nc, q + n, &self.input, dc);
-    }
-    fn adaptive_view<'a>(&self, _c: &'a [f64]) -> Option<AdaptiveView<'a>> {
-        None
-    }
-}
-
-/// Any controller, so one closed-loop type serves them all.
-// One per closed loop: boxing the large variant would only add an indirection
-// to every derivative evaluation.
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug)]
-pub enum AnyLaw {
-    Adaptive(AdaptiveLaw),
-    StateSpace(StateSpaceLaw),
-}
-
-impl ControlLaw for AnyLaw {
-    fn sizes(&self) -> (usize, usize, usize) {
-        match self {
-            AnyLaw::Adaptive(l) => l.sizes(),
-            AnyLaw::StateSpace(l) => l.sizes(),
-        }
-    }
-    fn n_states(&self) -> usize {
-        match self {
-            AnyLaw::Adaptive(l) => l.n_states(),
-            AnyLaw::StateSpace(l) => l.n_states(),
-        }
-    }
-    fn init_states(&self, x0: &[f64], c: &mut [f64]) {
-        match self {
-            AnyLaw::Adaptive(l) => l.init_states(x0, c),
-            AnyLaw::StateSpace(l) => l.init_states(x0, c),
-        }
-    }
-    #[inline(always)]
-    fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
-        match self {
-            AnyLaw::Adaptive(l) => l.control(d, x, r, c, v),
-            AnyLaw::StateSpace(l) => l.control(d, x, r, c, v),
-        }
-    }
-    #[inline(always)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
-        match self {
-            AnyLaw::Adaptive(l) => l.derivative(d, x, xm, r, v, c, dc),
-            AnyLaw::StateSpace(l) => l.derivative(d, x, xm, r, v, c, dc),
-        }
-    }
-    fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
-        match self {
-            AnyLaw::Adaptive(l) => l.adaptive_view(c),
-            AnyLaw::StateSpace(l) => l.adaptive_view(c),
         }
     }
 }
