@@ -162,7 +162,7 @@ def test_cli_run_config_prints_the_preset_indices(capsys):
     assert set(got) == {"N_f", "N_c"} and all(len(v) == 6 for v in got.values())
     assert got == want
     assert "bomac bomac: turbofan-slc," in from_file
-    assert "35000 steps" in from_file
+    assert "30000 steps" in from_file
     # Only the preset is the paper's case: the file's run prints no paper tables.
     assert "[" not in "".join(ln for ln in from_file.splitlines() if ln.startswith("N_"))
     assert "[" in "".join(ln for ln in from_preset.splitlines() if ln.startswith("N_"))
@@ -263,7 +263,7 @@ def test_explicit_knots_match_the_mission_shape(example):
 def test_uncertain_plant_from_file_matches_the_uncertain_preset():
     want = bomac.presets.turbofan("slc", scenario="uncertain", t_end=2.0)
     omega = want.plant.Omega
-    text = EXAMPLE.read_text().replace("t_end = 35.0", "t_end = 2.0").replace(
+    text = EXAMPLE.read_text().replace("t_end = 30.0", "t_end = 2.0").replace(
         "# Omega = [[0.0, 0.0], [0.0, 0.0]]",
         f"Omega = {[[float(v) for v in row] for row in omega]!r}").replace(
         "breakpoints = [5.0, 10.0, 20.0, 25.0]", "")

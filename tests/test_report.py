@@ -277,20 +277,7 @@ def test_slc_nominal_indices_equal_a_direct_run(study):
 # ---------------------------------------------------------------- divergence
 def _exploding(monkeypatch):
     """Make the fixed-gain controller diverge in the uncertain scenario."""
-    real = presets.turbofan
-
-    def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
-                t_end=30.0, plant="linear"):
-        case = real(condition=condition, scenario=scenario, controller=controller, dt=dt,
-                    t_end=t_end, plant=plant)
-        if controller == "fixed" and scenario == "uncertain":
-            B = case.plant.B
-            omega = (np.linalg.pinv(B) @ (60.0 * np.eye(2))).T  # A + BΩᵀ = A + 60 I
-            case.plant = case.plant.replace(Omega=omega)
-        return case
-
-    monkeypatch.setattr(presets, "turbofan", patched)
-    return patched
+    return _unstable_fixed(monkeypatch, 60.0)
 
 
 def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch):
@@ -328,8 +315,8 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
 
 
 def _unstable_fixed(monkeypatch, shift):
-    """Make the fixed-gain loop unstable in the uncertain scenario (A + BΩᵀ = A + shift·I)
-    without reaching the divergence bound."""
+    """Make the fixed-gain loop unstable in the uncertain scenario: A + BΩᵀ = A + shift·I
+    (7 leaves the envelope within 3.5 s without reaching the divergence bound, 60 diverges)."""
     real = presets.turbofan
 
     def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
