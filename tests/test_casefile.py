@@ -225,8 +225,7 @@ def test_hold_and_x0_reach_simulate():
 
 
 @pytest.mark.parametrize("kind, keep", [
-    ("ocm", {"A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega",
-             "gamma"}),
+    ("ocm", {"A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"}),
     ("mrac", {"A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega"}),
     ("fixed", {"A", "B", "Am", "Bm"}),
 ])

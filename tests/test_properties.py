@@ -247,7 +247,7 @@ def check_result(res, cfg, count):
         np.testing.assert_array_equal(res.Lambda_hat, np.broadcast_to(np.eye(m), (count, m, m)))
     else:
         np.testing.assert_array_equal(res.x_hat[0], x0)
-        if kind == "mrac":
+        if kind in ("mrac", "ocm"):     # OCM's Λ̂ slot holds sgnΛ, I by default
             lam = np.eye(m)
         else:
             lam0 = cfg["ctrl"].get("Lambda_hat0")

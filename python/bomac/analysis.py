@@ -457,7 +457,7 @@ def lyapunov(result: SimulationResult, controller: Bomac, plant: Plant) -> Lyapu
     ...                      record_every=10)
     >>> lya = bomac.analysis.lyapunov(res, case.controller, case.plant)
     >>> round(float(lya.V[0]), 4), round(float(lya.V[-1]), 4), int(lya.outside.sum())
-    (2.7024, 3.2308, 0)
+    (2.7024, 3.5647, 0)
     >>> lya.bound_holds, lya.consistent, lya.ultimate.shape
     (True, True, (151, 4))
     """
