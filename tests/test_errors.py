@@ -1,7 +1,11 @@
 """bomac's exceptions carry their data and survive pickling, so they cross
 process pools and Dask clusters as the same classes."""
 
+import os
 import pickle
+import subprocess
+import sys
+import textwrap
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -50,6 +54,77 @@ def test_a_worker_process_error_is_caught_as_the_same_class():
         with pytest.raises(bomac.SimulationDiverged) as info:
             fut.result()
     assert info.value.step >= 1 and len(info.value.result) == info.value.step
+
+
+def _invalid_plant():
+    return bomac.Plant(A=np.eye(2), B=np.eye(2), M=-1.0, eps=-1.0)
+
+
+def test_a_dask_worker_process_error_is_caught_as_the_same_class():
+    distributed = pytest.importorskip("dask.distributed",
+                                      reason="optional extra 'distributed' not installed")
+    with distributed.Client(processes=True, n_workers=1, threads_per_worker=1,
+                            host="127.0.0.1", dashboard_address=None) as client:
+        diverged = client.submit(_diverge)
+        invalid = client.submit(_invalid_plant)
+        with pytest.raises(bomac.SimulationDiverged) as div:
+            diverged.result()
+        with pytest.raises(bomac.InvalidInputError) as bad:
+            invalid.result()
+        worker_pid = client.run(os.getpid).popitem()[1]
+    assert worker_pid != os.getpid()   # raised in another process, not in this one
+    assert type(div.value) is bomac.SimulationDiverged
+    assert type(bad.value) is bomac.InvalidInputError and bad.value.name == "eps"
+    # The same time, step and partial result as the run gives here.
+    with pytest.raises(bomac.SimulationDiverged) as here:
+        _diverge()
+    assert (div.value.t, div.value.step) == (here.value.t, here.value.step)
+    np.testing.assert_array_equal(div.value.result.x, here.value.result.x)
+
+
+PARTIAL_RESULTS = textwrap.dedent("""
+    import ctypes, gc, numpy as np, bomac
+
+    class MallInfo2(ctypes.Structure):
+        _fields_ = [(k, ctypes.c_size_t) for k in ("arena", "ordblks", "smblks", "hblks",
+                    "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
+    libc = ctypes.CDLL(None)
+    libc.mallinfo2.restype = MallInfo2
+
+    def in_use_mb():
+        gc.collect()
+        info = libc.mallinfo2()
+        return (info.uordblks + info.hblkhd) / 2**20
+
+    case = bomac.presets.turbofan("slc", t_end=400.0)
+    r = case.r.tolist()   # simulate makes its own array of a list: it must not be kept
+    before = in_use_mb()
+    kept = []
+    for _ in range(5):
+        try:
+            bomac.simulate(case.plant, case.controller, r, dt=case.dt, divergence_bound=0.5)
+        except bomac.SimulationDiverged as err:
+            kept.append(err.result)
+    print(in_use_mb() - before, len(kept), max(len(res) for res in kept))
+""")
+
+
+def _has_mallinfo2():
+    import ctypes
+    return sys.platform.startswith("linux") and hasattr(ctypes.CDLL(None), "mallinfo2")
+
+
+@pytest.mark.skipif(not _has_mallinfo2(), reason="measures the heap with glibc's mallinfo2")
+def test_partial_results_own_only_their_recorded_samples():
+    # Each run sizes its recording for 400,001 samples (~110 MB, written) and
+    # converts the command (6 MB); a partial result that kept either would
+    # hold it: 5 kept would keep ~30 to ~580 MB in use.
+    out = subprocess.run([sys.executable, "-c", PARTIAL_RESULTS], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    grown_mb, runs, samples = map(float, out.stdout.split())
+    assert runs == 5 and samples < 100
+    assert grown_mb < 2, out.stdout
 
 
 def test_validation_caches_are_thread_safe():

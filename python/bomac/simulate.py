@@ -149,8 +149,15 @@ def simulate(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1
         d_arr = np.ascontiguousarray(d_arr)
     arrays, diverged = _core.simulate(plant._core(), controller._core(), r_arr, x0_arr, dt,
                                       hold, int(record_every), divergence_bound, d_arr)
+    if diverged is not None:
+        # Fresh arrays of the recorded length: the run's buffers, sized for the
+        # whole run and shrunk where they lie, are freed whole.
+        arrays = {k: v.copy() for k, v in arrays.items()}
     count = arrays["t"].shape[0]
-    result = SimulationResult(**cast("dict[str, Any]", arrays), r=r_arr[::record_every][:count],
+    r_rec = r_arr[::record_every][:count]
+    if r_rec.size < r_arr.size:
+        r_rec = r_rec.copy()   # a partial or thinned run keeps its samples, not all of r
+    result = SimulationResult(**cast("dict[str, Any]", arrays), r=r_rec,
                               dt=dt, hold=hold,
                               controller=getattr(controller, "label", controller.kind),
                               outputs=plant.outputs, inputs=plant.inputs,
