@@ -7,11 +7,18 @@ Times, on the same machine in one run (medians of repeats):
   (``tests/reference_numpy.py``), and ``scipy.integrate.solve_ivp`` (RK45,
   rtol 1e-6) on a NumPy right-hand side;
 - a sweep of 50 γ × 50 κ = 2,500 cases of that mission with 1 and 2 workers
-  (interleaved repeats, medians), and the peak resident memory of fresh
-  processes running sweeps of growing size;
-- ``ClosedLoop.step`` and ``RealTimeController.step`` per call.
+  (interleaved repeats, medians);
+- ``ClosedLoop.step`` and ``RealTimeController.step`` per call;
+- memory flatness: the peak resident memory of fresh processes running a sweep
+  and a Monte Carlo study of 1,600 and of 200,000 cases of a 2-step mission
+  (``benches/sweep_memory.py``), with what the result itself holds per case;
+- per-step flatness: ``ClosedLoop.step`` after 1 M decaying steps against its
+  first steps, and ``simulate`` per step at t_end = 3500 s against the 30 s
+  mission (interleaved repeats, medians).
 
-Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep).
+Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep; ``--only
+memory`` or ``--only flatness`` for one comparison; the 200,000-case runs take
+several minutes each).
 """
 
 from __future__ import annotations
@@ -77,20 +84,78 @@ def numpy_rhs(case):
     return rhs, y0
 
 
-_RSS_CHILD = """
-import resource, sys, numpy as np, bomac
-case = bomac.presets.turbofan("slc")
-g = {"controller.gamma": np.linspace(0.001, 0.02, int(sys.argv[1]))}
-bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=g, progress=False)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
-"""
+MEMORY_SCRIPT = Path(__file__).resolve().parent / "sweep_memory.py"
 
 
-def sweep_peak_rss_mb(cases: int) -> float:
-    """Peak RSS of a new interpreter that runs one sweep of ``cases`` missions."""
-    out = subprocess.run([sys.executable, "-c", _RSS_CHILD, str(cases)], check=True,
+def peak_rss_mb(what: str, cases: int) -> tuple[float, float, float]:
+    """(peak, before the call, result data) in MB of a new interpreter that runs
+    one ``what`` ("sweep" or "monte_carlo") of ``cases`` 2-step missions."""
+    out = subprocess.run([sys.executable, str(MEMORY_SCRIPT), what, str(cases)], check=True,
                          capture_output=True, text=True).stdout
-    return float(out.split()[-1])
+    peak, before, data = map(float, out.split())
+    return peak, before, data
+
+
+def memory_flatness(small: int, large: int) -> None:
+    """Peak RSS at ``small`` and ``large`` cases, their ratio, and what the result
+    holds per case (intrinsic) against the rest (overhead)."""
+    print(f"\npeak RSS of a fresh process, {small:,} vs {large:,} cases of a 2-step "
+          f"mission (MB):")
+    for what in ("sweep", "monte_carlo"):
+        (p1, b1, d1), (p2, b2, d2) = peak_rss_mb(what, small), peak_rss_mb(what, large)
+        per_case = (d2 - d1) * 2**20 / (large - small)
+        over1, over2 = p1 - b1 - d1, p2 - b2 - d2
+        print(f"  {what:12s} {p1:7.1f} -> {p2:7.1f}   ratio {p2 / p1:.2f}   "
+              f"result data {d2:.1f} ({per_case:.0f} B/case)   overhead beyond the "
+              f"result {over1:.1f} -> {over2:.1f}   ratio without the result "
+              f"{(p2 - d2) / (p1 - d1):.2f}")
+
+
+def step_flatness(aged_steps: int = 1_000_000, block: int = 20_000, repeats: int = 7) -> None:
+    """Per-call cost of ClosedLoop.step after ``aged_steps`` decaying steps
+    (x0 = 0.01, r = 0) against its first steps, and simulate's per-step cost at
+    t_end = 3500 s against the 30 s mission; interleaved repeats, medians."""
+    case = bomac.presets.turbofan("slc")
+    r0, x0 = np.zeros(2), np.array([0.01, 0.01])
+    fresh = bomac.ClosedLoop(case.plant, case.controller, dt=case.dt, x0=x0)
+    aged = bomac.ClosedLoop(case.plant, case.controller, dt=case.dt, x0=x0)
+    for _ in range(aged_steps):
+        aged.step(r0)
+
+    def steps(loop):
+        t0 = time.perf_counter()
+        for _ in range(block):
+            loop.step(r0)
+        return (time.perf_counter() - t0) / block
+
+    first, later = [], []
+    for _ in range(repeats):
+        fresh.reset(x0)
+        first.append(steps(fresh))
+        later.append(steps(aged))
+    f, a = statistics.median(first), statistics.median(later)
+    print(f"\nClosedLoop.step, x0 = [0.01, 0.01], r = 0 (median of {repeats} x {block:,} "
+          f"calls, interleaved):")
+    print(f"  {'first steps':24s}{f * 1e6:6.3f} us")
+    print(f"  {f'after {aged_steps:,} steps':24s}{a * 1e6:6.3f} us   ratio {a / f:.2f} "
+          f"(target <= 1.5)")
+
+    long, short = (bomac.presets.turbofan("slc", t_end=t) for t in (3500.0, 30.0))
+
+    def per_step(c, runs):
+        t0 = time.perf_counter()
+        for _ in range(runs):
+            bomac.simulate(c.plant, c.controller, c.r, dt=c.dt, record_every=1000)
+        return (time.perf_counter() - t0) / (runs * (len(c.t) - 1))
+
+    at_long, at_short = [], []
+    for _ in range(repeats):
+        at_long.append(per_step(long, 1))
+        at_short.append(per_step(short, 20))
+    lo, sh = statistics.median(at_long), statistics.median(at_short)
+    print(f"simulate per step, record_every = 1000 (median of {repeats}, interleaved):")
+    print(f"  {'30 s mission':24s}{sh * 1e9:6.1f} ns")
+    print(f"  {'t_end = 3500 s':24s}{lo * 1e9:6.1f} ns   ratio {lo / sh:.2f} (target <= 1.5)")
 
 
 def main() -> None:
@@ -98,9 +163,19 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="10 x 10 sweep instead of 50 x 50")
     ap.add_argument("--repeats", type=int, default=3,
                     help="timed sweeps per worker count (default: 3)")
+    ap.add_argument("--only", choices=("memory", "flatness"),
+                    help="run only the memory or the per-step flatness comparison")
+    ap.add_argument("--cases", type=int, nargs=2, default=(1_600, 200_000),
+                    metavar=("SMALL", "LARGE"),
+                    help="case counts of the memory comparison (default: 1600 200000)")
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error("--repeats must be at least 1")
+    if not 1 <= args.cases[0] < args.cases[1]:
+        ap.error("--cases must be 1 <= SMALL < LARGE")
+    if args.only is not None:
+        memory_flatness(*args.cases) if args.only == "memory" else step_flatness()
+        return
     case = bomac.presets.turbofan("slc")
     print(f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
           f"({len(case.t) - 1} steps)")
@@ -151,9 +226,8 @@ def main() -> None:
           f"(per repeat {', '.join(f'{x:.2f}' for x in ratios)})   "
           f"diverged {int(sw.diverged.sum())}")
 
-    print("\npeak RSS of a fresh process running one sweep (MB):")
-    for cases in (100, 400, 1600):
-        print(f"  {cases:5d} cases: {sweep_peak_rss_mb(cases):8.1f}")
+    memory_flatness(*args.cases)
+    step_flatness()
 
     loop = bomac.ClosedLoop(case.plant, case.controller, dt=case.dt)
     rt = bomac.RealTimeController(case.controller, dt=case.dt)

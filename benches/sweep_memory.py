@@ -1,10 +1,50 @@
-"""Peak RSS of a fresh process sweeping N cases of a 20-step mission:
+"""Peak RSS of a fresh process running one sweep or Monte Carlo study of N
+cases of a 2-step mission (indices only), and how much of it the result holds:
 
-    python benches/sweep_memory.py 1600; python benches/sweep_memory.py 20000
+    python benches/sweep_memory.py sweep 1600; python benches/sweep_memory.py sweep 200000
+    python benches/sweep_memory.py monte_carlo 200000
+
+Prints ``peak_mb before_mb result_mb``: the peak RSS, the RSS just before the
+call (interpreter, NumPy, bomac, the case) and the bytes of the returned
+result's per-case data (indices, flags, swept values), all in MB.
 """
-import sys, resource, numpy as np, bomac
-n = int(sys.argv[1])
-case = bomac.presets.turbofan("slc", t_end=0.02)
-g = np.linspace(0.0, 0.02, n)
-bomac.sweep(case.plant, case.controller, case.r, case.dt, cases=[{"controller.gamma": float(v)} for v in g], progress=False)
-print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "MB")
+import resource
+import sys
+
+import numpy as np
+
+import bomac
+
+
+def result_bytes(res: bomac.SweepResult) -> int:
+    """Bytes of the per-case data a result holds: arrays and the values they point to."""
+    arrays = [*res.metrics.values(), *res.params.values(), res.diverged, res.diverged_t]
+    total = 0
+    for arr in arrays:
+        total += arr.nbytes
+        if arr.dtype == object:
+            total += sum(sys.getsizeof(v) for v in arr)
+    return total
+
+
+def rss_mb() -> float:
+    with open("/proc/self/status") as status:
+        line = next(s for s in status if s.startswith("VmRSS:"))
+    return int(line.split()[1]) / 1024
+
+
+def main() -> None:
+    what, n = sys.argv[1], int(sys.argv[2])
+    case = bomac.presets.turbofan("slc", t_end=0.002)
+    before = rss_mb()
+    if what == "sweep":
+        res = bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False,
+                          grid={"controller.gamma": np.linspace(0.0, 0.02, n)})
+    else:
+        res = bomac.monte_carlo(case, n=n, seed=1, progress=False)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"{peak:.1f} {before:.1f} {result_bytes(res) / 2**20:.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,6 +1,8 @@
 """Sweeps and Monte Carlo: indices equal separate simulate runs,
 worker count does not change results, divergence is flagged, seeds reproduce."""
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -93,6 +95,91 @@ def test_monte_carlo_is_reproducible_and_seed_dependent(case):
     for A, B, Om in zip(a.params["plant.A"], a.params["plant.B"], a.params["plant.Omega"]):
         assert np.linalg.eigvals(A + B @ Om.T).real.max() < 0
     assert np.all((a.params["plant.eps"] >= 0.05) & (a.params["plant.eps"] <= 0.1))
+
+
+def draws_by_hand(case, n, seed, omega_bound=0.3):
+    """monte_carlo's documented draws, made here one by one: scale, then Ω*
+    (redrawn until Hurwitz), then ε, per draw."""
+    rng = np.random.default_rng(seed)
+    base = case.plant
+    draws, scales = [], []
+    for _ in range(n):
+        s = rng.uniform(0.5, 1.0)
+        A, B = s * base.A, s * base.B
+        size = omega_bound * np.linalg.norm(np.linalg.pinv(B) @ A, 2)
+        while True:
+            omega = rng.uniform(-size, size, B.shape)
+            if np.linalg.eigvals(A + B @ base.Lambda @ omega.T).real.max() < 0:
+                break
+        eps = rng.uniform(0.5 * base.eps, base.eps)
+        draws.append({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps})
+        scales.append(s)
+    return draws, scales
+
+
+def test_monte_carlo_runs_the_documented_draws(case):
+    mc = bomac.monte_carlo(case, n=5, seed=11, chunk_size=2, progress=False)
+    draws, scales = draws_by_hand(case, 5, 11)
+    for name in draws[0]:
+        np.testing.assert_array_equal(mc.params[name], [d[name] for d in draws])
+        assert all(np.array_equal(c[name], d[name]) for c, d in zip(mc.cases, draws))
+    np.testing.assert_array_equal(mc.params["scale"], scales)
+    # The same indices as a sweep of those draws given explicitly...
+    explicit = bomac.sweep(case.plant, case.controller, case.r, case.dt, cases=draws,
+                           scale=case.design_x, output_names=case.output_names, progress=False)
+    for name in mc.metrics:
+        assert np.array_equal(mc.metrics[name], explicit.metrics[name], equal_nan=True)
+    # ...and as recorded runs of two of them.
+    for i in (0, 4):
+        plant = case.plant.replace(**{k.split(".")[1]: v for k, v in draws[i].items()})
+        want = direct_indices(plant, case.controller, case)
+        for name in mc.metrics:
+            np.testing.assert_allclose(mc.metrics[name][i], want[name], rtol=1e-12)
+
+
+@pytest.mark.parametrize("study", ["sweep", "monte_carlo"])
+def test_a_study_holds_one_chunk_of_plants_and_controllers_at_a_time(study, monkeypatch):
+    import gc
+    import weakref
+
+    from bomac.controllers import Controller
+    from bomac.plant import ActuatedPlant
+
+    alive: "weakref.WeakSet" = weakref.WeakSet()
+    for cls in (ActuatedPlant, Controller):
+        def replace(self, _real=cls.replace, **changes):
+            made = _real(self, **changes)
+            alive.add(made)
+            return made
+        monkeypatch.setattr(cls, "replace", replace)
+    module = sys.modules["bomac.sweep"]
+    seen = []
+
+    def run_chunk(pairs, *args, _real=module._run_chunk):
+        gc.collect()
+        seen.append((len(pairs), len(alive)))
+        return _real(pairs, *args)
+
+    monkeypatch.setattr(module, "_run_chunk", run_chunk)
+    short = bomac.presets.turbofan("slc", t_end=0.004)
+    if study == "sweep":
+        res = bomac.sweep(short.plant, short.controller, short.r, short.dt, workers=1,
+                          grid={"controller.gamma": np.linspace(0, 0.01, 300)},
+                          chunk_size=25, progress=False)
+    else:
+        res = bomac.monte_carlo(short, n=300, seed=2, workers=1, chunk_size=25,
+                                progress=False)
+    assert len(res) == 300 and [n for n, _ in seen] == [25] * 12
+    # This chunk's cases, and at most the last case built when all were checked.
+    assert max(n for _, n in seen) <= 25 + 1, seen
+
+
+def test_default_chunks_stay_small_whatever_the_case_count():
+    spans = sys.modules["bomac.sweep"]._spans
+    for total, workers in ((10, 2), (1_600, 2), (200_000, 2), (10**7, 1)):
+        sizes = [b - a for a, b in spans(total, workers, None)]
+        assert sum(sizes) == total and max(sizes) <= 256 * workers
+        assert all(s % workers == 0 for s in sizes[:-1])
 
 
 def test_to_pandas_has_a_row_per_case(case):

@@ -6,11 +6,12 @@ so memory does not grow with the number of cases or steps.
 
 from __future__ import annotations
 
-import itertools
 import math
+import operator
 import os
+from abc import abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence, overload
 
 import numpy as np
 
@@ -26,6 +27,9 @@ __all__ = ["SweepResult", "sweep", "monte_carlo", "expand_grid", "SWEEP_INDICES"
 #: Upper bound on threads per chunk (a typo like 10**6 must not start a million threads).
 MAX_WORKERS = 1024
 
+#: Default cap on the cases per thread of a chunk (the memory of one chunk).
+MAX_CASES_PER_THREAD = 256
+
 #: Indices a sweep computes per case and output.
 SWEEP_INDICES = ("MAE", "RMSE", "ITAE", "max_abs_error")
 
@@ -37,7 +41,8 @@ class SweepResult:
     Attributes
     ----------
     params : dict of str to ndarray
-        Swept name → value per case (object array when values are arrays).
+        Swept name → value per case, along the first axis: a float array for
+        scalars, a (cases, …) array for arrays of one shape, else an object array.
     metrics : dict of str to ndarray
         "MAE", "RMSE", "ITAE", "max_abs_error" → (cases, outputs), in the units
         of ``scale`` (the plant's output units by default). NaN for diverged cases.
@@ -47,8 +52,9 @@ class SweepResult:
     output_names : tuple of str
     output_units : tuple of str
         Unit of each output's error ("normalised" without a physical scale).
-    cases : list of dict
-        The per-case overrides, as given to :func:`sweep`.
+    cases : sequence of dict
+        The per-case overrides (``cases[i]`` is case i's dict). A grid's and a
+        Monte Carlo study's are built when read, not stored case by case.
 
     Examples
     --------
@@ -67,7 +73,7 @@ class SweepResult:
     diverged: np.ndarray
     diverged_t: np.ndarray
     output_names: tuple[str, ...]
-    cases: list[dict[str, Any]] = field(repr=False, default_factory=list)
+    cases: Sequence[dict[str, Any]] = field(repr=False, default_factory=list)
     output_units: tuple[str, ...] = ()
 
     def __repr__(self) -> str:
@@ -119,13 +125,32 @@ class SweepResult:
             raise ImportError("SweepResult.to_pandas needs pandas: pip install pandas") from exc
         cols: dict[str, Any] = {}
         for name, values in self.params.items():
-            cols[name] = list(values) if values.dtype == object else values
+            cols[name] = list(values) if values.dtype == object or values.ndim > 1 else values
         cols["diverged"] = self.diverged
         cols["diverged_t"] = self.diverged_t
         for idx, arr in self.metrics.items():
             for j, out in enumerate(self.output_names):
                 cols[f"{idx}_{out}"] = arr[:, j]
         return pd.DataFrame(cols)
+
+
+def _grid_axes(grid: Mapping[str, Any]) -> tuple[list[str], list[Sequence[Any]]]:
+    """The names of a grid and the values of each, checked."""
+    if not isinstance(grid, Mapping) or not grid:
+        raise invalid("grid", "must be a non-empty dict of name -> sequence of values")
+    names = list(grid)
+    values: list[Sequence[Any]] = []
+    for name in names:
+        seq = grid[name]
+        if isinstance(seq, (str, bytes)) or not isinstance(seq, Iterable) \
+                or isinstance(seq, np.ndarray) and seq.ndim == 0:
+            raise invalid("grid", f"{name!r} must map to a sequence of values")
+        # An array stays one (its entries are made when a case is built).
+        vals: Any = seq if isinstance(seq, np.ndarray) else list(seq)
+        if len(vals) == 0:
+            raise invalid("grid", f"{name!r} has no values")
+        values.append(vals)
+    return names, values
 
 
 def expand_grid(grid: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -146,19 +171,106 @@ def expand_grid(grid: Mapping[str, Any]) -> list[dict[str, Any]]:
     >>> expand_grid({"controller.gamma": [0, 1], "controller.kappa": [2, 3]})[1]
     {'controller.gamma': 0, 'controller.kappa': 3}
     """
-    if not isinstance(grid, Mapping) or not grid:
-        raise invalid("grid", "must be a non-empty dict of name -> sequence of values")
-    names = list(grid)
-    values = []
-    for name in names:
-        seq = grid[name]
-        if isinstance(seq, (str, bytes)) or not isinstance(seq, Iterable):
-            raise invalid("grid", f"{name!r} must map to a sequence of values")
-        seq = list(seq)
-        if not seq:
-            raise invalid("grid", f"{name!r} has no values")
-        values.append(seq)
-    return [dict(zip(names, combo)) for combo in itertools.product(*values)]
+    return list(GridCases(*_grid_axes(grid)))
+
+
+class LazyCases(Sequence[dict[str, Any]]):
+    """Per-case overrides built one case at a time when asked for, so a study
+    of many cases holds no dict per case."""
+
+    @abstractmethod
+    def __len__(self) -> int: ...
+
+    @abstractmethod
+    def case(self, i: int) -> dict[str, Any]:
+        """The overrides of case ``i`` (0 <= i < len)."""
+
+    @abstractmethod
+    def columns(self) -> dict[str, np.ndarray]:
+        """Name → value per case (as :attr:`SweepResult.params`)."""
+
+    @overload
+    def __getitem__(self, i: int) -> dict[str, Any]: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[dict[str, Any]]: ...
+
+    def __getitem__(self, i: int | slice) -> dict[str, Any] | list[dict[str, Any]]:
+        if isinstance(i, slice):
+            return [self.case(k) for k in range(*i.indices(len(self)))]
+        k = operator.index(i)
+        if not -len(self) <= k < len(self):
+            raise IndexError(f"case {i} of {len(self)}")
+        return self.case(k % len(self))
+
+    def __repr__(self) -> str:
+        names = ", ".join(self.case(0)) if len(self) else "none"
+        return f"<{len(self)} cases of {names}>"
+
+
+class GridCases(LazyCases):
+    """The cartesian product of a grid's values, last name fastest.
+
+    Examples
+    --------
+    >>> cases = GridCases(["a", "b"], [[0, 1], [2, 3, 4]])
+    >>> len(cases), cases[4], cases[-1] == {"a": 1, "b": 4}
+    (6, {'a': 1, 'b': 3}, True)
+    >>> cases.columns()["b"].tolist()
+    [2.0, 3.0, 4.0, 2.0, 3.0, 4.0]
+    """
+
+    def __init__(self, names: list[str], values: list[Sequence[Any]]):
+        self.names, self.values = names, values
+        sizes = [len(v) for v in values]
+        self.strides = [math.prod(sizes[j + 1:]) for j in range(len(sizes))]
+        self._count = math.prod(sizes)
+
+    def __len__(self) -> int:
+        return self._count
+
+    def case(self, i: int) -> dict[str, Any]:
+        return {name: vals[(i // stride) % len(vals)]
+                for name, vals, stride in zip(self.names, self.values, self.strides)}
+
+    def columns(self) -> dict[str, np.ndarray]:
+        out = {}
+        for name, vals, stride in zip(self.names, self.values, self.strides):
+            col = _param_array(vals)
+            if len(col) == self._count:
+                out[name] = col
+                continue
+            # Each value repeated stride times, that block tiled: one allocation.
+            outer = self._count // (len(vals) * stride)
+            tiled = np.empty((outer, len(vals), stride, *col.shape[1:]), dtype=col.dtype)
+            tiled[...] = col[None, :, None]
+            out[name] = tiled.reshape(self._count, *col.shape[1:])
+        return out
+
+
+class ColumnCases(LazyCases):
+    """Cases whose values are the rows of per-case arrays (case i of name k is
+    ``columns[k][i]``).
+
+    Examples
+    --------
+    >>> cases = ColumnCases({"plant.eps": np.array([0.1, 0.2])})
+    >>> len(cases), float(cases[1]["plant.eps"])
+    (2, 0.2)
+    """
+
+    def __init__(self, columns: dict[str, np.ndarray]):
+        self._columns = columns
+        self._count = len(next(iter(columns.values())))
+
+    def __len__(self) -> int:
+        return self._count
+
+    def case(self, i: int) -> dict[str, Any]:
+        return {name: col[i] for name, col in self._columns.items()}
+
+    def columns(self) -> dict[str, np.ndarray]:
+        return dict(self._columns)
 
 
 def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
@@ -204,31 +316,31 @@ def _iter_pairs(plant: ActuatedPlant, controller: Controller,
 MAX_IN_FLIGHT = 8
 
 
-def _run_on_executor(executor: Any, spans: list[tuple[int, int]], chunk: Any,
-                     args: tuple[Any, ...], bar: Any) -> list[dict[str, np.ndarray]]:
-    """Runs the chunks on ``executor``, at most ``MAX_IN_FLIGHT`` at a time, in order."""
+def _run_spans(executor: Any, spans: list[tuple[int, int]], chunk: Any,
+               args: tuple[Any, ...], store: Callable[[tuple[int, int], Any], None]) -> None:
+    """Runs the chunks in order, here or on ``executor`` (at most
+    ``MAX_IN_FLIGHT`` at a time), handing each chunk's output to ``store``."""
+    if executor is None:
+        for span in spans:
+            store(span, _run_chunk(chunk(span), *args))
+        return
     from collections import deque
 
-    parts: list[dict[str, np.ndarray]] = []
     pending: Any = deque()
-    todo = iter(spans)
     try:
-        for span in todo:
+        for span in spans:
             pending.append((span, executor.submit(_run_chunk, chunk(span), *args)))
             if len(pending) >= MAX_IN_FLIGHT:
                 done_span, fut = pending.popleft()
-                parts.append(fut.result())
-                bar.update(done_span[1] - done_span[0])
+                store(done_span, fut.result())
         while pending:
             done_span, fut = pending.popleft()
-            parts.append(fut.result())
-            bar.update(done_span[1] - done_span[0])
+            store(done_span, fut.result())
     except BaseException:
         # Ctrl-C or a failed chunk: the chunks not yet started never run.
         for _, fut in pending:
             fut.cancel()
         raise
-    return parts
 
 
 def _run_chunk(pairs: list[tuple[ActuatedPlant, Controller]], r: np.ndarray, x0: np.ndarray, dt: float,
@@ -239,14 +351,80 @@ def _run_chunk(pairs: list[tuple[ActuatedPlant, Controller]], r: np.ndarray, x0:
     return _core.sweep(cores, r, x0, dt, hold, scale, error, workers, bound)
 
 
-def _param_array(values: list[Any]) -> np.ndarray:
+def _param_array(values: Sequence[Any]) -> np.ndarray:
+    """One entry per value: a float array for scalars, an array stacked along a
+    first axis for arrays of one shape, else an object array."""
     if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
            for v in values):
-        return np.asarray(values, dtype=float)
+        return np.array(values, dtype=float)
+    if all(isinstance(v, np.ndarray) and v.dtype.kind in "iuf" for v in values) \
+            and len({v.shape for v in values}) == 1:
+        return np.stack(values)
     out = np.empty(len(values), dtype=object)
     for i, v in enumerate(values):
         out[i] = v
     return out
+
+
+def _case_source(grid: Mapping[str, Any] | None,
+                 cases: Sequence[Mapping[str, Any]] | None) -> Sequence[Mapping[str, Any]]:
+    """The cases of a sweep, checked: a grid's and a study's built on demand."""
+    if (grid is None) == (cases is None):
+        raise invalid("grid", "give exactly one of grid= or cases=")
+    if grid is not None:
+        return GridCases(*_grid_axes(grid))
+    if isinstance(cases, LazyCases):
+        return cases
+    if isinstance(cases, (str, bytes, Mapping)) or not isinstance(cases, Iterable):
+        raise invalid("cases", f"must be a non-empty list of dicts, got {type(cases).__name__}")
+    case_list = list(cases)
+    if not case_list or not all(isinstance(c, Mapping) for c in case_list):
+        raise invalid("cases", "must be a non-empty list of dicts")
+    return case_list
+
+
+def _columns(cases: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarray]:
+    """Name → value per case (None where a case does not set the name)."""
+    if isinstance(cases, LazyCases):
+        return cases.columns()
+    keys = list(dict.fromkeys(k for c in cases for k in c))
+    return {k: _param_array([c.get(k) for c in cases]) for k in keys}
+
+
+def _check_workers(workers: Any) -> int:
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
+            or not 1 <= workers <= MAX_WORKERS:
+        raise invalid("workers", f"must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
+    return int(workers)
+
+
+def _spans(total: int, workers: int, chunk_size: Any) -> list[tuple[int, int]]:
+    """(start, stop) of each chunk of cases."""
+    if chunk_size is None:
+        # About 20 chunks (progress updates) but never more than
+        # MAX_CASES_PER_THREAD per thread (a chunk's plants and controllers
+        # are in memory at once), each a whole number of cases per thread, so
+        # no thread idles at the end of a chunk.
+        per_thread = math.ceil(total / (20 * workers))
+        chunk_size = workers * min(max(2, per_thread), MAX_CASES_PER_THREAD)
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
+            or chunk_size < 1:
+        raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
+    return [(i, min(i + chunk_size, total)) for i in range(0, total, chunk_size)]
+
+
+def _output_names(plant: ActuatedPlant, output_names: Any) -> tuple[str, ...]:
+    ny = plant.q
+    if output_names is None:
+        return plant.outputs.names
+    if isinstance(output_names, (str, bytes)) or not isinstance(output_names, Iterable):
+        raise invalid("output_names", f"must be a sequence of {ny} names, got {output_names!r}")
+    names = tuple(str(o) for o in output_names)
+    if len(names) != ny:
+        raise invalid("output_names", f"expected {ny} names, got {len(names)}")
+    return names
 
 
 def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3,
@@ -257,6 +435,11 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
           executor: Any = None, chunk_size: int | None = None,
           divergence_bound: float = DIVERGENCE_BOUND) -> SweepResult:
     """Run many variants of one closed loop in parallel and reduce each to indices.
+
+    Every case is built and checked before any work; then the cases run in
+    chunks, and only one chunk's plants and controllers (per executor slot)
+    exist at a time, so memory beyond the result does not grow with the
+    number of cases.
 
     Parameters
     ----------
@@ -292,7 +475,7 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
         ``client.get_executor()``); each chunk still runs in Rust.
     chunk_size : int, optional
         Cases per chunk (default: about 1/20 of the cases, a multiple of
-        ``workers``, at least 2·workers).
+        ``workers``, at least 2 and at most 256 per worker).
 
     Returns
     -------
@@ -313,15 +496,8 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
     if executor is not None and not callable(getattr(executor, "submit", None)):
         raise invalid("executor", f"must have a submit() method like a "
                                   f"concurrent.futures.Executor, got {type(executor).__name__}")
-    if (grid is None) == (cases is None):
-        raise invalid("grid", "give exactly one of grid= or cases=")
-    if grid is None and (isinstance(cases, (str, bytes, Mapping))
-                         or not isinstance(cases, Iterable)):
-        raise invalid("cases", f"must be a non-empty list of dicts, got {type(cases).__name__}")
-    case_list = expand_grid(grid) if grid is not None else list(cases or [])
-    if grid is None:
-        if not case_list or not all(isinstance(c, Mapping) for c in case_list):
-            raise invalid("cases", "must be a non-empty list of dicts")
+    source = "grid" if grid is not None else "cases"
+    case_seq = _case_source(grid, cases)
     dt = as_positive("dt", dt)
     if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
@@ -332,68 +508,46 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
         raise invalid("error", f"'command' compares the outputs y with r and needs one output "
                                f"per command (plant has {ny} outputs, the command {q}); give "
                                f"the plant C, or use error='reference'")
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
-            or not 1 <= workers <= MAX_WORKERS:
-        raise invalid("workers", f"must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
+    workers = _check_workers(workers)
     bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
     scale_arr = (plant.outputs.scale_array if scale is None
                  else as_vector("scale", scale, ny))
-    if output_names is not None and (isinstance(output_names, (str, bytes))
-                                     or not isinstance(output_names, Iterable)):
-        raise invalid("output_names", f"must be a sequence of {ny} names, got {output_names!r}")
-    names = (tuple(str(o) for o in output_names) if output_names is not None
-             else plant.outputs.names)
-    if len(names) != ny:
-        raise invalid("output_names", f"expected {ny} names, got {len(names)}")
+    names = _output_names(plant, output_names)
     # A scale other than the plant's own puts the indices in units we do not know.
     own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)
     units = plant.outputs.units if own_scale else ("",) * ny
 
-    source = "grid" if grid is not None else "cases"
-    # Every case is built and checked before any work, then dropped: memory
-    # holds one chunk's plants and controllers at a time, whatever the count.
-    for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_list, source)):
+    # Every case is built and checked before any work, then dropped.
+    for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_seq, source)):
         if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
             raise invalid("cases", f"case {i} changes the sizes of the loop")
-    total = len(case_list)
-    if chunk_size is None:
-        # About 20 chunks (progress updates), each a whole number of cases per
-        # thread, so no thread idles at the end of a chunk.
-        chunk_size = workers * max(2, math.ceil(total / (20 * workers)))
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
-            or chunk_size < 1:
-        raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
-    spans = [(i, min(i + chunk_size, total)) for i in range(0, total, chunk_size)]
-    args = (r_arr, x0_arr, dt, hold, scale_arr, error, int(workers), bound)
+    total = len(case_seq)
+    spans = _spans(total, workers, chunk_size)
+    args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound)
 
     def chunk(span: tuple[int, int]) -> list[tuple[ActuatedPlant, Controller]]:
-        return _build_pairs(plant, controller, case_list[span[0]:span[1]], source, offset=span[0])
+        return _build_pairs(plant, controller, case_seq[span[0]:span[1]], source, offset=span[0])
 
+    out: dict[str, np.ndarray] = {}   # each chunk's output, copied in place
     from tqdm.auto import tqdm
-    bar = tqdm(total=total, desc="sweep", unit="case", disable=not progress)
-    parts: list[dict[str, np.ndarray]] = []
-    try:
-        if executor is None:
-            for span in spans:
-                parts.append(_run_chunk(chunk(span), *args))
-                bar.update(span[1] - span[0])
-        else:
-            parts = _run_on_executor(executor, spans, chunk, args, bar)
-    finally:
-        bar.close()
+    with tqdm(total=total, desc="sweep", unit="case", disable=not progress) as bar:
+        def store(span: tuple[int, int], part: dict[str, np.ndarray]) -> None:
+            for k, arr in part.items():
+                if k not in out:
+                    out[k] = np.empty((total,) + arr.shape[1:], dtype=arr.dtype)
+                out[k][span[0]:span[1]] = arr
+            bar.update(span[1] - span[0])
 
-    metrics = {k: np.concatenate([p[k] for p in parts]) for k in SWEEP_INDICES}
-    keys = list(dict.fromkeys(k for c in case_list for k in c))
-    params = {k: _param_array([c.get(k) for c in case_list]) for k in keys}
-    return SweepResult(params=params, metrics=metrics,
-                       diverged=np.concatenate([p["diverged"] for p in parts]),
-                       diverged_t=np.concatenate([p["diverged_t"] for p in parts]),
-                       output_names=names, cases=[dict(c) for c in case_list],
-                       output_units=units)
+        _run_spans(executor, spans, chunk, args, store)
+
+    return SweepResult(params=_columns(case_seq),
+                       metrics={k: out[k] for k in SWEEP_INDICES},
+                       diverged=out["diverged"], diverged_t=out["diverged_t"],
+                       output_names=names, output_units=units,
+                       cases=(case_seq if isinstance(case_seq, LazyCases)
+                              else [dict(c) for c in case_seq]))
 
 
 def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: np.ndarray,
@@ -407,6 +561,25 @@ def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: n
             return omega
     raise invalid("omega_bound", f"no Hurwitz A + BΩ*ᵀ found in {max_tries} draws; "
                                  f"use a smaller bound")
+
+
+def _draw_plants(rng: np.random.Generator, base: Plant, n: int, omega_bound: float,
+                 eps_range: tuple[float, float],
+                 scale_range: tuple[float, float]) -> tuple[ColumnCases, np.ndarray]:
+    """``n`` draws of the true plant, in arrays of one row per draw (no object
+    per draw), and the scale of each."""
+    A = np.empty((n, *base.A.shape))
+    B = np.empty((n, *base.B.shape))
+    omega = np.empty((n, *base.B.shape))
+    eps, scales = np.empty(n), np.empty(n)
+    for i in range(n):
+        s = rng.uniform(*scale_range)
+        A[i], B[i] = s * base.A, s * base.B
+        omega[i] = _random_omega(rng, A[i], B[i], base.Lambda, omega_bound)
+        eps[i] = rng.uniform(*eps_range)
+        scales[i] = s
+    return ColumnCases({"plant.A": A, "plant.B": B, "plant.Omega": omega,
+                        "plant.eps": eps}), scales
 
 
 def _positive_range(name: str, value: Any) -> tuple[float, float]:
@@ -472,19 +645,11 @@ def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
         eps_range = (0.5 * base.eps, base.eps)
     lo, hi = _positive_range("eps_range", eps_range)
     s_lo, s_hi = _positive_range("scale_range", scale_range)
-    rng = np.random.default_rng(int(seed))
-    draws = []
-    scales = []
-    for _ in range(int(n)):
-        s = rng.uniform(s_lo, s_hi)
-        A, B = s * base.A, s * base.B
-        omega = _random_omega(rng, A, B, base.Lambda, omega_bound)
-        eps = rng.uniform(lo, hi)
-        draws.append({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps})
-        scales.append(s)
+    draws, scales = _draw_plants(np.random.default_rng(int(seed)), base, int(n), omega_bound,
+                                 (lo, hi), (s_lo, s_hi))
     sweep_kw.setdefault("scale", getattr(case, "design_x", None))
     sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
     res = sweep(base, case.controller, case.r, case.dt, cases=draws, workers=workers,
                 progress=progress, executor=executor, **sweep_kw)
-    res.params["scale"] = np.asarray(scales)
+    res.params["scale"] = scales
     return res
