@@ -1,5 +1,6 @@
-"""Ctrl-C stops long runs inside Rust within half a second, with
-KeyboardInterrupt (tested in a subprocess that sends itself SIGINT)."""
+"""Ctrl-C stops long runs (simulate, sweeps of one, many or the default
+chunks, monte_carlo, reproduce) within half a second, with KeyboardInterrupt
+(tested in a subprocess that sends itself SIGINT)."""
 
 import subprocess
 import sys
@@ -20,11 +21,25 @@ SCRIPT = textwrap.dedent("""
     def long_simulate():
         r = np.zeros((3_500_001, 2))
         bomac.simulate(case.plant, case.controller, r, dt=1e-3, record_every=1000)
-    def long_sweep():
+    def long_sweep(chunk_size):
         r = np.zeros((200_001, 2))
         bomac.sweep(case.plant, case.controller, r, 1e-3, progress=False, workers=2,
-                    grid={"controller.gamma": np.linspace(0, 0.01, 40)}, chunk_size=40)
-    work = {"simulate": long_simulate, "sweep": long_sweep}[WHAT]
+                    grid={"controller.gamma": np.linspace(0, 0.01, 40)},
+                    chunk_size=chunk_size)
+    def long_monte_carlo():
+        bomac.monte_carlo(bomac.presets.turbofan("slc", t_end=200.0), n=40, seed=1,
+                          workers=2, progress=False)
+    def long_reproduce():
+        import tempfile
+        with tempfile.TemporaryDirectory() as out:
+            from bomac.report import reproduce
+            reproduce(out, conditions=["slc"], plants=["linear"], progress=False)
+    work = {"simulate": long_simulate,
+            "sweep, one chunk": lambda: long_sweep(40),
+            "sweep, chunks of 2": lambda: long_sweep(2),
+            "sweep, default chunks": lambda: long_sweep(None),
+            "monte_carlo": long_monte_carlo,
+            "reproduce": long_reproduce}[WHAT]
     threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
     t0 = time.perf_counter()
     try:
@@ -35,13 +50,15 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("what", ["simulate", "sweep"])
+@pytest.mark.parametrize("what", ["simulate", "sweep, one chunk", "sweep, chunks of 2",
+                                  "sweep, default chunks", "monte_carlo", "reproduce"])
 def test_sigint_stops_a_long_run_promptly(what):
     code = SCRIPT.replace("WHAT", repr(what))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert out.returncode == 0, out.stderr
     word, seconds = out.stdout.split()
-    # Uninterrupted, these take ~1 s (simulate) and ~4 s (sweep) on this machine.
+    # Uninterrupted, these take ~1 s (simulate), 4-10 s (sweeps, monte_carlo) and
+    # over a minute (reproduce) on this machine.
     assert word == "interrupted", out.stdout
     assert float(seconds) < 0.5
