@@ -44,7 +44,7 @@ ENTRIES = {
                             "Gamma_r", "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa",
                             "Lambda_hat0")),
     "Ocm": (bomac.Ocm, ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
-                        "Gamma_Omega", "gamma", "Lambda_hat0")),
+                        "gamma")),
     "Mrac": (bomac.Mrac, ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega",
                           "gamma")),
     "Fixed": (bomac.Fixed, ("A", "B", "Am", "Bm")),
