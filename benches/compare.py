@@ -176,7 +176,7 @@ def main() -> None:
     if args.only is not None:
         memory_flatness(*args.cases) if args.only == "memory" else step_flatness()
         return
-    case = bomac.presets.turbofan("slc")
+    case = bomac.presets.turbofan("slc", t_end=35.0)  # the mission the README quotes
     print(f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
           f"({len(case.t) - 1} steps)")
 
