@@ -251,7 +251,7 @@ def test_static_statespace_controller_without_blocks():
 
 def test_explicit_knots_match_the_mission_shape(example):
     text = EXAMPLE.read_text()
-    knots = ("t = [0.0, 5.0, 10.0, 20.0, 25.0, 35.0]\n"
+    knots = ("t = [0.0, 5.0, 10.0, 20.0, 25.0, 30.0]\n"
              "r = [[0.0, 0.0], [0.0, 0.0], [-0.30, -0.15], [-0.30, -0.15], [0.0, 0.0], "
              "[0.0, 0.0]]\n")
     text = re.sub(r'mission = "turbofan"\nidle = .*\nbreakpoints = .*\n', knots, text)

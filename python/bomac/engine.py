@@ -114,7 +114,7 @@ class EnginePlant(ActuatedPlant):
     >>> case = bomac.presets.turbofan("slc", controller="fixed", plant="nonlinear")
     >>> res = case.simulate(record_every=1000)
     >>> res.monitored[0], res.z.shape, bool(res.z[:, 3].min() > 0)
-    ('T_4 (K)', (36, 4), True)
+    ('T_4 (K)', (31, 4), True)
     """
 
     def __init__(self, mach: float = 0.0, altitude_m: float = 0.0,

@@ -747,7 +747,7 @@ def grid_heatmap(xs: Any, ys: Any, values: Any, x_label: str, y_label: str, labe
     >>> fig = bomac.plot.grid_heatmap([0.0, 0.1], [1.0, 2.0, 3.0], np.arange(6.0).reshape(3, 2),
     ...                               "γ", "κ", "MAE (rpm)", title="demo")
     >>> fig.axes[0].get_title()
-    'demo\nrange 0–5 MAE (rpm)'
+    'demo\\nrange 0–5 MAE (rpm)'
     """
     xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
     values = np.asarray(values, dtype=float)

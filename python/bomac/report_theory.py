@@ -155,6 +155,9 @@ def theorem_section(out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: f
                        record_every=max(1, int(round(0.01 / dt))))
     except SimulationDiverged as err:
         return ["## Theorem 1 along the paper's case", "", f"(Not analysed: {err}.)", ""]
+    from .controllers import Bomac
+    from .plant import Plant
+    assert isinstance(case.controller, Bomac) and isinstance(case.plant, Plant)
     lv = lyapunov(res, case.controller, case.plant)
     rel = "figures/theorem1_slc_nominal.png"
     _save(plot_lyapunov(lv, case), out / rel)

@@ -503,6 +503,40 @@ def design_mu(
     n, m = B.shape
     w = _weights_dict(bandwidth, peak_sensitivity, low_freq_leak, effort_weight,
                       uncertainty_low, uncertainty_high, uncertainty_tau)
+    omega = _check_mu_options(w, omega, max_iterations, fit_order, max_order, n)
+    gamma_margin = _positive("gamma_margin", gamma_margin, allow_zero=True)
+    mu_rtol = _positive("mu_rtol", mu_rtol, allow_zero=True)
+    reduce_mu_tol = _positive("reduce_mu_tol", reduce_mu_tol, allow_zero=True)
+
+    P = control.ss(*mu_generalized_plant(A, B, w))
+    blocks = [dkpy.ComplexFullBlock(1, 1) for _ in range(m)] + [dkpy.ComplexFullBlock(n, n + m)]
+    ssv = _make_ssv(dkpy, n_jobs)
+    mu_of = _mu_evaluator(P, ssv, omega, blocks)
+    info: dict = {"method": method, "weights": dict(w), "omega": omega}
+    syn = _make_hinf_synthesis(dkpy, control, slycot, gamma_margin, 1e-3)
+    if method == "dk-iteration":
+        K_full, mu_full = _dk_iteration(dkpy, syn, ssv, P, n, m, omega, blocks, max_iterations,
+                                        fit_order, mu_rtol, info)
+    else:
+        K_full, mu_full = _mixed_sensitivity(control, syn, A, B, w, mu_of, info)
+    info["mu_peak_full"] = mu_full
+    info["order_full"] = int(K_full.nstates)
+    Ak, Bk, Ck, Dk, mu_c, mu_w = _snap_and_reduce(control, K_full, mu_full, A, B, w, reduce,
+                                                  reduce_mu_tol, max_order, mu_of, info)
+    info["mu_peak"] = mu_c
+    info["mu_omega"] = mu_w
+    info["order"] = int(Ak.shape[0])
+    ctrl = error_feedback_controller(Ak, Bk, Ck, Dk, name=name, info=info)
+    info["closed_loop_poles"] = ctrl.poles(A, B)
+    info["robust_performance"] = bool(mu_c < 1.0)
+    info["ssv_solver_fallbacks"] = ssv.fallbacks
+    info["elapsed_s"] = time.perf_counter() - t0
+    return ctrl
+
+
+def _check_mu_options(w: dict, omega: Any, max_iterations: Any, fit_order: Any,
+                      max_order: Any, n: int) -> np.ndarray:
+    """design_mu's option checks; returns the sorted frequency grid."""
     if w["low_freq_leak"] >= 1:
         raise BaselineInputError("low_freq_leak must be < 1 (it is A_ε, the inverse DC gain of W_p)")
     if omega is None:
@@ -510,22 +544,17 @@ def design_mu(
     omega = np.asarray(omega, dtype=float).ravel()
     if omega.size < 3 or not np.all(np.isfinite(omega)) or np.any(omega <= 0):
         raise BaselineInputError("omega must hold at least 3 positive finite frequencies")
-    omega = np.sort(omega)
     for nm, v, lo in (("max_iterations", max_iterations, 1), ("fit_order", fit_order, 0)):
         if not isinstance(v, (int, np.integer)) or v < lo:
             raise BaselineInputError(f"{nm} must be an integer >= {lo}, got {v!r}")
-    gamma_margin = _positive("gamma_margin", gamma_margin, allow_zero=True)
-    mu_rtol = _positive("mu_rtol", mu_rtol, allow_zero=True)
-    reduce_mu_tol = _positive("reduce_mu_tol", reduce_mu_tol, allow_zero=True)
     if max_order is not None and (not isinstance(max_order, (int, np.integer)) or max_order < n):
         raise BaselineInputError(f"max_order must be an integer >= n = {n} (the integrators), got {max_order!r}")
+    return np.sort(omega)
 
-    P = control.ss(*mu_generalized_plant(A, B, w))
-    n_y, n_u = n, m
-    blocks = [dkpy.ComplexFullBlock(1, 1) for _ in range(m)] + [dkpy.ComplexFullBlock(n, n + m)]
-    ssv = _make_ssv(dkpy, n_jobs)
 
-    def mu_of(K):
+def _mu_evaluator(P: Any, ssv: Any, omega: np.ndarray, blocks: list) -> Any:
+    """K ↦ (μ peak over omega, μ per frequency) of the loop P ⋆ K; inf if unstable."""
+    def mu_of(K: Any) -> tuple:
         N = P.lft(K)
         if N.nstates and np.max(np.linalg.eigvals(N.A).real) >= 0:
             return np.inf, None
@@ -537,90 +566,122 @@ def design_mu(
             return np.inf, None
         mu_w = np.asarray(mu_w, dtype=float)
         return float(np.max(mu_w)), mu_w
+    return mu_of
 
-    info: dict = {"method": method, "weights": dict(w), "omega": omega}
 
-    if method == "dk-iteration":
-        syn = _make_hinf_synthesis(dkpy, control, slycot, gamma_margin, 1e-3)
-        records: list = []
+def _dk_iteration(dkpy: Any, syn: Any, ssv: Any, P: Any, n: int, m: int, omega: np.ndarray,
+                  blocks: list, max_iterations: int, fit_order: int, mu_rtol: float,
+                  info: dict) -> tuple:
+    """D–K iteration; the K-step with the smallest μ peak, and that peak."""
+    records: list = []
 
-        class _DkIterBest(dkpy.DkIteration):  # type: ignore[name-defined,misc]
-            def _get_fit_order(self, iteration, omega_, mu_omega, D_l_omega, D_r_omega, P_, K, bs):
-                records.append((float(np.max(mu_omega)), K, iteration))
-                if iteration >= max_iterations:
-                    return None
-                if len(records) >= 2 and records[-2][0] - records[-1][0] < mu_rtol * records[-2][0]:
-                    return None
-                return fit_order
+    class _DkIterBest(dkpy.DkIteration):  # type: ignore[name-defined,misc]
+        def _get_fit_order(self, iteration, omega_, mu_omega, D_l_omega, D_r_omega, P_, K, bs):
+            records.append((float(np.max(mu_omega)), K, iteration))
+            if iteration >= max_iterations:
+                return None
+            if len(records) >= 2 and records[-2][0] - records[-1][0] < mu_rtol * records[-2][0]:
+                return None
+            return fit_order
 
-        dk = _DkIterBest(syn, ssv, dkpy.DScaleFitSlicot())
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                dk.synthesize(P, n_y, n_u, omega, blocks)
-        except (_SynthesisFailed, RuntimeError, np.linalg.LinAlgError, ValueError, TypeError) as exc:
-            if not records:
-                raise RuntimeError(f"D-K iteration failed at the first K-step: {exc}") from exc
-            info["dk_warning"] = f"D-K iteration stopped early: {exc}"
-        best = int(np.argmin([r[0] for r in records]))
-        mu_full, K_full, it_best = records[best]
-        info["mu_history"] = [r[0] for r in records]
-        info["gamma_history"] = [h["gamma"] for h in syn.history]
-        info["gamma"] = float(syn.history[it_best]["gamma"])
-        info["gamma_min"] = float(syn.history[it_best]["gamma_min"])
-        info["iteration"] = it_best
-        info["mu_peak_full"] = mu_full
-    else:
-        s_ = control.tf("s")
-        G = control.ss(A, B, np.eye(n), np.zeros((n, m)))
-        wb, Ms, leak = w["bandwidth"], w["peak_sensitivity"], w["low_freq_leak"]
-        Wp = (s_ / Ms + wb) / (s_ + wb * leak)
-        Wd = (w["uncertainty_tau"] * s_ + w["uncertainty_low"]) / (
-            (w["uncertainty_tau"] / w["uncertainty_high"]) * s_ + 1)
-        W1 = control.ss(control.append(*([Wp] * n)))
-        W3 = control.ss(control.append(*([Wd] * n)))
-        W2 = control.ss([], [], [], w["effort_weight"] * np.eye(m))
-        # control.mixsyn(G, W1, W2, W3) = hinfsyn(augw(G, W1, W2, W3)) at the optimal γ,
-        # whose controller has a pole near -1e9 here; we solve the same augw
-        # problem with the γ-suboptimal SB10FD synthesis used by the D-K steps.
-        Paug = control.augw(G, W1, W2, W3)
-        syn = _make_hinf_synthesis(dkpy, control, slycot, gamma_margin, 1e-3)
-        try:
-            K_full, _, gam, sinfo = syn.synthesize(Paug, n, m)
-        except _SynthesisFailed as exc:
-            raise RuntimeError(f"H-infinity mixed-sensitivity synthesis failed: {exc}") from exc
-        info["gamma"] = float(gam)
-        info["gamma_min"] = float(sinfo["gamma_min"])
-        info["weights"]["W3_on"] = "output complementary sensitivity T (augw/mixsyn)"
-        info["synthesis"] = "control.augw(G, W_p, W_u, W_Δ) + SLICOT SB10FD, γ = (1+gamma_margin)·γ_min"
-        mu_full, _ = mu_of(K_full)
-        info["mu_peak_full"] = mu_full
-        info["mu_history"] = [mu_full]
-    info["order_full"] = int(K_full.nstates)
+    dk = _DkIterBest(syn, ssv, dkpy.DScaleFitSlicot())
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            dk.synthesize(P, n, m, omega, blocks)
+    except (_SynthesisFailed, RuntimeError, np.linalg.LinAlgError, ValueError, TypeError) as exc:
+        if not records:
+            raise RuntimeError(f"D-K iteration failed at the first K-step: {exc}") from exc
+        info["dk_warning"] = f"D-K iteration stopped early: {exc}"
+    best = int(np.argmin([r[0] for r in records]))
+    mu_full, K_full, it_best = records[best]
+    info["mu_history"] = [r[0] for r in records]
+    info["gamma_history"] = [h["gamma"] for h in syn.history]
+    info["gamma"] = float(syn.history[it_best]["gamma"])
+    info["gamma_min"] = float(syn.history[it_best]["gamma_min"])
+    info["iteration"] = it_best
+    return K_full, mu_full
 
-    # ---- exact integrators + reduction ----------------------------------
+
+def _mixed_sensitivity(control: Any, syn: Any, A: np.ndarray, B: np.ndarray, w: dict,
+                       mu_of: Any, info: dict) -> tuple:
+    """The fallback: one H∞ mixed-sensitivity design; the controller and its μ peak."""
+    n, m = B.shape
+    s_ = control.tf("s")
+    G = control.ss(A, B, np.eye(n), np.zeros((n, m)))
+    wb, Ms, leak = w["bandwidth"], w["peak_sensitivity"], w["low_freq_leak"]
+    Wp = (s_ / Ms + wb) / (s_ + wb * leak)
+    Wd = (w["uncertainty_tau"] * s_ + w["uncertainty_low"]) / (
+        (w["uncertainty_tau"] / w["uncertainty_high"]) * s_ + 1)
+    W1 = control.ss(control.append(*([Wp] * n)))
+    W3 = control.ss(control.append(*([Wd] * n)))
+    W2 = control.ss([], [], [], w["effort_weight"] * np.eye(m))
+    # control.mixsyn(G, W1, W2, W3) = hinfsyn(augw(G, W1, W2, W3)) at the optimal γ,
+    # whose controller has a pole near -1e9 here; we solve the same augw
+    # problem with the γ-suboptimal SB10FD synthesis used by the D-K steps.
+    Paug = control.augw(G, W1, W2, W3)
+    try:
+        K_full, _, gam, sinfo = syn.synthesize(Paug, n, m)
+    except _SynthesisFailed as exc:
+        raise RuntimeError(f"H-infinity mixed-sensitivity synthesis failed: {exc}") from exc
+    info["gamma"] = float(gam)
+    info["gamma_min"] = float(sinfo["gamma_min"])
+    info["weights"]["W3_on"] = "output complementary sensitivity T (augw/mixsyn)"
+    info["synthesis"] = "control.augw(G, W_p, W_u, W_Δ) + SLICOT SB10FD, γ = (1+gamma_margin)·γ_min"
+    mu_full, _ = mu_of(K_full)
+    info["mu_history"] = [mu_full]
+    return K_full, mu_full
+
+
+def _snap_and_reduce(control: Any, K_full: Any, mu_full: float, A: np.ndarray, B: np.ndarray,
+                     w: dict, reduce: bool, reduce_mu_tol: float, max_order: Any, mu_of: Any,
+                     info: dict) -> tuple:
+    """Exact integrators, then the smallest balanced reduction with a stable nominal loop
+    and a μ peak within (1 + reduce_mu_tol) of the full order's: (A_k, B_k, C_k, D_k, μ, μ(ω))."""
+    n = A.shape[0]
     slow_bound = 20.0 * w["bandwidth"] * w["low_freq_leak"]
     K_I, A_f, B_f, C_f, D_f, slow = _snap_integrators(K_full, n, slow_bound)
     info["snapped_poles"] = slow
     info["K_integral"] = K_I
-    nf = A_f.shape[0]
+    info["hsv"] = None
+    candidates = _reduction_candidates(control, A_f, B_f, C_f, D_f, n, reduce, max_order, info)
 
-    def assemble(Af, Bf, Cf, Df):
+    def assemble(Af: np.ndarray, Bf: np.ndarray, Cf: np.ndarray, Df: np.ndarray) -> tuple:
         r_ = Af.shape[0]
         A_k = np.block([[np.zeros((n, n)), np.zeros((n, r_))], [np.zeros((r_, n)), Af]])
         B_k = np.vstack([np.eye(n), Bf])
         C_k = np.hstack([K_I, Cf])
         return A_k, B_k, C_k, Df
 
-    def nominal_stable(Ak, Bk, Ck, Dk):
-        return error_feedback_controller(Ak, Bk, Ck, Dk).is_stable(A, B)
+    chosen = None
+    mu_tol_abs = (1.0 + reduce_mu_tol) * mu_full if np.isfinite(mu_full) else np.inf
+    last_stable = None
+    for Af, Bf, Cf, Df in candidates:
+        Ak, Bk, Ck, Dk = assemble(Af, Bf, Cf, Df)
+        if not error_feedback_controller(Ak, Bk, Ck, Dk).is_stable(A, B):
+            continue
+        mu_c, mu_w = mu_of(control.ss(Ak, Bk, Ck, Dk))
+        last_stable = (Ak, Bk, Ck, Dk, mu_c, mu_w)
+        if mu_c <= mu_tol_abs or (max_order is not None and Af.shape[0] + n == max_order):
+            chosen = last_stable
+            break
+    if chosen is None:
+        chosen = last_stable
+    if chosen is None:
+        raise RuntimeError("no stable controller after integrator snapping / order reduction")
+    return chosen
 
+
+def _reduction_candidates(control: Any, A_f: np.ndarray, B_f: np.ndarray, C_f: np.ndarray,
+                          D_f: np.ndarray, n: int, reduce: bool, max_order: Any,
+                          info: dict) -> list:
+    """Balanced reductions of the non-integrator part, smallest first, then the full part."""
+    nf = A_f.shape[0]
     candidates = []
-    hsv = None
-    F = control.ss(A_f, B_f, C_f, D_f) if nf else None
     if reduce and nf > 0:
+        F = control.ss(A_f, B_f, C_f, D_f)
         if np.all(np.linalg.eigvals(A_f).real < 0):
-            hsv = np.asarray(control.hankel_singular_values(F), dtype=float)
+            info["hsv"] = np.asarray(control.hankel_singular_values(F), dtype=float)
         orders = list(range(1, nf))
         if max_order is not None:
             orders = [r for r in orders if r + n <= max_order]
@@ -631,35 +692,8 @@ def design_mu(
                     Fr = control.balred(F, r, method="matchdc")
             except Exception:
                 continue
-            candidates.append((np.asarray(Fr.A), np.asarray(Fr.B), np.asarray(Fr.C), np.asarray(Fr.D)))
+            candidates.append((np.asarray(Fr.A), np.asarray(Fr.B), np.asarray(Fr.C),
+                               np.asarray(Fr.D)))
     if max_order is None or nf + n <= max_order:
         candidates.append((A_f, B_f, C_f, D_f))  # no reduction (last resort)
-
-    chosen = None
-    mu_tol_abs = (1.0 + reduce_mu_tol) * mu_full if np.isfinite(mu_full) else np.inf
-    last_stable = None
-    for Af, Bf, Cf, Df in candidates:
-        Ak, Bk, Ck, Dk = assemble(Af, Bf, Cf, Df)
-        if not nominal_stable(Ak, Bk, Ck, Dk):
-            continue
-        Kc = control.ss(Ak, Bk, Ck, Dk)
-        mu_c, mu_w = mu_of(Kc)
-        last_stable = (Ak, Bk, Ck, Dk, mu_c, mu_w)
-        if mu_c <= mu_tol_abs or (max_order is not None and Af.shape[0] + n == max_order):
-            chosen = last_stable
-            break
-    if chosen is None:
-        chosen = last_stable
-    if chosen is None:
-        raise RuntimeError("no stable controller after integrator snapping / order reduction")
-    Ak, Bk, Ck, Dk, mu_c, mu_w = chosen
-    info["mu_peak"] = mu_c
-    info["mu_omega"] = mu_w
-    info["order"] = int(Ak.shape[0])
-    info["hsv"] = hsv
-    ctrl = error_feedback_controller(Ak, Bk, Ck, Dk, name=name, info=info)
-    info["closed_loop_poles"] = ctrl.poles(A, B)
-    info["robust_performance"] = bool(mu_c < 1.0)
-    info["ssv_solver_fallbacks"] = ssv.fallbacks
-    info["elapsed_s"] = time.perf_counter() - t0
-    return ctrl
+    return candidates
