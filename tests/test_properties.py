@@ -97,8 +97,7 @@ CONTROLLERS = {"bomac": bomac.Bomac, "ocm": bomac.Ocm, "mrac": bomac.Mrac,
 CTRL_ARGS = {
     "bomac": ("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x", "Gamma_r",
               "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa", "Lambda_hat0"),
-    "ocm": ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega",
-            "gamma", "Lambda_hat0"),
+    "ocm": ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"),
     "mrac": ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"),
     "fixed": ("A", "B", "Am", "Bm"),
     "statespace": ("A_c", "B_c", "C_c", "D_c", "Am", "Bm"),
@@ -260,6 +259,8 @@ def check_result(res, cfg, count):
             fixed = np.broadcast_to(lam, (count, m, m)).copy()
             fixed[1:] = np.where(np.abs(lam) < np.finfo(float).tiny, 0.0, lam)
             np.testing.assert_array_equal(res.Lambda_hat, fixed)
+            if kind == "ocm":                      # (24) adapts Ω_Pᵀ − ΔK_x in ΔK_x
+                assert not res.Omega_P.any()
         else:
             np.testing.assert_array_equal(res.Lambda_hat[0], lam)
 
