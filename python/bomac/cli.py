@@ -134,13 +134,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
               f"{sum(c['holds'] for c in sub)} of {len(sub)}")
     slc = [r for r in linear if r["condition"] == "slc" and r["scenario"] == "nominal"
            and r["controller"] == "bomac"]
+    unstable = sorted({(r["condition"], r["scenario"], r["controller"]) for r in linear
+                       if not r["stable"] and not r["diverged"]})
+    if unstable:
+        print("  unstable (linear plant, left the envelope): "
+              + ", ".join(" ".join(u) for u in unstable))
+    # The paper's Tables 1–2: MAE, RMSE and (its "ITAE" column) IAE of 100 Hz samples.
     for r in slc:
         paper = TABLES.get(r["output"], {}).get("bomac", {})
         cells = []
-        for k in ("MAE", "RMSE", "ITAE"):
-            ours = "NaN" if math.isnan(r[k]) else f"{r[k]:.2f}"
-            cells.append(f"{k} {ours}" + (f" [paper {paper[k]:.2f}]" if k in paper else ""))
-        print(f"  SLC nominal BOMAC {r['output']}: " + ", ".join(cells))
+        for k, pk in (("MAE", "MAE"), ("RMSE", "RMSE"), ("IAE", "ITAE")):
+            v = r[f"{k}_100Hz"]
+            ours = "NaN" if math.isnan(v) else f"{v:.2f}"
+            cells.append(f"{k} {ours}" + (f" [paper {paper[pk]:.2f}]" if pk in paper else ""))
+        print(f"  SLC nominal BOMAC {r['output']} (100 Hz, 30 s): " + ", ".join(cells))
     return 0
 
 
@@ -267,7 +274,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "not publish): the numbers\ndiffer from the paper's and are never "
                     "adjusted to match. A run that diverges (or\nan engine run that "
                     "surges) is marked diverged (NaN indices) and the study goes on.",
-        epilog="example: bomac reproduce --out results/  (the full study: a few minutes)\n"
+        epilog="example: bomac reproduce --out results/  (the full study, 108 runs with the "
+               "baselines: measured 202 s on a shared 2-core machine the first time, 167 s "
+               "once the μ design is cached)\n"
                "         bomac reproduce --out /tmp/quick --t-end 3.5 --dt 0.002 "
                "--conditions slc")
     rep.add_argument("--out", required=True, metavar="DIR",
