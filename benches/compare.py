@@ -70,14 +70,18 @@ def numpy_rhs(case):
         w = v + 2 * Om.T @ x
         s2 = U @ ep - kappa * eps * AmiT @ U @ G @ w
         z = v + Om.T @ x
-        return np.concatenate([
-            At @ x + Bt @ u, EM @ (u - v), Am @ xm + Bm @ r,
-            Am @ xh + (eps * A_P - Am) @ x + eps * G @ z,
-            (eps * np.outer(G.T @ s1, Gx @ x)).ravel(),
-            (eps * np.outer(G.T @ s1, Gr @ r)).ravel(),
-            (-eps * np.outer(Go @ x, G.T @ (s1 + s2))).ravel(),
-            (-eps * np.outer(B_P.T @ s2, Gl @ z)).ravel(),
-        ])
+        return np.concatenate(
+            [
+                At @ x + Bt @ u,
+                EM @ (u - v),
+                Am @ xm + Bm @ r,
+                Am @ xh + (eps * A_P - Am) @ x + eps * G @ z,
+                (eps * np.outer(G.T @ s1, Gx @ x)).ravel(),
+                (eps * np.outer(G.T @ s1, Gr @ r)).ravel(),
+                (-eps * np.outer(Go @ x, G.T @ (s1 + s2))).ravel(),
+                (-eps * np.outer(B_P.T @ s2, Gl @ z)).ravel(),
+            ]
+        )
 
     y0 = np.zeros(24)
     y0[20:24] = np.eye(2).ravel()
@@ -90,8 +94,12 @@ MEMORY_SCRIPT = Path(__file__).resolve().parent / "sweep_memory.py"
 def peak_rss_mb(what: str, cases: int) -> tuple[float, float, float]:
     """(peak, before the call, result data) in MB of a new interpreter that runs
     one ``what`` ("sweep" or "monte_carlo") of ``cases`` 2-step missions."""
-    out = subprocess.run([sys.executable, str(MEMORY_SCRIPT), what, str(cases)], check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, str(MEMORY_SCRIPT), what, str(cases)],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     peak, before, data = map(float, out.split())
     return peak, before, data
 
@@ -99,16 +107,17 @@ def peak_rss_mb(what: str, cases: int) -> tuple[float, float, float]:
 def memory_flatness(small: int, large: int) -> None:
     """Peak RSS at ``small`` and ``large`` cases, their ratio, and what the result
     holds per case (intrinsic) against the rest (overhead)."""
-    print(f"\npeak RSS of a fresh process, {small:,} vs {large:,} cases of a 2-step "
-          f"mission (MB):")
+    print(f"\npeak RSS of a fresh process, {small:,} vs {large:,} cases of a 2-step mission (MB):")
     for what in ("sweep", "monte_carlo"):
         (p1, b1, d1), (p2, b2, d2) = peak_rss_mb(what, small), peak_rss_mb(what, large)
         per_case = (d2 - d1) * 2**20 / (large - small)
         over1, over2 = p1 - b1 - d1, p2 - b2 - d2
-        print(f"  {what:12s} {p1:7.1f} -> {p2:7.1f}   ratio {p2 / p1:.2f}   "
-              f"result data {d2:.1f} ({per_case:.0f} B/case)   overhead beyond the "
-              f"result {over1:.1f} -> {over2:.1f}   ratio without the result "
-              f"{(p2 - d2) / (p1 - d1):.2f}")
+        print(
+            f"  {what:12s} {p1:7.1f} -> {p2:7.1f}   ratio {p2 / p1:.2f}   "
+            f"result data {d2:.1f} ({per_case:.0f} B/case)   overhead beyond the "
+            f"result {over1:.1f} -> {over2:.1f}   ratio without the result "
+            f"{(p2 - d2) / (p1 - d1):.2f}"
+        )
 
 
 def step_flatness(aged_steps: int = 1_000_000, block: int = 20_000, repeats: int = 7) -> None:
@@ -134,11 +143,15 @@ def step_flatness(aged_steps: int = 1_000_000, block: int = 20_000, repeats: int
         first.append(steps(fresh))
         later.append(steps(aged))
     f, a = statistics.median(first), statistics.median(later)
-    print(f"\nClosedLoop.step, x0 = [0.01, 0.01], r = 0 (median of {repeats} x {block:,} "
-          f"calls, interleaved):")
+    print(
+        f"\nClosedLoop.step, x0 = [0.01, 0.01], r = 0 (median of {repeats} x {block:,} "
+        f"calls, interleaved):"
+    )
     print(f"  {'first steps':24s}{f * 1e6:6.3f} us")
-    print(f"  {f'after {aged_steps:,} steps':24s}{a * 1e6:6.3f} us   ratio {a / f:.2f} "
-          f"(target <= 1.5)")
+    print(
+        f"  {f'after {aged_steps:,} steps':24s}{a * 1e6:6.3f} us   ratio {a / f:.2f} "
+        f"(target <= 1.5)"
+    )
 
     long, short = (bomac.presets.turbofan("slc", t_end=t) for t in (3500.0, 30.0))
 
@@ -161,13 +174,22 @@ def step_flatness(aged_steps: int = 1_000_000, block: int = 20_000, repeats: int
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="10 x 10 sweep instead of 50 x 50")
-    ap.add_argument("--repeats", type=int, default=3,
-                    help="timed sweeps per worker count (default: 3)")
-    ap.add_argument("--only", choices=("memory", "flatness"),
-                    help="run only the memory or the per-step flatness comparison")
-    ap.add_argument("--cases", type=int, nargs=2, default=(1_600, 200_000),
-                    metavar=("SMALL", "LARGE"),
-                    help="case counts of the memory comparison (default: 1600 200000)")
+    ap.add_argument(
+        "--repeats", type=int, default=3, help="timed sweeps per worker count (default: 3)"
+    )
+    ap.add_argument(
+        "--only",
+        choices=("memory", "flatness"),
+        help="run only the memory or the per-step flatness comparison",
+    )
+    ap.add_argument(
+        "--cases",
+        type=int,
+        nargs=2,
+        default=(1_600, 200_000),
+        metavar=("SMALL", "LARGE"),
+        help="case counts of the memory comparison (default: 1600 200000)",
+    )
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error("--repeats must be at least 1")
@@ -177,26 +199,49 @@ def main() -> None:
         memory_flatness(*args.cases) if args.only == "memory" else step_flatness()
         return
     case = bomac.presets.turbofan("slc", t_end=35.0)  # the mission the README quotes
-    print(f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
-          f"({len(case.t) - 1} steps)")
+    print(
+        f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
+        f"({len(case.t) - 1} steps)"
+    )
 
     t_bomac = median_time(case.simulate, 7)
     P = bomac.presets.TURBOFAN
     pl = case.plant
 
     def numpy_loop():
-        ref_simulate(pl.A, pl.B, pl.eps, pl.M, pl.Omega, pl.Lambda,
-                     P["A"], P["B"], P["M"], P["eps"], P["Am"], P["Bm"], P["Q"], P["W"],
-                     P["Gamma_x"], P["Gamma_r"], P["Gamma_Omega"], case.r, case.dt,
-                     Gamma_Lambda=P["Gamma_Lambda"], gamma=P["gamma"], kappa=P["kappa"])
+        ref_simulate(
+            pl.A,
+            pl.B,
+            pl.eps,
+            pl.M,
+            pl.Omega,
+            pl.Lambda,
+            P["A"],
+            P["B"],
+            P["M"],
+            P["eps"],
+            P["Am"],
+            P["Bm"],
+            P["Q"],
+            P["W"],
+            P["Gamma_x"],
+            P["Gamma_r"],
+            P["Gamma_Omega"],
+            case.r,
+            case.dt,
+            Gamma_Lambda=P["Gamma_Lambda"],
+            gamma=P["gamma"],
+            kappa=P["kappa"],
+        )
 
     t_numpy = median_time(numpy_loop, 1)
     rhs, y0 = numpy_rhs(case)
     sol_holder = {}
 
     def scipy_run():
-        sol_holder["sol"] = solve_ivp(rhs, (0, case.t[-1]), y0, method="RK45", rtol=1e-6,
-                                      t_eval=case.t)
+        sol_holder["sol"] = solve_ivp(
+            rhs, (0, case.t[-1]), y0, method="RK45", rtol=1e-6, t_eval=case.t
+        )
 
     t_scipy = median_time(scipy_run, 1)
     res = case.simulate()
@@ -205,26 +250,40 @@ def main() -> None:
     print("\n35 s mission, single run (median):")
     print(f"  bomac.simulate            {t_bomac * 1e3:9.1f} ms")
     print(f"  plain NumPy RK4 loop      {t_numpy * 1e3:9.1f} ms   ratio {t_numpy / t_bomac:7.0f}x")
-    print(f"  solve_ivp RK45 rtol 1e-6  {t_scipy * 1e3:9.1f} ms   ratio {t_scipy / t_bomac:7.0f}x"
-          f"   (max |x - x_bomac| = {agree:.1e})")
+    print(
+        f"  solve_ivp RK45 rtol 1e-6  {t_scipy * 1e3:9.1f} ms   ratio {t_scipy / t_bomac:7.0f}x"
+        f"   (max |x - x_bomac| = {agree:.1e})"
+    )
 
     k = 10 if args.quick else 50
-    grid = {"controller.gamma": np.linspace(0.0005, 0.02, k),
-            "controller.kappa": np.linspace(0.0005, 0.02, k)}
+    grid = {
+        "controller.gamma": np.linspace(0.0005, 0.02, k),
+        "controller.kappa": np.linspace(0.0005, 0.02, k),
+    }
     times: dict[int, list[float]] = {1: [], 2: []}
     for _ in range(args.repeats):
-        for workers in (1, 2):   # interleaved, so a slow spell of the machine hits both
+        for workers in (1, 2):  # interleaved, so a slow spell of the machine hits both
             t0 = time.perf_counter()
-            sw = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
-                             workers=workers, progress=False, scale=case.design_x)
+            sw = bomac.sweep(
+                case.plant,
+                case.controller,
+                case.r,
+                case.dt,
+                grid=grid,
+                workers=workers,
+                progress=False,
+                scale=case.design_x,
+            )
             times[workers].append(time.perf_counter() - t0)
     t1, t2 = (statistics.median(times[w]) for w in (1, 2))
     ratios = sorted(a / b for a, b in zip(times[1], times[2]))
     print(f"\nsweep {k} x {k} = {k * k} cases of the mission (median of {args.repeats}):")
     print(f"  1 worker   {t1:7.2f} s")
-    print(f"  2 workers  {t2:7.2f} s   speed-up {t1 / t2:.2f}x "
-          f"(per repeat {', '.join(f'{x:.2f}' for x in ratios)})   "
-          f"diverged {int(sw.diverged.sum())}")
+    print(
+        f"  2 workers  {t2:7.2f} s   speed-up {t1 / t2:.2f}x "
+        f"(per repeat {', '.join(f'{x:.2f}' for x in ratios)})   "
+        f"diverged {int(sw.diverged.sum())}"
+    )
 
     memory_flatness(*args.cases)
     step_flatness()

@@ -8,6 +8,7 @@ Prints ``peak_mb before_mb result_mb``: the peak RSS, the RSS just before the
 call (interpreter, NumPy, bomac, the case) and the bytes of the returned
 result's per-case data (indices, flags, swept values), all in MB.
 """
+
 import resource
 import sys
 
@@ -38,8 +39,14 @@ def main() -> None:
     case = bomac.presets.turbofan("slc", t_end=0.002)
     before = rss_mb()
     if what == "sweep":
-        res = bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False,
-                          grid={"controller.gamma": np.linspace(0.0, 0.02, n)})
+        res = bomac.sweep(
+            case.plant,
+            case.controller,
+            case.r,
+            case.dt,
+            progress=False,
+            grid={"controller.gamma": np.linspace(0.0, 0.02, n)},
+        )
     else:
         res = bomac.monte_carlo(case, n=n, seed=1, progress=False)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

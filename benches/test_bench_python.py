@@ -34,10 +34,16 @@ def test_real_time_controller_step(benchmark, case):
 
 
 def test_sweep_100_cases(benchmark, case):
-    grid = {"controller.gamma": np.linspace(0.001, 0.02, 10),
-            "controller.kappa": np.linspace(0.001, 0.02, 10)}
-    res = benchmark.pedantic(bomac.sweep, args=(case.plant, case.controller, case.r, case.dt),
-                             kwargs=dict(grid=grid, progress=False), rounds=3)
+    grid = {
+        "controller.gamma": np.linspace(0.001, 0.02, 10),
+        "controller.kappa": np.linspace(0.001, 0.02, 10),
+    }
+    res = benchmark.pedantic(
+        bomac.sweep,
+        args=(case.plant, case.controller, case.r, case.dt),
+        kwargs=dict(grid=grid, progress=False),
+        rounds=3,
+    )
     assert len(res) == 100
 
 

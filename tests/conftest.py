@@ -58,7 +58,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             missing = [m for m in mark.args if not _imports(m)]
             if missing:
                 extras = sorted({f"bomac[{e}]" for m in missing for e in EXTRA_OF[m]})
-                item.add_marker(pytest.mark.skip(
-                    reason=f"{', '.join(missing)} not installed: optional extra "
-                           f"{' or '.join(extras)}"
-                ))
+                item.add_marker(
+                    pytest.mark.skip(
+                        reason=f"{', '.join(missing)} not installed: optional extra "
+                        f"{' or '.join(extras)}"
+                    )
+                )

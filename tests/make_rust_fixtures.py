@@ -44,17 +44,37 @@ KEY = dict(dK_x="dk_x", dK_r="dk_r", Omega_P="omega_p", Lambda_hat="lambda_hat")
 # cases
 # ----------------------------------------------------------------------------
 
+
 def paper(steps=300):
     """The paper's turbofan numbers (section IV), with Omega* != 0 and Lambda_t != I."""
     I2 = np.eye(2)
     A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
     B = np.array([[0.4829, 1.9816], [0.6643, -0.01428]])
-    ctrl = dict(A=A, B=B, M=-20.0 * I2, eps=0.1, Am=-10.0 * I2, Bm=10.0 * I2, Q=10.0,
-                W=1850.0, Gamma_x=100.0, Gamma_r=100.0, Gamma_Omega=np.diag([1000.0, 50.0]),
-                Gamma_Lambda=np.diag([45.0, 673.0]), gamma=0.005, kappa=0.005,
-                Lambda_hat0=None)
-    plant = dict(A=A, B=B, M=-20.0 * I2, eps=0.1,
-                 Omega=0.3 * np.array([[1.0, -0.5], [0.2, 0.4]]), Lambda=np.diag([0.8, 1.1]))
+    ctrl = dict(
+        A=A,
+        B=B,
+        M=-20.0 * I2,
+        eps=0.1,
+        Am=-10.0 * I2,
+        Bm=10.0 * I2,
+        Q=10.0,
+        W=1850.0,
+        Gamma_x=100.0,
+        Gamma_r=100.0,
+        Gamma_Omega=np.diag([1000.0, 50.0]),
+        Gamma_Lambda=np.diag([45.0, 673.0]),
+        gamma=0.005,
+        kappa=0.005,
+        Lambda_hat0=None,
+    )
+    plant = dict(
+        A=A,
+        B=B,
+        M=-20.0 * I2,
+        eps=0.1,
+        Omega=0.3 * np.array([[1.0, -0.5], [0.2, 0.4]]),
+        Lambda=np.diag([0.8, 1.1]),
+    )
     t = 1e-3 * np.arange(steps + 1)
     r = np.column_stack([-0.3 * np.sin(3.0 * t), -0.15 * t + 0.05 * np.sin(5.0 * t)])
     return dict(ctrl=ctrl, plant=plant, r=r, dt=1e-3, x0=None)
@@ -80,15 +100,31 @@ def random(n, m, q, seed, steps=300, gain=300.0):
     eps = float(rng.uniform(0.1, 0.5))
     Am = _hurwitz(rng, n, 5.0)
     Bm = rng.normal(size=(n, q))
-    ctrl = dict(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=_spd(rng, n, 5.0),
-                W=_spd(rng, n, 50.0), Gamma_x=_spd(rng, n, gain), Gamma_r=_spd(rng, q, gain),
-                Gamma_Omega=_spd(rng, n, 2 * gain), Gamma_Lambda=_spd(rng, m, gain),
-                gamma=0.01, kappa=0.02, Lambda_hat0=np.eye(m) + 0.05 * rng.normal(size=(m, m)))
-    plant = dict(A=A * (1.0 + 0.05 * rng.normal(size=(n, n))),
-                 B=B * (1.0 + 0.05 * rng.normal(size=(n, m))),
-                 M=M * (1.0 + 0.05 * rng.normal()), eps=eps * 1.1,
-                 Omega=0.1 * rng.normal(size=(n, m)),
-                 Lambda=np.eye(m) + 0.1 * rng.normal(size=(m, m)))
+    ctrl = dict(
+        A=A,
+        B=B,
+        M=M,
+        eps=eps,
+        Am=Am,
+        Bm=Bm,
+        Q=_spd(rng, n, 5.0),
+        W=_spd(rng, n, 50.0),
+        Gamma_x=_spd(rng, n, gain),
+        Gamma_r=_spd(rng, q, gain),
+        Gamma_Omega=_spd(rng, n, 2 * gain),
+        Gamma_Lambda=_spd(rng, m, gain),
+        gamma=0.01,
+        kappa=0.02,
+        Lambda_hat0=np.eye(m) + 0.05 * rng.normal(size=(m, m)),
+    )
+    plant = dict(
+        A=A * (1.0 + 0.05 * rng.normal(size=(n, n))),
+        B=B * (1.0 + 0.05 * rng.normal(size=(n, m))),
+        M=M * (1.0 + 0.05 * rng.normal()),
+        eps=eps * 1.1,
+        Omega=0.1 * rng.normal(size=(n, m)),
+        Lambda=np.eye(m) + 0.1 * rng.normal(size=(m, m)),
+    )
     t = 1e-3 * np.arange(steps + 1)
     freqs = rng.uniform(1.0, 6.0, size=q)
     phases = rng.uniform(0, 2 * np.pi, size=q)
@@ -113,36 +149,62 @@ def cases():
     out["mrac_paper_zero"] = (c, "mrac", "zero", {})
     c = paper()
     dist = 0.2 * np.random.default_rng(3).normal(size=(c["r"].shape[0], 2))
-    out["bomac_paper_limits_disturbance"] = (c, "bomac", "linear", dict(
-        u_min=np.array([-0.05, -0.03]), u_max=np.array([0.03, 0.05]),
-        u_rate=np.array([np.inf, 0.2]), d=dist))
+    out["bomac_paper_limits_disturbance"] = (
+        c,
+        "bomac",
+        "linear",
+        dict(
+            u_min=np.array([-0.05, -0.03]),
+            u_max=np.array([0.03, 0.05]),
+            u_rate=np.array([np.inf, 0.2]),
+            d=dist,
+        ),
+    )
     # A coupled actuator (M not diagonal): a channel resting on its bound must
     # have u' = 0 in every RK4 stage, or the coupling carries it into the other.
-    out["bomac_n3m2q2_limits_coupled_zero"] = (random(3, 2, 2, 32), "bomac", "zero", dict(
-        u_min=np.array([-0.08, -0.08]), u_max=np.array([0.08, 0.08]),
-        u_rate=np.array([2.0, np.inf])))
+    out["bomac_n3m2q2_limits_coupled_zero"] = (
+        random(3, 2, 2, 32),
+        "bomac",
+        "zero",
+        dict(
+            u_min=np.array([-0.08, -0.08]),
+            u_max=np.array([0.08, 0.08]),
+            u_rate=np.array([2.0, np.inf]),
+        ),
+    )
     # Lambda_hat - Lambda_hat(0) reaches the bound 1.0, moves along it, then
     # comes back inside (inward motion is kept).
-    out["bomac_n3m2q2_projection"] = (random(3, 2, 2, 12), "bomac", "linear",
-                                      dict(theta_max=1.0))
-    out["bomac_n3m2q2_noise_zero"] = (random(3, 2, 2, 31), "bomac", "zero", dict(
-        noise_std=np.array([0.01, 0.0, 0.02]), noise_seed=2**64 - 1))
+    out["bomac_n3m2q2_projection"] = (random(3, 2, 2, 12), "bomac", "linear", dict(theta_max=1.0))
+    out["bomac_n3m2q2_noise_zero"] = (
+        random(3, 2, 2, 31),
+        "bomac",
+        "zero",
+        dict(noise_std=np.array([0.01, 0.0, 0.02]), noise_seed=2**64 - 1),
+    )
     out["ocm_n3m1q2_linear"] = (random(3, 1, 2, 15), "ocm", "linear", {})
-    out["mrac_n4m2q3_projection_zero"] = (random(4, 2, 3, 14), "mrac", "zero",
-                                          dict(theta_max=0.05))
+    out["mrac_n4m2q3_projection_zero"] = (random(4, 2, 3, 14), "mrac", "zero", dict(theta_max=0.05))
     c = random(3, 2, 2, 33)
     rng = np.random.default_rng(5)
     # k = 2 controller states, input [r; x] of q + n = 5
-    ss = (-2.0 * np.eye(2) + 0.3 * rng.normal(size=(2, 2)), rng.normal(size=(2, 5)),
-          0.5 * rng.normal(size=(2, 2)), 0.5 * rng.normal(size=(2, 5)))
-    out["statespace_n3m2q2_limits"] = (c, "statespace", "linear", dict(
-        statespace=ss, u_min=-0.05, u_max=0.05, u_rate=3.0))
+    ss = (
+        -2.0 * np.eye(2) + 0.3 * rng.normal(size=(2, 2)),
+        rng.normal(size=(2, 5)),
+        0.5 * rng.normal(size=(2, 2)),
+        0.5 * rng.normal(size=(2, 5)),
+    )
+    out["statespace_n3m2q2_limits"] = (
+        c,
+        "statespace",
+        "linear",
+        dict(statespace=ss, u_min=-0.05, u_max=0.05, u_rate=3.0),
+    )
     return out
 
 
 # ----------------------------------------------------------------------------
 # writing
 # ----------------------------------------------------------------------------
+
 
 def _law_inputs(case, variant, ext):
     """The adaptive parameters as the core takes them, from the reference's design."""
@@ -152,24 +214,44 @@ def _law_inputs(case, variant, ext):
     if variant == "statespace":
         a, b, cc, d = ext["statespace"]
         return dict(ss_a=a, ss_b=b, ss_c=cc, ss_d=d)
-    mats = controller_matrices(variant, c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"],
-                               c["Q"], c["W"])
-    out = dict(eps_c=mats["eps"], k_x=mats["K_x"], k_r=mats["K_r"], p=mats["P"],
-               gamma_x=as_matrix(c["Gamma_x"], n), gamma_r=as_matrix(c["Gamma_r"], q),
-               gamma_omega=as_matrix(c["Gamma_Omega"], n), gamma=c["gamma"])
+    mats = controller_matrices(
+        variant, c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"], c["Q"], c["W"]
+    )
+    out = dict(
+        eps_c=mats["eps"],
+        k_x=mats["K_x"],
+        k_r=mats["K_r"],
+        p=mats["P"],
+        gamma_x=as_matrix(c["Gamma_x"], n),
+        gamma_r=as_matrix(c["Gamma_r"], q),
+        gamma_omega=as_matrix(c["Gamma_Omega"], n),
+        gamma=c["gamma"],
+    )
     if variant == "mrac":
-        out.update(a_c=np.asarray(c["A"], float), b_c=np.asarray(c["B"], float),
-                   u=np.zeros((n, n)), gamma_lambda=np.eye(m), kappa=0.0,
-                   lambda_hat0=np.eye(m))
+        out.update(
+            a_c=np.asarray(c["A"], float),
+            b_c=np.asarray(c["B"], float),
+            u=np.zeros((n, n)),
+            gamma_lambda=np.eye(m),
+            kappa=0.0,
+            lambda_hat0=np.eye(m),
+        )
     else:
         bomac_ = variant == "bomac"
         # OCM's Λ̂ slot holds sgnΛ (I here); only BOMAL starts from Λ̂₀.
-        lh0 = (np.asarray(c["Lambda_hat0"], float) if bomac_ and c["Lambda_hat0"] is not None
-               else np.eye(m))
-        out.update(a_c=mats["A_P"], b_c=mats["B_P"],
-                   u=mats["U"] if bomac_ else np.zeros((n, n)),
-                   gamma_lambda=as_matrix(c["Gamma_Lambda"], m) if bomac_ else np.eye(m),
-                   kappa=c["kappa"] if bomac_ else 0.0, lambda_hat0=lh0)
+        lh0 = (
+            np.asarray(c["Lambda_hat0"], float)
+            if bomac_ and c["Lambda_hat0"] is not None
+            else np.eye(m)
+        )
+        out.update(
+            a_c=mats["A_P"],
+            b_c=mats["B_P"],
+            u=mats["U"] if bomac_ else np.zeros((n, n)),
+            gamma_lambda=as_matrix(c["Gamma_Lambda"], m) if bomac_ else np.eye(m),
+            kappa=c["kappa"] if bomac_ else 0.0,
+            lambda_hat0=lh0,
+        )
     if ext.get("theta_max") is not None:
         out["theta_max"] = ext["theta_max"]
     return out
@@ -183,20 +265,38 @@ def _m(key, value):
 
 def run_reference(case, variant, hold, ext):
     c, p = case["ctrl"], case["plant"]
-    return ref_simulate(p["A"], p["B"], p["eps"], p["M"], p["Omega"], p["Lambda"], **c,
-                        r=case["r"], dt=case["dt"], hold=hold, x0=case["x0"],
-                        variant=variant, **ext)
+    return ref_simulate(
+        p["A"],
+        p["B"],
+        p["eps"],
+        p["M"],
+        p["Omega"],
+        p["Lambda"],
+        **c,
+        r=case["r"],
+        dt=case["dt"],
+        hold=hold,
+        x0=case["x0"],
+        variant=variant,
+        **ext,
+    )
 
 
 def fixture_text(name, case, variant, hold, ext):
     c, p = case["ctrl"], case["plant"]
     n, m = np.asarray(p["B"]).shape
     ref = run_reference(case, variant, hold, ext)
-    lines = [f"# {name}: generated by tests/make_rust_fixtures.py from tests/reference_numpy.py",
-             f"s kind {variant}", f"s hold {hold}", _m("dt", case["dt"]),
-             _m("record_every", RECORD_EVERY),
-             _m("plant_a", p["A"]), _m("plant_b", p["B"]), _m("plant_m", as_matrix(p["M"], m)),
-             _m("plant_eps", p["eps"])]
+    lines = [
+        f"# {name}: generated by tests/make_rust_fixtures.py from tests/reference_numpy.py",
+        f"s kind {variant}",
+        f"s hold {hold}",
+        _m("dt", case["dt"]),
+        _m("record_every", RECORD_EVERY),
+        _m("plant_a", p["A"]),
+        _m("plant_b", p["B"]),
+        _m("plant_m", as_matrix(p["M"], m)),
+        _m("plant_eps", p["eps"]),
+    ]
     if p.get("Omega") is not None:
         lines.append(_m("plant_omega", p["Omega"]))
     if p.get("Lambda") is not None:
@@ -222,29 +322,67 @@ def fixture_text(name, case, variant, hold, ext):
 def package_deviation(case, variant, hold, ext, ref):
     """For --check only: max relative deviation of the installed package."""
     import bomac
+
     c, p = case["ctrl"], case["plant"]
-    plant = bomac.Plant(**p, **{k: ext[k] for k in ("u_min", "u_max", "u_rate", "noise_std",
-                                                    "noise_seed") if k in ext})
-    keys = dict(bomac=("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x", "Gamma_r",
-                       "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa", "Lambda_hat0"),
-                ocm=("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
-                     "Gamma_Omega", "gamma", "Lambda_hat0"),
-                mrac=("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"))
+    plant = bomac.Plant(
+        **p,
+        **{k: ext[k] for k in ("u_min", "u_max", "u_rate", "noise_std", "noise_seed") if k in ext},
+    )
+    keys = dict(
+        bomac=(
+            "A",
+            "B",
+            "M",
+            "eps",
+            "Am",
+            "Bm",
+            "Q",
+            "W",
+            "Gamma_x",
+            "Gamma_r",
+            "Gamma_Omega",
+            "Gamma_Lambda",
+            "gamma",
+            "kappa",
+            "Lambda_hat0",
+        ),
+        ocm=(
+            "A",
+            "B",
+            "M",
+            "eps",
+            "Am",
+            "Bm",
+            "Q",
+            "Gamma_x",
+            "Gamma_r",
+            "Gamma_Omega",
+            "gamma",
+            "Lambda_hat0",
+        ),
+        mrac=("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"),
+    )
     if variant == "statespace":
         ctrl = bomac.StateSpaceController(*ext["statespace"], Am=c["Am"], Bm=c["Bm"])
     else:
         cls = dict(bomac=bomac.Bomac, ocm=bomac.Ocm, mrac=bomac.Mrac)[variant]
         ctrl = cls(**{k: c[k] for k in keys[variant]}, theta_max=ext.get("theta_max"))
-    res = bomac.simulate(plant, ctrl, case["r"], dt=case["dt"], hold=hold, x0=case["x0"],
-                         d=ext.get("d"))
-    return max(float(np.max(np.abs(getattr(res, k) - ref[k]))
-                     / max(1.0, float(np.max(np.abs(ref[k]))))) for k in EXPECTED)
+    res = bomac.simulate(
+        plant, ctrl, case["r"], dt=case["dt"], hold=hold, x0=case["x0"], d=ext.get("d")
+    )
+    return max(
+        float(np.max(np.abs(getattr(res, k) - ref[k])) / max(1.0, float(np.max(np.abs(ref[k])))))
+        for k in EXPECTED
+    )
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--check", action="store_true",
-                    help="also report how far the installed package is from each fixture")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="also report how far the installed package is from each fixture",
+    )
     ap.add_argument("--out", default=OUT)
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)

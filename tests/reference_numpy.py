@@ -104,8 +104,13 @@ def controller_matrices(variant, A, B, M, eps, Am, Bm, Q, W=None):
     if variant in ("bomac", "ocm"):
         d = ref_design(A, B, M, eps, Am, Bm, Q, W if W is not None else 1.0)
         return dict(
-            A_P=d["A_P"], B_P=d["B_P"], K_x=d["K_x"], K_r=d["K_r"],
-            P=d["P"], U=d["U"], eps=float(eps),
+            A_P=d["A_P"],
+            B_P=d["B_P"],
+            K_x=d["K_x"],
+            K_r=d["K_r"],
+            P=d["P"],
+            U=d["U"],
+            eps=float(eps),
         )
     if variant == "mrac":
         A = np.asarray(A, dtype=float)
@@ -115,8 +120,13 @@ def controller_matrices(variant, A, B, M, eps, Am, Bm, Q, W=None):
         K_r = np.linalg.lstsq(B, np.asarray(Bm, dtype=float), rcond=None)[0]
         P = lyapunov(Am, as_matrix(Q, n))
         return dict(
-            A_P=A.copy(), B_P=B.copy(), K_x=K_x, K_r=K_r,
-            P=P, U=np.zeros((n, n)), eps=1.0,
+            A_P=A.copy(),
+            B_P=B.copy(),
+            K_x=K_x,
+            K_r=K_r,
+            P=P,
+            U=np.zeros((n, n)),
+            eps=1.0,
         )
     raise ValueError(f"unknown variant {variant!r}")
 
@@ -181,6 +191,7 @@ class Rng:
 # ideal gains of Remark 3
 # ----------------------------------------------------------------------------
 
+
 def ref_ideal_gains(A, B, M, eps, Am, Bm, Omega_star, Lambda_t=None):
     """Delta K_x*, Delta K_r* of Remark 3 for the true Omega*, Lambda_t.
 
@@ -213,6 +224,7 @@ def ref_ideal_gains(A, B, M, eps, Am, Bm, Omega_star, Lambda_t=None):
 # closed loop
 # ----------------------------------------------------------------------------
 
+
 def _project(theta, dtheta, bound):
     """Remove the outward radial part of dtheta where |theta| >= bound."""
     norm2 = float(np.sum(theta * theta))
@@ -223,12 +235,40 @@ def _project(theta, dtheta, bound):
 
 
 def ref_simulate(
-    At, Bt, epst, Mt, Omega_star, Lambda_t,
-    A=None, B=None, M=None, eps=None, Am=None, Bm=None, Q=None, W=None,
-    Gamma_x=None, Gamma_r=None, Gamma_Omega=None,
-    r=None, dt=None, Gamma_Lambda=None, gamma=0.0, kappa=0.0, Lambda_hat0=None,
-    hold="linear", x0=None, variant="bomac", theta_max=None, sign_Lambda=None,
-    u_min=None, u_max=None, u_rate=None, noise_std=None, noise_seed=0, d=None,
+    At,
+    Bt,
+    epst,
+    Mt,
+    Omega_star,
+    Lambda_t,
+    A=None,
+    B=None,
+    M=None,
+    eps=None,
+    Am=None,
+    Bm=None,
+    Q=None,
+    W=None,
+    Gamma_x=None,
+    Gamma_r=None,
+    Gamma_Omega=None,
+    r=None,
+    dt=None,
+    Gamma_Lambda=None,
+    gamma=0.0,
+    kappa=0.0,
+    Lambda_hat0=None,
+    hold="linear",
+    x0=None,
+    variant="bomac",
+    theta_max=None,
+    sign_Lambda=None,
+    u_min=None,
+    u_max=None,
+    u_rate=None,
+    noise_std=None,
+    noise_seed=0,
+    d=None,
     statespace=None,
 ):
     """Closed-loop simulation by classic RK4.
@@ -259,8 +299,9 @@ def ref_simulate(
     limited = not (u_min is None and u_max is None and u_rate is None)
     lo = np.full(m, -np.inf) if u_min is None else np.broadcast_to(np.asarray(u_min, float), (m,))
     hi = np.full(m, np.inf) if u_max is None else np.broadcast_to(np.asarray(u_max, float), (m,))
-    rate = (np.full(m, np.inf) if u_rate is None
-            else np.broadcast_to(np.asarray(u_rate, float), (m,)))
+    rate = (
+        np.full(m, np.inf) if u_rate is None else np.broadcast_to(np.asarray(u_rate, float), (m,))
+    )
     std = np.zeros(n) if noise_std is None else np.broadcast_to(np.asarray(noise_std, float), (n,))
     noisy = bool(np.any(std > 0))
     dist = None if d is None else np.asarray(d, dtype=float).reshape(N + 1, m)
@@ -268,7 +309,13 @@ def ref_simulate(
     if adaptive:
         c = controller_matrices(variant, A, B, M, eps, Am, Bm, Q, W)
         A_P, B_P, K_x, K_r, P, U, e_c = (
-            c["A_P"], c["B_P"], c["K_x"], c["K_r"], c["P"], c["U"], c["eps"]
+            c["A_P"],
+            c["B_P"],
+            c["K_x"],
+            c["K_r"],
+            c["P"],
+            c["U"],
+            c["eps"],
         )
         Am_invT = np.linalg.inv(Am).T
         Gx = as_matrix(Gamma_x, n)
@@ -291,8 +338,12 @@ def ref_simulate(
     elif variant == "statespace":
         Ac, Bc, Cc, Dc = (np.asarray(a, dtype=float) for a in statespace)
         nc = Ac.shape[0]
-        Ac, Bc, Cc, Dc = (Ac.reshape(nc, nc), Bc.reshape(nc, q + n), Cc.reshape(m, nc),
-                          Dc.reshape(m, q + n))
+        Ac, Bc, Cc, Dc = (
+            Ac.reshape(nc, nc),
+            Bc.reshape(nc, q + n),
+            Cc.reshape(m, nc),
+            Dc.reshape(m, q + n),
+        )
     else:
         raise ValueError(f"unknown variant {variant!r}")
 
@@ -307,7 +358,7 @@ def ref_simulate(
 
     def deriv(s, rr, dd, noise):
         x, u, xm = s["x"], s["u"], s["x_m"]
-        xs = x + noise                    # what the controller measures
+        xs = x + noise  # what the controller measures
         v = control(s, rr, xs)
         out = {}
         u_seen = np.clip(u, lo, hi) if limited else u
@@ -343,8 +394,10 @@ def ref_simulate(
         elif variant == "ocm":
             Theta = np.vstack([OmP - s["dK_x"].T, -s["dK_r"].T])
             Phi = np.concatenate([xs, rr])
-            row = (e @ P @ B_P @ Lh0
-                   - e_c * gamma * (Phi @ Theta) @ B_P.T @ P @ np.linalg.inv(Am) @ B_P)
+            row = (
+                e @ P @ B_P @ Lh0
+                - e_c * gamma * (Phi @ Theta) @ B_P.T @ P @ np.linalg.inv(Am) @ B_P
+            )
             dTheta = -e_c * GT @ np.outer(Phi, row)
             dKx, dKr = -dTheta[:n].T, -dTheta[n:].T
             dOm = np.zeros((n, m))
@@ -365,8 +418,13 @@ def ref_simulate(
 
     state = dict(x=x0.copy(), u=np.zeros(m), x_m=x0.copy())
     if adaptive:
-        state.update(x_hat=x0.copy(), dK_x=np.zeros((m, n)), dK_r=np.zeros((m, q)),
-                     Omega_P=np.zeros((n, m)), Lambda_hat=Lh0.copy())
+        state.update(
+            x_hat=x0.copy(),
+            dK_x=np.zeros((m, n)),
+            dK_r=np.zeros((m, q)),
+            Omega_P=np.zeros((n, m)),
+            Lambda_hat=Lh0.copy(),
+        )
     if variant == "statespace":
         state["x_c"] = np.zeros(nc)
 
@@ -378,8 +436,16 @@ def ref_simulate(
         return np.array([std[i] * rng.normal() for i in range(n)])
 
     names = ["x", "u", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
-    shapes = dict(x=(n,), u=(m,), x_m=(n,), x_hat=(n,), dK_x=(m, n), dK_r=(m, q),
-                  Omega_P=(n, m), Lambda_hat=(m, m))
+    shapes = dict(
+        x=(n,),
+        u=(m,),
+        x_m=(n,),
+        x_hat=(n,),
+        dK_x=(m, n),
+        dK_r=(m, q),
+        Omega_P=(n, m),
+        Lambda_hat=(m, m),
+    )
     out = {k: np.zeros((N + 1,) + shapes[k]) for k in names}
     out["v"] = np.zeros((N + 1, m))
 
@@ -387,7 +453,7 @@ def ref_simulate(
         for name in names:
             if name in s:
                 out[name][k] = s[name]
-        if not adaptive:                 # no predictor: x_hat = x; Lh = I
+        if not adaptive:  # no predictor: x_hat = x; Lh = I
             out["x_hat"][k] = s["x"]
             out["Lambda_hat"][k] = np.eye(m)
         out["v"][k] = control(s, r[k], s["x"] + noise)

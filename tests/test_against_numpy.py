@@ -22,8 +22,7 @@ from reference_numpy import ref_design, ref_ideal_gains, ref_simulate
 TOL_SIM = 1e-9
 TOL_DESIGN = 1e-12
 
-ARRAYS = ["t", "x", "u", "v", "x_m", "x_hat", "e", "e_P",
-          "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
+ARRAYS = ["t", "x", "u", "v", "x_m", "x_hat", "e", "e_P", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
 STATE = ["x", "u", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
 
 
@@ -40,19 +39,34 @@ def rel_err(a, b):
 # cases
 # ----------------------------------------------------------------------------
 
+
 def paper_case():
     """The paper's turbofan numbers (section IV), with a nonzero Omega* and Lambda_t != I."""
     I2 = np.eye(2)
     A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
     B = np.array([[0.4829, 1.9816], [0.6643, -0.01428]])
     ctrl = dict(
-        A=A, B=B, M=-20.0 * I2, eps=0.1, Am=-10.0 * I2, Bm=10.0 * I2,
-        Q=10.0, W=1850.0, Gamma_x=100.0, Gamma_r=100.0,
-        Gamma_Omega=np.diag([1000.0, 50.0]), Gamma_Lambda=np.diag([45.0, 673.0]),
-        gamma=0.005, kappa=0.005, Lambda_hat0=None,
+        A=A,
+        B=B,
+        M=-20.0 * I2,
+        eps=0.1,
+        Am=-10.0 * I2,
+        Bm=10.0 * I2,
+        Q=10.0,
+        W=1850.0,
+        Gamma_x=100.0,
+        Gamma_r=100.0,
+        Gamma_Omega=np.diag([1000.0, 50.0]),
+        Gamma_Lambda=np.diag([45.0, 673.0]),
+        gamma=0.005,
+        kappa=0.005,
+        Lambda_hat0=None,
     )
     plant = dict(
-        A=A, B=B, M=-20.0 * I2, eps=0.1,
+        A=A,
+        B=B,
+        M=-20.0 * I2,
+        eps=0.1,
         Omega=0.3 * np.array([[1.0, -0.5], [0.2, 0.4]]),
         Lambda=np.diag([0.8, 1.1]),
     )
@@ -84,11 +98,20 @@ def random_case(n, m, q, seed, N=200, dt=1e-3, gain=300.0):
     Am = hurwitz(rng, n, 5.0)
     Bm = rng.normal(size=(n, q))
     ctrl = dict(
-        A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm,
-        Q=spd(rng, n, 5.0), W=spd(rng, n, 50.0),
-        Gamma_x=spd(rng, n, gain), Gamma_r=spd(rng, q, gain),
-        Gamma_Omega=spd(rng, n, 2 * gain), Gamma_Lambda=spd(rng, m, gain),
-        gamma=0.01, kappa=0.02,
+        A=A,
+        B=B,
+        M=M,
+        eps=eps,
+        Am=Am,
+        Bm=Bm,
+        Q=spd(rng, n, 5.0),
+        W=spd(rng, n, 50.0),
+        Gamma_x=spd(rng, n, gain),
+        Gamma_r=spd(rng, q, gain),
+        Gamma_Omega=spd(rng, n, 2 * gain),
+        Gamma_Lambda=spd(rng, m, gain),
+        gamma=0.01,
+        kappa=0.02,
         Lambda_hat0=np.eye(m) + 0.05 * rng.normal(size=(m, m)),
     )
     plant = dict(
@@ -105,8 +128,9 @@ def random_case(n, m, q, seed, N=200, dt=1e-3, gain=300.0):
     amps = rng.uniform(0.5, 1.5, size=q)
     r = amps * np.sin(np.outer(t, freqs) + phases) + 0.3 * np.outer(t, rng.normal(size=q))
     x0 = 0.05 * rng.normal(size=n)
-    return dict(name=f"random n={n} m={m} q={q} seed={seed}", ctrl=ctrl, plant=plant,
-                r=r, dt=dt, x0=x0)
+    return dict(
+        name=f"random n={n} m={m} q={q} seed={seed}", ctrl=ctrl, plant=plant, r=r, dt=dt, x0=x0
+    )
 
 
 RANDOM_SIZES = [(3, 2, 2, 11), (3, 1, 3, 12), (1, 1, 1, 13), (4, 2, 3, 14)]
@@ -123,13 +147,33 @@ def run_reference(case, variant, hold, **ext):
     """ext: theta_max, statespace, d and the plant extensions of PLANT_EXT."""
     c, p = case["ctrl"], case["plant"]
     return ref_simulate(
-        At=p["A"], Bt=p["B"], epst=p["eps"], Mt=p["M"], Omega_star=p["Omega"],
-        Lambda_t=p["Lambda"], **ext,
-        A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
-        Q=c["Q"], W=c["W"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
-        Gamma_Omega=c["Gamma_Omega"], Gamma_Lambda=c["Gamma_Lambda"],
-        gamma=c["gamma"], kappa=c["kappa"], Lambda_hat0=c["Lambda_hat0"],
-        r=case["r"], dt=case["dt"], hold=hold, x0=case["x0"], variant=variant,
+        At=p["A"],
+        Bt=p["B"],
+        epst=p["eps"],
+        Mt=p["M"],
+        Omega_star=p["Omega"],
+        Lambda_t=p["Lambda"],
+        **ext,
+        A=c["A"],
+        B=c["B"],
+        M=c["M"],
+        eps=c["eps"],
+        Am=c["Am"],
+        Bm=c["Bm"],
+        Q=c["Q"],
+        W=c["W"],
+        Gamma_x=c["Gamma_x"],
+        Gamma_r=c["Gamma_r"],
+        Gamma_Omega=c["Gamma_Omega"],
+        Gamma_Lambda=c["Gamma_Lambda"],
+        gamma=c["gamma"],
+        kappa=c["kappa"],
+        Lambda_hat0=c["Lambda_hat0"],
+        r=case["r"],
+        dt=case["dt"],
+        hold=hold,
+        x0=case["x0"],
+        variant=variant,
     )
 
 
@@ -147,35 +191,73 @@ def make_controller(c, variant, theta_max=None, statespace=None):
 def _make_adaptive(c, variant):
     if variant == "bomac":
         return bomac.Bomac(
-            A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
-            Q=c["Q"], W=c["W"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
-            Gamma_Omega=c["Gamma_Omega"], Gamma_Lambda=c["Gamma_Lambda"],
-            gamma=c["gamma"], kappa=c["kappa"], Lambda_hat0=c["Lambda_hat0"],
+            A=c["A"],
+            B=c["B"],
+            M=c["M"],
+            eps=c["eps"],
+            Am=c["Am"],
+            Bm=c["Bm"],
+            Q=c["Q"],
+            W=c["W"],
+            Gamma_x=c["Gamma_x"],
+            Gamma_r=c["Gamma_r"],
+            Gamma_Omega=c["Gamma_Omega"],
+            Gamma_Lambda=c["Gamma_Lambda"],
+            gamma=c["gamma"],
+            kappa=c["kappa"],
+            Lambda_hat0=c["Lambda_hat0"],
         )
     if variant == "ocm":
         return bomac.Ocm(
-            A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
-            Q=c["Q"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
-            Gamma_Omega=c["Gamma_Omega"], gamma=c["gamma"], Lambda_hat0=c["Lambda_hat0"],
+            A=c["A"],
+            B=c["B"],
+            M=c["M"],
+            eps=c["eps"],
+            Am=c["Am"],
+            Bm=c["Bm"],
+            Q=c["Q"],
+            Gamma_x=c["Gamma_x"],
+            Gamma_r=c["Gamma_r"],
+            Gamma_Omega=c["Gamma_Omega"],
+            gamma=c["gamma"],
+            Lambda_hat0=c["Lambda_hat0"],
         )
     if variant == "mrac":
         return bomac.Mrac(
-            A=c["A"], B=c["B"], Am=c["Am"], Bm=c["Bm"], Q=c["Q"],
-            Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
-            Gamma_Omega=c["Gamma_Omega"], gamma=c["gamma"],
+            A=c["A"],
+            B=c["B"],
+            Am=c["Am"],
+            Bm=c["Bm"],
+            Q=c["Q"],
+            Gamma_x=c["Gamma_x"],
+            Gamma_r=c["Gamma_r"],
+            Gamma_Omega=c["Gamma_Omega"],
+            gamma=c["gamma"],
         )
     raise ValueError(variant)
 
 
 def run_package(case, variant, hold, dt=None, r=None, **ext):
     p = case["plant"]
-    plant = bomac.Plant(A=p["A"], B=p["B"], M=p["M"], eps=p["eps"],
-                        Omega=p["Omega"], Lambda=p["Lambda"],
-                        **{k: ext[k] for k in PLANT_EXT if k in ext})
+    plant = bomac.Plant(
+        A=p["A"],
+        B=p["B"],
+        M=p["M"],
+        eps=p["eps"],
+        Omega=p["Omega"],
+        Lambda=p["Lambda"],
+        **{k: ext[k] for k in PLANT_EXT if k in ext},
+    )
     ctrl = make_controller(case["ctrl"], variant, ext.get("theta_max"), ext.get("statespace"))
-    return bomac.simulate(plant, ctrl, case["r"] if r is None else r,
-                          dt=case["dt"] if dt is None else dt, hold=hold, x0=case["x0"],
-                          d=ext.get("d"))
+    return bomac.simulate(
+        plant,
+        ctrl,
+        case["r"] if r is None else r,
+        dt=case["dt"] if dt is None else dt,
+        hold=hold,
+        x0=case["x0"],
+        d=ext.get("d"),
+    )
 
 
 def compare(case, variant, hold, **ext):
@@ -184,11 +266,18 @@ def compare(case, variant, hold, **ext):
     res = run_package(case, variant, hold, **ext)
     errs = {k: rel_err(getattr(res, k), ref[k]) for k in ARRAYS}
     worst = max(errs, key=errs.get)
-    print(f"\n[{case['name']} | {variant} | {hold}] worst {worst}={errs[worst]:.2e}  "
-          + " ".join(f"{k}={v:.1e}" for k, v in errs.items()))
+    print(
+        f"\n[{case['name']} | {variant} | {hold}] worst {worst}={errs[worst]:.2e}  "
+        + " ".join(f"{k}={v:.1e}" for k, v in errs.items())
+    )
     # informational only: error relative to each array's own scale
-    own = {k: float(np.max(np.abs(np.asarray(getattr(res, k)) - ref[k]))
-                     / max(1e-300, float(np.max(np.abs(ref[k]))))) for k in ARRAYS}
+    own = {
+        k: float(
+            np.max(np.abs(np.asarray(getattr(res, k)) - ref[k]))
+            / max(1e-300, float(np.max(np.abs(ref[k]))))
+        )
+        for k in ARRAYS
+    }
     print("    own-scale: " + " ".join(f"{k}={v:.1e}" for k, v in own.items()))
     bad = {k: v for k, v in errs.items() if not v <= TOL_SIM}
     assert not bad, f"{case['name']} {variant} {hold}: rel errors above {TOL_SIM}: {bad}"
@@ -249,32 +338,36 @@ def test_reference_linear_part_vs_solve_ivp():
         x, u, xm, xh = z[:2], z[2:4], z[4:6], z[6:8]
         rr = rfun(tt)
         v = d["K_x"] @ x + d["K_r"] @ rr
-        return np.concatenate([
-            p["A"] @ x + p["B"] @ Lt @ (u + Om.T @ x),
-            p["eps"] * p["M"] @ (u - v),
-            c["Am"] @ xm + c["Bm"] @ rr,
-            c["Am"] @ xh + (c["eps"] * d["A_P"] - c["Am"]) @ x + c["eps"] * d["B_P"] @ v,
-        ])
+        return np.concatenate(
+            [
+                p["A"] @ x + p["B"] @ Lt @ (u + Om.T @ x),
+                p["eps"] * p["M"] @ (u - v),
+                c["Am"] @ xm + c["Bm"] @ rr,
+                c["Am"] @ xh + (c["eps"] * d["A_P"] - c["Am"]) @ x + c["eps"] * d["B_P"] @ v,
+            ]
+        )
 
-    sol = solve_ivp(f, (0, t[-1]), np.zeros(8), t_eval=t, method="DOP853",
-                    rtol=1e-12, atol=1e-14)
+    sol = solve_ivp(f, (0, t[-1]), np.zeros(8), t_eval=t, method="DOP853", rtol=1e-12, atol=1e-14)
     for i, k in enumerate(["x", "u", "x_m", "x_hat"]):
-        assert rel_err(ref[k], sol.y[2 * i:2 * i + 2].T) < 1e-10, k
+        assert rel_err(ref[k], sol.y[2 * i : 2 * i + 2].T) < 1e-10, k
 
 
 # ----------------------------------------------------------------------------
 # design
 # ----------------------------------------------------------------------------
 
+
 def package_design(c):
-    return bomac.design(A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"],
-                        Bm=c["Bm"], Q=c["Q"], W=c["W"])
+    return bomac.design(
+        A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"], Q=c["Q"], W=c["W"]
+    )
 
 
 def test_design_paper_numbers():
     d = package_design(paper_case()["ctrl"])
-    check_paper_design({k: np.asarray(getattr(d, k)) for k in
-                        ["A_P", "B_P", "K_x", "K_r", "P", "U"]})
+    check_paper_design(
+        {k: np.asarray(getattr(d, k)) for k in ["A_P", "B_P", "K_x", "K_r", "P", "U"]}
+    )
 
 
 @pytest.mark.parametrize("which", ["paper"] + [f"{s}" for s in RANDOM_SIZES])
@@ -292,6 +385,7 @@ def test_design_matches_reference(which):
 # ----------------------------------------------------------------------------
 # closed loop
 # ----------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("hold", ["linear", "zero"])
 @pytest.mark.parametrize("variant", ["bomac", "ocm", "mrac"])
@@ -313,18 +407,38 @@ def test_ocm_with_a_negative_input_sign_follows_24():
     case = paper_case()
     case["plant"]["Lambda"] = np.diag([0.8, -1.1])
     c = case["ctrl"]
-    ctrl = bomac.Ocm(**{k: c[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
-                                          "Gamma_r", "gamma")}, sign_Lambda=[1.0, -1.0])
+    ctrl = bomac.Ocm(
+        **{k: c[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma")},
+        sign_Lambda=[1.0, -1.0],
+    )
     p = case["plant"]
-    plant = bomac.Plant(A=p["A"], B=p["B"], M=p["M"], eps=p["eps"], Omega=p["Omega"],
-                        Lambda=p["Lambda"])
+    plant = bomac.Plant(
+        A=p["A"], B=p["B"], M=p["M"], eps=p["eps"], Omega=p["Omega"], Lambda=p["Lambda"]
+    )
     res = bomac.simulate(plant, ctrl, case["r"], dt=case["dt"])
     ref = ref_simulate(
-        At=p["A"], Bt=p["B"], epst=p["eps"], Mt=p["M"], Omega_star=p["Omega"],
-        Lambda_t=p["Lambda"], A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"],
-        Bm=c["Bm"], Q=c["Q"], Gamma_x=c["Gamma_x"], Gamma_r=c["Gamma_r"],
-        Gamma_Omega=c["Gamma_Omega"], r=case["r"], dt=case["dt"], gamma=c["gamma"],
-        variant="ocm", sign_Lambda=[1.0, -1.0])
+        At=p["A"],
+        Bt=p["B"],
+        epst=p["eps"],
+        Mt=p["M"],
+        Omega_star=p["Omega"],
+        Lambda_t=p["Lambda"],
+        A=c["A"],
+        B=c["B"],
+        M=c["M"],
+        eps=c["eps"],
+        Am=c["Am"],
+        Bm=c["Bm"],
+        Q=c["Q"],
+        Gamma_x=c["Gamma_x"],
+        Gamma_r=c["Gamma_r"],
+        Gamma_Omega=c["Gamma_Omega"],
+        r=case["r"],
+        dt=case["dt"],
+        gamma=c["gamma"],
+        variant="ocm",
+        sign_Lambda=[1.0, -1.0],
+    )
     for k in ARRAYS:
         assert rel_err(getattr(res, k), ref[k]) <= TOL_SIM, k
     np.testing.assert_array_equal(res.Lambda_hat[-1], np.diag([1.0, -1.0]))
@@ -339,9 +453,20 @@ def test_simulate_default_x0_and_shapes():
     res = run_package(case, "bomac", "linear")
     ref = run_reference(case, "bomac", "linear")
     N1 = case["r"].shape[0]
-    shapes = dict(t=(N1,), x=(N1, 3), u=(N1, 2), v=(N1, 2), x_m=(N1, 3), x_hat=(N1, 3),
-                  e=(N1, 3), e_P=(N1, 3), dK_x=(N1, 2, 3), dK_r=(N1, 2, 2),
-                  Omega_P=(N1, 3, 2), Lambda_hat=(N1, 2, 2))
+    shapes = dict(
+        t=(N1,),
+        x=(N1, 3),
+        u=(N1, 2),
+        v=(N1, 2),
+        x_m=(N1, 3),
+        x_hat=(N1, 3),
+        e=(N1, 3),
+        e_P=(N1, 3),
+        dK_x=(N1, 2, 3),
+        dK_r=(N1, 2, 2),
+        Omega_P=(N1, 3, 2),
+        Lambda_hat=(N1, 2, 2),
+    )
     for k, s in shapes.items():
         assert np.shape(getattr(res, k)) == s, (k, np.shape(getattr(res, k)), s)
         assert rel_err(getattr(res, k), ref[k]) <= TOL_SIM, k
@@ -350,6 +475,7 @@ def test_simulate_default_x0_and_shapes():
 # ----------------------------------------------------------------------------
 # RK4 order
 # ----------------------------------------------------------------------------
+
 
 def convergence_case(scale):
     """Paper case; command = piecewise-linear interpolant of a sine on a coarse
@@ -367,8 +493,9 @@ def convergence_case(scale):
 
 def command(t, T, hc):
     tc = hc * np.arange(int(round(T / hc)) + 1)
-    return np.column_stack([np.interp(t, tc, -0.3 * np.sin(3 * tc)),
-                            np.interp(t, tc, 0.2 * np.sin(2 * tc + 0.3))])
+    return np.column_stack(
+        [np.interp(t, tc, -0.3 * np.sin(3 * tc)), np.interp(t, tc, 0.2 * np.sin(2 * tc + 0.3))]
+    )
 
 
 def convergence_ratio(runner, T, h):
@@ -412,6 +539,7 @@ def test_rk4_order_reference():
 # the extensions: actuator limits, projection, noise, disturbance, LTI laws
 # ----------------------------------------------------------------------------
 
+
 def _disturbance(case, seed=3, scale=0.2):
     rng = np.random.default_rng(seed)
     m = np.asarray(case["plant"]["B"]).shape[1]
@@ -443,9 +571,17 @@ def test_rate_limit_like_the_reference(variant):
 
 def test_position_and_rate_limits_with_noise_and_disturbance_like_the_reference():
     case = paper_case()
-    compare(case, "bomac", "zero", u_min=np.array([-0.05, -1.0]), u_max=np.array([0.02, 1.0]),
-            u_rate=np.array([0.5, 0.2]), noise_std=np.array([0.01, 0.02]), noise_seed=11,
-            d=_disturbance(case))
+    compare(
+        case,
+        "bomac",
+        "zero",
+        u_min=np.array([-0.05, -1.0]),
+        u_max=np.array([0.02, 1.0]),
+        u_rate=np.array([0.5, 0.2]),
+        noise_std=np.array([0.01, 0.02]),
+        noise_seed=11,
+        d=_disturbance(case),
+    )
 
 
 @pytest.mark.parametrize("seed", [0, 7, 2**64 - 1])
@@ -453,10 +589,12 @@ def test_seeded_sensor_noise_gives_the_references_draws(seed):
     """The controller sees the same noise sequence as the reference's
     reimplementation of the generator; a different seed gives another run."""
     case = random_case(3, 2, 2, 31, N=200)
-    res, ref = compare(case, "bomac", "linear", noise_std=np.array([0.01, 0.0, 0.02]),
-                       noise_seed=seed)
-    other = run_reference(case, "bomac", "linear", noise_std=np.array([0.01, 0.0, 0.02]),
-                          noise_seed=seed ^ 1)
+    res, ref = compare(
+        case, "bomac", "linear", noise_std=np.array([0.01, 0.0, 0.02]), noise_seed=seed
+    )
+    other = run_reference(
+        case, "bomac", "linear", noise_std=np.array([0.01, 0.0, 0.02]), noise_seed=seed ^ 1
+    )
     assert rel_err(res.v, other["v"]) > 1e-4
 
 
@@ -465,7 +603,7 @@ def test_input_disturbance_like_the_reference(hold):
     case = random_case(3, 2, 2, 32, N=200)
     res, ref = compare(case, "bomac", hold, d=_disturbance(case))
     plain = run_reference(case, "bomac", hold)
-    assert rel_err(res.x, plain["x"]) > 1e-5      # the disturbance did act
+    assert rel_err(res.x, plain["x"]) > 1e-5  # the disturbance did act
 
 
 def test_projection_holds_parameters_on_the_bound_like_the_reference():
@@ -476,7 +614,7 @@ def test_projection_holds_parameters_on_the_bound_like_the_reference():
     norm = np.sqrt((ref["Omega_P"] ** 2).sum(axis=(1, 2)))
     assert np.sum(norm >= 0.03) > 100
     free = run_reference(case, "bomac", "linear")
-    assert np.sqrt((free["Omega_P"] ** 2).sum(axis=(1, 2))).max() > 0.1   # free: 3x further
+    assert np.sqrt((free["Omega_P"] ** 2).sum(axis=(1, 2))).max() > 0.1  # free: 3x further
 
 
 def test_projection_lets_parameters_move_back_inside_like_the_reference():
@@ -486,7 +624,7 @@ def test_projection_lets_parameters_move_back_inside_like_the_reference():
     case = random_case(3, 2, 2, 12, N=300)
     res, ref = compare(case, "bomac", "linear", theta_max=1.0)
     dev = ref["Lambda_hat"] - case["ctrl"]["Lambda_hat0"]
-    norm = np.sqrt((dev ** 2).sum(axis=(1, 2)))
+    norm = np.sqrt((dev**2).sum(axis=(1, 2)))
     hit = int(np.argmax(norm >= 1.0))
     assert norm[hit] >= 1.0 and norm[hit:].min() < 0.7, (hit, norm[hit:].min())
     pkg = np.sqrt(((res.Lambda_hat - case["ctrl"]["Lambda_hat0"]) ** 2).sum(axis=(1, 2)))
@@ -509,8 +647,12 @@ def test_state_space_controller_like_the_reference():
     case = random_case(3, 2, 2, 33, N=200)
     rng = np.random.default_rng(5)
     k, n, m, q = 2, 3, 2, 2
-    ss = (-2.0 * np.eye(k) + 0.3 * rng.normal(size=(k, k)), rng.normal(size=(k, q + n)),
-          0.5 * rng.normal(size=(m, k)), 0.5 * rng.normal(size=(m, q + n)))
+    ss = (
+        -2.0 * np.eye(k) + 0.3 * rng.normal(size=(k, k)),
+        rng.normal(size=(k, q + n)),
+        0.5 * rng.normal(size=(m, k)),
+        0.5 * rng.normal(size=(m, q + n)),
+    )
     for hold in ("linear", "zero"):
         res, ref = compare(case, "statespace", hold, statespace=ss)
         assert np.array_equal(res.x_hat, res.x)
@@ -520,6 +662,7 @@ def test_state_space_controller_like_the_reference():
 # ideal gains of Remark 3
 # ----------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("which", ["paper", "zero_omega", "random"])
 def test_ideal_gains_match_the_reference_with_omega_and_lambda(which):
     case = paper_case() if which != "random" else random_case(3, 3, 2, 41)
@@ -527,15 +670,19 @@ def test_ideal_gains_match_the_reference_with_omega_and_lambda(which):
     Om = np.zeros_like(p["Omega"]) if which == "zero_omega" else p["Omega"]
     Lam = p["Lambda"]
     assert not np.allclose(Lam, np.eye(Lam.shape[0]))
-    d = bomac.design(A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"],
-                     Q=1.0, W=1.0)
+    d = bomac.design(
+        A=c["A"], B=c["B"], M=c["M"], eps=c["eps"], Am=c["Am"], Bm=c["Bm"], Q=1.0, W=1.0
+    )
     dKx, dKr = bomac.ideal_gains(d, Om, Lam)
     rx, rr, X = ref_ideal_gains(c["A"], c["B"], c["M"], c["eps"], c["Am"], c["Bm"], Om, Lam)
     # Both solve the same small linear systems; 1e-10 allows their conditioning.
     assert rel_err(dKx, rx) < 1e-10 and rel_err(dKr, rr) < 1e-10
     # and (21) holds exactly for square B_P Lambda
-    np.testing.assert_allclose(X @ (d.K_x + dKx), np.asarray(c["Am"]) / c["eps"] - d.A_P,
-                               atol=1e-9 * max(1.0, np.abs(d.A_P).max()))
+    np.testing.assert_allclose(
+        X @ (d.K_x + dKx),
+        np.asarray(c["Am"]) / c["eps"] - d.A_P,
+        atol=1e-9 * max(1.0, np.abs(d.A_P).max()),
+    )
     np.testing.assert_allclose(X @ (d.K_r + dKr), np.asarray(c["Bm"]) / c["eps"], atol=1e-9)
     # Lambda matters: with Lambda = I the gains differ
     dKx_I, _ = bomac.ideal_gains(d, Om, None)

@@ -16,18 +16,44 @@ from bomac.analysis import ideal_parameters, lyapunov
 # scalar plant, n = m = q = 1
 # ----------------------------------------------------------------------------
 
-S = dict(a=-2.0, b=1.0, M=-1.0, eps=0.5, Am=-4.0, Bm=4.0, Q=2.0, W=3.0,
-         Gx=20.0, Gr=30.0, GO=50.0, GL=70.0)
+S = dict(
+    a=-2.0,
+    b=1.0,
+    M=-1.0,
+    eps=0.5,
+    Am=-4.0,
+    Bm=4.0,
+    Q=2.0,
+    W=3.0,
+    Gx=20.0,
+    Gr=30.0,
+    GO=50.0,
+    GL=70.0,
+)
 
 
 def scalar_case(omega=0.0, lam=1.0, gamma=0.0, kappa=0.0, Lambda_hat0=1.0, T=3.0, dt=1e-3):
     s = S
-    ctrl = bomac.Bomac(A=[[s["a"]]], B=[[s["b"]]], M=s["M"], eps=s["eps"], Am=[[s["Am"]]],
-                       Bm=[[s["Bm"]]], Q=s["Q"], W=s["W"], Gamma_x=s["Gx"], Gamma_r=s["Gr"],
-                       Gamma_Omega=s["GO"], Gamma_Lambda=s["GL"], gamma=gamma, kappa=kappa,
-                       Lambda_hat0=Lambda_hat0)
-    plant = bomac.Plant(A=[[s["a"]]], B=[[s["b"]]], M=s["M"], eps=s["eps"], Omega=[[omega]],
-                        Lambda=[[lam]])
+    ctrl = bomac.Bomac(
+        A=[[s["a"]]],
+        B=[[s["b"]]],
+        M=s["M"],
+        eps=s["eps"],
+        Am=[[s["Am"]]],
+        Bm=[[s["Bm"]]],
+        Q=s["Q"],
+        W=s["W"],
+        Gamma_x=s["Gx"],
+        Gamma_r=s["Gr"],
+        Gamma_Omega=s["GO"],
+        Gamma_Lambda=s["GL"],
+        gamma=gamma,
+        kappa=kappa,
+        Lambda_hat0=Lambda_hat0,
+    )
+    plant = bomac.Plant(
+        A=[[s["a"]]], B=[[s["b"]]], M=s["M"], eps=s["eps"], Omega=[[omega]], Lambda=[[lam]]
+    )
     # a constant command from t = 0: smooth after the start, so central
     # differences keep their O(dt²) accuracy everywhere
     r = np.full((int(round(T / dt)) + 1, 1), 0.5)
@@ -46,20 +72,32 @@ def scalar_closed_form(omega, lam):
     B_P, A_P = s["b"] * s["M"] / s["a"], s["M"]
     G = s["b"] * lam * s["M"] / (s["a"] + s["b"] * lam * omega)
     K_x, K_r = (s["Am"] - s["a"]) / s["b"], s["Bm"] / s["b"]
-    return dict(B_P=B_P, A_P=A_P, Lambda=G / B_P, Omega_P=0.0,
-                dK_x=(s["Am"] / s["eps"] - A_P) / G - K_x, dK_r=s["Bm"] / s["eps"] / G - K_r,
-                K_x=K_x, K_r=K_r, P=-s["eps"] * s["Q"] / (2 * s["Am"]),
-                U=-s["eps"] * s["W"] / (2 * s["Am"]))
+    return dict(
+        B_P=B_P,
+        A_P=A_P,
+        Lambda=G / B_P,
+        Omega_P=0.0,
+        dK_x=(s["Am"] / s["eps"] - A_P) / G - K_x,
+        dK_r=s["Bm"] / s["eps"] / G - K_r,
+        K_x=K_x,
+        K_r=K_r,
+        P=-s["eps"] * s["Q"] / (2 * s["Am"]),
+        U=-s["eps"] * s["W"] / (2 * s["Am"]),
+    )
 
 
 def scalar_V(res, cf):
     """(51) for scalars, written out."""
     s = S
     e, eP = res.e[:, 0], res.e_P[:, 0]
-    return (cf["P"] * e**2 + cf["U"] * eP**2 + (res.dK_x[:, 0, 0] - cf["dK_x"]) ** 2 / s["Gx"]
-            + (res.dK_r[:, 0, 0] - cf["dK_r"]) ** 2 / s["Gr"]
-            + (res.Omega_P[:, 0, 0] - cf["Omega_P"]) ** 2 / s["GO"]
-            + (res.Lambda_hat[:, 0, 0] - cf["Lambda"]) ** 2 / s["GL"])
+    return (
+        cf["P"] * e**2
+        + cf["U"] * eP**2
+        + (res.dK_x[:, 0, 0] - cf["dK_x"]) ** 2 / s["Gx"]
+        + (res.dK_r[:, 0, 0] - cf["dK_r"]) ** 2 / s["Gr"]
+        + (res.Omega_P[:, 0, 0] - cf["Omega_P"]) ** 2 / s["GO"]
+        + (res.Lambda_hat[:, 0, 0] - cf["Lambda"]) ** 2 / s["GL"]
+    )
 
 
 def test_scalar_ideal_values_and_V0_in_closed_form():
@@ -70,8 +108,11 @@ def test_scalar_ideal_values_and_V0_in_closed_form():
     for key in ("Lambda", "Omega_P", "dK_x", "dK_r"):
         assert getattr(ip, key)[0, 0] == pytest.approx(cf[key], rel=1e-12, abs=1e-12), key
     # e(0) = e_P(0) = 0 and ΔK_x = ΔK_r = Ω_P = 0 at the start: only the ideal values remain
-    V0 = (cf["dK_x"] ** 2 / S["Gx"] + cf["dK_r"] ** 2 / S["Gr"]
-          + (L0 - lam * S["a"] / (S["a"] + S["b"] * lam * omega)) ** 2 / S["GL"])
+    V0 = (
+        cf["dK_x"] ** 2 / S["Gx"]
+        + cf["dK_r"] ** 2 / S["Gr"]
+        + (L0 - lam * S["a"] / (S["a"] + S["b"] * lam * omega)) ** 2 / S["GL"]
+    )
     lya = lyapunov(res, ctrl, plant)
     assert lya.V[0] == pytest.approx(V0, rel=1e-12)
     assert V0 > 1  # not trivially zero: ΔK_x* = 2.47, ΔK_r* = 7.35 here
@@ -119,25 +160,34 @@ def test_scalar_derivative_without_modification_or_uncertainty():
     v_t = dKx_t * x + dKr_t * r - Om * x
     v = (cf["K_x"] + res.dK_x[:, 0, 0]) * x + (cf["K_r"] + res.dK_r[:, 0, 0]) * r - Om * x
     sigma, sigma_P = Lh_t * v_t, -Lh_t * Om * x
-    xdot = s["a"] * x + s["b"] * u                      # the true plant (1)
+    xdot = s["a"] * x + s["b"] * u  # the true plant (1)
     delta = xdot - eps * (cf["A_P"] * x + cf["B_P"] * cf["Lambda"] * v)
-    closed = (eps * (-s["Q"] * e**2 + 2 * cf["P"] * cf["B_P"] * sigma * e
-                     - s["W"] * eP**2 + 2 * cf["U"] * cf["B_P"] * sigma_P * eP)
-              - 2 * (cf["P"] * e + cf["U"] * eP) * delta)
+    closed = (
+        eps
+        * (
+            -s["Q"] * e**2
+            + 2 * cf["P"] * cf["B_P"] * sigma * e
+            - s["W"] * eP**2
+            + 2 * cf["U"] * cf["B_P"] * sigma_P * eP
+        )
+        - 2 * (cf["P"] * e + cf["U"] * eP) * delta
+    )
     fd, ok, trunc = central_difference(scalar_V(res, cf), res.dt, res.r)
     scale = np.max(np.abs(closed))
     assert scale > 1e-3 and trunc < 1e-4 * scale  # a moving V, a small truncation error
-    assert ok.all()                               # a constant command has no corner
+    assert ok.all()  # a constant command has no corner
     assert np.max(np.abs(fd - closed[1:-1])) <= 2 * trunc + 1e-12 * scale
     lya = lyapunov(res, ctrl, plant)
     np.testing.assert_allclose(lya.V_dot, closed, rtol=0, atol=1e-10 * scale)
-    np.testing.assert_allclose(lya.boundary_layer, -2 * (cf["P"] * e + cf["U"] * eP) * delta,
-                               rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(
+        lya.boundary_layer, -2 * (cf["P"] * e + cf["U"] * eP) * delta, rtol=0, atol=1e-10 * scale
+    )
 
 
 # ----------------------------------------------------------------------------
 # the paper's case
 # ----------------------------------------------------------------------------
+
 
 def turbofan_run(scenario="nominal", t_end=12.0, plant_scale=1.0, record_every=1):
     """The SLC mission compressed to 12 s (ramps 1.71–3.43 s and 6.86–8.57 s)."""
@@ -153,11 +203,16 @@ def boundary_terms(res, ctrl, plant, ip):
     d = ctrl.design
     x, r = res.x, res.r
     xdot = x @ plant.A.T + (res.u + x @ plant.Omega) @ (plant.B @ plant.Lambda).T
-    v = np.einsum("kij,kj->ki", d.K_x + res.dK_x, x) + np.einsum(
-        "kij,kj->ki", d.K_r + res.dK_r, r) - np.einsum("kji,kj->ki", res.Omega_P, x)
-    v_t = (np.einsum("kij,kj->ki", res.dK_x - ip.dK_x, x)
-           + np.einsum("kij,kj->ki", res.dK_r - ip.dK_r, r)
-           - np.einsum("kji,kj->ki", res.Omega_P - ip.Omega_P, x))
+    v = (
+        np.einsum("kij,kj->ki", d.K_x + res.dK_x, x)
+        + np.einsum("kij,kj->ki", d.K_r + res.dK_r, r)
+        - np.einsum("kji,kj->ki", res.Omega_P, x)
+    )
+    v_t = (
+        np.einsum("kij,kj->ki", res.dK_x - ip.dK_x, x)
+        + np.einsum("kij,kj->ki", res.dK_r - ip.dK_r, r)
+        - np.einsum("kji,kj->ki", res.Omega_P - ip.Omega_P, x)
+    )
     BPL = d.B_P @ ip.Lambda
     d1 = xdot - (x @ d.Am.T + r @ d.Bm.T + d.eps * v_t @ BPL.T)
     d2 = xdot - d.eps * (x @ d.A_P.T + (v + x @ ip.Omega_P) @ BPL.T)
@@ -178,7 +233,7 @@ def test_turbofan_V_finite_nonnegative_and_derivative_exact(slc):
     assert 11 < lya.V[0] < 13
     fd, ok, trunc = central_difference(lya.V, res.dt, res.r)
     scale = np.max(np.abs(lya.V_dot))
-    assert ok.mean() > 0.99                       # only the four ramp corners are left out
+    assert ok.mean() > 0.99  # only the four ramp corners are left out
     assert np.max(np.abs(fd - lya.V_dot[1:-1])[ok]) <= 2 * trunc + 1e-9 * scale
     assert trunc < 1e-3 * scale
 
@@ -186,14 +241,15 @@ def test_turbofan_V_finite_nonnegative_and_derivative_exact(slc):
 def test_turbofan_consistent_with_57_outside_the_set(slc):
     ctrl, plant, res, lya = slc
     out = lya.outside
-    assert 10 < out.sum() < out.size / 2        # the ramp leaves the set (62), then returns
+    assert 10 < out.sum() < out.size / 2  # the ramp leaves the set (62), then returns
     assert not out[-1]
     assert lya.bound_holds and np.all(lya.bound[out] < 0) and np.all(lya.V_dot_reduced[out] < 0)
     # (53) checked against an independent computation of what the reduced
     # model leaves out; to round-off of the largest term.
     bl = boundary_terms(res, ctrl, plant, lya.ideal)
-    np.testing.assert_allclose(lya.boundary_layer, bl, rtol=0,
-                               atol=1e-9 * np.max(np.abs(lya.V_dot)))
+    np.testing.assert_allclose(
+        lya.boundary_layer, bl, rtol=0, atol=1e-9 * np.max(np.abs(lya.V_dot))
+    )
     # The numerical dV/dt minus that term obeys (57) outside the set, to the
     # finite-difference error.
     fd, ok, trunc = central_difference(lya.V, res.dt, res.r)
@@ -208,7 +264,7 @@ def test_turbofan_boundary_layer_is_what_breaks_the_theorem(slc):
     ctrl, plant, res, lya = slc
     rising = lya.outside & (lya.V_dot > 0)
     assert rising.any() and not lya.consistent
-    assert np.all(lya.V_dot_reduced[rising] < 0)     # the rise is all boundary layer
+    assert np.all(lya.V_dot_reduced[rising] < 0)  # the rise is all boundary layer
     ctrl, fast, res_fast = turbofan_run(plant_scale=10.0, record_every=10)
     fast_lya = lyapunov(res_fast, ctrl, fast)
     np.testing.assert_allclose(fast_lya.ideal.dK_x, lya.ideal.dK_x, rtol=1e-9)
@@ -239,6 +295,7 @@ def test_turbofan_uncertain_ideal_values_follow_15_16():
 # Remark 3's rank condition
 # ----------------------------------------------------------------------------
 
+
 def test_ideal_gains_warn_when_m_below_n():
     rng = np.random.default_rng(3)
     A = -3 * np.eye(3) + 0.3 * rng.normal(size=(3, 3))
@@ -251,7 +308,7 @@ def test_ideal_gains_warn_when_m_below_n():
     X = np.linalg.solve(d.A + d.B @ Om.T, d.B @ d.M)
     res = np.linalg.norm(X @ (d.K_x + dKx) - (d.Am / d.eps - d.A_P))
     assert res > 1e-3 and f"{res:.3g}" in str(rec[0].message)
-    assert dKx.shape == (2, 3) and dKr.shape == (2, 2)     # still returned, as before
+    assert dKx.shape == (2, 3) and dKr.shape == (2, 2)  # still returned, as before
 
 
 def test_ideal_gains_silent_for_the_paper_case():
@@ -265,6 +322,7 @@ def test_ideal_gains_silent_for_the_paper_case():
 # ----------------------------------------------------------------------------
 # bad input
 # ----------------------------------------------------------------------------
+
 
 def test_bad_input_names_the_argument():
     case = bomac.presets.turbofan("slc", t_end=0.02)

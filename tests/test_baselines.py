@@ -117,7 +117,9 @@ def test_missing_cvxpy_raises_helpful_error(monkeypatch):
 def test_missing_dkpy_raises_helpful_error(monkeypatch):
     # Only dkpy missing: the others must be there for design_mu to get that far.
     monkeypatch.setitem(sys.modules, "dkpy", None)
-    with pytest.raises(bl.MissingDependencyError, match=r"needs dkpy: pip install 'bomac\[baselines\]'"):
+    with pytest.raises(
+        bl.MissingDependencyError, match=r"needs dkpy: pip install 'bomac\[baselines\]'"
+    ):
         bl.design_mu(A, B)
 
 
@@ -193,8 +195,11 @@ def test_lmi_rejects_too_few_inputs():
 
 @LMI
 def test_gain_scheduled_exact_at_design_points():
-    conds = {"slc": (A, B, 1.0), "ma0.5-h5": (0.655 * A, 0.655 * B, 0.655),
-             "ma1.0-h10": (0.512 * A, 0.512 * B, 0.512)}
+    conds = {
+        "slc": (A, B, 1.0),
+        "ma0.5-h5": (0.655 * A, 0.655 * B, 0.655),
+        "ma1.0-h10": (0.512 * A, 0.512 * B, 0.512),
+    }
     gs = bl.design_lmi_gain_scheduled(conds, **REGION)
     np.testing.assert_array_equal(gs.values, np.sort([1.0, 0.655, 0.512]))
     for name, (A_, B_, s) in conds.items():
@@ -209,8 +214,12 @@ def test_gain_scheduled_exact_at_design_points():
     # linear in between, clamped outside
     mid = 0.5 * (0.655 + 1.0)
     Kx_mid, Ki_mid = gs.gains(mid)
-    np.testing.assert_allclose(Kx_mid, 0.5 * (gs.designs["slc"].info["K_x"] + gs.designs["ma0.5-h5"].info["K_x"]))
-    np.testing.assert_allclose(Ki_mid, 0.5 * (gs.designs["slc"].info["K_i"] + gs.designs["ma0.5-h5"].info["K_i"]))
+    np.testing.assert_allclose(
+        Kx_mid, 0.5 * (gs.designs["slc"].info["K_x"] + gs.designs["ma0.5-h5"].info["K_x"])
+    )
+    np.testing.assert_allclose(
+        Ki_mid, 0.5 * (gs.designs["slc"].info["K_i"] + gs.designs["ma0.5-h5"].info["K_i"])
+    )
     assert gs.at(mid).info["interpolated"]
     np.testing.assert_array_equal(gs.gains(2.0)[0], gs.designs["slc"].info["K_x"])
     np.testing.assert_array_equal(gs.gains(0.1)[1], gs.designs["ma1.0-h10"].info["K_i"])

@@ -21,42 +21,55 @@ import bomac.cli
 from bomac.casefile import Case, load_case, loads_case
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "turbofan_slc.toml"
-RESULT_ARRAYS = ("t", "x", "u", "v", "x_m", "x_hat", "e", "e_P", "dK_x", "dK_r", "Omega_P",
-                 "Lambda_hat", "r")
+RESULT_ARRAYS = (
+    "t",
+    "x",
+    "u",
+    "v",
+    "x_m",
+    "x_hat",
+    "e",
+    "e_P",
+    "dK_x",
+    "dK_r",
+    "Omega_P",
+    "Lambda_hat",
+    "r",
+)
 
 # A one-state case; the numbers on the left are its line numbers.
 TINY_LINES = [
-    "[case]",                       # 1
-    'name = "tiny"',                # 2
-    "dt = 0.01",                    # 3
-    "t_end = 1.0",                  # 4
-    "",                             # 5
-    "[plant]",                      # 6
-    "A = [[-1.0]]",                 # 7
-    "B = [[1.0]]",                  # 8
-    "M = -20.0",                    # 9
-    "eps = 0.1",                    # 10
-    "",                             # 11
-    "[controller]",                 # 12
-    'kind = "bomac"',               # 13
-    "A = [[-1.0]]",                 # 14
-    "B = [[1.0]]",                  # 15
-    "M = -20.0",                    # 16
-    "eps = 0.1",                    # 17
-    "Am = [[-2.0]]",                # 18
-    "Bm = [[2.0]]",                 # 19
-    "Q = 1.0",                      # 20
-    "W = 1.0",                      # 21
-    "Gamma_x = 1.0",                # 22
-    "Gamma_r = 1.0",                # 23
-    "Gamma_Omega = 1.0",            # 24
-    "Gamma_Lambda = 1.0",           # 25
-    "gamma = 0.0",                  # 26
-    "kappa = 0.0",                  # 27
-    "",                             # 28
-    "[command]",                    # 29
-    "t = [0.0, 0.5, 1.0]",          # 30
-    "r = [[0.0], [1.0], [1.0]]",    # 31
+    "[case]",  # 1
+    'name = "tiny"',  # 2
+    "dt = 0.01",  # 3
+    "t_end = 1.0",  # 4
+    "",  # 5
+    "[plant]",  # 6
+    "A = [[-1.0]]",  # 7
+    "B = [[1.0]]",  # 8
+    "M = -20.0",  # 9
+    "eps = 0.1",  # 10
+    "",  # 11
+    "[controller]",  # 12
+    'kind = "bomac"',  # 13
+    "A = [[-1.0]]",  # 14
+    "B = [[1.0]]",  # 15
+    "M = -20.0",  # 16
+    "eps = 0.1",  # 17
+    "Am = [[-2.0]]",  # 18
+    "Bm = [[2.0]]",  # 19
+    "Q = 1.0",  # 20
+    "W = 1.0",  # 21
+    "Gamma_x = 1.0",  # 22
+    "Gamma_r = 1.0",  # 23
+    "Gamma_Omega = 1.0",  # 24
+    "Gamma_Lambda = 1.0",  # 25
+    "gamma = 0.0",  # 26
+    "kappa = 0.0",  # 27
+    "",  # 28
+    "[command]",  # 29
+    "t = [0.0, 0.5, 1.0]",  # 30
+    "r = [[0.0], [1.0], [1.0]]",  # 31
 ]
 
 
@@ -117,12 +130,21 @@ def test_example_controller_equals_the_preset(example, preset):
         else:
             assert np.array_equal(np.asarray(got, dtype=float), np.asarray(want)), key
     for key in ("A_P", "B_P", "K_x", "K_r", "P", "U", "Am", "Bm", "Q", "W", "M"):
-        assert np.array_equal(getattr(example.controller.design, key),
-                              getattr(preset.controller.design, key)), key
-    for attr in ("Gamma_x_", "Gamma_r_", "Gamma_Omega_", "Gamma_Lambda_", "gamma_", "kappa_",
-                 "Lambda_hat0_"):
-        assert np.array_equal(getattr(example.controller, attr),
-                              getattr(preset.controller, attr)), attr
+        assert np.array_equal(
+            getattr(example.controller.design, key), getattr(preset.controller.design, key)
+        ), key
+    for attr in (
+        "Gamma_x_",
+        "Gamma_r_",
+        "Gamma_Omega_",
+        "Gamma_Lambda_",
+        "gamma_",
+        "kappa_",
+        "Lambda_hat0_",
+    ):
+        assert np.array_equal(
+            getattr(example.controller, attr), getattr(preset.controller, attr)
+        ), attr
 
 
 def test_example_grid_command_and_scales_equal_the_preset(example, preset):
@@ -177,8 +199,10 @@ def test_cli_run_config_reports_errors_with_the_line(tmp_path, capsys):
 
 
 def test_cli_run_config_refuses_preset_flags_it_would_ignore(capsys):
-    assert bomac.cli.main(["run", "--config", str(EXAMPLE), "--controller", "ocm",
-                           "--t-end", "1"]) == 2
+    assert (
+        bomac.cli.main(["run", "--config", str(EXAMPLE), "--controller", "ocm", "--t-end", "1"])
+        == 2
+    )
     err = capsys.readouterr().err
     assert "--config" in err and "--controller" in err and "--t-end" in err
     assert "--dt" not in err  # only the flags actually given are named
@@ -191,8 +215,9 @@ def test_tiny_case_interpolates_knots_on_the_grid():
     case = loads_case(tiny())
     assert case.condition == "tiny" and case.r.shape == (101, 1)
     np.testing.assert_array_equal(case.t, np.arange(101) * 0.01)
-    np.testing.assert_allclose(case.r[:, 0], np.interp(case.t, [0, 0.5, 1], [0, 1, 1]),
-                               rtol=0, atol=0)
+    np.testing.assert_allclose(
+        case.r[:, 0], np.interp(case.t, [0, 0.5, 1], [0, 1, 1]), rtol=0, atol=0
+    )
     assert case.output_names == ("y1",) and case.design_x.tolist() == [1.0]
     assert case.input_names == ("u1",) and case.design_u.tolist() == [1.0]
     res = case.simulate()
@@ -208,8 +233,9 @@ def test_default_name_is_the_file_stem(tmp_path):
 
 def test_scalars_and_matrices_give_the_same_controller():
     scalar = loads_case(tiny())
-    matrix = loads_case(tiny(replace={9: "M = [[-20.0]]", 20: "Q = [[1.0]]",
-                                      22: "Gamma_x = [[1]]"}))
+    matrix = loads_case(
+        tiny(replace={9: "M = [[-20.0]]", 20: "Q = [[1.0]]", 22: "Gamma_x = [[1]]"})
+    )
     np.testing.assert_array_equal(scalar.controller.design.P, matrix.controller.design.P)
     np.testing.assert_array_equal(scalar.controller.Gamma_x_, matrix.controller.Gamma_x_)
     np.testing.assert_array_equal(scalar.plant.M, matrix.plant.M)
@@ -224,11 +250,14 @@ def test_hold_and_x0_reach_simulate():
     np.testing.assert_array_equal(res.x, same.x)
 
 
-@pytest.mark.parametrize("kind, keep", [
-    ("ocm", {"A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"}),
-    ("mrac", {"A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega"}),
-    ("fixed", {"A", "B", "Am", "Bm"}),
-])
+@pytest.mark.parametrize(
+    "kind, keep",
+    [
+        ("ocm", {"A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"}),
+        ("mrac", {"A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega"}),
+        ("fixed", {"A", "B", "Am", "Bm"}),
+    ],
+)
 def test_other_controller_kinds(kind, keep):
     lines = [f'kind = "{kind}"'] + [l for l in TINY_LINES[13:27] if l.split(" =")[0] in keep]
     text = "\n".join(TINY_LINES[:12] + lines + TINY_LINES[27:]) + "\n"
@@ -238,8 +267,13 @@ def test_other_controller_kinds(kind, keep):
 
 
 def test_static_statespace_controller_without_blocks():
-    ctrl = ['kind = "statespace"', "D_c = [[2.0, -1.0]]", "Am = [[-2.0]]", "Bm = [[2.0]]",
-            'name = "static"']
+    ctrl = [
+        'kind = "statespace"',
+        "D_c = [[2.0, -1.0]]",
+        "Am = [[-2.0]]",
+        "Bm = [[2.0]]",
+        'name = "static"',
+    ]
     text = "\n".join(TINY_LINES[:12] + ctrl + TINY_LINES[27:]) + "\n"
     case = loads_case(text)
     assert isinstance(case.controller, bomac.StateSpaceController)
@@ -251,9 +285,11 @@ def test_static_statespace_controller_without_blocks():
 
 def test_explicit_knots_match_the_mission_shape(example):
     text = EXAMPLE.read_text()
-    knots = ("t = [0.0, 5.0, 10.0, 20.0, 25.0, 30.0]\n"
-             "r = [[0.0, 0.0], [0.0, 0.0], [-0.30, -0.15], [-0.30, -0.15], [0.0, 0.0], "
-             "[0.0, 0.0]]\n")
+    knots = (
+        "t = [0.0, 5.0, 10.0, 20.0, 25.0, 30.0]\n"
+        "r = [[0.0, 0.0], [0.0, 0.0], [-0.30, -0.15], [-0.30, -0.15], [0.0, 0.0], "
+        "[0.0, 0.0]]\n"
+    )
     text = re.sub(r'mission = "turbofan"\nidle = .*\nbreakpoints = .*\n', knots, text)
     case = loads_case(text)
     np.testing.assert_allclose(case.r, example.r, rtol=0, atol=1e-15)
@@ -262,10 +298,15 @@ def test_explicit_knots_match_the_mission_shape(example):
 def test_uncertain_plant_from_file_matches_the_uncertain_preset():
     want = bomac.presets.turbofan("slc", scenario="uncertain", t_end=2.0)
     omega = want.plant.Omega
-    text = EXAMPLE.read_text().replace("t_end = 30.0", "t_end = 2.0").replace(
-        "# Omega = [[0.0, 0.0], [0.0, 0.0]]",
-        f"Omega = {[[float(v) for v in row] for row in omega]!r}").replace(
-        "breakpoints = [5.0, 10.0, 20.0, 25.0]", "")
+    text = (
+        EXAMPLE.read_text()
+        .replace("t_end = 30.0", "t_end = 2.0")
+        .replace(
+            "# Omega = [[0.0, 0.0], [0.0, 0.0]]",
+            f"Omega = {[[float(v) for v in row] for row in omega]!r}",
+        )
+        .replace("breakpoints = [5.0, 10.0, 20.0, 25.0]", "")
+    )
     case = loads_case(text)
     np.testing.assert_array_equal(case.plant.Omega, omega)
     np.testing.assert_array_equal(case.r, want.r)
@@ -327,8 +368,9 @@ def test_non_spd_gamma_after_multiline_arrays_in_the_example():
     text = text.replace(old, "Gamma_Lambda = [[45.0,  60.0],\n                [60.0, 45.0]]")
     line = 1 + text.splitlines().index("Gamma_Lambda = [[45.0,  60.0],")
     msg = error_of(text, source="turbofan_slc.toml")
-    assert msg.startswith(f"turbofan_slc.toml:{line}: controller.Gamma_Lambda: "
-                          "must be positive definite")
+    assert msg.startswith(
+        f"turbofan_slc.toml:{line}: controller.Gamma_Lambda: must be positive definite"
+    )
 
 
 def test_wrong_shape_names_the_key_and_line():
@@ -352,79 +394,103 @@ def test_knots_not_starting_at_zero():
 
 def test_other_knot_errors():
     assert error_of(tiny(replace={30: "t = [0.0, 0.5, 0.9]"})).startswith(
-        "case.toml:30: command.t: must end at case.t_end = 1")
+        "case.toml:30: command.t: must end at case.t_end = 1"
+    )
     assert error_of(tiny(replace={30: "t = [0.0, 0.5, 0.5]"})).startswith(
-        "case.toml:30: command.t: must be strictly increasing")
+        "case.toml:30: command.t: must be strictly increasing"
+    )
     assert error_of(tiny(insert={31: "idle = [0.1]"})).startswith(
-        'case.toml:32: command.idle: only allowed with mission = "turbofan"')
+        'case.toml:32: command.idle: only allowed with mission = "turbofan"'
+    )
     assert error_of(tiny(delete=[31])).startswith(
-        "case.toml:29: command: missing required key command.r")
+        "case.toml:29: command: missing required key command.r"
+    )
 
 
 def test_mission_errors():
     base = tiny(replace={30: 'mission = "turbofan"', 31: "idle = [-0.3]"})
     assert loads_case(base).r.shape == (101, 1)
     msg = error_of(tiny(replace={30: 'mission = "turbofan"', 31: ""}))
-    assert msg.startswith("case.toml:30: command.mission: the mission has 2 commands but the "
-                          "controller has q=1")
+    assert msg.startswith(
+        "case.toml:30: command.mission: the mission has 2 commands but the controller has q=1"
+    )
     msg = error_of(tiny(replace={30: 'mission = "rocket"', 31: ""}))
     assert msg.startswith("case.toml:30: command.mission: must be one of 'turbofan'")
-    msg = error_of(base.replace("idle = [-0.3]",
-                                "idle = [-0.3]\nbreakpoints = [0.5, 0.2, 0.3, 0.4]"))
+    msg = error_of(
+        base.replace("idle = [-0.3]", "idle = [-0.3]\nbreakpoints = [0.5, 0.2, 0.3, 0.4]")
+    )
     assert msg.startswith("case.toml:32: command.breakpoints: must increase")
     msg = error_of(base.replace("idle = [-0.3]", "idle = [-0.3]\nt = [0.0, 1.0]"))
     assert msg.startswith("case.toml:32: command.t: not allowed with mission")
 
 
 def test_case_table_errors():
-    assert error_of(tiny(replace={3: "dt = -0.01"})).startswith(
-        "case.toml:3: case.dt: must be > 0")
+    assert error_of(tiny(replace={3: "dt = -0.01"})).startswith("case.toml:3: case.dt: must be > 0")
     assert error_of(tiny(replace={4: "t_end = 1.005"})).startswith(
-        "case.toml:4: case.t_end: must be a whole number of steps")
+        "case.toml:4: case.t_end: must be a whole number of steps"
+    )
     assert error_of(tiny(insert={4: 'hold = "cubic"'})).startswith(
-        "case.toml:5: case.hold: must be 'linear' or 'zero'")
+        "case.toml:5: case.hold: must be 'linear' or 'zero'"
+    )
     assert error_of(tiny(insert={4: "x0 = [0.0, 1.0]"})).startswith(
-        "case.toml:5: case.x0: expected 1 values, got 2")
+        "case.toml:5: case.x0: expected 1 values, got 2"
+    )
 
 
 def test_bad_values_from_the_constructors():
     assert error_of(tiny(replace={10: 'eps = "slow"'})).startswith(
-        "case.toml:10: plant.eps: must be a real number")
+        "case.toml:10: plant.eps: must be a real number"
+    )
     assert error_of(tiny(replace={9: "M = 20.0"})).startswith(
-        "case.toml:9: plant.M: must be Hurwitz")
+        "case.toml:9: plant.M: must be Hurwitz"
+    )
     assert error_of(tiny(replace={14: "A = [[0.0]]"})).startswith(
-        "case.toml:14: controller.A: must be invertible")
+        "case.toml:14: controller.A: must be invertible"
+    )
     assert error_of(tiny(replace={26: "gamma = -0.1"})).startswith(
-        "case.toml:26: controller.gamma: must be >= 0")
+        "case.toml:26: controller.gamma: must be >= 0"
+    )
     assert error_of(tiny(replace={7: "A = [[-1.0, 2.0], [3.0]]"})).startswith(
-        "case.toml:7: plant.A: cannot be read as a numeric array")
+        "case.toml:7: plant.A: cannot be read as a numeric array"
+    )
     assert error_of(tiny(replace={7: "A = [[true]]"})).startswith(
-        "case.toml:7: plant.A: must be numeric, got a boolean")
+        "case.toml:7: plant.A: must be numeric, got a boolean"
+    )
     assert error_of(tiny(replace={31: "r = [[0.0], [true], [1.0]]"})).startswith(
-        "case.toml:31: command.r: must be numeric, got a boolean")
+        "case.toml:31: command.r: must be numeric, got a boolean"
+    )
     assert error_of(tiny(replace={13: 'kind = "pid"'})).startswith(
         "case.toml:13: controller.kind: must be one of 'bomac', 'ocm', 'mrac', 'fixed', "
-        "'statespace'")
+        "'statespace'"
+    )
     assert error_of(tiny(replace={13: "kind = ['bomac']"})).startswith(
-        "case.toml:13: controller.kind: must be one of")
+        "case.toml:13: controller.kind: must be one of"
+    )
 
 
 def test_output_errors():
     assert error_of(tiny(insert={31: "[output]\nnames = ['a', 'b']"})).startswith(
-        "case.toml:33: output.names: expected 1 names, got 2")
+        "case.toml:33: output.names: expected 1 names, got 2"
+    )
     assert error_of(tiny(insert={31: "[output]\ndesign_values = [0.0]"})).startswith(
-        "case.toml:33: output.design_values: must all be > 0")
+        "case.toml:33: output.design_values: must all be > 0"
+    )
 
 
 def test_dotted_and_inline_keys_get_their_lines():
     # [plant] written as top-level dotted keys (they must come before the first table).
-    dotted = ["plant.A = [[-1.0]]", "plant.B = [[1.0]]", "plant.M = -20.0",
-              "plant.eps = -0.1"]  # line 4
+    dotted = [
+        "plant.A = [[-1.0]]",
+        "plant.B = [[1.0]]",
+        "plant.M = -20.0",
+        "plant.eps = -0.1",
+    ]  # line 4
     text = "\n".join(dotted + TINY_LINES[:5] + TINY_LINES[11:]) + "\n"
     assert error_of(text).startswith("case.toml:4: plant.eps: must be > 0")
     # [controller] as an inline table on line 2 (top level, before the first table).
-    inline = ('controller = { kind = "fixed", A = [[-1.0]], B = [[1.0]], Am = [[2.0]], '
-              'Bm = [[2.0]] }')
+    inline = (
+        'controller = { kind = "fixed", A = [[-1.0]], B = [[1.0]], Am = [[2.0]], Bm = [[2.0]] }'
+    )
     text = "\n".join(["# inline"] + [inline] + TINY_LINES[:11] + TINY_LINES[27:]) + "\n"
     assert error_of(text).startswith("case.toml:2: controller.Am: must be Hurwitz")
 
@@ -451,8 +517,9 @@ def test_extension_keywords_of_the_constructors_are_keys():
     assert case.controller.theta_max == 10.0
     want = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1, u_min=[-np.inf], u_max=[0.5])
     ctrl = case.controller.replace()
-    np.testing.assert_array_equal(case.simulate().x,
-                                  bomac.simulate(want, ctrl, case.r, dt=case.dt).x)
+    np.testing.assert_array_equal(
+        case.simulate().x, bomac.simulate(want, ctrl, case.r, dt=case.dt).x
+    )
     msg = error_of(tiny(insert={27: "theta_max = -1.0"}))
     assert msg.startswith("case.toml:28: controller.theta_max: must be > 0")
     assert "theta_max" in error_of(tiny(insert={27: "bogus = 1"}))  # listed as allowed
@@ -460,8 +527,8 @@ def test_extension_keywords_of_the_constructors_are_keys():
 
 def test_the_module_docstring_example_is_the_paper_case(example):
     doc = bomac.casefile.__doc__
-    block = doc[doc.index("of the repository)::") + len("of the repository)::"):]
-    block = block[:block.index("\n\n``tomllib``")]
+    block = doc[doc.index("of the repository)::") + len("of the repository)::") :]
+    block = block[: block.index("\n\n``tomllib``")]
     text = "\n".join(line[4:] for line in block.splitlines())
     case = loads_case(text)
     np.testing.assert_array_equal(case.simulate().x, example.simulate().x)

@@ -26,15 +26,32 @@ def test_run_prints_the_indices_of_a_direct_simulation(capsys):
 
 def test_sweep_writes_csv_and_heatmaps(tmp_path, capsys):
     out = tmp_path / "sw"
-    assert main(["sweep", "--grid", "controller.gamma=0.001:0.01:3",
-                 "--grid", "controller.kappa=0.001:0.01:2", "--t-end", "0.5",
-                 "--out", str(out), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "--grid",
+                "controller.gamma=0.001:0.01:3",
+                "--grid",
+                "controller.kappa=0.001:0.01:2",
+                "--t-end",
+                "0.5",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     rows = list(csv.DictReader(open(out / "sweep.csv")))
     assert len(rows) == 6
-    assert sorted({float(r["controller.gamma"]) for r in rows}) == pytest.approx([0.001, 0.0055, 0.01])
+    assert sorted({float(r["controller.gamma"]) for r in rows}) == pytest.approx(
+        [0.001, 0.0055, 0.01]
+    )
     case = bomac.presets.turbofan("slc", t_end=0.5)
-    first = bomac.simulate(case.plant, case.controller.replace(gamma=0.001, kappa=0.001),
-                           case.r, dt=case.dt)
+    first = bomac.simulate(
+        case.plant, case.controller.replace(gamma=0.001, kappa=0.001), case.r, dt=case.dt
+    )
     e = np.abs(first.y - first.r) * case.design_x
     assert float(rows[0]["MAE_N_f"]) == pytest.approx(e[:, 0].mean(), rel=1e-12)
     for o in ("N_f", "N_c"):

@@ -16,15 +16,15 @@ def test_profile_without_jumps_is_numpys_interp_bit_for_bit():
 
 def test_turbofan_mission_is_a_profile():
     t, r = bomac.presets.mission(dt=1e-3, t_end=35.0)
-    _, frac = commands.profile([(0, 0.0), (5, 0.0), (10, 1.0), (20, 1.0), (25, 0.0)],
-                               1e-3, 35.0)
+    _, frac = commands.profile([(0, 0.0), (5, 0.0), (10, 1.0), (20, 1.0), (25, 0.0)], 1e-3, 35.0)
     assert np.array_equal(r, frac * np.array([-0.30, -0.15]))
 
 
 def test_a_repeated_time_is_a_jump_in_both_modes():
     for hold in ("linear", "step"):
-        t, r = commands.profile([(0, [0.0, 1.0]), (0.5, [0.0, 1.0]), (0.5, [2.0, -1.0])],
-                                dt=0.1, t_end=1.0, hold=hold)
+        t, r = commands.profile(
+            [(0, [0.0, 1.0]), (0.5, [0.0, 1.0]), (0.5, [2.0, -1.0])], dt=0.1, t_end=1.0, hold=hold
+        )
         assert np.all(r[t < 0.5 - 1e-9] == [0.0, 1.0])
         assert np.all(r[t >= 0.5 - 1e-9] == [2.0, -1.0])
 
@@ -45,19 +45,24 @@ def test_step_and_ramp_closed_form():
     assert r[-1, 0] == 1.0 and r[0, 0] == 0.0
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: commands.profile([], 0.1), r"^points: needs at least one"),
-    (lambda: commands.profile([(0.5, 0.0), (1, 1.0)], 0.1), r"^points: the first breakpoint"),
-    (lambda: commands.profile([(0, 0.0), (1, 1.0), (0.5, 0.0)], 0.1), r"^points: .*decrease"),
-    (lambda: commands.profile([(0, [0.0]), (1, [1.0, 2.0])], 0.1), r"^points: every r"),
-    (lambda: commands.profile([(0, 0.0), (2, 1.0)], 0.1, t_end=1.0), r"^t_end: must not end"),
-    (lambda: commands.profile([(0, 0.0), (1, 1.0)], 0.3), r"^t_end: must be a whole number"),
-    (lambda: commands.profile([(0, 0.0), (1, 1.0)], -0.1), r"^dt: "),
-    (lambda: commands.profile([(0, 0.0), (1, 1.0)], 0.1, hold="cubic"), r"^hold: "),
-    (lambda: commands.step(0.1, 1.0, 0.5, [1.0, 2.0], initial=[0.0, 0.0, 0.0]),
-     r"^amplitude: "),
-    (lambda: commands.ramp(0.1, 1.0, 0.6, 0.4, 1.0), r"^t_stop: must be after"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: commands.profile([], 0.1), r"^points: needs at least one"),
+        (lambda: commands.profile([(0.5, 0.0), (1, 1.0)], 0.1), r"^points: the first breakpoint"),
+        (lambda: commands.profile([(0, 0.0), (1, 1.0), (0.5, 0.0)], 0.1), r"^points: .*decrease"),
+        (lambda: commands.profile([(0, [0.0]), (1, [1.0, 2.0])], 0.1), r"^points: every r"),
+        (lambda: commands.profile([(0, 0.0), (2, 1.0)], 0.1, t_end=1.0), r"^t_end: must not end"),
+        (lambda: commands.profile([(0, 0.0), (1, 1.0)], 0.3), r"^t_end: must be a whole number"),
+        (lambda: commands.profile([(0, 0.0), (1, 1.0)], -0.1), r"^dt: "),
+        (lambda: commands.profile([(0, 0.0), (1, 1.0)], 0.1, hold="cubic"), r"^hold: "),
+        (
+            lambda: commands.step(0.1, 1.0, 0.5, [1.0, 2.0], initial=[0.0, 0.0, 0.0]),
+            r"^amplitude: ",
+        ),
+        (lambda: commands.ramp(0.1, 1.0, 0.6, 0.4, 1.0), r"^t_stop: must be after"),
+    ],
+)
 def test_bad_input_names_the_argument(call, match):
     with pytest.raises(bomac.InvalidInputError, match=match):
         call()

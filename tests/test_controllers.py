@@ -12,9 +12,14 @@ def test_fixed_equals_a_static_state_space_controller_with_kr_kx():
     case = bomac.presets.turbofan("slc", scenario="uncertain")
     fixed = bomac.Fixed(A=TURBOFAN["A"], B=TURBOFAN["B"], Am=TURBOFAN["Am"], Bm=TURBOFAN["Bm"])
     d = case.controller.design
-    ss = bomac.StateSpaceController(np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((2, 0)),
-                                    np.hstack([d.K_r, d.K_x]), Am=TURBOFAN["Am"],
-                                    Bm=TURBOFAN["Bm"])
+    ss = bomac.StateSpaceController(
+        np.zeros((0, 0)),
+        np.zeros((0, 4)),
+        np.zeros((2, 0)),
+        np.hstack([d.K_r, d.K_x]),
+        Am=TURBOFAN["Am"],
+        Bm=TURBOFAN["Bm"],
+    )
     a = bomac.simulate(case.plant, fixed, case.r, dt=case.dt)
     b = bomac.simulate(case.plant, ss, case.r, dt=case.dt)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v)
@@ -25,8 +30,9 @@ def test_fixed_equals_a_static_state_space_controller_with_kr_kx():
 def test_bomac_with_vanishing_rates_is_the_fixed_gain_loop():
     # With tiny rates BOMAC stays within O(rate) of the fixed-gain loop.
     case = bomac.presets.turbofan("slc", t_end=3.5)
-    quiet = case.controller.replace(Gamma_x=1e-12, Gamma_r=1e-12, Gamma_Omega=1e-12,
-                                    Gamma_Lambda=1e-12)
+    quiet = case.controller.replace(
+        Gamma_x=1e-12, Gamma_r=1e-12, Gamma_Omega=1e-12, Gamma_Lambda=1e-12
+    )
     fixed = bomac.presets.make_controller("fixed")
     a = bomac.simulate(case.plant, quiet, case.r, dt=case.dt)
     b = bomac.simulate(case.plant, fixed, case.r, dt=case.dt)
@@ -38,8 +44,9 @@ def test_ocm_without_modification_is_bomac_without_predictor_and_omega_laws():
     # law once s₂ (W, κ, Γ_Λ → 0) and the separate Ω_P law (Γ_Ω → 0) vanish.
     case = bomac.presets.turbofan("slc", t_end=3.5, scenario="uncertain")
     p = {**TURBOFAN, "gamma": 0.0}
-    bomac_like = bomac.Bomac(**{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300,
-                                "Gamma_Omega": 1e-300})
+    bomac_like = bomac.Bomac(
+        **{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300, "Gamma_Omega": 1e-300}
+    )
     ocm = bomac.Ocm(**p)
     a = bomac.simulate(case.plant, bomac_like, case.r, dt=case.dt)
     b = bomac.simulate(case.plant, ocm, case.r, dt=case.dt)
@@ -54,8 +61,9 @@ def test_ocm_modification_acts_on_the_adaptive_part_of_v_only():
     # same γ pulls the two laws apart while their γ = 0 versions coincide.
     case = bomac.presets.turbofan("slc", t_end=3.5, scenario="uncertain")
     p = {**TURBOFAN, "gamma": 0.5}
-    bomac_like = bomac.Bomac(**{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300,
-                                "Gamma_Omega": 1e-300})
+    bomac_like = bomac.Bomac(
+        **{**p, "W": 1e-300, "kappa": 0.0, "Gamma_Lambda": 1e-300, "Gamma_Omega": 1e-300}
+    )
     a = bomac.simulate(case.plant, bomac_like, case.r, dt=case.dt)
     b = bomac.simulate(case.plant, bomac.Ocm(**p), case.r, dt=case.dt)
     assert np.max(np.abs(a.dK_x - b.dK_x)) > 1e-3 * np.max(np.abs(b.dK_x))
@@ -78,6 +86,7 @@ def test_every_controller_runs_the_slc_mission_without_divergence(kind):
 
 def test_every_design_family_class_takes_the_same_arguments():
     import bomac.presets
+
     kw = dict(bomac.presets.TURBOFAN)
     case = bomac.presets.turbofan("slc", t_end=0.5)
     for cls in (bomac.Bomac, bomac.Ocm, bomac.Mrac, bomac.Fixed):

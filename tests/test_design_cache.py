@@ -1,29 +1,35 @@
 """The disk cache of baseline designs (bomac.baselines.design_cache)."""
 
 import numpy as np
-import pytest
 
-from bomac.baselines import LtiController
-from bomac.baselines import design_cache, turbofan
+from bomac.baselines import LtiController, design_cache, turbofan
 
 
 def _controller(gain):
-    return LtiController(A_c=[[-1.0]], B_c=[[1.0, 0.0, 0.0, 0.0]], C_c=[[gain], [0.0]],
-                         D_c=np.zeros((2, 4)), name="mu-synthesis", info={"k": gain})
+    return LtiController(
+        A_c=[[-1.0]],
+        B_c=[[1.0, 0.0, 0.0, 0.0]],
+        C_c=[[gain], [0.0]],
+        D_c=np.zeros((2, 4)),
+        name="mu-synthesis",
+        info={"k": gain},
+    )
 
 
 def test_a_cached_mu_design_is_read_back_without_redoing_it(tmp_path, monkeypatch):
     monkeypatch.setenv("BOMAC_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(turbofan, "_CACHE", {})
     A, B = turbofan_inputs()
-    first = design_cache.cached_design("mu-synthesis", lambda: _controller(2.5), [A, B],
-                                       turbofan._NEEDS["mu-synthesis"])
+    first = design_cache.cached_design(
+        "mu-synthesis", lambda: _controller(2.5), [A, B], turbofan._NEEDS["mu-synthesis"]
+    )
     assert first.info == {"k": 2.5}
 
     def no_design(*args, **kwargs):
         raise AssertionError("the design was redone")
 
     import bomac.baselines.mu as mu
+
     monkeypatch.setattr(mu, "design_mu", no_design)
     got = turbofan.turbofan_design("mu-synthesis")
     np.testing.assert_array_equal(got.C_c, [[2.5], [0.0]])
@@ -32,6 +38,7 @@ def test_a_cached_mu_design_is_read_back_without_redoing_it(tmp_path, monkeypatc
 
 def turbofan_inputs():
     from bomac.presets import TURBOFAN
+
     return TURBOFAN["A"], TURBOFAN["B"]
 
 
@@ -57,6 +64,5 @@ def test_an_empty_cache_dir_turns_the_cache_off(tmp_path, monkeypatch):
     assert design_cache.cache_dir() is None
     calls = []
     for _ in range(2):
-        design_cache.cached_design("x", lambda: calls.append(1) or _controller(1.0),
-                                   [np.eye(2)])
+        design_cache.cached_design("x", lambda: calls.append(1) or _controller(1.0), [np.eye(2)])
     assert len(calls) == 2

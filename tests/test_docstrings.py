@@ -6,30 +6,61 @@ import importlib
 import pytest
 
 MODULES = [
-    "bomac", "bomac.analysis", "bomac.atmosphere", "bomac.bench", "bomac.casefile", "bomac.controllers",
-    "bomac.design", "bomac.metrics", "bomac.plant", "bomac.plot", "bomac.presets",
-    "bomac.realtime", "bomac.report", "bomac.simulate", "bomac.sweep",
-    "bomac.case", "bomac.commands", "bomac.engine", "bomac.errors", "bomac.files",
-    "bomac.interop", "bomac.nonlinear", "bomac.refmodel", "bomac.report_engine",
-    "bomac.results", "bomac.signals", "bomac.validation",
-    "bomac.baselines", "bomac.baselines._deps", "bomac.baselines.lmi", "bomac.baselines.mu",
-    "bomac.baselines.statespace", "bomac.baselines.turbofan",
+    "bomac",
+    "bomac.analysis",
+    "bomac.atmosphere",
+    "bomac.bench",
+    "bomac.casefile",
+    "bomac.controllers",
+    "bomac.design",
+    "bomac.metrics",
+    "bomac.plant",
+    "bomac.plot",
+    "bomac.presets",
+    "bomac.realtime",
+    "bomac.report",
+    "bomac.simulate",
+    "bomac.sweep",
+    "bomac.case",
+    "bomac.commands",
+    "bomac.engine",
+    "bomac.errors",
+    "bomac.files",
+    "bomac.interop",
+    "bomac.nonlinear",
+    "bomac.refmodel",
+    "bomac.report_engine",
+    "bomac.results",
+    "bomac.signals",
+    "bomac.validation",
+    "bomac.baselines",
+    "bomac.baselines._deps",
+    "bomac.baselines.lmi",
+    "bomac.baselines.mu",
+    "bomac.baselines.statespace",
+    "bomac.baselines.turbofan",
 ]
 
 
 #: Modules whose examples need an optional extra's packages.
-NEEDS = {"bomac.baselines": ("cvxpy", "control", "slycot", "dkpy"),
-         "bomac.baselines.lmi": ("cvxpy",),
-         "bomac.baselines.mu": ("cvxpy", "control", "slycot", "dkpy"),
-         "bomac.baselines.turbofan": ("cvxpy", "control", "slycot", "dkpy"),
-         "bomac.baselines.statespace": ("control",),
-         "bomac.baselines._deps": (),
-         "bomac.interop": ("control",)}
+NEEDS = {
+    "bomac.baselines": ("cvxpy", "control", "slycot", "dkpy"),
+    "bomac.baselines.lmi": ("cvxpy",),
+    "bomac.baselines.mu": ("cvxpy", "control", "slycot", "dkpy"),
+    "bomac.baselines.turbofan": ("cvxpy", "control", "slycot", "dkpy"),
+    "bomac.baselines.statespace": ("control",),
+    "bomac.baselines._deps": (),
+    "bomac.interop": ("control",),
+}
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(name, marks=[pytest.mark.requires(*NEEDS[name])] if NEEDS.get(name) else [])
-    for name in MODULES])
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(name, marks=[pytest.mark.requires(*NEEDS[name])] if NEEDS.get(name) else [])
+        for name in MODULES
+    ],
+)
 def test_examples(name):
     mod = importlib.import_module(name)
     result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)

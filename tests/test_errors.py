@@ -16,8 +16,7 @@ import bomac
 
 def _diverge():
     case = bomac.presets.turbofan("slc", t_end=2.0)
-    return bomac.simulate(case.plant, case.controller, case.r, dt=case.dt,
-                          divergence_bound=0.5)
+    return bomac.simulate(case.plant, case.controller, case.r, dt=case.dt, divergence_bound=0.5)
 
 
 def test_invalid_input_error_pickles_with_its_name():
@@ -32,6 +31,7 @@ def test_invalid_input_error_pickles_with_its_name():
 
 def test_errors_raised_in_rust_carry_the_name_too():
     from bomac import _core
+
     with pytest.raises(bomac.InvalidInputError) as info:
         _core.PlantCore(np.eye(2), np.eye(2), -np.eye(2), -1.0)
     assert info.value.name == "eps"
@@ -61,10 +61,12 @@ def _invalid_plant():
 
 
 def test_a_dask_worker_process_error_is_caught_as_the_same_class():
-    distributed = pytest.importorskip("dask.distributed",
-                                      reason="optional extra 'distributed' not installed")
-    with distributed.Client(processes=True, n_workers=1, threads_per_worker=1,
-                            host="127.0.0.1", dashboard_address=None) as client:
+    distributed = pytest.importorskip(
+        "dask.distributed", reason="optional extra 'distributed' not installed"
+    )
+    with distributed.Client(
+        processes=True, n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as client:
         diverged = client.submit(_diverge)
         invalid = client.submit(_invalid_plant)
         with pytest.raises(bomac.SimulationDiverged) as div:
@@ -72,7 +74,7 @@ def test_a_dask_worker_process_error_is_caught_as_the_same_class():
         with pytest.raises(bomac.InvalidInputError) as bad:
             invalid.result()
         worker_pid = client.run(os.getpid).popitem()[1]
-    assert worker_pid != os.getpid()   # raised in another process, not in this one
+    assert worker_pid != os.getpid()  # raised in another process, not in this one
     assert type(div.value) is bomac.SimulationDiverged
     assert type(bad.value) is bomac.InvalidInputError and bad.value.name == "eps"
     # The same time, step and partial result as the run gives here.
@@ -111,6 +113,7 @@ PARTIAL_RESULTS = textwrap.dedent("""
 
 def _has_mallinfo2():
     import ctypes
+
     return sys.platform.startswith("linux") and hasattr(ctypes.CDLL(None), "mallinfo2")
 
 
@@ -119,8 +122,9 @@ def test_partial_results_own_only_their_recorded_samples():
     # Each run sizes its recording for 400,001 samples (~110 MB, written) and
     # converts the command (6 MB); a partial result that kept either would
     # hold it: 5 kept would keep ~30 to ~580 MB in use.
-    out = subprocess.run([sys.executable, "-c", PARTIAL_RESULTS], capture_output=True,
-                         text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", PARTIAL_RESULTS], capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     grown_mb, runs, samples = map(float, out.stdout.split())
     assert runs == 5 and samples < 100
@@ -158,19 +162,27 @@ def test_small_argument_errors_name_the_argument(tmp_path):
     case = bomac.presets.turbofan("slc", t_end=0.1)
     loop = bomac.ClosedLoop(case.plant, case.controller, dt=1e-3)
     for x0 in ([0.1, 0.1], (0.1, 0.1), np.array([1, 1]), np.array([0.1, 0.1], np.float32)):
-        loop.reset(x0)                      # what the constructor takes, reset takes
+        loop.reset(x0)  # what the constructor takes, reset takes
     with pytest.raises(bomac.InvalidInputError, match=r"^x0: "):
         loop.reset("ab")
     with pytest.raises(bomac.InvalidInputError, match=r"^seed: "):
         bomac.monte_carlo(case, n=2, seed=-1, progress=False)
     with pytest.raises(bomac.InvalidInputError, match=r"^executor: "):
-        bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False,
-                    grid={"controller.gamma": [0.0]}, executor=object())
+        bomac.sweep(
+            case.plant,
+            case.controller,
+            case.r,
+            case.dt,
+            progress=False,
+            grid={"controller.gamma": [0.0]},
+            executor=object(),
+        )
     with pytest.raises(bomac.InvalidInputError, match=r"^t_end: "):
         bomac.presets.mission(dt=1e-3, t_end=-1.0)
     # A byte-order mark is not a syntax error.
-    text = (tmp_path / "x.toml")
+    text = tmp_path / "x.toml"
     import pathlib
+
     src = pathlib.Path(__file__).resolve().parents[1] / "examples" / "turbofan_slc.toml"
     text.write_bytes(b"\xef\xbb\xbf" + src.read_bytes())
     assert bomac.load_case(text).name == "turbofan-slc"

@@ -16,16 +16,24 @@ def test_changing_the_callers_arrays_later_changes_nothing():
     ctrl = bomac.Bomac(**{**TURBOFAN, "Gamma_x": G})
     r = bomac.presets.turbofan("slc", t_end=1.0).r
     before = bomac.simulate(plant, ctrl, r, dt=1e-3)
-    A[0, 0], M[:] = 100.0, 20.0 * np.eye(2)   # an unstable plant, a non-Hurwitz actuator
-    G[:] = -1000.0 * np.eye(2)                # an indefinite rate
+    A[0, 0], M[:] = 100.0, 20.0 * np.eye(2)  # an unstable plant, a non-Hurwitz actuator
+    G[:] = -1000.0 * np.eye(2)  # an indefinite rate
     after = bomac.simulate(plant, ctrl, r, dt=1e-3)
     assert np.array_equal(before.x, after.x)
     assert plant.A[0, 0] == TURBOFAN["A"][0, 0] and ctrl.Gamma_x_[0, 0] == 100.0
 
 
-@pytest.mark.parametrize("get", [lambda p, c: p.A, lambda p, c: p.M, lambda p, c: p.u_max,
-                                 lambda p, c: c.Gamma_x_, lambda p, c: c.design.P,
-                                 lambda p, c: c.Lambda_hat0_])
+@pytest.mark.parametrize(
+    "get",
+    [
+        lambda p, c: p.A,
+        lambda p, c: p.M,
+        lambda p, c: p.u_max,
+        lambda p, c: c.Gamma_x_,
+        lambda p, c: c.design.P,
+        lambda p, c: c.Lambda_hat0_,
+    ],
+)
 def test_stored_arrays_are_read_only(get):
     case = bomac.presets.turbofan("slc")
     arr = get(case.plant, case.controller)
@@ -51,9 +59,9 @@ def test_cached_adaptation_rates_are_private_and_follow_the_input():
     assert c1.Gamma_Omega_ is not c2.Gamma_Omega_
     assert np.array_equal(c1.Gamma_Omega_, G) and not c2.Gamma_Omega_.flags.writeable
     c2.Gamma_Omega_.setflags(write=True)
-    c2.Gamma_Omega_[0, 0] = -5.0   # forcing one copy writable leaves the cache intact
+    c2.Gamma_Omega_[0, 0] = -5.0  # forcing one copy writable leaves the cache intact
     assert bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G}).Gamma_Omega_[0, 0] == 1000.0
-    G[0, 0] = -1.0                 # the same array object, now indefinite
+    G[0, 0] = -1.0  # the same array object, now indefinite
     with pytest.raises(bomac.InvalidInputError, match="Gamma_Omega.*positive definite"):
         bomac.Bomac(**{**TURBOFAN, "Gamma_Omega": G})
 

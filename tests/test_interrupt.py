@@ -50,12 +50,20 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("what", ["simulate", "sweep, one chunk", "sweep, chunks of 2",
-                                  "sweep, default chunks", "monte_carlo", "reproduce"])
+@pytest.mark.parametrize(
+    "what",
+    [
+        "simulate",
+        "sweep, one chunk",
+        "sweep, chunks of 2",
+        "sweep, default chunks",
+        "monte_carlo",
+        "reproduce",
+    ],
+)
 def test_sigint_stops_a_long_run_promptly(what):
     code = SCRIPT.replace("WHAT", repr(what))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     word, seconds = out.stdout.split()
     # Uninterrupted, these take ~1 s (simulate), 4-10 s (sweeps, monte_carlo) and

@@ -20,9 +20,7 @@ def mission(dt=1e-3, idle=(-0.30, -0.15)):
     n = int(round(35.0 / dt))
     t = np.arange(n + 1) / round(1.0 / dt)
     bp = [0.0, 5.0, 10.0, 20.0, 25.0, 35.0]
-    r = np.column_stack(
-        [np.interp(t, bp, [0.0, 0.0, v, v, 0.0, 0.0]) for v in idle]
-    )
+    r = np.column_stack([np.interp(t, bp, [0.0, 0.0, v, v, 0.0, 0.0]) for v in idle])
     return t, r
 
 
@@ -162,9 +160,7 @@ def test_overshoot_only_in_direction_of_travel_and_after_a_change():
     # all bumps are more than 1 s before the end of their hold
     assert ind["N_f"]["steady_state_error_pct"] == 0.0
     assert ind["N_c"]["steady_state_error_pct"] == 0.0
-    assert ind["N_f"]["MAE"] == pytest.approx(
-        (0.05 + 0.002) * NF / len(t), rel=1e-9
-    )
+    assert ind["N_f"]["MAE"] == pytest.approx((0.05 + 0.002) * NF / len(t), rel=1e-9)
 
 
 def test_channel_whose_command_does_not_move_has_no_overshoot():
@@ -213,9 +209,9 @@ def test_steady_state_per_hold_and_the_final_hold():
     t, r = mission()
     x = r.copy()
     k = lambda s: int(round(s * 1000))  # noqa: E731
-    x[k(4.5) : k(5.0) + 1, 0] += 2e-4       # FTS hold 0-5: 0.02 %
-    x[k(19.5) : k(20.0) + 1, 0] += 6e-4     # idle hold 10-20: 0.06 %
-    x[k(34.9), 0] += 1e-6                   # final hold 25-35: 0.0001 %
+    x[k(4.5) : k(5.0) + 1, 0] += 2e-4  # FTS hold 0-5: 0.02 %
+    x[k(19.5) : k(20.0) + 1, 0] += 6e-4  # idle hold 10-20: 0.06 %
+    x[k(34.9), 0] += 1e-6  # final hold 25-35: 0.0001 %
     holds = metrics.hold_steady_state_errors(t, x, r)
     assert [(a, b) for a, b, _ in holds] == [(0.0, 5.0), (10.0, 20.0), (25.0, 35.0)]
     np.testing.assert_allclose([p[0] for _, _, p in holds], [0.02, 0.06, 1e-4], rtol=1e-9)
@@ -239,8 +235,11 @@ def test_steady_state_window_keeps_its_last_sample_at_a_rounded_hold_end():
 def test_stability_envelope_time_and_growth_over_the_last_hold():
     t = np.arange(0, 10001) * 1e-3
     r = np.zeros(10001)
-    assert metrics.stability(t, 0.05 * np.exp(-t), r) == (True, pytest.approx(math.nan,
-                                                          nan_ok=True), "")
+    assert metrics.stability(t, 0.05 * np.exp(-t), r) == (
+        True,
+        pytest.approx(math.nan, nan_ok=True),
+        "",
+    )
     v = metrics.stability(t, 1e-3 * np.exp(t), r, output_names=["N_f"])
     assert not v.stable and v.t_unstable == pytest.approx(math.log(200.0), abs=1e-3)
     assert v.reason.startswith("N_f left the ±20 % envelope")
@@ -252,10 +251,15 @@ def test_stability_envelope_time_and_growth_over_the_last_hold():
     assert w.stable
 
 
-@pytest.mark.parametrize("kw, arg", [(dict(envelope_pct=0), "envelope_pct"),
-                                     (dict(growth=0.5), "growth"),
-                                     (dict(window=math.nan), "window"),
-                                     (dict(floor_pct=-1), "floor_pct")])
+@pytest.mark.parametrize(
+    "kw, arg",
+    [
+        (dict(envelope_pct=0), "envelope_pct"),
+        (dict(growth=0.5), "growth"),
+        (dict(window=math.nan), "window"),
+        (dict(floor_pct=-1), "floor_pct"),
+    ],
+)
 def test_stability_options_name_the_argument(kw, arg):
     t = np.linspace(0.0, 1.0, 11)
     with pytest.raises(ValueError, match=rf"^{arg}: "):

@@ -16,8 +16,7 @@ def test_function_plant_of_47_equals_the_rust_linear_plant(paper):
     p = paper.plant
     A_eff = p.A + p.B @ p.Lambda @ p.Omega.T
     B_eff = p.B @ p.Lambda
-    fplant = bomac.FunctionPlant(lambda t, x, u: A_eff @ x + B_eff @ u, n=2, m=2, M=p.M,
-                                 eps=p.eps)
+    fplant = bomac.FunctionPlant(lambda t, x, u: A_eff @ x + B_eff @ u, n=2, m=2, M=p.M, eps=p.eps)
     want = paper.simulate()
     got = bomac.simulate(fplant, paper.controller, paper.r, dt=paper.dt)
     for name in ("x", "u", "v", "x_m", "x_hat", "Omega_P", "Lambda_hat", "y"):
@@ -62,13 +61,16 @@ def test_a_wrong_return_is_a_clear_error():
         bomac.simulate(plant, ctrl, np.zeros((3, 1)), dt=0.1)
 
 
-@pytest.mark.parametrize("kw, match", [
-    (dict(f=None), r"^f: must be callable"),
-    (dict(n=0), r"^n: must be an integer >= 1"),
-    (dict(h=lambda x, u: x), r"^q: is required with h"),
-    (dict(q=3), r"^q: must equal n"),
-    (dict(eps=-1.0), r"^eps: "),
-])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(f=None), r"^f: must be callable"),
+        (dict(n=0), r"^n: must be an integer >= 1"),
+        (dict(h=lambda x, u: x), r"^q: is required with h"),
+        (dict(q=3), r"^q: must equal n"),
+        (dict(eps=-1.0), r"^eps: "),
+    ],
+)
 def test_bad_function_plants_name_the_argument(kw, match):
     args = {**dict(f=lambda t, x, u: -x, n=2, m=1, M=-1.0, eps=1.0), **kw}
     with pytest.raises(bomac.InvalidInputError, match=match):
@@ -86,8 +88,7 @@ def test_linearize_an_analytic_nonlinear_plant():
     plant = bomac.FunctionPlant(f, n=2, m=1, M=-1.0, eps=1.0, h=h, q=1)
     x0, u0 = np.array([0.3, 0.2]), np.array([0.5])
     A, B, C, D = bomac.linearize(plant, x0, u0)
-    A_true = np.array([[0.0, 1.0],
-                       [-np.cos(0.3) - 0.5 * np.sin(0.3), -1.5 * 0.2 ** 2]])
+    A_true = np.array([[0.0, 1.0], [-np.cos(0.3) - 0.5 * np.sin(0.3), -1.5 * 0.2**2]])
     B_true = np.array([[0.0], [np.cos(0.3)]])
     C_true = np.array([[1.0, 2 * 0.2]])
     # Central differences: error ~ step² · f''' ≈ 1e-12, round-off ~ 1e-16/1e-6.
@@ -101,6 +102,7 @@ def test_linearize_a_linear_plant_is_exact_and_feeds_design(paper):
     lin = bomac.linearize(paper.plant)
     p = paper.plant
     np.testing.assert_array_equal(lin.A, p.A + p.B @ p.Lambda @ p.Omega.T)
-    d = bomac.design(A=lin.A, B=lin.B, M=-20.0, eps=0.1, Am=-10 * np.eye(2),
-                     Bm=10 * np.eye(2), Q=10.0, W=1850.0)
+    d = bomac.design(
+        A=lin.A, B=lin.B, M=-20.0, eps=0.1, Am=-10 * np.eye(2), Bm=10 * np.eye(2), Q=10.0, W=1850.0
+    )
     assert d.K_x.shape == (2, 2)

@@ -28,8 +28,9 @@ def plant_3x2x2():
 
 def plant_4x1x1():
     """4 states, 1 input, 1 output: a chain of lags."""
-    A = np.array([[-1.0, 0.0, 0.0, 0.0], [1.0, -2.0, 0.0, 0.0],
-                  [0.0, 1.0, -3.0, 0.0], [0.0, 0.0, 1.0, -4.0]])
+    A = np.array(
+        [[-1.0, 0.0, 0.0, 0.0], [1.0, -2.0, 0.0, 0.0], [0.0, 1.0, -3.0, 0.0], [0.0, 0.0, 1.0, -4.0]]
+    )
     B = np.array([[1.0], [0.0], [0.0], [0.0]])
     C = np.array([[0.0, 0.0, 0.0, 1.0]])
     return A, B, C
@@ -49,13 +50,35 @@ def build(name):
     n, m = B.shape
     Am, Bm = bomac.reference_model(A, B, C, poles=poles)
     q = C.shape[0]
-    ctrl_kw = dict(A=A, B=B, M=-20.0, eps=0.1, Am=Am, Bm=Bm, Q=10.0, W=100.0,
-                   Gamma_x=gain, Gamma_r=gain, Gamma_Omega=gain, Gamma_Lambda=gain / 2,
-                   gamma=0.01, kappa=0.01)
+    ctrl_kw = dict(
+        A=A,
+        B=B,
+        M=-20.0,
+        eps=0.1,
+        Am=Am,
+        Bm=Bm,
+        Q=10.0,
+        W=100.0,
+        Gamma_x=gain,
+        Gamma_r=gain,
+        Gamma_Omega=gain,
+        Gamma_Lambda=gain / 2,
+        gamma=0.01,
+        kappa=0.01,
+    )
     omega = 0.2 * np.arange(1, n * m + 1).reshape(n, m) / (n * m)
-    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.08, Omega=omega, Lambda=0.9, C=C,
-                        output_names=[f"level{i}" for i in range(q)],
-                        output_units=["mm"] * q, output_scale=[50.0] * q)
+    plant = bomac.Plant(
+        A=A,
+        B=B,
+        M=-20.0,
+        eps=0.08,
+        Omega=omega,
+        Lambda=0.9,
+        C=C,
+        output_names=[f"level{i}" for i in range(q)],
+        output_units=["mm"] * q,
+        output_scale=[50.0] * q,
+    )
     t, r = bomac.commands.step(dt=1e-3, t_end=3.0, **step)
     return ctrl_kw, plant, t, r
 
@@ -67,8 +90,17 @@ def test_runs_match_the_reference_with_outputs(name):
         warnings.simplefilter("error")  # no matching warning: the reference model matches
         ctrl = bomac.Bomac(**ctrl_kw)
     res = bomac.simulate(plant, ctrl, r, dt=1e-3)
-    ref = ref_simulate(plant.A, plant.B, plant.eps, plant.M, plant.Omega, plant.Lambda,
-                       r=r, dt=1e-3, **{k: v for k, v in ctrl_kw.items()})
+    ref = ref_simulate(
+        plant.A,
+        plant.B,
+        plant.eps,
+        plant.M,
+        plant.Omega,
+        plant.Lambda,
+        r=r,
+        dt=1e-3,
+        **{k: v for k, v in ctrl_kw.items()},
+    )
     scale = max(1.0, float(np.abs(ref["x"]).max()))
     assert np.abs(res.x - ref["x"]).max() / scale < TOL
     y_ref = ref["x"] @ plant.C.T
@@ -88,7 +120,7 @@ def test_indices_are_on_y_in_the_case_units(name):
     for j, out in enumerate(plant.outputs.names):
         e = 50.0 * (res.y[:, j] - r[:, j])
         assert idx[out]["MAE"] == pytest.approx(np.abs(e).mean(), rel=1e-12)
-        assert idx[out]["RMSE"] == pytest.approx(np.sqrt((e ** 2).mean()), rel=1e-12)
+        assert idx[out]["RMSE"] == pytest.approx(np.sqrt((e**2).mean()), rel=1e-12)
     with pytest.raises(bomac.InvalidInputError, match=r"^y: .*res\.y"):
         bomac.metrics.tracking_indices(res.t, res.x, res.r, [1.0] * plant.q)
 
@@ -96,8 +128,7 @@ def test_indices_are_on_y_in_the_case_units(name):
 def test_sweep_and_realtime_work_with_fewer_outputs_than_states():
     ctrl_kw, plant, t, r = build("3x2x2")
     ctrl = bomac.Bomac(**ctrl_kw)
-    sw = bomac.sweep(plant, ctrl, r, 1e-3, grid={"controller.gamma": [0.0, 0.01]},
-                     progress=False)
+    sw = bomac.sweep(plant, ctrl, r, 1e-3, grid={"controller.gamma": [0.0, 0.01]}, progress=False)
     assert sw.metrics["MAE"].shape == (2, 2) and sw.output_names == ("level0", "level1")
     assert sw.output_units == ("mm", "mm")
     res = bomac.simulate(plant, ctrl.replace(gamma=0.0), r, dt=1e-3)
@@ -121,8 +152,13 @@ def _case_toml(tmp_path, name="3x2x2"):
     names, units, values = names[:q], units[:q], values[:q]
 
     def mat(M):
-        return "[" + ", ".join("[" + ", ".join(repr(float(v)) for v in row) + "]"
-                               for row in np.atleast_2d(M)) + "]"
+        return (
+            "["
+            + ", ".join(
+                "[" + ", ".join(repr(float(v)) for v in row) + "]" for row in np.atleast_2d(M)
+            )
+            + "]"
+        )
 
     text = f"""
 [case]
@@ -199,8 +235,21 @@ def test_case_file_and_cli_speak_the_case_units_never_rpm(tmp_path, capsys):
     assert (out / "response.png").stat().st_size > 10_000
     assert "rpm" not in (out / "indices.csv").read_text()
     sw = tmp_path / "sw"
-    assert main(["sweep", "--config", str(path), "--grid", "controller.gamma=0:0.01:2",
-                 "--out", str(sw), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "--config",
+                str(path),
+                "--grid",
+                "controller.gamma=0:0.01:2",
+                "--out",
+                str(sw),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "rpm" not in text and "mm" in text
     assert (sw / "sweep.csv").read_text().splitlines()[0].endswith("max_abs_error_temperature")
@@ -208,6 +257,7 @@ def test_case_file_and_cli_speak_the_case_units_never_rpm(tmp_path, capsys):
 
 def test_figures_carry_the_case_names_and_units(tmp_path):
     import bomac.plot
+
     case = bomac.load_case(_case_toml(tmp_path))
     res = case.simulate()
     fig = bomac.plot.response(res, case)
@@ -228,14 +278,17 @@ def test_a_plant_without_names_says_normalised():
     assert "q=1" in repr(plant)
 
 
-@pytest.mark.parametrize("bad, match", [
-    (dict(C=np.ones((2, 4))), r"^C: expected shape"),
-    (dict(C=np.zeros((0, 3))), r"^C: "),
-    (dict(output_names=["a"]), r"^output_names: expected 3 entries"),
-    (dict(output_names=["a", "a", "b"]), r"^output_names: names must be distinct"),
-    (dict(output_scale=[1.0, -1.0, 1.0]), r"^output_scale: must all be > 0"),
-    (dict(input_units="kg"), r"^input_units: must be a sequence"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (dict(C=np.ones((2, 4))), r"^C: expected shape"),
+        (dict(C=np.zeros((0, 3))), r"^C: "),
+        (dict(output_names=["a"]), r"^output_names: expected 3 entries"),
+        (dict(output_names=["a", "a", "b"]), r"^output_names: names must be distinct"),
+        (dict(output_scale=[1.0, -1.0, 1.0]), r"^output_scale: must all be > 0"),
+        (dict(input_units="kg"), r"^input_units: must be a sequence"),
+    ],
+)
 def test_bad_outputs_name_the_argument(bad, match):
     A, B, _ = plant_3x2x2()
     with pytest.raises(bomac.InvalidInputError, match=match):

@@ -23,8 +23,12 @@ BITING = actuator_limits(W_f=(0.3, 1.2), W_f_rate=0.15, A_8_rate=0.02)
 def test_no_limits_by_default_and_infinite_limits_change_nothing(case):
     base = case.simulate()
     assert not base.u_at_limit.any() and not base.u_rate_limited.any()
-    loose = bomac.simulate(case.plant.replace(**actuator_limits(W_f=(0.0, 10.0), W_f_rate=100.0)),
-                           case.controller, case.r, dt=case.dt)
+    loose = bomac.simulate(
+        case.plant.replace(**actuator_limits(W_f=(0.0, 10.0), W_f_rate=100.0)),
+        case.controller,
+        case.r,
+        dt=case.dt,
+    )
     # Limits never reached: the same trajectory to round-off.
     np.testing.assert_allclose(loose.x, base.x, rtol=0, atol=1e-12)
 
@@ -38,16 +42,16 @@ def test_limits_hold_and_are_recorded_during_the_idle_ramp(case):
     assert np.max(np.abs(np.diff(W_f))) / case.dt <= 0.15 * (1 + 1e-9)
     assert np.max(np.abs(np.diff(A_8))) / case.dt <= 0.02 * (1 + 1e-9)
     ramp = (res.t > 5.0) & (res.t < 10.0)
-    assert res.u_rate_limited[ramp, 0].mean() > 0.5       # W_f rate-limited on the ramp
-    assert res.u_at_limit[res.t > 12.0, 0].any()          # idle fuel flow floor reached
-    assert not res.u_at_limit[res.t < 5.0].any()          # nothing bites at FTS
+    assert res.u_rate_limited[ramp, 0].mean() > 0.5  # W_f rate-limited on the ramp
+    assert res.u_at_limit[res.t > 12.0, 0].any()  # idle fuel flow floor reached
+    assert not res.u_at_limit[res.t < 5.0].any()  # nothing bites at FTS
     # Recorded flags agree with the recorded signals.
     at_floor = W_f <= 0.3 + 1e-12
     assert np.array_equal(res.u_at_limit[:, 0], at_floor | (W_f >= 1.2 - 1e-12))
 
 
 def frob(a):
-    return np.sqrt((a ** 2).sum(axis=tuple(range(1, a.ndim))))
+    return np.sqrt((a**2).sum(axis=tuple(range(1, a.ndim))))
 
 
 def test_adaptation_stays_bounded_when_limits_bite(case):
@@ -60,8 +64,9 @@ def test_adaptation_stays_bounded_when_limits_bite(case):
         assert np.isfinite(getattr(free, name)).all()
     nominal = case.simulate()
     assert frob(free.Omega_P).max() > 10 * frob(nominal.Omega_P).max()  # drift is real
-    bounded = bomac.simulate(plant, case.controller.replace(theta_max=2.0), r, dt=1e-3,
-                             record_every=50)
+    bounded = bomac.simulate(
+        plant, case.controller.replace(theta_max=2.0), r, dt=1e-3, record_every=50
+    )
     # The projection acts on the continuous-time law; RK4's stages can carry
     # the discrete state past the ball by O(dt·|θ̇|): 1e-4 relative here.
     for name in ("dK_x", "dK_r", "Omega_P"):
@@ -77,14 +82,20 @@ def test_projection_inactive_inside_the_ball_changes_nothing(case):
 
 def measuring_controller(n=2):
     """v = x as measured: v − x of the record is the sensor noise itself."""
-    return bomac.StateSpaceController(np.zeros((0, 0)), np.zeros((0, 2 * n)),
-                                      np.zeros((n, 0)), np.hstack([np.zeros((n, n)), np.eye(n)]),
-                                      Am=-np.eye(n), Bm=np.eye(n))
+    return bomac.StateSpaceController(
+        np.zeros((0, 0)),
+        np.zeros((0, 2 * n)),
+        np.zeros((n, 0)),
+        np.hstack([np.zeros((n, n)), np.eye(n)]),
+        Am=-np.eye(n),
+        Bm=np.eye(n),
+    )
 
 
 def test_sensor_noise_is_seeded_zero_mean_with_the_given_std():
-    plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1,
-                        noise_std=[0.01, 0.002], noise_seed=3)
+    plant = bomac.Plant(
+        A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1, noise_std=[0.01, 0.002], noise_seed=3
+    )
     r = np.zeros((20001, 2))
     ctrl = measuring_controller()
     a = bomac.simulate(plant, ctrl, r, dt=1e-3)
@@ -134,16 +145,19 @@ def test_input_disturbance_matches_an_independent_integration():
         bomac.simulate(plant, ctrl, r, dt=dt, d=dist[:-1])
 
 
-@pytest.mark.parametrize("kw, name", [
-    (dict(u_min=[0.0, 0.0], u_max=[0.0, 1.0]), "u_min"),
-    (dict(u_rate=[-1.0, 1.0]), "u_rate"),
-    (dict(u_min=[np.nan, 0.0]), "u_min"),
-    (dict(u_max=[1.0, 2.0, 3.0]), "u_max"),
-    (dict(noise_std=[-0.1, 0.0]), "noise_std"),
-    (dict(noise_std=np.inf), "noise_std"),
-    (dict(noise_seed=-1), "noise_seed"),
-    (dict(noise_seed=1.5), "noise_seed"),
-])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        (dict(u_min=[0.0, 0.0], u_max=[0.0, 1.0]), "u_min"),
+        (dict(u_rate=[-1.0, 1.0]), "u_rate"),
+        (dict(u_min=[np.nan, 0.0]), "u_min"),
+        (dict(u_max=[1.0, 2.0, 3.0]), "u_max"),
+        (dict(noise_std=[-0.1, 0.0]), "noise_std"),
+        (dict(noise_std=np.inf), "noise_std"),
+        (dict(noise_seed=-1), "noise_seed"),
+        (dict(noise_seed=1.5), "noise_seed"),
+    ],
+)
 def test_bad_effect_parameters_name_the_argument(kw, name):
     with pytest.raises(bomac.InvalidInputError, match=rf"^{name}\b"):
         bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1, **kw)

@@ -19,8 +19,9 @@ def test_use_section_runs(tmp_path, monkeypatch):
     # The case file path in the README is relative to the repository root.
     (tmp_path / "examples").mkdir()
     example = README.parent / "examples" / "turbofan_slc.toml"
-    (tmp_path / "examples" / "turbofan_slc.toml").write_text(example.read_text("utf-8"),
-                                                              encoding="utf-8")
+    (tmp_path / "examples" / "turbofan_slc.toml").write_text(
+        example.read_text("utf-8"), encoding="utf-8"
+    )
     ns: dict = {}
     for block in blocks:
         exec(compile(block, "README.md", "exec"), ns)

@@ -34,10 +34,10 @@ def zoh_plant(plant, dt):
     A_eff = plant.A + BL @ plant.Omega.T
     EM = plant.eps * plant.M
     F = np.zeros((n + 2 * m, n + 2 * m))
-    F[:n, :n], F[:n, n:n + m] = A_eff, BL
-    F[n:n + m, n:n + m], F[n:n + m, n + m:] = EM, -EM
+    F[:n, :n], F[:n, n : n + m] = A_eff, BL
+    F[n : n + m, n : n + m], F[n : n + m, n + m :] = EM, -EM
     E = expm(F * dt)
-    return E[:n + m, :n + m], E[:n + m, n + m:]
+    return E[: n + m, : n + m], E[: n + m, n + m :]
 
 
 def sampled_loop_error(case, dt):
@@ -108,7 +108,7 @@ def test_real_time_controller_divergence_keeps_the_last_good_state():
         ctrl.step([0.0, 0.0], r)
     x_m, adaptive, t = ctrl.x_m, ctrl.adaptive, ctrl.t
     with pytest.raises(bomac.SimulationDiverged) as info:
-        ctrl.step([100.0, 100.0], r)   # a wild measurement: the adaptive law blows up
+        ctrl.step([100.0, 100.0], r)  # a wild measurement: the adaptive law blows up
     assert info.value.step == 6 and info.value.t == pytest.approx(6e-3)
     assert ctrl.t == t and np.array_equal(ctrl.x_m, x_m)
     for name, value in adaptive.items():

@@ -37,7 +37,7 @@ def _hurwitz(rng, n, shift):
 
 def _spd(rng, n, scale):
     if rng.random() < 0.3:
-        return float(scale * rng.uniform(0.5, 1.5))       # a scalar means scalar * I
+        return float(scale * rng.uniform(0.5, 1.5))  # a scalar means scalar * I
     G = rng.normal(size=(n, n))
     S = scale * (np.eye(n) + 0.2 * G @ G.T / n)
     return 0.5 * (S + S.T)
@@ -50,9 +50,20 @@ def configurations(draw):
     q = draw(st.integers(1, 3))
     kind = draw(st.sampled_from(KINDS))
     hold = draw(st.sampled_from(["linear", "zero"]))
-    flags = {f: draw(st.booleans()) for f in
-             ("omega", "lambda", "x0", "lambda_hat0", "position", "rate", "projection",
-              "noise", "disturbance")}
+    flags = {
+        f: draw(st.booleans())
+        for f in (
+            "omega",
+            "lambda",
+            "x0",
+            "lambda_hat0",
+            "position",
+            "rate",
+            "projection",
+            "noise",
+            "disturbance",
+        )
+    }
     steps = draw(st.integers(100, 300))
     seed = draw(st.integers(0, 2**32 - 1))
     return make_config(n, m, q, kind, hold, flags, steps, seed)
@@ -70,18 +81,31 @@ def make_config(n, m, q, kind, hold, flags, steps, seed):
     Am = _hurwitz(rng, n, 4.0)
     Bm = rng.normal(size=(n, q))
     gain = float(rng.uniform(10.0, 150.0))
-    ctrl = dict(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=_spd(rng, n, 5.0),
-                W=_spd(rng, n, 100.0), Gamma_x=_spd(rng, n, gain), Gamma_r=_spd(rng, q, gain),
-                Gamma_Omega=_spd(rng, n, 2 * gain), Gamma_Lambda=_spd(rng, m, gain),
-                gamma=float(rng.uniform(0, 0.05)), kappa=float(rng.uniform(0, 0.05)),
-                Lambda_hat0=(np.eye(m) + 0.1 * rng.normal(size=(m, m))
-                             if flags["lambda_hat0"] else None))
-    plant = dict(A=A * (1 + 0.05 * rng.normal(size=(n, n))),
-                 B=B * (1 + 0.05 * rng.normal(size=(n, m))),
-                 M=M * (1 + 0.05 * rng.normal()), eps=eps * float(rng.uniform(0.8, 1.2)),
-                 Omega=0.2 * rng.normal(size=(n, m)) if flags["omega"] else None,
-                 Lambda=(np.eye(m) + 0.15 * rng.normal(size=(m, m))
-                         if flags["lambda"] else None))
+    ctrl = dict(
+        A=A,
+        B=B,
+        M=M,
+        eps=eps,
+        Am=Am,
+        Bm=Bm,
+        Q=_spd(rng, n, 5.0),
+        W=_spd(rng, n, 100.0),
+        Gamma_x=_spd(rng, n, gain),
+        Gamma_r=_spd(rng, q, gain),
+        Gamma_Omega=_spd(rng, n, 2 * gain),
+        Gamma_Lambda=_spd(rng, m, gain),
+        gamma=float(rng.uniform(0, 0.05)),
+        kappa=float(rng.uniform(0, 0.05)),
+        Lambda_hat0=(np.eye(m) + 0.1 * rng.normal(size=(m, m)) if flags["lambda_hat0"] else None),
+    )
+    plant = dict(
+        A=A * (1 + 0.05 * rng.normal(size=(n, n))),
+        B=B * (1 + 0.05 * rng.normal(size=(n, m))),
+        M=M * (1 + 0.05 * rng.normal()),
+        eps=eps * float(rng.uniform(0.8, 1.2)),
+        Omega=0.2 * rng.normal(size=(n, m)) if flags["omega"] else None,
+        Lambda=(np.eye(m) + 0.15 * rng.normal(size=(m, m)) if flags["lambda"] else None),
+    )
     ext = {}
     if flags["position"]:
         ext["u_min"] = -rng.uniform(0.02, 0.5, size=m)
@@ -100,10 +124,30 @@ def make_config(n, m, q, kind, hold, flags, steps, seed):
     ss = None
     if kind == "statespace":
         k = int(rng.integers(0, 3))
-        ss = (_hurwitz(rng, k, 2.0) if k else np.zeros((0, 0)), rng.normal(size=(k, q + n)),
-              0.5 * rng.normal(size=(m, k)), 0.5 * rng.normal(size=(m, q + n)))
-    return dict(n=n, m=m, q=q, kind=kind, hold=hold, ctrl=ctrl, plant=plant, ext=ext, r=r,
-                d=d, x0=x0, dt=dt, theta_max=theta_max, statespace=ss, flags=flags, seed=seed)
+        ss = (
+            _hurwitz(rng, k, 2.0) if k else np.zeros((0, 0)),
+            rng.normal(size=(k, q + n)),
+            0.5 * rng.normal(size=(m, k)),
+            0.5 * rng.normal(size=(m, q + n)),
+        )
+    return dict(
+        n=n,
+        m=m,
+        q=q,
+        kind=kind,
+        hold=hold,
+        ctrl=ctrl,
+        plant=plant,
+        ext=ext,
+        r=r,
+        d=d,
+        x0=x0,
+        dt=dt,
+        theta_max=theta_max,
+        statespace=ss,
+        flags=flags,
+        seed=seed,
+    )
 
 
 def _package(cfg):
@@ -114,37 +158,85 @@ def _package(cfg):
     if kind == "bomac":
         ctrl = bomac.Bomac(**c, **adaptive)
     elif kind == "ocm":
-        ctrl = bomac.Ocm(**{k: c[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
-                                              "Gamma_r", "Gamma_Omega", "gamma",
-                                              "Lambda_hat0")}, **adaptive)
+        ctrl = bomac.Ocm(
+            **{
+                k: c[k]
+                for k in (
+                    "A",
+                    "B",
+                    "M",
+                    "eps",
+                    "Am",
+                    "Bm",
+                    "Q",
+                    "Gamma_x",
+                    "Gamma_r",
+                    "Gamma_Omega",
+                    "gamma",
+                    "Lambda_hat0",
+                )
+            },
+            **adaptive,
+        )
     elif kind == "mrac":
-        ctrl = bomac.Mrac(**{k: c[k] for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
-                                               "Gamma_Omega", "gamma")}, **adaptive)
+        ctrl = bomac.Mrac(
+            **{
+                k: c[k]
+                for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma")
+            },
+            **adaptive,
+        )
     elif kind == "fixed":
         ctrl = bomac.Fixed(A=c["A"], B=c["B"], Am=c["Am"], Bm=c["Bm"])
     else:
         ctrl = bomac.StateSpaceController(*cfg["statespace"], Am=c["Am"], Bm=c["Bm"])
-    return bomac.simulate(plant, ctrl, cfg["r"], dt=cfg["dt"], hold=cfg["hold"], x0=cfg["x0"],
-                          d=cfg["d"])
+    return bomac.simulate(
+        plant, ctrl, cfg["r"], dt=cfg["dt"], hold=cfg["hold"], x0=cfg["x0"], d=cfg["d"]
+    )
 
 
 def _reference(cfg):
     c, p = cfg["ctrl"], cfg["plant"]
     return ref_simulate(
-        p["A"], p["B"], p["eps"], p["M"], p["Omega"], p["Lambda"], **c, r=cfg["r"],
-        dt=cfg["dt"], hold=cfg["hold"], x0=cfg["x0"], variant=cfg["kind"],
-        theta_max=cfg["theta_max"], statespace=cfg["statespace"], d=cfg["d"], **cfg["ext"])
+        p["A"],
+        p["B"],
+        p["eps"],
+        p["M"],
+        p["Omega"],
+        p["Lambda"],
+        **c,
+        r=cfg["r"],
+        dt=cfg["dt"],
+        hold=cfg["hold"],
+        x0=cfg["x0"],
+        variant=cfg["kind"],
+        theta_max=cfg["theta_max"],
+        statespace=cfg["statespace"],
+        d=cfg["d"],
+        **cfg["ext"],
+    )
 
 
-@settings(max_examples=max(1, int(40 * SCALE)), deadline=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(
+    max_examples=max(1, int(40 * SCALE)),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 @given(cfg=configurations())
 def test_package_equals_reference_on_random_valid_configurations(cfg):
-    args = (cfg["n"], cfg["m"], cfg["q"], cfg["kind"], cfg["hold"], cfg["flags"],
-            cfg["r"].shape[0] - 1, cfg["seed"])
+    args = (
+        cfg["n"],
+        cfg["m"],
+        cfg["q"],
+        cfg["kind"],
+        cfg["hold"],
+        cfg["flags"],
+        cfg["r"].shape[0] - 1,
+        cfg["seed"],
+    )
     note(f"make_config{args}")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")             # least-squares matching warnings
+        warnings.simplefilter("ignore")  # least-squares matching warnings
         with np.errstate(all="ignore"):
             ref = _reference(cfg)
     # A violent run (Lambda_hat driven to ~10, states at ~10 design values)

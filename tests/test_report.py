@@ -8,7 +8,6 @@ import csv
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,17 +23,36 @@ DT, T_END = 2e-3, 3.5
 CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
 #: The figures of the report's theory sections (Remark 5's grid, Theorem 1).
 THEORY_FIGURES = ("remark5_tracking.png", "remark5_predictor.png", "theorem1_slc_nominal.png")
-KEYS = {"plant", "condition", "scenario", "controller", "output", "MAE", "RMSE", "IAE", "ITAE",
-        "max_dynamic_error_pct", "overshoot_pct", "steady_state_error_pct",
-        "final_steady_state_error_pct", "MAE_100Hz", "RMSE_100Hz", "IAE_100Hz",
-        "steady_state_error_pct_by_hold", "stable", "unstable_at", "diverged"}
+KEYS = {
+    "plant",
+    "condition",
+    "scenario",
+    "controller",
+    "output",
+    "MAE",
+    "RMSE",
+    "IAE",
+    "ITAE",
+    "max_dynamic_error_pct",
+    "overshoot_pct",
+    "steady_state_error_pct",
+    "final_steady_state_error_pct",
+    "MAE_100Hz",
+    "RMSE_100Hz",
+    "IAE_100Hz",
+    "steady_state_error_pct_by_hold",
+    "stable",
+    "unstable_at",
+    "diverged",
+}
 
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
-    rows = bomac.report.reproduce(out, controllers=CONTROLLERS, dt=DT, t_end=T_END,
-                                  progress=False, plants=["linear"])
+    rows = bomac.report.reproduce(
+        out, controllers=CONTROLLERS, dt=DT, t_end=T_END, progress=False, plants=["linear"]
+    )
     return out, rows
 
 
@@ -51,7 +69,7 @@ def _md_tables(text, heading):
     """The markdown tables (list of list-of-cells rows, header first) under a heading."""
     start = text.index(heading)
     nxt = text.find("\n## ", start + len(heading))
-    section = text[start: nxt if nxt >= 0 else len(text)]
+    section = text[start : nxt if nxt >= 0 else len(text)]
     tables, cur = [], []
     for line in section.splitlines():
         if line.startswith("|"):
@@ -100,8 +118,13 @@ def test_json_rows_match_schema(study):
         assert holds[-1] == pytest.approx(row["final_steady_state_error_pct"], rel=1e-12)
         assert row["stable"] == (row["unstable_at"] is None)
         combos.add((row["condition"], row["scenario"], row["controller"], row["output"]))
-    assert combos == {(c, s, k, o) for c in presets.CONDITIONS for s in presets.SCENARIOS
-                      for k in CONTROLLERS for o in ("N_f", "N_c")}
+    assert combos == {
+        (c, s, k, o)
+        for c in presets.CONDITIONS
+        for s in presets.SCENARIOS
+        for k in CONTROLLERS
+        for o in ("N_f", "N_c")
+    }
     # the returned rows are the written ones (NaN written as null), in order
     for ret, written in zip(rows, data):
         assert set(ret) == KEYS
@@ -122,14 +145,16 @@ def test_csv_has_the_same_rows(study):
             assert c[k] == j[k]
         for k in INDEX_NAMES:
             assert _same(float(c[k]), j[k])  # full precision: bit-identical
-        assert [float(v) for v in c["steady_state_error_pct_by_hold"].split()] == \
-            j["steady_state_error_pct_by_hold"]
+        assert [float(v) for v in c["steady_state_error_pct_by_hold"].split()] == j[
+            "steady_state_error_pct_by_hold"
+        ]
         assert c["diverged"] == str(j["diverged"]) and c["stable"] == str(j["stable"])
 
 
 def test_pngs_open_and_are_not_trivial(study):
     out, _ = study
     from matplotlib.image import imread
+
     pngs = sorted((out / "figures").glob("*.png"))
     assert len(pngs) == 4 * 3 + 3 * 3 + 1 + len(THEORY_FIGURES)
     for p in pngs:
@@ -173,8 +198,7 @@ def test_claim_table_is_consistent_with_json(study):
         cond, out_name, label, paper = cells[:4]
         index = label_to_index[label]
         group = bomac.report.CLAIM_GROUPS[cond]
-        (bound, inclusive), = [(b, inc) for ix, b, inc in CLAIMS[group][out_name]
-                               if ix == index]
+        ((bound, inclusive),) = [(b, inc) for ix, b, inc in CLAIMS[group][out_name] if ix == index]
         assert paper == f"{'≤' if inclusive else '<'} {bound:g} %"
         for scen, i in scen_cols.items():
             row = by[(cond, scen, "bomac", out_name)]
@@ -186,8 +210,11 @@ def test_claim_table_is_consistent_with_json(study):
             truth = row[index] <= bound if inclusive else row[index] < bound
             assert holds == ("yes" if truth else "no")
             seen.add((cond, out_name, index, scen))
-    n_claims = sum(len(CLAIMS[bomac.report.CLAIM_GROUPS[c]][o])
-                   for c in presets.CONDITIONS for o in ("N_f", "N_c"))
+    n_claims = sum(
+        len(CLAIMS[bomac.report.CLAIM_GROUPS[c]][o])
+        for c in presets.CONDITIONS
+        for o in ("N_f", "N_c")
+    )
     assert len(seen) == n_claims * len(presets.SCENARIOS)
 
 
@@ -197,8 +224,16 @@ def test_tables_1_2_show_the_paper_beside_nan_for_a_short_record(study):
     tables = _md_tables(text, "## Tables 1–2")
     assert len(tables) == 2 and "is not the paper's 30 s at 100 Hz" in text
     for out_name, table in zip(("N_f", "N_c"), tables):
-        assert table[0] == ["controller", "MAE ours", "MAE paper", "RMSE ours", "RMSE paper",
-                            "IAE ours", "paper's 'ITAE' (= IAE)", "MAE ours / paper"]
+        assert table[0] == [
+            "controller",
+            "MAE ours",
+            "MAE paper",
+            "RMSE ours",
+            "RMSE paper",
+            "IAE ours",
+            "paper's 'ITAE' (= IAE)",
+            "MAE ours / paper",
+        ]
         rows = {cells[0]: cells for cells in table[1:]}
         for kind in CONTROLLERS:
             cells = rows[bomac.plot.display_name(kind)]
@@ -214,25 +249,50 @@ def paper_record(tmp_path_factory):
     """BOMAC at SLC, nominal, on the paper's 30 s record (dt 5 ms: every 2nd sample is
     on the 100 Hz grid)."""
     out = tmp_path_factory.mktemp("paper-record")
-    rows = bomac.report.reproduce(out, conditions=["slc"], scenarios=["nominal"],
-                                  controllers=["bomac"], dt=5e-3, progress=False,
-                                  plants=["linear"])
+    rows = bomac.report.reproduce(
+        out,
+        conditions=["slc"],
+        scenarios=["nominal"],
+        controllers=["bomac"],
+        dt=5e-3,
+        progress=False,
+        plants=["linear"],
+    )
     return out, rows
 
 
 def test_paper_comparable_indices_equal_the_numpy_reference_at_100_hz(paper_record):
     from reference_numpy import ref_simulate
+
     out, rows = paper_record
     P = presets.TURBOFAN
     t, r = presets.mission(dt=5e-3)
-    ref = ref_simulate(At=P["A"], Bt=P["B"], epst=P["eps"], Mt=P["M"], Omega_star=None,
-                       Lambda_t=None, A=P["A"], B=P["B"], M=P["M"], eps=P["eps"], Am=P["Am"],
-                       Bm=P["Bm"], Q=P["Q"], W=P["W"], Gamma_x=P["Gamma_x"],
-                       Gamma_r=P["Gamma_r"], Gamma_Omega=P["Gamma_Omega"],
-                       Gamma_Lambda=P["Gamma_Lambda"], gamma=P["gamma"], kappa=P["kappa"],
-                       r=r, dt=5e-3)
+    ref = ref_simulate(
+        At=P["A"],
+        Bt=P["B"],
+        epst=P["eps"],
+        Mt=P["M"],
+        Omega_star=None,
+        Lambda_t=None,
+        A=P["A"],
+        B=P["B"],
+        M=P["M"],
+        eps=P["eps"],
+        Am=P["Am"],
+        Bm=P["Bm"],
+        Q=P["Q"],
+        W=P["W"],
+        Gamma_x=P["Gamma_x"],
+        Gamma_r=P["Gamma_r"],
+        Gamma_Omega=P["Gamma_Omega"],
+        Gamma_Lambda=P["Gamma_Lambda"],
+        gamma=P["gamma"],
+        kappa=P["kappa"],
+        r=r,
+        dt=5e-3,
+    )
     assert t[-1] == 30.0
-    e = (ref["x"] - r)[::2] * np.array([10065.0, 12832.0])   # 3,001 samples, 0-30 s
+    e = (ref["x"] - r)[::2] * np.array([10065.0, 12832.0])  # 3,001 samples, 0-30 s
     assert e.shape == (3001, 2)
     text = (out / "report.md").read_text()
     tables = _md_tables(text, "## Tables 1–2")
@@ -262,13 +322,18 @@ def test_the_design_table_matches_the_printed_digits(paper_record):
 def test_slc_nominal_indices_equal_a_direct_run(study):
     _, rows = study
     for kind in CONTROLLERS:
-        case = presets.turbofan(condition="slc", scenario="nominal", controller=kind, dt=DT,
-                                t_end=T_END)
+        case = presets.turbofan(
+            condition="slc", scenario="nominal", controller=kind, dt=DT, t_end=T_END
+        )
         res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt)
         direct = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
         for out_name in ("N_f", "N_c"):
-            (row,) = [r for r in rows if (r["condition"], r["scenario"], r["controller"],
-                                          r["output"]) == ("slc", "nominal", kind, out_name)]
+            (row,) = [
+                r
+                for r in rows
+                if (r["condition"], r["scenario"], r["controller"], r["output"])
+                == ("slc", "nominal", kind, out_name)
+            ]
             assert row["diverged"] is False
             for k in INDEX_NAMES:
                 assert row[k] == pytest.approx(direct[out_name][k], rel=1e-12, abs=1e-12)
@@ -287,10 +352,16 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
         case.simulate()
     t_div = info.value.t
 
-    rows = bomac.report.reproduce(tmp_path, conditions=["slc"],
-                                  scenarios=["nominal", "uncertain"],
-                                  controllers=["bomac", "fixed"], dt=DT, t_end=T_END,
-                                  progress=False, plants=["linear"])
+    rows = bomac.report.reproduce(
+        tmp_path,
+        conditions=["slc"],
+        scenarios=["nominal", "uncertain"],
+        controllers=["bomac", "fixed"],
+        dt=DT,
+        t_end=T_END,
+        progress=False,
+        plants=["linear"],
+    )
     assert len(rows) == 8
     for r in rows:
         bad = r["controller"] == "fixed" and r["scenario"] == "uncertain"
@@ -300,8 +371,10 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert [r["diverged"] for r in data] == [r["diverged"] for r in rows]
     assert all(r["MAE"] is None for r in data if r["diverged"])
-    assert all(r["stable"] is not (r["controller"] == "fixed" and r["scenario"] == "uncertain")
-               for r in rows)
+    assert all(
+        r["stable"] is not (r["controller"] == "fixed" and r["scenario"] == "uncertain")
+        for r in rows
+    )
     assert all(r["unstable_at"] == pytest.approx(t_div) for r in rows if not r["stable"])
     text = (tmp_path / "report.md").read_text()
     (div_table,) = _md_tables(text, "## Stability of every run")
@@ -309,8 +382,12 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
     assert f"diverged at {t_div:.4g} s" in text
     # the rest of the report and the figures are still there
     assert "## The paper's claims" in text and "## All indices" in text
-    for name in ("comparison_slc_uncertain", "comparison_slc_nominal", "response_N_f_slc",
-                 "summary"):
+    for name in (
+        "comparison_slc_uncertain",
+        "comparison_slc_nominal",
+        "response_N_f_slc",
+        "summary",
+    ):
         assert (tmp_path / "figures" / f"{name}.png").is_file()
 
 
@@ -319,10 +396,17 @@ def _unstable_fixed(monkeypatch, shift):
     (7 leaves the envelope within 3.5 s without reaching the divergence bound, 60 diverges)."""
     real = presets.turbofan
 
-    def patched(condition="slc", scenario="nominal", controller="bomac", dt=1e-3,
-                t_end=30.0, plant="linear"):
-        case = real(condition=condition, scenario=scenario, controller=controller, dt=dt,
-                    t_end=t_end, plant=plant)
+    def patched(
+        condition="slc", scenario="nominal", controller="bomac", dt=1e-3, t_end=30.0, plant="linear"
+    ):
+        case = real(
+            condition=condition,
+            scenario=scenario,
+            controller=controller,
+            dt=dt,
+            t_end=t_end,
+            plant=plant,
+        )
         if controller == "fixed" and scenario == "uncertain":
             omega = (np.linalg.pinv(case.plant.B) @ (shift * np.eye(2))).T
             case.plant = case.plant.replace(Omega=omega)
@@ -336,11 +420,18 @@ def test_a_run_that_leaves_the_envelope_is_never_labelled_stable(tmp_path, monke
     patched = _unstable_fixed(monkeypatch, 7.0)
     res = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END).simulate()
     dev = 100 * np.abs(res.y - res.r).max(axis=1)
-    assert dev.max() > 20.0 and np.isfinite(res.x).all()   # unstable, not diverged
+    assert dev.max() > 20.0 and np.isfinite(res.x).all()  # unstable, not diverged
     t_out = res.t[np.argmax(dev > 20.0)]
-    rows = bomac.report.reproduce(tmp_path, conditions=["slc"], scenarios=["uncertain"],
-                                  controllers=["bomac", "fixed"], dt=DT, t_end=T_END,
-                                  progress=False, plants=["linear"])
+    rows = bomac.report.reproduce(
+        tmp_path,
+        conditions=["slc"],
+        scenarios=["uncertain"],
+        controllers=["bomac", "fixed"],
+        dt=DT,
+        t_end=T_END,
+        progress=False,
+        plants=["linear"],
+    )
     for r in rows:
         bad = r["controller"] == "fixed"
         assert r["diverged"] is False and r["stable"] is not bad
@@ -357,14 +448,14 @@ def test_comparison_axes_come_from_the_stable_runs():
     good = case.simulate()
     bad = case.simulate()
     bad.y = bad.y.copy()
-    bad.y[len(bad.t) // 2:] += 10.0        # 1,000 % of design: far off any stable axis
+    bad.y[len(bad.t) // 2 :] += 10.0  # 1,000 % of design: far off any stable axis
     bad.meta["unstable_at"] = float(bad.t[len(bad.t) // 2])
     fig = bomac.plot.comparison({"bomac": good, "fixed": bad}, case)
-    top, bot = fig.axes[0], fig.axes[2]   # N_f response and its error
+    top, bot = fig.axes[0], fig.axes[2]  # N_f response and its error
     y_good = good.y[:, 0] * 10065.0 + 10065.0
     lo, hi = top.get_ylim()
     assert lo <= y_good.min() and hi >= y_good.max()
-    assert hi - lo < 0.5 * 10065.0       # not stretched to the unstable run's 110,000 rpm
+    assert hi - lo < 0.5 * 10065.0  # not stretched to the unstable run's 110,000 rpm
     e_good = 10065.0 * (good.y[:, 0] - good.r[:, 0])
     assert bot.get_ylim()[1] < 10 * max(abs(e_good).max(), 1.0)
     labels = [t.get_text() for t in top.get_legend().get_texts()]
@@ -374,19 +465,33 @@ def test_comparison_axes_come_from_the_stable_runs():
 # ---------------------------------------------------------------- arguments
 def test_default_controllers_are_the_available_ones(tmp_path, monkeypatch):
     monkeypatch.setattr(presets, "available_controllers", lambda: ("fixed", "bomac"))
-    rows = bomac.report.reproduce(tmp_path, conditions="slc", scenarios=["nominal"], dt=DT,
-                                  t_end=T_END, progress=False, plants="linear")
+    rows = bomac.report.reproduce(
+        tmp_path,
+        conditions="slc",
+        scenarios=["nominal"],
+        dt=DT,
+        t_end=T_END,
+        progress=False,
+        plants="linear",
+    )
     assert [(r["controller"], r["output"]) for r in rows] == [
-        ("fixed", "N_f"), ("fixed", "N_c"), ("bomac", "N_f"), ("bomac", "N_c")]
+        ("fixed", "N_f"),
+        ("fixed", "N_c"),
+        ("bomac", "N_f"),
+        ("bomac", "N_c"),
+    ]
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(conditions=["mars"]), "conditions"),
-    (dict(scenarios=["broken"]), "scenarios"),
-    (dict(controllers=["pid"]), "controllers"),
-    (dict(controllers=[]), "controllers"),
-    (dict(dt=-1.0), "dt"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(conditions=["mars"]), "conditions"),
+        (dict(scenarios=["broken"]), "scenarios"),
+        (dict(controllers=["pid"]), "controllers"),
+        (dict(controllers=[]), "controllers"),
+        (dict(dt=-1.0), "dt"),
+    ],
+)
 def test_bad_arguments_name_themselves(tmp_path, kwargs, name):
     with pytest.raises(ValueError, match=name):
         bomac.report.reproduce(tmp_path, progress=False, t_end=T_END, **kwargs)
@@ -396,6 +501,7 @@ def test_bad_arguments_name_themselves(tmp_path, kwargs, name):
 # ---------------------------------------------------------------- plotting API
 def test_plot_functions_return_figures_and_accept_axes():
     from matplotlib.figure import Figure
+
     case = presets.turbofan("ma0.5-h5", t_end=T_END, dt=DT)
     res = case.simulate()
     assert len(bomac.plot.response(res, case).axes) == 4
@@ -432,21 +538,44 @@ def test_actuator_reference_is_exact_for_a_ramp():
 # ---------------------------------------------------------------- CLI
 def test_cli_reproduce(tmp_path, capsys):
     from bomac.cli import main
-    code = main(["reproduce", "--out", str(tmp_path), "--t-end", "3.5", "--dt", "0.002",
-                 "--conditions", "slc", "--scenarios", "nominal", "degraded-actuator",
-                 "--controllers", "bomac", "fixed", "--no-progress", "--plants", "linear"])
+
+    code = main(
+        [
+            "reproduce",
+            "--out",
+            str(tmp_path),
+            "--t-end",
+            "3.5",
+            "--dt",
+            "0.002",
+            "--conditions",
+            "slc",
+            "--scenarios",
+            "nominal",
+            "degraded-actuator",
+            "--controllers",
+            "bomac",
+            "fixed",
+            "--no-progress",
+            "--plants",
+            "linear",
+        ]
+    )
     assert code == 0
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert len(data) == 1 * 2 * 2 * 2
     printed = capsys.readouterr().out
     assert "report.md" in printed and "SLC nominal BOMAC N_f" in printed
-    assert main(["reproduce", "--out", str(tmp_path / "x"), "--controllers", "pid",
-                 "--no-progress"]) == 2
+    assert (
+        main(["reproduce", "--out", str(tmp_path / "x"), "--controllers", "pid", "--no-progress"])
+        == 2
+    )
     assert "controllers" in capsys.readouterr().err
 
 
 def test_cli_help_mentions_reproduce(capsys):
     from bomac.cli import build_parser
+
     with pytest.raises(SystemExit):
         build_parser().parse_args(["reproduce", "--help"])
     text = capsys.readouterr().out
@@ -456,17 +585,26 @@ def test_cli_help_mentions_reproduce(capsys):
 
 def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
     # The engine at the full mission's ramp rates (a 3.5 s mission surges its HPC).
-    rows = bomac.report.reproduce(tmp_path, conditions=["slc"], scenarios=["nominal", "uncertain"],
-                                  controllers=["bomac", "fixed"], dt=DT, t_end=35.0,
-                                  progress=False)
+    rows = bomac.report.reproduce(
+        tmp_path,
+        conditions=["slc"],
+        scenarios=["nominal", "uncertain"],
+        controllers=["bomac", "fixed"],
+        dt=DT,
+        t_end=35.0,
+        progress=False,
+    )
     engine = [r for r in rows if r["plant"] == "nonlinear"]
     assert {r["scenario"] for r in engine} == {"nominal", "degraded-engine"}
     # Engine rows are the engine's own indices, computed from a direct run.
     case = presets.turbofan("slc", "nominal", "fixed", dt=DT, t_end=35.0, plant="nonlinear")
     res = case.simulate()
     idx = tracking_indices(res.t, res.y, res.r, case.design_x, case.output_names)
-    row = next(r for r in engine if r["controller"] == "fixed" and r["output"] == "N_f"
-               and r["scenario"] == "nominal")
+    row = next(
+        r
+        for r in engine
+        if r["controller"] == "fixed" and r["output"] == "N_f" and r["scenario"] == "nominal"
+    )
     assert row["MAE"] == pytest.approx(idx["N_f"]["MAE"], rel=1e-12)
     text = (tmp_path / "report.md").read_text()
     table = _md_tables(text, "## On the nonlinear engine")[0]
@@ -480,6 +618,7 @@ def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
 
 def test_output_directory_is_checked_first_and_locked(tmp_path, capsys):
     from bomac.cli import main
+
     afile = tmp_path / "file"
     afile.write_text("x")
     assert main(["reproduce", "--out", str(afile), "--no-progress"]) == 2
@@ -488,13 +627,21 @@ def test_output_directory_is_checked_first_and_locked(tmp_path, capsys):
     assert main(["reproduce", "--out", "", "--no-progress"]) == 2
     # A second run into a directory another run holds fails at once.
     from bomac.files import exclusive
+
     busy = tmp_path / "busy"
     busy.mkdir()
     with exclusive(busy):
         with pytest.raises(bomac.InvalidInputError, match="another bomac run"):
-            bomac.report.reproduce(busy, conditions=["slc"], scenarios=["nominal"],
-                                   controllers=["fixed"], dt=DT, t_end=T_END,
-                                   progress=False, plants=["linear"])
+            bomac.report.reproduce(
+                busy,
+                conditions=["slc"],
+                scenarios=["nominal"],
+                controllers=["fixed"],
+                dt=DT,
+                t_end=T_END,
+                progress=False,
+                plants=["linear"],
+            )
     assert not (busy / "metrics.json").exists()
 
 
@@ -503,8 +650,9 @@ def test_a_run_writes_its_manifest_last(study):
     manifest = json.loads((out / "manifest.json").read_text())
     listed = {f["path"] for f in manifest["files"]}
     assert {"metrics.json", "metrics.csv", "report.md"} <= listed
-    assert {f"figures/{p.name}" for p in (out / "figures").glob("*.png")} == \
-        {p for p in listed if p.startswith("figures/")}
+    assert {f"figures/{p.name}" for p in (out / "figures").glob("*.png")} == {
+        p for p in listed if p.startswith("figures/")
+    }
     for f in manifest["files"]:
         assert (out / f["path"]).stat().st_size == f["bytes"]
     assert not list(out.rglob("*.tmp"))

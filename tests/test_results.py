@@ -56,6 +56,7 @@ def test_reprs_are_short_and_say_the_shapes(run):
 @pytest.mark.requires("control")
 def test_from_statespace_and_to_timeresponse_round_trip():
     import control
+
     A = np.array([[-2.0, 1.0, 0.0], [0.5, -3.0, 1.0], [0.0, 0.4, -1.5]])
     B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0]])
     C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
@@ -80,6 +81,7 @@ def test_from_statespace_and_to_timeresponse_round_trip():
 @pytest.mark.requires("control")
 def test_from_statespace_refuses_feedthrough_and_discrete_time():
     import control
+
     with pytest.raises(bomac.InvalidInputError, match=r"^sys: D must be 0"):
         bomac.Plant.from_statespace(control.ss(-1.0, 1.0, 1.0, 0.5), M=-1.0, eps=0.1)
     with pytest.raises(bomac.InvalidInputError, match=r"^sys: must be continuous-time"):

@@ -31,8 +31,16 @@ def direct_indices(plant, controller, case):
 
 def test_sweep_metrics_equal_separate_simulate_runs(case):
     grid = {"controller.gamma": [0.0, 0.005, 0.05], "plant.eps": [0.1, 0.06]}
-    res = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
-                      scale=case.design_x, output_names=case.output_names, progress=False)
+    res = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        grid=grid,
+        scale=case.design_x,
+        output_names=case.output_names,
+        progress=False,
+    )
     assert len(res) == 6 and not res.diverged.any()
     np.testing.assert_array_equal(res.params["controller.gamma"], [0, 0, 0.005, 0.005, 0.05, 0.05])
     for i, c in enumerate(res.cases):
@@ -46,10 +54,19 @@ def test_sweep_metrics_equal_separate_simulate_runs(case):
 
 def test_worker_count_does_not_change_results(case):
     grid = {"controller.kappa": np.linspace(0.0, 0.02, 5)}
-    one = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid, workers=1,
-                      progress=False)
-    two = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid, workers=2,
-                      chunk_size=3, progress=False)
+    one = bomac.sweep(
+        case.plant, case.controller, case.r, case.dt, grid=grid, workers=1, progress=False
+    )
+    two = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        grid=grid,
+        workers=2,
+        chunk_size=3,
+        progress=False,
+    )
     for name in one.metrics:
         assert np.array_equal(one.metrics[name], two.metrics[name])
 
@@ -57,9 +74,14 @@ def test_worker_count_does_not_change_results(case):
 def test_diverging_case_is_flagged_and_the_others_complete():
     case = bomac.presets.turbofan("slc", controller="fixed", t_end=35.0, dt=2e-3)
     B = case.plant.B
-    res = bomac.sweep(case.plant, case.controller, case.r, case.dt,
-                      cases=[{"plant.B": B}, {"plant.B": -B}, {"plant.B": 0.8 * B}],
-                      progress=False)
+    res = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        cases=[{"plant.B": B}, {"plant.B": -B}, {"plant.B": 0.8 * B}],
+        progress=False,
+    )
     assert res.diverged.tolist() == [False, True, False]
     assert 0 < res.diverged_t[1] < 35.0 and np.isnan(res.diverged_t[[0, 2]]).all()
     assert np.isnan(res.metrics["MAE"][1]).all()
@@ -72,14 +94,28 @@ def test_diverging_case_is_flagged_and_the_others_complete():
 
 def test_sweep_rejects_bad_names_and_sizes(case):
     with pytest.raises(bomac.InvalidInputError, match=r"^grid\b"):
-        bomac.sweep(case.plant, case.controller, case.r, case.dt, grid={"gamma": [1]},
-                    progress=False)
+        bomac.sweep(
+            case.plant, case.controller, case.r, case.dt, grid={"gamma": [1]}, progress=False
+        )
     with pytest.raises(bomac.InvalidInputError, match=r"^cases\b"):
-        bomac.sweep(case.plant, case.controller, case.r, case.dt,
-                    cases=[{"controller.nonexistent": 1}], progress=False)
+        bomac.sweep(
+            case.plant,
+            case.controller,
+            case.r,
+            case.dt,
+            cases=[{"controller.nonexistent": 1}],
+            progress=False,
+        )
     with pytest.raises(bomac.InvalidInputError, match=r"^workers\b"):
-        bomac.sweep(case.plant, case.controller, case.r, case.dt,
-                    grid={"controller.gamma": [0.0]}, workers=0, progress=False)
+        bomac.sweep(
+            case.plant,
+            case.controller,
+            case.r,
+            case.dt,
+            grid={"controller.gamma": [0.0]},
+            workers=0,
+            progress=False,
+        )
     with pytest.raises(bomac.InvalidInputError, match=r"^grid\b"):
         bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False)
 
@@ -126,8 +162,16 @@ def test_monte_carlo_runs_the_documented_draws(case):
         assert all(np.array_equal(c[name], d[name]) for c, d in zip(mc.cases, draws))
     np.testing.assert_array_equal(mc.params["scale"], scales)
     # The same indices as a sweep of those draws given explicitly...
-    explicit = bomac.sweep(case.plant, case.controller, case.r, case.dt, cases=draws,
-                           scale=case.design_x, output_names=case.output_names, progress=False)
+    explicit = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        cases=draws,
+        scale=case.design_x,
+        output_names=case.output_names,
+        progress=False,
+    )
     for name in mc.metrics:
         assert np.array_equal(mc.metrics[name], explicit.metrics[name], equal_nan=True)
     # ...and as recorded runs of two of them.
@@ -146,12 +190,14 @@ def test_a_study_holds_one_chunk_of_plants_and_controllers_at_a_time(study, monk
     from bomac.controllers import Controller
     from bomac.plant import ActuatedPlant
 
-    alive: "weakref.WeakSet" = weakref.WeakSet()
+    alive: weakref.WeakSet = weakref.WeakSet()
     for cls in (ActuatedPlant, Controller):
+
         def replace(self, _real=cls.replace, **changes):
             made = _real(self, **changes)
             alive.add(made)
             return made
+
         monkeypatch.setattr(cls, "replace", replace)
     module = sys.modules["bomac.sweep"]
     seen = []
@@ -164,12 +210,18 @@ def test_a_study_holds_one_chunk_of_plants_and_controllers_at_a_time(study, monk
     monkeypatch.setattr(module, "_run_chunk", run_chunk)
     short = bomac.presets.turbofan("slc", t_end=0.004)
     if study == "sweep":
-        res = bomac.sweep(short.plant, short.controller, short.r, short.dt, workers=1,
-                          grid={"controller.gamma": np.linspace(0, 0.01, 300)},
-                          chunk_size=25, progress=False)
+        res = bomac.sweep(
+            short.plant,
+            short.controller,
+            short.r,
+            short.dt,
+            workers=1,
+            grid={"controller.gamma": np.linspace(0, 0.01, 300)},
+            chunk_size=25,
+            progress=False,
+        )
     else:
-        res = bomac.monte_carlo(short, n=300, seed=2, workers=1, chunk_size=25,
-                                progress=False)
+        res = bomac.monte_carlo(short, n=300, seed=2, workers=1, chunk_size=25, progress=False)
     assert len(res) == 300 and [n for n, _ in seen] == [25] * 12
     # This chunk's cases, and at most the last case built when all were checked.
     assert max(n for _, n in seen) <= 25 + 1, seen
@@ -186,9 +238,16 @@ def test_default_chunks_stay_small_whatever_the_case_count():
 @pytest.mark.requires("pandas")
 def test_to_pandas_has_a_row_per_case(case):
     import pandas as pd
-    res = bomac.sweep(case.plant, case.controller, case.r, case.dt,
-                      grid={"controller.gamma": [0.0, 0.01]}, progress=False,
-                      output_names=case.output_names)
+
+    res = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        grid={"controller.gamma": [0.0, 0.01]},
+        progress=False,
+        output_names=case.output_names,
+    )
     df = res.to_pandas()
     assert isinstance(df, pd.DataFrame) and len(df) == 2
     assert df["MAE_N_f"].tolist() == res.metrics["MAE"][:, 0].tolist()
@@ -197,15 +256,30 @@ def test_to_pandas_has_a_row_per_case(case):
 @pytest.mark.requires("distributed")
 def test_dask_local_cluster_gives_identical_results(case):
     import distributed
+
     grid = {"controller.gamma": [0.0, 0.005, 0.01, 0.02]}
-    local = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
-                        progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        remote = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid,
-                             executor=client.get_executor(), chunk_size=1, workers=1,
-                             progress=False)
+    local = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid, progress=False)
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = bomac.sweep(
+            case.plant,
+            case.controller,
+            case.r,
+            case.dt,
+            grid=grid,
+            executor=client.get_executor(),
+            chunk_size=1,
+            workers=1,
+            progress=False,
+        )
         # The chunks really ran in the worker processes.
         assert len(client.scheduler_info()["workers"]) == 2
     for name in local.metrics:

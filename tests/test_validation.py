@@ -20,8 +20,7 @@ import bomac
 from bomac.presets import TURBOFAN
 
 # ------------------------------------------------------------------ baselines
-T = {k: (np.array(v, dtype=float) if isinstance(v, np.ndarray) else v)
-     for k, v in TURBOFAN.items()}
+T = {k: (np.array(v, dtype=float) if isinstance(v, np.ndarray) else v) for k, v in TURBOFAN.items()}
 N, M_IN, Q_CMD = 2, 2, 2  # states, actuator inputs, commands of the turbofan case
 
 #: Valid values of every argument of every constructor (the paper's turbofan numbers).
@@ -40,17 +39,31 @@ BASE = {
 #: Entry point -> (callable, the arguments it takes).
 ENTRIES = {
     "design": (bomac.design, ("A", "B", "M", "eps", "Am", "Bm", "Q", "W")),
-    "Bomac": (bomac.Bomac, ("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x",
-                            "Gamma_r", "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa",
-                            "Lambda_hat0")),
-    "Ocm": (bomac.Ocm, ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
-                        "gamma")),
-    "Mrac": (bomac.Mrac, ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega",
-                          "gamma")),
+    "Bomac": (
+        bomac.Bomac,
+        (
+            "A",
+            "B",
+            "M",
+            "eps",
+            "Am",
+            "Bm",
+            "Q",
+            "W",
+            "Gamma_x",
+            "Gamma_r",
+            "Gamma_Omega",
+            "Gamma_Lambda",
+            "gamma",
+            "kappa",
+            "Lambda_hat0",
+        ),
+    ),
+    "Ocm": (bomac.Ocm, ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma")),
+    "Mrac": (bomac.Mrac, ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma")),
     "Fixed": (bomac.Fixed, ("A", "B", "Am", "Bm")),
     "Plant": (bomac.Plant, ("A", "B", "M", "eps", "Omega", "Lambda")),
-    "StateSpaceController": (bomac.StateSpaceController,
-                             ("A_c", "B_c", "C_c", "D_c", "Am", "Bm")),
+    "StateSpaceController": (bomac.StateSpaceController, ("A_c", "B_c", "C_c", "D_c", "Am", "Bm")),
 }
 
 
@@ -86,8 +99,9 @@ def expect_invalid(name: str, fn, *args, **kwargs):
         assert re.match(named(name), str(err)), f"message does not start with {name!r}: {err}"
         return err
     except Exception as err:  # noqa: BLE001 - which exception is the point
-        raise AssertionError(f"expected InvalidInputError naming {name!r}, got "
-                             f"{type(err).__name__}: {err}") from None
+        raise AssertionError(
+            f"expected InvalidInputError naming {name!r}, got {type(err).__name__}: {err}"
+        ) from None
     raise AssertionError(f"expected InvalidInputError naming {name!r}; nothing was raised")
 
 
@@ -110,10 +124,14 @@ def case_params(rules, *, xfail=None):
             if arg not in names:
                 continue
             reason = xfail.get((entry, arg, label)) or xfail.get((entry, arg, None))
-            marks = [pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)
-                     ] if reason else []
-            out.append(pytest.param(entry, arg, overrides, marks=marks,
-                                    id=f"{entry}-{arg}-{label}"))
+            marks = (
+                [pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)]
+                if reason
+                else []
+            )
+            out.append(
+                pytest.param(entry, arg, overrides, marks=marks, id=f"{entry}-{arg}-{label}")
+            )
     return out
 
 
@@ -128,7 +146,7 @@ def test_baselines_are_valid():
         build(entry)
 
 
-# ------------------------------------------------------------------ shapes, emptiness, types, finiteness
+# ------------------------------------------------ shapes, emptiness, types, finiteness
 #: Wrong shape for each matrix (A's row count sets n, so for A wrong = non-square).
 WRONG_SHAPE = {
     "A": np.ones((2, 3)),
@@ -151,8 +169,17 @@ WRONG_SHAPE = {
     "D_c": np.ones((2, 3)),
 }
 #: Arguments that accept a scalar (meaning scalar·I); all other matrices reject one.
-SCALAR_OK = {"M", "Q", "W", "Gamma_x", "Gamma_r", "Gamma_Omega", "Gamma_Lambda", "Lambda",
-             "Lambda_hat0"}
+SCALAR_OK = {
+    "M",
+    "Q",
+    "W",
+    "Gamma_x",
+    "Gamma_r",
+    "Gamma_Omega",
+    "Gamma_Lambda",
+    "Lambda",
+    "Lambda_hat0",
+}
 MATRICES = list(WRONG_SHAPE)
 #: Arguments whose None means "use the default".
 OPTIONAL = {"Omega", "Lambda", "Lambda_hat0"}
@@ -175,14 +202,12 @@ for _a in MATRICES:
     if _a not in OPTIONAL:
         SHAPE_RULES.append((_a, "None", {_a: None}))
     if _a != "A_c":  # a (0, 0) A_c is a static controller (k = 0), which is valid
-        SHAPE_RULES += [(_a, "empty-0x0", {_a: np.zeros((0, 0))}),
-                        (_a, "empty-list", {_a: []})]
+        SHAPE_RULES += [(_a, "empty-0x0", {_a: np.zeros((0, 0))}), (_a, "empty-list", {_a: []})]
 SHAPE_RULES += [
     ("B", "empty-nx0", {"B": np.zeros((2, 0))}),
     ("Bm", "empty-nx0", {"Bm": np.zeros((2, 0))}),
     ("D_c", "empty-mx0", {"D_c": np.zeros((2, 0))}),
 ]
-
 
 
 @pytest.mark.parametrize("entry, arg, overrides", case_params(SHAPE_RULES))
@@ -210,11 +235,14 @@ def test_non_finite_matrix_names_argument(entry, arg, overrides):
 
 # The empty-block leniency of StateSpaceController (any empty array stands for a
 # zero-sized block, whatever its shape or dtype).
-@pytest.mark.parametrize("arg, value", [
-    ("B_c", np.zeros((0, 3))),          # k = 0 but q + n = 4 columns expected
-    ("C_c", np.zeros((3, 0))),          # m = 2 rows expected
-    ("B_c", np.zeros((0, 4), dtype=str)),
-])
+@pytest.mark.parametrize(
+    "arg, value",
+    [
+        ("B_c", np.zeros((0, 3))),  # k = 0 but q + n = 4 columns expected
+        ("C_c", np.zeros((3, 0))),  # m = 2 rows expected
+        ("B_c", np.zeros((0, 4), dtype=str)),
+    ],
+)
 def test_static_statespace_empty_blocks_checked(arg, value):
     kw = dict(A_c=np.zeros((0, 0)), B_c=np.zeros((0, 4)), C_c=np.zeros((2, 0)))
     kw[arg] = value
@@ -226,7 +254,7 @@ def test_static_statespace_empty_blocks_checked(arg, value):
         raise AssertionError(f"{arg}={value!r} accepted")
 
 
-# ------------------------------------------------------------------ A invertible, B full column rank
+# ------------------------------------------------ A invertible, B full column rank
 MODEL_RULES = [
     ("A", "singular", {"A": np.array([[1.0, 2.0], [2.0, 4.0]])}),
     ("A", "zero", {"A": np.zeros((2, 2))}),
@@ -234,8 +262,11 @@ MODEL_RULES = [
     ("B", "rank-deficient", {"B": np.array([[1.0, 2.0], [2.0, 4.0]])}),
     ("B", "zero", {"B": np.zeros((2, 2))}),
     # m = 3 > n = 2; M is a scalar so only B can be at fault.
-    ("B", "more-columns-than-rows", {"B": np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]),
-                                     "M": -20.0}),
+    (
+        "B",
+        "more-columns-than-rows",
+        {"B": np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]), "M": -20.0},
+    ),
 ]
 # The true plant is only simulated, never inverted: a singular A or a failed
 # actuator channel (rank-deficient B) is a legitimate true plant (bomac.Plant
@@ -329,12 +360,33 @@ def test_weight_symmetric_to_rounding_is_accepted(arg):
 
 
 # ------------------------------------------------------------------ scalars eps, gamma, kappa
-BAD_EPS = {"zero": 0.0, "negative": -0.1, "nan": np.nan, "inf": np.inf, "-inf": -np.inf,
-           "int-zero": 0, "string": "0.1", "None": None, "list": [0.1], "array-1": np.array([0.1]),
-           "bool": True, "complex": 0.1 + 0j, "np-nan": np.float64("nan")}
-BAD_NONNEG = {"negative": -1.0, "tiny-negative": -1e-12, "int-negative": -1, "nan": np.nan,
-              "inf": np.inf, "string": "a", "None": None, "list": [0.005], "bool": True,
-              "complex": 0.005 + 0j}
+BAD_EPS = {
+    "zero": 0.0,
+    "negative": -0.1,
+    "nan": np.nan,
+    "inf": np.inf,
+    "-inf": -np.inf,
+    "int-zero": 0,
+    "string": "0.1",
+    "None": None,
+    "list": [0.1],
+    "array-1": np.array([0.1]),
+    "bool": True,
+    "complex": 0.1 + 0j,
+    "np-nan": np.float64("nan"),
+}
+BAD_NONNEG = {
+    "negative": -1.0,
+    "tiny-negative": -1e-12,
+    "int-negative": -1,
+    "nan": np.nan,
+    "inf": np.inf,
+    "string": "a",
+    "None": None,
+    "list": [0.005],
+    "bool": True,
+    "complex": 0.005 + 0j,
+}
 SCALAR_RULES = [("eps", k, {"eps": v}) for k, v in BAD_EPS.items()]
 SCALAR_RULES += [(a, k, {a: v}) for a in ("gamma", "kappa") for k, v in BAD_NONNEG.items()]
 
@@ -362,21 +414,46 @@ def short():
 
 
 SIM_RULES = [
-    ("dt", 0.0), ("dt", -1e-3), ("dt", np.nan), ("dt", np.inf), ("dt", "1e-3"), ("dt", None),
-    ("dt", [1e-3]), ("dt", True), ("dt", 1e-3 + 0j),
-    ("hold", "cubic"), ("hold", "Linear"), ("hold", None), ("hold", 0), ("hold", ""),
-    ("record_every", 0), ("record_every", -1), ("record_every", 1.0), ("record_every", 2.5),
-    ("record_every", "2"), ("record_every", None), ("record_every", True),
-    ("divergence_bound", 0.0), ("divergence_bound", -1.0), ("divergence_bound", np.nan),
+    ("dt", 0.0),
+    ("dt", -1e-3),
+    ("dt", np.nan),
+    ("dt", np.inf),
+    ("dt", "1e-3"),
+    ("dt", None),
+    ("dt", [1e-3]),
+    ("dt", True),
+    ("dt", 1e-3 + 0j),
+    ("hold", "cubic"),
+    ("hold", "Linear"),
+    ("hold", None),
+    ("hold", 0),
+    ("hold", ""),
+    ("record_every", 0),
+    ("record_every", -1),
+    ("record_every", 1.0),
+    ("record_every", 2.5),
+    ("record_every", "2"),
+    ("record_every", None),
+    ("record_every", True),
+    ("divergence_bound", 0.0),
+    ("divergence_bound", -1.0),
+    ("divergence_bound", np.nan),
     ("divergence_bound", "big"),
-    ("x0", np.zeros(3)), ("x0", np.zeros(1)), ("x0", []), ("x0", np.zeros((2, 1))),
-    ("x0", np.zeros((1, 2))), ("x0", 0.0), ("x0", [np.nan, 0.0]), ("x0", [0.0, np.inf]),
-    ("x0", [-np.inf, 0.0]), ("x0", "ab"), ("x0", [[0.0], [0.0, 1.0]]),
+    ("x0", np.zeros(3)),
+    ("x0", np.zeros(1)),
+    ("x0", []),
+    ("x0", np.zeros((2, 1))),
+    ("x0", np.zeros((1, 2))),
+    ("x0", 0.0),
+    ("x0", [np.nan, 0.0]),
+    ("x0", [0.0, np.inf]),
+    ("x0", [-np.inf, 0.0]),
+    ("x0", "ab"),
+    ("x0", [[0.0], [0.0, 1.0]]),
 ]
 
 
-@pytest.mark.parametrize("arg, value", SIM_RULES,
-                         ids=[f"{a}-{v!r}" for a, v in SIM_RULES])
+@pytest.mark.parametrize("arg, value", SIM_RULES, ids=[f"{a}-{v!r}" for a, v in SIM_RULES])
 def test_simulate_bad_option_names_argument(short, arg, value):
     kwargs = {"dt": short.dt, arg: value}
     expect_invalid(arg, bomac.simulate, short.plant, short.controller, short.r, **kwargs)
@@ -408,19 +485,22 @@ R_RULES = {
 
 @pytest.mark.parametrize("rule", list(R_RULES))
 def test_simulate_bad_command_names_r(short, rule):
-    expect_invalid("r", bomac.simulate, short.plant, short.controller, R_RULES[rule](_r(short)),
-                   dt=short.dt)
+    expect_invalid(
+        "r", bomac.simulate, short.plant, short.controller, R_RULES[rule](_r(short)), dt=short.dt
+    )
 
 
-
-
-@pytest.mark.parametrize("value", [
-    "abc",
-    [[0.0, 0.0], [0.0]],
-    {"r": 1},
-    np.array([[0.0, 0.0], ["a", 0.0]], dtype=object),
-    np.zeros((5, 2)) + 1j,                      # silently drops the imaginary part
-], ids=["string", "ragged", "dict", "object-array", "complex"])
+@pytest.mark.parametrize(
+    "value",
+    [
+        "abc",
+        [[0.0, 0.0], [0.0]],
+        {"r": 1},
+        np.array([[0.0, 0.0], ["a", 0.0]], dtype=object),
+        np.zeros((5, 2)) + 1j,  # silently drops the imaginary part
+    ],
+    ids=["string", "ragged", "dict", "object-array", "complex"],
+)
 def test_simulate_r_of_wrong_type_names_r(short, value):
     try:
         with warnings.catch_warnings():
@@ -435,12 +515,20 @@ def test_simulate_r_of_wrong_type_names_r(short, value):
 
 
 def test_simulate_hold_array_names_hold(short):
-    expect_invalid("hold", bomac.simulate, short.plant, short.controller, short.r, dt=short.dt,
-                   hold=np.array(["linear", "zero"]))
+    expect_invalid(
+        "hold",
+        bomac.simulate,
+        short.plant,
+        short.controller,
+        short.r,
+        dt=short.dt,
+        hold=np.array(["linear", "zero"]),
+    )
 
 
-@pytest.mark.parametrize("plant", ["x", None, 3, bomac.presets.TURBOFAN],
-                         ids=["string", "None", "int", "dict"])
+@pytest.mark.parametrize(
+    "plant", ["x", None, 3, bomac.presets.TURBOFAN], ids=["string", "None", "int", "dict"]
+)
 def test_simulate_plant_of_wrong_type(short, plant):
     expect_invalid("plant", bomac.simulate, plant, short.controller, short.r, dt=short.dt)
 
@@ -449,18 +537,23 @@ def test_simulate_plant_and_controller_swapped(short):
     expect_invalid("plant", bomac.simulate, short.controller, short.plant, short.r)
 
 
-@pytest.mark.parametrize("controller", [None, "bomac", 1.0, object()],
-                         ids=["None", "string", "float", "object"])
+@pytest.mark.parametrize(
+    "controller", [None, "bomac", 1.0, object()], ids=["None", "string", "float", "object"]
+)
 def test_simulate_controller_of_wrong_type(short, controller):
     expect_invalid("controller", bomac.simulate, short.plant, controller, short.r, dt=short.dt)
 
 
 @pytest.mark.parametrize("entry", ["Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController"])
-@pytest.mark.parametrize("plant_kw", [
-    dict(A=-np.eye(3), B=np.ones((3, 2)) + np.eye(3, 2), M=-20.0, eps=0.1),   # n = 3
-    dict(A=-np.eye(1), B=np.ones((1, 1)), M=-20.0, eps=0.1),                  # n = 1, m = 1
-    dict(A=T["A"], B=T["B"][:, :1], M=-20.0, eps=0.1),                        # n = 2, m = 1
-], ids=["n3m2", "n1m1", "n2m1"])
+@pytest.mark.parametrize(
+    "plant_kw",
+    [
+        dict(A=-np.eye(3), B=np.ones((3, 2)) + np.eye(3, 2), M=-20.0, eps=0.1),  # n = 3
+        dict(A=-np.eye(1), B=np.ones((1, 1)), M=-20.0, eps=0.1),  # n = 1, m = 1
+        dict(A=T["A"], B=T["B"][:, :1], M=-20.0, eps=0.1),  # n = 2, m = 1
+    ],
+    ids=["n3m2", "n1m1", "n2m1"],
+)
 def test_simulate_size_mismatch_names_plant(short, entry, plant_kw):
     plant = bomac.Plant(**plant_kw)
     ctrl = build(entry)
@@ -470,15 +563,29 @@ def test_simulate_size_mismatch_names_plant(short, entry, plant_kw):
 
 def test_simulate_accepts_documented_options(short):
     bomac.simulate(short.plant, short.controller, short.r, dt=short.dt, hold="zero")
-    res = bomac.simulate(short.plant, short.controller, short.r, dt=short.dt,
-                         record_every=np.int64(5))
+    res = bomac.simulate(
+        short.plant, short.controller, short.r, dt=short.dt, record_every=np.int64(5)
+    )
     assert len(res) == 41
 
 
 # ------------------------------------------------------------------ scalars mean scalar·I
 def _assert_same_result(a, b):
-    for name in ("t", "x", "x_m", "x_hat", "e", "e_P", "u", "v", "dK_x", "dK_r", "Omega_P",
-                 "Lambda_hat", "r"):
+    for name in (
+        "t",
+        "x",
+        "x_m",
+        "x_hat",
+        "e",
+        "e_P",
+        "u",
+        "v",
+        "dK_x",
+        "dK_r",
+        "Omega_P",
+        "Lambda_hat",
+        "r",
+    ):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
@@ -486,8 +593,7 @@ def test_design_scalar_weights_mean_identity():
     scalar = build("design", Q=10.0, W=1850.0, M=-20.0)
     matrix = build("design", Q=10.0 * np.eye(2), W=1850.0 * np.eye(2), M=-20.0 * np.eye(2))
     for name in ("P", "U", "A_P", "B_P", "K_x", "K_r", "Q", "W", "M"):
-        np.testing.assert_array_equal(getattr(scalar, name), getattr(matrix, name),
-                                      err_msg=name)
+        np.testing.assert_array_equal(getattr(scalar, name), getattr(matrix, name), err_msg=name)
 
 
 def test_design_int_scalar_weights_mean_identity():
@@ -497,8 +603,16 @@ def test_design_int_scalar_weights_mean_identity():
     np.testing.assert_array_equal(a.U, b.U)
 
 
-SCALAR_GAINS = dict(Q=10.0, W=1850.0, M=-20.0, Gamma_x=100.0, Gamma_r=100.0,
-                    Gamma_Omega=1000.0, Gamma_Lambda=45.0, Lambda_hat0=0.9)
+SCALAR_GAINS = dict(
+    Q=10.0,
+    W=1850.0,
+    M=-20.0,
+    Gamma_x=100.0,
+    Gamma_r=100.0,
+    Gamma_Omega=1000.0,
+    Gamma_Lambda=45.0,
+    Lambda_hat0=0.9,
+)
 
 
 @pytest.mark.parametrize("entry", ["Bomac", "Ocm", "Mrac"])
@@ -514,19 +628,34 @@ def test_controller_scalar_gains_mean_identity(short, entry):
 def test_plant_scalar_actuator_and_effectiveness_mean_identity(short):
     a = bomac.Plant(A=T["A"], B=T["B"], M=-20.0, eps=0.1, Lambda=0.8)
     b = bomac.Plant(A=T["A"], B=T["B"], M=-20.0 * np.eye(2), eps=0.1, Lambda=0.8 * np.eye(2))
-    _assert_same_result(bomac.simulate(a, short.controller, short.r, dt=short.dt),
-                        bomac.simulate(b, short.controller, short.r, dt=short.dt))
+    _assert_same_result(
+        bomac.simulate(a, short.controller, short.r, dt=short.dt),
+        bomac.simulate(b, short.controller, short.r, dt=short.dt),
+    )
 
 
 # ------------------------------------------------------------------ ints, lists, layouts
 #: An integer-valued model (matching exact since B is square and invertible).
-INT_MODEL = dict(A=[[-2, 1], [0, -3]], B=[[1, 0], [1, 1]], M=[[-20, 0], [0, -10]], eps=1,
-                 Am=[[-10, 0], [0, -10]], Bm=[[10, 0], [0, 10]], Q=[[10, 0], [0, 10]],
-                 W=[[1, 0], [0, 1]], Gamma_x=[[2, 0], [0, 1]],
-                 Gamma_r=[[1, 0], [0, 2]], Gamma_Omega=[[3, 0], [0, 1]],
-                 Gamma_Lambda=[[1, 0], [0, 2]], gamma=1, kappa=1,
-                 Omega=[[1, 0], [0, -1]], Lambda=[[1, 0], [0, 1]], Lambda_hat0=[[1, 0], [0, 1]],
-                 x0=[1, -1])
+INT_MODEL = dict(
+    A=[[-2, 1], [0, -3]],
+    B=[[1, 0], [1, 1]],
+    M=[[-20, 0], [0, -10]],
+    eps=1,
+    Am=[[-10, 0], [0, -10]],
+    Bm=[[10, 0], [0, 10]],
+    Q=[[10, 0], [0, 10]],
+    W=[[1, 0], [0, 1]],
+    Gamma_x=[[2, 0], [0, 1]],
+    Gamma_r=[[1, 0], [0, 2]],
+    Gamma_Omega=[[3, 0], [0, 1]],
+    Gamma_Lambda=[[1, 0], [0, 2]],
+    gamma=1,
+    kappa=1,
+    Omega=[[1, 0], [0, -1]],
+    Lambda=[[1, 0], [0, 1]],
+    Lambda_hat0=[[1, 0], [0, 1]],
+    x0=[1, -1],
+)
 
 
 def _int_case(convert):
@@ -542,13 +671,17 @@ def _run_int_case(convert, r):
     return d, bomac.simulate(plant, ctrl, r, dt=1e-3, x0=x0)
 
 
-@pytest.mark.parametrize("convert", [
-    lambda v: v,                                   # nested lists of ints
-    lambda v: np.array(v),                         # int64 arrays
-    lambda v: np.array(v, dtype=np.int32),
-    lambda v: np.array(v, dtype=np.float32),      # exactly representable values
-    lambda v: np.asfortranarray(np.array(v, dtype=float)),
-], ids=["int-lists", "int64", "int32", "float32", "fortran"])
+@pytest.mark.parametrize(
+    "convert",
+    [
+        lambda v: v,  # nested lists of ints
+        lambda v: np.array(v),  # int64 arrays
+        lambda v: np.array(v, dtype=np.int32),
+        lambda v: np.array(v, dtype=np.float32),  # exactly representable values
+        lambda v: np.asfortranarray(np.array(v, dtype=float)),
+    ],
+    ids=["int-lists", "int64", "int32", "float32", "fortran"],
+)
 def test_int_and_list_inputs_match_float_arrays(short, convert):
     r = short.r[:101]
     ref_d, ref = _run_int_case(lambda v: np.array(v, dtype=float), r)
@@ -583,8 +716,11 @@ def _strided_vector(v):
 
 #: layout name -> (matrix conversion, command conversion, x0 conversion)
 LAYOUTS = {
-    "c-contiguous": (lambda a: np.ascontiguousarray(a, dtype=float),
-                     lambda r: np.ascontiguousarray(r), lambda x: np.asarray(x, dtype=float)),
+    "c-contiguous": (
+        lambda a: np.ascontiguousarray(a, dtype=float),
+        lambda r: np.ascontiguousarray(r),
+        lambda x: np.asarray(x, dtype=float),
+    ),
     "strided": (_strided, _strided, _strided_vector),
     "transposed": (_transposed, _transposed, lambda x: np.asarray(x, dtype=float)),
     "fortran": (np.asfortranarray, np.asfortranarray, np.asfortranarray),
@@ -594,13 +730,21 @@ LAYOUTS = {
 
 def _run_layout(short, layout):
     mat, cmd, vec = LAYOUTS[layout]
-    kw = {k: (mat(BASE[k]) if isinstance(BASE[k], np.ndarray) else BASE[k])
-          for k in ENTRIES["Bomac"][1]}
+    kw = {
+        k: (mat(BASE[k]) if isinstance(BASE[k], np.ndarray) else BASE[k])
+        for k in ENTRIES["Bomac"][1]
+    }
     ctrl = bomac.Bomac(**kw)
     d = bomac.design(**{k: kw[k] for k in ENTRIES["design"][1]})
     omega = bomac.presets.uncertainty_omega(BASE["A"], BASE["B"])
-    plant = bomac.Plant(A=mat(BASE["A"]), B=mat(BASE["B"]), M=mat(BASE["M"]), eps=0.1,
-                        Omega=mat(omega), Lambda=mat(0.9 * np.eye(2)))
+    plant = bomac.Plant(
+        A=mat(BASE["A"]),
+        B=mat(BASE["B"]),
+        M=mat(BASE["M"]),
+        eps=0.1,
+        Omega=mat(omega),
+        Lambda=mat(0.9 * np.eye(2)),
+    )
     res = bomac.simulate(plant, ctrl, cmd(short.r), dt=short.dt, x0=vec(np.array([0.1, -0.3])))
     return d, res
 
@@ -618,12 +762,14 @@ def test_memory_layout_does_not_matter(short, layout):
 @pytest.mark.parametrize("entry", ["Mrac", "Fixed", "StateSpaceController"])
 def test_other_controllers_layout_independent(short, entry):
     names = ENTRIES[entry][1]
-    c_kw = {k: np.ascontiguousarray(BASE[k]) if isinstance(BASE[k], np.ndarray) else BASE[k]
-            for k in names}
-    f_kw = {k: np.asfortranarray(v) if isinstance(v, np.ndarray) else v
-            for k, v in c_kw.items()}
-    s_kw = {k: _strided(v) if isinstance(v, np.ndarray) and v.ndim == 2 else v
-            for k, v in c_kw.items()}
+    c_kw = {
+        k: np.ascontiguousarray(BASE[k]) if isinstance(BASE[k], np.ndarray) else BASE[k]
+        for k in names
+    }
+    f_kw = {k: np.asfortranarray(v) if isinstance(v, np.ndarray) else v for k, v in c_kw.items()}
+    s_kw = {
+        k: _strided(v) if isinstance(v, np.ndarray) and v.ndim == 2 else v for k, v in c_kw.items()
+    }
     ref = bomac.simulate(short.plant, ENTRIES[entry][0](**c_kw), short.r, dt=short.dt)
     for kw in (f_kw, s_kw):
         res = bomac.simulate(short.plant, ENTRIES[entry][0](**kw), short.r, dt=short.dt)
@@ -634,17 +780,19 @@ def test_int_command_and_x0_match_float(short):
     r_int = np.zeros((51, 2), dtype=int)
     r_int[10:] = [-1, 1]
     a = bomac.simulate(short.plant, short.controller, r_int, dt=short.dt, x0=[1, 0])
-    b = bomac.simulate(short.plant, short.controller, r_int.astype(float), dt=short.dt,
-                       x0=np.array([1.0, 0.0]))
-    c = bomac.simulate(short.plant, short.controller, r_int.tolist(), dt=short.dt,
-                       x0=(1, 0))
+    b = bomac.simulate(
+        short.plant, short.controller, r_int.astype(float), dt=short.dt, x0=np.array([1.0, 0.0])
+    )
+    c = bomac.simulate(short.plant, short.controller, r_int.tolist(), dt=short.dt, x0=(1, 0))
     _assert_same_result(a, b)
     _assert_same_result(c, b)
 
 
 def test_inputs_are_not_modified(short):
-    kw = {k: np.array(BASE[k]) if isinstance(BASE[k], np.ndarray) else BASE[k]
-          for k in ENTRIES["Bomac"][1]}
+    kw = {
+        k: np.array(BASE[k]) if isinstance(BASE[k], np.ndarray) else BASE[k]
+        for k in ENTRIES["Bomac"][1]
+    }
     before = {k: np.copy(v) for k, v in kw.items() if isinstance(v, np.ndarray)}
     r = short.r.copy()
     bomac.simulate(short.plant, bomac.Bomac(**kw), r, dt=short.dt)
@@ -677,8 +825,21 @@ def _check_diverged(err, dt, t_end):
     assert len(res) == err.step
     assert res.t[-1] < err.t
     assert res.t[-1] == pytest.approx((err.step - 1) * dt)
-    for name in ("t", "x", "x_m", "x_hat", "e", "e_P", "u", "v", "dK_x", "dK_r", "Omega_P",
-                 "Lambda_hat", "r"):
+    for name in (
+        "t",
+        "x",
+        "x_m",
+        "x_hat",
+        "e",
+        "e_P",
+        "u",
+        "v",
+        "dK_x",
+        "dK_r",
+        "Omega_P",
+        "Lambda_hat",
+        "r",
+    ):
         arr = getattr(res, name)
         assert arr.shape[0] == err.step, name
         assert np.all(np.isfinite(arr)), name
@@ -736,5 +897,5 @@ def test_a_bound_the_initial_state_already_breaks_says_so():
     assert info.value.step == 1
     fixed = bomac.presets.turbofan("slc", controller="fixed", t_end=1.0)
     with pytest.raises(bomac.SimulationDiverged) as info:
-        fixed.simulate(divergence_bound=1e-3)   # x0 = 0 is inside: a genuine excursion
+        fixed.simulate(divergence_bound=1e-3)  # x0 = 0 is inside: a genuine excursion
     assert "initial state" not in str(info.value) and info.value.step > 1

@@ -13,8 +13,8 @@ Examples
 from . import analysis, casefile, commands, engine, metrics, presets
 from ._core import __version__
 from .case import Case
-from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .casefile import load_case, loads_case
+from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .design import Design, design, ideal_gains
 from .errors import InvalidInputError, MatchingWarning, MissingDependencyError, SimulationDiverged
 from .nonlinear import FunctionPlant, Linearization, linearize

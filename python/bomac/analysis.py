@@ -92,8 +92,11 @@ def ideal_parameters(design: Design, plant: Plant) -> IdealParameters:
     BL = plant.B @ plant.Lambda
     Ae = plant.A + BL @ plant.Omega.T
     if np.linalg.matrix_rank(BL) < BL.shape[1] or np.linalg.cond(Ae) > 1e12:
-        raise invalid("plant", "has no reduced model (16): Bₜ Λₜ must have full column rank "
-                               "and Aₜ + BₜΛₜΩ*ᵀ must be invertible")
+        raise invalid(
+            "plant",
+            "has no reduced model (16): Bₜ Λₜ must have full column rank "
+            "and Aₜ + BₜΛₜΩ*ᵀ must be invertible",
+        )
     G_star = (plant.eps / d.eps) * np.linalg.solve(Ae, BL @ plant.M)
     F_star = G_star @ np.linalg.pinv(BL) @ Ae
     Lam = np.linalg.lstsq(d.B_P, G_star, rcond=None)[0]
@@ -183,28 +186,39 @@ class LyapunovAnalysis:
         decreases wherever the run is outside Υ, and the run ends inside Υ or
         with V decreasing."""
         ends = (not self.outside[-1]) or self.V_dot[-1] <= 0
-        return bool(np.all(np.isfinite(self.V)) and np.all(self.V >= 0) and self.bound_holds
-                    and self.decreasing_outside and ends)
+        return bool(
+            np.all(np.isfinite(self.V))
+            and np.all(self.V >= 0)
+            and self.bound_holds
+            and self.decreasing_outside
+            and ends
+        )
 
     def summary(self) -> str:
         """One paragraph: V at the start and end, time outside Υ, the checks."""
         out = self.outside
         worst = float(np.max(self.V_dot[out])) if out.any() else float("nan")
-        return (f"V: {self.V[0]:.4g} -> {self.V[-1]:.4g} (max {self.V.max():.4g}); outside "
-                f"the set (62) at {int(out.sum())} of {out.size} samples (max dV/dt there "
-                f"{worst:.3g}/s); (57) holds: {self.bound_holds}; V decreasing outside: "
-                f"{self.decreasing_outside}; ends inside: {not out[-1]}; max |boundary-layer "
-                f"term| {float(np.max(np.abs(self.boundary_layer))):.3g}/s; consistent with "
-                f"Theorem 1: {self.consistent}")
+        return (
+            f"V: {self.V[0]:.4g} -> {self.V[-1]:.4g} (max {self.V.max():.4g}); outside "
+            f"the set (62) at {int(out.sum())} of {out.size} samples (max dV/dt there "
+            f"{worst:.3g}/s); (57) holds: {self.bound_holds}; V decreasing outside: "
+            f"{self.decreasing_outside}; ends inside: {not out[-1]}; max |boundary-layer "
+            f"term| {float(np.max(np.abs(self.boundary_layer))):.3g}/s; consistent with "
+            f"Theorem 1: {self.consistent}"
+        )
 
 
 def _check(result: Any, controller: Any, plant: Any) -> None:
     if not isinstance(controller, Bomac):
-        raise invalid("controller", f"must be a bomac.Bomac (Theorem 1 is about the law (43)), "
-                                    f"got {type(controller).__name__}")
+        raise invalid(
+            "controller",
+            f"must be a bomac.Bomac (Theorem 1 is about the law (43)), "
+            f"got {type(controller).__name__}",
+        )
     if controller.theta_max_ is not None:
-        raise invalid("controller", "has a projection bound theta_max, which is not the law "
-                                    "(43) of Theorem 1")
+        raise invalid(
+            "controller", "has a projection bound theta_max, which is not the law (43) of Theorem 1"
+        )
     if not isinstance(plant, Plant):
         raise invalid("plant", f"must be a linear bomac.Plant (1), got {type(plant).__name__}")
     if np.any(plant.noise_std > 0):
@@ -216,9 +230,12 @@ def _check(result: Any, controller: Any, plant: Any) -> None:
     if (plant.n, plant.m) != (n, m):
         raise invalid("plant", f"has n, m = {plant.n}, {plant.m}; the controller has {n}, {m}")
     if result.x.shape[1:] != (n,) or result.u.shape[1:] != (m,) or result.r.shape[1:] != (q,):
-        raise invalid("result", f"sizes x {result.x.shape[1:]}, u {result.u.shape[1:]}, r "
-                                f"{result.r.shape[1:]} do not match the controller's "
-                                f"(n, m, q) = {(n, m, q)}")
+        raise invalid(
+            "result",
+            f"sizes x {result.x.shape[1:]}, u {result.u.shape[1:]}, r "
+            f"{result.r.shape[1:]} do not match the controller's "
+            f"(n, m, q) = {(n, m, q)}",
+        )
     if result.controller != controller.kind:
         raise invalid("result", f"comes from a {result.controller!r} run, not {controller.kind!r}")
 
@@ -247,16 +264,16 @@ class _Run:
     e_P: np.ndarray
     x_m: np.ndarray
     x_hat: np.ndarray
-    Om: np.ndarray        # Ω_P (k, n, m)
-    Lh: np.ndarray        # Λ̂ (k, m, m)
-    dKx_t: np.ndarray     # ΔK̃_x (k, m, n)
-    dKr_t: np.ndarray     # ΔK̃_r (k, m, q)
-    Om_t: np.ndarray      # Ω̃_P (k, n, m)
-    Lh_t: np.ndarray      # Λ̃ (k, m, m)
-    v: np.ndarray         # (20)
-    v_t: np.ndarray       # ṽ = ΔK̃_x x + ΔK̃_r r − Ω̃_Pᵀx, (54)
-    phi: np.ndarray       # Φ = [x; r]
-    theta: np.ndarray     # θ = [x; v + Ω_Pᵀx], (54)
+    Om: np.ndarray  # Ω_P (k, n, m)
+    Lh: np.ndarray  # Λ̂ (k, m, m)
+    dKx_t: np.ndarray  # ΔK̃_x (k, m, n)
+    dKr_t: np.ndarray  # ΔK̃_r (k, m, q)
+    Om_t: np.ndarray  # Ω̃_P (k, n, m)
+    Lh_t: np.ndarray  # Λ̃ (k, m, m)
+    v: np.ndarray  # (20)
+    v_t: np.ndarray  # ṽ = ΔK̃_x x + ΔK̃_r r − Ω̃_Pᵀx, (54)
+    phi: np.ndarray  # Φ = [x; r]
+    theta: np.ndarray  # θ = [x; v + Ω_Pᵀx], (54)
 
 
 def _run(res: SimulationResult, d: Design, ip: IdealParameters) -> _Run:
@@ -268,9 +285,25 @@ def _run(res: SimulationResult, d: Design, ip: IdealParameters) -> _Run:
     # v from the state (20), as the law computed it at t_k (res.v is the same).
     v = x @ d.K_x.T + _mv(res.dK_x, x) + r @ d.K_r.T + _mv(res.dK_r, r) - OmT_x
     v_t = _mv(dKx_t, x) + _mv(dKr_t, r) - np.einsum("knm,kn->km", Om_t, x)
-    return _Run(x=x, r=r, u=res.u, e=res.e, e_P=res.e_P, x_m=res.x_m, x_hat=res.x_hat, Om=Om,
-                Lh=res.Lambda_hat, dKx_t=dKx_t, dKr_t=dKr_t, Om_t=Om_t, Lh_t=Lh_t, v=v, v_t=v_t,
-                phi=np.hstack([x, r]), theta=np.hstack([x, v + OmT_x]))
+    return _Run(
+        x=x,
+        r=r,
+        u=res.u,
+        e=res.e,
+        e_P=res.e_P,
+        x_m=res.x_m,
+        x_hat=res.x_hat,
+        Om=Om,
+        Lh=res.Lambda_hat,
+        dKx_t=dKx_t,
+        dKr_t=dKr_t,
+        Om_t=Om_t,
+        Lh_t=Lh_t,
+        v=v,
+        v_t=v_t,
+        phi=np.hstack([x, r]),
+        theta=np.hstack([x, v + OmT_x]),
+    )
 
 
 def _V(s: _Run, ctrl: Bomac) -> np.ndarray:
@@ -278,11 +311,14 @@ def _V(s: _Run, ctrl: Bomac) -> np.ndarray:
     + tr(Ω̃_PᵀΓ_Ω⁻¹Ω̃_P) + tr(Λ̃Γ_Λ⁻¹Λ̃ᵀ)."""
     d = ctrl.design
     inv = np.linalg.inv
-    return (_dot(s.e, s.e @ d.P) + _dot(s.e_P, s.e_P @ d.U)
-            + np.einsum("kij,jl,kil->k", s.dKx_t, inv(ctrl.Gamma_x_), s.dKx_t)
-            + np.einsum("kij,jl,kil->k", s.dKr_t, inv(ctrl.Gamma_r_), s.dKr_t)
-            + np.einsum("kji,jl,kli->k", s.Om_t, inv(ctrl.Gamma_Omega_), s.Om_t)
-            + np.einsum("kij,jl,kil->k", s.Lh_t, inv(ctrl.Gamma_Lambda_), s.Lh_t))
+    return (
+        _dot(s.e, s.e @ d.P)
+        + _dot(s.e_P, s.e_P @ d.U)
+        + np.einsum("kij,jl,kil->k", s.dKx_t, inv(ctrl.Gamma_x_), s.dKx_t)
+        + np.einsum("kij,jl,kil->k", s.dKr_t, inv(ctrl.Gamma_r_), s.dKr_t)
+        + np.einsum("kji,jl,kli->k", s.Om_t, inv(ctrl.Gamma_Omega_), s.Om_t)
+        + np.einsum("kij,jl,kil->k", s.Lh_t, inv(ctrl.Gamma_Lambda_), s.Lh_t)
+    )
 
 
 def _law(s: _Run, ctrl: Bomac) -> tuple[np.ndarray, ...]:
@@ -297,9 +333,10 @@ def _law(s: _Run, ctrl: Bomac) -> tuple[np.ndarray, ...]:
     Gs1 = np.einsum("kji,kj->ki", G, s1)
     dKx = eps * np.einsum("ki,kj->kij", Gs1, s.x @ ctrl.Gamma_x_)
     dKr = eps * np.einsum("ki,kj->kij", Gs1, s.r @ ctrl.Gamma_r_)
-    dOm = -eps * np.einsum("ki,kj->kij", s.x @ ctrl.Gamma_Omega_,
-                           np.einsum("kji,kj->ki", G, s1 + s2))
-    vo = s.theta[:, d.B.shape[0]:]
+    dOm = -eps * np.einsum(
+        "ki,kj->kij", s.x @ ctrl.Gamma_Omega_, np.einsum("kji,kj->ki", G, s1 + s2)
+    )
+    vo = s.theta[:, d.B.shape[0] :]
     dLh = -eps * np.einsum("ki,kj->kij", s2 @ d.B_P, vo @ ctrl.Gamma_Lambda_)
     return dKx, dKr, dOm, dLh, G, w
 
@@ -313,14 +350,17 @@ def _V_dot(s: _Run, ctrl: Bomac, plant: Plant) -> np.ndarray:
     BL = plant.B @ plant.Lambda
     xdot = s.x @ plant.A.T + (s.u + s.x @ plant.Omega) @ BL.T
     xm_dot = s.x_m @ d.Am.T + s.r @ d.Bm.T
-    vo = s.theta[:, d.B.shape[0]:]
+    vo = s.theta[:, d.B.shape[0] :]
     xh_dot = s.x_hat @ d.Am.T + s.x @ (eps * d.A_P - d.Am).T + eps * _mv(G, vo)
     inv = np.linalg.inv
-    return (2 * _dot(s.e @ d.P, xm_dot - xdot) + 2 * _dot(s.e_P @ d.U, xh_dot - xdot)
-            + 2 * np.einsum("kij,jl,kil->k", s.dKx_t, inv(ctrl.Gamma_x_), dKx)
-            + 2 * np.einsum("kij,jl,kil->k", s.dKr_t, inv(ctrl.Gamma_r_), dKr)
-            + 2 * np.einsum("kji,jl,kli->k", s.Om_t, inv(ctrl.Gamma_Omega_), dOm)
-            + 2 * np.einsum("kij,jl,kil->k", s.Lh_t, inv(ctrl.Gamma_Lambda_), dLh))
+    return (
+        2 * _dot(s.e @ d.P, xm_dot - xdot)
+        + 2 * _dot(s.e_P @ d.U, xh_dot - xdot)
+        + 2 * np.einsum("kij,jl,kil->k", s.dKx_t, inv(ctrl.Gamma_x_), dKx)
+        + 2 * np.einsum("kij,jl,kil->k", s.dKr_t, inv(ctrl.Gamma_r_), dKr)
+        + 2 * np.einsum("kji,jl,kli->k", s.Om_t, inv(ctrl.Gamma_Omega_), dOm)
+        + 2 * np.einsum("kij,jl,kil->k", s.Lh_t, inv(ctrl.Gamma_Lambda_), dLh)
+    )
 
 
 def _channels(s: _Run, d: Design, ip: IdealParameters) -> tuple[np.ndarray, ...]:
@@ -345,10 +385,14 @@ def _V_dot_reduced(s: _Run, ctrl: Bomac, ip: IdealParameters) -> np.ndarray:
     _, _, _, _, _, w = _law(s, ctrl)
     Ami = np.linalg.inv(d.Am)
     N_P, N_U = d.B_P.T @ d.P @ Ami @ d.B_P, d.B_P.T @ d.U @ Ami @ d.B_P
-    slow = (-_dot(s.e, s.e @ d.Q) + 2 * _dot(s.e @ d.P @ d.B_P, sigma)
-            - _dot(s.e_P, s.e_P @ d.W) + 2 * _dot(s.e_P @ d.U @ d.B_P, sigma_P)
-            + 2 * ctrl.gamma_ * eps * _dot(_mv(s.Lh, s.v) @ N_P, a)
-            + 2 * ctrl.kappa_ * eps * _dot(_mv(s.Lh, w) @ N_U, b))
+    slow = (
+        -_dot(s.e, s.e @ d.Q)
+        + 2 * _dot(s.e @ d.P @ d.B_P, sigma)
+        - _dot(s.e_P, s.e_P @ d.W)
+        + 2 * _dot(s.e_P @ d.U @ d.B_P, sigma_P)
+        + 2 * ctrl.gamma_ * eps * _dot(_mv(s.Lh, s.v) @ N_P, a)
+        + 2 * ctrl.kappa_ * eps * _dot(_mv(s.Lh, w) @ N_U, b)
+    )
     return eps * slow
 
 
@@ -375,7 +419,7 @@ def _bound(s: _Run, ctrl: Bomac, ip: IdealParameters) -> dict[str, Any]:
     R_Q = d.B_P.T @ Ami.T @ d.Q @ Ami @ d.B_P
     R_W = d.B_P.T @ Ami.T @ d.W @ Ami @ d.B_P
     N_P = d.B_P.T @ d.P @ Ami @ d.B_P
-    NU_bar = np.vstack([d.B_P.T, d.B_P.T]) @ d.U @ Ami @ d.B_P   # B̄_PᵀUAm⁻¹B_P
+    NU_bar = np.vstack([d.B_P.T, d.B_P.T]) @ d.U @ Ami @ d.B_P  # B̄_PᵀUAm⁻¹B_P
     sigma_0, sigma_P0 = float(np.max(_norm(sigma))), float(np.max(_norm(sigma_P)))
     Theta_0 = _spec(ip.Theta)
     # Ξ* = blockdiag(Ω_P*Λ̂ᵀ, Λᵀ) carries Λ̂, so its sup is over the run.
@@ -385,18 +429,30 @@ def _bound(s: _Run, ctrl: Bomac, ip: IdealParameters) -> dict[str, Any]:
     c = np.array([_lmin(d.Q), _lmin(d.W), g * eps**2 * _lmin(R_Q), k * eps**2 * _lmin(R_W)])
     y = np.stack([_norm(s.e), _norm(s.e_P), _norm(a), _norm(b)], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.stack([np.full(len(y), _spec(d.P @ d.B_P) * sigma_0 / c[0]),
-                      np.full(len(y), _spec(d.U @ d.B_P) * sigma_P0 / c[1]),
-                      _spec(N_P) * Lh_norm * _norm(s.phi) * Theta_0 / (eps * _lmin(R_Q)),
-                      _spec(NU_bar) * Xi_0 * _norm(s.theta) / (eps * _lmin(R_W))], axis=1)
-    z = np.where(c > 0, z, 0.0)         # γ = 0 or κ = 0: that channel is absent
+        z = np.stack(
+            [
+                np.full(len(y), _spec(d.P @ d.B_P) * sigma_0 / c[0]),
+                np.full(len(y), _spec(d.U @ d.B_P) * sigma_P0 / c[1]),
+                _spec(N_P) * Lh_norm * _norm(s.phi) * Theta_0 / (eps * _lmin(R_Q)),
+                _spec(NU_bar) * Xi_0 * _norm(s.theta) / (eps * _lmin(R_W)),
+            ],
+            axis=1,
+        )
+    z = np.where(c > 0, z, 0.0)  # γ = 0 or κ = 0: that channel is absent
     C = np.sum(c * z**2, axis=1)
     slow = np.sum(-c * (y - z) ** 2, axis=1) + C
     with np.errstate(divide="ignore"):
         ultimate = np.where(c > 0, z + np.sqrt(C[:, None] / np.where(c > 0, c, 1.0)), np.inf)
-    return dict(bound=eps * slow, coords=y, ultimate=ultimate,
-                outside=np.any(y > ultimate, axis=1), sigma_0=sigma_0, sigma_P0=sigma_P0,
-                Theta_0=Theta_0, Xi_0=Xi_0)
+    return dict(
+        bound=eps * slow,
+        coords=y,
+        ultimate=ultimate,
+        outside=np.any(y > ultimate, axis=1),
+        sigma_0=sigma_0,
+        sigma_P0=sigma_P0,
+        Theta_0=Theta_0,
+        Xi_0=Xi_0,
+    )
 
 
 def lyapunov(result: SimulationResult, controller: Bomac, plant: Plant) -> LyapunovAnalysis:
@@ -466,5 +522,11 @@ def lyapunov(result: SimulationResult, controller: Bomac, plant: Plant) -> Lyapu
     ip = ideal_parameters(d, plant)
     s = _run(result, d, ip)
     parts = _bound(s, controller, ip)
-    return LyapunovAnalysis(t=result.t, V=_V(s, controller), V_dot=_V_dot(s, controller, plant),
-                            V_dot_reduced=_V_dot_reduced(s, controller, ip), ideal=ip, **parts)
+    return LyapunovAnalysis(
+        t=result.t,
+        V=_V(s, controller),
+        V_dot=_V_dot(s, controller, plant),
+        V_dot_reduced=_V_dot_reduced(s, controller, ip),
+        ideal=ip,
+        **parts,
+    )

@@ -37,6 +37,7 @@ def isa(altitude_m: float) -> tuple[float, float]:
     h = float(altitude_m)
     if not (-1000.0 <= h <= 20000.0):
         from .errors import invalid
+
         raise invalid("altitude", f"must be within [-1000, 20000] m, got {h}")
     if h <= H_TROPOPAUSE:
         T = T0 - LAPSE * h
@@ -74,6 +75,7 @@ def total_ratios(mach: float, altitude_m: float) -> tuple[float, float]:
     """
     if not (0.0 <= mach <= 5.0):
         from .errors import invalid
+
         raise invalid("mach", f"must be within [0, 5], got {mach}")
     T, p = isa(altitude_m)
     k = 1.0 + 0.5 * (GAMMA_AIR - 1.0) * mach**2

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import statistics
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -79,9 +79,11 @@ def per_call(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
     >>> len(calls), 0.01 <= t < 0.05
     (15, True)
     """
+
     def block() -> None:
         for _ in range(calls):
             fn()
+
     return median_time(block, repeats) / calls
 
 
@@ -109,8 +111,9 @@ def run_bench(sweep_side: int = 10, calls: int = 100_000) -> dict[str, float]:
 
     >>> from bomac.bench import run_bench
     >>> out = run_bench(sweep_side=4, calls=10_000)  # doctest: +SKIP
-    >>> sorted(out)  # doctest: +SKIP
-    ['closed_loop_step_s', 'real_time_step_s', 'simulate_s', 'sweep_1_worker_s', 'sweep_2_workers_s', 'sweep_cases']
+    >>> sorted(out)  # doctest: +SKIP, +NORMALIZE_WHITESPACE
+    ['closed_loop_step_s', 'real_time_step_s', 'simulate_s', 'sweep_1_worker_s',
+     'sweep_2_workers_s', 'sweep_cases']
     >>> out["sweep_cases"]  # doctest: +SKIP
     16.0
     """
@@ -124,7 +127,17 @@ def run_bench(sweep_side: int = 10, calls: int = 100_000) -> dict[str, float]:
     g = np.linspace(0.0005, 0.02, sweep_side)
     grid = {"controller.gamma": g, "controller.kappa": g}
     for workers, key in ((1, "sweep_1_worker_s"), (2, "sweep_2_workers_s")):
-        out[key] = median_time(lambda: sweep(case.plant, case.controller, case.r, case.dt,
-                                             grid=grid, workers=workers, progress=False), 1)
+        out[key] = median_time(
+            lambda: sweep(
+                case.plant,
+                case.controller,
+                case.r,
+                case.dt,
+                grid=grid,
+                workers=workers,
+                progress=False,
+            ),
+            1,
+        )
     out["sweep_cases"] = float(sweep_side**2)
     return out

@@ -111,10 +111,13 @@ class Case:
         Keyword arguments override them (and pass others through).
         """
         from .simulate import simulate
+
         kwargs.setdefault("hold", self.hold)
         kwargs.setdefault("x0", self.x0)
         return simulate(self.plant, self.controller, self.r, dt=self.dt, **kwargs)
 
     def __repr__(self) -> str:
-        return (f"{type(self).__name__}({self.name!r}, {self.controller.kind}, "
-                f"{self.plant!r}, dt={self.dt:g}, t_end={self.t[-1]:g} s)")
+        return (
+            f"{type(self).__name__}({self.name!r}, {self.controller.kind}, "
+            f"{self.plant!r}, dt={self.dt:g}, t_end={self.t[-1]:g} s)"
+        )

@@ -23,8 +23,8 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
     required; ``Omega`` (matched uncertainty Ω*, default 0) and ``Lambda``
     (input effectiveness, default I) optional, and so is ``C`` (the output
     matrix, one row per command; default I, which needs as many commands as
-    states), and so are the plant's extension keywords (actuator limits ``u_min``, ``u_max``, ``u_rate``,
-    where TOML's ``inf`` / ``-inf`` mean no limit; sensor noise
+    states), and so are the plant's extension keywords (actuator limits ``u_min``,
+    ``u_max``, ``u_rate``, where TOML's ``inf`` / ``-inf`` mean no limit; sensor noise
     ``noise_std``, ``noise_seed``).
 ``[controller]``
     ``kind`` selects the class; the other keys are that class's constructor
@@ -132,8 +132,9 @@ from __future__ import annotations
 
 import inspect
 import re
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -142,10 +143,10 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
+from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .errors import InvalidInputError, invalid
 from .plant import Plant
-from .case import Case
 from .presets import IDLE, mission
 from .validation import as_array, as_positive, as_vector
 
@@ -165,8 +166,14 @@ _REQUIRED_TABLES = ("case", "plant", "controller", "command")
 _CASE_KEYS = ("name", "dt", "t_end", "hold", "x0")
 _MISSION_KEYS = ("mission", "idle", "breakpoints")
 _KNOT_KEYS = ("t", "r")
-_OUTPUT_KEYS = ("names", "units", "design_values", "input_names", "input_units",
-                "input_design_values")
+_OUTPUT_KEYS = (
+    "names",
+    "units",
+    "design_values",
+    "input_names",
+    "input_units",
+    "input_design_values",
+)
 #: State-space blocks that may be omitted (or []) for a static controller.
 _EMPTY_BLOCKS = ("A_c", "B_c", "C_c")
 _MISSIONS = ("turbofan",)
@@ -207,14 +214,19 @@ def load_case(path: str | Path) -> Case:
     try:
         data = Path(path).read_bytes()
     except OSError as exc:
-        raise _located(InvalidInputError(f"{source}: cannot read case file: "
-                                         f"{exc.strerror or exc}"), source, None, None) from exc
+        raise _located(
+            InvalidInputError(f"{source}: cannot read case file: {exc.strerror or exc}"),
+            source,
+            None,
+            None,
+        ) from exc
     try:
         # utf-8-sig: a byte-order mark (as some Windows editors write) is not TOML syntax.
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise _located(InvalidInputError(f"{source}: case file is not UTF-8 text ({exc})"),
-                       source, None, None) from None
+        raise _located(
+            InvalidInputError(f"{source}: case file is not UTF-8 text ({exc})"), source, None, None
+        ) from None
     return loads_case(text, source=source)
 
 
@@ -311,12 +323,17 @@ class _Context:
                 return self.lines[path[:k]]
         return None
 
-    def error(self, path: tuple[str, ...], message: str,
-              line_of: tuple[str, ...] | None = None) -> InvalidInputError:
+    def error(
+        self, path: tuple[str, ...], message: str, line_of: tuple[str, ...] | None = None
+    ) -> InvalidInputError:
         line = self.line(path if line_of is None else line_of)
         where = f"{self.source}:{line}" if line is not None else self.source
-        return _located(InvalidInputError(f"{where}: {'.'.join(path)}: {message}"),
-                        self.source, line, ".".join(path))
+        return _located(
+            InvalidInputError(f"{where}: {'.'.join(path)}: {message}"),
+            self.source,
+            line,
+            ".".join(path),
+        )
 
     def number(self, path: tuple[str, ...], value: Any) -> Any:
         """A numeric value: nested lists become float64 arrays; booleans are refused.
@@ -332,7 +349,7 @@ class _Context:
         msg = str(exc)
         name = getattr(exc, "name", None)
         if isinstance(name, str) and msg.startswith(f"{name}: "):
-            detail = msg[len(name) + 2:]
+            detail = msg[len(name) + 2 :]
             if name in known:
                 return self.error((table, name), detail)
             if name == table:
@@ -357,8 +374,7 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
     t_end = _call(ctx, "case", lambda: as_positive("t_end", sec["t_end"]), {"t_end"})
     steps = int(round(t_end / dt))
     if steps < 1 or abs(steps * dt - t_end) > 1e-9 * max(1.0, t_end):
-        raise ctx.error(("case", "t_end"), f"must be a whole number of steps dt={dt}, "
-                                           f"got {t_end}")
+        raise ctx.error(("case", "t_end"), f"must be a whole number of steps dt={dt}, got {t_end}")
     hold = sec.get("hold", "linear")
     if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise ctx.error(("case", "hold"), f"must be 'linear' or 'zero', got {hold!r}")
@@ -370,8 +386,10 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
     except ValueError as exc:
         raise ctx.wrap("controller", exc, set(doc["controller"])) from None
     if (plant.n, plant.m) != (n, m):
-        raise ctx.error(("plant",), f"has n={plant.n} states and m={plant.m} inputs but the "
-                                    f"controller has n={n}, m={m}")
+        raise ctx.error(
+            ("plant",),
+            f"has n={plant.n} states and m={plant.m} inputs but the controller has n={n}, m={m}",
+        )
 
     x0 = None
     if "x0" in sec:
@@ -382,18 +400,31 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
     out = doc.get("output", {})
     _check_keys(ctx, ("output",), out, _OUTPUT_KEYS, ())
     if plant.q != q:
-        raise ctx.error(("plant",), f"has q={plant.q} tracked outputs (rows of C) but the "
-                                    f"command has q={q}: give plant.C with one row per "
-                                    f"command")
+        raise ctx.error(
+            ("plant",),
+            f"has q={plant.q} tracked outputs (rows of C) but the "
+            f"command has q={q}: give plant.C with one row per "
+            f"command",
+        )
     plant = plant.replace(
         output_names=_names(ctx, out, "names", plant.q, "y"),
         output_units=_names(ctx, out, "units", plant.q, None),
         output_scale=_scales(ctx, out, "design_values", plant.q),
         input_names=_names(ctx, out, "input_names", m, "u"),
         input_units=_names(ctx, out, "input_units", m, None),
-        input_scale=_scales(ctx, out, "input_design_values", m))
-    return Case(plant=plant, controller=controller, dt=dt, t=t, r=r, name=name, hold=hold,
-                x0=x0, source=ctx.source)
+        input_scale=_scales(ctx, out, "input_design_values", m),
+    )
+    return Case(
+        plant=plant,
+        controller=controller,
+        dt=dt,
+        t=t,
+        r=r,
+        name=name,
+        hold=hold,
+        x0=x0,
+        source=ctx.source,
+    )
 
 
 def _build_plant(ctx: _Context, sec: dict[str, Any]) -> Plant:
@@ -405,27 +436,34 @@ def _build_plant(ctx: _Context, sec: dict[str, Any]) -> Plant:
 
 def _build_controller(ctx: _Context, sec: dict[str, Any]) -> Controller:
     if "kind" not in sec:
-        raise ctx.error(("controller",), "missing required key controller.kind (one of "
-                                         f"{', '.join(map(repr, CONTROLLER_KINDS))})")
+        raise ctx.error(
+            ("controller",),
+            "missing required key controller.kind (one of "
+            f"{', '.join(map(repr, CONTROLLER_KINDS))})",
+        )
     kind = sec["kind"]
     if not isinstance(kind, str) or kind not in CONTROLLER_KINDS:
-        raise ctx.error(("controller", "kind"), f"must be one of "
-                                                f"{', '.join(map(repr, CONTROLLER_KINDS))}, "
-                                                f"got {kind!r}")
+        raise ctx.error(
+            ("controller", "kind"),
+            f"must be one of {', '.join(map(repr, CONTROLLER_KINDS))}, got {kind!r}",
+        )
     cls = CONTROLLER_KINDS[kind]
     required, optional = _signature(cls)
     if cls is StateSpaceController:
         required = [k for k in required if k not in _EMPTY_BLOCKS]
         optional = list(_EMPTY_BLOCKS) + optional
     fields = required + optional
-    _check_keys(ctx, ("controller",), sec, ["kind"] + fields, required,
-                context=f' with kind = "{kind}"')
-    kwargs = {k: (v if k == "name" else ctx.number(("controller", k), v))
-              for k, v in sec.items() if k != "kind"}
+    _check_keys(
+        ctx, ("controller",), sec, ["kind"] + fields, required, context=f' with kind = "{kind}"'
+    )
+    kwargs = {
+        k: (v if k == "name" else ctx.number(("controller", k), v))
+        for k, v in sec.items()
+        if k != "kind"
+    }
     if cls is StateSpaceController:
         if "name" in kwargs and not isinstance(kwargs["name"], str):
-            raise ctx.error(("controller", "name"), f"must be a string, got "
-                                                    f"{kwargs['name']!r}")
+            raise ctx.error(("controller", "name"), f"must be a string, got {kwargs['name']!r}")
         _fill_empty_blocks(ctx, kwargs)
     return _call(ctx, "controller", lambda: cls(**kwargs), set(fields))
 
@@ -439,46 +477,63 @@ def _fill_empty_blocks(ctx: _Context, kwargs: dict[str, Any]) -> None:
         kwargs.update(A_c=np.zeros((0, 0)), B_c=np.zeros((0, nq)), C_c=np.zeros((m, 0)))
     elif empty:
         dotted = ", ".join(f"controller.{k}" for k in empty)
-        raise ctx.error(("controller", empty[0]), f"A_c, B_c and C_c go together (omit all "
-                                                  f"three for a static controller "
-                                                  f"v = D_c [r; x]); missing or empty: "
-                                                  f"{dotted}")
+        raise ctx.error(
+            ("controller", empty[0]),
+            f"A_c, B_c and C_c go together (omit all "
+            f"three for a static controller "
+            f"v = D_c [r; x]); missing or empty: "
+            f"{dotted}",
+        )
 
 
-def _build_command(ctx: _Context, sec: dict[str, Any], dt: float, t_end: float,
-                   q: int) -> tuple[np.ndarray, np.ndarray]:
+def _build_command(
+    ctx: _Context, sec: dict[str, Any], dt: float, t_end: float, q: int
+) -> tuple[np.ndarray, np.ndarray]:
     if "mission" in sec:
         for key in _KNOT_KEYS:
             if key in sec:
-                raise ctx.error(("command", key), "not allowed with mission; give either "
-                                                  "mission (with idle, breakpoints) or t and r")
+                raise ctx.error(
+                    ("command", key),
+                    "not allowed with mission; give either "
+                    "mission (with idle, breakpoints) or t and r",
+                )
         _check_keys(ctx, ("command",), sec, _MISSION_KEYS, ("mission",))
         kind = sec["mission"]
         if not isinstance(kind, str) or kind not in _MISSIONS:
-            raise ctx.error(("command", "mission"), f"must be one of "
-                                                    f"{', '.join(map(repr, _MISSIONS))}, "
-                                                    f"got {kind!r}")
+            raise ctx.error(
+                ("command", "mission"),
+                f"must be one of {', '.join(map(repr, _MISSIONS))}, got {kind!r}",
+            )
         kwargs: dict[str, Any] = {}
         if "idle" in sec:
             kwargs["idle"] = tuple(_vector(ctx, ("command", "idle"), sec["idle"]))
         idle_len = len(kwargs.get("idle", IDLE))
         if idle_len != q:
             key = "idle" if "idle" in sec else "mission"
-            raise ctx.error(("command", key), f"the mission has {idle_len} commands but the "
-                                              f"controller has q={q}"
-                                              + ("" if "idle" in sec else
-                                                 f"; give idle with {q} values"))
+            raise ctx.error(
+                ("command", key),
+                f"the mission has {idle_len} commands but the "
+                f"controller has q={q}" + ("" if "idle" in sec else f"; give idle with {q} values"),
+            )
         if "breakpoints" in sec:
-            kwargs["breakpoints"] = tuple(_vector(ctx, ("command", "breakpoints"),
-                                                  sec["breakpoints"], 4))
-        return _call(ctx, "command", lambda: mission(dt=dt, t_end=t_end, **kwargs),
-                     {"idle", "breakpoints"})
+            kwargs["breakpoints"] = tuple(
+                _vector(ctx, ("command", "breakpoints"), sec["breakpoints"], 4)
+            )
+        return _call(
+            ctx, "command", lambda: mission(dt=dt, t_end=t_end, **kwargs), {"idle", "breakpoints"}
+        )
 
     for key in ("idle", "breakpoints"):
         if key in sec:
             raise ctx.error(("command", key), 'only allowed with mission = "turbofan"')
-    _check_keys(ctx, ("command",), sec, _KNOT_KEYS, _KNOT_KEYS,
-                context=' (give either mission = "turbofan" or t and r)')
+    _check_keys(
+        ctx,
+        ("command",),
+        sec,
+        _KNOT_KEYS,
+        _KNOT_KEYS,
+        context=' (give either mission = "turbofan" or t and r)',
+    )
     tk = _vector(ctx, ("command", "t"), sec["t"])
     if tk.size < 2:
         raise ctx.error(("command", "t"), f"needs at least 2 knots, got {tk.size}")
@@ -488,16 +543,17 @@ def _build_command(ctx: _Context, sec: dict[str, Any], dt: float, t_end: float,
     if abs(tk[0]) > tol:
         raise ctx.error(("command", "t"), f"must start at 0, got {tk[0]:g}")
     if abs(tk[-1] - t_end) > tol:
-        raise ctx.error(("command", "t"), f"must end at case.t_end = {t_end:g}, "
-                                          f"got {tk[-1]:g}")
-    rk = _call(ctx, "command", lambda: _knot_values(ctx.number(("command", "r"), sec["r"])),
-               {"r"})
+        raise ctx.error(("command", "t"), f"must end at case.t_end = {t_end:g}, got {tk[-1]:g}")
+    rk = _call(ctx, "command", lambda: _knot_values(ctx.number(("command", "r"), sec["r"])), {"r"})
     if rk.ndim == 1 and q == 1:
         rk = rk[:, None]
     if rk.shape != (tk.size, q):
-        raise ctx.error(("command", "r"), f"expected shape ({tk.size}, {q}) (one row per "
-                                          f"knot of t, one column per command), got "
-                                          f"{rk.shape}")
+        raise ctx.error(
+            ("command", "r"),
+            f"expected shape ({tk.size}, {q}) (one row per "
+            f"knot of t, one column per command), got "
+            f"{rk.shape}",
+        )
     t = np.arange(int(round(t_end / dt)) + 1) * dt
     r = np.column_stack([np.interp(t, tk, rk[:, j]) for j in range(q)])
     return t, r
@@ -510,8 +566,9 @@ def _knot_values(value: Any) -> np.ndarray:
     return arr
 
 
-def _names(ctx: _Context, sec: dict[str, Any], key: str, size: int,
-           prefix: str | None) -> tuple[str, ...] | None:
+def _names(
+    ctx: _Context, sec: dict[str, Any], key: str, size: int, prefix: str | None
+) -> tuple[str, ...] | None:
     """Names (or units, with no prefix: then None means normalised)."""
     if key not in sec:
         return None if prefix is None else tuple(f"{prefix}{i + 1}" for i in range(size))
@@ -537,8 +594,9 @@ def _scales(ctx: _Context, sec: dict[str, Any], key: str, size: int) -> np.ndarr
 # ------------------------------------------------------------------- helpers
 
 
-def _vector(ctx: _Context, path: tuple[str, str], value: Any,
-            length: int | None = None) -> np.ndarray:
+def _vector(
+    ctx: _Context, path: tuple[str, str], value: Any, length: int | None = None
+) -> np.ndarray:
     """A float vector at ``path`` (e.g. ``("case", "x0")``), errors located there."""
     table, key = path
     return _call(ctx, table, lambda: as_vector(key, ctx.number(path, value), length), {key})
@@ -554,38 +612,57 @@ def _call(ctx: _Context, table: str, fn: Callable[[], Any], known: set[str]) -> 
         raise ctx.wrap(table, exc, known) from None
 
 
-def _located(err: InvalidInputError, source: str, line: int | None,
-             key: str | None) -> InvalidInputError:
+def _located(
+    err: InvalidInputError, source: str, line: int | None, key: str | None
+) -> InvalidInputError:
     """``err`` with ``source``, ``line`` and ``key`` attributes."""
     err.source, err.line, err.key = source, line, key  # type: ignore[attr-defined]
     err.name = key or ""  # the dotted key, "" when the error is the whole file
     return err
 
 
-def _check_keys(ctx: _Context, path: tuple[str, ...], sec: dict[str, Any],
-                allowed: Any, required: Any, what: str = "key", context: str = "") -> None:
+def _check_keys(
+    ctx: _Context,
+    path: tuple[str, ...],
+    sec: dict[str, Any],
+    allowed: Any,
+    required: Any,
+    what: str = "key",
+    context: str = "",
+) -> None:
     """Unknown keys first (each with its line), then missing ones (the table's line)."""
     allowed = list(allowed)
     where = f"[{'.'.join(path)}]" if path else "the file"
     for key in sec:
         if key not in allowed:
-            raise ctx.error(path + (key,), f"unknown {what}; allowed {what}s in {where}"
-                                           f"{context}: {', '.join(allowed)}")
+            raise ctx.error(
+                path + (key,),
+                f"unknown {what}; allowed {what}s in {where}{context}: {', '.join(allowed)}",
+            )
     missing = [k for k in required if k not in sec]
     if missing:
         dotted = ", ".join(".".join(path + (k,)) for k in missing)
         plural = "s" if len(missing) > 1 else ""
         if path:
             raise ctx.error(path, f"missing required {what}{plural} {dotted}{context}")
-        raise _located(InvalidInputError(f"{ctx.source}: missing required {what}{plural} "
-                                         + ", ".join(f"[{k}]" for k in missing)),
-                       ctx.source, None, ", ".join(missing))
+        raise _located(
+            InvalidInputError(
+                f"{ctx.source}: missing required {what}{plural} "
+                + ", ".join(f"[{k}]" for k in missing)
+            ),
+            ctx.source,
+            None,
+            ", ".join(missing),
+        )
 
 
 def _signature(cls: type) -> tuple[list[str], list[str]]:
     """Required and optional constructor arguments of ``cls``."""
-    params = [p for p in inspect.signature(cls).parameters.values()
-              if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)]
+    params = [
+        p
+        for p in inspect.signature(cls).parameters.values()
+        if p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
+    ]
     required = [p.name for p in params if p.default is inspect.Parameter.empty]
     optional = [p.name for p in params if p.default is not inspect.Parameter.empty]
     return required, optional
@@ -616,22 +693,34 @@ def _has_bool(value: Any) -> bool:
 
 def _is_empty(value: Any) -> bool:
     return (isinstance(value, list) and not value) or (
-        isinstance(value, np.ndarray) and value.size == 0)
+        isinstance(value, np.ndarray) and value.size == 0
+    )
 
 
 def _tname(value: Any) -> str:
-    return {str: "a string", bool: "a boolean", int: "an integer", float: "a float",
-            list: "an array"}.get(type(value), type(value).__name__)
+    return {
+        str: "a string",
+        bool: "a boolean",
+        int: "an integer",
+        float: "a float",
+        list: "an array",
+    }.get(type(value), type(value).__name__)
 
 
 def _syntax_error(source: str, exc: Exception) -> InvalidInputError:
     msg = str(exc)
     m = re.search(r"\s*\(at line (\d+), column (\d+)\)\s*\Z", msg)
     if m:
-        return _located(InvalidInputError(f"{source}:{m.group(1)}:{m.group(2)}: TOML syntax "
-                                          f"error: {msg[:m.start()]} (line {m.group(1)}, "
-                                          f"column {m.group(2)})"),
-                        source, int(m.group(1)), None)
+        return _located(
+            InvalidInputError(
+                f"{source}:{m.group(1)}:{m.group(2)}: TOML syntax "
+                f"error: {msg[: m.start()]} (line {m.group(1)}, "
+                f"column {m.group(2)})"
+            ),
+            source,
+            int(m.group(1)),
+            None,
+        )
     return _located(InvalidInputError(f"{source}: TOML syntax error: {msg}"), source, None, None)
 
 
@@ -656,11 +745,11 @@ def _parse_key(text: str, i: int) -> tuple[list[str], int]:
             j = i + 1
             while text[j] != '"':
                 j += 2 if text[j] == "\\" else 1
-            parts.append(tomllib.loads(f"k = {text[i:j + 1]}")["k"])
+            parts.append(tomllib.loads(f"k = {text[i : j + 1]}")["k"])
             i = j + 1
         elif c == "'":
             j = text.index("'", i + 1)
-            parts.append(text[i + 1:j])
+            parts.append(text[i + 1 : j])
             i = j + 1
         else:
             m = _BARE_KEY.match(text, i)

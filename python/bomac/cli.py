@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -21,8 +22,11 @@ _RUN_PRESET_FLAGS = ("condition", "scenario", "controller", "dt", "t_end")
 
 def _load_run_case(args: argparse.Namespace) -> Any:
     """The case of ``bomac run`` / ``bomac sweep``: a case file or a preset."""
-    preset = {name: getattr(args, name) for name in _RUN_PRESET_FLAGS
-              if getattr(args, name, None) is not None}
+    preset = {
+        name: getattr(args, name)
+        for name in _RUN_PRESET_FLAGS
+        if getattr(args, name, None) is not None
+    }
     if getattr(args, "config", None):
         if preset:
             # A case file fixes all of these; silently dropping a flag would
@@ -30,6 +34,7 @@ def _load_run_case(args: argparse.Namespace) -> Any:
             given = ", ".join(f"--{name.replace('_', '-')}" for name in preset)
             raise ValueError(f"--config: the case file sets the case; drop {given}")
         from .casefile import load_case
+
         return load_case(args.config)
     return presets.turbofan(**preset)
 
@@ -41,12 +46,16 @@ def _index_table(case: Any, idx: dict[str, dict[str, float]]) -> list[str]:
     paper_case = getattr(case, "paper", False) and case.condition == "slc"
     lines = []
     if paper_case:
-        lines.append("Our indices (this package's linear plant); the paper's Tables 1-2 (its "
-                     "nonlinear engine, SLC) in brackets where it gives them:")
+        lines.append(
+            "Our indices (this package's linear plant); the paper's Tables 1-2 (its "
+            "nonlinear engine, SLC) in brackets where it gives them:"
+        )
     elif not sig.physical:
         lines.append("Indices in normalised units (the case gives no physical units):")
-    lines.append(f"{'output':10} {'unit':>10} {'MAE':>16} {'RMSE':>16} {'ITAE (·s²)':>18} "
-                 f"{'max dyn err %':>14} {'overshoot %':>12} {'steady err %':>13}")
+    lines.append(
+        f"{'output':10} {'unit':>10} {'MAE':>16} {'RMSE':>16} {'ITAE (·s²)':>18} "
+        f"{'max dyn err %':>14} {'overshoot %':>12} {'steady err %':>13}"
+    )
     for i, name in enumerate(sig.names):
         row = idx[name]
         paper = TABLES.get(name, {}).get(case.controller.kind) if paper_case else None
@@ -57,9 +66,11 @@ def _index_table(case: Any, idx: dict[str, dict[str, float]]) -> list[str]:
                 ours += f" [{paper[key]:.2f}]"
             return f"{ours:>{width}}"
 
-        lines.append(f"{name:10} {sig.units[i]:>10} {cell('MAE', 16)} {cell('RMSE', 16)} "
-                     f"{cell('ITAE', 18)} {row['max_dynamic_error_pct']:>14.3f} "
-                     f"{row['overshoot_pct']:>12.3f} {row['steady_state_error_pct']:>13.4f}")
+        lines.append(
+            f"{name:10} {sig.units[i]:>10} {cell('MAE', 16)} {cell('RMSE', 16)} "
+            f"{cell('ITAE', 18)} {row['max_dynamic_error_pct']:>14.3f} "
+            f"{row['overshoot_pct']:>12.3f} {row['steady_state_error_pct']:>13.4f}"
+        )
     return lines
 
 
@@ -72,8 +83,13 @@ def _write_run(out: Any, case: Any, res: Any, idx: dict[str, dict[str, float]]) 
 
     sig = case.outputs
     rows = [dict(output=name, unit=sig.units[i], **idx[name]) for i, name in enumerate(sig.names)]
-    doc = dict(case=case.name, controller=case.controller.kind, dt=case.dt,
-               t_end=float(res.t[-1]), indices=rows)
+    doc = dict(
+        case=case.name,
+        controller=case.controller.kind,
+        dt=case.dt,
+        t_end=float(res.t[-1]),
+        indices=rows,
+    )
     written = [write_text(out / "indices.json", json.dumps(doc, indent=2) + "\n")]
     keys = list(rows[0])
     csv = [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in rows]
@@ -87,12 +103,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = None
     if args.out is not None:
         from .files import output_dir
+
         out = output_dir(args.out, "--out")
     case = _load_run_case(args)
     res = case.simulate()
     idx = result_indices(res)
-    print(f"bomac {case.controller.kind}: {case.name}, dt={case.dt} s, {len(res) - 1} steps, "
-          f"t_end={res.t[-1]:g} s")
+    print(
+        f"bomac {case.controller.kind}: {case.name}, dt={case.dt} s, {len(res) - 1} steps, "
+        f"t_end={res.t[-1]:g} s"
+    )
     print("\n".join(_index_table(case, idx)))
     if out is not None:
         for path in _write_run(out, case, res, idx):
@@ -107,17 +126,30 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .report import claim_checks, reproduce
 
     t0 = time.perf_counter()
-    rows = reproduce(args.out, conditions=args.conditions, scenarios=args.scenarios,
-                     controllers=args.controllers, dt=args.dt, t_end=args.t_end,
-                     progress=not args.no_progress, plants=args.plants)
+    rows = reproduce(
+        args.out,
+        conditions=args.conditions,
+        scenarios=args.scenarios,
+        controllers=args.controllers,
+        dt=args.dt,
+        t_end=args.t_end,
+        progress=not args.no_progress,
+        plants=args.plants,
+    )
     elapsed = time.perf_counter() - t0
     runs = {(r["plant"], r["condition"], r["scenario"], r["controller"]) for r in rows}
-    diverged = sorted({(r["plant"], r["condition"], r["scenario"], r["controller"])
-                       for r in rows if r["diverged"]})
+    diverged = sorted(
+        {
+            (r["plant"], r["condition"], r["scenario"], r["controller"])
+            for r in rows
+            if r["diverged"]
+        }
+    )
     print(f"bomac reproduce: {len(runs)} runs, {len(rows)} rows in {elapsed:.1f} s -> {args.out}")
     print(f"  report:  {args.out}/report.md")
-    print(f"  metrics: {args.out}/metrics.json, {args.out}/metrics.csv; figures: "
-          f"{args.out}/figures/")
+    print(
+        f"  metrics: {args.out}/metrics.json, {args.out}/metrics.csv; figures: {args.out}/figures/"
+    )
     linear = [r for r in rows if r["plant"] == "linear"]
     lin_div = [d[1:] for d in diverged if d[0] == "linear"]
     if lin_div:
@@ -125,20 +157,34 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     engine_runs = {k for k in runs if k[0] == "nonlinear"}
     if engine_runs:
         stopped = sorted({d[1:] for d in diverged if d[0] == "nonlinear"})
-        print(f"  engine (ours): {len(engine_runs) - len(stopped)} of {len(engine_runs)} runs "
-              f"flew the whole mission; the others stopped (reasons in report.md)")
+        print(
+            f"  engine (ours): {len(engine_runs) - len(stopped)} of {len(engine_runs)} runs "
+            f"flew the whole mission; the others stopped (reasons in report.md)"
+        )
     checks = claim_checks(linear, "bomac")
     for scen in dict.fromkeys(c["scenario"] for c in checks):
         sub = [c for c in checks if c["scenario"] == scen]
-        print(f"  paper's claims for BOMAC holding on our plant ({scen}): "
-              f"{sum(c['holds'] for c in sub)} of {len(sub)}")
-    slc = [r for r in linear if r["condition"] == "slc" and r["scenario"] == "nominal"
-           and r["controller"] == "bomac"]
-    unstable = sorted({(r["condition"], r["scenario"], r["controller"]) for r in linear
-                       if not r["stable"] and not r["diverged"]})
+        print(
+            f"  paper's claims for BOMAC holding on our plant ({scen}): "
+            f"{sum(c['holds'] for c in sub)} of {len(sub)}"
+        )
+    slc = [
+        r
+        for r in linear
+        if r["condition"] == "slc" and r["scenario"] == "nominal" and r["controller"] == "bomac"
+    ]
+    unstable = sorted(
+        {
+            (r["condition"], r["scenario"], r["controller"])
+            for r in linear
+            if not r["stable"] and not r["diverged"]
+        }
+    )
     if unstable:
-        print("  unstable (linear plant, left the envelope): "
-              + ", ".join(" ".join(u) for u in unstable))
+        print(
+            "  unstable (linear plant, left the envelope): "
+            + ", ".join(" ".join(u) for u in unstable)
+        )
     # The paper's Tables 1–2: MAE, RMSE and (its "ITAE" column) IAE of 100 Hz samples.
     for r in slc:
         paper = TABLES.get(r["output"], {}).get("bomac", {})
@@ -157,12 +203,14 @@ def _parse_range(text: str) -> tuple[str, np.ndarray]:
     parts = spec.split(":")
     if not sep or len(parts) != 3:
         raise argparse.ArgumentTypeError(
-            f"expected NAME=START:STOP:NUM (e.g. controller.gamma=0.001:0.02:20), got {text!r}")
+            f"expected NAME=START:STOP:NUM (e.g. controller.gamma=0.001:0.02:20), got {text!r}"
+        )
     try:
         start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
-        raise argparse.ArgumentTypeError(f"START, STOP must be numbers and NUM an integer: "
-                                         f"{text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"START, STOP must be numbers and NUM an integer: {text!r}"
+        ) from None
     if num < 1:
         raise argparse.ArgumentTypeError(f"NUM must be >= 1: {text!r}")
     return name.strip(), np.linspace(start, stop, num)
@@ -170,16 +218,29 @@ def _parse_range(text: str) -> tuple[str, np.ndarray]:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
 
-    from .sweep import sweep
-
     from .files import output_dir, save_figure, write_text
+    from .sweep import sweep
 
     out = output_dir(args.out, "--out")
     case = _load_run_case(args)
-    grid = dict(args.grid or [("controller.gamma", np.linspace(0.0005, 0.02, 20)),
-                              ("controller.kappa", np.linspace(0.0005, 0.02, 20))])
-    res = sweep(case.plant, case.controller, case.r, case.dt, grid=grid, workers=args.workers,
-                progress=not args.no_progress, hold=case.hold, x0=case.x0)
+    grid = dict(
+        args.grid
+        or [
+            ("controller.gamma", np.linspace(0.0005, 0.02, 20)),
+            ("controller.kappa", np.linspace(0.0005, 0.02, 20)),
+        ]
+    )
+    res = sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        grid=grid,
+        workers=args.workers,
+        progress=not args.no_progress,
+        hold=case.hold,
+        x0=case.x0,
+    )
     names = list(grid)
     outputs = case.output_names
     cols = names + ["diverged", "diverged_t"] + [f"{k}_{o}" for k in res.metrics for o in outputs]
@@ -187,22 +248,27 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for i in range(len(res)):
         row = [repr(float(res.params[k][i])) for k in names]
         row += [str(bool(res.diverged[i])), repr(float(res.diverged_t[i]))]
-        row += [repr(float(res.metrics[k][i, j])) for k in res.metrics
-                for j in range(len(outputs))]
+        row += [repr(float(res.metrics[k][i, j])) for k in res.metrics for j in range(len(outputs))]
         lines.append(",".join(row))
     csv_path = write_text(out / "sweep.csv", "\n".join(lines) + "\n")
     print(f"{len(res)} cases ({int(res.diverged.sum())} diverged) -> {csv_path}")
     if len(names) == 2:
         from .plot import sweep_heatmap
+
         for j, o in enumerate(outputs):
             fig = sweep_heatmap(res, names[0], names[1], index="MAE", output=j)
             print(f"heatmap -> {save_figure(fig, out / f'sweep_MAE_{o}.png')}")
     best = int(np.nanargmin(res.metrics["MAE"].sum(axis=1))) if not res.diverged.all() else None
     if best is not None:
         units = res.output_units
-        print("lowest total MAE: " + ", ".join(f"{k}={res.params[k][best]:.6g}" for k in names)
-              + " -> " + ", ".join(f"{o} {res.metrics['MAE'][best, j]:.4g} {units[j]}"
-                                   for j, o in enumerate(outputs)))
+        print(
+            "lowest total MAE: "
+            + ", ".join(f"{k}={res.params[k][best]:.6g}" for k in names)
+            + " -> "
+            + ", ".join(
+                f"{o} {res.metrics['MAE'][best, j]:.4g} {units[j]}" for j, o in enumerate(outputs)
+            )
+        )
     return 0
 
 
@@ -216,8 +282,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     print(f"ClosedLoop.step                   {b['closed_loop_step_s'] * 1e6:8.2f} us/call")
     print(f"RealTimeController.step           {b['real_time_step_s'] * 1e6:8.2f} us/call")
     print(f"sweep of {n} missions, 1 worker    {b['sweep_1_worker_s']:8.2f} s")
-    print(f"sweep of {n} missions, 2 workers   {b['sweep_2_workers_s']:8.2f} s  "
-          f"(speed-up {b['sweep_1_worker_s'] / b['sweep_2_workers_s']:.2f}x)")
+    print(
+        f"sweep of {n} missions, 2 workers   {b['sweep_2_workers_s']:8.2f} s  "
+        f"(speed-up {b['sweep_1_worker_s'] / b['sweep_2_workers_s']:.2f}x)"
+    )
     return 0
 
 
@@ -226,117 +294,178 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="bomac",
         description="Bi-objective optimal modification adaptive control (BOMAC) of plants with "
-                    "slow actuators: run the paper's turbofan case, reproduce its study, sweep "
-                    "designs.")
+        "slow actuators: run the paper's turbofan case, reproduce its study, sweep "
+        "designs.",
+    )
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run = sub.add_parser("run", help="simulate one case and print its tracking indices",
-                         description="Simulate the turbofan FTS -> idle -> FTS mission (or a "
-                                     "case file) and print MAE/RMSE/ITAE in each output's own "
-                                     "unit, max dynamic error, overshoot and steady-state error "
-                                     "(%); with --out, also write indices.json, indices.csv and "
-                                     "figures.")
+    run = sub.add_parser(
+        "run",
+        help="simulate one case and print its tracking indices",
+        description="Simulate the turbofan FTS -> idle -> FTS mission (or a "
+        "case file) and print MAE/RMSE/ITAE in each output's own "
+        "unit, max dynamic error, overshoot and steady-state error "
+        "(%); with --out, also write indices.json, indices.csv and "
+        "figures.",
+    )
     # No argparse defaults: _cmd_run tells a flag given with --config from one left out.
-    run.add_argument("--condition", choices=sorted(presets.CONDITIONS),
-                     help="flight condition (default: slc)")
-    run.add_argument("--scenario", choices=presets.SCENARIOS,
-                     help="true plant relative to the design model (default: nominal)")
-    run.add_argument("--controller", choices=["bomac", "ocm", "mrac", "fixed"],
-                     help="controller (default: bomac)")
+    run.add_argument(
+        "--condition", choices=sorted(presets.CONDITIONS), help="flight condition (default: slc)"
+    )
+    run.add_argument(
+        "--scenario",
+        choices=presets.SCENARIOS,
+        help="true plant relative to the design model (default: nominal)",
+    )
+    run.add_argument(
+        "--controller",
+        choices=["bomac", "ocm", "mrac", "fixed"],
+        help="controller (default: bomac)",
+    )
     run.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
     run.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
-    run.add_argument("--config", metavar="CASE.toml",
-                     help="run a case file instead of a preset (not combined with the flags above)")
-    run.add_argument("--out", metavar="DIR",
-                     help="also write indices.json, indices.csv, response.png and "
-                          "actuators.png here")
+    run.add_argument(
+        "--config",
+        metavar="CASE.toml",
+        help="run a case file instead of a preset (not combined with the flags above)",
+    )
+    run.add_argument(
+        "--out",
+        metavar="DIR",
+        help="also write indices.json, indices.csv, response.png and actuators.png here",
+    )
     run.set_defaults(func=_cmd_run)
 
     rep = sub.add_parser(
-        "reproduce", help="run the paper's study and write metrics, figures and a report",
+        "reproduce",
+        help="run the paper's study and write metrics, figures and a report",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Run the FTS -> idle -> FTS mission at every flight condition, in every "
-                    "scenario\n(nominal; uncertain: a matched uncertainty; degraded-actuator: "
-                    "true actuator\ntwice as slow), with every controller, and write to DIR:\n"
-                    "  metrics.json, metrics.csv  one row per condition x scenario x "
-                    "controller x output\n"
-                    "                             (MAE, RMSE rpm; ITAE rpm*s^2; max dynamic "
-                    "error,\n"
-                    "                             overshoot, steady-state error %; diverged)\n"
-                    "  figures/*.png              equivalents of the paper's Figs 3-19 and a "
-                    "summary\n"
-                    "  report.md                  parameters (the paper's and ours), figures, "
-                    "our indices\n"
-                    "                             beside the paper's Tables 1-2, its claims "
-                    "checked\n\n"
-                    "The plants are the paper's linear model scaled by flight-condition "
-                    "similarity, and\nour nonlinear engine (not the paper's, which it does "
-                    "not publish): the numbers\ndiffer from the paper's and are never "
-                    "adjusted to match. A run that diverges (or\nan engine run that "
-                    "surges) is marked diverged (NaN indices) and the study goes on.",
+        "scenario\n(nominal; uncertain: a matched uncertainty; degraded-actuator: "
+        "true actuator\ntwice as slow), with every controller, and write to DIR:\n"
+        "  metrics.json, metrics.csv  one row per condition x scenario x "
+        "controller x output\n"
+        "                             (MAE, RMSE rpm; ITAE rpm*s^2; max dynamic "
+        "error,\n"
+        "                             overshoot, steady-state error %; diverged)\n"
+        "  figures/*.png              equivalents of the paper's Figs 3-19 and a "
+        "summary\n"
+        "  report.md                  parameters (the paper's and ours), figures, "
+        "our indices\n"
+        "                             beside the paper's Tables 1-2, its claims "
+        "checked\n\n"
+        "The plants are the paper's linear model scaled by flight-condition "
+        "similarity, and\nour nonlinear engine (not the paper's, which it does "
+        "not publish): the numbers\ndiffer from the paper's and are never "
+        "adjusted to match. A run that diverges (or\nan engine run that "
+        "surges) is marked diverged (NaN indices) and the study goes on.",
         epilog="example: bomac reproduce --out results/  (the full study, 108 runs with the "
-               "baselines: measured 202 s on a shared 2-core machine the first time, 167 s "
-               "once the μ design is cached)\n"
-               "         bomac reproduce --out /tmp/quick --t-end 3.5 --dt 0.002 "
-               "--conditions slc")
-    rep.add_argument("--out", required=True, metavar="DIR",
-                     help="output directory (created if needed; files in it are overwritten)")
-    rep.add_argument("--t-end", type=float, default=presets.MISSION_T_END, metavar="S",
-                     help="mission length, s; a shorter mission keeps the shape, scaled; the "
-                          "paper-comparable indices need 30 s (default: 30)")
-    rep.add_argument("--dt", type=float, default=1e-3, metavar="S",
-                     help="RK4 step, s (default: 0.001)")
-    rep.add_argument("--conditions", nargs="+", choices=list(presets.CONDITIONS),
-                     metavar="COND",
-                     help="flight conditions, among: " + ", ".join(presets.CONDITIONS)
-                          + " (default: all)")
-    rep.add_argument("--scenarios", nargs="+", choices=list(presets.SCENARIOS),
-                     metavar="SCENARIO",
-                     help="scenarios, among: " + ", ".join(presets.SCENARIOS)
-                          + " (default: all)")
-    rep.add_argument("--controllers", nargs="+", metavar="NAME",
-                     help="controllers, among: bomac, ocm, mrac, fixed, and lmi-ogsc, "
-                          "mu-synthesis when bomac[baselines] is installed (default: every "
-                          "available one)")
-    rep.add_argument("--plants", nargs="+", choices=list(presets.PLANTS), metavar="PLANT",
-                     help="true plants: linear (the paper's (47), similarity-scaled) and/or "
-                          "nonlinear (our component-level engine) (default: both)")
+        "baselines: measured 202 s on a shared 2-core machine the first time, 167 s "
+        "once the μ design is cached)\n"
+        "         bomac reproduce --out /tmp/quick --t-end 3.5 --dt 0.002 "
+        "--conditions slc",
+    )
+    rep.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="output directory (created if needed; files in it are overwritten)",
+    )
+    rep.add_argument(
+        "--t-end",
+        type=float,
+        default=presets.MISSION_T_END,
+        metavar="S",
+        help="mission length, s; a shorter mission keeps the shape, scaled; the "
+        "paper-comparable indices need 30 s (default: 30)",
+    )
+    rep.add_argument(
+        "--dt", type=float, default=1e-3, metavar="S", help="RK4 step, s (default: 0.001)"
+    )
+    rep.add_argument(
+        "--conditions",
+        nargs="+",
+        choices=list(presets.CONDITIONS),
+        metavar="COND",
+        help="flight conditions, among: " + ", ".join(presets.CONDITIONS) + " (default: all)",
+    )
+    rep.add_argument(
+        "--scenarios",
+        nargs="+",
+        choices=list(presets.SCENARIOS),
+        metavar="SCENARIO",
+        help="scenarios, among: " + ", ".join(presets.SCENARIOS) + " (default: all)",
+    )
+    rep.add_argument(
+        "--controllers",
+        nargs="+",
+        metavar="NAME",
+        help="controllers, among: bomac, ocm, mrac, fixed, and lmi-ogsc, "
+        "mu-synthesis when bomac[baselines] is installed (default: every "
+        "available one)",
+    )
+    rep.add_argument(
+        "--plants",
+        nargs="+",
+        choices=list(presets.PLANTS),
+        metavar="PLANT",
+        help="true plants: linear (the paper's (47), similarity-scaled) and/or "
+        "nonlinear (our component-level engine) (default: both)",
+    )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)
 
     sw = sub.add_parser(
-        "sweep", help="sweep controller/plant parameters in parallel; CSV and heatmaps",
+        "sweep",
+        help="sweep controller/plant parameters in parallel; CSV and heatmaps",
         description="Run the turbofan mission for every combination of the given parameter "
-                    "ranges (in parallel, in Rust), write DIR/sweep.csv with MAE/RMSE/ITAE/max "
-                    "|e| per output (in its own unit) and, for two parameters, heatmaps of "
-                    "MAE. Default: "
-                    "20 gamma x 20 kappa values in [0.0005, 0.02].")
-    sw.add_argument("--grid", action="append", type=_parse_range, metavar="NAME=START:STOP:NUM",
-                    help="a swept parameter, e.g. controller.gamma=0.001:0.02:50 or "
-                         "plant.eps=0.05:0.1:6 (repeatable; the cartesian product is run)")
+        "ranges (in parallel, in Rust), write DIR/sweep.csv with MAE/RMSE/ITAE/max "
+        "|e| per output (in its own unit) and, for two parameters, heatmaps of "
+        "MAE. Default: "
+        "20 gamma x 20 kappa values in [0.0005, 0.02].",
+    )
+    sw.add_argument(
+        "--grid",
+        action="append",
+        type=_parse_range,
+        metavar="NAME=START:STOP:NUM",
+        help="a swept parameter, e.g. controller.gamma=0.001:0.02:50 or "
+        "plant.eps=0.05:0.1:6 (repeatable; the cartesian product is run)",
+    )
     # No defaults: a flag given with --config is refused, as for `bomac run`.
-    sw.add_argument("--condition", choices=sorted(presets.CONDITIONS),
-                    help="flight condition (default: slc)")
+    sw.add_argument(
+        "--condition", choices=sorted(presets.CONDITIONS), help="flight condition (default: slc)"
+    )
     sw.add_argument("--scenario", choices=presets.SCENARIOS, help="default: nominal")
     sw.add_argument("--controller", choices=["bomac", "ocm", "mrac"], help="default: bomac")
     sw.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
     sw.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
-    sw.add_argument("--config", metavar="CASE.toml",
-                    help="sweep a case file instead of a preset (not combined with the flags "
-                         "above)")
+    sw.add_argument(
+        "--config",
+        metavar="CASE.toml",
+        help="sweep a case file instead of a preset (not combined with the flags above)",
+    )
     sw.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
-    sw.add_argument("--out", default="sweep-out", metavar="DIR",
-                    help="output directory (default: sweep-out)")
+    sw.add_argument(
+        "--out", default="sweep-out", metavar="DIR", help="output directory (default: sweep-out)"
+    )
     sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sw.set_defaults(func=_cmd_sweep)
 
-    be = sub.add_parser("bench", help="time simulate, step-by-step calls and sweeps here",
-                        description="Quick timings on this machine: the 30 s mission, "
-                                    "ClosedLoop.step and RealTimeController.step per call, and "
-                                    "a sweep with 1 and 2 workers. The full comparison against "
-                                    "NumPy and SciPy is benches/compare.py in the repository.")
-    be.add_argument("--sweep-side", type=int, default=10,
-                    help="the sweep is SIDE x SIDE gamma/kappa cases (default: 10)")
+    be = sub.add_parser(
+        "bench",
+        help="time simulate, step-by-step calls and sweeps here",
+        description="Quick timings on this machine: the 30 s mission, "
+        "ClosedLoop.step and RealTimeController.step per call, and "
+        "a sweep with 1 and 2 workers. The full comparison against "
+        "NumPy and SciPy is benches/compare.py in the repository.",
+    )
+    be.add_argument(
+        "--sweep-side",
+        type=int,
+        default=10,
+        help="the sweep is SIDE x SIDE gamma/kappa cases (default: 10)",
+    )
     be.set_defaults(func=_cmd_bench)
     return p
 

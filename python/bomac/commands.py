@@ -4,7 +4,8 @@ shape (N+1, q), ready for :func:`bomac.simulate`."""
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +31,9 @@ def grid(dt: Any, t_end: Any) -> np.ndarray:
     return np.arange(steps + 1) * dt
 
 
-def profile(points: Sequence[tuple[float, Any]], dt: Any, t_end: Any = None,
-            hold: str = "linear") -> tuple[np.ndarray, np.ndarray]:
+def profile(
+    points: Sequence[tuple[float, Any]], dt: Any, t_end: Any = None, hold: str = "linear"
+) -> tuple[np.ndarray, np.ndarray]:
     """A command through breakpoints ``[(t0, r0), (t1, r1), …]``.
 
     Between breakpoints the command ramps linearly (``hold="linear"``) or
@@ -73,8 +75,9 @@ def profile(points: Sequence[tuple[float, Any]], dt: Any, t_end: Any = None,
     return t, _interpolate(t, times, values, linear=hold == "linear")
 
 
-def step(dt: Any, t_end: Any, t_step: Any, amplitude: Any, initial: Any = 0.0
-         ) -> tuple[np.ndarray, np.ndarray]:
+def step(
+    dt: Any, t_end: Any, t_step: Any, amplitude: Any, initial: Any = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """``initial`` until ``t_step``, then ``initial + amplitude``.
 
     Examples
@@ -92,8 +95,9 @@ def step(dt: Any, t_end: Any, t_step: Any, amplitude: Any, initial: Any = 0.0
     return profile([(0.0, r0), (ts, r0), (ts, r0 + amp)], dt, t_end, hold="linear")
 
 
-def ramp(dt: Any, t_end: Any, t_start: Any, t_stop: Any, target: Any, initial: Any = 0.0
-         ) -> tuple[np.ndarray, np.ndarray]:
+def ramp(
+    dt: Any, t_end: Any, t_start: Any, t_stop: Any, target: Any, initial: Any = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """``initial``, then a linear ramp over [t_start, t_stop] to ``target``, then hold.
 
     Examples
@@ -140,8 +144,7 @@ def _breakpoints(points: Any) -> tuple[np.ndarray, np.ndarray]:
     return times, np.vstack(values)
 
 
-def _interpolate(t: np.ndarray, times: np.ndarray, values: np.ndarray,
-                 linear: bool) -> np.ndarray:
+def _interpolate(t: np.ndarray, times: np.ndarray, values: np.ndarray, linear: bool) -> np.ndarray:
     """Each sample on the segment of the last breakpoint at or before it: a
     repeated time is a jump (its later value holds from that sample on).
 
@@ -156,6 +159,5 @@ def _interpolate(t: np.ndarray, times: np.ndarray, values: np.ndarray,
     span = times[nxt] - times[idx]
     moving = span > 0
     slope = np.zeros_like(values[idx])
-    slope[moving] = ((values[nxt] - values[idx])[moving]
-                     / span[moving][:, None])
+    slope[moving] = (values[nxt] - values[idx])[moving] / span[moving][:, None]
     return slope * (t - times[idx])[:, None] + values[idx]

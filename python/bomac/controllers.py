@@ -19,25 +19,58 @@ import numpy as np
 from . import _core
 from .design import Design, check_model, design, lyapunov, matching_gains
 from .errors import invalid
-from .validation import (LruCache, as_matrix, as_nonnegative, as_positive, cache_key,
-                         require_hurwitz, require_spd)
+from .validation import (
+    LruCache,
+    as_matrix,
+    as_nonnegative,
+    as_positive,
+    cache_key,
+    require_hurwitz,
+    require_spd,
+)
 
-__all__ = ["Controller", "Bomac", "Ocm", "Mrac", "Fixed", "StateSpaceController",
-           "DESIGN_ARGUMENTS"]
+__all__ = [
+    "Controller",
+    "Bomac",
+    "Ocm",
+    "Mrac",
+    "Fixed",
+    "StateSpaceController",
+    "DESIGN_ARGUMENTS",
+]
 
 #: The arguments of the design family (those of :class:`Bomac`); the other
 #: classes accept and ignore the ones they do not use.
-DESIGN_ARGUMENTS = ("A", "B", "M", "eps", "Am", "Bm", "Q", "W", "Gamma_x", "Gamma_r",
-                    "Gamma_Omega", "Gamma_Lambda", "gamma", "kappa", "Lambda_hat0",
-                    "sign_Lambda", "theta_max")
+DESIGN_ARGUMENTS = (
+    "A",
+    "B",
+    "M",
+    "eps",
+    "Am",
+    "Bm",
+    "Q",
+    "W",
+    "Gamma_x",
+    "Gamma_r",
+    "Gamma_Omega",
+    "Gamma_Lambda",
+    "gamma",
+    "kappa",
+    "Lambda_hat0",
+    "sign_Lambda",
+    "theta_max",
+)
 
 
 def _unused(cls: str, extra: dict[str, Any]) -> None:
     """Accepts the design-family arguments a class does not use; refuses others."""
     unknown = sorted(set(extra) - set(DESIGN_ARGUMENTS))
     if unknown:
-        raise invalid("controller", f"{cls} got unknown argument(s) {unknown}; the design "
-                                    f"family takes {list(DESIGN_ARGUMENTS)}")
+        raise invalid(
+            "controller",
+            f"{cls} got unknown argument(s) {unknown}; the design "
+            f"family takes {list(DESIGN_ARGUMENTS)}",
+        )
 
 
 #: Recently validated adaptation rates by their exact input: a sweep over γ or
@@ -97,7 +130,7 @@ class Controller:
         """The constructor arguments."""
         return dict(self._params)
 
-    def replace(self, **changes: Any) -> "Controller":
+    def replace(self, **changes: Any) -> Controller:
         """A copy with some constructor arguments changed.
 
         Examples
@@ -109,8 +142,10 @@ class Controller:
         """
         unknown = set(changes) - set(self._params)
         if unknown:
-            raise invalid("controller", f"has no field(s) {sorted(unknown)}; "
-                                        f"fields are {sorted(self._params)}")
+            raise invalid(
+                "controller",
+                f"has no field(s) {sorted(unknown)}; fields are {sorted(self._params)}",
+            )
         return type(self)(**{**self._params, **changes})
 
     @property
@@ -146,15 +181,40 @@ class _AdaptiveBase(Controller):
 
     design: Design
 
-    def _law(self, kind: str, a_c: np.ndarray, b_c: np.ndarray, eps_c: float, P: np.ndarray,
-             U: np.ndarray, Gamma_Lambda: np.ndarray, gamma: float, kappa: float,
-             Lambda_hat0: np.ndarray) -> _core.LawCore:
+    def _law(
+        self,
+        kind: str,
+        a_c: np.ndarray,
+        b_c: np.ndarray,
+        eps_c: float,
+        P: np.ndarray,
+        U: np.ndarray,
+        Gamma_Lambda: np.ndarray,
+        gamma: float,
+        kappa: float,
+        Lambda_hat0: np.ndarray,
+    ) -> _core.LawCore:
         d = self.design
         return _core.LawCore.adaptive(
-            kind, am=d.Am, bm=d.Bm, a_c=a_c, b_c=b_c, eps_c=eps_c, k_x=d.K_x, k_r=d.K_r, p=P,
-            u=U, gamma_x=self.Gamma_x_, gamma_r=self.Gamma_r_, gamma_omega=self.Gamma_Omega_,
-            gamma_lambda=Gamma_Lambda, gamma=gamma, kappa=kappa, lambda_hat0=Lambda_hat0,
-            theta_max=self.theta_max_)
+            kind,
+            am=d.Am,
+            bm=d.Bm,
+            a_c=a_c,
+            b_c=b_c,
+            eps_c=eps_c,
+            k_x=d.K_x,
+            k_r=d.K_r,
+            p=P,
+            u=U,
+            gamma_x=self.Gamma_x_,
+            gamma_r=self.Gamma_r_,
+            gamma_omega=self.Gamma_Omega_,
+            gamma_lambda=Gamma_Lambda,
+            gamma=gamma,
+            kappa=kappa,
+            lambda_hat0=Lambda_hat0,
+            theta_max=self.theta_max_,
+        )
 
     def _projection(self, theta_max: Any) -> None:
         self.theta_max_ = None if theta_max is None else as_positive("theta_max", theta_max)
@@ -199,13 +259,43 @@ class Bomac(_AdaptiveBase):
 
     kind = "bomac"
 
-    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any,
-                 Gamma_x: Any, Gamma_r: Any, Gamma_Omega: Any, Gamma_Lambda: Any,
-                 gamma: Any, kappa: Any, Lambda_hat0: Any = None,
-                 theta_max: Any = None) -> None:
-        super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, Gamma_x=Gamma_x,
-                         Gamma_r=Gamma_r, Gamma_Omega=Gamma_Omega, Gamma_Lambda=Gamma_Lambda,
-                         gamma=gamma, kappa=kappa, Lambda_hat0=Lambda_hat0, theta_max=theta_max)
+    def __init__(
+        self,
+        A: Any,
+        B: Any,
+        M: Any,
+        eps: Any,
+        Am: Any,
+        Bm: Any,
+        Q: Any,
+        W: Any,
+        Gamma_x: Any,
+        Gamma_r: Any,
+        Gamma_Omega: Any,
+        Gamma_Lambda: Any,
+        gamma: Any,
+        kappa: Any,
+        Lambda_hat0: Any = None,
+        theta_max: Any = None,
+    ) -> None:
+        super().__init__(
+            A=A,
+            B=B,
+            M=M,
+            eps=eps,
+            Am=Am,
+            Bm=Bm,
+            Q=Q,
+            W=W,
+            Gamma_x=Gamma_x,
+            Gamma_r=Gamma_r,
+            Gamma_Omega=Gamma_Omega,
+            Gamma_Lambda=Gamma_Lambda,
+            gamma=gamma,
+            kappa=kappa,
+            Lambda_hat0=Lambda_hat0,
+            theta_max=theta_max,
+        )
         self._projection(theta_max)
         self.design = design(A, B, M, eps, Am, Bm, Q, W)
         m = self.design.B.shape[1]
@@ -213,14 +303,27 @@ class Bomac(_AdaptiveBase):
         self.Gamma_Lambda_ = _gain("Gamma_Lambda", Gamma_Lambda, m)
         self.gamma_ = as_nonnegative("gamma", gamma)
         self.kappa_ = as_nonnegative("kappa", kappa)
-        self.Lambda_hat0_ = (np.eye(m) if Lambda_hat0 is None
-                             else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m))
+        self.Lambda_hat0_ = (
+            np.eye(m)
+            if Lambda_hat0 is None
+            else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m)
+        )
         self.Lambda_hat0_.setflags(write=False)
 
     def _build(self) -> _core.LawCore:
         d = self.design
-        return self._law("bomac", d.A_P, d.B_P, d.eps, d.P, d.U, self.Gamma_Lambda_,
-                         self.gamma_, self.kappa_, self.Lambda_hat0_)
+        return self._law(
+            "bomac",
+            d.A_P,
+            d.B_P,
+            d.eps,
+            d.P,
+            d.U,
+            self.Gamma_Lambda_,
+            self.gamma_,
+            self.kappa_,
+            self.Lambda_hat0_,
+        )
 
 
 class Ocm(_AdaptiveBase):
@@ -266,13 +369,37 @@ class Ocm(_AdaptiveBase):
 
     kind = "ocm"
 
-    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
-                 Gamma_x: Any, Gamma_r: Any, gamma: Any, sign_Lambda: Any = None,
-                 theta_max: Any = None, **unused: Any) -> None:
+    def __init__(
+        self,
+        A: Any,
+        B: Any,
+        M: Any,
+        eps: Any,
+        Am: Any,
+        Bm: Any,
+        Q: Any,
+        Gamma_x: Any,
+        Gamma_r: Any,
+        gamma: Any,
+        sign_Lambda: Any = None,
+        theta_max: Any = None,
+        **unused: Any,
+    ) -> None:
         _unused("Ocm", unused)
-        super().__init__(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x,
-                         Gamma_r=Gamma_r, gamma=gamma, sign_Lambda=sign_Lambda,
-                         theta_max=theta_max)
+        super().__init__(
+            A=A,
+            B=B,
+            M=M,
+            eps=eps,
+            Am=Am,
+            Bm=Bm,
+            Q=Q,
+            Gamma_x=Gamma_x,
+            Gamma_r=Gamma_r,
+            gamma=gamma,
+            sign_Lambda=sign_Lambda,
+            theta_max=theta_max,
+        )
         self._projection(theta_max)
         # W only shapes U, which OCM never uses: Q stands in for it.
         self.design = design(A, B, M, eps, Am, Bm, Q, Q)
@@ -285,8 +412,18 @@ class Ocm(_AdaptiveBase):
     def _build(self) -> _core.LawCore:
         d = self.design
         m = d.B.shape[1]
-        return self._law("ocm", d.A_P, d.B_P, d.eps, d.P, np.zeros_like(d.P), np.eye(m),
-                         self.gamma_, 0.0, self.sign_Lambda_)
+        return self._law(
+            "ocm",
+            d.A_P,
+            d.B_P,
+            d.eps,
+            d.P,
+            np.zeros_like(d.P),
+            np.eye(m),
+            self.gamma_,
+            0.0,
+            self.sign_Lambda_,
+        )
 
 
 def _signs(name: str, value: Any, m: int) -> np.ndarray:
@@ -299,8 +436,11 @@ def _signs(name: str, value: Any, m: int) -> np.ndarray:
             arr = np.diag(arr)
         out = as_matrix(name, arr, (m, m))
         if np.any(out != np.diag(np.diag(out))) or not np.all(np.abs(np.diag(out)) == 1.0):
-            raise invalid(name, f"must be a vector of ±1 or a diagonal matrix of them (the "
-                                f"known sign of each diagonal entry of Λ), got {arr.tolist()}")
+            raise invalid(
+                name,
+                f"must be a vector of ±1 or a diagonal matrix of them (the "
+                f"known sign of each diagonal entry of Λ), got {arr.tolist()}",
+            )
     out.setflags(write=False)
     return out
 
@@ -333,12 +473,33 @@ class Mrac(_AdaptiveBase):
 
     kind = "mrac"
 
-    def __init__(self, A: Any, B: Any, Am: Any, Bm: Any, Q: Any, Gamma_x: Any, Gamma_r: Any,
-                 Gamma_Omega: Any, gamma: Any = 0.0, theta_max: Any = None,
-                 **unused: Any) -> None:
+    def __init__(
+        self,
+        A: Any,
+        B: Any,
+        Am: Any,
+        Bm: Any,
+        Q: Any,
+        Gamma_x: Any,
+        Gamma_r: Any,
+        Gamma_Omega: Any,
+        gamma: Any = 0.0,
+        theta_max: Any = None,
+        **unused: Any,
+    ) -> None:
         _unused("Mrac", unused)
-        super().__init__(A=A, B=B, Am=Am, Bm=Bm, Q=Q, Gamma_x=Gamma_x, Gamma_r=Gamma_r,
-                         Gamma_Omega=Gamma_Omega, gamma=gamma, theta_max=theta_max)
+        super().__init__(
+            A=A,
+            B=B,
+            Am=Am,
+            Bm=Bm,
+            Q=Q,
+            Gamma_x=Gamma_x,
+            Gamma_r=Gamma_r,
+            Gamma_Omega=Gamma_Omega,
+            gamma=gamma,
+            theta_max=theta_max,
+        )
         self._projection(theta_max)
         A_, B_, Am_, Bm_ = check_model(A, B, Am, Bm)
         n = A_.shape[0]
@@ -348,9 +509,24 @@ class Mrac(_AdaptiveBase):
         P = lyapunov(Am_, Q_)
         m = B_.shape[1]
         # Only the fields MRAC uses are meaningful; the reduced model is unused.
-        self.design = Design(A=A_, B=B_, M=-np.eye(m), eps=1.0, Am=Am_, Bm=Bm_, Q=Q_, W=Q_,
-                             A_P=A_, B_P=B_, K_x=K_x, K_r=K_r, P=P, U=np.zeros_like(P),
-                             B_pinv=np.linalg.pinv(B_), matching_residual=res)
+        self.design = Design(
+            A=A_,
+            B=B_,
+            M=-np.eye(m),
+            eps=1.0,
+            Am=Am_,
+            Bm=Bm_,
+            Q=Q_,
+            W=Q_,
+            A_P=A_,
+            B_P=B_,
+            K_x=K_x,
+            K_r=K_r,
+            P=P,
+            U=np.zeros_like(P),
+            B_pinv=np.linalg.pinv(B_),
+            matching_residual=res,
+        )
         for arr in (self.design.M, K_x, K_r, P, self.design.U, self.design.B_pinv):
             arr.setflags(write=False)
         self._rates(Gamma_x, Gamma_r, Gamma_Omega)
@@ -359,8 +535,7 @@ class Mrac(_AdaptiveBase):
     def _build(self) -> _core.LawCore:
         d = self.design
         m = d.B.shape[1]
-        return self._law("mrac", d.A, d.B, 1.0, d.P, d.U, np.eye(m), self.gamma_, 0.0,
-                         np.eye(m))
+        return self._law("mrac", d.A, d.B, 1.0, d.P, d.U, np.eye(m), self.gamma_, 0.0, np.eye(m))
 
 
 class StateSpaceController(Controller):
@@ -392,8 +567,9 @@ class StateSpaceController(Controller):
 
     kind = "statespace"
 
-    def __init__(self, A_c: Any, B_c: Any, C_c: Any, D_c: Any, Am: Any, Bm: Any,
-                 name: str | None = None) -> None:
+    def __init__(
+        self, A_c: Any, B_c: Any, C_c: Any, D_c: Any, Am: Any, Bm: Any, name: str | None = None
+    ) -> None:
         super().__init__(A_c=A_c, B_c=B_c, C_c=C_c, D_c=D_c, Am=Am, Bm=Bm, name=name)
         self.Am_ = as_matrix("Am", Am)
         n = self.Am_.shape[0]
@@ -411,8 +587,9 @@ class StateSpaceController(Controller):
         self.label = name or "statespace"
 
     def _build(self) -> _core.LawCore:
-        return _core.LawCore.state_space(self.A_c_, self.B_c_, self.C_c_, self.D_c_, self.Am_,
-                                         self.Bm_)
+        return _core.LawCore.state_space(
+            self.A_c_, self.B_c_, self.C_c_, self.D_c_, self.Am_, self.Bm_
+        )
 
 
 class Fixed(StateSpaceController):
@@ -440,7 +617,14 @@ class Fixed(StateSpaceController):
         K_x, K_r, _ = matching_gains(A_, B_, Am_, Bm_)
         m = B_.shape[1]
         n, q = Bm_.shape
-        super().__init__(np.zeros((0, 0)), np.zeros((0, q + n)), np.zeros((m, 0)),
-                         np.hstack([K_r, K_x]), Am_, Bm_, name="fixed")
+        super().__init__(
+            np.zeros((0, 0)),
+            np.zeros((0, q + n)),
+            np.zeros((m, 0)),
+            np.hstack([K_r, K_x]),
+            Am_,
+            Bm_,
+            name="fixed",
+        )
         self._params = dict(A=A, B=B, Am=Am, Bm=Bm)
         self.K_x, self.K_r = K_x, K_r

@@ -236,14 +236,17 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
     >>> np.round(np.diag(d.P), 4).tolist(), np.round(np.diag(d.U), 4).tolist()
     ([0.05, 0.05], [9.25, 9.25])
     """
-    cached = _DESIGN_CACHE.get_or_compute(cache_key((A, B, M, eps, Am, Bm, Q, W)),
-                                          lambda: _compute_design(A, B, M, eps, Am, Bm, Q, W))
+    cached = _DESIGN_CACHE.get_or_compute(
+        cache_key((A, B, M, eps, Am, Bm, Q, W)), lambda: _compute_design(A, B, M, eps, Am, Bm, Q, W)
+    )
     if not cached.matching_exact:
         res = cached.matching_residual
-        tol = MATCHING_TOLERANCE * max(1.0, float(np.max(np.abs(cached.Am - cached.A))),
-                                       float(np.max(np.abs(cached.Bm))))
-        failing = [cond for cond, r in (("B K_x = Am - A", res[0]), ("B K_r = Bm", res[1]))
-                   if r > tol]
+        tol = MATCHING_TOLERANCE * max(
+            1.0, float(np.max(np.abs(cached.Am - cached.A))), float(np.max(np.abs(cached.Bm)))
+        )
+        failing = [
+            cond for cond, r in (("B K_x = Am - A", res[0]), ("B K_r = Bm", res[1])) if r > tol
+        ]
         warnings.warn(
             f"model matching (19) holds only in least squares: {' and '.join(failing)} "
             f"(residuals {res[0]:.3g}, {res[1]:.3g}); bomac.reference_model(A, B, C) gives "
@@ -266,8 +269,7 @@ def _frozen_copy(d: Design) -> Design:
     return Design(**arrays)
 
 
-def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
-                    W: Any) -> Design:
+def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -> Design:
     A, B, Am, Bm = check_model(A, B, Am, Bm)
     n, m = B.shape
     M = as_matrix("M", M, (m, m), identity_size=m)
@@ -281,8 +283,9 @@ def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
     try:
         B_pinv = np.linalg.solve(B.T @ B, B.T)
     except np.linalg.LinAlgError:
-        raise invalid("B", "BᵀB is numerically singular (B too small or nearly rank "
-                           "deficient)") from None
+        raise invalid(
+            "B", "BᵀB is numerically singular (B too small or nearly rank deficient)"
+        ) from None
     A_inv_B_M = np.linalg.solve(A, B @ M)
     A_P = A_inv_B_M @ B_pinv @ A
     B_P = A_inv_B_M
@@ -290,16 +293,35 @@ def _compute_design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any,
     with np.errstate(over="ignore"):
         F = Am / eps
     if not np.all(np.isfinite(F)) or not np.all(np.isfinite(B_pinv)):
-        raise invalid("eps", f"Am/eps overflows (eps = {eps:g}, max |Am| = "
-                             f"{float(np.max(np.abs(Am))):g}): rescale the model")
+        raise invalid(
+            "eps",
+            f"Am/eps overflows (eps = {eps:g}, max |Am| = "
+            f"{float(np.max(np.abs(Am))):g}): rescale the model",
+        )
     P = lyapunov(F, Q)
     U = lyapunov(F, W)
     # A Design is shared (cached): own copies of the inputs, all read-only.
     A, B, M, Am, Bm, Q, W = (np.array(a) for a in (A, B, M, Am, Bm, Q, W))
     for arr in (A, B, M, Am, Bm, Q, W, A_P, B_P, K_x, K_r, P, U, B_pinv):
         arr.setflags(write=False)
-    return Design(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm, Q=Q, W=W, A_P=A_P, B_P=B_P,
-                  K_x=K_x, K_r=K_r, P=P, U=U, B_pinv=B_pinv, matching_residual=residual)
+    return Design(
+        A=A,
+        B=B,
+        M=M,
+        eps=eps,
+        Am=Am,
+        Bm=Bm,
+        Q=Q,
+        W=W,
+        A_P=A_P,
+        B_P=B_P,
+        K_x=K_x,
+        K_r=K_r,
+        P=P,
+        U=U,
+        B_pinv=B_pinv,
+        matching_residual=residual,
+    )
 
 
 def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, np.ndarray]:
@@ -348,8 +370,10 @@ def ideal_gains(d: Design, Omega: Any, Lambda: Any = None) -> tuple[np.ndarray, 
     try:
         BPL = np.linalg.solve(d.A + BL @ Omega.T, BL @ d.M)
     except np.linalg.LinAlgError:
-        raise invalid("Omega", "A + BΛΩ*ᵀ is singular: the reduced model (16) does not "
-                               "exist for this uncertainty") from None
+        raise invalid(
+            "Omega",
+            "A + BΛΩ*ᵀ is singular: the reduced model (16) does not exist for this uncertainty",
+        ) from None
     dKx, dKr = gains_for(d, BPL)
     warn_if_unmatched(d, BPL, dKx, dKr, stacklevel=3)
     return dKx, dKr
@@ -372,15 +396,19 @@ def gains_for(d: Design, BPL: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pinv @ (d.Am / d.eps - d.A_P) - d.K_x, pinv @ d.Bm / d.eps - d.K_r
 
 
-def matching21_residual(d: Design, BPL: np.ndarray, dKx: np.ndarray,
-                        dKr: np.ndarray) -> tuple[float, float]:
+def matching21_residual(
+    d: Design, BPL: np.ndarray, dKx: np.ndarray, dKr: np.ndarray
+) -> tuple[float, float]:
     """‖B_PΛ(K_x + ΔK_x*) − (Am/ε − A_P)‖_F and ‖B_PΛ(K_r + ΔK_r*) − Bm/ε‖_F, (21)."""
-    return (float(np.linalg.norm(BPL @ (d.K_x + dKx) - (d.Am / d.eps - d.A_P))),
-            float(np.linalg.norm(BPL @ (d.K_r + dKr) - d.Bm / d.eps)))
+    return (
+        float(np.linalg.norm(BPL @ (d.K_x + dKx) - (d.Am / d.eps - d.A_P))),
+        float(np.linalg.norm(BPL @ (d.K_r + dKr) - d.Bm / d.eps)),
+    )
 
 
-def warn_if_unmatched(d: Design, BPL: np.ndarray, dKx: np.ndarray, dKr: np.ndarray,
-                      stacklevel: int = 2) -> None:
+def warn_if_unmatched(
+    d: Design, BPL: np.ndarray, dKx: np.ndarray, dKr: np.ndarray, stacklevel: int = 2
+) -> None:
     """Warns (:class:`~bomac.MatchingWarning`) when Remark 3's rank condition fails
     and (21) keeps a residual above round-off."""
     n = BPL.shape[0]
@@ -388,8 +416,9 @@ def warn_if_unmatched(d: Design, BPL: np.ndarray, dKx: np.ndarray, dKr: np.ndarr
     if rank == n:
         return
     res = matching21_residual(d, BPL, dKx, dKr)
-    scale = max(1.0, float(np.max(np.abs(d.Am / d.eps - d.A_P))),
-                float(np.max(np.abs(d.Bm))) / d.eps)
+    scale = max(
+        1.0, float(np.max(np.abs(d.Am / d.eps - d.A_P))), float(np.max(np.abs(d.Bm))) / d.eps
+    )
     if max(res) <= MATCHING_TOLERANCE * scale:
         return  # rank short, but (21) happens to hold: the gains are exact
     warnings.warn(
@@ -397,4 +426,6 @@ def warn_if_unmatched(d: Design, BPL: np.ndarray, dKx: np.ndarray, dKr: np.ndarr
         f"gains satisfy (21) only in least squares: residuals "
         f"‖B_PΛ(K_x + ΔK_x*) − (Am/ε − A_P)‖ = {res[0]:.3g}, "
         f"‖B_PΛ(K_r + ΔK_r*) − Bm/ε‖ = {res[1]:.3g}",
-        MatchingWarning, stacklevel=stacklevel)
+        MatchingWarning,
+        stacklevel=stacklevel,
+    )

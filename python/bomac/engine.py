@@ -9,7 +9,8 @@ which the paper does not publish.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -38,8 +39,9 @@ def _health(health: Mapping[str, float] | None) -> tuple[float, float, float, fl
     h = dict(HEALTHY)
     if health is not None:
         if not isinstance(health, Mapping):
-            raise invalid("health", f"must be a dict of {sorted(HEALTHY)}, got "
-                                    f"{type(health).__name__}")
+            raise invalid(
+                "health", f"must be a dict of {sorted(HEALTHY)}, got {type(health).__name__}"
+            )
         unknown = sorted(set(health) - set(HEALTHY))
         if unknown:
             raise invalid("health", f"unknown factor(s) {unknown}; factors are {sorted(HEALTHY)}")
@@ -53,9 +55,14 @@ def _condition(mach: Any, altitude_m: Any) -> tuple[float, float]:
     return mach, altitude
 
 
-def trim(mach: float = 0.0, altitude_m: float = 0.0, N_f: float | None = None,
-         W_f: float | None = None, A_8: float = 1.0,
-         health: Mapping[str, float] | None = None) -> dict[str, float]:
+def trim(
+    mach: float = 0.0,
+    altitude_m: float = 0.0,
+    N_f: float | None = None,
+    W_f: float | None = None,
+    A_8: float = 1.0,
+    health: Mapping[str, float] | None = None,
+) -> dict[str, float]:
     """The engine's steady state at a flight condition.
 
     Give the fan speed ``N_f`` (rpm; fuel flow is solved for) or the fuel
@@ -79,8 +86,9 @@ def trim(mach: float = 0.0, altitude_m: float = 0.0, N_f: float | None = None,
     if N_f is None and W_f is None:
         N_f = DESIGN_N_F
     mach, altitude = _condition(mach, altitude_m)
-    return dict(_core.engine_trim(mach, altitude, N_f, W_f, as_positive("A_8", A_8),
-                                  _health(health)))
+    return dict(
+        _core.engine_trim(mach, altitude, N_f, W_f, as_positive("A_8", A_8), _health(health))
+    )
 
 
 class EnginePlant(ActuatedPlant):
@@ -117,11 +125,22 @@ class EnginePlant(ActuatedPlant):
     ('T_4 (K)', (31, 4), True)
     """
 
-    def __init__(self, mach: float = 0.0, altitude_m: float = 0.0,
-                 health: Mapping[str, float] | None = None, N_f: float | None = None,
-                 W_f: float | None = None, A_8: float = 1.0, M: Any = -20.0, eps: Any = 0.1,
-                 u_min: Any = None, u_max: Any = None, u_rate: Any = None,
-                 noise_std: Any = None, noise_seed: int = 0) -> None:
+    def __init__(
+        self,
+        mach: float = 0.0,
+        altitude_m: float = 0.0,
+        health: Mapping[str, float] | None = None,
+        N_f: float | None = None,
+        W_f: float | None = None,
+        A_8: float = 1.0,
+        M: Any = -20.0,
+        eps: Any = 0.1,
+        u_min: Any = None,
+        u_max: Any = None,
+        u_rate: Any = None,
+        noise_std: Any = None,
+        noise_seed: int = 0,
+    ) -> None:
         from .presets import SIGNALS
 
         self.mach, self.altitude_m = _condition(mach, altitude_m)
@@ -131,9 +150,16 @@ class EnginePlant(ActuatedPlant):
         self.N_f, self.W_f = N_f, W_f
         self.A_8 = as_positive("A_8", A_8)
         self._init_actuator(2, 2, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
-        self._init_signals(2, 2, SIGNALS["output_names"], SIGNALS["output_units"],
-                           SIGNALS["output_scale"], SIGNALS["input_names"],
-                           SIGNALS["input_units"], SIGNALS["input_scale"])
+        self._init_signals(
+            2,
+            2,
+            SIGNALS["output_names"],
+            SIGNALS["output_units"],
+            SIGNALS["output_scale"],
+            SIGNALS["input_names"],
+            SIGNALS["input_units"],
+            SIGNALS["input_scale"],
+        )
         self.monitored_labels = MONITORED
         self._core()  # trims now, so a condition the engine cannot hold fails here
 
@@ -146,14 +172,33 @@ class EnginePlant(ActuatedPlant):
         p = self._actuator_params()
         for key in [k for k in p if k.startswith(("output_", "input_"))]:
             del p[key]  # the engine's signals are fixed
-        return dict(mach=self.mach, altitude_m=self.altitude_m, health=dict(self.health),
-                    N_f=self.N_f, W_f=self.W_f, A_8=self.A_8, **p)
+        return dict(
+            mach=self.mach,
+            altitude_m=self.altitude_m,
+            health=dict(self.health),
+            N_f=self.N_f,
+            W_f=self.W_f,
+            A_8=self.A_8,
+            **p,
+        )
 
     def _build_core(self) -> Any:
         u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
-        return _core.PlantCore.engine(self.mach, self.altitude_m, _health(self.health),
-                                      self.N_f, self.W_f, self.A_8, self.M, self.eps,
-                                      u_min, u_max, u_rate, noise, seed)
+        return _core.PlantCore.engine(
+            self.mach,
+            self.altitude_m,
+            _health(self.health),
+            self.N_f,
+            self.W_f,
+            self.A_8,
+            self.M,
+            self.eps,
+            u_min,
+            u_max,
+            u_rate,
+            noise,
+            seed,
+        )
 
     def trim(self) -> dict[str, float]:
         """The steady state this plant is linearised about (x = 0, u = 0)."""
@@ -162,11 +207,20 @@ class EnginePlant(ActuatedPlant):
     def linearization(self, delta: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) at the trim in the paper's normalised units (central
         differences of step ``delta`` with the gas path re-solved)."""
-        A, B = _core.engine_linearize(self.mach, self.altitude_m, self.N_f, self.W_f,
-                                      self.A_8, _health(self.health), as_positive("delta", delta))
+        A, B = _core.engine_linearize(
+            self.mach,
+            self.altitude_m,
+            self.N_f,
+            self.W_f,
+            self.A_8,
+            _health(self.health),
+            as_positive("delta", delta),
+        )
         return np.asarray(A), np.asarray(B)
 
     def __repr__(self) -> str:
         worn = "" if self.health == HEALTHY else ", degraded"
-        return (f"EnginePlant(Ma {self.mach:g}, {self.altitude_m:g} m{worn}, eps={self.eps}, "
-                f"trim N_f={self.N_f if self.N_f is not None else 'W_f=' + str(self.W_f)})")
+        return (
+            f"EnginePlant(Ma {self.mach:g}, {self.altitude_m:g} m{worn}, eps={self.eps}, "
+            f"trim N_f={self.N_f if self.N_f is not None else 'W_f=' + str(self.W_f)})"
+        )

@@ -11,8 +11,13 @@ failed step and keep their last good state).
 
 from ._core import InvalidInputError, SimulationDiverged
 
-__all__ = ["InvalidInputError", "SimulationDiverged", "MissingDependencyError", "MatchingWarning",
-           "invalid"]
+__all__ = [
+    "InvalidInputError",
+    "SimulationDiverged",
+    "MissingDependencyError",
+    "MatchingWarning",
+    "invalid",
+]
 
 
 def invalid(name: str, message: str) -> InvalidInputError:

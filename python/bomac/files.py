@@ -7,13 +7,13 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from .errors import invalid
 
-__all__ = ["output_dir", "write_atomic", "write_text", "save_figure", "exclusive",
-           "write_manifest"]
+__all__ = ["output_dir", "write_atomic", "write_text", "save_figure", "exclusive", "write_manifest"]
 
 
 def output_dir(path: Any, name: str = "out") -> Path:
@@ -80,8 +80,10 @@ def exclusive(out: Path, what: str = "out") -> Iterator[None]:
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            raise invalid(what, f"another bomac run is writing to {out}; wait for it or "
-                                f"choose another directory") from None
+            raise invalid(
+                what,
+                f"another bomac run is writing to {out}; wait for it or choose another directory",
+            ) from None
         try:
             yield
         finally:
@@ -95,7 +97,7 @@ def write_manifest(out: Path, files: list[Path], **info: Any) -> Path:
     last, so a directory without it holds an interrupted or failed run."""
     import json
 
-    entries = [dict(path=str(Path(f).relative_to(out)), bytes=Path(f).stat().st_size)
-               for f in files]
-    return write_text(out / "manifest.json",
-                      json.dumps(dict(info, files=entries), indent=2) + "\n")
+    entries = [
+        dict(path=str(Path(f).relative_to(out)), bytes=Path(f).stat().st_size) for f in files
+    ]
+    return write_text(out / "manifest.json", json.dumps(dict(info, files=entries), indent=2) + "\n")

@@ -23,13 +23,15 @@ def require_control(what: str) -> Any:
     try:
         import control
     except ImportError:
-        raise MissingDependencyError(f"{what} needs python-control: {INSTALL_HINT}",
-                                     ("control",)) from None
+        raise MissingDependencyError(
+            f"{what} needs python-control: {INSTALL_HINT}", ("control",)
+        ) from None
     return control
 
 
-def statespace_matrices(sys: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                           tuple[str, ...], tuple[str, ...]]:
+def statespace_matrices(
+    sys: Any,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...], tuple[str, ...]]:
     """(A, B, C, output labels, input labels) of a continuous ``control.StateSpace``.
 
     Raises
@@ -45,7 +47,8 @@ def statespace_matrices(sys: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray,
         raise invalid("sys", f"must be continuous-time (dt = 0), got dt = {sys.dt}")
     D = np.asarray(sys.D, dtype=float)
     if np.any(D != 0):
-        raise invalid("sys", f"D must be 0 (no feedthrough from u to y), got max |D| = "
-                             f"{np.abs(D).max():g}")
+        raise invalid(
+            "sys", f"D must be 0 (no feedthrough from u to y), got max |D| = {np.abs(D).max():g}"
+        )
     A, B, C = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C))
     return A, B, C, tuple(sys.output_labels), tuple(sys.input_labels)

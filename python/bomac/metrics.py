@@ -95,16 +95,15 @@ def _check_signal(name, a, n_samples):
     if a.ndim == 1:
         a = a[:, None]
     if a.ndim != 2:
-        raise invalid(name, f"must have shape (N+1, q) or (N+1,), got shape {a.shape}"
-        )
+        raise invalid(name, f"must have shape (N+1, q) or (N+1,), got shape {a.shape}")
     if a.shape[0] != n_samples:
-        raise invalid(name, f"must have {n_samples} rows (one per sample of t), "
-            f"got shape {a.shape}"
+        raise invalid(
+            name, f"must have {n_samples} rows (one per sample of t), got shape {a.shape}"
         )
     if a.shape[1] < 1:
         raise invalid(name, f"must have at least one channel, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise invalid(name, f"must contain only finite values")
+        raise invalid(name, "must contain only finite values")
     return a
 
 
@@ -236,9 +235,7 @@ def ramp_ends(t, r, tol=1e-12):
 # --------------------------------------------------------------------------
 # indices
 # --------------------------------------------------------------------------
-def tracking_indices(
-    t, y, r, design_values, output_names=None, steady_window=1.0, tol=1e-12
-):
+def tracking_indices(t, y, r, design_values, output_names=None, steady_window=1.0, tol=1e-12):
     """Tracking indices of every output y against its command r.
 
     Parameters
@@ -352,8 +349,11 @@ def _check_run(t, y, r):
     r = _check_signal("r", r, t.shape[0])
     y = _check_signal("y", y, t.shape[0])
     if y.shape != r.shape:
-        raise invalid("y", f"must have the same shape as r {r.shape} (one tracked output per "
-                           f"command: pass res.y, not res.x), got shape {y.shape}")
+        raise invalid(
+            "y",
+            f"must have the same shape as r {r.shape} (one tracked output per "
+            f"command: pass res.y, not res.x), got shape {y.shape}",
+        )
     return t, y, r
 
 
@@ -362,8 +362,9 @@ def _check_design_values(design_values, q):
     if dv.ndim == 0:
         dv = dv.reshape(1)
     if dv.shape != (q,):
-        raise invalid("design_values", f"must have shape ({q},) (one per output), "
-                                       f"got shape {dv.shape}")
+        raise invalid(
+            "design_values", f"must have shape ({q},) (one per output), got shape {dv.shape}"
+        )
     if not np.all(np.isfinite(dv)) or not np.all(dv > 0):
         raise invalid("design_values", f"must be finite and > 0, got {dv.tolist()}")
     return dv
@@ -376,8 +377,7 @@ def _output_names(output_names, q):
         raise invalid("output_names", "must be a sequence of strings, not a str")
     names = tuple(output_names)
     if len(names) != q:
-        raise invalid("output_names", f"must have {q} entries (one per output), "
-                                      f"got {len(names)}")
+        raise invalid("output_names", f"must have {q} entries (one per output), got {len(names)}")
     if not all(isinstance(s, str) for s in names):
         raise invalid("output_names", "must contain only strings")
     if len(set(names)) != q:
@@ -426,8 +426,10 @@ def hold_steady_state_errors(t, y, r, steady_window=1.0, tol=1e-12):
     t, y, r = _check_run(t, y, r)
     window = _check_window(steady_window)
     dev = y - r
-    return [(float(t[i0]), float(t[i1]), _steady(t, dev, i0, i1, window))
-            for i0, i1 in _holds(r, _check_tol(tol))]
+    return [
+        (float(t[i0]), float(t[i1]), _steady(t, dev, i0, i1, window))
+        for i0, i1 in _holds(r, _check_tol(tol))
+    ]
 
 
 def result_indices(result, steady_window=1.0, tol=1e-12):
@@ -443,8 +445,9 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     (['N_f', 'N_c'], True)
     """
     out = result.outputs
-    return tracking_indices(result.t, result.y, result.r, out.scale, out.names,
-                            steady_window=steady_window, tol=tol)
+    return tracking_indices(
+        result.t, result.y, result.r, out.scale, out.names, steady_window=steady_window, tol=tol
+    )
 
 
 # --------------------------------------------------------------------------
@@ -467,8 +470,9 @@ class Stability(NamedTuple):
     reason: str
 
 
-def stability(t, y, r, envelope_pct=20.0, window=1.0, growth=1.5, floor_pct=0.5,
-              output_names=None, tol=1e-12):
+def stability(
+    t, y, r, envelope_pct=20.0, window=1.0, growth=1.5, floor_pct=0.5, output_names=None, tol=1e-12
+):
     """Is the run stable? Unstable if an error leaves the envelope, or grows at the end.
 
     Two tests, per output, on the normalised error ``y_i - r_i``:
@@ -525,8 +529,11 @@ def stability(t, y, r, envelope_pct=20.0, window=1.0, growth=1.5, floor_pct=0.5,
     if out.size:
         k = int(out[0])
         i = int(np.argmax(dev[k] > envelope))
-        return Stability(False, float(t[k]), f"{names[i]} left the ±{envelope:g} % envelope: "
-                                             f"{dev[k, i]:.3g} % at t = {t[k]:.4g} s")
+        return Stability(
+            False,
+            float(t[k]),
+            f"{names[i]} left the ±{envelope:g} % envelope: {dev[k, i]:.3g} % at t = {t[k]:.4g} s",
+        )
     segments = _holds(r, _check_tol(tol))
     if segments and t[segments[-1][1]] - t[segments[-1][0]] >= 2.0 * window - 1e-9:
         i0, i1 = segments[-1]
@@ -537,9 +544,12 @@ def stability(t, y, r, envelope_pct=20.0, window=1.0, growth=1.5, floor_pct=0.5,
         grows = (e_last > growth * e_prev) & (e_last > floor)
         if np.any(grows):
             i = int(np.argmax(grows))
-            return Stability(False, float(t_end - window),
-                             f"{names[i]}'s error grows over the last hold: {e_prev[i]:.3g} % "
-                             f"then {e_last[i]:.3g} % in the last {window:g} s")
+            return Stability(
+                False,
+                float(t_end - window),
+                f"{names[i]}'s error grows over the last hold: {e_prev[i]:.3g} % "
+                f"then {e_last[i]:.3g} % in the last {window:g} s",
+            )
     return Stability(True, math.nan, "")
 
 
@@ -576,14 +586,15 @@ def at_rate(t, rate_hz, *signals):
     dt = (t[-1] - t[0]) / (t.shape[0] - 1)
     k = 1.0 / (rate * dt)
     if abs(k - round(k)) > 1e-6 * k or round(k) < 1:
-        raise invalid("rate_hz", f"must divide the sample rate {1 / dt:g} Hz into whole steps, "
-                                 f"got {rate:g} Hz")
+        raise invalid(
+            "rate_hz",
+            f"must divide the sample rate {1 / dt:g} Hz into whole steps, got {rate:g} Hz",
+        )
     step = int(round(k))
     out = [t[::step]]
     for i, sig in enumerate(signals):
         a = np.asarray(sig)
         if a.shape[:1] != t.shape:
-            raise invalid(f"signals[{i}]", f"must have {t.shape[0]} samples, got shape "
-                                           f"{a.shape}")
+            raise invalid(f"signals[{i}]", f"must have {t.shape[0]} samples, got shape {a.shape}")
         out.append(a[::step])
     return tuple(out)

@@ -3,8 +3,9 @@ actuator (2), and linearisation of any plant for :func:`bomac.design`."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -66,12 +67,27 @@ class FunctionPlant(ActuatedPlant):
     0.7
     """
 
-    def __init__(self, f: Callable[..., Any], n: int, m: int, M: Any, eps: Any,
-                 h: Callable[..., Any] | None = None, q: int | None = None,
-                 u_min: Any = None, u_max: Any = None, u_rate: Any = None,
-                 noise_std: Any = None, noise_seed: int = 0, output_names: Any = None,
-                 output_units: Any = None, output_scale: Any = None, input_names: Any = None,
-                 input_units: Any = None, input_scale: Any = None) -> None:
+    def __init__(
+        self,
+        f: Callable[..., Any],
+        n: int,
+        m: int,
+        M: Any,
+        eps: Any,
+        h: Callable[..., Any] | None = None,
+        q: int | None = None,
+        u_min: Any = None,
+        u_max: Any = None,
+        u_rate: Any = None,
+        noise_std: Any = None,
+        noise_seed: int = 0,
+        output_names: Any = None,
+        output_units: Any = None,
+        output_scale: Any = None,
+        input_names: Any = None,
+        input_units: Any = None,
+        input_scale: Any = None,
+    ) -> None:
         if not callable(f):
             raise invalid("f", f"must be callable f(t, x, u), got {type(f).__name__}")
         if h is not None and not callable(h):
@@ -85,10 +101,17 @@ class FunctionPlant(ActuatedPlant):
         self._q = _as_size("q", q)
         if h is None and self._q != self._n:
             raise invalid("q", f"must equal n = {self._n} without h (then y = x), got {q}")
-        self._init_actuator(self._n, self._m, M, eps, u_min, u_max, u_rate, noise_std,
-                            noise_seed)
-        self._init_signals(self._q, self._m, output_names, output_units, output_scale,
-                           input_names, input_units, input_scale)
+        self._init_actuator(self._n, self._m, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
+        self._init_signals(
+            self._q,
+            self._m,
+            output_names,
+            output_units,
+            output_scale,
+            input_names,
+            input_units,
+            input_scale,
+        )
 
     @property
     def n(self) -> int:  # type: ignore[override]
@@ -104,13 +127,24 @@ class FunctionPlant(ActuatedPlant):
 
     def params(self) -> dict[str, Any]:
         """Constructor arguments, for :meth:`replace`."""
-        return dict(f=self.f, h=self.h, n=self._n, m=self._m, q=self._q,
-                    **self._actuator_params())
+        return dict(f=self.f, h=self.h, n=self._n, m=self._m, q=self._q, **self._actuator_params())
 
     def _build_core(self) -> Any:
         u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
-        return _core.PlantCore.function(self.f, self.h, self._n, self._m, self._q, self.M,
-                                        self.eps, u_min, u_max, u_rate, noise, seed)
+        return _core.PlantCore.function(
+            self.f,
+            self.h,
+            self._n,
+            self._m,
+            self._q,
+            self.M,
+            self.eps,
+            u_min,
+            u_max,
+            u_rate,
+            noise,
+            seed,
+        )
 
     def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:
         """f(t, x, u) as an array (for :func:`linearize`)."""
@@ -123,8 +157,10 @@ class FunctionPlant(ActuatedPlant):
 
     def __repr__(self) -> str:
         name = getattr(self.f, "__qualname__", type(self.f).__name__)
-        return (f"FunctionPlant({name}, n={self._n}, m={self._m}, q={self._q}, eps={self.eps}, "
-                f"outputs={list(self.outputs.names)})")
+        return (
+            f"FunctionPlant({name}, n={self._n}, m={self._m}, q={self._q}, eps={self.eps}, "
+            f"outputs={list(self.outputs.names)})"
+        )
 
 
 @dataclass(frozen=True)
@@ -142,8 +178,9 @@ class Linearization:
         return iter((self.A, self.B, self.C, self.D))
 
 
-def linearize(plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0,
-              step: float = 1e-6) -> Linearization:
+def linearize(
+    plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0, step: float = 1e-6
+) -> Linearization:
     """A, B, C, D of a plant about (x0, u0) by central differences.
 
     Parameters
@@ -180,12 +217,16 @@ def linearize(plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0,
         # every perturbation (its trim is x = 0, u = 0).
         A, B = plant.linearization()
         q, m = plant.q, plant.m
-        return Linearization(A, B, np.eye(q, plant.n), np.zeros((q, m)), np.zeros(plant.n),
-                             np.zeros(m))
+        return Linearization(
+            A, B, np.eye(q, plant.n), np.zeros((q, m)), np.zeros(plant.n), np.zeros(m)
+        )
     for attr in ("n", "m", "derivative", "output"):
         if not hasattr(plant, attr):
-            raise invalid("plant", f"must have n, m, derivative(t, x, u) and output(x, u); "
-                                   f"{type(plant).__name__} has no {attr}")
+            raise invalid(
+                "plant",
+                f"must have n, m, derivative(t, x, u) and output(x, u); "
+                f"{type(plant).__name__} has no {attr}",
+            )
     n, m = int(plant.n), int(plant.m)
     x0a = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
     u0a = np.zeros(m) if u0 is None else as_vector("u0", u0, m)
@@ -197,8 +238,14 @@ def linearize(plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0,
     return Linearization(A, B, C, D, x0a, u0a)
 
 
-def _jacobians(f: Callable[..., np.ndarray], h: Callable[..., np.ndarray], x0: np.ndarray,
-               u0: np.ndarray, step: float, wrt: str) -> tuple[np.ndarray, np.ndarray]:
+def _jacobians(
+    f: Callable[..., np.ndarray],
+    h: Callable[..., np.ndarray],
+    x0: np.ndarray,
+    u0: np.ndarray,
+    step: float,
+    wrt: str,
+) -> tuple[np.ndarray, np.ndarray]:
     """∂f/∂v and ∂h/∂v for v = x or u, one central difference per column."""
     base = x0 if wrt == "x" else u0
     cols_f, cols_h = [], []
@@ -217,5 +264,11 @@ def _jacobians(f: Callable[..., np.ndarray], h: Callable[..., np.ndarray], x0: n
 def _linear_exact(plant: Plant) -> Linearization:
     """A linear plant is its own linearisation: A + BΛΩᵀ, BΛ, C, 0."""
     BL = plant.B @ plant.Lambda
-    return Linearization(plant.A + BL @ plant.Omega.T, BL, np.array(plant.C),
-                         np.zeros((plant.q, plant.m)), np.zeros(plant.n), np.zeros(plant.m))
+    return Linearization(
+        plant.A + BL @ plant.Omega.T,
+        BL,
+        np.array(plant.C),
+        np.zeros((plant.q, plant.m)),
+        np.zeros(plant.n),
+        np.zeros(plant.m),
+    )

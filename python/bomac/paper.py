@@ -31,16 +31,28 @@ TABLES: dict[str, dict[str, dict[str, float]]] = {
 #: about settling back at full thrust: the final hold of the mission.
 CLAIMS: dict[str, dict[str, list[tuple[str, float, bool]]]] = {
     "slc": {
-        "N_f": [("final_steady_state_error_pct", 0.01, False), ("max_dynamic_error_pct", 2.0, False),
-                ("overshoot_pct", 0.32, False)],
-        "N_c": [("final_steady_state_error_pct", 0.01, False), ("max_dynamic_error_pct", 1.0, False),
-                ("overshoot_pct", 0.15, False)],
+        "N_f": [
+            ("final_steady_state_error_pct", 0.01, False),
+            ("max_dynamic_error_pct", 2.0, False),
+            ("overshoot_pct", 0.32, False),
+        ],
+        "N_c": [
+            ("final_steady_state_error_pct", 0.01, False),
+            ("max_dynamic_error_pct", 1.0, False),
+            ("overshoot_pct", 0.15, False),
+        ],
     },
     "high-altitude": {
-        "N_f": [("final_steady_state_error_pct", 0.01, False), ("max_dynamic_error_pct", 3.0, False),
-                ("overshoot_pct", 0.4, True)],
-        "N_c": [("final_steady_state_error_pct", 0.01, False), ("max_dynamic_error_pct", 1.5, True),
-                ("overshoot_pct", 0.15, False)],
+        "N_f": [
+            ("final_steady_state_error_pct", 0.01, False),
+            ("max_dynamic_error_pct", 3.0, False),
+            ("overshoot_pct", 0.4, True),
+        ],
+        "N_c": [
+            ("final_steady_state_error_pct", 0.01, False),
+            ("max_dynamic_error_pct", 1.5, True),
+            ("overshoot_pct", 0.15, False),
+        ],
     },
 }
 

@@ -4,7 +4,6 @@ plant shares (actuator (2), limits, sensor noise, signal names and units)."""
 from __future__ import annotations
 
 import abc
-
 from typing import Any
 
 import numpy as np
@@ -39,8 +38,18 @@ class ActuatedPlant(abc.ABC):
     m: int
     q: int
 
-    def _init_actuator(self, n: int, m: int, M: Any, eps: Any, u_min: Any, u_max: Any,
-                       u_rate: Any, noise_std: Any, noise_seed: Any) -> None:
+    def _init_actuator(
+        self,
+        n: int,
+        m: int,
+        M: Any,
+        eps: Any,
+        u_min: Any,
+        u_max: Any,
+        u_rate: Any,
+        noise_std: Any,
+        noise_seed: Any,
+    ) -> None:
         self.M = as_matrix("M", M, (m, m), identity_size=m)
         require_hurwitz("M", self.M)
         self.eps = as_positive("eps", eps)
@@ -49,46 +58,79 @@ class ActuatedPlant(abc.ABC):
         self.u_rate = _per_channel("u_rate", u_rate, m, np.inf)
         bad = np.flatnonzero(~(self.u_min < self.u_max))
         if bad.size:
-            raise invalid("u_min", f"must be < u_max in every channel (channel {bad[0]}: "
-                                   f"{self.u_min[bad[0]]} >= {self.u_max[bad[0]]})")
+            raise invalid(
+                "u_min",
+                f"must be < u_max in every channel (channel {bad[0]}: "
+                f"{self.u_min[bad[0]]} >= {self.u_max[bad[0]]})",
+            )
         if np.any(self.u_rate <= 0):
             raise invalid("u_rate", f"must be > 0, got {self.u_rate}")
         self.noise_std = _per_channel("noise_std", noise_std, n, 0.0)
         if not np.all(np.isfinite(self.noise_std)) or np.any(self.noise_std < 0):
             raise invalid("noise_std", f"must be finite and >= 0, got {self.noise_std}")
-        if isinstance(noise_seed, bool) or not isinstance(noise_seed, (int, np.integer)) \
-                or not 0 <= int(noise_seed) < 2**64:
+        if (
+            isinstance(noise_seed, bool)
+            or not isinstance(noise_seed, (int, np.integer))
+            or not 0 <= int(noise_seed) < 2**64
+        ):
             raise invalid("noise_seed", f"must be an integer in [0, 2**64), got {noise_seed!r}")
         self.noise_seed = int(noise_seed)
         for arr in (self.u_min, self.u_max, self.u_rate, self.noise_std):
             arr.setflags(write=False)  # validated once, then built lazily: keep it as checked
         self._core_cache: Any = None
 
-    def _init_signals(self, q: int, m: int, output_names: Any, output_units: Any,
-                      output_scale: Any, input_names: Any, input_units: Any,
-                      input_scale: Any) -> None:
+    def _init_signals(
+        self,
+        q: int,
+        m: int,
+        output_names: Any,
+        output_units: Any,
+        output_scale: Any,
+        input_names: Any,
+        input_units: Any,
+        input_scale: Any,
+    ) -> None:
         self.outputs = Signals.make("output", q, output_names, output_units, output_scale)
         self.inputs = Signals.make("input", m, input_names, input_units, input_scale)
 
     def _actuator_params(self) -> dict[str, Any]:
         o, i = self.outputs, self.inputs
-        return dict(M=self.M, eps=self.eps, u_min=self.u_min, u_max=self.u_max,
-                    u_rate=self.u_rate, noise_std=self.noise_std, noise_seed=self.noise_seed,
-                    output_names=o.names, output_units=o.units, output_scale=o.scale,
-                    input_names=i.names, input_units=i.units, input_scale=i.scale)
+        return dict(
+            M=self.M,
+            eps=self.eps,
+            u_min=self.u_min,
+            u_max=self.u_max,
+            u_rate=self.u_rate,
+            noise_std=self.noise_std,
+            noise_seed=self.noise_seed,
+            output_names=o.names,
+            output_units=o.units,
+            output_scale=o.scale,
+            input_names=i.names,
+            input_units=i.units,
+            input_scale=i.scale,
+        )
 
     def _actuator_core_args(self) -> tuple[Any, ...]:
         """(u_min, u_max, u_rate, noise_std, noise_seed) as the core takes them."""
         lim = self.has_limits
         noise = self.noise_std if np.any(self.noise_std > 0) else None
-        return (self.u_min if lim else None, self.u_max if lim else None,
-                self.u_rate if lim else None, noise, self.noise_seed)
+        return (
+            self.u_min if lim else None,
+            self.u_max if lim else None,
+            self.u_rate if lim else None,
+            noise,
+            self.noise_seed,
+        )
 
     @property
     def has_limits(self) -> bool:
         """Whether any position or rate limit is finite."""
-        return bool(np.isfinite(self.u_min).any() or np.isfinite(self.u_max).any()
-                    or np.isfinite(self.u_rate).any())
+        return bool(
+            np.isfinite(self.u_min).any()
+            or np.isfinite(self.u_max).any()
+            or np.isfinite(self.u_rate).any()
+        )
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -111,8 +153,9 @@ class ActuatedPlant(abc.ABC):
         """
         unknown = set(changes) - set(self.params())
         if unknown:
-            raise invalid("plant", f"has no field(s) {sorted(unknown)}; "
-                                   f"fields are {sorted(self.params())}")
+            raise invalid(
+                "plant", f"has no field(s) {sorted(unknown)}; fields are {sorted(self.params())}"
+            )
         return type(self)(**{**self.params(), **changes})
 
     def _core(self) -> Any:
@@ -184,28 +227,52 @@ class Plant(ActuatedPlant):
     (3, 2, 2, ('y1', 'y2'))
     """
 
-    def __init__(self, A: Any, B: Any, M: Any, eps: Any, Omega: Any = None,
-                 Lambda: Any = None, u_min: Any = None, u_max: Any = None,
-                 u_rate: Any = None, noise_std: Any = None, noise_seed: int = 0,
-                 C: Any = None, output_names: Any = None, output_units: Any = None,
-                 output_scale: Any = None, input_names: Any = None, input_units: Any = None,
-                 input_scale: Any = None) -> None:
+    def __init__(
+        self,
+        A: Any,
+        B: Any,
+        M: Any,
+        eps: Any,
+        Omega: Any = None,
+        Lambda: Any = None,
+        u_min: Any = None,
+        u_max: Any = None,
+        u_rate: Any = None,
+        noise_std: Any = None,
+        noise_seed: int = 0,
+        C: Any = None,
+        output_names: Any = None,
+        output_units: Any = None,
+        output_scale: Any = None,
+        input_names: Any = None,
+        input_units: Any = None,
+        input_scale: Any = None,
+    ) -> None:
         A = as_matrix("A", A)
         n = A.shape[0]
         self.A = as_matrix("A", A, (n, n))
         self.B = as_matrix("B", B, (n, None))
         m = self.B.shape[1]
         self.Omega = np.zeros((n, m)) if Omega is None else as_matrix("Omega", Omega, (n, m))
-        self.Lambda = (np.eye(m) if Lambda is None
-                       else as_matrix("Lambda", Lambda, (m, m), identity_size=m))
+        self.Lambda = (
+            np.eye(m) if Lambda is None else as_matrix("Lambda", Lambda, (m, m), identity_size=m)
+        )
         self.C = np.eye(n) if C is None else as_matrix("C", C, (None, n))
         if self.C.shape[0] == 0:
             raise invalid("C", "needs at least one row (one tracked output)")
         for arr in (self.Omega, self.Lambda, self.C):
             arr.setflags(write=False)
         self._init_actuator(n, m, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
-        self._init_signals(self.C.shape[0], m, output_names, output_units, output_scale,
-                           input_names, input_units, input_scale)
+        self._init_signals(
+            self.C.shape[0],
+            m,
+            output_names,
+            output_units,
+            output_scale,
+            input_names,
+            input_units,
+            input_scale,
+        )
 
     @property
     def n(self) -> int:  # type: ignore[override]
@@ -223,7 +290,7 @@ class Plant(ActuatedPlant):
         return int(self.C.shape[0])
 
     @classmethod
-    def from_statespace(cls, sys: Any, M: Any, eps: Any, **kwargs: Any) -> "Plant":
+    def from_statespace(cls, sys: Any, M: Any, eps: Any, **kwargs: Any) -> Plant:
         """The plant of a ``control.StateSpace`` (A, B, C taken from it; D must be 0).
 
         Signal names come from the system's ``output_labels`` and
@@ -234,12 +301,14 @@ class Plant(ActuatedPlant):
         With the ``control`` extra installed (``tests/test_results.py`` runs this):
 
         >>> import control, numpy as np, bomac  # doctest: +SKIP
-        >>> sys = control.ss(-np.eye(2), np.eye(2), [[1.0, 1.0]], 0, outputs=["speed"])  # doctest: +SKIP
+        >>> C = [[1.0, 1.0]]
+        >>> sys = control.ss(-np.eye(2), np.eye(2), C, 0, outputs=["speed"])  # doctest: +SKIP
         >>> p = bomac.Plant.from_statespace(sys, M=-20.0, eps=0.1)  # doctest: +SKIP
         >>> p.q, p.output_names  # doctest: +SKIP
         (1, ('speed',))
         """
         from .interop import statespace_matrices
+
         A, B, C, out_labels, in_labels = statespace_matrices(sys)
         kwargs.setdefault("output_names", out_labels)
         kwargs.setdefault("input_names", in_labels)
@@ -247,17 +316,37 @@ class Plant(ActuatedPlant):
 
     def params(self) -> dict[str, Any]:
         """Constructor arguments, for :meth:`replace` and case files."""
-        return dict(A=self.A, B=self.B, Omega=self.Omega, Lambda=self.Lambda, C=self.C,
-                    **self._actuator_params())
+        return dict(
+            A=self.A,
+            B=self.B,
+            Omega=self.Omega,
+            Lambda=self.Lambda,
+            C=self.C,
+            **self._actuator_params(),
+        )
 
     def _build_core(self) -> _core.PlantCore:
         u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
         C = None if self.q == self.n and np.array_equal(self.C, np.eye(self.n)) else self.C
-        return _core.PlantCore(self.A, self.B, self.M, self.eps, self.Omega, self.Lambda,
-                               u_min, u_max, u_rate, noise, seed, c=C)
+        return _core.PlantCore(
+            self.A,
+            self.B,
+            self.M,
+            self.eps,
+            self.Omega,
+            self.Lambda,
+            u_min,
+            u_max,
+            u_rate,
+            noise,
+            seed,
+            c=C,
+        )
 
     def __repr__(self) -> str:
         omega = "" if not np.any(self.Omega) else ", Omega≠0"
         lim = ", limits" if self.has_limits else ""
-        return (f"Plant(n={self.n}, m={self.m}, q={self.q}, eps={self.eps}{omega}{lim}, "
-                f"outputs={list(self.outputs.names)})")
+        return (
+            f"Plant(n={self.n}, m={self.m}, q={self.q}, eps={self.eps}{omega}{lim}, "
+            f"outputs={list(self.outputs.names)})"
+        )

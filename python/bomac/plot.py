@@ -29,7 +29,8 @@ labelled as diverged.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -143,8 +144,9 @@ def _label(name: str, result: Any) -> str:
     return f"{name} (unstable from {u:.3g} s, clipped)" if u is not None else name
 
 
-def _axes_grid(ax: Any, rows: int, cols: int, figsize: tuple[float, float],
-               sharex: bool = True) -> tuple[Figure, np.ndarray]:
+def _axes_grid(
+    ax: Any, rows: int, cols: int, figsize: tuple[float, float], sharex: bool = True
+) -> tuple[Figure, np.ndarray]:
     """Axes (rows, cols): new ones on a new Figure, or the user's reshaped."""
     if ax is None:
         fig = Figure(figsize=figsize, layout="constrained")
@@ -152,8 +154,9 @@ def _axes_grid(ax: Any, rows: int, cols: int, figsize: tuple[float, float],
         return fig, axes
     axes = np.asarray(ax, dtype=object).ravel()
     if axes.size != rows * cols:
-        raise ValueError(f"ax: expected {rows * cols} Axes ({rows} rows × {cols} columns), "
-                         f"got {axes.size}")
+        raise ValueError(
+            f"ax: expected {rows * cols} Axes ({rows} rows × {cols} columns), got {axes.size}"
+        )
     return axes[0].figure, axes.reshape(rows, cols)
 
 
@@ -188,6 +191,7 @@ def _pick_outputs(case: Any, output: str | Sequence[str] | None) -> list[int]:
 def _nominal_actuator(case: Any) -> tuple[float, np.ndarray]:
     """The controller's nominal ε and M (the paper's 0.1, −20 I if it has none)."""
     from .presets import TURBOFAN
+
     ctrl = getattr(case, "controller", None)
     params: Mapping[str, Any] = {}
     if ctrl is not None and hasattr(ctrl, "params"):
@@ -252,8 +256,9 @@ def actuator_reference(t: Any, r: Any, eps: float = 0.1, M: Any = -20.0) -> np.n
     return np.asarray(y, dtype=float).reshape(t.shape[0], q)
 
 
-def response(result: Any, case: Any, ax: Any = None, *, output: str | Sequence[str] | None = None
-             ) -> Figure:
+def response(
+    result: Any, case: Any, ax: Any = None, *, output: str | Sequence[str] | None = None
+) -> Figure:
     """Speeds and their errors: the paper's Figs 3/4 (SLC) and 8–11 (altitude).
 
     Top row: command, the controller's response, the reference model x_m and
@@ -292,8 +297,11 @@ def response(result: Any, case: Any, ax: Any = None, *, output: str | Sequence[s
     eps, M = _nominal_actuator(case)
     # The actuator reference passes the command through the actuator: only
     # meaningful with one actuator per command.
-    y = (actuator_reference(t, r, eps, M) if np.ndim(M) == 0 or np.shape(M)[0] == r.shape[1]
-         else None)
+    y = (
+        actuator_reference(t, r, eps, M)
+        if np.ndim(M) == 0 or np.shape(M)[0] == r.shape[1]
+        else None
+    )
     sig = _signals(case, "outputs")
     dv = np.asarray(sig.scale, dtype=float)
     name = display_name(getattr(result, "controller", "controller"))
@@ -362,13 +370,23 @@ def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
     name = display_name(getattr(result, "controller", "controller"))
     for j in range(m):
         a = axes[j, 0]
-        a.plot(t, _value(sig, j, result.v[:, j]), color="tab:orange", lw=1.2,
-               label=f"commanded $v$ ({name})")
-        a.plot(t, _value(sig, j, result.u[:, j]), color="black", ls="--", lw=1.6,
-               label=_label("actual $u$ (after slow actuator)", result))
+        a.plot(
+            t,
+            _value(sig, j, result.v[:, j]),
+            color="tab:orange",
+            lw=1.2,
+            label=f"commanded $v$ ({name})",
+        )
+        a.plot(
+            t,
+            _value(sig, j, result.u[:, j]),
+            color="black",
+            ls="--",
+            lw=1.6,
+            label=_label("actual $u$ (after slow actuator)", result),
+        )
         a.set_ylabel(f"{_tex(names[j])} ({sig.units[j]})")
-        a.set_title({"W_f": "fuel flow rate", "A_8": "nozzle throat area"}.get(names[j],
-                                                                               names[j]))
+        a.set_title({"W_f": "fuel flow rate", "A_8": "nozzle throat area"}.get(names[j], names[j]))
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time (s)")
@@ -449,8 +467,14 @@ def _robust_ylim(curves: list[np.ndarray], keep: list[bool]) -> tuple[float, flo
     return lo - pad, hi + pad
 
 
-def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
-               output: str | Sequence[str] | None = None, clip: float | None = 5.0) -> Figure:
+def comparison(
+    results: Mapping[str, Any],
+    case: Any,
+    ax: Any = None,
+    *,
+    output: str | Sequence[str] | None = None,
+    clip: float | None = 5.0,
+) -> Figure:
     """Several controllers on one case: the paper's Figs 18 (N_f) and 19 (N_c).
 
     Top row: command and each controller's response; bottom row: response −
@@ -510,12 +534,14 @@ def comparison(results: Mapping[str, Any], case: Any, ax: Any = None, *,
         peaks = [float(np.nanmax(np.abs(e))) if e.size else 0.0 for e in es]
         done = [p for p, f in zip(peaks, finished) if f]
         med = float(np.median(done)) if done else 0.0
-        in_scale = [f and (clip is None or med <= 0 or p <= clip * med)
-                    for p, f in zip(peaks, finished)]
+        in_scale = [
+            f and (clip is None or med <= 0 or p <= clip * med) for p, f in zip(peaks, finished)
+        ]
         top.plot(t_r, cmd, color="black", lw=1.8, label="command")
         bot.axhline(0.0, color="black", lw=0.8)
         for j, ((kind, res), y, e, peak, ok) in enumerate(
-                zip(results.items(), ys, es, peaks, in_scale)):
+            zip(results.items(), ys, es, peaks, in_scale)
+        ):
             style = dict(color=_colour(kind, j), ls=_LINESTYLES[j % len(_LINESTYLES)], lw=1.5)
             label = _label(display_name(kind), res)
             top.plot(res.t, y, label=label, **style)
@@ -574,9 +600,11 @@ def _unique(seq: Sequence[Any]) -> list[Any]:
     return list(seen)
 
 
-def summary(rows: Sequence[Mapping[str, Any]],
-            indices: Sequence[str] = ("MAE", "max_dynamic_error_pct"),
-            log: bool | None = None) -> Figure:
+def summary(
+    rows: Sequence[Mapping[str, Any]],
+    indices: Sequence[str] = ("MAE", "max_dynamic_error_pct"),
+    log: bool | None = None,
+) -> Figure:
     """Tracking indices across conditions, scenarios and controllers.
 
     One panel per index and output, stacked (index-major); along x one
@@ -623,61 +651,109 @@ def summary(rows: Sequence[Mapping[str, Any]],
     groups = _unique([(row["condition"], row["scenario"]) for row in rows])
     ctrls = _unique([row["controller"] for row in rows])
     outs = _unique([row["output"] for row in rows])
-    table = {(row["condition"], row["scenario"], row["controller"], row["output"]): row
-             for row in rows}
+    table = {
+        (row["condition"], row["scenario"], row["controller"], row["output"]): row for row in rows
+    }
     n_panels = len(indices) * len(outs)
     width_in = min(16.0, max(8.0, 0.22 * len(groups) * (len(ctrls) + 1) + 2.5))
     fig = Figure(figsize=(width_in, 2.9 * n_panels + 0.6), layout="constrained")
     axes = np.asarray(fig.subplots(n_panels, 1, squeeze=False), dtype=object).reshape(
-        len(indices), len(outs))
+        len(indices), len(outs)
+    )
     bar_w = 0.8 / len(ctrls)
     xs = np.arange(len(groups))
     for ri, ind in enumerate(indices):
         for ci, out in enumerate(outs):
             a = axes[ri, ci]
-            vals = np.array([[_float(table[(g[0], g[1], c, out)][ind])
-                              if (g[0], g[1], c, out) in table else math.nan
-                              for g in groups] for c in ctrls])
+            vals = np.array(
+                [
+                    [
+                        _float(table[(g[0], g[1], c, out)][ind])
+                        if (g[0], g[1], c, out) in table
+                        else math.nan
+                        for g in groups
+                    ]
+                    for c in ctrls
+                ]
+            )
             finite = vals[np.isfinite(vals) & (vals > 0)]
-            use_log = log if log is not None else (
-                finite.size > 0 and finite.max() / finite.min() > 30.0)
+            use_log = (
+                log if log is not None else (finite.size > 0 and finite.max() / finite.min() > 30.0)
+            )
             for j, c in enumerate(ctrls):
                 pos = xs - 0.4 + bar_w * (j + 0.5)
                 v = vals[j]
                 if use_log:
-                    a.plot(pos, np.where(v > 0, v, np.nan), "o", ms=6,
-                           color=_colour(c, j), label=display_name(c))
+                    a.plot(
+                        pos,
+                        np.where(v > 0, v, np.nan),
+                        "o",
+                        ms=6,
+                        color=_colour(c, j),
+                        label=display_name(c),
+                    )
                 else:
-                    a.bar(pos, np.where(np.isfinite(v), v, 0.0), width=bar_w * 0.95,
-                          color=_colour(c, j), label=display_name(c))
+                    a.bar(
+                        pos,
+                        np.where(np.isfinite(v), v, 0.0),
+                        width=bar_w * 0.95,
+                        color=_colour(c, j),
+                        label=display_name(c),
+                    )
                 for p, val, g in zip(pos, v, groups):
                     row = table.get((g[0], g[1], c, out))
                     if row is None:
                         continue
                     if row.get("diverged") or not np.isfinite(val):
-                        a.annotate("div.", (p, 0), xycoords=("data", "axes fraction"),
-                                   xytext=(0, 2), textcoords="offset points", rotation=90,
-                                   ha="center", va="bottom", fontsize=7, color="darkred")
+                        a.annotate(
+                            "div.",
+                            (p, 0),
+                            xycoords=("data", "axes fraction"),
+                            xytext=(0, 2),
+                            textcoords="offset points",
+                            rotation=90,
+                            ha="center",
+                            va="bottom",
+                            fontsize=7,
+                            color="darkred",
+                        )
                     elif row.get("stable") is False:
-                        a.annotate("unst.", (p, val), xytext=(0, 3), textcoords="offset points",
-                                   rotation=90, ha="center", va="bottom", fontsize=7,
-                                   color="darkred")
+                        a.annotate(
+                            "unst.",
+                            (p, val),
+                            xytext=(0, 3),
+                            textcoords="offset points",
+                            rotation=90,
+                            ha="center",
+                            va="bottom",
+                            fontsize=7,
+                            color="darkred",
+                        )
             if use_log:
                 a.set_yscale("log")
             a.set_xticks(xs)
-            a.set_xticklabels([f"{_CONDITION_TITLES.get(g[0], g[0]).split(' (')[0]}\n{g[1]}"
-                               for g in groups], fontsize=8)
+            a.set_xticklabels(
+                [f"{_CONDITION_TITLES.get(g[0], g[0]).split(' (')[0]}\n{g[1]}" for g in groups],
+                fontsize=8,
+            )
             a.set_ylabel(_INDEX_LABELS.get(ind, ind))
             a.set_title(f"{_tex(out)}: {_INDEX_LABELS.get(ind, ind)}")
             a.grid(True, axis="y", alpha=0.3, which="both")
-    axes[0, 0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small",
-                       title="controller")
+    axes[0, 0].legend(
+        loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small", title="controller"
+    )
     fig.suptitle("Tracking indices per flight condition and scenario (FTS → idle → FTS)")
     return fig
 
 
-def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
-                  output: int = 0, unit: str | None = None) -> Figure:
+def sweep_heatmap(
+    result: Any,
+    x_param: str,
+    y_param: str,
+    index: str = "MAE",
+    output: int = 0,
+    unit: str | None = None,
+) -> Figure:
     """Heatmap of one index over a two-parameter grid sweep.
 
     Parameters
@@ -722,10 +798,15 @@ def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
         units = getattr(result, "output_units", ())
         unit = units[output] if output < len(units) else NORMALISED
     unit = {"ITAE": f"{unit}·s²", "IAE": f"{unit}·s"}.get(index, unit)
-    fig = grid_heatmap(xs, ys, grid, x_param.replace("controller.", "").replace("plant.", "plant "),
-                       y_param.replace("controller.", "").replace("plant.", "plant "),
-                       f"{index} of {name} ({unit})",
-                       title=f"{index} of {name} over the sweep ({len(vals)} cases)")
+    fig = grid_heatmap(
+        xs,
+        ys,
+        grid,
+        x_param.replace("controller.", "").replace("plant.", "plant "),
+        y_param.replace("controller.", "").replace("plant.", "plant "),
+        f"{index} of {name} ({unit})",
+        title=f"{index} of {name} over the sweep ({len(vals)} cases)",
+    )
     if result.diverged.any():
         ax = fig.axes[0]
         ax.plot(px[result.diverged], py[result.diverged], "x", color="red", label="diverged")
@@ -733,8 +814,9 @@ def sweep_heatmap(result: Any, x_param: str, y_param: str, index: str = "MAE",
     return fig
 
 
-def grid_heatmap(xs: Any, ys: Any, values: Any, x_label: str, y_label: str, label: str,
-                 title: str = "") -> Figure:
+def grid_heatmap(
+    xs: Any, ys: Any, values: Any, x_label: str, y_label: str, label: str, title: str = ""
+) -> Figure:
     """Heatmap of ``values[i, j]`` at (``xs[j]``, ``ys[i]``), its range in the title.
 
     The axes are evenly spaced by index (grids such as γ ∈ {0, 0.001, 0.01}
@@ -755,8 +837,9 @@ def grid_heatmap(xs: Any, ys: Any, values: Any, x_label: str, y_label: str, labe
         raise ValueError(f"values: must have shape ({ys.size}, {xs.size}), got {values.shape}")
     fig = Figure(figsize=(6.4, 5.0), layout="constrained")
     ax = fig.add_subplot()
-    mesh = ax.pcolormesh(np.arange(xs.size), np.arange(ys.size), values, shading="nearest",
-                         cmap="viridis")
+    mesh = ax.pcolormesh(
+        np.arange(xs.size), np.arange(ys.size), values, shading="nearest", cmap="viridis"
+    )
     ax.set_xticks(np.arange(xs.size), [f"{v:g}" for v in xs])
     ax.set_yticks(np.arange(ys.size), [f"{v:g}" for v in ys])
     fig.colorbar(mesh, ax=ax, label=label)
@@ -795,8 +878,11 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
     >>> [a.get_ylabel() for a in fig.axes][:2]
     ['T_4 (K)', 'thrust (kN)']
     """
-    runs = dict(results) if isinstance(results, Mapping) else {
-        getattr(results, "controller", "controller"): results}
+    runs = (
+        dict(results)
+        if isinstance(results, Mapping)
+        else {getattr(results, "controller", "controller"): results}
+    )
     first = next(iter(runs.values()))
     labels = list(getattr(first, "monitored", ()))
     if not labels:
@@ -806,8 +892,14 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
     for j, label in enumerate(labels):
         a = axes[j, 0]
         for i, (kind, res) in enumerate(runs.items()):
-            a.plot(res.t, res.z[:, j], color=_colour(kind, i), lw=1.4,
-                   ls=_LINESTYLES[i % len(_LINESTYLES)], label=_label(display_name(kind), res))
+            a.plot(
+                res.t,
+                res.z[:, j],
+                color=_colour(kind, i),
+                lw=1.4,
+                ls=_LINESTYLES[i % len(_LINESTYLES)],
+                label=_label(display_name(kind), res),
+            )
         if "surge margin" in label:
             a.axhline(0.0, color="red", lw=0.8, ls=":", label="surge")
         a.set_ylabel(label)
@@ -851,8 +943,14 @@ def lyapunov(analysis: Any, case: Any = None) -> Figure:
     top.set_title(f"(a) the Lyapunov function (51) along the run, V(0) = {analysis.V[0]:.6g}")
     top.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
     bot.plot(t, analysis.V_dot, color="tab:red", lw=1.3, label="dV/dt, the true loop")
-    bot.plot(t, analysis.V_dot_reduced, color="tab:blue", lw=1.0, ls="--",
-             label="ε·(53), the reduced model (16)")
+    bot.plot(
+        t,
+        analysis.V_dot_reduced,
+        color="tab:blue",
+        lw=1.0,
+        ls="--",
+        label="ε·(53), the reduced model (16)",
+    )
     bot.plot(t, analysis.bound, color="black", lw=1.0, ls=":", label="ε·(57), the bound")
     bot.axhline(0.0, color="grey", lw=0.6)
     bot.set_ylabel("dV/dt (1/s)")
@@ -860,8 +958,16 @@ def lyapunov(analysis: Any, case: Any = None) -> Figure:
     bot.set_title("(b) its derivative and the bound (57)")
     for a in (top, bot):
         ymin, ymax = a.get_ylim()
-        a.fill_between(t, ymin, ymax, where=analysis.outside, color="orange", alpha=0.2,
-                       lw=0, label="outside the set (62)")
+        a.fill_between(
+            t,
+            ymin,
+            ymax,
+            where=analysis.outside,
+            color="orange",
+            alpha=0.2,
+            lw=0,
+            label="outside the set (62)",
+        )
         a.set_ylim(ymin, ymax)
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize="small")

@@ -58,9 +58,14 @@ OUTPUT_UNITS = ("rpm", "rpm")
 INPUT_UNITS = ("kg/s", "m²")
 
 #: The turbofan's signal names, units and scales, as :class:`~bomac.Plant` keywords.
-SIGNALS: dict[str, Any] = dict(output_names=OUTPUT_NAMES, output_units=OUTPUT_UNITS,
-                               output_scale=tuple(DESIGN_X), input_names=INPUT_NAMES,
-                               input_units=INPUT_UNITS, input_scale=tuple(DESIGN_U))
+SIGNALS: dict[str, Any] = dict(
+    output_names=OUTPUT_NAMES,
+    output_units=OUTPUT_UNITS,
+    output_scale=tuple(DESIGN_X),
+    input_names=INPUT_NAMES,
+    input_units=INPUT_UNITS,
+    input_scale=tuple(DESIGN_U),
+)
 
 #: Flight conditions (name → Mach, altitude m); ours, after the paper's SLC and
 #: high-altitude cases.
@@ -89,8 +94,9 @@ UNCERTAINTY_SLOWDOWN = 0.4
 DEGRADED_EPS = 0.05
 
 
-def uncertainty_omega(A: np.ndarray, B: np.ndarray,
-                      slowdown: float = UNCERTAINTY_SLOWDOWN) -> np.ndarray:
+def uncertainty_omega(
+    A: np.ndarray, B: np.ndarray, slowdown: float = UNCERTAINTY_SLOWDOWN
+) -> np.ndarray:
     """The matched uncertainty Ω* of the "uncertain" scenario (ours).
 
     Ω*ᵀ = −slowdown · B⁺A, so A + BΩ*ᵀ = (1 − slowdown)·A when B is square:
@@ -150,9 +156,12 @@ def mission_breakpoints(t_end: float = MISSION_T_END) -> tuple[float, float, flo
     return b0, b1, b2, b3
 
 
-def mission(dt: float = 1e-3, t_end: float = MISSION_T_END, idle: tuple[float, ...] = IDLE,
-            breakpoints: tuple[float, float, float, float] | None = None
-            ) -> tuple[np.ndarray, np.ndarray]:
+def mission(
+    dt: float = 1e-3,
+    t_end: float = MISSION_T_END,
+    idle: tuple[float, ...] = IDLE,
+    breakpoints: tuple[float, float, float, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """FTS → idle → FTS command (ours; docs/theory.md, "The paper's turbofan case").
 
     Hold 0–5 s, ramp to idle over 5–10 s, hold to 20 s, ramp back over
@@ -194,8 +203,7 @@ def mission(dt: float = 1e-3, t_end: float = MISSION_T_END, idle: tuple[float, .
     if not (0 <= b0 < b1 <= b2 < b3):
         raise invalid("breakpoints", f"must increase, got {breakpoints}")
     # The fraction of the way to idle, as a breakpoint profile; r = frac·idle.
-    t, frac = commands.profile([(0.0, 0.0), (b0, 0.0), (b1, 1.0), (b2, 1.0), (b3, 0.0)],
-                               dt, t_end)
+    t, frac = commands.profile([(0.0, 0.0), (b0, 0.0), (b1, 1.0), (b2, 1.0), (b3, 0.0)], dt, t_end)
     r = frac * np.asarray(idle, dtype=float)[None, :]
     return t, r
 
@@ -247,16 +255,19 @@ def available_controllers() -> tuple[str, ...]:
     names = list(ADAPTIVE_AND_FIXED)
     try:
         from . import baselines
+
         names += list(baselines.available())
     except (ImportError, AttributeError):
         pass
     return tuple(names)
 
 
-def actuator_limits(W_f: tuple[float, float] | None = None,
-                    A_8: tuple[float, float] | None = None,
-                    W_f_rate: float | None = None,
-                    A_8_rate: float | None = None) -> dict[str, np.ndarray]:
+def actuator_limits(
+    W_f: tuple[float, float] | None = None,
+    A_8: tuple[float, float] | None = None,
+    W_f_rate: float | None = None,
+    A_8_rate: float | None = None,
+) -> dict[str, np.ndarray]:
     """Turbofan actuator limits in physical units → :class:`Plant` keywords.
 
     Parameters
@@ -302,11 +313,16 @@ def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: An
     if kind == "bomac":
         return Bomac(**p)
     if kind == "ocm":
-        return Ocm(**{k: p[k] for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x",
-                                        "Gamma_r", "gamma")})
+        return Ocm(
+            **{
+                k: p[k]
+                for k in ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma")
+            }
+        )
     if kind == "mrac":
-        return Mrac(**{k: p[k] for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r",
-                                         "Gamma_Omega")})
+        return Mrac(
+            **{k: p[k] for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega")}
+        )
     if kind == "fixed":
         return Fixed(A=p["A"], B=p["B"], Am=p["Am"], Bm=p["Bm"])
     if kind not in ADAPTIVE_AND_FIXED:
@@ -319,9 +335,14 @@ def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: An
     raise invalid("controller", f"must be one of {list(available_controllers())}, got {kind!r}")
 
 
-def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any = "bomac",
-             dt: float = 1e-3, t_end: float = MISSION_T_END, plant: str = "linear"
-             ) -> TurbofanCase:
+def turbofan(
+    condition: str = "slc",
+    scenario: str = "nominal",
+    controller: Any = "bomac",
+    dt: float = 1e-3,
+    t_end: float = MISSION_T_END,
+    plant: str = "linear",
+) -> TurbofanCase:
     """The paper's turbofan case at a flight condition.
 
     Parameters
@@ -359,25 +380,50 @@ def turbofan(condition: str = "slc", scenario: str = "nominal", controller: Any 
         raise invalid("plant", f"must be one of {list(PLANTS)}, got {plant!r}")
     allowed = SCENARIOS if plant == "linear" else ENGINE_SCENARIOS
     if scenario not in allowed:
-        raise invalid("scenario", f"must be one of {list(allowed)} on the {plant} plant, "
-                                  f"got {scenario!r}")
-    ctrl = (make_controller(controller, condition=condition) if isinstance(controller, str)
-            else controller)
+        raise invalid(
+            "scenario", f"must be one of {list(allowed)} on the {plant} plant, got {scenario!r}"
+        )
+    ctrl = (
+        make_controller(controller, condition=condition)
+        if isinstance(controller, str)
+        else controller
+    )
     t, r = mission(dt=dt, t_end=t_end)
     s = similarity_scale(*CONDITIONS[condition])
     if plant == "nonlinear":
         from .engine import DEGRADED, EnginePlant
+
         mach, altitude = CONDITIONS[condition]
-        true = EnginePlant(mach=mach, altitude_m=altitude,
-                           health=DEGRADED if scenario == "degraded-engine" else None,
-                           M=TURBOFAN["M"], eps=DEGRADED_EPS if scenario == "degraded-actuator"
-                           else TURBOFAN["eps"])
-        return TurbofanCase(plant=true, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
-                            scenario=scenario, scale=1.0,
-                            name=f"turbofan {condition} {scenario} (engine)")
+        true = EnginePlant(
+            mach=mach,
+            altitude_m=altitude,
+            health=DEGRADED if scenario == "degraded-engine" else None,
+            M=TURBOFAN["M"],
+            eps=DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"],
+        )
+        return TurbofanCase(
+            plant=true,
+            controller=ctrl,
+            dt=dt,
+            t=t,
+            r=r,
+            condition=condition,
+            scenario=scenario,
+            scale=1.0,
+            name=f"turbofan {condition} {scenario} (engine)",
+        )
     A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
     Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
     eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
     linear = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega, **SIGNALS)
-    return TurbofanCase(plant=linear, controller=ctrl, dt=dt, t=t, r=r, condition=condition,
-                        scenario=scenario, scale=s, name=f"turbofan {condition} {scenario}")
+    return TurbofanCase(
+        plant=linear,
+        controller=ctrl,
+        dt=dt,
+        t=t,
+        r=r,
+        condition=condition,
+        scenario=scenario,
+        scale=s,
+        name=f"turbofan {condition} {scenario}",
+    )

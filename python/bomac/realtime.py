@@ -64,14 +64,21 @@ class ClosedLoop(_core.ClosedLoopCore):
     plant: ActuatedPlant
     controller: Controller
 
-    def __new__(cls, plant: ActuatedPlant, controller: Controller, dt: float, x0: Any = None,
-                divergence_bound: float = DIVERGENCE_BOUND) -> "ClosedLoop":
+    def __new__(
+        cls,
+        plant: ActuatedPlant,
+        controller: Controller,
+        dt: float,
+        x0: Any = None,
+        divergence_bound: float = DIVERGENCE_BOUND,
+    ) -> ClosedLoop:
         n, _, _ = _check_pair(plant, controller)
         dt = as_positive("dt", dt)
         bound = as_positive("divergence_bound", divergence_bound)
         x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
-        obj = cast("ClosedLoop", super().__new__(cls, plant._core(), controller._core(), dt,
-                                                 x0_arr, bound))
+        obj = cast(
+            "ClosedLoop", super().__new__(cls, plant._core(), controller._core(), dt, x0_arr, bound)
+        )
         obj.plant, obj.controller = plant, controller
         return obj
 
@@ -109,16 +116,23 @@ class RealTimeController(_core.RealTimeCore):
 
     controller: Controller
 
-    def __new__(cls, controller: Controller, dt: float, x0: Any = None,
-                divergence_bound: float = DIVERGENCE_BOUND) -> "RealTimeController":
+    def __new__(
+        cls,
+        controller: Controller,
+        dt: float,
+        x0: Any = None,
+        divergence_bound: float = DIVERGENCE_BOUND,
+    ) -> RealTimeController:
         if not isinstance(controller, Controller):
-            raise invalid("controller", f"must be a bomac controller, got "
-                                        f"{type(controller).__name__}")
+            raise invalid(
+                "controller", f"must be a bomac controller, got {type(controller).__name__}"
+            )
         n, _, _ = controller.sizes
         dt = as_positive("dt", dt)
         bound = as_positive("divergence_bound", divergence_bound)
         x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
-        obj = cast("RealTimeController", super().__new__(cls, controller._core(), dt, x0_arr,
-                                                          bound))
+        obj = cast(
+            "RealTimeController", super().__new__(cls, controller._core(), dt, x0_arr, bound)
+        )
         obj.controller = controller
         return obj

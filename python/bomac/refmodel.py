@@ -20,8 +20,9 @@ from .validation import as_matrix, as_vector, require_spd
 __all__ = ["reference_model"]
 
 
-def reference_model(A: Any, B: Any, C: Any = None, *, poles: Any = None, Q: Any = None,
-                    R: Any = None) -> tuple[np.ndarray, np.ndarray]:
+def reference_model(
+    A: Any, B: Any, C: Any = None, *, poles: Any = None, Q: Any = None, R: Any = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(Aₘ, Bₘ) with exact model matching and unit DC gain from r to C xₘ.
 
     Aₘ = A + B K, with K by pole placement (``poles``) or LQR (``Q``, ``R``;
@@ -78,9 +79,12 @@ def reference_model(A: Any, B: Any, C: Any = None, *, poles: Any = None, Q: Any 
     C = np.eye(n) if C is None else as_matrix("C", C, (None, n))
     q = C.shape[0]
     if q > m:
-        raise invalid("C", f"has q = {q} outputs but B has only m = {m} inputs: at most m "
-                           f"outputs can follow independent commands"
-                           + (" (give C to choose which)" if q == n else ""))
+        raise invalid(
+            "C",
+            f"has q = {q} outputs but B has only m = {m} inputs: at most m "
+            f"outputs can follow independent commands"
+            + (" (give C to choose which)" if q == n else ""),
+        )
     _require_controllable(A, B)
     K = _feedback(A, B, poles, Q, R)
     Am = A + B @ K
@@ -88,8 +92,11 @@ def reference_model(A: Any, B: Any, C: Any = None, *, poles: Any = None, Q: Any 
         raise invalid("poles", "the closed loop A + B K is not Hurwitz")
     G0 = C @ np.linalg.solve(-Am, B)
     if np.linalg.matrix_rank(G0) < q:
-        raise invalid("C", "C (-Am)^-1 B has rank below q: the plant has a zero at s = 0, "
-                           "so these outputs cannot all hold a constant command")
+        raise invalid(
+            "C",
+            "C (-Am)^-1 B has rank below q: the plant has a zero at s = 0, "
+            "so these outputs cannot all hold a constant command",
+        )
     K_r = np.linalg.pinv(G0)
     return Am, B @ K_r
 
@@ -102,8 +109,11 @@ def _require_controllable(A: np.ndarray, B: np.ndarray) -> None:
         AkB = A @ AkB
     rank = np.linalg.matrix_rank(np.hstack(blocks))
     if rank < n:
-        raise invalid("B", f"(A, B) is not controllable (controllability matrix rank {rank} "
-                           f"< n = {n}): no state feedback places every pole")
+        raise invalid(
+            "B",
+            f"(A, B) is not controllable (controllability matrix rank {rank} "
+            f"< n = {n}): no state feedback places every pole",
+        )
 
 
 def _feedback(A: np.ndarray, B: np.ndarray, poles: Any, Q: Any, R: Any) -> np.ndarray:

@@ -23,11 +23,9 @@ import csv
 import json
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
-
-import numpy as np
+from typing import Any
 
 from . import plot, presets
 from .errors import SimulationDiverged, invalid
@@ -49,10 +47,19 @@ __all__ = [
 PAPER_TABLE_KEYS: tuple[str, ...] = ("MAE_100Hz", "RMSE_100Hz", "IAE_100Hz")
 
 #: Keys of every row of ``metrics.json`` / ``metrics.csv``, in column order.
-ROW_KEYS: tuple[str, ...] = ("plant", "condition", "scenario", "controller", "output",
-                             *INDEX_NAMES, *PAPER_TABLE_KEYS,
-                             "steady_state_error_pct_by_hold", "stable", "unstable_at",
-                             "diverged")
+ROW_KEYS: tuple[str, ...] = (
+    "plant",
+    "condition",
+    "scenario",
+    "controller",
+    "output",
+    *INDEX_NAMES,
+    *PAPER_TABLE_KEYS,
+    "steady_state_error_pct_by_hold",
+    "stable",
+    "unstable_at",
+    "diverged",
+)
 
 #: Which of the paper's claim sets (:data:`bomac.paper.CLAIMS`) applies to a condition.
 CLAIM_GROUPS: dict[str, str] = {
@@ -64,17 +71,17 @@ CLAIM_GROUPS: dict[str, str] = {
 #: The paper's figure numbers of each of our per-condition figures.
 _PAPER_FIGS: dict[str, dict[str, str]] = {
     "slc": {"N_f": "3", "N_c": "4", "actuators": "5 (W_f), 6 (A_8)", "adaptation": "7"},
-    "ma0.5-h5": {"N_f": "8", "N_c": "10", "actuators": "12 (W_f), 14 (A_8)",
-                 "adaptation": "16"},
-    "ma1.0-h10": {"N_f": "9", "N_c": "11", "actuators": "13 (W_f), 15 (A_8)",
-                  "adaptation": "17"},
+    "ma0.5-h5": {"N_f": "8", "N_c": "10", "actuators": "12 (W_f), 14 (A_8)", "adaptation": "16"},
+    "ma1.0-h10": {"N_f": "9", "N_c": "11", "actuators": "13 (W_f), 15 (A_8)", "adaptation": "17"},
 }
+
 
 # ----------------------------------------------------------------------------
 # argument checking
 # ----------------------------------------------------------------------------
-def _names(arg: str, given: Iterable[str] | str | None, allowed: Sequence[str],
-           hint: str = "") -> list[str]:
+def _names(
+    arg: str, given: Iterable[str] | str | None, allowed: Sequence[str], hint: str = ""
+) -> list[str]:
     if given is None:
         return list(allowed)
     items = [given] if isinstance(given, str) else list(given)
@@ -100,14 +107,22 @@ def _rows_for(case: Any, result: Any, run: Run) -> list[dict[str, Any]]:
     holds: dict[str, list[float]] = {name: [] for name in names}
     if run.diverged_at is None:
         idx = tracking_indices(result.t, result.y, result.r, case.design_x, names)
-        holds = {name: [float(p[i]) for _, _, p in
-                        hold_steady_state_errors(result.t, result.y, result.r)]
-                 for i, name in enumerate(names)}
+        holds = {
+            name: [
+                float(p[i]) for _, _, p in hold_steady_state_errors(result.t, result.y, result.r)
+            ]
+            for i, name in enumerate(names)
+        }
         paper = _paper_table_indices(case, result)
     rows = []
     for name in names:
-        row: dict[str, Any] = dict(plant=run.plant, condition=run.condition,
-                                   scenario=run.scenario, controller=run.controller, output=name)
+        row: dict[str, Any] = dict(
+            plant=run.plant,
+            condition=run.condition,
+            scenario=run.scenario,
+            controller=run.controller,
+            output=name,
+        )
         row.update({k: float(idx[name][k]) for k in INDEX_NAMES})
         row.update(paper[name])
         row["steady_state_error_pct_by_hold"] = holds[name]
@@ -126,11 +141,10 @@ def _paper_table_indices(case: Any, result: Any) -> dict[str, dict[str, float]]:
         return nan
     try:
         t, y, r = at_rate(result.t, TABLE_RATE_HZ, result.y, result.r)
-    except ValueError:   # a step that does not divide 10 ms
+    except ValueError:  # a step that does not divide 10 ms
         return nan
     idx = tracking_indices(t, y, r, case.design_x, names)
-    return {name: {f"{k}_100Hz": idx[name][k] for k in ("MAE", "RMSE", "IAE")}
-            for name in names}
+    return {name: {f"{k}_100Hz": idx[name][k] for k in ("MAE", "RMSE", "IAE")} for name in names}
 
 
 def write_rows(rows: Sequence[Mapping[str, Any]], out_dir: str | Path) -> tuple[Path, Path]:
@@ -213,8 +227,9 @@ def _holds(value: float, bound: float, inclusive: bool) -> bool:
     return value <= bound if inclusive else value < bound
 
 
-def claim_checks(rows: Sequence[Mapping[str, Any]], controller: str = "bomac"
-                 ) -> list[dict[str, Any]]:
+def claim_checks(
+    rows: Sequence[Mapping[str, Any]], controller: str = "bomac"
+) -> list[dict[str, Any]]:
     """The paper's claims (:data:`bomac.paper.CLAIMS`) checked against rows.
 
     SLC claims apply to ``"slc"``, the high-altitude ones to ``"ma0.5-h5"``
@@ -255,25 +270,41 @@ def claim_checks(rows: Sequence[Mapping[str, Any]], controller: str = "bomac"
         for index, bound, inclusive in CLAIMS[group].get(row["output"], []):
             value = row[index]
             value = math.nan if value is None else float(value)
-            out.append(dict(condition=row["condition"], scenario=row["scenario"],
-                            output=row["output"], index=index, bound=bound,
-                            inclusive=inclusive, value=value,
-                            holds=_holds(value, bound, inclusive),
-                            diverged=bool(row.get("diverged", False))))
+            out.append(
+                dict(
+                    condition=row["condition"],
+                    scenario=row["scenario"],
+                    output=row["output"],
+                    index=index,
+                    bound=bound,
+                    inclusive=inclusive,
+                    value=value,
+                    holds=_holds(value, bound, inclusive),
+                    diverged=bool(row.get("diverged", False)),
+                )
+            )
     return out
 
 
 def _save(fig: Any, path: Path) -> None:
     from .files import save_figure
+
     save_figure(fig, path, dpi=110)
     fig.clear()
 
 
-def _run_one(condition: str, scenario: str, controller: str, dt: float, t_end: float,
-             plant: str = "linear") -> tuple[Any, Any, Run]:
+def _run_one(
+    condition: str, scenario: str, controller: str, dt: float, t_end: float, plant: str = "linear"
+) -> tuple[Any, Any, Run]:
     """One run, with its stability verdict (a divergence is unstable from then on)."""
-    case = presets.turbofan(condition=condition, scenario=scenario, controller=controller,
-                            dt=dt, t_end=t_end, plant=plant)
+    case = presets.turbofan(
+        condition=condition,
+        scenario=scenario,
+        controller=controller,
+        dt=dt,
+        t_end=t_end,
+        plant=plant,
+    )
     run = Run(condition, scenario, controller, plant=plant)
     try:
         result = case.simulate()
@@ -292,11 +323,16 @@ def _run_one(condition: str, scenario: str, controller: str, dt: float, t_end: f
     return case, result, run
 
 
-def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
-              scenarios: Iterable[str] | None = None,
-              controllers: Iterable[str] | None = None, dt: float = 1e-3,
-              t_end: float = presets.MISSION_T_END, progress: bool = True,
-              plants: Iterable[str] | None = None) -> list[dict[str, Any]]:
+def reproduce(
+    out_dir: str | Path,
+    conditions: Iterable[str] | None = None,
+    scenarios: Iterable[str] | None = None,
+    controllers: Iterable[str] | None = None,
+    dt: float = 1e-3,
+    t_end: float = presets.MISSION_T_END,
+    progress: bool = True,
+    plants: Iterable[str] | None = None,
+) -> list[dict[str, Any]]:
     """Run the paper's turbofan study and write metrics, figures and a report.
 
     For every flight condition × scenario × controller, the FTS → idle → FTS
@@ -375,24 +411,38 @@ def reproduce(out_dir: str | Path, conditions: Iterable[str] | None = None,
     t_start = time.perf_counter()
     conds = _names("conditions", conditions, list(presets.CONDITIONS))
     scens = _names("scenarios", scenarios, list(presets.SCENARIOS))
-    ctrls = _names("controllers", controllers, list(presets.available_controllers()),
-                   " (the LMI and μ baselines need `pip install 'bomac[baselines]'`)")
+    ctrls = _names(
+        "controllers",
+        controllers,
+        list(presets.available_controllers()),
+        " (the LMI and μ baselines need `pip install 'bomac[baselines]'`)",
+    )
     kinds = _names("plants", plants, list(presets.PLANTS))
     presets.mission(dt=dt, t_end=t_end)  # checks dt and t_end before any run
     from .files import exclusive, output_dir
-    out = output_dir(out_dir, "out_dir")   # checked before any work is done
+
+    out = output_dir(out_dir, "out_dir")  # checked before any work is done
     output_dir(out / "figures", "out_dir")
     with exclusive(out, "out_dir"):
         return _reproduce_into(out, conds, scens, ctrls, kinds, dt, t_end, progress, t_start)
 
 
-def _reproduce_into(out: Path, conds: list[str], scens: list[str], ctrls: list[str],
-                    kinds: list[str], dt: float, t_end: float, progress: bool,
-                    t_start: float) -> list[dict[str, Any]]:
+def _reproduce_into(
+    out: Path,
+    conds: list[str],
+    scens: list[str],
+    ctrls: list[str],
+    kinds: list[str],
+    dt: float,
+    t_end: float,
+    progress: bool,
+    t_start: float,
+) -> list[dict[str, Any]]:
     """The study, written into ``out`` (which this run holds exclusively)."""
     from tqdm.auto import tqdm
 
     from .files import write_manifest
+
     (out / "manifest.json").unlink(missing_ok=True)  # written last: absent = unfinished
     wall_start = time.time()
 
@@ -405,7 +455,7 @@ def _reproduce_into(out: Path, conds: list[str], scens: list[str], ctrls: list[s
     total = len(conds) * len(scens) * len(ctrls) * len(kinds)
     bar = tqdm(total=total, desc="bomac reproduce", unit="run", disable=not progress)
     try:
-        for cond in (conds if "linear" in kinds else []):
+        for cond in conds if "linear" in kinds else []:
             for scen in scens:
                 results: dict[str, Any] = {}
                 cases: dict[str, Any] = {}
@@ -419,15 +469,23 @@ def _reproduce_into(out: Path, conds: list[str], scens: list[str], ctrls: list[s
                         cases[ctrl] = case
                     bar.update(1)
                     if run.diverged_at is not None:
-                        bar.write(f"bomac reproduce: {cond} {scen} {ctrl} diverged at "
-                                  f"t = {run.diverged_at:.4g} s")
+                        bar.write(
+                            f"bomac reproduce: {cond} {scen} {ctrl} diverged at "
+                            f"t = {run.diverged_at:.4g} s"
+                        )
                 if not results:
                     continue
                 ref_case = cases.get(main_ctrl) or next(iter(cases.values()))
                 rel = f"figures/comparison_{cond}_{scen}.png"
                 _save(plot.comparison(results, ref_case), out / rel)
-                comparison_figs.append((rel, "Controller comparison, N and ΔN (paper's Figs "
-                                        f"18/19 equivalent): {cond}, {scen}", "comparison"))
+                comparison_figs.append(
+                    (
+                        rel,
+                        "Controller comparison, N and ΔN (paper's Figs "
+                        f"18/19 equivalent): {cond}, {scen}",
+                        "comparison",
+                    )
+                )
                 if scen == main_scen and main_ctrl in results:
                     res, case = results[main_ctrl], cases[main_ctrl]
                     pf = _PAPER_FIGS.get(cond, {})
@@ -435,51 +493,107 @@ def _reproduce_into(out: Path, conds: list[str], scens: list[str], ctrls: list[s
                     for out_name in case.output_names:
                         rel = f"figures/response_{out_name}_{cond}.png"
                         _save(plot.response(res, case, output=out_name), out / rel)
-                        figures.append((rel, f"{name} {out_name} and Δ{out_name} (paper's "
-                                        f"Fig. {pf.get(out_name, '—')}): {cond}, {scen}",
-                                        "response"))
+                        figures.append(
+                            (
+                                rel,
+                                f"{name} {out_name} and Δ{out_name} (paper's "
+                                f"Fig. {pf.get(out_name, '—')}): {cond}, {scen}",
+                                "response",
+                            )
+                        )
                     rel = f"figures/actuators_{cond}.png"
                     _save(plot.actuators(res, case), out / rel)
-                    figures.append((rel, f"{name} actuators W_f, A_8, commanded and actual "
-                                    f"(paper's Figs {pf.get('actuators', '—')}): {cond}, "
-                                    f"{scen}", "actuators"))
+                    figures.append(
+                        (
+                            rel,
+                            f"{name} actuators W_f, A_8, commanded and actual "
+                            f"(paper's Figs {pf.get('actuators', '—')}): {cond}, "
+                            f"{scen}",
+                            "actuators",
+                        )
+                    )
                     rel = f"figures/adaptation_{cond}.png"
                     _save(plot.adaptation(res, case=case), out / rel)
-                    figures.append((rel, f"{name} error and adaptive-parameter norms "
-                                    f"(paper's Fig. {pf.get('adaptation', '—')}): {cond}, "
-                                    f"{scen}", "adaptation"))
+                    figures.append(
+                        (
+                            rel,
+                            f"{name} error and adaptive-parameter norms "
+                            f"(paper's Fig. {pf.get('adaptation', '—')}): {cond}, "
+                            f"{scen}",
+                            "adaptation",
+                        )
+                    )
                 del results, cases
-        engine_rows, extra = ([], []) if "nonlinear" not in kinds else _engine_study(
-            out, conds, scens, ctrls, dt, t_end, bar, rows)
+        engine_rows, extra = (
+            ([], [])
+            if "nonlinear" not in kinds
+            else _engine_study(out, conds, scens, ctrls, dt, t_end, bar, rows)
+        )
     finally:
         bar.close()
 
     if rows:
         rel = "figures/summary.png"
         _save(plot.summary(rows), out / rel)
-        figures = figures + comparison_figs + [
-            (rel, "Summary: MAE and max dynamic error per condition, scenario and controller "
-                  "(ours)", "summary")]
+        figures = (
+            figures
+            + comparison_figs
+            + [
+                (
+                    rel,
+                    "Summary: MAE and max dynamic error per condition, scenario and controller "
+                    "(ours)",
+                    "summary",
+                )
+            ]
+        )
     written = list(write_rows(rows + engine_rows, out))
-    study = Study(rows=rows, runs=runs, figures=figures, conditions=conds, scenarios=scens,
-                  controllers=ctrls, dt=dt, t_end=t_end, elapsed=0.0, extra=extra)
+    study = Study(
+        rows=rows,
+        runs=runs,
+        figures=figures,
+        conditions=conds,
+        scenarios=scens,
+        controllers=ctrls,
+        dt=dt,
+        t_end=t_end,
+        elapsed=0.0,
+        extra=extra,
+    )
     from .report_theory import claim_causes, remark5_section, theorem_section
+
     study.causes = claim_causes(rows, dt, t_end)
     study.theorem = theorem_section(out, conds, ctrls, dt, t_end)
     study.remark5 = remark5_section(out, conds, ctrls, dt, t_end)
     study.elapsed = time.perf_counter() - t_start
     written.append(write_report(out / "report.md", study))
     # This run's figures (an earlier run's, e.g. of other conditions, stay out of it).
-    written += sorted(p for p in (out / "figures").glob("*.png")
-                      if p.stat().st_mtime >= wall_start - 1.0)
-    write_manifest(out, written, conditions=conds, scenarios=scens, controllers=ctrls,
-                   plants=kinds, dt=dt, t_end=t_end)
+    written += sorted(
+        p for p in (out / "figures").glob("*.png") if p.stat().st_mtime >= wall_start - 1.0
+    )
+    write_manifest(
+        out,
+        written,
+        conditions=conds,
+        scenarios=scens,
+        controllers=ctrls,
+        plants=kinds,
+        dt=dt,
+        t_end=t_end,
+    )
     return rows + engine_rows
 
 
-def _engine_study(out: Path, conds: list[str], scens: list[str], ctrls: list[str], dt: float,
-                  t_end: float, bar: Any, linear_rows: Sequence[Mapping[str, Any]]
-                  ) -> tuple[list[dict[str, Any]], list[str]]:
+def _engine_study(
+    out: Path,
+    conds: list[str],
+    scens: list[str],
+    ctrls: list[str],
+    dt: float,
+    t_end: float,
+    bar: Any,
+    linear_rows: Sequence[Mapping[str, Any]],
+) -> tuple[list[dict[str, Any]], list[str]]:
     """The engine's runs: rows, and the report section (figures written), with
     the linear study's rows beside them."""
     from .report_engine import engine_scenario, engine_section
@@ -501,9 +615,10 @@ def _engine_study(out: Path, conds: list[str], scens: list[str], ctrls: list[str
                     results[ctrl] = result
                 bar.update(1)
             if results and case is not None:
-                for kind, make, what in (("comparison_engine", plot.comparison, "N and ΔN"),
-                                         ("engine_limits", plot.monitored,
-                                          "T₄, thrust and surge margins")):
+                for kind, make, what in (
+                    ("comparison_engine", plot.comparison, "N and ΔN"),
+                    ("engine_limits", plot.monitored, "T₄, thrust and surge margins"),
+                ):
                     rel = f"figures/{kind}_{cond}_{scen}.png"
                     _save(make(results, case), out / rel)
                     figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))

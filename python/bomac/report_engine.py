@@ -9,7 +9,8 @@ publish its engine model.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -18,8 +19,11 @@ from . import presets
 __all__ = ["engine_scenario", "linearization_table", "engine_section"]
 
 #: The engine's counterpart of each linear scenario.
-_SCENARIO_ON_ENGINE = {"nominal": "nominal", "uncertain": "degraded-engine",
-                       "degraded-actuator": "degraded-actuator"}
+_SCENARIO_ON_ENGINE = {
+    "nominal": "nominal",
+    "uncertain": "degraded-engine",
+    "degraded-actuator": "degraded-actuator",
+}
 
 
 def engine_scenario(linear_scenario: str) -> str:
@@ -39,21 +43,28 @@ def linearization_table() -> list[str]:
         for i in range(2):
             for j in range(2):
                 o, p = float(ours[i, j]), float(theirs[i, j])
-                lines.append(f"| {name}{i + 1}{j + 1} | {o:.4f} | {p:.4f} | "
-                             f"{100 * (o - p) / abs(p):+.1f} % |")
+                lines.append(
+                    f"| {name}{i + 1}{j + 1} | {o:.4f} | {p:.4f} | "
+                    f"{100 * (o - p) / abs(p):+.1f} % |"
+                )
     ev_o = np.sort(np.linalg.eigvals(A).real)
     ev_p = np.sort(np.linalg.eigvals(A47).real)
     for k in range(2):
-        lines.append(f"| λ{k + 1} | {ev_o[k]:.3f} | {ev_p[k]:.3f} | "
-                     f"{100 * (ev_o[k] - ev_p[k]) / abs(ev_p[k]):+.1f} % |")
+        lines.append(
+            f"| λ{k + 1} | {ev_o[k]:.3f} | {ev_p[k]:.3f} | "
+            f"{100 * (ev_o[k] - ev_p[k]) / abs(ev_p[k]):+.1f} % |"
+        )
     return lines
 
 
 def _trim_table(conditions: Sequence[str]) -> list[str]:
     from .engine import trim
 
-    lines = ["| condition | N_c at FTS (rpm) | W_f at FTS (kg/s) | T₄ (K) | thrust (kN) | "
-             "W_f at idle N_f = 70 % (kg/s) |", "|---|---|---|---|---|---|"]
+    lines = [
+        "| condition | N_c at FTS (rpm) | W_f at FTS (kg/s) | T₄ (K) | thrust (kN) | "
+        "W_f at idle N_f = 70 % (kg/s) |",
+        "|---|---|---|---|---|---|",
+    ]
     for cond in conditions:
         mach, alt = presets.CONDITIONS[cond]
         fts = trim(mach, alt)
@@ -61,45 +72,59 @@ def _trim_table(conditions: Sequence[str]) -> list[str]:
             idle = f"{trim(mach, alt, N_f=0.7 * presets.DESIGN_X[0])['W_f']:.3f}"
         except ValueError as exc:
             idle = f"no trim ({exc})"
-        lines.append(f"| {cond} | {fts['N_c']:.0f} | {fts['W_f']:.3f} | {fts['T_4']:.0f} | "
-                     f"{fts['thrust_kN']:.1f} | {idle} |")
+        lines.append(
+            f"| {cond} | {fts['N_c']:.0f} | {fts['W_f']:.3f} | {fts['T_4']:.0f} | "
+            f"{fts['thrust_kN']:.1f} | {idle} |"
+        )
     return lines
 
 
 def _side_by_side(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """MAE per output, linear plant beside the engine, same controller and condition."""
-    key = {(r["plant"], r["condition"], r["scenario"], r["controller"], r["output"]): r
-           for r in rows}
-    lines = ["| condition | linear scenario / engine scenario | controller | MAE N_f linear | "
-             "MAE N_f engine | MAE N_c linear | MAE N_c engine |", "|---|---|---|---|---|---|---|"]
+    key = {
+        (r["plant"], r["condition"], r["scenario"], r["controller"], r["output"]): r for r in rows
+    }
+    lines = [
+        "| condition | linear scenario / engine scenario | controller | MAE N_f linear | "
+        "MAE N_f engine | MAE N_c linear | MAE N_c engine |",
+        "|---|---|---|---|---|---|---|",
+    ]
 
     def cell(r: Mapping[str, Any] | None) -> str:
         if r is None:
             return "—"
         return "stopped" if r["diverged"] or math.isnan(r["MAE"]) else f"{r['MAE']:.1f}"
 
-    seen = sorted({(r["condition"], r["scenario"], r["controller"]) for r in rows
-                   if r["plant"] == "linear"},
-                  key=lambda c: (list(presets.CONDITIONS).index(c[0]), c[1], c[2]))
+    seen = sorted(
+        {(r["condition"], r["scenario"], r["controller"]) for r in rows if r["plant"] == "linear"},
+        key=lambda c: (list(presets.CONDITIONS).index(c[0]), c[1], c[2]),
+    )
     for cond, scen, ctrl in seen:
         eng = engine_scenario(scen)
         cells = []
         for out in ("N_f", "N_c"):
-            cells += [cell(key.get(("linear", cond, scen, ctrl, out))),
-                      cell(key.get(("nonlinear", cond, eng, ctrl, out)))]
+            cells += [
+                cell(key.get(("linear", cond, scen, ctrl, out))),
+                cell(key.get(("nonlinear", cond, eng, ctrl, out))),
+            ]
         lines.append(f"| {cond} | {scen} / {eng} | {ctrl} | " + " | ".join(cells) + " |")
     return lines
 
 
-def engine_section(rows: Sequence[Mapping[str, Any]], failures: Sequence[tuple[str, str]],
-                   figures: Sequence[tuple[str, str]], conditions: Sequence[str]) -> list[str]:
+def engine_section(
+    rows: Sequence[Mapping[str, Any]],
+    failures: Sequence[tuple[str, str]],
+    figures: Sequence[tuple[str, str]],
+    conditions: Sequence[str],
+) -> list[str]:
     """Markdown lines of the report's engine section.
 
     ``failures`` are (run, reason) of engine runs that stopped; ``figures``
     (path, caption) of the engine figures.
     """
     lines = [
-        "## On the nonlinear engine (ours)", "",
+        "## On the nonlinear engine (ours)",
+        "",
         "The paper designs BOMAC on the linearised model (47) and flies it on a nonlinear "
         "engine it does not publish. Here the same controller (the paper's, designed on (47)) "
         "flies **our** component-level two-spool mixed-flow turbofan (`bomac.engine`, "
@@ -108,19 +133,27 @@ def engine_section(rows: Sequence[Mapping[str, Any]], failures: Sequence[tuple[s
         "nozzle, quasi-steady gas path solved by Newton inside every RK4 stage. Its constants "
         "are calibrated (by `cargo run --release --example calibrate_engine`) so that its "
         "linearisation at SLC full thrust matches (47); the cycle itself is our F404-class "
-        "guess. Every number in this section is ours.", "",
-        "**Linearisation at SLC, full thrust, against (47):**", "",
-        *linearization_table(), "",
-        "**Trims at the study's conditions (ours):**", "",
-        *_trim_table(conditions), "",
+        "guess. Every number in this section is ours.",
+        "",
+        "**Linearisation at SLC, full thrust, against (47):**",
+        "",
+        *linearization_table(),
+        "",
+        "**Trims at the study's conditions (ours):**",
+        "",
+        *_trim_table(conditions),
+        "",
         "**Scenarios on the engine (ours):** nominal; *degraded-engine* (fan and HPC "
         "efficiency and flow capacity 3 % down, as engine-health studies use), the engine's "
         "counterpart of the linear plant's *uncertain*; *degraded-actuator* (ε halved). A run "
         "stops when the engine cannot follow the command: a surge margin below 0, flame-out "
-        "fuel, or a gas path without solution.", "",
+        "fuel, or a gas path without solution.",
+        "",
         "**MAE (rpm), linear plant beside the engine** (same controller, same mission; "
-        "*stopped*: the run ended early, see below):", "",
-        *_side_by_side(rows), "",
+        "*stopped*: the run ended early, see below):",
+        "",
+        *_side_by_side(rows),
+        "",
     ]
     if failures:
         lines += ["**Engine runs that stopped** (the reason the engine gave, and when):", ""]

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -38,8 +39,7 @@ def num(v: float | None, fmt: str) -> str:
 
 def md_table(header: Sequence[str], body: Iterable[Sequence[Any]]) -> list[str]:
     """The lines of a Markdown table."""
-    lines = ["| " + " | ".join(header) + " |",
-             "|" + "|".join("---" for _ in header) + "|"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
     return lines
 
@@ -52,4 +52,5 @@ def condition_line(cond: str) -> tuple[str, str, str, str]:
     """Name, Mach, altitude (km) and similarity scale of a flight condition."""
     mach, alt = presets.CONDITIONS[cond]
     from .atmosphere import similarity_scale
+
     return (f"`{cond}`", f"{mach:g}", f"{alt / 1000:g}", f"{similarity_scale(mach, alt):.4f}")

@@ -7,8 +7,9 @@ section's Markdown lines, with its figures written under ``out/figures``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +26,7 @@ REMARK5_SCENARIO = "uncertain"
 
 def _save(fig: Any, path: Path) -> None:
     from .files import save_figure
+
     save_figure(fig, path, dpi=110)
     fig.clear()
 
@@ -32,8 +34,9 @@ def _save(fig: Any, path: Path) -> None:
 # ----------------------------------------------------------------------------
 # Remark 5
 # ----------------------------------------------------------------------------
-def remark5_grid(dt: float, t_end: float, values: Sequence[float] = REMARK5_VALUES
-                 ) -> dict[str, np.ndarray]:
+def remark5_grid(
+    dt: float, t_end: float, values: Sequence[float] = REMARK5_VALUES
+) -> dict[str, np.ndarray]:
     """Tracking and predictor MAE of N_f (rpm) over a γ × κ grid at SLC.
 
     Returns ``{"gamma", "kappa"}`` (the axes) and ``{"tracking", "predictor"}``
@@ -43,6 +46,7 @@ def remark5_grid(dt: float, t_end: float, values: Sequence[float] = REMARK5_VALU
     """
     from .errors import SimulationDiverged
     from .simulate import simulate
+
     case = presets.turbofan("slc", REMARK5_SCENARIO, dt=dt, t_end=t_end)
     every = max(1, int(round(0.01 / dt)))
     scale = float(case.design_x[0])
@@ -68,46 +72,76 @@ def _monotone_share(grid: np.ndarray, axis: int) -> tuple[int, int]:
     return int(np.sum(d[ok] > 0)), int(np.sum(ok))
 
 
-def remark5_section(out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: float,
-                    t_end: float) -> list[str]:
+def remark5_section(
+    out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: float, t_end: float
+) -> list[str]:
     """The γ × κ grid, its heat maps and whether Remark 5's trade-off shows."""
     if "slc" not in conds or "bomac" not in ctrls:
         return []
     from .plot import grid_heatmap
+
     grid = remark5_grid(dt, t_end)
-    L = ["## Remark 5: the γ × κ trade-off", "",
-         "Remark 5 says raising γ and/or κ buys robustness at the cost of tracking. We ran "
-         f"BOMAC at SLC, {REMARK5_SCENARIO} scenario, over γ, κ ∈ "
-         f"{{{', '.join(g(v) for v in REMARK5_VALUES)}}} ({len(REMARK5_VALUES) ** 2} runs, "
-         "ours; the paper's point is γ = κ = 0.005) and measured the MAE of N_f against the "
-         "command (tracking) and of the predictor error x̂ − x (rpm, 100 Hz samples).", ""]
-    for key, what in (("tracking", "tracking MAE of N_f, |y − r|"),
-                      ("predictor", "predictor MAE of N_f, |x̂ − x|")):
+    L = [
+        "## Remark 5: the γ × κ trade-off",
+        "",
+        "Remark 5 says raising γ and/or κ buys robustness at the cost of tracking. We ran "
+        f"BOMAC at SLC, {REMARK5_SCENARIO} scenario, over γ, κ ∈ "
+        f"{{{', '.join(g(v) for v in REMARK5_VALUES)}}} ({len(REMARK5_VALUES) ** 2} runs, "
+        "ours; the paper's point is γ = κ = 0.005) and measured the MAE of N_f against the "
+        "command (tracking) and of the predictor error x̂ − x (rpm, 100 Hz samples).",
+        "",
+    ]
+    for key, what in (
+        ("tracking", "tracking MAE of N_f, |y − r|"),
+        ("predictor", "predictor MAE of N_f, |x̂ − x|"),
+    ):
         rel = f"figures/remark5_{key}.png"
-        _save(grid_heatmap(grid["gamma"], grid["kappa"], grid[key], "γ", "κ",
-                           f"{what} (rpm)", title=f"Remark 5 grid: {what}; SLC, "
-                           f"{REMARK5_SCENARIO} scenario"), out / rel)
+        _save(
+            grid_heatmap(
+                grid["gamma"],
+                grid["kappa"],
+                grid[key],
+                "γ",
+                "κ",
+                f"{what} (rpm)",
+                title=f"Remark 5 grid: {what}; SLC, {REMARK5_SCENARIO} scenario",
+            ),
+            out / rel,
+        )
         vals = grid[key][np.isfinite(grid[key])]
         up_g, n_g = _monotone_share(grid[key], axis=1)
         up_k, n_k = _monotone_share(grid[key], axis=0)
-        L += [f"**{what}** ranges {g(float(vals.min()), 4)}–{g(float(vals.max()), 4)} rpm; "
-              f"it grows with γ in {up_g} of {n_g} grid steps and with κ in {up_k} of "
-              f"{n_k}.", "", f"![{what}]({rel})", ""]
+        L += [
+            f"**{what}** ranges {g(float(vals.min()), 4)}–{g(float(vals.max()), 4)} rpm; "
+            f"it grows with γ in {up_g} of {n_g} grid steps and with κ in {up_k} of "
+            f"{n_k}.",
+            "",
+            f"![{what}]({rel})",
+            "",
+        ]
     up_g, n_g = _monotone_share(grid["tracking"], axis=1)
     up_k, n_k = _monotone_share(grid["tracking"], axis=0)
     shows = n_g and n_k and up_g >= 0.8 * n_g and up_k >= 0.8 * n_k
-    L += ["The paper's trade-off " + ("**shows** on our plant: tracking gets worse as γ or κ "
-          "grows (in at least 80 % of the grid steps along each)." if shows else
-          "does **not** clearly show on our plant: tracking does not get worse with γ and κ "
-          "in at least 80 % of the grid steps along each."), ""]
+    L += [
+        "The paper's trade-off "
+        + (
+            "**shows** on our plant: tracking gets worse as γ or κ "
+            "grows (in at least 80 % of the grid steps along each)."
+            if shows
+            else "does **not** clearly show on our plant: tracking does not get worse with γ and κ "
+            "in at least 80 % of the grid steps along each."
+        ),
+        "",
+    ]
     return L
 
 
 # ----------------------------------------------------------------------------
 # known causes of failing claims
 # ----------------------------------------------------------------------------
-def claim_causes(rows: Sequence[Mapping[str, Any]], dt: float, t_end: float
-                 ) -> dict[tuple[str, str, str], str]:
+def claim_causes(
+    rows: Sequence[Mapping[str, Any]], dt: float, t_end: float
+) -> dict[tuple[str, str, str], str]:
     """Why a BOMAC claim fails on the nominal scenario, where we measured the cause.
 
     The steady-state residual at idle: the modification terms act on the
@@ -115,16 +149,19 @@ def claim_causes(rows: Sequence[Mapping[str, Any]], dt: float, t_end: float
     it; we rerun SLC nominal with γ = κ = 0 and state both numbers.
     """
     causes: dict[tuple[str, str, str], str] = {}
-    failing = [r for r in rows if r["controller"] == "bomac" and r["scenario"] == "nominal"
-               and r["plant"] == "linear"]
+    failing = [
+        r
+        for r in rows
+        if r["controller"] == "bomac" and r["scenario"] == "nominal" and r["plant"] == "linear"
+    ]
     if not failing:
         return causes
     from .simulate import simulate
+
     worst0: dict[str, np.ndarray] = {}
     for cond in sorted({r["condition"] for r in failing}):
         case = presets.turbofan(cond, dt=dt, t_end=t_end)
-        res = simulate(case.plant, case.controller.replace(gamma=0.0, kappa=0.0), case.r,
-                       dt=dt)
+        res = simulate(case.plant, case.controller.replace(gamma=0.0, kappa=0.0), case.r, dt=dt)
         holds = hold_steady_state_errors(res.t, res.y, res.r)
         worst0[cond] = np.max([p for _, _, p in holds], axis=0)
     names = presets.turbofan("slc", t_end=1.0).output_names
@@ -133,15 +170,17 @@ def claim_causes(rows: Sequence[Mapping[str, Any]], dt: float, t_end: float
         causes[(row["condition"], row["output"], "steady_state_error_pct")] = (
             f"the idle hold keeps a residual ({row['steady_state_error_pct']:.4f} %) because "
             "the modification terms γεAₘ⁻ᵀPB_PΛ̂v and κεAₘ⁻ᵀUB_PΛ̂w act on the whole v, far "
-            f"from 0 at idle; the same run with γ = κ = 0 gives {w:.4f} %")
+            f"from 0 at idle; the same run with γ = κ = 0 gives {w:.4f} %"
+        )
     return causes
 
 
 # ----------------------------------------------------------------------------
 # Theorem 1
 # ----------------------------------------------------------------------------
-def theorem_section(out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: float,
-                    t_end: float) -> list[str]:
+def theorem_section(
+    out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: float, t_end: float
+) -> list[str]:
     """V(t) of (51) along BOMAC at SLC, nominal, with the bound (57) and the set (62)."""
     if "slc" not in conds or "bomac" not in ctrls:
         return []
@@ -149,14 +188,17 @@ def theorem_section(out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: f
     from .errors import SimulationDiverged
     from .plot import lyapunov as plot_lyapunov
     from .simulate import simulate
+
     case = presets.turbofan("slc", "nominal", dt=dt, t_end=t_end)
     try:
-        res = simulate(case.plant, case.controller, case.r, dt=dt,
-                       record_every=max(1, int(round(0.01 / dt))))
+        res = simulate(
+            case.plant, case.controller, case.r, dt=dt, record_every=max(1, int(round(0.01 / dt)))
+        )
     except SimulationDiverged as err:
         return ["## Theorem 1 along the paper's case", "", f"(Not analysed: {err}.)", ""]
     from .controllers import Bomac
     from .plant import Plant
+
     assert isinstance(case.controller, Bomac) and isinstance(case.plant, Plant)
     lv = lyapunov(res, case.controller, case.plant)
     rel = "figures/theorem1_slc_nominal.png"
@@ -164,27 +206,39 @@ def theorem_section(out: Path, conds: Sequence[str], ctrls: Sequence[str], dt: f
     n_out = int(lv.outside.sum())
     bl = float(np.max(np.abs(lv.boundary_layer)))
     rise = float(np.max(lv.V_dot[lv.outside])) if n_out else float("nan")
-    L = ["## Theorem 1 along the paper's case", "",
-         "Theorem 1 rests on the Lyapunov function (51), the bound (57) on its derivative and "
-         "the set (62) outside which V must decrease. `bomac.analysis.lyapunov` evaluates them "
-         "along BOMAC's run at SLC, nominal scenario (100 Hz samples), with the ideal "
-         "parameters of Remark 3 and (15)–(16) for the true plant (docs/theory.md, "
-         "'Theorem 1 along a run', for the real-time forms and how the printed proof was "
-         "read). Ours, measured:", "",
-         f"- V goes from {g(float(lv.V[0]), 5)} to {g(float(lv.V[-1]), 5)} (max "
-         f"{g(float(lv.V.max()), 5)}); the run is outside the set (62) at {n_out} of "
-         f"{lv.outside.size} samples" + (f" (during the ramps), where dV/dt reaches "
-                                         f"{g(rise, 3)}/s." if n_out else "."),
-         f"- The derivative of the reduced model (16), which the proof differentiates, obeys "
-         f"(57) at every sample: {'yes' if lv.bound_holds else '**no**'}.",
-         f"- The true loop adds the boundary-layer term dV/dt − ε·(53) (the actuator's fast "
-         f"transient that (16) neglects), up to {g(bl, 3)}/s here.",
-         "- V decreases wherever the run is outside (62): "
-         + ("yes, so the run stays within what the theorem predicts." if lv.decreasing_outside
+    L = [
+        "## Theorem 1 along the paper's case",
+        "",
+        "Theorem 1 rests on the Lyapunov function (51), the bound (57) on its derivative and "
+        "the set (62) outside which V must decrease. `bomac.analysis.lyapunov` evaluates them "
+        "along BOMAC's run at SLC, nominal scenario (100 Hz samples), with the ideal "
+        "parameters of Remark 3 and (15)–(16) for the true plant (docs/theory.md, "
+        "'Theorem 1 along a run', for the real-time forms and how the printed proof was "
+        "read). Ours, measured:",
+        "",
+        f"- V goes from {g(float(lv.V[0]), 5)} to {g(float(lv.V[-1]), 5)} (max "
+        f"{g(float(lv.V.max()), 5)}); the run is outside the set (62) at {n_out} of "
+        f"{lv.outside.size} samples"
+        + (f" (during the ramps), where dV/dt reaches {g(rise, 3)}/s." if n_out else "."),
+        f"- The derivative of the reduced model (16), which the proof differentiates, obeys "
+        f"(57) at every sample: {'yes' if lv.bound_holds else '**no**'}.",
+        f"- The true loop adds the boundary-layer term dV/dt − ε·(53) (the actuator's fast "
+        f"transient that (16) neglects), up to {g(bl, 3)}/s here.",
+        "- V decreases wherever the run is outside (62): "
+        + (
+            "yes, so the run stays within what the theorem predicts."
+            if lv.decreasing_outside
             else "**no**: at some samples outside the set V still rises"
-                 + (", while the reduced model's derivative is negative there: the rise is "
-                    "the boundary-layer term, which the theorem's reduced model leaves out"
-                    if np.all(lv.V_dot_reduced[lv.outside] <= 0) else "")
-                 + "; the run is not fully consistent with Theorem 1 on our plant."),
-         "", f"![Theorem 1 along the paper's case]({rel})", ""]
+            + (
+                ", while the reduced model's derivative is negative there: the rise is "
+                "the boundary-layer term, which the theorem's reduced model leaves out"
+                if np.all(lv.V_dot_reduced[lv.outside] <= 0)
+                else ""
+            )
+            + "; the run is not fully consistent with Theorem 1 on our plant."
+        ),
+        "",
+        f"![Theorem 1 along the paper's case]({rel})",
+        "",
+    ]
     return L

@@ -18,8 +18,26 @@ from .signals import Signals
 __all__ = ["SimulationResult", "load_result"]
 
 #: Array fields, in the order they are saved.
-ARRAY_FIELDS = ("t", "x", "u", "v", "x_m", "x_hat", "e", "e_P", "dK_x", "dK_r", "Omega_P",
-                "Lambda_hat", "u_at_limit", "u_rate_limited", "r", "y", "y_m", "z")
+ARRAY_FIELDS = (
+    "t",
+    "x",
+    "u",
+    "v",
+    "x_m",
+    "x_hat",
+    "e",
+    "e_P",
+    "dK_x",
+    "dK_r",
+    "Omega_P",
+    "Lambda_hat",
+    "u_at_limit",
+    "u_rate_limited",
+    "r",
+    "y",
+    "y_m",
+    "z",
+)
 
 #: Format tag of saved results (bumped when the layout changes).
 FORMAT = "bomac-result-1"
@@ -111,8 +129,10 @@ class SimulationResult:
     def __repr__(self) -> str:
         n, m, q = self.x.shape[1], self.u.shape[1], self.r.shape[1]
         span = f"t = {self.t[0]:g}…{self.t[-1]:g} s" if len(self) else "empty"
-        return (f"SimulationResult({self.controller}, {len(self)} samples, {span}, dt={self.dt:g}, "
-                f"n={n}, m={m}, q={q}, outputs={list(self.outputs.names)})")  # type: ignore[union-attr]
+        return (
+            f"SimulationResult({self.controller}, {len(self)} samples, {span}, dt={self.dt:g}, "
+            f"n={n}, m={m}, q={q}, outputs={list(self.outputs.names)})"  # type: ignore[union-attr]
+        )
 
     # ----------------------------------------------------------------- export
 
@@ -153,10 +173,15 @@ class SimulationResult:
         out, inp = self.outputs, self.inputs
         assert out is not None and inp is not None
         return control.TimeResponseData(
-            self.t, self.y.T, self.x.T, self.u.T,
-            output_labels=list(out.names), input_labels=list(inp.names),
+            self.t,
+            self.y.T,
+            self.x.T,
+            self.u.T,
+            output_labels=list(out.names),
+            input_labels=list(inp.names),
             state_labels=[f"x{j + 1}" for j in range(self.x.shape[1])],
-            title=f"bomac {self.controller}")
+            title=f"bomac {self.controller}",
+        )
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Writes every array and name to a ``.npz`` file (no pickle), whole or not at all.
@@ -167,9 +192,16 @@ class SimulationResult:
         if target.suffix != ".npz":
             target = target.with_name(target.name + ".npz")
         arrays = {name: np.asarray(getattr(self, name)) for name in ARRAY_FIELDS}
-        header = dict(format=FORMAT, dt=self.dt, hold=self.hold, controller=self.controller,
-                      outputs=_signals_dict(self.outputs), inputs=_signals_dict(self.inputs),
-                      monitored=list(self.monitored), meta=_jsonable(self.meta))
+        header = dict(
+            format=FORMAT,
+            dt=self.dt,
+            hold=self.hold,
+            controller=self.controller,
+            outputs=_signals_dict(self.outputs),
+            inputs=_signals_dict(self.inputs),
+            monitored=list(self.monitored),
+            meta=_jsonable(self.meta),
+        )
         arrays["header"] = np.array(json.dumps(header))
         directory = target.parent if str(target.parent) else Path(".")
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
@@ -204,11 +236,16 @@ def load_result(path: str | os.PathLike[str]) -> SimulationResult:
         raise invalid("path", f"cannot read a bomac result from {path}: {exc}") from None
     if header.get("format") != FORMAT:
         raise invalid("path", f"{path} is not a {FORMAT} file (format {header.get('format')!r})")
-    return SimulationResult(**arrays, dt=header["dt"], hold=header["hold"],
-                            controller=header["controller"],
-                            outputs=Signals(**_tuples(header["outputs"])),
-                            inputs=Signals(**_tuples(header["inputs"])),
-                            monitored=tuple(header["monitored"]), meta=header["meta"])
+    return SimulationResult(
+        **arrays,
+        dt=header["dt"],
+        hold=header["hold"],
+        controller=header["controller"],
+        outputs=Signals(**_tuples(header["outputs"])),
+        inputs=Signals(**_tuples(header["inputs"])),
+        monitored=tuple(header["monitored"]),
+        meta=header["meta"],
+    )
 
 
 def _signals_dict(s: Signals | None) -> dict[str, list[Any]]:

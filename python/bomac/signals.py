@@ -9,8 +9,9 @@ and every label says so.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -52,8 +53,14 @@ class Signals:
     scale: tuple[float, ...]
 
     @classmethod
-    def make(cls, kind: str, count: int, names: Sequence[str] | None = None,
-             units: Sequence[str] | None = None, scale: Any = None) -> "Signals":
+    def make(
+        cls,
+        kind: str,
+        count: int,
+        names: Sequence[str] | None = None,
+        units: Sequence[str] | None = None,
+        scale: Any = None,
+    ) -> Signals:
         """Validated signals; ``kind`` ("output" or "input") names the arguments.
 
         Default names are ``y1…`` for outputs and ``u1…`` for inputs; default
@@ -61,12 +68,14 @@ class Signals:
         """
         prefix = "y" if kind == "output" else "u"
         name_arg, unit_arg, scale_arg = f"{kind}_names", f"{kind}_units", f"{kind}_scale"
-        names_t = (tuple(f"{prefix}{i + 1}" for i in range(count)) if names is None
-                   else _strings(name_arg, names, count))
+        names_t = (
+            tuple(f"{prefix}{i + 1}" for i in range(count))
+            if names is None
+            else _strings(name_arg, names, count)
+        )
         if len(set(names_t)) != len(names_t):
             raise invalid(name_arg, f"names must be distinct, got {list(names_t)}")
-        units_t = ((NORMALISED,) * count if units is None
-                   else _strings(unit_arg, units, count))
+        units_t = (NORMALISED,) * count if units is None else _strings(unit_arg, units, count)
         if scale is None:
             scale_t = (1.0,) * count
         else:
@@ -107,8 +116,9 @@ def _strings(name: str, value: Any, count: int) -> tuple[str, ...]:
     try:
         items = tuple(value)
     except TypeError:
-        raise invalid(name, f"must be a sequence of {count} strings, got "
-                            f"{type(value).__name__}") from None
+        raise invalid(
+            name, f"must be a sequence of {count} strings, got {type(value).__name__}"
+        ) from None
     if not all(isinstance(s, str) and s for s in items):
         raise invalid(name, f"must be non-empty strings, got {list(items)!r}")
     if len(items) != count:

@@ -56,8 +56,7 @@ def as_command(r: Any, q: int) -> np.ndarray:
     if arr.ndim == 1 and q == 1:
         arr = arr[:, None]
     if arr.ndim != 2 or arr.shape[1] != q:
-        raise invalid("r", f"expected shape (N+1, {q}) (one column per command), "
-                           f"got {arr.shape}")
+        raise invalid("r", f"expected shape (N+1, {q}) (one column per command), got {arr.shape}")
     if arr.shape[0] < 2:
         raise invalid("r", f"needs at least 2 samples (one step), got {arr.shape[0]}")
     return np.ascontiguousarray(arr)
@@ -65,21 +64,34 @@ def as_command(r: Any, q: int) -> np.ndarray:
 
 def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
     if not isinstance(plant, ActuatedPlant):
-        raise invalid("plant", f"must be a bomac plant (Plant, FunctionPlant or an engine), "
-                               f"got {type(plant).__name__}")
+        raise invalid(
+            "plant",
+            f"must be a bomac plant (Plant, FunctionPlant or an engine), "
+            f"got {type(plant).__name__}",
+        )
     if not isinstance(controller, Controller):
-        raise invalid("controller", f"must be a bomac controller (Bomac, Ocm, Mrac, Fixed, "
-                                    f"StateSpaceController), got {type(controller).__name__}")
+        raise invalid(
+            "controller",
+            f"must be a bomac controller (Bomac, Ocm, Mrac, Fixed, "
+            f"StateSpaceController), got {type(controller).__name__}",
+        )
     n, m, q = controller.sizes
     if (plant.n, plant.m) != (n, m):
-        raise invalid("plant", f"has n={plant.n}, m={plant.m} but the controller has "
-                               f"n={n}, m={m}")
+        raise invalid("plant", f"has n={plant.n}, m={plant.m} but the controller has n={n}, m={m}")
     return n, m, q
 
 
-def simulate(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3,
-             hold: str = "linear", x0: Any = None, record_every: int = 1,
-             divergence_bound: float = DIVERGENCE_BOUND, d: Any = None) -> SimulationResult:
+def simulate(
+    plant: ActuatedPlant,
+    controller: Controller,
+    r: Any,
+    dt: float = 1e-3,
+    hold: str = "linear",
+    x0: Any = None,
+    record_every: int = 1,
+    divergence_bound: float = DIVERGENCE_BOUND,
+    d: Any = None,
+) -> SimulationResult:
     """Simulate the closed loop with fixed-step RK4.
 
     Parameters
@@ -129,8 +141,11 @@ def simulate(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1
     dt = as_positive("dt", dt)
     if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
-    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) \
-            or record_every < 1:
+    if (
+        isinstance(record_every, bool)
+        or not isinstance(record_every, (int, np.integer))
+        or record_every < 1
+    ):
         raise invalid("record_every", f"must be an integer >= 1, got {record_every!r}")
     divergence_bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
@@ -144,11 +159,23 @@ def simulate(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1
         if d_arr.ndim == 1 and m == 1:
             d_arr = d_arr[:, None]
         if d_arr.shape != (r_arr.shape[0], m):
-            raise invalid("d", f"expected shape {(r_arr.shape[0], m)} (as many samples as r, "
-                               f"one column per actuator), got {d_arr.shape}")
+            raise invalid(
+                "d",
+                f"expected shape {(r_arr.shape[0], m)} (as many samples as r, "
+                f"one column per actuator), got {d_arr.shape}",
+            )
         d_arr = np.ascontiguousarray(d_arr)
-    arrays, diverged = _core.simulate(plant._core(), controller._core(), r_arr, x0_arr, dt,
-                                      hold, int(record_every), divergence_bound, d_arr)
+    arrays, diverged = _core.simulate(
+        plant._core(),
+        controller._core(),
+        r_arr,
+        x0_arr,
+        dt,
+        hold,
+        int(record_every),
+        divergence_bound,
+        d_arr,
+    )
     if diverged is not None:
         # Fresh arrays of the recorded length: the run's buffers, sized for the
         # whole run and shrunk where they lie, are freed whole.
@@ -156,12 +183,17 @@ def simulate(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1
     count = arrays["t"].shape[0]
     r_rec = r_arr[::record_every][:count]
     if r_rec.size < r_arr.size:
-        r_rec = r_rec.copy()   # a partial or thinned run keeps its samples, not all of r
-    result = SimulationResult(**cast("dict[str, Any]", arrays), r=r_rec,
-                              dt=dt, hold=hold,
-                              controller=getattr(controller, "label", controller.kind),
-                              outputs=plant.outputs, inputs=plant.inputs,
-                              monitored=tuple(getattr(plant, "monitored_labels", ())))
+        r_rec = r_rec.copy()  # a partial or thinned run keeps its samples, not all of r
+    result = SimulationResult(
+        **cast("dict[str, Any]", arrays),
+        r=r_rec,
+        dt=dt,
+        hold=hold,
+        controller=getattr(controller, "label", controller.kind),
+        outputs=plant.outputs,
+        inputs=plant.inputs,
+        monitored=tuple(getattr(plant, "monitored_labels", ())),
+    )
     if diverged is not None:
         step, t, message = diverged
         err = SimulationDiverged(message)

@@ -10,8 +10,9 @@ import math
 import operator
 import os
 from abc import abstractmethod
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping, Sequence, overload
+from typing import Any, overload
 
 import numpy as np
 
@@ -78,8 +79,10 @@ class SweepResult:
 
     def __repr__(self) -> str:
         swept = ", ".join(self.params) or "none"
-        return (f"SweepResult({len(self)} cases over {swept}, outputs={list(self.output_names)}, "
-                f"{int(self.diverged.sum())} diverged)")
+        return (
+            f"SweepResult({len(self)} cases over {swept}, outputs={list(self.output_names)}, "
+            f"{int(self.diverged.sum())} diverged)"
+        )
 
     def __len__(self) -> int:
         return int(self.diverged.shape[0])
@@ -103,8 +106,10 @@ class SweepResult:
             out[idx] = {}
             for j, name in enumerate(self.output_names):
                 vals = arr[ok, j]
-                out[idx][name] = {f"p{p:g}": (float(np.percentile(vals, p)) if vals.size
-                                              else float("nan")) for p in percentiles}
+                out[idx][name] = {
+                    f"p{p:g}": (float(np.percentile(vals, p)) if vals.size else float("nan"))
+                    for p in percentiles
+                }
         return out
 
     def to_pandas(self) -> Any:
@@ -142,8 +147,12 @@ def _grid_axes(grid: Mapping[str, Any]) -> tuple[list[str], list[Sequence[Any]]]
     values: list[Sequence[Any]] = []
     for name in names:
         seq = grid[name]
-        if isinstance(seq, (str, bytes)) or not isinstance(seq, Iterable) \
-                or isinstance(seq, np.ndarray) and seq.ndim == 0:
+        if (
+            isinstance(seq, (str, bytes))
+            or not isinstance(seq, Iterable)
+            or isinstance(seq, np.ndarray)
+            and seq.ndim == 0
+        ):
             raise invalid("grid", f"{name!r} must map to a sequence of values")
         # An array stays one (its entries are made when a case is built).
         vals: Any = seq if isinstance(seq, np.ndarray) else list(seq)
@@ -223,15 +232,17 @@ class GridCases(LazyCases):
     def __init__(self, names: list[str], values: list[Sequence[Any]]):
         self.names, self.values = names, values
         sizes = [len(v) for v in values]
-        self.strides = [math.prod(sizes[j + 1:]) for j in range(len(sizes))]
+        self.strides = [math.prod(sizes[j + 1 :]) for j in range(len(sizes))]
         self._count = math.prod(sizes)
 
     def __len__(self) -> int:
         return self._count
 
     def case(self, i: int) -> dict[str, Any]:
-        return {name: vals[(i // stride) % len(vals)]
-                for name, vals, stride in zip(self.names, self.values, self.strides)}
+        return {
+            name: vals[(i // stride) % len(vals)]
+            for name, vals, stride in zip(self.names, self.values, self.strides)
+        }
 
     def columns(self) -> dict[str, np.ndarray]:
         out = {}
@@ -283,15 +294,20 @@ def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
         elif target == "controller" and fld:
             ctrl_kw[fld] = value
         else:
-            raise invalid(source,
-                          f"names must look like 'controller.<field>' or 'plant.<field>', "
-                          f"got {name!r}")
+            raise invalid(
+                source,
+                f"names must look like 'controller.<field>' or 'plant.<field>', got {name!r}",
+            )
     return plant_kw, ctrl_kw
 
 
-def _build_pairs(plant: ActuatedPlant, controller: Controller,
-                 cases: Sequence[Mapping[str, Any]],
-                 source: str, offset: int = 0) -> list[tuple[ActuatedPlant, Controller]]:
+def _build_pairs(
+    plant: ActuatedPlant,
+    controller: Controller,
+    cases: Sequence[Mapping[str, Any]],
+    source: str,
+    offset: int = 0,
+) -> list[tuple[ActuatedPlant, Controller]]:
     pairs = []
     for i, case in enumerate(cases, start=offset):
         plant_kw, ctrl_kw = _split_overrides(case, source)
@@ -304,8 +320,9 @@ def _build_pairs(plant: ActuatedPlant, controller: Controller,
     return pairs
 
 
-def _iter_pairs(plant: ActuatedPlant, controller: Controller,
-                cases: Sequence[Mapping[str, Any]], source: str) -> Iterable[tuple[Any, Any]]:
+def _iter_pairs(
+    plant: ActuatedPlant, controller: Controller, cases: Sequence[Mapping[str, Any]], source: str
+) -> Iterable[tuple[Any, Any]]:
     """The (plant, controller) of each case, one at a time."""
     for i, case in enumerate(cases):
         yield _build_pairs(plant, controller, [case], source, offset=i)[0]
@@ -316,8 +333,13 @@ def _iter_pairs(plant: ActuatedPlant, controller: Controller,
 MAX_IN_FLIGHT = 8
 
 
-def _run_spans(executor: Any, spans: list[tuple[int, int]], chunk: Any,
-               args: tuple[Any, ...], store: Callable[[tuple[int, int], Any], None]) -> None:
+def _run_spans(
+    executor: Any,
+    spans: list[tuple[int, int]],
+    chunk: Any,
+    args: tuple[Any, ...],
+    store: Callable[[tuple[int, int], Any], None],
+) -> None:
     """Runs the chunks in order, here or on ``executor`` (at most
     ``MAX_IN_FLIGHT`` at a time), handing each chunk's output to ``store``."""
     if executor is None:
@@ -343,9 +365,17 @@ def _run_spans(executor: Any, spans: list[tuple[int, int]], chunk: Any,
         raise
 
 
-def _run_chunk(pairs: list[tuple[ActuatedPlant, Controller]], r: np.ndarray, x0: np.ndarray, dt: float,
-               hold: str, scale: np.ndarray, error: str, workers: int,
-               bound: float) -> dict[str, np.ndarray]:
+def _run_chunk(
+    pairs: list[tuple[ActuatedPlant, Controller]],
+    r: np.ndarray,
+    x0: np.ndarray,
+    dt: float,
+    hold: str,
+    scale: np.ndarray,
+    error: str,
+    workers: int,
+    bound: float,
+) -> dict[str, np.ndarray]:
     """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
     cores = [(p._core(), c._core()) for p, c in pairs]
     return _core.sweep(cores, r, x0, dt, hold, scale, error, workers, bound)
@@ -354,11 +384,15 @@ def _run_chunk(pairs: list[tuple[ActuatedPlant, Controller]], r: np.ndarray, x0:
 def _param_array(values: Sequence[Any]) -> np.ndarray:
     """One entry per value: a float array for scalars, an array stacked along a
     first axis for arrays of one shape, else an object array."""
-    if all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-           for v in values):
+    if all(
+        isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+        for v in values
+    ):
         return np.array(values, dtype=float)
-    if all(isinstance(v, np.ndarray) and v.dtype.kind in "iuf" for v in values) \
-            and len({v.shape for v in values}) == 1:
+    if (
+        all(isinstance(v, np.ndarray) and v.dtype.kind in "iuf" for v in values)
+        and len({v.shape for v in values}) == 1
+    ):
         return np.stack(values)
     out = np.empty(len(values), dtype=object)
     for i, v in enumerate(values):
@@ -366,8 +400,9 @@ def _param_array(values: Sequence[Any]) -> np.ndarray:
     return out
 
 
-def _case_source(grid: Mapping[str, Any] | None,
-                 cases: Sequence[Mapping[str, Any]] | None) -> Sequence[Mapping[str, Any]]:
+def _case_source(
+    grid: Mapping[str, Any] | None, cases: Sequence[Mapping[str, Any]] | None
+) -> Sequence[Mapping[str, Any]]:
     """The cases of a sweep, checked: a grid's and a study's built on demand."""
     if (grid is None) == (cases is None):
         raise invalid("grid", "give exactly one of grid= or cases=")
@@ -394,8 +429,11 @@ def _columns(cases: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarray]:
 def _check_workers(workers: Any) -> int:
     if workers is None:
         workers = os.cpu_count() or 1
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) \
-            or not 1 <= workers <= MAX_WORKERS:
+    if (
+        isinstance(workers, bool)
+        or not isinstance(workers, (int, np.integer))
+        or not 1 <= workers <= MAX_WORKERS
+    ):
         raise invalid("workers", f"must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
     return int(workers)
 
@@ -409,8 +447,11 @@ def _spans(total: int, workers: int, chunk_size: Any) -> list[tuple[int, int]]:
         # no thread idles at the end of a chunk.
         per_thread = math.ceil(total / (20 * workers))
         chunk_size = workers * min(max(2, per_thread), MAX_CASES_PER_THREAD)
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
-            or chunk_size < 1:
+    if (
+        isinstance(chunk_size, bool)
+        or not isinstance(chunk_size, (int, np.integer))
+        or chunk_size < 1
+    ):
         raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
     return [(i, min(i + chunk_size, total)) for i in range(0, total, chunk_size)]
 
@@ -427,13 +468,24 @@ def _output_names(plant: ActuatedPlant, output_names: Any) -> tuple[str, ...]:
     return names
 
 
-def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3,
-          grid: Mapping[str, Any] | None = None,
-          cases: Sequence[Mapping[str, Any]] | None = None, workers: int | None = None,
-          progress: bool = True, hold: str = "linear", x0: Any = None, scale: Any = None,
-          error: str = "command", output_names: Sequence[str] | None = None,
-          executor: Any = None, chunk_size: int | None = None,
-          divergence_bound: float = DIVERGENCE_BOUND) -> SweepResult:
+def sweep(
+    plant: ActuatedPlant,
+    controller: Controller,
+    r: Any,
+    dt: float = 1e-3,
+    grid: Mapping[str, Any] | None = None,
+    cases: Sequence[Mapping[str, Any]] | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    hold: str = "linear",
+    x0: Any = None,
+    scale: Any = None,
+    error: str = "command",
+    output_names: Sequence[str] | None = None,
+    executor: Any = None,
+    chunk_size: int | None = None,
+    divergence_bound: float = DIVERGENCE_BOUND,
+) -> SweepResult:
     """Run many variants of one closed loop in parallel and reduce each to indices.
 
     Every case is built and checked before any work; then the cases run in
@@ -494,8 +546,11 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
     """
     n, m, q = _check_pair(plant, controller)
     if executor is not None and not callable(getattr(executor, "submit", None)):
-        raise invalid("executor", f"must have a submit() method like a "
-                                  f"concurrent.futures.Executor, got {type(executor).__name__}")
+        raise invalid(
+            "executor",
+            f"must have a submit() method like a "
+            f"concurrent.futures.Executor, got {type(executor).__name__}",
+        )
     source = "grid" if grid is not None else "cases"
     case_seq = _case_source(grid, cases)
     dt = as_positive("dt", dt)
@@ -505,15 +560,17 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
         raise invalid("error", f"must be 'command' or 'reference', got {error!r}")
     ny = plant.q
     if error == "command" and q != ny:
-        raise invalid("error", f"'command' compares the outputs y with r and needs one output "
-                               f"per command (plant has {ny} outputs, the command {q}); give "
-                               f"the plant C, or use error='reference'")
+        raise invalid(
+            "error",
+            f"'command' compares the outputs y with r and needs one output "
+            f"per command (plant has {ny} outputs, the command {q}); give "
+            f"the plant C, or use error='reference'",
+        )
     workers = _check_workers(workers)
     bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
-    scale_arr = (plant.outputs.scale_array if scale is None
-                 else as_vector("scale", scale, ny))
+    scale_arr = plant.outputs.scale_array if scale is None else as_vector("scale", scale, ny)
     names = _output_names(plant, output_names)
     # A scale other than the plant's own puts the indices in units we do not know.
     own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)
@@ -528,30 +585,41 @@ def sweep(plant: ActuatedPlant, controller: Controller, r: Any, dt: float = 1e-3
     args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound)
 
     def chunk(span: tuple[int, int]) -> list[tuple[ActuatedPlant, Controller]]:
-        return _build_pairs(plant, controller, case_seq[span[0]:span[1]], source, offset=span[0])
+        return _build_pairs(plant, controller, case_seq[span[0] : span[1]], source, offset=span[0])
 
-    out: dict[str, np.ndarray] = {}   # each chunk's output, copied in place
+    out: dict[str, np.ndarray] = {}  # each chunk's output, copied in place
     from tqdm.auto import tqdm
+
     with tqdm(total=total, desc="sweep", unit="case", disable=not progress) as bar:
+
         def store(span: tuple[int, int], part: dict[str, np.ndarray]) -> None:
             for k, arr in part.items():
                 if k not in out:
                     out[k] = np.empty((total,) + arr.shape[1:], dtype=arr.dtype)
-                out[k][span[0]:span[1]] = arr
+                out[k][span[0] : span[1]] = arr
             bar.update(span[1] - span[0])
 
         _run_spans(executor, spans, chunk, args, store)
 
-    return SweepResult(params=_columns(case_seq),
-                       metrics={k: out[k] for k in SWEEP_INDICES},
-                       diverged=out["diverged"], diverged_t=out["diverged_t"],
-                       output_names=names, output_units=units,
-                       cases=(case_seq if isinstance(case_seq, LazyCases)
-                              else [dict(c) for c in case_seq]))
+    return SweepResult(
+        params=_columns(case_seq),
+        metrics={k: out[k] for k in SWEEP_INDICES},
+        diverged=out["diverged"],
+        diverged_t=out["diverged_t"],
+        output_names=names,
+        output_units=units,
+        cases=(case_seq if isinstance(case_seq, LazyCases) else [dict(c) for c in case_seq]),
+    )
 
 
-def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: np.ndarray,
-                  bound: float, max_tries: int = 1000) -> np.ndarray:
+def _random_omega(
+    rng: np.random.Generator,
+    A: np.ndarray,
+    B: np.ndarray,
+    Lam: np.ndarray,
+    bound: float,
+    max_tries: int = 1000,
+) -> np.ndarray:
     """A random Ω* with entries within ±bound·‖B⁺A‖ and A + BΛΩ*ᵀ Hurwitz."""
     n, m = B.shape
     size = bound * float(np.linalg.norm(np.linalg.pinv(B) @ A, 2))
@@ -559,13 +627,19 @@ def _random_omega(rng: np.random.Generator, A: np.ndarray, B: np.ndarray, Lam: n
         omega = rng.uniform(-size, size, (n, m))
         if np.max(np.linalg.eigvals(A + B @ Lam @ omega.T).real) < 0:
             return omega
-    raise invalid("omega_bound", f"no Hurwitz A + BΩ*ᵀ found in {max_tries} draws; "
-                                 f"use a smaller bound")
+    raise invalid(
+        "omega_bound", f"no Hurwitz A + BΩ*ᵀ found in {max_tries} draws; use a smaller bound"
+    )
 
 
-def _draw_plants(rng: np.random.Generator, base: Plant, n: int, omega_bound: float,
-                 eps_range: tuple[float, float],
-                 scale_range: tuple[float, float]) -> tuple[ColumnCases, np.ndarray]:
+def _draw_plants(
+    rng: np.random.Generator,
+    base: Plant,
+    n: int,
+    omega_bound: float,
+    eps_range: tuple[float, float],
+    scale_range: tuple[float, float],
+) -> tuple[ColumnCases, np.ndarray]:
     """``n`` draws of the true plant, in arrays of one row per draw (no object
     per draw), and the scale of each."""
     A = np.empty((n, *base.A.shape))
@@ -578,8 +652,7 @@ def _draw_plants(rng: np.random.Generator, base: Plant, n: int, omega_bound: flo
         omega[i] = _random_omega(rng, A[i], B[i], base.Lambda, omega_bound)
         eps[i] = rng.uniform(*eps_range)
         scales[i] = s
-    return ColumnCases({"plant.A": A, "plant.B": B, "plant.Omega": omega,
-                        "plant.eps": eps}), scales
+    return ColumnCases({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps}), scales
 
 
 def _positive_range(name: str, value: Any) -> tuple[float, float]:
@@ -593,10 +666,18 @@ def _positive_range(name: str, value: Any) -> tuple[float, float]:
     return lo, hi
 
 
-def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
-                eps_range: tuple[float, float] | None = None,
-                scale_range: tuple[float, float] = (0.5, 1.0), workers: int | None = None,
-                progress: bool = True, executor: Any = None, **sweep_kw: Any) -> SweepResult:
+def monte_carlo(
+    case: Any,
+    n: int,
+    seed: int,
+    omega_bound: float = 0.3,
+    eps_range: tuple[float, float] | None = None,
+    scale_range: tuple[float, float] = (0.5, 1.0),
+    workers: int | None = None,
+    progress: bool = True,
+    executor: Any = None,
+    **sweep_kw: Any,
+) -> SweepResult:
     """Monte Carlo robustness study of a case, on top of :func:`sweep`.
 
     Each draw (seeded, reproducible) changes the true plant only:
@@ -645,11 +726,21 @@ def monte_carlo(case: Any, n: int, seed: int, omega_bound: float = 0.3,
         eps_range = (0.5 * base.eps, base.eps)
     lo, hi = _positive_range("eps_range", eps_range)
     s_lo, s_hi = _positive_range("scale_range", scale_range)
-    draws, scales = _draw_plants(np.random.default_rng(int(seed)), base, int(n), omega_bound,
-                                 (lo, hi), (s_lo, s_hi))
+    draws, scales = _draw_plants(
+        np.random.default_rng(int(seed)), base, int(n), omega_bound, (lo, hi), (s_lo, s_hi)
+    )
     sweep_kw.setdefault("scale", getattr(case, "design_x", None))
     sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
-    res = sweep(base, case.controller, case.r, case.dt, cases=draws, workers=workers,
-                progress=progress, executor=executor, **sweep_kw)
+    res = sweep(
+        base,
+        case.controller,
+        case.r,
+        case.dt,
+        cases=draws,
+        workers=workers,
+        progress=progress,
+        executor=executor,
+        **sweep_kw,
+    )
     res.params["scale"] = scales
     return res

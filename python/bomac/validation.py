@@ -38,9 +38,7 @@ def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarra
         arr = np.asarray(value)
     except Exception as exc:  # ragged lists and the like
         raise invalid(name, f"cannot be read as a numeric array ({exc})") from None
-    if arr.dtype == object or not (
-        np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_
-    ):
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_):
         raise invalid(name, f"must be numeric, got dtype {arr.dtype}")
     if np.issubdtype(arr.dtype, np.complexfloating):
         if np.any(np.imag(arr) != 0):
@@ -141,8 +139,11 @@ def require_hurwitz(name: str, mat: np.ndarray) -> None:
     """All eigenvalues strictly in the left half-plane."""
     worst = float(np.max(np.linalg.eigvals(mat).real))
     if not worst < 0:
-        raise invalid(name, f"must be Hurwitz (all eigenvalues with negative real part); "
-                            f"largest real part is {worst:.6g}")
+        raise invalid(
+            name,
+            f"must be Hurwitz (all eigenvalues with negative real part); "
+            f"largest real part is {worst:.6g}",
+        )
 
 
 def require_spd(name: str, mat: np.ndarray) -> None:
@@ -170,7 +171,9 @@ def require_full_column_rank(name: str, mat: np.ndarray) -> None:
     """rank = number of columns ≤ number of rows."""
     rows, cols = mat.shape
     if cols > rows:
-        raise invalid(name, f"must have at most as many columns as rows (m <= n), got shape {mat.shape}")
+        raise invalid(
+            name, f"must have at most as many columns as rows (m <= n), got shape {mat.shape}"
+        )
     rank = np.linalg.matrix_rank(mat)
     if rank < cols:
         raise invalid(name, f"must have full column rank {cols}, got rank {rank}")
@@ -216,7 +219,7 @@ class LruCache:
         from collections import OrderedDict
 
         self._size = size
-        self._items: "OrderedDict[tuple, Any]" = OrderedDict()
+        self._items: OrderedDict[tuple, Any] = OrderedDict()
         self._lock = threading.Lock()
 
     def get_or_compute(self, key: tuple | None, compute: Any) -> Any:

@@ -28,9 +28,9 @@ Examples
 """
 
 from ._deps import INSTALL_HINT, MissingDependencyError, require
-from .statespace import BaselineInputError, LtiController
 from .lmi import GainScheduled, design_lmi_gain_scheduled, design_lmi_ogsc, lmi_controller
 from .mu import design_mu, error_feedback_controller, mu_generalized_plant
+from .statespace import BaselineInputError, LtiController
 from .turbofan import KNOWN, available, turbofan_controller, turbofan_design
 
 __all__ = [

@@ -9,8 +9,9 @@ imported only inside the design functions, through :func:`require`, so that
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterable
 from types import ModuleType
-from typing import Iterable, Union, overload
+from typing import overload
 
 from ..errors import MissingDependencyError
 
@@ -29,8 +30,8 @@ def require(extra_pkgs: Iterable[str], what: str = ...) -> list[ModuleType]: ...
 
 
 def require(
-    extra_pkgs: Union[str, Iterable[str]], what: str = "this baseline"
-) -> Union[ModuleType, list[ModuleType]]:
+    extra_pkgs: str | Iterable[str], what: str = "this baseline"
+) -> ModuleType | list[ModuleType]:
     """Import optional packages, or raise :class:`MissingDependencyError`.
 
     Parameters

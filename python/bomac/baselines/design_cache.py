@@ -16,9 +16,10 @@ import hashlib
 import io
 import json
 import os
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -90,9 +91,12 @@ def _store(path: Path, c: LtiController) -> None:
         pass  # a read-only home is no reason to fail the design
 
 
-def cached_design(name: str, design: Callable[[], LtiController],
-                  arrays: Sequence[np.ndarray], libraries: Sequence[str] = ()
-                  ) -> LtiController:
+def cached_design(
+    name: str,
+    design: Callable[[], LtiController],
+    arrays: Sequence[np.ndarray],
+    libraries: Sequence[str] = (),
+) -> LtiController:
     """``design()``, or its cached result for the same inputs and library versions.
 
     Examples

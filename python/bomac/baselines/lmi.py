@@ -41,8 +41,9 @@ cvxpy is imported inside the functions (an optional extra).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Optional, Sequence, Tuple
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,9 @@ __all__ = ["design_lmi_ogsc", "design_lmi_gain_scheduled", "GainScheduled", "lmi
 _SOLVERS = ("CLARABEL", "SCS")
 
 
-def lmi_controller(K_x: Any, K_i: Any, name: str = "lmi-ogsc", info: Optional[dict] = None) -> LtiController:
+def lmi_controller(
+    K_x: Any, K_i: Any, name: str = "lmi-ogsc", info: dict | None = None
+) -> LtiController:
     """Realise v = K_x x + K_i x_c, ẋ_c = r − x as an :class:`LtiController`.
 
     A_c = 0 (n×n), B_c = [I, −I], C_c = K_i, D_c = [0, K_x]; input [r; x].
@@ -134,7 +137,7 @@ def design_lmi_ogsc(
     control_weight: Any = 1.0,
     disturbance: Any = None,
     strictness: float = 1e-6,
-    solver: Optional[str] = None,
+    solver: str | None = None,
     name: str = "lmi-ogsc",
 ) -> LtiController:
     """LMI state feedback with integral action, poles in a D-stability region.
@@ -237,7 +240,8 @@ def design_lmi_ogsc(
     constraints = [
         X >> eps * np.eye(na),
         He + 2 * decay * X << -eps * np.eye(na),
-        sym(cp.bmat([[s * He, c * (Mx - Mx.T)], [c * (Mx.T - Mx), s * He]])) << -eps * np.eye(2 * na),
+        sym(cp.bmat([[s * He, c * (Mx - Mx.T)], [c * (Mx.T - Mx), s * He]]))
+        << -eps * np.eye(2 * na),
         sym(cp.bmat([[-radius * X, Mx], [Mx.T, -radius * X]])) << -eps * np.eye(2 * na),
         He + Bw @ Bw.T << 0,
         sym(cp.bmat([[W, R_half @ Y], [(R_half @ Y).T, X]])) >> 0,
@@ -245,9 +249,13 @@ def design_lmi_ogsc(
     problem = cp.Problem(cp.Minimize(cp.trace(Qz @ X) + cp.trace(W)), constraints)
 
     tried = []
-    solvers = [solver] if solver is not None else [s_ for s_ in _SOLVERS if s_ in cp.installed_solvers()]
+    solvers = (
+        [solver] if solver is not None else [s_ for s_ in _SOLVERS if s_ in cp.installed_solvers()]
+    )
     if not solvers:
-        raise RuntimeError(f"the LMI baseline needs one of the cvxpy solvers {_SOLVERS}; none is installed")
+        raise RuntimeError(
+            f"the LMI baseline needs one of the cvxpy solvers {_SOLVERS}; none is installed"
+        )
     used = None
     for sv in solvers:
         try:
@@ -261,8 +269,8 @@ def design_lmi_ogsc(
             break
     if used is None:
         raise RuntimeError(
-            "LMI design infeasible or failed (region decay=%g, damping_deg=%g, radius=%g); solvers: %s"
-            % (decay, damping_deg, radius, "; ".join(tried))
+            f"LMI design infeasible or failed (region decay={decay:g}, "
+            f"damping_deg={damping_deg:g}, radius={radius:g}); solvers: {'; '.join(tried)}"
         )
 
     Xv = (X.value + X.value.T) / 2
@@ -276,8 +284,12 @@ def design_lmi_ogsc(
         "K_i": K_i,
         "K": K,
         "poles": poles,
-        "region": {"decay": decay, "damping_deg": damping_deg, "radius": radius,
-                   "min_damping": float(np.cos(theta))},
+        "region": {
+            "decay": decay,
+            "damping_deg": damping_deg,
+            "radius": radius,
+            "min_damping": float(np.cos(theta)),
+        },
         "region_ok": region_ok,
         "objective": "min trace(Q X) + trace(W) (guaranteed H2 cost bound)",
         "h2_bound_sq": float(problem.value),
@@ -342,7 +354,7 @@ class GainScheduled:
     designs: dict = field(default_factory=dict)  # name -> LtiController
     name: str = "lmi-ogsc"
 
-    def gains(self, value: float) -> Tuple[np.ndarray, np.ndarray]:
+    def gains(self, value: float) -> tuple[np.ndarray, np.ndarray]:
         """(K_x, K_i) at the scheduling value (piecewise linear, clamped)."""
         try:
             v = float(value)
@@ -433,7 +445,9 @@ def design_lmi_gain_scheduled(
         try:
             sv = float(sv)
         except (TypeError, ValueError):
-            raise BaselineInputError(f"conditions[{cname!r}]: sched_value must be a number, got {sv!r}") from None
+            raise BaselineInputError(
+                f"conditions[{cname!r}]: sched_value must be a number, got {sv!r}"
+            ) from None
         if not np.isfinite(sv):
             raise BaselineInputError(f"conditions[{cname!r}]: sched_value must be finite")
         rows.append((sv, str(cname), A, B))

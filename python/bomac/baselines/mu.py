@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +77,7 @@ _WHAT = "the mu-synthesis baseline"
 
 
 def error_feedback_controller(
-    A_k: Any, B_k: Any, C_k: Any, D_k: Any, name: str = "mu", info: Optional[dict] = None
+    A_k: Any, B_k: Any, C_k: Any, D_k: Any, name: str = "mu", info: dict | None = None
 ) -> LtiController:
     """Realise an error-feedback controller v = K(s) e, e = r − x, with input [r; x].
 
@@ -129,8 +129,15 @@ def error_feedback_controller(
     )
 
 
-def _weights_dict(bandwidth, peak_sensitivity, low_freq_leak, effort_weight,
-                  uncertainty_low, uncertainty_high, uncertainty_tau) -> dict:
+def _weights_dict(
+    bandwidth,
+    peak_sensitivity,
+    low_freq_leak,
+    effort_weight,
+    uncertainty_low,
+    uncertainty_high,
+    uncertainty_tau,
+) -> dict:
     return {
         "bandwidth": _positive("bandwidth", bandwidth),
         "peak_sensitivity": _positive("peak_sensitivity", peak_sensitivity),
@@ -179,7 +186,11 @@ def mu_generalized_plant(A: Any, B: Any, weights: dict):
     n, m = B.shape
     wb, Ms, leak = weights["bandwidth"], weights["peak_sensitivity"], weights["low_freq_leak"]
     wu = weights["effort_weight"]
-    r0, rinf, tau = weights["uncertainty_low"], weights["uncertainty_high"], weights["uncertainty_tau"]
+    r0, rinf, tau = (
+        weights["uncertainty_low"],
+        weights["uncertainty_high"],
+        weights["uncertainty_tau"],
+    )
     In, Im = np.eye(n), np.eye(m)
     Z = np.zeros
     # W_p = 1/Ms + wb (1 - leak/Ms) / (s + wb leak)
@@ -187,28 +198,36 @@ def mu_generalized_plant(A: Any, B: Any, weights: dict):
     p_out = wb * (1.0 - leak / Ms)
     # W_Δ = rinf + (r0 - rinf) / ((tau/rinf) s + 1)
     d_pole = rinf / tau
-    A_P = np.block([
-        [A, Z((n, n)), Z((n, m))],
-        [-In, -p_pole * In, Z((n, m))],
-        [Z((m, n)), Z((m, n)), -d_pole * Im],
-    ])
-    B_P = np.block([
-        [B, Z((n, n)), B],
-        [Z((n, m)), In, Z((n, m))],
-        [Z((m, m)), Z((m, n)), d_pole * Im],
-    ])
-    C_P = np.block([
-        [Z((m, n)), Z((m, n)), (r0 - rinf) * Im],
-        [-In / Ms, p_out * In, Z((n, m))],
-        [Z((m, n)), Z((m, n)), Z((m, m))],
-        [-In, Z((n, n)), Z((n, m))],
-    ])
-    D_P = np.block([
-        [Z((m, m)), Z((m, n)), rinf * Im],
-        [Z((n, m)), In / Ms, Z((n, m))],
-        [Z((m, m)), Z((m, n)), wu * Im],
-        [Z((n, m)), In, Z((n, m))],
-    ])
+    A_P = np.block(
+        [
+            [A, Z((n, n)), Z((n, m))],
+            [-In, -p_pole * In, Z((n, m))],
+            [Z((m, n)), Z((m, n)), -d_pole * Im],
+        ]
+    )
+    B_P = np.block(
+        [
+            [B, Z((n, n)), B],
+            [Z((n, m)), In, Z((n, m))],
+            [Z((m, m)), Z((m, n)), d_pole * Im],
+        ]
+    )
+    C_P = np.block(
+        [
+            [Z((m, n)), Z((m, n)), (r0 - rinf) * Im],
+            [-In / Ms, p_out * In, Z((n, m))],
+            [Z((m, n)), Z((m, n)), Z((m, m))],
+            [-In, Z((n, n)), Z((n, m))],
+        ]
+    )
+    D_P = np.block(
+        [
+            [Z((m, m)), Z((m, n)), rinf * Im],
+            [Z((n, m)), In / Ms, Z((n, m))],
+            [Z((m, m)), Z((m, n)), wu * Im],
+            [Z((n, m)), In, Z((n, m))],
+        ]
+    )
     return A_P, B_P, C_P, D_P
 
 
@@ -250,8 +269,12 @@ def _ssv_direct(N: np.ndarray, block_sizes: list) -> tuple:
     else:
         best = None
         for x0 in (np.zeros(k),):
-            res = minimize(f, x0, method="Nelder-Mead",
-                           options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000 * k})
+            res = minimize(
+                f,
+                x0,
+                method="Nelder-Mead",
+                options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 2000 * k},
+            )
             if best is None or res.fun < best.fun:
                 best = res
         assert best is not None  # the loop above ran at least once
@@ -267,7 +290,9 @@ def _make_ssv(dkpy, n_jobs):
     class SsvLmiBisectionRobust(dkpy.SsvLmiBisection):
         def __init__(self):
             # dkpy's default Clarabel tolerances (1e-9) panic more often here.
-            super().__init__(bisection_rtol=1e-3, n_jobs=n_jobs, solver_params={"solver": "CLARABEL"})
+            super().__init__(
+                bisection_rtol=1e-3, n_jobs=n_jobs, solver_params={"solver": "CLARABEL"}
+            )
             self.fallbacks = 0
 
         def _one(self, N_omega, block_structure):
@@ -291,7 +316,7 @@ def _make_ssv(dkpy, n_jobs):
                 raise RuntimeError("structured singular value computation failed")
             mus, dls, drs = [], [], []
             for i in range(N_omega.shape[2]):
-                r = self._one(N_omega[:, :, i:i + 1], bs)
+                r = self._one(N_omega[:, :, i : i + 1], bs)
                 if r is not None:
                     mus.append(float(np.ravel(r[0])[0]))
                     dls.append(np.asarray(r[1])[:, :, 0])
@@ -321,8 +346,9 @@ def _make_hinf_synthesis(dkpy, control, slycot, gamma_margin: float, gamma_rtol:
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    out = slycot.sb10fd(P.nstates, P.ninputs, P.noutputs, n_u, n_y, gamma,
-                                        P.A, P.B, P.C, P.D)
+                    out = slycot.sb10fd(
+                        P.nstates, P.ninputs, P.noutputs, n_u, n_y, gamma, P.A, P.B, P.C, P.D
+                    )
             except Exception:  # SlycotError / arithmetic errors: γ infeasible
                 return None
             Ak, Bk, Ck, Dk = (np.asarray(o) for o in out[:4])
@@ -342,7 +368,9 @@ def _make_hinf_synthesis(dkpy, control, slycot, gamma_margin: float, gamma_rtol:
             while self._try(P, n_y, n_u, hi) is None:
                 hi *= 2.0
                 if hi > 1e8:
-                    raise _SynthesisFailed("H-infinity synthesis (SB10FD) failed for every gamma <= 1e8")
+                    raise _SynthesisFailed(
+                        "H-infinity synthesis (SB10FD) failed for every gamma <= 1e8"
+                    )
             lo = 0.0 if hi == 1.0 else hi / 2.0
             while hi - lo > gamma_rtol * hi:
                 mid = 0.5 * (lo + hi)
@@ -397,7 +425,9 @@ def _snap_integrators(K, n: int, slow_bound: float):
     C_f = Ct[:, :n] @ X + Ct[:, n:]
     # integrator coordinates: x_s = B_s ξ_I with ξ̇_I = e (exact, slow block set to 0)
     if np.linalg.matrix_rank(B_s) < n:
-        raise RuntimeError("near-integrator modes of the controller are not driven by every error channel")
+        raise RuntimeError(
+            "near-integrator modes of the controller are not driven by every error channel"
+        )
     K_I = C_s @ B_s
     return K_I, T22, B_f, C_f, D, slow
 
@@ -421,8 +451,8 @@ def design_mu(
     gamma_margin: float = 0.05,
     reduce: bool = True,
     reduce_mu_tol: float = 0.05,
-    max_order: Optional[int] = None,
-    n_jobs: Optional[int] = 1,
+    max_order: int | None = None,
+    n_jobs: int | None = 1,
     name: str = "mu",
 ) -> LtiController:
     """μ-synthesis (D–K iteration, dkpy) error-feedback controller with integral action.
@@ -489,7 +519,8 @@ def design_mu(
     >>> from bomac.presets import TURBOFAN
     >>> A, B = TURBOFAN["A"], TURBOFAN["B"]
     >>> c = design_mu(A, B, name="mu-synthesis")  # doctest: +SKIP
-    >>> c.n_states, c.is_stable(A, B), bool(np.allclose(c.dc_gain(A, B), np.eye(2)))  # doctest: +SKIP
+    >>> stable = c.is_stable(A, B)  # doctest: +SKIP
+    >>> c.n_states, stable, bool(np.allclose(c.dc_gain(A, B), np.eye(2)))  # doctest: +SKIP
     (3, True, True)
     >>> c.info["method"], c.info["robust_performance"]  # doctest: +SKIP
     ('dk-iteration', True)
@@ -501,8 +532,15 @@ def design_mu(
     control, slycot, _cvxpy, dkpy = require(["control", "slycot", "cvxpy", "dkpy"], _WHAT)
     A, B = _check_plant(A, B)
     n, m = B.shape
-    w = _weights_dict(bandwidth, peak_sensitivity, low_freq_leak, effort_weight,
-                      uncertainty_low, uncertainty_high, uncertainty_tau)
+    w = _weights_dict(
+        bandwidth,
+        peak_sensitivity,
+        low_freq_leak,
+        effort_weight,
+        uncertainty_low,
+        uncertainty_high,
+        uncertainty_tau,
+    )
     omega = _check_mu_options(w, omega, max_iterations, fit_order, max_order, n)
     gamma_margin = _positive("gamma_margin", gamma_margin, allow_zero=True)
     mu_rtol = _positive("mu_rtol", mu_rtol, allow_zero=True)
@@ -515,14 +553,16 @@ def design_mu(
     info: dict = {"method": method, "weights": dict(w), "omega": omega}
     syn = _make_hinf_synthesis(dkpy, control, slycot, gamma_margin, 1e-3)
     if method == "dk-iteration":
-        K_full, mu_full = _dk_iteration(dkpy, syn, ssv, P, n, m, omega, blocks, max_iterations,
-                                        fit_order, mu_rtol, info)
+        K_full, mu_full = _dk_iteration(
+            dkpy, syn, ssv, P, n, m, omega, blocks, max_iterations, fit_order, mu_rtol, info
+        )
     else:
         K_full, mu_full = _mixed_sensitivity(control, syn, A, B, w, mu_of, info)
     info["mu_peak_full"] = mu_full
     info["order_full"] = int(K_full.nstates)
-    Ak, Bk, Ck, Dk, mu_c, mu_w = _snap_and_reduce(control, K_full, mu_full, A, B, w, reduce,
-                                                  reduce_mu_tol, max_order, mu_of, info)
+    Ak, Bk, Ck, Dk, mu_c, mu_w = _snap_and_reduce(
+        control, K_full, mu_full, A, B, w, reduce, reduce_mu_tol, max_order, mu_of, info
+    )
     info["mu_peak"] = mu_c
     info["mu_omega"] = mu_w
     info["order"] = int(Ak.shape[0])
@@ -534,11 +574,14 @@ def design_mu(
     return ctrl
 
 
-def _check_mu_options(w: dict, omega: Any, max_iterations: Any, fit_order: Any,
-                      max_order: Any, n: int) -> np.ndarray:
+def _check_mu_options(
+    w: dict, omega: Any, max_iterations: Any, fit_order: Any, max_order: Any, n: int
+) -> np.ndarray:
     """design_mu's option checks; returns the sorted frequency grid."""
     if w["low_freq_leak"] >= 1:
-        raise BaselineInputError("low_freq_leak must be < 1 (it is A_ε, the inverse DC gain of W_p)")
+        raise BaselineInputError(
+            "low_freq_leak must be < 1 (it is A_ε, the inverse DC gain of W_p)"
+        )
     if omega is None:
         omega = np.logspace(-2, 3, 31)
     omega = np.asarray(omega, dtype=float).ravel()
@@ -548,12 +591,15 @@ def _check_mu_options(w: dict, omega: Any, max_iterations: Any, fit_order: Any,
         if not isinstance(v, (int, np.integer)) or v < lo:
             raise BaselineInputError(f"{nm} must be an integer >= {lo}, got {v!r}")
     if max_order is not None and (not isinstance(max_order, (int, np.integer)) or max_order < n):
-        raise BaselineInputError(f"max_order must be an integer >= n = {n} (the integrators), got {max_order!r}")
+        raise BaselineInputError(
+            f"max_order must be an integer >= n = {n} (the integrators), got {max_order!r}"
+        )
     return np.sort(omega)
 
 
 def _mu_evaluator(P: Any, ssv: Any, omega: np.ndarray, blocks: list) -> Any:
     """K ↦ (μ peak over omega, μ per frequency) of the loop P ⋆ K; inf if unstable."""
+
     def mu_of(K: Any) -> tuple:
         N = P.lft(K)
         if N.nstates and np.max(np.linalg.eigvals(N.A).real) >= 0:
@@ -566,12 +612,24 @@ def _mu_evaluator(P: Any, ssv: Any, omega: np.ndarray, blocks: list) -> Any:
             return np.inf, None
         mu_w = np.asarray(mu_w, dtype=float)
         return float(np.max(mu_w)), mu_w
+
     return mu_of
 
 
-def _dk_iteration(dkpy: Any, syn: Any, ssv: Any, P: Any, n: int, m: int, omega: np.ndarray,
-                  blocks: list, max_iterations: int, fit_order: int, mu_rtol: float,
-                  info: dict) -> tuple:
+def _dk_iteration(
+    dkpy: Any,
+    syn: Any,
+    ssv: Any,
+    P: Any,
+    n: int,
+    m: int,
+    omega: np.ndarray,
+    blocks: list,
+    max_iterations: int,
+    fit_order: int,
+    mu_rtol: float,
+    info: dict,
+) -> tuple:
     """D–K iteration; the K-step with the smallest μ peak, and that peak."""
     records: list = []
 
@@ -603,8 +661,9 @@ def _dk_iteration(dkpy: Any, syn: Any, ssv: Any, P: Any, n: int, m: int, omega: 
     return K_full, mu_full
 
 
-def _mixed_sensitivity(control: Any, syn: Any, A: np.ndarray, B: np.ndarray, w: dict,
-                       mu_of: Any, info: dict) -> tuple:
+def _mixed_sensitivity(
+    control: Any, syn: Any, A: np.ndarray, B: np.ndarray, w: dict, mu_of: Any, info: dict
+) -> tuple:
     """The fallback: one H∞ mixed-sensitivity design; the controller and its μ peak."""
     n, m = B.shape
     s_ = control.tf("s")
@@ -612,7 +671,8 @@ def _mixed_sensitivity(control: Any, syn: Any, A: np.ndarray, B: np.ndarray, w: 
     wb, Ms, leak = w["bandwidth"], w["peak_sensitivity"], w["low_freq_leak"]
     Wp = (s_ / Ms + wb) / (s_ + wb * leak)
     Wd = (w["uncertainty_tau"] * s_ + w["uncertainty_low"]) / (
-        (w["uncertainty_tau"] / w["uncertainty_high"]) * s_ + 1)
+        (w["uncertainty_tau"] / w["uncertainty_high"]) * s_ + 1
+    )
     W1 = control.ss(control.append(*([Wp] * n)))
     W3 = control.ss(control.append(*([Wd] * n)))
     W2 = control.ss([], [], [], w["effort_weight"] * np.eye(m))
@@ -633,9 +693,19 @@ def _mixed_sensitivity(control: Any, syn: Any, A: np.ndarray, B: np.ndarray, w: 
     return K_full, mu_full
 
 
-def _snap_and_reduce(control: Any, K_full: Any, mu_full: float, A: np.ndarray, B: np.ndarray,
-                     w: dict, reduce: bool, reduce_mu_tol: float, max_order: Any, mu_of: Any,
-                     info: dict) -> tuple:
+def _snap_and_reduce(
+    control: Any,
+    K_full: Any,
+    mu_full: float,
+    A: np.ndarray,
+    B: np.ndarray,
+    w: dict,
+    reduce: bool,
+    reduce_mu_tol: float,
+    max_order: Any,
+    mu_of: Any,
+    info: dict,
+) -> tuple:
     """Exact integrators, then the smallest balanced reduction with a stable nominal loop
     and a μ peak within (1 + reduce_mu_tol) of the full order's: (A_k, B_k, C_k, D_k, μ, μ(ω))."""
     n = A.shape[0]
@@ -672,9 +742,17 @@ def _snap_and_reduce(control: Any, K_full: Any, mu_full: float, A: np.ndarray, B
     return chosen
 
 
-def _reduction_candidates(control: Any, A_f: np.ndarray, B_f: np.ndarray, C_f: np.ndarray,
-                          D_f: np.ndarray, n: int, reduce: bool, max_order: Any,
-                          info: dict) -> list:
+def _reduction_candidates(
+    control: Any,
+    A_f: np.ndarray,
+    B_f: np.ndarray,
+    C_f: np.ndarray,
+    D_f: np.ndarray,
+    n: int,
+    reduce: bool,
+    max_order: Any,
+    info: dict,
+) -> list:
     """Balanced reductions of the non-integrator part, smallest first, then the full part."""
     nf = A_f.shape[0]
     candidates = []
@@ -692,8 +770,9 @@ def _reduction_candidates(control: Any, A_f: np.ndarray, B_f: np.ndarray, C_f: n
                     Fr = control.balred(F, r, method="matchdc")
             except Exception:
                 continue
-            candidates.append((np.asarray(Fr.A), np.asarray(Fr.B), np.asarray(Fr.C),
-                               np.asarray(Fr.D)))
+            candidates.append(
+                (np.asarray(Fr.A), np.asarray(Fr.B), np.asarray(Fr.C), np.asarray(Fr.D))
+            )
     if max_order is None or nf + n <= max_order:
         candidates.append((A_f, B_f, C_f, D_f))  # no reduction (last resort)
     return candidates

@@ -13,7 +13,7 @@ actuator command.  This module depends on numpy only.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +40,7 @@ class BaselineInputError(ValueError):
 # --------------------------------------------------------------------------
 # validation helpers (shared by lmi.py and mu.py)
 # --------------------------------------------------------------------------
-def _matrix(name: str, value: Any, shape: Optional[tuple] = None) -> np.ndarray:
+def _matrix(name: str, value: Any, shape: tuple | None = None) -> np.ndarray:
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:

@@ -109,7 +109,9 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
     _check_kind(kind)
     if condition not in CONDITIONS:
-        raise BaselineInputError(f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}")
+        raise BaselineInputError(
+            f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}"
+        )
     A, B = TURBOFAN["A"], TURBOFAN["B"]
     if kind == "lmi-ogsc":
         from .lmi import design_lmi_gain_scheduled
@@ -129,6 +131,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
         def design() -> LtiController:
             from .mu import design_mu
+
             return design_mu(A, B, name="mu-synthesis")
 
         c = cached_design("mu-synthesis", design, [A, B], _NEEDS["mu-synthesis"])
@@ -174,5 +177,6 @@ def turbofan_controller(kind: str, condition: str = "slc"):
     from ..presets import TURBOFAN
 
     c = turbofan_design(kind, condition)
-    return StateSpaceController(c.A_c, c.B_c, c.C_c, c.D_c, Am=TURBOFAN["Am"], Bm=TURBOFAN["Bm"],
-                                name=kind)
+    return StateSpaceController(
+        c.A_c, c.B_c, c.C_c, c.D_c, Am=TURBOFAN["Am"], Bm=TURBOFAN["Bm"], name=kind
+    )
