@@ -30,6 +30,9 @@ MODULES = [
     "bomac.nonlinear",
     "bomac.refmodel",
     "bomac.report_engine",
+    "bomac.report_format",
+    "bomac.report_text",
+    "bomac.report_theory",
     "bomac.results",
     "bomac.signals",
     "bomac.validation",
@@ -39,6 +42,7 @@ MODULES = [
     "bomac.baselines.mu",
     "bomac.baselines.statespace",
     "bomac.baselines.turbofan",
+    "bomac.baselines.design_cache",
 ]
 
 

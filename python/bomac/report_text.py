@@ -82,6 +82,79 @@ CLAIM_LABELS: dict[str, str] = {
 }
 
 
+#: Which of the paper's claim sets (:data:`bomac.paper.CLAIMS`) applies to a condition.
+CLAIM_GROUPS: dict[str, str] = {
+    "slc": "slc",
+    "ma0.5-h5": "high-altitude",
+    "ma1.0-h10": "high-altitude",
+}
+
+
+def _holds(value: float, bound: float, inclusive: bool) -> bool:
+    if not math.isfinite(value):
+        return False
+    return value <= bound if inclusive else value < bound
+
+
+def claim_checks(
+    rows: Sequence[Mapping[str, Any]], controller: str = "bomac"
+) -> list[dict[str, Any]]:
+    """The paper's claims (:data:`bomac.paper.CLAIMS`) checked against rows.
+
+    SLC claims apply to ``"slc"``, the high-altitude ones to ``"ma0.5-h5"``
+    and ``"ma1.0-h10"`` (:data:`CLAIM_GROUPS`). A claim holds when our value
+    is below the bound (at or below for the paper's "no larger than"); a
+    diverged run (NaN) never holds.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Rows as returned by :func:`reproduce`.
+    controller : str, default "bomac"
+        Whose rows to check (the claims are the paper's for BOMAC).
+
+    Returns
+    -------
+    list of dict
+        One per (condition, scenario, output, index) present in ``rows``,
+        with keys ``condition, scenario, output, index, bound, inclusive,
+        value, holds, diverged``.
+
+    Examples
+    --------
+    >>> rows = [dict(condition="slc", scenario="nominal", controller="bomac", output="N_c",
+    ...              final_steady_state_error_pct=0.005, max_dynamic_error_pct=0.9,
+    ...              overshoot_pct=0.2, diverged=False)]
+    >>> [(c["index"], c["holds"]) for c in claim_checks(rows)]  # doctest: +NORMALIZE_WHITESPACE
+    [('final_steady_state_error_pct', True), ('max_dynamic_error_pct', True),
+     ('overshoot_pct', False)]
+    """
+    out = []
+    for row in rows:
+        if row["controller"] != controller:
+            continue
+        group = CLAIM_GROUPS.get(row["condition"])
+        if group is None:
+            continue
+        for index, bound, inclusive in CLAIMS[group].get(row["output"], []):
+            value = row[index]
+            value = math.nan if value is None else float(value)
+            out.append(
+                dict(
+                    condition=row["condition"],
+                    scenario=row["scenario"],
+                    output=row["output"],
+                    index=index,
+                    bound=bound,
+                    inclusive=inclusive,
+                    value=value,
+                    holds=_holds(value, bound, inclusive),
+                    diverged=bool(row.get("diverged", False)),
+                )
+            )
+    return out
+
+
 def _paper_rate_ok(s: Study) -> bool:
     """Whether the runs' record holds the paper's 100 Hz samples of 0–30 s."""
     k = 1.0 / (TABLE_RATE_HZ * s.dt)
