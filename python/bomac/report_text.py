@@ -494,8 +494,6 @@ def _ranking(s: Study, table: Mapping[tuple[str, str, str, str], Any], out: str)
 
 
 def claims_section(s: Study) -> list[str]:
-    from .report import CLAIM_GROUPS, claim_checks
-
     L = ["## The paper's claims for BOMAC, checked on our runs", ""]
     checks = claim_checks(s.rows, "bomac")
     if not checks:
