@@ -35,6 +35,7 @@ MODULES = [
     "bomac.report_theory",
     "bomac.results",
     "bomac.signals",
+    "bomac.turbofan_units",
     "bomac.validation",
     "bomac.baselines",
     "bomac.baselines._deps",

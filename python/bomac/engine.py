@@ -17,6 +17,7 @@ import numpy as np
 from . import _core
 from .errors import invalid
 from .plant import ActuatedPlant
+from .turbofan_units import SIGNALS
 from .validation import as_array, as_positive
 
 __all__ = ["EnginePlant", "trim", "HEALTHY", "DEGRADED", "MONITORED", "DESIGN_N_F"]
@@ -141,8 +142,6 @@ class EnginePlant(ActuatedPlant):
         noise_std: Any = None,
         noise_seed: int = 0,
     ) -> None:
-        from .presets import SIGNALS
-
         self.mach, self.altitude_m = _condition(mach, altitude_m)
         self.health = dict(zip(HEALTHY, _health(health)))
         if N_f is None and W_f is None:

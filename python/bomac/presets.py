@@ -19,6 +19,15 @@ from .controllers import Bomac, Controller, Fixed, Mrac, Ocm
 from .errors import invalid
 from .plant import Plant
 
+# Re-exported: the turbofan's design values and signals are part of this module's API.
+from .turbofan_units import DESIGN_U as DESIGN_U
+from .turbofan_units import DESIGN_X as DESIGN_X
+from .turbofan_units import INPUT_NAMES as INPUT_NAMES
+from .turbofan_units import INPUT_UNITS as INPUT_UNITS
+from .turbofan_units import OUTPUT_NAMES as OUTPUT_NAMES
+from .turbofan_units import OUTPUT_UNITS as OUTPUT_UNITS
+from .turbofan_units import SIGNALS as SIGNALS
+
 __all__ = [
     "TURBOFAN",
     "CONDITIONS",
@@ -47,24 +56,6 @@ TURBOFAN: dict[str, Any] = dict(
     Gamma_Lambda=np.diag([45.0, 673.0]),
     gamma=0.005,
     kappa=0.005,
-)
-
-#: Design values (trim at full thrust): N_f, N_c in rpm; W_f in kg/s, A_8 in m².
-DESIGN_X = np.array([10065.0, 12832.0])
-DESIGN_U = np.array([1.144, 0.298058])
-OUTPUT_NAMES = ("N_f", "N_c")
-INPUT_NAMES = ("W_f", "A_8")
-OUTPUT_UNITS = ("rpm", "rpm")
-INPUT_UNITS = ("kg/s", "m²")
-
-#: The turbofan's signal names, units and scales, as :class:`~bomac.Plant` keywords.
-SIGNALS: dict[str, Any] = dict(
-    output_names=OUTPUT_NAMES,
-    output_units=OUTPUT_UNITS,
-    output_scale=tuple(DESIGN_X),
-    input_names=INPUT_NAMES,
-    input_units=INPUT_UNITS,
-    input_scale=tuple(DESIGN_U),
 )
 
 #: Flight conditions (name → Mach, altitude m); ours, after the paper's SLC and
