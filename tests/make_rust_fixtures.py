@@ -125,6 +125,11 @@ def cases():
     # comes back inside (inward motion is kept).
     out["bomac_n3m2q2_projection"] = (random(3, 2, 2, 12), "bomac", "linear",
                                       dict(theta_max=1.0))
+    # Three inputs and one command: Lambda_hat is 3x3, so the projection's
+    # offset Lambda_hat(0) spans nine entries; the unprojected
+    # |Lambda_hat - Lambda_hat(0)| peaks at 1.27, so the bound 1.0 bites.
+    out["bomac_n3m3q1_projection"] = (random(3, 3, 1, 16), "bomac", "linear",
+                                      dict(theta_max=1.0))
     out["bomac_n3m2q2_noise_zero"] = (random(3, 2, 2, 31), "bomac", "zero", dict(
         noise_std=np.array([0.01, 0.0, 0.02]), noise_seed=2**64 - 1))
     out["ocm_n3m1q2_linear"] = (random(3, 1, 2, 15), "ocm", "linear", {})

@@ -424,3 +424,29 @@ def test_docstring_examples():
     res = doctest.testmod(metrics, verbose=False)
     assert res.attempted >= 3
     assert res.failed == 0
+
+
+def test_indices_and_resampling_of_a_run_that_does_not_start_at_zero():
+    # A record may start at any time (a window cut from a longer run): every
+    # index but ITAE (which weights by absolute time) depends on t only
+    # through differences, and at_rate through the step.
+    t = np.arange(0, 3001) * 1e-3  # 0..3 s
+    r = np.interp(t, [0.0, 1.0, 1.5, 3.0], [0.0, 0.0, 0.1, 0.1])
+    y = r + 0.02 * np.sin(7.0 * t) * np.exp(-t)
+    d0 = tracking_indices(t, y, r, [NF])["y1"]
+    d1 = tracking_indices(t + 100.0, y, r, [NF])["y1"]
+    assert d0["IAE"] > 0.0
+    for k in d0:
+        if k != "ITAE":
+            # t + 100 rounds each sample by ≤ 1.4e-14 s: far below 1e-9 relative
+            assert d1[k] == pytest.approx(d0[k], rel=1e-9), k
+    ts, ys = metrics.at_rate(t + 100.0, 100.0, y)
+    assert ts.shape == (301,) and ts[0] == 100.0 and ys[1] == y[10]
+
+
+def test_stability_measures_the_error_y_minus_r_not_y():
+    t = np.arange(0, 5001) * 1e-3
+    r = np.full(5001, 0.5)  # a hold well away from trim
+    assert metrics.stability(t, r.copy(), r).stable  # tracking exactly
+    v = metrics.stability(t, r + 0.3, r)  # a 30 % error from the start
+    assert not v.stable and v.t_unstable == 0.0

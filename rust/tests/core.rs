@@ -477,3 +477,27 @@ fn an_undone_step_with_sensor_noise_retries_identically() {
     }
     assert_eq!(retried.y, straight.y);
 }
+
+/// ẏ = 4t³: RK4's stages are Simpson's rule on [t, t + h], exact for a cubic,
+/// so y(1) = 1 up to round-off. Checks the time each stage is evaluated at
+/// (start, middle, middle, end), which a time-invariant model cannot see but a
+/// time-varying plant (`FunctionPlant`'s f(t, x, u)) does.
+#[test]
+fn rk4_evaluates_its_stages_at_the_start_middle_and_end_of_the_step() {
+    use bomac::rk4::{OdeSystem, Rk4};
+    struct Quartic;
+    impl OdeSystem for Quartic {
+        fn deriv(&mut self, t: f64, _input: &[f64], _y: &[f64], dy: &mut [f64]) {
+            dy[0] = 4.0 * t * t * t;
+        }
+    }
+    let mut rk = Rk4::new(1);
+    let mut y = [0.0];
+    let none: [f64; 0] = [];
+    let h = 0.125; // exact in binary: the 8 step times carry no rounding
+    for k in 0..8 {
+        rk.step(&mut Quartic, k as f64 * h, &mut y, h, [&none, &none, &none]);
+    }
+    // A stage at a wrong time (t − h/2, t·h/2, t·h, ...) misses by ≥ 1e-2.
+    assert_abs_diff_eq!(y[0], 1.0, epsilon = 1e-14);
+}

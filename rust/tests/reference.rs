@@ -35,6 +35,7 @@ const FIXTURES: &[&str] = &[
     "bomac_paper_limits_disturbance",
     "bomac_n3m2q2_limits_coupled_zero",
     "bomac_n3m2q2_projection",
+    "bomac_n3m3q1_projection",
     "bomac_n3m2q2_noise_zero",
     "ocm_n3m1q2_linear",
     "mrac_n4m2q3_projection_zero",
@@ -295,6 +296,13 @@ fn bomac_position_limits_of_a_coupled_actuator_zero_hold() {
 #[test]
 fn bomac_projection_on_the_bound_and_back_inside_non_square() {
     check("bomac_n3m2q2_projection");
+}
+
+/// m = 3, q = 1: the projection of Λ̂ − Λ̂₀ over all nine entries, and a
+/// single command (every other fixture has m ≤ 2 or q ≥ 2).
+#[test]
+fn bomac_projection_of_a_three_by_three_lambda_hat_single_command() {
+    check("bomac_n3m3q1_projection");
 }
 
 #[test]
