@@ -181,7 +181,7 @@ def test_cli_run_config_prints_the_preset_indices(capsys):
     assert bomac.cli.main(["run", "--condition", "slc"]) == 0
     from_preset = capsys.readouterr().out
     got, want = _index_rows(from_file), _index_rows(from_preset)
-    assert set(got) == {"N_f", "N_c"} and all(len(v) == 6 for v in got.values())
+    assert set(got) == {"N_f", "N_c"} and all(len(v) == 7 for v in got.values())
     assert got == want
     assert "bomac bomac: turbofan-slc," in from_file
     assert "30000 steps" in from_file

@@ -19,8 +19,8 @@ def test_run_prints_the_indices_of_a_direct_simulation(capsys):
     for name in case.output_names:
         words = next(ln for ln in out.splitlines() if ln.startswith(name)).split()
         assert words[1] == "rpm"
-        # MAE, RMSE, ITAE printed to 4 significant digits.
-        for k, key in enumerate(("MAE", "RMSE", "ITAE")):
+        # MAE, RMSE, IAE, ITAE printed to 4 significant digits.
+        for k, key in enumerate(("MAE", "RMSE", "IAE", "ITAE")):
             assert float(words[2 + k]) == pytest.approx(idx[name][key], rel=5e-4)
 
 

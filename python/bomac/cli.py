@@ -48,27 +48,30 @@ def _index_table(case: Any, idx: dict[str, dict[str, float]]) -> list[str]:
     if paper_case:
         lines.append(
             "Our indices (this package's linear plant); the paper's Tables 1-2 (its "
-            "nonlinear engine, SLC) in brackets where it gives them:"
+            "nonlinear engine, SLC) in brackets where it gives them (its 'ITAE' column "
+            "is this IAE):"
         )
     elif not sig.physical:
         lines.append("Indices in normalised units (the case gives no physical units):")
     lines.append(
-        f"{'output':10} {'unit':>10} {'MAE':>16} {'RMSE':>16} {'ITAE (·s²)':>18} "
-        f"{'max dyn err %':>14} {'overshoot %':>12} {'steady err %':>13}"
+        f"{'output':10} {'unit':>10} {'MAE':>16} {'RMSE':>16} {'IAE (·s)':>18} "
+        f"{'ITAE (·s²)':>11} {'max dyn err %':>14} {'overshoot %':>12} "
+        f"{'steady err % (worst hold)':>13}"
     )
     for i, name in enumerate(sig.names):
         row = idx[name]
         paper = TABLES.get(name, {}).get(case.controller.kind) if paper_case else None
 
-        def cell(key: str, width: int) -> str:
+        def cell(key: str, width: int, paper_key: str | None = None) -> str:
             ours = f"{row[key]:.4g}"
-            if paper and key in paper:
-                ours += f" [{paper[key]:.2f}]"
+            pk = paper_key or key
+            if paper and pk in paper:
+                ours += f" [{paper[pk]:.2f}]"
             return f"{ours:>{width}}"
 
         lines.append(
             f"{name:10} {sig.units[i]:>10} {cell('MAE', 16)} {cell('RMSE', 16)} "
-            f"{cell('ITAE', 18)} {row['max_dynamic_error_pct']:>14.3f} "
+            f"{cell('IAE', 18, 'ITAE')} {row['ITAE']:>11.4g} {row['max_dynamic_error_pct']:>14.3f} "
             f"{row['overshoot_pct']:>12.3f} {row['steady_state_error_pct']:>13.4f}"
         )
     return lines
