@@ -656,3 +656,22 @@ def test_a_run_writes_its_manifest_last(study):
     for f in manifest["files"]:
         assert (out / f["path"]).stat().st_size == f["bytes"]
     assert not list(out.rglob("*.tmp"))
+
+
+def test_the_idle_residual_note_states_the_share_it_measured(paper_record):
+    out, rows = paper_record
+    text = (out / "report.md").read_text()
+    notes = re.findall(
+        r"- slc (N_f|N_c), worst hold \(not a claim of the paper\): the idle hold "
+        r"keeps a residual \(([\d.]+) %\).*?γ = κ = 0 gives ([\d.]+) %, so they "
+        r"account for (\d+)% of it",
+        text,
+    )
+    assert {n[0] for n in notes} == {"N_f", "N_c"}
+    for name, with_mod, without, share in notes:
+        (row,) = [r for r in rows if r["output"] == name]
+        assert float(with_mod) == pytest.approx(row["steady_state_error_pct"], abs=5e-5)
+        assert (
+            int(share) == round(100 * max(0.0, 1 - float(without) / float(with_mod)), 0)
+            or abs(int(share) - 100 * (1 - float(without) / float(with_mod))) <= 1.0
+        )

@@ -7,6 +7,7 @@ section's Markdown lines, with its figures written under ``out/figures``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -139,6 +140,13 @@ def remark5_section(
 # ----------------------------------------------------------------------------
 # known causes of failing claims
 # ----------------------------------------------------------------------------
+def _share(with_mod: float, without: float) -> str:
+    """How much of a residual the modification terms account for, in words."""
+    if not (with_mod > 0 and math.isfinite(without)):
+        return "an unknown part"
+    return f"{max(0.0, 1.0 - without / with_mod):.0%}"
+
+
 def claim_causes(
     rows: Sequence[Mapping[str, Any]], dt: float, t_end: float
 ) -> dict[tuple[str, str, str], str]:
@@ -168,9 +176,10 @@ def claim_causes(
     for row in failing:
         w = float(worst0[row["condition"]][names.index(row["output"])])
         causes[(row["condition"], row["output"], "steady_state_error_pct")] = (
-            f"the idle hold keeps a residual ({row['steady_state_error_pct']:.4f} %) because "
-            "the modification terms γεAₘ⁻ᵀPB_PΛ̂v and κεAₘ⁻ᵀUB_PΛ̂w act on the whole v, far "
-            f"from 0 at idle; the same run with γ = κ = 0 gives {w:.4f} %"
+            f"the idle hold keeps a residual ({row['steady_state_error_pct']:.4f} %); the "
+            "modification terms γεAₘ⁻ᵀPB_PΛ̂v and κεAₘ⁻ᵀUB_PΛ̂w act on the whole v, far from 0 "
+            f"at idle, and the same run with γ = κ = 0 gives {w:.4f} %, so they account for "
+            f"{_share(row['steady_state_error_pct'], w)} of it"
         )
     return causes
 
