@@ -671,7 +671,5 @@ def test_the_idle_residual_note_states_the_share_it_measured(paper_record):
     for name, with_mod, without, share in notes:
         (row,) = [r for r in rows if r["output"] == name]
         assert float(with_mod) == pytest.approx(row["steady_state_error_pct"], abs=5e-5)
-        assert (
-            int(share) == round(100 * max(0.0, 1 - float(without) / float(with_mod)), 0)
-            or abs(int(share) - 100 * (1 - float(without) / float(with_mod))) <= 1.0
-        )
+        # the printed values have 4 decimals: the share agrees to a percentage point
+        assert abs(int(share) - 100 * (1 - float(without) / float(with_mod))) <= 1.0
