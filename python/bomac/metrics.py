@@ -470,8 +470,24 @@ class Stability(NamedTuple):
     reason: str
 
 
+#: The defaults of :func:`stability`: envelope (% of design), window (s),
+#: growth factor and floor (%), named once so reports can state them.
+STABILITY_ENVELOPE_PCT = 20.0
+STABILITY_WINDOW_S = 1.0
+STABILITY_GROWTH = 1.5
+STABILITY_FLOOR_PCT = 0.5
+
+
 def stability(
-    t, y, r, envelope_pct=20.0, window=1.0, growth=1.5, floor_pct=0.5, output_names=None, tol=1e-12
+    t,
+    y,
+    r,
+    envelope_pct=STABILITY_ENVELOPE_PCT,
+    window=STABILITY_WINDOW_S,
+    growth=STABILITY_GROWTH,
+    floor_pct=STABILITY_FLOOR_PCT,
+    output_names=None,
+    tol=1e-12,
 ):
     """Is the run stable? Unstable if an error leaves the envelope, or grows at the end.
 

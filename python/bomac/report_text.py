@@ -300,10 +300,8 @@ def _uncertainty_note() -> list[str]:
 def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
     P = presets.TURBOFAN
     sd = presets.UNCERTAINTY_SLOWDOWN
-    from .metrics import stability
+    from . import metrics as mt
 
-    env = stability.__defaults__  # (envelope_pct, window, growth, floor_pct, ...)
-    assert env is not None
     return [
         ("A (nominal, SLC)", fmt_matrix(P["A"]), "paper (47)"),
         ("B (nominal, SLC)", fmt_matrix(P["B"]), "paper (47)"),
@@ -325,9 +323,9 @@ def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
         ("steady-state window", "last 1 s of each hold", "ours (docs/theory.md, Indices)"),
         (
             "stability envelope",
-            f"|y − r| > {env[0]:g} % of design, or the error growing "
-            f"{env[2]:g}× from one {env[1]:g} s window to the next over the last hold (above "
-            f"{env[3]:g} %)",
+            f"|y − r| > {mt.STABILITY_ENVELOPE_PCT:g} % of design, or the error growing "
+            f"{mt.STABILITY_GROWTH:g}× from one {mt.STABILITY_WINDOW_S:g} s window to the "
+            f"next over the last hold (above {mt.STABILITY_FLOOR_PCT:g} %)",
             "ours (bomac.metrics.stability)",
         ),
     ]
