@@ -1,0 +1,112 @@
+"""The paper's case, bit for bit: every recorded array and every index of each
+preset run, and the design matrices, against digests committed in
+``tests/golden/paper_case.json``.
+
+A refactor must leave these unchanged. A change that is meant to alter a
+result (a new default, a corrected equation) regenerates the file with
+``python tests/test_pinned_results.py --write`` and says why in its commit.
+The digests are of the float64 bytes, so they hold on any IEEE-754 machine
+running the same code (the core uses no run-time-dispatched FMA on this path).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bomac
+from bomac import presets
+from bomac.metrics import result_indices
+from bomac.results import ARRAY_FIELDS
+
+GOLDEN = Path(__file__).resolve().parent / "golden" / "paper_case.json"
+LINEAR_CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
+DESIGN_FIELDS = ("A_P", "B_P", "K_x", "K_r", "P", "U", "B_pinv")
+
+
+def _digest(*arrays: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str((a.dtype.str, a.shape)).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _run_record(case: presets.TurbofanCase) -> dict:
+    try:
+        res = case.simulate()
+        diverged = None
+    except bomac.SimulationDiverged as err:
+        res, diverged = err.result, [int(err.step), float(err.t).hex()]
+    rec: dict = {f: _digest(getattr(res, f)) for f in ARRAY_FIELDS}
+    rec["diverged"] = diverged
+    if diverged is None:
+        rec["indices"] = {
+            out: {k: float(v).hex() for k, v in sorted(vals.items())}
+            for out, vals in result_indices(res).items()
+        }
+    return rec
+
+
+def _cases():
+    for cond in presets.CONDITIONS:
+        for scen in presets.SCENARIOS:
+            for ctrl in LINEAR_CONTROLLERS:
+                yield (
+                    f"linear/{cond}/{scen}/{ctrl}",
+                    lambda c=cond, s=scen, k=ctrl: presets.turbofan(c, s, k),
+                )
+    for ctrl in ("bomac", "fixed"):
+        yield (
+            f"nonlinear/slc/nominal/{ctrl}",
+            lambda k=ctrl: presets.turbofan("slc", "nominal", k, plant="nonlinear"),
+        )
+
+
+def _design_record() -> dict:
+    d = presets.make_controller("bomac").design
+    return {f: _digest(getattr(d, f)) for f in DESIGN_FIELDS}
+
+
+def compute() -> dict:
+    return {
+        "design": _design_record(),
+        "runs": {name: _run_record(make()) for name, make in _cases()},
+    }
+
+
+@pytest.fixture(scope="module")
+def golden() -> dict:
+    return json.loads(GOLDEN.read_text())
+
+
+def test_design_matrices_are_bit_identical(golden):
+    assert _design_record() == golden["design"]
+
+
+@pytest.mark.parametrize("name", [name for name, _ in _cases()])
+def test_preset_run_is_bit_identical(golden, name):
+    make = dict(_cases())[name]
+    want = golden["runs"][name]
+    got = _run_record(make())
+    changed = [k for k in want if got.get(k) != want[k]]
+    assert not changed, f"{name}: changed {changed}"
+
+
+def test_every_pinned_run_is_still_a_preset():
+    # A preset dropped from the list must not silently drop out of the pin.
+    assert set(json.loads(GOLDEN.read_text())["runs"]) == {n for n, _ in _cases()}
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--write"]:
+        sys.exit("usage: python tests/test_pinned_results.py --write")
+    GOLDEN.parent.mkdir(exist_ok=True)
+    GOLDEN.write_text(json.dumps(compute(), indent=1, sort_keys=True) + "\n")
+    print(f"wrote {GOLDEN}")
