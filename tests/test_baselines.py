@@ -14,6 +14,7 @@ import pytest
 
 import bomac
 import bomac.baselines as bl
+import bomac.turbofan_baselines as tb
 from bomac.atmosphere import similarity_scale
 
 #: The packages of each baseline design.
@@ -300,20 +301,20 @@ def test_mu_bad_method():
 
 
 # ---------------------------------------------------------------------------
-# turbofan adapter used by bomac.presets
+# the turbofan designs used by bomac.presets (bomac.turbofan_baselines)
 # ---------------------------------------------------------------------------
 def test_available_respects_missing_packages(monkeypatch):
-    assert set(bl.available()) <= set(bl.KNOWN)
+    assert set(tb.available()) <= set(tb.KNOWN)
     monkeypatch.setitem(sys.modules, "cvxpy", None)
-    assert bl.available() == ()  # both baselines need cvxpy
+    assert tb.available() == ()  # both baselines need cvxpy
 
 
 @LMI
 def test_turbofan_lmi_controller_in_bomac():
-    ctrl = bl.turbofan_controller("lmi-ogsc", "ma1.0-h10")
+    ctrl = tb.turbofan_controller("lmi-ogsc", "ma1.0-h10")
     assert isinstance(ctrl, bomac.StateSpaceController)
     s = similarity_scale(1.0, 10000.0)
-    d = bl.turbofan_design("lmi-ogsc", "ma1.0-h10")
+    d = tb.turbofan_design("lmi-ogsc", "ma1.0-h10")
     _check_region(d.poles(s * A, s * B), **REGION)
     with pytest.raises(ValueError, match="controller"):
-        bl.turbofan_controller("h2", "slc")
+        tb.turbofan_controller("h2", "slc")

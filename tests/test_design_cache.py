@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from bomac.baselines import LtiController, design_cache, turbofan
+from bomac import turbofan_baselines as turbofan
+from bomac.baselines import LtiController, design_cache
 
 
 def _controller(gain):

@@ -35,6 +35,8 @@ MODULES = [
     "bomac.report_theory",
     "bomac.results",
     "bomac.signals",
+    "bomac.turbofan_baselines",
+    "bomac.turbofan_model",
     "bomac.turbofan_units",
     "bomac.validation",
     "bomac.baselines",
@@ -42,7 +44,6 @@ MODULES = [
     "bomac.baselines.lmi",
     "bomac.baselines.mu",
     "bomac.baselines.statespace",
-    "bomac.baselines.turbofan",
     "bomac.baselines.design_cache",
 ]
 
@@ -52,7 +53,7 @@ NEEDS = {
     "bomac.baselines": ("cvxpy", "control", "slycot", "dkpy"),
     "bomac.baselines.lmi": ("cvxpy",),
     "bomac.baselines.mu": ("cvxpy", "control", "slycot", "dkpy"),
-    "bomac.baselines.turbofan": ("cvxpy", "control", "slycot", "dkpy"),
+    "bomac.turbofan_baselines": ("cvxpy", "control", "slycot", "dkpy"),
     "bomac.baselines.statespace": ("control",),
     "bomac.baselines._deps": (),
     "bomac.interop": ("control",),

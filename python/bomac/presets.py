@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from . import commands
+from . import commands, turbofan_baselines
 from .atmosphere import similarity_scale
 from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm
@@ -20,6 +20,8 @@ from .errors import invalid
 from .plant import Plant
 
 # Re-exported: the turbofan's design values and signals are part of this module's API.
+from .turbofan_model import CONDITIONS as CONDITIONS
+from .turbofan_model import TURBOFAN as TURBOFAN
 from .turbofan_units import DESIGN_U as DESIGN_U
 from .turbofan_units import DESIGN_X as DESIGN_X
 from .turbofan_units import INPUT_NAMES as INPUT_NAMES
@@ -39,32 +41,6 @@ __all__ = [
     "MISSION_T_END",
     "uncertainty_omega",
 ]
-
-#: The paper's numbers (its section IV, (47)-(50)).
-TURBOFAN: dict[str, Any] = dict(
-    A=np.array([[-6.5499, 5.5686], [0.1298, -3.7204]]),
-    B=np.array([[0.4829, 1.9816], [0.6643, -0.01428]]),
-    eps=0.1,
-    M=-20.0 * np.eye(2),
-    Am=-10.0 * np.eye(2),
-    Bm=10.0 * np.eye(2),
-    Q=10.0 * np.eye(2),
-    W=1850.0 * np.eye(2),
-    Gamma_x=100.0 * np.eye(2),
-    Gamma_r=100.0 * np.eye(2),
-    Gamma_Omega=np.diag([1000.0, 50.0]),
-    Gamma_Lambda=np.diag([45.0, 673.0]),
-    gamma=0.005,
-    kappa=0.005,
-)
-
-#: Flight conditions (name → Mach, altitude m); ours, after the paper's SLC and
-#: high-altitude cases.
-CONDITIONS: dict[str, tuple[float, float]] = {
-    "slc": (0.0, 0.0),
-    "ma0.5-h5": (0.5, 5000.0),
-    "ma1.0-h10": (1.0, 10000.0),
-}
 
 #: Idle command (ours): N_f = 70 %, N_c = 85 % of design.
 IDLE = (-0.30, -0.15)
@@ -243,14 +219,7 @@ def available_controllers() -> tuple[str, ...]:
     The LMI and μ baselines are listed only when ``bomac[baselines]`` is
     installed.
     """
-    names = list(ADAPTIVE_AND_FIXED)
-    try:
-        from . import baselines
-
-        names += list(baselines.available())
-    except (ImportError, AttributeError):
-        pass
-    return tuple(names)
+    return ADAPTIVE_AND_FIXED + turbofan_baselines.available()
 
 
 def actuator_limits(
@@ -316,13 +285,8 @@ def make_controller(kind: str = "bomac", condition: str = "slc", **overrides: An
         )
     if kind == "fixed":
         return Fixed(A=p["A"], B=p["B"], Am=p["Am"], Bm=p["Bm"])
-    if kind not in ADAPTIVE_AND_FIXED:
-        try:
-            from . import baselines
-        except ImportError:
-            baselines = None  # type: ignore[assignment]
-        if baselines is not None and kind in getattr(baselines, "KNOWN", ()):
-            return baselines.turbofan_controller(kind, condition)
+    if kind in turbofan_baselines.KNOWN:
+        return turbofan_baselines.turbofan_controller(kind, condition)
     raise invalid("controller", f"must be one of {list(available_controllers())}, got {kind!r}")
 
 

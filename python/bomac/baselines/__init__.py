@@ -12,15 +12,14 @@ Both are designed on the *nominal* plant ẋ = A x + B u with a *fast* actuator
 The optional packages are imported only inside those functions; a missing one
 raises :class:`MissingDependencyError` (an ImportError) saying what to install:
 ``pip install 'bomac[baselines]'``.  This subpackage depends on numpy (and
-scipy for μ) only, not on the rest of ``bomac`` — except :mod:`.turbofan`
-(:func:`turbofan_controller`, :func:`available`, :data:`KNOWN`, used by
-:mod:`bomac.presets`), which imports ``bomac`` inside its functions.
+scipy for μ) and on ``bomac``'s errors and validation only; the designs on
+the paper's turbofan are in :mod:`bomac.turbofan_baselines`, above it.
 
 Examples
 --------
 >>> import numpy as np
 >>> from bomac import baselines
->>> from bomac.presets import TURBOFAN
+>>> from bomac.turbofan_model import TURBOFAN
 >>> A, B = TURBOFAN["A"], TURBOFAN["B"]
 >>> c = baselines.design_lmi_ogsc(A, B)
 >>> c.n_inputs, c.n_outputs, c.is_stable(A, B)
@@ -31,7 +30,6 @@ from ._deps import INSTALL_HINT, MissingDependencyError, require
 from .lmi import GainScheduled, design_lmi_gain_scheduled, design_lmi_ogsc, lmi_controller
 from .mu import design_mu, error_feedback_controller, mu_generalized_plant
 from .statespace import BaselineInputError, LtiController
-from .turbofan import KNOWN, available, turbofan_controller, turbofan_design
 
 __all__ = [
     "INSTALL_HINT",
@@ -46,8 +44,4 @@ __all__ = [
     "design_mu",
     "error_feedback_controller",
     "mu_generalized_plant",
-    "KNOWN",
-    "available",
-    "turbofan_design",
-    "turbofan_controller",
 ]

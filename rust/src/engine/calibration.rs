@@ -115,64 +115,7 @@ pub fn linearization_at_design(params: &EngineParams) -> Result<(Mat2, Mat2)> {
     linearize(&plant, DEFAULT_DELTA).map_err(|e| BomacError::invalid("params", e))
 }
 
-/// Shape parameters the fit adjusts, with their bounds (ours: wide enough to
-/// cover the TASOPT fan, LPC and HPC sets, narrow enough to keep the speed
-/// lines and efficiency islands well formed).
-pub const FIT_PARAMETERS: [(&str, f64, f64); 15] = [
-    ("fan.b", 0.5, 3.0),
-    ("fan.design_beta", -1.0, 0.9),
-    ("fan.a", 1.0, 5.0),
-    ("fan.k", 0.01, 0.1),
-    ("fan.dd", 0.0, 30.0),
-    ("hpc.b", 1.0, 6.0),
-    ("hpc.design_beta", -1.0, 0.9),
-    ("hpc.a", 1.0, 3.0),
-    ("hpc.k", 0.01, 0.1),
-    ("hpc.dd", 0.0, 20.0),
-    ("design.t4", 1650.0, 1800.0),
-    ("design.fan_pr", 3.6, 4.4),
-    ("design.hpc_pr", 6.0, 7.5),
-    ("hpt.ellipse_weight", 0.0, 1.0),
-    ("lpt.ellipse_weight", 0.0, 1.0),
-];
-/// Number of fitted parameters.
-pub const NP: usize = FIT_PARAMETERS.len();
-
-/// The fitted parameter `k` of `p` (mutable), in [`FIT_PARAMETERS`] order.
-fn slot(p: &mut EngineParams, k: usize) -> &mut f64 {
-    match k {
-        0 => &mut p.fan.b,
-        1 => &mut p.fan.design_beta,
-        2 => &mut p.fan.a,
-        3 => &mut p.fan.k,
-        4 => &mut p.fan.dd,
-        5 => &mut p.hpc.b,
-        6 => &mut p.hpc.design_beta,
-        7 => &mut p.hpc.a,
-        8 => &mut p.hpc.k,
-        9 => &mut p.hpc.dd,
-        10 => &mut p.design.t4,
-        11 => &mut p.design.fan_pr,
-        12 => &mut p.design.hpc_pr,
-        13 => &mut p.hpt.ellipse_weight,
-        _ => &mut p.lpt.ellipse_weight,
-    }
-}
-
-/// The fitted parameters of `p`, in [`FIT_PARAMETERS`] order.
-pub fn fitted_values(p: &EngineParams) -> [f64; NP] {
-    let mut q = p.clone();
-    std::array::from_fn(|k| *slot(&mut q, k))
-}
-
-/// `p` with the fitted parameters set to θ.
-pub fn with_fitted(p: &EngineParams, theta: &[f64; NP]) -> EngineParams {
-    let mut q = p.clone();
-    for k in 0..NP {
-        *slot(&mut q, k) = theta[k];
-    }
-    q
-}
+pub use super::fitted::{fitted_values, with_fitted, FIT_PARAMETERS, NP};
 
 /// A calibration result: parameters with projected inertias, and its fit.
 #[derive(Clone, Debug)]

@@ -6,6 +6,7 @@
 
 pub mod calibration;
 pub mod cycle;
+pub mod fitted;
 pub mod gas;
 pub mod linearize;
 pub mod maps;

@@ -249,7 +249,7 @@ impl EngineParams {
 
 // Calibrated constants: the output of `cargo run --release --example
 // calibrate_engine` (bounded, regularised LM from the TASOPT shapes and the
-// cycle above; order of `calibration::FIT_PARAMETERS`: fan b, β, a, k, D;
+// cycle above; order of `fitted::FIT_PARAMETERS`: fan b, β, a, k, D;
 // HPC b, β, a, k, D; design T4, fan PR, HPC PR; HPT and LPT ellipse
 // weights). On their bounds: fan β 0.9, a 1, k 0.01 (a steep fan near
 // choke), HPC D 0, fan PR 3.6 and HPC PR 6.0; the HPT ends choked and the
@@ -277,20 +277,3 @@ pub const CALIBRATED_J_FAN: f64 = 10.07091842097556;
 pub const CALIBRATED_J_CORE: f64 = 8.917834440677698;
 /// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
 pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.20786748727107876;
-
-impl EngineParams {
-    /// The calibrated engine: its SLC full-thrust linearisation meets (47).
-    pub fn calibrated() -> Self {
-        let mut p = super::calibration::with_fitted(&Self::uncalibrated(), &CALIBRATED_SHAPE);
-        p.j_fan = CALIBRATED_J_FAN;
-        p.j_core = CALIBRATED_J_CORE;
-        p.hp_fuel_trim = CALIBRATED_HP_FUEL_TRIM;
-        p
-    }
-}
-
-impl Default for EngineParams {
-    fn default() -> Self {
-        Self::calibrated()
-    }
-}

@@ -1,8 +1,9 @@
 """The two baselines on the paper's turbofan case, as ``bomac`` controllers.
 
 Used by :mod:`bomac.presets` (``make_controller("lmi-ogsc" | "mu-synthesis", condition)``).
-The rest of ``bomac`` is imported only inside the functions, so that the
-baseline design code itself stays independent of it.
+It sits above :mod:`bomac.baselines`, which knows nothing of the turbofan, and
+below the presets; the optional design packages are imported only when a
+design is run.
 
 * ``"lmi-ogsc"`` — :func:`~bomac.baselines.design_lmi_gain_scheduled` over the
   three flight conditions (A·s, B·s with s = δₜ/√θₜ from ISA), frozen at the
@@ -21,7 +22,10 @@ import importlib.util
 import sys
 from typing import Any
 
-from .statespace import BaselineInputError, LtiController
+from .atmosphere import similarity_scale
+from .baselines.statespace import BaselineInputError, LtiController
+from .controllers import StateSpaceController
+from .turbofan_model import CONDITIONS, TURBOFAN
 
 __all__ = ["KNOWN", "available", "turbofan_design", "turbofan_controller"]
 
@@ -56,7 +60,7 @@ def available() -> tuple:
 
     Examples
     --------
-    >>> from bomac.baselines import KNOWN, available
+    >>> from bomac.turbofan_baselines import KNOWN, available
     >>> KNOWN
     ('lmi-ogsc', 'mu-synthesis')
     >>> set(available()) <= set(KNOWN)
@@ -96,7 +100,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
     Examples
     --------
-    >>> from bomac.baselines import turbofan_design
+    >>> from bomac.turbofan_baselines import turbofan_design
     >>> c = turbofan_design("lmi-ogsc", "ma0.5-h5")
     >>> c.name, c.n_states, c.info["design_point"], round(c.info["schedule_value"], 3)
     ('lmi-ogsc', 2, 'ma0.5-h5', 0.655)
@@ -104,8 +108,6 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
     ``turbofan_design("mu-synthesis")`` runs :func:`~bomac.baselines.design_mu`
     (10–20 s) on first use and returns its order-3 controller.
     """
-    from ..atmosphere import similarity_scale
-    from ..presets import CONDITIONS, TURBOFAN
 
     _check_kind(kind)
     if condition not in CONDITIONS:
@@ -114,7 +116,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
         )
     A, B = TURBOFAN["A"], TURBOFAN["B"]
     if kind == "lmi-ogsc":
-        from .lmi import design_lmi_gain_scheduled
+        from .baselines.lmi import design_lmi_gain_scheduled
 
         gs = _CACHE.get("lmi-ogsc")
         if gs is None:
@@ -127,10 +129,10 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
         return gs.at(similarity_scale(*CONDITIONS[condition]))
     c = _CACHE.get("mu-synthesis")
     if c is None:
-        from .design_cache import cached_design
+        from .baselines.design_cache import cached_design
 
         def design() -> LtiController:
-            from .mu import design_mu
+            from .baselines.mu import design_mu
 
             return design_mu(A, B, name="mu-synthesis")
 
@@ -158,7 +160,7 @@ def turbofan_controller(kind: str, condition: str = "slc"):
     Examples
     --------
     >>> import bomac
-    >>> from bomac.baselines import turbofan_controller
+    >>> from bomac.turbofan_baselines import turbofan_controller
     >>> ctrl = turbofan_controller("lmi-ogsc", "slc")
     >>> ctrl.label, ctrl.sizes
     ('lmi-ogsc', (2, 2, 2))
@@ -173,9 +175,6 @@ def turbofan_controller(kind: str, condition: str = "slc"):
     >>> mu.label, mu.sizes  # doctest: +SKIP
     ('mu-synthesis', (2, 2, 2))
     """
-    from ..controllers import StateSpaceController
-    from ..presets import TURBOFAN
-
     c = turbofan_design(kind, condition)
     return StateSpaceController(
         c.A_c, c.B_c, c.C_c, c.D_c, Am=TURBOFAN["Am"], Bm=TURBOFAN["Bm"], name=kind
