@@ -24,9 +24,18 @@ __all__ = [
     "engine_trim",
     "engine_linearize",
     "__version__",
+    "DEFAULT_DIVERGENCE_BOUND",
+    "MAX_THREADS",
+    "RECORDED_FIELDS",
 ]
 
 __version__: str
+#: Default bound on |state| beyond which a run counts as diverged.
+DEFAULT_DIVERGENCE_BOUND: float
+#: Upper bound on the worker threads of a sweep.
+MAX_THREADS: int
+#: The arrays a simulate returns, in their order.
+RECORDED_FIELDS: tuple[str, ...]
 
 class InvalidInputError(ValueError):
     """An argument has the wrong shape, type or value; the message names it."""
@@ -137,7 +146,7 @@ def simulate(
     dt: float,
     hold: str = "linear",
     record_every: int = 1,
-    divergence_bound: float = 1e6,
+    divergence_bound: float = ...,
     d: NDArray[np.float64] | None = None,
 ) -> tuple[dict[str, NDArray[Any]], tuple[int, float, str] | None]: ...
 def sweep(
@@ -149,7 +158,7 @@ def sweep(
     scale: NDArray[np.float64],
     error: str,
     workers: int,
-    divergence_bound: float = 1e6,
+    divergence_bound: float = ...,
 ) -> dict[str, NDArray[Any]]: ...
 
 @disjoint_base
@@ -160,7 +169,7 @@ class ClosedLoopCore:
         law: LawCore,
         dt: float,
         x0: NDArray[np.float64],
-        divergence_bound: float = 1e6,
+        divergence_bound: float = ...,
     ) -> ClosedLoopCore: ...
     def step(self, r: Any) -> NDArray[np.float64]: ...
     def reset(self, x0: NDArray[np.float64] | None = None) -> None: ...
@@ -186,7 +195,7 @@ class RealTimeCore:
         law: LawCore,
         dt: float,
         x0: NDArray[np.float64],
-        divergence_bound: float = 1e6,
+        divergence_bound: float = ...,
     ) -> RealTimeCore: ...
     def step(self, x: Any, r: Any) -> NDArray[np.float64]: ...
     def reset(self, x0: NDArray[np.float64] | None = None) -> None: ...

@@ -12,15 +12,13 @@ import numpy as np
 from . import _core
 from .errors import invalid
 from .plant import ActuatedPlant, Plant
-from .validation import as_positive, as_vector
+from .validation import as_int, as_positive, as_vector
 
 __all__ = ["FunctionPlant", "Linearization", "linearize"]
 
 
 def _as_size(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise invalid(name, f"must be an integer >= 1, got {value!r}")
-    return int(value)
+    return as_int(name, value, minimum=1)
 
 
 class FunctionPlant(ActuatedPlant):

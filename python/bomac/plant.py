@@ -11,7 +11,7 @@ import numpy as np
 from . import _core
 from .errors import invalid
 from .signals import Signals
-from .validation import as_array, as_matrix, as_positive, require_hurwitz
+from .validation import as_array, as_int, as_matrix, as_positive, require_hurwitz
 
 __all__ = ["Plant", "ActuatedPlant"]
 
@@ -68,13 +68,7 @@ class ActuatedPlant(abc.ABC):
         self.noise_std = _per_channel("noise_std", noise_std, n, 0.0)
         if not np.all(np.isfinite(self.noise_std)) or np.any(self.noise_std < 0):
             raise invalid("noise_std", f"must be finite and >= 0, got {self.noise_std}")
-        if (
-            isinstance(noise_seed, bool)
-            or not isinstance(noise_seed, (int, np.integer))
-            or not 0 <= int(noise_seed) < 2**64
-        ):
-            raise invalid("noise_seed", f"must be an integer in [0, 2**64), got {noise_seed!r}")
-        self.noise_seed = int(noise_seed)
+        self.noise_seed = as_int("noise_seed", noise_seed, minimum=0, maximum=2**64 - 1)
         for arr in (self.u_min, self.u_max, self.u_rate, self.noise_std):
             arr.setflags(write=False)  # validated once, then built lazily: keep it as checked
         self._core_cache: Any = None

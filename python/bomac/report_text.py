@@ -19,6 +19,7 @@ import numpy as np
 from . import plot, presets
 from .paper import CLAIMS, DESIGN, TABLE_RATE_HZ, TABLE_RECORD_S, TABLES
 from .report_format import bound_text, condition_line, fmt_matrix, g, md_table, num
+from .simulate import DIVERGENCE_BOUND
 
 
 @dataclass
@@ -319,7 +320,7 @@ def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
         ("uncertain scenario", f"Ω*ᵀ = −{sd:g}·B⁺A", "ours"),
         ("degraded-actuator scenario", f"εₜ = {presets.DEGRADED_EPS:g}", "ours"),
         ("Λ̂(0), x(0)", "I, 0", "ours (the package's defaults)"),
-        ("divergence bound", "any |state| > 1e6 or non-finite", "ours"),
+        ("divergence bound", f"any |state| > {DIVERGENCE_BOUND:g} or non-finite", "ours"),
         ("steady-state window", "last 1 s of each hold", "ours (docs/theory.md, Indices)"),
         (
             "stability envelope",

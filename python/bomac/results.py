@@ -12,32 +12,15 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .errors import invalid
 from .signals import Signals
 
 __all__ = ["SimulationResult", "load_result"]
 
-#: Array fields, in the order they are saved.
-ARRAY_FIELDS = (
-    "t",
-    "x",
-    "u",
-    "v",
-    "x_m",
-    "x_hat",
-    "e",
-    "e_P",
-    "dK_x",
-    "dK_r",
-    "Omega_P",
-    "Lambda_hat",
-    "u_at_limit",
-    "u_rate_limited",
-    "r",
-    "y",
-    "y_m",
-    "z",
-)
+#: Array fields, in the order they are saved: those the core records (its
+#: ``RECORDED_FIELDS``), then the command ``r``, added here.
+ARRAY_FIELDS: tuple[str, ...] = (*_core.RECORDED_FIELDS, "r")
 
 #: Format tag of saved results (bumped when the layout changes).
 FORMAT = "bomac-result-1"

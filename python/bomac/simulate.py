@@ -12,12 +12,12 @@ from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .plant import ActuatedPlant
 from .results import SimulationResult
-from .validation import as_array, as_positive, as_vector
+from .validation import as_array, as_int, as_positive, as_vector
 
 __all__ = ["SimulationResult", "simulate", "as_command"]
 
 #: Default bound on |state| beyond which a run counts as diverged.
-DIVERGENCE_BOUND = 1e6
+DIVERGENCE_BOUND: float = _core.DEFAULT_DIVERGENCE_BOUND
 
 
 def as_command(r: Any, q: int) -> np.ndarray:
@@ -141,12 +141,7 @@ def simulate(
     dt = as_positive("dt", dt)
     if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
-    if (
-        isinstance(record_every, bool)
-        or not isinstance(record_every, (int, np.integer))
-        or record_every < 1
-    ):
-        raise invalid("record_every", f"must be an integer >= 1, got {record_every!r}")
+    record_every = as_int("record_every", record_every, minimum=1)
     divergence_bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     # Beyond N + 1 every value records sample 0 alone: clamp, so a huge int

@@ -21,12 +21,12 @@ from .controllers import Controller
 from .errors import invalid
 from .plant import ActuatedPlant, Plant
 from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
-from .validation import as_array, as_nonnegative, as_positive, as_vector
+from .validation import as_array, as_int, as_nonnegative, as_positive, as_vector
 
 __all__ = ["SweepResult", "sweep", "monte_carlo", "expand_grid", "SWEEP_INDICES"]
 
 #: Upper bound on threads per chunk (a typo like 10**6 must not start a million threads).
-MAX_WORKERS = 1024
+MAX_WORKERS: int = _core.MAX_THREADS
 
 #: Default cap on the cases per thread of a chunk (the memory of one chunk).
 MAX_CASES_PER_THREAD = 256
@@ -429,13 +429,7 @@ def _columns(cases: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarray]:
 def _check_workers(workers: Any) -> int:
     if workers is None:
         workers = os.cpu_count() or 1
-    if (
-        isinstance(workers, bool)
-        or not isinstance(workers, (int, np.integer))
-        or not 1 <= workers <= MAX_WORKERS
-    ):
-        raise invalid("workers", f"must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
-    return int(workers)
+    return as_int("workers", workers, minimum=1, maximum=MAX_WORKERS)
 
 
 def _spans(total: int, workers: int, chunk_size: Any) -> list[tuple[int, int]]:
@@ -447,12 +441,7 @@ def _spans(total: int, workers: int, chunk_size: Any) -> list[tuple[int, int]]:
         # no thread idles at the end of a chunk.
         per_thread = math.ceil(total / (20 * workers))
         chunk_size = workers * min(max(2, per_thread), MAX_CASES_PER_THREAD)
-    if (
-        isinstance(chunk_size, bool)
-        or not isinstance(chunk_size, (int, np.integer))
-        or chunk_size < 1
-    ):
-        raise invalid("chunk_size", f"must be an integer >= 1, got {chunk_size!r}")
+    chunk_size = as_int("chunk_size", chunk_size, minimum=1)
     return [(i, min(i + chunk_size, total)) for i in range(0, total, chunk_size)]
 
 
@@ -716,10 +705,8 @@ def monte_carlo(
     >>> bool((a.metrics["MAE"] == b.metrics["MAE"]).all())
     True
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise invalid("n", f"must be an integer >= 1, got {n!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise invalid("seed", f"must be an integer >= 0, got {seed!r}")
+    n = as_int("n", n, minimum=1)
+    seed = as_int("seed", seed, minimum=0)
     omega_bound = as_nonnegative("omega_bound", omega_bound)
     base: Plant = case.plant
     if eps_range is None:

@@ -23,8 +23,9 @@ import sys
 from typing import Any
 
 from .atmosphere import similarity_scale
-from .baselines.statespace import BaselineInputError, LtiController
+from .baselines.statespace import LtiController
 from .controllers import StateSpaceController
+from .errors import invalid
 from .turbofan_model import CONDITIONS, TURBOFAN
 
 __all__ = ["KNOWN", "available", "turbofan_design", "turbofan_controller"]
@@ -71,7 +72,7 @@ def available() -> tuple:
 
 def _check_kind(kind: Any) -> str:
     if kind not in KNOWN:
-        raise BaselineInputError(f"controller must be one of {list(KNOWN)}, got {kind!r}")
+        raise invalid("controller", f"must be one of {list(KNOWN)}, got {kind!r}")
     return kind
 
 
@@ -93,7 +94,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
     Raises
     ------
-    BaselineInputError
+    InvalidInputError
         Unknown ``kind`` or ``condition``.
     MissingDependencyError
         The baseline's optional packages are not installed.
@@ -111,9 +112,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
     _check_kind(kind)
     if condition not in CONDITIONS:
-        raise BaselineInputError(
-            f"condition must be one of {sorted(CONDITIONS)}, got {condition!r}"
-        )
+        raise invalid("condition", f"must be one of {sorted(CONDITIONS)}, got {condition!r}")
     A, B = TURBOFAN["A"], TURBOFAN["B"]
     if kind == "lmi-ogsc":
         from .baselines.lmi import design_lmi_gain_scheduled

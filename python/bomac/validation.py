@@ -18,7 +18,9 @@ __all__ = [
     "as_array",
     "as_matrix",
     "as_vector",
+    "as_real",
     "as_positive",
+    "as_int",
     "as_nonnegative",
     "require_hurwitz",
     "require_spd",
@@ -117,6 +119,30 @@ def _as_scalar(name: str, value: Any) -> float:
     if not np.isfinite(out):
         raise invalid(name, f"must be finite, got {out}")
     return out
+
+
+def as_real(name: str, value: Any) -> float:
+    """A finite float (ints and 0-d arrays accepted, bools refused)."""
+    return _as_scalar(name, value)
+
+
+def as_int(name: str, value: Any, minimum: int = 0, maximum: int | None = None) -> int:
+    """An integer in [minimum, maximum] (a bool or a float, even 2.0, is refused).
+
+    Examples
+    --------
+    >>> as_int("workers", 2, minimum=1, maximum=1024)
+    2
+    >>> as_int("seed", -1)
+    Traceback (most recent call last):
+    ...
+    bomac._core.InvalidInputError: seed: must be an integer >= 0, got -1
+    """
+    ok = not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, np.integer))
+    if ok and value >= minimum and (maximum is None or value <= maximum):
+        return int(value)
+    want = f"in [{minimum}, {maximum}]" if maximum is not None else f">= {minimum}"
+    raise invalid(name, f"must be an integer {want}, got {value!r}")
 
 
 def as_positive(name: str, value: Any) -> float:

@@ -47,8 +47,10 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInputError, invalid
+from ..validation import as_matrix, as_positive, as_real
 from ._deps import require
-from .statespace import BaselineInputError, LtiController, _check_plant, _matrix, _positive
+from .statespace import LtiController, _check_plant
 
 __all__ = ["design_lmi_ogsc", "design_lmi_gain_scheduled", "GainScheduled", "lmi_controller"]
 
@@ -89,9 +91,9 @@ def lmi_controller(
     >>> c.is_stable(-I, I), bool(np.allclose(c.dc_gain(-I, I), I))
     (True, True)
     """
-    K_x = _matrix("K_x", K_x)
+    K_x = as_matrix("K_x", K_x)
     m, n = K_x.shape
-    K_i = _matrix("K_i", K_i, (m, n))
+    K_i = as_matrix("K_i", K_i, (m, n))
     I = np.eye(n)
     return LtiController(
         A_c=np.zeros((n, n)),
@@ -105,13 +107,13 @@ def lmi_controller(
 
 def _weight(name: str, value: Any, size: int) -> np.ndarray:
     if np.ndim(value) == 0:
-        v = _positive(name, value)
+        v = as_positive(name, value)
         return v * np.eye(size)
-    W = _matrix(name, value, (size, size))
+    W = as_matrix(name, value, (size, size))
     if not np.allclose(W, W.T, atol=1e-12 * max(1.0, np.abs(W).max())):
-        raise BaselineInputError(f"{name} must be symmetric")
+        raise invalid(name, "must be symmetric")
     if np.linalg.eigvalsh((W + W.T) / 2).min() <= 0:
-        raise BaselineInputError(f"{name} must be positive definite")
+        raise invalid(name, "must be positive definite")
     return (W + W.T) / 2
 
 
@@ -176,7 +178,7 @@ def design_lmi_ogsc(
     ------
     MissingDependencyError
         cvxpy is not installed.
-    BaselineInputError
+    InvalidInputError
         A bad argument.
     RuntimeError
         No solver found a feasible solution (region too tight).
@@ -203,22 +205,22 @@ def design_lmi_ogsc(
     A, B = _check_plant(A, B)
     n, m = B.shape
     na = 2 * n
-    decay = _positive("decay", decay)
-    radius = _positive("radius", radius)
+    decay = as_positive("decay", decay)
+    radius = as_positive("radius", radius)
     if radius <= decay:
-        raise BaselineInputError(f"radius must exceed decay ({radius} <= {decay})")
+        raise invalid("radius", f"must exceed decay ({radius} <= {decay})")
     try:
         damping_deg = float(damping_deg)
     except (TypeError, ValueError):
-        raise BaselineInputError(f"damping_deg must be a number, got {damping_deg!r}") from None
+        raise invalid("damping_deg", f"must be a number, got {damping_deg!r}") from None
     if not (0.0 < damping_deg < 90.0):
-        raise BaselineInputError(f"damping_deg must be in (0, 90) degrees, got {damping_deg}")
-    strictness = _positive("strictness", strictness)
+        raise invalid("damping_deg", f"must be in (0, 90) degrees, got {damping_deg}")
+    strictness = as_positive("strictness", strictness)
     theta = np.deg2rad(damping_deg)
     Qx = _weight("state_weight", state_weight, n)
     Qi = _weight("integral_weight", integral_weight, n)
     R = _weight("control_weight", control_weight, m)
-    Bw = np.eye(na) if disturbance is None else _matrix("disturbance", disturbance, (na, None))
+    Bw = np.eye(na) if disturbance is None else as_matrix("disturbance", disturbance, (na, None))
 
     A_a = np.block([[A, np.zeros((n, n))], [-np.eye(n), np.zeros((n, n))]])
     B_a = np.vstack([B, np.zeros((n, m))])
@@ -356,12 +358,7 @@ class GainScheduled:
 
     def gains(self, value: float) -> tuple[np.ndarray, np.ndarray]:
         """(K_x, K_i) at the scheduling value (piecewise linear, clamped)."""
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise BaselineInputError(f"value must be a real number, got {value!r}") from None
-        if not np.isfinite(v):
-            raise BaselineInputError(f"value must be finite, got {value!r}")
+        v = as_real("value", value)
         vals = self.values
         if len(vals) == 1 or v <= vals[0]:
             return self.K_x[0].copy(), self.K_i[0].copy()
@@ -414,7 +411,7 @@ def design_lmi_gain_scheduled(
 
     Raises
     ------
-    BaselineInputError
+    InvalidInputError
         Empty or malformed ``conditions``, repeated scheduling values, or a
         bad plant (the message names the condition).
 
@@ -433,34 +430,34 @@ def design_lmi_gain_scheduled(
     (True, True)
     """
     if not isinstance(conditions, Mapping) or len(conditions) == 0:
-        raise BaselineInputError("conditions must be a non-empty dict {name: (A, B, sched_value)}")
+        raise invalid("conditions", "must be a non-empty dict {name: (A, B, sched_value)}")
     rows = []
     for cname, spec in conditions.items():
         try:
             A, B, sv = spec
         except (TypeError, ValueError):
-            raise BaselineInputError(
-                f"conditions[{cname!r}] must be a tuple (A, B, sched_value)"
+            raise invalid(
+                "conditions", f"[{cname!r}] must be a tuple (A, B, sched_value)"
             ) from None
         try:
             sv = float(sv)
         except (TypeError, ValueError):
-            raise BaselineInputError(
-                f"conditions[{cname!r}]: sched_value must be a number, got {sv!r}"
+            raise invalid(
+                "conditions", f"[{cname!r}]: sched_value must be a number, got {sv!r}"
             ) from None
         if not np.isfinite(sv):
-            raise BaselineInputError(f"conditions[{cname!r}]: sched_value must be finite")
+            raise invalid("conditions", f"[{cname!r}]: sched_value must be finite")
         rows.append((sv, str(cname), A, B))
     rows.sort(key=lambda r: r[0])
     vals = np.array([r[0] for r in rows])
     if np.any(np.diff(vals) == 0):
-        raise BaselineInputError("conditions: scheduling values must be distinct")
+        raise invalid("conditions", "scheduling values must be distinct")
     designs = {}
     for sv, cname, A, B in rows:
         try:
             designs[cname] = design_lmi_ogsc(A, B, name=name, **design_kwargs)
-        except BaselineInputError as exc:
-            raise BaselineInputError(f"conditions[{cname!r}]: {exc}") from None
+        except InvalidInputError as exc:
+            raise invalid("conditions", f"[{cname!r}]: {exc}") from None
         designs[cname].info["schedule_value"] = sv
         designs[cname].info["condition"] = cname
     names = [r[1] for r in rows]

@@ -68,8 +68,10 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import invalid
+from ..validation import as_int, as_nonnegative, as_positive
 from ._deps import require
-from .statespace import BaselineInputError, LtiController, _check_plant, _positive
+from .statespace import LtiController, _check_plant
 
 __all__ = ["design_mu", "mu_generalized_plant", "error_feedback_controller"]
 
@@ -139,13 +141,13 @@ def _weights_dict(
     uncertainty_tau,
 ) -> dict:
     return {
-        "bandwidth": _positive("bandwidth", bandwidth),
-        "peak_sensitivity": _positive("peak_sensitivity", peak_sensitivity),
-        "low_freq_leak": _positive("low_freq_leak", low_freq_leak),
-        "effort_weight": _positive("effort_weight", effort_weight),
-        "uncertainty_low": _positive("uncertainty_low", uncertainty_low),
-        "uncertainty_high": _positive("uncertainty_high", uncertainty_high),
-        "uncertainty_tau": _positive("uncertainty_tau", uncertainty_tau),
+        "bandwidth": as_positive("bandwidth", bandwidth),
+        "peak_sensitivity": as_positive("peak_sensitivity", peak_sensitivity),
+        "low_freq_leak": as_positive("low_freq_leak", low_freq_leak),
+        "effort_weight": as_positive("effort_weight", effort_weight),
+        "uncertainty_low": as_positive("uncertainty_low", uncertainty_low),
+        "uncertainty_high": as_positive("uncertainty_high", uncertainty_high),
+        "uncertainty_tau": as_positive("uncertainty_tau", uncertainty_tau),
     }
 
 
@@ -501,7 +503,7 @@ def design_mu(
     ------
     MissingDependencyError
         python-control, slycot, cvxpy or dkpy is not installed.
-    BaselineInputError
+    InvalidInputError
         A bad argument.
     RuntimeError
         The synthesis or the order reduction failed.
@@ -527,7 +529,7 @@ def design_mu(
     """
     t0 = time.perf_counter()
     if method not in ("dk-iteration", "hinf-mixsyn"):
-        raise BaselineInputError(f"method must be 'dk-iteration' or 'hinf-mixsyn', got {method!r}")
+        raise invalid("method", f"must be 'dk-iteration' or 'hinf-mixsyn', got {method!r}")
     # dkpy (and its cvxpy) is needed by both methods: it also evaluates μ.
     control, slycot, _cvxpy, dkpy = require(["control", "slycot", "cvxpy", "dkpy"], _WHAT)
     A, B = _check_plant(A, B)
@@ -542,9 +544,9 @@ def design_mu(
         uncertainty_tau,
     )
     omega = _check_mu_options(w, omega, max_iterations, fit_order, max_order, n)
-    gamma_margin = _positive("gamma_margin", gamma_margin, allow_zero=True)
-    mu_rtol = _positive("mu_rtol", mu_rtol, allow_zero=True)
-    reduce_mu_tol = _positive("reduce_mu_tol", reduce_mu_tol, allow_zero=True)
+    gamma_margin = as_nonnegative("gamma_margin", gamma_margin)
+    mu_rtol = as_nonnegative("mu_rtol", mu_rtol)
+    reduce_mu_tol = as_nonnegative("reduce_mu_tol", reduce_mu_tol)
 
     P = control.ss(*mu_generalized_plant(A, B, w))
     blocks = [dkpy.ComplexFullBlock(1, 1) for _ in range(m)] + [dkpy.ComplexFullBlock(n, n + m)]
@@ -579,21 +581,17 @@ def _check_mu_options(
 ) -> np.ndarray:
     """design_mu's option checks; returns the sorted frequency grid."""
     if w["low_freq_leak"] >= 1:
-        raise BaselineInputError(
-            "low_freq_leak must be < 1 (it is A_ε, the inverse DC gain of W_p)"
-        )
+        raise invalid("low_freq_leak", "must be < 1 (it is A_ε, the inverse DC gain of W_p)")
     if omega is None:
         omega = np.logspace(-2, 3, 31)
     omega = np.asarray(omega, dtype=float).ravel()
     if omega.size < 3 or not np.all(np.isfinite(omega)) or np.any(omega <= 0):
-        raise BaselineInputError("omega must hold at least 3 positive finite frequencies")
-    for nm, v, lo in (("max_iterations", max_iterations, 1), ("fit_order", fit_order, 0)):
-        if not isinstance(v, (int, np.integer)) or v < lo:
-            raise BaselineInputError(f"{nm} must be an integer >= {lo}, got {v!r}")
-    if max_order is not None and (not isinstance(max_order, (int, np.integer)) or max_order < n):
-        raise BaselineInputError(
-            f"max_order must be an integer >= n = {n} (the integrators), got {max_order!r}"
-        )
+        raise invalid("omega", "must hold at least 3 positive finite frequencies")
+    as_int("max_iterations", max_iterations, minimum=1)
+    as_int("fit_order", fit_order, minimum=0)
+    if max_order is not None:
+        # at least the n integrators
+        as_int("max_order", max_order, minimum=n)
     return np.sort(omega)
 
 

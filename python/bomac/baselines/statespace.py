@@ -7,7 +7,17 @@ Both of the paper's baselines (the LMI gain-scheduled state feedback and the
     v   = C_c x_c + D_c [r; x]
 
 ``r`` (q) is the command, ``x`` (n) the measured plant state and ``v`` (m) the
-actuator command.  This module depends on numpy only.
+actuator command.  This module depends on numpy and on bomac's errors and
+validation only.
+
+Examples
+--------
+>>> from bomac.baselines import BaselineInputError, lmi_controller
+>>> try:
+...     lmi_controller([[1.0, 2.0]], [[1.0]])
+... except BaselineInputError as exc:
+...     print(exc, "|", exc.name, isinstance(exc, ValueError))
+K_i: expected shape (1, 2), got (1, 1) | K_i True
 """
 
 from __future__ import annotations
@@ -17,78 +27,37 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInputError, invalid
+from ..validation import as_matrix, as_positive
+
 __all__ = ["BaselineInputError", "LtiController"]
 
 
-class BaselineInputError(ValueError):
-    """An argument given to a baseline design function is not acceptable.
-
-    The message names the argument and says what is wrong with it. It is a
-    :class:`ValueError`.
-
-    Examples
-    --------
-    >>> from bomac.baselines import BaselineInputError, lmi_controller
-    >>> try:
-    ...     lmi_controller([[1.0, 2.0]], [[1.0]])
-    ... except BaselineInputError as exc:
-    ...     print(exc, isinstance(exc, ValueError))
-    K_i must have shape (1, 2), got (1, 1) True
-    """
-
-
-# --------------------------------------------------------------------------
-# validation helpers (shared by lmi.py and mu.py)
-# --------------------------------------------------------------------------
-def _matrix(name: str, value: Any, shape: tuple | None = None) -> np.ndarray:
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise BaselineInputError(f"{name} must be a real numeric matrix ({exc})") from None
-    if arr.ndim != 2:
-        raise BaselineInputError(f"{name} must be 2-D, got shape {arr.shape}")
-    if shape is not None:
-        for want, got in zip(shape, arr.shape):
-            if want is not None and want != got:
-                raise BaselineInputError(
-                    f"{name} must have shape {tuple('*' if s is None else s for s in shape)}, "
-                    f"got {arr.shape}"
-                )
-    if not np.all(np.isfinite(arr)):
-        raise BaselineInputError(f"{name} must be finite (has NaN or inf)")
-    return arr
-
-
-def _positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise BaselineInputError(f"{name} must be a real number, got {value!r}") from None
-    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        raise BaselineInputError(
-            f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {value!r}"
-        )
-    return v
+#: The error of a bad argument to a baseline design function: bomac's own
+#: :class:`~bomac.InvalidInputError` (a :class:`ValueError` carrying ``.name``),
+#: under the name earlier releases gave it.
+BaselineInputError = InvalidInputError
 
 
 def _check_plant(A: Any, B: Any, *, need_rank_n: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Validate the nominal plant ẋ = A x + B u for integral tracking of every state."""
-    A = _matrix("A", A)
+    A = as_matrix("A", A)
     n = A.shape[0]
     if A.shape != (n, n) or n == 0:
-        raise BaselineInputError(f"A must be square and non-empty, got shape {A.shape}")
-    B = _matrix("B", B, (n, None))
+        raise invalid("A", f"must be square and non-empty, got shape {A.shape}")
+    B = as_matrix("B", B, (n, None), allow_empty=True)
     m = B.shape[1]
     if m == 0:
-        raise BaselineInputError("B must have at least one column")
+        raise invalid("B", "must have at least one column")
     if np.linalg.matrix_rank(B) < m:
-        raise BaselineInputError(f"B must have full column rank m = {m}")
+        raise invalid("B", f"must have full column rank m = {m}")
     if np.linalg.matrix_rank(A) < n:
-        raise BaselineInputError("A must be invertible")
+        raise invalid("A", "must be invertible")
     if need_rank_n and np.linalg.matrix_rank(B) < n:
-        raise BaselineInputError(
+        raise invalid(
+            "B",
             f"integral action on all n = {n} states needs rank(B) = n, "
-            f"but B is {n}x{m} with rank {np.linalg.matrix_rank(B)}"
+            f"but B is {n}x{m} with rank {np.linalg.matrix_rank(B)}",
         )
     return A, B
 
@@ -137,14 +106,14 @@ class LtiController:
             self.A_c = self.A_c.reshape(0, 0)
         nc = self.A_c.shape[0] if self.A_c.ndim == 2 else -1
         if self.A_c.ndim != 2 or self.A_c.shape != (nc, nc):
-            raise BaselineInputError(f"A_c must be square, got shape {self.A_c.shape}")
-        self.D_c = _matrix("D_c", self.D_c)
+            raise invalid("A_c", f"must be square, got shape {self.A_c.shape}")
+        self.D_c = as_matrix("D_c", self.D_c, allow_empty=True)
         m, ni = self.D_c.shape
         self.B_c = np.array(self.B_c, dtype=float).reshape(nc, ni)
         self.C_c = np.array(self.C_c, dtype=float).reshape(m, nc)
         for nm in ("A_c", "B_c", "C_c"):
             if not np.all(np.isfinite(getattr(self, nm))):
-                raise BaselineInputError(f"{nm} must be finite (has NaN or inf)")
+                raise invalid(nm, "must be finite (has NaN or inf)")
 
     # ---- sizes ---------------------------------------------------------
     @property
@@ -165,17 +134,18 @@ class LtiController:
     def _split(self, n: int):
         q = self.n_inputs - n
         if q < 0:
-            raise BaselineInputError(
-                f"plant has n = {n} states but the controller has only {self.n_inputs} inputs"
+            raise invalid(
+                "A",
+                f"the plant has n = {n} states but the controller has only {self.n_inputs} inputs",
             )
         return q, self.B_c[:, :q], self.B_c[:, q:], self.D_c[:, :q], self.D_c[:, q:]
 
     def _plant(self, A: Any, B: Any):
-        A = _matrix("A", A)
+        A = as_matrix("A", A)
         n = A.shape[0]
         if A.shape != (n, n):
-            raise BaselineInputError(f"A must be square, got shape {A.shape}")
-        B = _matrix("B", B, (n, self.n_outputs))
+            raise invalid("A", f"must be square, got shape {A.shape}")
+        B = as_matrix("B", B, (n, self.n_outputs))
         return A, B
 
     # ---- simulation helpers -------------------------------------------
@@ -218,8 +188,8 @@ class LtiController:
         """
         A, B = self._plant(A, B)
         n, m = B.shape
-        eps = _positive("eps", eps)
-        M = _matrix("M", M, (m, m))
+        eps = as_positive("eps", eps)
+        M = as_matrix("M", M, (m, m))
         q, B_r, B_x, D_r, D_x = self._split(n)
         nc = self.n_states
         E = eps * M

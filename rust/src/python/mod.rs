@@ -148,6 +148,28 @@ impl LawCore {
 }
 
 /// Numpy arrays of a recording, time first, as a dict of the names of the public API.
+/// The arrays `recording_dict` hands to Python, in its order; Python's
+/// `SimulationResult` adds `r` and takes its field list from this one.
+pub const RECORDED_FIELDS: [&str; 17] = [
+    "t",
+    "x",
+    "u",
+    "v",
+    "x_m",
+    "x_hat",
+    "e",
+    "e_P",
+    "dK_x",
+    "dK_r",
+    "Omega_P",
+    "Lambda_hat",
+    "y",
+    "y_m",
+    "z",
+    "u_at_limit",
+    "u_rate_limited",
+];
+
 fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, PyDict>> {
     let (n, m, q, len) = (rec.n, rec.m, rec.q, rec.len);
     let out = PyDict::new(py);
@@ -185,6 +207,7 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
         flags.shrink_to_fit();
         out.set_item(name, PyArray1::from_vec(py, flags).reshape([len, m])?)?;
     }
+    debug_assert_eq!(out.len(), RECORDED_FIELDS.len());
     Ok(out)
 }
 
@@ -195,7 +218,7 @@ type Simulated<'py> = (Bound<'py, PyDict>, Option<(usize, f64, String)>);
 /// (step, t, message); a diverged run still returns what was computed.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (plant, law, r, x0, dt, hold="linear", record_every=1, divergence_bound=1e6,
+#[pyo3(signature = (plant, law, r, x0, dt, hold="linear", record_every=1, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
                     d=None))]
 fn simulate<'py>(
     py: Python<'py>,
@@ -265,5 +288,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add(
+        "DEFAULT_DIVERGENCE_BOUND",
+        crate::simulate::DEFAULT_DIVERGENCE_BOUND,
+    )?;
+    m.add("MAX_THREADS", crate::sweep::MAX_THREADS)?;
+    m.add(
+        "RECORDED_FIELDS",
+        pyo3::types::PyTuple::new(py, RECORDED_FIELDS)?,
+    )?;
     Ok(())
 }

@@ -139,7 +139,7 @@ pub struct ClosedLoopCore {
 #[pymethods]
 impl ClosedLoopCore {
     #[new]
-    #[pyo3(signature = (plant, law, dt, x0, divergence_bound=1e6))]
+    #[pyo3(signature = (plant, law, dt, x0, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
     fn new(
         plant: &PlantCore,
         law: &LawCore,
@@ -266,7 +266,7 @@ pub struct RealTimeCore {
 #[pymethods]
 impl RealTimeCore {
     #[new]
-    #[pyo3(signature = (law, dt, x0, divergence_bound=1e6))]
+    #[pyo3(signature = (law, dt, x0, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
     fn new(
         law: &LawCore,
         dt: f64,

@@ -15,7 +15,7 @@ use std::time::Duration;
 /// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=1e6))]
+#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
 pub fn sweep<'py>(
     py: Python<'py>,
     cases: Vec<(PyRef<'py, PlantCore>, PyRef<'py, LawCore>)>,
