@@ -26,6 +26,15 @@ SCRIPT = textwrap.dedent("""
         bomac.sweep(case.plant, case.controller, r, 1e-3, progress=False, workers=2,
                     grid={"controller.gamma": np.linspace(0, 0.01, 40)},
                     chunk_size=chunk_size)
+    def long_sweep_on_threads():
+        # Executor threads get no signal: the chunks running there must stop
+        # too, or leaving the with-block waits for them.
+        from concurrent.futures import ThreadPoolExecutor
+        r = np.zeros((200_001, 2))
+        with ThreadPoolExecutor(2) as ex:
+            bomac.sweep(case.plant, case.controller, r, 1e-3, progress=False, workers=1,
+                        grid={"controller.gamma": np.linspace(0, 0.01, 40)},
+                        chunk_size=4, executor=ex)
     def long_monte_carlo():
         bomac.monte_carlo(bomac.presets.turbofan("slc", t_end=200.0), n=40, seed=1,
                           workers=2, progress=False)
@@ -38,6 +47,7 @@ SCRIPT = textwrap.dedent("""
             "sweep, one chunk": lambda: long_sweep(40),
             "sweep, chunks of 2": lambda: long_sweep(2),
             "sweep, default chunks": lambda: long_sweep(None),
+            "sweep, thread-pool executor": long_sweep_on_threads,
             "monte_carlo": long_monte_carlo,
             "reproduce": long_reproduce}[WHAT]
     threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
@@ -57,6 +67,7 @@ SCRIPT = textwrap.dedent("""
         "sweep, one chunk",
         "sweep, chunks of 2",
         "sweep, default chunks",
+        "sweep, thread-pool executor",
         "monte_carlo",
         "reproduce",
     ],

@@ -20,6 +20,7 @@ __all__ = [
     "ClosedLoopCore",
     "RealTimeCore",
     "simulate",
+    "interrupt_runs",
     "sweep",
     "engine_trim",
     "engine_linearize",
@@ -228,3 +229,5 @@ def engine_linearize(
     health: tuple[float, float, float, float] = ...,
     delta: float = ...,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def interrupt_runs(stop: bool) -> None:
+    """Raise or lower the interruption flag every run in this process polls."""

@@ -9,8 +9,9 @@ from __future__ import annotations
 import math
 import operator
 import os
+import time
 from abc import abstractmethod
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, MutableMapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, overload
 
@@ -69,7 +70,7 @@ class SweepResult:
     (['IAE', 'ITAE', 'MAE', 'RMSE', 'max_abs_error'], (2, 2))
     """
 
-    params: dict[str, np.ndarray]
+    params: MutableMapping[str, np.ndarray]
     metrics: dict[str, np.ndarray]
     diverged: np.ndarray
     diverged_t: np.ndarray
@@ -198,6 +199,14 @@ class LazyCases(Sequence[dict[str, Any]]):
     def columns(self) -> dict[str, np.ndarray]:
         """Name → value per case (as :attr:`SweepResult.params`)."""
 
+    def column_names(self) -> list[str]:
+        """The swept names, in :meth:`columns` order."""
+        return list(self.case(0)) if len(self) else []
+
+    def column(self, name: str) -> np.ndarray:
+        """One entry of :meth:`columns`, built alone."""
+        return self.columns()[name]
+
     @overload
     def __getitem__(self, i: int) -> dict[str, Any]: ...
 
@@ -244,19 +253,23 @@ class GridCases(LazyCases):
             for name, vals, stride in zip(self.names, self.values, self.strides)
         }
 
+    def column_names(self) -> list[str]:
+        return list(self.names)
+
+    def column(self, name: str) -> np.ndarray:
+        j = self.names.index(name)
+        vals, stride = self.values[j], self.strides[j]
+        col = _param_array(vals)
+        if len(col) == self._count:
+            return col
+        # Each value repeated stride times, that block tiled: one allocation.
+        outer = self._count // (len(vals) * stride)
+        tiled = np.empty((outer, len(vals), stride, *col.shape[1:]), dtype=col.dtype)
+        tiled[...] = col[None, :, None]
+        return tiled.reshape(self._count, *col.shape[1:])
+
     def columns(self) -> dict[str, np.ndarray]:
-        out = {}
-        for name, vals, stride in zip(self.names, self.values, self.strides):
-            col = _param_array(vals)
-            if len(col) == self._count:
-                out[name] = col
-                continue
-            # Each value repeated stride times, that block tiled: one allocation.
-            outer = self._count // (len(vals) * stride)
-            tiled = np.empty((outer, len(vals), stride, *col.shape[1:]), dtype=col.dtype)
-            tiled[...] = col[None, :, None]
-            out[name] = tiled.reshape(self._count, *col.shape[1:])
-        return out
+        return {name: self.column(name) for name in self.names}
 
 
 class ColumnCases(LazyCases):
@@ -282,6 +295,49 @@ class ColumnCases(LazyCases):
 
     def columns(self) -> dict[str, np.ndarray]:
         return dict(self._columns)
+
+
+class ParamColumns(MutableMapping[str, np.ndarray]):
+    """:attr:`SweepResult.params` of a study whose cases are built on demand:
+    each column is built when first read, so a large study holds no column
+    nobody asked for.
+
+    Examples
+    --------
+    >>> params = ParamColumns(GridCases(["a"], [[1.0, 2.0]]))
+    >>> list(params), params["a"].tolist()
+    (['a'], [1.0, 2.0])
+    """
+
+    def __init__(self, source: LazyCases):
+        self._source = source
+        self._names = source.column_names()
+        self._built: dict[str, np.ndarray] = {}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self._built:
+            if name not in self._names:
+                raise KeyError(name)
+            self._built[name] = self._source.column(name)
+        return self._built[name]
+
+    def __setitem__(self, name: str, value: np.ndarray) -> None:
+        if name not in self._names:
+            self._names.append(name)
+        self._built[name] = value
+
+    def __delitem__(self, name: str) -> None:
+        self._names.remove(name)
+        self._built.pop(name, None)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(list(self._names))
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __repr__(self) -> str:
+        return f"ParamColumns({self._names})"
 
 
 def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
@@ -354,15 +410,44 @@ def _run_spans(
             pending.append((span, executor.submit(_run_chunk, chunk(span), *args)))
             if len(pending) >= MAX_IN_FLIGHT:
                 done_span, fut = pending.popleft()
-                store(done_span, fut.result())
+                store(done_span, _result(fut))
         while pending:
             done_span, fut = pending.popleft()
-            store(done_span, fut.result())
-    except BaseException:
+            store(done_span, _result(fut))
+    except BaseException as exc:
         # Ctrl-C or a failed chunk: the chunks not yet started never run.
         for _, fut in pending:
             fut.cancel()
+        if isinstance(exc, KeyboardInterrupt):
+            _stop_running(pending)
         raise
+
+
+def _result(fut: Any, poll_s: float = 0.05) -> Any:
+    """``fut.result()``, waited for in short slices: a SIGINT that the OS hands
+    to a worker thread wakes nobody blocked on a lock, so the main thread
+    returns to Python often enough to run the KeyboardInterrupt handler."""
+    while True:
+        try:
+            return fut.result(timeout=poll_s)
+        except TimeoutError:
+            continue
+
+
+def _stop_running(pending: Iterable[tuple[Any, Any]], wait_s: float = 0.3) -> None:
+    """After Ctrl-C: chunks already running in this process's executor
+    threads (which receive no signal) stop at their next poll of the shared
+    flag; it is lowered once they have, or after ``wait_s``."""
+    _core.interrupt_runs(True)
+    try:
+        deadline = time.monotonic() + wait_s
+        for _, fut in pending:
+            try:
+                fut.result(timeout=max(0.0, deadline - time.monotonic()))
+            except BaseException:
+                pass  # stopped, cancelled or failed: all that matters is that it ended
+    finally:
+        _core.interrupt_runs(False)
 
 
 def _run_chunk(
@@ -591,7 +676,7 @@ def sweep(
         _run_spans(executor, spans, chunk, args, store)
 
     return SweepResult(
-        params=_columns(case_seq),
+        params=ParamColumns(case_seq) if isinstance(case_seq, LazyCases) else _columns(case_seq),
         metrics={k: out[k] for k in SWEEP_INDICES},
         diverged=out["diverged"],
         diverged_t=out["diverged_t"],
@@ -621,6 +706,47 @@ def _random_omega(
     )
 
 
+class ScaledDraws(LazyCases):
+    """Monte Carlo draws of the true plant: (s·A, s·B, Ω*, ε) per draw, with
+    only s, Ω* and ε stored (s·A and s·B are built when read).
+
+    Examples
+    --------
+    >>> cases = ScaledDraws(np.eye(2), np.eye(2), np.array([0.5, 1.0]),
+    ...                     np.zeros((2, 2, 2)), np.array([0.1, 0.2]))
+    >>> cases[0]["plant.A"].tolist(), float(cases[1]["plant.eps"])
+    ([[0.5, 0.0], [0.0, 0.5]], 0.2)
+    >>> cases.column("plant.B").shape
+    (2, 2, 2)
+    """
+
+    NAMES = ("plant.A", "plant.B", "plant.Omega", "plant.eps")
+
+    def __init__(
+        self, A: np.ndarray, B: np.ndarray, scales: np.ndarray, omega: np.ndarray, eps: np.ndarray
+    ):
+        self.A, self.B, self.scales, self.omega, self.eps = A, B, scales, omega, eps
+
+    def __len__(self) -> int:
+        return len(self.scales)
+
+    def case(self, i: int) -> dict[str, Any]:
+        s = self.scales[i]
+        return dict(zip(self.NAMES, (s * self.A, s * self.B, self.omega[i], self.eps[i])))
+
+    def column_names(self) -> list[str]:
+        return list(self.NAMES)
+
+    def column(self, name: str) -> np.ndarray:
+        if name in ("plant.A", "plant.B"):
+            base = self.A if name == "plant.A" else self.B
+            return self.scales[:, None, None] * base
+        return {"plant.Omega": self.omega, "plant.eps": self.eps}[name]
+
+    def columns(self) -> dict[str, np.ndarray]:
+        return {name: self.column(name) for name in self.NAMES}
+
+
 def _draw_plants(
     rng: np.random.Generator,
     base: Plant,
@@ -628,20 +754,17 @@ def _draw_plants(
     omega_bound: float,
     eps_range: tuple[float, float],
     scale_range: tuple[float, float],
-) -> tuple[ColumnCases, np.ndarray]:
+) -> ScaledDraws:
     """``n`` draws of the true plant, in arrays of one row per draw (no object
-    per draw), and the scale of each."""
-    A = np.empty((n, *base.A.shape))
-    B = np.empty((n, *base.B.shape))
+    per draw)."""
     omega = np.empty((n, *base.B.shape))
     eps, scales = np.empty(n), np.empty(n)
     for i in range(n):
         s = rng.uniform(*scale_range)
-        A[i], B[i] = s * base.A, s * base.B
-        omega[i] = _random_omega(rng, A[i], B[i], base.Lambda, omega_bound)
+        omega[i] = _random_omega(rng, s * base.A, s * base.B, base.Lambda, omega_bound)
         eps[i] = rng.uniform(*eps_range)
         scales[i] = s
-    return ColumnCases({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps}), scales
+    return ScaledDraws(base.A, base.B, scales, omega, eps)
 
 
 def _positive_range(name: str, value: Any) -> tuple[float, float]:
@@ -713,7 +836,7 @@ def monte_carlo(
         eps_range = (0.5 * base.eps, base.eps)
     lo, hi = _positive_range("eps_range", eps_range)
     s_lo, s_hi = _positive_range("scale_range", scale_range)
-    draws, scales = _draw_plants(
+    draws = _draw_plants(
         np.random.default_rng(int(seed)), base, int(n), omega_bound, (lo, hi), (s_lo, s_hi)
     )
     sweep_kw.setdefault("scale", getattr(case, "design_x", None))
@@ -729,5 +852,5 @@ def monte_carlo(
         executor=executor,
         **sweep_kw,
     )
-    res.params["scale"] = scales
+    res.params["scale"] = draws.scales
     return res

@@ -262,3 +262,8 @@ class LruCache:
             while len(self._items) > self._size:
                 self._items.popitem(last=False)
         return value
+
+    def clear(self) -> None:
+        """Forget every cached value (benchmarks time the uncached work)."""
+        with self._lock:
+            self._items.clear()

@@ -94,7 +94,42 @@ pub(crate) fn set_interrupted() {
     INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
 }
 
-/// Clears the flag at the start of a run from Python.
-pub(crate) fn clear_interrupted() {
-    INTERRUPTED.store(false, std::sync::atomic::Ordering::Relaxed);
+/// Clears the flag at the start of a run from Python's main thread, the one
+/// that receives Ctrl-C. A run in another thread (a thread-pool executor's
+/// chunk) leaves it: a chunk that starts after the caller was interrupted
+/// must stop too, not wipe out the interruption.
+pub(crate) fn clear_interrupted(py: Python<'_>) {
+    if is_main_thread(py) {
+        INTERRUPTED.store(false, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Python's main thread, as Rust knows it: recorded when `_core` is imported
+/// there, so a run can tell without executing Python code (which could run,
+/// and here swallow, a pending KeyboardInterrupt).
+static MAIN_THREAD: std::sync::OnceLock<std::thread::ThreadId> = std::sync::OnceLock::new();
+
+/// Records the calling thread as the main one if Python says it is (at import).
+pub(crate) fn note_main_thread(py: Python<'_>) -> PyResult<()> {
+    let threading = py.import("threading")?;
+    let current = threading.call_method0("current_thread")?;
+    if current.is(&threading.call_method0("main_thread")?) {
+        let _ = MAIN_THREAD.set(std::thread::current().id());
+    }
+    Ok(())
+}
+
+fn is_main_thread(_py: Python<'_>) -> bool {
+    // Imported outside the main thread: every thread clears, as before.
+    MAIN_THREAD
+        .get()
+        .is_none_or(|id| *id == std::thread::current().id())
+}
+
+/// Raises (`stop=True`) or lowers the interruption flag that every run in
+/// this process polls: Python's sweep raises it on Ctrl-C so that chunks
+/// running in executor threads stop, and lowers it once they have.
+#[pyfunction]
+pub fn interrupt_runs(stop: bool) {
+    INTERRUPTED.store(stop, std::sync::atomic::Ordering::Relaxed);
 }

@@ -257,7 +257,7 @@ fn simulate<'py>(
     let mut opts = RunOptions::new(dt, hold);
     opts.divergence_bound = divergence_bound;
     opts.interrupt = Some(errors::python_interrupt);
-    errors::clear_interrupted();
+    errors::clear_interrupted(py);
     let outcome = detached(py, move || -> crate::Result<_> {
         let mut stepper = Stepper::new(cl, &x0)?;
         run_simulation(
@@ -277,6 +277,7 @@ fn simulate<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    errors::note_main_thread(py)?;
     m.add("InvalidInputError", py.get_type::<InvalidInputError>())?;
     m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
     m.add_class::<PlantCore>()?;
@@ -284,6 +285,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<realtime::ClosedLoopCore>()?;
     m.add_class::<realtime::RealTimeCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(errors::interrupt_runs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;

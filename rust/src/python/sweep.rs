@@ -59,7 +59,7 @@ pub fn sweep<'py>(
     let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
     opts.divergence_bound = divergence_bound;
     opts.interrupt = Some(super::errors::flag_interrupt);
-    super::errors::clear_interrupted();
+    super::errors::clear_interrupted(py);
     // Indices are per tracked output.
     let n = loops
         .first()
