@@ -10,8 +10,9 @@ Examples
 (1001, 2)
 """
 
-from . import analysis, casefile, commands, engine, metrics, presets
+from . import accuracy, analysis, casefile, commands, engine, metrics, presets
 from ._core import __version__
+from .accuracy import DtChoice, ErrorEstimate, estimate_error, suggest_dt
 from .case import Case
 from .casefile import load_case, loads_case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
@@ -28,7 +29,12 @@ from .sweep import SweepResult, monte_carlo, sweep
 
 __all__ = [
     "__version__",
+    "accuracy",
     "analysis",
+    "DtChoice",
+    "ErrorEstimate",
+    "estimate_error",
+    "suggest_dt",
     "Bomac",
     "Case",
     "casefile",
