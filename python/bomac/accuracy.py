@@ -96,7 +96,7 @@ class ErrorEstimate:
     >>> import bomac
     >>> case = bomac.presets.turbofan("slc", t_end=3.0)
     >>> est = bomac.estimate_error(case.plant, case.controller, case.r, dt=case.dt)
-    >>> sorted(est.as_dict()), est.units
+    >>> list(est.as_dict()), est.units
     (['N_f', 'N_c'], ('rpm', 'rpm'))
     >>> bool(est.meets(1e-3)), est.signals["dK_x"].shape
     (True, (2, 2))
