@@ -304,12 +304,14 @@ def _richardson(
         for name in SIGNALS
         if getattr(coarse, name).size
     }
-    dy = np.abs(coarse.y - fine.y) * coarse.outputs.scale_array[None, :]
+    outputs = coarse.outputs
+    assert outputs is not None  # filled in by SimulationResult itself
+    dy = np.abs(coarse.y - fine.y) * outputs.scale_array[None, :]
     worst = np.argmax(dy, axis=0)
     return ErrorEstimate(
         dt=dt,
         hold=hold,
-        outputs=coarse.outputs,
+        outputs=outputs,
         output_error=factor * dy[worst, np.arange(dy.shape[1])],
         t_worst=coarse.t[worst],
         signals=signals,
