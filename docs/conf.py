@@ -43,7 +43,7 @@ html_static_path: list[str] = []
 
 #: The public submodules that have a page under api/ (the names of
 #: bomac.__all__ and of each of these modules' __all__ must all be documented).
-SUBMODULES = ("presets", "commands", "metrics", "casefile", "engine", "plot", "report",
+SUBMODULES = ("presets", "commands", "metrics", "accuracy", "casefile", "engine", "plot", "report",
               "baselines", "sweep", "design", "results", "nonlinear", "realtime",
               "controllers", "plant", "signals", "atmosphere")
 

@@ -83,13 +83,13 @@ class ErrorEstimate:
     outputs : Signals
         Names, units and scales of the tracked outputs.
     output_error : (q,) ndarray
-        Largest estimated |error| of each tracked output over the samples,
+        Largest estimated absolute error of each tracked output over the samples,
         in its physical units (normalised × design value).
     t_worst : (q,) ndarray
         Time of that largest error, s.
     signals : dict of str to ndarray
         Every recorded signal (``"x"``, ``"u"``, ``"dK_x"``, …) → largest
-        estimated |error| per entry, normalised units, shaped like one sample.
+        estimated absolute error per entry, normalised units, shaped like one sample.
 
     Examples
     --------
@@ -115,7 +115,7 @@ class ErrorEstimate:
         return self.outputs.units
 
     def as_dict(self) -> dict[str, float]:
-        """Output name → largest estimated |error|, physical units."""
+        """Output name → largest estimated absolute error, physical units."""
         return {n: float(e) for n, e in zip(self.outputs.names, self.output_error)}
 
     def meets(self, tol: Any) -> bool:
@@ -238,7 +238,7 @@ def estimate_error(
     Returns
     -------
     ErrorEstimate
-        Largest estimated |error| of each tracked output in its physical units,
+        Largest estimated absolute error of each tracked output in its physical units,
         and of every recorded signal.
 
     Raises
