@@ -22,6 +22,7 @@ EXTRA_OF = {
     "distributed": ("distributed",),
     "dask": ("distributed",),
     "pandas": ("test",),
+    "numba": ("bench",),
 }
 
 _importable: dict[str, bool] = {}
