@@ -16,9 +16,14 @@ Times, on the same machine in one run (medians of repeats):
   first steps, and ``simulate`` per step at t_end = 3500 s against the 30 s
   mission (interleaved repeats, medians).
 
+- a peer: ``bomac.sweep`` against a hand-written numba kernel of the same loop
+  (``benches/numba_peer.py``) on 200 and 1,000 γ × κ cases, 1 and 2 threads,
+  ns per RK4 step per case (``--only peer``; needs numba, the ``bench`` extra;
+  not part of the default run).
+
 Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep; ``--only
-memory`` or ``--only flatness`` for one comparison; the 200,000-case runs take
-several minutes each).
+memory``, ``--only flatness`` or ``--only peer`` for one comparison; the
+200,000-case runs take several minutes each).
 """
 
 from __future__ import annotations
@@ -89,6 +94,72 @@ def numpy_rhs(case):
 
 
 MEMORY_SCRIPT = Path(__file__).resolve().parent / "sweep_memory.py"
+
+#: Grids of the numba comparison: γ values × κ values = cases.
+PEER_GRIDS = ((10, 20), (25, 40))
+
+
+def peer_grid(n_gamma: int, n_kappa: int) -> dict[str, np.ndarray]:
+    """A γ × κ grid over the range of Remark 5's trade-off."""
+    return {
+        "controller.gamma": np.linspace(0.0005, 0.02, n_gamma),
+        "controller.kappa": np.linspace(0.0005, 0.02, n_kappa),
+    }
+
+
+def numba_peer(repeats: int, t_end: float) -> None:
+    """bomac.sweep against the hand-written numba kernel (benches/numba_peer.py) on
+    the same γ × κ cases, 1 and 2 threads, interleaved repeats, medians; numba's
+    compile time apart (its warm-up call is not timed)."""
+    try:
+        import numba
+        import numba_peer as peer
+    except ImportError as exc:
+        sys.exit(f"--only peer needs numba: pip install 'bomac[bench]' ({exc})")
+    case = bomac.presets.turbofan("slc", t_end=t_end)
+    steps = len(case.t) - 1
+    c = peer.loop_parameters(case.plant, bomac.presets.TURBOFAN)
+    compile_s = peer.compile_kernel(c, case.r, case.dt, case.design_x)
+    print(
+        f"\nnumba {numba.__version__} peer against bomac.sweep, the {t_end:g} s mission at "
+        f"{case.dt * 1e3:g} ms ({steps:,} RK4 steps per case); numba compile {compile_s:.1f} s "
+        f"(not timed below); median of {repeats} interleaved repeats, ns per RK4 step per case:"
+    )
+    print(
+        f"  {'cases':>6s} {'threads':>7s} {'bomac.sweep':>12s} {'numba':>8s} {'bomac/numba':>12s}"
+    )
+    for n_gamma, n_kappa in PEER_GRIDS:
+        grid = peer_grid(n_gamma, n_kappa)
+        gg, kk = (a.ravel() for a in np.meshgrid(*grid.values(), indexing="ij"))
+        cases = len(gg)
+        times: dict[tuple[str, int], list[float]] = {}
+        worst = 0.0
+        for _ in range(repeats):
+            for threads in (1, 2):  # interleaved: a slow spell hits both tools
+                t0 = time.perf_counter()
+                sw = bomac.sweep(
+                    case.plant,
+                    case.controller,
+                    case.r,
+                    case.dt,
+                    grid=grid,
+                    workers=threads,
+                    progress=False,
+                )
+                times.setdefault(("bomac", threads), []).append(time.perf_counter() - t0)
+                numba.set_num_threads(threads)
+                t0 = time.perf_counter()
+                mae = peer.mae_cases(c, gg, kk, case.r, case.dt, case.design_x)
+                times.setdefault(("numba", threads), []).append(time.perf_counter() - t0)
+                worst = max(worst, float(np.max(np.abs(mae / sw.metrics["MAE"] - 1.0))))
+        for threads in (1, 2):
+            b, nb = (
+                statistics.median(times[(tool, threads)]) / (cases * steps) * 1e9
+                for tool in ("bomac", "numba")
+            )
+            print(f"  {cases:6d} {threads:7d} {b:12.1f} {nb:8.1f} {b / nb:12.2f}")
+        print(f"  {'':6s} (MAE agree to {worst:.1e} relative)")
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
 
 def peak_rss_mb(what: str, cases: int) -> tuple[float, float, float]:
@@ -179,8 +250,15 @@ def main() -> None:
     )
     ap.add_argument(
         "--only",
-        choices=("memory", "flatness"),
-        help="run only the memory or the per-step flatness comparison",
+        choices=("memory", "flatness", "peer"),
+        help="run only the memory, the per-step flatness or the numba peer comparison "
+        "(peer: needs the bench extra)",
+    )
+    ap.add_argument(
+        "--peer-t-end",
+        type=float,
+        default=30.0,
+        help="mission length of the numba peer comparison, s (default: 30)",
     )
     ap.add_argument(
         "--cases",
@@ -195,6 +273,9 @@ def main() -> None:
         ap.error("--repeats must be at least 1")
     if not 1 <= args.cases[0] < args.cases[1]:
         ap.error("--cases must be 1 <= SMALL < LARGE")
+    if args.only == "peer":
+        numba_peer(args.repeats, args.peer_t_end)
+        return
     if args.only is not None:
         memory_flatness(*args.cases) if args.only == "memory" else step_flatness()
         return
