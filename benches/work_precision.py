@@ -207,8 +207,9 @@ def main() -> None:
     # bomac's runs take milliseconds: more repeats for the same trust in the median.
     curves = {"bomac RK4": bomac_runs(case, ref.y, max(args.repeats, 7))}
     with warnings.catch_warnings(record=True) as caught:
-        # RK45's and DOP853's first trial steps, sized on the zero derivative of the
-        # equilibrium, overflow before they are rejected: counted, not printed.
+        # Over the first 5 s (an exact equilibrium) RK45's and DOP853's steps grow
+        # unchecked; the first ones into the ramp overflow before they are rejected.
+        # Counted, not printed.
         warnings.simplefilter("always", RuntimeWarning)
         for method, options in METHODS.items():
             name = method + "".join(f" {k}={v}" for k, v in options.items())
