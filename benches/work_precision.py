@@ -20,8 +20,9 @@ sees the ramps and returns x ≡ 0 reporting success. The script checks and
 prints that run, and otherwise gives LSODA ``max_step`` = 0.1 s.
 
 Printed: the table, the reference's own uncertainty (the 1e-5 s run against a
-1e-4 s run: round-off of 3 million steps), and the ratio of solve_ivp's time to
-bomac's at equal error (each curve's Pareto front interpolated log-log).
+1e-4 s run: round-off of 3 million steps), the ratio of solve_ivp's time to
+bomac's at equal error (each curve's Pareto front interpolated log-log), and
+``bomac.estimate_error`` at each dt beside the measured error.
 ``--plot FILE.png`` saves the curves.
 
 Run: ``python benches/work_precision.py [--rhs numpy] [--repeats 3] [--plot wp.png]``.
@@ -237,8 +238,22 @@ def main() -> None:
             ok = t_ours is not None and t_them is not None
             cells.append(f"{t_them / t_ours:9.0f}x" if ok else f"{'-':>10s}")
         print(f"  {level:12.0e}" + "".join(cells))
+    estimates(case, ref.y, curves["bomac RK4"])
     if args.plot:
         plot(args.plot, curves)
+
+
+def estimates(case, ref_y, rows):
+    """bomac.estimate_error at each dt beside the error measured above."""
+    print("\nbomac.estimate_error (step doubling) beside the measured error, rpm:")
+    print(f"  {'dt':>8s} {'N_f est.':>10s} {'N_c est.':>10s} {'max est.':>10s} {'measured':>10s}")
+    for dt, (_, _, _, err) in zip(BOMAC_DTS, rows):
+        _, r = bomac.presets.mission(dt=dt, t_end=case.t[-1])
+        est = bomac.estimate_error(
+            case.plant, case.controller, r, dt, record_every=int(round(SAMPLE_DT / dt))
+        )
+        e = est.output_error
+        print(f"  {dt * 1e3:6g} ms {e[0]:10.2e} {e[1]:10.2e} {e.max():10.2e} {err:10.2e}")
 
 
 if __name__ == "__main__":
