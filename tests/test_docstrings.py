@@ -7,6 +7,7 @@ import pytest
 
 MODULES = [
     "bomac",
+    "bomac.accuracy",
     "bomac.analysis",
     "bomac.atmosphere",
     "bomac.bench",
