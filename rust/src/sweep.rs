@@ -153,6 +153,7 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
             ),
         ));
     }
+    crate::matrix::check_finite("scale", scale)?;
     if signal == ErrorSignal::Command && l.q != ny {
         return Err(BomacError::invalid(
             "error",
