@@ -352,6 +352,69 @@ def reproduce(
         return _reproduce_into(out, conds, scens, ctrls, kinds, dt, t_end, progress, t_start)
 
 
+def _linear_group(
+    cond: str,
+    scen: str,
+    ctrls: list[str],
+    dt: float,
+    t_end: float,
+    bar: Any,
+    rows: list[dict[str, Any]],
+    runs: list[Run],
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Every controller at one condition and scenario of the linear study:
+    rows and runs appended, and the results (and cases) worth plotting."""
+    results: dict[str, Any] = {}
+    cases: dict[str, Any] = {}
+    for ctrl in ctrls:
+        bar.set_postfix_str(f"{cond} {scen} {ctrl}")
+        case, result, run = _run_one(cond, scen, ctrl, dt, t_end)
+        rows += _rows_for(case, result, run)
+        runs.append(run)
+        if result is not None and len(result) >= 2:
+            results[ctrl] = result
+            cases[ctrl] = case
+        bar.update(1)
+        if run.diverged_at is not None:
+            bar.write(
+                f"bomac reproduce: {cond} {scen} {ctrl} diverged at t = {run.diverged_at:.4g} s"
+            )
+    return results, cases
+
+
+def _main_figures(
+    out: Path, cond: str, scen: str, ctrl: str, res: Any, case: Any
+) -> list[tuple[str, str, str]]:
+    """The main controller's response, actuator and adaptation figures at one
+    condition, as (path, caption, kind)."""
+    pf = _PAPER_FIGS.get(cond, {})
+    name = plot.display_name(ctrl)
+    figures = []
+    for out_name in case.output_names:
+        rel = f"figures/response_{out_name}_{cond}.png"
+        _save(plot.response(res, case, output=out_name), out / rel)
+        caption = (
+            f"{name} {out_name} and Δ{out_name} (paper's "
+            f"Fig. {pf.get(out_name, '—')}): {cond}, {scen}"
+        )
+        figures.append((rel, caption, "response"))
+    rel = f"figures/actuators_{cond}.png"
+    _save(plot.actuators(res, case), out / rel)
+    caption = (
+        f"{name} actuators W_f, A_8, commanded and actual "
+        f"(paper's Figs {pf.get('actuators', '—')}): {cond}, {scen}"
+    )
+    figures.append((rel, caption, "actuators"))
+    rel = f"figures/adaptation_{cond}.png"
+    _save(plot.adaptation(res, case=case), out / rel)
+    caption = (
+        f"{name} error and adaptive-parameter norms "
+        f"(paper's Fig. {pf.get('adaptation', '—')}): {cond}, {scen}"
+    )
+    figures.append((rel, caption, "adaptation"))
+    return figures
+
+
 def _reproduce_into(
     out: Path,
     conds: list[str],
@@ -382,71 +445,20 @@ def _reproduce_into(
     try:
         for cond in conds if "linear" in kinds else []:
             for scen in scens:
-                results: dict[str, Any] = {}
-                cases: dict[str, Any] = {}
-                for ctrl in ctrls:
-                    bar.set_postfix_str(f"{cond} {scen} {ctrl}")
-                    case, result, run = _run_one(cond, scen, ctrl, dt, t_end)
-                    rows += _rows_for(case, result, run)
-                    runs.append(run)
-                    if result is not None and len(result) >= 2:
-                        results[ctrl] = result
-                        cases[ctrl] = case
-                    bar.update(1)
-                    if run.diverged_at is not None:
-                        bar.write(
-                            f"bomac reproduce: {cond} {scen} {ctrl} diverged at "
-                            f"t = {run.diverged_at:.4g} s"
-                        )
+                results, cases = _linear_group(cond, scen, ctrls, dt, t_end, bar, rows, runs)
                 if not results:
                     continue
                 ref_case = cases.get(main_ctrl) or next(iter(cases.values()))
                 rel = f"figures/comparison_{cond}_{scen}.png"
                 _save(plot.comparison(results, ref_case), out / rel)
-                comparison_figs.append(
-                    (
-                        rel,
-                        "Controller comparison, N and ΔN (paper's Figs "
-                        f"18/19 equivalent): {cond}, {scen}",
-                        "comparison",
-                    )
+                caption = (
+                    "Controller comparison, N and ΔN (paper's Figs 18/19 equivalent): "
+                    f"{cond}, {scen}"
                 )
+                comparison_figs.append((rel, caption, "comparison"))
                 if scen == main_scen and main_ctrl in results:
-                    res, case = results[main_ctrl], cases[main_ctrl]
-                    pf = _PAPER_FIGS.get(cond, {})
-                    name = plot.display_name(main_ctrl)
-                    for out_name in case.output_names:
-                        rel = f"figures/response_{out_name}_{cond}.png"
-                        _save(plot.response(res, case, output=out_name), out / rel)
-                        figures.append(
-                            (
-                                rel,
-                                f"{name} {out_name} and Δ{out_name} (paper's "
-                                f"Fig. {pf.get(out_name, '—')}): {cond}, {scen}",
-                                "response",
-                            )
-                        )
-                    rel = f"figures/actuators_{cond}.png"
-                    _save(plot.actuators(res, case), out / rel)
-                    figures.append(
-                        (
-                            rel,
-                            f"{name} actuators W_f, A_8, commanded and actual "
-                            f"(paper's Figs {pf.get('actuators', '—')}): {cond}, "
-                            f"{scen}",
-                            "actuators",
-                        )
-                    )
-                    rel = f"figures/adaptation_{cond}.png"
-                    _save(plot.adaptation(res, case=case), out / rel)
-                    figures.append(
-                        (
-                            rel,
-                            f"{name} error and adaptive-parameter norms "
-                            f"(paper's Fig. {pf.get('adaptation', '—')}): {cond}, "
-                            f"{scen}",
-                            "adaptation",
-                        )
+                    figures += _main_figures(
+                        out, cond, scen, main_ctrl, results[main_ctrl], cases[main_ctrl]
                     )
                 del results, cases
         engine_rows, extra = (
@@ -458,20 +470,7 @@ def _reproduce_into(
         bar.close()
 
     if rows:
-        rel = "figures/summary.png"
-        _save(plot.summary(rows), out / rel)
-        figures = (
-            figures
-            + comparison_figs
-            + [
-                (
-                    rel,
-                    "Summary: MAE and max dynamic error per condition, scenario and controller "
-                    "(ours)",
-                    "summary",
-                )
-            ]
-        )
+        figures = figures + comparison_figs + [_summary_figure(out, rows)]
     written = list(write_rows(rows + engine_rows, out))
     study = Study(
         rows=rows,
@@ -485,11 +484,7 @@ def _reproduce_into(
         elapsed=0.0,
         extra=extra,
     )
-    from .report_theory import claim_causes, remark5_section, theorem_section
-
-    study.causes = claim_causes(rows, dt, t_end)
-    study.theorem = theorem_section(out, conds, ctrls, dt, t_end)
-    study.remark5 = remark5_section(out, conds, ctrls, dt, t_end)
+    _add_theory(study, out)
     study.elapsed = time.perf_counter() - t_start
     written.append(write_report(out / "report.md", study))
     # This run's figures (an earlier run's, e.g. of other conditions, stay out of it).
@@ -507,6 +502,23 @@ def _reproduce_into(
         t_end=t_end,
     )
     return rows + engine_rows
+
+
+def _summary_figure(out: Path, rows: list[dict[str, Any]]) -> tuple[str, str, str]:
+    rel = "figures/summary.png"
+    _save(plot.summary(rows), out / rel)
+    caption = "Summary: MAE and max dynamic error per condition, scenario and controller (ours)"
+    return rel, caption, "summary"
+
+
+def _add_theory(study: Study, out: Path) -> None:
+    """The report's theory sections: what drives each claim, Theorem 1, Remark 5."""
+    from .report_theory import claim_causes, remark5_section, theorem_section
+
+    conds, ctrls, dt, t_end = study.conditions, study.controllers, study.dt, study.t_end
+    study.causes = claim_causes(study.rows, dt, t_end)
+    study.theorem = theorem_section(out, conds, ctrls, dt, t_end)
+    study.remark5 = remark5_section(out, conds, ctrls, dt, t_end)
 
 
 def _engine_study(

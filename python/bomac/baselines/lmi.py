@@ -127,6 +127,68 @@ def _in_region(poles: np.ndarray, decay: float, theta: float, radius: float, tol
     return {"decay": decay_ok, "sector": sector_ok, "disk": disk_ok}
 
 
+def _region_problem(
+    cp: Any,
+    A_a: np.ndarray,
+    B_a: np.ndarray,
+    Qz: np.ndarray,
+    R_half: np.ndarray,
+    Bw: np.ndarray,
+    decay: float,
+    theta: float,
+    radius: float,
+    eps: float,
+) -> tuple[Any, Any, Any]:
+    """The LMI problem in X = Xᵀ ≻ 0 and Y = K X: closed-loop poles of
+    (A_a, B_a, K) in the decay half-plane, the conic sector of half-angle θ and
+    the disk of the given radius (D-stability), minimising the H2 cost bound
+    trace(Q X) + trace(W). Returns (problem, X, Y)."""
+    na, m = A_a.shape[0], B_a.shape[1]
+    X = cp.Variable((na, na), symmetric=True)
+    Y = cp.Variable((m, na))
+    W = cp.Variable((m, m), symmetric=True)
+    Mx = A_a @ X + B_a @ Y
+    He = Mx + Mx.T
+    s, c = np.sin(theta), np.cos(theta)
+
+    def sym(expr):
+        return (expr + expr.T) / 2
+
+    constraints = [
+        X >> eps * np.eye(na),
+        He + 2 * decay * X << -eps * np.eye(na),
+        sym(cp.bmat([[s * He, c * (Mx - Mx.T)], [c * (Mx.T - Mx), s * He]]))
+        << -eps * np.eye(2 * na),
+        sym(cp.bmat([[-radius * X, Mx], [Mx.T, -radius * X]])) << -eps * np.eye(2 * na),
+        He + Bw @ Bw.T << 0,
+        sym(cp.bmat([[W, R_half @ Y], [(R_half @ Y).T, X]])) >> 0,
+    ]
+    return cp.Problem(cp.Minimize(cp.trace(Qz @ X) + cp.trace(W)), constraints), X, Y
+
+
+def _solve(cp: Any, problem: Any, X: Any, solver: str | None) -> tuple[str | None, list[str]]:
+    """Solves with ``solver``, or each installed one of :data:`_SOLVERS` in turn
+    until one succeeds: (the solver used or None, what each said)."""
+    solvers = (
+        [solver] if solver is not None else [s_ for s_ in _SOLVERS if s_ in cp.installed_solvers()]
+    )
+    if not solvers:
+        raise RuntimeError(
+            f"the LMI baseline needs one of the cvxpy solvers {_SOLVERS}; none is installed"
+        )
+    tried = []
+    for sv in solvers:
+        try:
+            problem.solve(solver=sv)
+        except cp.error.SolverError as exc:
+            tried.append(f"{sv}: {exc}")
+            continue
+        tried.append(f"{sv}: {problem.status}")
+        if problem.status in ("optimal", "optimal_inaccurate") and X.value is not None:
+            return sv, tried
+    return None, tried
+
+
 def design_lmi_ogsc(
     A: Any,
     B: Any,
@@ -209,10 +271,7 @@ def design_lmi_ogsc(
     radius = as_positive("radius", radius)
     if radius <= decay:
         raise invalid("radius", f"must exceed decay ({radius} <= {decay})")
-    try:
-        damping_deg = float(damping_deg)
-    except (TypeError, ValueError):
-        raise invalid("damping_deg", f"must be a number, got {damping_deg!r}") from None
+    damping_deg = as_real("damping_deg", damping_deg)
     if not (0.0 < damping_deg < 90.0):
         raise invalid("damping_deg", f"must be in (0, 90) degrees, got {damping_deg}")
     strictness = as_positive("strictness", strictness)
@@ -228,47 +287,8 @@ def design_lmi_ogsc(
     w, V = np.linalg.eigh(R)
     R_half = V @ np.diag(np.sqrt(w)) @ V.T
 
-    X = cp.Variable((na, na), symmetric=True)
-    Y = cp.Variable((m, na))
-    W = cp.Variable((m, m), symmetric=True)
-    Mx = A_a @ X + B_a @ Y
-    He = Mx + Mx.T
-    s, c = np.sin(theta), np.cos(theta)
-
-    def sym(expr):
-        return (expr + expr.T) / 2
-
-    eps = strictness
-    constraints = [
-        X >> eps * np.eye(na),
-        He + 2 * decay * X << -eps * np.eye(na),
-        sym(cp.bmat([[s * He, c * (Mx - Mx.T)], [c * (Mx.T - Mx), s * He]]))
-        << -eps * np.eye(2 * na),
-        sym(cp.bmat([[-radius * X, Mx], [Mx.T, -radius * X]])) << -eps * np.eye(2 * na),
-        He + Bw @ Bw.T << 0,
-        sym(cp.bmat([[W, R_half @ Y], [(R_half @ Y).T, X]])) >> 0,
-    ]
-    problem = cp.Problem(cp.Minimize(cp.trace(Qz @ X) + cp.trace(W)), constraints)
-
-    tried = []
-    solvers = (
-        [solver] if solver is not None else [s_ for s_ in _SOLVERS if s_ in cp.installed_solvers()]
-    )
-    if not solvers:
-        raise RuntimeError(
-            f"the LMI baseline needs one of the cvxpy solvers {_SOLVERS}; none is installed"
-        )
-    used = None
-    for sv in solvers:
-        try:
-            problem.solve(solver=sv)
-        except cp.error.SolverError as exc:
-            tried.append(f"{sv}: {exc}")
-            continue
-        tried.append(f"{sv}: {problem.status}")
-        if problem.status in ("optimal", "optimal_inaccurate") and X.value is not None:
-            used = sv
-            break
+    problem, X, Y = _region_problem(cp, A_a, B_a, Qz, R_half, Bw, decay, theta, radius, strictness)
+    used, tried = _solve(cp, problem, X, solver)
     if used is None:
         raise RuntimeError(
             f"LMI design infeasible or failed (region decay={decay:g}, "
