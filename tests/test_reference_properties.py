@@ -21,18 +21,11 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
-import bomac
-from reference_numpy import ref_simulate
+from reference_cases import hurwitz, run_package, run_reference
 from test_against_numpy import ARRAYS, TOL_SIM, rel_err
 
 SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
 KINDS = ("bomac", "ocm", "mrac", "fixed", "statespace")
-
-
-def _hurwitz(rng, n, shift):
-    G = rng.normal(size=(n, n))
-    S = rng.normal(size=(n, n))
-    return -(shift * np.eye(n) + 0.3 * G @ G.T) + 0.5 * (S - S.T)
 
 
 def _spd(rng, n, scale):
@@ -74,11 +67,11 @@ def make_config(n, m, q, kind, hold, flags, steps, seed):
     rng = np.random.default_rng(seed)
 
     dt = 1e-3
-    A = _hurwitz(rng, n, 1.0)
+    A = hurwitz(rng, n, 1.0)
     B = rng.normal(size=(n, m)) + 2.0 * np.eye(n, m)
-    M = _hurwitz(rng, m, 10.0)
+    M = hurwitz(rng, m, 10.0)
     eps = float(rng.uniform(0.1, 0.5))
-    Am = _hurwitz(rng, n, 4.0)
+    Am = hurwitz(rng, n, 4.0)
     Bm = rng.normal(size=(n, q))
     gain = float(rng.uniform(10.0, 150.0))
     ctrl = dict(
@@ -125,7 +118,7 @@ def make_config(n, m, q, kind, hold, flags, steps, seed):
     if kind == "statespace":
         k = int(rng.integers(0, 3))
         ss = (
-            _hurwitz(rng, k, 2.0) if k else np.zeros((0, 0)),
+            hurwitz(rng, k, 2.0) if k else np.zeros((0, 0)),
             rng.normal(size=(k, q + n)),
             0.5 * rng.normal(size=(m, k)),
             0.5 * rng.normal(size=(m, q + n)),
@@ -150,71 +143,17 @@ def make_config(n, m, q, kind, hold, flags, steps, seed):
     )
 
 
+def _extensions(cfg):
+    """The configuration's extensions, as reference_cases' runs take them."""
+    return dict(theta_max=cfg["theta_max"], statespace=cfg["statespace"], d=cfg["d"], **cfg["ext"])
+
+
 def _package(cfg):
-    c, p = cfg["ctrl"], cfg["plant"]
-    plant = bomac.Plant(**p, **cfg["ext"])
-    kind = cfg["kind"]
-    adaptive = dict(theta_max=cfg["theta_max"])
-    if kind == "bomac":
-        ctrl = bomac.Bomac(**c, **adaptive)
-    elif kind == "ocm":
-        ctrl = bomac.Ocm(
-            **{
-                k: c[k]
-                for k in (
-                    "A",
-                    "B",
-                    "M",
-                    "eps",
-                    "Am",
-                    "Bm",
-                    "Q",
-                    "Gamma_x",
-                    "Gamma_r",
-                    "Gamma_Omega",
-                    "gamma",
-                    "Lambda_hat0",
-                )
-            },
-            **adaptive,
-        )
-    elif kind == "mrac":
-        ctrl = bomac.Mrac(
-            **{
-                k: c[k]
-                for k in ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma")
-            },
-            **adaptive,
-        )
-    elif kind == "fixed":
-        ctrl = bomac.Fixed(A=c["A"], B=c["B"], Am=c["Am"], Bm=c["Bm"])
-    else:
-        ctrl = bomac.StateSpaceController(*cfg["statespace"], Am=c["Am"], Bm=c["Bm"])
-    return bomac.simulate(
-        plant, ctrl, cfg["r"], dt=cfg["dt"], hold=cfg["hold"], x0=cfg["x0"], d=cfg["d"]
-    )
+    return run_package(cfg, cfg["kind"], cfg["hold"], **_extensions(cfg))
 
 
 def _reference(cfg):
-    c, p = cfg["ctrl"], cfg["plant"]
-    return ref_simulate(
-        p["A"],
-        p["B"],
-        p["eps"],
-        p["M"],
-        p["Omega"],
-        p["Lambda"],
-        **c,
-        r=cfg["r"],
-        dt=cfg["dt"],
-        hold=cfg["hold"],
-        x0=cfg["x0"],
-        variant=cfg["kind"],
-        theta_max=cfg["theta_max"],
-        statespace=cfg["statespace"],
-        d=cfg["d"],
-        **cfg["ext"],
-    )
+    return run_reference(cfg, cfg["kind"], cfg["hold"], **_extensions(cfg))
 
 
 @settings(
