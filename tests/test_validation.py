@@ -10,6 +10,7 @@ Baselines are the paper's numbers, ``bomac.presets.TURBOFAN``.
 
 from __future__ import annotations
 
+import inspect
 import re
 import warnings
 
@@ -18,6 +19,7 @@ import pytest
 
 import bomac
 from bomac.presets import TURBOFAN
+from bomac.results import ARRAY_FIELDS
 
 # ------------------------------------------------------------------ baselines
 T = {k: (np.array(v, dtype=float) if isinstance(v, np.ndarray) else v) for k, v in TURBOFAN.items()}
@@ -36,34 +38,24 @@ BASE = {
     "D_c": np.zeros((M_IN, Q_CMD + N)),
 }
 
+
+def _takes(fn) -> tuple[str, ...]:
+    """The arguments of ``fn`` that have a baseline value, in its order."""
+    return tuple(p for p in inspect.signature(fn).parameters if p in BASE)
+
+
 #: Entry point -> (callable, the arguments it takes).
 ENTRIES = {
-    "design": (bomac.design, ("A", "B", "M", "eps", "Am", "Bm", "Q", "W")),
-    "Bomac": (
+    fn.__name__: (fn, _takes(fn))
+    for fn in (
+        bomac.design,
         bomac.Bomac,
-        (
-            "A",
-            "B",
-            "M",
-            "eps",
-            "Am",
-            "Bm",
-            "Q",
-            "W",
-            "Gamma_x",
-            "Gamma_r",
-            "Gamma_Omega",
-            "Gamma_Lambda",
-            "gamma",
-            "kappa",
-            "Lambda_hat0",
-        ),
-    ),
-    "Ocm": (bomac.Ocm, ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma")),
-    "Mrac": (bomac.Mrac, ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma")),
-    "Fixed": (bomac.Fixed, ("A", "B", "Am", "Bm")),
-    "Plant": (bomac.Plant, ("A", "B", "M", "eps", "Omega", "Lambda")),
-    "StateSpaceController": (bomac.StateSpaceController, ("A_c", "B_c", "C_c", "D_c", "Am", "Bm")),
+        bomac.Ocm,
+        bomac.Mrac,
+        bomac.Fixed,
+        bomac.Plant,
+        bomac.StateSpaceController,
+    )
 }
 
 
@@ -571,21 +563,7 @@ def test_simulate_accepts_documented_options(short):
 
 # ------------------------------------------------------------------ scalars mean scalar·I
 def _assert_same_result(a, b):
-    for name in (
-        "t",
-        "x",
-        "x_m",
-        "x_hat",
-        "e",
-        "e_P",
-        "u",
-        "v",
-        "dK_x",
-        "dK_r",
-        "Omega_P",
-        "Lambda_hat",
-        "r",
-    ):
+    for name in ARRAY_FIELDS:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
@@ -825,21 +803,7 @@ def _check_diverged(err, dt, t_end):
     assert len(res) == err.step
     assert res.t[-1] < err.t
     assert res.t[-1] == pytest.approx((err.step - 1) * dt)
-    for name in (
-        "t",
-        "x",
-        "x_m",
-        "x_hat",
-        "e",
-        "e_P",
-        "u",
-        "v",
-        "dK_x",
-        "dK_r",
-        "Omega_P",
-        "Lambda_hat",
-        "r",
-    ):
+    for name in ARRAY_FIELDS:
         arr = getattr(res, name)
         assert arr.shape[0] == err.step, name
         assert np.all(np.isfinite(arr)), name
