@@ -62,6 +62,17 @@ DESIGN_ARGUMENTS = (
 )
 
 
+def _arguments(scope: dict[str, Any]) -> dict[str, Any]:
+    """The design-family arguments among a constructor's ``locals()``, in the
+    order of its signature.
+
+    Called first thing in ``__init__``, when the only locals are the
+    arguments, so the parameters are recorded as given without retyping the
+    signature.
+    """
+    return {k: v for k, v in scope.items() if k in DESIGN_ARGUMENTS}
+
+
 def _unused(cls: str, extra: dict[str, Any]) -> None:
     """Accepts the design-family arguments a class does not use; refuses others."""
     unknown = sorted(set(extra) - set(DESIGN_ARGUMENTS))
@@ -278,24 +289,7 @@ class Bomac(_AdaptiveBase):
         Lambda_hat0: Any = None,
         theta_max: Any = None,
     ) -> None:
-        super().__init__(
-            A=A,
-            B=B,
-            M=M,
-            eps=eps,
-            Am=Am,
-            Bm=Bm,
-            Q=Q,
-            W=W,
-            Gamma_x=Gamma_x,
-            Gamma_r=Gamma_r,
-            Gamma_Omega=Gamma_Omega,
-            Gamma_Lambda=Gamma_Lambda,
-            gamma=gamma,
-            kappa=kappa,
-            Lambda_hat0=Lambda_hat0,
-            theta_max=theta_max,
-        )
+        super().__init__(**_arguments(locals()))
         self._projection(theta_max)
         self.design = design(A, B, M, eps, Am, Bm, Q, W)
         m = self.design.B.shape[1]
@@ -386,20 +380,7 @@ class Ocm(_AdaptiveBase):
         **unused: Any,
     ) -> None:
         _unused("Ocm", unused)
-        super().__init__(
-            A=A,
-            B=B,
-            M=M,
-            eps=eps,
-            Am=Am,
-            Bm=Bm,
-            Q=Q,
-            Gamma_x=Gamma_x,
-            Gamma_r=Gamma_r,
-            gamma=gamma,
-            sign_Lambda=sign_Lambda,
-            theta_max=theta_max,
-        )
+        super().__init__(**_arguments(locals()))
         self._projection(theta_max)
         # W only shapes U, which OCM never uses: Q stands in for it.
         self.design = design(A, B, M, eps, Am, Bm, Q, Q)
@@ -488,18 +469,7 @@ class Mrac(_AdaptiveBase):
         **unused: Any,
     ) -> None:
         _unused("Mrac", unused)
-        super().__init__(
-            A=A,
-            B=B,
-            Am=Am,
-            Bm=Bm,
-            Q=Q,
-            Gamma_x=Gamma_x,
-            Gamma_r=Gamma_r,
-            Gamma_Omega=Gamma_Omega,
-            gamma=gamma,
-            theta_max=theta_max,
-        )
+        super().__init__(**_arguments(locals()))
         self._projection(theta_max)
         A_, B_, Am_, Bm_ = check_model(A, B, Am, Bm)
         n = A_.shape[0]
