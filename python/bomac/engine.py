@@ -182,7 +182,6 @@ class EnginePlant(ActuatedPlant):
         )
 
     def _build_core(self) -> Any:
-        u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
         return _core.PlantCore.engine(
             self.mach,
             self.altitude_m,
@@ -192,11 +191,7 @@ class EnginePlant(ActuatedPlant):
             self.A_8,
             self.M,
             self.eps,
-            u_min,
-            u_max,
-            u_rate,
-            noise,
-            seed,
+            **self._actuator_core_args(),
         )
 
     def trim(self) -> dict[str, float]:

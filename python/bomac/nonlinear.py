@@ -128,7 +128,6 @@ class FunctionPlant(ActuatedPlant):
         return dict(f=self.f, h=self.h, n=self._n, m=self._m, q=self._q, **self._actuator_params())
 
     def _build_core(self) -> Any:
-        u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
         return _core.PlantCore.function(
             self.f,
             self.h,
@@ -137,11 +136,7 @@ class FunctionPlant(ActuatedPlant):
             self._q,
             self.M,
             self.eps,
-            u_min,
-            u_max,
-            u_rate,
-            noise,
-            seed,
+            **self._actuator_core_args(),
         )
 
     def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:

@@ -105,16 +105,16 @@ class ActuatedPlant(abc.ABC):
             input_scale=i.scale,
         )
 
-    def _actuator_core_args(self) -> tuple[Any, ...]:
-        """(u_min, u_max, u_rate, noise_std, noise_seed) as the core takes them."""
+    def _actuator_core_args(self) -> dict[str, Any]:
+        """u_min, u_max, u_rate, noise_std, noise_seed as the core's plant
+        constructors take them (None: no limits, no noise)."""
         lim = self.has_limits
-        noise = self.noise_std if np.any(self.noise_std > 0) else None
-        return (
-            self.u_min if lim else None,
-            self.u_max if lim else None,
-            self.u_rate if lim else None,
-            noise,
-            self.noise_seed,
+        return dict(
+            u_min=self.u_min if lim else None,
+            u_max=self.u_max if lim else None,
+            u_rate=self.u_rate if lim else None,
+            noise_std=self.noise_std if np.any(self.noise_std > 0) else None,
+            noise_seed=self.noise_seed,
         )
 
     @property
@@ -320,7 +320,6 @@ class Plant(ActuatedPlant):
         )
 
     def _build_core(self) -> _core.PlantCore:
-        u_min, u_max, u_rate, noise, seed = self._actuator_core_args()
         C = None if self.q == self.n and np.array_equal(self.C, np.eye(self.n)) else self.C
         return _core.PlantCore(
             self.A,
@@ -329,12 +328,8 @@ class Plant(ActuatedPlant):
             self.eps,
             self.Omega,
             self.Lambda,
-            u_min,
-            u_max,
-            u_rate,
-            noise,
-            seed,
             c=C,
+            **self._actuator_core_args(),
         )
 
     def __repr__(self) -> str:
