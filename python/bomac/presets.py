@@ -344,7 +344,11 @@ def turbofan(
         else controller
     )
     t, r = mission(dt=dt, t_end=t_end)
-    s = similarity_scale(*CONDITIONS[condition])
+    # What the linear and the engine case share.
+    run: dict[str, Any] = dict(
+        controller=ctrl, dt=dt, t=t, r=r, condition=condition, scenario=scenario
+    )
+    eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
     if plant == "nonlinear":
         from .engine import DEGRADED, EnginePlant
 
@@ -354,31 +358,13 @@ def turbofan(
             altitude_m=altitude,
             health=DEGRADED if scenario == "degraded-engine" else None,
             M=TURBOFAN["M"],
-            eps=DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"],
+            eps=eps_true,
         )
-        return TurbofanCase(
-            plant=true,
-            controller=ctrl,
-            dt=dt,
-            t=t,
-            r=r,
-            condition=condition,
-            scenario=scenario,
-            scale=1.0,
-            name=f"turbofan {condition} {scenario} (engine)",
-        )
+        name = f"turbofan {condition} {scenario} (engine)"
+        return TurbofanCase(plant=true, scale=1.0, name=name, **run)
+    s = similarity_scale(*CONDITIONS[condition])
     A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
     Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
-    eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
     linear = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega, **SIGNALS)
-    return TurbofanCase(
-        plant=linear,
-        controller=ctrl,
-        dt=dt,
-        t=t,
-        r=r,
-        condition=condition,
-        scenario=scenario,
-        scale=s,
-        name=f"turbofan {condition} {scenario}",
-    )
+    name = f"turbofan {condition} {scenario}"
+    return TurbofanCase(plant=linear, scale=s, name=name, **run)
