@@ -86,11 +86,7 @@ def step(
     >>> r.tolist()
     [[0.0, 0.0], [0.0, 0.0], [0.1, -0.2], [0.1, -0.2], [0.1, -0.2]]
     """
-    r0 = _values("initial", initial)
-    amp = _values("amplitude", amplitude)
-    r0 = np.broadcast_to(r0, amp.shape) if r0.size == 1 else r0
-    if r0.shape != amp.shape:
-        raise invalid("amplitude", f"has {amp.size} values but initial has {r0.size}")
+    r0, amp = _with_initial(initial, "amplitude", amplitude)
     ts = float(as_positive("t_step", t_step))
     return profile([(0.0, r0), (ts, r0), (ts, r0 + amp)], dt, t_end, hold="linear")
 
@@ -106,11 +102,7 @@ def ramp(
     >>> r[:, 0].tolist()
     [0.0, 0.0, 0.5, 1.0, 1.0]
     """
-    r0 = _values("initial", initial)
-    r1 = _values("target", target)
-    r0 = np.broadcast_to(r0, r1.shape) if r0.size == 1 else r0
-    if r0.shape != r1.shape:
-        raise invalid("target", f"has {r1.size} values but initial has {r0.size}")
+    r0, r1 = _with_initial(initial, "target", target)
     t0 = float(as_array("t_start", t_start))
     t1 = float(as_array("t_stop", t_stop))
     if not 0 <= t0 < t1:
@@ -123,6 +115,17 @@ def _values(name: str, value: Any) -> np.ndarray:
     if arr.ndim != 1:
         raise invalid(name, f"must be a scalar or one value per command, got shape {arr.shape}")
     return arr
+
+
+def _with_initial(initial: Any, name: str, value: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``initial`` and the argument ``name``'s values, a scalar initial spread
+    over the commands; the two must agree in length."""
+    r0 = _values("initial", initial)
+    v = _values(name, value)
+    r0 = np.broadcast_to(r0, v.shape) if r0.size == 1 else r0
+    if r0.shape != v.shape:
+        raise invalid(name, f"has {v.size} values but initial has {r0.size}")
+    return r0, v
 
 
 def _breakpoints(points: Any) -> tuple[np.ndarray, np.ndarray]:
