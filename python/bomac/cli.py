@@ -292,6 +292,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_case_flags(parser: argparse.ArgumentParser, verb: str) -> None:
+    """--dt, --t-end and --config, which `bomac run` and `bomac sweep` share
+    (no defaults: a flag given with --config is refused)."""
+    parser.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
+    parser.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
+    parser.add_argument(
+        "--config",
+        metavar="CASE.toml",
+        help=f"{verb} a case file instead of a preset (not combined with the flags above)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``bomac``."""
     p = argparse.ArgumentParser(
@@ -325,13 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["bomac", "ocm", "mrac", "fixed"],
         help="controller (default: bomac)",
     )
-    run.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
-    run.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
-    run.add_argument(
-        "--config",
-        metavar="CASE.toml",
-        help="run a case file instead of a preset (not combined with the flags above)",
-    )
+    _add_case_flags(run, "run")
     run.add_argument(
         "--out",
         metavar="DIR",
@@ -385,20 +391,17 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--dt", type=float, default=1e-3, metavar="S", help="RK4 step, s (default: 0.001)"
     )
-    rep.add_argument(
-        "--conditions",
-        nargs="+",
-        choices=list(presets.CONDITIONS),
-        metavar="COND",
-        help="flight conditions, among: " + ", ".join(presets.CONDITIONS) + " (default: all)",
-    )
-    rep.add_argument(
-        "--scenarios",
-        nargs="+",
-        choices=list(presets.SCENARIOS),
-        metavar="SCENARIO",
-        help="scenarios, among: " + ", ".join(presets.SCENARIOS) + " (default: all)",
-    )
+    for flag, choices, metavar, what in (
+        ("--conditions", presets.CONDITIONS, "COND", "flight conditions"),
+        ("--scenarios", presets.SCENARIOS, "SCENARIO", "scenarios"),
+    ):
+        rep.add_argument(
+            flag,
+            nargs="+",
+            choices=list(choices),
+            metavar=metavar,
+            help=f"{what}, among: " + ", ".join(choices) + " (default: all)",
+        )
     rep.add_argument(
         "--controllers",
         nargs="+",
@@ -441,13 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sw.add_argument("--scenario", choices=presets.SCENARIOS, help="default: nominal")
     sw.add_argument("--controller", choices=["bomac", "ocm", "mrac"], help="default: bomac")
-    sw.add_argument("--dt", type=float, help="RK4 step, s (default: 0.001)")
-    sw.add_argument("--t-end", type=float, help="mission length, s (default: 30)")
-    sw.add_argument(
-        "--config",
-        metavar="CASE.toml",
-        help="sweep a case file instead of a preset (not combined with the flags above)",
-    )
+    _add_case_flags(sw, "sweep")
     sw.add_argument("--workers", type=int, default=None, help="threads (default: all cores)")
     sw.add_argument(
         "--out", default="sweep-out", metavar="DIR", help="output directory (default: sweep-out)"
