@@ -588,6 +588,12 @@ _INDEX_LABELS = {
 }
 
 
+#: How :func:`summary` writes a note on a bar: vertical, small, dark red, just above.
+_BAR_NOTE: dict[str, Any] = dict(
+    textcoords="offset points", rotation=90, ha="center", va="bottom", fontsize=7, color="darkred"
+)
+
+
 def _float(v: Any) -> float:
     """A row value as float; None (NaN written to JSON) is NaN."""
     return math.nan if v is None else float(v)
@@ -705,30 +711,16 @@ def summary(
                     if row is None:
                         continue
                     if row.get("diverged") or not np.isfinite(val):
+                        # At the foot of the axes: a diverged run has no bar height.
                         a.annotate(
                             "div.",
                             (p, 0),
                             xycoords=("data", "axes fraction"),
                             xytext=(0, 2),
-                            textcoords="offset points",
-                            rotation=90,
-                            ha="center",
-                            va="bottom",
-                            fontsize=7,
-                            color="darkred",
+                            **_BAR_NOTE,
                         )
                     elif row.get("stable") is False:
-                        a.annotate(
-                            "unst.",
-                            (p, val),
-                            xytext=(0, 3),
-                            textcoords="offset points",
-                            rotation=90,
-                            ha="center",
-                            va="bottom",
-                            fontsize=7,
-                            color="darkred",
-                        )
+                        a.annotate("unst.", (p, val), xytext=(0, 3), **_BAR_NOTE)
             if use_log:
                 a.set_yscale("log")
             a.set_xticks(xs)
