@@ -19,23 +19,9 @@ import bomac
 import bomac.casefile
 import bomac.cli
 from bomac.casefile import Case, load_case, loads_case
+from bomac.results import ARRAY_FIELDS
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "turbofan_slc.toml"
-RESULT_ARRAYS = (
-    "t",
-    "x",
-    "u",
-    "v",
-    "x_m",
-    "x_hat",
-    "e",
-    "e_P",
-    "dK_x",
-    "dK_r",
-    "Omega_P",
-    "Lambda_hat",
-    "r",
-)
 
 # A one-state case; the numbers on the left are its line numbers.
 TINY_LINES = [
@@ -159,7 +145,7 @@ def test_example_grid_command_and_scales_equal_the_preset(example, preset):
 def test_example_simulates_bit_for_bit_like_the_preset(example, preset):
     got, want = example.simulate(), preset.simulate()
     assert got.hold == want.hold == "linear"
-    for name in RESULT_ARRAYS:
+    for name in ARRAY_FIELDS:
         a, b = getattr(got, name), getattr(want, name)
         assert a.shape == b.shape and a.dtype == b.dtype, name
         assert np.array_equal(a, b), name  # exact, not allclose
