@@ -4,9 +4,17 @@
 //! compile-time sizes (see `dims`) that lets LLVM drop the bounds checks and
 //! unroll. None of them allocates.
 
-/// y = A x, A is rows×cols.
+/// Hands `store` each yᵢ and (A x)ᵢ, A is rows×cols: the one loop of
+/// `matvec` and `matvec_add`, which differ only in how they store.
 #[inline(always)]
-pub fn matvec(a: &[f64], rows: usize, cols: usize, x: &[f64], y: &mut [f64]) {
+fn matvec_into(
+    a: &[f64],
+    rows: usize,
+    cols: usize,
+    x: &[f64],
+    y: &mut [f64],
+    store: impl Fn(&mut f64, f64),
+) {
     let a = &a[..rows * cols];
     let x = &x[..cols];
     let y = &mut y[..rows];
@@ -16,24 +24,20 @@ pub fn matvec(a: &[f64], rows: usize, cols: usize, x: &[f64], y: &mut [f64]) {
         for j in 0..cols {
             s += row[j] * x[j];
         }
-        y[i] = s;
+        store(&mut y[i], s);
     }
+}
+
+/// y = A x, A is rows×cols.
+#[inline(always)]
+pub fn matvec(a: &[f64], rows: usize, cols: usize, x: &[f64], y: &mut [f64]) {
+    matvec_into(a, rows, cols, x, y, |yi, s| *yi = s);
 }
 
 /// y += A x, A is rows×cols.
 #[inline(always)]
 pub fn matvec_add(a: &[f64], rows: usize, cols: usize, x: &[f64], y: &mut [f64]) {
-    let a = &a[..rows * cols];
-    let x = &x[..cols];
-    let y = &mut y[..rows];
-    for i in 0..rows {
-        let row = &a[i * cols..(i + 1) * cols];
-        let mut s = 0.0;
-        for j in 0..cols {
-            s += row[j] * x[j];
-        }
-        y[i] += s;
-    }
+    matvec_into(a, rows, cols, x, y, |yi, s| *yi += s);
 }
 
 /// y = Aᵀ x, A is rows×cols (x has `rows` entries, y has `cols`).
