@@ -190,14 +190,8 @@ impl EnginePlant {
 }
 
 impl PlantModel for EnginePlant {
-    fn n(&self) -> usize {
-        2
-    }
-    fn m(&self) -> usize {
-        2
-    }
-    fn q(&self) -> usize {
-        2
+    fn sizes(&self) -> (usize, usize, usize) {
+        (2, 2, 2)
     }
 
     fn derivative(&mut self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {

@@ -52,14 +52,8 @@ macro_rules! dispatch {
 }
 
 impl PlantModel for AnyPlant {
-    fn n(&self) -> usize {
-        dispatch!(self, p => p.n())
-    }
-    fn m(&self) -> usize {
-        dispatch!(self, p => p.m())
-    }
-    fn q(&self) -> usize {
-        dispatch!(self, p => p.q())
+    fn sizes(&self) -> (usize, usize, usize) {
+        dispatch!(self, p => p.sizes())
     }
     #[inline(always)]
     fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {

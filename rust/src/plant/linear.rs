@@ -70,14 +70,8 @@ impl LinearPlant {
 }
 
 impl PlantModel for LinearPlant {
-    fn n(&self) -> usize {
-        self.n
-    }
-    fn m(&self) -> usize {
-        self.m
-    }
-    fn q(&self) -> usize {
-        self.q
+    fn sizes(&self) -> (usize, usize, usize) {
+        (self.n, self.m, self.q)
     }
     /// The sizes come from the slices, which the loop cuts at compile-time
     /// lengths on the fixed-size paths: the products then unroll.

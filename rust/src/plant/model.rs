@@ -20,12 +20,20 @@
 /// the run loop then stops at that step with the reason and the time, and
 /// keeps the samples before it.
 pub trait PlantModel: Send {
+    /// (n, m, q): states, inputs, tracked outputs.
+    fn sizes(&self) -> (usize, usize, usize);
     /// Number of states n.
-    fn n(&self) -> usize;
+    fn n(&self) -> usize {
+        self.sizes().0
+    }
     /// Number of inputs m.
-    fn m(&self) -> usize;
+    fn m(&self) -> usize {
+        self.sizes().1
+    }
     /// Number of tracked outputs q.
-    fn q(&self) -> usize;
+    fn q(&self) -> usize {
+        self.sizes().2
+    }
     /// Writes f(t, x, u) into `dx` (n values).
     fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
     /// Writes the tracked outputs h(x, u) into `y` (q values).

@@ -143,14 +143,8 @@ fn copy_result(which: &str, ret: &Bound<'_, PyAny>, want: usize, out: &mut [f64]
 }
 
 impl PlantModel for PyFunctionPlant {
-    fn n(&self) -> usize {
-        self.n
-    }
-    fn m(&self) -> usize {
-        self.m
-    }
-    fn q(&self) -> usize {
-        self.q
+    fn sizes(&self) -> (usize, usize, usize) {
+        (self.n, self.m, self.q)
     }
     fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
         self.last_t = t;
