@@ -127,6 +127,34 @@ fn matrix<'py>(
     PyArray1::from_slice(py, data).reshape([rows, cols])
 }
 
+/// The `#[pymethods]` block of a step-by-step class: its own methods, then
+/// `reset`, `t` and `dt`, which both classes answer from their `clock` and the
+/// field (`$inner`) that holds the state to reset.
+macro_rules! stepped_pymethods {
+    ($class:ident, $inner:ident; $($methods:tt)*) => {
+        #[pymethods]
+        impl $class {
+            $($methods)*
+
+            /// Back to t = 0 and the initial state (optionally a new x0).
+            #[pyo3(signature = (x0=None))]
+            fn reset(&mut self, x0: Option<Bound<'_, PyAny>>) -> PyResult<()> {
+                let inner = &mut self.$inner;
+                self.clock.reset(x0.as_ref(), |x0| inner.reset(x0))
+            }
+            /// Time of the current state, s.
+            #[getter]
+            fn t(&self) -> f64 {
+                self.clock.t()
+            }
+            #[getter]
+            fn dt(&self) -> f64 {
+                self.clock.dt
+            }
+        }
+    };
+}
+
 /// The closed loop, stepped from Python: `step(r)` advances one RK4 step with
 /// r held and returns x.
 #[pyclass(module = "bomac._core", name = "ClosedLoopCore", subclass)]
@@ -136,8 +164,14 @@ pub struct ClosedLoopCore {
     r: Vec<f64>,
 }
 
-#[pymethods]
 impl ClosedLoopCore {
+    /// `len` entries of the closed-loop state from `at`, as a new array.
+    fn part<'py>(&self, py: Python<'py>, at: usize, len: usize) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.stepper.y[at..at + len])
+    }
+}
+
+stepped_pymethods! { ClosedLoopCore, stepper;
     #[new]
     #[pyo3(signature = (plant, law, dt, x0, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
     fn new(
@@ -177,39 +211,23 @@ impl ClosedLoopCore {
         let (dt, bound) = (self.clock.dt, self.clock.bound);
         self.clock
             .tick(self.stepper.step_checked(dt, [r, r, r], bound))?;
-        Ok(PyArray1::from_slice(py, &self.stepper.y[l.x..l.x + l.n]))
+        Ok(self.part(py, l.x, l.n))
     }
 
-    /// Back to t = 0 and the initial state (optionally a new x0).
-    #[pyo3(signature = (x0=None))]
-    fn reset(&mut self, x0: Option<Bound<'_, PyAny>>) -> PyResult<()> {
-        let stepper = &mut self.stepper;
-        self.clock.reset(x0.as_ref(), |x0| stepper.reset(x0))
-    }
-
-    /// Time of the current state, s.
-    #[getter]
-    fn t(&self) -> f64 {
-        self.clock.t()
-    }
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.clock.dt
-    }
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let l = self.stepper.cl.layout;
-        PyArray1::from_slice(py, &self.stepper.y[l.x..l.x + l.n])
+        self.part(py, l.x, l.n)
     }
     #[getter]
     fn u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let l = self.stepper.cl.layout;
-        PyArray1::from_slice(py, &self.stepper.y[l.u..l.u + l.m])
+        self.part(py, l.u, l.m)
     }
     #[getter]
     fn x_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let l = self.stepper.cl.layout;
-        PyArray1::from_slice(py, &self.stepper.y[l.xm..l.xm + l.n])
+        self.part(py, l.xm, l.n)
     }
     /// The whole closed-loop state [x, u, x_m, controller state].
     #[getter]
@@ -263,8 +281,7 @@ pub struct RealTimeCore {
     v: Vec<f64>,
 }
 
-#[pymethods]
-impl RealTimeCore {
+stepped_pymethods! { RealTimeCore, held;
     #[new]
     #[pyo3(signature = (law, dt, x0, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
     fn new(
@@ -300,20 +317,6 @@ impl RealTimeCore {
         Ok(PyArray1::from_slice(py, &self.v))
     }
 
-    #[pyo3(signature = (x0=None))]
-    fn reset(&mut self, x0: Option<Bound<'_, PyAny>>) -> PyResult<()> {
-        let held = &mut self.held;
-        self.clock.reset(x0.as_ref(), |x0| held.reset(x0))
-    }
-
-    #[getter]
-    fn t(&self) -> f64 {
-        self.clock.t()
-    }
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.clock.dt
-    }
     #[getter]
     fn x_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let (n, _, _) = self.held.sizes();
