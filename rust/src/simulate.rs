@@ -210,25 +210,9 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     let initial_outside = stepper.check(opts.divergence_bound).is_err();
 
     let mut outs = Outputs::new(&stepper.cl.plant);
-    let watch = O::NEEDS_MONITORED;
     fill(0, &mut in1);
     stepper.cl.control_into(&stepper.y, &in1, &mut v);
-    outs.fill(stepper, watch);
-    obs.observe(
-        &stepper.cl.law,
-        &Sample {
-            k: 0,
-            t: 0.0,
-            layout: l,
-            y: &stepper.y,
-            v: &v,
-            r: &r[..q],
-            out: &outs.out,
-            out_m: &outs.out_m,
-            monitored: &outs.monitored,
-            plant: &stepper.cl.plant,
-        },
-    );
+    show(obs, stepper, &mut outs, (0, 0.0), &v, &r[..q]);
     for k in 0..steps {
         if let Some(stop) = opts.interrupt {
             if k % INTERRUPT_POLL_STEPS == INTERRUPT_POLL_STEPS - 1 && stop() {
@@ -265,24 +249,38 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
         if O::NEEDS_V {
             stepper.cl.control_into(&stepper.y, &in1, &mut v);
         }
-        outs.fill(stepper, watch);
-        obs.observe(
-            &stepper.cl.law,
-            &Sample {
-                k: k + 1,
-                t,
-                layout: l,
-                y: &stepper.y,
-                v: &v,
-                r: &in1[..q],
-                out: &outs.out,
-                out_m: &outs.out_m,
-                monitored: &outs.monitored,
-                plant: &stepper.cl.plant,
-            },
-        );
+        show(obs, stepper, &mut outs, (k + 1, t), &v, &in1[..q]);
     }
     Ok(steps)
+}
+
+/// Shows `obs` sample k at time t of `stepper`'s current state, with the
+/// command r and actuator command v (the outputs filled in first).
+#[inline(always)]
+fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
+    obs: &mut O,
+    stepper: &mut Stepper<C, P>,
+    outs: &mut Outputs,
+    (k, t): (usize, f64),
+    v: &[f64],
+    r: &[f64],
+) {
+    outs.fill(stepper, O::NEEDS_MONITORED);
+    obs.observe(
+        &stepper.cl.law,
+        &Sample {
+            k,
+            t,
+            layout: stepper.cl.layout,
+            y: &stepper.y,
+            v,
+            r,
+            out: &outs.out,
+            out_m: &outs.out_m,
+            monitored: &outs.monitored,
+            plant: &stepper.cl.plant,
+        },
+    );
 }
 
 /// Preallocated trajectories of one run, time first, row-major.
