@@ -12,28 +12,8 @@ use bomac::engine::params::{
 use bomac::engine::*;
 use bomac::plant::PlantModel;
 use bomac::rk4::{OdeSystem, Rk4};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-struct Counting;
-
-thread_local! {
-    // Per thread, so the harness's other test threads don't count.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod common;
 
 fn conditions() -> [FlightCondition; 3] {
     [
@@ -484,14 +464,14 @@ fn derivative_allocates_nothing_after_the_first_call() {
     let mut dx = [0.0; 2];
     let mut z = [0.0; 4];
     plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
-    let before = ALLOCS.with(|c| c.get());
-    for k in 0..2000 {
-        let s = (k as f64 * 1e-3).sin();
-        plant.derivative(0.0, &[0.01 * s, 0.005 * s], &[-0.02 * s, 0.01 * s], &mut dx);
-        plant.monitored(&[0.01 * s, 0.005 * s], &[-0.02 * s, 0.01 * s], &mut z);
-    }
-    let after = ALLOCS.with(|c| c.get());
-    assert_eq!(after - before, 0, "derivative allocated");
+    let allocated = common::allocations_in(|| {
+        for k in 0..2000 {
+            let s = (k as f64 * 1e-3).sin();
+            plant.derivative(0.0, &[0.01 * s, 0.005 * s], &[-0.02 * s, 0.01 * s], &mut dx);
+            plant.monitored(&[0.01 * s, 0.005 * s], &[-0.02 * s, 0.01 * s], &mut z);
+        }
+    });
+    assert_eq!(allocated, 0, "derivative allocated");
     assert!(dx.iter().chain(&z).all(|v| v.is_finite()));
 }
 

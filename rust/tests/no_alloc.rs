@@ -2,45 +2,25 @@
 
 use bomac::closed_loop::Stepper;
 use bomac::turbofan;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-struct Counting;
-
-thread_local! {
-    // Per thread, so allocations of the test harness's other threads don't count.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod common;
 
 #[test]
 fn ten_thousand_steps_allocate_nothing() {
     let cl = turbofan::closed_loop().unwrap();
     let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
     let r = [-0.1, -0.05];
-    let before = ALLOCS.with(|c| c.get());
-    for _ in 0..10_000 {
-        st.step(1e-3, [&r, &r, &r]);
-    }
-    // The checked step of the step-by-step ClosedLoop (only a divergence,
-    // which writes its message, allocates).
-    for _ in 0..1_000 {
-        st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
-    }
-    let after = ALLOCS.with(|c| c.get());
-    assert_eq!(after - before, 0, "the step loop allocated");
+    let allocated = common::allocations_in(|| {
+        for _ in 0..10_000 {
+            st.step(1e-3, [&r, &r, &r]);
+        }
+        // The checked step of the step-by-step ClosedLoop (only a divergence,
+        // which writes its message, allocates).
+        for _ in 0..1_000 {
+            st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+        }
+    });
+    assert_eq!(allocated, 0, "the step loop allocated");
     assert!(st.y.iter().all(|v| v.is_finite()));
 }
 
@@ -51,12 +31,12 @@ fn dynamic_size_path_allocates_nothing_either() {
     let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
     let r = [-0.1, -0.05];
     let d = Dynamic { n: 2, m: 2, q: 2 };
-    let before = ALLOCS.with(|c| c.get());
-    for _ in 0..10_000 {
-        st.step_with(d, 1e-3, [&r, &r, &r]);
-    }
-    let after = ALLOCS.with(|c| c.get());
-    assert_eq!(after - before, 0, "the dynamic-size step allocated");
+    let allocated = common::allocations_in(|| {
+        for _ in 0..10_000 {
+            st.step_with(d, 1e-3, [&r, &r, &r]);
+        }
+    });
+    assert_eq!(allocated, 0, "the dynamic-size step allocated");
     assert!(st.y.iter().all(|v| v.is_finite()));
 }
 
@@ -71,12 +51,12 @@ fn real_time_controller_step_allocates_nothing() {
         HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0]).unwrap();
     let (x, r) = ([0.01, -0.02], [-0.1, -0.05]);
     let mut v = [0.0; 2];
-    let before = ALLOCS.with(|c| c.get());
-    for _ in 0..10_000 {
-        rt.step(&x, &r, 1e-3, 1e6, &mut v).unwrap().unwrap();
-    }
-    let after = ALLOCS.with(|c| c.get());
-    assert_eq!(after - before, 0, "RealTimeController's step allocated");
+    let allocated = common::allocations_in(|| {
+        for _ in 0..10_000 {
+            rt.step(&x, &r, 1e-3, 1e6, &mut v).unwrap().unwrap();
+        }
+    });
+    assert_eq!(allocated, 0, "RealTimeController's step allocated");
     assert!(v.iter().all(|v| v.is_finite()) && v.iter().any(|v| *v != 0.0));
 }
 
@@ -112,10 +92,10 @@ fn the_engine_in_the_closed_loop_allocates_nothing_per_step() {
     for _ in 0..100 {
         st.step(1e-3, [&r, &r, &r]); // the solver's warm start settles
     }
-    let before = ALLOCS.with(|c| c.get());
-    for _ in 0..1_000 {
-        st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
-    }
-    let after = ALLOCS.with(|c| c.get());
-    assert_eq!(after - before, 0, "the engine's closed-loop step allocated");
+    let allocated = common::allocations_in(|| {
+        for _ in 0..1_000 {
+            st.step_checked(1e-3, [&r, &r, &r], 1e6).unwrap();
+        }
+    });
+    assert_eq!(allocated, 0, "the engine's closed-loop step allocated");
 }
