@@ -23,6 +23,21 @@ fn conditions() -> [FlightCondition; 3] {
     ]
 }
 
+/// The trim at `cond` of the healthy engine with the design nozzle.
+fn trim_at(e: &Engine, cond: FlightCondition, target: TrimTarget) -> bomac::Result<TrimPoint> {
+    trim(e, cond, Health::default(), target, 1.0)
+}
+
+/// The calibrated healthy engine as a plant at sea-level static.
+fn sls_plant() -> EnginePlant {
+    EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap()
+}
+
 fn engine() -> Engine {
     Engine::new(EngineParams::calibrated()).unwrap()
 }
@@ -80,27 +95,13 @@ impl NozzleEnthalpy for GasPath {
 #[test]
 fn design_point_is_the_papers_full_thrust_state() {
     let e = engine();
-    let t = trim(
-        &e,
-        FlightCondition::SLS,
-        Health::default(),
-        TrimTarget::FanSpeed(10065.0),
-        1.0,
-    )
-    .unwrap();
+    let t = trim_at(&e, FlightCondition::SLS, TrimTarget::FanSpeed(10065.0)).unwrap();
     assert!(t.residual <= 1e-10, "trim residual {}", t.residual);
     assert!((t.op.n_core - 12832.0).abs() < 1e-5, "N_c {}", t.op.n_core);
     assert!((t.op.fuel - 1.144).abs() < 1e-9, "W_f {}", t.op.fuel);
     assert!((t.op.a8 / e.design.a8 - 1.0).abs() < 1e-15);
     // The fuel-flow target gives the same point back.
-    let f = trim(
-        &e,
-        FlightCondition::SLS,
-        Health::default(),
-        TrimTarget::FuelFlow(1.144),
-        1.0,
-    )
-    .unwrap();
+    let f = trim_at(&e, FlightCondition::SLS, TrimTarget::FuelFlow(1.144)).unwrap();
     assert!((f.op.n_fan - 10065.0).abs() < 1e-5 && (f.op.n_core - 12832.0).abs() < 1e-5);
 }
 
@@ -110,14 +111,7 @@ fn balances_close_at_trim_from_idle_to_full_thrust_at_three_conditions() {
     for cond in conditions() {
         let amb = Ambient::new(cond);
         for frac in [1.0, 0.85, IDLE_FAN] {
-            let t = trim(
-                &e,
-                cond,
-                Health::default(),
-                TrimTarget::FanSpeed(frac * 10065.0),
-                1.0,
-            )
-            .unwrap();
+            let t = trim_at(&e, cond, TrimTarget::FanSpeed(frac * 10065.0)).unwrap();
             assert!(
                 t.residual <= 1e-10,
                 "{cond:?} {frac}: residual {}",
@@ -137,12 +131,10 @@ fn balances_close_at_trim_from_idle_to_full_thrust_at_three_conditions() {
 #[test]
 fn idle_is_near_the_papers_idle_and_below_full_thrust() {
     let e = engine();
-    let idle = trim(
+    let idle = trim_at(
         &e,
         FlightCondition::SLS,
-        Health::default(),
         TrimTarget::FanSpeed(IDLE_FAN * 10065.0),
-        1.0,
     )
     .unwrap();
     let nc = idle.op.n_core / 12832.0;
@@ -163,12 +155,7 @@ fn calibrated_linearisation_meets_47() {
 
 #[test]
 fn linearisation_agrees_with_the_implicit_function_form_and_another_step() {
-    let plant = EnginePlant::new(
-        EngineParams::calibrated(),
-        FlightCondition::SLS,
-        Health::default(),
-    )
-    .unwrap();
+    let plant = sls_plant();
     let (a, b) = linearize(&plant, DEFAULT_DELTA).unwrap();
     let (ai, bi) = linearize_implicit(&plant, 1e-5);
     let (a3, b3) = linearize(&plant, 1e-3).unwrap();
@@ -235,22 +222,8 @@ fn fuel_schedule(t: f64, idle_u: f64) -> f64 {
 fn full_thrust_to_idle_and_back_at_three_conditions() {
     let e = engine();
     for cond in conditions() {
-        let full = trim(
-            &e,
-            cond,
-            Health::default(),
-            TrimTarget::FanSpeed(10065.0),
-            1.0,
-        )
-        .unwrap();
-        let idle = trim(
-            &e,
-            cond,
-            Health::default(),
-            TrimTarget::FanSpeed(IDLE_FAN * 10065.0),
-            1.0,
-        )
-        .unwrap();
+        let full = trim_at(&e, cond, TrimTarget::FanSpeed(10065.0)).unwrap();
+        let idle = trim_at(&e, cond, TrimTarget::FanSpeed(IDLE_FAN * 10065.0)).unwrap();
         let idle_u = (idle.op.fuel - full.op.fuel) / 1.144;
         let mut plant = EnginePlant::at_trim(e.clone(), full);
         let mut rk = Rk4::new(2);
@@ -329,12 +302,7 @@ fn expect_failure(plant: &mut EnginePlant, x: [f64; 2], u: [f64; 2], needle: &st
 
 #[test]
 fn out_of_range_inputs_give_a_reason_not_a_silent_nan() {
-    let mut plant = EnginePlant::new(
-        EngineParams::calibrated(),
-        FlightCondition::SLS,
-        Health::default(),
-    )
-    .unwrap();
+    let mut plant = sls_plant();
     expect_failure(&mut plant, [0.0, 0.0], [-0.95, 0.0], "below flame-out");
     expect_failure(&mut plant, [0.0, 0.0], [0.0, -1.2], "nozzle area");
     expect_failure(&mut plant, [0.0, 0.0], [f64::NAN, 0.0], "non-finite");
@@ -365,23 +333,9 @@ fn out_of_range_inputs_give_a_reason_not_a_silent_nan() {
 #[test]
 fn trim_rejects_targets_outside_the_range() {
     let e = engine();
-    let err = trim(
-        &e,
-        FlightCondition::SLS,
-        Health::default(),
-        TrimTarget::FanSpeed(0.1),
-        1.0,
-    )
-    .unwrap_err();
+    let err = trim_at(&e, FlightCondition::SLS, TrimTarget::FanSpeed(0.1)).unwrap_err();
     assert!(err.to_string().contains("fan speed"));
-    assert!(trim(
-        &e,
-        FlightCondition::SLS,
-        Health::default(),
-        TrimTarget::FuelFlow(-1.0),
-        1.0
-    )
-    .is_err());
+    assert!(trim_at(&e, FlightCondition::SLS, TrimTarget::FuelFlow(-1.0)).is_err());
     assert!(trim(
         &e,
         FlightCondition::SLS,
@@ -404,14 +358,7 @@ fn degraded_engine_needs_more_fuel_and_runs_hotter() {
         hpc_eff: 0.97,
         hpc_flow: 0.97,
     };
-    let new = trim(
-        &e,
-        FlightCondition::SLS,
-        Health::default(),
-        TrimTarget::FanSpeed(10065.0),
-        1.0,
-    )
-    .unwrap();
+    let new = trim_at(&e, FlightCondition::SLS, TrimTarget::FanSpeed(10065.0)).unwrap();
     let worn = trim(
         &e,
         FlightCondition::SLS,
@@ -455,12 +402,7 @@ fn isa_and_ram_match_closed_forms() {
 
 #[test]
 fn derivative_allocates_nothing_after_the_first_call() {
-    let mut plant = EnginePlant::new(
-        EngineParams::calibrated(),
-        FlightCondition::SLS,
-        Health::default(),
-    )
-    .unwrap();
+    let mut plant = sls_plant();
     let mut dx = [0.0; 2];
     let mut z = [0.0; 4];
     plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
@@ -478,12 +420,7 @@ fn derivative_allocates_nothing_after_the_first_call() {
 #[test]
 fn plant_is_clone_and_send_with_the_papers_dimensions() {
     fn assert_send<T: Send + Clone>(_: &T) {}
-    let plant = EnginePlant::new(
-        EngineParams::calibrated(),
-        FlightCondition::SLS,
-        Health::default(),
-    )
-    .unwrap();
+    let plant = sls_plant();
     assert_send(&plant);
     assert_eq!(
         (plant.n(), plant.m(), plant.q(), plant.n_monitored()),
@@ -512,12 +449,7 @@ fn committed_shapes_are_inside_their_bounds_and_near_a_fixed_point_of_the_fit() 
 fn derivative_solves_after_a_jump_far_from_its_warm_start() {
     // The direct warm start fails here (the fan's steep speed line puts it
     // outside the map): the spine start or the continuation must take over.
-    let mut plant = EnginePlant::new(
-        EngineParams::calibrated(),
-        FlightCondition::SLS,
-        Health::default(),
-    )
-    .unwrap();
+    let mut plant = sls_plant();
     let mut dx = [0.0; 2];
     for (x, u) in [
         ([-0.15, -0.10], [-0.3, 0.0]),
@@ -559,7 +491,7 @@ fn both_speeds_can_be_held_by_fuel_and_nozzle_near_the_working_line() {
         n_fan: 0.9 * 10065.0,
         n_core: 0.95 * 12832.0,
     };
-    let t = trim(&e, FlightCondition::SLS, Health::default(), target, 1.0).unwrap();
+    let t = trim_at(&e, FlightCondition::SLS, target).unwrap();
     assert!(t.residual <= 1e-10);
     assert!(
         (t.op.n_fan / 10065.0 - 0.9).abs() < 1e-12 && (t.op.n_core / 12832.0 - 0.95).abs() < 1e-12
@@ -576,12 +508,7 @@ fn both_speeds_can_be_held_by_fuel_and_nozzle_near_the_working_line() {
 fn the_first_failure_reason_survives_later_nan_stages() {
     // RK4 evaluates three more stages at the NaN states a failure leaves;
     // the reason reported must be the cause, not "non-finite state".
-    let mut plant = EnginePlant::new(
-        EngineParams::calibrated(),
-        FlightCondition::SLS,
-        Health::default(),
-    )
-    .unwrap();
+    let mut plant = sls_plant();
     let mut dx = [0.0; 2];
     plant.derivative(0.0, &[0.0; 2], &[-0.95, 0.0], &mut dx);
     plant.derivative(0.0, &[f64::NAN; 2], &[-0.95, 0.0], &mut dx);

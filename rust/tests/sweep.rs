@@ -44,25 +44,17 @@ fn thread_count_does_not_change_results() {
     let cases: Vec<_> = (0..6).map(|_| turbofan::closed_loop().unwrap()).collect();
     let opts = RunOptions::new(dt, Hold::Linear);
     let scale = [1.0, 1.0];
-    let one = run_cases(
-        &cases,
-        &[0.0, 0.0],
-        &r,
-        &opts,
-        &scale,
-        ErrorSignal::Command,
-        1,
-    )
-    .unwrap();
-    let two = run_cases(
-        &cases,
-        &[0.0, 0.0],
-        &r,
-        &opts,
-        &scale,
-        ErrorSignal::Command,
-        2,
-    )
-    .unwrap();
-    assert_eq!(one, two);
+    let with = |workers| {
+        run_cases(
+            &cases,
+            &[0.0, 0.0],
+            &r,
+            &opts,
+            &scale,
+            ErrorSignal::Command,
+            workers,
+        )
+        .unwrap()
+    };
+    assert_eq!(with(1), with(2));
 }
