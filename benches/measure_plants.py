@@ -12,16 +12,7 @@ import time
 import numpy as np
 
 import bomac
-
-
-def med(f, n=5):
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t0)
-    return st.median(ts)
-
+from bomac.bench import median_time as med
 
 case = bomac.presets.turbofan("slc", scenario="uncertain", t_end=35.0)
 p = case.plant
