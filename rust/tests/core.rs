@@ -7,7 +7,7 @@ use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, State
 use bomac::dims::Dynamic;
 use bomac::error::BomacError;
 use bomac::plant::{Plant, PlantParams, ReferenceModel};
-use bomac::simulate::{simulate, Hold, RunOptions};
+use bomac::simulate::{simulate, Hold, RunOptions, RunOutcome};
 use bomac::turbofan;
 use nalgebra::DMatrix;
 
@@ -24,6 +24,23 @@ fn paper_design() -> turbofan::Design {
         &(DMatrix::identity(2, 2) * 1850.0),
     )
     .unwrap()
+}
+
+/// `simulate` from x0 = 0 with the linear hold and no disturbance.
+fn from_rest(
+    st: &mut Stepper<AnyLaw>,
+    r: &[f64],
+    dt: f64,
+    record_every: usize,
+) -> bomac::Result<RunOutcome> {
+    simulate(
+        st,
+        &[0.0, 0.0],
+        r,
+        None,
+        &RunOptions::new(dt, Hold::Linear),
+        record_every,
+    )
 }
 
 #[test]
@@ -90,15 +107,7 @@ fn exact_matching_without_uncertainty_keeps_adaptation_quiet_at_rest() {
     let dt = 1e-3;
     let r = vec![0.0; 2 * 1001];
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let out = simulate(
-        &mut st,
-        &[0.0, 0.0],
-        &r,
-        None,
-        &RunOptions::new(dt, Hold::Linear),
-        1,
-    )
-    .unwrap();
+    let out = from_rest(&mut st, &r, dt, 1).unwrap();
     assert!(out.recording.x.iter().all(|v| *v == 0.0));
     assert!(out.recording.dk_x.iter().all(|v| *v == 0.0));
 }
@@ -165,15 +174,7 @@ fn smooth_final_state(dt: f64) -> Vec<f64> {
         r.push(a[1] + th * (b[1] - a[1]));
     }
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    simulate(
-        &mut st,
-        &[0.0, 0.0],
-        &r,
-        None,
-        &RunOptions::new(dt, Hold::Linear),
-        1,
-    )
-    .unwrap();
+    from_rest(&mut st, &r, dt, 1).unwrap();
     st.y.clone()
 }
 
@@ -334,14 +335,7 @@ fn bad_shapes_are_errors_naming_the_argument() {
         1,
     );
     assert!(matches!(nan, Err(BomacError::InvalidArgument { ref name, .. }) if name == "x0"));
-    let zero_dt = simulate(
-        &mut st,
-        &[0.0, 0.0],
-        &[0.0; 4],
-        None,
-        &RunOptions::new(0.0, Hold::Linear),
-        1,
-    );
+    let zero_dt = from_rest(&mut st, &[0.0; 4], 0.0, 1);
     assert!(matches!(zero_dt, Err(BomacError::InvalidArgument { ref name, .. }) if name == "dt"));
 }
 
@@ -349,24 +343,8 @@ fn bad_shapes_are_errors_naming_the_argument() {
 fn record_every_decimates() {
     let r = turbofan::mission(1e-3, 1.0);
     let mut st = Stepper::new(turbofan::closed_loop().unwrap(), &[0.0, 0.0]).unwrap();
-    let full = simulate(
-        &mut st,
-        &[0.0, 0.0],
-        &r,
-        None,
-        &RunOptions::new(1e-3, Hold::Linear),
-        1,
-    )
-    .unwrap();
-    let dec = simulate(
-        &mut st,
-        &[0.0, 0.0],
-        &r,
-        None,
-        &RunOptions::new(1e-3, Hold::Linear),
-        10,
-    )
-    .unwrap();
+    let full = from_rest(&mut st, &r, 1e-3, 1).unwrap();
+    let dec = from_rest(&mut st, &r, 1e-3, 10).unwrap();
     assert_eq!(dec.recording.len, 101);
     for i in 0..101 {
         assert_eq!(dec.recording.x[2 * i], full.recording.x[2 * i * 10]);
