@@ -304,16 +304,8 @@ def _add_case_flags(parser: argparse.ArgumentParser, verb: str) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``bomac``."""
-    p = argparse.ArgumentParser(
-        prog="bomac",
-        description="Bi-objective optimal modification adaptive control (BOMAC) of plants with "
-        "slow actuators: run the paper's turbofan case, reproduce its study, sweep "
-        "designs.",
-    )
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
+def _add_run(sub: Any) -> None:
+    """``bomac run``: one case, its indices and, with --out, its files."""
     run = sub.add_parser(
         "run",
         help="simulate one case and print its tracking indices",
@@ -345,6 +337,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.set_defaults(func=_cmd_run)
 
+
+def _add_reproduce(sub: Any) -> None:
+    """``bomac reproduce``: the paper's study into a directory."""
     rep = sub.add_parser(
         "reproduce",
         help="run the paper's study and write metrics, figures and a report",
@@ -421,6 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)
 
+
+def _add_sweep(sub: Any) -> None:
+    """``bomac sweep``: a parameter grid in parallel, a CSV and heatmaps."""
     sw = sub.add_parser(
         "sweep",
         help="sweep controller/plant parameters in parallel; CSV and heatmaps",
@@ -452,6 +450,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     sw.set_defaults(func=_cmd_sweep)
 
+
+def _add_bench(sub: Any) -> None:
+    """``bomac bench``: quick timings on this machine."""
     be = sub.add_parser(
         "bench",
         help="time simulate, step-by-step calls and sweeps here",
@@ -467,6 +468,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="the sweep is SIDE x SIDE gamma/kappa cases (default: 10)",
     )
     be.set_defaults(func=_cmd_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``bomac``."""
+    p = argparse.ArgumentParser(
+        prog="bomac",
+        description="Bi-objective optimal modification adaptive control (BOMAC) of plants with "
+        "slow actuators: run the paper's turbofan case, reproduce its study, sweep "
+        "designs.",
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_run(sub)
+    _add_reproduce(sub)
+    _add_sweep(sub)
+    _add_bench(sub)
     return p
 
 

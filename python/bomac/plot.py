@@ -606,6 +606,75 @@ def _unique(seq: Sequence[Any]) -> list[Any]:
     return list(seen)
 
 
+def _summary_panel(
+    a: Any,
+    table: Mapping[tuple, Mapping[str, Any]],
+    groups: list,
+    ctrls: list,
+    out: str,
+    ind: str,
+    log: bool | None,
+) -> None:
+    """One panel of :func:`summary`: index ``ind`` of output ``out``, one
+    slot per controller in each condition × scenario group."""
+    bar_w = 0.8 / len(ctrls)
+    xs = np.arange(len(groups))
+    vals = np.array(
+        [
+            [
+                _float(table[(g[0], g[1], c, out)][ind])
+                if (g[0], g[1], c, out) in table
+                else math.nan
+                for g in groups
+            ]
+            for c in ctrls
+        ]
+    )
+    finite = vals[np.isfinite(vals) & (vals > 0)]
+    use_log = log if log is not None else (finite.size > 0 and finite.max() / finite.min() > 30.0)
+    for j, c in enumerate(ctrls):
+        pos = xs - 0.4 + bar_w * (j + 0.5)
+        v = vals[j]
+        if use_log:
+            a.plot(
+                pos,
+                np.where(v > 0, v, np.nan),
+                "o",
+                ms=6,
+                color=_colour(c, j),
+                label=display_name(c),
+            )
+        else:
+            a.bar(
+                pos,
+                np.where(np.isfinite(v), v, 0.0),
+                width=bar_w * 0.95,
+                color=_colour(c, j),
+                label=display_name(c),
+            )
+        for p, val, g in zip(pos, v, groups):
+            row = table.get((g[0], g[1], c, out))
+            if row is None:
+                continue
+            if row.get("diverged") or not np.isfinite(val):
+                # At the foot of the axes: a diverged run has no bar height.
+                a.annotate(
+                    "div.", (p, 0), xycoords=("data", "axes fraction"), xytext=(0, 2), **_BAR_NOTE
+                )
+            elif row.get("stable") is False:
+                a.annotate("unst.", (p, val), xytext=(0, 3), **_BAR_NOTE)
+    if use_log:
+        a.set_yscale("log")
+    a.set_xticks(xs)
+    a.set_xticklabels(
+        [f"{_CONDITION_TITLES.get(g[0], g[0]).split(' (')[0]}\n{g[1]}" for g in groups],
+        fontsize=8,
+    )
+    a.set_ylabel(_INDEX_LABELS.get(ind, ind))
+    a.set_title(f"{_tex(out)}: {_INDEX_LABELS.get(ind, ind)}")
+    a.grid(True, axis="y", alpha=0.3, which="both")
+
+
 def summary(
     rows: Sequence[Mapping[str, Any]],
     indices: Sequence[str] = ("MAE", "max_dynamic_error_pct"),
@@ -666,71 +735,9 @@ def summary(
     axes = np.asarray(fig.subplots(n_panels, 1, squeeze=False), dtype=object).reshape(
         len(indices), len(outs)
     )
-    bar_w = 0.8 / len(ctrls)
-    xs = np.arange(len(groups))
     for ri, ind in enumerate(indices):
         for ci, out in enumerate(outs):
-            a = axes[ri, ci]
-            vals = np.array(
-                [
-                    [
-                        _float(table[(g[0], g[1], c, out)][ind])
-                        if (g[0], g[1], c, out) in table
-                        else math.nan
-                        for g in groups
-                    ]
-                    for c in ctrls
-                ]
-            )
-            finite = vals[np.isfinite(vals) & (vals > 0)]
-            use_log = (
-                log if log is not None else (finite.size > 0 and finite.max() / finite.min() > 30.0)
-            )
-            for j, c in enumerate(ctrls):
-                pos = xs - 0.4 + bar_w * (j + 0.5)
-                v = vals[j]
-                if use_log:
-                    a.plot(
-                        pos,
-                        np.where(v > 0, v, np.nan),
-                        "o",
-                        ms=6,
-                        color=_colour(c, j),
-                        label=display_name(c),
-                    )
-                else:
-                    a.bar(
-                        pos,
-                        np.where(np.isfinite(v), v, 0.0),
-                        width=bar_w * 0.95,
-                        color=_colour(c, j),
-                        label=display_name(c),
-                    )
-                for p, val, g in zip(pos, v, groups):
-                    row = table.get((g[0], g[1], c, out))
-                    if row is None:
-                        continue
-                    if row.get("diverged") or not np.isfinite(val):
-                        # At the foot of the axes: a diverged run has no bar height.
-                        a.annotate(
-                            "div.",
-                            (p, 0),
-                            xycoords=("data", "axes fraction"),
-                            xytext=(0, 2),
-                            **_BAR_NOTE,
-                        )
-                    elif row.get("stable") is False:
-                        a.annotate("unst.", (p, val), xytext=(0, 3), **_BAR_NOTE)
-            if use_log:
-                a.set_yscale("log")
-            a.set_xticks(xs)
-            a.set_xticklabels(
-                [f"{_CONDITION_TITLES.get(g[0], g[0]).split(' (')[0]}\n{g[1]}" for g in groups],
-                fontsize=8,
-            )
-            a.set_ylabel(_INDEX_LABELS.get(ind, ind))
-            a.set_title(f"{_tex(out)}: {_INDEX_LABELS.get(ind, ind)}")
-            a.grid(True, axis="y", alpha=0.3, which="both")
+            _summary_panel(axes[ri, ci], table, groups, ctrls, out, ind, log)
     axes[0, 0].legend(
         loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small", title="controller"
     )
