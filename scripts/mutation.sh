@@ -10,9 +10,9 @@ MUTMUT_VERSION=3.8.1
 DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs"
 DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/validation.py,python/bomac/design.py"
 # Unit tests in src, the core's behaviour, and the NumPy-reference fixtures.
-DEFAULT_CARGO_TESTS="--lib --test core --test reference"
+DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges"
 # The pytest files that exercise metrics, validation and design.
-DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_validation.py,tests/test_against_numpy.py"
+DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_metrics_edges.py,tests/test_metrics_errors.py,tests/test_metrics_stability.py,tests/test_validation.py,tests/test_immutability.py,tests/test_design_cache.py,tests/test_design_gains.py,tests/test_against_numpy.py"
 
 usage() {
     cat <<EOF
@@ -37,6 +37,8 @@ Options:
   --python-only      skip cargo-mutants
   --timeout SECS     cargo-mutants' test timeout per mutant (default: its own,
                      a multiple of the baseline test time)
+  --re REGEX         only the Rust mutants whose name matches (cargo-mutants'
+                     --re; repeatable); for a targeted re-run
   -h, --help         this text
 
 Environment: PYTHON (the interpreter for mutmut), MUTANTS_TARGET_DIR (cargo's
@@ -60,6 +62,7 @@ py_tests="$DEFAULT_PY_TESTS"
 do_rust=1
 do_py=1
 timeout=""
+res=()
 
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -70,6 +73,7 @@ while [[ $# -gt 0 ]]; do
         --rust-only) do_py=0; shift ;;
         --python-only) do_rust=0; shift ;;
         --timeout) timeout="$2"; shift 2 ;;
+        --re) res+=("$2"); shift 2 ;;
         -h|--help) usage; exit 0 ;;
         *) echo "mutation.sh: unknown option $1 (see --help)" >&2; exit 64 ;;
     esac
@@ -99,6 +103,8 @@ run_rust() {
         args+=(--file "$f")
     done
     [[ -n "$timeout" ]] && args+=(--timeout "$timeout")
+    local x
+    for x in "${res[@]}"; do args+=(--re "$x"); done
     echo "== cargo mutants over ${files[*]}"
     # A debug build per mutant is the cost; without debug info it links faster
     # (the first run rebuilds the dependencies once). Override by setting these.
@@ -160,7 +166,8 @@ run_python() {
     done
     IFS=',' read -ra files <<<"$py_tests"
     for f in "${files[@]}"; do
-        [[ -f "$f" ]] || { echo "mutation.sh: no such test file: $f" >&2; exit 66; }
+        # a file, or one test of it (file::name)
+        [[ -f "${f%%::*}" ]] || { echo "mutation.sh: no such test file: ${f%%::*}" >&2; exit 66; }
         sel+=("\"$f\"")
     done
     # The project's pytest settings, plus the mutmut section.
