@@ -120,7 +120,11 @@ def test_a_scalar_lambda_means_scalar_times_identity():
     [
         ((np.zeros((2, 1)),), "Omega", "expected shape (2, 2), got (2, 1)"),
         ((OMEGA, np.eye(3)), "Lambda", "expected shape (2, 2), got (3, 3)"),
-        ((np.zeros((2, 2)), np.zeros(2)), "Lambda", "must be a 2-D matrix, got 1-D with shape (2,)"),
+        (
+            (np.zeros((2, 2)), np.zeros(2)),
+            "Lambda",
+            "must be a 2-D matrix, got 1-D with shape (2,)",
+        ),
         (
             (np.linalg.solve(B, -A).T,),  # A + BΩ*ᵀ = 0
             "Omega",
