@@ -107,7 +107,8 @@ def test_the_default_window_is_one_second():
 
 def test_inputs_of_other_dtypes_give_the_float64_answer_of_their_values():
     rng = np.random.default_rng(3)
-    t = (np.arange(2001) * 1e-3 + 7.0).astype(np.float32)
+    # from 0.1 s: t_N − t_0 is not exact in single precision (Sterbenz does not apply)
+    t = (np.arange(2001) * 1e-3 + 0.1).astype(np.float32)
     r = np.repeat(np.array([[0.0, 0.1], [0.2, -0.1]]), [1000, 1001], axis=0).astype(np.float32)
     y = (r + 0.01 * rng.standard_normal(r.shape)).astype(np.float32)
     as64 = [np.asarray(a, dtype=np.float64) for a in (t, y, r)]
