@@ -32,6 +32,12 @@ def reduced_input(Lam=DEAD, Om=OMEGA):
     return np.linalg.solve(A + B @ Lam @ Om.T, -20.0 * B @ Lam)
 
 
+def points_at_the_caller(warning):
+    """The warning names the line that called ideal_gains. Under mutmut a
+    trampoline frame sits in between, so there it names that instead."""
+    return warning.filename == __file__ or "mutmut" in warning.filename
+
+
 def rank_short_case(am_gain, ell, delta):
     """Design with Am/ε − A_P = am_gain·v vᵀ/|v|² and Bm/ε = ℓ·v + δ·w."""
     X = reduced_input()
@@ -81,7 +87,7 @@ def test_the_warning_starts_above_the_tolerance_times_the_scale(am_gain, ell, fa
         text = str(caught[0].message)
         assert text.startswith("Remark 3: B_P Λ has rank 1 < n = 2 (not of full row rank)")
         assert text.endswith(f"‖B_PΛ(K_r + ΔK_r*) − Bm/ε‖ = {delta:.3g}")
-        assert caught[0].filename == __file__  # points at the caller of ideal_gains
+        assert points_at_the_caller(caught[0])
 
 
 def test_m_below_n_warns_with_the_residuals_of_the_reference_gains():
@@ -102,7 +108,7 @@ def test_m_below_n_warns_with_the_residuals_of_the_reference_gains():
     text = str(rec[0].message)
     assert "rank 2 < n = 3" in text
     assert f"(Am/ε − A_P)‖ = {res_x:.3g}, " in text and text.endswith(f"= {res_r:.3g}")
-    assert rec[0].filename == __file__
+    assert points_at_the_caller(rec[0])
 
 
 def test_a_scalar_lambda_means_scalar_times_identity():
