@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .plant import ActuatedPlant
@@ -48,23 +49,9 @@ RK4_ORDER = 4
 #: Candidate steps of :func:`suggest_dt`, s: 1–2–5 from 0.1 s down to 0.1 ms.
 DT_LADDER = (0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001, 5e-4, 2e-4, 1e-4)
 
-#: The recorded arrays compared by :func:`estimate_error`.
-SIGNALS = (
-    "x",
-    "u",
-    "v",
-    "x_m",
-    "x_hat",
-    "e",
-    "e_P",
-    "dK_x",
-    "dK_r",
-    "Omega_P",
-    "Lambda_hat",
-    "y",
-    "y_m",
-    "z",
-)
+#: The recorded arrays compared by :func:`estimate_error`: every float signal
+#: the core records except the time.
+SIGNALS = tuple(f for f in _core.RECORDED_FIELDS if f not in ("t", "u_at_limit", "u_rate_limited"))
 
 #: Keyword arguments of :func:`bomac.simulate` the estimates pass through.
 SIMULATE_KWARGS = ("hold", "x0", "record_every", "divergence_bound", "d")
