@@ -89,6 +89,12 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
         })
     }
 
+    /// Whether the controller measures x with sensor noise (a noise of zero
+    /// std everywhere is none).
+    pub(crate) fn has_noise(&self) -> bool {
+        self.has_noise
+    }
+
     /// Initial state: x = xₘ = x0, u = 0, controller from `init_states`.
     pub fn initial_state(&self, x0: &[f64], y: &mut [f64]) -> Result<()> {
         let l = self.layout;

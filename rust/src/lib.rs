@@ -15,6 +15,7 @@ pub mod denormals;
 pub mod dims;
 pub mod engine;
 pub mod error;
+pub mod lanes;
 pub mod linalg;
 pub mod matrix;
 pub mod plant;

@@ -38,7 +38,7 @@ pub struct Plant<P = LinearPlant> {
     pub(crate) limits: Option<Limits>,
     pub(crate) noise: Option<SensorNoise>,
     /// εₜMₜ (m×m).
-    act: Vec<f64>,
+    pub(crate) act: Vec<f64>,
     /// ẋ = f(t, x, u) and the outputs.
     pub dynamics: P,
 }
@@ -275,8 +275,8 @@ impl<P: PlantModel> Plant<P> {
 pub struct ReferenceModel {
     pub(crate) n: usize,
     pub(crate) q: usize,
-    am: Vec<f64>,
-    bm: Vec<f64>,
+    pub(crate) am: Vec<f64>,
+    pub(crate) bm: Vec<f64>,
 }
 
 impl ReferenceModel {

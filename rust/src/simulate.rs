@@ -64,7 +64,7 @@ impl RunOptions {
             interrupt: None,
         }
     }
-    fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         check_positive("dt", self.dt)?;
         check_positive("divergence_bound", self.divergence_bound)
     }

@@ -5,6 +5,7 @@
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::ControlLaw;
 use crate::error::{BomacError, Result};
+use crate::lanes::{self, Work};
 use crate::plant::PlantModel;
 use crate::simulate::{check_command, run, Observer, RunOptions, Sample};
 use rayon::prelude::*;
@@ -127,8 +128,10 @@ pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
 }
 
 /// Runs every case on `threads` worker threads (rayon). Results are in case
-/// order and do not depend on the thread count: each case is computed alone,
-/// by the same sequence of floating-point operations.
+/// order and do not depend on the thread count: each case is computed by the
+/// same sequence of floating-point operations as [`run_case`], in a SIMD lane
+/// beside cases of the same structure where the lane kernel applies
+/// ([`crate::lanes`]), else alone.
 pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     cases: &[ClosedLoop<C, P>],
     x0: &[f64],
@@ -186,10 +189,31 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
         .num_threads(threads)
         .build()
         .map_err(|e| BomacError::invalid("workers", format!("cannot start threads: {e}")))?;
-    pool.install(|| {
-        cases
-            .par_iter()
-            .map(|cl| run_case(cl, x0, r, opts, scale, signal))
-            .collect()
-    })
+    // Lane groups and lone cases; each lane equals its case run alone (see
+    // `lanes`), so the grouping changes no result.
+    let work = lanes::plan(cases);
+    let done: Vec<Vec<CaseIndices>> = pool.install(|| {
+        work.par_iter()
+            .map(|w| match w {
+                Work::Lanes(key, group) => {
+                    lanes::run_group(cases, *key, group, x0, r, opts, scale, signal)
+                }
+                Work::Alone(i) => run_case(&cases[*i], x0, r, opts, scale, signal).map(|c| vec![c]),
+            })
+            .collect::<Result<_>>()
+    })?;
+    let mut out: Vec<Option<CaseIndices>> = vec![None; cases.len()];
+    for (w, res) in work.iter().zip(done) {
+        let idx = match w {
+            Work::Lanes(_, group) => group.as_slice(),
+            Work::Alone(i) => std::slice::from_ref(i),
+        };
+        for (&i, c) in idx.iter().zip(res) {
+            out[i] = Some(c);
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|c| c.expect("every case is in one unit of work"))
+        .collect())
 }

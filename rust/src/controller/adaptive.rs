@@ -57,31 +57,31 @@ pub struct AdaptiveParams {
 /// the modification on the adaptive part of v only (docs/theory.md).
 #[derive(Clone, Debug)]
 pub struct AdaptiveLaw {
-    kind: AdaptiveKind,
-    n: usize,
-    m: usize,
-    q: usize,
-    eps: f64,
-    am: Vec<f64>,
+    pub(crate) kind: AdaptiveKind,
+    pub(crate) n: usize,
+    pub(crate) m: usize,
+    pub(crate) q: usize,
+    pub(crate) eps: f64,
+    pub(crate) am: Vec<f64>,
     /// εA_c − Aₘ, the predictor's x coefficient.
-    a_pred: Vec<f64>,
-    b_c: Vec<f64>,
-    k_x: Vec<f64>,
-    k_r: Vec<f64>,
-    p: Vec<f64>,
-    u: Vec<f64>,
+    pub(crate) a_pred: Vec<f64>,
+    pub(crate) b_c: Vec<f64>,
+    pub(crate) k_x: Vec<f64>,
+    pub(crate) k_r: Vec<f64>,
+    pub(crate) p: Vec<f64>,
+    pub(crate) u: Vec<f64>,
     /// γ ε Aₘ⁻ᵀ P B_c (n×m): s₁ = P e + c1 Λ̂ v.
-    c1: Vec<f64>,
+    pub(crate) c1: Vec<f64>,
     /// κ ε Aₘ⁻ᵀ U B_c (n×m): s₂ = U e_P − c2 Λ̂ w.
-    c2: Vec<f64>,
+    pub(crate) c2: Vec<f64>,
     /// γ ε B_cᵀ Aₘ⁻ᵀ P B_c (m×m), OCM's modification matrix of (24).
-    c3: Vec<f64>,
-    gamma_x: Vec<f64>,
-    gamma_r: Vec<f64>,
-    gamma_omega: Vec<f64>,
-    gamma_lambda: Vec<f64>,
-    lambda_hat0: Vec<f64>,
-    theta_max: Option<f64>,
+    pub(crate) c3: Vec<f64>,
+    pub(crate) gamma_x: Vec<f64>,
+    pub(crate) gamma_r: Vec<f64>,
+    pub(crate) gamma_omega: Vec<f64>,
+    pub(crate) gamma_lambda: Vec<f64>,
+    pub(crate) lambda_hat0: Vec<f64>,
+    pub(crate) theta_max: Option<f64>,
     ws: Workspace,
 }
 
@@ -212,16 +212,16 @@ impl Workspace {
 
 /// Offsets of the pieces of an adaptive controller state.
 #[derive(Clone, Copy)]
-struct Layout {
-    x_hat: usize,
-    dk_x: usize,
-    dk_r: usize,
-    omega: usize,
-    lambda: usize,
-    end: usize,
+pub(crate) struct Layout {
+    pub(crate) x_hat: usize,
+    pub(crate) dk_x: usize,
+    pub(crate) dk_r: usize,
+    pub(crate) omega: usize,
+    pub(crate) lambda: usize,
+    pub(crate) end: usize,
 }
 
-fn layout(n: usize, m: usize, q: usize) -> Layout {
+pub(crate) const fn layout(n: usize, m: usize, q: usize) -> Layout {
     let x_hat = 0;
     let dk_x = x_hat + n;
     let dk_r = dk_x + m * n;
@@ -368,6 +368,10 @@ impl ControlLaw for AdaptiveLaw {
             omega_p: &c[l.omega..l.lambda],
             lambda_hat: &c[l.lambda..l.end],
         })
+    }
+
+    fn as_adaptive(&self) -> Option<&AdaptiveLaw> {
+        Some(self)
     }
 }
 

@@ -6,6 +6,7 @@
 mod adaptive;
 mod state_space;
 
+pub(crate) use adaptive::layout;
 pub use adaptive::{AdaptiveKind, AdaptiveLaw, AdaptiveParams};
 pub use state_space::StateSpaceLaw;
 
@@ -48,6 +49,11 @@ pub trait ControlLaw: Send {
     );
     /// The adaptive parameters, for controllers that have them.
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
+    /// The law as an [`AdaptiveLaw`], if it is one: sweeps integrate those
+    /// several cases at a time (`crate::lanes`).
+    fn as_adaptive(&self) -> Option<&AdaptiveLaw> {
+        None
+    }
 }
 
 /// Any controller, so one closed-loop type serves them all.
@@ -99,5 +105,8 @@ impl ControlLaw for AnyLaw {
     }
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
         forward!(self, l => l.adaptive_view(c))
+    }
+    fn as_adaptive(&self) -> Option<&AdaptiveLaw> {
+        forward!(self, l => l.as_adaptive())
     }
 }

@@ -78,4 +78,7 @@ impl PlantModel for AnyPlant {
     fn take_failure(&mut self) -> Option<String> {
         dispatch!(self, p => p.take_failure())
     }
+    fn as_linear(&self) -> Option<&LinearPlant> {
+        dispatch!(self, p => p.as_linear())
+    }
 }

@@ -10,15 +10,15 @@ use nalgebra::DMatrix;
 /// with A_eff = Aₜ + BₜΛₜΩ*ᵀ and B_eff = BₜΛₜ.
 #[derive(Clone, Debug)]
 pub struct LinearPlant {
-    n: usize,
-    m: usize,
-    q: usize,
+    pub(crate) n: usize,
+    pub(crate) m: usize,
+    pub(crate) q: usize,
     /// Aₜ + BₜΛₜΩ*ᵀ (n×n).
-    a_eff: Vec<f64>,
+    pub(crate) a_eff: Vec<f64>,
     /// BₜΛₜ (n×m).
-    b_eff: Vec<f64>,
+    pub(crate) b_eff: Vec<f64>,
     /// C (q×n), or None for y = x.
-    c: Option<Vec<f64>>,
+    pub(crate) c: Option<Vec<f64>>,
 }
 
 impl LinearPlant {
@@ -93,5 +93,8 @@ impl PlantModel for LinearPlant {
             None => y[..x.len()].copy_from_slice(x),
             Some(c) => matvec(c, self.q, x.len(), x, y),
         }
+    }
+    fn as_linear(&self) -> Option<&LinearPlant> {
+        Some(self)
     }
 }

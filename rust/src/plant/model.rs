@@ -40,4 +40,9 @@ pub trait PlantModel: Send {
     fn take_failure(&mut self) -> Option<String> {
         None
     }
+    /// The model as a [`LinearPlant`], if it is one: sweeps integrate those
+    /// several cases at a time (`crate::lanes`).
+    fn as_linear(&self) -> Option<&super::LinearPlant> {
+        None
+    }
 }

@@ -1,0 +1,343 @@
+//! The closed-loop derivative and the RK4 step on lanes, at compile-time
+//! sizes N, M, Q: `ClosedLoop::deriv_d` (plant, actuator, reference model,
+//! adaptive law) and `Rk4::step`, statement for statement, with every
+//! quantity a [`V`] of one value per case. The law kind, limits and
+//! projection are the same in every lane, so their branches stay scalar; a
+//! branch whose outcome differs between cases (a limit, the projection's
+//! test) becomes a per-lane select.
+
+use super::ops::{
+    clamp, matvec, matvec_add, matvec_add_shared, matvec_shared, matvec_t, outer, splat,
+};
+use super::params::LaneLoop;
+use super::{L, V};
+use crate::controller::{layout, AdaptiveKind};
+
+/// The sizes of a lane kernel and the state lengths they give.
+pub struct Sizes<const N: usize, const M: usize, const Q: usize>;
+
+impl<const N: usize, const M: usize, const Q: usize> Sizes<N, M, Q> {
+    /// Controller state length (x̂, ΔK_x, ΔK_r, Ω_P, Λ̂).
+    pub const NC: usize = layout(N, M, Q).end;
+    /// Closed-loop state length: x, u, xₘ, controller.
+    pub const LEN: usize = 2 * N + M + Self::NC;
+}
+
+/// Projection onto a Frobenius ball per lane (`adaptive::project`): the
+/// scalar law's test decides per lane whether the corrected derivative is kept.
+#[inline(always)]
+fn project(theta: &[V], offset: Option<&[V]>, dtheta: &mut [V], bound: V) {
+    let dev = |i: usize, l: usize| theta[i][l] - offset.map_or(0.0, |o| o[i][l]);
+    let mut norm2 = [0.0; L];
+    let mut dot = [0.0; L];
+    for (i, d) in dtheta.iter().enumerate() {
+        for l in 0..L {
+            let t = dev(i, l);
+            norm2[l] += t * t;
+            dot[l] += t * d[l];
+        }
+    }
+    let mut on = [false; L];
+    let mut k = [0.0; L];
+    for l in 0..L {
+        on[l] = norm2[l] >= bound[l] * bound[l] && dot[l] > 0.0;
+        k[l] = dot[l] / norm2[l];
+    }
+    for (i, d) in dtheta.iter_mut().enumerate() {
+        for l in 0..L {
+            let moved = d[l] - k[l] * dev(i, l);
+            d[l] = if on[l] { moved } else { d[l] };
+        }
+    }
+}
+
+impl LaneLoop {
+    /// v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x (`AdaptiveLaw::control`).
+    #[inline(always)]
+    fn control<const N: usize, const M: usize, const Q: usize>(
+        &self,
+        x: &[V],
+        r: &[f64],
+        c: &[V],
+        v: &mut [V; M],
+    ) {
+        let lo = layout(N, M, Q);
+        matvec(&self.k_x, M, N, x, v);
+        matvec_add(&c[lo.dk_x..lo.dk_r], M, N, x, v);
+        matvec_add_shared(&self.k_r, M, Q, r, v);
+        matvec_add_shared(&c[lo.dk_r..lo.omega], M, Q, r, v);
+        let omega = &c[lo.omega..lo.lambda];
+        for j in 0..M {
+            let mut s = [0.0; L];
+            for i in 0..N {
+                for l in 0..L {
+                    s[l] += omega[i * M + j][l] * x[i][l];
+                }
+            }
+            for l in 0..L {
+                v[j][l] -= s[l];
+            }
+        }
+    }
+
+    /// ẋ and u̇ of the plant behind its slow actuator (`Plant::deriv` with no
+    /// disturbance).
+    #[inline(always)]
+    fn plant<const N: usize, const M: usize>(
+        &self,
+        x: &[V],
+        u: &[V],
+        v: &[V; M],
+        dx: &mut [V],
+        du: &mut [V],
+    ) {
+        let mut scratch = [[0.0; L]; M];
+        match &self.limits {
+            None => {
+                matvec(&self.a_eff, N, N, x, dx);
+                matvec_add(&self.b_eff, N, M, u, dx);
+            }
+            Some(lim) => {
+                for i in 0..M {
+                    let ui = clamp(u[i], lim.u_min[i], lim.u_max[i]);
+                    for l in 0..L {
+                        // + 0.0 as the scalar path's "+ d" without a disturbance.
+                        scratch[i][l] = ui[l] + 0.0;
+                    }
+                }
+                matvec(&self.a_eff, N, N, x, dx);
+                matvec_add(&self.b_eff, N, M, &scratch, dx);
+            }
+        }
+        for i in 0..M {
+            for l in 0..L {
+                scratch[i][l] = u[i][l] - v[i][l];
+            }
+        }
+        matvec(&self.act, M, M, &scratch, du);
+        if let Some(lim) = &self.limits {
+            for i in 0..M {
+                let mut rate = [0.0; L];
+                for l in 0..L {
+                    rate[l] = -lim.rate[i][l];
+                }
+                let d = clamp(du[i], rate, lim.rate[i]);
+                for l in 0..L {
+                    let stop = (u[i][l] >= lim.u_max[i][l] && d[l] > 0.0)
+                        || (u[i][l] <= lim.u_min[i][l] && d[l] < 0.0);
+                    du[i][l] = if stop { 0.0 } else { d[l] };
+                }
+            }
+        }
+    }
+
+    /// The whole closed-loop derivative (`ClosedLoop::deriv_d`), r shared.
+    #[inline(always)]
+    pub fn deriv<const N: usize, const M: usize, const Q: usize>(
+        &self,
+        r: &[f64],
+        y: &[V],
+        dy: &mut [V],
+    ) {
+        let len = Sizes::<N, M, Q>::LEN;
+        let (y, dy) = (&y[..len], &mut dy[..len]);
+        let (x, rest) = y.split_at(N);
+        let (u, rest) = rest.split_at(M);
+        let (xm, c) = rest.split_at(N);
+        let (dx, drest) = dy.split_at_mut(N);
+        let (du, drest) = drest.split_at_mut(M);
+        let (dxm, dc) = drest.split_at_mut(N);
+        let mut v = [[0.0; L]; M];
+        self.control::<N, M, Q>(x, r, c, &mut v);
+        self.plant::<N, M>(x, u, &v, dx, du);
+        matvec(&self.ref_am, N, N, xm, dxm);
+        matvec_add_shared(&self.ref_bm, N, Q, r, dxm);
+        self.law::<N, M, Q>(x, xm, r, &v, c, dc);
+    }
+
+    /// The controller-state derivative (`AdaptiveLaw::derivative_in`).
+    #[inline(always)]
+    fn law<const N: usize, const M: usize, const Q: usize>(
+        &self,
+        x: &[V],
+        xm: &[V],
+        r: &[f64],
+        v: &[V; M],
+        c: &[V],
+        dc: &mut [V],
+    ) {
+        let lo = layout(N, M, Q);
+        let eps = self.eps;
+        let c = &c[..lo.end];
+        let x_hat = &c[lo.x_hat..lo.dk_x];
+        let omega = &c[lo.omega..lo.lambda];
+        let lam = &c[lo.lambda..lo.end];
+        let dc = &mut dc[..lo.end];
+        let (dxh, dc) = dc.split_at_mut(lo.dk_x);
+        let (dkx, dc) = dc.split_at_mut(M * N);
+        let (dkr, dc) = dc.split_at_mut(M * Q);
+        let (dom, dlam) = dc.split_at_mut(N * M);
+        let zn = || [[0.0; L]; N];
+        let zm = || [[0.0; L]; M];
+        let (mut e, mut e_p, mut s1, mut s2, mut gx, mut go) = (zn(), zn(), zn(), zn(), zn(), zn());
+        let (mut om_x, mut z, mut lam_v, mut lam_o, mut tmp_m) = (zm(), zm(), zm(), zm(), zm());
+        let (mut bt_s, mut a1, mut a12, mut b2, mut gl) = (zm(), zm(), zm(), zm(), zm());
+        let mut gr = [[0.0; L]; Q];
+
+        for i in 0..N {
+            for l in 0..L {
+                e[i][l] = xm[i][l] - x[i][l];
+                e_p[i][l] = x_hat[i][l] - x[i][l];
+            }
+        }
+        matvec_t(omega, N, M, x, &mut om_x);
+        for j in 0..M {
+            for l in 0..L {
+                z[j][l] = v[j][l] + om_x[j][l];
+            }
+        }
+        matvec(lam, M, M, v, &mut lam_v);
+        matvec(lam, M, M, &om_x, &mut lam_o);
+        let ocm = self.key.kind == AdaptiveKind::Ocm;
+        matvec(&self.p, N, N, &e, &mut s1);
+        if !ocm {
+            matvec_add(&self.c1, N, M, &lam_v, &mut s1);
+        }
+        matvec_t(&self.b_c, N, M, &s1, &mut bt_s);
+        matvec_t(lam, M, M, &bt_s, &mut a1);
+        if ocm {
+            for j in 0..M {
+                for l in 0..L {
+                    tmp_m[j][l] = -om_x[j][l];
+                }
+            }
+            matvec_add(&c[lo.dk_x..lo.dk_r], M, N, x, &mut tmp_m);
+            matvec_add_shared(&c[lo.dk_r..lo.omega], M, Q, r, &mut tmp_m);
+            matvec_add(&self.c3, M, M, &tmp_m, &mut a1);
+        }
+        let predictor = self.key.kind == AdaptiveKind::Bomac;
+        if predictor {
+            for j in 0..M {
+                for l in 0..L {
+                    tmp_m[j][l] = -(lam_v[j][l] + 2.0 * lam_o[j][l]);
+                }
+            }
+            matvec(&self.u, N, N, &e_p, &mut s2);
+            matvec_add(&self.c2, N, M, &tmp_m, &mut s2);
+            matvec_t(&self.b_c, N, M, &s2, &mut b2);
+            matvec_t(lam, M, M, &b2, &mut a12);
+            for j in 0..M {
+                for l in 0..L {
+                    a12[j][l] += a1[j][l];
+                }
+            }
+        } else {
+            a12 = a1;
+        }
+        for j in 0..M {
+            for l in 0..L {
+                tmp_m[j][l] = eps[l] * (lam_v[j][l] + lam_o[j][l]);
+            }
+        }
+        matvec(&self.am, N, N, x_hat, dxh);
+        matvec_add(&self.a_pred, N, N, x, dxh);
+        matvec_add(&self.b_c, N, M, &tmp_m, dxh);
+        matvec(&self.gamma_x, N, N, x, &mut gx);
+        outer(eps, &a1, M, &gx, N, dkx);
+        matvec_shared(&self.gamma_r, Q, Q, r, &mut gr);
+        outer(eps, &a1, M, &gr, Q, dkr);
+        let neg_eps = eps.map(|e| -e);
+        if ocm {
+            dom.fill(splat(0.0));
+        } else {
+            matvec(&self.gamma_omega, N, N, x, &mut go);
+            outer(neg_eps, &go, N, &a12, M, dom);
+        }
+        if predictor {
+            matvec(&self.gamma_lambda, M, M, &z, &mut gl);
+            outer(neg_eps, &b2, M, &gl, M, dlam);
+        } else {
+            dlam.fill(splat(0.0));
+        }
+        if let Some(bound) = self.theta_max {
+            project(&c[lo.dk_x..lo.dk_r], None, dkx, bound);
+            project(&c[lo.dk_r..lo.omega], None, dkr, bound);
+            project(omega, None, dom, bound);
+            project(lam, Some(&self.lambda_hat0[..M * M]), dlam, bound);
+        }
+    }
+}
+
+/// RK4 stage buffers of one lane group, allocated once per run.
+pub struct Stages {
+    k1: Vec<V>,
+    k2: Vec<V>,
+    k3: Vec<V>,
+    k4: Vec<V>,
+    tmp: Vec<V>,
+}
+
+impl Stages {
+    pub fn new(len: usize) -> Self {
+        let z = || vec![[0.0; L]; len];
+        Stages {
+            k1: z(),
+            k2: z(),
+            k3: z(),
+            k4: z(),
+            tmp: z(),
+        }
+    }
+
+    /// One RK4 step of every lane (`Rk4::step`), then the position limits
+    /// (`Stepper::after_step`).
+    #[inline(always)]
+    pub fn step<const N: usize, const M: usize, const Q: usize>(
+        &mut self,
+        lp: &LaneLoop,
+        y: &mut [V],
+        h: f64,
+        inputs: [&[f64]; 3],
+    ) {
+        let n = Sizes::<N, M, Q>::LEN;
+        let (y, k1, k2, k3, k4, tmp) = (
+            &mut y[..n],
+            &mut self.k1[..n],
+            &mut self.k2[..n],
+            &mut self.k3[..n],
+            &mut self.k4[..n],
+            &mut self.tmp[..n],
+        );
+        let half = 0.5 * h;
+        lp.deriv::<N, M, Q>(inputs[0], y, k1);
+        for i in 0..n {
+            for l in 0..L {
+                tmp[i][l] = y[i][l] + half * k1[i][l];
+            }
+        }
+        lp.deriv::<N, M, Q>(inputs[1], tmp, k2);
+        for i in 0..n {
+            for l in 0..L {
+                tmp[i][l] = y[i][l] + half * k2[i][l];
+            }
+        }
+        lp.deriv::<N, M, Q>(inputs[1], tmp, k3);
+        for i in 0..n {
+            for l in 0..L {
+                tmp[i][l] = y[i][l] + h * k3[i][l];
+            }
+        }
+        lp.deriv::<N, M, Q>(inputs[2], tmp, k4);
+        let sixth = h / 6.0;
+        for i in 0..n {
+            for l in 0..L {
+                y[i][l] += sixth * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
+            }
+        }
+        if let Some(lim) = &lp.limits {
+            for i in 0..M {
+                y[N + i] = clamp(y[N + i], lim.u_min[i], lim.u_max[i]);
+            }
+        }
+    }
+}

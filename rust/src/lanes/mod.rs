@@ -1,0 +1,164 @@
+//! Several sweep cases integrated at once, one SIMD lane per case
+//! (structure of arrays): every state entry and every parameter is a [`V`]
+//! of `L` values, and the step's loops over lanes are what LLVM vectorises.
+//!
+//! Which cases: the adaptive laws (BOMAL (43), OCM (24), MRAC) on the linear
+//! plant (1) behind its slow actuator (2), with or without position and rate
+//! limits, projection and an output matrix, at the compile-time sizes of
+//! `dims::FIXED_SIZES`, without sensor noise. Cases group by [`LaneKey`]
+//! (sizes and structure); every parameter may differ between lanes. Every
+//! other case runs alone on the scalar path, unchanged.
+//!
+//! Each lane performs its case's scalar floating-point operations in the
+//! same order, so a lane's indices equal `sweep::run_case`'s bit for bit.
+//! The kernel is compiled twice, for the baseline x86-64 (SSE2) and with
+//! AVX2 + FMA, and the CPU chooses at run time; Rust never contracts a·b + c
+//! into an FMA unless asked (`mul_add`, not used here), so both give the same
+//! bits. A kernel using FMA would differ from the scalar path in the last
+//! bits, which the tests' 1e-12 relative tolerance allows for.
+
+mod kernel;
+mod ops;
+mod params;
+mod run;
+
+use crate::closed_loop::ClosedLoop;
+use crate::controller::ControlLaw;
+use crate::error::Result;
+use crate::plant::PlantModel;
+use crate::simulate::RunOptions;
+use crate::sweep::{CaseIndices, ErrorSignal};
+use params::LaneLoop;
+pub use params::{lane_key, LaneKey};
+
+/// Cases per lane group: one AVX2 register of f64 per state entry.
+pub const L: usize = 4;
+
+/// One value per lane.
+pub type V = [f64; L];
+
+/// A unit of a sweep's work: a lane group, or a case run alone.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Work {
+    Lanes(LaneKey, Vec<usize>),
+    Alone(usize),
+}
+
+/// Splits the cases into lane groups of up to `L` cases of one key, in case
+/// order; cases without a key, and a key's last case if it is left alone,
+/// run alone (one lane of four would cost more than the scalar path).
+pub fn plan<C: ControlLaw, P: PlantModel>(cases: &[ClosedLoop<C, P>]) -> Vec<Work> {
+    let mut work = Vec::new();
+    // Few keys in practice (usually one): a linear search keeps the order fixed.
+    let mut open: Vec<(LaneKey, Vec<usize>)> = Vec::new();
+    for (i, cl) in cases.iter().enumerate() {
+        let Some(key) = lane_key(cl) else {
+            work.push(Work::Alone(i));
+            continue;
+        };
+        let slot = match open.iter().position(|(k, _)| *k == key) {
+            Some(s) => s,
+            None => {
+                open.push((key, Vec::with_capacity(L)));
+                open.len() - 1
+            }
+        };
+        open[slot].1.push(i);
+        if open[slot].1.len() == L {
+            let (key, group) = open.swap_remove(slot);
+            work.push(Work::Lanes(key, group));
+        }
+    }
+    for (key, group) in open {
+        match group[..] {
+            [i] => work.push(Work::Alone(i)),
+            _ => work.push(Work::Lanes(key, group)),
+        }
+    }
+    work
+}
+
+/// Runs the lane group `group` (indices into `cases`, 1 to `L` of them, all
+/// of key `key`); one [`CaseIndices`] per case, in the group's order.
+#[allow(clippy::too_many_arguments)]
+pub fn run_group<C: ControlLaw, P: PlantModel>(
+    cases: &[ClosedLoop<C, P>],
+    key: LaneKey,
+    group: &[usize],
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    scale: &[f64],
+    signal: ErrorSignal,
+) -> Result<Vec<CaseIndices>> {
+    let members: Vec<&ClosedLoop<C, P>> = group.iter().map(|&i| &cases[i]).collect();
+    let lp = LaneLoop::new(key, &members);
+    let a = Args {
+        lp: &lp,
+        cases: &members,
+        x0,
+        r,
+        opts,
+        scale,
+        signal,
+    };
+    macro_rules! sized {
+        ($(($n:literal, $m:literal, $q:literal)),*) => {
+            match (key.n, key.m, key.q) {
+                $(($n, $m, $q) => dispatch::<C, P, $n, $m, $q>(&a),)*
+                _ => unreachable!("lane keys have compile-time sizes"),
+            }
+        };
+    }
+    // The arms of `dims::FIXED_SIZES` (lane_key admits no other).
+    sized!(
+        (1, 1, 1),
+        (2, 1, 1),
+        (2, 2, 2),
+        (3, 1, 1),
+        (3, 2, 2),
+        (3, 3, 3),
+        (4, 1, 1),
+        (4, 2, 2),
+        (4, 4, 4)
+    )
+}
+
+/// The arguments of one lane run.
+struct Args<'a, C, P> {
+    lp: &'a LaneLoop,
+    cases: &'a [&'a ClosedLoop<C, P>],
+    x0: &'a [f64],
+    r: &'a [f64],
+    opts: &'a RunOptions,
+    scale: &'a [f64],
+    signal: ErrorSignal,
+}
+
+/// The widest kernel this CPU runs.
+fn dispatch<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+    a: &Args<'_, C, P>,
+) -> Result<Vec<CaseIndices>> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has AVX2 and FMA (just checked).
+        return unsafe { run_avx2::<C, P, N, M, Q>(a) };
+    }
+    run_baseline::<C, P, N, M, Q>(a)
+}
+
+/// The kernel for the compilation target's baseline (SSE2 on x86-64).
+fn run_baseline<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+    a: &Args<'_, C, P>,
+) -> Result<Vec<CaseIndices>> {
+    run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+}
+
+/// The same kernel compiled for AVX2 + FMA (it is all inlined into this).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+    a: &Args<'_, C, P>,
+) -> Result<Vec<CaseIndices>> {
+    run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+}

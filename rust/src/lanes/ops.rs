@@ -1,0 +1,125 @@
+//! The kernels of `crate::linalg` on lanes: every entry is a [`V`], one value
+//! per case, and each lane sees exactly the scalar kernel's floating-point
+//! operations in the scalar kernel's order, so a lane reproduces its case's
+//! scalar run bit for bit.
+
+use super::{L, V};
+
+/// A lane vector with every lane equal to `s` (a quantity shared by the cases).
+#[inline(always)]
+pub fn splat(s: f64) -> V {
+    [s; L]
+}
+
+/// y = A x, A rows×cols.
+#[inline(always)]
+pub fn matvec(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
+    let (a, x, y) = (&a[..rows * cols], &x[..cols], &mut y[..rows]);
+    for i in 0..rows {
+        let mut s = [0.0; L];
+        for j in 0..cols {
+            for l in 0..L {
+                s[l] += a[i * cols + j][l] * x[j][l];
+            }
+        }
+        y[i] = s;
+    }
+}
+
+/// y += A x, A rows×cols (the row's sum first, then added, as the scalar kernel).
+#[inline(always)]
+pub fn matvec_add(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
+    let (a, x, y) = (&a[..rows * cols], &x[..cols], &mut y[..rows]);
+    for i in 0..rows {
+        let mut s = [0.0; L];
+        for j in 0..cols {
+            for l in 0..L {
+                s[l] += a[i * cols + j][l] * x[j][l];
+            }
+        }
+        for l in 0..L {
+            y[i][l] += s[l];
+        }
+    }
+}
+
+/// y += A r for a vector r shared by the lanes (the command).
+#[inline(always)]
+pub fn matvec_add_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
+    let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
+    for i in 0..rows {
+        let mut s = [0.0; L];
+        for j in 0..cols {
+            for l in 0..L {
+                s[l] += a[i * cols + j][l] * r[j];
+            }
+        }
+        for l in 0..L {
+            y[i][l] += s[l];
+        }
+    }
+}
+
+/// y = A r for a shared vector r.
+#[inline(always)]
+pub fn matvec_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
+    let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
+    for i in 0..rows {
+        let mut s = [0.0; L];
+        for j in 0..cols {
+            for l in 0..L {
+                s[l] += a[i * cols + j][l] * r[j];
+            }
+        }
+        y[i] = s;
+    }
+}
+
+/// y = Aᵀ x, A rows×cols.
+#[inline(always)]
+pub fn matvec_t(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
+    let (a, x, y) = (&a[..rows * cols], &x[..rows], &mut y[..cols]);
+    for yj in y.iter_mut() {
+        *yj = [0.0; L];
+    }
+    for i in 0..rows {
+        for j in 0..cols {
+            for l in 0..L {
+                y[j][l] += a[i * cols + j][l] * x[i][l];
+            }
+        }
+    }
+}
+
+/// out = alpha · a bᵀ, alpha per lane.
+#[inline(always)]
+pub fn outer(alpha: V, a: &[V], rows: usize, b: &[V], cols: usize, out: &mut [V]) {
+    let (a, b, out) = (&a[..rows], &b[..cols], &mut out[..rows * cols]);
+    for i in 0..rows {
+        let mut ai = [0.0; L];
+        for l in 0..L {
+            ai[l] = alpha[l] * a[i][l];
+        }
+        for j in 0..cols {
+            for l in 0..L {
+                out[i * cols + j][l] = ai[l] * b[j][l];
+            }
+        }
+    }
+}
+
+/// `f64::clamp` per lane, written as its two comparisons so it needs no
+/// assertion in the loop (the bounds were checked when the plant was built).
+#[inline(always)]
+pub fn clamp(x: V, lo: V, hi: V) -> V {
+    let mut out = x;
+    for l in 0..L {
+        if out[l] < lo[l] {
+            out[l] = lo[l];
+        }
+        if out[l] > hi[l] {
+            out[l] = hi[l];
+        }
+    }
+    out
+}

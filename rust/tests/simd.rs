@@ -1,0 +1,495 @@
+//! The lane path of sweeps (several cases per SIMD lane group) against the
+//! scalar path, case by case: every index to 1e-12 relative, the divergence
+//! step and time exactly, for every adaptive law, case counts that are not
+//! multiples of the lane width, and cases diverging mid-run.
+//!
+//! The lane kernel performs each case's scalar operations in the scalar
+//! order, and Rust does not contract a·b + c into an FMA by itself, so the
+//! indices come out bit-identical; 1e-12 leaves room for a kernel that uses
+//! FMA and changes the last bits.
+
+use bomac::closed_loop::ClosedLoop;
+use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
+use bomac::lanes::{self, Work, L};
+use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
+use bomac::simulate::{Hold, RunOptions};
+use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal};
+use bomac::{turbofan, BomacError};
+use nalgebra::DMatrix;
+
+/// What a test case adds to the plain loop.
+#[derive(Clone, Copy, Default)]
+struct Extras {
+    limits: bool,
+    projection: bool,
+    /// Rows of an output matrix C (None: y = x).
+    c_rows: Option<usize>,
+    /// Added to the plant's A diagonal (positive: less stable).
+    shift: f64,
+}
+
+fn mat(r: usize, c: usize, f: impl Fn(usize, usize) -> f64) -> DMatrix<f64> {
+    DMatrix::from_fn(r, c, f)
+}
+
+fn diag(k: usize, v: f64) -> DMatrix<f64> {
+    DMatrix::identity(k, k) * v
+}
+
+/// A synthetic (n, m, q) loop (as `bomac::synthetic`) in which every law
+/// and plant parameter moves with `s` ∈ [0, 1].
+fn synthetic(
+    kind: AdaptiveKind,
+    n: usize,
+    m: usize,
+    q: usize,
+    s: f64,
+    x: Extras,
+) -> ClosedLoop<AnyLaw> {
+    let am = mat(n, n, |i, j| {
+        if i == j {
+            -3.0 - i as f64
+        } else {
+            0.2 * (i as f64 - j as f64)
+        }
+    });
+    let bm = mat(n, q, |i, j| 1.0 + 0.1 * (i + 2 * j) as f64);
+    let b = mat(n, m, |i, j| {
+        if i == j {
+            1.5
+        } else {
+            0.3 - 0.05 * (i * m + j) as f64
+        }
+    });
+    let a = mat(n, n, |i, j| {
+        if i == j {
+            -2.0
+        } else {
+            0.1 * ((i + j) % 3) as f64
+        }
+    });
+    let (a_c, b_c, eps_c) = match kind {
+        AdaptiveKind::Mrac => (a.clone(), b.clone(), 1.0),
+        _ => (&a * 0.9, &b * 1.1, 0.1),
+    };
+    let law = AdaptiveLaw::new(&AdaptiveParams {
+        kind,
+        am: am.clone(),
+        a_c,
+        b_c,
+        eps_c,
+        k_x: mat(m, n, |i, j| 0.2 - 0.1 * (i + j) as f64 + 0.05 * s),
+        k_r: mat(m, q, |i, j| 0.5 + 0.1 * (i * q + j) as f64 - 0.1 * s),
+        p: diag(n, 0.05 * (1.0 + s)),
+        u: diag(n, 2.0 - s),
+        gamma_x: diag(n, 10.0 + 20.0 * s),
+        gamma_r: diag(q, 10.0 - 5.0 * s),
+        gamma_omega: diag(n, 20.0 * (1.0 + s)),
+        gamma_lambda: diag(m, 5.0 + s),
+        gamma: 0.01 * (1.0 + 3.0 * s),
+        kappa: 0.02 * (1.0 - 0.5 * s),
+        lambda_hat0: diag(m, 1.0 + 0.1 * s),
+        theta_max: x.projection.then_some(0.05 + 0.2 * s),
+    })
+    .unwrap();
+    let limits = x.limits.then(|| Limits {
+        u_min: (0..m).map(|i| -0.2 - 0.05 * i as f64 - 0.1 * s).collect(),
+        u_max: (0..m).map(|i| 0.15 + 0.05 * i as f64).collect(),
+        rate: (0..m).map(|i| 0.5 + 0.3 * i as f64 + s).collect(),
+    });
+    let plant = Plant::new(&PlantParams {
+        omega: Some(mat(n, m, |i, j| 0.05 * (1 + i + j) as f64 * (1.0 + s))),
+        lambda: Some(mat(m, m, |i, j| if i == j { 0.8 - 0.2 * s } else { 0.05 })),
+        c: x.c_rows.map(|k| {
+            mat(k, n, |i, j| {
+                if i == j {
+                    1.0
+                } else {
+                    0.3 * (i + 1) as f64 - 0.1 * j as f64
+                }
+            })
+        }),
+        limits,
+        ..PlantParams::ideal(
+            &a + diag(n, x.shift),
+            b,
+            diag(m, -20.0 + 5.0 * s),
+            0.1 * (1.0 - 0.4 * s),
+        )
+    })
+    .unwrap();
+    ClosedLoop::new(
+        plant,
+        ReferenceModel::new(&am, &bm).unwrap(),
+        AnyLaw::Adaptive(law),
+    )
+    .unwrap()
+}
+
+/// The paper's 2×2 loop with γ, κ and the plant's Ω* varied by `s`.
+fn paper(kind: AdaptiveKind, s: f64) -> ClosedLoop<AnyLaw> {
+    let (am, bm) = turbofan::reference();
+    let m = diag(2, -20.0);
+    let d = turbofan::design(
+        &turbofan::a(),
+        &turbofan::b(),
+        &m,
+        turbofan::EPS,
+        &am,
+        &bm,
+        &diag(2, 10.0),
+        &diag(2, 1850.0),
+    )
+    .unwrap();
+    let (a_c, b_c, eps_c) = match kind {
+        AdaptiveKind::Mrac => (turbofan::a(), turbofan::b(), 1.0),
+        _ => (d.a_p, d.b_p, turbofan::EPS),
+    };
+    let law = AdaptiveLaw::new(&AdaptiveParams {
+        kind,
+        am: am.clone(),
+        a_c,
+        b_c,
+        eps_c,
+        k_x: d.k_x,
+        k_r: d.k_r,
+        p: d.p,
+        u: d.u,
+        gamma_x: diag(2, 100.0),
+        gamma_r: diag(2, 100.0),
+        gamma_omega: DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1000.0, 50.0])),
+        gamma_lambda: DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![45.0, 673.0])),
+        gamma: 0.0005 + 0.02 * s,
+        kappa: 0.02 - 0.0195 * s,
+        lambda_hat0: diag(2, 1.0),
+        theta_max: None,
+    })
+    .unwrap();
+    let omega = mat(2, 2, |i, j| 0.3 * s * if i == j { 1.0 } else { -0.5 });
+    ClosedLoop::new(
+        turbofan::plant(Some(omega)).unwrap(),
+        ReferenceModel::new(&am, &bm).unwrap(),
+        AnyLaw::Adaptive(law),
+    )
+    .unwrap()
+}
+
+const KINDS: [AdaptiveKind; 3] = [AdaptiveKind::Bomac, AdaptiveKind::Ocm, AdaptiveKind::Mrac];
+
+fn close(a: f64, b: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+}
+
+/// run_cases (lanes) against run_case (scalar) case by case.
+fn assert_lanes_equal_scalar(
+    cases: &[ClosedLoop<AnyLaw>],
+    opts: &RunOptions,
+    signal: ErrorSignal,
+    x0: &[f64],
+    r: &[f64],
+) -> Vec<CaseIndices> {
+    let ny = bomac::plant::PlantModel::q(&cases[0].plant.dynamics);
+    let scale: Vec<f64> = (0..ny).map(|i| 1.0 + 10.0 * i as f64).collect();
+    let lanes = run_cases(cases, x0, r, opts, &scale, signal, 2).unwrap();
+    for (i, (cl, got)) in cases.iter().zip(&lanes).enumerate() {
+        let want = run_case(cl, x0, r, opts, &scale, signal).unwrap();
+        assert_eq!(
+            got.diverged, want.diverged,
+            "case {i}: divergence step and time"
+        );
+        for (name, g, w) in [
+            ("MAE", &got.mae, &want.mae),
+            ("RMSE", &got.rmse, &want.rmse),
+            ("IAE", &got.iae, &want.iae),
+            ("ITAE", &got.itae, &want.itae),
+            ("max_abs", &got.max_abs, &want.max_abs),
+        ] {
+            assert_eq!(g.len(), w.len());
+            for (a, b) in g.iter().zip(w) {
+                assert!(close(*a, *b), "case {i} {name}: lanes {a:e}, scalar {b:e}");
+            }
+        }
+    }
+    lanes
+}
+
+/// Every case of `cases` goes through the lanes (none runs alone).
+fn assert_all_in_lanes<C: bomac::controller::ControlLaw, P: bomac::plant::PlantModel>(
+    cases: &[ClosedLoop<C, P>],
+) {
+    for w in lanes::plan(cases) {
+        assert!(matches!(w, Work::Lanes(..)), "{w:?} runs alone");
+    }
+}
+
+#[test]
+fn paper_loop_lanes_equal_scalar_for_every_law() {
+    let dt = 1e-3;
+    let r = turbofan::mission(dt, 1.5);
+    // 7 cases: one full group of 4 and one of 3.
+    for kind in KINDS {
+        let cases: Vec<_> = (0..7).map(|i| paper(kind, i as f64 / 6.0)).collect();
+        assert_all_in_lanes(&cases);
+        for (hold, signal) in [
+            (Hold::Linear, ErrorSignal::Command),
+            (Hold::Zero, ErrorSignal::Reference),
+        ] {
+            let res = assert_lanes_equal_scalar(
+                &cases,
+                &RunOptions::new(dt, hold),
+                signal,
+                &[0.0, 0.0],
+                &r,
+            );
+            assert!(res.iter().all(|c| c.diverged.is_none() && c.mae[0] > 0.0));
+        }
+    }
+}
+
+#[test]
+fn other_sizes_limits_projection_and_output_matrix() {
+    let dt = 2e-3;
+    let steps = 400;
+    let r_of = |q: usize| -> Vec<f64> {
+        (0..=steps)
+            .flat_map(|k| (0..q).map(move |j| 0.3 * ((k as f64 * dt) * (1.0 + j as f64)).sin()))
+            .collect()
+    };
+    let extras = [
+        Extras::default(),
+        Extras {
+            limits: true,
+            ..Extras::default()
+        },
+        Extras {
+            projection: true,
+            ..Extras::default()
+        },
+        Extras {
+            c_rows: Some(2),
+            limits: true,
+            projection: true,
+            ..Extras::default()
+        },
+    ];
+    for (n, m, q) in [(1, 1, 1), (3, 2, 2), (4, 4, 4), (2, 1, 1)] {
+        for kind in KINDS {
+            for x in extras {
+                let ny = x.c_rows.unwrap_or(n);
+                let signal = if ny == q {
+                    ErrorSignal::Command
+                } else {
+                    ErrorSignal::Reference
+                };
+                // 6 cases: groups of 4 and 2.
+                let cases: Vec<_> = (0..6)
+                    .map(|i| synthetic(kind, n, m, q, i as f64 / 5.0, x))
+                    .collect();
+                assert_all_in_lanes(&cases);
+                let x0: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+                assert_lanes_equal_scalar(
+                    &cases,
+                    &RunOptions::new(dt, Hold::Linear),
+                    signal,
+                    &x0,
+                    &r_of(q),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_case_diverging_mid_run_leaves_its_lane_alone() {
+    let dt = 2e-3;
+    let r = turbofan::mission(dt, 3.0);
+    for kind in KINDS {
+        // An unstable plant in some lanes of each group (5 cases: 4 + 1 alone,
+        // 9: 4 + 4 + 1); the bound is low enough to be crossed mid-run.
+        for count in [5, 9] {
+            let cases: Vec<_> = (0..count)
+                .map(|i| {
+                    let shift = if i % 3 == 1 { 20.0 + i as f64 } else { 0.0 };
+                    synthetic(
+                        kind,
+                        2,
+                        2,
+                        2,
+                        i as f64 / 8.0,
+                        Extras {
+                            shift,
+                            ..Extras::default()
+                        },
+                    )
+                })
+                .collect();
+            let mut opts = RunOptions::new(dt, Hold::Linear);
+            opts.divergence_bound = 1e3;
+            let res =
+                assert_lanes_equal_scalar(&cases, &opts, ErrorSignal::Command, &[0.0, 0.0], &r);
+            let steps = r.len() / 2 - 1;
+            for (i, c) in res.iter().enumerate() {
+                match c.diverged {
+                    Some((step, t)) => {
+                        assert!(i % 3 == 1, "case {i} should not diverge");
+                        assert!(1 < step && step < steps, "case {i} diverged at step {step}");
+                        assert_eq!(t, step as f64 * dt);
+                        assert!(c.mae.iter().all(|v| v.is_nan()));
+                    }
+                    None => assert!(i % 3 != 1, "case {i} should diverge"),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn cases_the_lanes_do_not_cover_run_alone() {
+    let base = || synthetic(AdaptiveKind::Bomac, 2, 2, 2, 0.5, Extras::default());
+    let noisy = {
+        let c = synthetic(AdaptiveKind::Bomac, 2, 2, 2, 0.5, Extras::default());
+        let plant = Plant::new(&PlantParams {
+            noise: Some(SensorNoise {
+                std: vec![1e-3, 0.0],
+                seed: 7,
+            }),
+            ..PlantParams::ideal(turbofan::a(), turbofan::b(), diag(2, -20.0), 0.1)
+        })
+        .unwrap();
+        ClosedLoop::new(plant, c.reference.clone(), c.law.clone()).unwrap()
+    };
+    let fixed_gain = {
+        let c = base();
+        let ss = StateSpaceLaw::new(
+            &DMatrix::zeros(0, 0),
+            &DMatrix::zeros(0, 4),
+            &DMatrix::zeros(2, 0),
+            &mat(2, 4, |i, j| 0.1 * (i + j) as f64),
+            2,
+            2,
+        )
+        .unwrap();
+        ClosedLoop::new(c.plant.clone(), c.reference.clone(), AnyLaw::StateSpace(ss)).unwrap()
+    };
+    // Five lane-able cases among the others: one group of 4, the fifth alone;
+    // a 5×1×1 loop has no compile-time size.
+    let big = synthetic(AdaptiveKind::Mrac, 5, 1, 1, 0.0, Extras::default());
+    assert!(lanes::lane_key(&big).is_none());
+    let cases = vec![base(), noisy, base(), fixed_gain, base(), base(), base()];
+    let plan = lanes::plan(&cases);
+    assert_eq!(
+        plan.iter().filter(|w| matches!(w, Work::Alone(_))).count(),
+        3,
+        "{plan:?}"
+    );
+    assert!(plan.contains(&Work::Lanes(
+        lanes::lane_key(&cases[0]).unwrap(),
+        vec![0, 2, 4, 5]
+    )));
+    assert!(plan.contains(&Work::Alone(6)));
+    let r = turbofan::mission(1e-3, 1.0);
+    assert_lanes_equal_scalar(
+        &cases,
+        &RunOptions::new(1e-3, Hold::Linear),
+        ErrorSignal::Command,
+        &[0.0, 0.0],
+        &r,
+    );
+}
+
+#[test]
+fn cases_of_different_structure_form_separate_groups() {
+    let with = |x: Extras, s: f64| synthetic(AdaptiveKind::Bomac, 2, 2, 2, s, x);
+    let lim = Extras {
+        limits: true,
+        ..Extras::default()
+    };
+    let cases: Vec<_> = (0..2 * L)
+        .map(|i| {
+            with(
+                if i % 2 == 0 { lim } else { Extras::default() },
+                i as f64 / 8.0,
+            )
+        })
+        .collect();
+    let plan = lanes::plan(&cases);
+    assert_eq!(plan.len(), 2, "{plan:?}");
+    assert!(plan.contains(&Work::Lanes(
+        lanes::lane_key(&cases[0]).unwrap(),
+        vec![0, 2, 4, 6]
+    )));
+    assert!(plan.contains(&Work::Lanes(
+        lanes::lane_key(&cases[1]).unwrap(),
+        vec![1, 3, 5, 7]
+    )));
+}
+
+#[test]
+fn lanes_poll_the_interrupt_as_the_scalar_path() {
+    fn stop() -> bool {
+        true
+    }
+    let cases: Vec<_> = (0..L)
+        .map(|i| paper(AdaptiveKind::Bomac, i as f64 / 4.0))
+        .collect();
+    assert_all_in_lanes(&cases);
+    let r = turbofan::mission(1e-3, 5.0);
+    let mut opts = RunOptions::new(1e-3, Hold::Linear);
+    opts.interrupt = Some(stop);
+    let err = run_cases(
+        &cases,
+        &[0.0, 0.0],
+        &r,
+        &opts,
+        &[1.0, 1.0],
+        ErrorSignal::Command,
+        1,
+    )
+    .unwrap_err();
+    let alone = run_case(
+        &cases[0],
+        &[0.0, 0.0],
+        &r,
+        &opts,
+        &[1.0, 1.0],
+        ErrorSignal::Command,
+    )
+    .unwrap_err();
+    match (err, alone) {
+        (BomacError::Interrupted { step, t }, BomacError::Interrupted { step: s1, t: t1 }) => {
+            assert_eq!((step, t), (s1, t1));
+            assert_eq!(step, bomac::simulate::INTERRUPT_POLL_STEPS - 1);
+        }
+        other => panic!("expected two interrupts, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_x0_is_the_same_error_on_both_paths() {
+    let cases: Vec<_> = (0..L)
+        .map(|i| paper(AdaptiveKind::Bomac, i as f64 / 4.0))
+        .collect();
+    let r = turbofan::mission(1e-3, 0.1);
+    let opts = RunOptions::new(1e-3, Hold::Linear);
+    let lanes = run_cases(
+        &cases,
+        &[0.0, f64::NAN],
+        &r,
+        &opts,
+        &[1.0, 1.0],
+        ErrorSignal::Command,
+        1,
+    )
+    .unwrap_err();
+    let alone = run_case(
+        &cases[0],
+        &[0.0, f64::NAN],
+        &r,
+        &opts,
+        &[1.0, 1.0],
+        ErrorSignal::Command,
+    )
+    .unwrap_err();
+    assert_eq!(lanes.to_string(), alone.to_string());
+    assert!(lanes.to_string().contains("x0"));
+}
