@@ -31,6 +31,10 @@ MAX_WORKERS = 1024
 #: Default cap on the cases per thread of a chunk (the memory of one chunk).
 MAX_CASES_PER_THREAD = 256
 
+#: Cases the Rust sweep integrates at once, one SIMD lane each (the lane
+#: kernel's width, see docs/theory.md); default chunks hold whole groups.
+SWEEP_LANES = 4
+
 #: Indices a sweep computes per case and output.
 SWEEP_INDICES = ("MAE", "RMSE", "IAE", "ITAE", "max_abs_error")
 
@@ -444,9 +448,11 @@ def _spans(total: int, workers: int, chunk_size: Any) -> list[tuple[int, int]]:
         # About 20 chunks (progress updates) but never more than
         # MAX_CASES_PER_THREAD per thread (a chunk's plants and controllers
         # are in memory at once), each a whole number of cases per thread, so
-        # no thread idles at the end of a chunk.
+        # no thread idles at the end of a chunk, and of lane groups per
+        # thread (the Rust sweep integrates SWEEP_LANES cases at once).
         per_thread = math.ceil(total / (20 * workers))
-        chunk_size = workers * min(max(2, per_thread), MAX_CASES_PER_THREAD)
+        per_thread = SWEEP_LANES * math.ceil(per_thread / SWEEP_LANES)
+        chunk_size = workers * min(per_thread, MAX_CASES_PER_THREAD)
     if (
         isinstance(chunk_size, bool)
         or not isinstance(chunk_size, (int, np.integer))
@@ -527,7 +533,8 @@ def sweep(
         ``client.get_executor()``); each chunk still runs in Rust.
     chunk_size : int, optional
         Cases per chunk (default: about 1/20 of the cases, a multiple of
-        ``workers``, at least 2 and at most 256 per worker).
+        ``workers``, a multiple of 4 (the cases integrated at once) and at most
+        256 per worker).
 
     Returns
     -------

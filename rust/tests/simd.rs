@@ -272,7 +272,7 @@ fn other_sizes_limits_projection_and_output_matrix() {
             ..Extras::default()
         },
     ];
-    for (n, m, q) in [(1, 1, 1), (3, 2, 2), (4, 4, 4), (2, 1, 1)] {
+    for (n, m, q) in bomac::lanes::LANE_SIZES {
         for kind in KINDS {
             for x in extras {
                 let ny = x.c_rows.unwrap_or(n);
@@ -372,8 +372,8 @@ fn cases_the_lanes_do_not_cover_run_alone() {
         ClosedLoop::new(c.plant.clone(), c.reference.clone(), AnyLaw::StateSpace(ss)).unwrap()
     };
     // Five lane-able cases among the others: one group of 4, the fifth alone;
-    // a 5×1×1 loop has no compile-time size.
-    let big = synthetic(AdaptiveKind::Mrac, 5, 1, 1, 0.0, Extras::default());
+    // a 3×2×2 loop has no lane kernel.
+    let big = synthetic(AdaptiveKind::Mrac, 3, 2, 2, 0.0, Extras::default());
     assert!(lanes::lane_key(&big).is_none());
     let cases = vec![base(), noisy, base(), fixed_gain, base(), base(), base()];
     let plan = lanes::plan(&cases);

@@ -4,8 +4,8 @@
 //!
 //! Which cases: the adaptive laws (BOMAL (43), OCM (24), MRAC) on the linear
 //! plant (1) behind its slow actuator (2), with or without position and rate
-//! limits, projection and an output matrix, at the compile-time sizes of
-//! `dims::FIXED_SIZES`, without sensor noise. Cases group by [`LaneKey`]
+//! limits, projection and an output matrix, at the sizes of [`LANE_SIZES`],
+//! without sensor noise. Cases group by [`LaneKey`]
 //! (sizes and structure); every parameter may differ between lanes. Every
 //! other case runs alone on the scalar path, unchanged.
 //!
@@ -36,6 +36,11 @@ pub const L: usize = 4;
 
 /// One value per lane.
 pub type V = [f64; L];
+
+/// The sizes (n, m, q) with a lane kernel, the arms of `run_group`: the
+/// paper's 2×2 loop and the single-input ones. Each is compiled twice (two
+/// instruction sets), so the list is kept short; other sizes run alone.
+pub const LANE_SIZES: [(usize, usize, usize); 3] = [(1, 1, 1), (2, 1, 1), (2, 2, 2)];
 
 /// A unit of a sweep's work: a lane group, or a case run alone.
 #[derive(Clone, Debug, PartialEq)]
@@ -106,22 +111,11 @@ pub fn run_group<C: ControlLaw, P: PlantModel>(
         ($(($n:literal, $m:literal, $q:literal)),*) => {
             match (key.n, key.m, key.q) {
                 $(($n, $m, $q) => dispatch::<C, P, $n, $m, $q>(&a),)*
-                _ => unreachable!("lane keys have compile-time sizes"),
+                _ => unreachable!("lane keys have one of LANE_SIZES"),
             }
         };
     }
-    // The arms of `dims::FIXED_SIZES` (lane_key admits no other).
-    sized!(
-        (1, 1, 1),
-        (2, 1, 1),
-        (2, 2, 2),
-        (3, 1, 1),
-        (3, 2, 2),
-        (3, 3, 3),
-        (4, 1, 1),
-        (4, 2, 2),
-        (4, 4, 4)
-    )
+    sized!((1, 1, 1), (2, 1, 1), (2, 2, 2))
 }
 
 /// The arguments of one lane run.

@@ -7,7 +7,6 @@
 use super::{L, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, ControlLaw};
-use crate::dims::FIXED_SIZES;
 use crate::plant::{LinearPlant, PlantModel};
 
 /// What must be equal for cases to share a lane group.
@@ -26,12 +25,12 @@ pub struct LaneKey {
 
 /// The lane key of a case, or None where the lane kernel does not apply: a
 /// law other than the adaptive family, a plant other than the linear one,
-/// sensor noise, or sizes without a compile-time path.
+/// sensor noise, or sizes without a lane kernel.
 pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<LaneKey> {
     let law = cl.law.as_adaptive()?;
     let plant = cl.plant.dynamics.as_linear()?;
     let l = cl.layout;
-    if cl.has_noise() || !FIXED_SIZES.contains(&(l.n, l.m, l.q)) {
+    if cl.has_noise() || !super::LANE_SIZES.contains(&(l.n, l.m, l.q)) {
         return None;
     }
     Some(LaneKey {

@@ -1,0 +1,61 @@
+//! RK4 steps of the paper's 2×2 BOMAC loop inside a sweep, per step and per
+//! case: one case at a time (`sweep::run_case`, the scalar path) against a
+//! lane group of four cases (`lanes::run_group`, the SIMD path), both on one
+//! thread with the sweep's indices accumulated. Throughput is in steps·cases,
+//! so 1e3 / (Melem/s) is ns per RK4 step per case.
+
+use bomac::lanes::{self, Work};
+use bomac::simulate::{Hold, RunOptions};
+use bomac::sweep::{run_case, ErrorSignal};
+use bomac::turbofan;
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::hint::black_box;
+
+fn bench_lanes(c: &mut Criterion) {
+    let dt = 1e-3;
+    let r = turbofan::mission(dt, 5.0);
+    let steps = (r.len() / 2 - 1) as u64;
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let scale = [10065.0, 12832.0];
+    let cases: Vec<_> = (0..lanes::L)
+        .map(|_| turbofan::closed_loop().expect("paper case builds"))
+        .collect();
+    let (key, group) = match &lanes::plan(&cases)[..] {
+        [Work::Lanes(key, group)] => (*key, group.clone()),
+        other => panic!("the paper's cases should form one lane group, got {other:?}"),
+    };
+    let mut g = c.benchmark_group("sweep_step_per_case_paper_2x2");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(steps));
+    g.bench_function("scalar_one_case", |b| {
+        b.iter(|| {
+            run_case(
+                &cases[0],
+                &[0.0, 0.0],
+                black_box(&r),
+                &opts,
+                &scale,
+                ErrorSignal::Command,
+            )
+        })
+    });
+    g.throughput(Throughput::Elements(steps * lanes::L as u64));
+    g.bench_function("lanes_four_cases", |b| {
+        b.iter(|| {
+            lanes::run_group(
+                &cases,
+                key,
+                &group,
+                &[0.0, 0.0],
+                black_box(&r),
+                &opts,
+                &scale,
+                ErrorSignal::Command,
+            )
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_lanes);
+criterion_main!(benches);

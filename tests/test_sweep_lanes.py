@@ -1,0 +1,80 @@
+"""Sweeps run most adaptive-law cases four at a time in SIMD lanes: every
+index still equals the one computed from a separate ``simulate`` run, for each
+law, case counts that are not multiples of four, cases the lanes leave to the
+scalar path (sensor noise), and a case diverging mid-run beside others."""
+
+import numpy as np
+import pytest
+
+import bomac
+from bomac.metrics import tracking_indices
+
+
+@pytest.fixture(scope="module")
+def case():
+    return bomac.presets.turbofan("slc", t_end=3.0, dt=2e-3)
+
+
+def direct_indices(plant, controller, case):
+    """MAE, RMSE, IAE, ITAE, max |e| from a recorded simulate run (metrics module)."""
+    res = bomac.simulate(plant, controller, case.r, dt=case.dt)
+    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
+    e = np.abs(res.x - res.r) * case.design_x
+    out = {k: [idx[o][k] for o in case.output_names] for k in ("MAE", "RMSE", "IAE", "ITAE")}
+    out["max_abs_error"] = list(e.max(axis=0))
+    return out
+
+
+@pytest.mark.parametrize("law", ["bomac", "ocm", "mrac"])
+def test_every_law_equals_separate_simulate_runs(case, law):
+    ctrl = bomac.presets.turbofan("slc", controller=law, t_end=3.0, dt=2e-3).controller
+    # 7 cases (a group of 4 and one of 3) varying the plant, each case's own
+    # lane parameters; the last with sensor noise, which runs on its own.
+    B = case.plant.B
+    cases = [{"plant.eps": e, "plant.B": s * B} for e, s in [(0.1, 1.0), (0.06, 0.9), (0.08, 1.1)]]
+    cases += [{"plant.u_max": [0.05, 0.2], "plant.u_rate": [0.3, 0.5]}, {"plant.eps": 0.05}]
+    cases += [{"plant.Omega": 0.2 * np.eye(2)}, {"plant.noise_std": [1e-4, 1e-4]}]
+    res = bomac.sweep(
+        case.plant,
+        ctrl,
+        case.r,
+        case.dt,
+        cases=cases,
+        scale=case.design_x,
+        output_names=case.output_names,
+        progress=False,
+    )
+    assert not res.diverged.any()
+    for i, c in enumerate(cases):
+        want = direct_indices(case.plant.replace(**{k[6:]: v for k, v in c.items()}), ctrl, case)
+        for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
+            # The same floating-point steps; the indices' sums are in another order.
+            np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=1e-12)
+
+
+def test_a_case_diverging_mid_run_leaves_the_others_in_its_lanes(case):
+    A, B = case.plant.A, case.plant.B
+    # The second case's plant is far too unstable for its slow actuator: it
+    # diverges at some step; the three beside it in its lane group go on.
+    plants = [{"plant.B": s * B} for s in (1.0, 1.0, 0.8, 1.2, 0.9)]
+    plants[1] = {"plant.A": A + 15.0 * np.eye(2)}
+    res = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        cases=plants,
+        scale=case.design_x,
+        progress=False,
+    )
+    assert res.diverged.tolist() == [False, True, False, False, False]
+    with pytest.raises(bomac.SimulationDiverged) as err:
+        bomac.simulate(
+            case.plant.replace(A=A + 15.0 * np.eye(2)), case.controller, case.r, dt=case.dt
+        )
+    assert 0 < err.value.t < case.t[-1]
+    assert res.diverged_t[1] == err.value.t
+    assert np.isnan(res.metrics["MAE"][1]).all()
+    for i in (0, 2, 3, 4):
+        want = direct_indices(case.plant.replace(B=plants[i]["plant.B"]), case.controller, case)
+        np.testing.assert_allclose(res.metrics["ITAE"][i], want["ITAE"], rtol=1e-12)
