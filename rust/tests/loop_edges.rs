@@ -23,14 +23,8 @@ struct Quartic {
 }
 
 impl PlantModel for Quartic {
-    fn n(&self) -> usize {
-        1
-    }
-    fn m(&self) -> usize {
-        1
-    }
-    fn q(&self) -> usize {
-        1
+    fn sizes(&self) -> (usize, usize, usize) {
+        (1, 1, 1)
     }
     fn derivative(&mut self, t: f64, _x: &[f64], _u: &[f64], dx: &mut [f64]) {
         if t > self.fail_above {
