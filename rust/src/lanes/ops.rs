@@ -11,18 +11,33 @@ pub fn splat(s: f64) -> V {
     [s; L]
 }
 
+/// Row i of A times a vector whose entry j in lane l is `x(j, l)`: the
+/// scalar kernel's sum, in its order, in every lane.
+#[inline(always)]
+fn row_sum(a: &[V], i: usize, cols: usize, x: impl Fn(usize, usize) -> f64) -> V {
+    let mut s = [0.0; L];
+    for j in 0..cols {
+        for l in 0..L {
+            s[l] += a[i * cols + j][l] * x(j, l);
+        }
+    }
+    s
+}
+
+/// y[i] += s, lane by lane.
+#[inline(always)]
+fn add_to(y: &mut V, s: V) {
+    for l in 0..L {
+        y[l] += s[l];
+    }
+}
+
 /// y = A x, A rows×cols.
 #[inline(always)]
 pub fn matvec(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
     let (a, x, y) = (&a[..rows * cols], &x[..cols], &mut y[..rows]);
-    for i in 0..rows {
-        let mut s = [0.0; L];
-        for j in 0..cols {
-            for l in 0..L {
-                s[l] += a[i * cols + j][l] * x[j][l];
-            }
-        }
-        y[i] = s;
+    for (i, yi) in y.iter_mut().enumerate() {
+        *yi = row_sum(a, i, cols, |j, l| x[j][l]);
     }
 }
 
@@ -30,16 +45,8 @@ pub fn matvec(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
 #[inline(always)]
 pub fn matvec_add(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
     let (a, x, y) = (&a[..rows * cols], &x[..cols], &mut y[..rows]);
-    for i in 0..rows {
-        let mut s = [0.0; L];
-        for j in 0..cols {
-            for l in 0..L {
-                s[l] += a[i * cols + j][l] * x[j][l];
-            }
-        }
-        for l in 0..L {
-            y[i][l] += s[l];
-        }
+    for (i, yi) in y.iter_mut().enumerate() {
+        add_to(yi, row_sum(a, i, cols, |j, l| x[j][l]));
     }
 }
 
@@ -47,16 +54,8 @@ pub fn matvec_add(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
 #[inline(always)]
 pub fn matvec_add_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
     let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
-    for i in 0..rows {
-        let mut s = [0.0; L];
-        for j in 0..cols {
-            for l in 0..L {
-                s[l] += a[i * cols + j][l] * r[j];
-            }
-        }
-        for l in 0..L {
-            y[i][l] += s[l];
-        }
+    for (i, yi) in y.iter_mut().enumerate() {
+        add_to(yi, row_sum(a, i, cols, |j, _| r[j]));
     }
 }
 
@@ -64,14 +63,8 @@ pub fn matvec_add_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [
 #[inline(always)]
 pub fn matvec_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
     let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
-    for i in 0..rows {
-        let mut s = [0.0; L];
-        for j in 0..cols {
-            for l in 0..L {
-                s[l] += a[i * cols + j][l] * r[j];
-            }
-        }
-        y[i] = s;
+    for (i, yi) in y.iter_mut().enumerate() {
+        *yi = row_sum(a, i, cols, |j, _| r[j]);
     }
 }
 
