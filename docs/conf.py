@@ -44,7 +44,7 @@ html_static_path: list[str] = []
 #: The public submodules that have a page under api/ (the names of
 #: bomac.__all__ and of each of these modules' __all__ must all be documented).
 SUBMODULES = ("presets", "commands", "metrics", "accuracy", "casefile", "engine", "plot", "report",
-              "baselines", "sweep", "design", "results", "nonlinear", "realtime",
+              "baselines", "sweep", "monte_carlo", "design", "results", "nonlinear", "realtime",
               "controllers", "plant", "signals", "atmosphere")
 
 _log = logging.getLogger(__name__)

@@ -22,6 +22,7 @@ MODULES = [
     "bomac.report",
     "bomac.simulate",
     "bomac.sweep",
+    "bomac.monte_carlo",
     "bomac.case",
     "bomac.commands",
     "bomac.engine",

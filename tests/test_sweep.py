@@ -1,5 +1,5 @@
-"""Sweeps and Monte Carlo: indices equal separate simulate runs,
-worker count does not change results, divergence is flagged, seeds reproduce."""
+"""Sweeps: indices equal separate simulate runs, worker count does not change
+results, divergence is flagged, memory holds one chunk at a time."""
 
 import sys
 
@@ -7,26 +7,12 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.metrics import tracking_indices
+from sweep_checks import direct_indices
 
 
 @pytest.fixture(scope="module")
 def case():
     return bomac.presets.turbofan("slc", t_end=3.5, dt=2e-3)
-
-
-def direct_indices(plant, controller, case):
-    """MAE, RMSE, IAE, ITAE, max |e| from a recorded simulate run (metrics module)."""
-    res = bomac.simulate(plant, controller, case.r, dt=case.dt)
-    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
-    e = np.abs(res.x - res.r) * case.design_x
-    return {
-        "MAE": [idx[o]["MAE"] for o in case.output_names],
-        "RMSE": [idx[o]["RMSE"] for o in case.output_names],
-        "IAE": [idx[o]["IAE"] for o in case.output_names],
-        "ITAE": [idx[o]["ITAE"] for o in case.output_names],
-        "max_abs_error": list(e.max(axis=0)),
-    }
 
 
 def test_sweep_metrics_equal_separate_simulate_runs(case):
@@ -118,68 +104,6 @@ def test_sweep_rejects_bad_names_and_sizes(case):
         )
     with pytest.raises(bomac.InvalidInputError, match=r"^grid\b"):
         bomac.sweep(case.plant, case.controller, case.r, case.dt, progress=False)
-
-
-def test_monte_carlo_is_reproducible_and_seed_dependent(case):
-    a = bomac.monte_carlo(case, n=6, seed=7, progress=False)
-    b = bomac.monte_carlo(case, n=6, seed=7, progress=False)
-    c = bomac.monte_carlo(case, n=6, seed=8, progress=False)
-    for k in ("plant.Omega", "plant.eps", "scale"):
-        assert all(np.array_equal(x, y) for x, y in zip(a.params[k], b.params[k]))
-    assert np.array_equal(a.metrics["MAE"], b.metrics["MAE"], equal_nan=True)
-    assert not np.array_equal(a.params["plant.eps"], c.params["plant.eps"])
-    # Every draw keeps A + BΩ*ᵀ Hurwitz and ε within the range.
-    for A, B, Om in zip(a.params["plant.A"], a.params["plant.B"], a.params["plant.Omega"]):
-        assert np.linalg.eigvals(A + B @ Om.T).real.max() < 0
-    assert np.all((a.params["plant.eps"] >= 0.05) & (a.params["plant.eps"] <= 0.1))
-
-
-def draws_by_hand(case, n, seed, omega_bound=0.3):
-    """monte_carlo's documented draws, made here one by one: scale, then Ω*
-    (redrawn until Hurwitz), then ε, per draw."""
-    rng = np.random.default_rng(seed)
-    base = case.plant
-    draws, scales = [], []
-    for _ in range(n):
-        s = rng.uniform(0.5, 1.0)
-        A, B = s * base.A, s * base.B
-        size = omega_bound * np.linalg.norm(np.linalg.pinv(B) @ A, 2)
-        while True:
-            omega = rng.uniform(-size, size, B.shape)
-            if np.linalg.eigvals(A + B @ base.Lambda @ omega.T).real.max() < 0:
-                break
-        eps = rng.uniform(0.5 * base.eps, base.eps)
-        draws.append({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps})
-        scales.append(s)
-    return draws, scales
-
-
-def test_monte_carlo_runs_the_documented_draws(case):
-    mc = bomac.monte_carlo(case, n=5, seed=11, chunk_size=2, progress=False)
-    draws, scales = draws_by_hand(case, 5, 11)
-    for name in draws[0]:
-        np.testing.assert_array_equal(mc.params[name], [d[name] for d in draws])
-        assert all(np.array_equal(c[name], d[name]) for c, d in zip(mc.cases, draws))
-    np.testing.assert_array_equal(mc.params["scale"], scales)
-    # The same indices as a sweep of those draws given explicitly...
-    explicit = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=draws,
-        scale=case.design_x,
-        output_names=case.output_names,
-        progress=False,
-    )
-    for name in mc.metrics:
-        assert np.array_equal(mc.metrics[name], explicit.metrics[name], equal_nan=True)
-    # ...and as recorded runs of two of them.
-    for i in (0, 4):
-        plant = case.plant.replace(**{k.split(".")[1]: v for k, v in draws[i].items()})
-        want = direct_indices(plant, case.controller, case)
-        for name in mc.metrics:
-            np.testing.assert_allclose(mc.metrics[name][i], want[name], rtol=1e-12)
 
 
 @pytest.mark.parametrize("study", ["sweep", "monte_carlo"])

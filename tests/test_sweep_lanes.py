@@ -7,22 +7,12 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.metrics import tracking_indices
+from sweep_checks import direct_indices
 
 
 @pytest.fixture(scope="module")
 def case():
     return bomac.presets.turbofan("slc", t_end=3.0, dt=2e-3)
-
-
-def direct_indices(plant, controller, case):
-    """MAE, RMSE, IAE, ITAE, max |e| from a recorded simulate run (metrics module)."""
-    res = bomac.simulate(plant, controller, case.r, dt=case.dt)
-    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
-    e = np.abs(res.x - res.r) * case.design_x
-    out = {k: [idx[o][k] for o in case.output_names] for k in ("MAE", "RMSE", "IAE", "ITAE")}
-    out["max_abs_error"] = list(e.max(axis=0))
-    return out
 
 
 @pytest.mark.parametrize("law", ["bomac", "ocm", "mrac"])

@@ -18,6 +18,7 @@ from .casefile import load_case, loads_case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .design import Design, design, ideal_gains
 from .errors import InvalidInputError, MatchingWarning, MissingDependencyError, SimulationDiverged
+from .monte_carlo import monte_carlo
 from .nonlinear import FunctionPlant, Linearization, linearize
 from .plant import Plant
 from .realtime import ClosedLoop, RealTimeController
@@ -25,7 +26,7 @@ from .refmodel import reference_model
 from .results import SimulationResult, load_result
 from .signals import Signals
 from .simulate import simulate
-from .sweep import SweepResult, monte_carlo, sweep
+from .sweep import SweepResult, sweep
 
 __all__ = [
     "__version__",

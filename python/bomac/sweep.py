@@ -1,4 +1,5 @@
-"""Parameter sweeps and Monte Carlo robustness studies, run in parallel in Rust.
+"""Parameter sweeps, run in parallel in Rust (Monte Carlo studies are sweeps
+of seeded plant draws, in :mod:`bomac.monte_carlo`).
 
 Each case is reduced to tracking indices on the fly (no trajectories kept),
 so memory does not grow with the number of cases or steps.
@@ -20,11 +21,11 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import invalid
-from .plant import ActuatedPlant, Plant
+from .plant import ActuatedPlant
 from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
-from .validation import as_array, as_int, as_nonnegative, as_positive, as_vector
+from .validation import as_int, as_positive, as_vector
 
-__all__ = ["SweepResult", "sweep", "monte_carlo", "expand_grid", "SWEEP_INDICES"]
+__all__ = ["SweepResult", "sweep", "expand_grid", "SWEEP_INDICES"]
 
 #: Upper bound on threads per chunk (a typo like 10**6 must not start a million threads).
 MAX_WORKERS: int = _core.MAX_THREADS
@@ -191,6 +192,10 @@ def expand_grid(grid: Mapping[str, Any]) -> list[dict[str, Any]]:
 class LazyCases(Sequence[dict[str, Any]]):
     """Per-case overrides built one case at a time when asked for, so a study
     of many cases holds no dict per case."""
+
+    #: True where every case is valid by construction (derived from inputs
+    #: already checked), so :func:`sweep` does not build them all before the run.
+    valid_by_construction = False
 
     @abstractmethod
     def __len__(self) -> int: ...
@@ -658,9 +663,10 @@ def sweep(
     units = plant.outputs.units if own_scale else ("",) * ny
 
     # Every case is built and checked before any work, then dropped.
-    for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_seq, source)):
-        if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
-            raise invalid("cases", f"case {i} changes the sizes of the loop")
+    if not getattr(case_seq, "valid_by_construction", False):
+        for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_seq, source)):
+            if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
+                raise invalid("cases", f"case {i} changes the sizes of the loop")
     total = len(case_seq)
     spans = _spans(total, workers, chunk_size)
     args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound)
@@ -691,173 +697,3 @@ def sweep(
         output_units=units,
         cases=(case_seq if isinstance(case_seq, LazyCases) else [dict(c) for c in case_seq]),
     )
-
-
-def _random_omega(
-    rng: np.random.Generator,
-    A: np.ndarray,
-    B: np.ndarray,
-    Lam: np.ndarray,
-    bound: float,
-    max_tries: int = 1000,
-) -> np.ndarray:
-    """A random Ω* with entries within ±bound·‖B⁺A‖ and A + BΛΩ*ᵀ Hurwitz."""
-    n, m = B.shape
-    size = bound * float(np.linalg.norm(np.linalg.pinv(B) @ A, 2))
-    for _ in range(max_tries):
-        omega = rng.uniform(-size, size, (n, m))
-        if np.max(np.linalg.eigvals(A + B @ Lam @ omega.T).real) < 0:
-            return omega
-    raise invalid(
-        "omega_bound", f"no Hurwitz A + BΩ*ᵀ found in {max_tries} draws; use a smaller bound"
-    )
-
-
-class ScaledDraws(LazyCases):
-    """Monte Carlo draws of the true plant: (s·A, s·B, Ω*, ε) per draw, with
-    only s, Ω* and ε stored (s·A and s·B are built when read).
-
-    Examples
-    --------
-    >>> cases = ScaledDraws(np.eye(2), np.eye(2), np.array([0.5, 1.0]),
-    ...                     np.zeros((2, 2, 2)), np.array([0.1, 0.2]))
-    >>> cases[0]["plant.A"].tolist(), float(cases[1]["plant.eps"])
-    ([[0.5, 0.0], [0.0, 0.5]], 0.2)
-    >>> cases.column("plant.B").shape
-    (2, 2, 2)
-    """
-
-    NAMES = ("plant.A", "plant.B", "plant.Omega", "plant.eps")
-
-    def __init__(
-        self, A: np.ndarray, B: np.ndarray, scales: np.ndarray, omega: np.ndarray, eps: np.ndarray
-    ):
-        self.A, self.B, self.scales, self.omega, self.eps = A, B, scales, omega, eps
-
-    def __len__(self) -> int:
-        return len(self.scales)
-
-    def case(self, i: int) -> dict[str, Any]:
-        s = self.scales[i]
-        return dict(zip(self.NAMES, (s * self.A, s * self.B, self.omega[i], self.eps[i])))
-
-    def column_names(self) -> list[str]:
-        return list(self.NAMES)
-
-    def column(self, name: str) -> np.ndarray:
-        if name in ("plant.A", "plant.B"):
-            base = self.A if name == "plant.A" else self.B
-            return self.scales[:, None, None] * base
-        return {"plant.Omega": self.omega, "plant.eps": self.eps}[name]
-
-    def columns(self) -> dict[str, np.ndarray]:
-        return {name: self.column(name) for name in self.NAMES}
-
-
-def _draw_plants(
-    rng: np.random.Generator,
-    base: Plant,
-    n: int,
-    omega_bound: float,
-    eps_range: tuple[float, float],
-    scale_range: tuple[float, float],
-) -> ScaledDraws:
-    """``n`` draws of the true plant, in arrays of one row per draw (no object
-    per draw)."""
-    omega = np.empty((n, *base.B.shape))
-    eps, scales = np.empty(n), np.empty(n)
-    for i in range(n):
-        s = rng.uniform(*scale_range)
-        omega[i] = _random_omega(rng, s * base.A, s * base.B, base.Lambda, omega_bound)
-        eps[i] = rng.uniform(*eps_range)
-        scales[i] = s
-    return ScaledDraws(base.A, base.B, scales, omega, eps)
-
-
-def _positive_range(name: str, value: Any) -> tuple[float, float]:
-    """(low, high) with 0 < low <= high, both finite."""
-    arr = as_array(name, value)
-    if arr.shape != (2,):
-        raise invalid(name, f"must be a (low, high) pair, got {value!r}")
-    lo, hi = float(arr[0]), float(arr[1])
-    if not 0 < lo <= hi:
-        raise invalid(name, f"must satisfy 0 < low <= high, got {value!r}")
-    return lo, hi
-
-
-def monte_carlo(
-    case: Any,
-    n: int,
-    seed: int,
-    omega_bound: float = 0.3,
-    eps_range: tuple[float, float] | None = None,
-    scale_range: tuple[float, float] = (0.5, 1.0),
-    workers: int | None = None,
-    progress: bool = True,
-    executor: Any = None,
-    **sweep_kw: Any,
-) -> SweepResult:
-    """Monte Carlo robustness study of a case, on top of :func:`sweep`.
-
-    Each draw (seeded, reproducible) changes the true plant only:
-
-    - a matched uncertainty Ω* with entries uniform in ±omega_bound·‖B⁺A‖₂,
-      redrawn until A + BΛΩ*ᵀ is Hurwitz;
-    - an actuator degradation εₜ uniform in ``eps_range`` (default: from half
-      the case's ε to its ε);
-    - a flight-condition scale s uniform in ``scale_range`` applied to the
-      case's A and B (corrected-parameter similarity, section IV of the paper).
-
-    Parameters
-    ----------
-    case : TurbofanCase or any object with plant, controller, r, dt, design_x
-    n : int
-        Number of draws.
-    seed : int
-        Seed of ``numpy.random.default_rng``.
-    omega_bound, eps_range, scale_range
-        Distributions, as above.
-    workers, progress, executor, **sweep_kw
-        Passed to :func:`sweep`.
-
-    Returns
-    -------
-    SweepResult
-        ``params`` holds ``plant.Omega``, ``plant.eps``, ``plant.A``, ``plant.B``
-        and ``scale`` per draw.
-
-    Examples
-    --------
-    >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", t_end=0.5)
-    >>> a = bomac.monte_carlo(case, n=4, seed=1, progress=False)
-    >>> b = bomac.monte_carlo(case, n=4, seed=1, progress=False)
-    >>> bool((a.metrics["MAE"] == b.metrics["MAE"]).all())
-    True
-    """
-    n = as_int("n", n, minimum=1)
-    seed = as_int("seed", seed, minimum=0)
-    omega_bound = as_nonnegative("omega_bound", omega_bound)
-    base: Plant = case.plant
-    if eps_range is None:
-        eps_range = (0.5 * base.eps, base.eps)
-    lo, hi = _positive_range("eps_range", eps_range)
-    s_lo, s_hi = _positive_range("scale_range", scale_range)
-    draws = _draw_plants(
-        np.random.default_rng(int(seed)), base, int(n), omega_bound, (lo, hi), (s_lo, s_hi)
-    )
-    sweep_kw.setdefault("scale", getattr(case, "design_x", None))
-    sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
-    res = sweep(
-        base,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=draws,
-        workers=workers,
-        progress=progress,
-        executor=executor,
-        **sweep_kw,
-    )
-    res.params["scale"] = draws.scales
-    return res

@@ -1,0 +1,230 @@
+"""Monte Carlo robustness studies: seeded random draws of the true plant, run
+as a :func:`bomac.sweep`.
+
+The draws are not stored: the generator's state is kept at the start of every
+block of draws, and a block is drawn again (the same numbers) when a chunk of
+the study, or a column of the result, needs it. A study of 200,000 draws so
+holds a few hundred generator states instead of 200,000 plants.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .errors import invalid
+from .plant import Plant
+from .sweep import LazyCases, SweepResult, sweep
+from .validation import LruCache, as_array, as_int, as_nonnegative
+
+__all__ = ["monte_carlo"]
+
+#: Draws per block: the unit drawn again on demand (one generator state kept per block).
+DRAW_BLOCK = 256
+
+
+def _random_omega(
+    rng: np.random.Generator,
+    A: np.ndarray,
+    B: np.ndarray,
+    Lam: np.ndarray,
+    bound: float,
+    max_tries: int = 1000,
+) -> np.ndarray:
+    """A random Ω* with entries within ±bound·‖B⁺A‖ and A + BΛΩ*ᵀ Hurwitz."""
+    n, m = B.shape
+    size = bound * float(np.linalg.norm(np.linalg.pinv(B) @ A, 2))
+    for _ in range(max_tries):
+        omega = rng.uniform(-size, size, (n, m))
+        if np.max(np.linalg.eigvals(A + B @ Lam @ omega.T).real) < 0:
+            return omega
+    raise invalid(
+        "omega_bound", f"no Hurwitz A + BΩ*ᵀ found in {max_tries} draws; use a smaller bound"
+    )
+
+
+class PlantDraws(LazyCases):
+    """Seeded draws of the true plant, (s·A, s·B, Ω*, ε) per draw, made again
+    from the generator's state at the start of their block when read.
+
+    Draw i takes its scale s, then Ω* (redrawn until A + BΛΩ*ᵀ is Hurwitz, so
+    a draw uses a varying count of numbers), then ε, from one generator in
+    order; blocks are therefore found by drawing everything once, here.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> plant = bomac.presets.turbofan("slc").plant
+    >>> draws = PlantDraws(np.random.default_rng(1), plant, 600, 0.3, (0.05, 0.1), (0.5, 1.0))
+    >>> len(draws), len(draws._states), sorted(draws[599])
+    (600, 3, ['plant.A', 'plant.B', 'plant.Omega', 'plant.eps'])
+    >>> bool(np.array_equal(draws[300]["plant.Omega"], draws.column("plant.Omega")[300]))
+    True
+    """
+
+    NAMES = ("plant.A", "plant.B", "plant.Omega", "plant.eps")
+
+    # s > 0 scales a checked plant, Ω* is finite and ε lies in a checked
+    # positive range: no draw can fail to build.
+    valid_by_construction = True
+
+    def __init__(
+        self,
+        rng: np.random.Generator,
+        base: Plant,
+        n: int,
+        omega_bound: float,
+        eps_range: tuple[float, float],
+        scale_range: tuple[float, float],
+    ):
+        self.A, self.B, self.Lambda = base.A, base.B, base.Lambda
+        self._n, self._bound = n, omega_bound
+        self._eps_range, self._scale_range = eps_range, scale_range
+        self._bits_type = type(rng.bit_generator)
+        self._states: list[Mapping[str, Any]] = []
+        self._blocks = LruCache(4)
+        for start in range(0, n, DRAW_BLOCK):
+            self._states.append(rng.bit_generator.state)
+            self._draw(rng, min(DRAW_BLOCK, n - start))
+
+    def _draw(self, rng: np.random.Generator, count: int) -> tuple[np.ndarray, ...]:
+        """The next ``count`` draws of ``rng``: (scales, Ω*, ε), a row each."""
+        scales, eps = np.empty(count), np.empty(count)
+        omega = np.empty((count, *self.B.shape))
+        for i in range(count):
+            s = rng.uniform(*self._scale_range)
+            omega[i] = _random_omega(rng, s * self.A, s * self.B, self.Lambda, self._bound)
+            eps[i] = rng.uniform(*self._eps_range)
+            scales[i] = s
+        return scales, omega, eps
+
+    def _block(self, k: int) -> tuple[np.ndarray, ...]:
+        def redraw() -> tuple[np.ndarray, ...]:
+            bits = self._bits_type()
+            bits.state = self._states[k]
+            return self._draw(np.random.Generator(bits), min(DRAW_BLOCK, self._n - k * DRAW_BLOCK))
+
+        return self._blocks.get_or_compute((k,), redraw)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def case(self, i: int) -> dict[str, Any]:
+        scales, omega, eps = self._block(i // DRAW_BLOCK)
+        j = i % DRAW_BLOCK
+        s = scales[j]
+        return dict(zip(self.NAMES, (s * self.A, s * self.B, omega[j], eps[j])))
+
+    def column_names(self) -> list[str]:
+        return [*self.NAMES, "scale"]
+
+    def column(self, name: str) -> np.ndarray:
+        if name not in self.column_names():
+            raise KeyError(name)
+        parts = [self._block(k) for k in range(len(self._states))]
+        scales = np.concatenate([p[0] for p in parts])
+        if name in ("plant.A", "plant.B"):
+            base = self.A if name == "plant.A" else self.B
+            return scales[:, None, None] * base
+        at = {"scale": 0, "plant.Omega": 1, "plant.eps": 2}[name]
+        return np.concatenate([p[at] for p in parts])
+
+    def columns(self) -> dict[str, np.ndarray]:
+        return {name: self.column(name) for name in self.column_names()}
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The block cache holds a lock (which does not pickle) and is cheap to refill.
+        return {k: v for k, v in self.__dict__.items() if k != "_blocks"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._blocks = LruCache(4)
+
+
+def _positive_range(name: str, value: Any) -> tuple[float, float]:
+    """(low, high) with 0 < low <= high, both finite."""
+    arr = as_array(name, value)
+    if arr.shape != (2,):
+        raise invalid(name, f"must be a (low, high) pair, got {value!r}")
+    lo, hi = float(arr[0]), float(arr[1])
+    if not 0 < lo <= hi:
+        raise invalid(name, f"must satisfy 0 < low <= high, got {value!r}")
+    return lo, hi
+
+
+def monte_carlo(
+    case: Any,
+    n: int,
+    seed: int,
+    omega_bound: float = 0.3,
+    eps_range: tuple[float, float] | None = None,
+    scale_range: tuple[float, float] = (0.5, 1.0),
+    workers: int | None = None,
+    progress: bool = True,
+    executor: Any = None,
+    **sweep_kw: Any,
+) -> SweepResult:
+    """Monte Carlo robustness study of a case, on top of :func:`sweep`.
+
+    Each draw (seeded, reproducible) changes the true plant only:
+
+    - a flight-condition scale s uniform in ``scale_range`` applied to the
+      case's A and B (corrected-parameter similarity, section IV of the paper);
+    - a matched uncertainty Ω* with entries uniform in ±omega_bound·‖B⁺A‖₂
+      (of the scaled A and B), redrawn until A + BΛΩ*ᵀ is Hurwitz;
+    - an actuator degradation εₜ uniform in ``eps_range`` (default: from half
+      the case's ε to its ε);
+
+    in that order, from one ``numpy.random.default_rng(seed)``.
+
+    Parameters
+    ----------
+    case : TurbofanCase or any object with plant, controller, r, dt, design_x
+    n : int
+        Number of draws.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    omega_bound, eps_range, scale_range
+        Distributions, as above.
+    workers, progress, executor, **sweep_kw
+        Passed to :func:`sweep`.
+
+    Returns
+    -------
+    SweepResult
+        ``params`` holds ``plant.A``, ``plant.B``, ``plant.Omega``, ``plant.eps``
+        and ``scale`` per draw (each made when first read).
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", t_end=0.5)
+    >>> a = bomac.monte_carlo(case, n=4, seed=1, progress=False)
+    >>> b = bomac.monte_carlo(case, n=4, seed=1, progress=False)
+    >>> bool((a.metrics["MAE"] == b.metrics["MAE"]).all())
+    True
+    """
+    n = as_int("n", n, minimum=1)
+    seed = as_int("seed", seed, minimum=0)
+    omega_bound = as_nonnegative("omega_bound", omega_bound)
+    base: Plant = case.plant
+    if eps_range is None:
+        eps_range = (0.5 * base.eps, base.eps)
+    eps_lohi = _positive_range("eps_range", eps_range)
+    scale_lohi = _positive_range("scale_range", scale_range)
+    draws = PlantDraws(np.random.default_rng(seed), base, n, omega_bound, eps_lohi, scale_lohi)
+    sweep_kw.setdefault("scale", getattr(case, "design_x", None))
+    sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
+    return sweep(
+        base,
+        case.controller,
+        case.r,
+        case.dt,
+        cases=draws,
+        workers=workers,
+        progress=progress,
+        executor=executor,
+        **sweep_kw,
+    )

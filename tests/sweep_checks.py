@@ -1,0 +1,17 @@
+"""What the sweep and Monte Carlo tests compare a study's indices with: the
+same indices computed from a separate recorded ``simulate`` run."""
+
+import numpy as np
+
+import bomac
+from bomac.metrics import tracking_indices
+
+
+def direct_indices(plant, controller, case):
+    """MAE, RMSE, IAE, ITAE, max |e| from a recorded simulate run (metrics module)."""
+    res = bomac.simulate(plant, controller, case.r, dt=case.dt)
+    idx = tracking_indices(res.t, res.x, res.r, case.design_x, case.output_names)
+    e = np.abs(res.x - res.r) * case.design_x
+    out = {k: [idx[o][k] for o in case.output_names] for k in ("MAE", "RMSE", "IAE", "ITAE")}
+    out["max_abs_error"] = list(e.max(axis=0))
+    return out

@@ -1,0 +1,107 @@
+"""Monte Carlo studies: the documented seeded draws, made again block by block
+from kept generator states, run as a sweep; results reproduce and pickle."""
+
+import pickle
+import sys
+
+import numpy as np
+import pytest
+
+import bomac
+from sweep_checks import direct_indices
+
+
+@pytest.fixture(scope="module")
+def case():
+    return bomac.presets.turbofan("slc", t_end=3.5, dt=2e-3)
+
+
+def test_monte_carlo_is_reproducible_and_seed_dependent(case):
+    a = bomac.monte_carlo(case, n=6, seed=7, progress=False)
+    b = bomac.monte_carlo(case, n=6, seed=7, progress=False)
+    c = bomac.monte_carlo(case, n=6, seed=8, progress=False)
+    for k in ("plant.Omega", "plant.eps", "scale"):
+        assert all(np.array_equal(x, y) for x, y in zip(a.params[k], b.params[k]))
+    assert np.array_equal(a.metrics["MAE"], b.metrics["MAE"], equal_nan=True)
+    assert not np.array_equal(a.params["plant.eps"], c.params["plant.eps"])
+    # Every draw keeps A + BΩ*ᵀ Hurwitz and ε within the range.
+    for A, B, Om in zip(a.params["plant.A"], a.params["plant.B"], a.params["plant.Omega"]):
+        assert np.linalg.eigvals(A + B @ Om.T).real.max() < 0
+    assert np.all((a.params["plant.eps"] >= 0.05) & (a.params["plant.eps"] <= 0.1))
+
+
+def draws_by_hand(case, n, seed, omega_bound=0.3):
+    """monte_carlo's documented draws, made here one by one: scale, then Ω*
+    (redrawn until Hurwitz), then ε, per draw."""
+    rng = np.random.default_rng(seed)
+    base = case.plant
+    draws, scales = [], []
+    for _ in range(n):
+        s = rng.uniform(0.5, 1.0)
+        A, B = s * base.A, s * base.B
+        size = omega_bound * np.linalg.norm(np.linalg.pinv(B) @ A, 2)
+        while True:
+            omega = rng.uniform(-size, size, B.shape)
+            if np.linalg.eigvals(A + B @ base.Lambda @ omega.T).real.max() < 0:
+                break
+        eps = rng.uniform(0.5 * base.eps, base.eps)
+        draws.append({"plant.A": A, "plant.B": B, "plant.Omega": omega, "plant.eps": eps})
+        scales.append(s)
+    return draws, scales
+
+
+def test_monte_carlo_runs_the_documented_draws(case):
+    mc = bomac.monte_carlo(case, n=5, seed=11, chunk_size=2, progress=False)
+    draws, scales = draws_by_hand(case, 5, 11)
+    for name in draws[0]:
+        np.testing.assert_array_equal(mc.params[name], [d[name] for d in draws])
+        assert all(np.array_equal(c[name], d[name]) for c, d in zip(mc.cases, draws))
+    np.testing.assert_array_equal(mc.params["scale"], scales)
+    # The same indices as a sweep of those draws given explicitly...
+    explicit = bomac.sweep(
+        case.plant,
+        case.controller,
+        case.r,
+        case.dt,
+        cases=draws,
+        scale=case.design_x,
+        output_names=case.output_names,
+        progress=False,
+    )
+    for name in mc.metrics:
+        assert np.array_equal(mc.metrics[name], explicit.metrics[name], equal_nan=True)
+    # ...and as recorded runs of two of them.
+    for i in (0, 4):
+        plant = case.plant.replace(**{k.split(".")[1]: v for k, v in draws[i].items()})
+        want = direct_indices(plant, case.controller, case)
+        for name in mc.metrics:
+            np.testing.assert_allclose(mc.metrics[name][i], want[name], rtol=1e-12)
+
+
+def test_draws_made_again_across_blocks_equal_the_documented_draws(monkeypatch):
+    """Blocks of 4 draws: case i, each column and a pickled copy all give the
+    draws made one by one from the seed, whichever block is read first."""
+    module = sys.modules["bomac.monte_carlo"]
+    monkeypatch.setattr(module, "DRAW_BLOCK", 4)
+    short = bomac.presets.turbofan("slc", t_end=0.004)
+    rng = np.random.default_rng(5)
+    draws = module.PlantDraws(rng, short.plant, 11, 0.3, (0.05, 0.1), (0.5, 1.0))
+    assert len(draws._states) == 3
+    want, scales = draws_by_hand(short, 11, 5)
+    for i in (10, 0, 5, 4, 3, 8):  # out of order: each block drawn again from its state
+        for name, value in want[i].items():
+            assert np.array_equal(draws[i][name], value), (i, name)
+    for name in want[0]:
+        np.testing.assert_array_equal(draws.column(name), [d[name] for d in want])
+    np.testing.assert_array_equal(draws.column("scale"), scales)
+    copy = pickle.loads(pickle.dumps(draws))
+    assert np.array_equal(copy[9]["plant.Omega"], want[9]["plant.Omega"])
+
+
+def test_a_monte_carlo_result_pickles_with_its_draws(case):
+    short = bomac.presets.turbofan("slc", t_end=0.004)
+    mc = bomac.monte_carlo(short, n=6, seed=2, progress=False)
+    back = pickle.loads(pickle.dumps(mc))
+    np.testing.assert_array_equal(back.params["plant.Omega"], mc.params["plant.Omega"])
+    assert np.array_equal(back.metrics["MAE"], mc.metrics["MAE"], equal_nan=True)
+    assert back.cases[5]["plant.eps"] == mc.cases[5]["plant.eps"]
