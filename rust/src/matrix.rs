@@ -42,6 +42,19 @@ pub fn check_positive(name: &str, value: f64) -> Result<()> {
     }
 }
 
+/// Checks that each named scalar lies in (low, high] (NaN does not).
+pub fn check_each_in(named: &[(&str, f64)], low: f64, high: f64) -> Result<()> {
+    for &(name, value) in named {
+        if !(value > low && value <= high) {
+            return Err(BomacError::invalid(
+                name,
+                format!("must be in ({low}, {high}], got {value}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Checks that a scalar is finite and ≥ 0.
 pub fn check_nonnegative(name: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {

@@ -68,6 +68,20 @@ impl RunOptions {
         check_positive("dt", self.dt)?;
         check_positive("divergence_bound", self.divergence_bound)
     }
+    /// Before step `k` of a run loop: every [`INTERRUPT_POLL_STEPS`] steps,
+    /// asks [`RunOptions::interrupt`] and stops the run if it says so.
+    #[inline(always)]
+    pub(crate) fn poll_interrupt(&self, k: usize) -> Result<()> {
+        if let Some(stop) = self.interrupt {
+            if k % INTERRUPT_POLL_STEPS == INTERRUPT_POLL_STEPS - 1 && stop() {
+                return Err(BomacError::Interrupted {
+                    step: k,
+                    t: k as f64 * self.dt,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// What an observer is shown at sample k (time t_k = k·dt).
@@ -214,14 +228,7 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     stepper.cl.control_into(&stepper.y, &in1, &mut v);
     show(obs, stepper, &mut outs, (0, 0.0), &v, &r[..q]);
     for k in 0..steps {
-        if let Some(stop) = opts.interrupt {
-            if k % INTERRUPT_POLL_STEPS == INTERRUPT_POLL_STEPS - 1 && stop() {
-                return Err(BomacError::Interrupted {
-                    step: k,
-                    t: k as f64 * dt,
-                });
-            }
-        }
+        opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
         fill(k + 1, &mut in1);
         match opts.hold {

@@ -238,6 +238,47 @@ pub(crate) const fn layout(n: usize, m: usize, q: usize) -> Layout {
     }
 }
 
+/// The five parts of an adaptive law's state (or of its derivative), in
+/// [`Layout`] order: x̂, ΔK̂x, ΔK̂r, Ω̂_P, Λ̂.
+pub(crate) struct Parts<S> {
+    pub(crate) x_hat: S,
+    pub(crate) dk_x: S,
+    pub(crate) dk_r: S,
+    pub(crate) omega: S,
+    pub(crate) lambda: S,
+}
+
+impl Layout {
+    /// The parts of state `c` (any element type: f64, or a lane vector).
+    #[inline(always)]
+    pub(crate) fn parts<'a, T>(&self, c: &'a [T]) -> Parts<&'a [T]> {
+        let c = &c[..self.end];
+        Parts {
+            x_hat: &c[self.x_hat..self.dk_x],
+            dk_x: &c[self.dk_x..self.dk_r],
+            dk_r: &c[self.dk_r..self.omega],
+            omega: &c[self.omega..self.lambda],
+            lambda: &c[self.lambda..],
+        }
+    }
+    /// The parts of derivative `dc`, each writable.
+    #[inline(always)]
+    pub(crate) fn parts_mut<'a, T>(&self, dc: &'a mut [T]) -> Parts<&'a mut [T]> {
+        let dc = &mut dc[..self.end];
+        let (x_hat, dc) = dc.split_at_mut(self.dk_x);
+        let (dk_x, dc) = dc.split_at_mut(self.dk_r - self.dk_x);
+        let (dk_r, dc) = dc.split_at_mut(self.omega - self.dk_r);
+        let (omega, lambda) = dc.split_at_mut(self.lambda - self.omega);
+        Parts {
+            x_hat,
+            dk_x,
+            dk_r,
+            omega,
+            lambda,
+        }
+    }
+}
+
 impl AdaptiveLaw {
     pub fn new(p: &AdaptiveParams) -> Result<Self> {
         let n = p.am.nrows();
@@ -319,13 +360,15 @@ impl ControlLaw for AdaptiveLaw {
     fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
         let (n, m, q) = (d.n(), d.m(), d.q());
         let l = layout(n, m, q);
-        let (x, r, c, v) = (&x[..n], &r[..q], &c[..l.end], &mut v[..m]);
+        let (x, r, v) = (&x[..n], &r[..q], &mut v[..m]);
+        let Parts {
+            dk_x, dk_r, omega, ..
+        } = l.parts(c);
         // v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x
         matvec(&self.k_x, m, n, x, v);
-        matvec_add(&c[l.dk_x..l.dk_r], m, n, x, v);
+        matvec_add(dk_x, m, n, x, v);
         matvec_add(&self.k_r, m, q, r, v);
-        matvec_add(&c[l.dk_r..l.omega], m, q, r, v);
-        let omega = &c[l.omega..l.lambda];
+        matvec_add(dk_r, m, q, r, v);
         for j in 0..m {
             let mut s = 0.0;
             for i in 0..n {
@@ -360,13 +403,13 @@ impl ControlLaw for AdaptiveLaw {
     }
 
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
-        let l = layout(self.n, self.m, self.q);
+        let p = layout(self.n, self.m, self.q).parts(c);
         Some(AdaptiveView {
-            x_hat: &c[l.x_hat..l.dk_x],
-            dk_x: &c[l.dk_x..l.dk_r],
-            dk_r: &c[l.dk_r..l.omega],
-            omega_p: &c[l.omega..l.lambda],
-            lambda_hat: &c[l.lambda..l.end],
+            x_hat: p.x_hat,
+            dk_x: p.dk_x,
+            dk_r: p.dk_r,
+            omega_p: p.omega,
+            lambda_hat: p.lambda,
         })
     }
 
@@ -395,15 +438,20 @@ impl AdaptiveLaw {
         let eps = self.eps;
         let ws = Workspace::split(buf, n, m, q);
         let (x, xm, r, v) = (&x[..n], &xm[..n], &r[..q], &v[..m]);
-        let c = &c[..l.end];
-        let x_hat = &c[l.x_hat..l.dk_x];
-        let omega = &c[l.omega..l.lambda];
-        let lam = &c[l.lambda..l.end];
-        let dc = &mut dc[..l.end];
-        let (dxh, dc) = dc.split_at_mut(l.dk_x);
-        let (dkx, dc) = dc.split_at_mut(m * n);
-        let (dkr, dc) = dc.split_at_mut(m * q);
-        let (dom, dlam) = dc.split_at_mut(n * m);
+        let Parts {
+            x_hat,
+            dk_x,
+            dk_r,
+            omega,
+            lambda: lam,
+        } = l.parts(c);
+        let Parts {
+            x_hat: dxh,
+            dk_x: dkx,
+            dk_r: dkr,
+            omega: dom,
+            lambda: dlam,
+        } = l.parts_mut(dc);
 
         for i in 0..n {
             ws.e[i] = xm[i] - x[i];
@@ -432,8 +480,8 @@ impl AdaptiveLaw {
             for j in 0..m {
                 ws.tmp_m[j] = -ws.om_x[j];
             }
-            matvec_add(&c[l.dk_x..l.dk_r], m, n, x, ws.tmp_m);
-            matvec_add(&c[l.dk_r..l.omega], m, q, r, ws.tmp_m);
+            matvec_add(dk_x, m, n, x, ws.tmp_m);
+            matvec_add(dk_r, m, q, r, ws.tmp_m);
             matvec_add(&self.c3, m, m, ws.tmp_m, ws.a1);
         }
 
@@ -483,8 +531,8 @@ impl AdaptiveLaw {
             dlam.fill(0.0);
         }
         if let Some(bound) = self.theta_max {
-            project(&c[l.dk_x..l.dk_r], None, dkx, bound);
-            project(&c[l.dk_r..l.omega], None, dkr, bound);
+            project(dk_x, None, dkx, bound);
+            project(dk_r, None, dkr, bound);
             project(omega, None, dom, bound);
             project(lam, Some(&self.lambda_hat0[..m * m]), dlam, bound);
         }

@@ -6,7 +6,7 @@
 mod adaptive;
 mod state_space;
 
-pub(crate) use adaptive::layout;
+pub(crate) use adaptive::{layout, Parts};
 pub use adaptive::{AdaptiveKind, AdaptiveLaw, AdaptiveParams};
 pub use state_space::StateSpaceLaw;
 

@@ -13,6 +13,7 @@ use super::maps::{stodola_capacity, turbine_efficiency, CompressorMap, Compresso
 use super::params::{EngineParams, Health, BURNER_EFFICIENCY, FUEL_LHV, GAMMA_AIR, GAMMA_GAS};
 use super::params::{TurbineShape, MECH_EFFICIENCY, R_GAS};
 use crate::error::{BomacError, Result};
+use crate::matrix::check_each_in;
 
 /// Number of gas-path unknowns and residuals.
 pub const NV: usize = 4;
@@ -382,14 +383,7 @@ fn validate(p: &EngineParams) -> Result<()> {
         ("design.hpt_eff", d.hpt_eff),
         ("design.lpt_eff", d.lpt_eff),
     ];
-    for (name, value) in fractions {
-        if !(value > 0.0 && value <= 1.0) {
-            return Err(BomacError::invalid(
-                name,
-                format!("must be in (0, 1], got {value}"),
-            ));
-        }
-    }
+    check_each_in(&fractions, 0.0, 1.0)?;
     for (name, value) in [
         ("fan.design_beta", p.fan.design_beta),
         ("hpc.design_beta", p.hpc.design_beta),

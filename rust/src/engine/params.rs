@@ -189,15 +189,7 @@ impl Health {
             ("health.hpc_eff", self.hpc_eff),
             ("health.hpc_flow", self.hpc_flow),
         ];
-        for (name, value) in factors {
-            if !(value > 0.5 && value <= 1.5) {
-                return Err(crate::error::BomacError::invalid(
-                    name,
-                    format!("must be in (0.5, 1.5], got {value}"),
-                ));
-            }
-        }
-        Ok(())
+        crate::matrix::check_each_in(&factors, 0.5, 1.5)
     }
 }
 

@@ -11,7 +11,7 @@ use super::ops::{
 };
 use super::params::LaneLoop;
 use super::{L, V};
-use crate::controller::{layout, AdaptiveKind};
+use crate::controller::{layout, AdaptiveKind, Parts};
 
 /// The sizes of a lane kernel and the state lengths they give.
 pub struct Sizes<const N: usize, const M: usize, const Q: usize>;
@@ -61,12 +61,13 @@ impl LaneLoop {
         c: &[V],
         v: &mut [V; M],
     ) {
-        let lo = layout(N, M, Q);
+        let Parts {
+            dk_x, dk_r, omega, ..
+        } = layout(N, M, Q).parts(c);
         matvec(&self.k_x, M, N, x, v);
-        matvec_add(&c[lo.dk_x..lo.dk_r], M, N, x, v);
+        matvec_add(dk_x, M, N, x, v);
         matvec_add_shared(&self.k_r, M, Q, r, v);
-        matvec_add_shared(&c[lo.dk_r..lo.omega], M, Q, r, v);
-        let omega = &c[lo.omega..lo.lambda];
+        matvec_add_shared(dk_r, M, Q, r, v);
         for j in 0..M {
             let mut s = [0.0; L];
             for i in 0..N {
@@ -168,15 +169,20 @@ impl LaneLoop {
     ) {
         let lo = layout(N, M, Q);
         let eps = self.eps;
-        let c = &c[..lo.end];
-        let x_hat = &c[lo.x_hat..lo.dk_x];
-        let omega = &c[lo.omega..lo.lambda];
-        let lam = &c[lo.lambda..lo.end];
-        let dc = &mut dc[..lo.end];
-        let (dxh, dc) = dc.split_at_mut(lo.dk_x);
-        let (dkx, dc) = dc.split_at_mut(M * N);
-        let (dkr, dc) = dc.split_at_mut(M * Q);
-        let (dom, dlam) = dc.split_at_mut(N * M);
+        let Parts {
+            x_hat,
+            dk_x,
+            dk_r,
+            omega,
+            lambda: lam,
+        } = lo.parts(c);
+        let Parts {
+            x_hat: dxh,
+            dk_x: dkx,
+            dk_r: dkr,
+            omega: dom,
+            lambda: dlam,
+        } = lo.parts_mut(dc);
         let zn = || [[0.0; L]; N];
         let zm = || [[0.0; L]; M];
         let (mut e, mut e_p, mut s1, mut s2, mut gx, mut go) = (zn(), zn(), zn(), zn(), zn(), zn());
@@ -211,8 +217,8 @@ impl LaneLoop {
                     tmp_m[j][l] = -om_x[j][l];
                 }
             }
-            matvec_add(&c[lo.dk_x..lo.dk_r], M, N, x, &mut tmp_m);
-            matvec_add_shared(&c[lo.dk_r..lo.omega], M, Q, r, &mut tmp_m);
+            matvec_add(dk_x, M, N, x, &mut tmp_m);
+            matvec_add_shared(dk_r, M, Q, r, &mut tmp_m);
             matvec_add(&self.c3, M, M, &tmp_m, &mut a1);
         }
         let predictor = self.key.kind == AdaptiveKind::Bomac;
@@ -260,8 +266,8 @@ impl LaneLoop {
             dlam.fill(splat(0.0));
         }
         if let Some(bound) = self.theta_max {
-            project(&c[lo.dk_x..lo.dk_r], None, dkx, bound);
-            project(&c[lo.dk_r..lo.omega], None, dkr, bound);
+            project(dk_x, None, dkx, bound);
+            project(dk_r, None, dkr, bound);
             project(omega, None, dom, bound);
             project(lam, Some(&self.lambda_hat0[..M * M]), dlam, bound);
         }

@@ -10,9 +10,9 @@ use super::params::LaneLoop;
 use super::{L, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
-use crate::error::{BomacError, Result};
+use crate::error::Result;
 use crate::plant::PlantModel;
-use crate::simulate::{check_command, Hold, RunOptions, INTERRUPT_POLL_STEPS};
+use crate::simulate::{check_command, Hold, RunOptions};
 use crate::sweep::{CaseIndices, ErrorSignal};
 
 /// The sweep's running sums (`sweep::Accumulator`), per output and lane.
@@ -162,14 +162,7 @@ pub fn run_lanes<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, c
     in1.copy_from_slice(&r[..Q]);
     obs.sample::<N, M>(&mut acc, 0, 0.0, &y, &in1);
     for k in 0..steps {
-        if let Some(stop) = opts.interrupt {
-            if k % INTERRUPT_POLL_STEPS == INTERRUPT_POLL_STEPS - 1 && stop() {
-                return Err(BomacError::Interrupted {
-                    step: k,
-                    t: k as f64 * dt,
-                });
-            }
-        }
+        opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
         in1.copy_from_slice(&r[(k + 1) * Q..(k + 2) * Q]);
         match opts.hold {
