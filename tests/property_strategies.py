@@ -32,6 +32,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import bomac
+from bomac.controllers import DESIGN_ARGUMENTS
 
 #: BOMAC_PROPERTY_SCALE=20 runs 20x the examples (a long fuzzing run).
 
@@ -58,25 +59,10 @@ CONTROLLERS = {
     "fixed": bomac.Fixed,
     "statespace": bomac.StateSpaceController,
 }
-#: Constructor arguments each controller takes.
+#: Constructor arguments each controller takes (Bomac: the design family's
+#: but sign_Lambda and theta_max, which keep their defaults).
 CTRL_ARGS = {
-    "bomac": (
-        "A",
-        "B",
-        "M",
-        "eps",
-        "Am",
-        "Bm",
-        "Q",
-        "W",
-        "Gamma_x",
-        "Gamma_r",
-        "Gamma_Omega",
-        "Gamma_Lambda",
-        "gamma",
-        "kappa",
-        "Lambda_hat0",
-    ),
+    "bomac": tuple(a for a in DESIGN_ARGUMENTS if a not in ("sign_Lambda", "theta_max")),
     "ocm": ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"),
     "mrac": ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"),
     "fixed": ("A", "B", "Am", "Bm"),

@@ -160,18 +160,10 @@ WRONG_SHAPE = {
     "C_c": np.ones((3, 1)),
     "D_c": np.ones((2, 3)),
 }
+#: The symmetric positive definite arguments (weights and adaptation rates).
+SPD_ARGS = ("Q", "W", "Gamma_x", "Gamma_r", "Gamma_Omega", "Gamma_Lambda")
 #: Arguments that accept a scalar (meaning scalar·I); all other matrices reject one.
-SCALAR_OK = {
-    "M",
-    "Q",
-    "W",
-    "Gamma_x",
-    "Gamma_r",
-    "Gamma_Omega",
-    "Gamma_Lambda",
-    "Lambda",
-    "Lambda_hat0",
-}
+SCALAR_OK = {"M", *SPD_ARGS, "Lambda", "Lambda_hat0"}
 MATRICES = list(WRONG_SHAPE)
 #: Arguments whose None means "use the default".
 OPTIONAL = {"Omega", "Lambda", "Lambda_hat0"}
@@ -307,7 +299,6 @@ def test_not_hurwitz_names_argument(entry, arg, overrides):
 
 
 # ------------------------------------------------------------------ symmetric positive definite
-SPD_ARGS = ("Q", "W", "Gamma_x", "Gamma_r", "Gamma_Omega", "Gamma_Lambda")
 NOT_SPD = {
     "non-symmetric": np.array([[1.0, 0.5], [0.0, 1.0]]),
     "indefinite": np.diag([1.0, -1.0]),
