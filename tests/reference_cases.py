@@ -64,10 +64,30 @@ def hurwitz(rng, n, shift):
     return -(shift * np.eye(n) + 0.3 * G @ G.T) + 0.5 * (S - S.T)
 
 
-def spd(rng, n, scale):
-    """Random symmetric positive definite matrix about scale·I."""
+def spd(rng, n, scale, scalar_chance=0.0, symmetrize=False):
+    """Random symmetric positive definite matrix about scale·I (made exactly
+    symmetric, 0.5·(S + Sᵀ), if ``symmetrize``); with probability
+    ``scalar_chance`` a positive scalar about ``scale`` instead (meaning
+    scalar·I). With ``scalar_chance=0`` no draw is spent on that choice."""
+    if scalar_chance and rng.random() < scalar_chance:
+        return float(scale * rng.uniform(0.5, 1.5))
     G = rng.normal(size=(n, n))
-    return scale * (np.eye(n) + 0.2 * G @ G.T / n)
+    S = scale * (np.eye(n) + 0.2 * G @ G.T / n)
+    return 0.5 * (S + S.T) if symmetrize else S
+
+
+def random_gains(rng, n, m, q, gain, W=50.0, **kw):
+    """Random SPD weights and adaptation rates (:func:`spd`, which takes ``kw``),
+    drawn in this order: Q about 5·I, W about ``W``·I, Γ_x, Γ_r, Γ_Λ about
+    ``gain``·I and Γ_Ω about 2·``gain``·I."""
+    return dict(
+        Q=spd(rng, n, 5.0, **kw),
+        W=spd(rng, n, W, **kw),
+        Gamma_x=spd(rng, n, gain, **kw),
+        Gamma_r=spd(rng, q, gain, **kw),
+        Gamma_Omega=spd(rng, n, 2 * gain, **kw),
+        Gamma_Lambda=spd(rng, m, gain, **kw),
+    )
 
 
 def random_case(n, m, q, seed, N=200, dt=1e-3, gain=300.0):
@@ -79,19 +99,10 @@ def random_case(n, m, q, seed, N=200, dt=1e-3, gain=300.0):
     eps = float(rng.uniform(0.1, 0.5))
     Am = hurwitz(rng, n, 5.0)
     Bm = rng.normal(size=(n, q))
+    model = dict(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm)
     ctrl = dict(
-        A=A,
-        B=B,
-        M=M,
-        eps=eps,
-        Am=Am,
-        Bm=Bm,
-        Q=spd(rng, n, 5.0),
-        W=spd(rng, n, 50.0),
-        Gamma_x=spd(rng, n, gain),
-        Gamma_r=spd(rng, q, gain),
-        Gamma_Omega=spd(rng, n, 2 * gain),
-        Gamma_Lambda=spd(rng, m, gain),
+        **model,
+        **random_gains(rng, n, m, q, gain),
         gamma=0.01,
         kappa=0.02,
         Lambda_hat0=np.eye(m) + 0.05 * rng.normal(size=(m, m)),

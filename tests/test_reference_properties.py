@@ -21,19 +21,11 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
-from reference_cases import hurwitz, run_package, run_reference
+from reference_cases import hurwitz, random_gains, run_package, run_reference
 from test_against_numpy import ARRAYS, TOL_SIM, rel_err
 
 SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
 KINDS = ("bomac", "ocm", "mrac", "fixed", "statespace")
-
-
-def _spd(rng, n, scale):
-    if rng.random() < 0.3:
-        return float(scale * rng.uniform(0.5, 1.5))  # a scalar means scalar * I
-    G = rng.normal(size=(n, n))
-    S = scale * (np.eye(n) + 0.2 * G @ G.T / n)
-    return 0.5 * (S + S.T)
 
 
 @st.composite
@@ -74,19 +66,10 @@ def make_config(n, m, q, kind, hold, flags, steps, seed):
     Am = hurwitz(rng, n, 4.0)
     Bm = rng.normal(size=(n, q))
     gain = float(rng.uniform(10.0, 150.0))
+    model = dict(A=A, B=B, M=M, eps=eps, Am=Am, Bm=Bm)
     ctrl = dict(
-        A=A,
-        B=B,
-        M=M,
-        eps=eps,
-        Am=Am,
-        Bm=Bm,
-        Q=_spd(rng, n, 5.0),
-        W=_spd(rng, n, 100.0),
-        Gamma_x=_spd(rng, n, gain),
-        Gamma_r=_spd(rng, q, gain),
-        Gamma_Omega=_spd(rng, n, 2 * gain),
-        Gamma_Lambda=_spd(rng, m, gain),
+        **model,
+        **random_gains(rng, n, m, q, gain, W=100.0, scalar_chance=0.3, symmetrize=True),
         gamma=float(rng.uniform(0, 0.05)),
         kappa=float(rng.uniform(0, 0.05)),
         Lambda_hat0=(np.eye(m) + 0.1 * rng.normal(size=(m, m)) if flags["lambda_hat0"] else None),
