@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_cases import sweep_case
 from scipy.integrate import solve_ivp
 
 import bomac
@@ -137,15 +138,7 @@ def numba_peer(repeats: int, t_end: float) -> None:
         for _ in range(repeats):
             for threads in (1, 2):  # interleaved: a slow spell hits both tools
                 t0 = time.perf_counter()
-                sw = bomac.sweep(
-                    case.plant,
-                    case.controller,
-                    case.r,
-                    case.dt,
-                    grid=grid,
-                    workers=threads,
-                    progress=False,
-                )
+                sw = sweep_case(case, grid=grid, workers=threads)
                 times.setdefault(("bomac", threads), []).append(time.perf_counter() - t0)
                 numba.set_num_threads(threads)
                 t0 = time.perf_counter()
@@ -345,16 +338,7 @@ def main() -> None:
     for _ in range(args.repeats):
         for workers in (1, 2):  # interleaved, so a slow spell of the machine hits both
             t0 = time.perf_counter()
-            sw = bomac.sweep(
-                case.plant,
-                case.controller,
-                case.r,
-                case.dt,
-                grid=grid,
-                workers=workers,
-                progress=False,
-                scale=case.design_x,
-            )
+            sw = sweep_case(case, grid=grid, workers=workers, scale=case.design_x)
             times[workers].append(time.perf_counter() - t0)
     t1, t2 = (statistics.median(times[w]) for w in (1, 2))
     ratios = sorted(a / b for a, b in zip(times[1], times[2]))

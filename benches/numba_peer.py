@@ -226,6 +226,8 @@ def compile_kernel(c: np.ndarray, r: np.ndarray, dt: float, scale: np.ndarray) -
 
 
 def main() -> None:
+    from bench_cases import sweep_case
+
     import bomac
 
     case = bomac.presets.turbofan("slc")
@@ -237,14 +239,8 @@ def main() -> None:
     t0 = time.perf_counter()
     mae = mae_cases(c, gg, kk, case.r, case.dt, scale)
     t1 = time.perf_counter()
-    sw = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=[{"controller.gamma": a, "controller.kappa": b} for a, b in zip(gg, kk)],
-        progress=False,
-    )
+    cases = [{"controller.gamma": a, "controller.kappa": b} for a, b in zip(gg, kk)]
+    sw = sweep_case(case, cases=cases)
     rel = np.max(np.abs(mae / sw.metrics["MAE"] - 1.0))
     print(f"{len(gg)} cases in {t1 - t0:.3f} s; max relative MAE difference to bomac {rel:.1e}")
 

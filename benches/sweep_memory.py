@@ -13,6 +13,7 @@ import resource
 import sys
 
 import numpy as np
+from bench_cases import sweep_case
 
 import bomac
 
@@ -39,14 +40,7 @@ def main() -> None:
     case = bomac.presets.turbofan("slc", t_end=0.002)
     before = rss_mb()
     if what == "sweep":
-        res = bomac.sweep(
-            case.plant,
-            case.controller,
-            case.r,
-            case.dt,
-            progress=False,
-            grid={"controller.gamma": np.linspace(0.0, 0.02, n)},
-        )
+        res = sweep_case(case, grid={"controller.gamma": np.linspace(0.0, 0.02, n)})
     else:
         res = bomac.monte_carlo(case, n=n, seed=1, progress=False)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
