@@ -93,6 +93,9 @@ SCALAR_OK = SPD_ARGS | {"M", "Lambda", "Lambda_hat0"}  # a scalar means scalar·
 OPTIONAL = {"Omega", "Lambda", "Lambda_hat0", "x0"}
 POSITIVE = {"eps", "dt", "divergence_bound"}
 NONNEG = {"gamma", "kappa"}
+#: Corruptions of an array argument by a value of the wrong type (each named by
+#: the error message).
+WRONG_TYPE = ("string", "none", "object", "object_none", "complex", "3d", "bool")
 
 
 def _shape_of(cfg, target, name):
@@ -194,20 +197,7 @@ def corruption(draw, cfg, target, name, value):
         )
 
     # Array-valued arguments.
-    kinds = [
-        "nan",
-        "shape",
-        "empty",
-        "string",
-        "none",
-        "object",
-        "object_none",
-        "complex",
-        "3d",
-        "bool",
-        "bool_array",
-        "huge",
-    ]
+    kinds = ["nan", "shape", "empty", *WRONG_TYPE, "bool_array", "huge"]
     if (target, name) in {("ctrl", "Am"), ("ctrl", "M"), ("plant", "M")}:
         kinds.append("nonhurwitz")
     if name in SPD_ARGS:
@@ -292,13 +282,7 @@ def corruption(draw, cfg, target, name, value):
 
 NAMED_BY_MESSAGE = {
     "nan",
-    "string",
-    "none",
-    "object",
-    "object_none",
-    "complex",
-    "3d",
-    "bool",
+    *WRONG_TYPE,
     "neg",
     "zero",
     "list",

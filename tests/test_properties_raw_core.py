@@ -142,6 +142,15 @@ def _raw_vector(size):
     )
 
 
+def _reset_x0(n):
+    """A reset() argument: none, a zero state, or one of the wrong length or NaN."""
+    return st.one_of(
+        st.none(),
+        st.just(np.zeros(n)),
+        st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]),
+    )
+
+
 @settings(max_examples=examples(200), **SETTINGS)
 @given(data=st.data())
 def test_raw_core_never_panics(data):
@@ -321,16 +330,7 @@ def test_raw_core_never_panics(data):
             ok_s, x = raw(loop.step, d(_raw_vector(q)), diverged_ok=True)
             if ok_s:
                 assert x.shape == (n,)
-        raw(
-            loop.reset,
-            d(
-                st.one_of(
-                    st.none(),
-                    st.just(np.zeros(n)),
-                    st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]),
-                )
-            ),
-        )
+        raw(loop.reset, d(_reset_x0(n)))
         loop.state, loop.adaptive, loop.x, loop.u, loop.x_m, loop.t  # getters never fail
 
     ok, rt = raw(_core.RealTimeCore, law=law, **ckw)
@@ -343,16 +343,7 @@ def test_raw_core_never_panics(data):
             ok_s, v = raw(rt.step, d(_raw_vector(n)), d(_raw_vector(q)), diverged_ok=True)
             if ok_s:
                 assert v.shape == (m,)
-        raw(
-            rt.reset,
-            d(
-                st.one_of(
-                    st.none(),
-                    st.just(np.zeros(n)),
-                    st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]),
-                )
-            ),
-        )
+        raw(rt.reset, d(_reset_x0(n)))
         rt.adaptive, rt.x_m, rt.t
 
     other = d(st.sampled_from(["same", "same", "empty", "mixed"]))
