@@ -1,10 +1,28 @@
-"""What the sweep and Monte Carlo tests compare a study's indices with: the
-same indices computed from a separate recorded ``simulate`` run."""
+"""What the sweep and Monte Carlo tests share: a sweep of a preset case as the
+case itself scales and names its indices, and what they compare a study's
+indices with: the same indices computed from a separate recorded ``simulate``
+run."""
 
 import numpy as np
 
 import bomac
 from bomac.metrics import tracking_indices
+
+
+def case_sweep(case, controller=None, **kw):
+    """``bomac.sweep`` on the preset ``case``'s plant, command and dt, with its
+    controller (or ``controller``), indices scaled by its design values and named
+    by its outputs, no progress bar; ``kw``: grid or cases, ..."""
+    return bomac.sweep(
+        case.plant,
+        case.controller if controller is None else controller,
+        case.r,
+        case.dt,
+        scale=case.design_x,
+        output_names=case.output_names,
+        progress=False,
+        **kw,
+    )
 
 
 def direct_indices(plant, controller, case):

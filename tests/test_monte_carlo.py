@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import direct_indices
+from sweep_checks import case_sweep, direct_indices
 
 
 @pytest.fixture(scope="module")
@@ -58,16 +58,7 @@ def test_monte_carlo_runs_the_documented_draws(case):
         assert all(np.array_equal(c[name], d[name]) for c, d in zip(mc.cases, draws))
     np.testing.assert_array_equal(mc.params["scale"], scales)
     # The same indices as a sweep of those draws given explicitly...
-    explicit = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=draws,
-        scale=case.design_x,
-        output_names=case.output_names,
-        progress=False,
-    )
+    explicit = case_sweep(case, cases=draws)
     for name in mc.metrics:
         assert np.array_equal(mc.metrics[name], explicit.metrics[name], equal_nan=True)
     # ...and as recorded runs of two of them.

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import direct_indices
+from sweep_checks import case_sweep, direct_indices
 
 
 @pytest.fixture(scope="module")
@@ -17,16 +17,7 @@ def case():
 
 def test_sweep_metrics_equal_separate_simulate_runs(case):
     grid = {"controller.gamma": [0.0, 0.005, 0.05], "plant.eps": [0.1, 0.06]}
-    res = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        grid=grid,
-        scale=case.design_x,
-        output_names=case.output_names,
-        progress=False,
-    )
+    res = case_sweep(case, grid=grid)
     assert len(res) == 6 and not res.diverged.any()
     np.testing.assert_array_equal(res.params["controller.gamma"], [0, 0, 0.005, 0.005, 0.05, 0.05])
     for i, c in enumerate(res.cases):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import direct_indices
+from sweep_checks import case_sweep, direct_indices
 
 
 @pytest.fixture(scope="module")
@@ -24,16 +24,7 @@ def test_every_law_equals_separate_simulate_runs(case, law):
     cases = [{"plant.eps": e, "plant.B": s * B} for e, s in [(0.1, 1.0), (0.06, 0.9), (0.08, 1.1)]]
     cases += [{"plant.u_max": [0.05, 0.2], "plant.u_rate": [0.3, 0.5]}, {"plant.eps": 0.05}]
     cases += [{"plant.Omega": 0.2 * np.eye(2)}, {"plant.noise_std": [1e-4, 1e-4]}]
-    res = bomac.sweep(
-        case.plant,
-        ctrl,
-        case.r,
-        case.dt,
-        cases=cases,
-        scale=case.design_x,
-        output_names=case.output_names,
-        progress=False,
-    )
+    res = case_sweep(case, ctrl, cases=cases)
     assert not res.diverged.any()
     for i, c in enumerate(cases):
         want = direct_indices(case.plant.replace(**{k[6:]: v for k, v in c.items()}), ctrl, case)
