@@ -11,6 +11,7 @@ import pytest
 
 import bomac
 from bomac.analysis import ideal_parameters, lyapunov
+from test_design_gains import m_below_n_case
 
 # ----------------------------------------------------------------------------
 # scalar plant, n = m = q = 1
@@ -297,12 +298,7 @@ def test_turbofan_uncertain_ideal_values_follow_15_16():
 
 
 def test_ideal_gains_warn_when_m_below_n():
-    rng = np.random.default_rng(3)
-    A = -3 * np.eye(3) + 0.3 * rng.normal(size=(3, 3))
-    B = rng.normal(size=(3, 2))
-    Am, Bm = bomac.reference_model(A, B, np.eye(2, 3), poles=[-4, -5, -6])
-    d = bomac.design(A=A, B=B, M=-20.0, eps=0.1, Am=Am, Bm=Bm, Q=1.0, W=1.0)
-    Om = 0.1 * rng.normal(size=(3, 2))
+    *_, d, Om = m_below_n_case()
     with pytest.warns(bomac.MatchingWarning, match=r"rank 2 < n = 3") as rec:
         dKx, dKr = bomac.ideal_gains(d, Om)
     X = np.linalg.solve(d.A + d.B @ Om.T, d.B @ d.M)

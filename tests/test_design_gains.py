@@ -38,6 +38,18 @@ def points_at_the_caller(warning):
     return warning.filename == __file__ or "mutmut" in warning.filename
 
 
+def m_below_n_case():
+    """A random design of n = 3 states, m = 2 inputs (M = −20, ε = 0.1) and an Ω*:
+    (A, B, Am, Bm, design, Ω*)."""
+    rng = np.random.default_rng(3)
+    A3 = -3 * np.eye(3) + 0.3 * rng.normal(size=(3, 3))
+    B3 = rng.normal(size=(3, 2))
+    Am, Bm = bomac.reference_model(A3, B3, np.eye(2, 3), poles=[-4, -5, -6])
+    d = bomac.design(A=A3, B=B3, M=-20.0, eps=0.1, Am=Am, Bm=Bm, Q=1.0, W=1.0)
+    Om = 0.1 * rng.normal(size=(3, 2))
+    return A3, B3, Am, Bm, d, Om
+
+
 def rank_short_case(am_gain, ell, delta):
     """Design with Am/ε − A_P = am_gain·v vᵀ/|v|² and Bm/ε = ℓ·v + δ·w."""
     X = reduced_input()
@@ -91,12 +103,7 @@ def test_the_warning_starts_above_the_tolerance_times_the_scale(am_gain, ell, fa
 
 
 def test_m_below_n_warns_with_the_residuals_of_the_reference_gains():
-    rng = np.random.default_rng(3)
-    A3 = -3 * np.eye(3) + 0.3 * rng.normal(size=(3, 3))
-    B3 = rng.normal(size=(3, 2))
-    Am, Bm = bomac.reference_model(A3, B3, np.eye(2, 3), poles=[-4, -5, -6])
-    d = bomac.design(A=A3, B=B3, M=-20.0, eps=0.1, Am=Am, Bm=Bm, Q=1.0, W=1.0)
-    Om = 0.1 * rng.normal(size=(3, 2))
+    A3, B3, Am, Bm, d, Om = m_below_n_case()
     with pytest.warns(bomac.MatchingWarning) as rec:
         dKx, dKr = bomac.ideal_gains(d, Om)
     rx, rr, X = ref_ideal_gains(A3, B3, -20.0, 0.1, Am, Bm, Om)
