@@ -10,12 +10,8 @@ Random VALID closed loops of random sizes (n in 1..5, m in 1..n, q in 1..4):
    γ, κ in [0, 0.1]; Λ̂(0) near I; true plant with a different εₜ, small Ω*
    and Λₜ near I; r of 2..60 samples; dt in [1e-4, 1e-2]; both holds; random
    x0 and record_every; every controller (Bomac, Ocm, Mrac, Fixed, and a
-   random StateSpaceController with k = 0..3 states). ``bomac.simulate``
-   never crashes and either returns finite arrays of the documented shapes (time
-   first, t = k·record_every·dt, e = x_m − x, e_P = x̂ − x, the fixed
-   parameters of non-adaptive/OCM/MRAC laws unchanged) or raises
-   ``SimulationDiverged`` with t = step·dt and a finite partial result of the
-   right length.
+   random StateSpaceController with k = 0..3 states). What ``bomac.simulate``
+   must do on them (:func:`check_result`) is item 1 of ``test_properties_valid``.
 
 ``BOMAC_PROPERTY_SCALE=20`` multiplies every example count (a long fuzzing run).
 """

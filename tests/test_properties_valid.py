@@ -1,16 +1,9 @@
 """Property tests on valid input: ``simulate``, the step objects and sweeps on
 random valid closed loops (built by :mod:`property_strategies`).
 
-1. Random VALID closed loops of random sizes (n in 1..5, m in 1..n, q in 1..4):
-   Hurwitz, invertible A = -(S Sᵀ + I/2) + small skew; full-column-rank B
-   (perturbed, row-permuted, column-scaled [I; 0]); Am = -diag(d) + small
-   (Gershgorin-Hurwitz); Bm random; M = -diag(positive) or a negative scalar;
-   ε in [0.05, 1]; Q, W and every Γ random SPD matrices or positive scalars;
-   γ, κ in [0, 0.1]; Λ̂(0) near I; true plant with a different εₜ, small Ω*
-   and Λₜ near I; r of 2..60 samples; dt in [1e-4, 1e-2]; both holds; random
-   x0 and record_every; every controller (Bomac, Ocm, Mrac, Fixed, and a
-   random StateSpaceController with k = 0..3 states). ...
-   ``bomac.simulate``
+1. On random VALID closed loops of random sizes (n in 1..5, m in 1..n, q in
+   1..4; every controller, both holds; what :func:`property_strategies.configs`
+   draws is listed in that module's docstring) ``bomac.simulate``
    never crashes and either returns finite arrays of the documented shapes (time
    first, t = k·record_every·dt, e = x_m − x, e_P = x̂ − x, the fixed
    parameters of non-adaptive/OCM/MRAC laws unchanged) or raises
@@ -141,6 +134,25 @@ def test_closed_loop_and_realtime_step_random_valid_configurations(cfg, data):
                 assert ad[name].shape == shape and np.all(np.isfinite(ad[name]))
 
 
+def _sweep(plant, ctrl, sim, cases, x0, error="reference"):
+    """:func:`attempt` of ``bomac.sweep`` of ``cases`` on the drawn loop (its r, dt
+    and hold), 2 workers."""
+    return attempt(
+        lambda: bomac.sweep(
+            plant,
+            ctrl,
+            sim["r"],
+            sim["dt"],
+            cases=cases,
+            workers=2,
+            progress=False,
+            hold=sim["hold"],
+            x0=x0,
+            error=error,
+        )
+    )
+
+
 @settings(max_examples=examples(60), **SETTINGS)
 @given(cfg=configs(max_samples=40), data=st.data())
 def test_sweep_two_cases_flags_divergence(cfg, data):
@@ -156,20 +168,8 @@ def test_sweep_two_cases_flags_divergence(cfg, data):
     else:
         second = {"plant.eps": plant.eps * data.draw(fl(0.5, 1.0))}
     error = data.draw(st.sampled_from(["reference", "command"] if q == n else ["reference"]))
-    outcome, res = attempt(
-        lambda: bomac.sweep(
-            plant,
-            ctrl,
-            sim["r"],
-            sim["dt"],
-            cases=[{"plant.eps": plant.eps}, second],
-            workers=2,
-            progress=False,
-            hold=sim["hold"],
-            x0=x0,
-            error=error,
-        )
-    )
+    cases = [{"plant.eps": plant.eps}, second]
+    outcome, res = _sweep(plant, ctrl, sim, cases, x0=x0, error=error)
     assert outcome == "ok", f"sweep raised {res!r}"
     event(f"sweep diverged: {res.diverged.tolist()}")
     assert len(res) == 2
@@ -388,19 +388,6 @@ def test_limits_noise_and_disturbance_random_valid_configurations(cfg, data):
             break
         assert x.shape == (n,) and np.all(np.isfinite(x))
         assert np.all(loop.u >= lo) and np.all(loop.u <= hi)
-    outcome, res = attempt(
-        lambda: bomac.sweep(
-            plant,
-            ctrl,
-            sim["r"],
-            sim["dt"],
-            cases=[{}, {"plant.u_rate": 1.0}],
-            workers=2,
-            progress=False,
-            hold=sim["hold"],
-            x0=sim["x0"],
-            error="reference",
-        )
-    )
+    outcome, res = _sweep(plant, ctrl, sim, [{}, {"plant.u_rate": 1.0}], x0=sim["x0"])
     assert outcome == "ok", f"sweep raised {res!r}"
     assert res.diverged.shape == (2,)
