@@ -50,6 +50,21 @@ def study(tmp_path_factory):
     return out, rows
 
 
+def _slc_bomac_fixed(out, scenarios, t_end=T_END, linear_only=True):
+    """The reproduced study of bomac and fixed at slc on ``scenarios`` at DT, on
+    the linear plant only unless not ``linear_only`` (then on every plant)."""
+    return bomac.report.reproduce(
+        out,
+        conditions=["slc"],
+        scenarios=scenarios,
+        controllers=["bomac", "fixed"],
+        dt=DT,
+        t_end=t_end,
+        progress=False,
+        plants=["linear"] if linear_only else None,
+    )
+
+
 def _same(a, b):
     """Equal, with NaN equal to NaN (or to None, JSON's stand-in)."""
     fa = a if a is not None else math.nan
@@ -346,16 +361,7 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
         case.simulate()
     t_div = info.value.t
 
-    rows = bomac.report.reproduce(
-        tmp_path,
-        conditions=["slc"],
-        scenarios=["nominal", "uncertain"],
-        controllers=["bomac", "fixed"],
-        dt=DT,
-        t_end=T_END,
-        progress=False,
-        plants=["linear"],
-    )
+    rows = _slc_bomac_fixed(tmp_path, ["nominal", "uncertain"])
     assert len(rows) == 8
     for r in rows:
         bad = r["controller"] == "fixed" and r["scenario"] == "uncertain"
@@ -416,16 +422,7 @@ def test_a_run_that_leaves_the_envelope_is_never_labelled_stable(tmp_path, monke
     dev = 100 * np.abs(res.y - res.r).max(axis=1)
     assert dev.max() > 20.0 and np.isfinite(res.x).all()  # unstable, not diverged
     t_out = res.t[np.argmax(dev > 20.0)]
-    rows = bomac.report.reproduce(
-        tmp_path,
-        conditions=["slc"],
-        scenarios=["uncertain"],
-        controllers=["bomac", "fixed"],
-        dt=DT,
-        t_end=T_END,
-        progress=False,
-        plants=["linear"],
-    )
+    rows = _slc_bomac_fixed(tmp_path, ["uncertain"])
     for r in rows:
         bad = r["controller"] == "fixed"
         assert r["diverged"] is False and r["stable"] is not bad
@@ -579,15 +576,7 @@ def test_cli_help_mentions_reproduce(capsys):
 
 def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
     # The engine at the full mission's ramp rates (a 3.5 s mission surges its HPC).
-    rows = bomac.report.reproduce(
-        tmp_path,
-        conditions=["slc"],
-        scenarios=["nominal", "uncertain"],
-        controllers=["bomac", "fixed"],
-        dt=DT,
-        t_end=35.0,
-        progress=False,
-    )
+    rows = _slc_bomac_fixed(tmp_path, ["nominal", "uncertain"], t_end=35.0, linear_only=False)
     engine = [r for r in rows if r["plant"] == "nonlinear"]
     assert {r["scenario"] for r in engine} == {"nominal", "degraded-engine"}
     # Engine rows are the engine's own indices, computed from a direct run.
