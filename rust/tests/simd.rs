@@ -424,37 +424,38 @@ fn cases_of_different_structure_form_separate_groups() {
     )));
 }
 
+/// L paper loops of BOMAC (s = i/4), one group of lanes.
+fn paper_bomac_lane() -> Vec<ClosedLoop<AnyLaw>> {
+    (0..L)
+        .map(|i| paper(AdaptiveKind::Bomac, i as f64 / 4.0))
+        .collect()
+}
+
+/// The errors of run_cases (lanes, one worker) and of run_case on `cases[0]`
+/// (scalar), scale 1 and the command error signal; both runs must fail.
+fn errors_on_both_paths(
+    cases: &[ClosedLoop<AnyLaw>],
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+) -> (BomacError, BomacError) {
+    let scale = [1.0, 1.0];
+    let lanes = run_cases(cases, x0, r, opts, &scale, ErrorSignal::Command, 1).unwrap_err();
+    let alone = run_case(&cases[0], x0, r, opts, &scale, ErrorSignal::Command).unwrap_err();
+    (lanes, alone)
+}
+
 #[test]
 fn lanes_poll_the_interrupt_as_the_scalar_path() {
     fn stop() -> bool {
         true
     }
-    let cases: Vec<_> = (0..L)
-        .map(|i| paper(AdaptiveKind::Bomac, i as f64 / 4.0))
-        .collect();
+    let cases = paper_bomac_lane();
     assert_all_in_lanes(&cases);
     let r = turbofan::mission(1e-3, 5.0);
     let mut opts = RunOptions::new(1e-3, Hold::Linear);
     opts.interrupt = Some(stop);
-    let err = run_cases(
-        &cases,
-        &[0.0, 0.0],
-        &r,
-        &opts,
-        &[1.0, 1.0],
-        ErrorSignal::Command,
-        1,
-    )
-    .unwrap_err();
-    let alone = run_case(
-        &cases[0],
-        &[0.0, 0.0],
-        &r,
-        &opts,
-        &[1.0, 1.0],
-        ErrorSignal::Command,
-    )
-    .unwrap_err();
+    let (err, alone) = errors_on_both_paths(&cases, &[0.0, 0.0], &r, &opts);
     match (err, alone) {
         (BomacError::Interrupted { step, t }, BomacError::Interrupted { step: s1, t: t1 }) => {
             assert_eq!((step, t), (s1, t1));
@@ -466,30 +467,10 @@ fn lanes_poll_the_interrupt_as_the_scalar_path() {
 
 #[test]
 fn bad_x0_is_the_same_error_on_both_paths() {
-    let cases: Vec<_> = (0..L)
-        .map(|i| paper(AdaptiveKind::Bomac, i as f64 / 4.0))
-        .collect();
+    let cases = paper_bomac_lane();
     let r = turbofan::mission(1e-3, 0.1);
     let opts = RunOptions::new(1e-3, Hold::Linear);
-    let lanes = run_cases(
-        &cases,
-        &[0.0, f64::NAN],
-        &r,
-        &opts,
-        &[1.0, 1.0],
-        ErrorSignal::Command,
-        1,
-    )
-    .unwrap_err();
-    let alone = run_case(
-        &cases[0],
-        &[0.0, f64::NAN],
-        &r,
-        &opts,
-        &[1.0, 1.0],
-        ErrorSignal::Command,
-    )
-    .unwrap_err();
+    let (lanes, alone) = errors_on_both_paths(&cases, &[0.0, f64::NAN], &r, &opts);
     assert_eq!(lanes.to_string(), alone.to_string());
     assert!(lanes.to_string().contains("x0"));
 }
