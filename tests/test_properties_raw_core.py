@@ -34,7 +34,6 @@ from property_strategies import (
     LAYOUTS,
     SETTINGS,
     _entry,
-    _one,
     build,
     configs,
     examples,
@@ -140,6 +139,21 @@ def _raw_vector(size):
             ]
         ),
     )
+
+
+def _static_loop(d_c=0.0):
+    """A raw 1-state plant (A = M = −1, B = 1, ε = 1) and a static state-space law
+    for it (k = 0 states, D_c = d_c everywhere, Am = −1, Bm = 1)."""
+    plant = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
+    law = _core.LawCore.state_space(
+        a_c=np.zeros((0, 0)),
+        b_c=np.zeros((0, 2)),
+        c_c=np.zeros((1, 0)),
+        d_c=np.full((1, 2), d_c),
+        am=-np.eye(1),
+        bm=np.eye(1),
+    )
+    return plant, law
 
 
 def _reset_x0(n):
@@ -349,15 +363,7 @@ def test_raw_core_never_panics(data):
     other = d(st.sampled_from(["same", "same", "empty", "mixed"]))
     cases = {"same": [(plant, law)] * d(st.integers(1, 3)), "empty": []}.get(other)
     if cases is None:
-        p2 = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
-        l2 = _core.LawCore.state_space(
-            a_c=np.zeros((0, 0)),
-            b_c=np.zeros((0, 2)),
-            c_c=np.zeros((1, 0)),
-            d_c=np.zeros((1, 2)),
-            am=-np.eye(1),
-            bm=np.eye(1),
-        )
+        p2, l2 = _static_loop()
         cases = [(plant, law), (p2, l2), (p2, law)]
     wkw, wfault = _args(
         d,
@@ -470,15 +476,7 @@ def test_raw_core_memory_layouts_identical(cfg, data):
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_raw_sweep_rejects_non_finite_scale(bad):
-    p = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
-    law = _core.LawCore.state_space(
-        a_c=np.zeros((0, 0)),
-        b_c=np.zeros((0, 2)),
-        c_c=np.zeros((1, 0)),
-        d_c=np.ones((1, 2)),
-        am=-np.eye(1),
-        bm=np.eye(1),
-    )
+    p, law = _static_loop(d_c=1.0)
     ok, _ = raw(
         _core.sweep,
         cases=[(p, law)],
@@ -495,15 +493,7 @@ def test_raw_sweep_rejects_non_finite_scale(bad):
 
 
 def test_raw_sweep_rejects_r_with_wrong_column_count():
-    plant = _core.PlantCore(a=-_one(), b=_one(), m=-_one(), eps=1.0)
-    law = _core.LawCore.state_space(
-        a_c=np.zeros((0, 0)),
-        b_c=np.zeros((0, 2)),
-        c_c=np.zeros((1, 0)),
-        d_c=np.zeros((1, 2)),
-        am=-_one(),
-        bm=_one(),
-    )
+    plant, law = _static_loop()
     with pytest.raises(bomac.InvalidInputError):
         _core.sweep(
             cases=[(plant, law)],
