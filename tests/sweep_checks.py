@@ -9,20 +9,17 @@ import bomac
 from bomac.metrics import tracking_indices
 
 
-def case_sweep(case, controller=None, **kw):
+def sweep_of(case, controller=None, **kw):
     """``bomac.sweep`` on the preset ``case``'s plant, command and dt, with its
-    controller (or ``controller``), indices scaled by its design values and named
-    by its outputs, no progress bar; ``kw``: grid or cases, ..."""
-    return bomac.sweep(
-        case.plant,
-        case.controller if controller is None else controller,
-        case.r,
-        case.dt,
-        scale=case.design_x,
-        output_names=case.output_names,
-        progress=False,
-        **kw,
-    )
+    controller (or ``controller``), no progress bar; ``kw``: grid or cases, ..."""
+    controller = case.controller if controller is None else controller
+    return bomac.sweep(case.plant, controller, case.r, case.dt, progress=False, **kw)
+
+
+def case_sweep(case, controller=None, **kw):
+    """:func:`sweep_of` with the indices scaled by the case's design values and
+    named by its outputs."""
+    return sweep_of(case, controller, scale=case.design_x, output_names=case.output_names, **kw)
 
 
 def direct_indices(plant, controller, case):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import case_sweep, direct_indices
+from sweep_checks import case_sweep, direct_indices, sweep_of
 
 
 @pytest.fixture(scope="module")
@@ -31,19 +31,8 @@ def test_sweep_metrics_equal_separate_simulate_runs(case):
 
 def test_worker_count_does_not_change_results(case):
     grid = {"controller.kappa": np.linspace(0.0, 0.02, 5)}
-    one = bomac.sweep(
-        case.plant, case.controller, case.r, case.dt, grid=grid, workers=1, progress=False
-    )
-    two = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        grid=grid,
-        workers=2,
-        chunk_size=3,
-        progress=False,
-    )
+    one = sweep_of(case, grid=grid, workers=1)
+    two = sweep_of(case, grid=grid, workers=2, chunk_size=3)
     for name in one.metrics:
         assert np.array_equal(one.metrics[name], two.metrics[name])
 
@@ -51,14 +40,7 @@ def test_worker_count_does_not_change_results(case):
 def test_diverging_case_is_flagged_and_the_others_complete():
     case = bomac.presets.turbofan("slc", controller="fixed", t_end=35.0, dt=2e-3)
     B = case.plant.B
-    res = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=[{"plant.B": B}, {"plant.B": -B}, {"plant.B": 0.8 * B}],
-        progress=False,
-    )
+    res = sweep_of(case, cases=[{"plant.B": B}, {"plant.B": -B}, {"plant.B": 0.8 * B}])
     assert res.diverged.tolist() == [False, True, False]
     assert 0 < res.diverged_t[1] < 35.0 and np.isnan(res.diverged_t[[0, 2]]).all()
     assert np.isnan(res.metrics["MAE"][1]).all()
@@ -154,15 +136,7 @@ def test_default_chunks_stay_small_whatever_the_case_count():
 def test_to_pandas_has_a_row_per_case(case):
     import pandas as pd
 
-    res = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        grid={"controller.gamma": [0.0, 0.01]},
-        progress=False,
-        output_names=case.output_names,
-    )
+    res = sweep_of(case, grid={"controller.gamma": [0.0, 0.01]}, output_names=case.output_names)
     df = res.to_pandas()
     assert isinstance(df, pd.DataFrame) and len(df) == 2
     assert df["MAE_N_f"].tolist() == res.metrics["MAE"][:, 0].tolist()
@@ -173,7 +147,7 @@ def test_dask_local_cluster_gives_identical_results(case):
     import distributed
 
     grid = {"controller.gamma": [0.0, 0.005, 0.01, 0.02]}
-    local = bomac.sweep(case.plant, case.controller, case.r, case.dt, grid=grid, progress=False)
+    local = sweep_of(case, grid=grid)
     with (
         distributed.LocalCluster(
             n_workers=2,
@@ -184,17 +158,7 @@ def test_dask_local_cluster_gives_identical_results(case):
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
-        remote = bomac.sweep(
-            case.plant,
-            case.controller,
-            case.r,
-            case.dt,
-            grid=grid,
-            executor=client.get_executor(),
-            chunk_size=1,
-            workers=1,
-            progress=False,
-        )
+        remote = sweep_of(case, grid=grid, executor=client.get_executor(), chunk_size=1, workers=1)
         # The chunks really ran in the worker processes.
         assert len(client.scheduler_info()["workers"]) == 2
     for name in local.metrics:

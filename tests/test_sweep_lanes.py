@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import case_sweep, direct_indices
+from sweep_checks import case_sweep, direct_indices, sweep_of
 
 
 @pytest.fixture(scope="module")
@@ -39,15 +39,7 @@ def test_a_case_diverging_mid_run_leaves_the_others_in_its_lanes(case):
     # diverges at some step; the three beside it in its lane group go on.
     plants = [{"plant.B": s * B} for s in (1.0, 1.0, 0.8, 1.2, 0.9)]
     plants[1] = {"plant.A": A + 15.0 * np.eye(2)}
-    res = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=plants,
-        scale=case.design_x,
-        progress=False,
-    )
+    res = sweep_of(case, cases=plants, scale=case.design_x)
     assert res.diverged.tolist() == [False, True, False, False, False]
     with pytest.raises(bomac.SimulationDiverged) as err:
         bomac.simulate(
