@@ -10,12 +10,8 @@ Random VALID closed loops of random sizes (n in 1..5, m in 1..n, q in 1..4):
    γ, κ in [0, 0.1]; Λ̂(0) near I; true plant with a different εₜ, small Ω*
    and Λₜ near I; r of 2..60 samples; dt in [1e-4, 1e-2]; both holds; random
    x0 and record_every; every controller (Bomac, Ocm, Mrac, Fixed, and a
-   random StateSpaceController with k = 0..3 states). ``bomac.simulate``
-   never crashes and either returns finite arrays of the documented shapes (time
-   first, t = k·record_every·dt, e = x_m − x, e_P = x̂ − x, the fixed
-   parameters of non-adaptive/OCM/MRAC laws unchanged) or raises
-   ``SimulationDiverged`` with t = step·dt and a finite partial result of the
-   right length.
+   random StateSpaceController with k = 0..3 states). What ``bomac.simulate``
+   must do on them (:func:`check_result`) is item 1 of ``test_properties_valid``.
 
 ``BOMAC_PROPERTY_SCALE=20`` multiplies every example count (a long fuzzing run).
 """
@@ -32,6 +28,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import bomac
+from bomac.controllers import DESIGN_ARGUMENTS
 
 #: BOMAC_PROPERTY_SCALE=20 runs 20x the examples (a long fuzzing run).
 
@@ -58,25 +55,10 @@ CONTROLLERS = {
     "fixed": bomac.Fixed,
     "statespace": bomac.StateSpaceController,
 }
-#: Constructor arguments each controller takes.
+#: Constructor arguments each controller takes (Bomac: the design family's
+#: but sign_Lambda and theta_max, which keep their defaults).
 CTRL_ARGS = {
-    "bomac": (
-        "A",
-        "B",
-        "M",
-        "eps",
-        "Am",
-        "Bm",
-        "Q",
-        "W",
-        "Gamma_x",
-        "Gamma_r",
-        "Gamma_Omega",
-        "Gamma_Lambda",
-        "gamma",
-        "kappa",
-        "Lambda_hat0",
-    ),
+    "bomac": tuple(a for a in DESIGN_ARGUMENTS if a not in ("sign_Lambda", "theta_max")),
     "ocm": ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"),
     "mrac": ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"),
     "fixed": ("A", "B", "Am", "Bm"),

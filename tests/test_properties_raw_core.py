@@ -34,7 +34,6 @@ from property_strategies import (
     LAYOUTS,
     SETTINGS,
     _entry,
-    _one,
     build,
     configs,
     examples,
@@ -139,6 +138,30 @@ def _raw_vector(size):
                 [[1.0]],
             ]
         ),
+    )
+
+
+def _static_loop(d_c=0.0):
+    """A raw 1-state plant (A = M = −1, B = 1, ε = 1) and a static state-space law
+    for it (k = 0 states, D_c = d_c everywhere, Am = −1, Bm = 1)."""
+    plant = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
+    law = _core.LawCore.state_space(
+        a_c=np.zeros((0, 0)),
+        b_c=np.zeros((0, 2)),
+        c_c=np.zeros((1, 0)),
+        d_c=np.full((1, 2), d_c),
+        am=-np.eye(1),
+        bm=np.eye(1),
+    )
+    return plant, law
+
+
+def _reset_x0(n):
+    """A reset() argument: none, a zero state, or one of the wrong length or NaN."""
+    return st.one_of(
+        st.none(),
+        st.just(np.zeros(n)),
+        st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]),
     )
 
 
@@ -321,16 +344,7 @@ def test_raw_core_never_panics(data):
             ok_s, x = raw(loop.step, d(_raw_vector(q)), diverged_ok=True)
             if ok_s:
                 assert x.shape == (n,)
-        raw(
-            loop.reset,
-            d(
-                st.one_of(
-                    st.none(),
-                    st.just(np.zeros(n)),
-                    st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]),
-                )
-            ),
-        )
+        raw(loop.reset, d(_reset_x0(n)))
         loop.state, loop.adaptive, loop.x, loop.u, loop.x_m, loop.t  # getters never fail
 
     ok, rt = raw(_core.RealTimeCore, law=law, **ckw)
@@ -343,30 +357,13 @@ def test_raw_core_never_panics(data):
             ok_s, v = raw(rt.step, d(_raw_vector(n)), d(_raw_vector(q)), diverged_ok=True)
             if ok_s:
                 assert v.shape == (m,)
-        raw(
-            rt.reset,
-            d(
-                st.one_of(
-                    st.none(),
-                    st.just(np.zeros(n)),
-                    st.sampled_from([np.zeros(n + 1), np.full(n + 1, np.nan)]),
-                )
-            ),
-        )
+        raw(rt.reset, d(_reset_x0(n)))
         rt.adaptive, rt.x_m, rt.t
 
     other = d(st.sampled_from(["same", "same", "empty", "mixed"]))
     cases = {"same": [(plant, law)] * d(st.integers(1, 3)), "empty": []}.get(other)
     if cases is None:
-        p2 = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
-        l2 = _core.LawCore.state_space(
-            a_c=np.zeros((0, 0)),
-            b_c=np.zeros((0, 2)),
-            c_c=np.zeros((1, 0)),
-            d_c=np.zeros((1, 2)),
-            am=-np.eye(1),
-            bm=np.eye(1),
-        )
+        p2, l2 = _static_loop()
         cases = [(plant, law), (p2, l2), (p2, law)]
     wkw, wfault = _args(
         d,
@@ -479,15 +476,7 @@ def test_raw_core_memory_layouts_identical(cfg, data):
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_raw_sweep_rejects_non_finite_scale(bad):
-    p = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
-    law = _core.LawCore.state_space(
-        a_c=np.zeros((0, 0)),
-        b_c=np.zeros((0, 2)),
-        c_c=np.zeros((1, 0)),
-        d_c=np.ones((1, 2)),
-        am=-np.eye(1),
-        bm=np.eye(1),
-    )
+    p, law = _static_loop(d_c=1.0)
     ok, _ = raw(
         _core.sweep,
         cases=[(p, law)],
@@ -504,15 +493,7 @@ def test_raw_sweep_rejects_non_finite_scale(bad):
 
 
 def test_raw_sweep_rejects_r_with_wrong_column_count():
-    plant = _core.PlantCore(a=-_one(), b=_one(), m=-_one(), eps=1.0)
-    law = _core.LawCore.state_space(
-        a_c=np.zeros((0, 0)),
-        b_c=np.zeros((0, 2)),
-        c_c=np.zeros((1, 0)),
-        d_c=np.zeros((1, 2)),
-        am=-_one(),
-        bm=_one(),
-    )
+    plant, law = _static_loop()
     with pytest.raises(bomac.InvalidInputError):
         _core.sweep(
             cases=[(plant, law)],

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import direct_indices
+from sweep_checks import case_sweep, direct_indices, sweep_of
 
 
 @pytest.fixture(scope="module")
@@ -24,16 +24,7 @@ def test_every_law_equals_separate_simulate_runs(case, law):
     cases = [{"plant.eps": e, "plant.B": s * B} for e, s in [(0.1, 1.0), (0.06, 0.9), (0.08, 1.1)]]
     cases += [{"plant.u_max": [0.05, 0.2], "plant.u_rate": [0.3, 0.5]}, {"plant.eps": 0.05}]
     cases += [{"plant.Omega": 0.2 * np.eye(2)}, {"plant.noise_std": [1e-4, 1e-4]}]
-    res = bomac.sweep(
-        case.plant,
-        ctrl,
-        case.r,
-        case.dt,
-        cases=cases,
-        scale=case.design_x,
-        output_names=case.output_names,
-        progress=False,
-    )
+    res = case_sweep(case, ctrl, cases=cases)
     assert not res.diverged.any()
     for i, c in enumerate(cases):
         want = direct_indices(case.plant.replace(**{k[6:]: v for k, v in c.items()}), ctrl, case)
@@ -48,15 +39,7 @@ def test_a_case_diverging_mid_run_leaves_the_others_in_its_lanes(case):
     # diverges at some step; the three beside it in its lane group go on.
     plants = [{"plant.B": s * B} for s in (1.0, 1.0, 0.8, 1.2, 0.9)]
     plants[1] = {"plant.A": A + 15.0 * np.eye(2)}
-    res = bomac.sweep(
-        case.plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=plants,
-        scale=case.design_x,
-        progress=False,
-    )
+    res = sweep_of(case, cases=plants, scale=case.design_x)
     assert res.diverged.tolist() == [False, True, False, False, False]
     with pytest.raises(bomac.SimulationDiverged) as err:
         bomac.simulate(
