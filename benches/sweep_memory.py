@@ -16,11 +16,21 @@ import numpy as np
 from bench_cases import sweep_case
 
 import bomac
+from bomac.sweep import ParamColumns
+
+
+def held_params(res: bomac.SweepResult) -> list[np.ndarray]:
+    """The parameter columns the result holds now: a study whose cases are
+    made on demand (a grid, Monte Carlo draws) builds a column only when read."""
+    params = res.params
+    if isinstance(params, ParamColumns):
+        return list(params._built.values())
+    return list(params.values())
 
 
 def result_bytes(res: bomac.SweepResult) -> int:
     """Bytes of the per-case data a result holds: arrays and the values they point to."""
-    arrays = [*res.metrics.values(), *res.params.values(), res.diverged, res.diverged_t]
+    arrays = [*res.metrics.values(), *held_params(res), res.diverged, res.diverged_t]
     total = 0
     for arr in arrays:
         total += arr.nbytes

@@ -128,7 +128,7 @@ def test_default_chunks_stay_small_whatever_the_case_count():
     spans = sys.modules["bomac.sweep"]._spans
     for total, workers in ((10, 2), (1_600, 2), (200_000, 2), (10**7, 1)):
         sizes = [b - a for a, b in spans(total, workers, None)]
-        assert sum(sizes) == total and max(sizes) <= 256 * workers
+        assert sum(sizes) == total and max(sizes) <= 128 * workers  # the documented cap
         assert all(s % workers == 0 for s in sizes[:-1])
 
 

@@ -31,7 +31,7 @@ __all__ = ["SweepResult", "sweep", "expand_grid", "SWEEP_INDICES"]
 MAX_WORKERS: int = _core.MAX_THREADS
 
 #: Default cap on the cases per thread of a chunk (the memory of one chunk).
-MAX_CASES_PER_THREAD = 256
+MAX_CASES_PER_THREAD = 128
 
 #: Cases the Rust sweep integrates at once, one SIMD lane each (the lane
 #: kernel's width, see docs/theory.md); default chunks hold whole groups.
@@ -613,7 +613,7 @@ def sweep(
     chunk_size : int, optional
         Cases per chunk (default: about 1/20 of the cases, a multiple of
         ``workers``, a multiple of 4 (the cases integrated at once) and at most
-        256 per worker).
+        128 per worker).
 
     Returns
     -------

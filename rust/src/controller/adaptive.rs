@@ -239,27 +239,27 @@ pub(crate) const fn layout(n: usize, m: usize, q: usize) -> Layout {
 }
 
 /// The five parts of an adaptive law's state (or of its derivative), in
-/// [`Layout`] order: x̂, ΔK̂x, ΔK̂r, Ω̂_P, Λ̂.
-pub(crate) struct Parts<S> {
-    pub(crate) x_hat: S,
-    pub(crate) dk_x: S,
-    pub(crate) dk_r: S,
-    pub(crate) omega: S,
-    pub(crate) lambda: S,
-}
+/// [`Layout`] order: (x̂, ΔK̂x, ΔK̂r, Ω̂_P, Λ̂).
+pub(crate) struct Parts<S>(
+    pub(crate) S,
+    pub(crate) S,
+    pub(crate) S,
+    pub(crate) S,
+    pub(crate) S,
+);
 
 impl Layout {
     /// The parts of state `c` (any element type: f64, or a lane vector).
     #[inline(always)]
     pub(crate) fn parts<'a, T>(&self, c: &'a [T]) -> Parts<&'a [T]> {
         let c = &c[..self.end];
-        Parts {
-            x_hat: &c[self.x_hat..self.dk_x],
-            dk_x: &c[self.dk_x..self.dk_r],
-            dk_r: &c[self.dk_r..self.omega],
-            omega: &c[self.omega..self.lambda],
-            lambda: &c[self.lambda..],
-        }
+        Parts(
+            &c[self.x_hat..self.dk_x],
+            &c[self.dk_x..self.dk_r],
+            &c[self.dk_r..self.omega],
+            &c[self.omega..self.lambda],
+            &c[self.lambda..],
+        )
     }
     /// The parts of derivative `dc`, each writable.
     #[inline(always)]
@@ -269,13 +269,7 @@ impl Layout {
         let (dk_x, dc) = dc.split_at_mut(self.dk_r - self.dk_x);
         let (dk_r, dc) = dc.split_at_mut(self.omega - self.dk_r);
         let (omega, lambda) = dc.split_at_mut(self.lambda - self.omega);
-        Parts {
-            x_hat,
-            dk_x,
-            dk_r,
-            omega,
-            lambda,
-        }
+        Parts(x_hat, dk_x, dk_r, omega, lambda)
     }
 }
 
@@ -361,9 +355,7 @@ impl ControlLaw for AdaptiveLaw {
         let (n, m, q) = (d.n(), d.m(), d.q());
         let l = layout(n, m, q);
         let (x, r, v) = (&x[..n], &r[..q], &mut v[..m]);
-        let Parts {
-            dk_x, dk_r, omega, ..
-        } = l.parts(c);
+        let Parts(_, dk_x, dk_r, omega, _) = l.parts(c);
         // v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x
         matvec(&self.k_x, m, n, x, v);
         matvec_add(dk_x, m, n, x, v);
@@ -403,13 +395,13 @@ impl ControlLaw for AdaptiveLaw {
     }
 
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
-        let p = layout(self.n, self.m, self.q).parts(c);
+        let Parts(x_hat, dk_x, dk_r, omega_p, lambda_hat) = layout(self.n, self.m, self.q).parts(c);
         Some(AdaptiveView {
-            x_hat: p.x_hat,
-            dk_x: p.dk_x,
-            dk_r: p.dk_r,
-            omega_p: p.omega,
-            lambda_hat: p.lambda,
+            x_hat,
+            dk_x,
+            dk_r,
+            omega_p,
+            lambda_hat,
         })
     }
 
@@ -438,20 +430,8 @@ impl AdaptiveLaw {
         let eps = self.eps;
         let ws = Workspace::split(buf, n, m, q);
         let (x, xm, r, v) = (&x[..n], &xm[..n], &r[..q], &v[..m]);
-        let Parts {
-            x_hat,
-            dk_x,
-            dk_r,
-            omega,
-            lambda: lam,
-        } = l.parts(c);
-        let Parts {
-            x_hat: dxh,
-            dk_x: dkx,
-            dk_r: dkr,
-            omega: dom,
-            lambda: dlam,
-        } = l.parts_mut(dc);
+        let Parts(x_hat, dk_x, dk_r, omega, lam) = l.parts(c);
+        let Parts(dxh, dkx, dkr, dom, dlam) = l.parts_mut(dc);
 
         for i in 0..n {
             ws.e[i] = xm[i] - x[i];

@@ -61,9 +61,7 @@ impl LaneLoop {
         c: &[V],
         v: &mut [V; M],
     ) {
-        let Parts {
-            dk_x, dk_r, omega, ..
-        } = layout(N, M, Q).parts(c);
+        let Parts(_, dk_x, dk_r, omega, _) = layout(N, M, Q).parts(c);
         matvec(&self.k_x, M, N, x, v);
         matvec_add(dk_x, M, N, x, v);
         matvec_add_shared(&self.k_r, M, Q, r, v);
@@ -169,20 +167,8 @@ impl LaneLoop {
     ) {
         let lo = layout(N, M, Q);
         let eps = self.eps;
-        let Parts {
-            x_hat,
-            dk_x,
-            dk_r,
-            omega,
-            lambda: lam,
-        } = lo.parts(c);
-        let Parts {
-            x_hat: dxh,
-            dk_x: dkx,
-            dk_r: dkr,
-            omega: dom,
-            lambda: dlam,
-        } = lo.parts_mut(dc);
+        let Parts(x_hat, dk_x, dk_r, omega, lam) = lo.parts(c);
+        let Parts(dxh, dkx, dkr, dom, dlam) = lo.parts_mut(dc);
         let zn = || [[0.0; L]; N];
         let zm = || [[0.0; L]; M];
         let (mut e, mut e_p, mut s1, mut s2, mut gx, mut go) = (zn(), zn(), zn(), zn(), zn(), zn());
