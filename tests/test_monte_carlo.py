@@ -85,6 +85,8 @@ def test_draws_made_again_across_blocks_equal_the_documented_draws(monkeypatch):
     for name in want[0]:
         np.testing.assert_array_equal(draws.column(name), [d[name] for d in want])
     np.testing.assert_array_equal(draws.column("scale"), scales)
+    # Once a column is read, cases come from the full draws: still the same.
+    assert all(np.array_equal(draws[i]["plant.Omega"], want[i]["plant.Omega"]) for i in (7, 2))
     copy = pickle.loads(pickle.dumps(draws))
     assert np.array_equal(copy[9]["plant.Omega"], want[9]["plant.Omega"])
 

@@ -83,11 +83,14 @@ class PlantDraws(LazyCases):
         self._n, self._bound = n, omega_bound
         self._eps_range, self._scale_range = eps_range, scale_range
         self._bits_type = type(rng.bit_generator)
+        self._per_block = DRAW_BLOCK
         self._states: list[Mapping[str, Any]] = []
         self._blocks = LruCache(4)
-        for start in range(0, n, DRAW_BLOCK):
+        # Every draw once a column is read (the caller asked for them all).
+        self._all: tuple[np.ndarray, ...] | None = None
+        for start in range(0, n, self._per_block):
             self._states.append(rng.bit_generator.state)
-            self._draw(rng, min(DRAW_BLOCK, n - start))
+            self._draw(rng, min(self._per_block, n - start))
 
     def _draw(self, rng: np.random.Generator, count: int) -> tuple[np.ndarray, ...]:
         """The next ``count`` draws of ``rng``: (scales, Ω*, ε), a row each."""
@@ -101,10 +104,15 @@ class PlantDraws(LazyCases):
         return scales, omega, eps
 
     def _block(self, k: int) -> tuple[np.ndarray, ...]:
+        """(scales, Ω*, ε) of block k, drawn again from its kept state."""
+        size = self._per_block
+        if self._all is not None:
+            return tuple(a[k * size : (k + 1) * size] for a in self._all)
+
         def redraw() -> tuple[np.ndarray, ...]:
             bits = self._bits_type()
             bits.state = self._states[k]
-            return self._draw(np.random.Generator(bits), min(DRAW_BLOCK, self._n - k * DRAW_BLOCK))
+            return self._draw(np.random.Generator(bits), min(size, self._n - k * size))
 
         return self._blocks.get_or_compute((k,), redraw)
 
@@ -112,8 +120,8 @@ class PlantDraws(LazyCases):
         return self._n
 
     def case(self, i: int) -> dict[str, Any]:
-        scales, omega, eps = self._block(i // DRAW_BLOCK)
-        j = i % DRAW_BLOCK
+        scales, omega, eps = self._block(i // self._per_block)
+        j = i % self._per_block
         s = scales[j]
         return dict(zip(self.NAMES, (s * self.A, s * self.B, omega[j], eps[j])))
 
@@ -123,13 +131,16 @@ class PlantDraws(LazyCases):
     def column(self, name: str) -> np.ndarray:
         if name not in self.column_names():
             raise KeyError(name)
-        parts = [self._block(k) for k in range(len(self._states))]
-        scales = np.concatenate([p[0] for p in parts])
+        if self._all is None:
+            parts = [self._block(k) for k in range(len(self._states))]
+            self._all = tuple(np.concatenate([p[at] for p in parts]) for at in range(3))
+            for arr in self._all:
+                arr.setflags(write=False)  # the columns handed out are the draws themselves
+        scales, omega, eps = self._all
         if name in ("plant.A", "plant.B"):
             base = self.A if name == "plant.A" else self.B
             return scales[:, None, None] * base
-        at = {"scale": 0, "plant.Omega": 1, "plant.eps": 2}[name]
-        return np.concatenate([p[at] for p in parts])
+        return {"scale": scales, "plant.Omega": omega, "plant.eps": eps}[name]
 
     def columns(self) -> dict[str, np.ndarray]:
         return {name: self.column(name) for name in self.column_names()}
