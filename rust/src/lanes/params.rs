@@ -108,6 +108,9 @@ impl LaneLoop {
     pub fn new<C: ControlLaw, P: PlantModel>(key: LaneKey, cases: &[&ClosedLoop<C, P>]) -> Self {
         debug_assert!((1..=L).contains(&cases.len()));
         debug_assert!(cases.iter().all(|c| lane_key(c) == Some(key)));
+        // `lane_key` groups only adaptive laws on linear plants, with limits,
+        // an output matrix or a projection bound exactly where the key says:
+        // the unwraps below cannot fail for a case of this key.
         let laws: Vec<&AdaptiveLaw> = cases.iter().map(|c| c.law.as_adaptive().unwrap()).collect();
         let plants: Vec<&LinearPlant> = cases
             .iter()
