@@ -662,7 +662,8 @@ def sweep(
     own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)
     units = plant.outputs.units if own_scale else ("",) * ny
 
-    # Every case is built and checked before any work, then dropped.
+    # Every case is built and checked before any work, then dropped (cases
+    # valid by construction, such as Monte Carlo draws, need no such pass).
     if not getattr(case_seq, "valid_by_construction", False):
         for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_seq, source)):
             if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
