@@ -9,6 +9,7 @@ is always an absent extra, never a broken build.  ``bomac`` itself is never a
 from __future__ import annotations
 
 import importlib
+import os
 
 import pytest
 
@@ -65,3 +66,20 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
                         f"{' or '.join(extras)}"
                     )
                 )
+
+
+@pytest.fixture(autouse=True)
+def _cold_caches_under_mutation():
+    """Under mutmut, a test starts with empty design and gain caches.
+
+    mutmut forks each mutant's test run from a process whose earlier tests
+    already filled ``bomac``'s design and gain caches (built at import), so a
+    mutant in the code behind a cache would never run and would survive. In a
+    plain run the caches stay warm, as users see them.
+    """
+    if "MUTANT_UNDER_TEST" in os.environ:
+        from bomac import controllers, design
+
+        design._DESIGN_CACHE.clear()
+        controllers._GAIN_CACHE.clear()
+    yield
