@@ -9,8 +9,9 @@ MUTMUT_VERSION=3.8.1
 
 DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs"
 DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/validation.py,python/bomac/design.py"
-# Unit tests in src, the core's behaviour, and the NumPy-reference fixtures.
-DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges"
+# Unit tests in src, the core's behaviour, the NumPy-reference fixtures, and
+# the sweep's (lanes against the scalar path).
+DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges --test simd --test sweep"
 # The pytest files that exercise metrics, validation and design.
 DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_metrics_edges.py,tests/test_metrics_errors.py,tests/test_metrics_stability.py,tests/test_validation.py,tests/test_immutability.py,tests/test_design_cache.py,tests/test_design_gains.py,tests/test_validation_units.py,tests/test_design_matching.py,tests/test_against_numpy.py"
 
@@ -110,6 +111,10 @@ run_rust() {
     # (the first run rebuilds the dependencies once). Override by setting these.
     export CARGO_PROFILE_DEV_DEBUG="${CARGO_PROFILE_DEV_DEBUG:-0}"
     export CARGO_PROFILE_TEST_DEBUG="${CARGO_PROFILE_TEST_DEBUG:-0}"
+    # opt-level 1: a mutant builds a little slower, and its tests run in about
+    # a second instead of about a minute at opt-level 0.
+    export CARGO_PROFILE_DEV_OPT_LEVEL="${CARGO_PROFILE_DEV_OPT_LEVEL:-1}"
+    export CARGO_PROFILE_TEST_OPT_LEVEL="${CARGO_PROFILE_TEST_OPT_LEVEL:-1}"
     # A target directory of its own, kept between runs (the dependencies build
     # once). Never the tree's usual one: cargo-mutants builds mutated copies
     # with the original timestamps, and a target shared with the real tree can
