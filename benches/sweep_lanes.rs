@@ -1,6 +1,7 @@
 //! RK4 steps of the paper's 2×2 BOMAC loop inside a sweep, per step and per
 //! case: one case at a time (`sweep::run_case`, the scalar path) against a
-//! lane group of four cases (`lanes::run_group`, the SIMD path), both on one
+//! lane group of four cases (`lanes::run_group_on`, the SIMD path, once per
+//! kernel build the CPU runs: baseline SSE2, AVX2, AVX-512), all on one
 //! thread with the sweep's indices accumulated. Throughput is in steps·cases,
 //! so 1e3 / (Melem/s) is ns per RK4 step per case.
 
@@ -40,20 +41,24 @@ fn bench_lanes(c: &mut Criterion) {
         })
     });
     g.throughput(Throughput::Elements(steps * lanes::L as u64));
-    g.bench_function("lanes_four_cases", |b| {
-        b.iter(|| {
-            lanes::run_group(
-                &cases,
-                key,
-                &group,
-                &[0.0, 0.0],
-                black_box(&r),
-                &opts,
-                &scale,
-                ErrorSignal::Command,
-            )
-        })
-    });
+    // Each build of the lane kernel this CPU runs (the sweep uses the widest).
+    for isa in lanes::Isa::ALL.into_iter().filter(|i| i.available()) {
+        g.bench_function(format!("lanes_four_cases_{isa:?}"), |b| {
+            b.iter(|| {
+                lanes::run_group_on(
+                    isa,
+                    &cases,
+                    key,
+                    &group,
+                    &[0.0, 0.0],
+                    black_box(&r),
+                    &opts,
+                    &scale,
+                    ErrorSignal::Command,
+                )
+            })
+        });
+    }
     g.finish();
 }
 

@@ -99,3 +99,31 @@ def test_every_design_family_class_takes_the_same_arguments():
     np.testing.assert_array_equal(a.x, b.x)
     with pytest.raises(bomac.InvalidInputError, match=r"^controller: Fixed got unknown"):
         bomac.Fixed(**kw, Gamma_typo=1.0)
+
+
+@pytest.mark.parametrize("kind", ["bomac", "ocm", "mrac"])
+def test_replacing_only_scalars_equals_building_anew(kind):
+    # replace(gamma=, kappa=) copies the controller instead of redesigning it;
+    # the copy must be the controller the constructor would build.
+    base = bomac.presets.make_controller(kind)
+    changes = {"gamma": 0.013, **({"kappa": 0.007} if kind == "bomac" else {})}
+    quick = base.replace(**changes)
+    built = type(base)(**{**base.params(), **changes})
+    assert quick.params() == built.params() and base.params()["gamma"] != 0.013
+    assert quick.gamma_ == 0.013 and base.gamma_ != 0.013
+    case = bomac.presets.turbofan("slc", t_end=2.0, scenario="uncertain")
+    a = bomac.simulate(case.plant, quick, case.r, dt=case.dt)
+    b = bomac.simulate(case.plant, built, case.r, dt=case.dt)
+    c = bomac.simulate(case.plant, base, case.r, dt=case.dt)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v)
+    assert not np.array_equal(a.x, c.x)  # the change reached the law
+
+
+@pytest.mark.parametrize("name, value", [("gamma", -1.0), ("kappa", float("nan"))])
+def test_replacing_a_scalar_checks_it_as_the_constructor_does(name, value):
+    base = bomac.presets.make_controller("bomac")
+    with pytest.raises(bomac.InvalidInputError) as quick:
+        base.replace(**{name: value})
+    with pytest.raises(bomac.InvalidInputError) as built:
+        bomac.Bomac(**{**base.params(), name: value})
+    assert str(quick.value) == str(built.value) and quick.value.name == name

@@ -77,3 +77,16 @@ def test_validation_caches_never_let_a_bool_through(field):
     for value in (True, np.True_):
         with pytest.raises(bomac.InvalidInputError, match=rf"^{field}: must be numeric"):
             bomac.Bomac(**{**TURBOFAN, field: value})
+
+
+def test_a_replaced_controller_owns_its_arrays():
+    # replace(gamma=...) skips the checks but not the private copies: forcing
+    # the copy's arrays writable leaves the original alone.
+    c1 = bomac.presets.make_controller("bomac")
+    c2 = c1.replace(gamma=0.02)
+    for get in (lambda c: c.Gamma_x_, lambda c: c.Lambda_hat0_, lambda c: c.design.P):
+        a, b = get(c1), get(c2)
+        assert a is not b and not b.flags.writeable and np.array_equal(a, b)
+        b.setflags(write=True)
+        b[0, 0] = -7.0
+        assert a[0, 0] != -7.0

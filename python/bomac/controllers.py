@@ -12,12 +12,13 @@ one-word change: ``bomac.Fixed(**kwargs)`` with the kwargs of a ``Bomac``.
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
 
 from . import _core
-from .design import Design, check_model, design, lyapunov, matching_gains
+from .design import Design, check_model, design, frozen_copy, lyapunov, matching_gains
 from .errors import invalid
 from .validation import (
     LruCache,
@@ -133,6 +134,12 @@ class Controller:
     #: Short name used in reports and results.
     kind: str = "controller"
 
+    #: Arguments that set nothing but a non-negative scalar attribute (name →
+    #: attribute): :meth:`replace` changing only these copies the controller
+    #: and checks just them, as the constructor would. A sweep over γ or κ
+    #: rebuilds thousands of controllers that share everything else.
+    _SCALAR_ARGUMENTS: dict[str, str] = {}
+
     def __init__(self, **params: Any) -> None:
         self._params = params
         self._core_cache: _core.LawCore | None = None
@@ -157,7 +164,27 @@ class Controller:
                 "controller",
                 f"has no field(s) {sorted(unknown)}; fields are {sorted(self._params)}",
             )
+        if changes and changes.keys() <= self._SCALAR_ARGUMENTS.keys():
+            return self._with_scalars(changes)
         return type(self)(**{**self._params, **changes})
+
+    def _with_scalars(self, changes: dict[str, Any]) -> Controller:
+        """A copy with some of :attr:`_SCALAR_ARGUMENTS` changed and its own
+        read-only copies of the checked arrays and the design, as a rebuild
+        would give it, without checking or designing them again."""
+        new = copy.copy(self)
+        new._params = {**self._params, **changes}
+        new._core_cache = None
+        for attr, value in list(vars(new).items()):
+            if isinstance(value, np.ndarray):
+                value = value.copy()
+                value.setflags(write=False)
+                setattr(new, attr, value)
+            elif isinstance(value, Design):
+                setattr(new, attr, frozen_copy(value))
+        for name, value in changes.items():
+            setattr(new, self._SCALAR_ARGUMENTS[name], as_nonnegative(name, value))
+        return new
 
     @property
     def sizes(self) -> tuple[int, int, int]:
@@ -270,6 +297,8 @@ class Bomac(_AdaptiveBase):
 
     kind = "bomac"
 
+    _SCALAR_ARGUMENTS = {"gamma": "gamma_", "kappa": "kappa_"}
+
     def __init__(
         self,
         A: Any,
@@ -363,6 +392,8 @@ class Ocm(_AdaptiveBase):
 
     kind = "ocm"
 
+    _SCALAR_ARGUMENTS = {"gamma": "gamma_"}
+
     def __init__(
         self,
         A: Any,
@@ -453,6 +484,8 @@ class Mrac(_AdaptiveBase):
     """
 
     kind = "mrac"
+
+    _SCALAR_ARGUMENTS = {"gamma": "gamma_"}
 
     def __init__(
         self,

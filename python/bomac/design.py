@@ -255,10 +255,12 @@ def design(A: Any, B: Any, M: Any, eps: Any, Am: Any, Bm: Any, Q: Any, W: Any) -
         )
     # Each caller gets its own read-only arrays: the cached ones stay pristine
     # even if a caller forces its copies writable.
-    return _frozen_copy(cached)
+    return frozen_copy(cached)
 
 
-def _frozen_copy(d: Design) -> Design:
+def frozen_copy(d: Design) -> Design:
+    """``d`` with read-only copies of its arrays: a holder that forces its
+    copies writable cannot change anyone else's."""
     arrays = {}
     for f in fields(d):
         value = getattr(d, f.name)

@@ -474,3 +474,88 @@ fn bad_x0_is_the_same_error_on_both_paths() {
     assert_eq!(lanes.to_string(), alone.to_string());
     assert!(lanes.to_string().contains("x0"));
 }
+
+/// A CaseIndices as bits, for exact comparison (NaN included).
+fn bits(c: &CaseIndices) -> Vec<u64> {
+    [&c.mae, &c.rmse, &c.iae, &c.itae, &c.max_abs]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .collect()
+}
+
+#[test]
+fn every_kernel_build_this_cpu_runs_gives_the_baselines_bits() {
+    let dt = 2e-3;
+    let r: Vec<f64> = (0..=300)
+        .flat_map(|k| {
+            [
+                0.3 * (k as f64 * dt).sin(),
+                -0.2 * (2.0 * k as f64 * dt).cos(),
+            ]
+        })
+        .collect();
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let all = Extras {
+        limits: true,
+        projection: true,
+        ..Extras::default()
+    };
+    let available: Vec<_> = lanes::Isa::ALL
+        .into_iter()
+        .filter(|i| i.available())
+        .collect();
+    assert_eq!(available[0], lanes::Isa::Baseline);
+    assert!(lanes::Isa::best().available());
+    for kind in KINDS {
+        for x in [Extras::default(), all] {
+            let cases: Vec<_> = (0..L)
+                .map(|i| synthetic(kind, 2, 2, 2, i as f64 / 4.0, x))
+                .collect();
+            let (key, group) = match &lanes::plan(&cases)[..] {
+                [Work::Lanes(key, group)] => (*key, group.clone()),
+                other => panic!("expected one lane group, got {other:?}"),
+            };
+            let run = |isa| {
+                lanes::run_group_on(
+                    isa,
+                    &cases,
+                    key,
+                    &group,
+                    &[0.1, 0.0],
+                    &r,
+                    &opts,
+                    &[1.0, 2.0],
+                    ErrorSignal::Command,
+                )
+                .unwrap()
+            };
+            let want: Vec<_> = run(lanes::Isa::Baseline).iter().map(bits).collect();
+            assert!(want
+                .iter()
+                .all(|b| b.iter().all(|&x| f64::from_bits(x) > 0.0)));
+            for &isa in &available[1..] {
+                let got: Vec<_> = run(isa).iter().map(bits).collect();
+                assert_eq!(got, want, "{isa:?} against the baseline, {kind:?}");
+            }
+        }
+    }
+    for isa in lanes::Isa::ALL.into_iter().filter(|i| !i.available()) {
+        let cases = paper_bomac_lane();
+        let key = lanes::lane_key(&cases[0]).unwrap();
+        let err = lanes::run_group_on(
+            isa,
+            &cases,
+            key,
+            &[0],
+            &[0.0, 0.0],
+            &r,
+            &opts,
+            &[1.0, 1.0],
+            ErrorSignal::Command,
+        );
+        assert!(
+            matches!(err, Err(BomacError::InvalidArgument { .. })),
+            "{isa:?}: {err:?}"
+        );
+    }
+}

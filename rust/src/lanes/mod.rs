@@ -11,10 +11,10 @@
 //!
 //! Each lane performs its case's scalar floating-point operations in the
 //! same order, so a lane's indices equal `sweep::run_case`'s bit for bit.
-//! The kernel is compiled twice, for the baseline x86-64 (SSE2) and with
-//! AVX2 + FMA, and the CPU chooses at run time; Rust never contracts a·b + c
-//! into an FMA unless asked (`mul_add`, not used here), so both give the same
-//! bits. A kernel using FMA would differ from the scalar path in the last
+//! The kernel is compiled three times ([`Isa`]: the baseline x86-64 (SSE2),
+//! AVX2 + FMA, and AVX-512F/VL) and the CPU chooses at run time; Rust never
+//! contracts a·b + c into an FMA unless asked (`mul_add`, not used here), so
+//! all give the same bits. A kernel using FMA would differ from the scalar path in the last
 //! bits, which the tests' 1e-12 relative tolerance allows for.
 
 mod kernel;
@@ -38,7 +38,7 @@ pub const L: usize = 4;
 pub type V = [f64; L];
 
 /// The sizes (n, m, q) with a lane kernel, the arms of `run_group`: the
-/// paper's 2×2 loop and the single-input ones. Each is compiled twice (two
+/// paper's 2×2 loop and the single-input ones. Each is compiled three times (three
 /// instruction sets), so the list is kept short; other sizes run alone.
 pub const LANE_SIZES: [(usize, usize, usize); 3] = [(1, 1, 1), (2, 1, 1), (2, 2, 2)];
 
@@ -83,8 +83,54 @@ pub fn plan<C: ControlLaw, P: PlantModel>(cases: &[ClosedLoop<C, P>]) -> Vec<Wor
     work
 }
 
+/// The instruction sets the lane kernel is compiled for. Each build is the
+/// same Rust code (no FMA contraction), so all give the same bits; the wider
+/// ones only run more lanes per instruction or keep more in registers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// The compilation target's baseline (SSE2 on x86-64).
+    Baseline,
+    /// AVX2 + FMA: one 256-bit register per lane vector.
+    Avx2,
+    /// AVX-512F/VL: the same 256-bit vectors with 32 registers instead of 16,
+    /// so fewer of the step's intermediates spill to the stack.
+    Avx512,
+}
+
+impl Isa {
+    /// Every kernel build, narrowest first.
+    pub const ALL: [Isa; 3] = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
+
+    /// Whether this CPU runs the build.
+    pub fn available(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            match self {
+                Isa::Baseline => true,
+                Isa::Avx2 => has!("avx2") && has!("fma"),
+                Isa::Avx512 => has!("avx512f") && has!("avx512vl") && has!("avx2") && has!("fma"),
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == Isa::Baseline
+        }
+    }
+
+    /// The widest build this CPU runs (what sweeps use).
+    pub fn best() -> Isa {
+        *Isa::ALL
+            .iter()
+            .rev()
+            .find(|i| i.available())
+            .unwrap_or(&Isa::Baseline)
+    }
+}
+
 /// Runs the lane group `group` (indices into `cases`, 1 to `L` of them, all
-/// of key `key`); one [`CaseIndices`] per case, in the group's order.
+/// of key `key`) on [`Isa::best`]; one [`CaseIndices`] per case, in the
+/// group's order.
 #[allow(clippy::too_many_arguments)]
 pub fn run_group<C: ControlLaw, P: PlantModel>(
     cases: &[ClosedLoop<C, P>],
@@ -96,6 +142,29 @@ pub fn run_group<C: ControlLaw, P: PlantModel>(
     scale: &[f64],
     signal: ErrorSignal,
 ) -> Result<Vec<CaseIndices>> {
+    run_group_on(Isa::best(), cases, key, group, x0, r, opts, scale, signal)
+}
+
+/// [`run_group`] on a given build of the kernel (for tests and benchmarks);
+/// an error if this CPU does not run it.
+#[allow(clippy::too_many_arguments)]
+pub fn run_group_on<C: ControlLaw, P: PlantModel>(
+    isa: Isa,
+    cases: &[ClosedLoop<C, P>],
+    key: LaneKey,
+    group: &[usize],
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    scale: &[f64],
+    signal: ErrorSignal,
+) -> Result<Vec<CaseIndices>> {
+    if !isa.available() {
+        return Err(crate::error::BomacError::invalid(
+            "isa",
+            format!("this CPU does not run the {isa:?} build of the lane kernel"),
+        ));
+    }
     let members: Vec<&ClosedLoop<C, P>> = group.iter().map(|&i| &cases[i]).collect();
     let lp = LaneLoop::new(key, &members);
     let a = Args {
@@ -110,7 +179,7 @@ pub fn run_group<C: ControlLaw, P: PlantModel>(
     macro_rules! sized {
         ($(($n:literal, $m:literal, $q:literal)),*) => {
             match (key.n, key.m, key.q) {
-                $(($n, $m, $q) => dispatch::<C, P, $n, $m, $q>(&a),)*
+                $(($n, $m, $q) => dispatch::<C, P, $n, $m, $q>(isa, &a),)*
                 _ => unreachable!("lane keys have one of LANE_SIZES"),
             }
         };
@@ -129,14 +198,18 @@ struct Args<'a, C, P> {
     signal: ErrorSignal,
 }
 
-/// The widest kernel this CPU runs.
+/// The kernel build `isa` (which the caller checked this CPU runs).
 fn dispatch<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+    isa: Isa,
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU has AVX2 and FMA (just checked).
-        return unsafe { run_avx2::<C, P, N, M, Q>(a) };
+    match isa {
+        // SAFETY: `run_group_on` checked that the CPU has these features.
+        Isa::Avx512 => return unsafe { run_avx512::<C, P, N, M, Q>(a) },
+        // SAFETY: as above.
+        Isa::Avx2 => return unsafe { run_avx2::<C, P, N, M, Q>(a) },
+        Isa::Baseline => {}
     }
     run_baseline::<C, P, N, M, Q>(a)
 }
@@ -152,6 +225,15 @@ fn run_baseline<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, co
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+    a: &Args<'_, C, P>,
+) -> Result<Vec<CaseIndices>> {
+    run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+}
+
+/// The same kernel compiled for AVX-512F/VL (32 vector registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+fn run_avx512<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
     run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
