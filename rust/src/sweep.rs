@@ -128,10 +128,11 @@ pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
 }
 
 /// Runs every case on `threads` worker threads (rayon). Results are in case
-/// order and do not depend on the thread count: each case is computed by the
-/// same sequence of floating-point operations as [`run_case`], in a SIMD lane
-/// beside cases of the same structure where the lane kernel applies
-/// ([`crate::lanes`]), else alone.
+/// order and do not depend on the thread count or on the other cases: a case
+/// runs in a SIMD lane beside cases of the same structure where the lane
+/// kernel applies ([`crate::lanes`]; the same operations as [`run_case`],
+/// fused a·b + c on CPUs with FMA, so equal to it within the last bits), else
+/// alone, as [`run_case`].
 pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     cases: &[ClosedLoop<C, P>],
     x0: &[f64],
@@ -190,8 +191,8 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
         .num_threads(threads)
         .build()
         .map_err(|e| BomacError::invalid("workers", format!("cannot start threads: {e}")))?;
-    // Lane groups and lone cases; each lane equals its case run alone (see
-    // `lanes`), so the grouping changes no result.
+    // Lane groups and lone cases; a lane's result does not depend on the
+    // other lanes (see `lanes`), so the grouping changes no result.
     let work = lanes::plan(cases);
     let done: Vec<Vec<CaseIndices>> = pool.install(|| {
         work.par_iter()

@@ -4,9 +4,9 @@
 //! multiples of the lane width, and cases diverging mid-run.
 //!
 //! The lane kernel performs each case's scalar operations in the scalar
-//! order, and Rust does not contract a·b + c into an FMA by itself, so the
-//! indices come out bit-identical; 1e-12 leaves room for a kernel that uses
-//! FMA and changes the last bits.
+//! order; its baseline build rounds as the scalar path does (bit-identical
+//! indices), its AVX2 and AVX-512 builds fuse a·b + c, which changes the last
+//! bits: hence 1e-12 relative.
 
 use bomac::closed_loop::ClosedLoop;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
@@ -371,22 +371,22 @@ fn cases_the_lanes_do_not_cover_run_alone() {
         .unwrap();
         ClosedLoop::new(c.plant.clone(), c.reference.clone(), AnyLaw::StateSpace(ss)).unwrap()
     };
-    // Five lane-able cases among the others: one group of 4, the fifth alone;
-    // a 3×2×2 loop has no lane kernel.
+    // Five lane-able cases among the others: one group of 4, the fifth in a
+    // group of its own; a 3×2×2 loop has no lane kernel.
     let big = synthetic(AdaptiveKind::Mrac, 3, 2, 2, 0.0, Extras::default());
     assert!(lanes::lane_key(&big).is_none());
     let cases = vec![base(), noisy, base(), fixed_gain, base(), base(), base()];
     let plan = lanes::plan(&cases);
     assert_eq!(
         plan.iter().filter(|w| matches!(w, Work::Alone(_))).count(),
-        3,
+        2,
         "{plan:?}"
     );
     assert!(plan.contains(&Work::Lanes(
         lanes::lane_key(&cases[0]).unwrap(),
         vec![0, 2, 4, 5]
     )));
-    assert!(plan.contains(&Work::Alone(6)));
+    assert!(plan.contains(&Work::Lanes(lanes::lane_key(&cases[0]).unwrap(), vec![6])));
     let r = turbofan::mission(1e-3, 1.0);
     assert_lanes_equal_scalar(
         &cases,
@@ -484,7 +484,7 @@ fn bits(c: &CaseIndices) -> Vec<u64> {
 }
 
 #[test]
-fn every_kernel_build_this_cpu_runs_gives_the_baselines_bits() {
+fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
     let dt = 2e-3;
     let r: Vec<f64> = (0..=300)
         .flat_map(|k| {
@@ -529,13 +529,41 @@ fn every_kernel_build_this_cpu_runs_gives_the_baselines_bits() {
                 )
                 .unwrap()
             };
-            let want: Vec<_> = run(lanes::Isa::Baseline).iter().map(bits).collect();
-            assert!(want
-                .iter()
-                .all(|b| b.iter().all(|&x| f64::from_bits(x) > 0.0)));
-            for &isa in &available[1..] {
-                let got: Vec<_> = run(isa).iter().map(bits).collect();
-                assert_eq!(got, want, "{isa:?} against the baseline, {kind:?}");
+            // The baseline is unfused: the scalar path's bits, case by case.
+            let base = run(lanes::Isa::Baseline);
+            for (i, got) in base.iter().enumerate() {
+                let alone = run_case(
+                    &cases[i],
+                    &[0.1, 0.0],
+                    &r,
+                    &opts,
+                    &[1.0, 2.0],
+                    ErrorSignal::Command,
+                );
+                assert_eq!(
+                    bits(got),
+                    bits(&alone.unwrap()),
+                    "baseline lane {i}, {kind:?}"
+                );
+                assert!(got.mae.iter().all(|&x| x > 0.0));
+            }
+            // The FMA builds: within 1e-12 of the baseline, and equal to each other.
+            let fused: Vec<_> = available[1..].iter().map(|&isa| run(isa)).collect();
+            for (isa, got) in available[1..].iter().zip(&fused) {
+                for (g, b) in got.iter().zip(&base) {
+                    for (x, y) in bits(g).into_iter().zip(bits(b)) {
+                        let (x, y) = (f64::from_bits(x), f64::from_bits(y));
+                        assert!(
+                            close(x, y),
+                            "{isa:?} {kind:?}: {x:e} against the baseline's {y:e}"
+                        );
+                    }
+                }
+            }
+            for pair in fused.windows(2) {
+                let a: Vec<_> = pair[0].iter().map(bits).collect();
+                let b: Vec<_> = pair[1].iter().map(bits).collect();
+                assert_eq!(a, b, "the FMA builds differ, {kind:?}");
             }
         }
     }

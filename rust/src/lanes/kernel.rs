@@ -7,7 +7,7 @@
 //! test) becomes a per-lane select.
 
 use super::ops::{
-    clamp, matvec, matvec_add, matvec_add_shared, matvec_shared, matvec_t, outer, splat,
+    clamp, madd, matvec, matvec_add, matvec_add_shared, matvec_shared, matvec_t, outer, splat,
 };
 use super::params::LaneLoop;
 use super::{L, V};
@@ -54,7 +54,7 @@ fn project(theta: &[V], offset: Option<&[V]>, dtheta: &mut [V], bound: V) {
 impl LaneLoop {
     /// v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x (`AdaptiveLaw::control`).
     #[inline(always)]
-    fn control<const N: usize, const M: usize, const Q: usize>(
+    fn control<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         x: &[V],
         r: &[f64],
@@ -62,10 +62,10 @@ impl LaneLoop {
         v: &mut [V; M],
     ) {
         let Parts(_, dk_x, dk_r, omega, _) = layout(N, M, Q).parts(c);
-        matvec(&self.k_x, M, N, x, v);
-        matvec_add(dk_x, M, N, x, v);
-        matvec_add_shared(&self.k_r, M, Q, r, v);
-        matvec_add_shared(dk_r, M, Q, r, v);
+        matvec::<F>(&self.k_x, M, N, x, v);
+        matvec_add::<F>(dk_x, M, N, x, v);
+        matvec_add_shared::<F>(&self.k_r, M, Q, r, v);
+        matvec_add_shared::<F>(dk_r, M, Q, r, v);
         for j in 0..M {
             let mut s = [0.0; L];
             for i in 0..N {
@@ -82,7 +82,7 @@ impl LaneLoop {
     /// ẋ and u̇ of the plant behind its slow actuator (`Plant::deriv` with no
     /// disturbance).
     #[inline(always)]
-    fn plant<const N: usize, const M: usize>(
+    fn plant<const N: usize, const M: usize, const F: bool>(
         &self,
         x: &[V],
         u: &[V],
@@ -93,8 +93,8 @@ impl LaneLoop {
         let mut scratch = [[0.0; L]; M];
         match &self.limits {
             None => {
-                matvec(&self.a_eff, N, N, x, dx);
-                matvec_add(&self.b_eff, N, M, u, dx);
+                matvec::<F>(&self.a_eff, N, N, x, dx);
+                matvec_add::<F>(&self.b_eff, N, M, u, dx);
             }
             Some(lim) => {
                 for i in 0..M {
@@ -104,8 +104,8 @@ impl LaneLoop {
                         scratch[i][l] = ui[l] + 0.0;
                     }
                 }
-                matvec(&self.a_eff, N, N, x, dx);
-                matvec_add(&self.b_eff, N, M, &scratch, dx);
+                matvec::<F>(&self.a_eff, N, N, x, dx);
+                matvec_add::<F>(&self.b_eff, N, M, &scratch, dx);
             }
         }
         for i in 0..M {
@@ -113,7 +113,7 @@ impl LaneLoop {
                 scratch[i][l] = u[i][l] - v[i][l];
             }
         }
-        matvec(&self.act, M, M, &scratch, du);
+        matvec::<F>(&self.act, M, M, &scratch, du);
         if let Some(lim) = &self.limits {
             for i in 0..M {
                 let mut rate = [0.0; L];
@@ -132,7 +132,7 @@ impl LaneLoop {
 
     /// The whole closed-loop derivative (`ClosedLoop::deriv_d`), r shared.
     #[inline(always)]
-    pub fn deriv<const N: usize, const M: usize, const Q: usize>(
+    pub fn deriv<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         r: &[f64],
         y: &[V],
@@ -147,16 +147,16 @@ impl LaneLoop {
         let (du, drest) = drest.split_at_mut(M);
         let (dxm, dc) = drest.split_at_mut(N);
         let mut v = [[0.0; L]; M];
-        self.control::<N, M, Q>(x, r, c, &mut v);
-        self.plant::<N, M>(x, u, &v, dx, du);
-        matvec(&self.ref_am, N, N, xm, dxm);
-        matvec_add_shared(&self.ref_bm, N, Q, r, dxm);
-        self.law::<N, M, Q>(x, xm, r, &v, c, dc);
+        self.control::<N, M, Q, F>(x, r, c, &mut v);
+        self.plant::<N, M, F>(x, u, &v, dx, du);
+        matvec::<F>(&self.ref_am, N, N, xm, dxm);
+        matvec_add_shared::<F>(&self.ref_bm, N, Q, r, dxm);
+        self.law::<N, M, Q, F>(x, xm, r, &v, c, dc);
     }
 
     /// The controller-state derivative (`AdaptiveLaw::derivative_in`).
     #[inline(always)]
-    fn law<const N: usize, const M: usize, const Q: usize>(
+    fn law<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         x: &[V],
         xm: &[V],
@@ -182,30 +182,30 @@ impl LaneLoop {
                 e_p[i][l] = x_hat[i][l] - x[i][l];
             }
         }
-        matvec_t(omega, N, M, x, &mut om_x);
+        matvec_t::<F>(omega, N, M, x, &mut om_x);
         for j in 0..M {
             for l in 0..L {
                 z[j][l] = v[j][l] + om_x[j][l];
             }
         }
-        matvec(lam, M, M, v, &mut lam_v);
-        matvec(lam, M, M, &om_x, &mut lam_o);
+        matvec::<F>(lam, M, M, v, &mut lam_v);
+        matvec::<F>(lam, M, M, &om_x, &mut lam_o);
         let ocm = self.key.kind == AdaptiveKind::Ocm;
-        matvec(&self.p, N, N, &e, &mut s1);
+        matvec::<F>(&self.p, N, N, &e, &mut s1);
         if !ocm {
-            matvec_add(&self.c1, N, M, &lam_v, &mut s1);
+            matvec_add::<F>(&self.c1, N, M, &lam_v, &mut s1);
         }
-        matvec_t(&self.b_c, N, M, &s1, &mut bt_s);
-        matvec_t(lam, M, M, &bt_s, &mut a1);
+        matvec_t::<F>(&self.b_c, N, M, &s1, &mut bt_s);
+        matvec_t::<F>(lam, M, M, &bt_s, &mut a1);
         if ocm {
             for j in 0..M {
                 for l in 0..L {
                     tmp_m[j][l] = -om_x[j][l];
                 }
             }
-            matvec_add(dk_x, M, N, x, &mut tmp_m);
-            matvec_add_shared(dk_r, M, Q, r, &mut tmp_m);
-            matvec_add(&self.c3, M, M, &tmp_m, &mut a1);
+            matvec_add::<F>(dk_x, M, N, x, &mut tmp_m);
+            matvec_add_shared::<F>(dk_r, M, Q, r, &mut tmp_m);
+            matvec_add::<F>(&self.c3, M, M, &tmp_m, &mut a1);
         }
         let predictor = self.key.kind == AdaptiveKind::Bomac;
         if predictor {
@@ -214,10 +214,10 @@ impl LaneLoop {
                     tmp_m[j][l] = -(lam_v[j][l] + 2.0 * lam_o[j][l]);
                 }
             }
-            matvec(&self.u, N, N, &e_p, &mut s2);
-            matvec_add(&self.c2, N, M, &tmp_m, &mut s2);
-            matvec_t(&self.b_c, N, M, &s2, &mut b2);
-            matvec_t(lam, M, M, &b2, &mut a12);
+            matvec::<F>(&self.u, N, N, &e_p, &mut s2);
+            matvec_add::<F>(&self.c2, N, M, &tmp_m, &mut s2);
+            matvec_t::<F>(&self.b_c, N, M, &s2, &mut b2);
+            matvec_t::<F>(lam, M, M, &b2, &mut a12);
             for j in 0..M {
                 for l in 0..L {
                     a12[j][l] += a1[j][l];
@@ -231,22 +231,22 @@ impl LaneLoop {
                 tmp_m[j][l] = eps[l] * (lam_v[j][l] + lam_o[j][l]);
             }
         }
-        matvec(&self.am, N, N, x_hat, dxh);
-        matvec_add(&self.a_pred, N, N, x, dxh);
-        matvec_add(&self.b_c, N, M, &tmp_m, dxh);
-        matvec(&self.gamma_x, N, N, x, &mut gx);
+        matvec::<F>(&self.am, N, N, x_hat, dxh);
+        matvec_add::<F>(&self.a_pred, N, N, x, dxh);
+        matvec_add::<F>(&self.b_c, N, M, &tmp_m, dxh);
+        matvec::<F>(&self.gamma_x, N, N, x, &mut gx);
         outer(eps, &a1, M, &gx, N, dkx);
-        matvec_shared(&self.gamma_r, Q, Q, r, &mut gr);
+        matvec_shared::<F>(&self.gamma_r, Q, Q, r, &mut gr);
         outer(eps, &a1, M, &gr, Q, dkr);
         let neg_eps = eps.map(|e| -e);
         if ocm {
             dom.fill(splat(0.0));
         } else {
-            matvec(&self.gamma_omega, N, N, x, &mut go);
+            matvec::<F>(&self.gamma_omega, N, N, x, &mut go);
             outer(neg_eps, &go, N, &a12, M, dom);
         }
         if predictor {
-            matvec(&self.gamma_lambda, M, M, &z, &mut gl);
+            matvec::<F>(&self.gamma_lambda, M, M, &z, &mut gl);
             outer(neg_eps, &b2, M, &gl, M, dlam);
         } else {
             dlam.fill(splat(0.0));
@@ -284,7 +284,7 @@ impl Stages {
     /// One RK4 step of every lane (`Rk4::step`), then the position limits
     /// (`Stepper::after_step`).
     #[inline(always)]
-    pub fn step<const N: usize, const M: usize, const Q: usize>(
+    pub fn step<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &mut self,
         lp: &LaneLoop,
         y: &mut [V],
@@ -301,29 +301,30 @@ impl Stages {
             &mut self.tmp[..n],
         );
         let half = 0.5 * h;
-        lp.deriv::<N, M, Q>(inputs[0], y, k1);
+        lp.deriv::<N, M, Q, F>(inputs[0], y, k1);
         for i in 0..n {
             for l in 0..L {
-                tmp[i][l] = y[i][l] + half * k1[i][l];
+                tmp[i][l] = madd::<F>(half, k1[i][l], y[i][l]);
             }
         }
-        lp.deriv::<N, M, Q>(inputs[1], tmp, k2);
+        lp.deriv::<N, M, Q, F>(inputs[1], tmp, k2);
         for i in 0..n {
             for l in 0..L {
-                tmp[i][l] = y[i][l] + half * k2[i][l];
+                tmp[i][l] = madd::<F>(half, k2[i][l], y[i][l]);
             }
         }
-        lp.deriv::<N, M, Q>(inputs[1], tmp, k3);
+        lp.deriv::<N, M, Q, F>(inputs[1], tmp, k3);
         for i in 0..n {
             for l in 0..L {
-                tmp[i][l] = y[i][l] + h * k3[i][l];
+                tmp[i][l] = madd::<F>(h, k3[i][l], y[i][l]);
             }
         }
-        lp.deriv::<N, M, Q>(inputs[2], tmp, k4);
+        lp.deriv::<N, M, Q, F>(inputs[2], tmp, k4);
         let sixth = h / 6.0;
         for i in 0..n {
             for l in 0..L {
-                y[i][l] += sixth * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
+                let sum = k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l];
+                y[i][l] = madd::<F>(sixth, sum, y[i][l]);
             }
         }
         if let Some(lim) = &lp.limits {

@@ -10,12 +10,14 @@
 //! other case runs alone on the scalar path, unchanged.
 //!
 //! Each lane performs its case's scalar floating-point operations in the
-//! same order, so a lane's indices equal `sweep::run_case`'s bit for bit.
-//! The kernel is compiled three times ([`Isa`]: the baseline x86-64 (SSE2),
-//! AVX2 + FMA, and AVX-512F/VL) and the CPU chooses at run time; Rust never
-//! contracts a·b + c into an FMA unless asked (`mul_add`, not used here), so
-//! all give the same bits. A kernel using FMA would differ from the scalar path in the last
-//! bits, which the tests' 1e-12 relative tolerance allows for.
+//! same order. The kernel is compiled three times ([`Isa`]: the baseline
+//! x86-64 (SSE2), AVX2 + FMA, and AVX-512F/VL) and the CPU chooses at run
+//! time. The baseline build rounds every product and sum as the scalar path
+//! does, so its indices equal `sweep::run_case`'s bit for bit. The two FMA
+//! builds fuse the products and sums of the matrix-vector products and of the
+//! RK4 stages (`ops::madd`): one rounding instead of two, so their indices
+//! differ from the scalar path's in the last bits (the tests allow 1e-12
+//! relative) and equal each other's bit for bit.
 
 mod kernel;
 mod ops;
@@ -50,8 +52,11 @@ pub enum Work {
 }
 
 /// Splits the cases into lane groups of up to `L` cases of one key, in case
-/// order; cases without a key, and a key's last case if it is left alone,
-/// run alone (one lane of four would cost more than the scalar path).
+/// order; cases without a key run alone. A key's last case left alone still
+/// gets a group of its own: every case with a key then runs on the same
+/// kernel build, so its indices do not depend on how the cases were grouped
+/// or chunked (the FMA builds round differently from the scalar path), and
+/// one lane of the kernel costs about what the scalar path does.
 pub fn plan<C: ControlLaw, P: PlantModel>(cases: &[ClosedLoop<C, P>]) -> Vec<Work> {
     let mut work = Vec::new();
     // Few keys in practice (usually one): a linear search keeps the order fixed.
@@ -75,20 +80,17 @@ pub fn plan<C: ControlLaw, P: PlantModel>(cases: &[ClosedLoop<C, P>]) -> Vec<Wor
         }
     }
     for (key, group) in open {
-        match group[..] {
-            [i] => work.push(Work::Alone(i)),
-            _ => work.push(Work::Lanes(key, group)),
-        }
+        work.push(Work::Lanes(key, group));
     }
     work
 }
 
-/// The instruction sets the lane kernel is compiled for. Each build is the
-/// same Rust code (no FMA contraction), so all give the same bits; the wider
-/// ones only run more lanes per instruction or keep more in registers.
+/// The instruction sets the lane kernel is compiled for: the same Rust code,
+/// with a·b + c fused in the two FMA builds (see the module's notes on bits).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Isa {
-    /// The compilation target's baseline (SSE2 on x86-64).
+    /// The compilation target's baseline (SSE2 on x86-64), unfused: the
+    /// scalar path's bits.
     Baseline,
     /// AVX2 + FMA: one 256-bit register per lane vector.
     Avx2,
@@ -218,7 +220,7 @@ fn dispatch<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const 
 fn run_baseline<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+    run::run_lanes::<C, P, N, M, Q, false>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
 }
 
 /// The same kernel compiled for AVX2 + FMA (it is all inlined into this).
@@ -227,7 +229,7 @@ fn run_baseline<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, co
 fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+    run::run_lanes::<C, P, N, M, Q, true>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
 }
 
 /// The same kernel compiled for AVX-512F/VL (32 vector registers).
@@ -236,5 +238,5 @@ fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const 
 fn run_avx512<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+    run::run_lanes::<C, P, N, M, Q, true>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
 }

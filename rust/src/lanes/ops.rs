@@ -5,6 +5,17 @@
 
 use super::{L, V};
 
+/// a·b + c: one fused rounding in the kernel builds with FMA (`F`), the
+/// scalar path's two roundings otherwise.
+#[inline(always)]
+pub fn madd<const F: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if F {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
 /// A lane vector with every lane equal to `s` (a quantity shared by the cases).
 #[inline(always)]
 pub fn splat(s: f64) -> V {
@@ -14,11 +25,11 @@ pub fn splat(s: f64) -> V {
 /// Row i of A times a vector whose entry j in lane l is `x(j, l)`: the
 /// scalar kernel's sum, in its order, in every lane.
 #[inline(always)]
-fn row_sum(a: &[V], i: usize, cols: usize, x: impl Fn(usize, usize) -> f64) -> V {
+fn row_sum<const F: bool>(a: &[V], i: usize, cols: usize, x: impl Fn(usize, usize) -> f64) -> V {
     let mut s = [0.0; L];
     for j in 0..cols {
         for l in 0..L {
-            s[l] += a[i * cols + j][l] * x(j, l);
+            s[l] = madd::<F>(a[i * cols + j][l], x(j, l), s[l]);
         }
     }
     s
@@ -34,43 +45,43 @@ fn add_to(y: &mut V, s: V) {
 
 /// y = A x, A rows×cols.
 #[inline(always)]
-pub fn matvec(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
+pub fn matvec<const F: bool>(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
     let (a, x, y) = (&a[..rows * cols], &x[..cols], &mut y[..rows]);
     for (i, yi) in y.iter_mut().enumerate() {
-        *yi = row_sum(a, i, cols, |j, l| x[j][l]);
+        *yi = row_sum::<F>(a, i, cols, |j, l| x[j][l]);
     }
 }
 
 /// y += A x, A rows×cols (the row's sum first, then added, as the scalar kernel).
 #[inline(always)]
-pub fn matvec_add(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
+pub fn matvec_add<const F: bool>(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
     let (a, x, y) = (&a[..rows * cols], &x[..cols], &mut y[..rows]);
     for (i, yi) in y.iter_mut().enumerate() {
-        add_to(yi, row_sum(a, i, cols, |j, l| x[j][l]));
+        add_to(yi, row_sum::<F>(a, i, cols, |j, l| x[j][l]));
     }
 }
 
 /// y += A r for a vector r shared by the lanes (the command).
 #[inline(always)]
-pub fn matvec_add_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
+pub fn matvec_add_shared<const F: bool>(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
     let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
     for (i, yi) in y.iter_mut().enumerate() {
-        add_to(yi, row_sum(a, i, cols, |j, _| r[j]));
+        add_to(yi, row_sum::<F>(a, i, cols, |j, _| r[j]));
     }
 }
 
 /// y = A r for a shared vector r.
 #[inline(always)]
-pub fn matvec_shared(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
+pub fn matvec_shared<const F: bool>(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
     let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
     for (i, yi) in y.iter_mut().enumerate() {
-        *yi = row_sum(a, i, cols, |j, _| r[j]);
+        *yi = row_sum::<F>(a, i, cols, |j, _| r[j]);
     }
 }
 
 /// y = Aᵀ x, A rows×cols.
 #[inline(always)]
-pub fn matvec_t(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
+pub fn matvec_t<const F: bool>(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
     let (a, x, y) = (&a[..rows * cols], &x[..rows], &mut y[..cols]);
     for yj in y.iter_mut() {
         *yj = [0.0; L];
@@ -78,7 +89,7 @@ pub fn matvec_t(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {
     for i in 0..rows {
         for j in 0..cols {
             for l in 0..L {
-                y[j][l] += a[i * cols + j][l] * x[i][l];
+                y[j][l] = madd::<F>(a[i * cols + j][l], x[i][l], y[j][l]);
             }
         }
     }

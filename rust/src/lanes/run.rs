@@ -58,7 +58,8 @@ impl Observe<'_> {
     fn outputs<const N: usize>(&self, x: &[V], out: &mut [V]) {
         match &self.lp.c {
             None => out[..N].copy_from_slice(&x[..N]),
-            Some(c) => matvec(c, self.lp.key.ny, N, x, out),
+            // C x in the scalar path's order and roundings, whatever the build.
+            Some(c) => matvec::<false>(c, self.lp.key.ny, N, x, out),
         }
     }
 
@@ -132,7 +133,14 @@ fn initial_state<C: ControlLaw, P: PlantModel>(
 /// command r; one [`CaseIndices`] per case, as `sweep::run_case` gives it.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn run_lanes<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+pub fn run_lanes<
+    C: ControlLaw,
+    P: PlantModel,
+    const N: usize,
+    const M: usize,
+    const Q: usize,
+    const F: bool,
+>(
     lp: &LaneLoop,
     cases: &[&ClosedLoop<C, P>],
     x0: &[f64],
@@ -170,9 +178,9 @@ pub fn run_lanes<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, c
                 for j in 0..Q {
                     in_mid[j] = 0.5 * (in0[j] + in1[j]);
                 }
-                stages.step::<N, M, Q>(lp, &mut y, dt, [&in0, &in_mid, &in1]);
+                stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in_mid, &in1]);
             }
-            Hold::Zero => stages.step::<N, M, Q>(lp, &mut y, dt, [&in0, &in0, &in0]),
+            Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in0, &in0]),
         }
         let t = (k + 1) as f64 * dt;
         let bad = outside(&y, opts.divergence_bound);
