@@ -4,9 +4,9 @@
 //! multiples of the lane width, and cases diverging mid-run.
 //!
 //! The lane kernel performs each case's scalar operations in the scalar
-//! order, and Rust does not contract a·b + c into an FMA by itself, so the
-//! indices come out bit-identical; 1e-12 leaves room for a kernel that uses
-//! FMA and changes the last bits.
+//! order; its baseline build rounds as the scalar path does (bit-identical
+//! indices), its AVX2 and AVX-512 builds fuse a·b + c, which changes the last
+//! bits: hence 1e-12 relative.
 
 use bomac::closed_loop::ClosedLoop;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
@@ -371,22 +371,22 @@ fn cases_the_lanes_do_not_cover_run_alone() {
         .unwrap();
         ClosedLoop::new(c.plant.clone(), c.reference.clone(), AnyLaw::StateSpace(ss)).unwrap()
     };
-    // Five lane-able cases among the others: one group of 4, the fifth alone;
-    // a 3×2×2 loop has no lane kernel.
+    // Five lane-able cases among the others: one group of 4, the fifth in a
+    // group of its own; a 3×2×2 loop has no lane kernel.
     let big = synthetic(AdaptiveKind::Mrac, 3, 2, 2, 0.0, Extras::default());
     assert!(lanes::lane_key(&big).is_none());
     let cases = vec![base(), noisy, base(), fixed_gain, base(), base(), base()];
     let plan = lanes::plan(&cases);
     assert_eq!(
         plan.iter().filter(|w| matches!(w, Work::Alone(_))).count(),
-        3,
+        2,
         "{plan:?}"
     );
     assert!(plan.contains(&Work::Lanes(
         lanes::lane_key(&cases[0]).unwrap(),
         vec![0, 2, 4, 5]
     )));
-    assert!(plan.contains(&Work::Alone(6)));
+    assert!(plan.contains(&Work::Lanes(lanes::lane_key(&cases[0]).unwrap(), vec![6])));
     let r = turbofan::mission(1e-3, 1.0);
     assert_lanes_equal_scalar(
         &cases,
@@ -473,4 +473,117 @@ fn bad_x0_is_the_same_error_on_both_paths() {
     let (lanes, alone) = errors_on_both_paths(&cases, &[0.0, f64::NAN], &r, &opts);
     assert_eq!(lanes.to_string(), alone.to_string());
     assert!(lanes.to_string().contains("x0"));
+}
+
+/// A CaseIndices as bits, for exact comparison (NaN included).
+fn bits(c: &CaseIndices) -> Vec<u64> {
+    [&c.mae, &c.rmse, &c.iae, &c.itae, &c.max_abs]
+        .iter()
+        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .collect()
+}
+
+#[test]
+fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
+    let dt = 2e-3;
+    let r: Vec<f64> = (0..=300)
+        .flat_map(|k| {
+            [
+                0.3 * (k as f64 * dt).sin(),
+                -0.2 * (2.0 * k as f64 * dt).cos(),
+            ]
+        })
+        .collect();
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let all = Extras {
+        limits: true,
+        projection: true,
+        ..Extras::default()
+    };
+    let available: Vec<_> = lanes::Isa::ALL
+        .into_iter()
+        .filter(|i| i.available())
+        .collect();
+    assert_eq!(available[0], lanes::Isa::Baseline);
+    assert!(lanes::Isa::best().available());
+    for kind in KINDS {
+        for x in [Extras::default(), all] {
+            let cases: Vec<_> = (0..L)
+                .map(|i| synthetic(kind, 2, 2, 2, i as f64 / 4.0, x))
+                .collect();
+            let (key, group) = match &lanes::plan(&cases)[..] {
+                [Work::Lanes(key, group)] => (*key, group.clone()),
+                other => panic!("expected one lane group, got {other:?}"),
+            };
+            let run = |isa| {
+                lanes::run_group_on(
+                    isa,
+                    &cases,
+                    key,
+                    &group,
+                    &[0.1, 0.0],
+                    &r,
+                    &opts,
+                    &[1.0, 2.0],
+                    ErrorSignal::Command,
+                )
+                .unwrap()
+            };
+            // The baseline is unfused: the scalar path's bits, case by case.
+            let base = run(lanes::Isa::Baseline);
+            for (i, got) in base.iter().enumerate() {
+                let alone = run_case(
+                    &cases[i],
+                    &[0.1, 0.0],
+                    &r,
+                    &opts,
+                    &[1.0, 2.0],
+                    ErrorSignal::Command,
+                );
+                assert_eq!(
+                    bits(got),
+                    bits(&alone.unwrap()),
+                    "baseline lane {i}, {kind:?}"
+                );
+                assert!(got.mae.iter().all(|&x| x > 0.0));
+            }
+            // The FMA builds: within 1e-12 of the baseline, and equal to each other.
+            let fused: Vec<_> = available[1..].iter().map(|&isa| run(isa)).collect();
+            for (isa, got) in available[1..].iter().zip(&fused) {
+                for (g, b) in got.iter().zip(&base) {
+                    for (x, y) in bits(g).into_iter().zip(bits(b)) {
+                        let (x, y) = (f64::from_bits(x), f64::from_bits(y));
+                        assert!(
+                            close(x, y),
+                            "{isa:?} {kind:?}: {x:e} against the baseline's {y:e}"
+                        );
+                    }
+                }
+            }
+            for pair in fused.windows(2) {
+                let a: Vec<_> = pair[0].iter().map(bits).collect();
+                let b: Vec<_> = pair[1].iter().map(bits).collect();
+                assert_eq!(a, b, "the FMA builds differ, {kind:?}");
+            }
+        }
+    }
+    for isa in lanes::Isa::ALL.into_iter().filter(|i| !i.available()) {
+        let cases = paper_bomac_lane();
+        let key = lanes::lane_key(&cases[0]).unwrap();
+        let err = lanes::run_group_on(
+            isa,
+            &cases,
+            key,
+            &[0],
+            &[0.0, 0.0],
+            &r,
+            &opts,
+            &[1.0, 1.0],
+            ErrorSignal::Command,
+        );
+        assert!(
+            matches!(err, Err(BomacError::InvalidArgument { .. })),
+            "{isa:?}: {err:?}"
+        );
+    }
 }
