@@ -78,8 +78,7 @@ def _cold_caches_under_mutation():
     plain run the caches stay warm, as users see them.
     """
     if "MUTANT_UNDER_TEST" in os.environ:
-        from bomac import controllers, design
-
-        design._DESIGN_CACHE.clear()
-        controllers._GAIN_CACHE.clear()
+        # By module path: ``bomac.design`` the attribute is the function.
+        importlib.import_module("bomac.design")._DESIGN_CACHE.clear()
+        importlib.import_module("bomac.controllers")._GAIN_CACHE.clear()
     yield
