@@ -7,6 +7,7 @@ Bm = [[b], [δ_r]] leaves δ_r of ‖B K_r − Bm‖. The warning's tolerance is
 MATCHING_TOLERANCE · max(1, max|Am − A|, max|Bm|), and d or b sets that scale.
 """
 
+import importlib
 import warnings
 
 import numpy as np
@@ -105,3 +106,65 @@ def test_require_invertible_accepts_condition_1e12_and_refuses_just_above():
     assert 1e12 < np.linalg.cond(above) <= 1e12 + 1
     with pytest.raises(bomac.InvalidInputError, match="must be invertible; condition number"):
         require_invertible("X", above)
+
+
+@pytest.mark.parametrize(
+    "d, b, scale",
+    [(0.5, 0.5, 1.0), (50.0, 0.5, 50.0), (0.5, 30.0, 30.0)],
+    ids=["one", "Am-A", "Bm"],
+)
+@pytest.mark.parametrize("which", ["K_x", "K_r"])
+def test_the_warning_lists_only_the_condition_past_the_scaled_tolerance(d, b, scale, which):
+    # One residual at 1.1x the scaled tolerance, the other at 0.7x: only the
+    # first is named (each term of the scale matters, and the 1 in it).
+    over, under = 1.1 * MATCHING_TOLERANCE * scale, 0.7 * MATCHING_TOLERANCE * scale
+    dx, dr = (over, under) if which == "K_x" else (under, over)
+    _, rec = design_with(d, b, dx, dr)
+    cond = "B K_x = Am - A" if which == "K_x" else "B K_r = Bm"
+    assert len(rec) == 1
+    assert str(rec[0].message).startswith(
+        f"model matching (19) holds only in least squares: {cond} (residuals"
+    )
+
+
+def test_the_design_keeps_its_weights_and_the_pseudo_inverse():
+    des, _ = design_with(0.5, 0.5, 0.0, 0.0)
+    np.testing.assert_array_equal(des.Q, np.eye(2))
+    np.testing.assert_array_equal(des.W, np.eye(2))
+    np.testing.assert_allclose(des.B_pinv, np.linalg.pinv(B1), rtol=1e-15)
+
+
+def test_equal_inputs_design_once(monkeypatch):
+    module = importlib.import_module("bomac.design")
+    calls = []
+    compute = module._compute_design
+
+    def counted(*args):
+        calls.append(1)
+        return compute(*args)
+
+    monkeypatch.setattr(module, "_compute_design", counted)
+    args = dict(A=AM - np.diag([0.123, 0.0]), B=B1, M=-20.0, eps=0.1, Am=AM, Bm=B1, Q=1.0, W=1.0)
+    first = bomac.design(**args)
+    second = bomac.design(**{k: np.copy(v) for k, v in args.items()})
+    assert len(calls) == 1
+    np.testing.assert_array_equal(first.P, second.P)
+
+
+def test_a_vanishing_b_is_refused_by_name():
+    with pytest.raises(bomac.InvalidInputError) as err:
+        bomac.design(A=AM, B=[[1e-200], [0.0]], M=-20.0, eps=0.1, Am=AM, Bm=B1, Q=1.0, W=1.0)
+    assert str(err.value) == (
+        "B: BᵀB is numerically singular (B too small or nearly rank deficient)"
+    )
+
+
+def test_an_overflowing_am_over_eps_is_refused_without_a_numpy_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(bomac.InvalidInputError) as err:
+            bomac.design(A=AM, B=B1, M=-20.0, eps=1e-310, Am=AM, Bm=B1, Q=1.0, W=1.0)
+    assert err.value.name == "eps"
+    assert str(err.value) == (
+        "eps: Am/eps overflows (eps = 1e-310, max |Am| = 4): rescale the model"
+    )

@@ -78,3 +78,38 @@ def test_matching_gains_are_the_least_squares_solutions_with_their_residuals():
         res, (np.linalg.norm(P @ (Am - A)), np.linalg.norm(P @ Bm)), rtol=1e-9
     )
     assert min(res) > 0.1
+
+
+def test_as_matrix_refuses_a_scalar_without_a_size_in_these_words():
+    with pytest.raises(bomac.InvalidInputError) as err:
+        validation.as_matrix("X", 3.0)
+    assert str(err.value) == "X: must be a 2-D matrix, got a scalar" and err.value.name == "X"
+
+
+def test_a_scalar_times_identity_is_read_only():
+    G = validation.as_matrix("G", 2.0, (2, 2), identity_size=2)
+    np.testing.assert_array_equal(G, 2.0 * np.eye(2))
+    assert not G.flags.writeable
+
+
+@pytest.mark.parametrize("shape", [(0, 2), (2, 0)])
+def test_as_matrix_refuses_an_empty_matrix_unless_allowed(shape):
+    with pytest.raises(bomac.InvalidInputError) as err:
+        validation.as_matrix("X", np.zeros(shape))
+    assert str(err.value) == f"X: must not be empty, got shape {shape}"
+    assert validation.as_matrix("X", np.zeros(shape), allow_empty=True).shape == shape
+
+
+def test_as_real_passes_a_number_through_and_names_what_it_refuses():
+    assert validation.as_real("k", 2) == 2.0 and isinstance(validation.as_real("k", 2), float)
+    assert validation.as_real("k", np.array(-1.5)) == -1.5
+    with pytest.raises(bomac.InvalidInputError) as err:
+        validation.as_real("k", True)
+    assert err.value.name == "k"
+
+
+def test_cache_key_is_the_exact_input_and_none_for_objects_and_bools():
+    key = validation.cache_key((np.eye(2), 3.0))
+    assert key == (("<f8", (2, 2), np.eye(2).tobytes()), ("<f8", (), np.float64(3.0).tobytes()))
+    assert validation.cache_key((np.eye(2), True)) is None
+    assert validation.cache_key((np.array([1, "a"], dtype=object),)) is None
