@@ -27,14 +27,23 @@ def design_with(d, b, dx, dr):
     Bm = np.array([[b], [dr]])
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
-        des = bomac.design(A=A, B=B1, M=-20.0, eps=0.1, Am=AM, Bm=Bm, Q=1.0, W=1.0)
+        des = bomac.design(A=A, B=B1, M=-20.0, eps=0.1, Am=AM, Bm=Bm, Q=1.0, W=1.0)  # CALL
     return des, rec
 
 
+#: The line of design_with's call to bomac.design, where the warning must point.
+CALL_LINE = next(
+    i for i, line in enumerate(open(__file__, encoding="utf-8"), 1) if line.endswith("# CALL\n")
+)
+
+
 def points_at_the_caller(warning):
-    """The warning names the line that called design. Under mutmut a trampoline
-    frame sits in between, so there it names that instead."""
-    return warning.filename == __file__ or "mutmut" in warning.filename
+    """The warning names the line that called design (stacklevel 2: not a line
+    of design, not the test that called design_with). Under mutmut a
+    trampoline frame sits in between, so there it names that instead."""
+    if "mutmut" in warning.filename:
+        return True
+    return warning.filename == __file__ and warning.lineno == CALL_LINE
 
 
 @pytest.mark.parametrize(
