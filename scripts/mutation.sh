@@ -40,6 +40,8 @@ Options:
                      a multiple of the baseline test time)
   --re REGEX         only the Rust mutants whose name matches (cargo-mutants'
                      --re; repeatable); for a targeted re-run
+  --iterate          resume a Rust run: skip the mutants mutants.out/ already
+                     lists as caught or unviable (cargo-mutants' --iterate)
   -h, --help         this text
 
 Environment: PYTHON (the interpreter for mutmut), MUTANTS_TARGET_DIR (cargo's
@@ -63,6 +65,7 @@ py_tests="$DEFAULT_PY_TESTS"
 do_rust=1
 do_py=1
 timeout=""
+iterate=0
 res=()
 
 while [[ $# -gt 0 ]]; do
@@ -75,6 +78,7 @@ while [[ $# -gt 0 ]]; do
         --python-only) do_rust=0; shift ;;
         --timeout) timeout="$2"; shift 2 ;;
         --re) res+=("$2"); shift 2 ;;
+        --iterate) iterate=1; shift ;;
         -h|--help) usage; exit 0 ;;
         *) echo "mutation.sh: unknown option $1 (see --help)" >&2; exit 64 ;;
     esac
@@ -106,6 +110,7 @@ run_rust() {
     [[ -n "$timeout" ]] && args+=(--timeout "$timeout")
     local x
     for x in "${res[@]}"; do args+=(--re "$x"); done
+    (( iterate )) && args+=(--iterate)
     echo "== cargo mutants over ${files[*]}"
     # A debug build per mutant is the cost; without debug info it links faster
     # (the first run rebuilds the dependencies once). Override by setting these.
