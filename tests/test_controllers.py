@@ -127,3 +127,19 @@ def test_replacing_a_scalar_checks_it_as_the_constructor_does(name, value):
     with pytest.raises(bomac.InvalidInputError) as built:
         bomac.Bomac(**{**base.params(), name: value})
     assert str(quick.value) == str(built.value) and quick.value.name == name
+
+
+def test_the_rust_law_takes_new_scalars_only_on_an_adaptive_law():
+    # The sweep's quick path (LawCore.with_scalars) checks as the constructor
+    # does, and refuses a law that has no γ or κ.
+    law = bomac.presets.make_controller("bomac")._core()
+    assert law.with_scalars(gamma=0.01).sizes == law.sizes
+    with pytest.raises(bomac.InvalidInputError, match=r"^gamma\b") as err:
+        law.with_scalars(gamma=-1.0)
+    assert err.value.name == "gamma"
+    with pytest.raises(bomac.InvalidInputError, match=r"^kappa\b"):
+        law.with_scalars(kappa=float("inf"))
+    fixed = bomac.presets.make_controller("fixed")._core()
+    with pytest.raises(bomac.InvalidInputError, match=r"^controller: only an adaptive") as err:
+        fixed.with_scalars(gamma=0.01)
+    assert err.value.name == "controller"

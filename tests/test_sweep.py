@@ -29,6 +29,35 @@ def test_sweep_metrics_equal_separate_simulate_runs(case):
             np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=1e-12)
 
 
+@pytest.mark.parametrize("kind", ["bomac", "ocm", "mrac"])
+def test_scalar_overrides_run_the_law_a_rebuilt_controller_gives(kind, monkeypatch):
+    # A γ (× κ) grid changes the Rust law's copy instead of building each
+    # controller; the indices must be those of controllers built anew, bit
+    # for bit, and a bad value must be refused with the same message.
+    case = bomac.presets.turbofan("slc", controller=kind, t_end=2.0, dt=2e-3)
+    grid = {"controller.gamma": [0.0, 0.004, 0.02]}
+    if kind == "bomac":
+        grid["controller.kappa"] = [0.0, 0.01]
+    bad = {"controller.gamma": [0.01, -1.0]}
+
+    def run_both():
+        res = sweep_of(case, grid=grid, workers=1)
+        with pytest.raises(bomac.InvalidInputError) as err:
+            sweep_of(case, grid=bad)
+        return res, str(err.value)
+
+    quick, quick_err = run_both()
+    from bomac.controllers import Controller
+
+    monkeypatch.setattr(Controller, "_scalar_changes", lambda self, changes: None)
+    built, built_err = run_both()
+    assert quick_err == built_err and quick_err.startswith("cases: case 1 (")
+    assert "gamma: must be" in quick_err
+    for name in quick.metrics:
+        assert np.array_equal(quick.metrics[name], built.metrics[name]), name
+    assert len(set(quick.metrics["MAE"][:, 0])) == len(quick)  # every case differs
+
+
 def test_worker_count_does_not_change_results(case):
     grid = {"controller.kappa": np.linspace(0.0, 0.02, 5)}
     one = sweep_of(case, grid=grid, workers=1)

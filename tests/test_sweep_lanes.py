@@ -51,3 +51,27 @@ def test_a_case_diverging_mid_run_leaves_the_others_in_its_lanes(case):
     for i in (0, 2, 3, 4):
         want = direct_indices(case.plant.replace(B=plants[i]["plant.B"]), case.controller, case)
         np.testing.assert_allclose(res.metrics["ITAE"][i], want["ITAE"], rtol=1e-12)
+
+
+def test_bomac_simd_picks_the_kernel_build_and_refuses_what_it_cannot_run(case, monkeypatch):
+    grid = {"controller.gamma": [0.0, 0.004, 0.02], "controller.kappa": [0.0, 0.01]}
+    default = sweep_of(case, grid=grid).metrics["MAE"]
+    ran = []
+    for name in ("auto", "baseline", "avx2", "avx512"):
+        monkeypatch.setenv("BOMAC_SIMD", name)
+        try:
+            mae = sweep_of(case, grid=grid).metrics["MAE"]
+        except bomac.InvalidInputError as err:
+            # Only a build this CPU lacks may be refused, and by the variable's name.
+            assert name in ("avx2", "avx512") and err.name == "BOMAC_SIMD"
+            assert str(err).startswith(f"BOMAC_SIMD: this CPU does not run the {name} build")
+            continue
+        ran.append(name)
+        # Every build runs each case's own steps: equal within the last bits.
+        np.testing.assert_allclose(mae, default, rtol=1e-12)
+        if name == "auto":
+            assert np.array_equal(mae, default)
+    assert ran[:2] == ["auto", "baseline"]
+    monkeypatch.setenv("BOMAC_SIMD", "sse9")
+    with pytest.raises(bomac.InvalidInputError, match=r"^BOMAC_SIMD: must be auto, baseline"):
+        sweep_of(case, grid=grid)

@@ -138,6 +138,9 @@ class LawCore:
     ) -> LawCore: ...
     @property
     def sizes(self) -> tuple[int, int, int]: ...
+    def with_scalars(
+        self, *, gamma: float | None = None, kappa: float | None = None
+    ) -> LawCore: ...
 
 def simulate(
     plant: PlantCore,

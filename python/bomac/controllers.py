@@ -136,8 +136,10 @@ class Controller:
 
     #: Arguments that set nothing but a non-negative scalar attribute (name →
     #: attribute): :meth:`replace` changing only these copies the controller
-    #: and checks just them, as the constructor would. A sweep over γ or κ
-    #: rebuilds thousands of controllers that share everything else.
+    #: and checks just them, as the constructor would, and a sweep changes
+    #: them in the Rust law's copy (``LawCore.with_scalars``, whose keywords
+    #: are these names). A sweep over γ or κ builds thousands of controllers
+    #: that share everything else.
     _SCALAR_ARGUMENTS: dict[str, str] = {}
 
     def __init__(self, **params: Any) -> None:
@@ -164,14 +166,34 @@ class Controller:
                 "controller",
                 f"has no field(s) {sorted(unknown)}; fields are {sorted(self._params)}",
             )
-        if changes and changes.keys() <= self._SCALAR_ARGUMENTS.keys():
-            return self._with_scalars(changes)
+        checked = self._scalar_changes(changes)
+        if checked is not None:
+            return self._with_scalars(changes, checked)
         return type(self)(**{**self._params, **changes})
 
-    def _with_scalars(self, changes: dict[str, Any]) -> Controller:
-        """A copy with some of :attr:`_SCALAR_ARGUMENTS` changed and its own
-        read-only copies of the checked arrays and the design, as a rebuild
-        would give it, without checking or designing them again."""
+    def _scalar_changes(self, changes: dict[str, Any]) -> dict[str, float] | None:
+        """``changes`` checked as the constructor checks them, if it sets some
+        of :attr:`_SCALAR_ARGUMENTS` and nothing else; else None."""
+        if not changes or not changes.keys() <= self._SCALAR_ARGUMENTS.keys():
+            return None
+        return {name: as_nonnegative(name, value) for name, value in changes.items()}
+
+    def _core_with(self, changes: dict[str, Any]) -> _core.LawCore:
+        """The Rust law of ``self.replace(**changes)``; where only
+        :attr:`_SCALAR_ARGUMENTS` change, made from this one's in Rust (the
+        same law, bit for bit) without a Python copy."""
+        if not changes:
+            return self._core()
+        checked = self._scalar_changes(changes)
+        if checked is None:
+            return self.replace(**changes)._core()
+        return self._core().with_scalars(**checked)
+
+    def _with_scalars(self, changes: dict[str, Any], checked: dict[str, float]) -> Controller:
+        """A copy with some of :attr:`_SCALAR_ARGUMENTS` changed (``changes``
+        as given, ``checked`` their checked values) and its own read-only
+        copies of the checked arrays and the design, as a rebuild would give
+        it, without checking or designing them again."""
         new = copy.copy(self)
         new._params = {**self._params, **changes}
         new._core_cache = None
@@ -182,8 +204,8 @@ class Controller:
                 setattr(new, attr, value)
             elif isinstance(value, Design):
                 setattr(new, attr, frozen_copy(value))
-        for name, value in changes.items():
-            setattr(new, self._SCALAR_ARGUMENTS[name], as_nonnegative(name, value))
+        for name, value in checked.items():
+            setattr(new, self._SCALAR_ARGUMENTS[name], value)
         return new
 
     @property

@@ -366,31 +366,47 @@ def _split_overrides(case: Mapping[str, Any], source: str) -> tuple[dict, dict]:
     return plant_kw, ctrl_kw
 
 
-def _build_pairs(
+def _case_cores(
     plant: ActuatedPlant,
     controller: Controller,
-    cases: Sequence[Mapping[str, Any]],
+    case: Mapping[str, Any],
     source: str,
-    offset: int = 0,
-) -> list[tuple[ActuatedPlant, Controller]]:
-    pairs = []
-    for i, case in enumerate(cases, start=offset):
-        plant_kw, ctrl_kw = _split_overrides(case, source)
-        try:
-            p = plant.replace(**plant_kw) if plant_kw else plant
-            c = controller.replace(**ctrl_kw) if ctrl_kw else controller
-        except ValueError as exc:
-            raise invalid("cases", f"case {i} ({dict(case)}): {exc}") from None
-        pairs.append((p, c))
-    return pairs
+    i: int,
+) -> tuple[_core.PlantCore, _core.LawCore]:
+    """The Rust plant and law of case ``i``, checked as ``replace`` checks its
+    arguments. Overrides of the controller's scalars alone (a γ × κ sweep)
+    change a copy of the Rust law and build no Python controller."""
+    plant_kw, ctrl_kw = _split_overrides(case, source)
+    try:
+        p = plant.replace(**plant_kw) if plant_kw else plant
+        law = controller._core_with(ctrl_kw)
+    except ValueError as exc:
+        raise invalid("cases", f"case {i} ({dict(case)}): {exc}") from None
+    if law.sizes != controller.sizes or (p.n, p.m) != (plant.n, plant.m):
+        raise invalid("cases", f"case {i} changes the sizes of the loop")
+    return p._core(), law
 
 
-def _iter_pairs(
-    plant: ActuatedPlant, controller: Controller, cases: Sequence[Mapping[str, Any]], source: str
-) -> Iterable[tuple[Any, Any]]:
-    """The (plant, controller) of each case, one at a time."""
-    for i, case in enumerate(cases):
-        yield _build_pairs(plant, controller, [case], source, offset=i)[0]
+@dataclass(frozen=True)
+class _Chunk:
+    """The cases of one chunk as the base plant and controller and each case's
+    overrides: small to hand to an executor, and the plants and laws are
+    built where the chunk runs, one chunk at a time."""
+
+    plant: ActuatedPlant
+    controller: Controller
+    cases: Sequence[Mapping[str, Any]]
+    source: str
+    offset: int
+
+    def __len__(self) -> int:
+        return len(self.cases)
+
+    def cores(self) -> list[tuple[_core.PlantCore, _core.LawCore]]:
+        return [
+            _case_cores(self.plant, self.controller, case, self.source, i)
+            for i, case in enumerate(self.cases, start=self.offset)
+        ]
 
 
 #: Chunks handed to an executor ahead of the results being collected: enough
@@ -460,7 +476,7 @@ def _stop_running(pending: Iterable[tuple[Any, Any]], wait_s: float = 0.3) -> No
 
 
 def _run_chunk(
-    pairs: list[tuple[ActuatedPlant, Controller]],
+    chunk: _Chunk,
     r: np.ndarray,
     x0: np.ndarray,
     dt: float,
@@ -471,8 +487,7 @@ def _run_chunk(
     bound: float,
 ) -> dict[str, np.ndarray]:
     """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
-    cores = [(p._core(), c._core()) for p, c in pairs]
-    return _core.sweep(cores, r, x0, dt, hold, scale, error, workers, bound)
+    return _core.sweep(chunk.cores(), r, x0, dt, hold, scale, error, workers, bound)
 
 
 def _param_array(values: Sequence[Any]) -> np.ndarray:
@@ -665,15 +680,14 @@ def sweep(
     # Every case is built and checked before any work, then dropped (cases
     # valid by construction, such as Monte Carlo draws, need no such pass).
     if not getattr(case_seq, "valid_by_construction", False):
-        for i, (p, c) in enumerate(_iter_pairs(plant, controller, case_seq, source)):
-            if c.sizes != (n, m, q) or (p.n, p.m) != (n, m):
-                raise invalid("cases", f"case {i} changes the sizes of the loop")
+        for i, case in enumerate(case_seq):
+            _case_cores(plant, controller, case, source, i)
     total = len(case_seq)
     spans = _spans(total, workers, chunk_size)
     args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound)
 
-    def chunk(span: tuple[int, int]) -> list[tuple[ActuatedPlant, Controller]]:
-        return _build_pairs(plant, controller, case_seq[span[0] : span[1]], source, offset=span[0])
+    def chunk(span: tuple[int, int]) -> _Chunk:
+        return _Chunk(plant, controller, case_seq[span[0] : span[1]], source, span[0])
 
     out: dict[str, np.ndarray] = {}  # each chunk's output, copied in place
     from tqdm.auto import tqdm

@@ -131,8 +131,8 @@ pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
 /// order and do not depend on the thread count or on the other cases: a case
 /// runs in a SIMD lane beside cases of the same structure where the lane
 /// kernel applies ([`crate::lanes`]; the same operations as [`run_case`],
-/// fused a·b + c on CPUs with FMA, so equal to it within the last bits), else
-/// alone, as [`run_case`].
+/// fused a·b + c on CPUs with FMA, so equal to it within the last bits; the
+/// build is [`lanes::Isa::chosen`]), else alone, as [`run_case`].
 pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     cases: &[ClosedLoop<C, P>],
     x0: &[f64],
@@ -194,11 +194,12 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     // Lane groups and lone cases; a lane's result does not depend on the
     // other lanes (see `lanes`), so the grouping changes no result.
     let work = lanes::plan(cases);
+    let isa = lanes::Isa::chosen()?;
     let done: Vec<Vec<CaseIndices>> = pool.install(|| {
         work.par_iter()
             .map(|w| match w {
                 Work::Lanes(key, group) => {
-                    lanes::run_group(cases, *key, group, x0, r, opts, scale, signal)
+                    lanes::run_group_on(isa, cases, *key, group, x0, r, opts, scale, signal)
                 }
                 Work::Alone(i) => run_case(&cases[*i], x0, r, opts, scale, signal).map(|c| vec![c]),
             })

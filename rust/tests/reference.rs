@@ -14,7 +14,7 @@
 use bomac::closed_loop::{ClosedLoop, Stepper};
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
 use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
-use bomac::simulate::{simulate, Hold, RunOptions};
+use bomac::simulate::{simulate, Hold, Recording, RunOptions};
 use nalgebra::DMatrix;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -172,28 +172,29 @@ impl Fixture {
             "mrac" => AdaptiveKind::Mrac,
             other => panic!("{}: unknown kind {other}", self.name),
         };
-        AnyLaw::Adaptive(
-            AdaptiveLaw::new(&AdaptiveParams {
-                kind,
-                am: self.mat("am"),
-                a_c: self.mat("a_c"),
-                b_c: self.mat("b_c"),
-                eps_c: self.scalar("eps_c"),
-                k_x: self.mat("k_x"),
-                k_r: self.mat("k_r"),
-                p: self.mat("p"),
-                u: self.mat("u"),
-                gamma_x: self.mat("gamma_x"),
-                gamma_r: self.mat("gamma_r"),
-                gamma_omega: self.mat("gamma_omega"),
-                gamma_lambda: self.mat("gamma_lambda"),
-                gamma: self.scalar("gamma"),
-                kappa: self.scalar("kappa"),
-                lambda_hat0: self.mat("lambda_hat0"),
-                theta_max: self.opt("theta_max").map(|t| t[(0, 0)]),
-            })
-            .unwrap(),
-        )
+        AnyLaw::Adaptive(AdaptiveLaw::new(&self.adaptive_params(kind)).unwrap())
+    }
+
+    fn adaptive_params(&self, kind: AdaptiveKind) -> AdaptiveParams {
+        AdaptiveParams {
+            kind,
+            am: self.mat("am"),
+            a_c: self.mat("a_c"),
+            b_c: self.mat("b_c"),
+            eps_c: self.scalar("eps_c"),
+            k_x: self.mat("k_x"),
+            k_r: self.mat("k_r"),
+            p: self.mat("p"),
+            u: self.mat("u"),
+            gamma_x: self.mat("gamma_x"),
+            gamma_r: self.mat("gamma_r"),
+            gamma_omega: self.mat("gamma_omega"),
+            gamma_lambda: self.mat("gamma_lambda"),
+            gamma: self.scalar("gamma"),
+            kappa: self.scalar("kappa"),
+            lambda_hat0: self.mat("lambda_hat0"),
+            theta_max: self.opt("theta_max").map(|t| t[(0, 0)]),
+        }
     }
 }
 
@@ -210,8 +211,13 @@ fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 
 fn check(name: &str) {
     let f = Fixture::load(name);
+    compare(&f, &run(&f, f.law()));
+}
+
+/// The fixture's run with `law` in place of its own.
+fn run(f: &Fixture, law: AnyLaw) -> Recording {
     let reference = ReferenceModel::new(&f.mat("am"), &f.mat("bm")).unwrap();
-    let cl = ClosedLoop::new(f.plant(), reference, f.law()).unwrap();
+    let cl = ClosedLoop::new(f.plant(), reference, law).unwrap();
     let x0 = f.vec("x0");
     let hold = Hold::parse(f.string("hold")).unwrap();
     let every = f.scalar("record_every") as usize;
@@ -226,8 +232,13 @@ fn check(name: &str) {
         every,
     )
     .unwrap();
-    assert!(out.diverged.is_none(), "{name}: {:?}", out.diverged);
-    let rec = out.recording;
+    assert!(out.diverged.is_none(), "{}: {:?}", f.name, out.diverged);
+    out.recording
+}
+
+/// `rec` against the fixture's reference trajectories, to [`TOL`].
+fn compare(f: &Fixture, rec: &Recording) {
+    let name = &f.name;
     let samples = f.mat("expected_x").nrows();
     assert_eq!(rec.len, samples, "{name}: sample count");
     let got: [(&str, &[f64]); 9] = [
@@ -326,6 +337,46 @@ fn state_space_controller_with_limits() {
 }
 
 #[test]
+fn a_law_given_its_gamma_and_kappa_by_with_scalars_is_the_law_new_builds() {
+    for (name, kind) in [
+        ("bomac_paper_linear", AdaptiveKind::Bomac),
+        ("ocm_paper_linear", AdaptiveKind::Ocm),
+        ("mrac_paper_zero", AdaptiveKind::Mrac),
+    ] {
+        let f = Fixture::load(name);
+        let p = f.adaptive_params(kind);
+        let own = run(&f, AnyLaw::Adaptive(AdaptiveLaw::new(&p).unwrap()));
+        // Built for other γ, κ, then given the fixture's: the reference's run.
+        let other = AdaptiveLaw::new(&AdaptiveParams {
+            gamma: 3.0 * p.gamma + 0.01,
+            kappa: 2.0 * p.kappa + 0.01,
+            ..p.clone()
+        })
+        .unwrap();
+        let changed = other.with_scalars(Some(p.gamma), Some(p.kappa)).unwrap();
+        let rec = run(&f, AnyLaw::Adaptive(changed));
+        compare(&f, &rec);
+        // And bit for bit the law `new` builds, as is a law changed by nothing.
+        let kept = run(
+            &f,
+            AnyLaw::Adaptive(
+                AdaptiveLaw::new(&p)
+                    .unwrap()
+                    .with_scalars(None, None)
+                    .unwrap(),
+            ),
+        );
+        for r in [&rec, &kept] {
+            assert_eq!(
+                (&r.x, &r.v, &r.dk_x, &r.omega_p, &r.lambda_hat),
+                (&own.x, &own.v, &own.dk_x, &own.omega_p, &own.lambda_hat),
+                "{name}"
+            );
+        }
+    }
+}
+
+#[test]
 fn all_fixtures_are_tested() {
     let mut found: Vec<String> = std::fs::read_dir(fixtures_dir())
         .unwrap()
@@ -377,6 +428,13 @@ fn adaptive_law_rejects_negative_or_non_finite_gamma_and_kappa() {
         let err = AdaptiveLaw::new(&params(gamma, kappa))
             .err()
             .unwrap_or_else(|| panic!("gamma = {gamma}, kappa = {kappa} accepted"));
+        assert!(err.to_string().starts_with(name), "{err}");
+        // The same check when a built law is given new values.
+        let err = AdaptiveLaw::new(&params(0.0, 0.0))
+            .unwrap()
+            .with_scalars(Some(gamma), Some(kappa))
+            .err()
+            .unwrap_or_else(|| panic!("with_scalars({gamma}, {kappa}) accepted"));
         assert!(err.to_string().starts_with(name), "{err}");
     }
 }

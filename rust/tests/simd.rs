@@ -587,3 +587,22 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
         );
     }
 }
+
+#[test]
+fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
+    use lanes::Isa;
+    assert_eq!(Isa::from_name("auto").unwrap(), Isa::best());
+    assert_eq!(Isa::from_name("").unwrap(), Isa::best());
+    assert_eq!(Isa::from_name("baseline").unwrap(), Isa::Baseline);
+    for (name, isa) in [("avx2", Isa::Avx2), ("avx512", Isa::Avx512)] {
+        match Isa::from_name(name) {
+            Ok(got) => assert!(got == isa && isa.available(), "{name}: {got:?}"),
+            Err(e) => {
+                assert!(!isa.available(), "{name}: {e}");
+                assert!(e.to_string().starts_with("BOMAC_SIMD: this CPU does not run"));
+            }
+        }
+    }
+    let e = Isa::from_name("AVX2").unwrap_err();
+    assert!(e.to_string().starts_with("BOMAC_SIMD: must be auto, baseline, avx2 or avx512"));
+}

@@ -76,6 +76,11 @@ pub struct AdaptiveLaw {
     pub(crate) c2: Vec<f64>,
     /// γ ε B_cᵀ Aₘ⁻ᵀ P B_c (m×m), OCM's modification matrix of (24).
     pub(crate) c3: Vec<f64>,
+    /// Aₘ⁻ᵀ P B_c and Aₘ⁻ᵀ U B_c before γ ε and κ ε, and B_cᵀ: what
+    /// [`AdaptiveLaw::with_scalars`] needs to set c1, c2, c3 for new γ, κ.
+    pb: DMatrix<f64>,
+    ub: DMatrix<f64>,
+    b_c_t: DMatrix<f64>,
     pub(crate) gamma_x: Vec<f64>,
     pub(crate) gamma_r: Vec<f64>,
     pub(crate) gamma_omega: Vec<f64>,
@@ -301,11 +306,8 @@ impl AdaptiveLaw {
                 .try_inverse()
                 .ok_or_else(|| BomacError::invalid("Am", "is singular"))?
                 .transpose();
-        let c1 = &am_inv_t * &p.p * &p.b_c * (p.gamma * p.eps_c);
-        let c2 = &am_inv_t * &p.u * &p.b_c * (p.kappa * p.eps_c);
-        let c3 = p.b_c.transpose() * &c1;
         let a_pred = &p.a_c * p.eps_c - &p.am;
-        Ok(AdaptiveLaw {
+        let mut law = AdaptiveLaw {
             kind: p.kind,
             n,
             m,
@@ -318,9 +320,12 @@ impl AdaptiveLaw {
             k_r,
             p: to_row_major(&p.p),
             u: to_row_major(&p.u),
-            c1: to_row_major(&c1),
-            c2: to_row_major(&c2),
-            c3: to_row_major(&c3),
+            c1: Vec::new(),
+            c2: Vec::new(),
+            c3: Vec::new(),
+            pb: &am_inv_t * &p.p * &p.b_c,
+            ub: &am_inv_t * &p.u * &p.b_c,
+            b_c_t: p.b_c.transpose(),
             gamma_x,
             gamma_r,
             gamma_omega,
@@ -328,7 +333,43 @@ impl AdaptiveLaw {
             lambda_hat0,
             theta_max: p.theta_max,
             ws: Workspace::new(n, m, q),
-        })
+        };
+        law.set_gamma(p.gamma);
+        law.set_kappa(p.kappa);
+        Ok(law)
+    }
+
+    /// The same law with γ and/or κ changed (None keeps the value): what
+    /// [`AdaptiveLaw::new`] gives for those parameters, bit for bit, without
+    /// checking and inverting the matrices again (a γ × κ sweep builds one law
+    /// per case).
+    pub fn with_scalars(&self, gamma: Option<f64>, kappa: Option<f64>) -> Result<Self> {
+        if let Some(g) = gamma {
+            check_nonnegative("gamma", g)?;
+        }
+        if let Some(k) = kappa {
+            check_nonnegative("kappa", k)?;
+        }
+        let mut law = self.clone();
+        if let Some(g) = gamma {
+            law.set_gamma(g);
+        }
+        if let Some(k) = kappa {
+            law.set_kappa(k);
+        }
+        Ok(law)
+    }
+
+    /// c1 = γ ε Aₘ⁻ᵀ P B_c and c3 = B_cᵀ c1, rounded as (Aₘ⁻ᵀ P B_c)(γ ε).
+    fn set_gamma(&mut self, gamma: f64) {
+        let c1 = &self.pb * (gamma * self.eps);
+        self.c3 = to_row_major(&(&self.b_c_t * &c1));
+        self.c1 = to_row_major(&c1);
+    }
+
+    /// c2 = κ ε Aₘ⁻ᵀ U B_c.
+    fn set_kappa(&mut self, kappa: f64) {
+        self.c2 = to_row_major(&(&self.ub * (kappa * self.eps)));
     }
 }
 

@@ -26,7 +26,7 @@ mod run;
 
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
-use crate::error::Result;
+use crate::error::{BomacError, Result};
 use crate::plant::PlantModel;
 use crate::simulate::RunOptions;
 use crate::sweep::{CaseIndices, ErrorSignal};
@@ -39,7 +39,7 @@ pub const L: usize = 4;
 /// One value per lane.
 pub type V = [f64; L];
 
-/// The sizes (n, m, q) with a lane kernel, the arms of `run_group`: the
+/// The sizes (n, m, q) with a lane kernel, the arms of `run_group_on`: the
 /// paper's 2×2 loop and the single-input ones. Each is compiled three times (three
 /// instruction sets), so the list is kept short; other sizes run alone.
 pub const LANE_SIZES: [(usize, usize, usize); 3] = [(1, 1, 1), (2, 1, 1), (2, 2, 2)];
@@ -120,7 +120,7 @@ impl Isa {
         }
     }
 
-    /// The widest build this CPU runs (what sweeps use).
+    /// The widest build this CPU runs.
     pub fn best() -> Isa {
         *Isa::ALL
             .iter()
@@ -128,27 +128,52 @@ impl Isa {
             .find(|i| i.available())
             .unwrap_or(&Isa::Baseline)
     }
+
+    /// The build named `name` ("baseline", "avx2", "avx512"; "auto" or ""
+    /// for [`Isa::best`]), if this CPU runs it.
+    pub fn from_name(name: &str) -> Result<Isa> {
+        let isa = match name {
+            "" | "auto" => return Ok(Isa::best()),
+            "baseline" => Isa::Baseline,
+            "avx2" => Isa::Avx2,
+            "avx512" => Isa::Avx512,
+            other => {
+                return Err(BomacError::invalid(
+                    SIMD_VARIABLE,
+                    format!("must be auto, baseline, avx2 or avx512, got {other:?}"),
+                ))
+            }
+        };
+        if !isa.available() {
+            return Err(BomacError::invalid(
+                SIMD_VARIABLE,
+                format!("this CPU does not run the {name} build of the lane kernel"),
+            ));
+        }
+        Ok(isa)
+    }
+
+    /// What sweeps use: the build the environment variable [`SIMD_VARIABLE`]
+    /// names, else [`Isa::best`]. `baseline` gives each case's indices the
+    /// bits of the case run alone; a wider build equals them within the last bits.
+    pub fn chosen() -> Result<Isa> {
+        match std::env::var(SIMD_VARIABLE) {
+            Ok(name) => Isa::from_name(name.trim()),
+            Err(std::env::VarError::NotPresent) => Ok(Isa::best()),
+            Err(std::env::VarError::NotUnicode(_)) => Err(BomacError::invalid(
+                SIMD_VARIABLE,
+                "must be auto, baseline, avx2 or avx512, got a value that is not UTF-8",
+            )),
+        }
+    }
 }
+
+/// The environment variable that picks the lane kernel's build ([`Isa::chosen`]).
+pub const SIMD_VARIABLE: &str = "BOMAC_SIMD";
 
 /// Runs the lane group `group` (indices into `cases`, 1 to `L` of them, all
-/// of key `key`) on [`Isa::best`]; one [`CaseIndices`] per case, in the
-/// group's order.
-#[allow(clippy::too_many_arguments)]
-pub fn run_group<C: ControlLaw, P: PlantModel>(
-    cases: &[ClosedLoop<C, P>],
-    key: LaneKey,
-    group: &[usize],
-    x0: &[f64],
-    r: &[f64],
-    opts: &RunOptions,
-    scale: &[f64],
-    signal: ErrorSignal,
-) -> Result<Vec<CaseIndices>> {
-    run_group_on(Isa::best(), cases, key, group, x0, r, opts, scale, signal)
-}
-
-/// [`run_group`] on a given build of the kernel (for tests and benchmarks);
-/// an error if this CPU does not run it.
+/// of key `key`) on the build `isa` of the kernel; one [`CaseIndices`] per
+/// case, in the group's order. An error if this CPU does not run `isa`.
 #[allow(clippy::too_many_arguments)]
 pub fn run_group_on<C: ControlLaw, P: PlantModel>(
     isa: Isa,
@@ -162,7 +187,7 @@ pub fn run_group_on<C: ControlLaw, P: PlantModel>(
     signal: ErrorSignal,
 ) -> Result<Vec<CaseIndices>> {
     if !isa.available() {
-        return Err(crate::error::BomacError::invalid(
+        return Err(BomacError::invalid(
             "isa",
             format!("this CPU does not run the {isa:?} build of the lane kernel"),
         ));

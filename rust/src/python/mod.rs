@@ -145,6 +145,23 @@ impl LawCore {
         use crate::controller::ControlLaw;
         self.law.sizes()
     }
+
+    /// The same adaptive law with γ and/or κ changed (None keeps the value),
+    /// as `adaptive` would build it, for the cases of a γ × κ sweep.
+    #[pyo3(signature = (*, gamma=None, kappa=None))]
+    fn with_scalars(&self, gamma: Option<f64>, kappa: Option<f64>) -> PyResult<LawCore> {
+        let AnyLaw::Adaptive(law) = &self.law else {
+            return Err(crate::error::BomacError::invalid(
+                "controller",
+                "only an adaptive law has gamma and kappa",
+            )
+            .into());
+        };
+        Ok(LawCore {
+            law: AnyLaw::Adaptive(law.with_scalars(gamma, kappa)?),
+            reference: self.reference.clone(),
+        })
+    }
 }
 
 /// Numpy arrays of a recording, time first, as a dict of the names of the public API.
