@@ -21,9 +21,14 @@ Times, on the same machine in one run (medians of repeats):
   ns per RK4 step per case (``--only peer``; needs numba, the ``bench`` extra;
   not part of the default run).
 
+``--all`` adds, in the same process, the peer, the plants beyond the linear
+one (``benches/measure_plants.py``) and the work-precision comparison with
+``bomac.estimate_error`` (``benches/work_precision.py``): every figure of the
+README's speed tables but the criterion ones (``cargo bench``) from one run.
+
 Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep; ``--only
-memory``, ``--only flatness`` or ``--only peer`` for one comparison; the
-200,000-case runs take several minutes each).
+memory``, ``--only flatness`` or ``--only peer`` for one comparison; ``--all``
+for everything; the 200,000-case runs take several minutes each).
 """
 
 from __future__ import annotations
@@ -248,6 +253,11 @@ def main() -> None:
         "(peer: needs the bench extra)",
     )
     ap.add_argument(
+        "--all",
+        action="store_true",
+        help="also the numba peer, the plants and the work-precision comparison, in this run",
+    )
+    ap.add_argument(
         "--peer-t-end",
         type=float,
         default=30.0,
@@ -362,6 +372,22 @@ def main() -> None:
     print("\nper call from Python (median of 5 x 200k calls):")
     print(f"  ClosedLoop.step          {per * 1e6:6.2f} us")
     print(f"  RealTimeController.step  {per_rt * 1e6:6.2f} us")
+    if args.all:
+        the_rest(args)
+
+
+def the_rest(args: argparse.Namespace) -> None:
+    """``--all``: the peer, the plants and work-precision, after the rest."""
+    import runpy
+
+    numba_peer(args.repeats, args.peer_t_end)
+    here = Path(__file__).resolve().parent
+    print("\nplants beyond the linear one (benches/measure_plants.py):")
+    runpy.run_path(str(here / "measure_plants.py"), run_name="__main__")
+    print("\nwork-precision (benches/work_precision.py):")
+    import work_precision
+
+    work_precision.main(["--repeats", str(args.repeats)])
 
 
 if __name__ == "__main__":

@@ -177,7 +177,7 @@ def plot(path, curves):
     print(f"\nsaved {path}")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--rhs",
@@ -187,7 +187,7 @@ def main() -> None:
     )
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per point (median)")
     ap.add_argument("--plot", metavar="FILE.png", help="save the curves")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     case = bomac.presets.turbofan("slc")
     t_eval = case.t[:: int(round(SAMPLE_DT / case.dt))]
     _, r_ref = bomac.presets.mission(dt=REF_DT)
