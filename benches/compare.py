@@ -132,7 +132,12 @@ def numba_peer(repeats: int, t_end: float) -> None:
         f"(not timed below); median of {repeats} interleaved repeats, ns per RK4 step per case:"
     )
     print(
-        f"  {'cases':>6s} {'threads':>7s} {'bomac.sweep':>12s} {'numba':>8s} {'bomac/numba':>12s}"
+        "(numba/bomac: how many times faster bomac is, the median of each repeat's ratio "
+        "of adjacent runs, and their range; speed-up: 1 thread / 2 threads, likewise)"
+    )
+    print(
+        f"  {'cases':>6s} {'threads':>7s} {'bomac.sweep':>12s} {'numba':>8s} {'numba/bomac':>12s}"
+        f" {'range':>11s}"
     )
     for n_gamma, n_kappa in PEER_GRIDS:
         grid = peer_grid(n_gamma, n_kappa)
@@ -155,9 +160,25 @@ def numba_peer(repeats: int, t_end: float) -> None:
                 statistics.median(times[(tool, threads)]) / (cases * steps) * 1e9
                 for tool in ("bomac", "numba")
             )
-            print(f"  {cases:6d} {threads:7d} {b:12.1f} {nb:8.1f} {b / nb:12.2f}")
+            ratios = paired(times[("numba", threads)], times[("bomac", threads)])
+            print(
+                f"  {cases:6d} {threads:7d} {b:12.1f} {nb:8.1f} {statistics.median(ratios):12.2f}"
+                f" {min(ratios):5.2f}-{max(ratios):.2f}"
+            )
+        for tool in ("bomac", "numba"):
+            ups = paired(times[(tool, 1)], times[(tool, 2)])
+            print(
+                f"  {'':6s} {tool} 2-thread speed-up {statistics.median(ups):.2f} "
+                f"({min(ups):.2f}-{max(ups):.2f})"
+            )
         print(f"  {'':6s} (MAE agree to {worst:.1e} relative)")
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+
+def paired(num: list[float], den: list[float]) -> list[float]:
+    """num[i] / den[i]: ratios of runs made side by side (one repeat each), so a
+    slow spell of a shared machine hits both sides of a ratio alike."""
+    return [a / b for a, b in zip(num, den)]
 
 
 def peak_rss_mb(what: str, cases: int) -> tuple[float, float, float]:
