@@ -599,10 +599,14 @@ fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
             Ok(got) => assert!(got == isa && isa.available(), "{name}: {got:?}"),
             Err(e) => {
                 assert!(!isa.available(), "{name}: {e}");
-                assert!(e.to_string().starts_with("BOMAC_SIMD: this CPU does not run"));
+                assert!(e
+                    .to_string()
+                    .starts_with("BOMAC_SIMD: this CPU does not run"));
             }
         }
     }
     let e = Isa::from_name("AVX2").unwrap_err();
-    assert!(e.to_string().starts_with("BOMAC_SIMD: must be auto, baseline, avx2 or avx512"));
+    assert!(e
+        .to_string()
+        .starts_with("BOMAC_SIMD: must be auto, baseline, avx2 or avx512"));
 }
