@@ -9,9 +9,12 @@ MUTMUT_VERSION=3.8.1
 
 DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs"
 DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/validation.py,python/bomac/design.py"
-# Unit tests in src, the core's behaviour, the NumPy-reference fixtures, and
-# the sweep's (lanes against the scalar path).
-DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges --test simd --test sweep"
+# Unit tests in src, the core's behaviour, the NumPy-reference fixtures and
+# the loop's edges. Not the sweep's (simd, sweep): at opt-level 1 each of those
+# test crates compiles the lane kernel's three builds again for every mutant
+# (over 18 min per mutant on one core, seen 2026-12-17); add them with
+# --cargo-tests for rust/src/sweep.rs and rust/src/lanes/.
+DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges"
 # The pytest files that exercise metrics, validation and design.
 DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_metrics_edges.py,tests/test_metrics_errors.py,tests/test_metrics_stability.py,tests/test_validation.py,tests/test_immutability.py,tests/test_design_cache.py,tests/test_design_gains.py,tests/test_validation_units.py,tests/test_design_matching.py,tests/test_against_numpy.py"
 
