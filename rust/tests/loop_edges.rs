@@ -245,6 +245,15 @@ fn the_recorded_outputs_are_c_times_x() {
     })
     .unwrap();
     assert_eq!(plant.q(), 1);
+    // Without C every state is a tracked output.
+    let plain = Plant::new(&PlantParams::ideal(
+        turbofan::a(),
+        turbofan::b(),
+        DMatrix::identity(2, 2) * -20.0,
+        turbofan::EPS,
+    ))
+    .unwrap();
+    assert_eq!(plain.q(), 2);
     let (am, bm) = turbofan::reference();
     let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
     let cl = ClosedLoop::new(plant, ReferenceModel::new(&am, &bm).unwrap(), law).unwrap();
