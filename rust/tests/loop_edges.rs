@@ -234,25 +234,20 @@ fn without_limits_the_plant_sees_u_plus_the_disturbance() {
 #[test]
 fn the_recorded_outputs_are_c_times_x() {
     let c = DMatrix::from_row_slice(1, 2, &[0.5, -2.0]);
-    let plant = Plant::new(&PlantParams {
-        c: Some(c),
-        ..PlantParams::ideal(
-            turbofan::a(),
-            turbofan::b(),
-            DMatrix::identity(2, 2) * -20.0,
-            turbofan::EPS,
-        )
-    })
-    .unwrap();
-    assert_eq!(plant.q(), 1);
-    // Without C every state is a tracked output.
-    let plain = Plant::new(&PlantParams::ideal(
+    let ideal = PlantParams::ideal(
         turbofan::a(),
         turbofan::b(),
         DMatrix::identity(2, 2) * -20.0,
         turbofan::EPS,
-    ))
+    );
+    let plant = Plant::new(&PlantParams {
+        c: Some(c),
+        ..ideal.clone()
+    })
     .unwrap();
+    assert_eq!(plant.q(), 1);
+    // Without C every state is a tracked output.
+    let plain = Plant::new(&ideal).unwrap();
     assert_eq!(plain.q(), 2);
     let (am, bm) = turbofan::reference();
     let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
