@@ -10,7 +10,7 @@ use super::ops::{
     clamp, madd, matvec, matvec_add, matvec_add_shared, matvec_shared, matvec_t, outer, splat,
 };
 use super::params::LaneLoop;
-use super::{L, V};
+use super::{L, LANE_SIZES, V};
 use crate::controller::{layout, AdaptiveKind, Parts};
 
 /// The sizes of a lane kernel and the state lengths they give.
@@ -22,6 +22,22 @@ impl<const N: usize, const M: usize, const Q: usize> Sizes<N, M, Q> {
     /// Closed-loop state length: x, u, xₘ, controller.
     pub const LEN: usize = 2 * N + M + Self::NC;
 }
+
+/// The longest closed-loop state of the sizes in [`LANE_SIZES`]: the length
+/// of the fixed state and stage arrays (no length to check in the step).
+pub const MAX_LEN: usize = {
+    let mut longest = 0;
+    let mut i = 0;
+    while i < LANE_SIZES.len() {
+        let (n, m, q) = LANE_SIZES[i];
+        let len = 2 * n + m + layout(n, m, q).end;
+        if len > longest {
+            longest = len;
+        }
+        i += 1;
+    }
+    longest
+};
 
 /// Projection onto a Frobenius ball per lane (`adaptive::project`): the
 /// scalar law's test decides per lane whether the corrected derivative is kept.
@@ -52,29 +68,25 @@ fn project(theta: &[V], offset: Option<&[V]>, dtheta: &mut [V], bound: V) {
 }
 
 impl LaneLoop {
-    /// v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x (`AdaptiveLaw::control`).
+    /// v = (K_x + ΔK_x) x + (K_r + ΔK_r) r − Ω_Pᵀ x (`AdaptiveLaw::control`),
+    /// with Ω_Pᵀ x given (the law needs it too).
     #[inline(always)]
     fn control<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         x: &[V],
         r: &[f64],
         c: &[V],
+        om_x: &[V; M],
         v: &mut [V; M],
     ) {
-        let Parts(_, dk_x, dk_r, omega, _) = layout(N, M, Q).parts(c);
+        let Parts(_, dk_x, dk_r, _, _) = layout(N, M, Q).parts(c);
         matvec::<F>(&self.k_x, M, N, x, v);
         matvec_add::<F>(dk_x, M, N, x, v);
         matvec_add_shared::<F>(&self.k_r, M, Q, r, v);
         matvec_add_shared::<F>(dk_r, M, Q, r, v);
-        for j in 0..M {
-            let mut s = [0.0; L];
-            for i in 0..N {
-                for l in 0..L {
-                    s[l] += omega[i * M + j][l] * x[i][l];
-                }
-            }
+        for (vj, oj) in v.iter_mut().zip(om_x) {
             for l in 0..L {
-                v[j][l] -= s[l];
+                vj[l] -= oj[l];
             }
         }
     }
@@ -146,22 +158,27 @@ impl LaneLoop {
         let (dx, drest) = dy.split_at_mut(N);
         let (du, drest) = drest.split_at_mut(M);
         let (dxm, dc) = drest.split_at_mut(N);
+        // Ω_Pᵀ x, summed over i as `AdaptiveLaw::control` and the law both do.
+        let mut om_x = [[0.0; L]; M];
+        matvec_t::<F>(layout(N, M, Q).parts(c).3, N, M, x, &mut om_x);
         let mut v = [[0.0; L]; M];
-        self.control::<N, M, Q, F>(x, r, c, &mut v);
+        self.control::<N, M, Q, F>(x, r, c, &om_x, &mut v);
         self.plant::<N, M, F>(x, u, &v, dx, du);
         matvec::<F>(&self.ref_am, N, N, xm, dxm);
         matvec_add_shared::<F>(&self.ref_bm, N, Q, r, dxm);
-        self.law::<N, M, Q, F>(x, xm, r, &v, c, dc);
+        self.law::<N, M, Q, F>(x, xm, r, &v, &om_x, c, dc);
     }
 
     /// The controller-state derivative (`AdaptiveLaw::derivative_in`).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the deriv's signals, one slice each
     fn law<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         x: &[V],
         xm: &[V],
         r: &[f64],
         v: &[V; M],
+        om_x: &[V; M],
         c: &[V],
         dc: &mut [V],
     ) {
@@ -172,7 +189,7 @@ impl LaneLoop {
         let zn = || [[0.0; L]; N];
         let zm = || [[0.0; L]; M];
         let (mut e, mut e_p, mut s1, mut s2, mut gx, mut go) = (zn(), zn(), zn(), zn(), zn(), zn());
-        let (mut om_x, mut z, mut lam_v, mut lam_o, mut tmp_m) = (zm(), zm(), zm(), zm(), zm());
+        let (mut z, mut lam_v, mut lam_o, mut tmp_m) = (zm(), zm(), zm(), zm());
         let (mut bt_s, mut a1, mut a12, mut b2, mut gl) = (zm(), zm(), zm(), zm(), zm());
         let mut gr = [[0.0; L]; Q];
 
@@ -182,14 +199,13 @@ impl LaneLoop {
                 e_p[i][l] = x_hat[i][l] - x[i][l];
             }
         }
-        matvec_t::<F>(omega, N, M, x, &mut om_x);
         for j in 0..M {
             for l in 0..L {
                 z[j][l] = v[j][l] + om_x[j][l];
             }
         }
         matvec::<F>(lam, M, M, v, &mut lam_v);
-        matvec::<F>(lam, M, M, &om_x, &mut lam_o);
+        matvec::<F>(lam, M, M, om_x, &mut lam_o);
         let ocm = self.key.kind == AdaptiveKind::Ocm;
         matvec::<F>(&self.p, N, N, &e, &mut s1);
         if !ocm {
@@ -260,24 +276,25 @@ impl LaneLoop {
     }
 }
 
-/// RK4 stage buffers of one lane group, allocated once per run.
+/// RK4 stage buffers of one lane group, on the stack for the run.
 pub struct Stages {
-    k1: Vec<V>,
-    k2: Vec<V>,
-    k3: Vec<V>,
-    k4: Vec<V>,
-    tmp: Vec<V>,
+    k1: [V; MAX_LEN],
+    k2: [V; MAX_LEN],
+    k3: [V; MAX_LEN],
+    k4: [V; MAX_LEN],
+    tmp: [V; MAX_LEN],
 }
 
 impl Stages {
-    pub fn new(len: usize) -> Self {
-        let z = || vec![[0.0; L]; len];
+    #[allow(clippy::new_without_default)] // a run's buffers, never defaulted
+    pub fn new() -> Self {
+        let z = [[0.0; L]; MAX_LEN];
         Stages {
-            k1: z(),
-            k2: z(),
-            k3: z(),
-            k4: z(),
-            tmp: z(),
+            k1: z,
+            k2: z,
+            k3: z,
+            k4: z,
+            tmp: z,
         }
     }
 

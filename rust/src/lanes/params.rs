@@ -3,11 +3,38 @@
 //! value in lane l. Every parameter is per lane, so cases may differ in any
 //! of them (γ, κ, the gains, the plant's A, B, ε, …); only the sizes and the
 //! structure (law kind, limits, projection, output matrix) must agree.
+//!
+//! Each matrix is a fixed [`Mat`] of [`MAX_ENTRIES`] entries (the first
+//! rows×cols used), not a `Vec`: the kernel then finds every parameter at a
+//! constant offset from one pointer, with no length to check, which saves a
+//! load and a compare per matrix-vector product.
 
-use super::{L, V};
+use super::{L, LANE_SIZES, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, ControlLaw};
 use crate::plant::{LinearPlant, PlantModel};
+
+/// Entries of the largest matrix a lane kernel holds: 2×2 at the sizes of
+/// [`LANE_SIZES`] (checked below), and the output matrix C, ny×n, within it
+/// (checked by [`lane_key`]).
+pub const MAX_ENTRIES: usize = 4;
+
+/// One matrix (or vector) of the lanes, row-major, padded with zeros.
+pub type Mat = [V; MAX_ENTRIES];
+
+const _: () = {
+    let mut i = 0;
+    while i < LANE_SIZES.len() {
+        let (n, m, q) = LANE_SIZES[i];
+        let big = if n > m { n } else { m };
+        let big = if big > q { big } else { q };
+        assert!(
+            big * big <= MAX_ENTRIES,
+            "a lane size's matrices must fit a Mat"
+        );
+        i += 1;
+    }
+};
 
 /// What must be equal for cases to share a lane group.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,7 +57,7 @@ pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<L
     let law = cl.law.as_adaptive()?;
     let plant = cl.plant.dynamics.as_linear()?;
     let l = cl.layout;
-    if cl.has_noise() || !super::LANE_SIZES.contains(&(l.n, l.m, l.q)) {
+    if cl.has_noise() || !LANE_SIZES.contains(&(l.n, l.m, l.q)) || plant.q * l.n > MAX_ENTRIES {
         return None;
     }
     Some(LaneKey {
@@ -47,50 +74,51 @@ pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<L
 
 /// Position and rate limits per channel, per lane.
 pub struct LaneLimits {
-    pub u_min: Vec<V>,
-    pub u_max: Vec<V>,
-    pub rate: Vec<V>,
+    pub u_min: Mat,
+    pub u_max: Mat,
+    pub rate: Mat,
 }
 
 /// Up to `L` closed loops of one [`LaneKey`], parameters per lane.
 pub struct LaneLoop {
     pub key: LaneKey,
     // The plant (1) with its actuator (2).
-    pub a_eff: Vec<V>,
-    pub b_eff: Vec<V>,
-    pub act: Vec<V>,
-    pub c: Option<Vec<V>>,
+    pub a_eff: Mat,
+    pub b_eff: Mat,
+    pub act: Mat,
+    pub c: Option<Mat>,
     pub limits: Option<LaneLimits>,
     // The reference model.
-    pub ref_am: Vec<V>,
-    pub ref_bm: Vec<V>,
+    pub ref_am: Mat,
+    pub ref_bm: Mat,
     // The adaptive law (43) / (24), as `AdaptiveLaw` holds it.
     pub eps: V,
-    pub am: Vec<V>,
-    pub a_pred: Vec<V>,
-    pub b_c: Vec<V>,
-    pub k_x: Vec<V>,
-    pub k_r: Vec<V>,
-    pub p: Vec<V>,
-    pub u: Vec<V>,
-    pub c1: Vec<V>,
-    pub c2: Vec<V>,
-    pub c3: Vec<V>,
-    pub gamma_x: Vec<V>,
-    pub gamma_r: Vec<V>,
-    pub gamma_omega: Vec<V>,
-    pub gamma_lambda: Vec<V>,
-    pub lambda_hat0: Vec<V>,
+    pub am: Mat,
+    pub a_pred: Mat,
+    pub b_c: Mat,
+    pub k_x: Mat,
+    pub k_r: Mat,
+    pub p: Mat,
+    pub u: Mat,
+    pub c1: Mat,
+    pub c2: Mat,
+    pub c3: Mat,
+    pub gamma_x: Mat,
+    pub gamma_r: Mat,
+    pub gamma_omega: Mat,
+    pub gamma_lambda: Mat,
+    pub lambda_hat0: Mat,
     pub theta_max: Option<V>,
 }
 
-/// Interleaves one parameter of the cases; lanes past the last case repeat
-/// it (their results are dropped).
-fn interleave<T>(cases: &[&T], get: impl Fn(&T) -> &[f64]) -> Vec<V> {
-    let len = get(cases[0]).len();
-    let mut out = vec![[0.0; L]; len];
+/// Interleaves one parameter of the cases (at most [`MAX_ENTRIES`] values,
+/// as the lane key guarantees); lanes past the last case repeat it (their
+/// results are dropped).
+fn interleave<T>(cases: &[&T], get: impl Fn(&T) -> &[f64]) -> Mat {
+    let mut out = [[0.0; L]; MAX_ENTRIES];
     for l in 0..L {
         let src = get(cases[l.min(cases.len() - 1)]);
+        debug_assert!(src.len() <= MAX_ENTRIES);
         for (o, s) in out.iter_mut().zip(src) {
             o[l] = *s;
         }

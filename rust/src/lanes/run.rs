@@ -4,9 +4,9 @@
 //! indices become NaN; the other lanes go on (the marked one keeps being
 //! integrated, branch-free, and its sums are discarded).
 
-use super::kernel::{Sizes, Stages};
-use super::ops::matvec;
-use super::params::LaneLoop;
+use super::kernel::{Sizes, Stages, MAX_LEN};
+use super::ops::{matvec, splat};
+use super::params::{LaneLoop, Mat, MAX_ENTRIES};
 use super::{L, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
@@ -15,31 +15,38 @@ use crate::plant::PlantModel;
 use crate::simulate::{check_command, Hold, RunOptions};
 use crate::sweep::{CaseIndices, ErrorSignal};
 
-/// The sweep's running sums (`sweep::Accumulator`), per output and lane.
+/// The sweep's running sums of one tracked output (`sweep::Accumulator`), per lane.
+#[derive(Clone, Copy, Default)]
+struct OutputSums {
+    sum_abs: V,
+    sum_sq: V,
+    itae: V,
+    max_abs: V,
+    prev_tae: V,
+}
+
+/// The running sums of every tracked output, in fixed arrays (at most
+/// [`MAX_ENTRIES`] outputs, as the lane key guarantees) so the sample's loops
+/// compile to a few vector operations per output with no length to check.
 struct LaneSums {
     count: usize,
-    sum_abs: Vec<V>,
-    sum_sq: Vec<V>,
-    itae: Vec<V>,
-    max_abs: Vec<V>,
-    prev_tae: Vec<V>,
-    /// Tracked outputs y and the reference model's h(xₘ).
-    out: Vec<V>,
-    out_m: Vec<V>,
+    ny: usize,
+    per_output: [OutputSums; MAX_ENTRIES],
+    /// Tracked outputs y and what they are compared with: r, or the
+    /// reference model's h(xₘ).
+    out: Mat,
+    target: Mat,
 }
 
 impl LaneSums {
     fn new(ny: usize) -> Self {
-        let z = || vec![[0.0; L]; ny];
+        debug_assert!(ny <= MAX_ENTRIES);
         LaneSums {
             count: 0,
-            sum_abs: z(),
-            sum_sq: z(),
-            itae: z(),
-            max_abs: z(),
-            prev_tae: z(),
-            out: z(),
-            out_m: z(),
+            ny,
+            per_output: [OutputSums::default(); MAX_ENTRIES],
+            out: [[0.0; L]; MAX_ENTRIES],
+            target: [[0.0; L]; MAX_ENTRIES],
         }
     }
 }
@@ -63,7 +70,11 @@ impl Observe<'_> {
         }
     }
 
-    /// Sample k at time t with command r_k (`Accumulator::observe`).
+    /// Sample k at time t with command r_k (`Accumulator::observe`): the
+    /// same operations in the same order, lane by lane. The running maximum
+    /// is `if e > max`, which is `f64::max` here: e is finite in every lane
+    /// still running (a lane with a non-finite state was marked diverged
+    /// before this sample, and its sums are dropped).
     #[inline(always)]
     fn sample<const N: usize, const M: usize>(
         &self,
@@ -73,42 +84,57 @@ impl Observe<'_> {
         y: &[V],
         r: &[f64],
     ) {
+        let ny = acc.ny;
         self.outputs::<N>(&y[..N], &mut acc.out);
-        if self.signal == ErrorSignal::Reference {
-            self.outputs::<N>(&y[N + M..2 * N + M], &mut acc.out_m);
+        match self.signal {
+            ErrorSignal::Command => {
+                for (target, r) in acc.target[..ny].iter_mut().zip(&r[..ny]) {
+                    *target = splat(*r);
+                }
+            }
+            ErrorSignal::Reference => self.outputs::<N>(&y[N + M..2 * N + M], &mut acc.target),
         }
-        for i in 0..self.lp.key.ny {
+        let half_dt = 0.5 * self.dt;
+        let rows = acc.per_output[..ny]
+            .iter_mut()
+            .zip(&acc.out[..ny])
+            .zip(&acc.target[..ny])
+            .zip(&self.scale[..ny]);
+        for (((s, out), target), scale) in rows {
             for l in 0..L {
-                let target = match self.signal {
-                    ErrorSignal::Command => r[i],
-                    ErrorSignal::Reference => acc.out_m[i][l],
-                };
-                let e = ((acc.out[i][l] - target) * self.scale[i]).abs();
-                acc.sum_abs[i][l] += e;
-                acc.sum_sq[i][l] += e * e;
-                acc.max_abs[i][l] = acc.max_abs[i][l].max(e);
+                let e = ((out[l] - target[l]) * scale).abs();
+                s.sum_abs[l] += e;
+                s.sum_sq[l] += e * e;
+                s.max_abs[l] = if e > s.max_abs[l] { e } else { s.max_abs[l] };
                 let tae = t * e;
                 if k > 0 {
-                    acc.itae[i][l] += 0.5 * self.dt * (acc.prev_tae[i][l] + tae);
+                    s.itae[l] += half_dt * (s.prev_tae[l] + tae);
                 }
-                acc.prev_tae[i][l] = tae;
+                s.prev_tae[l] = tae;
             }
         }
         acc.count += 1;
     }
 }
 
-/// Lanes whose state is not finite or is past `bound` (`check_state`).
+/// Lanes whose state is not finite or is past `bound` (`check_state`; the
+/// bound is finite). Kept as two per-lane numbers, the largest |entry| and a
+/// sum of v·0 (NaN once an entry is ±∞ or NaN, else 0), so the pass is a few
+/// vector operations per entry: a per-lane flag of booleans made LLVM
+/// vectorise across entries instead, with a shuffle per entry.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // the NaN-catching negation is the point
 fn outside(y: &[V], bound: f64) -> [bool; L] {
-    let mut bad = [false; L];
+    let mut largest = [0.0; L];
+    let mut nonfinite = [0.0; L];
     for v in y {
         for l in 0..L {
-            bad[l] |= !(v[l].abs() <= bound);
+            let a = v[l].abs();
+            largest[l] = if a > largest[l] { a } else { largest[l] };
+            nonfinite[l] += v[l] * 0.0;
         }
     }
-    bad
+    std::array::from_fn(|l| !(largest[l] <= bound) || nonfinite[l] != 0.0)
 }
 
 /// The initial state of every lane, from each case's own `initial_state`
@@ -117,12 +143,12 @@ fn initial_state<C: ControlLaw, P: PlantModel>(
     cases: &[&ClosedLoop<C, P>],
     x0: &[f64],
     len: usize,
-) -> Result<Vec<V>> {
-    let mut y = vec![[0.0; L]; len];
+) -> Result<[V; MAX_LEN]> {
+    let mut y = [[0.0; L]; MAX_LEN];
     let mut one = vec![0.0; len];
     for l in 0..L {
         cases[l.min(cases.len() - 1)].initial_state(x0, &mut one)?;
-        for (yi, v) in y.iter_mut().zip(&one) {
+        for (yi, v) in y[..len].iter_mut().zip(&one) {
             yi[l] = *v;
         }
     }
@@ -155,7 +181,7 @@ pub fn run_lanes<
     opts.validate()?;
     let _flush = crate::denormals::FlushDenormals::new();
     let steps = check_command(r, Q)?;
-    let mut stages = Stages::new(len);
+    let mut stages = Stages::new();
     let obs = Observe {
         lp,
         scale,
@@ -183,7 +209,7 @@ pub fn run_lanes<
             Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in0, &in0]),
         }
         let t = (k + 1) as f64 * dt;
-        let bad = outside(&y, opts.divergence_bound);
+        let bad = outside(&y[..len], opts.divergence_bound);
         if bad[..live].iter().any(|b| *b) {
             for l in 0..live {
                 if bad[l] && diverged[l].is_none() {
@@ -203,7 +229,7 @@ pub fn run_lanes<
 
 /// Lane l's indices (`Accumulator::finish`), or NaN and the divergence.
 fn finish(acc: &LaneSums, l: usize, dt: f64, diverged: Option<(usize, f64)>) -> CaseIndices {
-    let ny = acc.sum_abs.len();
+    let ny = acc.ny;
     if diverged.is_some() {
         let nan = vec![f64::NAN; ny];
         return CaseIndices {
@@ -216,13 +242,13 @@ fn finish(acc: &LaneSums, l: usize, dt: f64, diverged: Option<(usize, f64)>) -> 
         };
     }
     let c = acc.count as f64;
-    let col = |v: &[V]| -> Vec<f64> { v.iter().map(|x| x[l]).collect() };
+    let outs = &acc.per_output[..ny];
     CaseIndices {
-        mae: col(&acc.sum_abs).iter().map(|s| s / c).collect(),
-        rmse: col(&acc.sum_sq).iter().map(|s| (s / c).sqrt()).collect(),
-        iae: col(&acc.sum_abs).iter().map(|s| s * dt).collect(),
-        itae: col(&acc.itae),
-        max_abs: col(&acc.max_abs),
+        mae: outs.iter().map(|s| s.sum_abs[l] / c).collect(),
+        rmse: outs.iter().map(|s| (s.sum_sq[l] / c).sqrt()).collect(),
+        iae: outs.iter().map(|s| s.sum_abs[l] * dt).collect(),
+        itae: outs.iter().map(|s| s.itae[l]).collect(),
+        max_abs: outs.iter().map(|s| s.max_abs[l]).collect(),
         diverged: None,
     }
 }
