@@ -100,41 +100,56 @@ impl Observe<'_> {
             .zip(&acc.out[..ny])
             .zip(&acc.target[..ny])
             .zip(&self.scale[..ny]);
+        // The k > 0 test outside the lane loops: with it inside, LLVM kept
+        // the lanes scalar.
+        let trapezoid = k > 0;
         for (((s, out), target), scale) in rows {
+            let mut e = [0.0; L];
             for l in 0..L {
-                let e = ((out[l] - target[l]) * scale).abs();
-                s.sum_abs[l] += e;
-                s.sum_sq[l] += e * e;
-                s.max_abs[l] = if e > s.max_abs[l] { e } else { s.max_abs[l] };
-                let tae = t * e;
-                if k > 0 {
-                    s.itae[l] += half_dt * (s.prev_tae[l] + tae);
-                }
-                s.prev_tae[l] = tae;
+                e[l] = ((out[l] - target[l]) * scale).abs();
+                s.sum_abs[l] += e[l];
+                s.sum_sq[l] += e[l] * e[l];
+                s.max_abs[l] = if e[l] > s.max_abs[l] {
+                    e[l]
+                } else {
+                    s.max_abs[l]
+                };
             }
+            let mut tae = [0.0; L];
+            for l in 0..L {
+                tae[l] = t * e[l];
+            }
+            if trapezoid {
+                for l in 0..L {
+                    s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
+                }
+            }
+            s.prev_tae = tae;
         }
         acc.count += 1;
     }
 }
 
 /// Lanes whose state is not finite or is past `bound` (`check_state`; the
-/// bound is finite). Kept as two per-lane numbers, the largest |entry| and a
-/// sum of v·0 (NaN once an entry is ±∞ or NaN, else 0), so the pass is a few
-/// vector operations per entry: a per-lane flag of booleans made LLVM
-/// vectorise across entries instead, with a shuffle per entry.
+/// bound is finite). Kept as two per-lane numbers, the largest |entry| (one
+/// max instruction per entry; ±∞ makes it +∞, a NaN is skipped) and the sum
+/// of the |entries| (NaN once an entry is NaN; a sum of non-negative numbers
+/// that overflows is +∞, never NaN), so the pass is three vector operations
+/// per entry: a per-lane flag of booleans made LLVM vectorise across entries
+/// instead, with a shuffle per entry.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // the NaN-catching negation is the point
 fn outside(y: &[V], bound: f64) -> [bool; L] {
     let mut largest = [0.0; L];
-    let mut nonfinite = [0.0; L];
+    let mut total = [0.0; L];
     for v in y {
         for l in 0..L {
             let a = v[l].abs();
             largest[l] = if a > largest[l] { a } else { largest[l] };
-            nonfinite[l] += v[l] * 0.0;
+            total[l] += a;
         }
     }
-    std::array::from_fn(|l| !(largest[l] <= bound) || nonfinite[l] != 0.0)
+    std::array::from_fn(|l| !(largest[l] <= bound) || total[l].is_nan())
 }
 
 /// The initial state of every lane, from each case's own `initial_state`
@@ -199,14 +214,16 @@ pub fn run_lanes<
         opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
         in1.copy_from_slice(&r[(k + 1) * Q..(k + 2) * Q]);
+        let (r0, r1) = (in0.map(splat), in1.map(splat));
         match opts.hold {
             Hold::Linear => {
                 for j in 0..Q {
                     in_mid[j] = 0.5 * (in0[j] + in1[j]);
                 }
-                stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in_mid, &in1]);
+                let r_mid = in_mid.map(splat);
+                stages.step::<N, M, Q, F>(lp, &mut y, dt, [&r0, &r_mid, &r1]);
             }
-            Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in0, &in0]),
+            Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&r0, &r0, &r0]),
         }
         let t = (k + 1) as f64 * dt;
         let bad = outside(&y[..len], opts.divergence_bound);
@@ -250,5 +267,26 @@ fn finish(acc: &LaneSums, l: usize, dt: f64, diverged: Option<(usize, f64)>) -> 
         itae: outs.iter().map(|s| s.itae[l]).collect(),
         max_abs: outs.iter().map(|s| s.max_abs[l]).collect(),
         diverged: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outside_marks_non_finite_lanes_and_lanes_past_the_bound_only() {
+        // Lane 0 NaN, lane 1 -∞, lane 2 past the bound, lane 3 inside.
+        let y = [
+            [f64::NAN, 1.0, -2.5, 0.5],
+            [0.0, f64::NEG_INFINITY, 1.0, -2.0],
+        ];
+        assert_eq!(outside(&y, 2.0), [true, true, true, false]);
+        // Entries just inside a bound near f64::MAX: their sum overflows to
+        // +∞, which must not read as a non-finite state.
+        let big = 0.9 * f64::MAX;
+        let y = [[big; L], [-big; L], [big; L]];
+        assert_eq!(outside(&y, f64::MAX), [false; L]);
+        assert_eq!(outside(&y, 0.5 * f64::MAX), [true; L]);
     }
 }
