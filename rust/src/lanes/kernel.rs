@@ -6,7 +6,9 @@
 //! branch whose outcome differs between cases (a limit, the projection's
 //! test) becomes a per-lane select.
 
-use super::ops::{clamp, madd, matvec, matvec_add, matvec_t, outer, splat};
+use super::ops::{
+    clamp, madd, matvec, matvec_add, matvec_add_shared, matvec_shared, matvec_t, outer, splat,
+};
 use super::params::LaneLoop;
 use super::{L, LANE_SIZES, V};
 use crate::controller::{layout, AdaptiveKind, Parts};
@@ -72,7 +74,7 @@ impl LaneLoop {
     fn control<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         x: &[V],
-        r: &[V],
+        r: &[f64],
         c: &[V],
         om_x: &[V; M],
         v: &mut [V; M],
@@ -80,8 +82,8 @@ impl LaneLoop {
         let Parts(_, dk_x, dk_r, _, _) = layout(N, M, Q).parts(c);
         matvec::<F>(&self.k_x, M, N, x, v);
         matvec_add::<F>(dk_x, M, N, x, v);
-        matvec_add::<F>(&self.k_r, M, Q, r, v);
-        matvec_add::<F>(dk_r, M, Q, r, v);
+        matvec_add_shared::<F>(&self.k_r, M, Q, r, v);
+        matvec_add_shared::<F>(dk_r, M, Q, r, v);
         for (vj, oj) in v.iter_mut().zip(om_x) {
             for l in 0..L {
                 vj[l] -= oj[l];
@@ -140,14 +142,11 @@ impl LaneLoop {
         }
     }
 
-    /// The whole closed-loop derivative (`ClosedLoop::deriv_d`); the command r
-    /// is the same in every lane (splat once per step: the matrix-vector
-    /// products then see one kind of operand, which keeps LLVM's vectorising
-    /// across lanes).
+    /// The whole closed-loop derivative (`ClosedLoop::deriv_d`), r shared.
     #[inline(always)]
     pub fn deriv<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
-        r: &[V],
+        r: &[f64],
         y: &[V],
         dy: &mut [V],
     ) {
@@ -166,7 +165,7 @@ impl LaneLoop {
         self.control::<N, M, Q, F>(x, r, c, &om_x, &mut v);
         self.plant::<N, M, F>(x, u, &v, dx, du);
         matvec::<F>(&self.ref_am, N, N, xm, dxm);
-        matvec_add::<F>(&self.ref_bm, N, Q, r, dxm);
+        matvec_add_shared::<F>(&self.ref_bm, N, Q, r, dxm);
         self.law::<N, M, Q, F>(x, xm, r, &v, &om_x, c, dc);
     }
 
@@ -177,7 +176,7 @@ impl LaneLoop {
         &self,
         x: &[V],
         xm: &[V],
-        r: &[V],
+        r: &[f64],
         v: &[V; M],
         om_x: &[V; M],
         c: &[V],
@@ -221,7 +220,7 @@ impl LaneLoop {
                 }
             }
             matvec_add::<F>(dk_x, M, N, x, &mut tmp_m);
-            matvec_add::<F>(dk_r, M, Q, r, &mut tmp_m);
+            matvec_add_shared::<F>(dk_r, M, Q, r, &mut tmp_m);
             matvec_add::<F>(&self.c3, M, M, &tmp_m, &mut a1);
         }
         let predictor = self.key.kind == AdaptiveKind::Bomac;
@@ -253,7 +252,7 @@ impl LaneLoop {
         matvec_add::<F>(&self.b_c, N, M, &tmp_m, dxh);
         matvec::<F>(&self.gamma_x, N, N, x, &mut gx);
         outer(eps, &a1, M, &gx, N, dkx);
-        matvec::<F>(&self.gamma_r, Q, Q, r, &mut gr);
+        matvec_shared::<F>(&self.gamma_r, Q, Q, r, &mut gr);
         outer(eps, &a1, M, &gr, Q, dkr);
         let neg_eps = eps.map(|e| -e);
         if ocm {
@@ -307,7 +306,7 @@ impl Stages {
         lp: &LaneLoop,
         y: &mut [V],
         h: f64,
-        inputs: [&[V]; 3],
+        inputs: [&[f64]; 3],
     ) {
         let n = Sizes::<N, M, Q>::LEN;
         let (y, k1, k2, k3, k4, tmp) = (

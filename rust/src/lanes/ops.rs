@@ -61,6 +61,24 @@ pub fn matvec_add<const F: bool>(a: &[V], rows: usize, cols: usize, x: &[V], y: 
     }
 }
 
+/// y += A r for a vector r shared by the lanes (the command).
+#[inline(always)]
+pub fn matvec_add_shared<const F: bool>(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
+    let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
+    for (i, yi) in y.iter_mut().enumerate() {
+        add_to(yi, row_sum::<F>(a, i, cols, |j, _| r[j]));
+    }
+}
+
+/// y = A r for a shared vector r.
+#[inline(always)]
+pub fn matvec_shared<const F: bool>(a: &[V], rows: usize, cols: usize, r: &[f64], y: &mut [V]) {
+    let (a, r, y) = (&a[..rows * cols], &r[..cols], &mut y[..rows]);
+    for (i, yi) in y.iter_mut().enumerate() {
+        *yi = row_sum::<F>(a, i, cols, |j, _| r[j]);
+    }
+}
+
 /// y = Aᵀ x, A rows×cols.
 #[inline(always)]
 pub fn matvec_t<const F: bool>(a: &[V], rows: usize, cols: usize, x: &[V], y: &mut [V]) {

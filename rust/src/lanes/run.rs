@@ -214,16 +214,14 @@ pub fn run_lanes<
         opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
         in1.copy_from_slice(&r[(k + 1) * Q..(k + 2) * Q]);
-        let (r0, r1) = (in0.map(splat), in1.map(splat));
         match opts.hold {
             Hold::Linear => {
                 for j in 0..Q {
                     in_mid[j] = 0.5 * (in0[j] + in1[j]);
                 }
-                let r_mid = in_mid.map(splat);
-                stages.step::<N, M, Q, F>(lp, &mut y, dt, [&r0, &r_mid, &r1]);
+                stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in_mid, &in1]);
             }
-            Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&r0, &r0, &r0]),
+            Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in0, &in0]),
         }
         let t = (k + 1) as f64 * dt;
         let bad = outside(&y[..len], opts.divergence_bound);
