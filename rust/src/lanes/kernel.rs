@@ -276,6 +276,20 @@ impl LaneLoop {
     }
 }
 
+/// The closed-loop derivative of one kernel build ([`LaneLoop::deriv`]
+/// compiled for its instruction set), called by the RK4 step. The builds'
+/// implementations are not inlined into the step: its four stages then run
+/// one copy of the derivative's code, a quarter of the instructions the CPU
+/// must fetch and decode per step.
+pub trait Deriv {
+    fn deriv<const N: usize, const M: usize, const Q: usize>(
+        lp: &LaneLoop,
+        r: &[f64],
+        y: &[V],
+        dy: &mut [V],
+    );
+}
+
 /// RK4 stage buffers of one lane group, on the stack for the run.
 pub struct Stages {
     k1: [V; MAX_LEN],
@@ -301,7 +315,7 @@ impl Stages {
     /// One RK4 step of every lane (`Rk4::step`), then the position limits
     /// (`Stepper::after_step`).
     #[inline(always)]
-    pub fn step<const N: usize, const M: usize, const Q: usize, const F: bool>(
+    pub fn step<const N: usize, const M: usize, const Q: usize, const F: bool, D: Deriv>(
         &mut self,
         lp: &LaneLoop,
         y: &mut [V],
@@ -318,25 +332,25 @@ impl Stages {
             &mut self.tmp[..n],
         );
         let half = 0.5 * h;
-        lp.deriv::<N, M, Q, F>(inputs[0], y, k1);
+        D::deriv::<N, M, Q>(lp, inputs[0], y, k1);
         for i in 0..n {
             for l in 0..L {
                 tmp[i][l] = madd::<F>(half, k1[i][l], y[i][l]);
             }
         }
-        lp.deriv::<N, M, Q, F>(inputs[1], tmp, k2);
+        D::deriv::<N, M, Q>(lp, inputs[1], tmp, k2);
         for i in 0..n {
             for l in 0..L {
                 tmp[i][l] = madd::<F>(half, k2[i][l], y[i][l]);
             }
         }
-        lp.deriv::<N, M, Q, F>(inputs[1], tmp, k3);
+        D::deriv::<N, M, Q>(lp, inputs[1], tmp, k3);
         for i in 0..n {
             for l in 0..L {
                 tmp[i][l] = madd::<F>(h, k3[i][l], y[i][l]);
             }
         }
-        lp.deriv::<N, M, Q, F>(inputs[2], tmp, k4);
+        D::deriv::<N, M, Q>(lp, inputs[2], tmp, k4);
         let sixth = h / 6.0;
         for i in 0..n {
             for l in 0..L {

@@ -30,6 +30,7 @@ use crate::error::{BomacError, Result};
 use crate::plant::PlantModel;
 use crate::simulate::RunOptions;
 use crate::sweep::{CaseIndices, ErrorSignal};
+use kernel::Deriv;
 use params::LaneLoop;
 pub use params::{lane_key, LaneKey};
 
@@ -245,16 +246,77 @@ fn dispatch<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const 
 fn run_baseline<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q, false>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+    run::run_lanes::<C, P, N, M, Q, false, BaselineDeriv>(
+        a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
+    )
 }
 
-/// The same kernel compiled for AVX2 + FMA (it is all inlined into this).
+/// The derivative of the baseline build.
+struct BaselineDeriv;
+
+impl Deriv for BaselineDeriv {
+    #[inline(always)]
+    fn deriv<const N: usize, const M: usize, const Q: usize>(
+        lp: &LaneLoop,
+        r: &[f64],
+        y: &[V],
+        dy: &mut [V],
+    ) {
+        deriv_baseline::<N, M, Q>(lp, r, y, dy)
+    }
+}
+
+#[inline(never)]
+fn deriv_baseline<const N: usize, const M: usize, const Q: usize>(
+    lp: &LaneLoop,
+    r: &[f64],
+    y: &[V],
+    dy: &mut [V],
+) {
+    lp.deriv::<N, M, Q, false>(r, y, dy)
+}
+
+/// The same kernel compiled for AVX2 + FMA (all but the derivative is
+/// inlined into this).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q, true>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+    run::run_lanes::<C, P, N, M, Q, true, Avx2Deriv>(
+        a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
+    )
+}
+
+/// The derivative of the AVX2 build, reached only from [`run_avx2`].
+#[cfg(target_arch = "x86_64")]
+struct Avx2Deriv;
+
+#[cfg(target_arch = "x86_64")]
+impl Deriv for Avx2Deriv {
+    #[inline(always)]
+    fn deriv<const N: usize, const M: usize, const Q: usize>(
+        lp: &LaneLoop,
+        r: &[f64],
+        y: &[V],
+        dy: &mut [V],
+    ) {
+        // SAFETY: called only from `run_avx2`, which `run_group_on` reaches
+        // after checking that the CPU has these features.
+        unsafe { deriv_avx2::<N, M, Q>(lp, r, y, dy) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+fn deriv_avx2<const N: usize, const M: usize, const Q: usize>(
+    lp: &LaneLoop,
+    r: &[f64],
+    y: &[V],
+    dy: &mut [V],
+) {
+    lp.deriv::<N, M, Q, true>(r, y, dy)
 }
 
 /// The same kernel compiled for AVX-512F/VL (32 vector registers).
@@ -263,5 +325,38 @@ fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const 
 fn run_avx512<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q, true>(a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal)
+    run::run_lanes::<C, P, N, M, Q, true, Avx512Deriv>(
+        a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
+    )
+}
+
+/// The derivative of the AVX-512 build, reached only from [`run_avx512`].
+#[cfg(target_arch = "x86_64")]
+struct Avx512Deriv;
+
+#[cfg(target_arch = "x86_64")]
+impl Deriv for Avx512Deriv {
+    #[inline(always)]
+    fn deriv<const N: usize, const M: usize, const Q: usize>(
+        lp: &LaneLoop,
+        r: &[f64],
+        y: &[V],
+        dy: &mut [V],
+    ) {
+        // SAFETY: called only from `run_avx512`, which `run_group_on`
+        // reaches after checking that the CPU has these features.
+        unsafe { deriv_avx512::<N, M, Q>(lp, r, y, dy) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+#[inline(never)]
+fn deriv_avx512<const N: usize, const M: usize, const Q: usize>(
+    lp: &LaneLoop,
+    r: &[f64],
+    y: &[V],
+    dy: &mut [V],
+) {
+    lp.deriv::<N, M, Q, true>(r, y, dy)
 }

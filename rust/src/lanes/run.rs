@@ -4,7 +4,7 @@
 //! indices become NaN; the other lanes go on (the marked one keeps being
 //! integrated, branch-free, and its sums are discarded).
 
-use super::kernel::{Sizes, Stages, MAX_LEN};
+use super::kernel::{Deriv, Sizes, Stages, MAX_LEN};
 use super::ops::{matvec, splat};
 use super::params::{LaneLoop, Mat, MAX_ENTRIES};
 use super::{L, V};
@@ -181,6 +181,7 @@ pub fn run_lanes<
     const M: usize,
     const Q: usize,
     const F: bool,
+    D: Deriv,
 >(
     lp: &LaneLoop,
     cases: &[&ClosedLoop<C, P>],
@@ -219,9 +220,9 @@ pub fn run_lanes<
                 for j in 0..Q {
                     in_mid[j] = 0.5 * (in0[j] + in1[j]);
                 }
-                stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in_mid, &in1]);
+                stages.step::<N, M, Q, F, D>(lp, &mut y, dt, [&in0, &in_mid, &in1]);
             }
-            Hold::Zero => stages.step::<N, M, Q, F>(lp, &mut y, dt, [&in0, &in0, &in0]),
+            Hold::Zero => stages.step::<N, M, Q, F, D>(lp, &mut y, dt, [&in0, &in0, &in0]),
         }
         let t = (k + 1) as f64 * dt;
         let bad = outside(&y[..len], opts.divergence_bound);
