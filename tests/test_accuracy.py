@@ -89,8 +89,12 @@ def test_every_recorded_signal_is_estimated(paper):
     thin = bomac.estimate_error(case.plant, case.controller, case.r, case.dt, record_every=10)
     assert set(full.signals) >= {"x", "u", "v", "x_hat", "dK_x", "Omega_P", "Lambda_hat", "y"}
     assert full.signals["dK_x"].shape == (2, 2) and full.signals["y"].shape == (2,)
-    # y = x here, so the normalised y error times the design values is the output error.
-    assert np.array_equal(full.signals["y"] * case.design_x, full.output_error)
+    # y = x here, so the normalised y error times the design values is the
+    # output error: the same three factors multiplied in another order, so
+    # equal within two roundings.
+    np.testing.assert_allclose(
+        full.signals["y"] * case.design_x, full.output_error, rtol=4 * np.finfo(float).eps
+    )
     # Every 10th sample is a subset of the samples: no larger, and on the 10 ms grid.
     assert np.all(thin.output_error <= full.output_error)
     assert np.allclose(thin.t_worst / 0.01, np.round(thin.t_worst / 0.01))

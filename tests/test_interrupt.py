@@ -22,7 +22,7 @@ SCRIPT = textwrap.dedent("""
         r = np.zeros((3_500_001, 2))
         bomac.simulate(case.plant, case.controller, r, dt=1e-3, record_every=1000)
     def long_sweep(chunk_size):
-        r = np.zeros((200_001, 2))
+        r = np.zeros((2_000_001, 2))
         bomac.sweep(case.plant, case.controller, r, 1e-3, progress=False, workers=2,
                     grid={"controller.gamma": np.linspace(0, 0.01, 40)},
                     chunk_size=chunk_size)
@@ -30,7 +30,7 @@ SCRIPT = textwrap.dedent("""
         # Executor threads get no signal: the chunks running there must stop
         # too, or leaving the with-block waits for them.
         from concurrent.futures import ThreadPoolExecutor
-        r = np.zeros((200_001, 2))
+        r = np.zeros((2_000_001, 2))
         with ThreadPoolExecutor(2) as ex:
             bomac.sweep(case.plant, case.controller, r, 1e-3, progress=False, workers=1,
                         grid={"controller.gamma": np.linspace(0, 0.01, 40)},
@@ -77,7 +77,7 @@ def test_sigint_stops_a_long_run_promptly(what):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     word, seconds = out.stdout.split()
-    # Uninterrupted, these take ~1 s (simulate), 4-10 s (sweeps, monte_carlo) and
-    # over a minute (reproduce) on this machine.
+    # Uninterrupted, these take ~1 s (simulate), 4-10 s (sweeps: 40 missions of
+    # 2,000 s; monte_carlo) and over a minute (reproduce) on this machine.
     assert word == "interrupted", out.stdout
     assert float(seconds) < 0.5

@@ -5,8 +5,13 @@ preset run, and the design matrices, against digests committed in
 A refactor must leave these unchanged. A change that is meant to alter a
 result (a new default, a corrected equation) regenerates the file with
 ``python tests/test_pinned_results.py --write`` and says why in its commit.
-The digests are of the float64 bytes, so they hold on any IEEE-754 machine
-running the same code (the core uses no run-time-dispatched FMA on this path).
+The digests are of the float64 bytes. The Rust core uses no run-time-dispatched
+FMA on this path, but the design does not round alike on every CPU: NumPy's and
+SciPy's OpenBLAS pick their kernels at run time, and the pseudo-inverse behind
+A_P and B⁺ rounds differently with the AVX-512 kernels than with the AVX2 ones
+(the last bits of A_P and B_pinv, then every run downstream). So there is one
+golden file per kernel family, ``paper_case.json`` for CPUs with AVX-512F and
+``paper_case_avx2.json`` for the others, each written on such a machine.
 """
 
 from __future__ import annotations
@@ -24,7 +29,21 @@ from bomac import presets
 from bomac.metrics import result_indices
 from bomac.results import ARRAY_FIELDS
 
-GOLDEN = Path(__file__).resolve().parent / "golden" / "paper_case.json"
+GOLDEN_DIR = Path(__file__).resolve().parent / "golden"
+
+
+def _golden_file() -> Path:
+    """This CPU's golden file: the BLAS kernel family follows AVX-512F."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__
+    except ImportError:  # NumPy 1.x
+        from numpy.core._multiarray_umath import __cpu_features__
+    return GOLDEN_DIR / (
+        "paper_case.json" if __cpu_features__.get("AVX512F") else "paper_case_avx2.json"
+    )
+
+
+GOLDEN = _golden_file()
 LINEAR_CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
 DESIGN_FIELDS = ("A_P", "B_P", "K_x", "K_r", "P", "U", "B_pinv")
 
@@ -107,6 +126,6 @@ def test_every_pinned_run_is_still_a_preset():
 if __name__ == "__main__":
     if sys.argv[1:] != ["--write"]:
         sys.exit("usage: python tests/test_pinned_results.py --write")
-    GOLDEN.parent.mkdir(exist_ok=True)
+    GOLDEN_DIR.mkdir(exist_ok=True)
     GOLDEN.write_text(json.dumps(compute(), indent=1, sort_keys=True) + "\n")
     print(f"wrote {GOLDEN}")
