@@ -276,87 +276,66 @@ fn deriv_baseline<const N: usize, const M: usize, const Q: usize>(
     lp.deriv::<N, M, Q, false>(r, y, dy)
 }
 
-/// The same kernel compiled for AVX2 + FMA (all but the derivative is
-/// inlined into this).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn run_avx2<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
-    a: &Args<'_, C, P>,
-) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q, true, Avx2Deriv>(
-        a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
-    )
+/// A wider build of the kernel: `$run` compiled with `$features` (all but
+/// the derivative is inlined into it), and its derivative `$deriv`, compiled
+/// with the same features and reached through `$marker` only from `$run`.
+macro_rules! x86_build {
+    ($(#[$doc:meta])* $run:ident, $marker:ident, $deriv:ident, $features:literal) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        fn $run<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
+            a: &Args<'_, C, P>,
+        ) -> Result<Vec<CaseIndices>> {
+            run::run_lanes::<C, P, N, M, Q, true, $marker>(
+                a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
+            )
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        struct $marker;
+
+        #[cfg(target_arch = "x86_64")]
+        impl Deriv for $marker {
+            #[inline(always)]
+            fn deriv<const N: usize, const M: usize, const Q: usize>(
+                lp: &LaneLoop,
+                r: &[f64],
+                y: &[V],
+                dy: &mut [V],
+            ) {
+                // SAFETY: called only from the run function of this build,
+                // which `run_group_on` reaches after checking that the CPU
+                // has these features.
+                unsafe { $deriv::<N, M, Q>(lp, r, y, dy) }
+            }
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        #[inline(never)]
+        fn $deriv<const N: usize, const M: usize, const Q: usize>(
+            lp: &LaneLoop,
+            r: &[f64],
+            y: &[V],
+            dy: &mut [V],
+        ) {
+            lp.deriv::<N, M, Q, true>(r, y, dy)
+        }
+    };
 }
 
-/// The derivative of the AVX2 build, reached only from [`run_avx2`].
-#[cfg(target_arch = "x86_64")]
-struct Avx2Deriv;
-
-#[cfg(target_arch = "x86_64")]
-impl Deriv for Avx2Deriv {
-    #[inline(always)]
-    fn deriv<const N: usize, const M: usize, const Q: usize>(
-        lp: &LaneLoop,
-        r: &[f64],
-        y: &[V],
-        dy: &mut [V],
-    ) {
-        // SAFETY: called only from `run_avx2`, which `run_group_on` reaches
-        // after checking that the CPU has these features.
-        unsafe { deriv_avx2::<N, M, Q>(lp, r, y, dy) }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline(never)]
-fn deriv_avx2<const N: usize, const M: usize, const Q: usize>(
-    lp: &LaneLoop,
-    r: &[f64],
-    y: &[V],
-    dy: &mut [V],
-) {
-    lp.deriv::<N, M, Q, true>(r, y, dy)
-}
-
-/// The same kernel compiled for AVX-512F/VL (32 vector registers).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-fn run_avx512<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
-    a: &Args<'_, C, P>,
-) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q, true, Avx512Deriv>(
-        a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
-    )
-}
-
-/// The derivative of the AVX-512 build, reached only from [`run_avx512`].
-#[cfg(target_arch = "x86_64")]
-struct Avx512Deriv;
-
-#[cfg(target_arch = "x86_64")]
-impl Deriv for Avx512Deriv {
-    #[inline(always)]
-    fn deriv<const N: usize, const M: usize, const Q: usize>(
-        lp: &LaneLoop,
-        r: &[f64],
-        y: &[V],
-        dy: &mut [V],
-    ) {
-        // SAFETY: called only from `run_avx512`, which `run_group_on`
-        // reaches after checking that the CPU has these features.
-        unsafe { deriv_avx512::<N, M, Q>(lp, r, y, dy) }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-#[inline(never)]
-fn deriv_avx512<const N: usize, const M: usize, const Q: usize>(
-    lp: &LaneLoop,
-    r: &[f64],
-    y: &[V],
-    dy: &mut [V],
-) {
-    lp.deriv::<N, M, Q, true>(r, y, dy)
-}
+x86_build!(
+    /// The same kernel compiled for AVX2 + FMA.
+    run_avx2,
+    Avx2Deriv,
+    deriv_avx2,
+    "avx2,fma"
+);
+x86_build!(
+    /// The same kernel compiled for AVX-512F/VL (32 vector registers).
+    run_avx512,
+    Avx512Deriv,
+    deriv_avx512,
+    "avx512f,avx512vl,avx2,fma"
+);
