@@ -41,6 +41,9 @@ def examples(n: int) -> int:
 
 SETTINGS = dict(
     deadline=None,
+    # CI draws the same examples every run (a submission is not failed by a
+    # new draw); a fuzzing run (BOMAC_PROPERTY_SCALE set) draws fresh ones.
+    derandomize="BOMAC_PROPERTY_SCALE" not in os.environ,
     suppress_health_check=[
         HealthCheck.too_slow,
         HealthCheck.data_too_large,
