@@ -47,6 +47,11 @@ pub struct ClosedLoop<C, P = LinearPlant> {
     pub law: C,
     pub layout: StateLayout,
     v: Vec<f64>,
+    /// The command after limit protection, the command the actuator
+    /// achieved, and their difference from v (the hedge's input).
+    v_prot: Vec<f64>,
+    v_ach: Vec<f64>,
+    dv: Vec<f64>,
     scratch: Vec<f64>,
     /// Sensor noise held over the current step (zeros without noise).
     noise_now: Vec<f64>,
@@ -82,6 +87,9 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
             law,
             layout,
             v: vec![0.0; m],
+            v_prot: vec![0.0; m],
+            v_ach: vec![0.0; m],
+            dv: vec![0.0; m],
             scratch: vec![0.0; m],
             noise_now: vec![0.0; n],
             x_meas: vec![0.0; n],
@@ -150,10 +158,28 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
         let (dxm, dc) = drest.split_at_mut(n);
         let xs = measured(self.has_noise, &x[..n], &self.noise_now, &mut self.x_meas);
         self.law.control(d, xs, r, c, &mut self.v);
+        let v_plant: &[f64] = if self.plant.protection.is_some() {
+            self.plant.protect(&self.v[..m], &mut self.v_prot[..m]);
+            &self.v_prot
+        } else {
+            &self.v
+        };
         self.plant
-            .deriv(t, n, m, x, u, &self.v, dist, &mut self.scratch, dx, du);
+            .deriv(t, n, m, x, u, v_plant, dist, &mut self.scratch, dx, du);
         self.reference.deriv(n, q, xm, r, dxm);
-        self.law.derivative(d, xs, xm, r, &self.v, c, dc);
+        if self.plant.hedged() {
+            // Pseudo-control hedging: the reference model moves by the law's
+            // own estimate of what the limits took, and the law adapts on
+            // the command the actuator achieved (docs/theory.md).
+            self.plant.achieved(u, du, v_plant, &mut self.v_ach);
+            for j in 0..m {
+                self.dv[j] = self.v[j] - self.v_ach[j];
+            }
+            self.law.hedge(d, c, &self.dv, dxm);
+            self.law.derivative(d, xs, xm, r, &self.v_ach, c, dc);
+        } else {
+            self.law.derivative(d, xs, xm, r, &self.v, c, dc);
+        }
     }
 }
 
@@ -212,6 +238,8 @@ pub struct Stepper<C, P = LinearPlant> {
     noise_prev: Vec<f64>,
     rk4: Rk4,
     rng: Rng,
+    /// Whether the limit protection's frame is that of the current state.
+    frame_fresh: bool,
 }
 
 impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
@@ -227,6 +255,7 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
             noise_prev: vec![0.0; n],
             rk4: Rk4::new(len),
             rng: Rng::new(seed),
+            frame_fresh: false,
         };
         s.reset(x0)?;
         Ok(s)
@@ -236,14 +265,28 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
     pub fn reset(&mut self, x0: &[f64]) -> Result<()> {
         self.cl.initial_state(x0, &mut self.y)?;
         self.steps = 0;
+        self.frame_fresh = false;
         self.rng = Rng::new(self.cl.plant.noise.as_ref().map_or(0, |s| s.seed));
         self.cl.draw_noise(&mut self.rng);
         Ok(())
     }
 
+    /// The limit protection's frame at the current state (once per state:
+    /// a step and the sample before it share it).
+    pub fn refresh_frame(&mut self) {
+        if self.frame_fresh || self.cl.plant.protection.is_none() {
+            return;
+        }
+        let l = self.cl.layout;
+        let (x, u) = (&self.y[l.x..l.u], &self.y[l.u..l.xm]);
+        self.cl.plant.refresh_protection(x, u);
+        self.frame_fresh = true;
+    }
+
     /// One RK4 step of length h with the command at the start, middle and end.
     #[inline]
     pub fn step(&mut self, h: f64, inputs: [&[f64]; 3]) {
+        self.refresh_frame();
         let l = self.cl.layout;
         let t = self.time(h);
         with_dims!((l.n, l.m, l.q), d => {
@@ -268,6 +311,7 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
     /// up to one step's travel), then the noise of the next step.
     fn after_step(&mut self) {
         self.steps += 1;
+        self.frame_fresh = false;
         if let Some(lim) = &self.cl.plant.limits {
             let l = self.cl.layout;
             for i in 0..l.m {
@@ -283,6 +327,7 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
     /// One RK4 step at an explicit size type (tests compare the fixed-size and
     /// dynamic paths through this).
     pub fn step_with<D: Dims>(&mut self, d: D, h: f64, inputs: [&[f64]; 3]) {
+        self.refresh_frame();
         let t = self.time(h);
         let mut sys = SizedLoop {
             d,
@@ -312,6 +357,7 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
             .map_err(|reason| self.take_plant_failure().unwrap_or(reason));
         if checked.is_err() {
             self.steps -= 1;
+            self.frame_fresh = false;
             self.y.copy_from_slice(&self.y_prev);
             self.cl.noise_now.copy_from_slice(&self.noise_prev);
             self.rng.clone_from(&self.rng_prev);

@@ -3,9 +3,11 @@
 pub mod any;
 pub mod linear;
 pub mod model;
+pub mod protection;
 pub use any::{AnyPlant, SharedModel};
 pub use linear::LinearPlant;
 pub use model::PlantModel;
+pub use protection::{Protection, Regulator, Schedule, Side};
 
 use crate::error::{BomacError, Result};
 use crate::linalg::{matvec, matvec_add};
@@ -39,6 +41,11 @@ pub struct Plant<P = LinearPlant> {
     pub(crate) noise: Option<SensorNoise>,
     /// εₜMₜ (m×m).
     pub(crate) act: Vec<f64>,
+    /// (εₜMₜ)⁻¹, to recover the command the actuator achieved from u̇ (the
+    /// hedge of docs/theory.md, "Limit protection").
+    pub(crate) act_inv: Vec<f64>,
+    /// Limit protection between the controller and the actuator.
+    pub(crate) protection: Option<Protection>,
     /// ẋ = f(t, x, u) and the outputs.
     pub dynamics: P,
 }
@@ -175,6 +182,12 @@ impl<P: PlantModel> Plant<P> {
             limits: a.limits.clone(),
             noise: a.noise.clone(),
             act: crate::linalg::to_row_major(&(&a.m * a.eps)),
+            act_inv: crate::linalg::to_row_major(
+                &(&a.m * a.eps)
+                    .try_inverse()
+                    .ok_or_else(|| BomacError::invalid("M", "is singular"))?,
+            ),
+            protection: None,
             dynamics,
         })
     }
@@ -187,7 +200,73 @@ impl<P: PlantModel> Plant<P> {
             limits: self.limits,
             noise: self.noise,
             act: self.act,
+            act_inv: self.act_inv,
+            protection: self.protection,
             dynamics: f(self.dynamics),
+        }
+    }
+
+    /// Puts limit protection between the controller and the actuator (its
+    /// limiters checked against this plant's inputs and monitored outputs).
+    pub fn set_protection(&mut self, p: Option<Protection>) -> Result<()> {
+        if let Some(p) = &p {
+            let (m, nz) = (self.m, self.dynamics.n_monitored());
+            if p.lo.len() != m || p.z.len() != nz {
+                return Err(BomacError::invalid(
+                    "protection",
+                    format!(
+                        "built for {} inputs and {} monitored outputs, the plant has {m} and {nz}",
+                        p.lo.len(),
+                        p.z.len()
+                    ),
+                ));
+            }
+        }
+        self.protection = p;
+        Ok(())
+    }
+
+    /// The limit protection, if any.
+    pub fn protection(&self) -> Option<&Protection> {
+        self.protection.as_ref()
+    }
+
+    /// Whether the adaptive law is hedged against what the limits take.
+    #[inline(always)]
+    pub(crate) fn hedged(&self) -> bool {
+        self.protection.as_ref().is_some_and(|p| p.hedge)
+    }
+
+    /// A new control frame: the limiters' bounds from the monitored outputs
+    /// at (x, u).
+    pub(crate) fn refresh_protection(&mut self, x: &[f64], u: &[f64]) {
+        if let Some(p) = &mut self.protection {
+            self.dynamics.monitored(x, u, &mut p.z);
+            p.update(u);
+        }
+    }
+
+    /// The command after protection (a copy of v without it).
+    #[inline(always)]
+    pub(crate) fn protect(&self, v: &[f64], out: &mut [f64]) {
+        match &self.protection {
+            Some(p) => p.apply(v, out),
+            None => out.copy_from_slice(v),
+        }
+    }
+
+    /// The command the actuator achieved: v_a = u − (εₜMₜ)⁻¹u̇, which is the
+    /// protected command itself unless a position or rate limit acted.
+    #[inline(always)]
+    pub(crate) fn achieved(&self, u: &[f64], du: &[f64], v_prot: &[f64], out: &mut [f64]) {
+        let m = self.m;
+        if self.limits.is_none() {
+            out[..m].copy_from_slice(&v_prot[..m]);
+            return;
+        }
+        crate::linalg::matvec(&self.act_inv, m, m, &du[..m], &mut out[..m]);
+        for i in 0..m {
+            out[i] = u[i] - out[i];
         }
     }
 

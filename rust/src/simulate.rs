@@ -272,6 +272,7 @@ fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     v: &[f64],
     r: &[f64],
 ) {
+    stepper.refresh_frame();
     outs.fill(stepper, O::NEEDS_MONITORED);
     obs.observe(
         &stepper.cl.law,
@@ -321,6 +322,11 @@ pub struct Recording {
     pub u_at_limit: Vec<bool>,
     /// Per channel: the actuator rate limited.
     pub u_rate_limited: Vec<bool>,
+    /// The command after limit protection (v itself without protection).
+    pub v_applied: Vec<f64>,
+    /// Per channel: the limiter that owns the command
+    /// ([`crate::plant::protection::CONTROLLER`] for the controller).
+    pub limiter: Vec<i32>,
 }
 
 /// What a [`Recorder`] records per sample: states, inputs, commands,
@@ -365,7 +371,7 @@ impl Recorder {
             return Err(BomacError::invalid("record_every", "must be >= 1"));
         }
         let cap = steps / every + 1;
-        let widths = 1 + 6 * n + 2 * m + m * n + m * q + n * m + m * m + 2 * ny + nz;
+        let widths = 1 + 6 * n + 4 * m + m * n + m * q + n * m + m * m + 2 * ny + nz;
         let too_big = || {
             let gib = (cap as f64) * (widths as f64) * 8.0 / (1u64 << 30) as f64;
             BomacError::invalid(
@@ -381,6 +387,13 @@ impl Recorder {
             let mut v = Vec::new();
             v.try_reserve_exact(len).map_err(|_| too_big())?;
             v.resize(len, 0.0);
+            Ok(v)
+        };
+        let owners = || -> Result<Vec<i32>> {
+            let len = cap.checked_mul(m).ok_or_else(too_big)?;
+            let mut v = Vec::new();
+            v.try_reserve_exact(len).map_err(|_| too_big())?;
+            v.resize(len, crate::plant::protection::CONTROLLER);
             Ok(v)
         };
         let flags = || -> Result<Vec<bool>> {
@@ -415,6 +428,8 @@ impl Recorder {
                 z: zeros(nz)?,
                 u_at_limit: flags()?,
                 u_rate_limited: flags()?,
+                v_applied: zeros(m)?,
+                limiter: owners()?,
             },
             every,
         })
@@ -448,6 +463,13 @@ impl Recorder {
             &mut rec.u_rate_limited[i * m..(i + 1) * m],
         );
         put(&mut rec.v, i, m, s.v);
+        let applied = &mut rec.v_applied[i * m..(i + 1) * m];
+        s.plant.protect(s.v, applied);
+        if let Some(p) = s.plant.protection() {
+            for j in 0..m {
+                rec.limiter[i * m + j] = p.owner(j, s.v[j]);
+            }
+        }
         put(&mut rec.x_m, i, n, xm);
         put(&mut rec.y, i, rec.ny, s.out);
         put(&mut rec.y_m, i, rec.ny, s.out_m);

@@ -227,7 +227,7 @@ fn full_thrust_to_idle_and_back_at_three_conditions() {
         let idle_u = (idle.op.fuel - full.op.fuel) / 1.144;
         let mut plant = EnginePlant::at_trim(e.clone(), full);
         let mut rk = Rk4::new(2);
-        let (dt, mut x, mut z) = (1e-3, [0.0; 2], [0.0; 4]);
+        let (dt, mut x, mut z) = (1e-3, [0.0; 2], [0.0; bomac::engine::plant::N_MONITORED]);
         let mut t4_max = 0.0f64;
         for k in 0..30_000 {
             let t = k as f64 * dt;
@@ -404,7 +404,7 @@ fn isa_and_ram_match_closed_forms() {
 fn derivative_allocates_nothing_after_the_first_call() {
     let mut plant = sls_plant();
     let mut dx = [0.0; 2];
-    let mut z = [0.0; 4];
+    let mut z = [0.0; bomac::engine::plant::N_MONITORED];
     plant.derivative(0.0, &[0.0; 2], &[0.0; 2], &mut dx);
     let allocated = common::allocations_in(|| {
         for k in 0..2000 {

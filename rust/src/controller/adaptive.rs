@@ -435,6 +435,24 @@ impl ControlLaw for AdaptiveLaw {
         }
     }
 
+    /// ẋₘ −= ε B_c Λ̂ Δv: the law's model of the input effect, (16) and (25)
+    /// for BOMAL and OCM (Λ̂ ≡ sgnΛ there), B for MRAC (ε = 1, Λ̂ = I).
+    #[inline(always)]
+    fn hedge<D: Dims>(&self, d: D, c: &[f64], dv: &[f64], dxm: &mut [f64]) {
+        let (n, m, q) = (d.n(), d.m(), d.q());
+        let Parts(_, _, _, _, lam) = layout(n, m, q).parts(c);
+        for j in 0..m {
+            let mut lam_dv = 0.0;
+            for k in 0..m {
+                lam_dv += lam[j * m + k] * dv[k];
+            }
+            let effect = self.eps * lam_dv;
+            for i in 0..n {
+                dxm[i] -= self.b_c[i * m + j] * effect;
+            }
+        }
+    }
+
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
         let Parts(x_hat, dk_x, dk_r, omega_p, lambda_hat) = layout(self.n, self.m, self.q).parts(c);
         Some(AdaptiveView {

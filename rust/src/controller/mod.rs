@@ -47,6 +47,11 @@ pub trait ControlLaw: Send {
         c: &[f64],
         dc: &mut [f64],
     );
+    /// Pseudo-control hedging: subtracts from the reference model's ẋₘ the
+    /// law's own estimate of the effect of `dv`, the part of the command the
+    /// limits took (docs/theory.md, "Limit protection"). Laws without a
+    /// model of the input effect leave ẋₘ alone.
+    fn hedge<D: Dims>(&self, _d: D, _c: &[f64], _dv: &[f64], _dxm: &mut [f64]) {}
     /// The adaptive parameters, for controllers that have them.
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
     /// The law as an [`AdaptiveLaw`], if it is one: sweeps integrate those
@@ -102,6 +107,10 @@ impl ControlLaw for AnyLaw {
         dc: &mut [f64],
     ) {
         forward!(self, l => l.derivative(d, x, xm, r, v, c, dc))
+    }
+    #[inline(always)]
+    fn hedge<D: Dims>(&self, d: D, c: &[f64], dv: &[f64], dxm: &mut [f64]) {
+        forward!(self, l => l.hedge(d, c, dv, dxm))
     }
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
         forward!(self, l => l.adaptive_view(c))

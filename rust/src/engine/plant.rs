@@ -1,7 +1,9 @@
 //! `EnginePlant`: the nonlinear engine behind the [`PlantModel`] interface,
 //! in the paper's normalised units about a trim point:
 //! x = (N − N_trim)/N_design, u₁ = (W_f − W_f,trim)/W_f,design,
-//! u₂ = (A₈ − A₈,trim)/A₈d; y = x; z = [T₄ K, thrust kN, fan SM %, HPC SM %].
+//! u₂ = (A₈ − A₈,trim)/A₈d; y = x; z = [T₄ K, thrust kN, fan SM %, HPC SM %,
+//! P₃ kPa, corrected N_c %, fuel–air ratio, corrected N_f %] (the last four
+//! drive the limit protection's schedules).
 
 use super::cycle::{domain_violation, Engine, Operating};
 use super::gas::{Ambient, FlightCondition};
@@ -13,7 +15,7 @@ use crate::error::Result;
 use crate::plant::PlantModel;
 
 /// Number of monitored outputs.
-pub const N_MONITORED: usize = 4;
+pub const N_MONITORED: usize = 8;
 
 /// Gas-path tolerance inside `derivative` (ours): a 20 s fuel ramp at 1 ms
 /// ends within 1.3e-10 (normalised speed) of the same run at 1e-10, while
@@ -31,6 +33,9 @@ pub struct EnginePlant {
     pub trim: TrimPoint,
     pub solver: GasPathSolver,
     failure: Option<String>,
+    /// Whether surge and flame-out are recorded (negative margins, a lean
+    /// fuel–air ratio) instead of stopping the run.
+    pub flag_limits: bool,
     /// Derivative evaluations and Newton iterations since construction.
     pub evaluations: u64,
     pub iterations: u64,
@@ -59,6 +64,7 @@ impl EnginePlant {
             trim,
             solver,
             failure: None,
+            flag_limits: false,
             evaluations: 0,
             iterations: 0,
         }
@@ -120,7 +126,7 @@ impl EnginePlant {
             ));
         }
         let flameout = FLAMEOUT_FAR * self.solver.path.w25;
-        if op.fuel < flameout {
+        if op.fuel < flameout && !self.flag_limits {
             return Err(format!("fuel flow {:.4} kg/s is below flame-out ({flameout:.4} kg/s, fuel-air ratio {FLAMEOUT_FAR})", op.fuel));
         }
         if op.a8 <= 0.0 {
@@ -131,6 +137,9 @@ impl EnginePlant {
 
     fn check_solution(&self, op: &Operating) -> std::result::Result<(), String> {
         let p = &self.solver.path;
+        if self.flag_limits {
+            return Ok(());
+        }
         if p.far < FLAMEOUT_FAR {
             return Err(format!(
                 "fuel flow {:.4} kg/s is below flame-out ({:.4} kg/s, fuel-air ratio {FLAMEOUT_FAR})",
@@ -140,13 +149,13 @@ impl EnginePlant {
         }
         if p.fan.surge_margin < 0.0 {
             return Err(format!(
-                "fan surge margin fell below 0 ({:.2} %) at N_f = {:.0} rpm",
+                "fan surge: surge margin fell below 0 ({:.2} %) at N_f = {:.0} rpm",
                 p.fan.surge_margin, op.n_fan
             ));
         }
         if p.hpc.surge_margin < 0.0 {
             return Err(format!(
-                "HPC surge margin fell below 0 ({:.2} %) at N_c = {:.0} rpm",
+                "HPC surge: surge margin fell below 0 ({:.2} %) at N_c = {:.0} rpm",
                 p.hpc.surge_margin, op.n_core
             ));
         }
@@ -228,6 +237,10 @@ impl PlantModel for EnginePlant {
                 z[1] = p.thrust / 1000.0;
                 z[2] = p.fan.surge_margin;
                 z[3] = p.hpc.surge_margin;
+                z[4] = p.p3 / 1000.0;
+                z[5] = 100.0 * p.n_hpc_map;
+                z[6] = p.far;
+                z[7] = 100.0 * p.n_fan_map;
             }
             Err(reason) => {
                 z[..N_MONITORED].fill(f64::NAN);

@@ -52,12 +52,12 @@ pub struct LaneKey {
 
 /// The lane key of a case, or None where the lane kernel does not apply: a
 /// law other than the adaptive family, a plant other than the linear one,
-/// sensor noise, or sizes without a lane kernel.
+/// sensor noise, limit protection, or sizes without a lane kernel.
 pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<LaneKey> {
     let law = cl.law.as_adaptive()?;
     let plant = cl.plant.dynamics.as_linear()?;
     let l = cl.layout;
-    if cl.has_noise() || !LANE_SIZES.contains(&(l.n, l.m, l.q)) || plant.q * l.n > MAX_ENTRIES {
+    if cl.has_noise() || cl.plant.protection().is_some() || !LANE_SIZES.contains(&(l.n, l.m, l.q)) || plant.q * l.n > MAX_ENTRIES {
         return None;
     }
     Some(LaneKey {

@@ -77,7 +77,7 @@ pub fn engine_trim<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
     let mut p = plant(engine.clone(), point);
-    let mut z = [0.0; 4];
+    let mut z = [0.0; crate::engine::plant::N_MONITORED];
     p.monitored(&[0.0, 0.0], &[0.0, 0.0], &mut z);
     let out = PyDict::new(py);
     out.set_item("N_f", point.op.n_fan)?;
@@ -89,6 +89,10 @@ pub fn engine_trim<'py>(
     out.set_item("thrust_kN", z[1])?;
     out.set_item("fan_surge_margin", z[2])?;
     out.set_item("hpc_surge_margin", z[3])?;
+    out.set_item("P_3_kPa", z[4])?;
+    out.set_item("N_c_corrected_pct", z[5])?;
+    out.set_item("fuel_air_ratio", z[6])?;
+    out.set_item("N_f_corrected_pct", z[7])?;
     out.set_item("residual", point.residual)?;
     out.set_item("iterations", point.iterations)?;
     Ok(out)

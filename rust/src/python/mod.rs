@@ -167,7 +167,7 @@ impl LawCore {
 /// Numpy arrays of a recording, time first, as a dict of the names of the public API.
 /// The arrays `recording_dict` hands to Python, in its order; Python's
 /// `SimulationResult` adds `r` and takes its field list from this one.
-pub const RECORDED_FIELDS: [&str; 17] = [
+pub const RECORDED_FIELDS: [&str; 19] = [
     "t",
     "x",
     "u",
@@ -185,6 +185,8 @@ pub const RECORDED_FIELDS: [&str; 17] = [
     "z",
     "u_at_limit",
     "u_rate_limited",
+    "v_applied",
+    "limiter",
 ];
 
 fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, PyDict>> {
@@ -224,6 +226,11 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
         flags.shrink_to_fit();
         out.set_item(name, PyArray1::from_vec(py, flags).reshape([len, m])?)?;
     }
+    put("v_applied", rec.v_applied, &[m])?;
+    let mut owners = rec.limiter;
+    owners.truncate(len * m);
+    owners.shrink_to_fit();
+    out.set_item("limiter", PyArray1::from_vec(py, owners).reshape([len, m])?)?;
     debug_assert_eq!(out.len(), RECORDED_FIELDS.len());
     Ok(out)
 }

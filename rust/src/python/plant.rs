@@ -4,7 +4,37 @@
 use super::convert::{mat, vec1};
 use super::errors::InvalidInputError;
 use super::function_plant::{CallbackError, PyFunctionPlant};
-use crate::plant::{ActuatorParams, AnyPlant, Limits, LinearPlant, Plant, SensorNoise};
+use crate::plant::{
+    ActuatorParams, AnyPlant, Limits, LinearPlant, Plant, Protection, Regulator, Schedule,
+    SensorNoise, Side,
+};
+
+/// A regulator as Python passes it: (name, input, output, limit, is_max, gain, side).
+type RegulatorSpec = (String, usize, usize, f64, bool, f64, String);
+/// A schedule as Python passes it: (name, input, x_output, p_output,
+/// table_x, table_y, trim, scale, side).
+type ScheduleSpec = (
+    String,
+    usize,
+    usize,
+    Option<usize>,
+    Vec<f64>,
+    Vec<f64>,
+    f64,
+    f64,
+    String,
+);
+
+/// "upper" or "lower".
+fn side_of(name: &str, side: &str) -> PyResult<Side> {
+    match side {
+        "upper" => Ok(Side::Upper),
+        "lower" => Ok(Side::Lower),
+        other => Err(InvalidInputError::new_err(format!(
+            "protection: {name}: side must be 'upper' or 'lower', got {other:?}"
+        ))),
+    }
+}
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
@@ -139,7 +169,8 @@ impl PlantCore {
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (mach, altitude_m, health, n_f, w_f, a8, m_act, eps, u_min=None,
-                        u_max=None, u_rate=None, noise_std=None, noise_seed=0))]
+                        u_max=None, u_rate=None, noise_std=None, noise_seed=0,
+                        flag_limits=false))]
     fn engine(
         mach: f64,
         altitude_m: f64,
@@ -154,14 +185,73 @@ impl PlantCore {
         u_rate: Option<PyReadonlyArray1<'_, f64>>,
         noise_std: Option<PyReadonlyArray1<'_, f64>>,
         noise_seed: u64,
+        flag_limits: bool,
     ) -> PyResult<Self> {
         let (engine, point) = super::engine::trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
-        let model = super::engine::plant(engine, point);
+        let mut model = super::engine::plant(engine, point);
+        model.flag_limits = flag_limits;
         let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
             inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
             callback_error: None,
         })
+    }
+
+    /// The same plant with limit protection between controller and actuator
+    /// (None: without). `regulators`: (name, input, output, limit, is_max,
+    /// gain, side); `schedules`: (name, input, x_output, p_output, table_x,
+    /// table_y, trim, scale, side); side "upper" or "lower".
+    #[pyo3(signature = (regulators, schedules, hedge))]
+    fn with_protection(
+        &self,
+        regulators: Vec<RegulatorSpec>,
+        schedules: Vec<ScheduleSpec>,
+        hedge: bool,
+    ) -> PyResult<Self> {
+        let regs = regulators
+            .into_iter()
+            .map(|(name, input, output, limit, is_max, gain, side)| {
+                Ok(Regulator {
+                    side: side_of(&name, &side)?,
+                    name,
+                    input,
+                    output,
+                    limit,
+                    is_max,
+                    gain,
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let scheds = schedules
+            .into_iter()
+            .map(
+                |(name, input, x_output, p_output, table_x, table_y, trim, scale, side)| {
+                    Ok(Schedule {
+                        side: side_of(&name, &side)?,
+                        name,
+                        input,
+                        x_output,
+                        p_output,
+                        table_x,
+                        table_y,
+                        trim,
+                        scale,
+                    })
+                },
+            )
+            .collect::<PyResult<Vec<_>>>()?;
+        use crate::plant::PlantModel;
+        let (m, nz) = (self.inner.m, self.inner.dynamics.n_monitored());
+        let protection = Protection::new(regs, scheds, hedge, m, nz)?;
+        let mut out = self.clone();
+        out.inner.set_protection(Some(protection))?;
+        Ok(out)
+    }
+
+    /// Names of the limiters, in the order of the recorded `limiter` index.
+    #[getter]
+    fn limiter_names(&self) -> Vec<String> {
+        self.inner.protection().map_or_else(Vec::new, |p| p.names())
     }
 
     /// (n, m, q, monitored): states, inputs, tracked outputs, monitored outputs.
