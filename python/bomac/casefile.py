@@ -49,7 +49,9 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
 ``[command]``
     Either the turbofan mission of :func:`bomac.presets.mission`,
     ``mission = "turbofan"`` with optional ``idle`` (the idle command, one
-    value per command; default ``[-0.30, -0.15]``) and ``breakpoints`` (the
+    value per command; default the plant's own idle, its steady state with
+    the first output at −0.30 and the second input at trim,
+    :func:`bomac.presets.idle_command`) and ``breakpoints`` (the
     four times of the ramps, s; default 5, 10, 20, 25, scaled by t_end/30 when
     t_end < 30);
     or explicit knots ``t = [...]`` (s, strictly increasing, from 0 to
@@ -59,9 +61,12 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
 ``[output]``
     Optional, for indices and plots in physical units: ``names`` (one string
     per tracked output y = C x, default y1, y2, ...), ``units`` (default
-    normalised), ``design_values`` (output scale, > 0, default 1: physical
-    value = design·(1 + y)), ``input_names`` (default u1, u2, ...),
-    ``input_units`` and ``input_design_values`` (default 1).
+    normalised), ``design_values`` (output scale, > 0, default 1),
+    ``trim_values`` (each output's physical value at the trim, default 0:
+    physical value = trim + scale·y), ``reference_values`` (what
+    percentages are of, > 0, default the scale), ``input_names`` (default
+    u1, u2, ...), ``input_units``, ``input_design_values`` (default 1),
+    ``input_trim_values`` (default 0) and ``input_reference_values``.
 
 The allowed keys are read from the constructors' signatures, so a keyword
 added to :class:`bomac.Plant` or a controller class is a case-file key too.
@@ -111,18 +116,20 @@ of the repository)::
 
     [command]
     mission = "turbofan"
-    idle = [-0.30, -0.15]
+    idle = [-0.30, -0.2409]     # (47)'s own idle; omit it to compute it
     breakpoints = [5.0, 10.0, 20.0, 25.0]
     # or instead: t = [0.0, 5.0, 10.0, 30.0]
-    #             r = [[0.0, 0.0], [0.0, 0.0], [-0.3, -0.15], [-0.3, -0.15]]
+    #             r = [[0.0, 0.0], [0.0, 0.0], [-0.3, -0.2409], [-0.3, -0.2409]]
 
     [output]
     names = ["N_f", "N_c"]
     design_values = [10065.0, 12832.0]      # rpm
+    trim_values = [10065.0, 12832.0]        # trim = full thrust: design·(1 + y)
     units = ["rpm", "rpm"]
     input_names = ["W_f", "A_8"]
     input_units = ["kg/s", "m²"]
     input_design_values = [1.144, 0.298058]
+    input_trim_values = [1.144, 0.298058]
 
 ``tomllib`` (Python ≥ 3.11) reads the file; on Python 3.10 the ``tomli``
 package stands in for it.
@@ -147,7 +154,7 @@ from .case import Case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .errors import InvalidInputError, invalid
 from .plant import Plant
-from .presets import IDLE, mission
+from .presets import idle_command, mission
 from .validation import as_array, as_positive, as_vector
 
 __all__ = ["Case", "load_case", "loads_case", "CONTROLLER_KINDS"]
@@ -170,9 +177,13 @@ _OUTPUT_KEYS = (
     "names",
     "units",
     "design_values",
+    "trim_values",
+    "reference_values",
     "input_names",
     "input_units",
     "input_design_values",
+    "input_trim_values",
+    "input_reference_values",
 )
 #: State-space blocks that may be omitted (or []) for a static controller.
 _EMPTY_BLOCKS = ("A_c", "B_c", "C_c")
@@ -395,7 +406,7 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
     if "x0" in sec:
         x0 = _vector(ctx, ("case", "x0"), sec["x0"], n)
 
-    t, r = _build_command(ctx, doc["command"], dt, t_end, q)
+    t, r = _build_command(ctx, doc["command"], dt, t_end, q, plant)
 
     out = doc.get("output", {})
     _check_keys(ctx, ("output",), out, _OUTPUT_KEYS, ())
@@ -410,9 +421,13 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
         output_names=_names(ctx, out, "names", plant.q, "y"),
         output_units=_names(ctx, out, "units", plant.q, None),
         output_scale=_scales(ctx, out, "design_values", plant.q),
+        output_trim=_trims(ctx, out, "trim_values", plant.q),
+        output_reference=_references(ctx, out, "reference_values", "design_values", plant.q),
         input_names=_names(ctx, out, "input_names", m, "u"),
         input_units=_names(ctx, out, "input_units", m, None),
         input_scale=_scales(ctx, out, "input_design_values", m),
+        input_trim=_trims(ctx, out, "input_trim_values", m),
+        input_reference=_references(ctx, out, "input_reference_values", "input_design_values", m),
     )
     return Case(
         plant=plant,
@@ -487,7 +502,7 @@ def _fill_empty_blocks(ctx: _Context, kwargs: dict[str, Any]) -> None:
 
 
 def _build_command(
-    ctx: _Context, sec: dict[str, Any], dt: float, t_end: float, q: int
+    ctx: _Context, sec: dict[str, Any], dt: float, t_end: float, q: int, plant: Plant
 ) -> tuple[np.ndarray, np.ndarray]:
     if "mission" in sec:
         for key in _KNOT_KEYS:
@@ -507,7 +522,14 @@ def _build_command(
         kwargs: dict[str, Any] = {}
         if "idle" in sec:
             kwargs["idle"] = tuple(_vector(ctx, ("command", "idle"), sec["idle"]))
-        idle_len = len(kwargs.get("idle", IDLE))
+        else:  # the plant's own idle: its steady state at 70 % of the first output
+            try:
+                kwargs["idle"] = idle_command(plant)
+            except ValueError as exc:
+                raise ctx.error(
+                    ("command", "mission"), f"{exc}; give idle with {q} values"
+                ) from None
+        idle_len = len(kwargs["idle"])
         if idle_len != q:
             key = "idle" if "idle" in sec else "mission"
             raise ctx.error(
@@ -589,6 +611,21 @@ def _scales(ctx: _Context, sec: dict[str, Any], key: str, size: int) -> np.ndarr
     if np.any(vals <= 0):
         raise ctx.error(("output", key), f"must all be > 0, got {vals.tolist()}")
     return vals
+
+
+def _trims(ctx: _Context, sec: dict[str, Any], key: str, size: int) -> np.ndarray:
+    if key not in sec:
+        return np.zeros(size)
+    return _vector(ctx, ("output", key), sec[key], size)
+
+
+def _references(
+    ctx: _Context, sec: dict[str, Any], key: str, scale_key: str, size: int
+) -> np.ndarray:
+    """``key``'s values, > 0; the scales of ``scale_key`` if it is not given."""
+    if key not in sec:
+        return _scales(ctx, sec, scale_key, size)
+    return _scales(ctx, sec, key, size)
 
 
 # ------------------------------------------------------------------- helpers

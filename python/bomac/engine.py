@@ -9,18 +9,41 @@ which the paper does not publish.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import optimize
 
 from . import _core
 from .errors import invalid
 from .plant import ActuatedPlant
+from .signals import Signals
 from .turbofan_units import SIGNALS
 from .validation import as_array, as_positive
 
-__all__ = ["EnginePlant", "trim", "HEALTHY", "DEGRADED", "MONITORED", "DESIGN_N_F"]
+__all__ = [
+    "EnginePlant",
+    "trim",
+    "engine_signals",
+    "HEALTHY",
+    "DEGRADED",
+    "MONITORED",
+    "DESIGN_N_F",
+    "A8_SCHEDULE",
+    "IDLE_N_F",
+    "MIN_MARGIN",
+    "a8_on_schedule",
+    "corrected_fan_speed",
+    "working_line_trim",
+    "idle_deviation",
+    "Feasibility",
+    "feasible",
+    "ReachableRegion",
+    "reachable_region",
+]
 
 #: Design (full-thrust) fan speed at SLC, rpm: the paper's.
 DESIGN_N_F = 10065.0
@@ -33,7 +56,16 @@ HEALTHY: dict[str, float] = dict(fan_eff=1.0, fan_flow=1.0, hpc_eff=1.0, hpc_flo
 DEGRADED: dict[str, float] = dict(fan_eff=0.97, fan_flow=0.97, hpc_eff=0.97, hpc_flow=0.97)
 
 #: The monitored outputs z, with units.
-MONITORED = ("T_4 (K)", "thrust (kN)", "fan surge margin (%)", "HPC surge margin (%)")
+MONITORED = (
+    "T_4 (K)",
+    "thrust (kN)",
+    "fan surge margin (%)",
+    "HPC surge margin (%)",
+    "P_3 (kPa)",
+    "corrected N_c (% of design)",
+    "fuel-air ratio (-)",
+    "corrected N_f (% of design)",
+)
 
 
 def _health(health: Mapping[str, float] | None) -> tuple[float, float, float, float]:
@@ -92,16 +124,62 @@ def trim(
     )
 
 
+@functools.lru_cache(maxsize=1)
+def _design_point() -> dict[str, float]:
+    """The engine's design point: its trim at SLC, design fan speed, A₈ = A₈d."""
+    return trim()
+
+
+def engine_signals(point: Mapping[str, float]) -> tuple[Signals, Signals]:
+    """The engine's output and input signals about a trim ``point`` (a
+    :func:`trim` result): trim = the point's N_f, N_c (rpm), W_f (kg/s) and
+    A₈ (m²); scale = the design speeds and fuel flow and the engine's own
+    design nozzle area A₈d, as the engine's normalised units are defined.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> point = bomac.engine.trim(1.0, 10000.0)
+    >>> out, inp = bomac.engine.engine_signals(point)
+    >>> out.trim == (point["N_f"], point["N_c"]), inp.scale[1] == point["A_8_design"]
+    (True, True)
+    """
+    design = _design_point()
+    outputs = Signals.make(
+        "output",
+        2,
+        SIGNALS["output_names"],
+        SIGNALS["output_units"],
+        scale=[design["N_f"], design["N_c"]],
+        trim=[point["N_f"], point["N_c"]],
+    )
+    inputs = Signals.make(
+        "input",
+        2,
+        SIGNALS["input_names"],
+        SIGNALS["input_units"],
+        scale=[design["W_f"], point["A_8_design"]],
+        trim=[point["W_f"], point["A_8"]],
+    )
+    return outputs, inputs
+
+
 class EnginePlant(ActuatedPlant):
-    """The nonlinear turbofan behind the slow actuator (2), in the paper's units.
+    """The nonlinear turbofan behind the slow actuator (2), in normalised units
+    about its own trim.
 
     States x = (N − N_trim)/N_design for the fan and core speeds, inputs
-    u₁ = (W_f − W_f,trim)/1.144 kg/s and u₂ = (A₈ − A₈,trim)/A₈d, about the
+    u₁ = (W_f − W_f,trim)/W_f,design and u₂ = (A₈ − A₈,trim)/A₈d, about the
     engine's trim at the flight condition (by default at design fan speed
-    with A₈ = A₈d). Tracked outputs y = x (N_f, N_c in rpm); monitored
-    outputs z: T₄, thrust, fan and HPC surge margins (``MONITORED``). A
-    state the gas path cannot be solved at, a surge margin below zero or a
-    flame-out stops the run with the reason and the time.
+    with A₈ = A₈d); N_design, W_f,design are the design point's (10065 rpm,
+    12832 rpm, 1.144 kg/s, the paper's) and A₈d the engine's own design
+    nozzle area. Its signals say so: ``outputs`` and ``inputs`` have trim =
+    :meth:`trim`'s N_f, N_c (rpm), W_f (kg/s), A₈ (m²) and those scales, so
+    a physical value is trim + scale·x (:func:`engine_signals`). Tracked
+    outputs y = x; monitored outputs z: T₄, thrust, fan and HPC surge margins
+    (``MONITORED``). A state the gas path cannot be solved at, a surge
+    margin below zero or a flame-out stops the run with the reason and the
+    time.
 
     Parameters
     ----------
@@ -120,10 +198,12 @@ class EnginePlant(ActuatedPlant):
     Examples
     --------
     >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", controller="fixed", plant="nonlinear")
+    >>> case = bomac.presets.turbofan("slc", plant="nonlinear")
     >>> res = case.simulate(record_every=1000)
     >>> res.monitored[0], res.z.shape, bool(res.z[:, 3].min() > 0)
     ('T_4 (K)', (31, 4), True)
+    >>> case.plant.inputs.trim == (case.plant.trim()["W_f"], case.plant.trim()["A_8"])
+    True
     """
 
     def __init__(
@@ -149,18 +229,9 @@ class EnginePlant(ActuatedPlant):
         self.N_f, self.W_f = N_f, W_f
         self.A_8 = as_positive("A_8", A_8)
         self._init_actuator(2, 2, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
-        self._init_signals(
-            2,
-            2,
-            SIGNALS["output_names"],
-            SIGNALS["output_units"],
-            SIGNALS["output_scale"],
-            SIGNALS["input_names"],
-            SIGNALS["input_units"],
-            SIGNALS["input_scale"],
-        )
-        self.monitored_labels = MONITORED
         self._core()  # trims now, so a condition the engine cannot hold fails here
+        self.outputs, self.inputs = engine_signals(self.trim())
+        self.monitored_labels = MONITORED
 
     n = 2
     m = 2
@@ -170,7 +241,7 @@ class EnginePlant(ActuatedPlant):
         """Constructor arguments, for :meth:`replace`."""
         p = self._actuator_params()
         for key in [k for k in p if k.startswith(("output_", "input_"))]:
-            del p[key]  # the engine's signals are fixed
+            del p[key]  # the engine's signals are its trim's
         return dict(
             mach=self.mach,
             altitude_m=self.altitude_m,
@@ -218,3 +289,429 @@ class EnginePlant(ActuatedPlant):
             f"EnginePlant(Ma {self.mach:g}, {self.altitude_m:g} m{worn}, eps={self.eps}, "
             f"trim N_f={self.N_f if self.N_f is not None else 'W_f=' + str(self.W_f)})"
         )
+
+
+# --- The engine's working line, idle, and the steady states it can hold -------------
+
+#: The nozzle schedule of the working line (ours): pairs (corrected fan speed
+#: N_f/√θ₂ as a fraction of design, A₈/A₈d), linear between them and constant
+#: beyond the ends. Flat at A₈ = A₈d today; read it through
+#: :func:`a8_on_schedule`, not by index.
+A8_SCHEDULE: tuple[tuple[float, float], ...] = ((0.5, 1.0), (1.1, 1.0))
+
+#: Idle power setting (ours): the fan at 70 % of its design speed.
+IDLE_N_F = 0.70
+
+#: The nozzle range :func:`feasible` searches, A₈/A₈d (ours).
+A8_SEARCH = (0.40, 1.60)
+
+#: Default minimum fan and HPC surge margin of a steady hold, % (ours).
+MIN_MARGIN = 15.0
+
+
+def corrected_fan_speed(N_f: float, mach: float = 0.0, altitude_m: float = 0.0) -> float:
+    """Corrected fan speed N_f/√θ₂ (fraction of design) of a physical one.
+
+    θ₂ = T_t2/288.15 K with a ram inlet (T_t2 = T_t0, ISA).
+
+    Examples
+    --------
+    >>> corrected_fan_speed(0.7), round(corrected_fan_speed(0.7, 0.5, 5000.0), 4)
+    (0.7, 0.7253)
+    """
+    from .atmosphere import total_ratios
+
+    theta, _ = total_ratios(*_condition(mach, altitude_m))
+    return float(N_f) / float(np.sqrt(theta))
+
+
+def a8_on_schedule(corrected_N_f: float) -> float:
+    """A₈/A₈d of the working line at a corrected fan speed (:data:`A8_SCHEDULE`).
+
+    Parameters
+    ----------
+    corrected_N_f : float
+        N_f/√θ₂ as a fraction of design (see :func:`corrected_fan_speed`).
+
+    Examples
+    --------
+    >>> a8_on_schedule(0.7)
+    1.0
+    """
+    speeds, ratios = zip(*A8_SCHEDULE)
+    return float(np.interp(float(corrected_N_f), speeds, ratios))
+
+
+@functools.lru_cache(maxsize=8192)
+def _trim_cached(
+    mach: float,
+    altitude_m: float,
+    N_f: float | None,
+    W_f: float | None,
+    A_8: float,
+    health: tuple[float, float, float, float],
+) -> tuple[tuple[str, float], ...]:
+    return tuple(trim(mach, altitude_m, N_f, W_f, A_8, dict(zip(HEALTHY, health))).items())
+
+
+def working_line_trim(
+    N_f: float,
+    mach: float = 0.0,
+    altitude_m: float = 0.0,
+    health: Mapping[str, float] | None = None,
+) -> dict[str, float]:
+    """The engine's steady state at fan speed ``N_f`` on its working line.
+
+    The trim at N_f (a fraction of the design fan speed, physical, not
+    corrected) with A₈ on :data:`A8_SCHEDULE`; cached, so calling it again is
+    free.
+
+    Returns
+    -------
+    dict
+        As :func:`trim`, plus ``A_8_ratio`` (A₈/A₈d).
+
+    Examples
+    --------
+    >>> idle = working_line_trim(IDLE_N_F)
+    >>> round(idle["N_f"], 1), idle["A_8_ratio"], idle["residual"] < 1e-10
+    (7045.5, 1.0, True)
+    """
+    mach, altitude = _condition(mach, altitude_m)
+    a8 = a8_on_schedule(corrected_fan_speed(N_f, mach, altitude))
+    out = dict(_trim_cached(mach, altitude, float(N_f) * DESIGN_N_F, None, a8, _health(health)))
+    out["A_8_ratio"] = a8
+    return out
+
+
+def _design() -> dict[str, float]:
+    """The design point: the trim at SLC, design fan speed, A₈ = A₈d (cached)."""
+    return dict(_trim_cached(0.0, 0.0, DESIGN_N_F, None, 1.0, _health(None)))
+
+
+def _design_speeds() -> tuple[float, float]:
+    """N_f and N_c of the design point, rpm: the scales of the state x."""
+    design = _design()
+    return float(design["N_f"]), float(design["N_c"])
+
+
+def idle_deviation(plant: EnginePlant, N_f: float = IDLE_N_F) -> tuple[float, float]:
+    """The engine's idle in ``plant``'s state units x = (N − N_trim)/N_design.
+
+    Idle is the working-line trim (:func:`working_line_trim`) at fan speed
+    ``N_f`` (fraction of design) with the plant's health and flight condition.
+
+    Examples
+    --------
+    >>> x = idle_deviation(EnginePlant())
+    >>> round(x[0], 12), round(x[1], 3)
+    (-0.3, -0.242)
+    """
+    idle = working_line_trim(N_f, plant.mach, plant.altitude_m, plant.health)
+    here = dict(
+        _trim_cached(
+            plant.mach,
+            plant.altitude_m,
+            None if plant.N_f is None else float(plant.N_f),
+            None if plant.W_f is None else float(plant.W_f),
+            float(plant.A_8),
+            _health(plant.health),
+        )
+    )
+    nf_d, nc_d = _design_speeds()
+    return (idle["N_f"] - here["N_f"]) / nf_d, (idle["N_c"] - here["N_c"]) / nc_d
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """Whether the engine can hold a pair of speeds in steady state, and why not.
+
+    Attributes
+    ----------
+    feasible : bool
+        A trim exists (some A₈ in :data:`A8_SEARCH`) with both surge margins
+        at least ``min_margin``. Also the truth value of the object.
+    reason : str
+        One sentence: what holds it, or why it cannot be held.
+    N_f, N_c : float
+        The commanded speeds, fractions of design.
+    A_8 : float
+        A₈/A₈d of the trim found (or of the closest one: the highest or
+        lowest N_c the engine reaches); NaN if none.
+    W_f, T_4, fan_surge_margin, hpc_surge_margin : float
+        Fuel flow (kg/s), T₄ (K) and margins (%) of that trim; NaN if none.
+    trim : dict or None
+        The :func:`trim` result of that point.
+    """
+
+    feasible: bool
+    reason: str
+    N_f: float
+    N_c: float
+    A_8: float = float("nan")
+    W_f: float = float("nan")
+    T_4: float = float("nan")
+    fan_surge_margin: float = float("nan")
+    hpc_surge_margin: float = float("nan")
+    trim: dict[str, float] | None = None
+
+    def __bool__(self) -> bool:
+        return self.feasible
+
+
+def _valid(tr: dict[str, float] | None) -> bool:
+    return tr is not None and all(
+        np.isfinite(tr[k]) for k in ("N_c", "fan_surge_margin", "hpc_surge_margin", "T_4")
+    )
+
+
+def feasible(
+    N_f: float,
+    N_c: float,
+    mach: float = 0.0,
+    altitude_m: float = 0.0,
+    health: Mapping[str, float] | None = None,
+    min_margin: float = MIN_MARGIN,
+    a8_range: tuple[float, float] = A8_SEARCH,
+) -> Feasibility:
+    """Can the engine hold fan speed ``N_f`` and core speed ``N_c`` in steady state?
+
+    The pair is a steady state when some nozzle area gives it: a 1-D search
+    over A₈ (a scan of ``a8_range`` in steps of 0.02·A₈d, then Brent's method
+    in each bracket), each point a trim at N_f (:func:`trim`). It is
+    feasible when one such trim has fan and HPC surge margins ≥
+    ``min_margin``. A trim whose margins the map cannot give (NaN: past surge)
+    counts as no trim.
+
+    Parameters
+    ----------
+    N_f, N_c : float
+        Fan and core speed as fractions of design (10065 rpm and 12832 rpm):
+        0.70 is 70 %.
+    mach, altitude_m : float
+        Flight condition.
+    health : dict, optional
+        Engine health factors (``HEALTHY`` by default).
+    min_margin : float, default 15
+        Minimum fan and HPC surge margin, %.
+    a8_range : (float, float), default (0.4, 1.6)
+        A₈/A₈d range searched.
+
+    Returns
+    -------
+    Feasibility
+
+    Examples
+    --------
+    The mission's former idle (70 %, 85 %) is past the fold of the N_c(A₈)
+    curve at N_f = 70 %:
+
+    >>> res = feasible(0.70, 0.85)
+    >>> res.feasible
+    False
+    >>> print(res.reason.replace(": ", ":\\n"))
+    N_c 85.0 % at N_f 70.0 % is not a steady state at Ma 0, 0 m:
+    the highest N_c any A8 holds is 84.0 % (A8 = 0.65·A8d, fan SM 12 %)
+    >>> on_line = working_line_trim(0.70)["N_c"] / 12832.0
+    >>> ok = feasible(0.70, on_line)
+    >>> ok.feasible, round(ok.A_8, 3), bool(ok.fan_surge_margin > 15)
+    (True, 1.0, True)
+    """
+    mach, altitude = _condition(mach, altitude_m)
+    N_f, N_c = float(N_f), float(N_c)
+    for name, v in (("N_f", N_f), ("N_c", N_c)):
+        if not (np.isfinite(v) and 0.0 < v < 2.0):
+            raise invalid(name, f"must be a fraction of design speed in (0, 2), got {v}")
+    lo, hi = (float(a) for a in a8_range)
+    if not (0.0 < lo < hi):
+        raise invalid("a8_range", f"must be (low, high) with 0 < low < high, got {a8_range}")
+    min_margin = float(min_margin)
+    h = _health(health)
+    nf_d, nc_d = _design_speeds()
+    where = f"at Ma {mach:g}, {altitude:g} m"
+    what = f"N_c {100 * N_c:.1f} % at N_f {100 * N_f:.1f} %"
+
+    def at(a8: float) -> dict[str, float] | None:
+        try:
+            tr = dict(_trim_cached(mach, altitude, N_f * nf_d, None, float(a8), h))
+        except ValueError:
+            return None
+        return tr if _valid(tr) else None
+
+    grid = np.linspace(lo, hi, int(round((hi - lo) / 0.02)) + 1)
+    trims = [at(a) for a in grid]
+    nc = np.array([tr["N_c"] / nc_d if tr is not None else np.nan for tr in trims])
+    ok = np.isfinite(nc)
+    if not ok.any():
+        return Feasibility(
+            False,
+            f"{what} is not a steady state {where}: the engine has no trim at N_f "
+            f"{100 * N_f:.1f} % with A8 in [{lo:g}, {hi:g}]·A8d",
+            N_f,
+            N_c,
+        )
+
+    def f(a8: float) -> float:
+        tr = at(a8)
+        return np.nan if tr is None else tr["N_c"] / nc_d - N_c
+
+    roots = []
+    for k in range(len(grid) - 1):
+        if not (ok[k] and ok[k + 1]):
+            continue
+        fa, fb = nc[k] - N_c, nc[k + 1] - N_c
+        if fa == 0.0:
+            roots.append(float(grid[k]))
+        elif fa * fb < 0.0:
+            try:
+                roots.append(float(optimize.brentq(f, grid[k], grid[k + 1], xtol=1e-10)))
+            except ValueError:  # a trim failed inside the bracket
+                continue
+    if ok[-1] and nc[-1] == N_c:
+        roots.append(float(grid[-1]))
+    found = [(a, at(a)) for a in roots]
+    found = [(a, tr) for a, tr in found if tr is not None]
+    if found:
+        a8, tr = max(found, key=lambda p: min(p[1]["fan_surge_margin"], p[1]["hpc_surge_margin"]))
+        fan, hpc = tr["fan_surge_margin"], tr["hpc_surge_margin"]
+        good = fan >= min_margin and hpc >= min_margin
+        held = (
+            f"{what} holds {where} with A8 = {a8:.3f}·A8d (fan SM {fan:.1f} %, HPC SM {hpc:.1f} %)"
+        )
+        if not good:
+            low = "fan" if fan < min_margin else "HPC"
+            held += f", but its {low} surge margin is below {min_margin:g} %"
+        return _result(good, held, N_f, N_c, a8, tr)
+    # No A8 gives N_c: say how far the engine gets.
+    top = nc[ok].max() < N_c
+    k = int(np.nanargmax(nc) if top else np.nanargmin(nc))
+    a8, tr = float(grid[k]), trims[k]
+    sign = -1.0 if top else 1.0
+    inner = 0 < k < len(grid) - 1 and ok[k - 1] and ok[k + 1]
+    if inner:
+        best = optimize.minimize_scalar(
+            lambda a: sign * (f(a) if np.isfinite(f(a)) else -sign * np.inf),
+            bounds=(grid[k - 1], grid[k + 1]),
+            method="bounded",
+            options={"xatol": 1e-5},
+        )
+        cand = at(float(best.x))
+        if cand is not None and sign * cand["N_c"] <= sign * tr["N_c"]:
+            a8, tr = float(best.x), cand
+    assert tr is not None
+    extreme = "highest" if top else "lowest"
+    scope = "any A8" if inner else f"any A8 in [{lo:g}, {hi:g}]·A8d"
+    reason = (
+        f"{what} is not a steady state {where}: the {extreme} N_c {scope} holds is "
+        f"{100 * tr['N_c'] / nc_d:.1f} % (A8 = {a8:.2f}·A8d, fan SM "
+        f"{tr['fan_surge_margin']:.0f} %)"
+    )
+    return _result(False, reason, N_f, N_c, a8, tr)
+
+
+def _result(
+    good: bool, reason: str, N_f: float, N_c: float, a8: float, tr: dict[str, float]
+) -> Feasibility:
+    return Feasibility(
+        good,
+        reason,
+        N_f,
+        N_c,
+        A_8=a8,
+        W_f=tr["W_f"],
+        T_4=tr["T_4"],
+        fan_surge_margin=tr["fan_surge_margin"],
+        hpc_surge_margin=tr["hpc_surge_margin"],
+        trim=tr,
+    )
+
+
+@dataclass(frozen=True)
+class ReachableRegion:
+    """The engine's steady states over a grid of fan speed × nozzle area.
+
+    Arrays have shape (len(N_f grid), len(A₈ grid)); NaN where the engine has
+    no trim (or the maps give no margin: past surge).
+
+    Attributes
+    ----------
+    mach, altitude_m : float
+    N_f_grid, A8_grid : ndarray
+        Fan speed (fraction of design) and A₈/A₈d of the grid.
+    N_f, N_c : ndarray
+        Speeds, fractions of design.
+    W_f, T_4 : ndarray
+        Fuel flow (kg/s) and T₄ (K).
+    fan_surge_margin, hpc_surge_margin : ndarray
+        Surge margins, %.
+    """
+
+    mach: float
+    altitude_m: float
+    N_f_grid: np.ndarray
+    A8_grid: np.ndarray
+    N_f: np.ndarray
+    N_c: np.ndarray
+    W_f: np.ndarray
+    T_4: np.ndarray
+    fan_surge_margin: np.ndarray
+    hpc_surge_margin: np.ndarray
+
+
+def reachable_region(
+    mach: float = 0.0,
+    altitude_m: float = 0.0,
+    N_f_grid: Any = None,
+    A8_grid: Any = None,
+    health: Mapping[str, float] | None = None,
+) -> ReachableRegion:
+    """The steady states (N_f, N_c) the engine can hold, with their margins.
+
+    One trim per grid point (N_f, A₈); the (N_f, N_c) region is what the
+    nozzle range spans at each fan speed.
+
+    Parameters
+    ----------
+    mach, altitude_m : float
+        Flight condition.
+    N_f_grid : array_like, optional
+        Fan speeds, fractions of design (default 0.60–1.00 in steps of 0.025).
+    A8_grid : array_like, optional
+        A₈/A₈d (default 0.50–1.50 in steps of 0.05).
+    health : dict, optional
+        Engine health factors.
+
+    Returns
+    -------
+    ReachableRegion
+
+    Examples
+    --------
+    >>> reg = reachable_region(N_f_grid=[0.7, 1.0], A8_grid=[0.8, 1.0])
+    >>> reg.N_c.shape, round(float(reg.N_c[1, 1]), 4)
+    ((2, 2), 1.0)
+    """
+    mach, altitude = _condition(mach, altitude_m)
+    nf = as_array("N_f_grid", np.arange(0.60, 1.0001, 0.025) if N_f_grid is None else N_f_grid)
+    a8 = as_array("A8_grid", np.arange(0.50, 1.5001, 0.05) if A8_grid is None else A8_grid)
+    if nf.ndim != 1 or a8.ndim != 1 or nf.size == 0 or a8.size == 0:
+        raise invalid("N_f_grid", "N_f_grid and A8_grid must be non-empty 1-D arrays")
+    if np.any(a8 <= 0):
+        raise invalid("A8_grid", "must be > 0")
+    h = _health(health)
+    nf_d, nc_d = _design_speeds()
+    keys = ("N_f", "N_c", "W_f", "T_4", "fan_surge_margin", "hpc_surge_margin")
+    out = {k: np.full((nf.size, a8.size), np.nan) for k in keys}
+    for i, n in enumerate(nf):
+        for j, a in enumerate(a8):
+            try:
+                tr = trim(mach, altitude, float(n) * nf_d, None, float(a), dict(zip(HEALTHY, h)))
+            except ValueError:
+                continue
+            if not _valid(tr):
+                continue
+            for k in keys:
+                out[k][i, j] = tr[k]
+    out["N_f"] /= nf_d
+    out["N_c"] /= nc_d
+    return ReachableRegion(mach, altitude, nf, a8, **out)

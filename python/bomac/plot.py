@@ -6,9 +6,12 @@ same in a script, a notebook (the figure displays as the cell's value) or a
 headless server; save it with ``fig.savefig("name.png")``.
 
 Signals are drawn with the case's own names and units (the plant's
-``outputs`` and ``inputs``): a signal with a physical unit as design·(1 + y)
-(for the turbofan N_f = 10065·(1 + y₁) rpm, W_f = 1.144·(1 + u₁) kg/s), a
-normalised one as the deviation y itself; time in s.
+``outputs`` and ``inputs``): a signal as trim + scale·y in its unit
+(:meth:`bomac.signals.Signals.to_physical`; for the linear turbofan, whose
+trim is the design point, N_f = 10065·(1 + y₁) rpm, W_f = 1.144·(1 + u₁)
+kg/s; for the engine its own trim at the flight condition; for a signal
+without a trim, such as an angle, scale·y around 0), an error as
+scale·(y − r); a signal without units is the deviation y itself; time in s.
 
 ========================  =====================================================
 function                  the paper's figure
@@ -170,9 +173,9 @@ def _signals(case: Any, kind: str) -> Signals:
 
 
 def _value(sig: Signals, i: int, s: np.ndarray) -> np.ndarray:
-    """Signal i in its physical unit, scale·(1 + s); the deviation s itself
-    when it has none (a normalised signal's trim value means nothing)."""
-    return sig.scale[i] * (1.0 + s) if sig.units[i] != NORMALISED else s
+    """Signal i in its physical unit, trim + scale·s (the deviation s itself
+    for a signal with the default trim 0 and scale 1)."""
+    return sig.to_physical(s, i)
 
 
 def _pick_outputs(case: Any, output: str | Sequence[str] | None) -> list[int]:
@@ -270,8 +273,9 @@ def response(
     ----------
     result : SimulationResult
         A run of ``case`` (e.g. ``case.simulate()``).
-    case : TurbofanCase
-        Gives design values, output names and the controller's nominal ε, M.
+    case : Case
+        Gives the output signals (names, units, trims, scales) and the
+        controller's nominal ε, M.
     ax : sequence of Axes, optional
         Draw here instead of on a new figure: 2·k Axes for k outputs, laid out
         as ``fig.subplots(2, k)`` (row 0 responses, row 1 ΔN).
@@ -339,14 +343,15 @@ def response(
 def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
     """Actuator command v and actual u: the paper's Figs 5/6 (SLC) and 12–15.
 
-    One panel per actuator: W_f in kg/s and A_8 in m² (``case.design_u``),
-    commanded (v, from the controller) and actual (u, after the slow actuator).
+    One panel per actuator in its physical unit, trim + scale·u (for the
+    turbofan W_f in kg/s and A_8 in m²), commanded (v, from the controller)
+    and actual (u, after the slow actuator).
 
     Parameters
     ----------
     result : SimulationResult
-    case : TurbofanCase
-        Gives ``design_u`` and ``input_names``.
+    case : Case
+        Gives the plant's input signals (names, units, trims, scales).
     ax : sequence of Axes, optional
         One Axes per actuator input.
 
@@ -872,7 +877,7 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
     Examples
     --------
     >>> import bomac, bomac.plot
-    >>> case = bomac.presets.turbofan("slc", controller="fixed", plant="nonlinear")
+    >>> case = bomac.presets.turbofan("slc", plant="nonlinear")
     >>> fig = bomac.plot.monitored(case.simulate(record_every=100), case)
     >>> [a.get_ylabel() for a in fig.axes][:2]
     ['T_4 (K)', 'thrust (kN)']
