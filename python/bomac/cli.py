@@ -54,6 +54,14 @@ def _index_table(case: Any, idx: dict[str, dict[str, float]]) -> list[str]:
     elif not sig.physical:
         lines.append("Indices in normalised units (the case gives no physical units):")
     lines.append(
+        "Errors are scale·(y − r) in each output's unit; percentages are of its reference "
+        "value: "
+        + ", ".join(
+            f"{name} {sig.reference[i]:g} {sig.units[i]}" for i, name in enumerate(sig.names)
+        )
+        + "."
+    )
+    lines.append(
         f"{'output':10} {'unit':>10} {'MAE':>16} {'RMSE':>16} {'IAE (·s)':>18} "
         f"{'ITAE (·s²)':>11} {'max dyn err %':>14} {'overshoot %':>12} "
         f"{'steady err % (worst hold)':>13}"

@@ -3,13 +3,16 @@
 Pure numpy; imports only :mod:`bomac.errors`.
 
 All signals are normalised deviations from trim, time first: ``y`` and ``r``
-have shape ``(N+1, q)`` and ``t`` has shape ``(N+1,)``. A deviation of
-``y_i - r_i = 0.01`` is 1 % of the design value of output ``i``; multiplied by
-the design value (e.g. 10065 rpm) it is the error in physical units.
+have shape ``(N+1, q)`` and ``t`` has shape ``(N+1,)``. Multiplied by the
+output's scale (e.g. the turbofan's design value 10065 rpm) a deviation
+``y_i - r_i`` is the error in physical units (the trim cancels); a
+percentage is of the output's reference value, by default the scale, so a
+deviation of 0.01 is then 1 %.
 
 Definitions used here (per output ``i``):
 
-* ``e_i(t) = (y_i - r_i) * design_values[i]`` (physical units);
+* ``e_i(t) = (y_i - r_i) * design_values[i]`` (physical units; the
+  ``design_values`` are the outputs' scales);
 * ``MAE = mean |e_i|`` and ``RMSE = sqrt(mean e_i**2)`` over all samples;
 * ``IAE = sum_k |e_i(t_k)| * dt`` over all N+1 samples, with ``dt`` the mean
   sample step (t_N - t_0)/N: a rectangle sum, as the paper's Tables 1-2 are
@@ -28,6 +31,10 @@ Definitions used here (per output ``i``):
   ``final_steady_state_error_pct`` the last hold's (where the paper's
   steady-state claims apply: back at full thrust); NaN if the command has no
   hold at all.
+
+The ``*_pct`` indices are written for the default reference (the scale);
+with ``reference_values`` each ``y_i - r_i`` in them is
+``e_i / reference_values[i]``.
 
 :func:`stability` gives a run's verdict: unstable from the first sample where
 an error leaves the envelope ``envelope_pct``, or when the error envelope grows
@@ -235,7 +242,9 @@ def ramp_ends(t, r, tol=1e-12):
 # --------------------------------------------------------------------------
 # indices
 # --------------------------------------------------------------------------
-def tracking_indices(t, y, r, design_values, output_names=None, steady_window=1.0, tol=1e-12):
+def tracking_indices(
+    t, y, r, design_values, output_names=None, steady_window=1.0, tol=1e-12, reference_values=None
+):
     """Tracking indices of every output y against its command r.
 
     Parameters
@@ -248,8 +257,9 @@ def tracking_indices(t, y, r, design_values, output_names=None, steady_window=1.
     r : array_like, shape (N+1, q) or (N+1,)
         Commands, normalised deviations from trim.
     design_values : array_like, shape (q,)
-        Design value of each output in physical units (e.g.
-        ``(10065, 12832)`` rpm); finite and > 0.
+        Scale of each output in physical units, the physical value of one
+        normalised unit (e.g. the design values ``(10065, 12832)`` rpm);
+        finite and > 0.
     output_names : sequence of str, optional
         One name per output; default ``("y1", "y2", ...)``.
     steady_window : float, optional
@@ -257,6 +267,10 @@ def tracking_indices(t, y, r, design_values, output_names=None, steady_window=1.
         finite and > 0. Default 1.0.
     tol : float, optional
         Equality tolerance used to find holds of ``r``. Default 1e-12.
+    reference_values : array_like, shape (q,), optional
+        The value each output's percentages are of, in its physical unit;
+        finite and > 0. Default ``design_values`` (then a percentage is
+        ``100 * |y_i - r_i|``).
 
     Returns
     -------
@@ -264,8 +278,9 @@ def tracking_indices(t, y, r, design_values, output_names=None, steady_window=1.
         ``{name: {index: value}}`` with the indices of :data:`INDEX_NAMES`,
         as floats: ``MAE`` and ``RMSE`` in the physical unit of the design
         value, ``IAE`` in that unit times s, ``ITAE`` in that unit times s²,
-        and the ``*_pct`` ones in % of the design value. The steady-state
-        errors are NaN if ``r`` has no hold.
+        and the ``*_pct`` ones in % of the reference value
+        (``100 * e_i / reference_values[i]``). The steady-state errors are
+        NaN if ``r`` has no hold.
 
     Raises
     ------
@@ -297,6 +312,10 @@ def tracking_indices(t, y, r, design_values, output_names=None, steady_window=1.
     err = dev * dv  # physical units
     aerr = np.abs(err)
     dt = np.diff(t)
+    if reference_values is not None:
+        ref = _check_design_values(reference_values, q, "reference_values")
+        if not np.array_equal(ref, dv):
+            dev = err / ref  # a fraction of the reference: the *_pct indices below
 
     mae = aerr.mean(axis=0)
     rmse = np.sqrt((err**2).mean(axis=0))
@@ -357,16 +376,14 @@ def _check_run(t, y, r):
     return t, y, r
 
 
-def _check_design_values(design_values, q):
+def _check_design_values(design_values, q, name="design_values"):
     dv = np.asarray(design_values, dtype=float)
     if dv.ndim == 0:
         dv = dv.reshape(1)
     if dv.shape != (q,):
-        raise invalid(
-            "design_values", f"must have shape ({q},) (one per output), got shape {dv.shape}"
-        )
+        raise invalid(name, f"must have shape ({q},) (one per output), got shape {dv.shape}")
     if not np.all(np.isfinite(dv)) or not np.all(dv > 0):
-        raise invalid("design_values", f"must be finite and > 0, got {dv.tolist()}")
+        raise invalid(name, f"must be finite and > 0, got {dv.tolist()}")
     return dv
 
 
@@ -434,7 +451,8 @@ def hold_steady_state_errors(t, y, r, steady_window=1.0, tol=1e-12):
 
 def result_indices(result, steady_window=1.0, tol=1e-12):
     """:func:`tracking_indices` of a :class:`~bomac.SimulationResult`: its
-    outputs ``y`` against ``r``, in the units and with the names of its plant.
+    outputs ``y`` against ``r``, in the units and with the names of its plant
+    (errors scale·(y − r), percentages of each output's reference value).
 
     Examples
     --------
@@ -446,7 +464,14 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     """
     out = result.outputs
     return tracking_indices(
-        result.t, result.y, result.r, out.scale, out.names, steady_window=steady_window, tol=tol
+        result.t,
+        result.y,
+        result.r,
+        out.scale,
+        out.names,
+        steady_window=steady_window,
+        tol=tol,
+        reference_values=out.reference,
     )
 
 

@@ -45,7 +45,9 @@ class FunctionPlant(ActuatedPlant):
         Number of tracked outputs (required with ``h``; default n).
     u_min, u_max, u_rate, noise_std, noise_seed
         As in :class:`Plant`.
-    output_names, output_units, output_scale, input_names, input_units, input_scale
+    output_names, output_units, output_scale, output_trim, output_reference
+        As in :class:`Plant`: physical value = trim + scale·y.
+    input_names, input_units, input_scale, input_trim, input_reference
         As in :class:`Plant`.
 
     Notes
@@ -85,6 +87,10 @@ class FunctionPlant(ActuatedPlant):
         input_names: Any = None,
         input_units: Any = None,
         input_scale: Any = None,
+        output_trim: Any = None,
+        input_trim: Any = None,
+        output_reference: Any = None,
+        input_reference: Any = None,
     ) -> None:
         if not callable(f):
             raise invalid("f", f"must be callable f(t, x, u), got {type(f).__name__}")
@@ -109,6 +115,10 @@ class FunctionPlant(ActuatedPlant):
             input_names,
             input_units,
             input_scale,
+            output_trim,
+            input_trim,
+            output_reference,
+            input_reference,
         )
 
     @property

@@ -83,9 +83,17 @@ class ActuatedPlant(abc.ABC):
         input_names: Any,
         input_units: Any,
         input_scale: Any,
+        output_trim: Any = None,
+        input_trim: Any = None,
+        output_reference: Any = None,
+        input_reference: Any = None,
     ) -> None:
-        self.outputs = Signals.make("output", q, output_names, output_units, output_scale)
-        self.inputs = Signals.make("input", m, input_names, input_units, input_scale)
+        self.outputs = Signals.make(
+            "output", q, output_names, output_units, output_scale, output_trim, output_reference
+        )
+        self.inputs = Signals.make(
+            "input", m, input_names, input_units, input_scale, input_trim, input_reference
+        )
 
     def _actuator_params(self) -> dict[str, Any]:
         o, i = self.outputs, self.inputs
@@ -100,9 +108,13 @@ class ActuatedPlant(abc.ABC):
             output_names=o.names,
             output_units=o.units,
             output_scale=o.scale,
+            output_trim=o.trim,
+            output_reference=o.reference,
             input_names=i.names,
             input_units=i.units,
             input_scale=i.scale,
+            input_trim=i.trim,
+            input_reference=i.reference,
         )
 
     def _actuator_core_args(self) -> dict[str, Any]:
@@ -201,9 +213,13 @@ class Plant(ActuatedPlant):
     output_names, output_units : sequence of str, optional
         Per tracked output (default ``y1…yq``, normalised units).
     output_scale : (q,) array_like, optional
-        Design value of each output: physical value = scale·(1 + y), error
-        = scale·(y − r) (default 1).
-    input_names, input_units, input_scale
+        Physical value of one normalised unit of each output, > 0: physical
+        value = trim + scale·y, error = scale·(y − r) (default 1).
+    output_trim : (q,) array_like, optional
+        Physical value of each output at the trim, y = 0 (default 0).
+    output_reference : (q,) array_like, optional
+        The value each output's percentages are of, > 0 (default the scale).
+    input_names, input_units, input_scale, input_trim, input_reference
         The same for the actuator inputs (default ``u1…um``).
 
     Notes
@@ -241,6 +257,10 @@ class Plant(ActuatedPlant):
         input_names: Any = None,
         input_units: Any = None,
         input_scale: Any = None,
+        output_trim: Any = None,
+        input_trim: Any = None,
+        output_reference: Any = None,
+        input_reference: Any = None,
     ) -> None:
         A = as_matrix("A", A)
         n = A.shape[0]
@@ -266,6 +286,10 @@ class Plant(ActuatedPlant):
             input_names,
             input_units,
             input_scale,
+            output_trim,
+            input_trim,
+            output_reference,
+            input_reference,
         )
 
     @property

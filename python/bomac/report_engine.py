@@ -79,6 +79,27 @@ def _trim_table(conditions: Sequence[str]) -> list[str]:
     return lines
 
 
+def _units_note() -> list[str]:
+    """How the engine's normalised signals map to physical units."""
+    from .engine import EnginePlant
+
+    slc = EnginePlant()
+    out, inp = slc.outputs, slc.inputs
+    terms = [
+        f"{sig.names[i]} = {sig.names[i]},trim + {sig.scale[i]:.6g}·{sym}{i + 1} {sig.units[i]}"
+        for sig, sym in ((out, "x"), (inp, "u"))
+        for i in range(len(sig))
+    ]
+    return [
+        "**Units on the engine (ours).** The engine integrates deviations from its own trim "
+        "at each condition (the table above), not from the paper's design point: "
+        + ", ".join(terms)
+        + f" (A₈d = {inp.scale[1]:.4g} m² is our engine's design nozzle area, not the "
+        "paper's 0.298058 m²). Every engine figure and table shows these physical values; "
+        "errors are scale·(y − r) and percentages are of the design speeds."
+    ]
+
+
 def _side_by_side(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """MAE per output, linear plant beside the engine, same controller and condition."""
     key = {
@@ -142,6 +163,8 @@ def engine_section(
         "**Trims at the study's conditions (ours):**",
         "",
         *_trim_table(conditions),
+        "",
+        *_units_note(),
         "",
         "**Scenarios on the engine (ours):** nominal; *degraded-engine* (fan and HPC "
         "efficiency and flow capacity 3 % down, as engine-health studies use), the engine's "

@@ -209,11 +209,14 @@ def what_was_run(s: Study) -> list[str]:
         "command linear between samples, x(0) = 0 (trim), x_m(0) = x̂(0) = 0, "
         "ΔK_x = ΔK_r = Ω_P = 0, Λ̂(0) = I.",
         "",
-        "**Physical units (the paper's scaling).** "
+        "**Physical units (the paper's scaling).** Physical value = trim + scale·(normalised "
+        "value), error = scale·(y − r): "
         + ", ".join(
-            f"{name} = {scale:g}·(1 + {sym}) {unit}" for name, scale, sym, unit in _scalings()
+            f"{name} = {trim:g} + {scale:g}·{sym} {unit}"
+            for name, trim, scale, sym, unit in _scalings()
         )
-        + "; trim is the full-thrust state.",
+        + "; the trim is the full-thrust state, so each is design·(1 + deviation). "
+        "Percentages are of the scale (the design value).",
         "",
         "**Flight conditions (our model).** The controller is always designed at sea level "
         "(SLC). The true plant at altitude is A·s, B·s with s = δₜ/√θₜ from the ISA "
@@ -241,15 +244,14 @@ def what_was_run(s: Study) -> list[str]:
     return L + [""]
 
 
-def _scalings() -> list[tuple[str, float, str, str]]:
+def _scalings() -> list[tuple[str, float, float, str, str]]:
+    """(name, trim, scale, symbol, unit) of the linear case's outputs and inputs."""
     case = presets.turbofan("slc", t_end=presets.MISSION_T_END)
-    out = case.plant.outputs
-    inp = case.plant.inputs
-    return [
-        (n, v, f"x{_sub(i)}", u) for i, (n, v, u) in enumerate(zip(out.names, out.scale, out.units))
-    ] + [
-        (n, v, f"u{_sub(i)}", u) for i, (n, v, u) in enumerate(zip(inp.names, inp.scale, inp.units))
-    ]
+    rows = []
+    for sig, sym in ((case.plant.outputs, "x"), (case.plant.inputs, "u")):
+        for i, name in enumerate(sig.names):
+            rows.append((name, sig.trim[i], sig.scale[i], f"{sym}{_sub(i)}", sig.units[i]))
+    return rows
 
 
 def _sub(i: int) -> str:

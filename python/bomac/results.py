@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _core
 from .errors import invalid
-from .signals import Signals
+from .signals import NORMALISED, Signals
 
 __all__ = ["SimulationResult", "load_result"]
 
@@ -50,6 +50,14 @@ class SimulationResult:
         Adaptive parameters (zeros, zeros, zeros and I for non-adaptive controllers).
     u_at_limit, u_rate_limited : (N+1, m) bool ndarray
         Per channel, whether the actuator is at a position limit / rate limited.
+    v_applied : (N+1, m) ndarray
+        The actuator command after limit protection (``v`` itself when the
+        plant has none; docs/theory.md, "Limit protection").
+    limiter : (N+1, m) int ndarray
+        Per channel, the limiter that owns the command: an index into
+        ``limiters``, or −1 for the controller.
+    limiters : tuple of str
+        Names of the plant's limiters (empty without protection).
     dt : float
         Integration step, s.
     hold : str
@@ -57,7 +65,8 @@ class SimulationResult:
     controller : str
         The controller's kind (or a :class:`StateSpaceController`'s name).
     outputs, inputs : Signals
-        Names, units and scales of y and u (the plant's).
+        Names, units, trims and scales of y and u (the plant's): y's
+        physical value is ``outputs.to_physical(y)`` = trim + scale·y.
     monitored : tuple of str
         ``"name (unit)"`` of each column of z.
     meta : dict
@@ -94,6 +103,9 @@ class SimulationResult:
     y: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     y_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     z: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    v_applied: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    limiter: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int32))
+    limiters: tuple[str, ...] = ()
     controller: str = "controller"
     outputs: Signals | None = None
     inputs: Signals | None = None
@@ -119,28 +131,64 @@ class SimulationResult:
 
     # ----------------------------------------------------------------- export
 
-    def to_pandas(self) -> Any:
+    def to_pandas(self, units: str = "physical") -> Any:
         """A ``pandas.DataFrame`` indexed by t, one column per named signal.
 
-        Columns: the outputs y and commands ``r_<name>``, the states
-        ``x1…``, the actuator outputs and commands ``<input>`` and
-        ``v_<input>``, the reference model's outputs ``<name>_m``, and the
-        monitored outputs. Values are the normalised ones the run integrated.
+        Parameters
+        ----------
+        units : {"physical", "normalised"}
+            ``"physical"`` (default): outputs, commands, reference-model
+            outputs and actuator signals as trim + scale·value in their
+            plant's units (``outputs``, ``inputs``); ``"normalised"``: the
+            normalised deviations from trim the run integrated.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns, each named with its unit: the outputs ``"<name> (<unit>)"``,
+            commands ``"r_<name> (<unit>)"`` and reference-model outputs
+            ``"<name>_m (<unit>)"``; the states ``"x1 (normalised)"…`` (always
+            normalised); the actuator outputs ``"<input> (<unit>)"`` and
+            commands ``"v_<input> (<unit>)"``; the monitored outputs
+            (already physical, e.g. ``"T_4 (K)"``). In normalised units every
+            unit is ``normalised``.
+
+        Examples
+        --------
+        >>> import bomac
+        >>> res = bomac.presets.turbofan("slc", t_end=0.1).simulate(record_every=50)
+        >>> df = res.to_pandas()
+        >>> list(df.columns)[:3], float(df["N_f (rpm)"].iloc[0])
+        (['N_f (rpm)', 'r_N_f (rpm)', 'N_f_m (rpm)'], 10065.0)
+        >>> float(res.to_pandas(units="normalised")["N_f (normalised)"].iloc[0])
+        0.0
         """
         import pandas as pd
 
+        if units not in ("physical", "normalised"):
+            raise invalid("units", f'must be "physical" or "normalised", got {units!r}')
         out, inp = self.outputs, self.inputs
         assert out is not None and inp is not None
+        physical = units == "physical"
+
+        def column(sig: Signals, j: int, values: np.ndarray) -> np.ndarray:
+            return sig.to_physical(values, j) if physical else values
+
+        def unit(sig: Signals, j: int) -> str:
+            return sig.units[j] if physical else NORMALISED
+
         cols: dict[str, np.ndarray] = {}
         for j, name in enumerate(out.names):
-            cols[name] = self.y[:, j]
-            cols[f"r_{name}"] = self.r[:, j]
-            cols[f"{name}_m"] = self.y_m[:, j]
+            u = unit(out, j)
+            cols[f"{name} ({u})"] = column(out, j, self.y[:, j])
+            cols[f"r_{name} ({u})"] = column(out, j, self.r[:, j])
+            cols[f"{name}_m ({u})"] = column(out, j, self.y_m[:, j])
         for j in range(self.x.shape[1]):
-            cols[f"x{j + 1}"] = self.x[:, j]
+            cols[f"x{j + 1} ({NORMALISED})"] = self.x[:, j]
         for j, name in enumerate(inp.names):
-            cols[name] = self.u[:, j]
-            cols[f"v_{name}"] = self.v[:, j]
+            u = unit(inp, j)
+            cols[f"{name} ({u})"] = column(inp, j, self.u[:, j])
+            cols[f"v_{name} ({u})"] = column(inp, j, self.v[:, j])
         for j, name in enumerate(self.monitored):
             cols[name] = self.z[:, j]
         return pd.DataFrame(cols, index=pd.Index(self.t, name="t (s)"))
@@ -183,6 +231,7 @@ class SimulationResult:
             outputs=_signals_dict(self.outputs),
             inputs=_signals_dict(self.inputs),
             monitored=list(self.monitored),
+            limiters=list(self.limiters),
             meta=_jsonable(self.meta),
         )
         arrays["header"] = np.array(json.dumps(header))
@@ -227,6 +276,7 @@ def load_result(path: str | os.PathLike[str]) -> SimulationResult:
         outputs=Signals(**_tuples(header["outputs"])),
         inputs=Signals(**_tuples(header["inputs"])),
         monitored=tuple(header["monitored"]),
+        limiters=tuple(header.get("limiters", ())),
         meta=header["meta"],
     )
 

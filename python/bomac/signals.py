@@ -1,10 +1,17 @@
-"""Names, units and physical scales of a plant's outputs and inputs.
+"""Names, units, trims and scales of a plant's outputs and inputs.
 
-bomac integrates normalised deviations from trim. A signal's *scale* (its
-design value) turns one into physical units: value = scale·(1 + x) for a
-plotted signal and error = scale·(y − r) for an index. Without names, units
+bomac integrates normalised deviations from trim. A signal's *trim* (its
+physical value at the trim, default 0) and *scale* (the physical value of one
+normalised unit, default 1) turn one into physical units: value = trim +
+scale·y for a plotted or tabulated signal, error = scale·(y − r) for an index
+(the trim cancels). Percentages are of the signal's *reference* value
+(default the scale): 100·scale·|y − r|/reference. Without names, units, trims
 and scales a plant's signals are ``y1…yq`` and ``u1…um`` in normalised units,
 and every label says so.
+
+The paper's turbofan (its (47)) is normalised by its full-thrust design
+values with the trim at full thrust, so there trim = scale = the design
+value and value = design·(1 + y).
 """
 
 from __future__ import annotations
@@ -26,7 +33,10 @@ NORMALISED = "normalised"
 
 @dataclass(frozen=True)
 class Signals:
-    """Names, units and scales of one group of signals (outputs or inputs).
+    """Names, units, trims and scales of one group of signals (outputs or inputs).
+
+    A normalised value y of signal i is ``trim[i] + scale[i]·y`` in its
+    physical unit; a percentage of it is of ``reference[i]``.
 
     Attributes
     ----------
@@ -35,22 +45,41 @@ class Signals:
     units : tuple of str
         Physical unit per signal (``"normalised"`` when none was given).
     scale : tuple of float
-        Design value per signal, > 0 (1 when none was given).
+        Physical value of one normalised unit per signal, > 0 (1 when none
+        was given).
+    trim : tuple of float
+        Physical value at the trim (y = 0) per signal (0 when none was given).
+    reference : tuple of float
+        The value percentages are of, > 0 (the scale when none was given).
 
     Examples
     --------
     >>> s = Signals.make("output", 2)
-    >>> s.names, s.units, s.physical
-    (('y1', 'y2'), ('normalised', 'normalised'), False)
+    >>> s.names, s.units, s.physical, s.trim, s.reference
+    (('y1', 'y2'), ('normalised', 'normalised'), False, (0.0, 0.0), (1.0, 1.0))
     >>> s.label(0)
     'y1 (normalised)'
-    >>> Signals.make("output", 1, names=["N_f"], units=["rpm"], scale=[10065.0]).label(0)
-    'N_f (rpm)'
+    >>> nf = Signals.make("output", 1, names=["N_f"], units=["rpm"], scale=[10065.0],
+    ...                   trim=[10065.0])
+    >>> nf.label(0), nf.to_physical([0.0, -0.3]).tolist()
+    ('N_f (rpm)', [10065.0, 7045.5])
+    >>> roll = Signals.make("output", 1, names=["phi"], units=["deg"], scale=[57.29578])
+    >>> roll.to_physical([0.0]).tolist(), roll.to_normalised([57.29578]).tolist()
+    ([0.0], [1.0])
     """
 
     names: tuple[str, ...]
     units: tuple[str, ...]
     scale: tuple[float, ...]
+    trim: tuple[float, ...] = ()
+    reference: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        # A Signals saved before trims and references existed has neither.
+        if not self.trim:
+            object.__setattr__(self, "trim", (0.0,) * len(self.names))
+        if not self.reference:
+            object.__setattr__(self, "reference", tuple(self.scale))
 
     @classmethod
     def make(
@@ -60,14 +89,18 @@ class Signals:
         names: Sequence[str] | None = None,
         units: Sequence[str] | None = None,
         scale: Any = None,
+        trim: Any = None,
+        reference: Any = None,
     ) -> Signals:
         """Validated signals; ``kind`` ("output" or "input") names the arguments.
 
         Default names are ``y1…`` for outputs and ``u1…`` for inputs; default
-        units are normalised, default scale 1.
+        units are normalised, default scale 1, default trim 0, default
+        reference the scale.
         """
         prefix = "y" if kind == "output" else "u"
         name_arg, unit_arg, scale_arg = f"{kind}_names", f"{kind}_units", f"{kind}_scale"
+        trim_arg, ref_arg = f"{kind}_trim", f"{kind}_reference"
         names_t = (
             tuple(f"{prefix}{i + 1}" for i in range(count))
             if names is None
@@ -83,7 +116,18 @@ class Signals:
             if np.any(arr <= 0):
                 raise invalid(scale_arg, f"must all be > 0, got {arr.tolist()}")
             scale_t = tuple(float(v) for v in arr)
-        return cls(names_t, units_t, scale_t)
+        if trim is None:
+            trim_t = (0.0,) * count
+        else:
+            trim_t = tuple(float(v) for v in as_vector(trim_arg, trim, count))
+        if reference is None:
+            ref_t = scale_t
+        else:
+            arr = as_vector(ref_arg, reference, count)
+            if np.any(arr <= 0):
+                raise invalid(ref_arg, f"must all be > 0, got {arr.tolist()}")
+            ref_t = tuple(float(v) for v in arr)
+        return cls(names_t, units_t, scale_t, trim_t, ref_t)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -97,6 +141,45 @@ class Signals:
     def scale_array(self) -> np.ndarray:
         """The scales as a float array."""
         return np.array(self.scale, dtype=float)
+
+    @property
+    def trim_array(self) -> np.ndarray:
+        """The trims as a float array."""
+        return np.array(self.trim, dtype=float)
+
+    @property
+    def reference_array(self) -> np.ndarray:
+        """The reference values (what percentages are of) as a float array."""
+        return np.array(self.reference, dtype=float)
+
+    @property
+    def reference_is_scale(self) -> bool:
+        """Whether every percentage is of the signal's scale (the default)."""
+        return self.reference == self.scale
+
+    def to_physical(self, y: Any, i: int | None = None) -> np.ndarray:
+        """Normalised values in physical units, trim + scale·y.
+
+        ``y`` has one column per signal (its last axis), or, with ``i``, is
+        signal i alone (any shape).
+        """
+        arr = np.asarray(y, dtype=float)
+        if i is not None:
+            return self.trim[i] + self.scale[i] * arr
+        return self.trim_array + self.scale_array * arr
+
+    def to_normalised(self, value: Any, i: int | None = None) -> np.ndarray:
+        """Physical values as normalised ones, (value − trim)/scale (the
+        inverse of :meth:`to_physical`)."""
+        arr = np.asarray(value, dtype=float)
+        if i is not None:
+            return (arr - self.trim[i]) / self.scale[i]
+        return (arr - self.trim_array) / self.scale_array
+
+    def percent_of(self, i: int) -> str:
+        """What signal i's percentages are of, for tables: e.g.
+        ``"% of 10065 rpm"``."""
+        return f"% of {self.reference[i]:g} {self.units[i]}"
 
     def label(self, i: int) -> str:
         """``"name (unit)"`` of signal i, for axes and tables."""
