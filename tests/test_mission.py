@@ -1,0 +1,254 @@
+"""Missions the plant can hold: the idle of each plant is one of its steady
+states with margin, and a command it cannot hold is refused with the reason.
+
+The checks are independent of the functions under test: the linear idle
+against a closed-form solve of (47)'s steady state, the engine's against a
+trim with the other target (fuel flow given, both speeds solved) and an
+open-loop run of the engine held at the idle inputs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import bomac
+from bomac import engine, presets
+from bomac.atmosphere import similarity_scale
+
+CONDITIONS = list(presets.CONDITIONS)
+
+
+def _idle_hold(case: presets.TurbofanCase) -> np.ndarray:
+    """The command in the middle of the idle hold (10-20 s)."""
+    return case.r[np.searchsorted(case.t, 15.0)]
+
+
+def _design() -> dict:
+    return engine.trim(0.0, 0.0, N_f=engine.DESIGN_N_F, A_8=1.0)
+
+
+# --- the linear model (47) -----------------------------------------------------------
+
+
+@pytest.mark.parametrize("condition", CONDITIONS)
+@pytest.mark.parametrize("scenario", presets.SCENARIOS)
+def test_linear_idle_is_a_steady_state_of_47_with_the_nozzle_at_trim(condition, scenario):
+    case = presets.turbofan(condition, scenario, t_end=30.0)
+    idle = _idle_hold(case)
+    s = similarity_scale(*presets.CONDITIONS[condition])
+    A, B = presets.TURBOFAN["A"] * s, presets.TURBOFAN["B"] * s
+    if scenario == "uncertain":
+        A = A + B @ presets.uncertainty_omega(A, B).T
+    # Closed form: with δA8 = 0 and N_f at 70 %, A x + B (δW_f, 0) = 0 is two
+    # linear equations in (x₂, δW_f).
+    x1 = -0.30
+    x2, dwf = np.linalg.solve(np.column_stack([A[:, 1], B[:, 0]]), -A[:, 0] * x1)
+    np.testing.assert_allclose(idle, [x1, x2], rtol=0, atol=1e-12)
+    assert np.abs(A @ idle + B @ [dwf, 0.0]).max() < 1e-12
+    # (47)'s working line: ΔN_c/ΔN_f ≈ 0.80, N_c ≈ 76 % at N_f = 70 %.
+    assert idle[1] / idle[0] == pytest.approx(0.80, abs=0.01)
+    assert 100 * (1 + idle[1]) == pytest.approx(76.0, abs=0.5)
+
+
+def test_the_flight_condition_scale_leaves_the_linear_idle_unchanged():
+    idles = {c: tuple(_idle_hold(presets.turbofan(c, t_end=30.0))) for c in CONDITIONS}
+    for idle in idles.values():
+        assert idle == pytest.approx(presets.idle_command(), rel=1e-13)
+
+
+def test_the_mission_holds_fts_and_idle_exactly():
+    t, r = presets.mission(dt=1e-3)
+    holds = presets.check_mission(presets.turbofan("slc", t_end=1.0).plant, t, r)
+    assert [(h.t_start, h.t_end) for h in holds] == [(0.0, 5.0), (10.0, 20.0), (25.0, 30.0)]
+    assert holds[0].r == holds[2].r == (0.0, 0.0)
+    assert holds[1].r == pytest.approx(presets.idle_command())
+    assert holds[1].u[1] == pytest.approx(0.0, abs=1e-12)  # the nozzle stays at trim
+
+
+def test_a_linear_hold_outside_the_actuator_limits_is_refused_and_one_inside_accepted():
+    plant = presets.turbofan("slc", t_end=1.0).plant
+    t, r = presets.mission(dt=0.1, idle=presets.LEGACY_IDLE)
+    # (47) holds (70 %, 85 %) only with δW_f, δA8 = -B⁻¹A x: the nozzle 38 % closed.
+    u_need = -np.linalg.solve(plant.B, plant.A @ np.asarray(presets.LEGACY_IDLE))
+    assert u_need[1] < -0.3
+    tight = plant.replace(u_min=[-2.0, -0.3])
+    with pytest.raises(bomac.InvalidInputError) as err:
+        presets.check_mission(tight, t, r)
+    assert err.value.name == "r"
+    assert "A_8 u2" in str(err.value) and "below u_min = -0.3" in str(err.value)
+    labelled = presets.check_mission(tight, t, r, refuse=False)
+    assert [h.feasible for h in labelled] == [True, False, True]
+    np.testing.assert_allclose(labelled[1].u, u_need, atol=1e-12)
+    # The plant's own idle needs the nozzle at trim: inside the same limits.
+    t, r = presets.mission(dt=0.1, plant=tight)
+    assert all(h.feasible for h in presets.check_mission(tight, t, r))
+
+
+def test_the_linear_preset_flies_an_explicit_idle_it_can_hold():
+    # The preset's (47) has no actuator limits: it holds (70 %, 85 %), with
+    # the nozzle closed, so the explicit idle is flown as given ...
+    case = presets.turbofan("slc", t_end=30.0, idle=presets.LEGACY_IDLE)
+    assert _idle_hold(case).tolist() == list(presets.LEGACY_IDLE)
+    # ... and refused, naming the argument, where limits forbid it.
+    narrow = case.plant.replace(u_min=[-0.5, -0.5])
+    with pytest.raises(bomac.InvalidInputError, match=r"^idle: the hold at t = 0–1 s"):
+        presets.check_mission(narrow, [0.0, 1.0], [presets.LEGACY_IDLE] * 2, name="idle")
+
+
+# --- the nonlinear engine ------------------------------------------------------------
+
+
+@pytest.fixture(scope="module", params=CONDITIONS)
+def engine_idle(request):
+    """The engine case's idle at a condition, in physical units, and its plant."""
+    case = presets.turbofan(request.param, plant="nonlinear", t_end=30.0)
+    plant = case.plant
+    here, design = plant.trim(), _design()
+    idle = _idle_hold(case)
+    N_f = here["N_f"] + idle[0] * design["N_f"]
+    N_c = here["N_c"] + idle[1] * design["N_c"]
+    return request.param, plant, idle, N_f, N_c
+
+
+def test_engine_idle_is_70_percent_fan_speed(engine_idle):
+    _, _, _, N_f, _ = engine_idle
+    assert N_f == pytest.approx(0.70 * _design()["N_f"], rel=1e-12)
+
+
+def test_engine_idle_is_a_trim_with_margin(engine_idle):
+    condition, plant, idle, N_f, N_c = engine_idle
+    mach, alt = presets.CONDITIONS[condition]
+    a8 = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / _design()["N_f"], mach, alt))
+    at_speed = engine.trim(mach, alt, N_f=N_f, A_8=a8)
+    # The other trim target: fuel flow given, both speeds solved for.
+    by_fuel = engine.trim(mach, alt, W_f=at_speed["W_f"], A_8=a8)
+    assert by_fuel["residual"] < 1e-9
+    assert by_fuel["N_f"] == pytest.approx(N_f, rel=1e-7)
+    assert by_fuel["N_c"] == pytest.approx(N_c, rel=1e-7)
+    assert by_fuel["fan_surge_margin"] >= 15.0
+    assert by_fuel["hpc_surge_margin"] >= 15.0
+    # Below the legacy idle's N_c: that one is past what any nozzle holds.
+    assert N_c / _design()["N_c"] < 1 + presets.LEGACY_IDLE[1]
+
+
+def test_engine_is_at_rest_at_its_idle_with_the_idle_inputs(engine_idle):
+    # Open loop: the engine started at the idle speeds with its inputs held
+    # at the idle fuel flow and nozzle stays there: the derivative of the
+    # gas-path model (not the trim solver) vanishes at the idle. A point off
+    # the steady state would drift toward one at the rotor time constants
+    # (0.2-0.6 s). The plant is trimmed at 71 % fan speed, close enough to
+    # idle that the gas path solves at the first step, before the fast
+    # actuator (5 ms) has moved the fuel flow from its trim to idle.
+    condition, plant, idle, N_f, N_c = engine_idle
+    mach, alt = presets.CONDITIONS[condition]
+    design = _design()
+    idle_fuel = engine.trim(mach, alt, N_f=N_f, A_8=1.0)["W_f"]
+    near = engine.EnginePlant(mach, alt, N_f=0.71 * engine.DESIGN_N_F, M=-20.0, eps=50.0)
+    here = near.trim()
+    x_idle = [(N_f - here["N_f"]) / design["N_f"], (N_c - here["N_c"]) / design["N_c"]]
+    u_idle = [(idle_fuel - here["W_f"]) / design["W_f"], 0.0]
+    hold = bomac.StateSpaceController(  # v = r: a static controller, no states
+        A_c=np.zeros((0, 0)),
+        B_c=np.zeros((0, 4)),
+        C_c=np.zeros((2, 0)),
+        D_c=np.hstack([np.eye(2), np.zeros((2, 2))]),
+        Am=-np.eye(2),
+        Bm=np.eye(2),
+    )
+    res = bomac.simulate(near, hold, np.tile(u_idle, (2001, 1)), dt=1e-3, x0=x_idle)
+    drift = np.abs(res.x[-1] - x_idle).max()
+    assert drift < 1e-4, f"{condition}: drifted {drift:.2e} from the idle in 2 s"
+    settled = res.t >= 0.1  # after the actuator's transient
+    assert res.z[settled, 2].min() >= 15.0 and res.z[settled, 3].min() >= 15.0
+
+
+def test_the_feasibility_check_accepts_the_engine_idle(engine_idle):
+    condition, plant, idle, N_f, N_c = engine_idle
+    mach, alt = presets.CONDITIONS[condition]
+    d = _design()
+    res = engine.feasible(N_f / d["N_f"], N_c / d["N_c"], mach, alt)
+    assert res.feasible and bool(res)
+    assert res.A_8 == pytest.approx(1.0, abs=1e-6)  # the schedule's nozzle
+    assert min(res.fan_surge_margin, res.hpc_surge_margin) >= 15.0
+    assert res.reason.startswith(f"N_c {100 * N_c / d['N_c']:.1f} % at N_f 70.0 % holds")
+
+
+@pytest.mark.parametrize("condition", CONDITIONS)
+def test_the_feasibility_check_refuses_the_legacy_idle_and_says_why(condition):
+    mach, alt = presets.CONDITIONS[condition]
+    res = engine.feasible(0.70, 0.85, mach, alt)
+    assert not res.feasible and not bool(res)
+    assert "is not a steady state" in res.reason and "the highest N_c any A8 holds" in res.reason
+    # The fold: an independent scan over A8 at N_f = 70 % tops out at the
+    # N_c the check reports, below 85 %, with the fan margin small there.
+    scan = []
+    for a8 in np.arange(0.50, 1.201, 0.01):
+        try:
+            tr = engine.trim(mach, alt, N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
+        except ValueError:
+            continue
+        if np.isfinite(tr["fan_surge_margin"]):
+            scan.append((tr["N_c"] / _design()["N_c"], a8, tr["fan_surge_margin"]))
+    top, a8_top, fan_top = max(scan)
+    assert top < 0.85
+    assert res.trim is not None and res.trim["N_c"] / _design()["N_c"] >= top - 1e-9
+    assert abs(res.A_8 - a8_top) < 0.02
+    assert f"{100 * res.trim['N_c'] / _design()['N_c']:.1f} %" in res.reason
+    assert fan_top < 20.0  # the fan margin collapses at the fold
+
+
+def test_a_held_pair_below_the_minimum_margin_is_refused_with_the_margin():
+    # N_c between the working line and the fold: a trim exists, with the
+    # nozzle closed, but the fan margin falls below a strict minimum.
+    res = engine.feasible(0.70, 0.835, min_margin=30.0)
+    assert res.trim is not None and not res.feasible
+    assert res.fan_surge_margin < 30.0
+    assert "holds" in res.reason and "fan surge margin is below 30 %" in res.reason
+    assert engine.feasible(0.70, 0.835, min_margin=10.0).feasible
+
+
+def test_the_engine_preset_refuses_the_legacy_idle_before_the_run():
+    with pytest.raises(bomac.InvalidInputError) as err:
+        presets.turbofan("slc", plant="nonlinear", idle=presets.LEGACY_IDLE)
+    assert err.value.name == "idle"
+    msg = str(err.value)
+    assert "N_c 85.0 % at N_f 70.0 % is not a steady state at Ma 0, 0 m" in msg
+    assert "the highest N_c any A8 holds is 84.0 %" in msg or "highest N_c" in msg
+    # check=False flies it anyway (to reproduce the results pinned with it).
+    case = presets.turbofan("slc", plant="nonlinear", idle=presets.LEGACY_IDLE, check=False)
+    assert _idle_hold(case).tolist() == list(presets.LEGACY_IDLE)
+
+
+def test_feasibility_rejects_bad_input():
+    with pytest.raises(bomac.InvalidInputError, match="^N_c: must be a fraction"):
+        engine.feasible(0.7, 12000.0)
+    with pytest.raises(bomac.InvalidInputError, match="^a8_range"):
+        engine.feasible(0.7, 0.75, a8_range=(1.0, 0.5))
+    with pytest.raises(bomac.InvalidInputError, match="^plant"):
+        presets.idle_command("engine")
+    with pytest.raises(bomac.InvalidInputError, match="^idle"):
+        presets.turbofan(idle=(0.1, 0.2, 0.3))
+
+
+def test_the_a8_schedule_is_read_through_one_function():
+    speeds, ratios = zip(*engine.A8_SCHEDULE)
+    assert list(speeds) == sorted(speeds)
+    for sp, ratio in engine.A8_SCHEDULE:
+        assert engine.a8_on_schedule(sp) == pytest.approx(ratio)
+    assert engine.a8_on_schedule(speeds[0] - 1.0) == ratios[0]  # held beyond the ends
+
+
+def test_the_reachable_region_contains_the_working_line_and_not_the_legacy_idle():
+    nf = np.array([0.70, 0.85, 1.00])
+    a8 = np.arange(0.60, 1.301, 0.02)
+    reg = engine.reachable_region(0.0, 0.0, nf, a8)
+    assert reg.N_c.shape == (3, a8.size)
+    j = int(np.argmin(np.abs(a8 - 1.0)))
+    assert reg.N_c[2, j] == pytest.approx(1.0, abs=1e-9)  # the design point
+    wl = engine.working_line_trim(0.70)
+    assert reg.N_c[0, j] == pytest.approx(wl["N_c"] / _design()["N_c"], rel=1e-9)
+    assert np.nanmax(reg.N_c[0]) < 0.85  # the legacy idle is outside the region
+    finite = np.isfinite(reg.N_f)
+    np.testing.assert_allclose(reg.N_f[finite], np.broadcast_to(nf[:, None], finite.shape)[finite])
+    assert np.all(np.isfinite(reg.fan_surge_margin) == finite)
