@@ -44,6 +44,10 @@ def _golden_file() -> Path:
 
 
 GOLDEN = _golden_file()
+#: The idle these digests were written with (70 %, 85 %), given explicitly now
+#: that the default idle is each plant's own; the engine cannot hold it in
+#: steady state, so its runs skip the feasibility check.
+LEGACY = presets.LEGACY_IDLE
 LINEAR_CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
 DESIGN_FIELDS = ("A_P", "B_P", "K_x", "K_r", "P", "U", "B_pinv")
 
@@ -79,12 +83,14 @@ def _cases():
             for ctrl in LINEAR_CONTROLLERS:
                 yield (
                     f"linear/{cond}/{scen}/{ctrl}",
-                    lambda c=cond, s=scen, k=ctrl: presets.turbofan(c, s, k),
+                    lambda c=cond, s=scen, k=ctrl: presets.turbofan(c, s, k, idle=LEGACY),
                 )
     for ctrl in ("bomac", "fixed"):
         yield (
             f"nonlinear/slc/nominal/{ctrl}",
-            lambda k=ctrl: presets.turbofan("slc", "nominal", k, plant="nonlinear"),
+            lambda k=ctrl: presets.turbofan(
+                "slc", "nominal", k, plant="nonlinear", idle=LEGACY, check=False
+            ),
         )
 
 
