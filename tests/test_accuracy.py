@@ -156,7 +156,10 @@ def test_suggest_dt_skips_steps_that_cannot_carry_the_command():
 
 
 def test_suggest_dt_passes_a_diverging_step_and_refines_below_the_command_step():
-    case = bomac.presets.turbofan("slc", t_end=3.0)  # steep ramps: 0.1 s blows up
+    # Steep ramps: 0.1 s blows up. The previous idle (70 %, 85 %), which the
+    # tolerance was set against: the deeper N_c step to (47)'s own idle needs
+    # a finer step than 5 ms for 1e-3 rpm.
+    case = bomac.presets.turbofan("slc", t_end=3.0, idle=bomac.presets.LEGACY_IDLE)
     choice = bomac.suggest_dt(
         case.plant, case.controller, case.r[::10], 0.01, tol=1e-3, candidates=[0.1, 0.005]
     )

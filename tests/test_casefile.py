@@ -396,10 +396,10 @@ def test_other_knot_errors():
 def test_mission_errors():
     base = tiny(replace={30: 'mission = "turbofan"', 31: "idle = [-0.3]"})
     assert loads_case(base).r.shape == (101, 1)
-    msg = error_of(tiny(replace={30: 'mission = "turbofan"', 31: ""}))
-    assert msg.startswith(
-        "case.toml:30: command.mission: the mission has 2 commands but the controller has q=1"
-    )
+    # Without idle, the mission flies the plant's own: its steady state with
+    # the first output at -0.30 (one command here, as the plant has one output).
+    own = loads_case(tiny(replace={30: 'mission = "turbofan"', 31: ""}))
+    assert own.r.shape == (101, 1) and own.r.min() == pytest.approx(-0.30, abs=1e-15)
     msg = error_of(tiny(replace={30: 'mission = "rocket"', 31: ""}))
     assert msg.startswith("case.toml:30: command.mission: must be one of 'turbofan'")
     msg = error_of(

@@ -11,9 +11,11 @@ from bomac.metrics import tracking_indices
 
 
 def test_run_prints_the_indices_of_a_direct_simulation(capsys):
-    assert main(["run", "--condition", "ma0.5-h5", "--t-end", "3.5"]) == 0
+    # 10 s: squeezed into 3.5 s, the mission's ramps to (47)'s own idle make
+    # BOMAC diverge at Ma 0.5 / 5 km (the 30 s mission flies).
+    assert main(["run", "--condition", "ma0.5-h5", "--t-end", "10"]) == 0
     out = capsys.readouterr().out
-    case = bomac.presets.turbofan("ma0.5-h5", t_end=3.5)
+    case = bomac.presets.turbofan("ma0.5-h5", t_end=10.0)
     res = case.simulate()
     idx = tracking_indices(res.t, res.y, res.r, case.design_x, case.output_names)
     for name in case.output_names:

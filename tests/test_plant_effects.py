@@ -11,10 +11,13 @@ from bomac.presets import actuator_limits, mission
 
 @pytest.fixture(scope="module")
 def case():
-    return bomac.presets.turbofan("slc")
+    # The mission to the previous idle (70 %, 85 %), which these limits were
+    # chosen against: (47)'s own idle (N_c 75.9 %) needs δW_f = -1.29, a
+    # negative fuel flow, so any physical fuel floor would bite there.
+    return bomac.presets.turbofan("slc", idle=bomac.presets.LEGACY_IDLE)
 
 
-#: Limits that bite during the idle ramp of the paper's mission (ours): the
+#: Limits that bite during the idle ramp of that mission (ours): the
 #: nominal run needs up to 0.27 kg/s² of fuel-flow rate, 0.03 m²/s of nozzle
 #: rate, and 0.21 kg/s of fuel flow at idle.
 BITING = actuator_limits(W_f=(0.3, 1.2), W_f_rate=0.15, A_8_rate=0.02)
@@ -57,7 +60,9 @@ def frob(a):
 def test_adaptation_stays_bounded_when_limits_bite(case):
     # A long idle hold that the fuel-flow floor makes unreachable: the error
     # persists and the paper's law lets Ω_P drift; projection bounds it.
-    t, r = mission(dt=1e-3, t_end=150.0, breakpoints=(5.0, 10.0, 140.0, 145.0))
+    t, r = mission(
+        dt=1e-3, t_end=150.0, breakpoints=(5.0, 10.0, 140.0, 145.0), idle=bomac.presets.LEGACY_IDLE
+    )
     plant = case.plant.replace(**BITING)
     free = bomac.simulate(plant, case.controller, r, dt=1e-3, record_every=50)
     for name in ("dK_x", "dK_r", "Omega_P", "Lambda_hat"):

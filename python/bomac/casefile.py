@@ -116,7 +116,7 @@ of the repository)::
 
     [command]
     mission = "turbofan"
-    idle = [-0.30, -0.2409]     # (47)'s own idle; omit it to compute it
+    # idle = [-0.30, -0.2409]   # default: the plant's own idle, computed
     breakpoints = [5.0, 10.0, 20.0, 25.0]
     # or instead: t = [0.0, 5.0, 10.0, 30.0]
     #             r = [[0.0, 0.0], [0.0, 0.0], [-0.3, -0.2409], [-0.3, -0.2409]]
