@@ -37,12 +37,21 @@ def test_load_refuses_what_it_did_not_write(tmp_path):
 @pytest.mark.requires("pandas")
 def test_to_pandas_has_one_named_column_per_signal(run):
     _, res = run
-    df = res.to_pandas()
+    df = res.to_pandas(units="normalised")
     assert df.index.name == "t (s)" and len(df) == len(res)
     for col in ("N_f", "r_N_f", "N_f_m", "N_c", "x1", "x2", "W_f", "v_W_f", "A_8"):
-        assert col in df.columns, col
-    np.testing.assert_array_equal(df["N_c"].to_numpy(), res.y[:, 1])
-    np.testing.assert_array_equal(df["v_A_8"].to_numpy(), res.v[:, 1])
+        assert f"{col} (normalised)" in df.columns, col
+    np.testing.assert_array_equal(df["N_c (normalised)"].to_numpy(), res.y[:, 1])
+    np.testing.assert_array_equal(df["v_A_8 (normalised)"].to_numpy(), res.v[:, 1])
+    # Physical (the default): the same columns named with their units, design·(1 + y)
+    # on the linear turbofan, whose trim is the design point.
+    phys = res.to_pandas()
+    assert list(phys.columns) == [
+        c.replace("(normalised)", f"({u})")
+        for c, u in zip(df.columns, ["rpm"] * 6 + ["normalised"] * 2 + ["kg/s"] * 2 + ["m²"] * 2)
+    ]
+    np.testing.assert_allclose(phys["r_N_c (rpm)"], 12832.0 * (1 + res.r[:, 1]), rtol=1e-15)
+    np.testing.assert_allclose(phys["W_f (kg/s)"], 1.144 * (1 + res.u[:, 0]), rtol=0, atol=1e-15)
 
 
 def test_reprs_are_short_and_say_the_shapes(run):

@@ -471,7 +471,7 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
         out.names,
         steady_window=steady_window,
         tol=tol,
-        reference_values=out.reference,
+        reference_values=getattr(out, "reference", None),
     )
 
 
