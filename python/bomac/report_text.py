@@ -197,17 +197,24 @@ def header(s: Study) -> list[str]:
 
 def what_was_run(s: Study) -> list[str]:
     b0, b1, b2, b3 = presets.mission_breakpoints(s.t_end)
-    idle = presets.IDLE
+    idle = presets.idle_command()
     L = [
         "## What was run",
         "",
         "**Mission (ours; the paper gives no numbers for it).** FTS → idle → FTS: hold the "
         f"full-thrust state 0–{b0:g} s, ramp to idle over {b0:g}–{b1:g} s, hold to {b2:g} s, "
         f"ramp back over {b2:g}–{b3:g} s, hold to {s.t_end:g} s. Idle is N_f = "
-        f"{100 * (1 + idle[0]):g} %, N_c = {100 * (1 + idle[1]):g} % of the design speeds "
-        f"(r = ({idle[0]:g}, {idle[1]:g})). Classic RK4 with fixed step dt = {s.dt:g} s, "
+        f"{100 * (1 + idle[0]):.0f} % of design with N_c the plant's own steady state there "
+        "(ours, computed, not typed: bomac.presets.idle_command): on (47) with the nozzle "
+        f"at trim, N_c = {100 * (1 + idle[1]):.1f} % (r = ({idle[0]:.2f}, {idle[1]:.4f}); "
+        "the same at every condition, as the scale s cancels); on the engine, its trim at "
+        "70 % fan speed with A₈ on its schedule (table below). The previous default, "
+        "N_c = 85 %, is not a steady state of the engine. Classic RK4 with fixed step "
+        f"dt = {s.dt:g} s, "
         "command linear between samples, x(0) = 0 (trim), x_m(0) = x̂(0) = 0, "
         "ΔK_x = ΔK_r = Ω_P = 0, Λ̂(0) = I.",
+        "",
+        *idle_table(s.conditions),
         "",
         "**Physical units (the paper's scaling).** Physical value = trim + scale·(normalised "
         "value), error = scale·(y − r): "
@@ -242,6 +249,39 @@ def what_was_run(s: Study) -> list[str]:
     L += ["", "**Parameters.** The paper's (section IV, eqs. (47)–(50)) unless marked ours:", ""]
     L += md_table(["parameter", "value", "source"], _parameter_rows(s))
     return L + [""]
+
+
+def idle_table(conditions: Sequence[str]) -> list[str]:
+    """The mission's idle per plant and condition (ours), as a Markdown table."""
+    from . import engine
+
+    rows = []
+    for cond in conditions:
+        mach, alt = presets.CONDITIONS[cond]
+        lin = presets.idle_command(presets.turbofan(cond, t_end=1.0).plant)
+        wl = engine.working_line_trim(engine.IDLE_N_F, mach, alt)
+        design = engine.trim()
+        rows.append(
+            [
+                cond,
+                f"{100 * (1 + lin[1]):.1f} %",
+                f"{100 * wl['N_c'] / design['N_c']:.1f} %",
+                f"{wl['W_f']:.3f}",
+                f"{wl['A_8_ratio']:.2f}",
+                f"{wl['fan_surge_margin']:.0f} / {wl['hpc_surge_margin']:.0f} %",
+            ]
+        )
+    return md_table(
+        [
+            "condition (idle N_f = 70 %, ours)",
+            "N_c on (47)",
+            "N_c on the engine",
+            "engine W_f (kg/s)",
+            "engine A₈/A₈d",
+            "engine fan / HPC SM",
+        ],
+        rows,
+    )
 
 
 def _scalings() -> list[tuple[str, float, float, str, str]]:
@@ -316,7 +356,7 @@ def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
         ("Γ_Ω", fmt_matrix(P["Gamma_Omega"]), "paper (50)"),
         ("Γ_Λ", fmt_matrix(P["Gamma_Lambda"]), "paper (50)"),
         ("γ, κ", f"{g(P['gamma'])}, {g(P['kappa'])}", "paper (50)"),
-        ("mission, idle", f"see above, r_idle = {presets.IDLE}", "ours"),
+        ("mission, idle", "see above: each plant's steady state at N_f = 70 %", "ours"),
         ("dt, t_end", f"{s.dt:g} s, {s.t_end:g} s", "ours"),
         ("flight-condition model", "A·s, B·s, s = δₜ/√θₜ (ISA)", "ours"),
         ("uncertain scenario", f"Ω*ᵀ = −{sd:g}·B⁺A", "ours"),
