@@ -164,16 +164,22 @@ def claim_causes(
     ]
     if not failing:
         return causes
+    from .errors import SimulationDiverged
     from .simulate import simulate
 
     worst0: dict[str, np.ndarray] = {}
     for cond in sorted({r["condition"] for r in failing}):
         case = presets.turbofan(cond, dt=dt, t_end=t_end)
-        res = simulate(case.plant, case.controller.replace(gamma=0.0, kappa=0.0), case.r, dt=dt)
+        try:
+            res = simulate(case.plant, case.controller.replace(gamma=0.0, kappa=0.0), case.r, dt=dt)
+        except SimulationDiverged:  # no residual to compare with (a squeezed mission)
+            continue
         holds = hold_steady_state_errors(res.t, res.y, res.r)
         worst0[cond] = np.max([p for _, _, p in holds], axis=0)
     names = presets.turbofan("slc", t_end=1.0).output_names
     for row in failing:
+        if row["condition"] not in worst0 or row.get("diverged"):
+            continue
         w = float(worst0[row["condition"]][names.index(row["output"])])
         causes[(row["condition"], row["output"], "steady_state_error_pct")] = (
             f"the idle hold keeps a residual ({row['steady_state_error_pct']:.4f} %); the "
