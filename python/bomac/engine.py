@@ -18,6 +18,7 @@ import numpy as np
 from scipy import optimize
 
 from . import _core
+from .engine_protection import default_protection
 from .errors import invalid
 from .plant import ActuatedPlant
 from .signals import Signals
@@ -26,6 +27,8 @@ from .validation import as_array, as_positive
 
 __all__ = [
     "EnginePlant",
+    "default_protection",
+    "ON_LIMIT",
     "trim",
     "engine_signals",
     "HEALTHY",
@@ -48,6 +51,10 @@ __all__ = [
 #: Design (full-thrust) fan speed at SLC, rpm: the paper's.
 DESIGN_N_F = 10065.0
 
+#: What a run does when the engine crosses a limit (surge, flame-out): stop
+#: with the reason, or integrate on and record it in the monitored outputs.
+ON_LIMIT = ("stop", "flag")
+
 #: Health factors of a new engine.
 HEALTHY: dict[str, float] = dict(fan_eff=1.0, fan_flow=1.0, hpc_eff=1.0, hpc_flow=1.0)
 
@@ -65,6 +72,7 @@ MONITORED = (
     "corrected N_c (% of design)",
     "fuel-air ratio (-)",
     "corrected N_f (% of design)",
+    "N_c (% of design)",
 )
 
 
@@ -221,7 +229,12 @@ class EnginePlant(ActuatedPlant):
         u_rate: Any = None,
         noise_std: Any = None,
         noise_seed: int = 0,
+        on_limit: str = "stop",
+        protection: Any = None,
     ) -> None:
+        if on_limit not in ON_LIMIT:
+            raise invalid("on_limit", f"must be one of {list(ON_LIMIT)}, got {on_limit!r}")
+        self.on_limit = on_limit
         self.mach, self.altitude_m = _condition(mach, altitude_m)
         self.health = dict(zip(HEALTHY, _health(health)))
         if N_f is None and W_f is None:
@@ -232,6 +245,16 @@ class EnginePlant(ActuatedPlant):
         self._core()  # trims now, so a condition the engine cannot hold fails here
         self.outputs, self.inputs = engine_signals(self.trim())
         self.monitored_labels = MONITORED
+        if protection is not None:
+            if isinstance(protection, str):
+                if protection != "default":
+                    raise invalid(
+                        "protection",
+                        f"must be 'default', a Protection or None, got {protection!r}",
+                    )
+                protection = default_protection(self)
+            self.protection = self.with_protection(protection).protection
+            self._core_cache = None
 
     n = 2
     m = 2
@@ -249,6 +272,8 @@ class EnginePlant(ActuatedPlant):
             N_f=self.N_f,
             W_f=self.W_f,
             A_8=self.A_8,
+            on_limit=self.on_limit,
+            protection=self.protection,
             **p,
         )
 
@@ -263,6 +288,7 @@ class EnginePlant(ActuatedPlant):
             self.M,
             self.eps,
             **self._actuator_core_args(),
+            flag_limits=self.on_limit == "flag",
         )
 
     def trim(self) -> dict[str, float]:
@@ -569,8 +595,11 @@ def feasible(
                 continue
     if ok[-1] and nc[-1] == N_c:
         roots.append(float(grid[-1]))
-    found = [(a, at(a)) for a in roots]
-    found = [(a, tr) for a, tr in found if tr is not None]
+    found: list[tuple[float, dict[str, float]]] = []
+    for a in roots:
+        root_trim = at(a)
+        if root_trim is not None:
+            found.append((a, root_trim))
     if found:
         a8, tr = max(found, key=lambda p: min(p[1]["fan_surge_margin"], p[1]["hpc_surge_margin"]))
         fan, hpc = tr["fan_surge_margin"], tr["hpc_surge_margin"]
@@ -585,7 +614,9 @@ def feasible(
     # No A8 gives N_c: say how far the engine gets.
     top = nc[ok].max() < N_c
     k = int(np.nanargmax(nc) if top else np.nanargmin(nc))
-    a8, tr = float(grid[k]), trims[k]
+    a8, closest = float(grid[k]), trims[k]
+    assert closest is not None  # k indexes a valid trim
+    tr = closest
     sign = -1.0 if top else 1.0
     inner = 0 < k < len(grid) - 1 and ok[k - 1] and ok[k + 1]
     if inner:
@@ -598,7 +629,6 @@ def feasible(
         cand = at(float(best.x))
         if cand is not None and sign * cand["N_c"] <= sign * tr["N_c"]:
             a8, tr = float(best.x), cand
-    assert tr is not None
     extreme = "highest" if top else "lowest"
     scope = "any A8" if inner else f"any A8 in [{lo:g}, {hi:g}]·A8d"
     reason = (

@@ -4,6 +4,7 @@ plant shares (actuator (2), limits, sensor noise, signal names and units)."""
 from __future__ import annotations
 
 import abc
+import copy
 from typing import Any
 
 import numpy as np
@@ -162,11 +163,44 @@ class ActuatedPlant(abc.ABC):
             raise invalid(
                 "plant", f"has no field(s) {sorted(unknown)}; fields are {sorted(self.params())}"
             )
-        return type(self)(**{**self.params(), **changes})
+        new = type(self)(**{**self.params(), **changes})
+        if self.protection is not None and "protection" not in self.params():
+            new = new.with_protection(self.protection)
+        return new
+
+    #: Limit protection between controller and actuator (None: none).
+    protection: Any = None
+
+    def with_protection(self, protection: Any) -> Any:
+        """A copy with limit protection (a :class:`bomac.protection.Protection`,
+        or None for none) between the controller and the actuator.
+
+        Examples
+        --------
+        >>> import bomac
+        >>> p = bomac.engine.EnginePlant()
+        >>> p.with_protection(None).protection is None
+        True
+        """
+        from .protection import Protection
+
+        if protection is not None and not isinstance(protection, Protection):
+            raise invalid(
+                "protection", f"must be a bomac.protection.Protection, got {type(protection).__name__}"
+            )
+        new = copy.copy(self)
+        new.protection = protection
+        new._core_cache = None
+        if protection is not None:
+            new._core()  # resolves names and checks against the plant now
+        return new
 
     def _core(self) -> Any:
         if self._core_cache is None:
-            self._core_cache = self._build_core()
+            core = self._build_core()
+            if self.protection is not None:
+                core = self.protection.apply_to(self, core)
+            self._core_cache = core
         return self._core_cache
 
     @abc.abstractmethod

@@ -188,6 +188,7 @@ def simulate(
         outputs=plant.outputs,
         inputs=plant.inputs,
         monitored=tuple(getattr(plant, "monitored_labels", ())),
+        limiters=tuple(plant._core().limiter_names),
     )
     if diverged is not None:
         step, t, message = diverged

@@ -2,8 +2,8 @@
 //! in the paper's normalised units about a trim point:
 //! x = (N − N_trim)/N_design, u₁ = (W_f − W_f,trim)/W_f,design,
 //! u₂ = (A₈ − A₈,trim)/A₈d; y = x; z = [T₄ K, thrust kN, fan SM %, HPC SM %,
-//! P₃ kPa, corrected N_c %, fuel–air ratio, corrected N_f %] (the last four
-//! drive the limit protection's schedules).
+//! P₃ kPa, corrected N_c %, fuel–air ratio, corrected N_f %, N_c %] (the
+//! last five drive the limit protection's schedules and regulators).
 
 use super::cycle::{domain_violation, Engine, Operating};
 use super::gas::{Ambient, FlightCondition};
@@ -15,7 +15,7 @@ use crate::error::Result;
 use crate::plant::PlantModel;
 
 /// Number of monitored outputs.
-pub const N_MONITORED: usize = 8;
+pub const N_MONITORED: usize = 9;
 
 /// Gas-path tolerance inside `derivative` (ours): a 20 s fuel ramp at 1 ms
 /// ends within 1.3e-10 (normalised speed) of the same run at 1e-10, while
@@ -241,6 +241,7 @@ impl PlantModel for EnginePlant {
                 z[5] = 100.0 * p.n_hpc_map;
                 z[6] = p.far;
                 z[7] = 100.0 * p.n_fan_map;
+                z[8] = 100.0 * op.n_core / self.engine.params.design.n_core_rpm;
             }
             Err(reason) => {
                 z[..N_MONITORED].fill(f64::NAN);

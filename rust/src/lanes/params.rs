@@ -57,7 +57,11 @@ pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<L
     let law = cl.law.as_adaptive()?;
     let plant = cl.plant.dynamics.as_linear()?;
     let l = cl.layout;
-    if cl.has_noise() || cl.plant.protection().is_some() || !LANE_SIZES.contains(&(l.n, l.m, l.q)) || plant.q * l.n > MAX_ENTRIES {
+    if cl.has_noise()
+        || cl.plant.protection().is_some()
+        || !LANE_SIZES.contains(&(l.n, l.m, l.q))
+        || plant.q * l.n > MAX_ENTRIES
+    {
         return None;
     }
     Some(LaneKey {
