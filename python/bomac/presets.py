@@ -724,6 +724,8 @@ def _flown_mission(
     """The mission to ``true``'s own idle, or to an explicit ``idle`` it can hold."""
     if idle is None:
         return mission(dt=dt, t_end=t_end, plant=true)
+    t, r = mission(dt=dt, t_end=t_end, idle=idle)
     if check:  # the idle hold only: the FTS hold is the plant's own trim
-        check_mission(true, [0.0, 1.0], [idle, idle], name="idle")
-    return mission(dt=dt, t_end=t_end, idle=idle)
+        at_idle = np.all(r == np.asarray(idle), axis=1)
+        check_mission(true, t[at_idle], r[at_idle], name="idle")
+    return t, r
