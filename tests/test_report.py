@@ -580,13 +580,15 @@ def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
     engine = [r for r in rows if r["plant"] == "nonlinear"]
     assert {r["scenario"] for r in engine} == {"nominal", "degraded-engine"}
     # Engine rows are the engine's own indices, computed from a direct run.
-    case = presets.turbofan("slc", "nominal", "fixed", dt=DT, t_end=35.0, plant="nonlinear")
+    # BOMAC: on the mission to the engine's own idle the fixed gains surge the
+    # HPC on re-acceleration at SLC; BOMAC flies it.
+    case = presets.turbofan("slc", "nominal", "bomac", dt=DT, t_end=35.0, plant="nonlinear")
     res = case.simulate()
     idx = tracking_indices(res.t, res.y, res.r, case.design_x, case.output_names)
     row = next(
         r
         for r in engine
-        if r["controller"] == "fixed" and r["output"] == "N_f" and r["scenario"] == "nominal"
+        if r["controller"] == "bomac" and r["output"] == "N_f" and r["scenario"] == "nominal"
     )
     assert row["MAE"] == pytest.approx(idx["N_f"]["MAE"], rel=1e-12)
     text = (tmp_path / "report.md").read_text()
