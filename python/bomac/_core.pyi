@@ -99,7 +99,18 @@ class PlantCore:
         u_rate: NDArray[np.float64] | None = None,
         noise_std: NDArray[np.float64] | None = None,
         noise_seed: int = 0,
+        flag_limits: bool = False,
     ) -> PlantCore: ...
+    def with_protection(
+        self,
+        regulators: list[tuple[str, int, int, float, bool, float, str]],
+        schedules: list[
+            tuple[str, int, int, int | None, list[float], list[float], float, float, str]
+        ],
+        hedge: bool,
+    ) -> PlantCore: ...
+    @property
+    def limiter_names(self) -> list[str]: ...
     @property
     def sizes(self) -> tuple[int, int, int, int]: ...
 

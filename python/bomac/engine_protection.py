@@ -36,7 +36,7 @@ LIMITS: dict[str, float] = dict(
 GAINS: dict[str, float] = dict(
     T_4_max=2e-3,
     hpc_sm_min=0.05,
-    fan_sm_min=0.01,
+    fan_sm_min=0.03,
     N_c_max=0.05,
     far_min=20.0,
 )
@@ -119,7 +119,15 @@ def default_protection(plant: Any = None, hedge: bool = True) -> Protection:
             "upper",
         ),
         Regulator("N_c max", "W_f", "N_c", L["N_c_max"], "max", G["N_c_max"], "upper"),
-        Regulator("fuel-air ratio min", "W_f", "fuel-air ratio", L["far_min"], "min", G["far_min"], "lower"),
+        Regulator(
+            "fuel-air ratio min",
+            "W_f",
+            "fuel-air ratio",
+            L["far_min"],
+            "min",
+            G["far_min"],
+            "lower",
+        ),
         Regulator(
             "fan surge margin min",
             "A_8",
@@ -131,7 +139,11 @@ def default_protection(plant: Any = None, hedge: bool = True) -> Protection:
         ),
     )
     schedules = (
-        Schedule("acceleration schedule", "W_f", "corrected N_c", ncc, accel, "upper", p_output="P_3"),
-        Schedule("deceleration schedule", "W_f", "corrected N_c", ncc, decel, "lower", p_output="P_3"),
+        Schedule(
+            "acceleration schedule", "W_f", "corrected N_c", ncc, accel, "upper", p_output="P_3"
+        ),
+        Schedule(
+            "deceleration schedule", "W_f", "corrected N_c", ncc, decel, "lower", p_output="P_3"
+        ),
     )
     return Protection(regulators, schedules, hedge=hedge)

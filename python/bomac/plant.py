@@ -186,7 +186,8 @@ class ActuatedPlant(abc.ABC):
 
         if protection is not None and not isinstance(protection, Protection):
             raise invalid(
-                "protection", f"must be a bomac.protection.Protection, got {type(protection).__name__}"
+                "protection",
+                f"must be a bomac.protection.Protection, got {type(protection).__name__}",
             )
         new = copy.copy(self)
         new.protection = protection

@@ -260,7 +260,9 @@ impl<P: PlantModel> Plant<P> {
     #[inline(always)]
     pub(crate) fn achieved(&self, u: &[f64], du: &[f64], v_prot: &[f64], out: &mut [f64]) {
         let m = self.m;
-        if self.limits.is_none() {
+        if self.limits.is_none() || !self.actuator_limited(u, v_prot, du) {
+            // Exactly the protected command where no actuator limit acted,
+            // so a hedge that has nothing to hedge is exactly zero.
             out[..m].copy_from_slice(&v_prot[..m]);
             return;
         }
@@ -268,6 +270,16 @@ impl<P: PlantModel> Plant<P> {
         for i in 0..m {
             out[i] = u[i] - out[i];
         }
+    }
+
+    /// Whether a position or rate limit changed u̇ from εₜMₜ(u − v).
+    #[inline(always)]
+    fn actuator_limited(&self, u: &[f64], v: &[f64], du: &[f64]) -> bool {
+        let m = self.m;
+        (0..m).any(|i| {
+            let raw: f64 = (0..m).map(|j| self.act[i * m + j] * (u[j] - v[j])).sum();
+            raw != du[i]
+        })
     }
 
     /// Number of tracked outputs.
