@@ -9,6 +9,7 @@ use super::gas::FlightCondition;
 use super::linearize::{eigenvalues, linearize, Mat2, DEFAULT_DELTA};
 use super::params::{EngineParams, Health};
 use super::plant::EnginePlant;
+use super::trim::{trim_on_schedule, TrimPoint};
 use crate::error::{BomacError, Result};
 
 /// The paper's (47): A.
@@ -143,9 +144,90 @@ pub const REGULARIZATION: f64 = 0.5;
 /// the trim term instead of bending every shape to its bounds chasing it.
 const B21_INDEX: usize = 6;
 
+/// The three flight conditions of the paper's study: SLS; Mach 0.5 at
+/// 5 km; Mach 1.0 at 10 km.
+pub fn study_conditions() -> [FlightCondition; 3] {
+    [
+        FlightCondition::SLS,
+        FlightCondition {
+            mach: 0.5,
+            altitude: 5000.0,
+        },
+        FlightCondition {
+            mach: 1.0,
+            altitude: 10000.0,
+        },
+    ]
+}
+
+/// Mechanical fan speeds (fraction of design) the working line is sampled
+/// at: idle (70 %, the paper's mission) to full thrust.
+pub const WORKING_LINE_SPEEDS: [f64; 7] = [0.70, 0.75, 0.80, 0.85, 0.90, 0.95, 1.0];
+
+/// Acceptance band of the fan and HPC surge margins on the working line, %
+/// (ours: typical of low-bypass fans and of HPCs, see docs/engine.md).
+pub const SURGE_MARGIN_BAND: (f64, f64) = (15.0, 35.0);
+
+/// The band the fit aims at: the acceptance band less a 3-point cushion,
+/// so the margins between the samples stay inside it too (ours).
+const FIT_MARGIN_BAND: (f64, f64) = (18.0, 32.0);
+
+/// Surge-margin error, %, that counts as much as one (47) tolerance (ours).
+const FIT_MARGIN_SCALE: f64 = 3.0;
+
+/// Residual of a working-line point that does not trim (ours: large, so a
+/// step into it is rejected).
+const FAILED_TRIM_RESIDUAL: f64 = 10.0;
+
+/// The A₈-scheduled working line of `params` at `cond`, at
+/// [`WORKING_LINE_SPEEDS`].
+pub fn working_line(params: &EngineParams, cond: FlightCondition) -> Result<Vec<TrimPoint>> {
+    let engine = Engine::new(params.clone())?;
+    WORKING_LINE_SPEEDS
+        .iter()
+        .map(|&f| trim_on_schedule(&engine, cond, Health::default(), f))
+        .collect()
+}
+
+/// Distance of a margin outside a band, in units of `scale`.
+fn outside(value: f64, band: (f64, f64), scale: f64) -> f64 {
+    if !value.is_finite() {
+        return FAILED_TRIM_RESIDUAL;
+    }
+    ((band.0 - value).max(0.0) + (value - band.1).max(0.0)) / scale
+}
+
+/// Working-line residuals of the fit: fan and HPC surge margin outside the
+/// fit band, at every sampled speed at the three conditions.
+fn working_line_residuals(params: &EngineParams) -> Result<Vec<f64>> {
+    let engine = Engine::new(params.clone())?;
+    let mut e = Vec::with_capacity(2 * 3 * WORKING_LINE_SPEEDS.len());
+    for cond in study_conditions() {
+        for &f in &WORKING_LINE_SPEEDS {
+            match trim_on_schedule(&engine, cond, Health::default(), f) {
+                Ok(t) => {
+                    e.push(outside(
+                        t.path.fan.surge_margin,
+                        FIT_MARGIN_BAND,
+                        FIT_MARGIN_SCALE,
+                    ));
+                    e.push(outside(
+                        t.path.hpc.surge_margin,
+                        FIT_MARGIN_BAND,
+                        FIT_MARGIN_SCALE,
+                    ));
+                }
+                Err(_) => e.extend([FAILED_TRIM_RESIDUAL; 2]),
+            }
+        }
+    }
+    Ok(e)
+}
+
 /// Residuals of the fit: the scaled (47) errors of the physics alone (no
-/// trim term, B₂₁ weighted 0) with the best inertias, then the
-/// regularisation pull of each parameter towards `anchor`.
+/// trim term, B₂₁ weighted 0) with the best inertias, the working-line
+/// surge margins outside their band, then the regularisation pull of each
+/// parameter towards `anchor`.
 pub fn fit_residuals(anchor: &EngineParams, theta: &[f64; NP]) -> Result<Vec<f64>> {
     let p = with_fitted(anchor, theta);
     let rows = unit_inertia_rows(&p)?;
@@ -159,9 +241,14 @@ pub fn fit_residuals(anchor: &EngineParams, theta: &[f64; NP]) -> Result<Vec<f64
     let (a, b) = scaled(&rows, j);
     let mut e = scaled_errors(&a, &b).to_vec();
     e[B21_INDEX] = 0.0;
+    // The working line with the trim term the calibration will close with
+    // (it shifts idle), not without it.
+    let mut closed = p.clone();
+    close_with_trim(&mut closed, &rows)?;
+    e.extend(working_line_residuals(&closed)?);
     let theta0 = fitted_values(anchor);
     for (k, (_, lo, hi)) in FIT_PARAMETERS.iter().enumerate() {
-        e.push(REGULARIZATION * (theta[k] - theta0[k]) / (hi - lo));
+        e.push(REGULARIZATION * (theta[k] - theta0[k]) / (hi - lo).max(1e-12));
     }
     Ok(e)
 }
@@ -190,6 +277,10 @@ fn lm_step(
     use nalgebra::{DMatrix, DVector};
     let mut jac = DMatrix::<f64>::zeros(e.len(), NP);
     for k in 0..NP {
+        if FIT_PARAMETERS[k].2 <= FIT_PARAMETERS[k].1 {
+            // A parameter held fixed (equal bounds): its column stays zero.
+            continue;
+        }
         let h = 1e-5 * (FIT_PARAMETERS[k].2 - FIT_PARAMETERS[k].1);
         let mut t = *theta;
         // Difference away from a bound, so the column stays inside the box.

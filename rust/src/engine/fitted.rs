@@ -9,22 +9,25 @@ use super::params::{
 /// Shape parameters the fit adjusts, with their bounds (ours: wide enough to
 /// cover the TASOPT fan, LPC and HPC sets, narrow enough to keep the speed
 /// lines and efficiency islands well formed).
-pub const FIT_PARAMETERS: [(&str, f64, f64); 15] = [
+pub const FIT_PARAMETERS: [(&str, f64, f64); 18] = [
     ("fan.b", 0.5, 3.0),
-    ("fan.design_beta", -1.0, 0.9),
+    ("fan.design_beta", 0.3, 0.6),
     ("fan.a", 1.0, 5.0),
-    ("fan.k", 0.01, 0.1),
+    ("fan.k", 0.02, 0.1),
     ("fan.dd", 0.0, 30.0),
     ("hpc.b", 1.0, 6.0),
-    ("hpc.design_beta", -1.0, 0.9),
+    ("hpc.design_beta", 0.0, 0.9),
     ("hpc.a", 1.0, 3.0),
     ("hpc.k", 0.01, 0.1),
     ("hpc.dd", 0.0, 20.0),
-    ("design.t4", 1650.0, 1800.0),
-    ("design.fan_pr", 3.6, 4.4),
-    ("design.hpc_pr", 6.0, 7.5),
+    ("design.t4", 1680.0, 1780.0),
+    ("design.fan_pr", 4.3, 4.3),
+    ("design.hpc_pr", 6.0, 6.0),
     ("hpt.ellipse_weight", 0.0, 1.0),
     ("lpt.ellipse_weight", 0.0, 1.0),
+    ("a8_schedule[70 %]", 1.0, 1.8),
+    ("a8_schedule[80 %]", 1.0, 1.8),
+    ("a8_schedule[90 %]", 1.0, 1.8),
 ];
 /// Number of fitted parameters.
 pub const NP: usize = FIT_PARAMETERS.len();
@@ -46,7 +49,10 @@ fn slot(p: &mut EngineParams, k: usize) -> &mut f64 {
         11 => &mut p.design.fan_pr,
         12 => &mut p.design.hpc_pr,
         13 => &mut p.hpt.ellipse_weight,
-        _ => &mut p.lpt.ellipse_weight,
+        14 => &mut p.lpt.ellipse_weight,
+        15 => &mut p.a8_schedule[0],
+        16 => &mut p.a8_schedule[1],
+        _ => &mut p.a8_schedule[2],
     }
 }
 

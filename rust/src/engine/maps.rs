@@ -6,6 +6,12 @@
 //! p = (PR − 1)/(PR_D − 1). The speed line p = N^(ab) + 2Nk ln(1 − (m − N^b)/k)
 //! is inverted here for m(p, N), so p can be the Newton unknown and m stays
 //! left of the choke asymptote N^b + k for every p.
+//!
+//! β lines: β = (m − N^b)/k, the flow right of the spine in units of k, cuts
+//! every speed line once (β → 1 is choke). Along a speed line the slope is
+//! dp/dm = −2N/(1 − β): steep near choke, flattening towards surge. The
+//! surge line is one β line of the map (β_s < 0), the line where the speed
+//! line has flattened to a fraction 1/(1 − β_s) of its slope on the spine.
 
 use super::params::{CompressorShape, TurbineShape};
 
@@ -34,9 +40,10 @@ pub struct CompressorMap {
     /// a fraction `design_beta` of k right of the spine (0 = on the spine).
     p_map_design: f64,
     m_map_design: f64,
-    /// Imposed surge line m_s = N^b (1 − surge_offset), placed so the design
-    /// point has the shape's design surge margin.
-    surge_offset: f64,
+    /// The surge line is the β line β = surge_beta (m_s = N^b + β_s k),
+    /// the one through the design speed line's point of the shape's design
+    /// surge margin.
+    surge_beta: f64,
 }
 
 impl CompressorMap {
@@ -48,34 +55,42 @@ impl CompressorMap {
             eff_norm: 1.0,
             p_map_design: 1.0 + 2.0 * shape.k * (1.0 - shape.design_beta).ln(),
             m_map_design: 1.0 + shape.design_beta * shape.k,
-            surge_offset: 0.1,
+            surge_beta: -1.0,
         };
         map.eff_norm = map.eff_factor(map.p_map_design, map.m_map_design);
-        map.surge_offset = map.offset_for_design_margin();
+        map.surge_beta = map.beta_for_design_margin();
         map
     }
 
-    /// The surge-line offset giving the design surge margin, by bisection
-    /// (the margin grows monotonically with the offset).
-    fn offset_for_design_margin(&self) -> f64 {
+    /// The surge β line giving the design surge margin, by bisection (the
+    /// margin grows monotonically as the line moves left, to lower β).
+    fn beta_for_design_margin(&self) -> f64 {
         let target = self.shape.design_surge_margin;
-        let margin = |offset: f64| {
+        let margin = |beta: f64| {
             let probe = CompressorMap {
-                surge_offset: offset,
+                surge_beta: beta,
                 ..*self
             };
             probe.surge_margin(self.pr_design, self.m_map_design, 1.0)
         };
-        let (mut lo, mut hi) = (1e-4, 0.9);
-        for _ in 0..60 {
+        // Between the design β line and far left (β = −200: the speed line
+        // there is 200 times flatter than at choke).
+        let (mut lo, mut hi) = (-200.0, self.shape.design_beta);
+        for _ in 0..80 {
             let mid = 0.5 * (lo + hi);
-            if margin(mid) < target {
+            // NaN: the line reached zero flow, where the margin is unbounded.
+            if !(margin(mid) <= target) {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
         0.5 * (lo + hi)
+    }
+
+    /// The surge β line (map coordinates, fraction of k from the spine).
+    pub fn surge_beta(&self) -> f64 {
+        self.surge_beta
     }
 
     /// Flow on the speed line N at normalised pressure rise p.
@@ -128,12 +143,17 @@ impl CompressorMap {
     }
 
     /// Surge margin (%) = (PR_s/PR · m/m_s − 1)·100 at constant speed, with
-    /// the imposed surge line m_s = N^b (1 − offset) (map coordinates).
+    /// the surge line on the β line β_s: m_s = N^b + β_s k,
+    /// p_s = N^(ab) + 2Nk ln(1 − β_s) (map coordinates). Where that line
+    /// reaches zero flow (a speed far below idle) the margin is NaN.
     fn surge_margin(&self, pr: f64, m: f64, n: f64) -> f64 {
         let s = &self.shape;
         let spine_m = n.powf(s.b);
-        let m_surge = spine_m * (1.0 - self.surge_offset);
-        let p_surge = spine_m.powf(s.a) + 2.0 * n * s.k * (1.0 - (m_surge - spine_m) / s.k).ln();
+        let m_surge = spine_m + self.surge_beta * s.k;
+        if m_surge <= 0.0 {
+            return f64::NAN;
+        }
+        let p_surge = spine_m.powf(s.a) + 2.0 * n * s.k * (1.0 - self.surge_beta).ln();
         let pr_surge = 1.0 + p_surge / self.p_map_design * (self.pr_design - 1.0);
         (pr_surge / pr * m / m_surge - 1.0) * 100.0
     }

@@ -19,4 +19,4 @@ pub mod trim;
 pub use gas::FlightCondition;
 pub use params::{EngineParams, Health};
 pub use plant::EnginePlant;
-pub use trim::{trim, TrimPoint, TrimTarget};
+pub use trim::{scheduled_a8_ratio, trim, trim_on_schedule, TrimPoint, TrimTarget};

@@ -67,13 +67,13 @@ pub const DESIGN: CycleDesign = CycleDesign {
     n_fan_rpm: 10065.0,
     n_core_rpm: 12832.0,
     fuel_flow: 1.144,
-    fan_pr: 4.0,
-    hpc_pr: 6.5,
+    fan_pr: 4.3,
+    hpc_pr: 6.0,
     t4: 1720.0,
-    fan_eff: 0.89,
-    hpc_eff: 0.90,
-    hpt_eff: 0.90,
-    lpt_eff: 0.91,
+    fan_eff: 0.87,
+    hpc_eff: 0.86,
+    hpt_eff: 0.88,
+    lpt_eff: 0.88,
     burner_dp: 0.05,
     bypass_dp: 0.02,
     core_duct_dp: 0.01,
@@ -124,7 +124,7 @@ pub const FAN_TASOPT: CompressorShape = CompressorShape {
     cc: 2.5,
     dd: 15.0,
     design_surge_margin: 20.0,
-    design_beta: 0.0,
+    design_beta: 0.45,
 };
 
 /// [TASOPT] HPC constants ("best match the E3 compressor data"); surge
@@ -221,6 +221,36 @@ pub struct EngineParams {
     /// corrected fuel flow W_f/(δ₂√θ₂). Zero at the design point; it only
     /// raises ∂(HP power)/∂W_f, which no map shape reaches (see docs/engine.md).
     pub hp_fuel_trim: f64,
+    /// A₈/A₈d at the corrected fan speeds [`A8_SCHEDULE_SPEEDS`] (calibrated;
+    /// the last knot is the design point and stays 1). See [`a8_schedule`].
+    pub a8_schedule: [f64; A8_KNOTS],
+}
+
+/// Number of knots of the A₈ schedule.
+pub const A8_KNOTS: usize = 4;
+
+/// Corrected fan speeds N_f/√θ₂ (fraction of design) of the A₈ schedule's
+/// knots (ours): idle (70 %) to design, one knot per 10 %.
+pub const A8_SCHEDULE_SPEEDS: [f64; A8_KNOTS] = [0.7, 0.8, 0.9, 1.0];
+
+/// The engine's working-line nozzle: A₈/A₈d as a function of corrected fan
+/// speed N_f/√θ₂ (fraction of design), linear between the knots of
+/// `params.a8_schedule` and flat outside them (ours: real variable-nozzle
+/// engines open the nozzle at low power to keep the fan away from surge; at
+/// and above design corrected speed the nozzle is at its design area, so
+/// full thrust at every flight condition is the A₈ = A₈d trim).
+pub fn a8_schedule(params: &EngineParams, corrected_fan_fraction: f64) -> f64 {
+    let (x, y) = (&A8_SCHEDULE_SPEEDS, &params.a8_schedule);
+    if !(corrected_fan_fraction > x[0]) {
+        return y[0];
+    }
+    for k in 1..A8_KNOTS {
+        if corrected_fan_fraction <= x[k] {
+            let s = (corrected_fan_fraction - x[k - 1]) / (x[k] - x[k - 1]);
+            return y[k - 1] + s * (y[k] - y[k - 1]);
+        }
+    }
+    y[A8_KNOTS - 1]
 }
 
 impl EngineParams {
@@ -235,6 +265,7 @@ impl EngineParams {
             j_fan: 1.0,
             j_core: 1.0,
             hp_fuel_trim: 0.0,
+            a8_schedule: [1.0; A8_KNOTS],
         }
     }
 }
@@ -246,26 +277,29 @@ impl EngineParams {
 // weights). On their bounds: fan β 0.9, a 1, k 0.01 (a steep fan near
 // choke), HPC D 0, fan PR 3.6 and HPC PR 6.0; the HPT ends choked and the
 // LPT on the Stodola ellipse. See docs/engine.md.
-pub const CALIBRATED_SHAPE: [f64; 15] = [
-    2.4251054037012745,
-    0.9,
-    1.0,
-    0.01,
-    1.2315862534068995,
-    4.292386034521304,
-    0.09362259353632055,
-    1.3537677554200345,
-    0.03130538385265977,
+pub const CALIBRATED_SHAPE: [f64; 18] = [
+    1.9248173941699434,
+    0.6,
+    2.619806020105127,
+    0.02,
     0.0,
-    1706.8277768881999,
-    3.6,
+    4.289425925909962,
+    0.24106109441580317,
+    1.3946081438875597,
+    0.06869809041671268,
+    0.0,
+    1698.2077128398016,
+    4.3,
     6.0,
-    0.0,
-    1.0,
+    0.01481106722147047,
+    0.8838548779470553,
+    1.067850907387088,
+    1.0618472136954806,
+    1.048960766161688,
 ];
 /// LP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_FAN: f64 = 10.07091842097556;
+pub const CALIBRATED_J_FAN: f64 = 8.965695379013258;
 /// HP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_CORE: f64 = 8.917834440677698;
+pub const CALIBRATED_J_CORE: f64 = 10.478138116125372;
 /// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
-pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.20786748727107876;
+pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.19693492310609448;

@@ -138,13 +138,14 @@ impl EnginePlant {
                 FLAMEOUT_FAR * p.w25
             ));
         }
-        if p.fan.surge_margin < 0.0 {
+        // NaN (no surge line at that speed) fails too.
+        if !(p.fan.surge_margin >= 0.0) {
             return Err(format!(
                 "fan surge margin fell below 0 ({:.2} %) at N_f = {:.0} rpm",
                 p.fan.surge_margin, op.n_fan
             ));
         }
-        if p.hpc.surge_margin < 0.0 {
+        if !(p.hpc.surge_margin >= 0.0) {
             return Err(format!(
                 "HPC surge margin fell below 0 ({:.2} %) at N_c = {:.0} rpm",
                 p.hpc.surge_margin, op.n_core

@@ -2,9 +2,10 @@
 //! path, for a target fan speed or fuel flow at a given A₈.
 
 use super::cycle::{Engine, GasPath, Operating, NV};
+use super::gas::T_SL;
 use super::gas::{Ambient, FlightCondition};
 use super::newton::{Newton, NewtonOptions};
-use super::params::Health;
+use super::params::{a8_schedule, Health};
 use super::solver::{lower_bounds, UPPER_BOUNDS};
 use crate::error::{BomacError, Result};
 
@@ -228,4 +229,25 @@ fn check_target(engine: &Engine, target: TrimTarget, a8_ratio: f64) -> Result<()
         }
         _ => Ok(()),
     }
+}
+
+/// The working-line trim at fan speed `n_fan_fraction` of design (mechanical)
+/// at `cond`: A₈ on its schedule [`a8_schedule`] at the corrected fan speed
+/// N_f/√θ₂, fuel flow solved for.
+pub fn trim_on_schedule(
+    engine: &Engine,
+    cond: FlightCondition,
+    health: Health,
+    n_fan_fraction: f64,
+) -> Result<TrimPoint> {
+    let a8_ratio = scheduled_a8_ratio(engine, cond, n_fan_fraction);
+    let n_fan = n_fan_fraction * engine.params.design.n_fan_rpm;
+    trim(engine, cond, health, TrimTarget::FanSpeed(n_fan), a8_ratio)
+}
+
+/// A₈/A₈d of the schedule at mechanical fan speed `n_fan_fraction` of design
+/// at `cond`.
+pub fn scheduled_a8_ratio(engine: &Engine, cond: FlightCondition, n_fan_fraction: f64) -> f64 {
+    let theta2 = Ambient::new(cond).t2 / T_SL;
+    a8_schedule(&engine.params, n_fan_fraction / theta2.sqrt())
 }
