@@ -278,28 +278,28 @@ impl EngineParams {
 // choke), HPC D 0, fan PR 3.6 and HPC PR 6.0; the HPT ends choked and the
 // LPT on the Stodola ellipse. See docs/engine.md.
 pub const CALIBRATED_SHAPE: [f64; 18] = [
-    1.9248173941699434,
+    2.0538563499499722,
     0.6,
-    2.619806020105127,
+    2.4595943655163452,
     0.02,
     0.0,
-    4.289425925909962,
-    0.24106109441580317,
-    1.3946081438875597,
-    0.06869809041671268,
+    4.373353501561103,
+    0.353178084311726,
+    1.377095073764701,
+    0.06314487783935734,
     0.0,
-    1698.2077128398016,
+    1706.2302394316011,
     4.3,
     6.0,
-    0.01481106722147047,
-    0.8838548779470553,
-    1.067850907387088,
-    1.0618472136954806,
-    1.048960766161688,
+    0.0,
+    0.768233695398106,
+    1.0193857024871704,
+    1.0352309269238638,
+    1.0362602006323365,
 ];
 /// LP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_FAN: f64 = 8.965695379013258;
+pub const CALIBRATED_J_FAN: f64 = 9.313808753287432;
 /// HP rotor inertia by row projection, kg m² (calibrated).
-pub const CALIBRATED_J_CORE: f64 = 10.478138116125372;
+pub const CALIBRATED_J_CORE: f64 = 10.821155602184927;
 /// HP trim power term (calibrated, last resort; see `hp_fuel_trim`).
-pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.19693492310609448;
+pub const CALIBRATED_HP_FUEL_TRIM: f64 = 0.20515592515045578;

@@ -120,10 +120,15 @@ pub fn trim(
     let mut w = [1.0; NT];
     let mut r = [0.0; NT];
     let mut path = engine.design.point;
-    let steps = 20;
     let mut iterations = 0;
-    for k in 1..=steps {
-        let s = k as f64 / steps as f64;
+    // Continuation in s from 0 (design) to 1 (target), 20 steps; a step
+    // whose start is outside the gas path's domain, or whose solve stalls,
+    // is halved (down to 1/640 of the way) before the trim gives up: where
+    // the speed lines flatten towards surge a small change of the drivers
+    // moves the flow a lot.
+    let (mut s_done, mut ds) = (0.0f64, 1.0 / 20.0);
+    while s_done < 1.0 {
+        let s = (s_done + ds).min(1.0);
         let c = FlightCondition {
             mach: s * cond.mach,
             altitude: s * cond.altitude,
@@ -138,8 +143,20 @@ pub fn trim(
             target: t,
             a8,
         };
-        let solved = newton.solve(|w, r| problem.residual(w, &mut path, r), &mut w, &mut r);
-        iterations += solved.map_err(|e| not_converged(target, s, e))?;
+        let w_start = w;
+        match newton.solve(|w, r| problem.residual(w, &mut path, r), &mut w, &mut r) {
+            Ok(n) => {
+                iterations += n;
+                s_done = s;
+                ds = (2.0 * ds).min(1.0 / 20.0);
+            }
+            Err(e) if ds > 1.0 / 640.0 => {
+                iterations += e.iterations;
+                w = w_start;
+                ds *= 0.5;
+            }
+            Err(e) => return Err(not_converged(target, s, e)),
+        }
     }
     let amb = Ambient::new(cond);
     let op = operating(engine, target, engine.design.a8 * a8_ratio, &w);
