@@ -8,7 +8,12 @@ use super::params::{
 
 /// Shape parameters the fit adjusts, with their bounds (ours: wide enough to
 /// cover the TASOPT fan, LPC and HPC sets, narrow enough to keep the speed
-/// lines and efficiency islands well formed).
+/// lines and efficiency islands well formed). The fan's design β stays
+/// mid-map (0.3–0.6) and its k at least 0.02, so its speed lines slope; the
+/// HPC's β stays right of the spine (left of it the speed line is so flat
+/// that the gas-path Newton loses the core flow); the fan and HPC pressure
+/// ratios are held at the F404-class cycle (equal bounds: not fitted); the
+/// A₈ schedule never closes past the design area.
 pub const FIT_PARAMETERS: [(&str, f64, f64); 18] = [
     ("fan.b", 0.5, 3.0),
     ("fan.design_beta", 0.3, 0.6),

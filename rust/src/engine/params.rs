@@ -5,7 +5,9 @@
 //! tfmap constants); [pyCycle] OpenMDAO/pyCycle `mixedflow_turbofan.py`;
 //! [F404-pyCycle] Jhawk414/F404-pyCycle `run_design_od.py`; [ISA] ISO 2533;
 //! [MIL-E-5008B] the standard inlet recovery schedule. "ours" marks a value we
-//! chose (a GUESS for a dry F404-class mixed-flow turbofan, no public source);
+//! chose (a GUESS for a dry F404-class mixed-flow turbofan, no public source;
+//! the component efficiencies are below F404-pyCycle's to stand in for the
+//! turbine cooling flows the model does not have);
 //! "calibrated" marks a value written by `examples/calibrate_engine.rs`.
 
 /// Gas constant of air and combustion gas, J/(kg K) [ISA] (ours: the same
@@ -36,19 +38,21 @@ pub struct CycleDesign {
     pub n_core_rpm: f64,
     /// Fuel flow at the design point, kg/s [paper].
     pub fuel_flow: f64,
-    /// Fan pressure ratio (ours; [F404-pyCycle] uses 4.1).
+    /// Fan pressure ratio (ours, 4.3; [F404-pyCycle] uses 4.1).
     pub fan_pr: f64,
-    /// HPC pressure ratio [F404-pyCycle].
+    /// HPC pressure ratio (ours, 6.0; [F404-pyCycle] 6.5), OPR 25.8.
     pub hpc_pr: f64,
-    /// Turbine inlet total temperature T4, K [F404-pyCycle] (1722 K).
+    /// Turbine inlet total temperature T4, K (starting value; [F404-pyCycle]
+    /// 1722 K; calibrated to 1706 K).
     pub t4: f64,
-    /// Fan polytropic efficiency (ours).
+    /// Fan polytropic efficiency (ours, 0.87: with the lowered turbine
+    /// efficiencies it gives the F404's BPR without cooling flows).
     pub fan_eff: f64,
-    /// HPC polytropic efficiency (ours).
+    /// HPC polytropic efficiency (ours, 0.86).
     pub hpc_eff: f64,
-    /// HPT polytropic efficiency (ours).
+    /// HPT polytropic efficiency (ours, 0.88).
     pub hpt_eff: f64,
-    /// LPT polytropic efficiency (ours).
+    /// LPT polytropic efficiency (ours, 0.88).
     pub lpt_eff: f64,
     /// Burner total-pressure loss fraction ([pyCycle] 5.4 %; ours 5 %).
     pub burner_dp: f64,
@@ -102,17 +106,20 @@ pub struct CompressorShape {
     pub cc: f64,
     /// Weight of the off-peak-flow loss.
     pub dd: f64,
-    /// Surge margin at the design point, %, which places the imposed surge
-    /// line m_surge = N^b (1 − offset) (ours; TASOPT has no surge line; the
-    /// values are typical design margins of a fan and an HPC, GUESS).
+    /// Surge margin at the design point, %, which places the surge line: the
+    /// β line of the map through the design speed line's point of this
+    /// margin (ours; TASOPT has no surge line; the values are typical design
+    /// margins of a fan and an HPC, GUESS). See `maps.rs`.
     pub design_surge_margin: f64,
-    /// Position of the design point on its speed line, as a fraction of k
-    /// right of the spine (0: on the spine as in TASOPT; → 1: choke). The
-    /// "design R-line" of map scaling (GSPy, T-MATS, pyCycle); calibrated.
+    /// Position of the design point on its speed line, the β line
+    /// β = (m − N^b)/k (0: on the spine as in TASOPT; → 1: choke). The
+    /// "design R-line" of map scaling (GSPy, T-MATS, pyCycle); calibrated,
+    /// kept mid-map (0.3–0.6) for the fan.
     pub design_beta: f64,
 }
 
-/// [TASOPT] fan constants; surge offset ours.
+/// [TASOPT] fan constants; surge margin ours; design β 0.45, mid-map (ours:
+/// the fit's start).
 pub const FAN_TASOPT: CompressorShape = CompressorShape {
     a: 3.50,
     b: 0.80,
@@ -272,11 +279,22 @@ impl EngineParams {
 
 // Calibrated constants: the output of `cargo run --release --example
 // calibrate_engine` (bounded, regularised LM from the TASOPT shapes and the
-// cycle above; order of `fitted::FIT_PARAMETERS`: fan b, β, a, k, D;
-// HPC b, β, a, k, D; design T4, fan PR, HPC PR; HPT and LPT ellipse
-// weights). On their bounds: fan β 0.9, a 1, k 0.01 (a steep fan near
-// choke), HPC D 0, fan PR 3.6 and HPC PR 6.0; the HPT ends choked and the
-// LPT on the Stodola ellipse. See docs/engine.md.
+// cycle above, on the (47) errors and the A8-scheduled working-line surge
+// margins at three conditions; order of `fitted::FIT_PARAMETERS`: fan b, β,
+// a, k, D; HPC b, β, a, k, D; design T4, fan PR, HPC PR; HPT and LPT
+// ellipse weights; A8 schedule at 70, 80, 90 % corrected fan speed).
+// On a bound, each for a stated reason:
+// - fan β 0.6, the top of the mid-map range we allow (0.3–0.6): the fit
+//   wants the design nearer choke, where the speed line is steeper and A8
+//   moves the LP power balance more (B12), which is what (47) asks for;
+// - fan k 0.02, its floor: below it the 100 % line is vertical within 1 %
+//   of design flow (the previous fan, k 0.01 and β 0.9, was choked);
+// - fan and HPC D 0: the off-peak-flow efficiency weight cannot be
+//   negative (an efficiency gain off peak);
+// - fan PR 4.3 and HPC PR 6.0 are held (equal bounds): the F404-class cycle
+//   (OPR 25.8), not fitted;
+// - HPT weight 0: a choked HPT, TASOPT's own vertical-line turbine map.
+// B12 ends 41 % below (47): docs/engine.md §4.
 pub const CALIBRATED_SHAPE: [f64; 18] = [
     2.0538563499499722,
     0.6,
