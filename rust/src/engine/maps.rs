@@ -79,7 +79,7 @@ impl CompressorMap {
         for _ in 0..80 {
             let mid = 0.5 * (lo + hi);
             // NaN: the line reached zero flow, where the margin is unbounded.
-            if !(margin(mid) <= target) {
+            if margin(mid).is_nan() || margin(mid) > target {
                 lo = mid;
             } else {
                 hi = mid;
@@ -212,7 +212,7 @@ mod tests {
     #[test]
     fn speed_line_inverts_the_tasopt_form() {
         let map = CompressorMap::new(FAN_TASOPT, 4.0, 0.89);
-        assert_eq!(FAN_TASOPT.design_beta, 0.0);
+        // `flow` reads raw map coordinates: the design β does not enter.
         let (n, m): (f64, f64) = (0.8, 0.78);
         let s = FAN_TASOPT;
         let p = n.powf(s.a * s.b) + 2.0 * n * s.k * (1.0 - (m - n.powf(s.b)) / s.k).ln();

@@ -248,7 +248,7 @@ pub const A8_SCHEDULE_SPEEDS: [f64; A8_KNOTS] = [0.7, 0.8, 0.9, 1.0];
 /// full thrust at every flight condition is the A₈ = A₈d trim).
 pub fn a8_schedule(params: &EngineParams, corrected_fan_fraction: f64) -> f64 {
     let (x, y) = (&A8_SCHEDULE_SPEEDS, &params.a8_schedule);
-    if !(corrected_fan_fraction > x[0]) {
+    if corrected_fan_fraction.is_nan() || corrected_fan_fraction <= x[0] {
         return y[0];
     }
     for k in 1..A8_KNOTS {

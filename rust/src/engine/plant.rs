@@ -139,13 +139,13 @@ impl EnginePlant {
             ));
         }
         // NaN (no surge line at that speed) fails too.
-        if !(p.fan.surge_margin >= 0.0) {
+        if p.fan.surge_margin.is_nan() || p.fan.surge_margin < 0.0 {
             return Err(format!(
                 "fan surge margin fell below 0 ({:.2} %) at N_f = {:.0} rpm",
                 p.fan.surge_margin, op.n_fan
             ));
         }
-        if !(p.hpc.surge_margin >= 0.0) {
+        if p.hpc.surge_margin.is_nan() || p.hpc.surge_margin < 0.0 {
             return Err(format!(
                 "HPC surge margin fell below 0 ({:.2} %) at N_c = {:.0} rpm",
                 p.hpc.surge_margin, op.n_core
