@@ -221,6 +221,7 @@ class RealTimeCore(_SteppedCore):
 # The runtime signature shows health and delta as "..." (pyo3 cannot render a
 # tuple or constant default); the defaults are health=(1.0, 1.0, 1.0, 1.0) and
 # delta=1e-4.
+def engine_a8_schedule() -> tuple[list[float], list[float]]: ...
 def engine_trim(
     mach: float,
     altitude_m: float,

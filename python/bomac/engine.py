@@ -321,9 +321,10 @@ class EnginePlant(ActuatedPlant):
 
 #: The nozzle schedule of the working line (ours): pairs (corrected fan speed
 #: N_f/√θ₂ as a fraction of design, A₈/A₈d), linear between them and constant
-#: beyond the ends. Flat at A₈ = A₈d today; read it through
+#: beyond the ends, calibrated with the fan (docs/engine.md) and read from the
+#: core, its one owner. Read it through
 #: :func:`a8_on_schedule`, not by index.
-A8_SCHEDULE: tuple[tuple[float, float], ...] = ((0.5, 1.0), (1.1, 1.0))
+A8_SCHEDULE: tuple[tuple[float, float], ...] = tuple(zip(*_core.engine_a8_schedule()))
 
 #: Idle power setting (ours): the fan at 70 % of its design speed.
 IDLE_N_F = 0.70
@@ -361,8 +362,8 @@ def a8_on_schedule(corrected_N_f: float) -> float:
 
     Examples
     --------
-    >>> a8_on_schedule(0.7)
-    1.0
+    >>> round(a8_on_schedule(0.7), 4), a8_on_schedule(1.0)
+    (1.0194, 1.0)
     """
     speeds, ratios = zip(*A8_SCHEDULE)
     return float(np.interp(float(corrected_N_f), speeds, ratios))

@@ -7,7 +7,9 @@ use bomac::controller::{AdaptiveKind, AnyLaw};
 use bomac::engine::gas::FlightCondition;
 use bomac::engine::params::{EngineParams, Health};
 use bomac::engine::plant::{EnginePlant, N_MONITORED};
-use bomac::plant::{ActuatorParams, Plant, PlantModel, Protection, ReferenceModel, Regulator, Side};
+use bomac::plant::{
+    ActuatorParams, Plant, PlantModel, Protection, ReferenceModel, Regulator, Side,
+};
 use bomac::turbofan;
 use nalgebra::DMatrix;
 
@@ -17,8 +19,12 @@ mod common;
 const T4: usize = 0;
 
 fn engine_loop(protection: Option<Protection>) -> Stepper<AnyLaw, EnginePlant> {
-    let engine = EnginePlant::new(EngineParams::calibrated(), FlightCondition::SLS, Health::default())
-        .unwrap();
+    let engine = EnginePlant::new(
+        EngineParams::calibrated(),
+        FlightCondition::SLS,
+        Health::default(),
+    )
+    .unwrap();
     let act = ActuatorParams {
         m: DMatrix::identity(2, 2) * -20.0,
         eps: 0.1,
@@ -66,11 +72,17 @@ fn a_t4_regulator_holds_its_limit_when_the_controller_asks_for_more() {
     // 3 % more fan speed than full thrust needs more T₄ than trim + 20 K.
     let mut free = engine_loop(None);
     let mut z = [0.0; N_MONITORED];
-    free.cl.plant.dynamics.monitored(&[0.0; 2], &[0.0; 2], &mut z);
+    free.cl
+        .plant
+        .dynamics
+        .monitored(&[0.0; 2], &[0.0; 2], &mut z);
     let limit = z[T4] + 20.0;
     let r = [0.03, 0.03];
     let (_, free_peak) = fly(&mut free, r, 6000);
-    assert!(free_peak > limit + 20.0, "unprotected T4 peak {free_peak} vs limit {limit}");
+    assert!(
+        free_peak > limit + 20.0,
+        "unprotected T4 peak {free_peak} vs limit {limit}"
+    );
 
     let mut held = engine_loop(Some(t4_limit(limit, true)));
     let (end, peak) = fly(&mut held, r, 6000);

@@ -127,3 +127,12 @@ pub fn engine_linearize<'py>(
         PyArray1::from_vec(py, flat(b)).reshape([2, 2])?,
     ))
 }
+
+/// The calibrated engine's A₈ schedule: the knots (corrected fan speed as a
+/// fraction of design, A₈/A₈d), linear between them and held beyond.
+#[pyfunction]
+pub fn engine_a8_schedule() -> (Vec<f64>, Vec<f64>) {
+    use crate::engine::params::A8_SCHEDULE_SPEEDS;
+    let p = EngineParams::calibrated();
+    (A8_SCHEDULE_SPEEDS.to_vec(), p.a8_schedule.to_vec())
+}
