@@ -73,12 +73,16 @@ class Regulator:
     def __post_init__(self) -> None:
         _check_name(self.name)
         if self.kind not in _KINDS:
-            raise invalid("protection", f"{self.name}: kind must be 'max' or 'min', got {self.kind!r}")
+            raise invalid(
+                "protection", f"{self.name}: kind must be 'max' or 'min', got {self.kind!r}"
+            )
         _check_side(self.name, self.side)
         if not np.isfinite(self.limit):
             raise invalid("protection", f"{self.name}: limit must be finite, got {self.limit}")
         if not (np.isfinite(self.gain) and self.gain > 0):
-            raise invalid("protection", f"{self.name}: gain must be finite and > 0, got {self.gain}")
+            raise invalid(
+                "protection", f"{self.name}: gain must be finite and > 0, got {self.gain}"
+            )
 
 
 @dataclass(frozen=True)
@@ -170,7 +174,7 @@ class Protection:
         for s in scheds:
             if not isinstance(s, Schedule):
                 raise invalid("protection", f"schedules must be Schedule, got {type(s).__name__}")
-        names = tuple(x.name for x in (*regs, *scheds))
+        names = tuple(r.name for r in regs) + tuple(s.name for s in scheds)
         if len(set(names)) != len(names):
             raise invalid("protection", f"limiter names must be distinct, got {list(names)}")
         object.__setattr__(self, "regulators", regs)
