@@ -260,16 +260,22 @@ def test_turbofan_consistent_with_57_outside_the_set(slc):
 
 def test_turbofan_boundary_layer_is_what_breaks_the_theorem(slc):
     """The real plant is not on the slow manifold: at SLC V rises at some samples
-    outside (62). With A, B ten times faster (same reduced model (16), same
+    outside (62). With A, B twenty times faster (same reduced model (16), same
     ideal gains) the boundary-layer term shrinks and V decreases outside (62)."""
     ctrl, plant, res, lya = slc
     rising = lya.outside & (lya.V_dot > 0)
     assert rising.any() and not lya.consistent
     assert np.all(lya.V_dot_reduced[rising] < 0)  # the rise is all boundary layer
-    ctrl, fast, res_fast = turbofan_run(plant_scale=10.0, record_every=10)
+    # To the plant's own idle (N_c ≈ 76 %) ten times faster still leaves
+    # the boundary layer above the reduced model's decrease where the run
+    # re-enters (62) (one sample at 10.14 s); twenty times faster it does not.
+    scale = 20.0
+    ctrl, fast, res_fast = turbofan_run(plant_scale=scale, record_every=10)
     fast_lya = lyapunov(res_fast, ctrl, fast)
     np.testing.assert_allclose(fast_lya.ideal.dK_x, lya.ideal.dK_x, rtol=1e-9)
-    assert np.max(np.abs(fast_lya.boundary_layer)) < 0.1 * np.max(np.abs(lya.boundary_layer))
+    # The term shrinks at least in proportion to the plant's speed.
+    bl_fast = np.max(np.abs(fast_lya.boundary_layer))
+    assert bl_fast < np.max(np.abs(lya.boundary_layer)) / scale
     assert fast_lya.outside.any() and fast_lya.consistent, fast_lya.summary()
 
 
