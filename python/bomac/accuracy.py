@@ -81,7 +81,7 @@ class ErrorEstimate:
     Examples
     --------
     >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", t_end=3.0)
+    >>> case = bomac.presets.turbofan("slc")  # the 30 s mission
     >>> est = bomac.estimate_error(case.plant, case.controller, case.r, dt=case.dt)
     >>> list(est.as_dict()), est.units
     (['N_f', 'N_c'], ('rpm', 'rpm'))
@@ -142,7 +142,7 @@ class DtChoice:
     ``float(choice)`` is the step:
 
     >>> import bomac
-    >>> case = bomac.presets.turbofan("slc", t_end=3.0)
+    >>> case = bomac.presets.turbofan("slc")  # the 30 s mission
     >>> choice = bomac.suggest_dt(case.plant, case.controller, case.r, case.dt,
     ...                           tol=1e-2, candidates=[0.02, 0.01, 0.005])
     >>> float(choice) in (0.02, 0.01, 0.005), choice.estimate.meets(1e-2)
