@@ -143,8 +143,9 @@ def test_engine_is_at_rest_at_its_idle_with_the_idle_inputs(engine_idle):
     condition, plant, idle, N_f, N_c = engine_idle
     mach, alt = presets.CONDITIONS[condition]
     design = _design()
-    idle_fuel = engine.trim(mach, alt, N_f=N_f, A_8=1.0)["W_f"]
-    near = engine.EnginePlant(mach, alt, N_f=0.71 * engine.DESIGN_N_F, M=-20.0, eps=50.0)
+    a8 = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / design["N_f"], mach, alt))
+    idle_fuel = engine.trim(mach, alt, N_f=N_f, A_8=a8)["W_f"]
+    near = engine.EnginePlant(mach, alt, N_f=0.71 * engine.DESIGN_N_F, A_8=a8, M=-20.0, eps=50.0)
     here = near.trim()
     x_idle = [(N_f - here["N_f"]) / design["N_f"], (N_c - here["N_c"]) / design["N_c"]]
     u_idle = [(idle_fuel - here["W_f"]) / design["W_f"], 0.0]
@@ -169,7 +170,8 @@ def test_the_feasibility_check_accepts_the_engine_idle(engine_idle):
     d = _design()
     res = engine.feasible(N_f / d["N_f"], N_c / d["N_c"], mach, alt)
     assert res.feasible and bool(res)
-    assert res.A_8 == pytest.approx(1.0, abs=1e-6)  # the schedule's nozzle
+    scheduled = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / d["N_f"], mach, alt))
+    assert res.A_8 == pytest.approx(scheduled, abs=1e-6)  # the schedule's nozzle
     assert min(res.fan_surge_margin, res.hpc_surge_margin) >= 15.0
     assert res.reason.startswith(f"N_c {100 * N_c / d['N_c']:.1f} % at N_f 70.0 % holds")
 
@@ -200,12 +202,23 @@ def test_the_feasibility_check_refuses_the_legacy_idle_and_says_why(condition):
 
 def test_a_held_pair_below_the_minimum_margin_is_refused_with_the_margin():
     # N_c between the working line and the fold: a trim exists, with the
-    # nozzle closed, but the fan margin falls below a strict minimum.
-    res = engine.feasible(0.70, 0.835, min_margin=30.0)
+    # nozzle closed, but the fan margin falls below a strict minimum. The
+    # fold's N_c comes from an independent scan over A8.
+    wl = engine.working_line_trim(0.70)["N_c"] / _design()["N_c"]
+    scan = []
+    for a8 in np.arange(0.70, 1.101, 0.01):
+        try:
+            tr = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
+        except ValueError:
+            continue
+        if np.isfinite(tr["fan_surge_margin"]):
+            scan.append(tr["N_c"] / _design()["N_c"])
+    between = wl + 0.5 * (max(scan) - wl)
+    res = engine.feasible(0.70, between, min_margin=30.0)
     assert res.trim is not None and not res.feasible
     assert res.fan_surge_margin < 30.0
     assert "holds" in res.reason and "fan surge margin is below 30 %" in res.reason
-    assert engine.feasible(0.70, 0.835, min_margin=10.0).feasible
+    assert engine.feasible(0.70, between, min_margin=5.0).feasible
 
 
 def test_the_engine_preset_refuses_the_legacy_idle_before_the_run():
@@ -246,8 +259,8 @@ def test_the_reachable_region_contains_the_working_line_and_not_the_legacy_idle(
     assert reg.N_c.shape == (3, a8.size)
     j = int(np.argmin(np.abs(a8 - 1.0)))
     assert reg.N_c[2, j] == pytest.approx(1.0, abs=1e-9)  # the design point
-    wl = engine.working_line_trim(0.70)
-    assert reg.N_c[0, j] == pytest.approx(wl["N_c"] / _design()["N_c"], rel=1e-9)
+    at_a8d = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=1.0)
+    assert reg.N_c[0, j] == pytest.approx(at_a8d["N_c"] / _design()["N_c"], rel=1e-9)
     assert np.nanmax(reg.N_c[0]) < 0.85  # the legacy idle is outside the region
     finite = np.isfinite(reg.N_f)
     np.testing.assert_allclose(reg.N_f[finite], np.broadcast_to(nf[:, None], finite.shape)[finite])

@@ -85,13 +85,6 @@ def _cases():
                     f"linear/{cond}/{scen}/{ctrl}",
                     lambda c=cond, s=scen, k=ctrl: presets.turbofan(c, s, k, idle=LEGACY),
                 )
-    for ctrl in ("bomac", "fixed"):
-        yield (
-            f"nonlinear/slc/nominal/{ctrl}",
-            lambda k=ctrl: presets.turbofan(
-                "slc", "nominal", k, plant="nonlinear", idle=LEGACY, check=False
-            ),
-        )
 
 
 def _design_record() -> dict:
@@ -129,9 +122,78 @@ def test_every_pinned_run_is_still_a_preset():
     assert set(json.loads(GOLDEN.read_text())["runs"]) == {n for n, _ in _cases()}
 
 
+# ------------------------------------------------------------ engine runs
+#
+# The engine runs are pinned by value, not by digest, in one file for every
+# CPU: the design's last bits differ between BLAS kernel families (above), and
+# in the engine loop they reach the gas-path Newton, whose stopping test
+# (tolerance 1e-8) can then take one iteration more or less. Values within
+# ENGINE_RTOL are the same run; a change to the engine, the mission, the
+# protection or a law moves them by orders of magnitude more.
+ENGINE_GOLDEN = GOLDEN_DIR / "engine_runs.json"
+ENGINE_RTOL = 1e-6
+#: Samples (s) whose states, inputs and monitored outputs are pinned.
+ENGINE_TIMES = (0.0, 5.0, 7.5, 10.0, 15.0, 20.0, 22.5, 25.0, 30.0)
+
+
+def _engine_cases():
+    for cond in presets.CONDITIONS:
+        for ctrl in ("bomac", "fixed"):
+            yield (
+                f"nonlinear/{cond}/nominal/{ctrl}",
+                lambda c=cond, k=ctrl: presets.turbofan(c, "nominal", k, plant="nonlinear"),
+            )
+
+
+def _engine_record(case: presets.TurbofanCase) -> dict:
+    try:
+        res = case.simulate(record_every=10)
+        diverged = None
+    except bomac.SimulationDiverged as err:
+        res, diverged = err.result, float(err.t)
+    rows = [int(np.argmin(np.abs(res.t - t))) for t in ENGINE_TIMES if t <= res.t[-1]]
+    rec: dict = {
+        name: getattr(res, name)[rows].tolist() for name in ("x", "u", "v_applied", "z")
+    }
+    rec["limiter"] = res.limiter[rows].tolist()
+    rec["diverged"] = diverged
+    if diverged is None:
+        rec["indices"] = {
+            out: dict(sorted(vals.items())) for out, vals in result_indices(res).items()
+        }
+    return rec
+
+
+@pytest.fixture(scope="module")
+def engine_golden() -> dict:
+    return json.loads(ENGINE_GOLDEN.read_text())
+
+
+@pytest.mark.parametrize("name", [name for name, _ in _engine_cases()])
+def test_engine_run_is_unchanged(engine_golden, name):
+    want = engine_golden[name]
+    got = _engine_record(dict(_engine_cases())[name]())
+    assert got["diverged"] == want["diverged"], name
+    assert got["limiter"] == want["limiter"], name
+    for key in ("x", "u", "v_applied", "z"):
+        np.testing.assert_allclose(got[key], want[key], rtol=ENGINE_RTOL, atol=1e-9, err_msg=key)
+    for out, vals in want.get("indices", {}).items():
+        for k, v in vals.items():
+            assert got["indices"][out][k] == pytest.approx(v, rel=ENGINE_RTOL, abs=1e-9), (out, k)
+
+
+def test_every_pinned_engine_run_is_still_a_preset():
+    assert set(json.loads(ENGINE_GOLDEN.read_text())) == {n for n, _ in _engine_cases()}
+
+
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_pinned_results.py --write")
+    if sys.argv[1:] not in (["--write"], ["--write-engine"]):
+        sys.exit("usage: python tests/test_pinned_results.py --write | --write-engine")
     GOLDEN_DIR.mkdir(exist_ok=True)
-    GOLDEN.write_text(json.dumps(compute(), indent=1, sort_keys=True) + "\n")
-    print(f"wrote {GOLDEN}")
+    if sys.argv[1] == "--write":
+        GOLDEN.write_text(json.dumps(compute(), indent=1, sort_keys=True) + "\n")
+        print(f"wrote {GOLDEN}")
+    else:
+        engine = {name: _engine_record(make()) for name, make in _engine_cases()}
+        ENGINE_GOLDEN.write_text(json.dumps(engine, indent=1, sort_keys=True) + "\n")
+        print(f"wrote {ENGINE_GOLDEN}")

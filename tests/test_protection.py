@@ -146,9 +146,10 @@ def test_a_fan_margin_regulator_opens_the_nozzle_to_hold_its_limit():
 
 
 def test_flag_mode_records_what_stop_mode_stops_on():
-    # The unprotected fixed gains surge the HPC on re-acceleration at SLC;
-    # "flag" flies on and records the margin crossing zero at that time.
-    case = bomac.presets.turbofan("slc", controller="fixed", plant="nonlinear")
+    # Unprotected, the paper's BOMAC surges the HPC on re-acceleration at
+    # Ma 1.0 / 10 km; "flag" flies on and records the margin crossing zero at
+    # that time.
+    case = bomac.presets.turbofan("ma1.0-h10", plant="nonlinear", protection=False)
     with pytest.raises(bomac.SimulationDiverged, match="surge") as stopped:
         bomac.simulate(case.plant, case.controller, case.r, dt=case.dt, record_every=10)
     flagged = bomac.simulate(

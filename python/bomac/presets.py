@@ -621,6 +621,8 @@ def turbofan(
     plant: str = "linear",
     idle: tuple[float, ...] | None = None,
     check: bool = True,
+    protection: bool | None = None,
+    on_limit: str = "stop",
 ) -> TurbofanCase:
     """The paper's turbofan case at a flight condition.
 
@@ -650,6 +652,14 @@ def turbofan(
         (:func:`check_mission`: on the engine, no trim with fan and HPC surge
         margins ≥ 15 %; on (47), inputs outside any actuator limits). False
         flies it anyway, e.g. ``idle=LEGACY_IDLE`` to reproduce earlier results.
+    protection : bool, optional
+        Fly the engine with its default limit protection and a hedged law
+        (:func:`bomac.engine.default_protection`; docs/engine.md, "Limit
+        protection"). Default: on for the engine; the linear plant has no
+        monitored outputs for it, so True there is refused.
+    on_limit : {"stop", "flag"}
+        On the engine: stop at surge or flame-out with the reason, or fly on
+        and record the exceedance in the monitored outputs.
 
     Returns
     -------
@@ -699,16 +709,24 @@ def turbofan(
         from .engine import DEGRADED, EnginePlant
 
         mach, altitude = CONDITIONS[condition]
+        protected = protection is None or bool(protection)
         true = EnginePlant(
             mach=mach,
             altitude_m=altitude,
             health=DEGRADED if scenario == "degraded-engine" else None,
             M=TURBOFAN["M"],
             eps=eps_true,
+            on_limit=on_limit,
+            protection="default" if protected else None,
         )
-        name = f"turbofan {condition} {scenario} (engine)"
+        unprotected = "" if protected else ", unprotected"
+        name = f"turbofan {condition} {scenario} (engine{unprotected})"
         t, r = _flown_mission(true, dt, t_end, idle, check)
         return TurbofanCase(plant=true, scale=1.0, name=name, t=t, r=r, **run)
+    if protection:
+        raise invalid(
+            "protection", "needs monitored outputs: the linear plant (47) has none (use the engine)"
+        )
     s = similarity_scale(*CONDITIONS[condition])
     A, B = TURBOFAN["A"] * s, TURBOFAN["B"] * s
     Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
