@@ -503,19 +503,19 @@ def lyapunov(result: SimulationResult, controller: Bomac, plant: Plant) -> Lyapu
     Examples
     --------
     The paper's turbofan at sea level with the "uncertain" plant, its mission
-    compressed to 1.5 s. V starts at the ideal-parameter errors alone (e = e_P
+    compressed to 3 s. V starts at the ideal-parameter errors alone (e = e_P
     = 0) and rises while the run stays inside the set (62), which the
     theorem allows:
 
     >>> import numpy as np, bomac
-    >>> case = bomac.presets.turbofan("slc", scenario="uncertain", t_end=1.5)
+    >>> case = bomac.presets.turbofan("slc", scenario="uncertain", t_end=3.0)
     >>> res = bomac.simulate(case.plant, case.controller, case.r, dt=case.dt,
     ...                      record_every=10)
     >>> lya = bomac.analysis.lyapunov(res, case.controller, case.plant)
     >>> round(float(lya.V[0]), 4), round(float(lya.V[-1]), 4), int(lya.outside.sum())
-    (2.7024, 3.5647, 0)
+    (2.7024, 2.8298, 0)
     >>> lya.bound_holds, lya.consistent, lya.ultimate.shape
-    (True, True, (151, 4))
+    (True, True, (301, 4))
     """
     _check(result, controller, plant)
     d = controller.design
