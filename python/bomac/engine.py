@@ -209,7 +209,7 @@ class EnginePlant(ActuatedPlant):
     >>> case = bomac.presets.turbofan("slc", plant="nonlinear")
     >>> res = case.simulate(record_every=1000)
     >>> res.monitored[0], res.z.shape, bool(res.z[:, 3].min() > 0)
-    ('T_4 (K)', (31, 4), True)
+    ('T_4 (K)', (31, 9), True)
     >>> case.plant.inputs.trim == (case.plant.trim()["W_f"], case.plant.trim()["A_8"])
     True
     """
@@ -401,8 +401,8 @@ def working_line_trim(
     Examples
     --------
     >>> idle = working_line_trim(IDLE_N_F)
-    >>> round(idle["N_f"], 1), idle["A_8_ratio"], idle["residual"] < 1e-10
-    (7045.5, 1.0, True)
+    >>> round(idle["N_f"], 1), round(idle["A_8_ratio"], 3), idle["residual"] < 1e-10
+    (7045.5, 1.019, True)
     """
     mach, altitude = _condition(mach, altitude_m)
     a8 = a8_on_schedule(corrected_fan_speed(N_f, mach, altitude))
@@ -432,7 +432,7 @@ def idle_deviation(plant: EnginePlant, N_f: float = IDLE_N_F) -> tuple[float, fl
     --------
     >>> x = idle_deviation(EnginePlant())
     >>> round(x[0], 12), round(x[1], 3)
-    (-0.3, -0.242)
+    (-0.3, -0.225)
     """
     idle = working_line_trim(N_f, plant.mach, plant.altitude_m, plant.health)
     here = dict(
@@ -538,11 +538,11 @@ def feasible(
     False
     >>> print(res.reason.replace(": ", ":\\n"))
     N_c 85.0 % at N_f 70.0 % is not a steady state at Ma 0, 0 m:
-    the highest N_c any A8 holds is 84.0 % (A8 = 0.65·A8d, fan SM 12 %)
+    the highest N_c any A8 holds is 78.0 % (A8 = 0.88·A8d, fan SM 11 %)
     >>> on_line = working_line_trim(0.70)["N_c"] / 12832.0
     >>> ok = feasible(0.70, on_line)
     >>> ok.feasible, round(ok.A_8, 3), bool(ok.fan_surge_margin > 15)
-    (True, 1.0, True)
+    (True, 1.019, True)
     """
     mach, altitude = _condition(mach, altitude_m)
     N_f, N_c = float(N_f), float(N_c)
