@@ -13,7 +13,10 @@ from sweep_checks import case_sweep, direct_indices
 
 @pytest.fixture(scope="module")
 def case():
-    return bomac.presets.turbofan("slc", t_end=3.5, dt=2e-3)
+    # The draws and their indices are the subject, not the idle: a 3.5 s mission
+    # for speed, to the former idle, which BOMAC flies squeezed this much (to
+    # (47)'s own, deeper idle some draws diverge).
+    return bomac.presets.turbofan("slc", t_end=3.5, dt=2e-3, idle=bomac.presets.LEGACY_IDLE)
 
 
 def test_monte_carlo_is_reproducible_and_seed_dependent(case):
