@@ -12,7 +12,9 @@ from sweep_checks import case_sweep, direct_indices, sweep_of
 
 @pytest.fixture(scope="module")
 def case():
-    return bomac.presets.turbofan("slc", t_end=3.5, dt=2e-3)
+    # The full 30 s mission: every case flies it (squeezed to 3.5 s, to the
+    # plant's own idle, BOMAC diverges at some γ and ε).
+    return bomac.presets.turbofan("slc", dt=2e-3)
 
 
 def test_sweep_metrics_equal_separate_simulate_runs(case):

@@ -12,12 +12,14 @@ from sweep_checks import case_sweep, direct_indices, sweep_of
 
 @pytest.fixture(scope="module")
 def case():
-    return bomac.presets.turbofan("slc", t_end=3.0, dt=2e-3)
+    # The full 30 s mission: every case flies it (squeezed to 3 s, to the
+    # plant's own idle, BOMAC diverges in some).
+    return bomac.presets.turbofan("slc", dt=2e-3)
 
 
 @pytest.mark.parametrize("law", ["bomac", "ocm", "mrac"])
 def test_every_law_equals_separate_simulate_runs(case, law):
-    ctrl = bomac.presets.turbofan("slc", controller=law, t_end=3.0, dt=2e-3).controller
+    ctrl = bomac.presets.turbofan("slc", controller=law, dt=2e-3).controller
     # 7 cases (a group of 4 and one of 3) varying the plant, each case's own
     # lane parameters; the last with sensor noise, which runs on its own.
     B = case.plant.B
