@@ -110,14 +110,16 @@ def test_the_recorded_owner_is_the_limiter_whose_bound_was_applied(engine_run):
     np.testing.assert_array_equal(res.v_applied[own, 0], res.v[own, 0])
 
 
-def test_bomac_flies_the_engine_mission_with_margins_at_every_condition():
-    # With protection the paper's controller completes the mission at the
-    # three conditions, surge margins >= 5 % and T₄ <= its limit + 10 K at
-    # every sample (docs/engine.md, "Limit protection").
+@pytest.mark.parametrize("scenario", bomac.presets.ENGINE_SCENARIOS)
+def test_bomac_flies_the_engine_mission_with_margins_at_every_condition(scenario):
+    # With its default protection (the preset's) the paper's controller
+    # completes the mission at the three conditions in every engine scenario,
+    # surge margins >= 5 % and T₄ <= its limit + 10 K at every sample
+    # (docs/engine.md, "Limit protection").
     for condition in bomac.presets.CONDITIONS:
-        case = bomac.presets.turbofan(condition, plant="nonlinear")
-        plant = case.plant.replace(protection="default")
-        res = bomac.simulate(plant, case.controller, case.r, dt=case.dt, record_every=10)
+        case = bomac.presets.turbofan(condition, scenario, plant="nonlinear")
+        assert case.plant.protection is not None
+        res = case.simulate(record_every=10)
         assert res.t[-1] == pytest.approx(case.t[-1])
         assert res.z[:, 2].min() >= 5.0 and res.z[:, 3].min() >= 5.0, condition
         assert res.z[:, 0].max() <= LIMITS["T_4_max"] + 10.0, condition

@@ -18,11 +18,15 @@ from .protection import Protection, Regulator, Schedule
 
 __all__ = ["LIMITS", "GAINS", "SCHEDULE_FACTORS", "default_protection", "working_line_ratio"]
 
-#: Limits (ours): T₄ 50 K over the design point's; HPC and fan surge margins
-#: kept above transient allowances; core overspeed 2 %; the fuel–air ratio
-#: 50 % above the model's lean flame-out limit (0.004).
+#: Limits (ours). T₄: 1800 K, about 95 K over the new engine's full-thrust
+#: T₄ (1706 K at sea level): the margin engine deterioration consumes (our
+#: 3 %-degraded engine needs 1788 K for design fan speed at sea level), as a
+#: turbine temperature limit is a fixed hardware limit set with margin above a
+#: new engine's take-off temperature. HPC and fan surge margins kept above
+#: transient allowances; core overspeed 2 %; the fuel–air ratio 50 % above the
+#: model's lean flame-out limit (0.004).
 LIMITS: dict[str, float] = dict(
-    T_4_max=1760.0,
+    T_4_max=1800.0,
     hpc_sm_min=8.0,
     fan_sm_min=8.0,
     N_c_max=102.0,

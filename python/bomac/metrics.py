@@ -64,6 +64,7 @@ __all__ = [
     "ramp_ends",
     "tracking_indices",
     "result_indices",
+    "limit_indices",
 ]
 
 INDEX_NAMES = (
@@ -639,3 +640,64 @@ def at_rate(t, rate_hz, *signals):
             raise invalid(f"signals[{i}]", f"must have {t.shape[0]} samples, got shape {a.shape}")
         out.append(a[::step])
     return tuple(out)
+
+
+def limit_indices(result, margin_threshold=10.0):
+    """Margins and limit activity of a run, beside its tracking indices.
+
+    For each monitored output (``result.monitored``, e.g. an engine's T₄
+    and surge margins): its least and greatest value; for each monitored
+    output whose label names a surge margin, the time it spent below
+    ``margin_threshold``; and for each limiter of the plant's protection
+    (``result.limiters``), the time it owned at least one input.
+
+    Times are the number of recorded samples times the record step, so a
+    run recorded every k steps is counted on its samples.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    margin_threshold : float, default 10
+        In the margins' units (%).
+
+    Returns
+    -------
+    dict
+        ``{"min": {label: value}, "max": {label: value},
+        "time_below_margin_s": {label: s}, "limiter_time_s": {name: s},
+        "margin_threshold": margin_threshold}``.
+
+    Examples
+    --------
+    >>> import bomac
+    >>> case = bomac.presets.turbofan("slc", plant="nonlinear")
+    >>> res = case.simulate(record_every=10)
+    >>> lim = limit_indices(res)
+    >>> lim["min"]["fan surge margin (%)"] > 5, lim["max"]["T_4 (K)"] < 1810
+    (True, True)
+    >>> lim["limiter_time_s"]["acceleration schedule"] > 0
+    True
+    """
+    z = np.asarray(result.z, dtype=float)
+    labels = tuple(result.monitored)
+    t = np.asarray(result.t, dtype=float)
+    step = float(t[1] - t[0]) if t.size >= 2 else 0.0
+    out = {
+        "min": {},
+        "max": {},
+        "time_below_margin_s": {},
+        "limiter_time_s": {},
+        "margin_threshold": float(margin_threshold),
+    }
+    if z.ndim == 2 and z.shape[0] and len(labels) == z.shape[1]:
+        for i, label in enumerate(labels):
+            col = z[:, i]
+            out["min"][label] = float(np.nanmin(col)) if np.isfinite(col).any() else math.nan
+            out["max"][label] = float(np.nanmax(col)) if np.isfinite(col).any() else math.nan
+            if "surge margin" in label:
+                out["time_below_margin_s"][label] = float(np.sum(col < margin_threshold) * step)
+    owners = np.asarray(result.limiter)
+    for k, name in enumerate(result.limiters):
+        active = (owners == k).any(axis=1) if owners.ndim == 2 else np.zeros(0, bool)
+        out["limiter_time_s"][name] = float(np.sum(active) * step)
+    return out

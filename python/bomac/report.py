@@ -29,7 +29,14 @@ from typing import Any
 
 from . import plot, presets
 from .errors import SimulationDiverged, invalid
-from .metrics import INDEX_NAMES, at_rate, hold_steady_state_errors, stability, tracking_indices
+from .metrics import (
+    INDEX_NAMES,
+    at_rate,
+    hold_steady_state_errors,
+    limit_indices,
+    stability,
+    tracking_indices,
+)
 from .paper import TABLE_RATE_HZ, TABLE_RECORD_S
 from .report_text import CLAIM_GROUPS, CLAIM_LABELS, Run, Study, claim_checks, write_report
 
@@ -122,8 +129,36 @@ def _rows_for(case: Any, result: Any, run: Run) -> list[dict[str, Any]]:
         row["stable"] = run.unstable_at is None
         row["unstable_at"] = math.nan if run.unstable_at is None else float(run.unstable_at)
         row["diverged"] = run.diverged_at is not None
+        row.update(_margin_columns(result))
         rows.append(row)
     return rows
+
+
+#: The engine's monitored outputs behind the margin columns of a row.
+_MARGIN_COLUMNS = (
+    ("min_fan_surge_margin_pct", "min", "fan surge margin (%)"),
+    ("min_hpc_surge_margin_pct", "min", "HPC surge margin (%)"),
+    ("max_T_4_K", "max", "T_4 (K)"),
+    ("min_fuel_air_ratio", "min", "fuel-air ratio (-)"),
+)
+
+
+def _margin_columns(result: Any) -> dict[str, Any]:
+    """Margins and limit activity (:func:`bomac.metrics.limit_indices`) as
+    row columns: NaN and empty where the plant has none (the linear plant).
+    A stopped run's are of its samples up to the stop."""
+    cols: dict[str, Any] = {name: math.nan for name, _, _ in _MARGIN_COLUMNS}
+    cols["time_below_margin_s"] = math.nan
+    cols["limiter_time_s"] = {}
+    if result is None or not len(result) or not result.monitored:
+        return cols
+    lim = limit_indices(result)
+    for name, side, label in _MARGIN_COLUMNS:
+        cols[name] = lim[side].get(label, math.nan)
+    below = lim["time_below_margin_s"].values()
+    cols["time_below_margin_s"] = max(below) if below else math.nan
+    cols["limiter_time_s"] = lim["limiter_time_s"]
+    return cols
 
 
 def _paper_table_indices(case: Any, result: Any) -> dict[str, dict[str, float]]:

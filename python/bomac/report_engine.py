@@ -178,6 +178,19 @@ def engine_section(
         *_side_by_side(rows),
         "",
     ]
+    lines += [
+        "**Limit protection (ours).** Every engine run flies with the engine's default "
+        'protection between the controller and the actuator (docs/engine.md, "Limit '
+        'protection"): acceleration and deceleration schedules of W_f/P₃, regulators for '
+        "T₄, HPC surge margin, core overspeed and the lean fuel–air ratio on fuel flow, and a "
+        "fan-surge-margin regulator that opens the nozzle, with the adaptive law hedged "
+        "against what they take (docs/theory.md). Margins and limit activity per run "
+        "(a stopped run's up to its stop):",
+        "",
+        *_margins_table(rows),
+        "",
+        *_engine_claims(rows),
+    ]
     if failures:
         lines += ["**Engine runs that stopped** (the reason the engine gave, and when):", ""]
         lines += [f"- {run}: {reason}" for run, reason in failures]
@@ -187,3 +200,66 @@ def engine_section(
     for path, caption in figures:
         lines += [f"![{caption}]({path})", "", f"*{caption}*", ""]
     return lines
+
+
+def _margins_table(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Per engine run: least surge margins, greatest T₄, least fuel–air
+    ratio, time below the margin threshold, and the time each limiter owned an input."""
+    lines = [
+        "| condition | scenario | controller | min fan SM (%) | min HPC SM (%) | max T₄ (K) | "
+        "min fuel–air ratio | SM < 10 % (s) | limiters active (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    seen = set()
+    for r in rows:
+        key = (r["condition"], r["scenario"], r["controller"])
+        if r["plant"] != "nonlinear" or key in seen:
+            continue
+        seen.add(key)
+        active = ", ".join(
+            f"{name} {t:.1f}" for name, t in r.get("limiter_time_s", {}).items() if t > 0
+        )
+        cells = [
+            f"{r.get(k, math.nan):.{d}f}"
+            for k, d in (
+                ("min_fan_surge_margin_pct", 1),
+                ("min_hpc_surge_margin_pct", 1),
+                ("max_T_4_K", 0),
+                ("min_fuel_air_ratio", 4),
+                ("time_below_margin_s", 2),
+            )
+        ]
+        stopped = " (stopped)" if r["diverged"] else ""
+        lines.append(
+            f"| {r['condition']} | {r['scenario']} | {r['controller']}{stopped} | "
+            + " | ".join(cells)
+            + f" | {active or 'none'} |"
+        )
+    return lines
+
+
+def _engine_claims(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The paper's claims for BOMAC checked on the engine's nominal runs."""
+    from .report_format import bound_text
+    from .report_text import CLAIM_LABELS, claim_checks
+
+    engine = [r for r in rows if r["plant"] == "nonlinear" and r["scenario"] == "nominal"]
+    checks = claim_checks(engine, "bomac")
+    if not checks:
+        return []
+    lines = [
+        "**The paper's claims for BOMAC, checked on the engine** (nominal scenario, final "
+        "hold; the claims are the paper's for its own engine, the values ours):",
+        "",
+        "| condition | output | claim | paper | ours (%) | holds |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in checks:
+        value = "stopped" if c["diverged"] else f"{c['value']:.4f}"
+        lines.append(
+            f"| {c['condition']} | {c['output']} | {CLAIM_LABELS.get(c['index'], c['index'])} | "
+            f"{bound_text(c['bound'], c['inclusive'])} | {value} | "
+            f"{'yes' if c['holds'] else '**no**'} |"
+        )
+    held = sum(c["holds"] for c in checks)
+    return lines + ["", f"{held} of {len(checks)} claims hold on the engine.", ""]
