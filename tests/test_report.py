@@ -1,7 +1,9 @@
 """Tests of ``bomac reproduce``: bomac.report, bomac.plot and the CLI subcommand.
 
-Short missions (t_end = 3.5 s, dt = 2 ms) keep these fast; the shape of the
-mission (hold, ramp, hold, ramp, hold) is the full one, scaled.
+Short missions (t_end = 10 s, dt = 2 ms) keep these fast; the shape of the
+mission (hold, ramp, hold, ramp, hold) is the full one, scaled. Every run of the
+study flies 10 s; squeezed to 2–7 s BOMAC diverges on (47) at some conditions
+(the ramps to the plant's own idle are too fast).
 """
 
 import csv
@@ -19,7 +21,7 @@ from bomac import presets
 from bomac.metrics import INDEX_NAMES, tracking_indices
 from bomac.paper import CLAIMS, TABLES
 
-DT, T_END = 2e-3, 3.5
+DT, T_END = 2e-3, 10.0
 CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")
 #: The figures of the report's theory sections (Remark 5's grid, Theorem 1).
 THEORY_FIGURES = ("remark5_tracking.png", "remark5_predictor.png", "theorem1_slc_nominal.png")
@@ -38,6 +40,16 @@ KEYS = {
     "stable",
     "unstable_at",
     "diverged",
+}
+#: The margin columns the returned rows carry beside KEYS (not written to the
+#: JSON/CSV): NaN and empty on the linear plant, which has no margins.
+MARGIN_KEYS = {
+    "min_fan_surge_margin_pct",
+    "min_hpc_surge_margin_pct",
+    "max_T_4_K",
+    "min_fuel_air_ratio",
+    "time_below_margin_s",
+    "limiter_time_s",
 }
 
 
@@ -119,7 +131,7 @@ def test_json_rows_match_schema(study):
         for k in INDEX_NAMES:
             assert row[k] is None or isinstance(row[k], float)
         assert isinstance(row["diverged"], bool) and isinstance(row["stable"], bool)
-        # a 3.5 s record is not the paper's 30 s one: no paper-comparable indices
+        # a 10 s record is not the paper's 30 s one: no paper-comparable indices
         assert all(row[k] is None for k in bomac.report.PAPER_TABLE_KEYS)
         holds = row["steady_state_error_pct_by_hold"]
         assert len(holds) == 3 and all(isinstance(v, float) for v in holds)
@@ -136,7 +148,9 @@ def test_json_rows_match_schema(study):
     }
     # the returned rows are the written ones (NaN written as null), in order
     for ret, written in zip(rows, data):
-        assert set(ret) == KEYS
+        assert set(ret) == KEYS | MARGIN_KEYS
+        assert ret["limiter_time_s"] == {}
+        assert all(math.isnan(ret[k]) for k in MARGIN_KEYS - {"limiter_time_s"})
         assert all(_same(ret[k], written[k]) for k in KEYS)
         assert all(isinstance(ret[k], float) for k in INDEX_NAMES)
 
@@ -393,7 +407,7 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
 
 def _unstable_fixed(monkeypatch, shift):
     """Make the fixed-gain loop unstable in the uncertain scenario: A + BΩᵀ = A + shift·I
-    (7 leaves the envelope within 3.5 s without reaching the divergence bound, 60 diverges)."""
+    (7 leaves the envelope within 10 s without reaching the divergence bound, 60 diverges)."""
     real = presets.turbofan
 
     def patched(
