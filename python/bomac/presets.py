@@ -191,8 +191,8 @@ def idle_command(plant: Any = None, N_f: float = IDLE_N_F) -> tuple[float, ...]:
     >>> [round(v, 4) for v in idle_command()]  # (47): ΔN_c/ΔN_f ≈ 0.80
     [-0.3, -0.2409]
     >>> engine = bomac.engine.EnginePlant()
-    >>> [round(v, 3) for v in idle_command(engine)]  # N_c 75.8 % at SLC
-    [-0.3, -0.242]
+    >>> [round(v, 3) for v in idle_command(engine)]  # N_c 77.5 % at SLC
+    [-0.3, -0.225]
     """
     N_f = float(N_f)
     if not 0.0 < N_f < 2.0:
@@ -681,7 +681,7 @@ def turbofan(
     idle
     the hold at t = 10–20 s is infeasible
     N_c 85.0 % at N_f 70.0 % is not a steady state at Ma 0, 0 m
-    the highest N_c any A8 holds is 84.0 % (A8 = 0.65·A8d, fan SM 12 %)
+    the highest N_c any A8 holds is 78.0 % (A8 = 0.88·A8d, fan SM 11 %)
     """
     if condition not in CONDITIONS:
         raise invalid("condition", f"must be one of {sorted(CONDITIONS)}, got {condition!r}")
