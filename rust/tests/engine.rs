@@ -450,7 +450,7 @@ fn plant_is_clone_and_send_with_the_papers_dimensions() {
     assert_send(&plant);
     assert_eq!(
         (plant.n(), plant.m(), plant.q(), plant.n_monitored()),
-        (2, 2, 2, 4)
+        (2, 2, 2, 9)
     );
 }
 
