@@ -10,14 +10,23 @@ from typing import Any
 import numpy as np
 
 from . import presets
-from .metrics import result_indices
+from .metrics import limit_indices, result_indices
 from .paper import TABLES
 
 __all__ = ["main"]
 
 
 #: ``bomac run`` flags that pick a preset (unset ones take presets.turbofan's defaults).
-_RUN_PRESET_FLAGS = ("condition", "scenario", "controller", "dt", "t_end")
+_RUN_PRESET_FLAGS = (
+    "condition",
+    "scenario",
+    "controller",
+    "dt",
+    "t_end",
+    "plant",
+    "protection",
+    "on_limit",
+)
 
 
 def _load_run_case(args: argparse.Namespace) -> Any:
@@ -100,6 +109,7 @@ def _write_run(out: Any, case: Any, res: Any, idx: dict[str, dict[str, float]]) 
         dt=case.dt,
         t_end=float(res.t[-1]),
         indices=rows,
+        limits=limit_indices(res) if res.monitored else None,
     )
     written = [write_text(out / "indices.json", json.dumps(doc, indent=2) + "\n")]
     keys = list(rows[0])
@@ -108,6 +118,19 @@ def _write_run(out: Any, case: Any, res: Any, idx: dict[str, dict[str, float]]) 
     written.append(save_figure(response(res, case), out / "response.png"))
     written.append(save_figure(actuators(res, case), out / "actuators.png"))
     return written
+
+
+def _limit_lines(lim: dict[str, Any]) -> list[str]:
+    """Margins and limit activity of a run with monitored outputs, as text."""
+    lines = ["Monitored outputs (least / greatest over the run):"]
+    for label in lim["min"]:
+        lines.append(f"  {label}: {lim['min'][label]:.4g} / {lim['max'][label]:.4g}")
+    for label, secs in lim["time_below_margin_s"].items():
+        lines.append(f"  {label} below {lim['margin_threshold']:g}: {secs:.2f} s")
+    active = [f"{name} {secs:.2f} s" for name, secs in lim["limiter_time_s"].items() if secs > 0]
+    if lim["limiter_time_s"]:
+        lines.append("Limiters owning an input: " + (", ".join(active) or "none"))
+    return lines
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -124,6 +147,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"t_end={res.t[-1]:g} s"
     )
     print("\n".join(_index_table(case, idx)))
+    if res.monitored:
+        print("\n".join(_limit_lines(limit_indices(res))))
     if out is not None:
         for path in _write_run(out, case, res, idx):
             print(f"  wrote {path}")
@@ -329,8 +354,26 @@ def _add_run(sub: Any) -> None:
     )
     run.add_argument(
         "--scenario",
-        choices=presets.SCENARIOS,
-        help="true plant relative to the design model (default: nominal)",
+        choices=list(dict.fromkeys(presets.SCENARIOS + presets.ENGINE_SCENARIOS)),
+        help="true plant relative to the design model (default: nominal; on the engine: "
+        "nominal, degraded-engine, degraded-actuator)",
+    )
+    run.add_argument(
+        "--plant",
+        choices=presets.PLANTS,
+        help="the paper's linear model (47) or our nonlinear engine (default: linear)",
+    )
+    run.add_argument(
+        "--no-protection",
+        dest="protection",
+        action="store_false",
+        default=None,
+        help="fly the engine without its default limit protection",
+    )
+    run.add_argument(
+        "--on-limit",
+        choices=["stop", "flag"],
+        help="on the engine: stop at surge or flame-out (default) or fly on and record it",
     )
     run.add_argument(
         "--controller",

@@ -623,6 +623,7 @@ def turbofan(
     check: bool = True,
     protection: bool | None = None,
     on_limit: str = "stop",
+    breakpoints: tuple[float, float, float, float] | None = None,
 ) -> TurbofanCase:
     """The paper's turbofan case at a flight condition.
 
@@ -660,6 +661,9 @@ def turbofan(
     on_limit : {"stop", "flag"}
         On the engine: stop at surge or flame-out with the reason, or fly on
         and record the exceedance in the monitored outputs.
+    breakpoints : (4,) tuple of float, optional
+        The mission's ramps, as :func:`mission` takes them (default
+        :func:`mission_breakpoints` of ``t_end``).
 
     Returns
     -------
@@ -701,7 +705,8 @@ def turbofan(
         idle = tuple(float(v) for v in np.asarray(idle, dtype=float).ravel())
         if len(idle) != 2 or not all(np.isfinite(idle)):
             raise invalid("idle", f"must be 2 finite values (N_f, N_c deviations), got {idle}")
-    mission(dt=dt, t_end=t_end, idle=(0.0, 0.0))  # checks dt and t_end before a trim
+    # Checks dt, t_end and the breakpoints before a trim.
+    mission(dt=dt, t_end=t_end, idle=(0.0, 0.0), breakpoints=breakpoints)
     # What the linear and the engine case share.
     run: dict[str, Any] = dict(controller=ctrl, dt=dt, condition=condition, scenario=scenario)
     eps_true = DEGRADED_EPS if scenario == "degraded-actuator" else TURBOFAN["eps"]
@@ -721,7 +726,7 @@ def turbofan(
         )
         unprotected = "" if protected else ", unprotected"
         name = f"turbofan {condition} {scenario} (engine{unprotected})"
-        t, r = _flown_mission(true, dt, t_end, idle, check)
+        t, r = _flown_mission(true, dt, t_end, idle, check, breakpoints)
         return TurbofanCase(plant=true, scale=1.0, name=name, t=t, r=r, **run)
     if protection:
         raise invalid(
@@ -732,17 +737,22 @@ def turbofan(
     Omega = uncertainty_omega(A, B) if scenario == "uncertain" else None
     linear = Plant(A=A, B=B, M=TURBOFAN["M"], eps=eps_true, Omega=Omega, **SIGNALS)
     name = f"turbofan {condition} {scenario}"
-    t, r = _flown_mission(linear, dt, t_end, idle, check)
+    t, r = _flown_mission(linear, dt, t_end, idle, check, breakpoints)
     return TurbofanCase(plant=linear, scale=s, name=name, t=t, r=r, **run)
 
 
 def _flown_mission(
-    true: Any, dt: float, t_end: float, idle: tuple[float, ...] | None, check: bool
+    true: Any,
+    dt: float,
+    t_end: float,
+    idle: tuple[float, ...] | None,
+    check: bool,
+    breakpoints: tuple[float, float, float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The mission to ``true``'s own idle, or to an explicit ``idle`` it can hold."""
     if idle is None:
-        return mission(dt=dt, t_end=t_end, plant=true)
-    t, r = mission(dt=dt, t_end=t_end, idle=idle)
+        return mission(dt=dt, t_end=t_end, plant=true, breakpoints=breakpoints)
+    t, r = mission(dt=dt, t_end=t_end, idle=idle, breakpoints=breakpoints)
     if check:  # the idle hold only: the FTS hold is the plant's own trim
         at_idle = np.all(r == np.asarray(idle), axis=1)
         check_mission(true, t[at_idle], r[at_idle], name="idle")

@@ -34,6 +34,7 @@ from .metrics import (
     at_rate,
     hold_steady_state_errors,
     limit_indices,
+    result_indices,
     stability,
     tracking_indices,
 )
@@ -518,6 +519,7 @@ def _reproduce_into(
         t_end=t_end,
         elapsed=0.0,
         extra=extra,
+        engine_rows=engine_rows,
     )
     _add_theory(study, out)
     study.elapsed = time.perf_counter() - t_start
@@ -594,4 +596,46 @@ def _engine_study(
                     rel = f"figures/{kind}_{cond}_{scen}.png"
                     _save(make(results, case), out / rel)
                     figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))
-    return rows, engine_section(rows + list(linear_rows), failures, figures, conds)
+    section = engine_section(rows + list(linear_rows), failures, figures, conds)
+    if "bomac" in ctrls:
+        section += _stress_section(conds, dt)
+    return rows, section
+
+
+#: Stress missions on the engine (ours): name → (breakpoints, length s).
+STRESS_MISSIONS: dict[str, tuple[tuple[float, float, float, float], float]] = {
+    "long idle hold (60 s)": ((5.0, 10.0, 70.0, 75.0), 80.0),
+    "fast ramps (1 s)": ((5.0, 6.0, 16.0, 17.0), 22.0),
+}
+
+
+def _stress_section(conds: Sequence[str], dt: float) -> list[str]:
+    """BOMAC on the protected engine, nominal, over the stress missions."""
+    lines = [
+        "**Stress missions (ours):** BOMAC on the protected engine, nominal scenario, with the "
+        "idle held 60 s instead of 10 s, and with 1 s ramps instead of 5 s.",
+        "",
+        "| mission | condition | flew | min fan SM (%) | min HPC SM (%) | max T₄ (K) | "
+        "final-hold error N_f / N_c (%) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, (bp, t_end) in STRESS_MISSIONS.items():
+        for cond in conds:
+            case = presets.turbofan(cond, plant="nonlinear", dt=dt, t_end=t_end, breakpoints=bp)
+            try:
+                res = case.simulate(record_every=max(1, round(0.01 / dt)))
+                flew, why = "yes", ""
+            except SimulationDiverged as err:
+                res, flew, why = err.result, f"stopped at {err.t:.2f} s", str(err)
+            cols = _margin_columns(res)
+            err_cells = "—"
+            if not why:
+                idx = result_indices(res)
+                err_cells = " / ".join(
+                    f"{idx[o]['final_steady_state_error_pct']:.4f}" for o in case.output_names
+                )
+            lines.append(
+                f"| {name} | {cond} | {flew} | {cols['min_fan_surge_margin_pct']:.1f} | "
+                f"{cols['min_hpc_surge_margin_pct']:.1f} | {cols['max_T_4_K']:.0f} | {err_cells} |"
+            )
+    return lines + [""]

@@ -127,7 +127,7 @@ impl EnginePlant {
         }
         let flameout = FLAMEOUT_FAR * self.solver.path.w25;
         if op.fuel < flameout && !self.flag_limits {
-            return Err(format!("fuel flow {:.4} kg/s is below flame-out ({flameout:.4} kg/s, fuel-air ratio {FLAMEOUT_FAR})", op.fuel));
+            return Err(format!("lean flame-out: fuel flow {:.4} kg/s is below flame-out ({flameout:.4} kg/s, fuel-air ratio {FLAMEOUT_FAR})", op.fuel));
         }
         if op.a8 <= 0.0 {
             return Err(format!("nozzle area A8 = {:.4} m² is not positive", op.a8));
@@ -142,7 +142,7 @@ impl EnginePlant {
         }
         if p.far < FLAMEOUT_FAR {
             return Err(format!(
-                "fuel flow {:.4} kg/s is below flame-out ({:.4} kg/s, fuel-air ratio {FLAMEOUT_FAR})",
+                "lean flame-out: fuel flow {:.4} kg/s is below flame-out ({:.4} kg/s, fuel-air ratio {FLAMEOUT_FAR})",
                 op.fuel,
                 FLAMEOUT_FAR * p.w25
             ));
