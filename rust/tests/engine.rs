@@ -730,3 +730,133 @@ fn design_point_is_a_dry_f404_class_cycle() {
     assert!((46e3..51e3).contains(&d.thrust), "thrust {}", d.thrust);
     assert!((0.75..0.87).contains(&sfc), "SFC {sfc}");
 }
+
+#[test]
+fn thrust_at_flight_is_the_convergent_nozzle_relation_less_the_ram_drag() {
+    // F = W8 V8 + (p8 − p0) A8 − W2 V0 with, when choked, V8 = √(2γRT8/(γ+1))
+    // and p8 = P8 (2/(γ+1))^(γ/(γ−1)); unchoked, the jet is fully expanded,
+    // V8 = √(2 cp T8 (1 − (p0/P8)^((γ−1)/γ))). V0 = M √(γ_air R T0) with T0,
+    // p0 from the ISA closed form. Checked along the working line at the two
+    // flight conditions (at SLS the ram drag vanishes).
+    let e = engine();
+    let r = params::R_GAS;
+    for cond in &conditions()[1..] {
+        let (t0, p0) = gas::isa(cond.altitude);
+        let v0 = cond.mach * (GAMMA_AIR * r * t0).sqrt();
+        for t in scheduled_line(&e, *cond) {
+            let d = &t.path;
+            let a8 = t.op.a8;
+            let g = d.gamma8;
+            let critical = ((g + 1.0) / 2.0).powf(g / (g - 1.0));
+            let gross = if d.p8 / p0 >= critical {
+                let v8 = (2.0 * g * r * d.t8 / (g + 1.0)).sqrt();
+                d.w8 * v8 + (d.p8 / critical - p0) * a8
+            } else {
+                let cp8 = g * r / (g - 1.0);
+                d.w8 * (2.0 * cp8 * d.t8 * (1.0 - (p0 / d.p8).powf((g - 1.0) / g))).sqrt()
+            };
+            let ram_drag = d.w2 * v0;
+            let thrust = gross - ram_drag;
+            let at = format!("{cond:?} N_f {:.0} rpm", t.op.n_fan);
+            assert!(ram_drag > 0.05 * gross, "{at}: ram drag {ram_drag}");
+            assert!(
+                (thrust / d.thrust - 1.0).abs() < 1e-9,
+                "{at}: {thrust} vs {}",
+                d.thrust
+            );
+        }
+    }
+}
+
+#[test]
+fn fan_face_total_conditions_are_the_isentropic_ram_rise_with_mil_e_5008b_recovery() {
+    // T2 = T0 (1 + (γ−1)/2 M²), P2 = η_r p0 (T2/T0)^(γ/(γ−1)), γ = 1.4; η_r
+    // from MIL-E-5008B, written out: 1 − 0.075 (M − 1)^1.35 above Mach 1.
+    for mach in [0.0, 0.3, 0.5, 0.8, 1.0, 1.2, 1.5, 1.8, 2.0] {
+        for h in [0.0, 5000.0, 10_000.0, 15_000.0] {
+            let (t0, p0) = gas::isa(h);
+            let tr = 1.0 + 0.2 * mach * mach;
+            let recovery = if mach > 1.0 {
+                1.0 - 0.075 * f64::powf(mach - 1.0, 1.35)
+            } else {
+                1.0
+            };
+            let amb = Ambient::new(FlightCondition::new(mach, h).unwrap());
+            assert!(
+                (amb.t2 / (t0 * tr) - 1.0).abs() < 1e-13,
+                "M {mach}: T2 {}",
+                amb.t2
+            );
+            assert!(
+                (amb.p2 / (p0 * tr.powf(3.5) * recovery) - 1.0).abs() < 1e-12,
+                "M {mach}: P2 {}",
+                amb.p2
+            );
+            assert!((amb.t_static, amb.p_static) == (t0, p0));
+        }
+    }
+}
+
+/// Surge margin by its definition: SM = (PR_s/PR · m/m_s − 1)·100 at the
+/// same corrected speed, the surge point (m_s, PR_s) on the map's surge β
+/// line, written out from the TASOPT speed line.
+fn surge_margin_by_definition(
+    map: &bomac::engine::maps::CompressorMap,
+    pr: f64,
+    m_ratio: f64,
+    n: f64,
+) -> f64 {
+    let s = &map.shape;
+    let bs = map.surge_beta();
+    // Map coordinates of the design point (a fraction design_beta of k
+    // right of the spine on the N = 1 line).
+    let m_design = 1.0 + s.design_beta * s.k;
+    let p_design = 1.0 + 2.0 * s.k * (1.0 - s.design_beta).ln();
+    let m_s = n.powf(s.b) + bs * s.k;
+    let p_s = n.powf(s.a * s.b) + 2.0 * n * s.k * (1.0 - bs).ln();
+    let pr_s = 1.0 + p_s / p_design * (map.pr_design - 1.0);
+    (pr_s / pr * (m_ratio * m_design) / m_s - 1.0) * 100.0
+}
+
+#[test]
+fn surge_margins_follow_their_definition_at_design_and_on_the_working_line() {
+    let e = engine();
+    // Design: 20 % fan, 25 % HPC (docs/engine.md), on surge lines near the
+    // stated β lines.
+    let d = &e.params.design;
+    let fan_design = surge_margin_by_definition(&e.fan_map, d.fan_pr, 1.0, 1.0);
+    let hpc_design = surge_margin_by_definition(&e.hpc_map, d.hpc_pr, 1.0, 1.0);
+    assert!((fan_design - 20.0).abs() < 1e-6, "fan {fan_design}");
+    assert!((hpc_design - 25.0).abs() < 1e-6, "HPC {hpc_design}");
+    let p = &e.design.point;
+    assert!(
+        (p.fan.surge_margin - 20.0).abs() < 1e-6,
+        "{}",
+        p.fan.surge_margin
+    );
+    assert!(
+        (p.hpc.surge_margin - 25.0).abs() < 1e-6,
+        "{}",
+        p.hpc.surge_margin
+    );
+    assert!((e.fan_map.surge_beta() + 4.35).abs() < 0.01);
+    assert!((e.hpc_map.surge_beta() + 1.15).abs() < 0.01);
+    for cond in conditions() {
+        for t in scheduled_line(&e, cond) {
+            let q = &t.path;
+            let at = format!("{cond:?} N_f {:.0} rpm", t.op.n_fan);
+            let fan = surge_margin_by_definition(&e.fan_map, q.fan.pr, q.fan.m, q.n_fan_map);
+            let hpc = surge_margin_by_definition(&e.hpc_map, q.hpc.pr, q.hpc.m, q.n_hpc_map);
+            assert!(
+                (q.fan.surge_margin - fan).abs() < 1e-9,
+                "{at}: fan {} vs {fan}",
+                q.fan.surge_margin
+            );
+            assert!(
+                (q.hpc.surge_margin - hpc).abs() < 1e-9,
+                "{at}: HPC {} vs {hpc}",
+                q.hpc.surge_margin
+            );
+        }
+    }
+}
