@@ -194,7 +194,10 @@ def test_report_links_every_figure_and_states_the_caveats(study):
     text = (out / "report.md").read_text()
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert sorted(links) == sorted(f"figures/{p.name}" for p in (out / "figures").glob("*.png"))
-    assert "not** the paper's nonlinear" in text or "not the paper's nonlinear" in text
+    # The plants are not the paper's engine model, which it does not publish.
+    assert any(f"{w} the paper's nonlinear" in text for w in ("not**", "not", "Neither is")), (
+        "the report does not say its plants are not the paper's engine"
+    )
     assert "never adjusted to match" in text
     assert "∫ t·|e| dt" in text and "30.01" in text  # which "ITAE" is which
     assert "Why this Ω" in text  # the uncertainty is explained
