@@ -144,6 +144,44 @@ def test_a_fan_margin_regulator_opens_the_nozzle_to_hold_its_limit():
     assert (held.limiter[past, 1] == 0).mean() > 0.9
 
 
+#: Each default regulator driven against its limit: (its name, a step command
+#: that crosses the limit unprotected, a limit of its own or None for the
+#: default, other regulators it needs to keep the gas path solvable, the
+#: tolerance it holds the limit within, in z's units).
+REGULATOR_CASES = [
+    ("N_c max", [0.03, 0.03], None, (), 0.2),
+    ("T_4 max", [0.03, 0.03], 1780.0, (), 2.0),
+    ("HPC surge margin min", [-0.2, -0.16], None, (), 0.5),
+    ("fan surge margin min", [-0.2, -0.16], None, (), 1.0),
+    ("fuel-air ratio min", [-0.2, -0.16], None, ("fan surge margin min",), 2e-4),
+]
+
+
+@pytest.mark.parametrize("name, r, limit, others, tol", REGULATOR_CASES)
+def test_each_default_regulator_holds_its_limit_when_driven_against_it(name, r, limit, others, tol):
+    # A fast step the unprotected engine answers by crossing the limit (on
+    # "flag", so the crossing is recorded, not stopped at); with the regulator
+    # the monitored output stays within tol of its limit, and the regulator
+    # owns its input for part of the run.
+    import dataclasses
+
+    regs = {reg.name: reg for reg in default_protection().regulators}
+    reg = regs[name] if limit is None else dataclasses.replace(regs[name], limit=limit)
+    t, frac = bomac.commands.profile([(0, 0), (0.5, 0), (0.5 + DT, 1), (8, 1)], DT, 8.0)
+    cmd = frac * np.asarray(r)[None, :]
+    ctrl = bomac.presets.make_controller("bomac")
+    base = EnginePlant(on_limit="flag")
+    col = [i for i, lab in enumerate(bomac.engine.MONITORED) if lab.split(" (")[0] == reg.output]
+    worst = np.max if reg.kind == "max" else np.min
+    sign = 1.0 if reg.kind == "max" else -1.0
+    free = bomac.simulate(base, ctrl, cmd, dt=DT, record_every=10)
+    assert sign * (worst(free.z[:, col[0]]) - reg.limit) > 2 * tol
+    held_plant = base.with_protection(Protection([reg, *(regs[o] for o in others)]))
+    held = bomac.simulate(held_plant, ctrl, cmd, dt=DT, record_every=10)
+    assert sign * (worst(held.z[:, col[0]]) - reg.limit) <= tol
+    assert (held.limiter == 0).any()
+
+
 # ------------------------------------------------------------ on_limit
 
 
