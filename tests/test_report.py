@@ -41,8 +41,8 @@ KEYS = {
     "unstable_at",
     "diverged",
 }
-#: The margin columns the returned rows carry beside KEYS (not written to the
-#: JSON/CSV): NaN and empty on the linear plant, which has no margins.
+#: The margin columns of every row (returned and written), NaN (null) and
+#: empty on the linear plant, which has no margins.
 MARGIN_KEYS = {
     "min_fan_surge_margin_pct",
     "min_hpc_surge_margin_pct",
@@ -125,7 +125,8 @@ def test_json_rows_match_schema(study):
     assert len(data) == len(rows) == n_expected
     combos = set()
     for row in data:
-        assert set(row) == KEYS
+        assert set(row) == KEYS | MARGIN_KEYS
+        assert row["limiter_time_s"] == {} and row["max_T_4_K"] is None
         for k in ("condition", "scenario", "controller", "output"):
             assert isinstance(row[k], str)
         for k in INDEX_NAMES:
@@ -160,7 +161,7 @@ def test_csv_has_the_same_rows(study):
     data = json.loads((out / "metrics.json").read_text())
     with (out / "metrics.csv").open(newline="") as f:
         reader = csv.DictReader(f)
-        assert set(reader.fieldnames) == KEYS
+        assert set(reader.fieldnames) == KEYS | MARGIN_KEYS
         csv_rows = list(reader)
     assert len(csv_rows) == len(data)
     for c, j in zip(csv_rows, data):
@@ -592,7 +593,7 @@ def test_cli_help_mentions_reproduce(capsys):
 
 
 def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
-    # The engine at the full mission's ramp rates (a 3.5 s mission surges its HPC).
+    # The engine at the full mission's ramp rates.
     rows = _slc_bomac_fixed(tmp_path, ["nominal", "uncertain"], t_end=35.0, linear_only=False)
     engine = [r for r in rows if r["plant"] == "nonlinear"]
     assert {r["scenario"] for r in engine} == {"nominal", "degraded-engine"}
@@ -608,6 +609,23 @@ def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
         if r["controller"] == "bomac" and r["output"] == "N_f" and r["scenario"] == "nominal"
     )
     assert row["MAE"] == pytest.approx(idx["N_f"]["MAE"], rel=1e-12)
+    # Its margin columns are the direct run's, computed here from z itself,
+    # and reach metrics.json.
+    labels = list(res.monitored)
+    fan = res.z[:, labels.index("fan surge margin (%)")]
+    assert row["min_fan_surge_margin_pct"] == pytest.approx(fan.min(), rel=1e-12)
+    assert row["max_T_4_K"] == pytest.approx(res.z[:, labels.index("T_4 (K)")].max(), rel=1e-12)
+    k_acc = res.limiters.index("acceleration schedule")
+    owned = (res.limiter == k_acc).any(axis=1).sum() * DT
+    assert row["limiter_time_s"]["acceleration schedule"] == pytest.approx(owned)
+    written = json.loads((tmp_path / "metrics.json").read_text())
+    w = next(
+        r
+        for r in written
+        if all(r[k] == row[k] for k in ("plant", "scenario", "controller", "output"))
+    )
+    assert w["min_fan_surge_margin_pct"] == row["min_fan_surge_margin_pct"]
+    assert w["limiter_time_s"] == row["limiter_time_s"]
     text = (tmp_path / "report.md").read_text()
     table = _md_tables(text, "## On the nonlinear engine")[0]
     A, B = bomac.engine.EnginePlant().linearization()

@@ -67,6 +67,14 @@ ROW_KEYS: tuple[str, ...] = (
     "stable",
     "unstable_at",
     "diverged",
+    # Margins and limit activity (:func:`bomac.metrics.limit_indices`): NaN
+    # and empty where the plant has no monitored outputs (the linear plant).
+    "min_fan_surge_margin_pct",
+    "min_hpc_surge_margin_pct",
+    "max_T_4_K",
+    "min_fuel_air_ratio",
+    "time_below_margin_s",
+    "limiter_time_s",
 )
 
 #: The paper's figure numbers of each of our per-condition figures.
@@ -186,7 +194,8 @@ def write_rows(rows: Sequence[Mapping[str, Any]], out_dir: str | Path) -> tuple[
     Parameters
     ----------
     rows : sequence of dict
-        Rows with the keys of :data:`ROW_KEYS`.
+        Rows with the keys of :data:`ROW_KEYS` (the margin columns may be
+        left out: they are then NaN and empty, as for the linear plant).
     out_dir : str or Path
         Existing directory.
 
@@ -210,6 +219,7 @@ def write_rows(rows: Sequence[Mapping[str, Any]], out_dir: str | Path) -> tuple[
     """
     out = Path(out_dir)
     clean = []
+    rows = [{**_margin_columns(None), **row} for row in rows]  # margins optional
     for row in rows:
         missing = set(ROW_KEYS) - set(row)
         if missing:
@@ -239,9 +249,12 @@ def _json_value(v: Any) -> Any:
 
 
 def _csv_value(v: Any) -> Any:
-    """Floats at full precision; a list as its values separated by spaces."""
+    """Floats at full precision; a list as its values separated by spaces; a
+    dict (limiter times) as JSON."""
     if isinstance(v, float):
         return repr(v)
+    if isinstance(v, dict):
+        return json.dumps(v, sort_keys=True)
     if isinstance(v, (list, tuple)):
         return " ".join(repr(float(x)) for x in v)
     return v
