@@ -6,7 +6,7 @@ import pytest
 
 import bomac
 from bomac.engine import EnginePlant, default_protection
-from bomac.engine_protection import LIMITS, SCHEDULE_FACTORS, working_line_ratio
+from bomac.engine_protection import LIMITS, SCHEDULE_FACTORS, nozzle_range, working_line_ratio
 from bomac.errors import InvalidInputError
 from bomac.protection import Protection, Regulator, Schedule
 
@@ -123,6 +123,13 @@ def test_bomac_flies_the_engine_mission_with_margins_at_every_condition(scenario
         assert res.t[-1] == pytest.approx(case.t[-1])
         assert res.z[:, 2].min() >= 5.0 and res.z[:, 3].min() >= 5.0, condition
         assert res.z[:, 0].max() <= LIMITS["T_4_max"] + 10.0, condition
+        # The nozzle stays in its range schedule (the command is bounded; the
+        # slow actuator's output lags it, so 1 % of travel is allowed).
+        speeds, lo, hi = nozzle_range()
+        a8 = res.inputs.trim[1] + res.inputs.scale[1] * res.u[:, 1]
+        nf_corr = res.z[:, list(res.monitored).index("corrected N_f (% of design)")]
+        assert (a8 <= 1.01 * np.interp(nf_corr, speeds, hi)).all(), condition
+        assert (a8 >= 0.99 * np.interp(nf_corr, speeds, lo)).all(), condition
 
 
 def test_a_fan_margin_regulator_opens_the_nozzle_to_hold_its_limit():

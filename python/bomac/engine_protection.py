@@ -16,7 +16,15 @@ import numpy as np
 from . import _core
 from .protection import Protection, Regulator, Schedule
 
-__all__ = ["LIMITS", "GAINS", "SCHEDULE_FACTORS", "default_protection", "working_line_ratio"]
+__all__ = [
+    "LIMITS",
+    "GAINS",
+    "SCHEDULE_FACTORS",
+    "NOZZLE_RANGE",
+    "default_protection",
+    "working_line_ratio",
+    "nozzle_range",
+]
 
 #: Limits (ours). T₄: 1800 K, about 95 K over the new engine's full-thrust
 #: T₄ (1706 K at sea level): the margin engine deterioration consumes (our
@@ -50,6 +58,11 @@ GAINS: dict[str, float] = dict(
 #: transient fuel margins).
 SCHEDULE_FACTORS: dict[str, float] = dict(accel=1.25, decel=0.6)
 
+#: The nozzle's range (ours): A₈ between these multiples of its working-line
+#: schedule (`bomac.engine.A8_SCHEDULE`) at the same corrected fan speed, the
+#: travel of a dry engine's variable convergent nozzle.
+NOZZLE_RANGE: dict[str, float] = dict(min=0.8, max=1.5)
+
 #: Fan speeds (fraction of design) the working line is sampled at.
 _WORKING_LINE_N_F = (0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05)
 
@@ -82,15 +95,34 @@ def working_line_ratio(
     return tuple(ncc_t[i] for i in keep), tuple(points[i][1] for i in keep)
 
 
+def nozzle_range() -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """The nozzle's range as (corrected N_f %, A₈ min m², A₈ max m²): the
+    working-line schedule times ``NOZZLE_RANGE``, in m² of the engine's A₈d.
+
+    Examples
+    --------
+    >>> speeds, lo, hi = nozzle_range()
+    >>> all(a < b for a, b in zip(lo, hi))
+    True
+    """
+    speeds, ratios = _core.engine_a8_schedule()
+    a8d = _core.engine_trim(0.0, 0.0, 10065.0, None, 1.0, (1.0, 1.0, 1.0, 1.0))["A_8_design"]
+    pct = tuple(100.0 * s for s in speeds)
+    lo = tuple(NOZZLE_RANGE["min"] * r * a8d for r in ratios)
+    hi = tuple(NOZZLE_RANGE["max"] * r * a8d for r in ratios)
+    return pct, lo, hi
+
+
 def default_protection(plant: Any = None, hedge: bool = True) -> Protection:
     """The engine's documented default protection (all values ours).
 
     On fuel flow W_f: acceleration (upper) and deceleration (lower)
     schedules of W_f/P₃ against corrected core speed; regulators for T₄,
     HPC surge margin and core overspeed (upper bounds) and for the lean
-    fuel–air ratio (a lower bound). On the nozzle area A₈: a fan surge
-    margin regulator that opens the nozzle (a lower bound). See
-    ``LIMITS``, ``GAINS`` and ``SCHEDULE_FACTORS``.
+    fuel–air ratio (a lower bound). On the nozzle area A₈: its range
+    schedule against corrected fan speed (both bounds) and a fan surge
+    margin regulator that opens the nozzle (a lower bound). See ``LIMITS``,
+    ``GAINS``, ``SCHEDULE_FACTORS`` and ``NOZZLE_RANGE``.
 
     Parameters
     ----------
@@ -142,6 +174,7 @@ def default_protection(plant: Any = None, hedge: bool = True) -> Protection:
             "lower",
         ),
     )
+    nf_pct, a8_lo, a8_hi = nozzle_range()
     schedules = (
         Schedule(
             "acceleration schedule", "W_f", "corrected N_c", ncc, accel, "upper", p_output="P_3"
@@ -149,5 +182,7 @@ def default_protection(plant: Any = None, hedge: bool = True) -> Protection:
         Schedule(
             "deceleration schedule", "W_f", "corrected N_c", ncc, decel, "lower", p_output="P_3"
         ),
+        Schedule("nozzle range min", "A_8", "corrected N_f", nf_pct, a8_lo, "lower"),
+        Schedule("nozzle range max", "A_8", "corrected N_f", nf_pct, a8_hi, "upper"),
     )
     return Protection(regulators, schedules, hedge=hedge)
