@@ -10,7 +10,7 @@ Examples
 (1001, 2)
 """
 
-from . import accuracy, analysis, casefile, commands, engine, metrics, presets
+from . import accuracy, analysis, casefile, commands, engine, metrics, presets, protection
 from ._core import __version__
 from .accuracy import DtChoice, ErrorEstimate, estimate_error, suggest_dt
 from .case import Case
@@ -41,6 +41,7 @@ __all__ = [
     "casefile",
     "commands",
     "engine",
+    "protection",
     "FunctionPlant",
     "Linearization",
     "linearize",
