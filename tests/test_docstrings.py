@@ -26,6 +26,8 @@ MODULES = [
     "bomac.case",
     "bomac.commands",
     "bomac.engine",
+    "bomac.engine_protection",
+    "bomac.protection",
     "bomac.errors",
     "bomac.files",
     "bomac.interop",
