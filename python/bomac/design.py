@@ -7,7 +7,6 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.linalg import solve_continuous_lyapunov
 
 from .errors import MatchingWarning, invalid
 from .validation import (
@@ -106,6 +105,9 @@ def lyapunov(F: np.ndarray, Q: np.ndarray) -> np.ndarray:
     >>> lyapunov(-np.eye(2), 2 * np.eye(2)).tolist()
     [[1.0, 0.0], [0.0, 1.0]]
     """
+    # SciPy's linalg on first use: importing it costs a quarter second.
+    from scipy.linalg import solve_continuous_lyapunov
+
     X = solve_continuous_lyapunov(F.T, -Q)
     return 0.5 * (X + X.T)
 

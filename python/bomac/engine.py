@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import optimize
 
 from . import _core
 from .engine_protection import default_protection
@@ -591,6 +590,8 @@ def feasible(
             roots.append(float(grid[k]))
         elif fa * fb < 0.0:
             try:
+                from scipy import optimize  # on first use: it is slow to import
+
                 roots.append(float(optimize.brentq(f, grid[k], grid[k + 1], xtol=1e-10)))
             except ValueError:  # a trim failed inside the bracket
                 continue
@@ -621,6 +622,8 @@ def feasible(
     sign = -1.0 if top else 1.0
     inner = 0 < k < len(grid) - 1 and ok[k - 1] and ok[k + 1]
     if inner:
+        from scipy import optimize  # on first use: it is slow to import
+
         best = optimize.minimize_scalar(
             lambda a: sign * (f(a) if np.isfinite(f(a)) else -sign * np.inf),
             bounds=(grid[k - 1], grid[k + 1]),

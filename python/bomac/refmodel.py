@@ -11,8 +11,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 from .errors import invalid
 from .validation import as_matrix, as_vector, require_spd
@@ -127,6 +125,8 @@ def _feedback(A: np.ndarray, B: np.ndarray, poles: Any, Q: Any, R: Any) -> np.nd
             raise invalid("poles", f"must all have negative real parts, got {p.tolist()}")
         p = p if np.iscomplexobj(p) else as_vector("poles", p, n)
         try:
+            import scipy.signal  # on first use: it takes half a second to import
+
             placed = scipy.signal.place_poles(A, B, p)
         except ValueError as exc:
             raise invalid("poles", f"cannot be placed: {exc}") from None
@@ -135,5 +135,7 @@ def _feedback(A: np.ndarray, B: np.ndarray, poles: Any, Q: Any, R: Any) -> np.nd
     Rm = as_matrix("R", 1.0 if R is None else R, (m, m), identity_size=m)
     require_spd("Q", Qm)
     require_spd("R", Rm)
+    import scipy.linalg
+
     X = scipy.linalg.solve_continuous_are(A, B, Qm, Rm)
     return -np.linalg.solve(Rm, B.T @ X)
