@@ -358,6 +358,99 @@ mod tests {
     }
 
     #[test]
+    fn the_tightest_bound_wins_in_any_order_and_a_tie_keeps_the_first() {
+        // Tightest first: a later, looser candidate must not replace it.
+        let regs = vec![
+            reg("tight", Side::Upper, true, 1.0),
+            reg("loose", Side::Upper, true, 2.0),
+            reg("tie", Side::Upper, true, 1.0),
+            reg("lo tight", Side::Lower, false, 0.4),
+            reg("lo loose", Side::Lower, false, -1.0),
+            reg("lo tie", Side::Lower, false, 0.4),
+        ];
+        let mut p = Protection::new(regs, vec![], false, 1, 1).unwrap();
+        p.z[0] = 0.5;
+        p.update(&[0.0]);
+        // Upper: 0.5·(1 − 0.5) = 0.25; lower on z ≥ 0.4: −0.5·(0.5 − 0.4).
+        assert!((p.hi[0] - 0.25).abs() < 1e-15, "{}", p.hi[0]);
+        assert!((p.lo[0] + 0.05).abs() < 1e-15, "{}", p.lo[0]);
+        assert_eq!(p.owner(0, 1.0), 0);
+        assert_eq!(p.owner(0, -1.0), 3);
+    }
+
+    #[test]
+    fn a_minimum_limit_measures_its_margin_from_the_limit() {
+        // z ≥ 2 at z = 1.5: margin −0.5, the lower candidate u + 0.25.
+        let mut p = Protection::new(
+            vec![reg("min", Side::Lower, false, 2.0)],
+            vec![],
+            false,
+            1,
+            1,
+        )
+        .unwrap();
+        p.z[0] = 1.5;
+        p.update(&[0.1]);
+        assert!((p.lo[0] - 0.35).abs() < 1e-15, "{}", p.lo[0]);
+    }
+
+    #[test]
+    fn a_non_finite_output_leaves_its_limiter_out() {
+        let regs = vec![
+            reg("up", Side::Upper, true, 1.0),
+            reg("down", Side::Lower, false, 0.0),
+        ];
+        let mut p = Protection::new(regs, vec![], false, 1, 1).unwrap();
+        p.z[0] = f64::NAN;
+        p.update(&[0.0]);
+        assert_eq!((p.hi[0], p.lo[0]), (f64::INFINITY, f64::NEG_INFINITY));
+        assert_eq!(p.owner(0, 5.0), CONTROLLER);
+    }
+
+    #[test]
+    fn a_command_exactly_on_a_bound_stays_the_controllers() {
+        let regs = vec![
+            reg("up", Side::Upper, true, 1.0),
+            reg("down", Side::Lower, false, 0.0),
+        ];
+        let mut p = Protection::new(regs, vec![], false, 1, 1).unwrap();
+        p.z[0] = 0.5;
+        p.update(&[0.0]);
+        // Bounds 0.25 and −0.25: a command on either is not limited.
+        assert_eq!(p.owner(0, 0.25), CONTROLLER);
+        assert_eq!(p.owner(0, -0.25), CONTROLLER);
+        assert_eq!(p.owner(0, 0.3), 0);
+        assert_eq!(p.owner(0, -0.3), 1);
+    }
+
+    #[test]
+    fn schedules_are_numbered_after_the_regulators() {
+        let sched = |name: &str, y: f64| Schedule {
+            name: name.into(),
+            input: 0,
+            x_output: 0,
+            p_output: None,
+            table_x: vec![0.0],
+            table_y: vec![y],
+            trim: 0.0,
+            scale: 1.0,
+            side: Side::Upper,
+        };
+        let regs = vec![
+            reg("r0", Side::Upper, true, 10.0),
+            reg("r1", Side::Upper, true, 10.0),
+        ];
+        // Upper bounds: regulators u + 0.5·9.5; schedules 3 then 2.
+        let mut p =
+            Protection::new(regs, vec![sched("s0", 3.0), sched("s1", 2.0)], false, 1, 1).unwrap();
+        p.z[0] = 0.5;
+        p.update(&[0.0]);
+        assert_eq!(p.hi[0], 2.0);
+        assert_eq!(p.owner(0, 9.0), 3);
+        assert_eq!(p.names()[3], "s1");
+    }
+
+    #[test]
     fn a_schedule_bounds_in_physical_units() {
         let s = Schedule {
             name: "accel".into(),
