@@ -860,3 +860,126 @@ fn surge_margins_follow_their_definition_at_design_and_on_the_working_line() {
         }
     }
 }
+
+#[test]
+fn the_plant_solves_at_its_dynamic_tolerance() {
+    let plant = sls_plant();
+    assert_eq!(
+        plant.solver.newton.options.tol,
+        bomac::engine::plant::DYNAMIC_TOLERANCE
+    );
+}
+
+#[test]
+fn each_non_finite_input_and_a_core_below_the_maps_are_named() {
+    let mut plant = sls_plant();
+    for (x, u) in [
+        ([f64::NAN, 0.0], [0.0, 0.0]),
+        ([0.0, f64::NAN], [0.0, 0.0]),
+        ([0.0, 0.0], [f64::NAN, 0.0]),
+        ([0.0, 0.0], [0.0, f64::NAN]),
+        ([0.0, 0.0], [0.0, f64::INFINITY]),
+    ] {
+        expect_failure(&mut plant, x, u, "non-finite");
+    }
+    // The core alone below 30 % of design speed.
+    expect_failure(
+        &mut plant,
+        [0.0, -0.75],
+        [0.0, 0.0],
+        "speed outside the maps",
+    );
+}
+
+#[test]
+fn monitored_outputs_are_their_physical_definitions() {
+    // At the SLS design point: P3 = P_SL·π_fan·π_HPC, corrected and
+    // physical speeds 100 %.
+    let e = engine();
+    let d = &e.params.design;
+    let mut plant = sls_plant();
+    let mut z = [0.0; 9];
+    plant.monitored(&[0.0; 2], &[0.0; 2], &mut z);
+    let p3 = gas::P_SL * d.fan_pr * d.hpc_pr / 1000.0;
+    assert!((z[4] / p3 - 1.0).abs() < 1e-6, "P3 {} kPa vs {p3}", z[4]);
+    for k in [5, 7, 8] {
+        assert!((z[k] - 100.0).abs() < 1e-6, "z[{k}] = {}", z[k]);
+    }
+    // Ma 1.0 / 10 km at design fan speed: corrected fan speed 100/√θ2 with
+    // T2 = 223.15·1.2 K; the core 10 % faster physically, 100·N_c/N_cd.
+    let cond = FlightCondition::new(1.0, 10_000.0).unwrap();
+    let mut plant = EnginePlant::new(EngineParams::calibrated(), cond, Health::default()).unwrap();
+    let x = [0.0, 0.01];
+    plant.monitored(&x, &[0.0; 2], &mut z);
+    let nf = 100.0 / (223.15 * 1.2 / 288.15f64).sqrt();
+    assert!((z[7] - nf).abs() < 1e-6, "N_f corr {} vs {nf}", z[7]);
+    let nc = 100.0 * (plant.trim.op.n_core / d.n_core_rpm + 0.01);
+    assert!((z[8] - nc).abs() < 1e-9, "N_c {} vs {nc}", z[8]);
+    let p = &plant.solver.path;
+    let nc_corr = 100.0 * plant.trim.op.n_core * (1.0 + 0.01 * d.n_core_rpm / plant.trim.op.n_core)
+        / (p.t13 / 288.15).sqrt()
+        / e.design.nc_hpc;
+    assert!(
+        (z[5] - nc_corr).abs() < 1e-9,
+        "N_c corr {} vs {nc_corr}",
+        z[5]
+    );
+    assert!((z[4] - p.p3 / 1000.0).abs() < 1e-12 && (z[1] - p.thrust / 1000.0).abs() < 1e-12);
+    assert_eq!(
+        (z[0], z[2], z[3], z[6]),
+        (p.t4, p.fan.surge_margin, p.hpc.surge_margin, p.far)
+    );
+}
+
+#[test]
+fn flag_mode_runs_on_below_flame_out_and_stop_mode_names_it() {
+    let mut plant = sls_plant();
+    let w25 = plant.trim.path.w25;
+    let fuel_design = plant.engine.params.design.fuel_flow;
+    // Fuel for a fuel–air ratio of 0.0035, below the 0.004 flame-out.
+    let u = [(0.0035 * w25 - plant.trim.op.fuel) / fuel_design, 0.0];
+    let mut dx = [0.0; 2];
+    plant.flag_limits = true;
+    plant.derivative(0.0, &[0.0; 2], &u, &mut dx);
+    assert!(
+        dx.iter().all(|v| v.is_finite()),
+        "{dx:?}: {:?}",
+        plant.failure()
+    );
+    assert!(plant.solver.path.far < 0.004);
+    plant.flag_limits = false;
+    expect_failure(&mut plant, [0.0; 2], u, "flame-out");
+}
+
+#[test]
+fn stop_mode_names_a_surge_the_flag_mode_runs_through() {
+    // An engine whose fan and HPC surge lines sit 2 % from design: closing
+    // the nozzle 10 % surges the fan (SM ≈ −11 %, HPC +2 %); a slower core,
+    // faster fan and an open nozzle surge the HPC (≈ −11 %, fan +25 %).
+    let mut params = EngineParams::calibrated();
+    params.fan.design_surge_margin = 2.0;
+    params.hpc.design_surge_margin = 2.0;
+    let mut plant = EnginePlant::new(params, FlightCondition::SLS, Health::default()).unwrap();
+    for (x, u, surging, needle) in [
+        (
+            [0.0, 0.0],
+            [0.0, -0.1],
+            2,
+            "fan surge: surge margin fell below 0",
+        ),
+        (
+            [0.05, -0.05],
+            [0.0, 0.1],
+            3,
+            "HPC surge: surge margin fell below 0",
+        ),
+    ] {
+        let mut z = [0.0; 9];
+        plant.flag_limits = true;
+        plant.monitored(&x, &u, &mut z);
+        assert!(plant.failure().is_none(), "{:?}", plant.failure());
+        assert!(z[surging] < -5.0 && z[5 - surging] > 1.0, "{z:?}");
+        plant.flag_limits = false;
+        expect_failure(&mut plant, x, u, needle);
+    }
+}
