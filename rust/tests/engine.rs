@@ -983,3 +983,20 @@ fn stop_mode_names_a_surge_the_flag_mode_runs_through() {
         expect_failure(&mut plant, x, u, needle);
     }
 }
+
+#[test]
+fn outputs_are_the_speeds_and_a_failure_is_kept_until_taken() {
+    let mut plant = sls_plant();
+    let mut y = [f64::NAN; 2];
+    plant.outputs(&[0.01, -0.02], &[0.0; 2], &mut y);
+    assert_eq!(y, [0.01, -0.02]);
+    let mut dx = [0.0; 2];
+    plant.derivative(0.0, &[0.0; 2], &[0.0, -1.2], &mut dx);
+    let first = plant.failure().expect("a failure").to_string();
+    assert!(first.contains("nozzle area"), "{first}");
+    // A later failure does not replace the first; taking it clears it.
+    plant.derivative(0.0, &[f64::NAN; 2], &[0.0; 2], &mut dx);
+    assert_eq!(plant.failure(), Some(first.as_str()));
+    assert_eq!(plant.take_failure(), Some(first));
+    assert!(plant.failure().is_none());
+}

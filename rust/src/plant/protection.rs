@@ -392,6 +392,7 @@ mod tests {
         p.z[0] = 1.5;
         p.update(&[0.1]);
         assert!((p.lo[0] - 0.35).abs() < 1e-15, "{}", p.lo[0]);
+        assert_eq!(p.sides(), ["lower"]);
     }
 
     #[test]
@@ -447,7 +448,8 @@ mod tests {
         p.update(&[0.0]);
         assert_eq!(p.hi[0], 2.0);
         assert_eq!(p.owner(0, 9.0), 3);
-        assert_eq!(p.names()[3], "s1");
+        assert_eq!(p.names(), ["r0", "r1", "s0", "s1"]);
+        assert_eq!(p.sides(), ["upper"; 4]);
     }
 
     #[test]
