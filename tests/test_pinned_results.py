@@ -152,9 +152,7 @@ def _engine_record(case: presets.TurbofanCase) -> dict:
     except bomac.SimulationDiverged as err:
         res, diverged = err.result, float(err.t)
     rows = [int(np.argmin(np.abs(res.t - t))) for t in ENGINE_TIMES if t <= res.t[-1]]
-    rec: dict = {
-        name: getattr(res, name)[rows].tolist() for name in ("x", "u", "v_applied", "z")
-    }
+    rec: dict = {name: getattr(res, name)[rows].tolist() for name in ("x", "u", "v_applied", "z")}
     rec["limiter"] = res.limiter[rows].tolist()
     rec["diverged"] = diverged
     if diverged is None:

@@ -22,6 +22,7 @@ __all__ = [
     "simulate",
     "interrupt_runs",
     "sweep",
+    "engine_a8_schedule",
     "engine_trim",
     "engine_linearize",
     "__version__",
