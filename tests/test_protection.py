@@ -90,6 +90,25 @@ def engine_run():
     return bomac.simulate(plant, case.controller, case.r, dt=case.dt, record_every=10)
 
 
+@pytest.mark.parametrize("mission", list(bomac.report.STRESS_MISSIONS))
+def test_bomac_flies_the_stress_missions_with_margins(mission):
+    # The report's stress missions (a 60 s idle hold; 1 s ramps), every
+    # condition and engine scenario: the whole mission with surge margins
+    # >= 5 % and T₄ <= its limit + 10 K.
+    breakpoints, t_end = bomac.report.STRESS_MISSIONS[mission]
+    for condition in bomac.presets.CONDITIONS:
+        for scenario in bomac.presets.ENGINE_SCENARIOS:
+            case = bomac.presets.turbofan(
+                condition, scenario, plant="nonlinear", t_end=t_end, breakpoints=breakpoints
+            )
+            res = case.simulate(record_every=10)
+            lim = bomac.metrics.limit_indices(res)
+            where = (condition, scenario)
+            assert lim["min"]["fan surge margin (%)"] >= 5.0, where
+            assert lim["min"]["HPC surge margin (%)"] >= 5.0, where
+            assert lim["max"]["T_4 (K)"] <= LIMITS["T_4_max"] + 10.0, where
+
+
 def test_the_recorded_owner_is_the_limiter_whose_bound_was_applied(engine_run):
     # Where the acceleration schedule owns fuel flow, the applied command is
     # the schedule's bound computed here from the recorded P₃ and corrected

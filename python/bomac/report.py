@@ -611,7 +611,7 @@ def _engine_study(
                     figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))
     section = engine_section(rows + list(linear_rows), failures, figures, conds)
     if "bomac" in ctrls:
-        section += _stress_section(conds, dt)
+        section += _stress_section(conds, [engine_scenario(sc) for sc in scens], dt)
     return rows, section
 
 
@@ -622,19 +622,22 @@ STRESS_MISSIONS: dict[str, tuple[tuple[float, float, float, float], float]] = {
 }
 
 
-def _stress_section(conds: Sequence[str], dt: float) -> list[str]:
-    """BOMAC on the protected engine, nominal, over the stress missions."""
+def _stress_section(conds: Sequence[str], scens: Sequence[str], dt: float) -> list[str]:
+    """BOMAC on the protected engine over the stress missions."""
     lines = [
-        "**Stress missions (ours):** BOMAC on the protected engine, nominal scenario, with the "
-        "idle held 60 s instead of 10 s, and with 1 s ramps instead of 5 s.",
+        "**Stress missions (ours):** BOMAC on the protected engine with the idle held 60 s "
+        "instead of 10 s, and with 1 s ramps instead of 5 s.",
         "",
-        "| mission | condition | flew | min fan SM (%) | min HPC SM (%) | max T₄ (K) | "
-        "final-hold error N_f / N_c (%) |",
-        "|---|---|---|---|---|---|---|",
+        "| mission | condition | scenario | flew | min fan SM (%) | min HPC SM (%) | "
+        "max T₄ (K) | final-hold error N_f / N_c (%) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, (bp, t_end) in STRESS_MISSIONS.items():
-        for cond in conds:
-            case = presets.turbofan(cond, plant="nonlinear", dt=dt, t_end=t_end, breakpoints=bp)
+        for cond, scen in ((c, sc) for c in conds for sc in scens):
+            case = presets.turbofan(
+                cond, scen, plant="nonlinear", dt=dt, t_end=t_end, breakpoints=bp
+            )
+
             try:
                 res = case.simulate(record_every=max(1, round(0.01 / dt)))
                 flew, why = "yes", ""
@@ -648,7 +651,7 @@ def _stress_section(conds: Sequence[str], dt: float) -> list[str]:
                     f"{idx[o]['final_steady_state_error_pct']:.4f}" for o in case.output_names
                 )
             lines.append(
-                f"| {name} | {cond} | {flew} | {cols['min_fan_surge_margin_pct']:.1f} | "
+                f"| {name} | {cond} | {scen} | {flew} | {cols['min_fan_surge_margin_pct']:.1f} | "
                 f"{cols['min_hpc_surge_margin_pct']:.1f} | {cols['max_T_4_K']:.0f} | {err_cells} |"
             )
     return lines + [""]

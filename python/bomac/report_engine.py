@@ -150,11 +150,17 @@ def engine_section(
         "engine it does not publish. Here the same controller (the paper's, designed on (47)) "
         "flies **our** component-level two-spool mixed-flow turbofan (`bomac.engine`, "
         "`docs/engine.md`): ISA and ram inlet at each condition's own Mach and altitude, "
-        "TASOPT-form fan and HPC maps, choked HPT, Stodola-type LPT, mixer and a variable-A₈ "
-        "nozzle, quasi-steady gas path solved by Newton inside every RK4 stage. Its constants "
-        "are calibrated (by `cargo run --release --example calibrate_engine`) so that its "
-        "linearisation at SLC full thrust matches (47); the cycle itself is our F404-class "
-        "guess. Every number in this section is ours.",
+        "TASOPT-form fan and HPC maps (sloped fan speed lines, the design point mid-map, a "
+        "surge line on a β line of the map), choked HPT, Stodola-type LPT, mixer and a "
+        "variable-A₈ nozzle on a part-power schedule, quasi-steady gas path solved by Newton "
+        "inside every RK4 stage: a dry F404-class engine (BPR 0.44, OPR 25.8, 49 kN, SFC "
+        "0.82 lb/(lbf·h)). Its constants are calibrated (by `cargo run --release --example "
+        "calibrate_engine`) so that its working line has fan and HPC surge margins of "
+        "15–35 % at every condition and its linearisation at SLC full thrust matches (47) "
+        "within 20 % in every entry but one: B₁₂ (A₈ → N_f) is about 41 % low, because "
+        "sloped fan speed lines give the nozzle less authority over the fan than (47) says "
+        "(the realistic fan was put first; docs/engine.md). Every number in this section is "
+        "ours.",
         "",
         "**Linearisation at SLC, full thrust, against (47):**",
         "",
