@@ -77,8 +77,20 @@ pub fn engine_trim<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
     let mut p = plant(engine.clone(), point);
+    // Margins past their limits are reported (negative where surged), not
+    // refused: a trim says where the engine is, a run decides what to do.
+    p.flag_limits = true;
     let mut z = [0.0; crate::engine::plant::N_MONITORED];
     p.monitored(&[0.0, 0.0], &[0.0, 0.0], &mut z);
+    if z.iter().any(|v| !v.is_finite()) {
+        let why = p.take_failure().unwrap_or_else(|| {
+            "a surge margin is undefined there (the surge line reaches zero flow)".to_string()
+        });
+        let target = if n_f.is_some() { "N_f" } else { "W_f" };
+        return Err(InvalidInputError::new_err(format!(
+            "{target}: the engine cannot run at the trim found at A8 = {a8}·A8d: {why}"
+        )));
+    }
     let out = PyDict::new(py);
     out.set_item("N_f", point.op.n_fan)?;
     out.set_item("N_c", point.op.n_core)?;

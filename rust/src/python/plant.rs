@@ -190,6 +190,18 @@ impl PlantCore {
         let (engine, point) = super::engine::trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
         let mut model = super::engine::plant(engine, point);
         model.flag_limits = flag_limits;
+        if !flag_limits {
+            // A trim past surge or flame-out is not a point a run can start
+            // from: refuse it here, with the engine's own reason.
+            use crate::plant::PlantModel;
+            let mut z = [0.0; crate::engine::plant::N_MONITORED];
+            model.monitored(&[0.0, 0.0], &[0.0, 0.0], &mut z);
+            if let Some(why) = model.take_failure() {
+                return Err(InvalidInputError::new_err(format!(
+                    "A_8: the engine cannot hold its trim at A8 = {a8}·A8d here: {why}"
+                )));
+            }
+        }
         let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
             inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
