@@ -190,7 +190,7 @@ def test_the_feasibility_check_refuses_the_legacy_idle_and_says_why(condition):
             tr = engine.trim(mach, alt, N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
         except ValueError:
             continue
-        if np.isfinite(tr["fan_surge_margin"]):
+        if min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0:  # not surged
             scan.append((tr["N_c"] / _design()["N_c"], a8, tr["fan_surge_margin"]))
     top, a8_top, fan_top = max(scan)
     assert top < 0.85
@@ -211,7 +211,7 @@ def test_a_held_pair_below_the_minimum_margin_is_refused_with_the_margin():
             tr = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
         except ValueError:
             continue
-        if np.isfinite(tr["fan_surge_margin"]):
+        if min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0:  # not surged
             scan.append(tr["N_c"] / _design()["N_c"])
     between = wl + 0.5 * (max(scan) - wl)
     res = engine.feasible(0.70, between, min_margin=30.0)

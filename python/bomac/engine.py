@@ -486,8 +486,12 @@ class Feasibility:
 
 
 def _valid(tr: dict[str, float] | None) -> bool:
-    return tr is not None and all(
-        np.isfinite(tr[k]) for k in ("N_c", "fan_surge_margin", "hpc_surge_margin", "T_4")
+    """A trim the engine can run at: finite, and not past a surge line (a
+    trim reports a surged point with its negative margin)."""
+    return (
+        tr is not None
+        and all(np.isfinite(tr[k]) for k in ("N_c", "fan_surge_margin", "hpc_surge_margin", "T_4"))
+        and min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0.0
     )
 
 
