@@ -322,6 +322,12 @@ mod tests {
     }
 
     #[test]
+    fn the_controller_is_owner_minus_one_as_python_reads_it() {
+        // `SimulationResult.limiter` documents −1 for the controller.
+        assert_eq!(CONTROLLER, -1);
+    }
+
+    #[test]
     fn interpolation_is_linear_inside_and_held_outside() {
         let (xs, ys) = ([1.0, 2.0, 4.0], [10.0, 20.0, 0.0]);
         assert_eq!(interpolate(&xs, &ys, 0.0), 10.0);
