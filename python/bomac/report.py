@@ -626,7 +626,10 @@ def _stress_section(conds: Sequence[str], scens: Sequence[str], dt: float) -> li
     """BOMAC on the protected engine over the stress missions."""
     lines = [
         "**Stress missions (ours):** BOMAC on the protected engine with the idle held 60 s "
-        "instead of 10 s, and with 1 s ramps instead of 5 s.",
+        "instead of 10 s, and with 1 s ramps instead of 5 s. The final-hold error is over the "
+        "last second of the final 5 s hold: after a 1 s ramp command the acceleration "
+        "schedule and the T₄ limit keep the engine from being back at full thrust by then, "
+        "which is what they are for.",
         "",
         "| mission | condition | scenario | flew | min fan SM (%) | min HPC SM (%) | "
         "max T₄ (K) | final-hold error N_f / N_c (%) |",
