@@ -36,7 +36,7 @@ SCRIPT = textwrap.dedent("""
                         grid={"controller.gamma": np.linspace(0, 0.01, 40)},
                         chunk_size=4, executor=ex)
     def long_monte_carlo():
-        bomac.monte_carlo(bomac.presets.turbofan("slc", t_end=200.0), n=40, seed=1,
+        bomac.monte_carlo(bomac.presets.turbofan("slc", t_end=2000.0), n=40, seed=1,
                           workers=2, progress=False)
     def long_reproduce():
         import tempfile
