@@ -28,6 +28,7 @@ MODULES = [
     "bomac.engine",
     "bomac.engine_protection",
     "bomac.protection",
+    "bomac.plot_engine",
     "bomac.errors",
     "bomac.files",
     "bomac.interop",

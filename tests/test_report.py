@@ -632,7 +632,11 @@ def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
     got = {r[0]: float(r[1]) for r in table[1:] if r[0][0] in "AB"}
     assert got["A11"] == pytest.approx(A[0, 0], abs=1e-4)
     assert got["B22"] == pytest.approx(B[1, 1], abs=1e-4)
-    for name in ("comparison_engine_slc_nominal.png", "engine_limits_slc_degraded-engine.png"):
+    for name in (
+        "comparison_engine_slc_nominal.png",
+        "engine_limits_slc_degraded-engine.png",
+        "reachable_region.png",
+    ):
         assert (tmp_path / "figures" / name).stat().st_size > 10_000
 
 

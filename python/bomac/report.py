@@ -609,6 +609,14 @@ def _engine_study(
                     rel = f"figures/{kind}_{cond}_{scen}.png"
                     _save(make(results, case), out / rel)
                     figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))
+    from .plot_engine import reachable_region
+
+    rel = "figures/reachable_region.png"
+    _save(reachable_region(conds), out / rel)
+    figures.insert(
+        0,
+        (rel, "Engine (ours): the steady states it can hold, surge-margin contours, idle"),
+    )
     section = engine_section(rows + list(linear_rows), failures, figures, conds)
     if "bomac" in ctrls:
         section += _stress_section(conds, [engine_scenario(sc) for sc in scens], dt)
