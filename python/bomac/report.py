@@ -260,6 +260,35 @@ def _csv_value(v: Any) -> Any:
     return v
 
 
+#: The sample rate the report's figures are drawn at (Hz): the runs are
+#: recorded at 1/dt, but a 30 s panel ~700 px wide shows no more than 100 Hz
+#: of a loop whose fastest time constant is 0.1 s, and drawing every 1 ms
+#: sample made matplotlib's legend placement three quarters of the report's
+#: time.
+DISPLAY_RATE_HZ = 100.0
+
+
+def _for_display(result: Any) -> Any:
+    """The result thinned to :data:`DISPLAY_RATE_HZ` for its figures (its
+    indices are computed from the full record before)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from .results import ARRAY_FIELDS
+
+    if len(result) < 2:
+        return result
+    step = float(result.t[1] - result.t[0])
+    every = max(1, int(round(1.0 / (DISPLAY_RATE_HZ * step))))
+    if every == 1:
+        return result
+    keep = np.arange(0, len(result), every)
+    if keep[-1] != len(result) - 1:
+        keep = np.append(keep, len(result) - 1)  # the last sample: where a run stopped
+    return replace(result, **{f: getattr(result, f)[keep] for f in ARRAY_FIELDS})
+
+
 def _save(fig: Any, path: Path) -> None:
     from .files import save_figure
 
@@ -421,7 +450,7 @@ def _linear_group(
         rows += _rows_for(case, result, run)
         runs.append(run)
         if result is not None and len(result) >= 2:
-            results[ctrl] = result
+            results[ctrl] = _for_display(result)
             cases[ctrl] = case
         bar.update(1)
         if run.diverged_at is not None:
@@ -599,7 +628,7 @@ def _engine_study(
                 if run.diverged_at is not None:
                     failures.append((f"{cond} {scen} {plot.display_name(ctrl)}", run.message))
                 if result is not None and len(result) >= 2:
-                    results[ctrl] = result
+                    results[ctrl] = _for_display(result)
                 bar.update(1)
             if results and case is not None:
                 for kind, make, what in (
