@@ -48,6 +48,18 @@ def test_simulation_diverged_pickles_with_time_step_and_result():
     np.testing.assert_array_equal(back.result.x, err.result.x)
 
 
+def test_a_stopped_run_carries_its_stop_in_the_partial_result():
+    # The partial result says when and why it stopped (it used to say
+    # nothing: meta == {}), and keeps it through a save and load.
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        _diverge()
+    err = info.value
+    meta = err.result.meta
+    assert meta["diverged_at"] == err.t and meta["diverged_step"] == err.step
+    assert meta["diverged_reason"] == str(err)
+    assert float(err.result.t[-1]) <= err.t
+
+
 def test_a_worker_process_error_is_caught_as_the_same_class():
     with ProcessPoolExecutor(max_workers=1) as pool:
         fut = pool.submit(_diverge)

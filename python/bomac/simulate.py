@@ -192,6 +192,9 @@ def simulate(
     )
     if diverged is not None:
         step, t, message = diverged
+        # The partial result says it stopped, and when and why, wherever it
+        # goes next (plots mark the stop; saved files keep it).
+        result.meta.update(diverged_at=float(t), diverged_step=int(step), diverged_reason=message)
         err = SimulationDiverged(message)
         err.t, err.step, err.result = t, step, result
         raise err
