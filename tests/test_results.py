@@ -34,6 +34,81 @@ def test_load_refuses_what_it_did_not_write(tmp_path):
         bomac.load_result(tmp_path / "missing.npz")
 
 
+def _rewrite(src, dst, **changes):
+    """A copy of the saved file ``src`` with arrays or header entries changed."""
+    import json
+
+    with np.load(src, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    header = json.loads(str(arrays.pop("header")))
+    for key, value in changes.items():
+        if key in header:
+            header[key] = value
+        elif value is None:
+            arrays.pop(key)
+        else:
+            arrays[key] = value
+    np.savez(dst, header=np.array(json.dumps(header)), **arrays)
+    return dst
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(x=np.zeros((3, 7))), "x has shape (3, 7)"),
+        (dict(dK_x=np.zeros((51, 2, 3))), "dK_x has shape (51, 2, 3), expected (51, 2, 2)"),
+        (dict(dt="fast"), "dt must be a number > 0, got 'fast'"),
+        (dict(dt=float("nan")), "dt must be a number > 0"),
+        (dict(t=np.zeros(0)), "t must be a non-empty float vector"),
+        (dict(hold="cubic"), "hold must be 'linear' or 'zero'"),
+        (dict(u=np.array(["a"] * 51)), "u must be 2-D"),
+        (dict(Lambda_hat=None), "lacks the array(s) ['Lambda_hat']"),
+    ],
+)
+def test_load_checks_the_schema_and_names_what_is_wrong(run, tmp_path, change, message):
+    _, res = run
+    src = res.save(tmp_path / "good")
+    assert len(bomac.load_result(src)) == len(res) == 51  # the file itself loads
+    bad = _rewrite(src, tmp_path / "bad.npz", **change)
+    with pytest.raises(bomac.InvalidInputError) as err:
+        bomac.load_result(bad)
+    assert err.value.name == "path" and message in str(err.value), str(err.value)
+
+
+def test_damaged_files_are_one_named_error(run, tmp_path):
+    _, res = run
+    good = res.save(tmp_path / "good").read_bytes()
+    cases = {
+        "random.npz": np.random.default_rng(0).bytes(4096),
+        "truncated.npz": good[: len(good) // 2],
+        "empty.npz": b"",
+    }
+    for name, data in cases.items():
+        (tmp_path / name).write_bytes(data)
+        with pytest.raises(bomac.InvalidInputError) as err:
+            bomac.load_result(tmp_path / name)
+        assert err.value.name == "path" and name in str(err.value)
+        assert "allow_pickle" not in str(err.value)
+
+
+def test_an_archive_declaring_more_than_it_holds_is_refused_before_expanding(tmp_path):
+    # 20 MB of zeros deflate to a few kB: save() never compresses, so the
+    # declared size gives the bomb away before anything is read.
+    np.savez_compressed(tmp_path / "bomb.npz", x=np.zeros(2_500_000))
+    assert (tmp_path / "bomb.npz").stat().st_size < 100_000
+    with pytest.raises(bomac.InvalidInputError, match="declare"):
+        bomac.load_result(tmp_path / "bomb.npz")
+
+
+def test_a_result_saved_before_limit_protection_loads_with_its_defaults(run, tmp_path):
+    # Files without v_applied and limiter: the command was applied as given.
+    _, res = run
+    old = _rewrite(res.save(tmp_path / "new"), tmp_path / "old.npz", v_applied=None, limiter=None)
+    back = bomac.load_result(old)
+    np.testing.assert_array_equal(back.v_applied, res.v)
+    assert back.limiter.shape == res.u.shape and (back.limiter == -1).all()
+
+
 @pytest.mark.requires("pandas")
 def test_to_pandas_has_one_named_column_per_signal(run):
     _, res = run

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .errors import invalid
+from .errors import InvalidInputError, invalid
 from .signals import NORMALISED, Signals
 
 __all__ = ["SimulationResult", "load_result"]
@@ -113,6 +113,12 @@ class SimulationResult:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        # A result from before limit protection: the command was applied as
+        # given, and the controller owned every input.
+        if self.v_applied.size == 0 and self.v.size:
+            self.v_applied = self.v
+        if self.limiter.size == 0 and self.u.size:
+            self.limiter = np.full(self.u.shape, -1, dtype=np.int32)
         if self.outputs is None:
             self.outputs = Signals.make("output", self.y.shape[1] if self.y.ndim == 2 else 0)
         if self.inputs is None:
@@ -260,25 +266,103 @@ def load_result(path: str | os.PathLike[str]) -> SimulationResult:
     >>> bool(np.array_equal(back.x, res.x)), back.outputs == res.outputs
     (True, True)
     """
+    _check_declared_size(path)
     try:
         with np.load(path, allow_pickle=False) as data:
             header = json.loads(str(data["header"]))
-            arrays = {name: data[name] for name in ARRAY_FIELDS}
-    except (OSError, KeyError, ValueError) as exc:
-        raise invalid("path", f"cannot read a bomac result from {path}: {exc}") from None
-    if header.get("format") != FORMAT:
-        raise invalid("path", f"{path} is not a {FORMAT} file (format {header.get('format')!r})")
-    return SimulationResult(
-        **arrays,
-        dt=header["dt"],
-        hold=header["hold"],
-        controller=header["controller"],
-        outputs=Signals(**_tuples(header["outputs"])),
-        inputs=Signals(**_tuples(header["inputs"])),
-        monitored=tuple(header["monitored"]),
-        limiters=tuple(header.get("limiters", ())),
-        meta=header["meta"],
-    )
+            if not isinstance(header, dict) or header.get("format") != FORMAT:
+                got = header.get("format") if isinstance(header, dict) else header
+                raise invalid("path", f"{path} is not a {FORMAT} file (format {got!r})")
+            arrays = {name: data[name] for name in ARRAY_FIELDS if name in data.files}
+            missing = set(ARRAY_FIELDS) - set(arrays) - set(_ADDED_FIELDS)
+            if missing:
+                raise invalid("path", f"{path} lacks the array(s) {sorted(missing)}")
+            _check_arrays(path, arrays)
+            fields_: dict[str, Any] = dict(
+                dt=_finite_positive(path, "dt", header.get("dt")),
+                hold=header.get("hold"),
+                controller=str(header.get("controller")),
+                outputs=Signals(**_tuples(header["outputs"])),
+                inputs=Signals(**_tuples(header["inputs"])),
+                monitored=tuple(header["monitored"]),
+                limiters=tuple(header.get("limiters", ())),
+                meta=dict(header.get("meta", {})),
+            )
+    except InvalidInputError:
+        raise
+    except Exception as exc:  # a damaged file: zip, npy, JSON or header errors alike
+        why = f"{type(exc).__name__}: {exc}"
+        raise invalid("path", f"cannot read a bomac result from {path}: {why}") from None
+    if fields_["hold"] not in ("linear", "zero"):
+        raise invalid("path", f"{path}: hold must be 'linear' or 'zero', got {fields_['hold']!r}")
+    return SimulationResult(**arrays, **fields_)
+
+
+#: Arrays added after the first format: a file without them loads with their
+#: defaults (the applied command v, the controller owning every input).
+_ADDED_FIELDS = ("v_applied", "limiter")
+
+
+def _check_declared_size(path: Any) -> None:
+    """Refuses a file whose arrays declare more bytes than the file can hold
+    (``save`` writes them uncompressed): a damaged or hostile archive would
+    otherwise be expanded in memory before any check."""
+    import zipfile
+
+    try:
+        size = os.path.getsize(path)
+        with zipfile.ZipFile(path) as zf:
+            declared = sum(info.file_size for info in zf.infolist())
+    except (OSError, zipfile.BadZipFile, ValueError) as exc:
+        why = f"{type(exc).__name__}: {exc}"
+        raise invalid("path", f"cannot read a bomac result from {path}: {why}") from None
+    if declared > 2 * size + (1 << 20):
+        raise invalid(
+            "path",
+            f"{path}: its arrays declare {declared} bytes in a file of {size}; "
+            "save() writes them uncompressed, so this is not a bomac result",
+        )
+
+
+def _finite_positive(path: Any, name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise invalid("path", f"{path}: {name} must be a number > 0, got {value!r}")
+    if not np.isfinite(value):
+        raise invalid("path", f"{path}: {name} must be finite, got {value!r}")
+    return float(value)
+
+
+def _check_arrays(path: Any, arrays: dict[str, np.ndarray]) -> None:
+    """Shapes and dtypes against the samples of ``t`` and the sizes n, m, q
+    read from x, u and r."""
+    t = arrays["t"]
+    if t.ndim != 1 or t.size == 0 or t.dtype.kind != "f":
+        raise invalid(
+            "path", f"{path}: t must be a non-empty float vector, got {t.dtype} {t.shape}"
+        )
+    n_samples = t.shape[0]
+    for name in ("x", "u", "r"):
+        if arrays[name].ndim != 2:
+            raise invalid("path", f"{path}: {name} must be 2-D, got shape {arrays[name].shape}")
+    n, m, q = arrays["x"].shape[1], arrays["u"].shape[1], arrays["r"].shape[1]
+    expected = dict(
+        x=(n,), u=(m,), v=(m,), x_m=(n,), x_hat=(n,), e=(n,), e_P=(n,),
+        dK_x=(m, n), dK_r=(m, q), Omega_P=(n, m), Lambda_hat=(m, m),
+        u_at_limit=(m,), u_rate_limited=(m,), v_applied=(m,), limiter=(m,), r=(q,),
+    )  # fmt: skip
+    for name, arr in arrays.items():
+        if name == "t":
+            continue
+        if arr.dtype.kind not in "fbiu" or arr.shape[:1] != (n_samples,):
+            raise invalid(
+                "path",
+                f"{path}: {name} has shape {arr.shape} ({arr.dtype}) for {n_samples} samples of t",
+            )
+        want = expected.get(name)
+        if want is not None and arr.shape[1:] != want:
+            raise invalid(
+                "path", f"{path}: {name} has shape {arr.shape}, expected {(n_samples, *want)}"
+            )
 
 
 def _signals_dict(s: Signals | None) -> dict[str, list[Any]]:
