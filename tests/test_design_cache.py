@@ -1,6 +1,7 @@
 """The disk cache of baseline designs (bomac.baselines.design_cache)."""
 
 import numpy as np
+import pytest
 
 from bomac import turbofan_baselines as turbofan
 from bomac.baselines import LtiController, design_cache
@@ -58,6 +59,28 @@ def test_other_inputs_miss_and_a_corrupt_entry_is_recomputed(tmp_path, monkeypat
         f.write_bytes(b"not an npz")
     again = design_cache.cached_design("x", lambda: design(3.0), [np.eye(2)])
     assert calls == [1.0, 2.0, 3.0] and again.C_c[0, 0] == 3.0
+
+
+@pytest.mark.parametrize("damage", ["empty", "truncated"])
+def test_an_empty_or_truncated_entry_is_a_miss_and_is_rewritten(tmp_path, monkeypatch, damage):
+    # An interrupted write or a full disk leaves such an entry; it used to
+    # make every later design raise (BadZipFile, EOFError) until cleared.
+    monkeypatch.setenv("BOMAC_CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def design():
+        calls.append(1)
+        return _controller(1.0)
+
+    design_cache.cached_design("x", design, [np.eye(2)])
+    (entry,) = tmp_path.glob("x-*.npz")
+    good = entry.read_bytes()
+    entry.write_bytes(b"" if damage == "empty" else good[: len(good) // 2])
+    again = design_cache.cached_design("x", design, [np.eye(2)])
+    assert len(calls) == 2 and again.C_c[0, 0] == 1.0
+    assert entry.read_bytes() == good  # rewritten whole
+    design_cache.cached_design("x", design, [np.eye(2)])
+    assert len(calls) == 2  # and read back from then on
 
 
 def test_an_empty_cache_dir_turns_the_cache_off(tmp_path, monkeypatch):

@@ -16,6 +16,7 @@ import hashlib
 import io
 import json
 import os
+import zipfile
 from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
@@ -75,8 +76,8 @@ def _load(path: Path) -> LtiController | None:
             mats = {k: np.array(z[k]) for k in ("A_c", "B_c", "C_c", "D_c")}
         meta = json.loads(path.with_suffix(".json").read_text(encoding="utf-8"))
         return LtiController(**mats, name=str(meta["name"]), info=dict(meta["info"]))
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
+        return None  # a damaged entry is a miss: designed again and rewritten
 
 
 def _store(path: Path, c: LtiController) -> None:
