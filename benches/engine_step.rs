@@ -7,15 +7,11 @@
 //!
 //!     cargo bench --bench engine_step
 
-use bomac::closed_loop::{ClosedLoop, Stepper};
-use bomac::controller::{AdaptiveKind, AnyLaw};
+use bomac::closed_loop::Stepper;
 use bomac::engine::{EngineParams, EnginePlant, FlightCondition, Health};
-use bomac::plant::{
-    ActuatorParams, Plant, PlantModel, Protection, ReferenceModel, Regulator, Schedule, Side,
-};
+use bomac::plant::{PlantModel, Protection, Regulator, Schedule, Side};
 use bomac::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion};
-use nalgebra::DMatrix;
 use std::hint::black_box;
 
 /// A fixed-step RK4 step on a 2-state plant (the crate's loop does the same).
@@ -126,17 +122,8 @@ fn bench_closed_loop(c: &mut Criterion) {
             Health::default(),
         )
         .expect("the calibrated engine trims at SLC");
-        let act = ActuatorParams {
-            m: DMatrix::identity(2, 2) * -20.0,
-            eps: 0.1,
-            limits: None,
-            noise: None,
-        };
-        let mut plant = Plant::with_dynamics(engine, &act).unwrap();
-        plant.set_protection(prot).unwrap();
-        let (am, bm) = turbofan::reference();
-        let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-        let cl = ClosedLoop::new(plant, ReferenceModel::new(&am, &bm).unwrap(), law).unwrap();
+        let mut cl = turbofan::bomac_flying(engine).unwrap();
+        cl.plant.set_protection(prot).unwrap();
         let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
         let mut k = 0u64;
         c.bench_function(name, |b| {

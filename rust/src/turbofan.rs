@@ -5,7 +5,7 @@
 use crate::closed_loop::ClosedLoop;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw};
 use crate::error::{BomacError, Result};
-use crate::plant::{Plant, PlantParams, ReferenceModel};
+use crate::plant::{ActuatorParams, Plant, PlantModel, PlantParams, ReferenceModel};
 use nalgebra::{DMatrix, DVector};
 
 /// Nominal A of (47).
@@ -135,6 +135,24 @@ pub fn closed_loop() -> Result<ClosedLoop<AnyLaw>> {
     let (am, bm) = reference();
     ClosedLoop::new(
         plant(None)?,
+        ReferenceModel::new(&am, &bm)?,
+        AnyLaw::Adaptive(law(AdaptiveKind::Bomac)?),
+    )
+}
+
+/// The paper's BOMAC (designed on (47)) flying other dynamics, e.g. the
+/// nonlinear engine, behind the paper's actuator (M = −20·I, ε = 0.1, no
+/// limits, no noise).
+pub fn bomac_flying<P: PlantModel>(dynamics: P) -> Result<ClosedLoop<AnyLaw, P>> {
+    let act = ActuatorParams {
+        m: DMatrix::identity(2, 2) * -20.0,
+        eps: EPS,
+        limits: None,
+        noise: None,
+    };
+    let (am, bm) = reference();
+    ClosedLoop::new(
+        Plant::with_dynamics(dynamics, &act)?,
         ReferenceModel::new(&am, &bm)?,
         AnyLaw::Adaptive(law(AdaptiveKind::Bomac)?),
     )

@@ -62,13 +62,10 @@ fn real_time_controller_step_allocates_nothing() {
 
 #[test]
 fn the_engine_in_the_closed_loop_allocates_nothing_per_step() {
-    use bomac::closed_loop::ClosedLoop;
-    use bomac::controller::{AdaptiveKind, AnyLaw};
     use bomac::engine::gas::FlightCondition;
     use bomac::engine::params::{EngineParams, Health};
     use bomac::engine::plant::EnginePlant;
-    use bomac::plant::{ActuatorParams, AnyPlant, Plant, ReferenceModel};
-    use nalgebra::DMatrix;
+    use bomac::plant::AnyPlant;
 
     let engine = EnginePlant::new(
         EngineParams::calibrated(),
@@ -76,17 +73,8 @@ fn the_engine_in_the_closed_loop_allocates_nothing_per_step() {
         Health::default(),
     )
     .unwrap();
-    let act = ActuatorParams {
-        m: DMatrix::identity(2, 2) * -20.0,
-        eps: turbofan::EPS,
-        limits: None,
-        noise: None,
-    };
     // Boxed behind AnyPlant, as the Python bindings fly it.
-    let plant = Plant::with_dynamics(AnyPlant::Model(Box::new(engine)), &act).unwrap();
-    let (am, bm) = turbofan::reference();
-    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-    let cl = ClosedLoop::new(plant, ReferenceModel::new(&am, &bm).unwrap(), law).unwrap();
+    let cl = turbofan::bomac_flying(AnyPlant::Model(Box::new(engine))).unwrap();
     let mut st = Stepper::new(cl, &[0.0, 0.0]).unwrap();
     let r = [-0.02, -0.01];
     for _ in 0..100 {

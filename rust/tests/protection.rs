@@ -2,16 +2,13 @@
 //! controller drives against it, protection that never acts changes nothing
 //! (hedged or not), and the protected engine step allocates nothing.
 
-use bomac::closed_loop::{ClosedLoop, Stepper};
-use bomac::controller::{AdaptiveKind, AnyLaw};
+use bomac::closed_loop::Stepper;
+use bomac::controller::AnyLaw;
 use bomac::engine::gas::FlightCondition;
 use bomac::engine::params::{EngineParams, Health};
 use bomac::engine::plant::{EnginePlant, N_MONITORED};
-use bomac::plant::{
-    ActuatorParams, Plant, PlantModel, Protection, ReferenceModel, Regulator, Side,
-};
+use bomac::plant::{PlantModel, Protection, Regulator, Side};
 use bomac::turbofan;
-use nalgebra::DMatrix;
 
 mod common;
 
@@ -25,17 +22,8 @@ fn engine_loop(protection: Option<Protection>) -> Stepper<AnyLaw, EnginePlant> {
         Health::default(),
     )
     .unwrap();
-    let act = ActuatorParams {
-        m: DMatrix::identity(2, 2) * -20.0,
-        eps: 0.1,
-        limits: None,
-        noise: None,
-    };
-    let mut plant = Plant::with_dynamics(engine, &act).unwrap();
-    plant.set_protection(protection).unwrap();
-    let (am, bm) = turbofan::reference();
-    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-    let cl = ClosedLoop::new(plant, ReferenceModel::new(&am, &bm).unwrap(), law).unwrap();
+    let mut cl = turbofan::bomac_flying(engine).unwrap();
+    cl.plant.set_protection(protection).unwrap();
     Stepper::new(cl, &[0.0, 0.0]).unwrap()
 }
 
