@@ -54,6 +54,15 @@ __all__ = [
 #: the 30 s record (the paper's Tables 1–2; NaN for another record).
 PAPER_TABLE_KEYS: tuple[str, ...] = ("MAE_100Hz", "RMSE_100Hz", "IAE_100Hz")
 
+#: The engine's monitored outputs behind the margin columns of a row.
+_MARGIN_COLUMNS = (
+    ("min_fan_surge_margin_pct", "min", "fan surge margin (%)"),
+    ("min_hpc_surge_margin_pct", "min", "HPC surge margin (%)"),
+    ("max_T_4_K", "max", "T_4 (K)"),
+    ("min_fuel_air_ratio", "min", "fuel-air ratio (-)"),
+)
+
+
 #: Keys of every row of ``metrics.json`` / ``metrics.csv``, in column order.
 ROW_KEYS: tuple[str, ...] = (
     "plant",
@@ -69,10 +78,7 @@ ROW_KEYS: tuple[str, ...] = (
     "diverged",
     # Margins and limit activity (:func:`bomac.metrics.limit_indices`): NaN
     # and empty where the plant has no monitored outputs (the linear plant).
-    "min_fan_surge_margin_pct",
-    "min_hpc_surge_margin_pct",
-    "max_T_4_K",
-    "min_fuel_air_ratio",
+    *(name for name, _, _ in _MARGIN_COLUMNS),
     "time_below_margin_s",
     "limiter_time_s",
 )
@@ -141,15 +147,6 @@ def _rows_for(case: Any, result: Any, run: Run) -> list[dict[str, Any]]:
         row.update(_margin_columns(result))
         rows.append(row)
     return rows
-
-
-#: The engine's monitored outputs behind the margin columns of a row.
-_MARGIN_COLUMNS = (
-    ("min_fan_surge_margin_pct", "min", "fan surge margin (%)"),
-    ("min_hpc_surge_margin_pct", "min", "HPC surge margin (%)"),
-    ("max_T_4_K", "max", "T_4 (K)"),
-    ("min_fuel_air_ratio", "min", "fuel-air ratio (-)"),
-)
 
 
 def _margin_columns(result: Any) -> dict[str, Any]:
