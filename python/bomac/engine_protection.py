@@ -95,6 +95,7 @@ def working_line_ratio(
     return tuple(ncc_t[i] for i in keep), tuple(points[i][1] for i in keep)
 
 
+@functools.lru_cache(maxsize=1)
 def nozzle_range() -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
     """The nozzle's range as (corrected N_f %, A₈ min m², A₈ max m²): the
     working-line schedule times ``NOZZLE_RANGE``, in m² of the engine's A₈d.

@@ -283,6 +283,15 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
         self.frame_fresh = true;
     }
 
+    /// The monitored outputs at the current state, if the protection's frame
+    /// holds them already.
+    pub(crate) fn frame_monitored(&self) -> Option<&[f64]> {
+        match &self.cl.plant.protection {
+            Some(p) if self.frame_fresh => Some(&p.z),
+            _ => None,
+        }
+    }
+
     /// One RK4 step of length h with the command at the start, middle and end.
     #[inline]
     pub fn step(&mut self, h: f64, inputs: [&[f64]; 3]) {

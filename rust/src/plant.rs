@@ -46,6 +46,9 @@ pub struct Plant<P = LinearPlant> {
     pub(crate) act_inv: Vec<f64>,
     /// Limit protection between the controller and the actuator.
     pub(crate) protection: Option<Protection>,
+    /// Whether a position or rate limit changed u̇ in the last [`Plant::deriv`]
+    /// (what [`Plant::achieved`] needs to know, without computing u̇ again).
+    actuator_limited: bool,
     /// ẋ = f(t, x, u) and the outputs.
     pub dynamics: P,
 }
@@ -188,6 +191,7 @@ impl<P: PlantModel> Plant<P> {
                     .ok_or_else(|| BomacError::invalid("M", "is singular"))?,
             ),
             protection: None,
+            actuator_limited: false,
             dynamics,
         })
     }
@@ -202,6 +206,7 @@ impl<P: PlantModel> Plant<P> {
             act: self.act,
             act_inv: self.act_inv,
             protection: self.protection,
+            actuator_limited: false,
             dynamics: f(self.dynamics),
         }
     }
@@ -260,7 +265,7 @@ impl<P: PlantModel> Plant<P> {
     #[inline(always)]
     pub(crate) fn achieved(&self, u: &[f64], du: &[f64], v_prot: &[f64], out: &mut [f64]) {
         let m = self.m;
-        if self.limits.is_none() || !self.actuator_limited(u, v_prot, du) {
+        if !self.actuator_limited {
             // Exactly the protected command where no actuator limit acted,
             // so a hedge that has nothing to hedge is exactly zero.
             out[..m].copy_from_slice(&v_prot[..m]);
@@ -270,16 +275,6 @@ impl<P: PlantModel> Plant<P> {
         for i in 0..m {
             out[i] = u[i] - out[i];
         }
-    }
-
-    /// Whether a position or rate limit changed u̇ from εₜMₜ(u − v).
-    #[inline(always)]
-    fn actuator_limited(&self, u: &[f64], v: &[f64], du: &[f64]) -> bool {
-        let m = self.m;
-        (0..m).any(|i| {
-            let raw: f64 = (0..m).map(|j| self.act[i * m + j] * (u[j] - v[j])).sum();
-            raw != du[i]
-        })
     }
 
     /// Number of tracked outputs.
@@ -325,12 +320,15 @@ impl<P: PlantModel> Plant<P> {
             scratch[i] = u[i] - v[i];
         }
         matvec(&self.act, m, m, scratch, du);
+        self.actuator_limited = false;
         if let Some(l) = &self.limits {
             for i in 0..m {
+                let raw = du[i];
                 du[i] = du[i].clamp(-l.rate[i], l.rate[i]);
                 if (u[i] >= l.u_max[i] && du[i] > 0.0) || (u[i] <= l.u_min[i] && du[i] < 0.0) {
                     du[i] = 0.0;
                 }
+                self.actuator_limited |= du[i] != raw;
             }
         }
     }

@@ -145,8 +145,16 @@ impl Outputs {
         let dynamics = &mut st.cl.plant.dynamics;
         dynamics.outputs(x, u, &mut self.out);
         dynamics.outputs(xm, u, &mut self.out_m);
-        if monitored {
-            dynamics.monitored(x, u, &mut self.monitored);
+        if !monitored {
+            return;
+        }
+        // The protection's frame has just evaluated them at this state (a
+        // gas-path solve on the engine): copy them rather than solve again.
+        if let Some(z) = st.frame_monitored() {
+            self.monitored.copy_from_slice(z);
+        } else {
+            let (x, u) = (&st.y[l.x..l.x + l.n], &st.y[l.u..l.u + l.m]);
+            st.cl.plant.dynamics.monitored(x, u, &mut self.monitored);
         }
     }
 }
