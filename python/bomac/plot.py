@@ -5,33 +5,39 @@ Every function returns a :class:`matplotlib.figure.Figure` built directly
 same in a script, a notebook (the figure displays as the cell's value) or a
 headless server; save it with ``fig.savefig("name.png")``.
 
-Signals are drawn with the case's own names and units (the plant's
-``outputs`` and ``inputs``): a signal as trim + scale·y in its unit
-(:meth:`bomac.signals.Signals.to_physical`; for the linear turbofan, whose
-trim is the design point, N_f = 10065·(1 + y₁) rpm, W_f = 1.144·(1 + u₁)
-kg/s; for the engine its own trim at the flight condition; for a signal
-without a trim, such as an angle, scale·y around 0), an error as
-scale·(y − r); a signal without units is the deviation y itself; time in s.
+The figures of runs share one signature, ``f(result, case=None, *, ax=None,
+…)``: the result (or, for :func:`comparison` and :func:`monitored`, several),
+optionally the :class:`~bomac.Case` it ran (for the title and the
+controller's nominal actuator), and keywords. ``ax`` draws on Axes of your own
+instead of a new figure.
+
+Signals are drawn with their own names and units (the plant's ``outputs``
+and ``inputs``, which every result carries): a signal as trim + scale·y in
+its unit (:meth:`bomac.signals.Signals.to_physical`; for a signal without a
+trim, such as an angle, scale·y around 0), an error as scale·(y − r); a
+signal without units is the deviation y itself; time in s.
 
 ========================  =====================================================
 function                  the paper's figure
 ========================  =====================================================
-:func:`response`          Figs 3/4 (SLC), 8–11 (altitude): N_f, N_c and ΔN
-:func:`actuators`         Figs 5/6, 12–15: W_f, A_8 commanded (v) and actual (u)
+:func:`response`          Figs 3/4 (SLC), 8–11 (altitude): outputs and errors
+:func:`actuators`         Figs 5/6, 12–15: actuators commanded (v) and actual (u)
 :func:`adaptation`        Figs 7, 16, 17: norms of errors and adaptive parameters
-:func:`comparison`        Figs 18/19: N and ΔN for several controllers
+:func:`comparison`        Figs 18/19: outputs and errors for several runs
 :func:`summary`           (ours) indices across conditions, scenarios, controllers
 ========================  =====================================================
 
-A result whose ``meta`` has ``"diverged_at"`` (set by
-:func:`bomac.report.reproduce` for a run that raised
-:class:`bomac.SimulationDiverged`) is drawn up to where it stopped and
-labelled as diverged.
+A run that stopped (:class:`bomac.SimulationDiverged`: its partial result's
+``meta`` has ``"diverged_at"``, ``"diverged_step"`` and ``"diverged_reason"``)
+is drawn up to where it stopped, with a vertical line there and the label
+"stopped at t = … s: reason".
 """
 
 from __future__ import annotations
 
 import math
+import re
+import textwrap
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -50,6 +56,7 @@ __all__ = [
     "summary",
     "sweep_heatmap",
     "grid_heatmap",
+    "monitored",
     "lyapunov",
 ]
 
@@ -163,11 +170,27 @@ def _axes_grid(
     return axes[0].figure, axes.reshape(rows, cols)
 
 
-def _signals(case: Any, kind: str) -> Signals:
-    """The case's output or input signals (names, units, scales)."""
-    sig = getattr(case, kind, None)
-    if isinstance(sig, Signals):
-        return sig
+def _check_case(case: Any, func: str) -> None:
+    """Refuses Axes passed where the case goes (``f(result, axes)``): Axes are ``ax=``."""
+    first = case
+    if isinstance(case, np.ndarray) and case.dtype == object and case.size:
+        first = case.flat[0]
+    elif isinstance(case, (list, tuple)) and case:
+        first = case[0]
+    if hasattr(first, "get_figure") and hasattr(first, "plot"):
+        raise TypeError(
+            f"{func}(result, case=None, *, ax=None, ...): Axes go in ax=, not in the "
+            "second argument (the case)"
+        )
+
+
+def _signals(case: Any, kind: str, result: Any = None) -> Signals:
+    """The output or input signals (names, units, scales): the case's, else
+    the result's (every result carries its plant's)."""
+    for source in (case, result):
+        sig = getattr(source, kind, None)
+        if isinstance(sig, Signals):
+            return sig
     count = len(getattr(case, "output_names" if kind == "outputs" else "input_names", ()))
     return Signals.make(kind[:-1], count)
 
@@ -178,8 +201,8 @@ def _value(sig: Signals, i: int, s: np.ndarray) -> np.ndarray:
     return sig.to_physical(s, i)
 
 
-def _pick_outputs(case: Any, output: str | Sequence[str] | None) -> list[int]:
-    names = list(getattr(case, "output_names", ()))
+def _pick_outputs(sig: Signals, output: str | Sequence[str] | None) -> list[int]:
+    names = list(sig.names)
     if output is None:
         return list(range(len(names)))
     wanted = [output] if isinstance(output, str) else list(output)
@@ -191,17 +214,97 @@ def _pick_outputs(case: Any, output: str | Sequence[str] | None) -> list[int]:
     return idx
 
 
-def _nominal_actuator(case: Any) -> tuple[float, np.ndarray]:
-    """The controller's nominal ε and M (the paper's 0.1, −20 I if it has none)."""
-    from .presets import TURBOFAN
+def _nominal_actuator(case: Any) -> tuple[float, Any] | None:
+    """ε and M of the actuator reference: the controller's nominal ones, else
+    the case's plant's (a controller without a model of the actuator, such as
+    fixed gains); None when the case has neither."""
+    ctrl: Any = getattr(case, "controller", None)
+    params: Mapping[str, Any] = ctrl.params() if hasattr(ctrl, "params") else {}
+    if "eps" in params and "M" in params:
+        return float(params["eps"]), params["M"]
+    plant = getattr(case, "plant", None)
+    if plant is not None and hasattr(plant, "eps") and hasattr(plant, "M"):
+        return float(plant.eps), plant.M
+    return None
 
-    ctrl = getattr(case, "controller", None)
-    params: Mapping[str, Any] = {}
-    if ctrl is not None and hasattr(ctrl, "params"):
-        params = ctrl.params()
-    eps = params.get("eps", TURBOFAN["eps"])
-    M = params.get("M", TURBOFAN["M"])
-    return float(eps), M
+
+def _stop(result: Any) -> tuple[float, str] | None:
+    """(t, "stopped at t = … s: reason") of a run that stopped, else None."""
+    t = _diverged_at(result)
+    if t is None:
+        return None
+    meta = getattr(result, "meta", None) or {}
+    reason = str(meta.get("diverged_reason", "") or "")
+    # The core's message starts "simulation diverged/stopped at t = … (step k): ".
+    reason = re.sub(r"^simulation (diverged|stopped) at t = [^:]*:\s*", "", reason)
+    return t, f"stopped at t = {t:.4g} s" + (f": {reason}" if reason else "")
+
+
+def _mark_stop(a: Any, result: Any, color: str = "black", text: bool = True) -> None:
+    """A vertical line where a stopped run stopped, and (``text``) its label."""
+    stop = _stop(result)
+    if stop is None:
+        return
+    t, label = stop
+    a.axvline(t, color=color, lw=1.0, ls="--", alpha=0.8)
+    if text:
+        a.annotate(
+            textwrap.fill(label, 60),
+            (t, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(-3, -3),
+            textcoords="offset points",
+            ha="right",
+            va="top",
+            fontsize=7,
+            color=color,
+        )
+
+
+def _runs(results: Any, func: str) -> list[tuple[str, str, Any]]:
+    """(label, kind, result) per run: a mapping label → result, a sequence of
+    results, or one result. A sequence's labels come from each result:
+    ``meta["label"]`` if set, else its controller's display name, numbered
+    where repeated."""
+    if isinstance(results, Mapping):
+        items = [(str(k), v) for k, v in results.items()]
+        runs = [
+            (display_name(k), k if k in _COLOURS else str(getattr(v, "controller", k)), v)
+            for k, v in items
+        ]
+    else:
+        seq = [results] if hasattr(results, "t") else list(results)
+        runs = []
+        for res in seq:
+            kind = str(getattr(res, "controller", "controller"))
+            meta = getattr(res, "meta", None) or {}
+            runs.append((str(meta.get("label") or display_name(kind)), kind, res))
+        seen: dict[str, int] = {}
+        for lab, _, _ in runs:
+            seen[lab] = seen.get(lab, 0) + 1
+        count: dict[str, int] = {}
+        for j, (lab, kind, res) in enumerate(runs):
+            if seen[lab] > 1:
+                count[lab] = count.get(lab, 0) + 1
+                runs[j] = (f"{lab} ({count[lab]})", kind, res)
+    if not runs:
+        raise ValueError(f"results: {func} needs at least one result")
+    return runs
+
+
+def _run_colours(runs: list[tuple[str, str, Any]]) -> list[str]:
+    """A colour per run: its kind's, or a spare one for a kind already drawn."""
+    used: set[str] = set()
+    out = []
+    spare = 0
+    for _, kind, _ in runs:
+        if kind in _COLOURS and kind not in used:
+            out.append(_COLOURS[kind])
+        else:
+            out.append(_SPARE_COLOURS[spare % len(_SPARE_COLOURS)])
+            spare += 1
+        used.add(kind)
+    return out
 
 
 def actuator_reference(t: Any, r: Any, eps: float = 0.1, M: Any = -20.0) -> np.ndarray:
@@ -260,27 +363,34 @@ def actuator_reference(t: Any, r: Any, eps: float = 0.1, M: Any = -20.0) -> np.n
 
 
 def response(
-    result: Any, case: Any, ax: Any = None, *, output: str | Sequence[str] | None = None
+    result: Any,
+    case: Any = None,
+    *,
+    ax: Any = None,
+    output: str | Sequence[str] | None = None,
 ) -> Figure:
-    """Speeds and their errors: the paper's Figs 3/4 (SLC) and 8–11 (altitude).
+    """Tracked outputs and their errors: the paper's Figs 3/4 (SLC) and 8–11.
 
-    Top row: command, the controller's response, the reference model x_m and
-    the actuator reference (:func:`actuator_reference` with the controller's
-    nominal ε, M), in the output's unit. Bottom row: response − command, for
-    the same three.
+    Top row: command, the controller's response, the reference model y_m and
+    the actuator reference (:func:`actuator_reference`, with the controller's
+    nominal ε, M), each output in its own unit. Bottom row: response −
+    command, for the same three.
 
     Parameters
     ----------
     result : SimulationResult
-        A run of ``case`` (e.g. ``case.simulate()``).
-    case : Case
-        Gives the output signals (names, units, trims, scales) and the
-        controller's nominal ε, M.
+        A run (e.g. ``case.simulate()``); its outputs' names, units, trims
+        and scales label the figure.
+    case : Case, optional
+        The case it ran: the title, and the ε, M of the actuator reference
+        (the controller's nominal ones, or the plant's for a controller
+        without them); without a case the actuator reference is left out.
     ax : sequence of Axes, optional
         Draw here instead of on a new figure: 2·k Axes for k outputs, laid out
-        as ``fig.subplots(2, k)`` (row 0 responses, row 1 ΔN).
+        as ``fig.subplots(2, k)`` (row 0 responses, row 1 errors).
     output : str or sequence of str, optional
-        Outputs to draw (e.g. ``"N_f"`` for Fig. 3 alone); default all.
+        Names of the outputs to draw (e.g. the first output alone, as in
+        Fig. 3); default all.
 
     Returns
     -------
@@ -288,25 +398,29 @@ def response(
 
     Examples
     --------
-    >>> import bomac, bomac.plot
-    >>> case = bomac.presets.turbofan("slc", t_end=3.5)
-    >>> fig = bomac.plot.response(case.simulate(), case, output="N_f")
-    >>> len(fig.axes)
-    2
+    >>> import numpy as np, bomac, bomac.plot
+    >>> plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1,
+    ...                     output_names=["level", "temperature"], output_units=["mm", "degC"])
+    >>> ctrl = bomac.Fixed(A=-np.eye(2), B=np.eye(2), Am=-2 * np.eye(2), Bm=2 * np.eye(2))
+    >>> res = bomac.simulate(plant, ctrl, np.full((301, 2), 0.1), dt=0.01)
+    >>> fig = bomac.plot.response(res, output="level")
+    >>> len(fig.axes), fig.axes[0].get_ylabel()
+    (2, 'level (mm)')
     """
-    outs = _pick_outputs(case, output)
+    _check_case(case, "response")
+    sig = _signals(case, "outputs", result)
+    outs = _pick_outputs(sig, output)
     k = len(outs)
     fig, axes = _axes_grid(ax, 2, k, (6.4 * k, 6.4))
     t, x, r, xm = result.t, result.y, result.r, result.y_m
-    eps, M = _nominal_actuator(case)
+    actuator = _nominal_actuator(case)
     # The actuator reference passes the command through the actuator: only
     # meaningful with one actuator per command.
-    y = (
-        actuator_reference(t, r, eps, M)
-        if np.ndim(M) == 0 or np.shape(M)[0] == r.shape[1]
-        else None
-    )
-    sig = _signals(case, "outputs")
+    y = None
+    if actuator is not None:
+        eps, M = actuator
+        if np.ndim(M) == 0 or np.shape(M)[0] == r.shape[1]:
+            y = actuator_reference(t, r, eps, M)
     dv = np.asarray(sig.scale, dtype=float)
     name = display_name(getattr(result, "controller", "controller"))
     for col, i in enumerate(outs):
@@ -334,24 +448,27 @@ def response(
         bot.legend(loc="best", fontsize="small")
         for a in (top, bot):
             a.grid(True, alpha=0.3)
+        _mark_stop(top, result)
+        _mark_stop(bot, result, text=False)
     if ax is None:
         what = "rotor speeds" if getattr(case, "paper", False) else "tracked outputs"
-        fig.suptitle(f"{name}: {what}, {_case_title(case)}")
+        fig.suptitle(_title(f"{name}: {what}", case))
     return fig
 
 
-def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
+def actuators(result: Any, case: Any = None, *, ax: Any = None) -> Figure:
     """Actuator command v and actual u: the paper's Figs 5/6 (SLC) and 12–15.
 
-    One panel per actuator in its physical unit, trim + scale·u (for the
-    turbofan W_f in kg/s and A_8 in m²), commanded (v, from the controller)
-    and actual (u, after the slow actuator).
+    One panel per actuator input in its own physical unit, trim + scale·u,
+    commanded (v, from the controller) and actual (u, after the slow
+    actuator).
 
     Parameters
     ----------
     result : SimulationResult
-    case : Case
-        Gives the plant's input signals (names, units, trims, scales).
+        Its inputs' names, units, trims and scales label the figure.
+    case : Case, optional
+        The case it ran, for the title.
     ax : sequence of Axes, optional
         One Axes per actuator input.
 
@@ -361,13 +478,16 @@ def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
 
     Examples
     --------
-    >>> import bomac, bomac.plot
-    >>> case = bomac.presets.turbofan("slc", t_end=3.5)
-    >>> fig = bomac.plot.actuators(case.simulate(), case)
-    >>> [a.get_ylabel() for a in fig.axes]
-    ['$W_f$ (kg/s)', '$A_8$ (m²)']
+    >>> import numpy as np, bomac, bomac.plot
+    >>> plant = bomac.Plant(A=-np.eye(1), B=np.eye(1), M=-20.0, eps=0.1,
+    ...                     input_names=["valve"], input_units=["%"], input_scale=[100.0])
+    >>> ctrl = bomac.Fixed(A=-np.eye(1), B=np.eye(1), Am=-2 * np.eye(1), Bm=2 * np.eye(1))
+    >>> res = bomac.simulate(plant, ctrl, np.full((301, 1), 0.1), dt=0.01)
+    >>> [a.get_ylabel() for a in bomac.plot.actuators(res).axes]
+    ['valve (%)']
     """
-    sig = _signals(case, "inputs")
+    _check_case(case, "actuators")
+    sig = _signals(case, "inputs", result)
     names = list(sig.names)
     m = len(names)
     fig, axes = _axes_grid(ax, m, 1, (9.0, 3.2 * m))
@@ -394,10 +514,17 @@ def actuators(result: Any, case: Any, ax: Any = None) -> Figure:
         a.set_title({"W_f": "fuel flow rate", "A_8": "nozzle throat area"}.get(names[j], names[j]))
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize="small")
+        _mark_stop(a, result, text=j == 0)
     axes[-1, 0].set_xlabel("time (s)")
     if ax is None:
-        fig.suptitle(f"{name}: actuators, {_case_title(case)}")
+        fig.suptitle(_title(f"{name}: actuators", case))
     return fig
+
+
+def _title(head: str, case: Any) -> str:
+    """A figure title: ``head`` and the case's condition and scenario, if any."""
+    where = _case_title(case) if case is not None else ""
+    return f"{head}, {where}" if where else head
 
 
 def _norms(result: Any) -> list[tuple[str, np.ndarray]]:
@@ -413,7 +540,7 @@ def _norms(result: Any) -> list[tuple[str, np.ndarray]]:
     ]
 
 
-def adaptation(result: Any, ax: Any = None, case: Any = None) -> Figure:
+def adaptation(result: Any, case: Any = None, *, ax: Any = None) -> Figure:
     """Norms of the errors and adaptive parameters: the paper's Figs 7, 16, 17.
 
     ‖e‖₂, ‖e_P‖₂ (Euclidean, normalised units) and the spectral norms
@@ -423,10 +550,10 @@ def adaptation(result: Any, ax: Any = None, case: Any = None) -> Figure:
     Parameters
     ----------
     result : SimulationResult
+    case : Case, optional
+        The run's case: its condition and scenario go into the title.
     ax : sequence of 6 Axes, optional
         Laid out as ``fig.subplots(3, 2)``.
-    case : Case, optional
-        The run's case: its flight condition and scenario go into the title.
 
     Returns
     -------
@@ -436,10 +563,11 @@ def adaptation(result: Any, ax: Any = None, case: Any = None) -> Figure:
     --------
     >>> import bomac, bomac.plot
     >>> case = bomac.presets.turbofan("slc", t_end=3.5)
-    >>> fig = bomac.plot.adaptation(case.simulate(), case=case)
+    >>> fig = bomac.plot.adaptation(case.simulate(), case)
     >>> len(fig.axes), fig.get_suptitle().split(", ")[-1]
     (6, 'nominal scenario')
     """
+    _check_case(case, "adaptation")
     fig, axes = _axes_grid(ax, 3, 2, (11.0, 8.0))
     flat = axes.ravel()
     name = display_name(getattr(result, "controller", "controller"))
@@ -450,12 +578,11 @@ def adaptation(result: Any, ax: Any = None, case: Any = None) -> Figure:
         a.set_ylabel("normalised" if k < 2 else "norm")
         a.grid(True, alpha=0.3)
         a.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
+        _mark_stop(a, result, text=k == 0)
     for a in axes[-1]:
         a.set_xlabel("time (s)")
     if ax is None:
-        title = f"{name}: tracking/predictor errors and adaptive parameters"
-        if case is not None:
-            title += f", {_case_title(case)}"
+        title = _title(f"{name}: tracking/predictor errors and adaptive parameters", case)
         if _diverged_at(result) is not None:
             title += f" (diverged at {_diverged_at(result):.3g} s)"
         fig.suptitle(title)
@@ -473,38 +600,42 @@ def _robust_ylim(curves: list[np.ndarray], keep: list[bool]) -> tuple[float, flo
 
 
 def comparison(
-    results: Mapping[str, Any],
-    case: Any,
-    ax: Any = None,
+    results: Mapping[str, Any] | Sequence[Any],
+    case: Any = None,
     *,
+    ax: Any = None,
     output: str | Sequence[str] | None = None,
     clip: float | None = 5.0,
 ) -> Figure:
-    """Several controllers on one case: the paper's Figs 18 (N_f) and 19 (N_c).
+    """Several runs of one mission: the paper's Figs 18 and 19.
 
-    Top row: command and each controller's response; bottom row: response −
+    Top row: command and each run's response; bottom row: response −
     command, in the outputs' units. The axis limits come from the stable runs
-    only: a diverged result (``meta["diverged_at"]``) is drawn up to where it
-    stopped and an unstable one (``meta["unstable_at"]``, from
-    :func:`bomac.metrics.stability`) is drawn clipped to the axes, its legend
-    entry giving the time it went unstable. So that one poor stable
-    controller does not flatten the rest, a ΔN curve whose peak is more than
-    ``clip`` times the median peak is drawn off scale and its legend entry
-    gives its peak.
+    only: a run that stopped (``meta["diverged_at"]``) is drawn up to where it
+    stopped, marked there, and an unstable one (``meta["unstable_at"]``, set
+    from a stability verdict by :func:`bomac.report.reproduce`) is drawn
+    clipped to the axes, its legend entry giving the time it went unstable.
+    So that one poor stable run does not flatten the rest, an error curve
+    whose peak is more than ``clip`` times the median peak is drawn off
+    scale and its legend entry gives its peak.
 
     Parameters
     ----------
-    results : dict of str to SimulationResult
-        Controller name (e.g. ``"bomac"``, ``"lmi-ogsc"``) → its run of ``case``.
-    case : TurbofanCase
-        The case all the runs share (design values, command).
+    results : sequence of SimulationResult, or dict of str to SimulationResult
+        The runs. A sequence is labelled from each result (its
+        ``meta["label"]`` if set, else its controller's name, numbered where
+        repeated); a dict maps a label (e.g. a controller kind such as
+        ``"bomac"``, drawn in that controller's colour) to a run.
+    case : Case, optional
+        The case the runs share, for the title (names and units come from
+        the results).
     ax : sequence of Axes, optional
         2·k Axes for k outputs, laid out as ``fig.subplots(2, k)``.
     output : str or sequence of str, optional
-        Outputs to draw (``"N_f"`` for Fig. 18, ``"N_c"`` for Fig. 19);
-        default all.
+        Names of the outputs to draw (one for each of the paper's Figs 18
+        and 19); default all.
     clip : float or None, default 5.0
-        Off-scale factor for the ΔN panels; None draws every curve in full.
+        Off-scale factor for the error panels; None draws every curve in full.
 
     Returns
     -------
@@ -512,30 +643,34 @@ def comparison(
 
     Examples
     --------
-    >>> import bomac, bomac.plot
-    >>> runs = {k: bomac.presets.turbofan("slc", controller=k, t_end=3.5).simulate()
-    ...         for k in ("bomac", "fixed")}
-    >>> fig = bomac.plot.comparison(runs, bomac.presets.turbofan("slc", t_end=3.5))
-    >>> len(fig.axes)
-    4
+    >>> import numpy as np, bomac, bomac.plot
+    >>> plant = bomac.Plant(A=-np.eye(1), B=np.eye(1), M=-20.0, eps=0.1)
+    >>> runs = [bomac.simulate(plant, bomac.Fixed(A=-np.eye(1), B=np.eye(1), Am=[[-a]],
+    ...                                           Bm=[[a]]), np.ones((301, 1)), dt=0.01)
+    ...         for a in (1.0, 3.0)]
+    >>> fig = bomac.plot.comparison(runs)
+    >>> [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    ['command', 'fixed gain (1)', 'fixed gain (2)']
     """
-    if not results:
-        raise ValueError("results: needs at least one controller's result")
-    outs = _pick_outputs(case, output)
+    _check_case(case, "comparison")
+    runs = _runs(results, "comparison")
+    colours = _run_colours(runs)
+    first = runs[0][2]
+    sig = _signals(case, "outputs", first)
+    outs = _pick_outputs(sig, output)
     k = len(outs)
     fig, axes = _axes_grid(ax, 2, k, (6.4 * k, 6.4))
-    sig = _signals(case, "outputs")
     dv = np.asarray(sig.scale, dtype=float)
     # the command: the longest run's (a diverged run stops early)
-    longest = max(results.values(), key=lambda res: len(res.t))
+    longest = max((res for _, _, res in runs), key=lambda res: len(res.t))
     t_r, r = longest.t, longest.r
-    finished = [_unstable_at(res) is None for res in results.values()]
+    finished = [_unstable_at(res) is None for _, _, res in runs]
     for col, i in enumerate(outs):
         out, unit = sig.names[i], sig.units[i]
         top, bot = axes[0, col], axes[1, col]
         cmd = _value(sig, i, r[:, i])
-        ys = [_value(sig, i, res.y[:, i]) for res in results.values()]
-        es = [dv[i] * (res.y[:, i] - res.r[:, i]) for res in results.values()]
+        ys = [_value(sig, i, res.y[:, i]) for _, _, res in runs]
+        es = [dv[i] * (res.y[:, i] - res.r[:, i]) for _, _, res in runs]
         peaks = [float(np.nanmax(np.abs(e))) if e.size else 0.0 for e in es]
         done = [p for p, f in zip(peaks, finished) if f]
         med = float(np.median(done)) if done else 0.0
@@ -544,11 +679,11 @@ def comparison(
         ]
         top.plot(t_r, cmd, color="black", lw=1.8, label="command")
         bot.axhline(0.0, color="black", lw=0.8)
-        for j, ((kind, res), y, e, peak, ok) in enumerate(
-            zip(results.items(), ys, es, peaks, in_scale)
+        for j, ((name, _, res), colour, y, e, peak, ok) in enumerate(
+            zip(runs, colours, ys, es, peaks, in_scale)
         ):
-            style = dict(color=_colour(kind, j), ls=_LINESTYLES[j % len(_LINESTYLES)], lw=1.5)
-            label = _label(display_name(kind), res)
+            style = dict(color=colour, ls=_LINESTYLES[j % len(_LINESTYLES)], lw=1.5)
+            label = _label(name, res)
             top.plot(res.t, y, label=label, **style)
             if not ok:
                 style.update(lw=1.0, alpha=0.5)
@@ -559,6 +694,8 @@ def comparison(
             if t_bad is not None and _diverged_at(res) is None:
                 for a in (top, bot):
                     a.axvline(t_bad, color=style["color"], lw=0.8, ls=":")
+            _mark_stop(top, res, color=colour)
+            _mark_stop(bot, res, color=colour, text=False)
         if not all(finished):
             lim = _robust_ylim([cmd] + ys, [True] + finished)
             if lim is not None:
@@ -577,7 +714,7 @@ def comparison(
         for a in (top, bot):
             a.grid(True, alpha=0.3)
     if ax is None:
-        fig.suptitle(f"Controller comparison, {_case_title(case)}")
+        fig.suptitle(_title("Comparison", case))
     return fig
 
 
@@ -757,6 +894,8 @@ def sweep_heatmap(
     index: str = "MAE",
     output: int = 0,
     unit: str | None = None,
+    *,
+    ax: Any = None,
 ) -> Figure:
     """Heatmap of one index over a two-parameter grid sweep.
 
@@ -771,8 +910,10 @@ def sweep_heatmap(
     output : int
         Output column.
     unit : str, optional
-        Unit of the output's error (e.g. "rpm"; default the sweep's own, or
-        normalised); ITAE shows it times s².
+        Unit of the output's error (default the sweep's own, or normalised);
+        ITAE shows it times s².
+    ax : Axes, optional
+        Draw here instead of on a new figure.
 
     Returns
     -------
@@ -810,22 +951,35 @@ def sweep_heatmap(
         y_param.replace("controller.", "").replace("plant.", "plant "),
         f"{index} of {name} ({unit})",
         title=f"{index} of {name} over the sweep ({len(vals)} cases)",
+        ax=ax,
     )
-    if result.diverged.any():
-        ax = fig.axes[0]
-        ax.plot(px[result.diverged], py[result.diverged], "x", color="red", label="diverged")
-        ax.legend(loc="upper right")
+    bad = np.asarray(result.diverged, dtype=bool)
+    if bad.any():
+        # grid_heatmap's axes are spaced by index: a marker goes on its cell's index.
+        a = fig.axes[0] if ax is None else ax
+        cols, rows = np.searchsorted(xs, px[bad]), np.searchsorted(ys, py[bad])
+        a.plot(cols, rows, "x", color="red", ms=9, mew=2, ls="none", label="diverged")
+        a.legend(loc="upper right")
     return fig
 
 
 def grid_heatmap(
-    xs: Any, ys: Any, values: Any, x_label: str, y_label: str, label: str, title: str = ""
+    xs: Any,
+    ys: Any,
+    values: Any,
+    x_label: str,
+    y_label: str,
+    label: str,
+    title: str = "",
+    *,
+    ax: Any = None,
 ) -> Figure:
     """Heatmap of ``values[i, j]`` at (``xs[j]``, ``ys[i]``), its range in the title.
 
     The axes are evenly spaced by index (grids such as γ ∈ {0, 0.001, 0.01}
-    are not uniform), ticked with the values; NaN cells (e.g. diverged runs)
-    stay blank.
+    are not uniform), ticked with the values: cell (i, j) is centred at
+    x = j, y = i. NaN cells (e.g. diverged runs) stay blank. ``ax`` draws on
+    an Axes of your own (the colour bar beside it).
 
     Examples
     --------
@@ -839,8 +993,11 @@ def grid_heatmap(
     values = np.asarray(values, dtype=float)
     if values.shape != (ys.size, xs.size):
         raise ValueError(f"values: must have shape ({ys.size}, {xs.size}), got {values.shape}")
-    fig = Figure(figsize=(6.4, 5.0), layout="constrained")
-    ax = fig.add_subplot()
+    if ax is None:
+        fig = Figure(figsize=(6.4, 5.0), layout="constrained")
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
     mesh = ax.pcolormesh(
         np.arange(xs.size), np.arange(ys.size), values, shading="nearest", cmap="viridis"
     )
@@ -855,17 +1012,21 @@ def grid_heatmap(
     return fig
 
 
-def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Figure:
-    """The monitored outputs of a nonlinear plant (the engine's T₄, thrust and
-    surge margins), one panel each, for one result or several controllers'.
+def monitored(
+    results: Mapping[str, Any] | Sequence[Any] | Any, case: Any = None, *, ax: Any = None
+) -> Figure:
+    """The monitored outputs of a plant (an engine's T₄, thrust and surge
+    margins, …), one panel each, for one run or several.
 
-    A surge-margin panel marks 0 %, where the engine would surge.
+    A panel whose label names a surge margin marks 0 %, where the engine
+    would surge.
 
     Parameters
     ----------
-    results : SimulationResult or dict of str to SimulationResult
-        Runs with monitored outputs (``result.z``, named by ``result.monitored``).
-    case : Case
+    results : SimulationResult, sequence of them, or dict of str to SimulationResult
+        Runs with monitored outputs (``result.z``, named by
+        ``result.monitored``); labelled as in :func:`comparison`.
+    case : Case, optional
         For the title.
     ax : sequence of Axes, optional
         One per monitored output.
@@ -882,28 +1043,26 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
     >>> [a.get_ylabel() for a in fig.axes][:2]
     ['T_4 (K)', 'thrust (kN)']
     """
-    runs = (
-        dict(results)
-        if isinstance(results, Mapping)
-        else {getattr(results, "controller", "controller"): results}
-    )
-    first = next(iter(runs.values()))
-    labels = list(getattr(first, "monitored", ()))
+    _check_case(case, "monitored")
+    runs = _runs(results, "monitored")
+    colours = _run_colours(runs)
+    labels = list(getattr(runs[0][2], "monitored", ()))
     if not labels:
         raise ValueError("results: the plant has no monitored outputs (a linear plant)")
     k = len(labels)
     fig, axes = _axes_grid(ax, k, 1, (9.0, 2.6 * k))
     for j, label in enumerate(labels):
         a = axes[j, 0]
-        for i, (kind, res) in enumerate(runs.items()):
+        for i, ((name, _, res), colour) in enumerate(zip(runs, colours)):
             a.plot(
                 res.t,
                 res.z[:, j],
-                color=_colour(kind, i),
+                color=colour,
                 lw=1.4,
                 ls=_LINESTYLES[i % len(_LINESTYLES)],
-                label=_label(display_name(kind), res),
+                label=_label(name, res),
             )
+            _mark_stop(a, res, color=colour, text=j == 0)
         if "surge margin" in label:
             a.axhline(0.0, color="red", lw=0.8, ls=":", label="surge")
         a.set_ylabel(label)
@@ -911,11 +1070,11 @@ def monitored(results: Mapping[str, Any] | Any, case: Any, ax: Any = None) -> Fi
         a.legend(loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time (s)")
     if ax is None:
-        fig.suptitle(f"Engine limits: {_case_title(case)}")
+        fig.suptitle(_title("Monitored outputs", case))
     return fig
 
 
-def lyapunov(analysis: Any, case: Any = None) -> Figure:
+def lyapunov(analysis: Any, case: Any = None, *, ax: Any = None) -> Figure:
     """V(t) of (51) and its derivative against the bound (57), shaded where the
     run is outside the set (62): :func:`bomac.analysis.lyapunov` drawn.
 
@@ -924,6 +1083,8 @@ def lyapunov(analysis: Any, case: Any = None) -> Figure:
     analysis : LyapunovAnalysis
     case : Case, optional
         For the title (flight condition and scenario).
+    ax : sequence of 2 Axes, optional
+        Laid out as ``fig.subplots(2, 1)``.
 
     Returns
     -------
@@ -938,7 +1099,8 @@ def lyapunov(analysis: Any, case: Any = None) -> Figure:
     >>> len(fig.axes)
     2
     """
-    fig, axes = _axes_grid(None, 2, 1, (9.0, 6.4))
+    _check_case(case, "lyapunov")
+    fig, axes = _axes_grid(ax, 2, 1, (9.0, 6.4))
     top, bot = axes[0, 0], axes[1, 0]
     t = analysis.t
     # V is dominated by the constant part of the ideal-gain errors: its change reads better.
@@ -975,8 +1137,7 @@ def lyapunov(analysis: Any, case: Any = None) -> Figure:
         a.set_ylim(ymin, ymax)
         a.grid(True, alpha=0.3)
         a.legend(loc="best", fontsize="small")
-    title = "Theorem 1 along the run"
-    if case is not None:
-        title += f": {_case_title(case)}"
-    fig.suptitle(title)
+    if ax is None:
+        where = _case_title(case) if case is not None else ""
+        fig.suptitle("Theorem 1 along the run" + (f": {where}" if where else ""))
     return fig

@@ -7,6 +7,7 @@ not the paper's engine.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -24,6 +25,8 @@ def reachable_region(
     conditions: Sequence[str] | None = None,
     N_f: np.ndarray | None = None,
     A_8: np.ndarray | None = None,
+    *,
+    ax: Any = None,
 ) -> Figure:
     """The steady states the engine can hold, one panel per condition.
 
@@ -39,6 +42,8 @@ def reachable_region(
         Names of :data:`bomac.presets.CONDITIONS` (default: all three).
     N_f, A_8 : ndarray, optional
         The grids, fractions of design (defaults ``N_F_GRID``, ``A8_GRID``).
+    ax : sequence of Axes, optional
+        One per condition, instead of a new figure.
 
     Examples
     --------
@@ -49,8 +54,14 @@ def reachable_region(
     conds = list(presets.CONDITIONS) if conditions is None else list(conditions)
     nf_grid = N_F_GRID if N_f is None else np.asarray(N_f, dtype=float)
     a8_grid = A8_GRID if A_8 is None else np.asarray(A_8, dtype=float)
-    fig = Figure(figsize=(5.2 * len(conds), 4.8))
-    axes = fig.subplots(1, len(conds), sharey=True, squeeze=False)[0]
+    if ax is None:
+        fig = Figure(figsize=(5.2 * len(conds), 4.8))
+        axes = fig.subplots(1, len(conds), sharey=True, squeeze=False)[0]
+    else:
+        axes = np.asarray(ax, dtype=object).ravel()
+        if axes.size != len(conds):
+            raise ValueError(f"ax: expected {len(conds)} Axes (one per condition), got {axes.size}")
+        fig = axes[0].figure
     design_nc = engine.trim()["N_c"]
     for ax, cond in zip(axes, conds):
         mach, alt = presets.CONDITIONS[cond]
@@ -60,11 +71,12 @@ def reachable_region(
     axes[0].plot([], [], color="tab:blue", label="fan SM (%)")
     axes[0].plot([], [], color="tab:red", label="HPC SM (%)")
     axes[0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(
-        f"Steady states the engine can hold (A₈ {a8_grid.min():.2f}–{a8_grid.max():.2f}·A₈d); "
-        "our model, not the paper's engine"
-    )
-    fig.tight_layout()
+    if ax is None:
+        fig.suptitle(
+            f"Steady states the engine can hold (A₈ {a8_grid.min():.2f}–{a8_grid.max():.2f}·A₈d); "
+            "our model, not the paper's engine"
+        )
+        fig.tight_layout()
     return fig
 
 
