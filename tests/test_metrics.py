@@ -232,40 +232,6 @@ def test_steady_state_window_keeps_its_last_sample_at_a_rounded_hold_end():
     assert d["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-12)
 
 
-def test_stability_envelope_time_and_growth_over_the_last_hold():
-    t = np.arange(0, 10001) * 1e-3
-    r = np.zeros(10001)
-    assert metrics.stability(t, 0.05 * np.exp(-t), r) == (
-        True,
-        pytest.approx(math.nan, nan_ok=True),
-        "",
-    )
-    v = metrics.stability(t, 1e-3 * np.exp(t), r, output_names=["N_f"])
-    assert not v.stable and v.t_unstable == pytest.approx(math.log(200.0), abs=1e-3)
-    assert v.reason.startswith("N_f left the ±20 % envelope")
-    # inside the envelope but growing: 1 % at 8 s, 2.7 % at 10 s
-    g = metrics.stability(t, 0.01 * np.exp(np.maximum(t - 8.0, 0.0) / 2.0), r)
-    assert not g.stable and g.t_unstable == pytest.approx(9.0) and "grows" in g.reason
-    # a small residual wobble is not growth (below the floor)
-    w = metrics.stability(t, 1e-4 * (1 + t), r)
-    assert w.stable
-
-
-@pytest.mark.parametrize(
-    "kw, arg",
-    [
-        (dict(envelope_pct=0), "envelope_pct"),
-        (dict(growth=0.5), "growth"),
-        (dict(window=math.nan), "window"),
-        (dict(floor_pct=-1), "floor_pct"),
-    ],
-)
-def test_stability_options_name_the_argument(kw, arg):
-    t = np.linspace(0.0, 1.0, 11)
-    with pytest.raises(ValueError, match=rf"^{arg}: "):
-        metrics.stability(t, t, t, **kw)
-
-
 def test_at_rate_takes_every_kth_sample_and_refuses_a_fractional_step():
     t = np.arange(30001) * 1e-3
     ts, ys = metrics.at_rate(t, 100.0, np.arange(30001.0))
@@ -446,11 +412,3 @@ def test_indices_and_resampling_of_a_run_that_does_not_start_at_zero():
             assert d1[k] == pytest.approx(d0[k], rel=1e-9), k
     ts, ys = metrics.at_rate(t + 100.0, 100.0, y)
     assert ts.shape == (301,) and ts[0] == 100.0 and ys[1] == y[10]
-
-
-def test_stability_measures_the_error_y_minus_r_not_y():
-    t = np.arange(0, 5001) * 1e-3
-    r = np.full(5001, 0.5)  # a hold well away from trim
-    assert metrics.stability(t, r.copy(), r).stable  # tracking exactly
-    v = metrics.stability(t, r + 0.3, r)  # a 30 % error from the start
-    assert not v.stable and v.t_unstable == 0.0

@@ -66,12 +66,6 @@ CASES = [
     (_indices(output_names=["a"]), "output_names", "must have 2 entries (one per output), got 1"),
     (_indices(output_names=["a", 2]), "output_names", "must contain only strings"),
     (_indices(output_names=["a", "a"]), "output_names", "must be unique"),
-    (lambda: metrics.stability(T, Y, R, growth=0.0), "growth", "must be finite and > 0, got 0.0"),
-    (lambda: metrics.stability(T, Y, R, growth="x"), "growth", "must be a real number, got 'x'"),
-    (lambda: metrics.stability(T, Y, R, growth=0.5), "growth", "must be >= 1, got 0.5"),
-    (lambda: metrics.stability(T, Y, R, envelope_pct=0.0), "envelope_pct", "must be finite"),
-    (lambda: metrics.stability(T, Y, R, window=-1.0), "window", "must be finite and > 0"),
-    (lambda: metrics.stability(T, Y, R, floor_pct=np.nan), "floor_pct", "must be finite"),
     (lambda: metrics.at_rate(T, 0.0), "rate_hz", "must be finite and > 0, got 0.0"),
     (
         lambda: metrics.at_rate(T, 3.0),

@@ -38,6 +38,9 @@ KEYS = {
     "IAE_100Hz",
     "steady_state_error_pct_by_hold",
     "stable",
+    "verdict",
+    "growth_rate_per_s",
+    "spectral_abscissa_per_s",
     "unstable_at",
     "diverged",
 }
@@ -396,7 +399,8 @@ def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch)
     assert all(r["unstable_at"] == pytest.approx(t_div) for r in rows if not r["stable"])
     text = (tmp_path / "report.md").read_text()
     (div_table,) = _md_tables(text, "## Stability of every run")
-    assert div_table[1][:4] == ["slc", "uncertain", "fixed gain", f"{t_div:.4g}"]
+    assert div_table[1][:4] == ["slc", "uncertain", "fixed gain", "**diverged**"]
+    assert div_table[1][6] == f"{t_div:.4g}"
     assert f"diverged at {t_div:.4g} s" in text
     # the rest of the report and the figures are still there
     assert "## The paper's claims" in text and "## All indices" in text
@@ -434,22 +438,24 @@ def _unstable_fixed(monkeypatch, shift):
     return patched
 
 
-def test_a_run_that_leaves_the_envelope_is_never_labelled_stable(tmp_path, monkeypatch):
+def test_an_unstable_lti_run_is_never_labelled_stable(tmp_path, monkeypatch):
     patched = _unstable_fixed(monkeypatch, 7.0)
-    res = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END).simulate()
-    dev = 100 * np.abs(res.y - res.r).max(axis=1)
-    assert dev.max() > 20.0 and np.isfinite(res.x).all()  # unstable, not diverged
-    t_out = res.t[np.argmax(dev > 20.0)]
+    case = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END)
+    res = case.simulate()
+    assert np.isfinite(res.x).all()  # unstable, not diverged
+    worst = float(np.max(np.linalg.eigvals(case.plant.A + 7.0 * np.eye(2)).real))
     rows = _slc_bomac_fixed(tmp_path, ["uncertain"])
     for r in rows:
         bad = r["controller"] == "fixed"
         assert r["diverged"] is False and r["stable"] is not bad
         if bad:
-            assert r["unstable_at"] == pytest.approx(t_out)
+            # The closed loop is LTI: its eigenvalues decide, from the start.
+            assert r["verdict"] == "unstable" and r["unstable_at"] == 0.0
+            assert r["spectral_abscissa_per_s"] > 0 and worst > 0
     text = (tmp_path / "report.md").read_text()
     (table,) = _md_tables(text, "## Stability of every run")
-    assert table[1][:4] == ["slc", "uncertain", "fixed gain", f"{t_out:.4g}"]
-    assert "left the ±20 % envelope" in table[1][4]
+    assert table[1][:4] == ["slc", "uncertain", "fixed gain", "**unstable**"]
+    assert "closed-loop eigenvalue with real part" in table[1][-1]
 
 
 def test_comparison_axes_come_from_the_stable_runs():
@@ -697,3 +703,73 @@ def test_the_idle_residual_note_states_the_share_it_measured(paper_record):
         assert float(with_mod) == pytest.approx(row["steady_state_error_pct"], abs=5e-5)
         # the printed values have 4 decimals: the share agrees to a percentage point
         assert abs(int(share) - 100 * (1 - float(without) / float(with_mod))) <= 1.0
+
+
+# ---------------------------------------------------------------- the stability table
+def _lti_abscissa(case):
+    """The closed loop's spectral abscissa, assembled here from the plant and
+    the state-space controller's [r; x] → v matrices (state [x; u; x_c])."""
+    p, k = case.plant, case.controller
+    n, m = p.B.shape
+    q = k.D_c_.shape[1] - n
+    BL = p.B @ p.Lambda
+    epsM = p.eps * p.M
+    nc = k.A_c_.shape[0]
+    big = np.block(
+        [
+            [p.A + BL @ p.Omega.T, BL, np.zeros((n, nc))],
+            [-epsM @ k.D_c_[:, q:], epsM, -epsM @ k.C_c_],
+            [k.B_c_[:, q:], np.zeros((nc, m)), k.A_c_],
+        ]
+    )
+    return float(np.max(np.linalg.eigvals(big).real))
+
+
+def _last_hold_growth(case):
+    """The growth rate of |y − y_m| (% of design) over the second half of the
+    mission's last hold, fitted here to the peaks of 0.5 s windows."""
+    res = case.simulate()
+    e = 100 * np.abs(res.y - res.y_m).max(axis=1)
+    t0 = 0.5 * (presets.MISSION_BREAKPOINTS[-1] / presets.MISSION_T_END * res.t[-1] + res.t[-1])
+    edges = np.arange(t0, res.t[-1] + 1e-9, 0.5)
+    peaks = [e[(res.t >= a) & (res.t <= b)].max() for a, b in zip(edges[:-1], edges[1:])]
+    slope = np.polyfit(0.5 * (edges[:-1] + edges[1:]), np.log(peaks), 1)[0]
+    return slope, e[-1]
+
+
+def test_the_stability_table_agrees_with_eigenvalues_and_fitted_growth(tmp_path):
+    from bomac import verdicts
+
+    controllers = ["bomac", "mrac", "fixed"] + [
+        c for c in presets.available_controllers() if c == "lmi-ogsc"
+    ]
+    conditions = ["ma0.5-h5", "ma1.0-h10"]
+    rows = bomac.report.reproduce(
+        tmp_path,
+        conditions=conditions,
+        scenarios=["uncertain"],
+        controllers=controllers,
+        dt=5e-3,
+        progress=False,
+        plants=["linear"],
+    )
+    text = (tmp_path / "report.md").read_text()
+    (table,) = _md_tables(text, "## Stability of every run")
+    listed = {(c[0], c[2]): c[3].strip("*") for c in table[1:]}
+    for row in rows[::2]:  # one row per output: the verdict is the run's
+        case = presets.turbofan(
+            row["condition"], scenario="uncertain", controller=row["controller"], dt=5e-3
+        )
+        shown = listed.get((row["condition"], bomac.plot.display_name(row["controller"])))
+        assert shown == (None if row["verdict"] == "stable" else row["verdict"])
+        if row["controller"] in ("fixed", "lmi-ogsc"):
+            a = _lti_abscissa(case)
+            assert row["spectral_abscissa_per_s"] == pytest.approx(a, rel=1e-9, abs=1e-12)
+            assert (row["verdict"] == "unstable") is bool(a > 0), row
+        else:
+            slope, final = _last_hold_growth(case)
+            grows = bool(slope > verdicts.GROWTH_RATE_PER_S and final > verdicts.FLOOR_PCT)
+            assert (row["verdict"] == "unstable") is grows, (row, slope)
+            assert math.isnan(row["spectral_abscissa_per_s"])
+    if "lmi-ogsc" in controllers:  # the loop with eigenvalues +0.102 ± 4.39j at Ma 0.5
+        assert listed[("ma0.5-h5", bomac.plot.display_name("lmi-ogsc"))] == "unstable"

@@ -12,6 +12,7 @@ import numpy as np
 from . import presets
 from .metrics import limit_indices, result_indices
 from .paper import TABLES
+from .verdicts import stability
 
 __all__ = ["main"]
 
@@ -147,12 +148,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"t_end={res.t[-1]:g} s"
     )
     print("\n".join(_index_table(case, idx)))
+    print(_verdict_line(stability(res, plant=case.plant, controller=case.controller)))
     if res.monitored:
         print("\n".join(_limit_lines(limit_indices(res))))
     if out is not None:
         for path in _write_run(out, case, res, idx):
             print(f"  wrote {path}")
     return 0
+
+
+def _verdict_line(v: Any) -> str:
+    """The stability verdict of a run, one line (docs/theory.md, Stability verdict)."""
+    rate = "" if v.growth_rate != v.growth_rate else f", last-hold growth {v.growth_rate:.3g} 1/s"
+    return f"  stability: {v.verdict}{rate}" + (f" ({v.reason})" if v.reason else "")
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -218,7 +226,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     )
     if unstable:
         print(
-            "  unstable (linear plant, left the envelope): "
+            "  unstable (linear plant; docs/theory.md, Stability verdict): "
             + ", ".join(" ".join(u) for u in unstable)
         )
     # The paper's Tables 1–2: MAE, RMSE and (its "ITAE" column) IAE of 100 Hz samples.

@@ -36,9 +36,8 @@ The ``*_pct`` indices are written for the default reference (the scale);
 with ``reference_values`` each ``y_i - r_i`` in them is
 ``e_i / reference_values[i]``.
 
-:func:`stability` gives a run's verdict: unstable from the first sample where
-an error leaves the envelope ``envelope_pct``, or when the error envelope grows
-over the last hold.
+A run's stability verdict is :func:`bomac.verdicts.stability`, built on
+the holds found here.
 
 A *hold* is a maximal run of at least two consecutive samples over which the
 command is constant in all channels jointly (to within ``tol``).
@@ -47,7 +46,6 @@ command is constant in all channels jointly (to within ``tol``).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -56,11 +54,9 @@ from .errors import invalid
 __all__ = [
     "INDEX_NAMES",
     "PAPER_RATE_HZ",
-    "Stability",
     "at_rate",
     "hold_segments",
     "hold_steady_state_errors",
-    "stability",
     "ramp_ends",
     "tracking_indices",
     "result_indices",
@@ -455,6 +451,11 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     outputs ``y`` against ``r``, in the units and with the names of its plant
     (errors scale·(y − r), percentages of each output's reference value).
 
+    A run that stopped (its ``meta["diverged_at"]``, set on the partial
+    result of :class:`~bomac.SimulationDiverged`) has every index NaN, as in
+    sweeps and the report: indices of a record cut short by a divergence
+    would measure the loop before it was lost.
+
     Examples
     --------
     >>> import bomac
@@ -464,6 +465,8 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     (['N_f', 'N_c'], True)
     """
     out = result.outputs
+    if result.meta.get("diverged_at") is not None:
+        return {name: dict.fromkeys(INDEX_NAMES, math.nan) for name in out.names}
     return tracking_indices(
         result.t,
         result.y,
@@ -474,125 +477,6 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
         tol=tol,
         reference_values=getattr(out, "reference", None),
     )
-
-
-# --------------------------------------------------------------------------
-# stability
-# --------------------------------------------------------------------------
-class Stability(NamedTuple):
-    """A run's stability verdict (:func:`stability`).
-
-    Attributes
-    ----------
-    stable : bool
-    t_unstable : float
-        When the run went unstable, s (NaN if stable).
-    reason : str
-        Why it is unstable ("" if stable).
-    """
-
-    stable: bool
-    t_unstable: float
-    reason: str
-
-
-#: The defaults of :func:`stability`: envelope (% of design), window (s),
-#: growth factor and floor (%), named once so reports can state them.
-STABILITY_ENVELOPE_PCT = 20.0
-STABILITY_WINDOW_S = 1.0
-STABILITY_GROWTH = 1.5
-STABILITY_FLOOR_PCT = 0.5
-
-
-def stability(
-    t,
-    y,
-    r,
-    envelope_pct=STABILITY_ENVELOPE_PCT,
-    window=STABILITY_WINDOW_S,
-    growth=STABILITY_GROWTH,
-    floor_pct=STABILITY_FLOOR_PCT,
-    output_names=None,
-    tol=1e-12,
-):
-    """Is the run stable? Unstable if an error leaves the envelope, or grows at the end.
-
-    Two tests, per output, on the normalised error ``y_i - r_i``:
-
-    * **envelope**: unstable from the first sample where ``100·|y_i - r_i|``
-      exceeds ``envelope_pct`` (default 20 %: far outside any tracking
-      specification; the paper's largest claimed dynamic error is 3 %);
-    * **growth**: on the last hold of the command, if it lasts at least
-      ``2·window`` s, unstable if the largest error over its last ``window``
-      s is more than ``growth`` times the largest over the ``window`` s before
-      and above ``floor_pct`` % (a small residual that wobbles is not
-      growth); ``t_unstable`` is then the start of that last window.
-
-    A run that stopped early (:class:`bomac.SimulationDiverged`) is unstable
-    at the time it stopped; the caller knows that time, this function sees
-    only the samples.
-
-    Parameters
-    ----------
-    t, y, r
-        As in :func:`tracking_indices`.
-    envelope_pct, window, growth, floor_pct : float
-        The thresholds above (all > 0; ``growth`` ≥ 1).
-    output_names : sequence of str, optional
-        Names used in ``reason`` (default ``y1``, ``y2``, ...).
-    tol : float
-        Equality tolerance used to find holds of ``r``.
-
-    Returns
-    -------
-    Stability
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> t = np.linspace(0.0, 10.0, 1001)
-    >>> r = np.zeros(1001)
-    >>> stability(t, 0.01 * np.exp(-t), r).stable
-    True
-    >>> v = stability(t, 0.01 * np.exp(t), r)      # leaves 20 % at t = ln 20
-    >>> v.stable, round(v.t_unstable, 2), v.reason.split(":")[0]
-    (False, 3.0, 'y1 left the ±20 % envelope')
-    """
-    t, y, r = _check_run(t, y, r)
-    envelope = _check_positive("envelope_pct", envelope_pct)
-    window = _check_positive("window", window)
-    growth = _check_positive("growth", growth)
-    if growth < 1.0:
-        raise invalid("growth", f"must be >= 1, got {growth}")
-    floor = _check_positive("floor_pct", floor_pct)
-    dev = 100.0 * np.abs(y - r)
-    names = _output_names(output_names, r.shape[1])
-    out = np.nonzero(np.any(dev > envelope, axis=1))[0]
-    if out.size:
-        k = int(out[0])
-        i = int(np.argmax(dev[k] > envelope))
-        return Stability(
-            False,
-            float(t[k]),
-            f"{names[i]} left the ±{envelope:g} % envelope: {dev[k, i]:.3g} % at t = {t[k]:.4g} s",
-        )
-    segments = _holds(r, _check_tol(tol))
-    if segments and t[segments[-1][1]] - t[segments[-1][0]] >= 2.0 * window - 1e-9:
-        i0, i1 = segments[-1]
-        t_end = t[i1]
-        last = (t >= t_end - window) & (np.arange(t.shape[0]) <= i1)
-        prev = (t >= t_end - 2.0 * window) & (t < t_end - window)
-        e_last, e_prev = dev[last].max(axis=0), dev[prev].max(axis=0)
-        grows = (e_last > growth * e_prev) & (e_last > floor)
-        if np.any(grows):
-            i = int(np.argmax(grows))
-            return Stability(
-                False,
-                float(t_end - window),
-                f"{names[i]}'s error grows over the last hold: {e_prev[i]:.3g} % "
-                f"then {e_last[i]:.3g} % in the last {window:g} s",
-            )
-    return Stability(True, math.nan, "")
 
 
 def at_rate(t, rate_hz, *signals):

@@ -35,11 +35,11 @@ from .metrics import (
     hold_steady_state_errors,
     limit_indices,
     result_indices,
-    stability,
     tracking_indices,
 )
 from .paper import TABLE_RATE_HZ, TABLE_RECORD_S
 from .report_text import CLAIM_GROUPS, CLAIM_LABELS, Run, Study, claim_checks, write_report
+from .verdicts import stability
 
 __all__ = [
     "ROW_KEYS",
@@ -73,7 +73,12 @@ ROW_KEYS: tuple[str, ...] = (
     *INDEX_NAMES,
     *PAPER_TABLE_KEYS,
     "steady_state_error_pct_by_hold",
+    # The stability verdict (docs/theory.md, "Stability verdict"): "stable"
+    # is true for the verdicts "stable" and "recovered".
     "stable",
+    "verdict",
+    "growth_rate_per_s",
+    "spectral_abscissa_per_s",
     "unstable_at",
     "diverged",
     # Margins and limit activity (:func:`bomac.metrics.limit_indices`): NaN
@@ -141,7 +146,10 @@ def _rows_for(case: Any, result: Any, run: Run) -> list[dict[str, Any]]:
         row.update({k: float(idx[name][k]) for k in INDEX_NAMES})
         row.update(paper[name])
         row["steady_state_error_pct_by_hold"] = holds[name]
-        row["stable"] = run.unstable_at is None
+        row["stable"] = run.verdict in ("stable", "recovered")
+        row["verdict"] = run.verdict
+        row["growth_rate_per_s"] = run.growth_rate
+        row["spectral_abscissa_per_s"] = run.spectral_abscissa
         row["unstable_at"] = math.nan if run.unstable_at is None else float(run.unstable_at)
         row["diverged"] = run.diverged_at is not None
         row.update(_margin_columns(result))
@@ -313,12 +321,17 @@ def _run_one(
         run.diverged_at = run.unstable_at = float(err.t)
         run.step = int(err.step)
         run.message = run.unstable_reason = str(err)
+        run.verdict = "diverged"
         if result is not None:
-            result.meta["diverged_at"] = run.diverged_at
+            result.meta.setdefault("diverged_at", run.diverged_at)
         return case, result, run
-    verdict = stability(result.t, result.y, result.r, output_names=case.output_names)
+    verdict = stability(result, plant=case.plant, controller=case.controller)
+    run.verdict = verdict.verdict
+    run.growth_rate, run.spectral_abscissa = verdict.growth_rate, verdict.spectral_abscissa
+    if verdict.verdict != "stable":
+        run.unstable_reason = verdict.reason
     if not verdict.stable:
-        run.unstable_at, run.unstable_reason = verdict.t_unstable, verdict.reason
+        run.unstable_at = verdict.t_unstable
         result.meta["unstable_at"] = verdict.t_unstable
     return case, result, run
 

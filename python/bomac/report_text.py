@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import plot, presets
+from . import verdicts as vd
 from .paper import CLAIMS, DESIGN, TABLE_RATE_HZ, TABLE_RECORD_S, TABLES
 from .report_format import bound_text, condition_line, fmt_matrix, g, md_table, num
 from .simulate import DIVERGENCE_BOUND
@@ -33,9 +34,15 @@ class Run:
     diverged_at: float | None = None
     step: int | None = None
     message: str = ""
-    #: When :func:`bomac.metrics.stability` (or a divergence) found it unstable.
+    #: When :func:`bomac.verdicts.stability` (or a divergence) found it unstable.
     unstable_at: float | None = None
+    #: Why it is not "stable" (also for "recovered").
     unstable_reason: str = ""
+    #: The verdict's word, its last hold's fitted growth rate (1/s) and, for
+    #: an LTI loop, its closed-loop spectral abscissa (1/s; NaN otherwise).
+    verdict: str = "stable"
+    growth_rate: float = math.nan
+    spectral_abscissa: float = math.nan
 
 
 @dataclass
@@ -357,7 +364,6 @@ def _uncertainty_note() -> list[str]:
 def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
     P = presets.TURBOFAN
     sd = presets.UNCERTAINTY_SLOWDOWN
-    from . import metrics as mt
 
     return [
         ("A (nominal, SLC)", fmt_matrix(P["A"]), "paper (47)"),
@@ -379,11 +385,12 @@ def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
         ("divergence bound", f"any |state| > {DIVERGENCE_BOUND:g} or non-finite", "ours"),
         ("steady-state window", "last 1 s of each hold", "ours (docs/theory.md, Indices)"),
         (
-            "stability envelope",
-            f"|y − r| > {mt.STABILITY_ENVELOPE_PCT:g} % of design, or the error growing "
-            f"{mt.STABILITY_GROWTH:g}× from one {mt.STABILITY_WINDOW_S:g} s window to the "
-            f"next over the last hold (above {mt.STABILITY_FLOOR_PCT:g} %)",
-            "ours (bomac.metrics.stability)",
+            "stability verdict",
+            "LTI loops: closed-loop eigenvalues; adaptive loops: the growth rate of "
+            f"|y − y_m| fitted over the second half of each hold (unstable above "
+            f"{vd.GROWTH_RATE_PER_S:.3g} 1/s = ×{math.exp(vd.GROWTH_RATE_PER_S):.3g} per s on the "
+            f"last hold, above {vd.FLOOR_PCT:g} %); envelope ±{vd.ENVELOPE_PCT:g} % of design",
+            "ours (docs/theory.md, Stability verdict)",
         ),
     ]
 
@@ -420,34 +427,49 @@ def design_table(s: Study) -> list[str]:
 
 def stability_section(s: Study) -> list[str]:
     L = ["## Stability of every run", ""]
-    bad = [r for r in s.runs if r.unstable_at is not None and r.plant == "linear"]
-    n = sum(r.plant == "linear" for r in s.runs)
-    if not bad:
-        L.append(
-            f"All {n} runs are stable: no error left the envelope and none grew over the "
-            "last hold (bomac.metrics.stability; thresholds under Parameters)."
-        )
-        return L + [""]
+    linear = [r for r in s.runs if r.plant == "linear"]
+    n = len(linear)
+    counts = {w: sum(r.verdict == w for r in linear) for w in vd.VERDICTS}
     L += [
-        f"**{len(bad)} of {n} runs are unstable.** Their indices are computed over the "
-        "whole record as for any run (NaN where the run diverged and stopped), but they "
-        "measure a loop that lost control; the comparison figures draw them clipped to "
-        "the stable runs' axes and mark when they went unstable.",
+        f"Of {n} runs: " + ", ".join(f"{counts[w]} {w}" for w in vd.VERDICTS) + ". The verdict "
+        "(docs/theory.md, Stability verdict): an LTI loop (fixed gains, the baselines) is "
+        "unstable if a closed-loop eigenvalue has a positive real part; an adaptive loop is "
+        "unstable if the exponential growth rate of |y − y_m| fitted over the second half "
+        "of the last hold is above the threshold, or its error is outside the envelope at "
+        "the end; 'recovered' left the envelope (or grew over a hold) and came back. "
+        "Indices of unstable runs are computed over the whole record as for any run (NaN "
+        "where the run diverged and stopped); the comparison figures draw them clipped to "
+        "the stable runs' axes.",
         "",
     ]
+    shown = [r for r in linear if r.verdict != "stable"]
+    if not shown:
+        return L + [""]
     L += md_table(
-        ["condition", "scenario", "controller", "unstable from t (s)", "why"],
+        [
+            "condition",
+            "scenario",
+            "controller",
+            "verdict",
+            "growth (1/s)",
+            "eig. Re (1/s)",
+            "from t (s)",
+            "why",
+        ],
         [
             [
                 r.condition,
                 r.scenario,
                 plot.display_name(r.controller),
-                f"{r.unstable_at:.4g}",
+                r.verdict if r.verdict == "recovered" else f"**{r.verdict}**",
+                num(r.growth_rate, ".3g"),
+                num(r.spectral_abscissa, ".3g"),
+                "" if r.unstable_at is None else f"{r.unstable_at:.4g}",
                 (r.message if r.diverged_at is not None else r.unstable_reason)
                 .replace("|", "\\|")
                 .replace("\n", " "),
             ]
-            for r in bad
+            for r in shown
         ],
     )
     return L + [""]
@@ -625,10 +647,12 @@ def all_indices(s: Study) -> list[str]:
         run = run_of.get((r["condition"], r["scenario"], r["controller"]))
         verdict = (
             "stable"
-            if run is None or run.unstable_at is None
+            if run is None
             else f"diverged at {run.diverged_at:.4g} s"
             if run.diverged_at is not None
             else f"unstable from {run.unstable_at:.4g} s"
+            if run.unstable_at is not None
+            else run.verdict
         )
         body.append(
             [
