@@ -29,6 +29,7 @@ MODULES = [
     "bomac.engine_protection",
     "bomac.protection",
     "bomac.plot_engine",
+    "bomac.equality",
     "bomac.errors",
     "bomac.files",
     "bomac.interop",

@@ -6,12 +6,13 @@ plant (:class:`bomac.signals.Signals`); a case only reads them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
 from .controllers import Controller
+from .equality import values_equal
 from .plant import ActuatedPlant
 from .signals import Signals
 
@@ -76,6 +77,19 @@ class Case:
     def __post_init__(self) -> None:
         if not self.condition:
             self.condition = self.name
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when of the same class with equal fields: plant and
+        controller by their contents, t, r and x0 by value (NaN-aware;
+        :mod:`bomac.equality`). A case's fields can be reassigned, so cases
+        are unhashable."""
+        if not isinstance(other, Case):
+            return NotImplemented
+        return type(self) is type(other) and all(
+            values_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
     @property
     def outputs(self) -> Signals:

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import _core
 from .design import Design, check_model, design, frozen_copy, lyapunov, matching_gains
+from .equality import content_hash, values_equal
 from .errors import invalid
 from .validation import (
     LruCache,
@@ -225,6 +226,23 @@ class Controller:
         state = self.__dict__.copy()
         state["_core_cache"] = None
         return state
+
+    def _contents(self) -> dict[str, Any]:
+        """What equality and the hash compare: the validated, read-only
+        parameters (not the arguments as given, which the caller may change)."""
+        return {k: v for k, v in vars(self).items() if k not in ("_params", "_core_cache")}
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when of the same class with equal validated parameters
+        (NaN-aware, :mod:`bomac.equality`): the same law, whether a rate was
+        given as s or as s·I; arguments a class ignores are not compared."""
+        if not isinstance(other, Controller):
+            return NotImplemented
+        return type(self) is type(other) and values_equal(self._contents(), other._contents())
+
+    def __hash__(self) -> int:
+        # Immutable (read-only validated copies): a hash of the contents.
+        return content_hash((type(self).__qualname__, self._contents()))
 
     def __getattr__(self, name: str) -> Any:
         params = self.__dict__.get("_params", {})

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .equality import content_hash, values_equal
 from .errors import invalid
 from .signals import Signals
 from .validation import as_array, as_int, as_matrix, as_positive, require_hurwitz
@@ -212,6 +213,25 @@ class ActuatedPlant(abc.ABC):
         state = self.__dict__.copy()
         state["_core_cache"] = None
         return state
+
+    def _contents(self) -> tuple[dict[str, Any], Any]:
+        """What equality and the hash compare: the constructor arguments (the
+        validated, read-only copies) and the limit protection."""
+        return self.params(), self.protection
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when of the same class with equal constructor arguments and
+        protection, arrays by value (NaN-aware), functions (a
+        :class:`~bomac.FunctionPlant`'s f and h) by identity
+        (:mod:`bomac.equality`)."""
+        if not isinstance(other, ActuatedPlant):
+            return NotImplemented
+        return type(self) is type(other) and values_equal(self._contents(), other._contents())
+
+    def __hash__(self) -> int:
+        # A plant is immutable (read-only validated arrays, replace() for a
+        # changed copy): its hash is of its contents, consistent with ==.
+        return content_hash((type(self).__qualname__, self._contents()))
 
 
 class Plant(ActuatedPlant):

@@ -444,7 +444,7 @@ def mission(
     return t, r
 
 
-@dataclass(kw_only=True, repr=False)
+@dataclass(kw_only=True, repr=False, eq=False)  # Case's value equality
 class TurbofanCase(Case):
     """A ready-to-run turbofan case: a :class:`~bomac.Case` with a flight
     condition and a scenario.

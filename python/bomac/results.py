@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .equality import values_equal
 from .errors import InvalidInputError, invalid
 from .signals import NORMALISED, Signals
 
@@ -126,6 +127,19 @@ class SimulationResult:
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every array, name and ``meta`` entry is (NaN-aware:
+        NaN equals NaN at the same place; :mod:`bomac.equality`), so a saved
+        result equals its loaded copy. Results can change in place, so they
+        are unhashable."""
+        if not isinstance(other, SimulationResult):
+            return NotImplemented
+        return type(self) is type(other) and all(
+            values_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
         n, m, q = self.x.shape[1], self.u.shape[1], self.r.shape[1]

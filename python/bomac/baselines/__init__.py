@@ -12,7 +12,7 @@ Both are designed on the *nominal* plant ẋ = A x + B u with a *fast* actuator
 The optional packages are imported only inside those functions; a missing one
 raises :class:`MissingDependencyError` (an ImportError) saying what to install:
 ``pip install 'bomac[baselines]'``.  This subpackage depends on numpy (and
-scipy for μ) and on ``bomac``'s errors and validation only; the designs on
+scipy for μ) and on ``bomac``'s errors, validation and equality only; the designs on
 the paper's turbofan are in :mod:`bomac.turbofan_baselines`, above it.
 
 Examples

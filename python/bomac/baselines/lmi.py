@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from ..equality import values_equal
 from ..errors import InvalidInputError, invalid
 from ..validation import as_matrix, as_positive, as_real
 from ._deps import require
@@ -375,6 +376,15 @@ class GainScheduled:
     K_i: np.ndarray  # (k, m, n)
     designs: dict = field(default_factory=dict)  # name -> LtiController
     name: str = "lmi-ogsc"
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every design point and its gains are (NaN-aware,
+        :mod:`bomac.equality`); unhashable, as its fields can be reassigned."""
+        if not isinstance(other, GainScheduled):
+            return NotImplemented
+        return type(self) is type(other) and values_equal(vars(self), vars(other))
+
+    __hash__ = None  # type: ignore[assignment]
 
     def gains(self, value: float) -> tuple[np.ndarray, np.ndarray]:
         """(K_x, K_i) at the scheduling value (piecewise linear, clamped)."""

@@ -7,8 +7,8 @@ Both of the paper's baselines (the LMI gain-scheduled state feedback and the
     v   = C_c x_c + D_c [r; x]
 
 ``r`` (q) is the command, ``x`` (n) the measured plant state and ``v`` (m) the
-actuator command.  This module depends on numpy and on bomac's errors and
-validation only.
+actuator command.  This module depends on numpy and on bomac's errors,
+validation and equality only.
 
 Examples
 --------
@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from ..equality import values_equal
 from ..errors import InvalidInputError, invalid
 from ..validation import as_matrix, as_positive
 
@@ -114,6 +115,16 @@ class LtiController:
         for nm in ("A_c", "B_c", "C_c"):
             if not np.all(np.isfinite(getattr(self, nm))):
                 raise invalid(nm, "must be finite (has NaN or inf)")
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when the matrices, name and design details are (NaN-aware,
+        :mod:`bomac.equality`); its fields can be reassigned, so it is
+        unhashable."""
+        if not isinstance(other, LtiController):
+            return NotImplemented
+        return type(self) is type(other) and values_equal(vars(self), vars(other))
+
+    __hash__ = None  # type: ignore[assignment]
 
     # ---- sizes ---------------------------------------------------------
     @property
