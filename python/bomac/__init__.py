@@ -21,6 +21,7 @@ from .errors import InvalidInputError, MatchingWarning, MissingDependencyError, 
 from .monte_carlo import monte_carlo
 from .nonlinear import FunctionPlant, Linearization, linearize
 from .plant import Plant
+from .premises import DesignCheck, DesignWarning, check_design
 from .realtime import ClosedLoop, RealTimeController
 from .refmodel import reference_model
 from .results import SimulationResult, load_result
@@ -38,6 +39,9 @@ __all__ = [
     "suggest_dt",
     "Bomac",
     "Case",
+    "check_design",
+    "DesignCheck",
+    "DesignWarning",
     "casefile",
     "commands",
     "engine",

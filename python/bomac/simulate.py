@@ -11,6 +11,7 @@ from . import _core
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .plant import ActuatedPlant
+from .premises import warn_if_violated
 from .results import SimulationResult
 from .validation import as_array, as_int, as_positive, as_vector
 
@@ -138,6 +139,7 @@ def simulate(
     (2.0, (2001, 2, 2))
     """
     n, m, q = _check_pair(plant, controller)
+    warn_if_violated(plant, controller)
     dt = as_positive("dt", dt)
     if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
