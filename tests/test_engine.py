@@ -57,3 +57,74 @@ def test_the_working_line_trims_hold():
             engine.EnginePlant(
                 mach, alt, N_f=nf * engine.DESIGN_N_F, A_8=t["A_8"] / t["A_8_design"]
             )
+
+
+# ------------------------------------------------------- linearize at (x0, u0)
+def test_linearize_the_engine_at_its_trim_given_as_zeros():
+    plant = engine.EnginePlant(mach=0.5, altitude_m=5000.0)
+    lin = bomac.linearize(plant, x0=[0.0, 0.0], u0=[0.0, 0.0])
+    ref = bomac.linearize(plant)
+    assert (lin.A == ref.A).all() and (lin.B == ref.B).all()
+
+
+def test_linearize_the_engine_at_a_steady_state_off_its_trim():
+    import numpy as np
+
+    plant = engine.EnginePlant()
+    u0 = np.array([-0.2, 0.02])  # less fuel, the nozzle opened a little
+    x0 = plant.steady_state(u0)
+    assert x0[0] < -0.02 and x0[1] < -0.02  # both spools slower
+    lin = bomac.linearize(plant, x0=x0, u0=u0)
+    assert np.array_equal(lin.x0, x0) and np.array_equal(lin.u0, u0)
+    assert not np.allclose(lin.A, bomac.linearize(plant).A, rtol=1e-2)
+    # An independent check, in this plant's units: along the steady states
+    # A·dx + B·du = 0, so dx/du = −A⁻¹B, here by central differences of steady_state.
+    h = 1e-4
+    slope = np.column_stack(
+        [(plant.steady_state(u0 + h * e) - plant.steady_state(u0 - h * e)) / (2 * h)
+         for e in np.eye(2)]
+    )  # fmt: skip
+    np.testing.assert_allclose(slope, -np.linalg.solve(lin.A, lin.B), rtol=2e-3, atol=1e-5)
+
+
+def test_linearize_the_engine_off_its_steady_states_needs_the_core_derivative(monkeypatch):
+    monkeypatch.delattr(bomac._core, "engine_derivative", raising=False)
+    plant = engine.EnginePlant()
+    with pytest.raises(bomac.InvalidInputError, match=r"^x0: .*engine_derivative\(mach, alt"):
+        bomac.linearize(plant, x0=[0.01, 0.0], u0=[0.0, 0.0])
+
+
+def test_linearize_the_engine_off_its_steady_states_differentiates_the_core_derivative(
+    monkeypatch,
+):
+    import numpy as np
+
+    plant = engine.EnginePlant(mach=0.5, altitude_m=5000.0, health=engine.DEGRADED)
+    A, B = plant.linearization()
+    calls = []
+
+    def derivative(mach, altitude_m, x, u, n_f, w_f, a8, health):  # the core's signature
+        calls.append((mach, altitude_m, n_f, w_f, a8, health))
+        return A @ x + B @ u + np.array([x[0] ** 2, x[0] * u[1]])
+
+    monkeypatch.setattr(bomac._core, "engine_derivative", derivative, raising=False)
+    x0, u0 = np.array([0.03, -0.01]), np.array([0.05, 0.02])
+    lin = bomac.linearize(plant, x0=x0, u0=u0)
+    np.testing.assert_allclose(lin.A, A + [[2 * x0[0], 0.0], [u0[1], 0.0]], atol=1e-8)
+    np.testing.assert_allclose(lin.B, B + [[0.0, 0.0], [0.0, x0[0]]], atol=1e-8)
+    np.testing.assert_allclose(lin.C, np.eye(2), atol=1e-12)
+    assert set(calls) == {(0.5, 5000.0, engine.DESIGN_N_F, None, 1.0, (0.97, 0.97, 0.97, 0.97))}
+
+
+@pytest.mark.skipif(
+    not hasattr(bomac._core, "engine_derivative"), reason="the core has no engine_derivative yet"
+)
+def test_the_core_derivative_agrees_with_the_linearisation_at_steady_states():
+    import numpy as np
+
+    plant = engine.EnginePlant()
+    np.testing.assert_allclose(plant.derivative(0.0, [0.0, 0.0], [0.0, 0.0]), 0.0, atol=1e-9)
+    near = bomac.linearize(plant, x0=[1e-7, 0.0], u0=[0.0, 0.0])  # not a steady state
+    ref = bomac.linearize(plant)
+    np.testing.assert_allclose(near.A, ref.A, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(near.B, ref.B, rtol=1e-4, atol=1e-6)

@@ -22,10 +22,11 @@ from .errors import invalid
 from .plant import ActuatedPlant
 from .signals import Signals
 from .turbofan_units import SIGNALS
-from .validation import as_array, as_positive
+from .validation import as_array, as_positive, as_vector
 
 __all__ = [
     "EnginePlant",
+    "ENGINE_DERIVATIVE",
     "default_protection",
     "ON_LIMIT",
     "trim",
@@ -171,6 +172,16 @@ def engine_signals(point: Mapping[str, float]) -> tuple[Signals, Signals]:
     return outputs, inputs
 
 
+#: The core function :meth:`EnginePlant.derivative` calls (its arguments as
+#: those of ``engine_linearize``, then the state and input): ẋ (2,) in
+#: normalised units at (x, u), the gas path solved there as the
+#: linearisation's perturbed evaluations are (tight Newton, limits flagged).
+ENGINE_DERIVATIVE = (
+    "engine_derivative(mach, altitude_m, x, u, n_f=None, w_f=None, a8=1.0, "
+    "health=(1.0, 1.0, 1.0, 1.0)) -> ndarray (2,)"
+)
+
+
 class EnginePlant(ActuatedPlant):
     """The nonlinear turbofan behind the slow actuator (2), in normalised units
     about its own trim.
@@ -294,19 +305,90 @@ class EnginePlant(ActuatedPlant):
         """The steady state this plant is linearised about (x = 0, u = 0)."""
         return trim(self.mach, self.altitude_m, self.N_f, self.W_f, self.A_8, self.health)
 
-    def linearization(self, delta: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) at the trim in the paper's normalised units (central
-        differences of step ``delta`` with the gas path re-solved)."""
+    def linearization(self, delta: float = 1e-4, u0: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) in the paper's normalised units (central differences of step
+        ``delta`` with the gas path re-solved) at the trim, or with ``u0`` at
+        the steady state the engine holds at input ``u0``
+        (:meth:`steady_state`).
+
+        The normalised units about another trim differ from this plant's by
+        an offset only (the scales are the design point's), so the matrices
+        there are this plant's at (x, u) = (steady_state(u0), u0).
+        """
+        delta = as_positive("delta", delta)
+        n_f, w_f, a8 = self.N_f, self.W_f, self.A_8
+        if u0 is not None:
+            n_f, w_f, a8 = None, *self._physical_input(u0)
         A, B = _core.engine_linearize(
+            self.mach, self.altitude_m, n_f, w_f, a8, _health(self.health), delta
+        )
+        return np.asarray(A), np.asarray(B)
+
+    def _physical_input(self, u: Any) -> tuple[float, float]:
+        """(W_f kg/s, A₈/A₈d) of a normalised input u (physical = trim + scale·u)."""
+        ua = as_vector("u0", u, 2)
+        w_f, a8 = (float(v) for v in self.inputs.to_physical(ua[None, :])[0])
+        return w_f, a8 / float(self.inputs.scale[1])  # the A₈ scale is A₈d
+
+    def steady_state(self, u0: Any) -> np.ndarray:
+        """The state x (normalised, about this plant's trim) the engine holds
+        in steady state at the actuator output ``u0``: its trim at that fuel
+        flow and nozzle area.
+
+        Raises
+        ------
+        InvalidInputError
+            The engine has no steady state at ``u0``.
+
+        Examples
+        --------
+        >>> import bomac
+        >>> p = bomac.engine.EnginePlant()
+        >>> [round(float(v), 12) for v in p.steady_state([0.0, 0.0])]
+        [0.0, 0.0]
+        """
+        w_f, a8 = self._physical_input(u0)
+        point = trim(self.mach, self.altitude_m, None, w_f, a8, self.health)
+        speeds = np.array([point["N_f"], point["N_c"]])
+        return np.asarray(self.outputs.to_normalised(speeds[None, :])[0], dtype=float)
+
+    def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:
+        """ẋ of the engine at state ``x`` and actuator output ``u`` (normalised
+        deviations from its trim), the gas path solved there; ``t`` is unused
+        (the engine is autonomous). :func:`bomac.linearize` differentiates it
+        away from the trim.
+
+        Raises
+        ------
+        InvalidInputError
+            The gas path cannot be solved at (x, u), or the core lacks
+            ``engine_derivative`` (see :data:`ENGINE_DERIVATIVE`).
+        """
+        xa, ua = as_vector("x", x, 2), as_vector("u", u, 2)
+        fn = getattr(_core, "engine_derivative", None)
+        if fn is None:
+            raise invalid(
+                "x0",
+                "the engine's derivative away from a steady state needs the core function "
+                f"{ENGINE_DERIVATIVE}, which this build of bomac._core does not have; "
+                "bomac.linearize linearises the engine at any steady state: "
+                "x0 = plant.steady_state(u0) (the trim: x0 = u0 = 0)",
+            )
+        dx = fn(
             self.mach,
             self.altitude_m,
+            np.ascontiguousarray(xa),
+            np.ascontiguousarray(ua),
             self.N_f,
             self.W_f,
             self.A_8,
             _health(self.health),
-            as_positive("delta", delta),
         )
-        return np.asarray(A), np.asarray(B)
+        return np.asarray(dx, dtype=float)
+
+    def output(self, x: Any, u: Any) -> np.ndarray:
+        """The tracked outputs, y = x."""
+        return np.array(as_vector("x", x, 2), dtype=float)
 
     def __repr__(self) -> str:
         worn = "" if self.health == HEALTHY else ", degraded"

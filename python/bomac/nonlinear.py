@@ -182,23 +182,29 @@ class Linearization:
 
 
 def linearize(
-    plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0, step: float = 1e-6
+    plant: Any, x0: Any = None, u0: Any = None, *, t: float = 0.0, step: float | None = None
 ) -> Linearization:
     """A, B, C, D of a plant about (x0, u0) by central differences.
 
     Parameters
     ----------
-    plant : FunctionPlant, Plant or any object with ``n``, ``m``,
+    plant : Plant, FunctionPlant, EnginePlant or any object with ``n``, ``m``,
         ``derivative(t, x, u)`` and ``output(x, u)``
-        For a :class:`Plant` the exact matrices are returned.
+        For a :class:`Plant` the exact matrices are returned. For an
+        :class:`~bomac.engine.EnginePlant` at its trim (x0 and u0 omitted or
+        zero) the core differentiates with the gas path re-solved at every
+        perturbation; elsewhere its :meth:`~bomac.engine.EnginePlant.derivative`
+        is differentiated here.
     x0, u0 : array_like, optional
         The operating point (default 0, i.e. trim in normalised units).
     t : float
         Time at which f is evaluated.
-    step : float
+    step : float, optional
         Relative perturbation; each entry j is moved by ``±step·max(1, |x0_j|)``.
         Central differences have error O(step²)·f''' and round-off
-        O(eps_mach/step), balanced near 1e-5…1e-6 for smooth models.
+        O(eps_mach/step), balanced near 1e-5…1e-6 for smooth models: default
+        1e-6, and for the engine the 1e-4 of its own linearisation (its gas
+        path is solved to a tolerance, not to round-off).
 
     Returns
     -------
@@ -215,14 +221,19 @@ def linearize(
     """
     if isinstance(plant, Plant):
         return _linear_exact(plant)
-    if hasattr(plant, "linearization") and x0 is None and u0 is None:
-        # The engine: differences taken in Rust with the gas path re-solved at
-        # every perturbation (its trim is x = 0, u = 0).
-        A, B = plant.linearization()
-        q, m = plant.q, plant.m
-        return Linearization(
-            A, B, np.eye(q, plant.n), np.zeros((q, m)), np.zeros(plant.n), np.zeros(m)
-        )
+    engine = hasattr(plant, "linearization")
+    if engine:
+        at_steady = _engine_steady_point(plant, x0, u0)
+        if at_steady is not None:
+            # The engine at a steady state: differences taken in Rust with the
+            # gas path re-solved at every perturbation.
+            x0a, u0a = at_steady
+            delta = ENGINE_STEP if step is None else step
+            A, B = plant.linearization(delta, u0=None if not np.any(u0a) else u0a)
+            q, m = plant.q, plant.m
+            return Linearization(A, B, np.eye(q, plant.n), np.zeros((q, m)), x0a, u0a)
+    if step is None:
+        step = ENGINE_STEP if engine else DEFAULT_STEP
     for attr in ("n", "m", "derivative", "output"):
         if not hasattr(plant, attr):
             raise invalid(
@@ -239,6 +250,33 @@ def linearize(
     A, C = _jacobians(f, h, x0a, u0a, step, wrt="x")
     B, D = _jacobians(f, h, x0a, u0a, step, wrt="u")
     return Linearization(A, B, C, D, x0a, u0a)
+
+
+#: Default relative step of :func:`linearize`'s central differences.
+DEFAULT_STEP = 1e-6
+
+#: The engine's: the normalised perturbation of its own linearisation in the core.
+ENGINE_STEP = 1e-4
+
+
+#: How close (normalised) x0 must be to the engine's steady state at u0 for
+#: :func:`linearize` to linearise there, at the steady state.
+STEADY_TOL = 1e-6
+
+
+def _engine_steady_point(plant: Any, x0: Any, u0: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """(x0, u0) if it is a steady state of the engine (the trim, or x0 within
+    :data:`STEADY_TOL` of what the engine holds at u0), else None."""
+    n, m = int(plant.n), int(plant.m)
+    x0a = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+    u0a = np.zeros(m) if u0 is None else as_vector("u0", u0, m)
+    if not np.any(u0a):
+        return (x0a, u0a) if not np.any(x0a) else None
+    try:
+        held = plant.steady_state(u0a)
+    except ValueError:  # no steady state at u0
+        return None
+    return (x0a, u0a) if np.max(np.abs(held - x0a)) <= STEADY_TOL else None
 
 
 def _jacobians(
