@@ -52,7 +52,7 @@ def main() -> None:
     if what == "sweep":
         res = sweep_case(case, grid={"controller.gamma": np.linspace(0.0, 0.02, n)})
     else:
-        res = bomac.monte_carlo(case, n=n, seed=1, progress=False)
+        res = bomac.monte_carlo(case, n=n, seed=1, progress=False, **bomac.presets.TURBOFAN_DRAW)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"{peak:.1f} {before:.1f} {result_bytes(res) / 2**20:.1f}")
 

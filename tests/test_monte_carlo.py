@@ -33,14 +33,14 @@ def test_monte_carlo_is_reproducible_and_seed_dependent(case):
     assert np.all((a.params["plant.eps"] >= 0.05) & (a.params["plant.eps"] <= 0.1))
 
 
-def draws_by_hand(case, n, seed, omega_bound=0.3):
-    """monte_carlo's documented draws, made here one by one: scale, then Ω*
-    (redrawn until Hurwitz), then ε, per draw."""
+def draws_by_hand(case, n, seed, omega_bound=0.3, scale_range=(0.5, 1.0)):
+    """monte_carlo's documented draws, made here one by one: the scale (with a
+    scale_range), then Ω* (redrawn until Hurwitz), then ε, per draw."""
     rng = np.random.default_rng(seed)
     base = case.plant
     draws, scales = [], []
     for _ in range(n):
-        s = rng.uniform(0.5, 1.0)
+        s = 1.0 if scale_range is None else rng.uniform(*scale_range)
         A, B = s * base.A, s * base.B
         size = omega_bound * np.linalg.norm(np.linalg.pinv(B) @ A, 2)
         while True:
@@ -54,7 +54,9 @@ def draws_by_hand(case, n, seed, omega_bound=0.3):
 
 
 def test_monte_carlo_runs_the_documented_draws(case):
-    mc = bomac.monte_carlo(case, n=5, seed=11, chunk_size=2, progress=False)
+    mc = bomac.monte_carlo(
+        case, n=5, seed=11, chunk_size=2, progress=False, **bomac.presets.TURBOFAN_DRAW
+    )
     draws, scales = draws_by_hand(case, 5, 11)
     for name in draws[0]:
         np.testing.assert_array_equal(mc.params[name], [d[name] for d in draws])
@@ -101,3 +103,51 @@ def test_a_monte_carlo_result_pickles_with_its_draws(case):
     np.testing.assert_array_equal(back.params["plant.Omega"], mc.params["plant.Omega"])
     assert np.array_equal(back.metrics["MAE"], mc.metrics["MAE"], equal_nan=True)
     assert back.cases[5]["plant.eps"] == mc.cases[5]["plant.eps"]
+
+
+# ---------------------------------------------------------------- the defaults
+A4 = np.array([[-1.0, 0.5, 0, 0], [0, -2.0, 0.3, 0], [0, 0, -1.5, 0.4], [0.1, 0, 0, -3.0]])
+B4 = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
+C4 = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+
+
+@pytest.fixture(scope="module")
+def tank():
+    """A 4-state, 2-input, 2-output plant of the tests' own under fixed gains."""
+    Am, Bm = bomac.reference_model(A4, B4, C4, poles=[-3.0, -4.0, -5.0, -6.0])
+    plant = bomac.Plant(A=A4, B=B4, M=-20.0, eps=0.2, C=C4)
+    t, r = bomac.commands.step(dt=0.01, t_end=3.0, t_step=0.2, amplitude=[0.1, -0.05])
+    ctrl = bomac.Fixed(A=A4, B=B4, Am=Am, Bm=Bm)
+    return bomac.Case(plant=plant, controller=ctrl, dt=0.01, t=t, r=r, name="tank")
+
+
+def test_by_default_a_plant_is_not_scaled_only_its_uncertainty_and_actuator_drawn(tank):
+    mc = bomac.monte_carlo(tank, n=8, seed=4, progress=False)
+    # No flight-condition scale: A and B are the plant's own in every draw.
+    assert all(np.array_equal(A, A4) for A in mc.params["plant.A"])
+    assert all(np.array_equal(B, B4) for B in mc.params["plant.B"])
+    np.testing.assert_array_equal(mc.params["scale"], np.ones(8))
+    # The documented Ω* and ε draws, from the same generator without a scale.
+    draws, _ = draws_by_hand(tank, 8, 4, scale_range=None)
+    for name in ("plant.Omega", "plant.eps"):
+        np.testing.assert_array_equal(mc.params[name], [d[name] for d in draws])
+    assert not mc.diverged.any()
+
+
+def test_a_scale_is_drawn_only_when_stated(tank):
+    mc = bomac.monte_carlo(tank, n=6, seed=4, progress=False, scale_range=(0.8, 1.0))
+    draws, scales = draws_by_hand(tank, 6, 4, scale_range=(0.8, 1.0))
+    np.testing.assert_array_equal(mc.params["scale"], scales)
+    np.testing.assert_array_equal(mc.params["plant.A"], [d["plant.A"] for d in draws])
+    assert min(scales) < 1.0
+
+
+def test_the_turbofan_draw_is_a_named_read_only_preset(case):
+    draw = bomac.presets.TURBOFAN_DRAW
+    assert draw["scale_range"] == (0.5, 1.0) and draw["omega_bound"] == 0.3
+    with pytest.raises(TypeError):
+        draw["scale_range"] = (1.0, 1.0)
+    # It gives the study the draws it had before the scale became opt-in.
+    mc = bomac.monte_carlo(case, n=4, seed=7, progress=False, **draw)
+    _, scales = draws_by_hand(case, 4, 7)
+    np.testing.assert_array_equal(mc.params["scale"], scales)

@@ -49,9 +49,10 @@ class PlantDraws(LazyCases):
     """Seeded draws of the true plant, (s·A, s·B, Ω*, ε) per draw, made again
     from the generator's state at the start of their block when read.
 
-    Draw i takes its scale s, then Ω* (redrawn until A + BΛΩ*ᵀ is Hurwitz, so
-    a draw uses a varying count of numbers), then ε, from one generator in
-    order; blocks are therefore found by drawing everything once, here.
+    Draw i takes its scale s (only with a ``scale_range``; else s = 1 and no
+    number is drawn), then Ω* (redrawn until A + BΛΩ*ᵀ is Hurwitz, so a draw
+    uses a varying count of numbers), then ε, from one generator in order;
+    blocks are therefore found by drawing everything once, here.
 
     Examples
     --------
@@ -77,7 +78,7 @@ class PlantDraws(LazyCases):
         n: int,
         omega_bound: float,
         eps_range: tuple[float, float],
-        scale_range: tuple[float, float],
+        scale_range: tuple[float, float] | None,
     ):
         self.A, self.B, self.Lambda = base.A, base.B, base.Lambda
         self._n, self._bound = n, omega_bound
@@ -97,7 +98,7 @@ class PlantDraws(LazyCases):
         scales, eps = np.empty(count), np.empty(count)
         omega = np.empty((count, *self.B.shape))
         for i in range(count):
-            s = rng.uniform(*self._scale_range)
+            s = 1.0 if self._scale_range is None else rng.uniform(*self._scale_range)
             omega[i] = _random_omega(rng, s * self.A, s * self.B, self.Lambda, self._bound)
             eps[i] = rng.uniform(*self._eps_range)
             scales[i] = s
@@ -171,7 +172,7 @@ def monte_carlo(
     seed: int,
     omega_bound: float = 0.3,
     eps_range: tuple[float, float] | None = None,
-    scale_range: tuple[float, float] = (0.5, 1.0),
+    scale_range: tuple[float, float] | None = None,
     workers: int | None = None,
     progress: bool = True,
     executor: Any = None,
@@ -179,26 +180,36 @@ def monte_carlo(
 ) -> SweepResult:
     """Monte Carlo robustness study of a case, on top of :func:`sweep`.
 
-    Each draw (seeded, reproducible) changes the true plant only:
+    Each draw (seeded, reproducible) changes the true plant only, relative to
+    the case's own plant, with the uncertainty of the paper's plant model (1)
+    and actuator (2):
 
-    - a flight-condition scale s uniform in ``scale_range`` applied to the
-      case's A and B (corrected-parameter similarity, section IV of the paper);
-    - a matched uncertainty Ω* with entries uniform in ±omega_bound·‖B⁺A‖₂
-      (of the scaled A and B), redrawn until A + BΛΩ*ᵀ is Hurwitz;
-    - an actuator degradation εₜ uniform in ``eps_range`` (default: from half
+    - a matched uncertainty Ω* with entries uniform in ±omega_bound·‖B⁺A‖₂,
+      redrawn until A + BΛΩ*ᵀ is Hurwitz;
+    - an actuator degradation ε uniform in ``eps_range`` (default: from half
       the case's ε to its ε);
+    - only when ``scale_range`` is given, first of all, a scale s uniform in
+      it applied to A and B (s·A, s·B; Ω*'s bound is then of the scaled
+      ones). The paper's turbofan draws the flight-condition similarity s ∈
+      (0.5, 1) of its section IV this way: pass
+      ``**bomac.presets.TURBOFAN_DRAW``. No other plant scales by default.
 
     in that order, from one ``numpy.random.default_rng(seed)``.
 
     Parameters
     ----------
-    case : TurbofanCase or any object with plant, controller, r, dt, design_x
+    case : Case or any object with plant, controller, r, dt, design_x
     n : int
         Number of draws.
     seed : int
         Seed of ``numpy.random.default_rng``.
-    omega_bound, eps_range, scale_range
-        Distributions, as above.
+    omega_bound : float, default 0.3
+        Bound of Ω*'s entries, a fraction of ‖B⁺A‖₂; 0 draws Ω* = 0.
+    eps_range : (low, high), optional
+        Range of the true ε; default (ε/2, ε) of the case's plant. ``(ε, ε)``
+        keeps the actuator.
+    scale_range : (low, high), optional
+        Range of the scale s of A and B; default none (s = 1, nothing drawn).
     workers, progress, executor, **sweep_kw
         Passed to :func:`sweep`.
 
@@ -206,16 +217,30 @@ def monte_carlo(
     -------
     SweepResult
         ``params`` holds ``plant.A``, ``plant.B``, ``plant.Omega``, ``plant.eps``
-        and ``scale`` per draw (each made when first read).
+        and ``scale`` per draw (each made when first read; ``scale`` is 1
+        without a ``scale_range``).
 
     Examples
     --------
-    >>> import bomac
+    Your own plant: the draws are its matched uncertainty and actuator only.
+
+    >>> import numpy as np, bomac
+    >>> A, B = np.array([[-1.0, 0.5], [0.0, -2.0]]), np.array([[1.0], [0.5]])
+    >>> Am, Bm = bomac.reference_model(A, B, [[1.0, 0.0]], poles=[-3.0, -4.0])
+    >>> t, r = bomac.commands.step(dt=0.01, t_end=2.0, t_step=0.1, amplitude=0.1)
+    >>> case = bomac.Case(plant=bomac.Plant(A=A, B=B, M=-20.0, eps=0.1, C=[[1.0, 0.0]]),
+    ...                   controller=bomac.Fixed(A=A, B=B, Am=Am, Bm=Bm), dt=0.01, t=t, r=r)
+    >>> mc = bomac.monte_carlo(case, n=4, seed=1, progress=False)
+    >>> mc.params["scale"].tolist(), bool(np.all(mc.params["plant.A"] == A))
+    ([1.0, 1.0, 1.0, 1.0], True)
+
+    The paper's turbofan, with its flight-condition scale:
+
     >>> case = bomac.presets.turbofan("slc", t_end=0.5)
-    >>> a = bomac.monte_carlo(case, n=4, seed=1, progress=False)
-    >>> b = bomac.monte_carlo(case, n=4, seed=1, progress=False)
-    >>> bool((a.metrics["MAE"] == b.metrics["MAE"]).all())
-    True
+    >>> a = bomac.monte_carlo(case, n=4, seed=1, progress=False, **bomac.presets.TURBOFAN_DRAW)
+    >>> b = bomac.monte_carlo(case, n=4, seed=1, progress=False, **bomac.presets.TURBOFAN_DRAW)
+    >>> bool((a.metrics["MAE"] == b.metrics["MAE"]).all()), bool(a.params["scale"].min() < 1)
+    (True, True)
     """
     n = as_int("n", n, minimum=1)
     seed = as_int("seed", seed, minimum=0)
@@ -224,7 +249,7 @@ def monte_carlo(
     if eps_range is None:
         eps_range = (0.5 * base.eps, base.eps)
     eps_lohi = _positive_range("eps_range", eps_range)
-    scale_lohi = _positive_range("scale_range", scale_range)
+    scale_lohi = None if scale_range is None else _positive_range("scale_range", scale_range)
     draws = PlantDraws(np.random.default_rng(seed), base, n, omega_bound, eps_lohi, scale_lohi)
     sweep_kw.setdefault("scale", getattr(case, "design_x", None))
     sweep_kw.setdefault("output_names", getattr(case, "output_names", None))

@@ -8,7 +8,9 @@ the mission timing, the flight-condition model and the scenarios.
 from __future__ import annotations
 
 import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -47,6 +49,7 @@ __all__ = [
     "IDLE_N_F",
     "MISSION_T_END",
     "uncertainty_omega",
+    "TURBOFAN_DRAW",
 ]
 
 #: Idle power setting (ours): the fan at 70 % of its design speed. The idle
@@ -73,6 +76,16 @@ UNCERTAINTY_SLOWDOWN = 0.4
 
 #: True actuator ε in the degraded-actuator scenario (twice as slow as designed).
 DEGRADED_EPS = 0.05
+
+#: The turbofan's Monte Carlo draws (ours), for :func:`bomac.monte_carlo`:
+#: ``monte_carlo(case, n, seed, **TURBOFAN_DRAW)``. On top of the matched
+#: uncertainty (entries within ±0.3·‖B⁺A‖₂) and the actuator (ε from half
+#: the case's to the case's), each draw scales A and B by a flight-condition
+#: similarity s ∈ (0.5, 1) (section IV's A·s, B·s, :func:`similarity_scale`),
+#: which is this engine's and no other plant's.
+TURBOFAN_DRAW: Mapping[str, Any] = MappingProxyType(
+    {"omega_bound": 0.3, "eps_range": None, "scale_range": (0.5, 1.0)}
+)
 
 
 def uncertainty_omega(
