@@ -212,3 +212,30 @@ def test_bad_input_names_the_argument(call, name):
     with pytest.raises(bomac.InvalidInputError) as info:
         call(case)
     assert str(info.value).startswith(f"{name}:")
+
+
+# ------------------------------------------------------------- rk4_step_bound
+def test_rk4_step_bound_is_the_fastest_mode_of_the_linearised_loop():
+    from bomac.accuracy import RK4_STABILITY_LIMIT, rk4_step_bound
+
+    A = np.array([[-1.0, 0.5], [0.0, -2.0]])
+    B = np.array([[1.0], [0.5]])
+    Am, Bm = bomac.reference_model(A, B, [[1.0, 0.0]], poles=[-3.0, -4.0])
+    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.5, C=[[1.0, 0.0]])
+    for ctrl in (
+        bomac.Fixed(A=A, B=B, Am=Am, Bm=Bm),
+        bomac.Bomac(A=A, B=B, M=-20.0, eps=0.5, Am=Am, Bm=Bm, Q=1.0, W=1.0, Gamma_x=1.0,
+                    Gamma_r=1.0, Gamma_Omega=1.0, Gamma_Lambda=1.0, gamma=0.0, kappa=0.0),
+    ):  # fmt: skip
+        K_x = ctrl.K_x if isinstance(ctrl, bomac.Fixed) else ctrl.design.K_x
+        E = -10.0 * np.eye(1)  # εM
+        loop = np.block([[A, B], [-E @ K_x, E]])
+        rho = max(np.abs(np.linalg.eigvals(loop)).max(), np.abs(np.linalg.eigvals(Am)).max())
+        bound, rate = rk4_step_bound(plant, ctrl)
+        assert rate == pytest.approx(rho, rel=1e-12)
+        assert bound == pytest.approx(RK4_STABILITY_LIMIT / rho, rel=1e-12)
+    # A nonlinear plant: its linearisation at x = 0, u = 0.
+    f = lambda t, x, u: np.array([-50.0 * x[0] - x[0] ** 3 + u[0]])  # noqa: E731
+    nl = bomac.FunctionPlant(f, n=1, m=1, M=-1.0, eps=1.0)
+    bound, rate = rk4_step_bound(nl, bomac.Fixed(A=[[-50.0]], B=[[1.0]], Am=[[-50.0]], Bm=[[50.0]]))
+    assert rate == pytest.approx(50.0, rel=1e-6)

@@ -63,6 +63,33 @@ def as_command(r: Any, q: int) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
+#: A run that diverges within its first max(EARLY_STEPS, EARLY_FRACTION·N)
+#: steps at a dt above RK4's bound for the loop is told dt may be the cause.
+EARLY_STEPS = 50
+EARLY_FRACTION = 0.01
+
+
+def _dt_hint(plant: Any, controller: Any, dt: float, step: int, r: np.ndarray) -> str:
+    """The hint "dt = … may be too large …" for a run that diverged early at
+    a step above :func:`bomac.accuracy.rk4_step_bound`, else ""."""
+    steps = r.shape[0] - 1
+    if step > max(EARLY_STEPS, EARLY_FRACTION * steps):
+        return ""
+    try:
+        from .accuracy import rk4_step_bound
+
+        bound, rate = rk4_step_bound(plant, controller)
+    except Exception:  # noqa: BLE001 - a hint only: never hide the divergence itself
+        return ""
+    if not dt > bound:
+        return ""
+    return (
+        f"; dt = {dt:g} s may be too large for this plant (its fastest linear mode, "
+        f"{rate:.3g} 1/s, needs dt < {bound:.3g} s for RK4 to be stable; "
+        "bomac.suggest_dt(plant, controller, r, dt, tol=...) finds a step for an accuracy)"
+    )
+
+
 def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
     if not isinstance(plant, ActuatedPlant):
         raise invalid(
@@ -197,7 +224,7 @@ def simulate(
         # The partial result says it stopped, and when and why, wherever it
         # goes next (plots mark the stop; saved files keep it).
         result.meta.update(diverged_at=float(t), diverged_step=int(step), diverged_reason=message)
-        err = SimulationDiverged(message)
+        err = SimulationDiverged(message + _dt_hint(plant, controller, dt, int(step), r_arr))
         err.t, err.step, err.result = t, step, result
         raise err
     return result
