@@ -91,3 +91,27 @@ def test_a_divergence_is_one_error_line_not_a_traceback(capsys):
     err = capsys.readouterr().err
     assert err.startswith("bomac: error: simulation diverged") and "Traceback" not in err
     assert err.count("\n") == 1
+
+
+# ---------------------------------------------------------------- caps before work
+def test_an_endless_case_file_is_refused_after_the_size_cap(capsys):
+    # /dev/zero used to be read until memory ran out.
+    assert main(["run", "--config", "/dev/zero"]) == 2
+    assert "case file is larger than 4 MiB" in capsys.readouterr().err
+
+
+def test_a_key_of_thousands_of_parts_is_refused_before_parsing(tmp_path, capsys):
+    # tomllib's time grows as the square of a key's parts: 20,000 took 22 s.
+    path = tmp_path / "deep.toml"
+    path.write_text("a" + ".a" * 20000 + " = 1\n")
+    assert main(["run", "--config", str(path)]) == 2
+    assert "deep.toml:1: a key has 20001 dotted parts, more than 16" in capsys.readouterr().err
+
+
+def test_a_grid_axis_or_product_too_large_is_refused_before_allocating(capsys):
+    with pytest.raises(SystemExit):  # argparse: 10⁹ points used to allocate 7.45 GiB
+        main(["sweep", "--grid", "controller.gamma=0:1:1000000000"])
+    assert "NUM must be in 1..1000000" in capsys.readouterr().err
+    big = ["--grid", "controller.gamma=0:1:10000", "--grid", "controller.kappa=0:1:10000"]
+    assert main(["sweep", *big, "--no-progress"]) == 2
+    assert "makes 100000000 cases, more than 10000000" in capsys.readouterr().err

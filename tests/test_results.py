@@ -197,3 +197,12 @@ def test_monte_carlo_summary_gives_percentiles():
     assert s["MAE"]["N_f"]["p0"] == mae.min() and s["MAE"]["N_f"]["p100"] == mae.max()
     assert s["MAE"]["N_f"]["p50"] == pytest.approx(np.median(mae), rel=1e-12)
     assert s["cases"] == 6
+
+
+def test_a_failed_save_names_the_target_not_its_temporary_file(tmp_path):
+    res = bomac.presets.turbofan("slc", t_end=0.01).simulate()
+    target = tmp_path / "missing-dir" / "run.npz"
+    with pytest.raises(FileNotFoundError) as info:
+        res.save(target)
+    assert info.value.filename == str(target) and f"cannot save {target}" in str(info.value)
+    assert ".tmp" not in str(info.value)

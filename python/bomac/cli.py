@@ -255,9 +255,16 @@ def _parse_range(text: str) -> tuple[str, np.ndarray]:
         raise argparse.ArgumentTypeError(
             f"START, STOP must be numbers and NUM an integer: {text!r}"
         ) from None
-    if num < 1:
-        raise argparse.ArgumentTypeError(f"NUM must be >= 1: {text!r}")
+    if num < 1 or num > MAX_GRID_POINTS:
+        raise argparse.ArgumentTypeError(f"NUM must be in 1..{MAX_GRID_POINTS}: {text!r}")
     return name.strip(), np.linspace(start, stop, num)
+
+
+#: The most points one --grid axis may have, and the most cases a grid may
+#: make (checked before anything is allocated: 10⁷ cases of a sweep hold
+#: about 2 GB of indices).
+MAX_GRID_POINTS = 10**6
+MAX_GRID_CASES = 10**7
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -274,6 +281,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             ("controller.kappa", np.linspace(0.0005, 0.02, 20)),
         ]
     )
+    cases = int(np.prod([len(v) for v in grid.values()], dtype=object))
+    if cases > MAX_GRID_CASES:
+        from .errors import invalid
+
+        raise invalid("--grid", f"makes {cases} cases, more than {MAX_GRID_CASES}")
     res = sweep(
         case.plant,
         case.controller,

@@ -256,15 +256,29 @@ class SimulationResult:
         )
         arrays["header"] = np.array(json.dumps(header))
         directory = target.parent if str(target.parent) else Path(".")
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+        except OSError as exc:
+            raise _named(exc, target) from None
         try:
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, **arrays)  # type: ignore[arg-type]
             os.replace(tmp, target)
+        except OSError as exc:
+            Path(tmp).unlink(missing_ok=True)
+            raise _named(exc, target) from None
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
         return target
+
+
+def _named(exc: OSError, target: Path) -> OSError:
+    """The same kind of OSError, naming the file the caller asked for (not the
+    hidden temporary file it was being written to)."""
+    err = type(exc)(exc.errno, f"cannot save {target}: {exc.strerror or exc}")
+    err.filename = str(target)
+    return err
 
 
 def load_result(path: str | os.PathLike[str]) -> SimulationResult:
