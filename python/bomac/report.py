@@ -39,6 +39,7 @@ from .metrics import (
 )
 from .paper import TABLE_RATE_HZ, TABLE_RECORD_S
 from .report_text import CLAIM_GROUPS, CLAIM_LABELS, Run, Study, claim_checks, write_report
+from .simulate import RunCount, counting_runs
 from .verdicts import stability
 
 __all__ = [
@@ -436,8 +437,8 @@ def reproduce(
 
     out = output_dir(out_dir, "out_dir")  # checked before any work is done
     output_dir(out / "figures", "out_dir")
-    with exclusive(out, "out_dir"):
-        return _reproduce_into(out, conds, scens, ctrls, kinds, dt, t_end, progress, t_start)
+    with exclusive(out, "out_dir"), counting_runs() as made:
+        return _reproduce_into(out, conds, scens, ctrls, kinds, dt, t_end, progress, t_start, made)
 
 
 def _linear_group(
@@ -513,8 +514,10 @@ def _reproduce_into(
     t_end: float,
     progress: bool,
     t_start: float,
+    made: RunCount,
 ) -> list[dict[str, Any]]:
-    """The study, written into ``out`` (which this run holds exclusively)."""
+    """The study, written into ``out`` (which this run holds exclusively);
+    ``made`` counts the runs as they are made (for the report's header)."""
     from tqdm.auto import tqdm
 
     from .files import write_manifest
@@ -530,6 +533,7 @@ def _reproduce_into(
     comparison_figs: list[tuple[str, str, str]] = []
     total = len(conds) * len(scens) * len(ctrls) * len(kinds)
     bar = tqdm(total=total, desc="bomac reproduce", unit="run", disable=not progress)
+    counts: dict[str, int] = {}  # the runs made, per part of the study
     try:
         for cond in conds if "linear" in kinds else []:
             for scen in scens:
@@ -549,10 +553,11 @@ def _reproduce_into(
                         out, cond, scen, main_ctrl, results[main_ctrl], cases[main_ctrl]
                     )
                 del results, cases
+        counts["linear"] = made.runs
         engine_rows, extra = (
             ([], [])
             if "nonlinear" not in kinds
-            else _engine_study(out, conds, scens, ctrls, dt, t_end, bar, rows)
+            else _engine_study(out, conds, scens, ctrls, dt, t_end, bar, rows, made, counts)
         )
     finally:
         bar.close()
@@ -573,7 +578,10 @@ def _reproduce_into(
         extra=extra,
         engine_rows=engine_rows,
     )
+    before = made.runs
     _add_theory(study, out)
+    counts["theory"] = made.runs - before
+    study.run_counts = counts
     study.elapsed = time.perf_counter() - t_start
     written.append(write_report(out / "report.md", study))
     # This run's figures (an earlier run's, e.g. of other conditions, stay out of it).
@@ -619,11 +627,15 @@ def _engine_study(
     t_end: float,
     bar: Any,
     linear_rows: Sequence[Mapping[str, Any]],
+    made: RunCount,
+    counts: dict[str, int],
 ) -> tuple[list[dict[str, Any]], list[str]]:
     """The engine's runs: rows, and the report section (figures written), with
-    the linear study's rows beside them."""
+    the linear study's rows beside them; the runs ``made`` for it go into
+    ``counts`` ("engine", "stress")."""
     from .report_engine import engine_scenario, engine_section
 
+    before = made.runs
     rows: list[dict[str, Any]] = []
     failures: list[tuple[str, str]] = []
     figures: list[tuple[str, str]] = []
@@ -648,6 +660,7 @@ def _engine_study(
                     rel = f"figures/{kind}_{cond}_{scen}.png"
                     _save(make(results, case), out / rel)
                     figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))
+    counts["engine"] = made.runs - before
     from .plot_engine import reachable_region
 
     rel = "figures/reachable_region.png"
@@ -658,7 +671,9 @@ def _engine_study(
     )
     section = engine_section(rows + list(linear_rows), failures, figures, conds)
     if "bomac" in ctrls:
+        before = made.runs
         section += _stress_section(conds, [engine_scenario(sc) for sc in scens], dt)
+        counts["stress"] = made.runs - before
     return rows, section
 
 

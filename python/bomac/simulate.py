@@ -3,6 +3,9 @@ and controller (docs/theory.md, "Integration")."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any, cast
 
 import numpy as np
@@ -15,7 +18,7 @@ from .premises import warn_if_violated
 from .results import SimulationResult
 from .validation import as_array, as_int, as_positive, as_vector
 
-__all__ = ["SimulationResult", "simulate", "as_command"]
+__all__ = ["SimulationResult", "simulate", "as_command", "counting_runs", "RunCount"]
 
 #: Default bound on |state| beyond which a run counts as diverged.
 DIVERGENCE_BOUND: float = _core.DEFAULT_DIVERGENCE_BOUND
@@ -61,6 +64,41 @@ def as_command(r: Any, q: int) -> np.ndarray:
     if arr.shape[0] < 2:
         raise invalid("r", f"needs at least 2 samples (one step), got {arr.shape[0]}")
     return np.ascontiguousarray(arr)
+
+
+class RunCount:
+    """How many runs :func:`simulate` made inside a :func:`counting_runs`
+    block (``runs``): every run it started, finished or diverged."""
+
+    def __init__(self) -> None:
+        self.runs = 0
+
+
+_COUNTERS: ContextVar[tuple[RunCount, ...]] = ContextVar("bomac_run_counters", default=())
+
+
+@contextmanager
+def counting_runs() -> Iterator[RunCount]:
+    """Counts the runs :func:`simulate` makes in this block (and thread);
+    blocks nest, each counting its own.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> with counting_runs() as made:
+    ...     for _ in range(3):
+    ...         _ = simulate(plant, ctrl, np.ones((11, 1)), dt=0.01)
+    >>> made.runs
+    3
+    """
+    count = RunCount()
+    token = _COUNTERS.set((*_COUNTERS.get(), count))
+    try:
+        yield count
+    finally:
+        _COUNTERS.reset(token)
 
 
 #: A run that diverges within its first max(EARLY_STEPS, EARLY_FRACTION·N)
@@ -189,6 +227,8 @@ def simulate(
                 f"one column per actuator), got {d_arr.shape}",
             )
         d_arr = np.ascontiguousarray(d_arr)
+    for counter in _COUNTERS.get():
+        counter.runs += 1
     arrays, diverged = _core.simulate(
         plant._core(),
         controller._core(),
