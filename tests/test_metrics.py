@@ -412,3 +412,79 @@ def test_indices_and_resampling_of_a_run_that_does_not_start_at_zero():
             assert d1[k] == pytest.approx(d0[k], rel=1e-9), k
     ts, ys = metrics.at_rate(t + 100.0, 100.0, y)
     assert ts.shape == (301,) and ts[0] == 100.0 and ys[1] == y[10]
+
+
+# --------------------------------------------------------- result-taking forms
+def _tank_run(reference=None, Lambda=None, t_end=4.0):
+    """A 4-state, 2-input, 2-output plant of the tests' own, its own units."""
+    A = np.array([[-1.0, 0.5, 0, 0], [0, -2.0, 0.3, 0], [0, 0, -1.5, 0.4], [0.1, 0, 0, -3.0]])
+    B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
+    C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    Am, Bm = bomac.reference_model(A, B, C, poles=[-3.0, -4.0, -5.0, -6.0])
+    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.2, C=C, Lambda=Lambda,
+                        output_names=["level", "temperature"], output_units=["mm", "degC"],
+                        output_scale=[50.0, 20.0], output_reference=reference)  # fmt: skip
+    _, r = bomac.commands.profile(
+        [(0.0, [0.0, 0.0]), (0.5, [0.0, 0.0]), (1.0, [0.1, -0.05]), (2.5, [0.1, -0.05]),
+         (3.0, [0.05, 0.0])], 1e-3, t_end,
+    )  # fmt: skip
+    return bomac.simulate(plant, bomac.Fixed(A=A, B=B, Am=Am, Bm=Bm), r, dt=1e-3)
+
+
+def test_every_array_taking_function_has_a_result_taking_form():
+    import inspect
+
+    for name in metrics.__all__:
+        f = getattr(metrics, name)
+        if callable(f) and next(iter(inspect.signature(f).parameters)) == "t":
+            form = "result_indices" if name == "tracking_indices" else f"result_{name}"
+            assert form in metrics.__all__, name
+
+
+def test_result_holds_and_ramp_ends_are_those_of_the_command():
+    res = _tank_run()
+    assert metrics.result_hold_segments(res) == metrics.hold_segments(res.t, res.r)
+    got, want = metrics.result_ramp_ends(res), metrics.ramp_ends(res.t, res.r)
+    assert [(i, d.tolist()) for i, d in got] == [(i, d.tolist()) for i, d in want]
+    assert len(got) == 2
+
+
+@pytest.mark.parametrize("reference", [None, [100.0, 40.0]])
+def test_result_hold_errors_are_in_percent_of_the_reference_as_the_indices(reference):
+    res = _tank_run(reference)
+    holds = metrics.result_hold_steady_state_errors(res, steady_window=0.5)
+    raw = metrics.hold_steady_state_errors(res.t, res.y, res.r, steady_window=0.5)
+    ratio = np.array([50.0, 20.0]) / (np.array(reference) if reference else [50.0, 20.0])
+    assert [(a, b) for a, b, _ in holds] == [(a, b) for a, b, _ in raw]
+    for (_, _, p), (_, _, q) in zip(holds, raw):
+        np.testing.assert_allclose(p, q * ratio, rtol=1e-14)
+    idx = metrics.result_indices(res, steady_window=0.5)
+    for j, name in enumerate(("level", "temperature")):
+        worst = max(p[j] for _, _, p in holds)
+        assert idx[name]["steady_state_error_pct"] == pytest.approx(worst, rel=1e-12)
+        assert idx[name]["final_steady_state_error_pct"] == pytest.approx(holds[-1][2][j])
+
+
+@pytest.mark.filterwarnings("ignore:violated")  # the reversed input diverges on purpose
+def test_a_stopped_runs_hold_errors_are_nan_as_its_indices():
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        _tank_run(Lambda=-3.0, t_end=20.0)
+    part = info.value.result
+    holds = metrics.result_hold_steady_state_errors(part)
+    assert holds and all(np.isnan(p).all() for _, _, p in holds)
+    assert metrics.result_hold_segments(part) == metrics.hold_segments(part.t, part.r)
+
+
+def test_result_at_rate_thins_every_array_and_gives_the_tables_indices():
+    res = _tank_run()
+    thin = metrics.result_at_rate(res, 100.0)
+    assert len(thin) == 401 and thin.dt == res.dt and thin.outputs == res.outputs
+    for name in ("x", "u", "y", "r", "dK_x", "Lambda_hat", "limiter", "u_at_limit"):
+        np.testing.assert_array_equal(getattr(thin, name), getattr(res, name)[::10])
+    want = metrics.tracking_indices(
+        *metrics.at_rate(res.t, 100.0, res.y, res.r), [50.0, 20.0], ["level", "temperature"]
+    )
+    assert metrics.result_indices(thin) == want
+    assert len(res) == 4001  # the original is untouched
+    with pytest.raises(ValueError, match="rate_hz"):
+        metrics.result_at_rate(res, 300.0)

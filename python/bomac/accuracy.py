@@ -59,7 +59,7 @@ SIGNALS = tuple(f for f in _core.RECORDED_FIELDS if f not in ("t", "u_at_limit",
 SIMULATE_KWARGS = ("hold", "x0", "record_every", "divergence_bound", "d")
 
 #: Where classic RK4's stability region meets the negative real axis: a mode
-#: ẏ = λy decays in the steps only while |λ|·dt stays below about this.
+#: ẏ = λy decays in the steps only while the modulus of λ·dt stays below about this.
 RK4_STABILITY_LIMIT = 2.785293563405282
 
 
@@ -464,8 +464,8 @@ def _simulate_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
 
 def rk4_step_bound(plant: ActuatedPlant, controller: Controller) -> tuple[float, float]:
     """The step above which RK4 cannot follow the loop's fastest linear mode:
-    (RK4_STABILITY_LIMIT / ρ, ρ), ρ the largest |λ| (1/s) of the closed loop
-    linearised at the start of a run.
+    (RK4_STABILITY_LIMIT / ρ, ρ), ρ the largest modulus of an eigenvalue
+    (1/s) of the closed loop linearised at the start of a run.
 
     Cheap (eigenvalues of small matrices), unlike :func:`suggest_dt`, which
     runs the mission several times for an accuracy: the loop is the plant

@@ -60,6 +60,10 @@ __all__ = [
     "ramp_ends",
     "tracking_indices",
     "result_indices",
+    "result_hold_segments",
+    "result_ramp_ends",
+    "result_hold_steady_state_errors",
+    "result_at_rate",
     "limit_indices",
 ]
 
@@ -476,6 +480,98 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
         steady_window=steady_window,
         tol=tol,
         reference_values=getattr(out, "reference", None),
+    )
+
+
+def result_hold_segments(result, tol=1e-12):
+    """:func:`hold_segments` of a result's command: ``(i0, i1)`` index ranges
+    of ``result.t`` over which ``result.r`` is constant.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> t, r = bomac.commands.step(dt=0.1, t_end=1.0, t_step=0.5, amplitude=1.0)
+    >>> result_hold_segments(bomac.simulate(plant, ctrl, r, dt=0.1))
+    [(0, 4), (5, 10)]
+    """
+    return hold_segments(result.t, result.r, tol)
+
+
+def result_ramp_ends(result, tol=1e-12):
+    """:func:`ramp_ends` of a result's command: ``(i0, direction)`` for every
+    hold of ``result.r`` that a change of the command leads into.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> t, r = bomac.commands.step(dt=0.1, t_end=1.0, t_step=0.5, amplitude=1.0)
+    >>> [(i, d.tolist()) for i, d in result_ramp_ends(bomac.simulate(plant, ctrl, r, dt=0.1))]
+    [(5, [1])]
+    """
+    return ramp_ends(result.t, result.r, tol)
+
+
+def result_hold_steady_state_errors(result, steady_window=1.0, tol=1e-12):
+    """:func:`hold_steady_state_errors` of a result: per hold of its command,
+    ``(t_start, t_end, pct)`` with ``pct`` per output in % of that output's
+    reference value (the ``*_pct`` convention of :func:`result_indices`).
+
+    A run that stopped (``meta["diverged_at"]``) has NaN errors on every
+    hold it reached, as :func:`result_indices` has NaN indices.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1, output_names=["level"],
+    ...                     output_units=["mm"], output_scale=[50.0], output_reference=[100.0])
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> t, r = bomac.commands.step(dt=0.01, t_end=4.0, t_step=2.0, amplitude=0.1)
+    >>> res = bomac.simulate(plant, ctrl, r, dt=0.01)
+    >>> [(a, b, p.round(3).tolist()) for a, b, p in result_hold_steady_state_errors(res)]
+    [(0.0, 1.99, [0.0]), (2.0, 4.0, [1.484])]
+    """
+    out = result.outputs
+    holds = hold_steady_state_errors(result.t, result.y, result.r, steady_window, tol)
+    ratio = np.asarray(out.scale, dtype=float) / np.asarray(out.reference, dtype=float)
+    stopped = (getattr(result, "meta", None) or {}).get("diverged_at") is not None
+    return [(a, b, np.full_like(p, math.nan) if stopped else p * ratio) for a, b, p in holds]
+
+
+def result_at_rate(result, rate_hz):
+    """A copy of a result with every k-th sample, for a sample rate ``rate_hz``
+    (:func:`at_rate` of each of its time-first arrays): the paper's Tables
+    1–2 are ``result_indices(result_at_rate(res, PAPER_RATE_HZ))``.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> res = bomac.simulate(plant, ctrl, np.ones((1001, 1)), dt=1e-3)
+    >>> thin = result_at_rate(res, 100.0)
+    >>> len(thin), thin.x.shape, float(thin.t[-1]), thin.dt
+    (101, (101, 1), 1.0, 0.001)
+    """
+    import dataclasses
+
+    t = np.asarray(result.t)
+    names = [
+        f.name
+        for f in dataclasses.fields(result)
+        if f.name != "t"
+        and isinstance(getattr(result, f.name), np.ndarray)
+        and getattr(result, f.name).shape[:1] == t.shape
+    ]
+    thinned = at_rate(t, rate_hz, *(getattr(result, name) for name in names))
+    return dataclasses.replace(
+        result,
+        t=thinned[0],
+        **dict(zip(names, thinned[1:])),
+        meta=dict(result.meta),
     )
 
 
