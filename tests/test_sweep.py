@@ -118,12 +118,13 @@ def test_a_study_holds_one_chunk_of_plants_and_controllers_at_a_time(study, monk
     from bomac.controllers import Controller
     from bomac.plant import ActuatedPlant
 
-    alive: weakref.WeakSet = weakref.WeakSet()
+    # By identity: plants and controllers compare (and hash) by their contents.
+    alive: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
     for cls in (ActuatedPlant, Controller):
 
         def replace(self, _real=cls.replace, **changes):
             made = _real(self, **changes)
-            alive.add(made)
+            alive[id(made)] = made
             return made
 
         monkeypatch.setattr(cls, "replace", replace)
