@@ -16,7 +16,8 @@ Inputs: the true plant (plant_a, plant_b, plant_m, plant_eps, optional
 plant_omega, plant_lambda, u_min/u_max/u_rate, noise_std + s noise_seed), the
 reference model (am, bm), the law either as the adaptive parameters the core
 takes (a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r, gamma_omega,
-gamma_lambda, gamma, kappa, lambda_hat0, optional theta_max) or as an LTI
+gamma_lambda, gamma, kappa, lambda_hat0, optional theta_max, lambda_bounds
+as a 1×2 matrix) or as an LTI
 controller (ss_a, ss_b, ss_c, ss_d); the run (r, optional d, x0, dt, s hold,
 record_every). Expected: x, u, v, x_m, x_hat, dk_x, dk_r, omega_p, lambda_hat,
 one row per recorded sample (every record_every-th step), each matrix
@@ -104,6 +105,15 @@ def cases():
     # offset Lambda_hat(0) spans nine entries; the unprojected
     # |Lambda_hat - Lambda_hat(0)| peaks at 1.27, so the bound 1.0 bites.
     out["bomac_n3m3q1_projection"] = (random(3, 3, 1, 16), "bomac", "linear", dict(theta_max=1.0))
+    # Lambda_hat_22 would change sign (0.98 -> -0.25) and Lambda_hat_11 rise
+    # past 1: lambda_bounds (0.5, 1.0) holds them at 0.5 and 1.0, while the
+    # ball theta_max = 0.6 holds dK_r, Omega_P and Lambda_hat - Lambda_hat(0).
+    out["bomac_n3m2q2_lambda_bounds"] = (
+        random(3, 2, 2, 12),
+        "bomac",
+        "linear",
+        dict(theta_max=0.6, lambda_bounds=(0.5, 1.0)),
+    )
     out["bomac_n3m2q2_noise_zero"] = (
         random(3, 2, 2, 31),
         "bomac",
@@ -183,6 +193,8 @@ def _law_inputs(case, variant, ext):
         )
     if ext.get("theta_max") is not None:
         out["theta_max"] = ext["theta_max"]
+    if ext.get("lambda_bounds") is not None:
+        out["lambda_bounds"] = np.array([ext["lambda_bounds"]], dtype=float)
     return out
 
 

@@ -127,7 +127,7 @@ def random_case(n, m, q, seed, N=200, dt=1e-3, gain=300.0):
 
 
 def run_reference(case, variant, hold, **ext):
-    """The NumPy reference's run of ``case``; ext: theta_max, statespace, d,
+    """The NumPy reference's run of ``case``; ext: theta_max, lambda_bounds, statespace, d,
     u_min, u_max, u_rate, noise_std, noise_seed."""
     c, p = case["ctrl"], case["plant"]
     return ref_simulate(
@@ -147,7 +147,7 @@ def run_reference(case, variant, hold, **ext):
     )
 
 
-def package_controller(c, variant, theta_max=None, statespace=None):
+def package_controller(c, variant, theta_max=None, statespace=None, lambda_bounds=None):
     """The package's controller for the design arguments ``c``.
 
     The adaptive and fixed controllers take the whole design family and ignore
@@ -160,7 +160,7 @@ def package_controller(c, variant, theta_max=None, statespace=None):
     if variant == "fixed":
         return bomac.Fixed(**c)
     cls = dict(bomac=bomac.Bomac, ocm=bomac.Ocm, mrac=bomac.Mrac)[variant]
-    return cls(**c, theta_max=theta_max)
+    return cls(**c, theta_max=theta_max, lambda_bounds=lambda_bounds)
 
 
 #: The plant arguments among the extensions.
@@ -174,7 +174,13 @@ def run_package(case, variant, hold, dt=None, r=None, **ext):
 
     p = case["plant"]
     plant = bomac.Plant(**p, **{k: ext[k] for k in PLANT_EXT if k in ext})
-    ctrl = package_controller(case["ctrl"], variant, ext.get("theta_max"), ext.get("statespace"))
+    ctrl = package_controller(
+        case["ctrl"],
+        variant,
+        ext.get("theta_max"),
+        ext.get("statespace"),
+        ext.get("lambda_bounds"),
+    )
     return bomac.simulate(
         plant,
         ctrl,

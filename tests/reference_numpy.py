@@ -42,9 +42,17 @@ Extensions of the package, reproduced here:
         where u is at or past a position bound and u' points further out;
         after every RK4 step u is clipped to [u_min, u_max].
     projection (theta_max): each of dK_x, dK_r, Om_P and Lh - Lh(0), taken as
-        one vector, keeps its derivative unless its norm is >= theta_max and
+        one vector, keeps its derivative unless its norm is >= theta_max (to
+        within 5e-11 relative, so that a theta on the sphere counts as on it) and
         the derivative points outward (<theta, theta'> > 0); then the radial
-        component is removed: theta' -= <theta, theta'> / |theta|^2 theta.
+        component is removed: theta' -= <theta, theta'> / |theta|^2 theta;
+        and after every RK4 step a theta with |theta| > theta_max is scaled
+        back onto the sphere, theta *= theta_max / |theta|.
+    Lambda_hat bounds (lambda_bounds = (lo, hi), bomac only): with
+        s_i = sign(Lh(0)_ii), the rate of Lh_ii is set to 0 where s_i Lh_ii is
+        at or below lo and the rate points down (s_i Lh_ii' < 0), or at or
+        above hi and points up, after the theta_max projection; after every
+        RK4 step (and its theta_max scaling) s_i Lh_ii is clipped to [lo, hi].
     sensor noise: the controller (law, predictor, v) sees x + n_k during step
         k; n_k = std * N(0, 1) drawn per state from :class:`Rng`, n_0 at the
         start, n_{k+1} after step k.  Plant, reference model and the recorded
@@ -229,9 +237,24 @@ def _project(theta, dtheta, bound):
     """Remove the outward radial part of dtheta where |theta| >= bound."""
     norm2 = float(np.sum(theta * theta))
     dot = float(np.sum(theta * dtheta))
-    if norm2 >= bound * bound and dot > 0.0:
+    # On the sphere from |theta|^2 >= bound^2 (1 - 1e-10): a theta scaled back
+    # onto it after a step counts as on it whatever the rounding of its norm.
+    if norm2 >= bound * bound * (1.0 - 1e-10) and dot > 0.0:
         return dtheta - (dot / norm2) * theta
     return dtheta
+
+
+def _scale_back(theta, bound):
+    """theta scaled radially onto the sphere |theta| = bound if it is outside."""
+    norm = math.sqrt(float(np.sum(theta * theta)))
+    return theta * (bound / norm) if norm > bound else theta
+
+
+def _lambda_box(Lh0, lambda_bounds):
+    """The interval [lo_i, hi_i] of each Lh_ii: lambda_bounds times sign(Lh0_ii)."""
+    lo, hi = lambda_bounds
+    s = np.sign(np.diag(Lh0))
+    return np.where(s > 0, lo, -hi), np.where(s > 0, hi, -lo)
 
 
 def ref_simulate(
@@ -262,6 +285,7 @@ def ref_simulate(
     x0=None,
     variant="bomac",
     theta_max=None,
+    lambda_bounds=None,
     sign_Lambda=None,
     u_min=None,
     u_max=None,
@@ -277,7 +301,7 @@ def ref_simulate(
     optional actuator limits u_min, u_max, u_rate (m,), sensor noise noise_std
     (n,) with noise_seed, and input disturbance d ((N+1, m) samples).
     Controller: variant "bomac", "ocm", "mrac" (nominal A, B, M, eps, Am, Bm,
-    Q, W, Gammas, gamma, kappa, Lambda_hat0, theta_max), "fixed" (A, B, Am,
+    Q, W, Gammas, gamma, kappa, Lambda_hat0, theta_max, lambda_bounds), "fixed" (A, B, Am,
     Bm) or "statespace" (statespace=(A_c, B_c, C_c, D_c), Am, Bm).
     r: (N+1, q) samples at t_k = k dt.  Returns dict of arrays, time first.
     """
@@ -328,6 +352,10 @@ def ref_simulate(
             Lh0 = np.diag(np.asarray(sign_Lambda, dtype=float).reshape(m))
         else:
             Lh0 = np.eye(m)
+        if lambda_bounds is not None:
+            if variant != "bomac":
+                raise ValueError("lambda_bounds: only bomac estimates Lambda_hat")
+            box_lo, box_hi = _lambda_box(Lh0, lambda_bounds)
         GT = scipy.linalg.block_diag(Gx, Gr)
         nc = 0
     elif variant == "fixed":
@@ -410,6 +438,11 @@ def ref_simulate(
             dKr = _project(s["dK_r"], dKr, theta_max)
             dOm = _project(OmP, dOm, theta_max)
             dLh = _project(Lh - Lh0, dLh, theta_max)
+        if lambda_bounds is not None:
+            d = np.diag(dLh).copy()
+            Lii = np.diag(Lh)
+            d[((Lii <= box_lo) & (d < 0)) | ((Lii >= box_hi) & (d > 0))] = 0.0
+            dLh = dLh - np.diag(np.diag(dLh)) + np.diag(d)
         out.update(dK_x=dKx, dK_r=dKr, Omega_P=dOm, Lambda_hat=dLh)
         return out
 
@@ -483,6 +516,15 @@ def ref_simulate(
         }
         if limited:
             state["u"] = np.clip(state["u"], lo, hi)
+        if adaptive and theta_max is not None:
+            for key in ("dK_x", "dK_r", "Omega_P"):
+                state[key] = _scale_back(state[key], theta_max)
+            state["Lambda_hat"] = Lh0 + _scale_back(state["Lambda_hat"] - Lh0, theta_max)
+        if lambda_bounds is not None:
+            Lh = state["Lambda_hat"].copy()
+            idx = np.arange(m)
+            Lh[idx, idx] = np.clip(Lh[idx, idx], box_lo, box_hi)
+            state["Lambda_hat"] = Lh
         if noisy:
             noise = draw()
         record(k + 1, state, noise)

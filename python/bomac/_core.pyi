@@ -138,6 +138,7 @@ class LawCore:
         kappa: float,
         lambda_hat0: NDArray[np.float64],
         theta_max: float | None = None,
+        lambda_bounds: tuple[float, ...] | list[float] | None = None,
     ) -> LawCore: ...
     @staticmethod
     def state_space(

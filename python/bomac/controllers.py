@@ -61,6 +61,7 @@ DESIGN_ARGUMENTS = (
     "Lambda_hat0",
     "sign_Lambda",
     "theta_max",
+    "lambda_bounds",
 )
 
 
@@ -258,6 +259,9 @@ class _AdaptiveBase(Controller):
     """Shared pieces of the adaptive family."""
 
     design: Design
+    #: The checked ``lambda_bounds`` (BOMAC's; None for the laws that do not
+    #: estimate Λ̂).
+    lambda_bounds_: tuple[float, ...] | None = None
 
     def _law(
         self,
@@ -292,6 +296,7 @@ class _AdaptiveBase(Controller):
             kappa=kappa,
             lambda_hat0=Lambda_hat0,
             theta_max=self.theta_max_,
+            lambda_bounds=self.lambda_bounds_,
         )
 
     def _projection(self, theta_max: Any) -> None:
@@ -321,10 +326,21 @@ class Bomac(_AdaptiveBase):
         Initial input-effectiveness estimate Λ̂(0) (default I).
     theta_max : float, optional
         Projection bound (an extension, off by default): ΔK_x, ΔK_r, Ω_P and
-        Λ̂ − Λ̂(0) are each kept in a Frobenius ball of this radius (to within
-        the O(dt²) of the RK4 step), which keeps the parameters bounded whatever
-        the plant does (e.g. under actuator saturation). ``None`` is the
-        paper's law.
+        Λ̂ − Λ̂(0) are each kept in a Frobenius ball of this radius at every
+        sample (the derivative's outward part removed on the sphere, and the
+        state put back onto it after any step that leaves it,
+        docs/theory.md), which keeps the parameters bounded whatever the
+        plant does (e.g. under actuator saturation). ``None`` is the paper's
+        law; a run that never reaches the bound is that law's run, bit for bit.
+    lambda_bounds : (lam_min, lam_max), optional
+        Sign-preserving bound on Λ̂ (an extension, off by default), with
+        0 < lam_min < lam_max: each diagonal entry Λ̂ᵢᵢ times the sign of
+        Λ̂(0)ᵢᵢ is kept in [lam_min, lam_max] at every sample, so no estimate
+        of an input's effectiveness changes sign (which would reverse that
+        control direction) or grows past lam_max. The off-diagonal entries
+        are not bounded. |Λ̂(0)ᵢᵢ| must lie in the interval. ``None``: no
+        such bound. Only BOMAC estimates Λ̂: :class:`Ocm` and :class:`Mrac`
+        accept and ignore it, as they do ``Gamma_Lambda``.
 
     Examples
     --------
@@ -357,9 +373,11 @@ class Bomac(_AdaptiveBase):
         kappa: Any,
         Lambda_hat0: Any = None,
         theta_max: Any = None,
+        lambda_bounds: Any = None,
     ) -> None:
         super().__init__(**_arguments(locals()))
         self._projection(theta_max)
+        self.lambda_bounds_ = _pair("lambda_bounds", lambda_bounds)
         self.design = design(A, B, M, eps, Am, Bm, Q, W)
         m = self.design.B.shape[1]
         self._rates(Gamma_x, Gamma_r, Gamma_Omega)
@@ -372,6 +390,10 @@ class Bomac(_AdaptiveBase):
             else as_matrix("Lambda_hat0", Lambda_hat0, (m, m), identity_size=m)
         )
         self.Lambda_hat0_.setflags(write=False)
+        if self.lambda_bounds_ is not None:
+            # The Rust law checks the bounds (against Λ̂(0) too): build it
+            # now, so a bad value fails here, not at the first run.
+            self._core()
 
     def _build(self) -> _core.LawCore:
         d = self.design
@@ -402,8 +424,10 @@ class Ocm(_AdaptiveBase):
     The gain is recorded as ``dK_x`` and ``dK_r`` (ΔK_x − Ω_Pᵀ is adapted as
     one matrix, so ``Omega_P`` stays 0); ``Lambda_hat`` reads sgnΛ. The
     predictor is still integrated, as a monitor, so ``x_hat`` and ``e_P`` are
-    recorded. ``W``, ``Gamma_Omega``, ``Gamma_Lambda``, ``kappa`` and
-    ``Lambda_hat0`` are accepted (so a case can switch controllers) and unused.
+    recorded. ``W``, ``Gamma_Omega``, ``Gamma_Lambda``, ``kappa``,
+    ``Lambda_hat0`` and ``lambda_bounds`` are accepted (so a case can switch
+    controllers) and unused: Λ̂ is the known sign here, never estimated, so it
+    cannot change sign.
 
     Parameters
     ----------
@@ -478,6 +502,20 @@ class Ocm(_AdaptiveBase):
         )
 
 
+def _pair(name: str, value: Any) -> tuple[float, ...] | None:
+    """A sequence of numbers as a tuple of floats (None stays None); the Rust
+    law checks that it is a pair and its values."""
+    if value is None:
+        return None
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.ndim != 1:
+        raise invalid(name, f"must be a pair (lam_min, lam_max) of numbers, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
 def _signs(name: str, value: Any, m: int) -> np.ndarray:
     """A known sign per input, as the diagonal matrix sgnΛ (default I)."""
     if value is None:
@@ -502,7 +540,9 @@ class Mrac(_AdaptiveBase):
 
     The OCM structure with B in place of B_P, A in place of A_P, no ε factors,
     P from AmᵀP + PAm = −Q and Λ̂ = I. With ``gamma=0`` (the default) it is the
-    textbook MRAC; γ > 0 adds the optimal-control modification term.
+    textbook MRAC; γ > 0 adds the optimal-control modification term. The
+    other arguments of :class:`Bomac` are accepted and unused, among them
+    ``lambda_bounds``: Λ̂ = I is not estimated.
 
     Parameters
     ----------

@@ -316,18 +316,20 @@ impl<C: ControlLaw, P: PlantModel> Stepper<C, P> {
         self.cl.plant.dynamics.take_failure()
     }
 
-    /// Position limits exactly (RK4's last stage can step past a bound by
-    /// up to one step's travel), then the noise of the next step.
+    /// Position limits and the controller's bounds exactly (RK4's last stage
+    /// can step past a bound by up to one step's travel), then the noise of
+    /// the next step.
     fn after_step(&mut self) {
         self.steps += 1;
         self.frame_fresh = false;
+        let l = self.cl.layout;
         if let Some(lim) = &self.cl.plant.limits {
-            let l = self.cl.layout;
             for i in 0..l.m {
                 let u = &mut self.y[l.u + i];
                 *u = u.clamp(lim.u_min[i], lim.u_max[i]);
             }
         }
+        self.cl.law.bound_states(&mut self.y[l.c..l.len]);
         if self.cl.has_noise {
             self.cl.draw_noise(&mut self.rng);
         }

@@ -129,6 +129,8 @@ impl<C: ControlLaw> HeldController<C> {
             // The held controller is time-invariant: its clock does not enter.
             self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);
         });
+        // The law's bounds exactly, as after every step of a whole run.
+        self.parts.law.bound_states(&mut self.y[n..]);
         let checked = check_state(&self.y, bound);
         if checked.is_err() {
             self.y.copy_from_slice(&self.y_prev);

@@ -53,6 +53,7 @@ pub fn closed_loop(n: usize, m: usize, q: usize) -> Result<ClosedLoop<AnyLaw>> {
         kappa: 0.02,
         lambda_hat0: DMatrix::identity(m, m),
         theta_max: None,
+        lambda_bounds: None,
     })?;
     let plant = Plant::new(&PlantParams {
         omega: Some(mat(n, m, &|i, j| 0.05 * (1 + i + j) as f64)),

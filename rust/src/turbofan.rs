@@ -119,6 +119,7 @@ pub fn law(kind: AdaptiveKind) -> Result<AdaptiveLaw> {
         kappa: 0.005,
         lambda_hat0: DMatrix::identity(2, 2),
         theta_max: None,
+        lambda_bounds: None,
     })
 }
 

@@ -223,6 +223,7 @@ fn fixed_gain_state_space_equals_adaptive_law_with_zero_rates() {
         kappa: 0.005,
         lambda_hat0: DMatrix::identity(2, 2),
         theta_max: None,
+        lambda_bounds: None,
     })
     .unwrap();
     let mut d_c = DMatrix::zeros(2, 4);

@@ -36,6 +36,7 @@ const FIXTURES: &[&str] = &[
     "bomac_n3m2q2_limits_coupled_zero",
     "bomac_n3m2q2_projection",
     "bomac_n3m3q1_projection",
+    "bomac_n3m2q2_lambda_bounds",
     "bomac_n3m2q2_noise_zero",
     "ocm_n3m1q2_linear",
     "mrac_n4m2q3_projection_zero",
@@ -194,6 +195,7 @@ impl Fixture {
             kappa: self.scalar("kappa"),
             lambda_hat0: self.mat("lambda_hat0"),
             theta_max: self.opt("theta_max").map(|t| t[(0, 0)]),
+            lambda_bounds: self.opt("lambda_bounds").map(|b| (b[(0, 0)], b[(0, 1)])),
         }
     }
 }
@@ -316,6 +318,13 @@ fn bomac_projection_of_a_three_by_three_lambda_hat_single_command() {
     check("bomac_n3m3q1_projection");
 }
 
+/// Λ̂₂₂ held at λ_min (it would change sign) and Λ̂₁₁ at λ_max by
+/// `lambda_bounds`, beside the θ_max ball on ΔK_r, Ω_P and Λ̂ − Λ̂₀.
+#[test]
+fn bomac_lambda_bounds_and_ball_act_together() {
+    check("bomac_n3m2q2_lambda_bounds");
+}
+
 #[test]
 fn bomac_seeded_sensor_noise_non_square_zero_hold() {
     check("bomac_n3m2q2_noise_zero");
@@ -412,6 +421,7 @@ fn params(gamma: f64, kappa: f64) -> AdaptiveParams {
         kappa,
         lambda_hat0: i2.clone(),
         theta_max: None,
+        lambda_bounds: None,
     }
 }
 

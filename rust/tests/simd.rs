@@ -90,6 +90,7 @@ fn synthetic(
         kappa: 0.02 * (1.0 - 0.5 * s),
         lambda_hat0: diag(m, 1.0 + 0.1 * s),
         theta_max: x.projection.then_some(0.05 + 0.2 * s),
+        lambda_bounds: None,
     })
     .unwrap();
     let limits = x.limits.then(|| Limits {
@@ -163,6 +164,7 @@ fn paper(kind: AdaptiveKind, s: f64) -> ClosedLoop<AnyLaw> {
         kappa: 0.02 - 0.0195 * s,
         lambda_hat0: diag(2, 1.0),
         theta_max: None,
+        lambda_bounds: None,
     })
     .unwrap();
     let omega = mat(2, 2, |i, j| 0.3 * s * if i == j { 1.0 } else { -0.5 });

@@ -42,8 +42,13 @@ pub struct AdaptiveParams {
     pub kappa: f64,
     pub lambda_hat0: DMatrix<f64>,
     /// Optional projection bound: each of ΔK_x, ΔK_r, Ω_P and Λ̂ − Λ̂₀ is kept
-    /// inside a Frobenius ball of this radius (None: the paper's law as is).
+    /// inside a Frobenius ball of this radius at every sample (None: the
+    /// paper's law as is). docs/theory.md, "Projection bound θ_max".
     pub theta_max: Option<f64>,
+    /// Optional sign-preserving bound (λ_min, λ_max), 0 < λ_min < λ_max, on
+    /// the diagonal of Λ̂: each sgn(Λ̂₀ᵢᵢ)·Λ̂ᵢᵢ is kept in [λ_min, λ_max] at
+    /// every sample (None: no such bound). BOMAC only, the law that estimates Λ̂.
+    pub lambda_bounds: Option<(f64, f64)>,
 }
 
 /// BOMAL and its relatives, (43), with G = B_c Λ̂:
@@ -87,13 +92,35 @@ pub struct AdaptiveLaw {
     pub(crate) gamma_lambda: Vec<f64>,
     pub(crate) lambda_hat0: Vec<f64>,
     pub(crate) theta_max: Option<f64>,
+    /// The bounds of Λ̂'s diagonal entries from `lambda_bounds`, in Λ̂'s own
+    /// sign: [λ_min, λ_max] where Λ̂₀ᵢᵢ > 0, [−λ_max, −λ_min] where it is < 0.
+    pub(crate) lambda_box: Option<LambdaBox>,
     ws: Workspace,
 }
 
-/// Projection onto a Frobenius ball: where ‖θ‖ ≥ bound and θ̇ points outward,
-/// drop θ̇'s outward component. In continuous time ‖θ‖ then never grows past
-/// the bound; RK4's tangential steps can still carry it past by O(dt²)
-/// (measured: 1e-4 relative at 1 ms on the paper's case).
+/// Per diagonal entry i of Λ̂, the interval [lo[i], hi[i]] it is kept in.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct LambdaBox {
+    pub(crate) lo: Vec<f64>,
+    pub(crate) hi: Vec<f64>,
+}
+
+/// Where the continuous part of the projection bound counts θ as on the
+/// sphere: ‖θ‖² ≥ bound²·(1 − 10⁻¹⁰). [`bound_ball`] puts θ back onto the
+/// sphere after a step, up to the rounding of its norm; with this margin the
+/// next step sees it there whatever that rounding (in every kernel build and
+/// in an independent reimplementation), not on one side or the other by its
+/// last bit. Only a θ within 5·10⁻¹¹ of the radius is affected.
+pub(crate) const ON_BOUND: f64 = 1.0 - 1e-10;
+
+/// The continuous part of the projection bound, in the derivative: where θ
+/// is on the sphere ([`ON_BOUND`]) or past it and θ̇ points outward, drop
+/// θ̇'s outward component. In continuous time ‖θ‖ then never grows past the
+/// bound, but a step does: the test is made at the stage states only, so a
+/// step that starts inside and ends outside overshoots by up to its own
+/// travel, O(dt)·‖θ̇‖, and a large adaptation rate makes that large (and a
+/// step along the sphere leaves it by O(dt²)). [`bound_ball`] after every step
+/// makes the bound exact (docs/theory.md, "Projection bound θ_max").
 #[inline]
 fn project(theta: &[f64], offset: Option<&[f64]>, dtheta: &mut [f64], bound: f64) {
     let dev = |i: usize| theta[i] - offset.map_or(0.0, |o| o[i]);
@@ -104,12 +131,113 @@ fn project(theta: &[f64], offset: Option<&[f64]>, dtheta: &mut [f64], bound: f64
         norm2 += t * t;
         dot += t * d;
     }
-    if norm2 >= bound * bound && dot > 0.0 {
+    if norm2 >= bound * bound * ON_BOUND && dot > 0.0 {
         let k = dot / norm2;
         for (i, d) in dtheta.iter_mut().enumerate() {
             *d -= k * dev(i);
         }
     }
+}
+
+/// The exact part of the projection bound, after every step: where
+/// ‖θ − offset‖ > bound, θ − offset is scaled radially back onto the sphere.
+/// Inside the ball nothing is written, so a run that never reaches the bound
+/// is the run without it, bit for bit. `lanes::kernel::bound_ball` repeats
+/// these operations per lane.
+#[inline]
+pub(crate) fn bound_ball(theta: &mut [f64], offset: Option<&[f64]>, bound: f64) {
+    let off = |o: Option<&[f64]>, i: usize| o.map_or(0.0, |o| o[i]);
+    let mut norm2 = 0.0;
+    for (i, t) in theta.iter().enumerate() {
+        let dev = t - off(offset, i);
+        norm2 += dev * dev;
+    }
+    if norm2 > bound * bound {
+        let k = bound / norm2.sqrt();
+        for (i, t) in theta.iter_mut().enumerate() {
+            let o = off(offset, i);
+            *t = o + k * (*t - o);
+        }
+    }
+}
+
+/// The continuous part of the sign-preserving bound on Λ̂'s diagonal: the rate
+/// of an entry at or past a bound that points further out is set to 0.
+#[inline]
+fn project_box(lam: &[f64], dlam: &mut [f64], b: &LambdaBox, m: usize) {
+    for i in 0..m {
+        let j = i * m + i;
+        if (lam[j] <= b.lo[i] && dlam[j] < 0.0) || (lam[j] >= b.hi[i] && dlam[j] > 0.0) {
+            dlam[j] = 0.0;
+        }
+    }
+}
+
+/// The exact part of the sign-preserving bound, after every step: each
+/// diagonal entry of Λ̂ clamped into its interval.
+#[inline]
+fn bound_box(lam: &mut [f64], b: &LambdaBox, m: usize) {
+    for i in 0..m {
+        let j = i * m + i;
+        lam[j] = lam[j].clamp(b.lo[i], b.hi[i]);
+    }
+}
+
+/// Checks `lambda_bounds` against the law's kind and Λ̂₀ (m×m, row-major) and
+/// gives the interval of each diagonal entry of Λ̂.
+fn lambda_box(
+    kind: AdaptiveKind,
+    bounds: (f64, f64),
+    lambda_hat0: &[f64],
+    m: usize,
+) -> Result<LambdaBox> {
+    const NAME: &str = "lambda_bounds";
+    if kind != AdaptiveKind::Bomac {
+        return Err(BomacError::invalid(
+            NAME,
+            format!(
+                "only BOMAC estimates Λ̂ ({} holds it fixed at Lambda_hat0)",
+                if kind == AdaptiveKind::Ocm {
+                    "OCM"
+                } else {
+                    "MRAC"
+                }
+            ),
+        ));
+    }
+    let (lo, hi) = bounds;
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
+        return Err(BomacError::invalid(
+            NAME,
+            format!(
+                "must be (lam_min, lam_max), finite with 0 < lam_min < lam_max, got ({lo}, {hi})"
+            ),
+        ));
+    }
+    let mut out = LambdaBox {
+        lo: Vec::with_capacity(m),
+        hi: Vec::with_capacity(m),
+    };
+    for i in 0..m {
+        let d = lambda_hat0[i * m + i];
+        if !(lo <= d.abs() && d.abs() <= hi) {
+            return Err(BomacError::invalid(
+                NAME,
+                format!(
+                    "bounds |Λ̂ᵢᵢ| to [{lo}, {hi}] with the sign of Λ̂₀ᵢᵢ, but \
+                     Lambda_hat0[{i}, {i}] = {d} is outside"
+                ),
+            ));
+        }
+        if d > 0.0 {
+            out.lo.push(lo);
+            out.hi.push(hi);
+        } else {
+            out.lo.push(-hi);
+            out.hi.push(-lo);
+        }
+    }
+    Ok(out)
 }
 
 /// Scratch vectors of one derivative evaluation, in one buffer.
@@ -301,6 +429,10 @@ impl AdaptiveLaw {
         if let Some(b) = p.theta_max {
             check_positive("theta_max", b)?;
         }
+        let lambda_box = p
+            .lambda_bounds
+            .map(|b| lambda_box(p.kind, b, &lambda_hat0, m))
+            .transpose()?;
         let am_inv_t =
             p.am.clone()
                 .try_inverse()
@@ -332,6 +464,7 @@ impl AdaptiveLaw {
             gamma_lambda,
             lambda_hat0,
             theta_max: p.theta_max,
+            lambda_box,
             ws: Workspace::new(n, m, q),
         };
         law.set_gamma(p.gamma);
@@ -450,6 +583,27 @@ impl ControlLaw for AdaptiveLaw {
             for i in 0..n {
                 dxm[i] -= self.b_c[i * m + j] * effect;
             }
+        }
+    }
+
+    /// The exact part of the bounds after a step: ΔK_x, ΔK_r, Ω_P and
+    /// Λ̂ − Λ̂₀ radially back into the θ_max ball, then Λ̂'s diagonal into
+    /// its intervals (the clamp moves an entry toward Λ̂₀ᵢᵢ, which is inside
+    /// them, so it cannot take Λ̂ − Λ̂₀ back out of the ball).
+    fn bound_states(&self, c: &mut [f64]) {
+        if self.theta_max.is_none() && self.lambda_box.is_none() {
+            return;
+        }
+        let m = self.m;
+        let Parts(_, dk_x, dk_r, omega, lam) = layout(self.n, m, self.q).parts_mut(c);
+        if let Some(bound) = self.theta_max {
+            bound_ball(dk_x, None, bound);
+            bound_ball(dk_r, None, bound);
+            bound_ball(omega, None, bound);
+            bound_ball(lam, Some(&self.lambda_hat0[..m * m]), bound);
+        }
+        if let Some(b) = &self.lambda_box {
+            bound_box(lam, b, m);
         }
     }
 
@@ -574,6 +728,9 @@ impl AdaptiveLaw {
             project(dk_r, None, dkr, bound);
             project(omega, None, dom, bound);
             project(lam, Some(&self.lambda_hat0[..m * m]), dlam, bound);
+        }
+        if let Some(b) = &self.lambda_box {
+            project_box(lam, dlam, b, m);
         }
     }
 }

@@ -6,7 +6,7 @@
 mod adaptive;
 mod state_space;
 
-pub(crate) use adaptive::{layout, Parts};
+pub(crate) use adaptive::{layout, Parts, ON_BOUND};
 pub use adaptive::{AdaptiveKind, AdaptiveLaw, AdaptiveParams};
 pub use state_space::StateSpaceLaw;
 
@@ -52,6 +52,12 @@ pub trait ControlLaw: Send {
     /// limits took (docs/theory.md, "Limit protection"). Laws without a
     /// model of the input effect leave ẋₘ alone.
     fn hedge<D: Dims>(&self, _d: D, _c: &[f64], _dv: &[f64], _dxm: &mut [f64]) {}
+    /// After every integration step: puts the controller state `c` back
+    /// inside the bounds the law guarantees at every sample (an adaptive
+    /// law's θ_max ball and Λ̂ bounds, docs/theory.md, "Projection bound
+    /// θ_max"). A state inside them is left untouched; laws without bounds
+    /// do nothing.
+    fn bound_states(&self, _c: &mut [f64]) {}
     /// The adaptive parameters, for controllers that have them.
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
     /// The law as an [`AdaptiveLaw`], if it is one: sweeps integrate those
@@ -111,6 +117,10 @@ impl ControlLaw for AnyLaw {
     #[inline(always)]
     fn hedge<D: Dims>(&self, d: D, c: &[f64], dv: &[f64], dxm: &mut [f64]) {
         forward!(self, l => l.hedge(d, c, dv, dxm))
+    }
+    #[inline(always)]
+    fn bound_states(&self, c: &mut [f64]) {
+        forward!(self, l => l.bound_states(c))
     }
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
         forward!(self, l => l.adaptive_view(c))

@@ -2,16 +2,16 @@
 //! sizes N, M, Q: `ClosedLoop::deriv_d` (plant, actuator, reference model,
 //! adaptive law) and `Rk4::step`, statement for statement, with every
 //! quantity a [`V`] of one value per case. The law kind, limits and
-//! projection are the same in every lane, so their branches stay scalar; a
-//! branch whose outcome differs between cases (a limit, the projection's
-//! test) becomes a per-lane select.
+//! bounds (θ_max, Λ̂'s) are the same in every lane, so their branches stay
+//! scalar; a branch whose outcome differs between cases (a limit, the
+//! projection's test, a bound's) becomes a per-lane select.
 
 use super::ops::{
     clamp, madd, matvec, matvec_add, matvec_add_shared, matvec_shared, matvec_t, outer, splat,
 };
 use super::params::LaneLoop;
 use super::{L, LANE_SIZES, V};
-use crate::controller::{layout, AdaptiveKind, Parts};
+use crate::controller::{layout, AdaptiveKind, Parts, ON_BOUND};
 
 /// The sizes of a lane kernel and the state lengths they give.
 pub struct Sizes<const N: usize, const M: usize, const Q: usize>;
@@ -56,13 +56,47 @@ fn project(theta: &[V], offset: Option<&[V]>, dtheta: &mut [V], bound: V) {
     let mut on = [false; L];
     let mut k = [0.0; L];
     for l in 0..L {
-        on[l] = norm2[l] >= bound[l] * bound[l] && dot[l] > 0.0;
+        on[l] = norm2[l] >= bound[l] * bound[l] * ON_BOUND && dot[l] > 0.0;
         k[l] = dot[l] / norm2[l];
     }
     for (i, d) in dtheta.iter_mut().enumerate() {
         for l in 0..L {
             let moved = d[l] - k[l] * dev(i, l);
             d[l] = if on[l] { moved } else { d[l] };
+        }
+    }
+}
+
+/// The post-step radial bound per lane (`adaptive::bound_ball`): where a
+/// lane's ‖θ − offset‖ exceeds its bound, its θ − offset is scaled back onto
+/// the sphere, in the scalar operations; the other lanes keep their values.
+#[inline(always)]
+fn bound_ball(theta: &mut [V], offset: Option<&[V]>, bound: V) {
+    let off = |o: Option<&[V]>, i: usize, l: usize| o.map_or(0.0, |o| o[i][l]);
+    let mut norm2 = [0.0; L];
+    for (i, t) in theta.iter().enumerate() {
+        for l in 0..L {
+            let dev = t[l] - off(offset, i, l);
+            norm2[l] += dev * dev;
+        }
+    }
+    let mut on = [false; L];
+    for l in 0..L {
+        on[l] = norm2[l] > bound[l] * bound[l];
+    }
+    // Inside the ball in every lane, the common case: nothing to do.
+    if !on.iter().any(|o| *o) {
+        return;
+    }
+    let mut k = [0.0; L];
+    for l in 0..L {
+        k[l] = bound[l] / norm2[l].sqrt();
+    }
+    for (i, t) in theta.iter_mut().enumerate() {
+        for l in 0..L {
+            let o = off(offset, i, l);
+            let moved = o + k[l] * (t[l] - o);
+            t[l] = if on[l] { moved } else { t[l] };
         }
     }
 }
@@ -273,6 +307,36 @@ impl LaneLoop {
             project(omega, None, dom, bound);
             project(lam, Some(&self.lambda_hat0[..M * M]), dlam, bound);
         }
+        if let Some(b) = &self.lambda_box {
+            // `adaptive::project_box`: an outward rate at a bound is 0.
+            for i in 0..M {
+                let j = i * M + i;
+                for l in 0..L {
+                    let stop = (lam[j][l] <= b.lo[i][l] && dlam[j][l] < 0.0)
+                        || (lam[j][l] >= b.hi[i][l] && dlam[j][l] > 0.0);
+                    dlam[j][l] = if stop { 0.0 } else { dlam[j][l] };
+                }
+            }
+        }
+    }
+
+    /// The controller's bounds after a step (`AdaptiveLaw::bound_states`):
+    /// the θ_max balls, then Λ̂'s diagonal clamped into its intervals.
+    #[inline(always)]
+    fn bound_states<const N: usize, const M: usize, const Q: usize>(&self, c: &mut [V]) {
+        let Parts(_, dk_x, dk_r, omega, lam) = layout(N, M, Q).parts_mut(c);
+        if let Some(bound) = self.theta_max {
+            bound_ball(dk_x, None, bound);
+            bound_ball(dk_r, None, bound);
+            bound_ball(omega, None, bound);
+            bound_ball(lam, Some(&self.lambda_hat0[..M * M]), bound);
+        }
+        if let Some(b) = &self.lambda_box {
+            for i in 0..M {
+                let j = i * M + i;
+                lam[j] = clamp(lam[j], b.lo[i], b.hi[i]);
+            }
+        }
     }
 }
 
@@ -313,7 +377,7 @@ impl Stages {
     }
 
     /// One RK4 step of every lane (`Rk4::step`), then the position limits
-    /// (`Stepper::after_step`).
+    /// and the law's bounds (`Stepper::after_step`).
     #[inline(always)]
     pub fn step<const N: usize, const M: usize, const Q: usize, const F: bool, D: Deriv>(
         &mut self,
@@ -366,6 +430,9 @@ impl Stages {
             for i in 0..M {
                 y[N + i] = clamp(y[N + i], lim.u_min[i], lim.u_max[i]);
             }
+        }
+        if lp.theta_max.is_some() || lp.lambda_box.is_some() {
+            lp.bound_states::<N, M, Q>(&mut y[2 * N + M..]);
         }
     }
 }

@@ -4,7 +4,7 @@
 //!
 //! Which cases: the adaptive laws (BOMAL (43), OCM (24), MRAC) on the linear
 //! plant (1) behind its slow actuator (2), with or without position and rate
-//! limits, projection and an output matrix, at the sizes of [`LANE_SIZES`],
+//! limits, projection, Λ̂ bounds and an output matrix, at the sizes of [`LANE_SIZES`],
 //! without sensor noise. Cases group by [`LaneKey`]
 //! (sizes and structure); every parameter may differ between lanes. Every
 //! other case runs alone on the scalar path, unchanged.

@@ -2,7 +2,7 @@
 //! (structure of arrays): entry i of a matrix is a [`V`] holding case l's
 //! value in lane l. Every parameter is per lane, so cases may differ in any
 //! of them (γ, κ, the gains, the plant's A, B, ε, …); only the sizes and the
-//! structure (law kind, limits, projection, output matrix) must agree.
+//! structure (law kind, limits, projection, Λ̂ bounds, output matrix) must agree.
 //!
 //! Each matrix is a fixed [`Mat`] of [`MAX_ENTRIES`] entries (the first
 //! rows×cols used), not a `Vec`: the kernel then finds every parameter at a
@@ -47,6 +47,8 @@ pub struct LaneKey {
     pub kind: AdaptiveKind,
     pub limits: bool,
     pub projection: bool,
+    /// The sign-preserving bound on Λ̂'s diagonal (`lambda_bounds`).
+    pub lambda_bounds: bool,
     pub output_matrix: bool,
 }
 
@@ -72,6 +74,7 @@ pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<L
         kind: law.kind,
         limits: cl.plant.limits.is_some(),
         projection: law.theta_max.is_some(),
+        lambda_bounds: law.lambda_box.is_some(),
         output_matrix: plant.c.is_some(),
     })
 }
@@ -113,6 +116,15 @@ pub struct LaneLoop {
     pub gamma_lambda: Mat,
     pub lambda_hat0: Mat,
     pub theta_max: Option<V>,
+    /// The interval of each diagonal entry of Λ̂ (`AdaptiveLaw::lambda_box`),
+    /// per lane: entry i of `lo` and `hi` is that of Λ̂ᵢᵢ.
+    pub lambda_box: Option<LaneBox>,
+}
+
+/// The intervals of Λ̂'s diagonal entries, per lane.
+pub struct LaneBox {
+    pub lo: Mat,
+    pub hi: Mat,
 }
 
 /// Interleaves one parameter of the cases (at most [`MAX_ENTRIES`] values,
@@ -141,7 +153,8 @@ impl LaneLoop {
         debug_assert!((1..=L).contains(&cases.len()));
         debug_assert!(cases.iter().all(|c| lane_key(c) == Some(key)));
         // `lane_key` groups only adaptive laws on linear plants, with limits,
-        // an output matrix or a projection bound exactly where the key says:
+        // an output matrix, a projection bound or Λ̂ bounds exactly where the
+        // key says:
         // the unwraps below cannot fail for a case of this key.
         let laws: Vec<&AdaptiveLaw> = cases.iter().map(|c| c.law.as_adaptive().unwrap()).collect();
         let plants: Vec<&LinearPlant> = cases
@@ -190,6 +203,16 @@ impl LaneLoop {
             theta_max: key
                 .projection
                 .then(|| per_lane(&laws, |a| a.theta_max.unwrap())),
+            lambda_box: key.lambda_bounds.then(|| {
+                let boxes: Vec<_> = laws
+                    .iter()
+                    .map(|a| a.lambda_box.as_ref().unwrap())
+                    .collect();
+                LaneBox {
+                    lo: interleave(&boxes, |b| &b.lo),
+                    hi: interleave(&boxes, |b| &b.hi),
+                }
+            }),
         }
     }
 }

@@ -65,7 +65,8 @@ impl LawCore {
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (kind, *, am, bm, a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r,
-                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0, theta_max=None))]
+                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0, theta_max=None,
+                        lambda_bounds=None))]
     fn adaptive(
         kind: &str,
         am: PyReadonlyArray2<'_, f64>,
@@ -85,7 +86,22 @@ impl LawCore {
         kappa: f64,
         lambda_hat0: PyReadonlyArray2<'_, f64>,
         theta_max: Option<f64>,
+        lambda_bounds: Option<Vec<f64>>,
     ) -> PyResult<Self> {
+        let lambda_bounds = match lambda_bounds.as_deref() {
+            None => None,
+            Some(&[lo, hi]) => Some((lo, hi)),
+            Some(other) => {
+                return Err(crate::BomacError::invalid(
+                    "lambda_bounds",
+                    format!(
+                        "must be a pair (lam_min, lam_max), got {} values",
+                        other.len()
+                    ),
+                )
+                .into())
+            }
+        };
         let params = AdaptiveParams {
             kind: parse_kind(kind)?,
             am: mat(&am),
@@ -104,6 +120,7 @@ impl LawCore {
             kappa,
             lambda_hat0: mat(&lambda_hat0),
             theta_max,
+            lambda_bounds,
         };
         let law = AdaptiveLaw::new(&params)?;
         let reference = ReferenceModel::new(&params.am, &mat(&bm))?;
