@@ -1,11 +1,15 @@
 """Sweeps run most adaptive-law cases four at a time in SIMD lanes: every
 index still equals the one computed from a separate ``simulate`` run, for each
 law, case counts that are not multiples of four, cases the lanes leave to the
-scalar path (sensor noise), and a case diverging mid-run beside others."""
+scalar path (sensor noise), a case diverging mid-run beside others, and the
+parameter bounds put back after each step."""
+
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+import adversarial_case as adv
 import bomac
 from sweep_checks import case_sweep, direct_indices, sweep_of
 
@@ -77,3 +81,37 @@ def test_bomac_simd_picks_the_kernel_build_and_refuses_what_it_cannot_run(case, 
     monkeypatch.setenv("BOMAC_SIMD", "sse9")
     with pytest.raises(bomac.InvalidInputError, match=r"^BOMAC_SIMD: must be auto, baseline"):
         sweep_of(case, grid=grid)
+
+
+@pytest.mark.filterwarnings("ignore::bomac.DesignWarning")
+def test_the_parameter_bounds_act_in_the_lanes_as_in_separate_simulate_runs():
+    # tests/adversarial_case.py: without the post-step bound theta_max = 0.9
+    # is overshot at this step (|Lambda_hat - I| up to 1.14, Lambda_hat_ii < 0).
+    dt = 1e-3
+    case = SimpleNamespace(
+        plant=adv.plant(), r=adv.command(dt), dt=dt, design_x=np.ones(2), output_names=("y1", "y2")
+    )
+    ctrl = adv.controller(theta_max=0.9, lambda_bounds=(0.25, 1.6))
+    # 6 cases with both bounds (a lane group of 4 and one of 2), 3 with the
+    # ball alone (another lane key), each with its own rates and gamma, kappa.
+    cases = [
+        {"controller.gamma": 0.005 * (1 + s), "controller.kappa": 0.005 * (1 - s / 2)}
+        for s in np.linspace(0.0, 1.0, 6)
+    ]
+    cases += [
+        {"controller.lambda_bounds": None, "controller.Gamma_Lambda": g} for g in (150, 120, 180)
+    ]
+    res = case_sweep(case, ctrl, cases=cases)
+    plant = case.plant
+    assert res.diverged.sum() == 0
+    for i, c in enumerate(cases):
+        one = ctrl.replace(**{k[11:]: v for k, v in c.items()})
+        run = bomac.simulate(plant, one, case.r, dt=dt)
+        # The bounds act in every case.
+        assert np.all(adv.max_norms(run)[1:] >= 0.9 * (1 - 1e-9))
+        assert np.all(adv.max_norms(run) <= 0.9 * (1 + 1e-12))
+        if i < 6:
+            assert adv.lambda_diagonal(run).min() == 0.25
+        want = direct_indices(plant, one, case)
+        for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
+            np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=1e-12)

@@ -1,12 +1,15 @@
 //! The lane path of sweeps (several cases per SIMD lane group) against the
 //! scalar path, case by case: every index to 1e-12 relative, the divergence
 //! step and time exactly, for every adaptive law, case counts that are not
-//! multiples of the lane width, and cases diverging mid-run.
+//! multiples of the lane width, cases diverging mid-run, and the parameter
+//! bounds put back after each step.
 //!
 //! The lane kernel performs each case's scalar operations in the scalar
 //! order; its baseline build rounds as the scalar path does (bit-identical
 //! indices), its AVX2 and AVX-512 builds fuse a·b + c, which changes the last
 //! bits: hence 1e-12 relative.
+
+mod adversarial;
 
 use bomac::closed_loop::ClosedLoop;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
@@ -611,4 +614,65 @@ fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
     assert!(e
         .to_string()
         .starts_with("BOMAC_SIMD: must be auto, baseline, avx2 or avx512"));
+}
+
+/// The parameter bounds after each step, per lane: on the adversarial loop
+/// (where the continuous projection alone leaves the θ_max ball and Λ̂
+/// changes sign), θ_max alone, θ_max with Λ̂ bounds, and Λ̂ bounds inside a
+/// wide ball, three lane keys. The lanes equal the scalar path (the baseline
+/// build bit for bit), and differ from the rule without the post-step bound.
+#[test]
+fn lanes_put_the_parameters_back_inside_their_bounds_after_each_step_as_the_scalar_path() {
+    let dt = 1e-3;
+    let r = adversarial::command(dt, 3.0);
+    let x0 = [0.0, 0.0];
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let lam = Some((0.25, 1.6));
+    let mut cases = Vec::new();
+    for (count, theta_max, bounds) in [(5, 0.9, None), (5, 0.9, lam), (3, 3.0, lam)] {
+        for i in 0..count {
+            cases.push(adversarial::closed_loop(
+                i as f64 / 4.0,
+                Some(theta_max),
+                bounds,
+            ));
+        }
+    }
+    assert_all_in_lanes(&cases);
+    let res = assert_lanes_equal_scalar(&cases, &opts, ErrorSignal::Command, &x0, &r);
+    assert!(res.iter().all(|c| c.diverged.is_none()));
+    // The bounds act: without the post-step bound the first case leaves the
+    // ball, and its indices differ.
+    let loose = adversarial::continuous_only(0.0, Some(0.9));
+    let mut st = bomac::closed_loop::Stepper::new(loose.clone(), &x0).unwrap();
+    let rec = bomac::simulate::simulate(&mut st, &x0, &r, None, &opts, 1)
+        .unwrap()
+        .recording;
+    let n = adversarial::max_norms(&rec);
+    assert!(n.iter().any(|n| *n > 1.001 * 0.9), "{n:?}");
+    let scale = [1.0, 11.0];
+    let loose = run_case(&loose, &x0, &r, &opts, &scale, ErrorSignal::Command).unwrap();
+    assert!((loose.mae[0] - res[0].mae[0]).abs() > 1e-6 * res[0].mae[0]);
+    // The baseline build: each lane the scalar path's bits.
+    for w in lanes::plan(&cases) {
+        let Work::Lanes(key, group) = w else {
+            panic!("{w:?} runs alone")
+        };
+        let got = lanes::run_group_on(
+            lanes::Isa::Baseline,
+            &cases,
+            key,
+            &group,
+            &x0,
+            &r,
+            &opts,
+            &scale,
+            ErrorSignal::Command,
+        )
+        .unwrap();
+        for (g, &i) in got.iter().zip(&group) {
+            let alone = run_case(&cases[i], &x0, &r, &opts, &scale, ErrorSignal::Command).unwrap();
+            assert_eq!(bits(g), bits(&alone), "baseline lane of case {i}, {key:?}");
+        }
+    }
 }
