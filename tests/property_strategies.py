@@ -59,9 +59,11 @@ CONTROLLERS = {
     "statespace": bomac.StateSpaceController,
 }
 #: Constructor arguments each controller takes (Bomac: the design family's
-#: but sign_Lambda and theta_max, which keep their defaults).
+#: but sign_Lambda, theta_max and lambda_bounds, which keep their defaults).
 CTRL_ARGS = {
-    "bomac": tuple(a for a in DESIGN_ARGUMENTS if a not in ("sign_Lambda", "theta_max")),
+    "bomac": tuple(
+        a for a in DESIGN_ARGUMENTS if a not in ("sign_Lambda", "theta_max", "lambda_bounds")
+    ),
     "ocm": ("A", "B", "M", "eps", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "gamma"),
     "mrac": ("A", "B", "Am", "Bm", "Q", "Gamma_x", "Gamma_r", "Gamma_Omega", "gamma"),
     "fixed": ("A", "B", "Am", "Bm"),
