@@ -29,7 +29,8 @@ Lambda, Lambda_hat0) the file may give one too, meaning scalar·I.
 ``[controller]``
     ``kind`` selects the class; the other keys are that class's constructor
     arguments, with the names of the Python API (required unless a default is shown;
-    the adaptive kinds also take the optional projection bound ``theta_max``):
+    the adaptive kinds also take the optional projection bound ``theta_max``, and
+    ``"bomac"`` the optional bound on Λ̂, ``lambda_bounds = [lam_min, lam_max]``):
 
     ================  ========================================================
     ``"bomac"``       A, B, M, eps, Am, Bm, Q, W, Gamma_x, Gamma_r, Gamma_Omega,
