@@ -340,5 +340,7 @@ def test_bad_input_names_the_argument():
         lyapunov(res, case.controller, plant1)
     with pytest.raises(bomac.InvalidInputError, match="^controller"):
         lyapunov(res, case.controller.replace(theta_max=10.0), case.plant)
+    with pytest.raises(bomac.InvalidInputError, match="lambda_bounds"):
+        lyapunov(res, case.controller.replace(lambda_bounds=(0.1, 10.0)), case.plant)
     with pytest.raises(bomac.InvalidInputError, match="^plant"):
         lyapunov(res, case.controller, case.plant.replace(noise_std=1e-3))

@@ -219,6 +219,10 @@ def _check(result: Any, controller: Any, plant: Any) -> None:
         raise invalid(
             "controller", "has a projection bound theta_max, which is not the law (43) of Theorem 1"
         )
+    if controller.lambda_bounds_ is not None:
+        raise invalid(
+            "controller", "has lambda_bounds on Λ̂, which is not the law (43) of Theorem 1"
+        )
     if not isinstance(plant, Plant):
         raise invalid("plant", f"must be a linear bomac.Plant (1), got {type(plant).__name__}")
     if np.any(plant.noise_std > 0):

@@ -224,7 +224,8 @@ def load_case(path: str | Path) -> Case:
     """
     source = str(path)
     try:
-        data = Path(path).read_bytes()
+        with open(path, "rb") as fh:  # at most one byte past the cap: /dev/zero ends too
+            data = fh.read(MAX_CASE_FILE_BYTES + 1)
     except OSError as exc:
         raise _located(
             InvalidInputError(f"{source}: cannot read case file: {exc.strerror or exc}"),
@@ -310,12 +311,47 @@ def loads_case(text: str, source: str = "<string>") -> Case:
     ...     print(exc)
     <string>:23: controller.Gamma_x: must be positive definite; smallest eigenvalue is -1
     """
+    _check_size(text, source)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise _syntax_error(source, exc) from None
     ctx = _Context(source, _key_lines(text))
     return _build_case(ctx, doc)
+
+
+#: The largest case file read, bytes: a case is a few kB; a command of 30,001
+#: samples written out is under 1 MB.
+MAX_CASE_FILE_BYTES = 4 * 2**20
+#: The most parts a dotted key may have. The schema's deepest key has 2;
+#: tomllib's time grows with the square of a key's parts (20,000 take 12 s).
+MAX_KEY_PARTS = 16
+
+
+def _check_size(text: str, source: str) -> None:
+    """Refuse, before parsing, a text over the size cap or a key of too many parts."""
+    if len(text.encode("utf-8", "surrogatepass")) > MAX_CASE_FILE_BYTES:
+        raise _located(
+            InvalidInputError(
+                f"{source}: case file is larger than {MAX_CASE_FILE_BYTES // 2**20} MiB"
+            ),
+            source,
+            None,
+            None,
+        )
+    for number, line in enumerate(text.splitlines(), start=1):
+        head = line.lstrip()
+        key = head[: head.find("]")] if head.startswith("[") else head.split("=", 1)[0]
+        if key.count(".") >= MAX_KEY_PARTS:
+            raise _located(
+                InvalidInputError(
+                    f"{source}:{number}: a key has {key.count('.') + 1} dotted parts, more "
+                    f"than {MAX_KEY_PARTS}"
+                ),
+                source,
+                number,
+                None,
+            )
 
 
 # ------------------------------------------------------------------ building

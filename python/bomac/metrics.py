@@ -469,7 +469,7 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     (['N_f', 'N_c'], True)
     """
     out = result.outputs
-    if result.meta.get("diverged_at") is not None:
+    if getattr(result, "meta", {}).get("diverged_at") is not None:
         return {name: dict.fromkeys(INDEX_NAMES, math.nan) for name in out.names}
     return tracking_indices(
         result.t,

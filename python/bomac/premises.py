@@ -322,9 +322,10 @@ def _true_plant(plant: Any, d: Any) -> list[Finding]:
             )
         ]
     out = []
-    a_t = np.asarray(plant.A) + np.asarray(plant.B) @ np.asarray(plant.Lambda) @ np.asarray(
-        plant.Omega
-    ).T
+    a_t = (
+        np.asarray(plant.A)
+        + np.asarray(plant.B) @ np.asarray(plant.Lambda) @ np.asarray(plant.Omega).T
+    )
     worst = float(np.max(_eig(a_t).real))
     if worst >= 0:
         out.append(
