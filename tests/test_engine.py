@@ -87,11 +87,12 @@ def test_linearize_the_engine_at_a_steady_state_off_its_trim():
     np.testing.assert_allclose(slope, -np.linalg.solve(lin.A, lin.B), rtol=2e-3, atol=1e-5)
 
 
-def test_linearize_the_engine_off_its_steady_states_needs_the_core_derivative(monkeypatch):
-    monkeypatch.delattr(bomac._core, "engine_derivative", raising=False)
+def test_the_engine_derivative_refuses_a_state_its_gas_path_cannot_hold():
     plant = engine.EnginePlant()
-    with pytest.raises(bomac.InvalidInputError, match=r"^x0: .*engine_derivative\(mach, alt"):
-        bomac.linearize(plant, x0=[0.01, 0.0], u0=[0.0, 0.0])
+    with pytest.raises(bomac.InvalidInputError, match=r"^x: .*below 30 % of design"):
+        plant.derivative(0.0, [-0.9, 0.0], [0.0, 0.0])  # the fan at 10 % speed
+    with pytest.raises(bomac.InvalidInputError, match="^x: contains NaN"):
+        plant.derivative(0.0, [float("nan"), 0.0], [0.0, 0.0])
 
 
 def test_linearize_the_engine_off_its_steady_states_differentiates_the_core_derivative(
@@ -116,9 +117,6 @@ def test_linearize_the_engine_off_its_steady_states_differentiates_the_core_deri
     assert set(calls) == {(0.5, 5000.0, engine.DESIGN_N_F, None, 1.0, (0.97, 0.97, 0.97, 0.97))}
 
 
-@pytest.mark.skipif(
-    not hasattr(bomac._core, "engine_derivative"), reason="the core has no engine_derivative yet"
-)
 def test_the_core_derivative_agrees_with_the_linearisation_at_steady_states():
     import numpy as np
 

@@ -25,6 +25,7 @@ __all__ = [
     "engine_a8_schedule",
     "engine_trim",
     "engine_linearize",
+    "engine_derivative",
     "__version__",
     "DEFAULT_DIVERGENCE_BOUND",
     "MAX_THREADS",
@@ -241,5 +242,15 @@ def engine_linearize(
     health: tuple[float, float, float, float] = ...,
     delta: float = ...,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def engine_derivative(
+    mach: float,
+    altitude_m: float,
+    x: NDArray[np.float64],
+    u: NDArray[np.float64],
+    n_f: float | None = None,
+    w_f: float | None = None,
+    a8: float = 1.0,
+    health: tuple[float, float, float, float] = ...,
+) -> NDArray[np.float64]: ...
 def interrupt_runs(stop: bool) -> None:
     """Raise or lower the interruption flag every run in this process polls."""

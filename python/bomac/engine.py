@@ -26,7 +26,6 @@ from .validation import as_array, as_positive, as_vector
 
 __all__ = [
     "EnginePlant",
-    "ENGINE_DERIVATIVE",
     "default_protection",
     "ON_LIMIT",
     "trim",
@@ -170,16 +169,6 @@ def engine_signals(point: Mapping[str, float]) -> tuple[Signals, Signals]:
         trim=[point["W_f"], point["A_8"]],
     )
     return outputs, inputs
-
-
-#: The core function :meth:`EnginePlant.derivative` calls (its arguments as
-#: those of ``engine_linearize``, then the state and input): ẋ (2,) in
-#: normalised units at (x, u), the gas path solved there as the
-#: linearisation's perturbed evaluations are (tight Newton, limits flagged).
-ENGINE_DERIVATIVE = (
-    "engine_derivative(mach, altitude_m, x, u, n_f=None, w_f=None, a8=1.0, "
-    "health=(1.0, 1.0, 1.0, 1.0)) -> ndarray (2,)"
-)
 
 
 class EnginePlant(ActuatedPlant):
@@ -361,20 +350,17 @@ class EnginePlant(ActuatedPlant):
         Raises
         ------
         InvalidInputError
-            The gas path cannot be solved at (x, u), or the core lacks
-            ``engine_derivative`` (see :data:`ENGINE_DERIVATIVE`).
+            The gas path cannot be solved at (x, u).
+
+        Examples
+        --------
+        >>> import bomac
+        >>> p = bomac.engine.EnginePlant()
+        >>> [abs(round(float(v), 9)) for v in p.derivative(0.0, [0.0, 0.0], [0.0, 0.0])]
+        [0.0, 0.0]
         """
         xa, ua = as_vector("x", x, 2), as_vector("u", u, 2)
-        fn = getattr(_core, "engine_derivative", None)
-        if fn is None:
-            raise invalid(
-                "x0",
-                "the engine's derivative away from a steady state needs the core function "
-                f"{ENGINE_DERIVATIVE}, which this build of bomac._core does not have; "
-                "bomac.linearize linearises the engine at any steady state: "
-                "x0 = plant.steady_state(u0) (the trim: x0 = u0 = 0)",
-            )
-        dx = fn(
+        dx = _core.engine_derivative(
             self.mach,
             self.altitude_m,
             np.ascontiguousarray(xa),

@@ -140,6 +140,49 @@ pub fn engine_linearize<'py>(
     ))
 }
 
+/// ẋ of the engine about its trim at (x, u), in the normalised units of
+/// `engine_linearize`, with the gas path solved there as the linearisation's
+/// perturbed evaluations are (tight Newton, limits flagged, not stopped).
+#[pyfunction]
+#[pyo3(signature = (mach, altitude_m, x, u, n_f=None, w_f=None, a8=1.0,
+                    health=(1.0, 1.0, 1.0, 1.0)))]
+#[allow(clippy::too_many_arguments)]
+pub fn engine_derivative<'py>(
+    py: Python<'py>,
+    mach: f64,
+    altitude_m: f64,
+    x: numpy::PyReadonlyArray1<'py, f64>,
+    u: numpy::PyReadonlyArray1<'py, f64>,
+    n_f: Option<f64>,
+    w_f: Option<f64>,
+    a8: f64,
+    health: (f64, f64, f64, f64),
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (x, u) = (x.as_slice()?.to_vec(), u.as_slice()?.to_vec());
+    for (name, v) in [("x", &x), ("u", &u)] {
+        if v.len() != 2 {
+            return Err(InvalidInputError::new_err(format!(
+                "{name}: expected 2 values, got {}",
+                v.len()
+            )));
+        }
+        crate::matrix::check_finite(name, v)?;
+    }
+    let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
+    let mut p = plant(engine, point);
+    p.flag_limits = true;
+    p.solver.newton.options.tol = 1e-13;
+    p.solver.newton.options.max_iter = 60;
+    let mut dx = [0.0; 2];
+    p.derivative(0.0, &x, &u, &mut dx);
+    if let Some(why) = p.take_failure() {
+        return Err(InvalidInputError::new_err(format!(
+            "x: the engine's gas path cannot be solved at x = {x:?}, u = {u:?}: {why}"
+        )));
+    }
+    Ok(PyArray1::from_slice(py, &dx))
+}
+
 /// The calibrated engine's A₈ schedule: the knots (corrected fan speed as a
 /// fraction of design, A₈/A₈d), linear between them and held beyond.
 #[pyfunction]

@@ -330,6 +330,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::engine_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_a8_schedule, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
