@@ -338,7 +338,7 @@ class Bomac(_AdaptiveBase):
         Λ̂(0)ᵢᵢ is kept in [lam_min, lam_max] at every sample, so no estimate
         of an input's effectiveness changes sign (which would reverse that
         control direction) or grows past lam_max. The off-diagonal entries
-        are not bounded. |Λ̂(0)ᵢᵢ| must lie in the interval. ``None``: no
+        are not bounded. The magnitude of Λ̂(0)ᵢᵢ must lie in the interval. ``None``: no
         such bound. Only BOMAC estimates Λ̂: :class:`Ocm` and :class:`Mrac`
         accept and ignore it, as they do ``Gamma_Lambda``.
 

@@ -28,7 +28,7 @@ import numpy as np
 from .errors import invalid
 from .metrics import _check_positive, _check_run, _check_signal, _check_tol, _holds, _output_names
 
-#: Envelope on |y − y_m| in % of each output's reference value.
+#: Envelope on the magnitude of y − y_m in % of each output's reference value.
 ENVELOPE_PCT = 20.0
 #: Fitted growth rate above which a hold's error grows, 1/s (×1.03 per second).
 GROWTH_RATE_PER_S = math.log(1.03)
@@ -168,7 +168,7 @@ def growth_rate(t, err, *, min_fit_s=MIN_FIT_S, windows=FIT_WINDOWS):
     """The exponential growth rate of ``err`` over ``t``, 1/s.
 
     ``t`` is cut into ``windows`` equal windows; the logarithm of the peak
-    of |err| in each (over all columns) is fitted by least squares against
+    of the magnitude of ``err`` in each (over all columns) is fitted by least squares against
     the windows' mid-times, and the slope returned. NaN if ``t`` spans less
     than ``min_fit_s`` or the error is zero throughout.
 
