@@ -46,6 +46,12 @@ def pytest_configure(config: pytest.Config) -> None:
         "requires(*modules): skip unless each module imports (each belongs to an optional "
         "extra of bomac, listed in tests/conftest.py)",
     )
+    config.addinivalue_line(
+        "markers",
+        "slow: a test of more than a few seconds; the README's test command leaves these "
+        "out (pyproject.toml's addopts) and CI runs them in a pass of their own "
+        "(python -m pytest -m slow)",
+    )
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

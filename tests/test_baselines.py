@@ -19,7 +19,14 @@ from bomac.atmosphere import similarity_scale
 
 #: The packages of each baseline design.
 LMI = pytest.mark.requires("cvxpy")
-MU = pytest.mark.requires("cvxpy", "control", "slycot", "dkpy")
+_NEEDS_MU = pytest.mark.requires("cvxpy", "control", "slycot", "dkpy")
+
+
+def MU(test):
+    """μ-synthesis tests: they need the baselines extra and are slow (one D-K
+    iteration takes 30–40 s on 2 cores), so they run in CI's slow pass."""
+    return pytest.mark.slow(_NEEDS_MU(test))
+
 
 # The paper's plant (47) at SLC.
 A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])

@@ -291,6 +291,7 @@ def paper_record(tmp_path_factory):
     return out, rows
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_paper_comparable_indices_equal_the_numpy_reference_at_100_hz(paper_record):
     from reference_numpy import ref_simulate
 
@@ -341,6 +342,7 @@ def test_paper_comparable_indices_equal_the_numpy_reference_at_100_hz(paper_reco
         assert float(cells[7]) == pytest.approx(mae / TABLES[name]["bomac"]["MAE"], abs=0.0051)
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_the_design_table_matches_the_printed_digits(paper_record):
     out, _ = paper_record
     (table,) = _md_tables((out / "report.md").read_text(), "## The design matrices")
@@ -375,6 +377,7 @@ def _exploding(monkeypatch):
     return _unstable_fixed(monkeypatch, 60.0)
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_a_diverging_run_is_marked_and_the_report_goes_on(tmp_path, monkeypatch):
     patched = _exploding(monkeypatch)
     case = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END)
@@ -438,6 +441,7 @@ def _unstable_fixed(monkeypatch, shift):
     return patched
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_an_unstable_lti_run_is_never_labelled_stable(tmp_path, monkeypatch):
     patched = _unstable_fixed(monkeypatch, 7.0)
     case = patched(scenario="uncertain", controller="fixed", dt=DT, t_end=T_END)
@@ -478,6 +482,7 @@ def test_comparison_axes_come_from_the_stable_runs():
 
 
 # ---------------------------------------------------------------- arguments
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_default_controllers_are_the_available_ones(tmp_path, monkeypatch):
     monkeypatch.setattr(presets, "available_controllers", lambda: ("fixed", "bomac"))
     rows = bomac.report.reproduce(
@@ -551,6 +556,7 @@ def test_actuator_reference_is_exact_for_a_ramp():
 
 
 # ---------------------------------------------------------------- CLI
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_cli_reproduce(tmp_path, capsys):
     from bomac.cli import main
 
@@ -598,6 +604,7 @@ def test_cli_help_mentions_reproduce(capsys):
         assert word in text
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_the_engine_study_sits_beside_the_linear_one(tmp_path):
     # The engine at the full mission's ramp rates.
     rows = _slc_bomac_fixed(tmp_path, ["nominal", "uncertain"], t_end=35.0, linear_only=False)
@@ -688,6 +695,7 @@ def test_a_run_writes_its_manifest_last(study):
     assert not list(out.rglob("*.tmp"))
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_the_idle_residual_note_states_the_share_it_measured(paper_record):
     out, rows = paper_record
     text = (out / "report.md").read_text()
@@ -737,6 +745,7 @@ def _last_hold_growth(case):
     return slope, e[-1]
 
 
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_the_stability_table_agrees_with_eigenvalues_and_fitted_growth(tmp_path):
     from bomac import verdicts
 
@@ -776,6 +785,7 @@ def test_the_stability_table_agrees_with_eigenvalues_and_fitted_growth(tmp_path)
 
 
 # ---------------------------------------------------------------- run counts
+@pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_the_header_counts_every_run_made(tmp_path, monkeypatch):
     import bomac._core as core
 
