@@ -61,23 +61,16 @@ criterion_main!(benches);
 
 fn bench_mission(c: &mut Criterion) {
     use bomac::simulate::{simulate, Hold, RunOptions};
-    use bomac::sweep::{run_case, ErrorSignal};
+    use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
     let cl = turbofan::closed_loop().expect("paper case builds");
     let r = turbofan::mission(1e-3, 35.0);
     let opts = RunOptions::new(1e-3, Hold::Linear);
+    let index = IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command);
+    let plan = IndexPlan::new(&index, &r, 2, 1e-3).expect("the mission is a command");
     let mut group = c.benchmark_group("mission_35s_1khz");
     group.sample_size(20);
     group.bench_function("indices_only", |b| {
-        b.iter(|| {
-            run_case(
-                &cl,
-                &[0.0, 0.0],
-                &r,
-                &opts,
-                &[1.0, 1.0],
-                ErrorSignal::Command,
-            )
-        })
+        b.iter(|| run_case(&cl, &[0.0, 0.0], &r, &opts, &plan))
     });
     let mut st = Stepper::new(cl.clone(), &[0.0, 0.0]).expect("stepper");
     group.bench_function("recorded", |b| {

@@ -7,7 +7,7 @@
 
 use bomac::lanes::{self, Work};
 use bomac::simulate::{Hold, RunOptions};
-use bomac::sweep::{run_case, ErrorSignal};
+use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
 use bomac::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
@@ -17,7 +17,8 @@ fn bench_lanes(c: &mut Criterion) {
     let r = turbofan::mission(dt, 5.0);
     let steps = (r.len() / 2 - 1) as u64;
     let opts = RunOptions::new(dt, Hold::Linear);
-    let scale = [10065.0, 12832.0];
+    let index = IndexOptions::new(&[10065.0, 12832.0], ErrorSignal::Command);
+    let plan = IndexPlan::new(&index, &r, 2, dt).expect("the mission is a command");
     let cases: Vec<_> = (0..lanes::L)
         .map(|_| turbofan::closed_loop().expect("paper case builds"))
         .collect();
@@ -29,16 +30,7 @@ fn bench_lanes(c: &mut Criterion) {
     g.sample_size(20);
     g.throughput(Throughput::Elements(steps));
     g.bench_function("scalar_one_case", |b| {
-        b.iter(|| {
-            run_case(
-                &cases[0],
-                &[0.0, 0.0],
-                black_box(&r),
-                &opts,
-                &scale,
-                ErrorSignal::Command,
-            )
-        })
+        b.iter(|| run_case(&cases[0], &[0.0, 0.0], black_box(&r), &opts, &plan))
     });
     g.throughput(Throughput::Elements(steps * lanes::L as u64));
     // Each build of the lane kernel this CPU runs (the sweep uses the widest).
@@ -53,8 +45,7 @@ fn bench_lanes(c: &mut Criterion) {
                     &[0.0, 0.0],
                     black_box(&r),
                     &opts,
-                    &scale,
-                    ErrorSignal::Command,
+                    &plan,
                 )
             })
         });

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import case_sweep, direct_indices
+from sweep_checks import case_sweep, direct_indices, rtol
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +69,7 @@ def test_monte_carlo_runs_the_documented_draws(case):
         plant = case.plant.replace(**{k.split(".")[1]: v for k, v in draws[i].items()})
         want = direct_indices(plant, case.controller, case)
         for name in mc.metrics:
-            np.testing.assert_allclose(mc.metrics[name][i], want[name], rtol=1e-12)
+            np.testing.assert_allclose(mc.metrics[name][i], want[name], rtol=rtol(name))
 
 
 def test_draws_made_again_across_blocks_equal_the_documented_draws(monkeypatch):

@@ -252,7 +252,12 @@ def test_case_file_and_cli_speak_the_case_units_never_rpm(tmp_path, capsys):
     )
     text = capsys.readouterr().out
     assert "rpm" not in text and "mm" in text
-    assert (sw / "sweep.csv").read_text().splitlines()[0].endswith("max_abs_error_temperature")
+    assert (
+        (sw / "sweep.csv")
+        .read_text()
+        .splitlines()[0]
+        .endswith("final_steady_state_error_pct_temperature")
+    )
 
 
 def test_figures_carry_the_case_names_and_units(tmp_path):

@@ -389,7 +389,7 @@ def test_raw_core_never_panics(data):
     if ok:
         c = len(cases)
         assert res["diverged"].shape == (c,) and res["diverged_t"].shape == (c,)
-        for name in ("MAE", "RMSE", "ITAE", "max_abs_error"):
+        for name in _core.INDEX_NAMES:
             assert res[name].shape == (c, n if c else 0)
 
 

@@ -175,10 +175,12 @@ def test_sweep_two_cases_flags_divergence(cfg, data):
     assert len(res) == 2
     assert res.diverged.dtype == np.bool_ and res.diverged.shape == (2,)
     assert res.diverged_t.shape == (2,)
-    for name in ("MAE", "RMSE", "ITAE", "max_abs_error"):
-        arr = res.metrics[name]
+    for name, arr in res.metrics.items():
         assert arr.shape == (2, n)
-        assert np.all(np.isfinite(arr[~res.diverged]))
+        # A command without a hold has no steady state, and outputs that are
+        # not one per command no overshoot: NaN.
+        if name in ("MAE", "RMSE", "IAE", "ITAE", "max_dynamic_error_pct"):
+            assert np.all(np.isfinite(arr[~res.diverged]))
         assert np.all(np.isnan(arr[res.diverged]))
     assert np.all(np.isfinite(res.diverged_t[res.diverged]))
     assert np.all(np.isnan(res.diverged_t[~res.diverged]))

@@ -1,5 +1,7 @@
 """Sweeps: indices equal separate simulate runs, worker count does not change
-results, divergence is flagged, memory holds one chunk at a time."""
+results, divergence is flagged, memory holds one chunk at a time. The lane
+path (several cases per SIMD lane group) is in test_sweep_lanes.py; the
+cases here with the fixed gains or sensor noise run alone, on the scalar path."""
 
 import sys
 
@@ -7,7 +9,17 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import case_sweep, direct_indices, sweep_of
+from bomac.metrics import INDEX_NAMES, tracking_indices
+from sweep_checks import (
+    assert_equals_result_indices,
+    case_sweep,
+    direct_indices,
+    own_command,
+    own_controller,
+    own_plant,
+    rtol,
+    sweep_of,
+)
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +40,90 @@ def test_sweep_metrics_equal_separate_simulate_runs(case):
         want = direct_indices(plant, ctrl, case)
         for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
             # Same trajectory (same Rust step), sums in a different order: round-off only.
-            np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=1e-12)
+            np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=rtol(name))
+
+
+def test_the_sweep_indices_are_the_whole_run_indices_named_once():
+    from bomac import _core
+
+    assert bomac.sweep.__globals__["SWEEP_INDICES"] == INDEX_NAMES == _core.INDEX_NAMES
+    assert "max_abs_error" not in INDEX_NAMES
+
+
+@pytest.mark.parametrize(
+    "kind, cases",
+    [
+        # The fixed gains: no lane kernel, every case runs alone.
+        ("fixed", [{"plant.eps": 0.1}, {"plant.eps": 0.07}, {"plant.B": 1.2 * own_plant().B}]),
+        # BOMAL with sensor noise (seeded, so simulate draws the same): alone.
+        (
+            "bomac",
+            [{"plant.noise_std": [1e-4, 2e-4]}, {"plant.noise_std": 3e-4, "plant.eps": 0.08}],
+        ),
+    ],
+)
+def test_scalar_path_indices_equal_result_indices_of_simulate(kind, cases):
+    # The tests' own plant (percentages of values other than its scales) and
+    # a command with a step, ramps and holds.
+    plant, ctrl, r, dt = own_plant(), own_controller(kind), own_command(), 2e-3
+    res = bomac.sweep(plant, ctrl, r, dt, cases=cases, progress=False)
+    assert not res.diverged.any() and res.output_units == ("bar", "K")
+    for i, c in enumerate(cases):
+        case_plant = plant.replace(**{k.split(".")[1]: v for k, v in c.items()})
+        assert_equals_result_indices(res, i, case_plant, ctrl, r, dt)
+    # Every index is at work.
+    assert (res.metrics["overshoot_pct"] > 0).all()
+    assert (res.metrics["final_steady_state_error_pct"] > 0).all()
+
+
+def test_scalar_path_case_diverging_mid_run_has_nan_indices():
+    plant, ctrl, r, dt = own_plant(), own_controller("fixed"), own_command(), 2e-3
+    unstable = plant.A + 8.0 * np.eye(2)
+    cases = [{"plant.eps": 0.1}, {"plant.A": unstable}, {"plant.eps": 0.07}]
+    res = bomac.sweep(plant, ctrl, r, dt, cases=cases, progress=False)
+    assert res.diverged.tolist() == [False, True, False]
+    with pytest.raises(bomac.SimulationDiverged) as err:
+        bomac.simulate(plant.replace(A=unstable), ctrl, r, dt=dt)
+    assert 1.0 < err.value.t < 7.0 and res.diverged_t[1] == err.value.t
+    for name in INDEX_NAMES:
+        assert np.isnan(res.metrics[name][1]).all(), name
+    for i in (0, 2):
+        assert_equals_result_indices(res, i, plant.replace(eps=cases[i]["plant.eps"]), ctrl, r, dt)
+
+
+def test_percentages_follow_scale_reference_window_and_tol_as_tracking_indices():
+    plant, ctrl, r, dt = own_plant(), own_controller("fixed"), own_command(), 2e-3
+    sim = bomac.simulate(plant, ctrl, r, dt=dt)
+    for kw, ref_kw in [
+        # Another scale: units unknown, percentages of that scale.
+        (dict(scale=[2.0, 3.0]), {}),
+        (dict(scale=[2.0, 3.0], reference=[1.5, 9.0]), dict(reference_values=[1.5, 9.0])),
+        (dict(steady_window=0.3, tol=1e-3), dict(steady_window=0.3, tol=1e-3)),
+    ]:
+        scale = kw.get("scale", plant.outputs.scale)
+        if "scale" not in kw:
+            ref_kw.setdefault("reference_values", plant.outputs.reference)
+        res = bomac.sweep(plant, ctrl, r, dt, cases=[{}], progress=False, **kw)
+        want = tracking_indices(sim.t, sim.y, sim.r, scale, ("p", "T"), **ref_kw)
+        for name in INDEX_NAMES:
+            got = res.metrics[name][0]
+            np.testing.assert_allclose(got, [want[o][name] for o in "pT"], rtol=1e-9, err_msg=name)
+    with pytest.raises(bomac.InvalidInputError, match=r"^reference\b"):
+        bomac.sweep(plant, ctrl, r, dt, cases=[{}], reference=[1.0, 0.0], progress=False)
+    with pytest.raises(bomac.InvalidInputError, match=r"^steady_window\b"):
+        bomac.sweep(plant, ctrl, r, dt, cases=[{}], steady_window=0.0, progress=False)
+    with pytest.raises(bomac.InvalidInputError, match=r"^tol\b"):
+        bomac.sweep(plant, ctrl, r, dt, cases=[{}], tol=-1.0, progress=False)
+
+
+def test_a_command_without_a_hold_has_nan_steady_state_errors():
+    plant, ctrl, dt = own_plant(), own_controller("fixed"), 2e-3
+    r = np.outer(np.arange(501) * dt, [0.1, -0.05])  # a ramp from start to end
+    res = bomac.sweep(plant, ctrl, r, dt, cases=[{}], progress=False)
+    assert np.isnan(res.metrics["steady_state_error_pct"]).all()
+    assert np.isnan(res.metrics["final_steady_state_error_pct"]).all()
+    assert (res.metrics["overshoot_pct"] == 0).all()
+    assert_equals_result_indices(res, 0, plant, ctrl, r, dt)
 
 
 @pytest.mark.parametrize("kind", ["bomac", "ocm", "mrac"])

@@ -7,7 +7,17 @@ import numpy as np
 import pytest
 
 import bomac
-from sweep_checks import case_sweep, direct_indices, sweep_of
+from bomac.metrics import INDEX_NAMES
+from sweep_checks import (
+    assert_equals_result_indices,
+    case_sweep,
+    direct_indices,
+    own_command,
+    own_controller,
+    own_plant,
+    rtol,
+    sweep_of,
+)
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +42,40 @@ def test_every_law_equals_separate_simulate_runs(case, law):
         want = direct_indices(case.plant.replace(**{k[6:]: v for k, v in c.items()}), ctrl, case)
         for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
             # The same floating-point steps; the indices' sums are in another order.
-            np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=1e-12)
+            np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=rtol(name))
+
+
+def test_lane_path_indices_equal_result_indices_of_simulate():
+    # The tests' own plant (percentages of values other than its scales), a
+    # command with a step, ramps and holds, and 6 BOMAL cases of one
+    # structure: a lane group of 4 and one of 2.
+    plant, ctrl, r, dt = own_plant(), own_controller(), own_command(), 2e-3
+    grid = {"controller.gamma": [0.0, 0.005, 0.02], "plant.eps": [0.1, 0.07]}
+    res = bomac.sweep(plant, ctrl, r, dt, grid=grid, progress=False)
+    assert not res.diverged.any() and len(res) == 6
+    for i, c in enumerate(res.cases):
+        case_plant = plant.replace(eps=c["plant.eps"])
+        assert_equals_result_indices(
+            res, i, case_plant, ctrl.replace(gamma=c["controller.gamma"]), r, dt
+        )
+    assert (res.metrics["overshoot_pct"] > 0).all()
+    assert (res.metrics["final_steady_state_error_pct"] > 0).all()
+
+
+def test_lane_path_case_diverging_mid_run_has_nan_indices_beside_the_others():
+    plant, ctrl, r, dt = own_plant(), own_controller(), own_command(), 2e-3
+    unstable = plant.A + 8.0 * np.eye(2)
+    cases = [{"plant.eps": e} for e in (0.1, 0.09, 0.08, 0.07)]
+    cases[1] = {"plant.A": unstable}
+    res = bomac.sweep(plant, ctrl, r, dt, cases=cases, progress=False)
+    assert res.diverged.tolist() == [False, True, False, False]
+    with pytest.raises(bomac.SimulationDiverged) as err:
+        bomac.simulate(plant.replace(A=unstable), ctrl, r, dt=dt)
+    assert 1.0 < err.value.t < 7.0 and res.diverged_t[1] == err.value.t
+    for name in INDEX_NAMES:
+        assert np.isnan(res.metrics[name][1]).all(), name
+    for i in (0, 2, 3):
+        assert_equals_result_indices(res, i, plant.replace(eps=cases[i]["plant.eps"]), ctrl, r, dt)
 
 
 def test_a_case_diverging_mid_run_leaves_the_others_in_its_lanes(case):

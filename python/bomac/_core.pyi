@@ -28,6 +28,7 @@ __all__ = [
     "__version__",
     "DEFAULT_DIVERGENCE_BOUND",
     "MAX_THREADS",
+    "INDEX_NAMES",
     "RECORDED_FIELDS",
 ]
 
@@ -36,6 +37,8 @@ __version__: str
 DEFAULT_DIVERGENCE_BOUND: float
 #: Upper bound on the worker threads of a sweep.
 MAX_THREADS: int
+#: The indices a sweep returns per case and output (``bomac.metrics.INDEX_NAMES``).
+INDEX_NAMES: tuple[str, ...]
 #: The arrays a simulate returns, in their order.
 RECORDED_FIELDS: tuple[str, ...]
 
@@ -175,6 +178,9 @@ def sweep(
     error: str,
     workers: int,
     divergence_bound: float = ...,
+    reference: NDArray[np.float64] | None = None,
+    steady_window: float = 1.0,
+    tol: float = 1e-12,
 ) -> dict[str, NDArray[Any]]: ...
 
 # Not a runtime class: the members both step-by-step classes have (in the

@@ -1,6 +1,8 @@
 """Tracking-performance indices (docs/theory.md, "Indices").
 
-Pure numpy; imports only :mod:`bomac.errors`.
+Pure numpy; imports only :mod:`bomac.errors` and, from the Rust core, the
+names of the indices (their one owner: :func:`bomac.sweep` computes the same
+indices there, sample by sample).
 
 All signals are normalised deviations from trim, time first: ``y`` and ``r``
 have shape ``(N+1, q)`` and ``t`` has shape ``(N+1,)``. Multiplied by the
@@ -51,6 +53,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._core import INDEX_NAMES as _CORE_INDEX_NAMES
 from .errors import invalid
 
 __all__ = [
@@ -67,16 +70,9 @@ __all__ = [
     "limit_indices",
 ]
 
-INDEX_NAMES = (
-    "MAE",
-    "RMSE",
-    "IAE",
-    "ITAE",
-    "max_dynamic_error_pct",
-    "overshoot_pct",
-    "steady_state_error_pct",
-    "final_steady_state_error_pct",
-)
+#: The indices :func:`tracking_indices` gives per output, in order (and
+#: :func:`bomac.sweep` per case and output).
+INDEX_NAMES: tuple[str, ...] = tuple(_CORE_INDEX_NAMES)
 
 #: The sample rate of the paper's Tables 1–2 (3,001 samples over 30 s).
 PAPER_RATE_HZ = 100.0
@@ -339,19 +335,17 @@ def tracking_indices(
     steady = np.max(per_hold, axis=0) if per_hold else np.full(q, np.nan)
     final = per_hold[-1] if per_hold else np.full(q, np.nan)
 
-    out = {}
-    for i, name in enumerate(names):
-        out[name] = {
-            "MAE": float(mae[i]),
-            "RMSE": float(rmse[i]),
-            "IAE": float(iae[i]),
-            "ITAE": float(itae[i]),
-            "max_dynamic_error_pct": float(max_dyn[i]),
-            "overshoot_pct": float(overshoot[i]),
-            "steady_state_error_pct": float(steady[i]),
-            "final_steady_state_error_pct": float(final[i]),
-        }
-    return out
+    values = {
+        "MAE": mae,
+        "RMSE": rmse,
+        "IAE": iae,
+        "ITAE": itae,
+        "max_dynamic_error_pct": max_dyn,
+        "overshoot_pct": overshoot,
+        "steady_state_error_pct": steady,
+        "final_steady_state_error_pct": final,
+    }
+    return {name: {k: float(values[k][i]) for k in INDEX_NAMES} for i, name in enumerate(names)}
 
 
 def _steady(t, dev, i0, i1, window):

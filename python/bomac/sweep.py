@@ -2,7 +2,11 @@
 of seeded plant draws, in :mod:`bomac.monte_carlo`).
 
 Each case is reduced to tracking indices on the fly (no trajectories kept),
-so memory does not grow with the number of cases or steps.
+so memory does not grow with the number of cases or steps. The indices are
+those of a whole run, :func:`bomac.metrics.tracking_indices` (docs/theory.md,
+"Indices"), with its names and units: with ``error="command"`` every index of
+a case equals :func:`bomac.metrics.result_indices` of that case's
+:func:`bomac.simulate` run (to round-off).
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from .controllers import Controller
 from .errors import invalid
 from .plant import ActuatedPlant
 from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
-from .validation import as_int, as_positive, as_vector
+from .validation import as_int, as_nonnegative, as_positive, as_vector
 
 __all__ = ["SweepResult", "sweep", "expand_grid", "SWEEP_INDICES"]
 
@@ -37,8 +41,10 @@ MAX_CASES_PER_THREAD = 128
 #: kernel's width, see docs/theory.md); default chunks hold whole groups.
 SWEEP_LANES = 4
 
-#: Indices a sweep computes per case and output.
-SWEEP_INDICES = ("MAE", "RMSE", "IAE", "ITAE", "max_abs_error")
+#: Indices a sweep computes per case and output: those of
+#: :func:`bomac.metrics.tracking_indices` (:data:`bomac.metrics.INDEX_NAMES`),
+#: named once, in the Rust core that computes them.
+SWEEP_INDICES: tuple[str, ...] = tuple(_core.INDEX_NAMES)
 
 
 @dataclass
@@ -51,8 +57,13 @@ class SweepResult:
         Swept name → value per case, along the first axis: a float array for
         scalars, a (cases, …) array for arrays of one shape, else an object array.
     metrics : dict of str to ndarray
-        "MAE", "RMSE", "IAE", "ITAE", "max_abs_error" → (cases, outputs), in the units
-        of ``scale`` (the plant's output units by default). NaN for diverged cases.
+        Each index of :data:`SWEEP_INDICES` → (cases, outputs): MAE and RMSE
+        in the units of ``scale`` (the plant's output units by default), IAE
+        and ITAE in those units times s and s², and the ``*_pct`` indices
+        (largest error, overshoot, steady-state error worst over the holds
+        and the last hold's) in % of each output's reference value, as
+        :func:`bomac.metrics.tracking_indices` defines them, of the sweep's
+        error signal. NaN for diverged cases.
     diverged : (cases,) bool ndarray
     diverged_t : (cases,) ndarray
         Time of divergence, s (NaN where the case finished).
@@ -71,8 +82,8 @@ class SweepResult:
     ...                   grid={"controller.gamma": [0.0, 0.01]}, progress=False)
     >>> len(res), res.params["controller.gamma"].tolist(), res.diverged.tolist()
     (2, [0.0, 0.01], [False, False])
-    >>> sorted(res.metrics), res.metrics["RMSE"].shape
-    (['IAE', 'ITAE', 'MAE', 'RMSE', 'max_abs_error'], (2, 2))
+    >>> list(res.metrics)[:5], res.metrics["RMSE"].shape
+    (['MAE', 'RMSE', 'IAE', 'ITAE', 'max_dynamic_error_pct'], (2, 2))
     """
 
     params: MutableMapping[str, np.ndarray]
@@ -485,9 +496,25 @@ def _run_chunk(
     error: str,
     workers: int,
     bound: float,
+    reference: np.ndarray | None = None,
+    steady_window: float = 1.0,
+    tol: float = 1e-12,
 ) -> dict[str, np.ndarray]:
     """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
-    return _core.sweep(chunk.cores(), r, x0, dt, hold, scale, error, workers, bound)
+    return _core.sweep(
+        chunk.cores(),
+        r,
+        x0,
+        dt,
+        hold,
+        scale,
+        error,
+        workers,
+        bound,
+        reference=reference,
+        steady_window=steady_window,
+        tol=tol,
+    )
 
 
 def _param_array(values: Sequence[Any]) -> np.ndarray:
@@ -568,6 +595,17 @@ def _output_names(plant: ActuatedPlant, output_names: Any) -> tuple[str, ...]:
     return names
 
 
+def _reference(plant: ActuatedPlant, reference: Any, own_scale: bool, ny: int) -> np.ndarray | None:
+    """What the percentages are of (None: the scale), as ``result_indices``
+    takes them from the plant's outputs."""
+    if reference is not None:
+        ref = as_vector("reference", reference, ny)
+        if np.any(ref <= 0):
+            raise invalid("reference", f"must all be > 0, got {ref.tolist()}")
+        return ref
+    return plant.outputs.reference_array if own_scale else None
+
+
 def sweep(
     plant: ActuatedPlant,
     controller: Controller,
@@ -585,6 +623,9 @@ def sweep(
     executor: Any = None,
     chunk_size: int | None = None,
     divergence_bound: float = DIVERGENCE_BOUND,
+    reference: Any = None,
+    steady_window: float = 1.0,
+    tol: float = 1e-12,
 ) -> SweepResult:
     """Run many variants of one closed loop in parallel and reduce each to indices.
 
@@ -614,12 +655,25 @@ def sweep(
         Show a progress bar.
     hold, x0, divergence_bound
         As in :func:`bomac.simulate`.
+    reference : (q,) array_like, optional
+        The value each output's percentages are of, in the units of
+        ``scale``, finite and > 0 (``tracking_indices``' ``reference_values``).
+        Default: the plant's ``outputs.reference`` when ``scale`` is the
+        plant's own, else ``scale`` (a percentage is then 100·|y − r|).
+    steady_window, tol
+        As in :func:`bomac.metrics.tracking_indices`: the steady-state error
+        of a hold of r is over its last ``steady_window`` s, and consecutive
+        samples of r within ``tol`` are one hold.
     scale : (q,) array_like, optional
         Multiplies the error per tracked output (default: the plant's
         ``outputs.scale``, its design values).
     error : {"command", "reference"}
-        Indices of y − r (the tracked outputs against the command) or of
-        y − y_m (against the reference model's outputs).
+        The error signal every index is of: y − r (the tracked outputs
+        against the command; then each case's indices are
+        :func:`bomac.metrics.result_indices` of its :func:`bomac.simulate`
+        run), or y − y_m (against the reference model's outputs, with the
+        same definitions and the holds and ramp directions still of r; the
+        overshoot is NaN when the outputs are not one per command).
     output_names : sequence of str, optional
         Default: the plant's output names.
     executor : concurrent.futures.Executor, optional
@@ -644,6 +698,8 @@ def sweep(
     ...                   scale=case.design_x, progress=False)
     >>> res.metrics["MAE"].shape, bool(res.diverged.any())
     ((4, 2), False)
+    >>> res.metrics["overshoot_pct"].shape
+    (4, 2)
     """
     n, m, q = _check_pair(plant, controller)
     if executor is not None and not callable(getattr(executor, "submit", None)):
@@ -676,6 +732,9 @@ def sweep(
     # A scale other than the plant's own puts the indices in units we do not know.
     own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)
     units = plant.outputs.units if own_scale else ("",) * ny
+    ref_arr = _reference(plant, reference, own_scale, ny)
+    window = as_positive("steady_window", steady_window)
+    tol = as_nonnegative("tol", tol)
 
     # Every case is built and checked before any work, then dropped (cases
     # valid by construction, such as Monte Carlo draws, need no such pass).
@@ -684,7 +743,7 @@ def sweep(
             _case_cores(plant, controller, case, source, i)
     total = len(case_seq)
     spans = _spans(total, workers, chunk_size)
-    args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound)
+    args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound, ref_arr, window, tol)
 
     def chunk(span: tuple[int, int]) -> _Chunk:
         return _Chunk(plant, controller, case_seq[span[0] : span[1]], source, span[0])

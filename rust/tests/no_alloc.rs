@@ -87,3 +87,36 @@ fn the_engine_in_the_closed_loop_allocates_nothing_per_step() {
     });
     assert_eq!(allocated, 0, "the engine's closed-loop step allocated");
 }
+
+#[test]
+fn a_sweep_case_allocates_nothing_per_step_on_either_path() {
+    // The indices' accumulators (every index, the command's holds read from
+    // the plan made once per sweep): a run of twice the steps, on the scalar
+    // path and in a lane group, allocates what the shorter one does.
+    use bomac::lanes::{self, Work};
+    use bomac::simulate::{Hold, RunOptions};
+    use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
+    let cases: Vec<_> = (0..lanes::L)
+        .map(|_| turbofan::closed_loop().unwrap())
+        .collect();
+    let (key, group) = match &lanes::plan(&cases)[..] {
+        [Work::Lanes(key, group)] => (*key, group.clone()),
+        other => panic!("expected one lane group, got {other:?}"),
+    };
+    let index = IndexOptions::new(&[10065.0, 12832.0], ErrorSignal::Command);
+    let isa = lanes::Isa::best();
+    let count = |t_end: f64| {
+        let dt = 1e-3;
+        let r = turbofan::mission(dt, t_end);
+        let plan = IndexPlan::new(&index, &r, 2, dt).unwrap();
+        let opts = RunOptions::new(dt, Hold::Linear);
+        let scalar = common::allocations_in(|| {
+            run_case(&cases[0], &[0.0, 0.0], &r, &opts, &plan).unwrap();
+        });
+        let lanes = common::allocations_in(|| {
+            lanes::run_group_on(isa, &cases, key, &group, &[0.0, 0.0], &r, &opts, &plan).unwrap();
+        });
+        (scalar, lanes)
+    };
+    assert_eq!(count(3.0), count(6.0), "a sweep case allocated per step");
+}

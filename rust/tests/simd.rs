@@ -13,9 +13,11 @@ use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, State
 use bomac::lanes::{self, Work, L};
 use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
 use bomac::simulate::{Hold, RunOptions};
-use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal};
+use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan};
 use bomac::{turbofan, BomacError};
 use nalgebra::DMatrix;
+
+mod direct;
 
 /// What a test case adds to the plain loop.
 #[derive(Clone, Copy, Default)]
@@ -190,20 +192,21 @@ fn assert_lanes_equal_scalar(
 ) -> Vec<CaseIndices> {
     let ny = bomac::plant::PlantModel::q(&cases[0].plant.dynamics);
     let scale: Vec<f64> = (0..ny).map(|i| 1.0 + 10.0 * i as f64).collect();
-    let lanes = run_cases(cases, x0, r, opts, &scale, signal, 2).unwrap();
+    // Percentages of values other than the scale.
+    let index = IndexOptions {
+        reference: Some((0..ny).map(|i| 0.5 + 20.0 * i as f64).collect()),
+        ..IndexOptions::new(&scale, signal)
+    };
+    let lanes = run_cases(cases, x0, r, opts, &index, 2).unwrap();
+    let q = cases[0].layout.q;
+    let plan = IndexPlan::new(&index, r, q, opts.dt).unwrap();
     for (i, (cl, got)) in cases.iter().zip(&lanes).enumerate() {
-        let want = run_case(cl, x0, r, opts, &scale, signal).unwrap();
+        let want = run_case(cl, x0, r, opts, &plan).unwrap();
         assert_eq!(
             got.diverged, want.diverged,
             "case {i}: divergence step and time"
         );
-        for (name, g, w) in [
-            ("MAE", &got.mae, &want.mae),
-            ("RMSE", &got.rmse, &want.rmse),
-            ("IAE", &got.iae, &want.iae),
-            ("ITAE", &got.itae, &want.itae),
-            ("max_abs", &got.max_abs, &want.max_abs),
-        ] {
+        for ((name, g), (_, w)) in got.by_name().into_iter().zip(want.by_name()) {
             assert_eq!(g.len(), w.len());
             for (a, b) in g.iter().zip(w) {
                 assert!(close(*a, *b), "case {i} {name}: lanes {a:e}, scalar {b:e}");
@@ -242,6 +245,48 @@ fn paper_loop_lanes_equal_scalar_for_every_law() {
                 &r,
             );
             assert!(res.iter().all(|c| c.diverged.is_none() && c.mae[0] > 0.0));
+        }
+    }
+}
+
+#[test]
+fn lanes_equal_the_direct_computation_of_every_index() {
+    // A command with a step, ramps and holds; percentages of values other
+    // than the scale; both error signals; one group of lanes per law.
+    let dt = 1e-3;
+    let r = direct::command(dt);
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let reference = [9000.0, 15000.0];
+    for kind in KINDS {
+        let cases: Vec<_> = (0..L).map(|i| paper(kind, i as f64 / 3.0)).collect();
+        assert_all_in_lanes(&cases);
+        for signal in [ErrorSignal::Command, ErrorSignal::Reference] {
+            let index = IndexOptions {
+                reference: Some(reference.to_vec()),
+                ..IndexOptions::new(&[10065.0, 12832.0], signal)
+            };
+            let got = run_cases(&cases, &[0.0, 0.0], &r, &opts, &index, 1).unwrap();
+            for (i, (cl, got)) in cases.iter().zip(&got).enumerate() {
+                let want = direct::of_run(
+                    cl,
+                    &[0.0, 0.0],
+                    &r,
+                    &opts,
+                    signal == ErrorSignal::Command,
+                    &index.scale,
+                    &reference,
+                    index.steady_window,
+                    index.tol,
+                );
+                for ((name, g), w) in got.by_name().iter().zip(&want) {
+                    for (a, b) in g.iter().zip(w) {
+                        assert!(
+                            direct::close(*a, *b, 1e-12),
+                            "{kind:?} {signal:?} case {i} {name}: lanes {a:e}, direct {b:e}"
+                        );
+                    }
+                }
+            }
         }
     }
 }
@@ -439,9 +484,10 @@ fn errors_on_both_paths(
     r: &[f64],
     opts: &RunOptions,
 ) -> (BomacError, BomacError) {
-    let scale = [1.0, 1.0];
-    let lanes = run_cases(cases, x0, r, opts, &scale, ErrorSignal::Command, 1).unwrap_err();
-    let alone = run_case(&cases[0], x0, r, opts, &scale, ErrorSignal::Command).unwrap_err();
+    let index = IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command);
+    let lanes = run_cases(cases, x0, r, opts, &index, 1).unwrap_err();
+    let plan = IndexPlan::new(&index, r, 2, opts.dt).unwrap();
+    let alone = run_case(&cases[0], x0, r, opts, &plan).unwrap_err();
     (lanes, alone)
 }
 
@@ -477,9 +523,9 @@ fn bad_x0_is_the_same_error_on_both_paths() {
 
 /// A CaseIndices as bits, for exact comparison (NaN included).
 fn bits(c: &CaseIndices) -> Vec<u64> {
-    [&c.mae, &c.rmse, &c.iae, &c.itae, &c.max_abs]
+    c.by_name()
         .iter()
-        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .flat_map(|(_, v)| v.iter().map(|x| x.to_bits()))
         .collect()
 }
 
@@ -495,6 +541,13 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
         })
         .collect();
     let opts = RunOptions::new(dt, Hold::Linear);
+    let plan = IndexPlan::new(
+        &IndexOptions::new(&[1.0, 2.0], ErrorSignal::Command),
+        &r,
+        2,
+        dt,
+    )
+    .unwrap();
     let all = Extras {
         limits: true,
         projection: true,
@@ -516,30 +569,13 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
                 other => panic!("expected one lane group, got {other:?}"),
             };
             let run = |isa| {
-                lanes::run_group_on(
-                    isa,
-                    &cases,
-                    key,
-                    &group,
-                    &[0.1, 0.0],
-                    &r,
-                    &opts,
-                    &[1.0, 2.0],
-                    ErrorSignal::Command,
-                )
-                .unwrap()
+                lanes::run_group_on(isa, &cases, key, &group, &[0.1, 0.0], &r, &opts, &plan)
+                    .unwrap()
             };
             // The baseline is unfused: the scalar path's bits, case by case.
             let base = run(lanes::Isa::Baseline);
             for (i, got) in base.iter().enumerate() {
-                let alone = run_case(
-                    &cases[i],
-                    &[0.1, 0.0],
-                    &r,
-                    &opts,
-                    &[1.0, 2.0],
-                    ErrorSignal::Command,
-                );
+                let alone = run_case(&cases[i], &[0.1, 0.0], &r, &opts, &plan);
                 assert_eq!(
                     bits(got),
                     bits(&alone.unwrap()),
@@ -570,17 +606,7 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
     for isa in lanes::Isa::ALL.into_iter().filter(|i| !i.available()) {
         let cases = paper_bomac_lane();
         let key = lanes::lane_key(&cases[0]).unwrap();
-        let err = lanes::run_group_on(
-            isa,
-            &cases,
-            key,
-            &[0],
-            &[0.0, 0.0],
-            &r,
-            &opts,
-            &[1.0, 1.0],
-            ErrorSignal::Command,
-        );
+        let err = lanes::run_group_on(isa, &cases, key, &[0], &[0.0, 0.0], &r, &opts, &plan);
         assert!(
             matches!(err, Err(BomacError::InvalidArgument { .. })),
             "{isa:?}: {err:?}"

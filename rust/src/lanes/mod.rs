@@ -29,7 +29,7 @@ use crate::controller::ControlLaw;
 use crate::error::{BomacError, Result};
 use crate::plant::PlantModel;
 use crate::simulate::RunOptions;
-use crate::sweep::{CaseIndices, ErrorSignal};
+use crate::sweep::{CaseIndices, IndexPlan};
 use kernel::Deriv;
 use params::LaneLoop;
 pub use params::{lane_key, LaneKey};
@@ -173,8 +173,9 @@ impl Isa {
 pub const SIMD_VARIABLE: &str = "BOMAC_SIMD";
 
 /// Runs the lane group `group` (indices into `cases`, 1 to `L` of them, all
-/// of key `key`) on the build `isa` of the kernel; one [`CaseIndices`] per
-/// case, in the group's order. An error if this CPU does not run `isa`.
+/// of key `key`) on the build `isa` of the kernel, with the indices of
+/// `plan` (made for this command and step); one [`CaseIndices`] per case, in
+/// the group's order. An error if this CPU does not run `isa`.
 #[allow(clippy::too_many_arguments)]
 pub fn run_group_on<C: ControlLaw, P: PlantModel>(
     isa: Isa,
@@ -184,8 +185,7 @@ pub fn run_group_on<C: ControlLaw, P: PlantModel>(
     x0: &[f64],
     r: &[f64],
     opts: &RunOptions,
-    scale: &[f64],
-    signal: ErrorSignal,
+    plan: &IndexPlan,
 ) -> Result<Vec<CaseIndices>> {
     if !isa.available() {
         return Err(BomacError::invalid(
@@ -201,8 +201,7 @@ pub fn run_group_on<C: ControlLaw, P: PlantModel>(
         x0,
         r,
         opts,
-        scale,
-        signal,
+        plan,
     };
     macro_rules! sized {
         ($(($n:literal, $m:literal, $q:literal)),*) => {
@@ -222,8 +221,7 @@ struct Args<'a, C, P> {
     x0: &'a [f64],
     r: &'a [f64],
     opts: &'a RunOptions,
-    scale: &'a [f64],
-    signal: ErrorSignal,
+    plan: &'a IndexPlan,
 }
 
 /// The kernel build `isa` (which the caller checked this CPU runs).
@@ -246,9 +244,7 @@ fn dispatch<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const 
 fn run_baseline<C: ControlLaw, P: PlantModel, const N: usize, const M: usize, const Q: usize>(
     a: &Args<'_, C, P>,
 ) -> Result<Vec<CaseIndices>> {
-    run::run_lanes::<C, P, N, M, Q, false, BaselineDeriv>(
-        a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
-    )
+    run::run_lanes::<C, P, N, M, Q, false, BaselineDeriv>(a.lp, a.cases, a.x0, a.r, a.opts, a.plan)
 }
 
 /// The derivative of the baseline build.
@@ -288,7 +284,7 @@ macro_rules! x86_build {
             a: &Args<'_, C, P>,
         ) -> Result<Vec<CaseIndices>> {
             run::run_lanes::<C, P, N, M, Q, true, $marker>(
-                a.lp, a.cases, a.x0, a.r, a.opts, a.scale, a.signal,
+                a.lp, a.cases, a.x0, a.r, a.opts, a.plan,
             )
         }
 

@@ -13,7 +13,7 @@ use crate::controller::ControlLaw;
 use crate::error::Result;
 use crate::plant::PlantModel;
 use crate::simulate::{check_command, Hold, RunOptions};
-use crate::sweep::{CaseIndices, ErrorSignal};
+use crate::sweep::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 
 /// The sweep's running sums of one tracked output (`sweep::Accumulator`), per lane.
 #[derive(Clone, Copy, Default)]
@@ -21,13 +21,20 @@ struct OutputSums {
     sum_abs: V,
     sum_sq: V,
     itae: V,
-    max_abs: V,
+    max_dev: V,
+    overshoot: V,
+    /// The current hold's steady-state maximum, the worst of the holds
+    /// closed so far and the last one's.
+    steady: V,
+    steady_worst: V,
+    steady_last: V,
     prev_tae: V,
 }
 
 /// The running sums of every tracked output, in fixed arrays (at most
 /// [`MAX_ENTRIES`] outputs, as the lane key guarantees) so the sample's loops
-/// compile to a few vector operations per output with no length to check.
+/// compile to a few vector operations per output with no length to check,
+/// and where the run is in the plan's spans (`sweep::Accumulator`).
 struct LaneSums {
     count: usize,
     ny: usize,
@@ -36,17 +43,63 @@ struct LaneSums {
     /// reference model's h(xₘ).
     out: Mat,
     target: Mat,
+    /// The current span, the sample that starts the next, its steady-state
+    /// weight and its ramp direction per output.
+    span: usize,
+    span_end: usize,
+    steady: f64,
+    dir: [f64; MAX_ENTRIES],
 }
 
 impl LaneSums {
-    fn new(ny: usize) -> Self {
+    fn new(plan: &IndexPlan) -> Self {
+        let ny = plan.ny;
         debug_assert!(ny <= MAX_ENTRIES);
-        LaneSums {
+        let mut acc = LaneSums {
             count: 0,
             ny,
             per_output: [OutputSums::default(); MAX_ENTRIES],
             out: [[0.0; L]; MAX_ENTRIES],
             target: [[0.0; L]; MAX_ENTRIES],
+            span: 0,
+            span_end: 0,
+            steady: 0.0,
+            dir: [0.0; MAX_ENTRIES],
+        };
+        acc.enter(plan, 0);
+        acc
+    }
+
+    fn enter(&mut self, plan: &IndexPlan, span: usize) {
+        let s = plan.spans[span];
+        self.span = span;
+        self.span_end = s.end;
+        self.steady = s.steady;
+        self.dir[..self.ny].copy_from_slice(plan.dirs_of(span));
+    }
+
+    /// Leaves the current span for the next (at sample `span_end`).
+    #[cold]
+    #[inline(never)]
+    fn next_span(&mut self, plan: &IndexPlan) {
+        self.close_span(plan);
+        self.enter(plan, self.span + 1);
+    }
+
+    /// The current span ends: the end of a hold records its steady-state error.
+    fn close_span(&mut self, plan: &IndexPlan) {
+        if plan.spans[self.span].closes_hold {
+            for s in &mut self.per_output[..self.ny] {
+                for l in 0..L {
+                    s.steady_worst[l] = if s.steady[l] > s.steady_worst[l] {
+                        s.steady[l]
+                    } else {
+                        s.steady_worst[l]
+                    };
+                }
+                s.steady_last = s.steady;
+                s.steady = [0.0; L];
+            }
         }
     }
 }
@@ -54,9 +107,7 @@ impl LaneSums {
 /// What every sample needs besides the state.
 struct Observe<'a> {
     lp: &'a LaneLoop,
-    scale: &'a [f64],
-    signal: ErrorSignal,
-    dt: f64,
+    plan: &'a IndexPlan,
 }
 
 impl Observe<'_> {
@@ -71,8 +122,8 @@ impl Observe<'_> {
     }
 
     /// Sample k at time t with command r_k (`Accumulator::observe`): the
-    /// same operations in the same order, lane by lane. The running maximum
-    /// is `if e > max`, which is `f64::max` here: e is finite in every lane
+    /// same operations in the same order, lane by lane. The running maxima
+    /// are `if e > max`, which is `f64::max` here: e is finite in every lane
     /// still running (a lane with a non-finite state was marked diverged
     /// before this sample, and its sums are dropped).
     #[inline(always)]
@@ -84,9 +135,13 @@ impl Observe<'_> {
         y: &[V],
         r: &[f64],
     ) {
+        let plan = self.plan;
+        if k == acc.span_end {
+            acc.next_span(plan);
+        }
         let ny = acc.ny;
         self.outputs::<N>(&y[..N], &mut acc.out);
-        match self.signal {
+        match plan.signal {
             ErrorSignal::Command => {
                 for (target, r) in acc.target[..ny].iter_mut().zip(&r[..ny]) {
                     *target = splat(*r);
@@ -94,25 +149,39 @@ impl Observe<'_> {
             }
             ErrorSignal::Reference => self.outputs::<N>(&y[N + M..2 * N + M], &mut acc.target),
         }
-        let half_dt = 0.5 * self.dt;
+        let half_dt = 0.5 * plan.dt;
+        let w = acc.steady;
         let rows = acc.per_output[..ny]
             .iter_mut()
             .zip(&acc.out[..ny])
             .zip(&acc.target[..ny])
-            .zip(&self.scale[..ny]);
+            .zip(&plan.scale[..ny])
+            .zip(&acc.dir[..ny]);
         // The k > 0 test outside the lane loops: with it inside, LLVM kept
         // the lanes scalar.
         let trapezoid = k > 0;
-        for (((s, out), target), scale) in rows {
+        for ((((s, out), target), scale), dir) in rows {
+            let scale = scale.abs();
             let mut e = [0.0; L];
             for l in 0..L {
-                e[l] = ((out[l] - target[l]) * scale).abs();
+                let dev = out[l] - target[l];
+                let a = dev.abs();
+                // |dev|·|scale| is |dev·scale|, bit for bit.
+                e[l] = a * scale;
                 s.sum_abs[l] += e[l];
                 s.sum_sq[l] += e[l] * e[l];
-                s.max_abs[l] = if e[l] > s.max_abs[l] {
-                    e[l]
+                s.max_dev[l] = if a > s.max_dev[l] { a } else { s.max_dev[l] };
+                let over = dir * dev;
+                s.overshoot[l] = if over > s.overshoot[l] {
+                    over
                 } else {
-                    s.max_abs[l]
+                    s.overshoot[l]
+                };
+                let held = w * a;
+                s.steady[l] = if held > s.steady[l] {
+                    held
+                } else {
+                    s.steady[l]
                 };
             }
             let mut tae = [0.0; L];
@@ -171,7 +240,8 @@ fn initial_state<C: ControlLaw, P: PlantModel>(
 }
 
 /// Runs the lanes of `cases` (1 to L of them, all of `lp`'s key) over the
-/// command r; one [`CaseIndices`] per case, as `sweep::run_case` gives it.
+/// command r with the indices of `plan`; one [`CaseIndices`] per case, as
+/// `sweep::run_case` gives it.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn run_lanes<
@@ -188,8 +258,7 @@ pub fn run_lanes<
     x0: &[f64],
     r: &[f64],
     opts: &RunOptions,
-    scale: &[f64],
-    signal: ErrorSignal,
+    plan: &IndexPlan,
 ) -> Result<Vec<CaseIndices>> {
     // Checked in `run_case`'s order, so a bad input gives the same error.
     let len = Sizes::<N, M, Q>::LEN;
@@ -197,14 +266,10 @@ pub fn run_lanes<
     opts.validate()?;
     let _flush = crate::denormals::FlushDenormals::new();
     let steps = check_command(r, Q)?;
+    plan.check_run(steps, opts.dt, Q, lp.key.ny)?;
     let mut stages = Stages::new();
-    let obs = Observe {
-        lp,
-        scale,
-        signal,
-        dt: opts.dt,
-    };
-    let mut acc = LaneSums::new(lp.key.ny);
+    let obs = Observe { lp, plan };
+    let mut acc = LaneSums::new(plan);
     let (mut in0, mut in_mid, mut in1) = ([0.0; Q], [0.0; Q], [0.0; Q]);
     let mut diverged: [Option<(usize, f64)>; L] = [None; L];
     let live = cases.len();
@@ -238,35 +303,28 @@ pub fn run_lanes<
         }
         obs.sample::<N, M>(&mut acc, k + 1, t, &y, &in1);
     }
+    // The last span ends with the run (a lane still running has seen every sample).
+    acc.close_span(plan);
     Ok((0..live)
-        .map(|l| finish(&acc, l, opts.dt, diverged[l]))
+        .map(|l| match diverged[l] {
+            Some((step, t)) => CaseIndices::diverged(acc.ny, step, t),
+            None => finish(&acc, plan, l),
+        })
         .collect())
 }
 
-/// Lane l's indices (`Accumulator::finish`), or NaN and the divergence.
-fn finish(acc: &LaneSums, l: usize, dt: f64, diverged: Option<(usize, f64)>) -> CaseIndices {
-    let ny = acc.ny;
-    if diverged.is_some() {
-        let nan = vec![f64::NAN; ny];
-        return CaseIndices {
-            mae: nan.clone(),
-            rmse: nan.clone(),
-            iae: nan.clone(),
-            itae: nan.clone(),
-            max_abs: nan,
-            diverged,
-        };
-    }
-    let c = acc.count as f64;
-    let outs = &acc.per_output[..ny];
-    CaseIndices {
-        mae: outs.iter().map(|s| s.sum_abs[l] / c).collect(),
-        rmse: outs.iter().map(|s| (s.sum_sq[l] / c).sqrt()).collect(),
-        iae: outs.iter().map(|s| s.sum_abs[l] * dt).collect(),
-        itae: outs.iter().map(|s| s.itae[l]).collect(),
-        max_abs: outs.iter().map(|s| s.max_abs[l]).collect(),
-        diverged: None,
-    }
+/// Lane l's indices (`Accumulator::finish`) of a run it finished.
+fn finish(acc: &LaneSums, plan: &IndexPlan, l: usize) -> CaseIndices {
+    let totals = acc.per_output[..acc.ny].iter().map(|s| Totals {
+        sum_abs: s.sum_abs[l],
+        sum_sq: s.sum_sq[l],
+        itae: s.itae[l],
+        max_dev: s.max_dev[l],
+        overshoot: s.overshoot[l],
+        steady_worst: s.steady_worst[l],
+        steady_last: s.steady_last[l],
+    });
+    CaseIndices::from_totals(plan, acc.count, totals)
 }
 
 #[cfg(test)]

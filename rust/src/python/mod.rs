@@ -321,6 +321,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("MAX_THREADS", crate::sweep::MAX_THREADS)?;
     m.add(
+        "INDEX_NAMES",
+        pyo3::types::PyTuple::new(py, crate::sweep::INDEX_NAMES)?,
+    )?;
+    m.add(
         "RECORDED_FIELDS",
         pyo3::types::PyTuple::new(py, RECORDED_FIELDS)?,
     )?;

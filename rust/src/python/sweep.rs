@@ -4,18 +4,25 @@
 use super::errors::InvalidInputError;
 use super::{detached, LawCore, PlantCore};
 use crate::simulate::{Hold, RunOptions};
-use crate::sweep::{run_cases, ErrorSignal};
+use crate::sweep::{run_cases, ErrorSignal, IndexOptions, DEFAULT_HOLD_TOL, DEFAULT_STEADY_WINDOW};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::time::Duration;
 
-/// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, IAE, ITAE,
-/// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
+/// Runs the cases; returns a dict of (cases, outputs) arrays, one per name
+/// of `INDEX_NAMES`, and `diverged` (bool), `diverged_t` (NaN where not).
+/// Percentages are of `reference` (in the units of `scale`; None: of the
+/// scale), steady-state errors over the last `steady_window` s of each hold
+/// of r found to `tol`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
+#[pyo3(signature = (
+    cases, r, x0, dt, hold, scale, error, workers,
+    divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
+    reference=None, steady_window=DEFAULT_STEADY_WINDOW, tol=DEFAULT_HOLD_TOL,
+))]
 pub fn sweep<'py>(
     py: Python<'py>,
     cases: Vec<(PyRef<'py, PlantCore>, PyRef<'py, LawCore>)>,
@@ -27,6 +34,9 @@ pub fn sweep<'py>(
     error: &str,
     workers: usize,
     divergence_bound: f64,
+    reference: Option<PyReadonlyArray1<'py, f64>>,
+    steady_window: f64,
+    tol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let signal = match error {
         "command" => ErrorSignal::Command,
@@ -55,7 +65,13 @@ pub fn sweep<'py>(
     }
     let r_flat: Vec<f64> = r.as_array().iter().copied().collect();
     let x0 = super::convert::vec1(&x0);
-    let scale = super::convert::vec1(&scale);
+    let index = IndexOptions {
+        scale: super::convert::vec1(&scale),
+        reference: reference.as_ref().map(super::convert::vec1),
+        signal,
+        steady_window,
+        tol,
+    };
     let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
     opts.divergence_bound = divergence_bound;
     opts.interrupt = Some(super::errors::flag_interrupt);
@@ -69,21 +85,16 @@ pub fn sweep<'py>(
         })
         .unwrap_or(0);
     let results = run_watching_signals(py, move || {
-        run_cases(&loops, &x0, &r_flat, &opts, &scale, signal, workers)
+        run_cases(&loops, &x0, &r_flat, &opts, &index, workers)
     })?;
     let count = results.len();
     let out = PyDict::new(py);
-    let grid = |f: &dyn Fn(&crate::sweep::CaseIndices) -> &Vec<f64>| -> Vec<f64> {
-        results.iter().flat_map(|c| f(c).iter().copied()).collect()
-    };
-    for (name, data) in [
-        ("MAE", grid(&|c| &c.mae)),
-        ("RMSE", grid(&|c| &c.rmse)),
-        ("IAE", grid(&|c| &c.iae)),
-        ("ITAE", grid(&|c| &c.itae)),
-        ("max_abs_error", grid(&|c| &c.max_abs)),
-    ] {
-        out.set_item(name, PyArray1::from_vec(py, data).reshape([count, n])?)?;
+    for (j, name) in crate::sweep::INDEX_NAMES.iter().enumerate() {
+        let data: Vec<f64> = results
+            .iter()
+            .flat_map(|c| c.by_name()[j].1.iter().copied())
+            .collect();
+        out.set_item(*name, PyArray1::from_vec(py, data).reshape([count, n])?)?;
     }
     let diverged: Vec<bool> = results.iter().map(|c| c.diverged.is_some()).collect();
     let t: Vec<f64> = results

@@ -1,0 +1,360 @@
+//! What a sweep's indices need to know of the command before the run: its
+//! holds, the end of each hold's steady-state window and the direction each
+//! command travelled as it arrived at a hold (docs/theory.md, "Indices"; the
+//! definitions of `bomac.metrics.tracking_indices`). The command is shared by
+//! every case, so this is found once per sweep, and each sample's update is
+//! a few branch-free maxima: the samples fall into spans of one kind each,
+//! and a case's accumulator moves to the next span at a known sample.
+
+use super::ErrorSignal;
+use crate::error::{BomacError, Result};
+use crate::matrix::check_finite;
+use crate::simulate::check_command;
+
+/// Default length of a hold's steady-state window, s (`tracking_indices`'s
+/// `steady_window`).
+pub const DEFAULT_STEADY_WINDOW: f64 = 1.0;
+
+/// Default tolerance within which consecutive command samples are equal
+/// (`tracking_indices`'s `tol`).
+pub const DEFAULT_HOLD_TOL: f64 = 1e-12;
+
+/// How a sweep measures each case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IndexOptions {
+    /// Multiplies the error of each tracked output (its physical unit per
+    /// normalised unit): MAE, RMSE, IAE and ITAE are in its units.
+    pub scale: Vec<f64>,
+    /// The value each output's percentages are of, in the units of `scale`,
+    /// finite and > 0; None: the scale itself, so a percentage is
+    /// 100·|y − r|.
+    pub reference: Option<Vec<f64>>,
+    pub signal: ErrorSignal,
+    /// The steady-state error of a hold is its largest |error| over its last
+    /// `steady_window` s (the whole hold if shorter); finite and > 0.
+    pub steady_window: f64,
+    /// Consecutive command samples within `tol` (every channel, absolute)
+    /// belong to one hold; finite and ≥ 0.
+    pub tol: f64,
+}
+
+impl IndexOptions {
+    /// The defaults of `tracking_indices`: percentages of the scale, a 1 s
+    /// window, holds to 1e-12.
+    pub fn new(scale: &[f64], signal: ErrorSignal) -> Self {
+        IndexOptions {
+            scale: scale.to_vec(),
+            reference: None,
+            signal,
+            steady_window: DEFAULT_STEADY_WINDOW,
+            tol: DEFAULT_HOLD_TOL,
+        }
+    }
+}
+
+/// A run of consecutive samples that the indices treat alike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Span {
+    /// One past its last sample.
+    pub end: usize,
+    /// 1 inside a hold's steady-state window, else 0: the weight of the
+    /// sample's |error| in the hold's steady-state maximum.
+    pub steady: f64,
+    /// Whether the span is the last of its hold (its steady-state window
+    /// ends here).
+    pub closes_hold: bool,
+}
+
+/// The per-sample structure of one command for one set of [`IndexOptions`],
+/// made once and shared by every case of a sweep over that command.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IndexPlan {
+    pub(crate) ny: usize,
+    pub(crate) q: usize,
+    pub(crate) samples: usize,
+    pub(crate) dt: f64,
+    pub(crate) signal: ErrorSignal,
+    pub(crate) scale: Vec<f64>,
+    /// 100·|scale|/reference per output: a normalised error as a percentage.
+    pub(crate) pct: Vec<f64>,
+    /// Whether each output has a command whose direction defines its
+    /// overshoot (one output per command); else the overshoot is NaN.
+    pub(crate) overshoot_defined: bool,
+    pub(crate) holds: usize,
+    /// The spans in sample order, covering samples 0..samples.
+    pub(crate) spans: Vec<Span>,
+    /// Per span and output (row-major, `ny` per span): +1 or −1 where the
+    /// span lies in a hold that a change of the output's command ended, in
+    /// the direction of that change, else 0.
+    pub(crate) dirs: Vec<f64>,
+}
+
+impl IndexPlan {
+    /// The plan of `opts` over the command r ((N+1)·q values, row-major,
+    /// t_k = k·dt), for `opts.scale.len()` tracked outputs.
+    pub fn new(opts: &IndexOptions, r: &[f64], q: usize, dt: f64) -> Result<Self> {
+        let steps = check_command(r, q)?;
+        let ny = opts.scale.len();
+        check_finite("scale", &opts.scale)?;
+        let pct = match &opts.reference {
+            None => vec![100.0; ny],
+            Some(reference) => {
+                if reference.len() != ny {
+                    return Err(BomacError::invalid(
+                        "reference",
+                        format!(
+                            "expected {ny} values (one per tracked output), got {}",
+                            reference.len()
+                        ),
+                    ));
+                }
+                if !reference.iter().all(|v| v.is_finite() && *v > 0.0) {
+                    return Err(BomacError::invalid(
+                        "reference",
+                        format!("must be finite and > 0, got {reference:?}"),
+                    ));
+                }
+                // |scale|/reference first: exactly 1, so exactly 100, where the
+                // reference is the scale.
+                opts.scale
+                    .iter()
+                    .zip(reference)
+                    .map(|(s, rv)| 100.0 * (s.abs() / rv))
+                    .collect()
+            }
+        };
+        if !(opts.steady_window.is_finite() && opts.steady_window > 0.0) {
+            return Err(BomacError::invalid(
+                "steady_window",
+                format!("must be finite and > 0, got {}", opts.steady_window),
+            ));
+        }
+        if !(opts.tol.is_finite() && opts.tol >= 0.0) {
+            return Err(BomacError::invalid(
+                "tol",
+                format!("must be finite and >= 0, got {}", opts.tol),
+            ));
+        }
+        if opts.signal == ErrorSignal::Command && ny != q {
+            return Err(BomacError::invalid(
+                "error",
+                format!(
+                    "'command' compares the tracked outputs y with r and needs one output per \
+                     command, got {ny} outputs and q = {q} commands"
+                ),
+            ));
+        }
+        let samples = steps + 1;
+        let overshoot_defined = ny == q;
+        let mut plan = IndexPlan {
+            ny,
+            q,
+            samples,
+            dt,
+            signal: opts.signal,
+            scale: opts.scale.clone(),
+            pct,
+            overshoot_defined,
+            holds: 0,
+            spans: Vec::new(),
+            dirs: Vec::new(),
+        };
+        let zeros = vec![0.0; ny];
+        let mut dir = vec![0.0; ny];
+        let mut next = 0; // the first sample no span covers yet
+        let mut prev_end = 0; // the last sample of the previous hold (or 0)
+        for (i0, i1) in holds(r, q, opts.tol) {
+            plan.holds += 1;
+            if next < i0 {
+                plan.push(i0, 0.0, false, &zeros);
+            }
+            dir.fill(0.0);
+            if i0 > 0 && overshoot_defined {
+                // Per channel, the sign of its last change between the
+                // previous hold and this one (`ramp_ends`).
+                for (ch, d) in dir.iter_mut().enumerate() {
+                    for k in (prev_end..i0).rev() {
+                        let change = r[(k + 1) * q + ch] - r[k * q + ch];
+                        if change.abs() > opts.tol {
+                            *d = if change > 0.0 { 1.0 } else { -1.0 };
+                            break;
+                        }
+                    }
+                }
+            }
+            let j0 = window_start(i0, i1, dt, opts.steady_window);
+            if i0 < j0 {
+                plan.push(j0, 0.0, false, &dir);
+            }
+            plan.push(i1 + 1, 1.0, true, &dir);
+            next = i1 + 1;
+            prev_end = i1;
+        }
+        if next < samples {
+            plan.push(samples, 0.0, false, &zeros);
+        }
+        Ok(plan)
+    }
+
+    fn push(&mut self, end: usize, steady: f64, closes_hold: bool, dir: &[f64]) {
+        self.spans.push(Span {
+            end,
+            steady,
+            closes_hold,
+        });
+        self.dirs.extend_from_slice(dir);
+    }
+
+    /// Tracked outputs the plan is for.
+    pub fn outputs(&self) -> usize {
+        self.ny
+    }
+
+    /// The directions of span `s`, one per output.
+    #[inline(always)]
+    pub(crate) fn dirs_of(&self, s: usize) -> &[f64] {
+        &self.dirs[s * self.ny..(s + 1) * self.ny]
+    }
+
+    /// An error unless the plan was made for a run of `steps` steps of `dt`
+    /// with `q` commands and `ny` tracked outputs.
+    pub(crate) fn check_run(&self, steps: usize, dt: f64, q: usize, ny: usize) -> Result<()> {
+        if (self.samples, self.q, self.ny) != (steps + 1, q, ny)
+            || self.dt.to_bits() != dt.to_bits()
+        {
+            return Err(BomacError::invalid(
+                "plan",
+                format!(
+                    "made for {} samples of {} commands at dt = {} with {} outputs, the run has \
+                     {} samples of {q} commands at dt = {dt} with {ny} outputs",
+                    self.samples,
+                    self.q,
+                    self.dt,
+                    self.ny,
+                    steps + 1
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The holds of r, (first, last) sample, inclusive, in order: the maximal
+/// runs of at least two samples over which every channel changes by at most
+/// `tol` from one sample to the next (`bomac.metrics.hold_segments`).
+pub(crate) fn holds(r: &[f64], q: usize, tol: f64) -> Vec<(usize, usize)> {
+    let samples = r.len() / q;
+    let same = |k: usize| (0..q).all(|j| (r[(k + 1) * q + j] - r[k * q + j]).abs() <= tol);
+    let mut out = Vec::new();
+    let mut start = None;
+    for k in 0..samples - 1 {
+        match (same(k), start) {
+            (true, None) => start = Some(k),
+            (false, Some(a)) => {
+                out.push((a, k));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(a) = start {
+        out.push((a, samples - 1));
+    }
+    out
+}
+
+/// The first sample of the steady-state window of the hold i0..=i1 at
+/// t_k = k·dt: the first with t ≥ t_{i1} − window, with `_steady`'s slack
+/// so that rounding in t loses no sample of a window of whole samples.
+fn window_start(i0: usize, i1: usize, dt: f64, window: f64) -> usize {
+    let t1 = i1 as f64 * dt;
+    let slack = 1e-9 * t1.abs().max(1.0);
+    let from = t1 - window - slack;
+    (i0..=i1).find(|&j| j as f64 * dt >= from).unwrap_or(i1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn holds_are_maximal_runs_of_equal_samples() {
+        // 0 0 0 1 2 2 3: holds (0, 2) and (4, 5), as hold_segments' example.
+        let r = [0.0, 0.0, 0.0, 1.0, 2.0, 2.0, 3.0];
+        assert_eq!(holds(&r, 1, 1e-12), vec![(0, 2), (4, 5)]);
+        // A hold needs every channel still.
+        let r2 = [0.0, 5.0, 0.0, 5.0, 0.0, 6.0, 0.0, 6.0];
+        assert_eq!(holds(&r2, 2, 1e-12), vec![(0, 1), (2, 3)]);
+        assert_eq!(holds(&[0.0, 1.0, 2.0], 1, 1e-12), vec![]);
+        assert_eq!(holds(&[0.0, 1.0, 2.0], 1, 1.0), vec![(0, 2)]);
+    }
+
+    #[test]
+    fn spans_cover_every_sample_with_each_hold_window_and_ramp_direction() {
+        // ramp_ends' example: holds (0, 1), (3, 4), (6, 7); directions
+        // [1, 0] arriving at 3 and [-1, 1] arriving at 6.
+        let r = [
+            0.0, 5.0, 0.0, 5.0, 1.0, 5.0, 2.0, 5.0, 2.0, 5.0, 1.0, 6.0, 0.0, 7.0, 0.0, 7.0,
+        ];
+        let plan = IndexPlan::new(
+            &IndexOptions {
+                steady_window: 0.5,
+                ..IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command)
+            },
+            &r,
+            2,
+            1.0,
+        )
+        .unwrap();
+        assert_eq!(plan.holds, 3);
+        let ends: Vec<_> = plan.spans.iter().map(|s| s.end).collect();
+        // [0,1) pre-window, [1,2) window; [2,3) ramp; [3,4) [4,5); [5,6) ramp; [6,7) [7,8).
+        assert_eq!(ends, vec![1, 2, 3, 4, 5, 6, 7, 8]);
+        let steady: Vec<_> = plan.spans.iter().map(|s| s.steady).collect();
+        assert_eq!(steady, vec![0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+        let closes: Vec<_> = plan.spans.iter().map(|s| s.closes_hold).collect();
+        assert_eq!(
+            closes,
+            vec![false, true, false, false, true, false, false, true]
+        );
+        assert_eq!(plan.dirs_of(0), [0.0, 0.0]);
+        assert_eq!(plan.dirs_of(2), [0.0, 0.0]);
+        assert_eq!(plan.dirs_of(3), [1.0, 0.0]);
+        assert_eq!(plan.dirs_of(4), [1.0, 0.0]);
+        assert_eq!(plan.dirs_of(7), [-1.0, 1.0]);
+    }
+
+    #[test]
+    fn a_window_of_whole_samples_keeps_its_first_sample() {
+        // A 1 s window at 1 ms over a 3 s hold: 1001 samples, whatever t's rounding.
+        let dt = 1e-3;
+        assert_eq!(window_start(0, 3000, dt, 1.0), 2000);
+        assert_eq!(window_start(500, 800, dt, 1.0), 500);
+    }
+
+    #[test]
+    fn bad_options_are_refused_by_name() {
+        let r = [0.0, 0.0, 1.0];
+        let base = IndexOptions::new(&[1.0], ErrorSignal::Command);
+        let err = |o: IndexOptions| IndexPlan::new(&o, &r, 1, 0.1).unwrap_err().to_string();
+        assert!(err(IndexOptions {
+            reference: Some(vec![0.0]),
+            ..base.clone()
+        })
+        .starts_with("reference:"));
+        assert!(err(IndexOptions {
+            steady_window: f64::NAN,
+            ..base.clone()
+        })
+        .starts_with("steady_window:"));
+        assert!(err(IndexOptions {
+            tol: -1.0,
+            ..base.clone()
+        })
+        .starts_with("tol:"));
+        assert!(
+            err(IndexOptions::new(&[f64::INFINITY], ErrorSignal::Command)).starts_with("scale:")
+        );
+        assert!(err(IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command)).starts_with("error:"));
+    }
+}
