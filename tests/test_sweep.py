@@ -289,3 +289,16 @@ def test_dask_local_cluster_gives_identical_results(case):
         assert len(client.scheduler_info()["workers"]) == 2
     for name in local.metrics:
         assert np.array_equal(local.metrics[name], remote.metrics[name])
+
+
+def test_heatmap_labels_each_index_in_its_unit():
+    import bomac.plot
+
+    plant, ctrl, dt = own_plant(), own_controller(), 2e-3
+    r = own_command()[:1001]
+    grid = {"controller.gamma": [0.0, 0.01], "controller.kappa": [0.0, 0.01]}
+    res = bomac.sweep(plant, ctrl, r, dt, grid=grid, progress=False)
+    names = list(grid)
+    for index, unit in [("MAE", "(bar)"), ("ITAE", "(bar·s²)"), ("overshoot_pct", "(%)")]:
+        fig = bomac.plot.sweep_heatmap(res, *names, index=index)
+        assert fig.axes[1].get_ylabel() == f"{index} of p {unit}", index

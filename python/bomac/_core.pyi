@@ -168,6 +168,10 @@ def simulate(
     divergence_bound: float = ...,
     d: NDArray[np.float64] | None = None,
 ) -> tuple[dict[str, NDArray[Any]], tuple[int, float, str] | None]: ...
+
+# A (cases, outputs) array per name of INDEX_NAMES, "diverged" and "diverged_t";
+# percentages of `reference` (None: of `scale`), the steady state over the last
+# `steady_window` s of each hold of r (found to `tol`).
 def sweep(
     cases: list[tuple[PlantCore, LawCore]],
     r: NDArray[np.float64],
@@ -179,8 +183,8 @@ def sweep(
     workers: int,
     divergence_bound: float = ...,
     reference: NDArray[np.float64] | None = None,
-    steady_window: float = 1.0,
-    tol: float = 1e-12,
+    steady_window: float = ...,
+    tol: float = ...,
 ) -> dict[str, NDArray[Any]]: ...
 
 # Not a runtime class: the members both step-by-step classes have (in the

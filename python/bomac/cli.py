@@ -474,8 +474,9 @@ def _add_sweep(sub: Any) -> None:
         "sweep",
         help="sweep controller/plant parameters in parallel; CSV and heatmaps",
         description="Run the turbofan mission for every combination of the given parameter "
-        "ranges (in parallel, in Rust), write DIR/sweep.csv with MAE/RMSE/ITAE/max "
-        "|e| per output (in its own unit) and, for two parameters, heatmaps of "
+        "ranges (in parallel, in Rust), write DIR/sweep.csv with every tracking index "
+        "per output (MAE, RMSE, IAE, ITAE in its own unit; max dynamic error, overshoot "
+        "and steady-state errors in %) and, for two parameters, heatmaps of "
         "MAE. Default: "
         "20 gamma x 20 kappa values in [0.0005, 0.02].",
     )

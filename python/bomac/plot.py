@@ -767,12 +767,14 @@ def sweep_heatmap(
     x_param, y_param : str
         The swept names for the horizontal and vertical axes.
     index : str
-        "MAE", "RMSE", "ITAE" or "max_abs_error".
+        One of :data:`bomac.sweep.SWEEP_INDICES` (the names of
+        :func:`bomac.metrics.tracking_indices`).
     output : int
         Output column.
     unit : str, optional
         Unit of the output's error (e.g. "rpm"; default the sweep's own, or
-        normalised); ITAE shows it times s².
+        normalised); IAE and ITAE show it times s and s², the ``*_pct``
+        indices are in %.
 
     Returns
     -------
@@ -801,7 +803,10 @@ def sweep_heatmap(
     if unit is None:
         units = getattr(result, "output_units", ())
         unit = units[output] if output < len(units) else NORMALISED
-    unit = {"ITAE": f"{unit}·s²", "IAE": f"{unit}·s"}.get(index, unit)
+    if index.endswith("_pct"):
+        unit = "%"
+    else:
+        unit = {"ITAE": f"{unit}·s²", "IAE": f"{unit}·s"}.get(index, unit)
     fig = grid_heatmap(
         xs,
         ys,
