@@ -90,13 +90,7 @@ impl LaneSums {
     fn close_span(&mut self, plan: &IndexPlan) {
         if plan.spans[self.span].closes_hold {
             for s in &mut self.per_output[..self.ny] {
-                for l in 0..L {
-                    s.steady_worst[l] = if s.steady[l] > s.steady_worst[l] {
-                        s.steady[l]
-                    } else {
-                        s.steady_worst[l]
-                    };
-                }
+                s.steady_worst = max(s.steady, s.steady_worst);
                 s.steady_last = s.steady;
                 s.steady = [0.0; L];
             }
@@ -161,33 +155,23 @@ impl Observe<'_> {
         // the lanes scalar.
         let trapezoid = k > 0;
         for ((((s, out), target), scale), dir) in rows {
+            // One lane-wide operation at a time (each a vector instruction);
+            // written as one loop over the lanes, LLVM kept the maxima scalar.
             let scale = scale.abs();
-            let mut e = [0.0; L];
+            let dev: V = std::array::from_fn(|l| out[l] - target[l]);
+            let a: V = std::array::from_fn(|l| dev[l].abs());
+            // |dev|·|scale| is |dev·scale|, bit for bit.
+            let e: V = std::array::from_fn(|l| a[l] * scale);
             for l in 0..L {
-                let dev = out[l] - target[l];
-                let a = dev.abs();
-                // |dev|·|scale| is |dev·scale|, bit for bit.
-                e[l] = a * scale;
                 s.sum_abs[l] += e[l];
-                s.sum_sq[l] += e[l] * e[l];
-                s.max_dev[l] = if a > s.max_dev[l] { a } else { s.max_dev[l] };
-                let over = dir * dev;
-                s.overshoot[l] = if over > s.overshoot[l] {
-                    over
-                } else {
-                    s.overshoot[l]
-                };
-                let held = w * a;
-                s.steady[l] = if held > s.steady[l] {
-                    held
-                } else {
-                    s.steady[l]
-                };
             }
-            let mut tae = [0.0; L];
             for l in 0..L {
-                tae[l] = t * e[l];
+                s.sum_sq[l] += e[l] * e[l];
             }
+            s.max_dev = max(a, s.max_dev);
+            s.overshoot = max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
+            s.steady = max(std::array::from_fn(|l| w * a[l]), s.steady);
+            let tae: V = std::array::from_fn(|l| t * e[l]);
             if trapezoid {
                 for l in 0..L {
                     s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
@@ -197,6 +181,30 @@ impl Observe<'_> {
         }
         acc.count += 1;
     }
+}
+
+/// `if a > b { a } else { b }` per lane (`f64::max` for the finite values of
+/// a lane still running). On x86-64 as SSE2's `maxpd`, which is that select:
+/// written as the select, LLVM stored it back with a masked store of the
+/// lanes that changed (`vmaskmovpd`, slow on AMD) instead of a max.
+#[inline(always)]
+fn max(a: V, b: V) -> V {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_loadu_pd, _mm_max_pd, _mm_storeu_pd};
+        let mut out = [0.0; L];
+        for h in (0..L).step_by(2) {
+            // SAFETY: SSE2 is in x86-64's baseline, and every pointer is to
+            // two f64 inside an array of L.
+            unsafe {
+                let m = _mm_max_pd(_mm_loadu_pd(a[h..].as_ptr()), _mm_loadu_pd(b[h..].as_ptr()));
+                _mm_storeu_pd(out[h..].as_mut_ptr(), m);
+            }
+        }
+        out
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    std::array::from_fn(|l| if a[l] > b[l] { a[l] } else { b[l] })
 }
 
 /// Lanes whose state is not finite or is past `bound` (`check_state`; the

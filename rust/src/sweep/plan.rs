@@ -244,11 +244,12 @@ impl IndexPlan {
 /// `tol` from one sample to the next (`bomac.metrics.hold_segments`).
 pub(crate) fn holds(r: &[f64], q: usize, tol: f64) -> Vec<(usize, usize)> {
     let samples = r.len() / q;
-    let same = |k: usize| (0..q).all(|j| (r[(k + 1) * q + j] - r[k * q + j]).abs() <= tol);
+    let (rows, next) = (r.chunks_exact(q), r[q..].chunks_exact(q));
     let mut out = Vec::new();
     let mut start = None;
-    for k in 0..samples - 1 {
-        match (same(k), start) {
+    for (k, (a, b)) in rows.zip(next).enumerate() {
+        let same = a.iter().zip(b).all(|(a, b)| (b - a).abs() <= tol);
+        match (same, start) {
             (true, None) => start = Some(k),
             (false, Some(a)) => {
                 out.push((a, k));
@@ -270,7 +271,21 @@ fn window_start(i0: usize, i1: usize, dt: f64, window: f64) -> usize {
     let t1 = i1 as f64 * dt;
     let slack = 1e-9 * t1.abs().max(1.0);
     let from = t1 - window - slack;
-    (i0..=i1).find(|&j| j as f64 * dt >= from).unwrap_or(i1)
+    let at = |j: usize| j as f64 * dt >= from;
+    // Near from/dt, then to the first sample at or after `from` (t is increasing).
+    let guess = (from / dt).ceil();
+    let mut j = if guess > i0 as f64 {
+        (guess as usize).min(i1)
+    } else {
+        i0
+    };
+    while j > i0 && at(j - 1) {
+        j -= 1;
+    }
+    while !at(j) {
+        j += 1;
+    }
+    j
 }
 
 #[cfg(test)]
@@ -330,6 +345,22 @@ mod tests {
         let dt = 1e-3;
         assert_eq!(window_start(0, 3000, dt, 1.0), 2000);
         assert_eq!(window_start(500, 800, dt, 1.0), 500);
+        // The first sample at or after t_{i1} − window − slack, as a search of every sample finds.
+        for (i0, i1, dt, window) in [
+            (3, 40, 0.1, 0.35),
+            (0, 7, 0.3, 5.0),
+            (10, 10_000, 1e-3, 2.5),
+            (123, 4567, 7e-4, 0.999_999_999_5),
+        ] {
+            let t1 = i1 as f64 * dt;
+            let from = t1 - window - 1e-9 * t1.max(1.0);
+            let want = (i0..=i1).find(|&j| j as f64 * dt >= from).unwrap();
+            assert_eq!(
+                window_start(i0, i1, dt, window),
+                want,
+                "{i0} {i1} {dt} {window}"
+            );
+        }
     }
 
     #[test]
