@@ -655,18 +655,14 @@ def sweep(
         Show a progress bar.
     hold, x0, divergence_bound
         As in :func:`bomac.simulate`.
+    scale : (q,) array_like, optional
+        Multiplies the error per tracked output (default: the plant's
+        ``outputs.scale``, its design values).
     reference : (q,) array_like, optional
         The value each output's percentages are of, in the units of
         ``scale``, finite and > 0 (``tracking_indices``' ``reference_values``).
         Default: the plant's ``outputs.reference`` when ``scale`` is the
         plant's own, else ``scale`` (a percentage is then 100·|y − r|).
-    steady_window, tol
-        As in :func:`bomac.metrics.tracking_indices`: the steady-state error
-        of a hold of r is over its last ``steady_window`` s, and consecutive
-        samples of r within ``tol`` are one hold.
-    scale : (q,) array_like, optional
-        Multiplies the error per tracked output (default: the plant's
-        ``outputs.scale``, its design values).
     error : {"command", "reference"}
         The error signal every index is of: y − r (the tracked outputs
         against the command; then each case's indices are
@@ -674,6 +670,10 @@ def sweep(
         run), or y − y_m (against the reference model's outputs, with the
         same definitions and the holds and ramp directions still of r; the
         overshoot is NaN when the outputs are not one per command).
+    steady_window, tol
+        As in :func:`bomac.metrics.tracking_indices`: the steady-state error
+        of a hold of r is over its last ``steady_window`` s, and consecutive
+        samples of r within ``tol`` are one hold.
     output_names : sequence of str, optional
         Default: the plant's output names.
     executor : concurrent.futures.Executor, optional

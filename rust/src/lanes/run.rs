@@ -117,9 +117,11 @@ impl Observe<'_> {
 
     /// Sample k at time t with command r_k (`Accumulator::observe`): the
     /// same operations in the same order, lane by lane. The running maxima
-    /// are `if e > max`, which is `f64::max` here: e is finite in every lane
-    /// still running (a lane with a non-finite state was marked diverged
-    /// before this sample, and its sums are dropped).
+    /// are [`max`], `if e > max`, which is the scalar path's `f64::max` here:
+    /// e is finite in every lane still running (a lane with a non-finite
+    /// state was marked diverged before this sample, and its sums are
+    /// dropped). At the first sample of a span (`span_end`) the plan's next
+    /// span's steady-state weight and ramp directions are taken up.
     #[inline(always)]
     fn sample<const N: usize, const M: usize>(
         &self,
