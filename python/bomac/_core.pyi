@@ -29,6 +29,7 @@ __all__ = [
     "__version__",
     "DEFAULT_DIVERGENCE_BOUND",
     "MAX_THREADS",
+    "INDEX_NAMES",
     "RECORDED_FIELDS",
 ]
 
@@ -37,6 +38,8 @@ __version__: str
 DEFAULT_DIVERGENCE_BOUND: float
 #: Upper bound on the worker threads of a sweep.
 MAX_THREADS: int
+#: The indices a sweep returns per case and output (``bomac.metrics.INDEX_NAMES``).
+INDEX_NAMES: tuple[str, ...]
 #: The arrays a simulate returns, in their order.
 RECORDED_FIELDS: tuple[str, ...]
 
@@ -167,6 +170,10 @@ def simulate(
     divergence_bound: float = ...,
     d: NDArray[np.float64] | None = None,
 ) -> tuple[dict[str, NDArray[Any]], tuple[int, float, str] | None]: ...
+
+# A (cases, outputs) array per name of INDEX_NAMES, "diverged" and "diverged_t";
+# percentages of `reference` (None: of `scale`), the steady state over the last
+# `steady_window` s of each hold of r (found to `tol`).
 def sweep(
     cases: list[tuple[PlantCore, LawCore]],
     r: NDArray[np.float64],
@@ -177,6 +184,9 @@ def sweep(
     error: str,
     workers: int,
     divergence_bound: float = ...,
+    reference: NDArray[np.float64] | None = None,
+    steady_window: float = ...,
+    tol: float = ...,
 ) -> dict[str, NDArray[Any]]: ...
 
 # Not a runtime class: the members both step-by-step classes have (in the
