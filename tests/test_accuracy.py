@@ -216,7 +216,7 @@ def test_bad_input_names_the_argument(call, name):
 
 # ------------------------------------------------------------- rk4_step_bound
 def test_rk4_step_bound_is_the_fastest_mode_of_the_linearised_loop():
-    from bomac.accuracy import RK4_STABILITY_LIMIT, rk4_step_bound
+    from bomac.loop import RK4_STABILITY_LIMIT, rk4_step_bound
 
     A = np.array([[-1.0, 0.5], [0.0, -2.0]])
     B = np.array([[1.0], [0.5]])

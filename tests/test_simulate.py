@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.accuracy import RK4_STABILITY_LIMIT, rk4_step_bound
+from bomac.loop import RK4_STABILITY_LIMIT, rk4_step_bound
 
 #: A 2-state, 1-input plant with one fast mode (200 1/s) and one slow (1 1/s).
 A_FAST = np.array([[-200.0, 0.0], [0.0, -1.0]])

@@ -18,7 +18,6 @@ first-order change of mission, not the integration error.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -42,7 +41,6 @@ __all__ = [
     "refine_command",
     "RK4_ORDER",
     "DT_LADDER",
-    "rk4_step_bound",
 ]
 
 #: Global order of the classic RK4 the core integrates with.
@@ -57,10 +55,6 @@ SIGNALS = tuple(f for f in _core.RECORDED_FIELDS if f not in ("t", "u_at_limit",
 
 #: Keyword arguments of :func:`bomac.simulate` the estimates pass through.
 SIMULATE_KWARGS = ("hold", "x0", "record_every", "divergence_bound", "d")
-
-#: Where classic RK4's stability region meets the negative real axis: a mode
-#: ẏ = λy decays in the steps only while the modulus of λ·dt stays below about this.
-RK4_STABILITY_LIMIT = 2.785293563405282
 
 
 @dataclass(frozen=True, repr=False)
@@ -460,66 +454,3 @@ def _simulate_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
             f"is not an argument of the runs (allowed: {', '.join(SIMULATE_KWARGS)})",
         )
     return dict(kwargs)
-
-
-def rk4_step_bound(plant: ActuatedPlant, controller: Controller) -> tuple[float, float]:
-    """The step above which RK4 cannot follow the loop's fastest linear mode:
-    (RK4_STABILITY_LIMIT / ρ, ρ), ρ the largest modulus of an eigenvalue
-    (1/s) of the closed loop linearised at the start of a run.
-
-    Cheap (eigenvalues of small matrices), unlike :func:`suggest_dt`, which
-    runs the mission several times for an accuracy: the loop is the plant
-    linearised at x = 0, u = 0 (:func:`bomac.linearize`, exact for a
-    :class:`~bomac.Plant`), its actuator εM and the controller's feedback at
-    its initial gains (K_x for the adaptive laws, whose adaptation starts at
-    0; the state-space controller's own dynamics), with the reference model
-    Aₘ beside it. A step above the bound makes that mode grow in the steps
-    whatever the true solution does; below it the run can still be
-    inaccurate (or diverge where the loop is nonlinear or adapts fast).
-
-    Returns
-    -------
-    (float, float)
-        The step bound, s (inf when the loop has no mode), and ρ, 1/s.
-
-    Examples
-    --------
-    >>> import numpy as np, bomac
-    >>> plant = bomac.Plant(A=[[-200.0, 0.0], [0.0, -1.0]], B=[[1.0], [1.0]], M=-1.0, eps=1.0)
-    >>> ctrl = bomac.Fixed(A=plant.A, B=plant.B, Am=[[-200.0, 0], [0, -2.0]], Bm=[[0.0], [1.0]])
-    >>> bound, rate = rk4_step_bound(plant, ctrl)
-    >>> round(rate, 3), round(bound, 5)
-    (200.0, 0.01393)
-    """
-    from .nonlinear import linearize
-
-    lin = linearize(plant)
-    A, B = np.asarray(lin.A, float), np.asarray(lin.B, float)
-    n, m = B.shape
-    E = plant.eps * np.asarray(plant.M, float)
-    blocks: list[np.ndarray] = []
-    design = getattr(controller, "design", None)
-    if design is not None:
-        K_x = np.asarray(design.K_x, float)
-        blocks.append(np.block([[A, B], [-E @ K_x, E]]))
-        blocks.append(np.asarray(design.Am, float))
-    elif hasattr(controller, "D_c_"):
-        A_c, B_c = np.asarray(controller.A_c_, float), np.asarray(controller.B_c_, float)
-        C_c, D_c = np.asarray(controller.C_c_, float), np.asarray(controller.D_c_, float)
-        q = D_c.shape[1] - n
-        k = A_c.shape[0]
-        B_x, D_x = B_c[:, q:], D_c[:, q:]
-        blocks.append(
-            np.block(
-                [
-                    [A, B, np.zeros((n, k))],
-                    [-E @ D_x, E, -E @ C_c],
-                    [B_x, np.zeros((k, m)), A_c],
-                ]
-            )
-        )
-        blocks.append(np.asarray(controller.Am_, float))
-    else:
-        blocks.append(np.block([[A, B], [np.zeros((m, n)), E]]))
-    rho = max((float(np.max(np.abs(np.linalg.eigvals(M)))) for M in blocks if M.size), default=0.0)
-    return (RK4_STABILITY_LIMIT / rho if rho > 0 else math.inf), rho

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .verdicts import EIGENVALUE_TOL, closed_loop_matrix, is_lti
+from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
 
 #: Severities, worst first. "violated": a premise of the law fails outright
 #: (simulate warns); "warning": a premise is weak or a setting is out of

@@ -13,6 +13,7 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
+from .loop import rk4_step_bound
 from .plant import ActuatedPlant
 from .premises import warn_if_violated
 from .results import SimulationResult
@@ -109,13 +110,11 @@ EARLY_FRACTION = 0.01
 
 def _dt_hint(plant: Any, controller: Any, dt: float, step: int, r: np.ndarray) -> str:
     """The hint "dt = … may be too large …" for a run that diverged early at
-    a step above :func:`bomac.accuracy.rk4_step_bound`, else ""."""
+    a step above :func:`bomac.loop.rk4_step_bound`, else ""."""
     steps = r.shape[0] - 1
     if step > max(EARLY_STEPS, EARLY_FRACTION * steps):
         return ""
     try:
-        from .accuracy import rk4_step_bound
-
         bound, rate = rk4_step_bound(plant, controller)
     except Exception:  # noqa: BLE001 - a hint only: never hide the divergence itself
         return ""

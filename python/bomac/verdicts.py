@@ -26,6 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .errors import invalid
+from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
 from .metrics import _check_positive, _check_run, _check_signal, _check_tol, _holds, _output_names
 
 #: Envelope on the magnitude of y − y_m in % of each output's reference value.
@@ -39,8 +40,6 @@ FLOOR_PCT = 0.05
 MIN_FIT_S = 2.0
 #: Windows a fitted stretch is cut into; the error's peak in each is fitted.
 FIT_WINDOWS = 8
-#: A real part above this (1/s) is an unstable closed-loop eigenvalue.
-EIGENVALUE_TOL = 1e-9
 
 VERDICTS = ("stable", "recovered", "unstable", "diverged")
 
@@ -77,91 +76,6 @@ class Stability(NamedTuple):
     growth_rate: float = math.nan
     spectral_abscissa: float = math.nan
     hold_growth_rates: tuple[tuple[float, float, float], ...] = ()
-
-
-def closed_loop_matrix(plant: Any, controller: Any, result: Any = None, sample: int = -1):
-    """The state matrix of plant, actuator and controller in closed loop, r = 0.
-
-    State ``[x; u; x_c]``: ẋ = A x + BΛ(u + Ωᵀx), u̇ = εM(u − v) and the
-    controller's v = C_c x_c + D_x x, ẋ_c = A_c x_c + B_x x (the x columns of
-    a :class:`~bomac.StateSpaceController`). An adaptive controller is
-    frozen at sample ``sample`` of ``result``: v = (K_x + ΔK_x − Ω_Pᵀ) x
-    (its predictor does not feed back into v).
-
-    Parameters
-    ----------
-    plant : Plant
-        A linear plant (its true A, B, Λ, Ω, ε, M).
-    controller : Controller
-    result : SimulationResult, optional
-        Needed for an adaptive controller: the gains it is frozen at.
-    sample : int
-        Which recorded sample of ``result``; default the last.
-
-    Returns
-    -------
-    ndarray, shape (n + m + k, n + m + k)
-
-    Examples
-    --------
-    >>> import numpy as np, bomac
-    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=[[-1.0]], eps=10.0)
-    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
-    >>> closed_loop_matrix(plant, ctrl).tolist()
-    [[-1.0, 1.0], [-10.0, -10.0]]
-    """
-    A, B, M = (np.asarray(getattr(plant, k), dtype=float) for k in ("A", "B", "M"))
-    if A.ndim != 2:
-        raise invalid("plant", "must be a linear Plant (with A, B) to have a closed-loop matrix")
-    n, m = B.shape
-    BL = B @ np.asarray(plant.Lambda, dtype=float)
-    a_x = A + BL @ np.asarray(plant.Omega, dtype=float).T
-    eps_m = float(plant.eps) * M
-    A_c, B_x, C_c, D_x = _controller_feedback(controller, n, m, result, sample)
-    k = A_c.shape[0]
-    out = np.zeros((n + m + k, n + m + k))
-    out[:n, :n], out[:n, n : n + m] = a_x, BL
-    out[n : n + m, :n] = -eps_m @ D_x
-    out[n : n + m, n : n + m] = eps_m
-    out[n : n + m, n + m :] = -eps_m @ C_c
-    out[n + m :, :n], out[n + m :, n + m :] = B_x, A_c
-    return out
-
-
-def _controller_feedback(controller, n, m, result, sample):
-    """(A_c, B_x, C_c, D_x): the controller's dynamics from x to v."""
-    if hasattr(controller, "A_c_"):
-        q = controller.D_c_.shape[1] - n
-        return controller.A_c_, controller.B_c_[:, q:], controller.C_c_, controller.D_c_[:, q:]
-    design = getattr(controller, "design", None)
-    if design is None:
-        raise invalid("controller", f"{type(controller).__name__} has no linear feedback to freeze")
-    if result is None:
-        raise invalid("result", "is needed to freeze an adaptive controller's gains")
-    d_kx = np.asarray(result.dK_x[sample], dtype=float)
-    omega = np.asarray(result.Omega_P[sample], dtype=float)
-    D_x = np.asarray(design.K_x, dtype=float) + d_kx - omega.T
-    return np.zeros((0, 0)), np.zeros((0, n)), np.zeros((m, 0)), D_x
-
-
-def is_lti(plant: Any, controller: Any) -> bool:
-    """Whether the loop is LTI: a linear plant without actuator limits or
-    limit protection, under a state-space controller (fixed gains, the
-    baselines), so its closed-loop eigenvalues decide its stability.
-
-    Examples
-    --------
-    >>> import bomac
-    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=[[-1.0]], eps=10.0)
-    >>> is_lti(plant, bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]]))
-    True
-    """
-    return (
-        hasattr(plant, "A")
-        and not plant.has_limits
-        and getattr(plant, "protection", None) is None
-        and hasattr(controller, "A_c_")
-    )
 
 
 def growth_rate(t, err, *, min_fit_s=MIN_FIT_S, windows=FIT_WINDOWS):
