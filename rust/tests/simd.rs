@@ -677,7 +677,9 @@ fn lanes_put_the_parameters_back_inside_their_bounds_after_each_step_as_the_scal
     let n = adversarial::max_norms(&rec);
     assert!(n.iter().any(|n| *n > 1.001 * 0.9), "{n:?}");
     let scale = [1.0, 11.0];
-    let loose = run_case(&loose, &x0, &r, &opts, &scale, ErrorSignal::Command).unwrap();
+    let index = IndexOptions::new(&scale, ErrorSignal::Command);
+    let plan = IndexPlan::new(&index, &r, loose.layout.q, opts.dt).unwrap();
+    let loose = run_case(&loose, &x0, &r, &opts, &plan).unwrap();
     assert!((loose.mae[0] - res[0].mae[0]).abs() > 1e-6 * res[0].mae[0]);
     // The baseline build: each lane the scalar path's bits.
     for w in lanes::plan(&cases) {
@@ -692,12 +694,11 @@ fn lanes_put_the_parameters_back_inside_their_bounds_after_each_step_as_the_scal
             &x0,
             &r,
             &opts,
-            &scale,
-            ErrorSignal::Command,
+            &plan,
         )
         .unwrap();
         for (g, &i) in got.iter().zip(&group) {
-            let alone = run_case(&cases[i], &x0, &r, &opts, &scale, ErrorSignal::Command).unwrap();
+            let alone = run_case(&cases[i], &x0, &r, &opts, &plan).unwrap();
             assert_eq!(bits(g), bits(&alone), "baseline lane of case {i}, {key:?}");
         }
     }
