@@ -5,12 +5,12 @@
 //! Then the paper's BOMAC flying the engine in the closed loop, without and
 //! with limit protection (one `Stepper::step`).
 //!
-//!     cargo bench --bench engine_step
+//!     cargo bench --features testing --bench engine_step
 
 use bomac::closed_loop::Stepper;
 use bomac::engine::{EngineParams, EnginePlant, FlightCondition, Health};
 use bomac::plant::{PlantModel, Protection, Regulator, Schedule, Side};
-use bomac::turbofan;
+use bomac::testing::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 

@@ -4,7 +4,7 @@
 
 use bomac::closed_loop::Stepper;
 use bomac::dims::Dynamic;
-use bomac::turbofan;
+use bomac::testing::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -34,7 +34,7 @@ fn bench_step(c: &mut Criterion) {
 fn bench_sizes(c: &mut Criterion) {
     let mut group = c.benchmark_group("rk4_step_sizes");
     for (n, m, q) in [(3, 2, 2), (4, 2, 2), (4, 4, 4)] {
-        let cl = bomac::synthetic::closed_loop(n, m, q).expect("synthetic loop builds");
+        let cl = bomac::testing::synthetic::closed_loop(n, m, q).expect("synthetic loop builds");
         let x0 = vec![0.0; n];
         let r = vec![0.1; q];
         let mut fixed = Stepper::new(cl.clone(), &x0).expect("stepper");

@@ -8,7 +8,7 @@
 use bomac::lanes::{self, Work};
 use bomac::simulate::{Hold, RunOptions};
 use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
-use bomac::turbofan;
+use bomac::testing::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 

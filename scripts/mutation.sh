@@ -7,13 +7,14 @@ set -euo pipefail
 CARGO_MUTANTS_VERSION=27.1.0
 MUTMUT_VERSION=3.8.1
 
-DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs"
+DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs,rust/src/indices/mod.rs"
 DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/validation.py,python/bomac/design.py"
 # Unit tests in src, the core's behaviour, the NumPy-reference fixtures and
 # the loop's edges. Not the sweep's (simd, sweep): at opt-level 1 each of those
 # test crates compiles the lane kernel's three builds again for every mutant
 # (over 18 min per mutant on one core, seen 2026-12-17); add them with
-# --cargo-tests for rust/src/sweep.rs and rust/src/lanes/.
+# --cargo-tests for rust/src/sweep.rs, rust/src/indices/ and rust/src/lanes/.
+# Every selection is built with --features testing (the tests' fixtures).
 DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges"
 # The pytest files that exercise metrics, validation and design.
 DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_metrics_edges.py,tests/test_metrics_errors.py,tests/test_metrics_stability.py,tests/test_validation.py,tests/test_immutability.py,tests/test_design_cache.py,tests/test_design_gains.py,tests/test_validation_units.py,tests/test_design_matching.py,tests/test_against_numpy.py"
@@ -132,6 +133,7 @@ run_rust() {
     # As --cargo-arg, the test selection applies to the build of each mutant
     # too (after --, only to the test run: every test target would be built).
     local a
+    args+=("--cargo-arg=--features=testing")
     for a in $cargo_tests; do args+=("--cargo-arg=$a"); done
     local rc=0
     cargo mutants --dir "$repo" --output "$repo" --jobs 1 --no-shuffle "${args[@]}" || rc=$?

@@ -2,8 +2,10 @@
 //! with slow actuators.
 //!
 //! The numerical core knows nothing of Python: [`plant`], [`controller`],
-//! [`closed_loop`], [`rk4`] and [`simulate`] are tested with `cargo test`
-//! alone. The `python` feature adds the `bomac._core` extension module.
+//! [`closed_loop`], [`rk4`] and [`simulate`] are tested with `cargo test
+//! --features testing` alone. The `python` feature adds the `bomac._core`
+//! extension module; the `testing` feature adds the module `testing`, the
+//! fixtures of the integration tests and benchmarks (not in the wheel).
 
 // The numerical kernels index several slices in lockstep (A[i][j], x[j], y[i]);
 // iterator zips would hide the linear algebra they implement.
@@ -15,6 +17,7 @@ pub mod denormals;
 pub mod dims;
 pub mod engine;
 pub mod error;
+pub mod indices;
 pub mod lanes;
 pub mod linalg;
 pub mod matrix;
@@ -24,8 +27,8 @@ pub mod rk4;
 pub mod rng;
 pub mod simulate;
 pub mod sweep;
-pub mod synthetic;
-pub mod turbofan;
+#[cfg(feature = "testing")]
+pub mod testing;
 
 #[cfg(feature = "python")]
 mod python;

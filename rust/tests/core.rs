@@ -8,7 +8,7 @@ use bomac::dims::Dynamic;
 use bomac::error::BomacError;
 use bomac::plant::{Plant, PlantParams, ReferenceModel};
 use bomac::simulate::{simulate, Hold, RunOptions, RunOutcome};
-use bomac::turbofan;
+use bomac::testing::turbofan;
 use nalgebra::DMatrix;
 
 fn paper_design() -> turbofan::Design {
@@ -134,7 +134,7 @@ fn fixed_size_and_dynamic_paths_are_bit_identical() {
 fn every_fixed_size_is_bit_identical_to_the_dynamic_path() {
     use bomac::dims::FIXED_SIZES;
     for (n, m, q) in FIXED_SIZES {
-        let cl = bomac::synthetic::closed_loop(n, m, q).unwrap();
+        let cl = bomac::testing::synthetic::closed_loop(n, m, q).unwrap();
         let x0: Vec<f64> = (0..n).map(|i| 0.01 * (i as f64 + 1.0)).collect();
         let mut fixed = Stepper::new(cl.clone(), &x0).unwrap();
         let mut dynamic = Stepper::new(cl, &x0).unwrap();

@@ -3,7 +3,7 @@
 
 use bomac::closed_loop::Stepper;
 use bomac::simulate::{run, Hold, Observer, RunOptions, Sample};
-use bomac::turbofan;
+use bomac::testing::turbofan;
 
 /// Counts subnormal entries of the whole closed-loop state over a run.
 struct Subnormals(usize);

@@ -12,7 +12,7 @@ use bomac::plant::{
     ActuatorParams, Limits, Plant, PlantModel, PlantParams, ReferenceModel, SensorNoise,
 };
 use bomac::simulate::{simulate, Hold, RunOptions};
-use bomac::turbofan;
+use bomac::testing::turbofan;
 use nalgebra::DMatrix;
 
 /// ẋ = 4t³ whatever x and u (n = m = q = 1); with `fail_above`, NaN and a

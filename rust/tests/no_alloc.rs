@@ -1,7 +1,7 @@
 //! The step loop must not allocate: a counting global allocator checks it.
 
 use bomac::closed_loop::Stepper;
-use bomac::turbofan;
+use bomac::testing::turbofan;
 
 mod common;
 

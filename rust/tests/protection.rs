@@ -8,7 +8,7 @@ use bomac::engine::gas::FlightCondition;
 use bomac::engine::params::{EngineParams, Health};
 use bomac::engine::plant::{EnginePlant, N_MONITORED};
 use bomac::plant::{PlantModel, Protection, Regulator, Side};
-use bomac::turbofan;
+use bomac::testing::turbofan;
 
 mod common;
 

@@ -17,7 +17,8 @@ use bomac::lanes::{self, Work, L};
 use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
 use bomac::simulate::{Hold, RunOptions};
 use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan};
-use bomac::{turbofan, BomacError};
+use bomac::testing::turbofan;
+use bomac::BomacError;
 use nalgebra::DMatrix;
 
 mod direct;
@@ -41,7 +42,7 @@ fn diag(k: usize, v: f64) -> DMatrix<f64> {
     DMatrix::identity(k, k) * v
 }
 
-/// A synthetic (n, m, q) loop (as `bomac::synthetic`) in which every law
+/// A synthetic (n, m, q) loop (as `bomac::testing::synthetic`) in which every law
 /// and plant parameter moves with `s` ∈ [0, 1].
 fn synthetic(
     kind: AdaptiveKind,

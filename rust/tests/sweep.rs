@@ -8,7 +8,7 @@ use bomac::sweep::{
     run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan, INDEX_COUNT,
     INDEX_NAMES,
 };
-use bomac::turbofan;
+use bomac::testing::turbofan;
 
 /// `run_case` of the paper's loop over r against the direct computation, every index.
 fn assert_equals_direct(r: &[f64], dt: f64, index: &IndexOptions) -> CaseIndices {

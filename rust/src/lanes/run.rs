@@ -11,11 +11,11 @@ use super::{L, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
 use crate::error::Result;
+use crate::indices::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 use crate::plant::PlantModel;
 use crate::simulate::{check_command, Hold, RunOptions};
-use crate::sweep::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 
-/// The sweep's running sums of one tracked output (`sweep::Accumulator`), per lane.
+/// The sweep's running sums of one tracked output (`indices::Accumulator`), per lane.
 #[derive(Clone, Copy, Default)]
 struct OutputSums {
     sum_abs: V,
@@ -34,7 +34,7 @@ struct OutputSums {
 /// The running sums of every tracked output, in fixed arrays (at most
 /// [`MAX_ENTRIES`] outputs, as the lane key guarantees) so the sample's loops
 /// compile to a few vector operations per output with no length to check,
-/// and where the run is in the plan's spans (`sweep::Accumulator`).
+/// and where the run is in the plan's spans (`indices::Accumulator`).
 struct LaneSums {
     count: usize,
     ny: usize,

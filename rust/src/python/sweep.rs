@@ -38,15 +38,7 @@ pub fn sweep<'py>(
     steady_window: f64,
     tol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let signal = match error {
-        "command" => ErrorSignal::Command,
-        "reference" => ErrorSignal::Reference,
-        other => {
-            return Err(InvalidInputError::new_err(format!(
-                "error: must be 'command' or 'reference', got {other:?}"
-            )))
-        }
-    };
+    let signal = ErrorSignal::parse(error)?;
     let mut loops = Vec::with_capacity(cases.len());
     for (i, (p, l)) in cases.iter().enumerate() {
         loops.push(

@@ -36,7 +36,7 @@ pub fn params_at(
     let a = DMatrix::from_row_slice(2, 2, &[0.3, 1.0, 0.2, -1.0]);
     let b = DMatrix::from_row_slice(2, 2, &[1.0, 0.3, -0.2, 0.8]);
     let (am, bm) = (diag(2, -4.0), diag(2, 4.0));
-    let d = bomac::turbofan::design(
+    let d = bomac::testing::turbofan::design(
         &a,
         &b,
         &diag(2, -20.0),
