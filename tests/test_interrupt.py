@@ -1,6 +1,8 @@
 """Ctrl-C stops long runs (simulate, sweeps of one, many or the default
-chunks, monte_carlo, reproduce) within half a second, with KeyboardInterrupt
-(tested in a subprocess that sends itself SIGINT)."""
+chunks, monte_carlo, reproduce, and all of these with a FunctionPlant whose f
+takes 1 ms) within half a second, with KeyboardInterrupt (tested in a
+subprocess that sends itself SIGINT); a run in another thread stops when the
+main thread cancels its CancelToken."""
 
 import subprocess
 import sys
@@ -43,13 +45,53 @@ SCRIPT = textwrap.dedent("""
         with tempfile.TemporaryDirectory() as out:
             from bomac.report import reproduce
             reproduce(out, conditions=["slc"], plants=["linear"], progress=False)
+    def slow_f(t, x, u):
+        t0 = time.perf_counter()
+        while time.perf_counter() - t0 < 1e-3:
+            pass
+        return -x + u
+    fplant = bomac.FunctionPlant(slow_f, n=1, m=1, M=-20.0, eps=1.0)
+    fctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    fr = np.zeros((100_001, 1))  # 400 s of f calls
+    def function_simulate():
+        bomac.simulate(fplant, fctrl, fr, dt=1e-3)
+    def function_sweep(executor=None):
+        alone = executor is None
+        bomac.sweep(fplant, fctrl, fr, 1e-3, progress=False, workers=2 if alone else 1,
+                    grid={"plant.eps": [1.0, 0.5, 0.7, 0.9]}, chunk_size=None if alone else 1,
+                    executor=executor)
+    def function_sweep_on_threads():
+        from concurrent.futures import ThreadPoolExecutor
+        with ThreadPoolExecutor(2) as ex:
+            function_sweep(ex)
+    def function_simulate_in_a_thread():
+        # Signals reach the main thread only: it cancels the run's token.
+        token = bomac.CancelToken()
+        def run():
+            try:
+                bomac.simulate(fplant, fctrl, fr, dt=1e-3, cancel=token)
+            except bomac.Cancelled:
+                pass
+        thread = threading.Thread(target=run)
+        thread.start()
+        try:
+            while thread.is_alive():
+                thread.join(0.05)
+        except KeyboardInterrupt:
+            token.cancel()
+            thread.join()
+            raise
     work = {"simulate": long_simulate,
             "sweep, one chunk": lambda: long_sweep(40),
             "sweep, chunks of 2": lambda: long_sweep(2),
             "sweep, default chunks": lambda: long_sweep(None),
             "sweep, thread-pool executor": long_sweep_on_threads,
             "monte_carlo": long_monte_carlo,
-            "reproduce": long_reproduce}[WHAT]
+            "reproduce": long_reproduce,
+            "function plant simulate": function_simulate,
+            "function plant sweep": function_sweep,
+            "function plant sweep, thread-pool executor": function_sweep_on_threads,
+            "function plant simulate in a thread": function_simulate_in_a_thread}[WHAT]
     threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
     t0 = time.perf_counter()
     try:
@@ -70,6 +112,10 @@ SCRIPT = textwrap.dedent("""
         "sweep, thread-pool executor",
         "monte_carlo",
         "reproduce",
+        "function plant simulate",
+        "function plant sweep",
+        "function plant sweep, thread-pool executor",
+        "function plant simulate in a thread",
     ],
 )
 def test_sigint_stops_a_long_run_promptly(what):
@@ -78,6 +124,9 @@ def test_sigint_stops_a_long_run_promptly(what):
     assert out.returncode == 0, out.stderr
     word, seconds = out.stdout.split()
     # Uninterrupted, these take ~1 s (simulate), 4-10 s (sweeps: 40 missions of
-    # 2,000 s; monte_carlo) and over a minute (reproduce) on this machine.
+    # 2,000 s; monte_carlo), over a minute (reproduce) and 400 s per case
+    # (FunctionPlant, 4 ms a step) on this machine. The time includes leaving
+    # the with-block of a thread-pool executor, whose running chunks must
+    # have stopped too.
     assert word == "interrupted", out.stdout
     assert float(seconds) < 0.5

@@ -57,7 +57,11 @@ def test_an_exception_in_f_surfaces_as_itself_with_the_time():
 def test_a_wrong_return_is_a_clear_error():
     plant = bomac.FunctionPlant(lambda t, x, u: [1.0, 2.0, 3.0], n=2, m=1, M=-1.0, eps=1.0)
     ctrl = bomac.Fixed(A=-np.eye(2), B=[[1.0], [0.0]], Am=-2 * np.eye(2), Bm=[[2.0], [0.0]])
-    with pytest.raises(bomac.InvalidInputError, match=r"^f: must return 2 values, got 3"):
+    with pytest.raises(
+        bomac.InvalidInputError,
+        match=r"^f: must return a 1-D float array \(or a list\) of 2 real numbers, "
+        r"got a sequence of shape \(3,\)",
+    ):
         bomac.simulate(plant, ctrl, np.zeros((3, 1)), dt=0.1)
 
 

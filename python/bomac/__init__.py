@@ -17,7 +17,14 @@ from .case import Case
 from .casefile import load_case, loads_case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
 from .design import Design, design, ideal_gains
-from .errors import InvalidInputError, MatchingWarning, MissingDependencyError, SimulationDiverged
+from .errors import (
+    Cancelled,
+    CancelToken,
+    InvalidInputError,
+    MatchingWarning,
+    MissingDependencyError,
+    SimulationDiverged,
+)
 from .monte_carlo import monte_carlo
 from .nonlinear import FunctionPlant, Linearization, linearize
 from .plant import Plant
@@ -37,6 +44,8 @@ __all__ = [
     "estimate_error",
     "suggest_dt",
     "Bomac",
+    "Cancelled",
+    "CancelToken",
     "Case",
     "casefile",
     "commands",

@@ -15,12 +15,13 @@ from typing_extensions import disjoint_base
 __all__ = [
     "InvalidInputError",
     "SimulationDiverged",
+    "Cancelled",
+    "CancelToken",
     "PlantCore",
     "LawCore",
     "ClosedLoopCore",
     "RealTimeCore",
     "simulate",
-    "interrupt_runs",
     "sweep",
     "engine_a8_schedule",
     "engine_trim",
@@ -50,6 +51,22 @@ class SimulationDiverged(RuntimeError):
     t: float
     step: int
     result: Any
+
+class Cancelled(Exception):
+    """A run stopped early because a CancelToken it was given was cancelled."""
+
+    t: float | None
+    step: int | None
+
+@final
+class CancelToken:
+    """A flag any thread can raise to stop the runs it was given to."""
+
+    def __new__(cls) -> CancelToken: ...
+    def cancel(self) -> None: ...
+    @property
+    def cancelled(self) -> bool: ...
+    def __reduce__(self) -> tuple[type[CancelToken], tuple[()]]: ...
 
 # pyo3 classes are final unless declared `subclass`; those are disjoint bases
 # (their instances have no __dict__ to share a layout with another base).
@@ -164,6 +181,7 @@ def simulate(
     record_every: int = 1,
     divergence_bound: float = ...,
     d: NDArray[np.float64] | None = None,
+    cancel: list[CancelToken] | None = None,
 ) -> tuple[dict[str, NDArray[Any]], tuple[int, float, str] | None]: ...
 def sweep(
     cases: list[tuple[PlantCore, LawCore]],
@@ -175,6 +193,8 @@ def sweep(
     error: str,
     workers: int,
     divergence_bound: float = ...,
+    case_offset: int = 0,
+    cancel: list[CancelToken] | None = None,
 ) -> dict[str, NDArray[Any]]: ...
 
 # Not a runtime class: the members both step-by-step classes have (in the
@@ -240,5 +260,3 @@ def engine_linearize(
     health: tuple[float, float, float, float] = ...,
     delta: float = ...,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
-def interrupt_runs(stop: bool) -> None:
-    """Raise or lower the interruption flag every run in this process polls."""

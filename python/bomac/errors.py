@@ -7,13 +7,23 @@ the divergence bound; it carries ``t`` (s), ``step`` and ``result`` (the
 partial :class:`~bomac.SimulationResult` up to the last good sample, from
 :func:`~bomac.simulate`; None from the step-by-step objects, which undo the
 failed step and keep their last good state).
+
+A run can be stopped from another thread with a :class:`CancelToken`
+(``cancel=`` of :func:`~bomac.simulate`, :func:`~bomac.sweep` and
+:func:`~bomac.monte_carlo`): it then raises ``Cancelled``, with ``t`` and
+``step``. Ctrl-C stops a run in the main thread with ``KeyboardInterrupt``; an
+exception raised by a :class:`~bomac.FunctionPlant`'s ``f`` or ``h`` stops the
+run and surfaces as itself, with a note of the time (and of the case, in a
+sweep).
 """
 
-from ._core import InvalidInputError, SimulationDiverged
+from ._core import Cancelled, CancelToken, InvalidInputError, SimulationDiverged
 
 __all__ = [
     "InvalidInputError",
     "SimulationDiverged",
+    "Cancelled",
+    "CancelToken",
     "MissingDependencyError",
     "MatchingWarning",
     "invalid",

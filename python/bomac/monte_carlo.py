@@ -220,7 +220,17 @@ def monte_carlo(
     n = as_int("n", n, minimum=1)
     seed = as_int("seed", seed, minimum=0)
     omega_bound = as_nonnegative("omega_bound", omega_bound)
-    base: Plant = case.plant
+    base = case.plant
+    if not isinstance(base, Plant):
+        # Every draw scales A and B and draws Ω* (the matched uncertainty of
+        # the linear plant (1)): a FunctionPlant or an engine has neither.
+        raise invalid(
+            "case",
+            f"monte_carlo draws s·A, s·B (scale_range) and Ω* (omega_bound) of a linear "
+            f"bomac.Plant; case.plant is a {type(base).__name__}, which has no A, B or Ω. "
+            f"Study it with bomac.sweep(..., cases=[...]) of your own draws "
+            f"(e.g. 'plant.eps')",
+        )
     if eps_range is None:
         eps_range = (0.5 * base.eps, base.eps)
     eps_lohi = _positive_range("eps_range", eps_range)

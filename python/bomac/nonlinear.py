@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .errors import invalid
+from .errors import InvalidInputError, invalid
 from .plant import ActuatedPlant, Plant
 from .validation import as_int, as_positive, as_vector
 
@@ -21,14 +21,64 @@ def _as_size(name: str, value: Any) -> int:
     return as_int(name, value, minimum=1)
 
 
+def returned(which: str, value: Any, size: int) -> np.ndarray:
+    """What ``f`` or ``h`` returned, checked as the Rust loop checks it: a 1-D
+    array of a real numeric dtype, or a list or tuple of real numbers, of
+    ``size`` values, as a float array (finite or not: the caller judges).
+
+    Bytes, strings, complex, object and masked arrays and other shapes are
+    refused with an :class:`~bomac.InvalidInputError` naming ``which``.
+
+    Examples
+    --------
+    >>> returned("f", [1, 2.5], 2).tolist()
+    [1.0, 2.5]
+    >>> try:
+    ...     returned("f", b"ab", 2)
+    ... except ValueError as exc:
+    ...     print(exc)
+    f: must return a 1-D float array (or a list) of 2 real numbers, got bytes
+    """
+
+    def refuse(what: str) -> InvalidInputError:
+        return invalid(
+            which, f"must return a 1-D float array (or a list) of {size} real numbers, got {what}"
+        )
+
+    if isinstance(value, np.ma.MaskedArray):
+        raise refuse("a masked array (its mask would be ignored)")
+    if isinstance(value, np.ndarray):
+        arr, what = value, "an array"
+    elif isinstance(value, (list, tuple)):
+        try:
+            arr, what = np.asarray(value), "a sequence"
+        except (ValueError, TypeError):
+            raise refuse(f"a {type(value).__name__} numpy cannot read as an array") from None
+    else:
+        raise refuse(type(value).__name__)
+    if arr.dtype.kind not in "fiu":
+        raise refuse(f"{what} of dtype {arr.dtype}")
+    if arr.shape != (size,):
+        raise refuse(f"{what} of shape {arr.shape}")
+    return arr.astype(float)
+
+
 class FunctionPlant(ActuatedPlant):
     """A plant ẋ = f(t, x, u), y = h(x, u) given as Python functions.
 
     The RK4 loop stays in Rust and calls ``f`` (NumPy arrays in, a NumPy
     array or sequence out) four times per step, taking the GIL only for the
     call; the slow actuator (2), its limits and the sensor noise are those of
-    :class:`Plant`. An exception raised in ``f`` or ``h`` stops the run and
-    surfaces as itself, with a note of the time it was raised at.
+    :class:`Plant`. An exception raised in ``f`` or ``h`` (KeyboardInterrupt
+    and SystemExit included) stops the run, its step included, and surfaces
+    as itself, with a note of the time it was raised at (and, in a sweep, of
+    the case); it belongs to that run alone, so another run of the same
+    plant, in this thread or another, never sees it. ``f`` and ``h`` must
+    return a 1-D array of a real dtype (or a list or tuple of real numbers)
+    of n and q values: anything else (bytes, complex, object or masked
+    arrays, other shapes) stops the run with an ``InvalidInputError`` naming
+    ``f`` or ``h``, and a non-finite value stops it as a divergence
+    (``SimulationDiverged`` in :func:`simulate`, a diverged case in a sweep).
 
     Parameters
     ----------
@@ -150,13 +200,15 @@ class FunctionPlant(ActuatedPlant):
         )
 
     def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:
-        """f(t, x, u) as an array (for :func:`linearize`)."""
-        return np.asarray(self.f(t, np.asarray(x, float), np.asarray(u, float)), dtype=float)
+        """f(t, x, u) as an array (for :func:`linearize`), checked as a run checks it."""
+        return returned("f", self.f(t, np.asarray(x, float), np.asarray(u, float)), self._n)
 
     def output(self, x: Any, u: Any) -> np.ndarray:
-        """h(x, u) as an array (x itself without h)."""
+        """h(x, u) as an array (x itself without h), checked as a run checks it."""
         x = np.asarray(x, float)
-        return x.copy() if self.h is None else np.asarray(self.h(x, np.asarray(u, float)), float)
+        if self.h is None:
+            return x.copy()
+        return returned("h", self.h(x, np.asarray(u, float)), self._q)
 
     def __repr__(self) -> str:
         name = getattr(self.f, "__qualname__", type(self.f).__name__)
@@ -234,10 +286,32 @@ def linearize(
     x0a = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
     u0a = np.zeros(m) if u0 is None else as_vector("u0", u0, m)
     step = as_positive("step", step)
-    f = lambda x, u: np.asarray(plant.derivative(t, x, u), dtype=float)  # noqa: E731
-    h = lambda x, u: np.asarray(plant.output(x, u), dtype=float)  # noqa: E731
+    q = int(getattr(plant, "q", n))
+
+    def call(which: str, size: int, fn: Callable[[], Any]) -> np.ndarray:
+        try:
+            return returned(which, fn(), size)
+        except Exception as exc:
+            if not isinstance(exc, InvalidInputError) and hasattr(exc, "add_note"):
+                exc.add_note(
+                    f"raised by the plant's function {which} at t = {t:.6f} s, linearising"
+                )
+            raise
+
+    f = lambda x, u: call("f", n, lambda: plant.derivative(t, x, u))  # noqa: E731
+    h = lambda x, u: call("h", q, lambda: plant.output(x, u))  # noqa: E731
     A, C = _jacobians(f, h, x0a, u0a, step, wrt="x")
     B, D = _jacobians(f, h, x0a, u0a, step, wrt="u")
+    for name, jac in (("A", A), ("B", B), ("C", C), ("D", D)):
+        bad = np.argwhere(~np.isfinite(jac))
+        if bad.size:
+            i, j = bad[0]
+            raise invalid(
+                "plant",
+                f"the Jacobian {name}[{i}, {j}] = {jac[i, j]} is not finite: "
+                f"{'f' if name in 'AB' else 'h'} is not finite near x0 = {x0a.tolist()}, "
+                f"u0 = {u0a.tolist()} (step {step})",
+            )
     return Linearization(A, B, C, D, x0a, u0a)
 
 

@@ -62,6 +62,15 @@ def as_command(r: Any, q: int) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
+def _cancel_tokens(cancel: Any) -> list[_core.CancelToken]:
+    """``cancel`` (None or a :class:`bomac.CancelToken`), checked, as the core's list."""
+    if cancel is None:
+        return []
+    if not isinstance(cancel, _core.CancelToken):
+        raise invalid("cancel", f"must be a bomac.CancelToken or None, got {type(cancel).__name__}")
+    return [cancel]
+
+
 def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
     if not isinstance(plant, ActuatedPlant):
         raise invalid(
@@ -91,6 +100,7 @@ def simulate(
     record_every: int = 1,
     divergence_bound: float = DIVERGENCE_BOUND,
     d: Any = None,
+    cancel: _core.CancelToken | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop with fixed-step RK4.
 
@@ -116,6 +126,11 @@ def simulate(
     d : (N+1, m) array_like, optional
         Additive input disturbance, ẋ = A x + BΛ(u + d + Ωᵀx), sampled and held
         like ``r``.
+    cancel : CancelToken, optional
+        Another thread's way to stop the run: ``cancel.cancel()`` makes it
+        raise :class:`bomac.Cancelled` at its next check (every step with a
+        :class:`FunctionPlant`, every 4096 steps otherwise). Ctrl-C needs no
+        token in the main thread; in any other thread it is the only way.
 
     Returns
     -------
@@ -126,8 +141,14 @@ def simulate(
     InvalidInputError
         Bad argument (a ``ValueError``); the message names it.
     SimulationDiverged
-        The run blew up; ``err.t``, ``err.step`` and ``err.result`` (the partial
+        The run blew up (or a FunctionPlant's f or h returned a non-finite
+        value); ``err.t``, ``err.step`` and ``err.result`` (the partial
         result) say when and keep what was computed.
+    Cancelled
+        ``cancel`` was cancelled; ``err.t`` and ``err.step`` say when.
+    Exception
+        Whatever a FunctionPlant's f or h raised, as itself, with a note of
+        the time.
 
     Examples
     --------
@@ -148,6 +169,7 @@ def simulate(
     # never has to fit Rust's usize.
     record_every = min(int(record_every), r_arr.shape[0])
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
+    tokens = _cancel_tokens(cancel)
     d_arr = None
     if d is not None:
         d_arr = as_array("d", d)
@@ -170,6 +192,7 @@ def simulate(
         int(record_every),
         divergence_bound,
         d_arr,
+        cancel=tokens,
     )
     if diverged is not None:
         # Fresh arrays of the recorded length: the run's buffers, sized for the

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import operator
 import os
-import time
 from abc import abstractmethod
 from collections.abc import Callable, Iterable, Iterator, Mapping, MutableMapping, Sequence
 from dataclasses import dataclass, field
@@ -20,9 +19,9 @@ import numpy as np
 
 from . import _core
 from .controllers import Controller
-from .errors import invalid
+from .errors import Cancelled, invalid
 from .plant import ActuatedPlant
-from .simulate import DIVERGENCE_BOUND, _check_pair, as_command
+from .simulate import DIVERGENCE_BOUND, _cancel_tokens, _check_pair, as_command
 from .validation import as_int, as_positive, as_vector
 
 __all__ = ["SweepResult", "sweep", "expand_grid", "SWEEP_INDICES"]
@@ -420,9 +419,17 @@ def _run_spans(
     chunk: Any,
     args: tuple[Any, ...],
     store: Callable[[tuple[int, int], Any], None],
+    stop: _core.CancelToken,
+    cancel: _core.CancelToken | None,
 ) -> None:
     """Runs the chunks in order, here or on ``executor`` (at most
-    ``MAX_IN_FLIGHT`` at a time), handing each chunk's output to ``store``."""
+    ``MAX_IN_FLIGHT`` at a time), handing each chunk's output to ``store``.
+
+    ``stop`` is this sweep's own token, given to every chunk with the
+    caller's ``cancel``: on Ctrl-C, a failed chunk or a cancel it is raised
+    and never lowered, so every chunk still running in this process's
+    executor threads (which receive no signal) stops at its next check,
+    however late that is, and no other run is touched."""
     if executor is None:
         for span in spans:
             store(span, _run_chunk(chunk(span), *args))
@@ -432,47 +439,41 @@ def _run_spans(
     pending: Any = deque()
     try:
         for span in spans:
+            _check_cancel(cancel)
             pending.append((span, executor.submit(_run_chunk, chunk(span), *args)))
             if len(pending) >= MAX_IN_FLIGHT:
                 done_span, fut = pending.popleft()
-                store(done_span, _result(fut))
+                store(done_span, _result(fut, cancel))
         while pending:
             done_span, fut = pending.popleft()
-            store(done_span, _result(fut))
-    except BaseException as exc:
-        # Ctrl-C or a failed chunk: the chunks not yet started never run.
+            store(done_span, _result(fut, cancel))
+    except BaseException:
+        # Ctrl-C, a failed chunk or a cancel: the chunks not yet started never
+        # run, and those running here stop.
+        stop.cancel()
         for _, fut in pending:
             fut.cancel()
-        if isinstance(exc, KeyboardInterrupt):
-            _stop_running(pending)
         raise
 
 
-def _result(fut: Any, poll_s: float = 0.05) -> Any:
+def _check_cancel(cancel: _core.CancelToken | None) -> None:
+    if cancel is not None and cancel.cancelled:
+        err = Cancelled("sweep: cancelled")
+        err.t = err.step = None  # no one run stopped: the sweep did
+        raise err
+
+
+def _result(fut: Any, cancel: _core.CancelToken | None, poll_s: float = 0.05) -> Any:
     """``fut.result()``, waited for in short slices: a SIGINT that the OS hands
     to a worker thread wakes nobody blocked on a lock, so the main thread
-    returns to Python often enough to run the KeyboardInterrupt handler."""
+    returns to Python often enough to run the KeyboardInterrupt handler; and
+    a cancel is seen at once even when the chunk runs in another process,
+    which the token does not reach."""
     while True:
         try:
             return fut.result(timeout=poll_s)
         except TimeoutError:
-            continue
-
-
-def _stop_running(pending: Iterable[tuple[Any, Any]], wait_s: float = 0.3) -> None:
-    """After Ctrl-C: chunks already running in this process's executor
-    threads (which receive no signal) stop at their next poll of the shared
-    flag; it is lowered once they have, or after ``wait_s``."""
-    _core.interrupt_runs(True)
-    try:
-        deadline = time.monotonic() + wait_s
-        for _, fut in pending:
-            try:
-                fut.result(timeout=max(0.0, deadline - time.monotonic()))
-            except BaseException:
-                pass  # stopped, cancelled or failed: all that matters is that it ended
-    finally:
-        _core.interrupt_runs(False)
+            _check_cancel(cancel)
 
 
 def _run_chunk(
@@ -485,9 +486,22 @@ def _run_chunk(
     error: str,
     workers: int,
     bound: float,
+    tokens: list[_core.CancelToken],
 ) -> dict[str, np.ndarray]:
     """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
-    return _core.sweep(chunk.cores(), r, x0, dt, hold, scale, error, workers, bound)
+    return _core.sweep(
+        chunk.cores(),
+        r,
+        x0,
+        dt,
+        hold,
+        scale,
+        error,
+        workers,
+        bound,
+        case_offset=chunk.offset,
+        cancel=tokens,
+    )
 
 
 def _param_array(values: Sequence[Any]) -> np.ndarray:
@@ -585,6 +599,7 @@ def sweep(
     executor: Any = None,
     chunk_size: int | None = None,
     divergence_bound: float = DIVERGENCE_BOUND,
+    cancel: _core.CancelToken | None = None,
 ) -> SweepResult:
     """Run many variants of one closed loop in parallel and reduce each to indices.
 
@@ -629,10 +644,23 @@ def sweep(
         Cases per chunk (default: about 1/20 of the cases, a multiple of
         ``workers``, a multiple of 4 (the cases integrated at once) and at most
         128 per worker).
+    cancel : CancelToken, optional
+        Another thread's way to stop the sweep: ``cancel.cancel()`` makes it
+        raise :class:`bomac.Cancelled` (chunks running in this process stop
+        at their next check; chunks already sent to other processes finish
+        there, and their results are dropped).
 
     Returns
     -------
     SweepResult
+
+    Raises
+    ------
+    Exception
+        Whatever a FunctionPlant's f or h raised in any case, as itself, with
+        a note of the time and the case number; every case stops.
+    Cancelled
+        ``cancel`` was cancelled.
 
     Examples
     --------
@@ -668,6 +696,7 @@ def sweep(
             f"the plant C, or use error='reference'",
         )
     workers = _check_workers(workers)
+    tokens = _cancel_tokens(cancel)
     bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
@@ -684,7 +713,9 @@ def sweep(
             _case_cores(plant, controller, case, source, i)
     total = len(case_seq)
     spans = _spans(total, workers, chunk_size)
-    args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound)
+    # This sweep's own stop flag (see _run_spans), with the caller's token.
+    stop = _core.CancelToken()
+    args = (r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound, [*tokens, stop])
 
     def chunk(span: tuple[int, int]) -> _Chunk:
         return _Chunk(plant, controller, case_seq[span[0] : span[1]], source, span[0])
@@ -701,7 +732,7 @@ def sweep(
                 out[k][span[0] : span[1]] = arr
             bar.update(span[1] - span[0])
 
-        _run_spans(executor, spans, chunk, args, store)
+        _run_spans(executor, spans, chunk, args, store, stop, cancel)
 
     return SweepResult(
         params=ParamColumns(case_seq) if isinstance(case_seq, LazyCases) else _columns(case_seq),

@@ -12,10 +12,10 @@ pub enum BomacError {
     /// The integrated state became non-finite or left the divergence bound,
     /// or the plant reached a physical limit it stops at (surge, flame-out:
     /// then the message says "stopped", with the limit named first).
-    #[error("simulation {} at t = {} s (step {step}): {reason}", verb(reason), short(*t))]
+    #[error("simulation {} at t = {} s (step {step}): {reason}", verb(reason), short_time(*t))]
     Diverged { step: usize, t: f64, reason: String },
     /// The caller asked the run to stop (e.g. Ctrl-C), at this step.
-    #[error("interrupted at t = {} s (step {step})", short(*t))]
+    #[error("interrupted at t = {} s (step {step})", short_time(*t))]
     Interrupted { step: usize, t: f64 },
 }
 
@@ -34,7 +34,7 @@ fn verb(reason: &str) -> &'static str {
 
 /// A time for a message: as is when short, in exponent form when huge (a
 /// divergence at dt = 1e300 would otherwise print 300 digits).
-fn short(t: f64) -> String {
+pub(crate) fn short_time(t: f64) -> String {
     if t.abs() < 1e9 {
         // Nine decimals: a time on a step grid (k·dt) prints as the grid
         // point, not with the last bit of its rounding (20.336, not

@@ -40,19 +40,41 @@ pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
 const INITIAL_OUTSIDE_NOTE: &str = " (the initial state was already outside the bound: \
      the state holds x0, u, x_m and the controller's states, such as an adaptive law's Λ̂(0))";
 
-/// Steps between two polls of [`RunOptions::interrupt`] (about 1 ms of a
-/// small loop: Ctrl-C is seen at once, and the poll costs nothing per step).
+/// Steps between two polls of [`RunOptions::interrupt`] by default (about
+/// 1 ms of a small loop: Ctrl-C is seen at once, and the poll costs nothing
+/// per step).
 pub const INTERRUPT_POLL_STEPS: usize = 4096;
 
+/// A check a run makes between steps (see [`RunOptions::poll_every`]):
+/// `true` stops it with [`BomacError::Interrupted`]. The bindings poll
+/// Python's signals, a cancel token and the interpreter's shutdown.
+pub type Interrupt = std::sync::Arc<dyn Fn() -> bool + Send + Sync>;
+
 /// Options of one run.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone)]
 pub struct RunOptions {
     pub dt: f64,
     pub hold: Hold,
     pub divergence_bound: f64,
-    /// Polled every [`INTERRUPT_POLL_STEPS`] steps; `true` stops the run with
-    /// [`BomacError::Interrupted`] (the bindings poll Python's signals).
-    pub interrupt: Option<fn() -> bool>,
+    /// Polled every [`RunOptions::poll_every`] steps; `true` stops the run
+    /// with [`BomacError::Interrupted`].
+    pub interrupt: Option<Interrupt>,
+    /// Steps between two polls of [`RunOptions::interrupt`]:
+    /// [`INTERRUPT_POLL_STEPS`] by default, 1 when each step calls back into
+    /// a slow model (a Python function), so a poll waits for one step only.
+    pub poll_every: usize,
+}
+
+impl std::fmt::Debug for RunOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunOptions")
+            .field("dt", &self.dt)
+            .field("hold", &self.hold)
+            .field("divergence_bound", &self.divergence_bound)
+            .field("interrupt", &self.interrupt.is_some())
+            .field("poll_every", &self.poll_every)
+            .finish()
+    }
 }
 
 impl RunOptions {
@@ -62,18 +84,20 @@ impl RunOptions {
             hold,
             divergence_bound: DEFAULT_DIVERGENCE_BOUND,
             interrupt: None,
+            poll_every: INTERRUPT_POLL_STEPS,
         }
     }
     pub(crate) fn validate(&self) -> Result<()> {
         check_positive("dt", self.dt)?;
         check_positive("divergence_bound", self.divergence_bound)
     }
-    /// Before step `k` of a run loop: every [`INTERRUPT_POLL_STEPS`] steps,
-    /// asks [`RunOptions::interrupt`] and stops the run if it says so.
+    /// Before step `k` of a run loop: every [`RunOptions::poll_every`]
+    /// steps, asks [`RunOptions::interrupt`] and stops the run if it says so.
     #[inline(always)]
     pub(crate) fn poll_interrupt(&self, k: usize) -> Result<()> {
-        if let Some(stop) = self.interrupt {
-            if k % INTERRUPT_POLL_STEPS == INTERRUPT_POLL_STEPS - 1 && stop() {
+        if let Some(stop) = &self.interrupt {
+            let every = self.poll_every.max(1);
+            if k % every == every - 1 && stop() {
                 return Err(BomacError::Interrupted {
                     step: k,
                     t: k as f64 * self.dt,
@@ -126,6 +150,16 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// Whether the tracked outputs y and h(xₘ) are finite.
+    #[inline(always)]
+    fn finite(&self) -> bool {
+        let mut ok = true;
+        for v in self.out.iter().chain(&self.out_m) {
+            ok &= v.is_finite();
+        }
+        ok
+    }
+
     fn new<P: PlantModel>(plant: &Plant<P>) -> Self {
         Outputs {
             out: vec![0.0; plant.dynamics.q()],
@@ -234,7 +268,7 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     let mut outs = Outputs::new(&stepper.cl.plant);
     fill(0, &mut in1);
     stepper.cl.control_into(&stepper.y, &in1, &mut v);
-    show(obs, stepper, &mut outs, (0, 0.0), &v, &r[..q]);
+    show(obs, stepper, &mut outs, (0, 0.0), &v, &r[..q])?;
     for k in 0..steps {
         opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
@@ -264,13 +298,16 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
         if O::NEEDS_V {
             stepper.cl.control_into(&stepper.y, &in1, &mut v);
         }
-        show(obs, stepper, &mut outs, (k + 1, t), &v, &in1[..q]);
+        show(obs, stepper, &mut outs, (k + 1, t), &v, &in1[..q])?;
     }
     Ok(steps)
 }
 
 /// Shows `obs` sample k at time t of `stepper`'s current state, with the
-/// command r and actuator command v (the outputs filled in first).
+/// command r and actuator command v (the outputs filled in first). Tracked
+/// outputs that are not finite (a model's h returned NaN) stop the run as a
+/// non-finite state does: the sample is not shown, and the reason is the
+/// plant's if it gave one.
 #[inline(always)]
 fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     obs: &mut O,
@@ -279,9 +316,15 @@ fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     (k, t): (usize, f64),
     v: &[f64],
     r: &[f64],
-) {
+) -> Result<()> {
     stepper.refresh_frame();
     outs.fill(stepper, O::NEEDS_MONITORED);
+    if !outs.finite() {
+        let reason = stepper
+            .take_plant_failure()
+            .unwrap_or_else(|| "the tracked outputs y became non-finite".to_string());
+        return Err(BomacError::Diverged { step: k, t, reason });
+    }
     obs.observe(
         &stepper.cl.law,
         &Sample {
@@ -297,6 +340,7 @@ fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
             plant: &stepper.cl.plant,
         },
     );
+    Ok(())
 }
 
 /// Preallocated trajectories of one run, time first, row-major.
@@ -316,6 +360,8 @@ pub struct Recording {
     pub v: Vec<f64>,
     pub x_m: Vec<f64>,
     pub x_hat: Vec<f64>,
+    /// e = xₘ − x and e_P = x̂ − x, filled when the run ends (see
+    /// [`Recording::fill_errors`]).
     pub e: Vec<f64>,
     pub e_p: Vec<f64>,
     pub dk_x: Vec<f64>,
@@ -335,6 +381,23 @@ pub struct Recording {
     /// Per channel: the limiter that owns the command
     /// ([`crate::plant::protection::CONTROLLER`] for the controller).
     pub limiter: Vec<i32>,
+}
+
+impl Recording {
+    /// e = xₘ − x and e_P = x̂ − x of every recorded sample, subtracted in
+    /// the caller's floating-point mode: outside a run's flush-to-zero
+    /// (`crate::denormals`), so a difference too small to be a normal number
+    /// is kept as the subnormal it is, and e and e_P are exactly the
+    /// differences of the recorded arrays.
+    pub fn fill_errors(&mut self) {
+        let w = self.len * self.n;
+        for (e, (xm, x)) in self.e[..w].iter_mut().zip(self.x_m.iter().zip(&self.x)) {
+            *e = xm - x;
+        }
+        for (e, (xh, x)) in self.e_p[..w].iter_mut().zip(self.x_hat.iter().zip(&self.x)) {
+            *e = xh - x;
+        }
+    }
 }
 
 /// What a [`Recorder`] records per sample: states, inputs, commands,
@@ -482,15 +545,9 @@ impl Recorder {
         put(&mut rec.y, i, rec.ny, s.out);
         put(&mut rec.y_m, i, rec.ny, s.out_m);
         put(&mut rec.z, i, rec.nz, s.monitored);
-        for j in 0..n {
-            rec.e[i * n + j] = xm[j] - x[j];
-        }
         match law.adaptive_view(&s.y[l.c..l.len]) {
             Some(a) => {
                 put(&mut rec.x_hat, i, n, a.x_hat);
-                for j in 0..n {
-                    rec.e_p[i * n + j] = a.x_hat[j] - x[j];
-                }
                 put(&mut rec.dk_x, i, m * n, a.dk_x);
                 put(&mut rec.dk_r, i, m * q, a.dk_r);
                 put(&mut rec.omega_p, i, n * m, a.omega_p);
@@ -542,15 +599,15 @@ pub fn simulate<C: ControlLaw, P: PlantModel>(
     let steps = check_command(r, l.q)?;
     stepper.reset(x0)?;
     let mut rec = Recorder::new(RecordSizes::of(stepper), steps, record_every)?;
-    match run(stepper, r, d, opts, &mut rec) {
-        Ok(_) => Ok(RunOutcome {
-            recording: rec.rec,
-            diverged: None,
-        }),
-        Err(e @ BomacError::Diverged { .. }) => Ok(RunOutcome {
-            recording: rec.rec,
-            diverged: Some(e),
-        }),
-        Err(e) => Err(e),
-    }
+    let diverged = match run(stepper, r, d, opts, &mut rec) {
+        Ok(_) => None,
+        Err(e @ BomacError::Diverged { .. }) => Some(e),
+        Err(e) => return Err(e),
+    };
+    // After `run`, whose flush-to-zero guard is dropped.
+    rec.rec.fill_errors();
+    Ok(RunOutcome {
+        recording: rec.rec,
+        diverged,
+    })
 }

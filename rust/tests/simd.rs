@@ -454,7 +454,7 @@ fn lanes_poll_the_interrupt_as_the_scalar_path() {
     assert_all_in_lanes(&cases);
     let r = turbofan::mission(1e-3, 5.0);
     let mut opts = RunOptions::new(1e-3, Hold::Linear);
-    opts.interrupt = Some(stop);
+    opts.interrupt = Some(std::sync::Arc::new(stop));
     let (err, alone) = errors_on_both_paths(&cases, &[0.0, 0.0], &r, &opts);
     match (err, alone) {
         (BomacError::Interrupted { step, t }, BomacError::Interrupted { step: s1, t: t1 }) => {

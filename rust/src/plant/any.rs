@@ -9,11 +9,21 @@ use super::model::PlantModel;
 /// threads.
 pub trait SharedModel: PlantModel + Sync {
     fn clone_box(&self) -> Box<dyn SharedModel>;
+    /// The model as its own type, for code that knows it (the bindings reach
+    /// a Python callback plant's functions and per-run error slot this way).
+    fn as_any(&self) -> &dyn std::any::Any;
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }
 
 impl<T: PlantModel + Sync + Clone + 'static> SharedModel for T {
     fn clone_box(&self) -> Box<dyn SharedModel> {
         Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
     }
 }
 

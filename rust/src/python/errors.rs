@@ -16,6 +16,13 @@ create_exception!(
 );
 create_exception!(
     bomac._core,
+    Cancelled,
+    pyo3::exceptions::PyException,
+    "A run stopped early because a CancelToken it was given was cancelled (or the \
+     interpreter began to shut down); `t` and `step` say when."
+);
+create_exception!(
+    bomac._core,
     SimulationDiverged,
     PyRuntimeError,
     "A run became non-finite or left the divergence bound."
@@ -64,46 +71,6 @@ pub(crate) fn diverged_info(e: &BomacError) -> Option<(usize, f64, String)> {
     }
 }
 
-/// Set when Python reported a pending signal (Ctrl-C) to a running loop, so
-/// every worker of a sweep stops, not only the one that saw it.
-static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// [`crate::simulate::RunOptions::interrupt`] for a run in the calling
-/// thread: asks the interpreter whether a signal is pending (briefly taking
-/// the GIL; a no-op outside the main thread), and reads the shared flag.
-pub(crate) fn python_interrupt() -> bool {
-    use std::sync::atomic::Ordering;
-    if INTERRUPTED.load(Ordering::Relaxed) {
-        return true;
-    }
-    let raised = Python::attach(|py| py.check_signals().is_err());
-    if raised {
-        INTERRUPTED.store(true, Ordering::Relaxed);
-    }
-    raised
-}
-
-/// [`crate::simulate::RunOptions::interrupt`] for sweep workers: the shared
-/// flag only (the main thread polls the signals, see `sweep`).
-pub(crate) fn flag_interrupt() -> bool {
-    INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed)
-}
-
-/// Marks an interruption seen outside a run loop (the sweep's main thread).
-pub(crate) fn set_interrupted() {
-    INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
-}
-
-/// Clears the flag at the start of a run from Python's main thread, the one
-/// that receives Ctrl-C. A run in another thread (a thread-pool executor's
-/// chunk) leaves it: a chunk that starts after the caller was interrupted
-/// must stop too, not wipe out the interruption.
-pub(crate) fn clear_interrupted(py: Python<'_>) {
-    if is_main_thread(py) {
-        INTERRUPTED.store(false, std::sync::atomic::Ordering::Relaxed);
-    }
-}
-
 /// Python's main thread, as Rust knows it: recorded when `_core` is imported
 /// there, so a run can tell without executing Python code (which could run,
 /// and here swallow, a pending KeyboardInterrupt).
@@ -119,17 +86,11 @@ pub(crate) fn note_main_thread(py: Python<'_>) -> PyResult<()> {
     Ok(())
 }
 
-fn is_main_thread(_py: Python<'_>) -> bool {
-    // Imported outside the main thread: every thread clears, as before.
+/// Whether this is Python's main thread (the one that runs signal handlers).
+pub(crate) fn is_main_thread() -> bool {
+    // Imported outside the main thread: every thread counts as main, and
+    // checking signals elsewhere is a no-op in CPython.
     MAIN_THREAD
         .get()
         .is_none_or(|id| *id == std::thread::current().id())
-}
-
-/// Raises (`stop=True`) or lowers the interruption flag that every run in
-/// this process polls: Python's sweep raises it on Ctrl-C so that chunks
-/// running in executor threads stop, and lowers it once they have.
-#[pyfunction]
-pub fn interrupt_runs(stop: bool) {
-    INTERRUPTED.store(stop, std::sync::atomic::Ordering::Relaxed);
 }

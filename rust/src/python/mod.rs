@@ -8,6 +8,8 @@ mod errors;
 mod function_plant;
 mod plant;
 mod realtime;
+mod run;
+mod shutdown;
 mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
@@ -21,9 +23,11 @@ pub(crate) use plant::PlantCore;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Runs `f` without the GIL: the one place long work leaves Python.
+/// Runs `f` without the GIL: the one place long work leaves Python (and
+/// does not come back into an interpreter that is shutting down, see
+/// [`shutdown::detached`]).
 pub(crate) fn detached<T: Send, F: Send + FnOnce() -> T>(py: Python<'_>, f: F) -> T {
-    py.detach(f)
+    shutdown::detached(py, f)
 }
 
 /// A controller with its reference model.
@@ -35,16 +39,37 @@ pub struct LawCore {
 }
 
 impl LawCore {
+    /// The closed loop of `plant` and this law for one case of a run, whose
+    /// Python callbacks (if any) keep their exceptions in `slot`.
     pub(crate) fn closed_loop(
         &self,
         plant: &PlantCore,
+        slot: run::CaseSlot,
     ) -> crate::Result<ClosedLoop<AnyLaw, AnyPlant>> {
         ClosedLoop::new(
-            plant.inner.clone(),
+            plant.for_run(slot),
             self.reference.clone(),
             self.law.clone(),
         )
     }
+}
+
+/// A run's options with its interrupt check: every step when Python is
+/// called at every step, else every [`crate::simulate::INTERRUPT_POLL_STEPS`].
+pub(crate) fn run_options(
+    dt: f64,
+    hold: Hold,
+    divergence_bound: f64,
+    scope: &std::sync::Arc<run::RunScope>,
+    calls_python: bool,
+) -> RunOptions {
+    let mut opts = RunOptions::new(dt, hold);
+    opts.divergence_bound = divergence_bound;
+    opts.interrupt = Some(scope.interrupt());
+    if calls_python {
+        opts.poll_every = 1;
+    }
+    opts
 }
 
 fn parse_kind(kind: &str) -> PyResult<AdaptiveKind> {
@@ -239,11 +264,13 @@ fn recording_dict<'py>(py: Python<'py>, rec: Recording) -> PyResult<Bound<'py, P
 type Simulated<'py> = (Bound<'py, PyDict>, Option<(usize, f64, String)>);
 
 /// Whole run. Returns (arrays, divergence) where divergence is None or
-/// (step, t, message); a diverged run still returns what was computed.
+/// (step, t, message); a diverged run still returns what was computed. An
+/// exception of the plant's Python functions, a signal's, or `Cancelled`
+/// (one of `cancel` was cancelled) is raised instead.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (plant, law, r, x0, dt, hold="linear", record_every=1, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
-                    d=None))]
+                    d=None, cancel=None))]
 fn simulate<'py>(
     py: Python<'py>,
     plant: &PlantCore,
@@ -255,9 +282,15 @@ fn simulate<'py>(
     record_every: usize,
     divergence_bound: f64,
     d: Option<PyReadonlyArray2<'py, f64>>,
+    cancel: Option<Vec<PyRef<'py, run::CancelToken>>>,
 ) -> PyResult<Simulated<'py>> {
     let hold = Hold::parse(hold)?;
-    let cl = law.closed_loop(plant)?;
+    let scope = run::RunScope::new(
+        1,
+        cancel.as_deref().unwrap_or(&[]),
+        errors::is_main_thread(),
+    );
+    let cl = law.closed_loop(plant, scope.slot(0))?;
     let q = cl.layout.q;
     let r_arr = r.as_array();
     if r_arr.ncols() != q {
@@ -269,19 +302,18 @@ fn simulate<'py>(
     let r_flat: Vec<f64> = r_arr.iter().copied().collect();
     if let Some(d) = &d {
         let m = cl.layout.m;
-        if d.as_array().ncols() != m {
+        let (rows, cols) = d.as_array().dim();
+        if cols != m || rows != r_arr.nrows() {
             return Err(InvalidInputError::new_err(format!(
-                "d: expected {m} columns (one per actuator), got {}",
-                d.as_array().ncols()
+                "d: expected shape ({}, {m}) (as many samples as r, one column per actuator), \
+                 got ({rows}, {cols})",
+                r_arr.nrows()
             )));
         }
     }
     let d_flat: Option<Vec<f64>> = d.map(|d| d.as_array().iter().copied().collect());
     let x0 = vec1(&x0);
-    let mut opts = RunOptions::new(dt, hold);
-    opts.divergence_bound = divergence_bound;
-    opts.interrupt = Some(errors::python_interrupt);
-    errors::clear_interrupted(py);
+    let opts = run_options(dt, hold, divergence_bound, &scope, plant.calls_python());
     let outcome = detached(py, move || -> crate::Result<_> {
         let mut stepper = Stepper::new(cl, &x0)?;
         run_simulation(
@@ -292,8 +324,16 @@ fn simulate<'py>(
             &opts,
             record_every,
         )
-    })?;
-    plant.raise_callback_error(py)?;
+    });
+    let stopped = match &outcome {
+        Err(crate::BomacError::Interrupted { step, t }) => Some((*step, *t)),
+        _ => None,
+    };
+    // A callback's exception takes precedence over the divergence it caused.
+    if let Some(err) = scope.take_error(py, None, stopped) {
+        return Err(err);
+    }
+    let outcome = outcome?;
     let info = outcome.diverged.as_ref().and_then(diverged_info);
     Ok((recording_dict(py, outcome.recording)?, info))
 }
@@ -304,12 +344,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::note_main_thread(py)?;
     m.add("InvalidInputError", py.get_type::<InvalidInputError>())?;
     m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
+    m.add("Cancelled", py.get_type::<errors::Cancelled>())?;
+    m.add_class::<run::CancelToken>()?;
+    shutdown::register(m)?;
     m.add_class::<PlantCore>()?;
     m.add_class::<LawCore>()?;
     m.add_class::<realtime::ClosedLoopCore>()?;
     m.add_class::<realtime::RealTimeCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(errors::interrupt_runs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;

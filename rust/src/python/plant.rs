@@ -3,7 +3,8 @@
 
 use super::convert::{mat, vec1};
 use super::errors::InvalidInputError;
-use super::function_plant::{CallbackError, PyFunctionPlant};
+use super::function_plant::PyFunctionPlant;
+use super::run::CaseSlot;
 use crate::plant::{
     ActuatorParams, AnyPlant, Limits, LinearPlant, Plant, Protection, Regulator, Schedule,
     SensorNoise, Side,
@@ -37,15 +38,16 @@ fn side_of(name: &str, side: &str) -> PyResult<Side> {
 }
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
+use pyo3::{PyTraverseError, PyVisit};
 
 /// The true plant and its actuator (already validated by the Python layer;
-/// checked again here so no input can reach a panic).
+/// checked again here so no input can reach a panic). Not `Clone`: a copy
+/// that becomes another Python object must own its references to a callback
+/// plant's functions (see `with_protection`).
 #[pyclass(module = "bomac._core", name = "PlantCore", frozen)]
-#[derive(Clone)]
 pub struct PlantCore {
+    /// Never run itself: each run takes a copy ([`PlantCore::for_run`]).
     pub(crate) inner: Plant<AnyPlant>,
-    /// Where a Python callback plant keeps the exception its function raised.
-    callback_error: Option<CallbackError>,
 }
 
 /// The actuator's limits (all three or none) and sensor noise.
@@ -81,13 +83,19 @@ fn actuator(
 }
 
 impl PlantCore {
-    /// Raises the exception a Python callback raised during the last run, if
-    /// any (it takes precedence over the divergence it caused).
-    pub(crate) fn raise_callback_error(&self, py: Python<'_>) -> PyResult<()> {
-        match &self.callback_error {
-            Some(slot) => slot.raise(py),
-            None => Ok(()),
+    /// A copy of the plant for one case of one run: a Python callback plant
+    /// keeps its functions' exceptions in `slot`, which the run owns.
+    pub(crate) fn for_run(&self, slot: CaseSlot) -> Plant<AnyPlant> {
+        let mut plant = self.inner.clone();
+        if let Some(model) = PyFunctionPlant::of_mut(&mut plant) {
+            model.set_run(slot);
         }
+        plant
+    }
+
+    /// Whether a run of this plant calls Python at every step.
+    pub(crate) fn calls_python(&self) -> bool {
+        PyFunctionPlant::of(&self.inner).is_some()
     }
 }
 
@@ -129,7 +137,6 @@ impl PlantCore {
         let act = actuator(m, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
             inner: Plant::with_dynamics(AnyPlant::Linear(dynamics), &act)?,
-            callback_error: None,
         })
     }
 
@@ -154,11 +161,9 @@ impl PlantCore {
         noise_seed: u64,
     ) -> PyResult<Self> {
         let model = PyFunctionPlant::new(f, h, n, m, q)?;
-        let slot = model.error_slot();
         let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
             inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
-            callback_error: Some(slot),
         })
     }
 
@@ -205,7 +210,6 @@ impl PlantCore {
         let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
             inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
-            callback_error: None,
         })
     }
 
@@ -216,6 +220,7 @@ impl PlantCore {
     #[pyo3(signature = (regulators, schedules, hedge))]
     fn with_protection(
         &self,
+        py: Python<'_>,
         regulators: Vec<RegulatorSpec>,
         schedules: Vec<ScheduleSpec>,
         hedge: bool,
@@ -255,9 +260,27 @@ impl PlantCore {
         use crate::plant::PlantModel;
         let (m, nz) = (self.inner.m, self.inner.dynamics.n_monitored());
         let protection = Protection::new(regs, scheds, hedge, m, nz)?;
-        let mut out = self.clone();
+        let mut out = PlantCore {
+            inner: self.inner.clone(),
+        };
+        if let Some(model) = PyFunctionPlant::of_mut(&mut out.inner) {
+            model.own_references(py);
+        }
         out.inner.set_protection(Some(protection))?;
         Ok(out)
+    }
+
+    fn __traverse__(&self, visit: PyVisit<'_>) -> Result<(), PyTraverseError> {
+        match PyFunctionPlant::of(&self.inner) {
+            Some(model) => model.traverse(&visit),
+            None => Ok(()),
+        }
+    }
+
+    fn __clear__(&self) {
+        if let Some(model) = PyFunctionPlant::of(&self.inner) {
+            model.clear();
+        }
     }
 
     /// Names of the limiters, in the order of the recorded `limiter` index.

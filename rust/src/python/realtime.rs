@@ -3,6 +3,7 @@
 //! RK4 step of the same code `simulate` runs, with no allocation inside Rust
 //! beyond the returned numpy array.
 
+use super::function_plant::PyFunctionPlant;
 use super::{LawCore, PlantCore};
 use crate::closed_loop::Stepper;
 use crate::controller::{AnyLaw, ControlLaw};
@@ -14,6 +15,7 @@ use numpy::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyString};
+use pyo3::{PyTraverseError, PyVisit};
 
 /// A vector argument: a float64 numpy array is read in place; an integer,
 /// bool or other float array, a list or a tuple goes through float
@@ -162,6 +164,9 @@ pub struct ClosedLoopCore {
     stepper: Stepper<AnyLaw, crate::plant::AnyPlant>,
     clock: Clock,
     r: Vec<f64>,
+    /// Where the plant's Python functions keep an exception until `step`
+    /// raises it.
+    scope: std::sync::Arc<super::run::RunScope>,
 }
 
 impl ClosedLoopCore {
@@ -175,6 +180,7 @@ stepped_pymethods! { ClosedLoopCore, stepper;
     #[new]
     #[pyo3(signature = (plant, law, dt, x0, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
     fn new(
+        py: Python<'_>,
         plant: &PlantCore,
         law: &LawCore,
         dt: f64,
@@ -182,13 +188,32 @@ stepped_pymethods! { ClosedLoopCore, stepper;
         divergence_bound: f64,
     ) -> PyResult<Self> {
         let clock = Clock::new(&x0, dt, divergence_bound)?;
-        let cl = law.closed_loop(plant)?;
+        let scope = super::run::RunScope::new(1, &[], false);
+        let mut cl = law.closed_loop(plant, scope.slot(0))?;
+        if let Some(model) = PyFunctionPlant::of_mut(&mut cl.plant) {
+            // This object reports the functions to the collector, as its plant does.
+            model.own_references(py);
+        }
         let q = cl.layout.q;
         Ok(ClosedLoopCore {
             stepper: Stepper::new(cl, &clock.x0)?,
             clock,
             r: Vec::with_capacity(q),
+            scope,
         })
+    }
+
+    fn __traverse__(&self, visit: PyVisit<'_>) -> Result<(), PyTraverseError> {
+        match PyFunctionPlant::of(&self.stepper.cl.plant) {
+            Some(model) => model.traverse(&visit),
+            None => Ok(()),
+        }
+    }
+
+    fn __clear__(&mut self) {
+        if let Some(model) = PyFunctionPlant::of(&self.stepper.cl.plant) {
+            model.clear();
+        }
     }
 
     /// One RK4 step with the command held at `r`; returns the new x.
@@ -209,8 +234,13 @@ stepped_pymethods! { ClosedLoopCore, stepper;
         crate::matrix::check_finite("r", &self.r)?;
         let r = &self.r;
         let (dt, bound) = (self.clock.dt, self.clock.bound);
-        self.clock
-            .tick(self.stepper.step_checked(dt, [r, r, r], bound))?;
+        let checked = self.stepper.step_checked(dt, [r, r, r], bound);
+        // An exception of the plant's functions (the step was undone) is
+        // raised as itself, KeyboardInterrupt and SystemExit included.
+        if let Some(err) = self.scope.take_error(py, None, None) {
+            return Err(err);
+        }
+        self.clock.tick(checked)?;
         Ok(self.part(py, l.x, l.n))
     }
 

@@ -2,8 +2,9 @@
 //! the GIL released, each reduced to tracking indices.
 
 use super::errors::InvalidInputError;
-use super::{detached, LawCore, PlantCore};
-use crate::simulate::{Hold, RunOptions};
+use super::run::{CancelToken, RunScope};
+use super::{detached, run_options, LawCore, PlantCore};
+use crate::simulate::Hold;
 use crate::sweep::{run_cases, ErrorSignal};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -12,10 +13,14 @@ use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::time::Duration;
 
 /// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, IAE, ITAE,
-/// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not).
+/// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not). An
+/// exception of a case's Python functions stops every case and is raised,
+/// noted with its time and case number (`case_offset` + its index here); a
+/// signal's exception is raised, and `Cancelled` when one of `cancel` was.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND))]
+#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
+                    case_offset=0, cancel=None))]
 pub fn sweep<'py>(
     py: Python<'py>,
     cases: Vec<(PyRef<'py, PlantCore>, PyRef<'py, LawCore>)>,
@@ -27,6 +32,8 @@ pub fn sweep<'py>(
     error: &str,
     workers: usize,
     divergence_bound: f64,
+    case_offset: usize,
+    cancel: Option<Vec<PyRef<'py, CancelToken>>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let signal = match error {
         "command" => ErrorSignal::Command,
@@ -37,13 +44,16 @@ pub fn sweep<'py>(
             )))
         }
     };
+    // Signals are polled by this thread while the workers run (below).
+    let scope = RunScope::new(cases.len(), cancel.as_deref().unwrap_or(&[]), false);
     let mut loops = Vec::with_capacity(cases.len());
     for (i, (p, l)) in cases.iter().enumerate() {
         loops.push(
-            l.closed_loop(p)
+            l.closed_loop(p, scope.slot(i))
                 .map_err(|e| InvalidInputError::new_err(format!("cases[{i}]: {e}")))?,
         );
     }
+    let calls_python = cases.iter().any(|(p, _)| p.calls_python());
     if let Some(first) = loops.first() {
         let q = first.layout.q;
         if r.as_array().ncols() != q {
@@ -56,10 +66,13 @@ pub fn sweep<'py>(
     let r_flat: Vec<f64> = r.as_array().iter().copied().collect();
     let x0 = super::convert::vec1(&x0);
     let scale = super::convert::vec1(&scale);
-    let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
-    opts.divergence_bound = divergence_bound;
-    opts.interrupt = Some(super::errors::flag_interrupt);
-    super::errors::clear_interrupted(py);
+    let opts = run_options(
+        dt,
+        Hold::parse(hold)?,
+        divergence_bound,
+        &scope,
+        calls_python,
+    );
     // Indices are per tracked output.
     let n = loops
         .first()
@@ -68,9 +81,17 @@ pub fn sweep<'py>(
             c.plant.dynamics.q()
         })
         .unwrap_or(0);
-    let results = run_watching_signals(py, move || {
+    let results = run_watching_signals(py, &scope, move || {
         run_cases(&loops, &x0, &r_flat, &opts, &scale, signal, workers)
     })?;
+    let stopped = match &results {
+        Err(crate::BomacError::Interrupted { step, t }) => Some((*step, *t)),
+        _ => None,
+    };
+    if let Some(err) = scope.take_error(py, Some(case_offset), stopped) {
+        return Err(err);
+    }
+    let results = results?;
     let count = results.len();
     let out = PyDict::new(py);
     let grid = |f: &dyn Fn(&crate::sweep::CaseIndices) -> &Vec<f64>| -> Vec<f64> {
@@ -96,12 +117,14 @@ pub fn sweep<'py>(
 }
 
 /// Runs `work` on a scoped thread while this (the calling) thread polls
-/// Python's signals every 20 ms: on Ctrl-C the workers are told to stop (they
-/// poll a shared flag) and the signal's exception is raised once they have.
+/// Python's signals every 20 ms: on Ctrl-C the run's scope keeps the
+/// signal's exception and stops the workers (they poll it), and this returns
+/// once they have.
 fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
     py: Python<'_>,
+    scope: &RunScope,
     work: F,
-) -> PyResult<T> {
+) -> PyResult<crate::Result<T>> {
     std::thread::scope(|s| {
         let (tx, rx) = channel();
         s.spawn(move || {
@@ -116,12 +139,10 @@ fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
             });
             rx = back;
             match got {
-                Ok(result) => return result.map_err(PyErr::from),
+                Ok(result) => return Ok(result),
                 Err(RecvTimeoutError::Timeout) => {
                     if let Err(signal) = py.check_signals() {
-                        super::errors::set_interrupted();
-                        let _ = detached(py, move || rx.recv());
-                        return Err(signal);
+                        scope.note_signal(signal);
                     }
                 }
                 Err(RecvTimeoutError::Disconnected) => {
