@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 import threading
+import time
 import warnings
 import weakref
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -141,21 +142,28 @@ def test_a_failed_run_leaves_nothing_for_the_next_run_of_the_plant():
 
 def test_two_threads_sharing_a_plant_raise_only_their_own_errors():
     where = threading.local()
+    raised = threading.Event()
 
     def f(t, x, u):
         if getattr(where, "bad", False) and t > 0.2:
-            raise ZeroDivisionError("the bad thread's error")
+            if not raised.is_set():
+                raised.set()
+                raise ZeroDivisionError("the bad thread's error")
+            time.sleep(0.05)  # any later call of the failed run is slow
         return -x + u
 
     plant = plant_of(f)
-    r = np.ones((3001, 1))
     out = {}
 
     def run(name, bad):
         where.bad = bad
         try:
-            for _ in range(3):
-                bomac.simulate(plant, CTRL, r, dt=0.001)
+            if bad:
+                bomac.simulate(plant, CTRL, R, dt=0.01)
+            else:
+                raised.wait(10)  # runs while the bad thread's run fails
+                for _ in range(3):
+                    bomac.simulate(plant, CTRL, R, dt=0.01)
             out[name] = "ok"
         except Exception as exc:
             out[name] = type(exc).__name__
@@ -338,7 +346,7 @@ def test_real_returns_of_any_real_dtype_are_taken(value):
         (lambda t, x, u: None, "got NoneType"),
         (lambda t, x, u: np.array([np.nan]), r"A\[0, 0\] = nan is not finite"),
         (lambda t, x, u: np.array([1.0, 2.0, 3.0]), r"of shape \(3,\)"),
-        (lambda t, x, u: np.sqrt(x - 1e-9), r"A\[0, 0\] = nan is not finite"),
+        (lambda t, x, u: np.where(x >= 0, x, np.nan), r"A\[0, 0\] = nan is not finite"),
     ],
     ids=["None", "NaN", "three values", "NaN on one side"],
 )
@@ -399,8 +407,6 @@ def test_monte_carlo_of_a_function_plant_or_the_engine_says_it_needs_a_linear_pl
 
 # ------------------------------------------------------------- cancel from a thread
 def slow_f(t, x, u):
-    import time
-
     t0 = time.perf_counter()
     while time.perf_counter() - t0 < 1e-3:
         pass
@@ -409,8 +415,6 @@ def slow_f(t, x, u):
 
 @pytest.mark.parametrize("what", ["simulate", "sweep", "sweep on threads", "linear simulate"])
 def test_a_cancel_token_stops_a_run_in_another_thread(what):
-    import time
-
     token = bomac.CancelToken()
     box = {}
     plant = bomac.presets.turbofan("slc").plant if what == "linear simulate" else plant_of(slow_f)
@@ -476,54 +480,65 @@ EXIT_SCRIPT = textwrap.dedent("""
 
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
-    def f(t, x, u):
+    def busy_f(t, x, u):
         t0 = time.perf_counter()
         while time.perf_counter() - t0 < 1e-3:
             pass
         return -x + u
 
-    fplant = bomac.FunctionPlant(f, n=1, m=1, M=-20.0, eps=1.0)
+    def sleepy_f(t, x, u):  # releases the GIL inside f, as I/O would
+        time.sleep(1e-3)
+        return -x + u
+
     fctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    fr = np.zeros((100_001, 1))
     case = bomac.presets.turbofan("slc")
+
+    def plant(f):
+        return bomac.FunctionPlant(f, n=1, m=1, M=-20.0, eps=1.0)
 
     def linear():
         bomac.simulate(case.plant, case.controller, np.zeros((4_000_001, 2)), dt=1e-3,
                        record_every=100_000)
 
     def function():
-        bomac.simulate(fplant, fctrl, np.zeros((100_001, 1)), dt=1e-3)
+        bomac.simulate(plant(busy_f), fctrl, fr, dt=1e-3)
+
+    def sleepy_function():
+        bomac.simulate(plant(sleepy_f), fctrl, fr, dt=1e-3)
+
+    def sleepy_sweep():
+        bomac.sweep(plant(sleepy_f), fctrl, fr, 1e-3, workers=2,
+                    grid={"plant.eps": [1.0, 0.5]}, progress=False)
 
     def function_sweep():
-        bomac.sweep(fplant, fctrl, np.zeros((100_001, 1)), 1e-3, workers=2,
+        bomac.sweep(plant(busy_f), fctrl, fr, 1e-3, workers=2,
                     grid={"plant.eps": [1.0, 0.5]}, progress=False)
 
     def thread_pool_sweep():
         from concurrent.futures import ThreadPoolExecutor
         with ThreadPoolExecutor(2) as ex:
-            bomac.sweep(fplant, fctrl, np.zeros((100_001, 1)), 1e-3, workers=1,
+            bomac.sweep(plant(sleepy_f), fctrl, fr, 1e-3, workers=1,
                         grid={"plant.eps": [1.0, 0.5, 0.7, 0.9]}, chunk_size=1,
                         executor=ex, progress=False)
 
-    WORK, DAEMON = WHAT
-    if DAEMON:
-        threading.Thread(target=globals()[WORK], daemon=True).start()
-        time.sleep(0.2)
-        print("main done", flush=True)  # exits with the run in flight
-    elif WORK == "thread_pool_sweep":
+    WORK, DAEMON, WAIT = WHAT
+    if WORK == "thread_pool_sweep":
         print("main running", flush=True)
-        thread_pool_sweep()
+        thread_pool_sweep()  # Ctrl-C here, and again while it exits
     else:
-        threading.Thread(target=globals()[WORK]).start()
-        time.sleep(0.3)
-        print("main done", flush=True)  # waits for the thread: Ctrl-C twice ends that
+        threading.Thread(target=globals()[WORK], daemon=DAEMON).start()
+        time.sleep(WAIT)
+        # Exits with the run in flight (a non-daemon thread is waited for:
+        # Ctrl-C twice ends that).
+        print("main done", flush=True)
 """)
 
 
-def _run_exit_script(work, daemon, sigints):
+def _run_exit_script(work, daemon, sigints, wait=0.2):
     import signal
-    import time
 
-    code = EXIT_SCRIPT.replace("WHAT", repr((work, daemon)))
+    code = EXIT_SCRIPT.replace("WHAT", repr((work, daemon, wait)))
     proc = subprocess.Popen(
         [sys.executable, "-c", code],
         stdout=subprocess.PIPE,
@@ -545,23 +560,33 @@ def _run_exit_script(work, daemon, sigints):
     return proc.returncode, err
 
 
-@pytest.mark.parametrize("work", ["linear", "function", "function_sweep"])
+@pytest.mark.parametrize(
+    "work", ["linear", "function", "sleepy_function", "function_sweep", "sleepy_sweep"]
+)
 def test_a_daemon_thread_in_a_run_at_program_exit_ends_quietly(work):
-    # (A thread-pool executor's threads are not daemons: Python waits for
-    # their chunks at exit, as for any non-daemon thread.)
-    rc, err = _run_exit_script(work, True, [])
-    assert rc == 0, err
-    assert "panicked" not in err and "FATAL" not in err and "Traceback" not in err, err
+    # The linear run's crash (a pyo3 panic: the interpreter not initialized)
+    # depends on timing: the run had just started when the program exited
+    # in about half the tries. (A thread-pool executor's threads are not
+    # daemons: Python waits for their chunks at exit, as for any thread.)
+    for _ in range(4 if work == "linear" else 1):
+        rc, err = _run_exit_script(work, True, [], wait=0.1 if work == "linear" else 0.2)
+        assert rc == 0, err
+        assert "panicked" not in err and "FATAL" not in err and "Traceback" not in err, err
 
 
 @pytest.mark.parametrize(
     "work, sigints",
-    [("function", [0.5, 0.3]), ("thread_pool_sweep", [0.7, 0.3]), ("function_sweep", [0.5, 0.3])],
+    [
+        ("function", [0.5, 0.3]),
+        ("sleepy_function", [0.5, 0.3]),
+        ("sleepy_sweep", [0.5, 0.3]),
+        ("thread_pool_sweep", [0.7, 0.3]),
+    ],
 )
 def test_ctrl_c_twice_with_a_run_in_flight_exits_without_a_crash(work, sigints):
     rc, err = _run_exit_script(work, False, sigints)
     # KeyboardInterrupt ends the process (code 1, or killed by SIGINT as
-    # Python does on an uncaught KeyboardInterrupt); never an abort.
+    # Python does on an uncaught KeyboardInterrupt); never an abort (-6).
     assert rc in (0, 1, -2, 130), (rc, err)
     assert "panicked" not in err and "FATAL" not in err, err
 
@@ -581,3 +606,25 @@ def test_the_raw_core_checks_the_disturbance_rows_when_m_is_zero():
     _core.simulate(plant, law, r, np.zeros(1), 0.1, d=np.zeros((3, 0)))
     with pytest.raises(bomac.InvalidInputError, match=r"^d: expected shape \(3, 0\)"):
         _core.simulate(plant, law, r, np.zeros(1), 0.1, d=np.zeros((7, 0)))
+
+
+# ------------------------------------------------------------ flush-to-zero
+def test_e_and_e_p_are_the_recorded_differences_where_those_are_subnormal():
+    case = bomac.presets.turbofan("slc", t_end=2.0)
+    x0 = [1e-304, -1e-304]
+    res = bomac.simulate(case.plant, case.controller, np.zeros((2001, 2)), dt=1e-3, x0=x0)
+    diff = res.x_hat - res.x
+    assert ((diff != 0) & (np.abs(diff) < np.finfo(float).tiny)).any()  # the case at issue
+    np.testing.assert_array_equal(res.e_P, diff)  # not flushed to ±0 inside the run
+    np.testing.assert_array_equal(res.e, res.x_m - res.x)
+
+
+def test_a_decaying_state_freezes_near_1e_305_under_flush_to_zero_as_the_readme_says():
+    plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-1.0, eps=1.0)
+    ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    res = bomac.simulate(
+        plant, ctrl, np.zeros((60_001, 1)), dt=1e-3, x0=[1e-290], record_every=10_000
+    )
+    last = np.abs(res.x[-3:, 0])
+    # In IEEE arithmetic it would be 1e-290·e^-60 ≈ 1e-316 by now, and falling.
+    assert np.all(last == last[0]) and 1e-306 < last[0] < 1e-304

@@ -225,7 +225,7 @@ fn copy_result(which: &str, ret: &Bound<'_, PyAny>, out: &mut [f64]) -> Result<(
             .name()
             .map(|n| n.to_string())
             .unwrap_or_default();
-        return Err(refuse(format!("{name}")));
+        return Err(refuse(name));
     }
     // An array, or a sequence of other items (numpy scalars, bools, nested
     // lists…): judged as the array numpy makes of it.
@@ -285,7 +285,7 @@ fn copy_result(which: &str, ret: &Bound<'_, PyAny>, out: &mut [f64]) -> Result<(
                 .map_err(Fail::Raised)?;
             converted
                 .extract::<PyReadonlyArray1<'_, f64>>()
-                .map_err(|e| Fail::Raised(e.into()))?
+                .map_err(Fail::Raised)?
         }
     };
     for (o, v) in out.iter_mut().zip(floats.as_array().iter()) {

@@ -140,6 +140,14 @@ impl RunScope {
         stopped: Option<(usize, f64)>,
     ) -> Option<PyErr> {
         if let Some(signal) = self.signal.lock().ok().and_then(|mut s| s.take()) {
+            if let Some((step, t)) = stopped {
+                let when = crate::error::short_time(t);
+                add_note(
+                    py,
+                    &signal,
+                    format!("the run stopped at t = {when} s (step {step})"),
+                );
+            }
             return Some(signal);
         }
         for (i, slot) in self.failures.iter().enumerate() {
@@ -153,11 +161,7 @@ impl RunScope {
             if let Some(offset) = in_sweep {
                 note.push_str(&format!(", in case {} of the sweep", offset + i));
             }
-            let value = kept.err.value(py);
-            // add_note exists from Python 3.11; on 3.10 the note is lost, not the error.
-            if value.hasattr("add_note").unwrap_or(false) {
-                let _ = value.call_method1("add_note", (note,));
-            }
+            add_note(py, &kept.err, note);
             return Some(kept.err);
         }
         let (step, t) = stopped?;
@@ -177,6 +181,15 @@ impl RunScope {
             .setattr("t", t)
             .and_then(|()| value.setattr("step", step));
         Some(err)
+    }
+}
+
+/// Adds `note` to the exception (`add_note` exists from Python 3.11; on 3.10
+/// the note is lost, not the error).
+fn add_note(py: Python<'_>, err: &PyErr, note: String) {
+    let value = err.value(py);
+    if value.hasattr("add_note").unwrap_or(false) {
+        let _ = value.call_method1("add_note", (note,));
     }
 }
 
