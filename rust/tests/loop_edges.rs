@@ -1,7 +1,8 @@
 //! The closed loop and plant at their edges, against exact facts: the time
 //! the stepper passes to a time-varying plant (also across an undone step),
 //! a plant's own failure reason, the actuator limit flags recomputed from the
-//! recorded u and v, an input disturbance without limits, y = C x, and the
+//! recorded u and v, an input disturbance without limits, y = C x, tracked
+//! outputs that become non-finite, the interrupt's poll period, and the
 //! argument checks of limits, noise and the reference model.
 
 use approx::assert_abs_diff_eq;
@@ -368,4 +369,81 @@ fn a_reference_model_of_other_sizes_is_refused() {
             "reference model"
         );
     }
+}
+
+/// ẋ = 1, and y = x until x passes `nan_above`, NaN after.
+#[derive(Clone)]
+struct NanOutputs {
+    nan_above: f64,
+}
+
+impl PlantModel for NanOutputs {
+    fn sizes(&self) -> (usize, usize, usize) {
+        (1, 1, 1)
+    }
+    fn derivative(&mut self, _t: f64, _x: &[f64], _u: &[f64], dx: &mut [f64]) {
+        dx[0] = 1.0;
+    }
+    fn outputs(&mut self, x: &[f64], _u: &[f64], y: &mut [f64]) {
+        y[0] = if x[0] > self.nan_above {
+            f64::NAN
+        } else {
+            x[0]
+        };
+    }
+}
+
+fn nan_outputs_loop(nan_above: f64) -> ClosedLoop<AnyLaw, NanOutputs> {
+    let plant = Plant::with_dynamics(
+        NanOutputs { nan_above },
+        &ActuatorParams {
+            m: DMatrix::from_element(1, 1, -1.0),
+            eps: 1.0,
+            limits: None,
+            noise: None,
+        },
+    )
+    .unwrap();
+    ClosedLoop::new(plant, scalar_reference(), zero_law(1, 1, 1)).unwrap()
+}
+
+#[test]
+fn non_finite_tracked_outputs_stop_a_run_as_a_non_finite_state_does() {
+    let mut st = Stepper::new(nan_outputs_loop(0.35), &[0.0]).unwrap();
+    let r = vec![0.0; 11];
+    let out = simulate(
+        &mut st,
+        &[0.0],
+        &r,
+        None,
+        &RunOptions::new(0.125, Hold::Zero),
+        1,
+    )
+    .unwrap();
+    match out.diverged {
+        Some(BomacError::Diverged { step, reason, .. }) => {
+            // x = 0.375 at step 3 is the first past 0.35
+            assert_eq!(step, 3);
+            assert_eq!(reason, "the tracked outputs y became non-finite");
+        }
+        other => panic!("expected a divergence, got {other:?}"),
+    }
+    assert_eq!(out.recording.len, 3, "samples 0, 1, 2: the last good one");
+    assert!(out.recording.y.iter().take(3).all(|v| v.is_finite()));
+}
+
+#[test]
+fn the_interrupt_is_polled_every_poll_every_steps() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Arc;
+    let polls = Arc::new(AtomicUsize::new(0));
+    let seen = polls.clone();
+    let mut opts = RunOptions::new(0.125, Hold::Zero);
+    opts.interrupt = Some(Arc::new(move || seen.fetch_add(1, Ordering::Relaxed) == 4));
+    opts.poll_every = 1;
+    let mut st = Stepper::new(nan_outputs_loop(f64::INFINITY), &[0.0]).unwrap();
+    let r = vec![0.0; 101];
+    let err = simulate(&mut st, &[0.0], &r, None, &opts, 1).err();
+    // Polled before each step: the fifth poll (before step k = 4) stops it.
+    assert_eq!(err, Some(BomacError::Interrupted { step: 4, t: 0.5 }));
 }
