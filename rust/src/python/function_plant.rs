@@ -2,8 +2,8 @@
 //! in Rust and takes the GIL only inside each call.
 
 use super::errors::InvalidInputError;
+use super::gil;
 use super::run::CaseSlot;
-use super::shutdown;
 use crate::plant::{AnyPlant, Plant, PlantModel};
 use numpy::{
     PyArray1, PyArrayDescrMethods, PyReadonlyArray1, PyUntypedArray, PyUntypedArrayMethods,
@@ -150,7 +150,7 @@ impl PyFunctionPlant {
             return;
         }
         let fns = &self.fns;
-        let attached = shutdown::attach(|py| -> Result<(), Fail> {
+        let attached = gil::attach(|py| -> Result<(), Fail> {
             let func = {
                 let held = fns.lock().ok();
                 let func = held.as_ref().and_then(|c| match which {

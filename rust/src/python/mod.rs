@@ -6,10 +6,10 @@ mod convert;
 mod engine;
 mod errors;
 mod function_plant;
+mod gil;
 mod plant;
 mod realtime;
 mod run;
-mod shutdown;
 mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
@@ -25,9 +25,9 @@ use pyo3::types::PyDict;
 
 /// Runs `f` without the GIL: the one place long work leaves Python (and
 /// does not come back into an interpreter that is shutting down, see
-/// [`shutdown::detached`]).
+/// [`gil::detached`]).
 pub(crate) fn detached<T: Send, F: Send + FnOnce() -> T>(py: Python<'_>, f: F) -> T {
-    shutdown::detached(py, f)
+    gil::detached(py, f)
 }
 
 /// A controller with its reference model.
@@ -346,7 +346,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
     m.add("Cancelled", py.get_type::<errors::Cancelled>())?;
     m.add_class::<run::CancelToken>()?;
-    shutdown::register(m)?;
+    gil::register(m)?;
     m.add_class::<PlantCore>()?;
     m.add_class::<LawCore>()?;
     m.add_class::<realtime::ClosedLoopCore>()?;

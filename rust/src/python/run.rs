@@ -5,7 +5,7 @@
 //! nothing one run raises reaches another run or thread.
 
 use super::errors::Cancelled;
-use super::shutdown;
+use super::gil;
 use crate::simulate::Interrupt;
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -108,12 +108,12 @@ impl RunScope {
         if self.stop.load(Ordering::Relaxed) || self.cancelled() {
             return true;
         }
-        if shutdown::refused() {
+        if gil::refused() {
             self.stop.store(true, Ordering::Relaxed);
             return true;
         }
         if self.poll_signals {
-            if let Some(Err(signal)) = shutdown::attach(|py| py.check_signals()) {
+            if let Some(Err(signal)) = gil::attach(|py| py.check_signals()) {
                 self.note_signal(signal);
                 return true;
             }
@@ -167,7 +167,7 @@ impl RunScope {
         let (step, t) = stopped?;
         let why = if self.cancelled() {
             "cancelled"
-        } else if shutdown::refused() {
+        } else if gil::refused() {
             "stopped by the interpreter's shutdown"
         } else {
             "stopped"

@@ -1,5 +1,19 @@
-//! Interpreter shutdown: once it has begun, Rust never enters Python again
-//! from a thread other than the one shutting it down.
+//! How Rust enters Python from the threads that run its loops: fairly to
+//! Python's main thread, and never once the interpreter shuts down.
+//!
+//! **Fairness.** Workers that call a Python function at every stage take and
+//! release the GIL thousands of times a second. CPython hands the GIL on
+//! only to a thread that has waited a switch interval with no switch at
+//! all, so a main thread waiting for it (to run its Ctrl-C handler, or a
+//! sweep's signal watcher) could wait seconds while the workers pass it
+//! among themselves. So every [`PERIOD`] the workers other than the main
+//! thread close a gate: none takes the GIL again until all have left it and
+//! [`PAUSE`] has passed with the GIL free of them (or [`MAX_CLOSED`] at the
+//! most), and whoever else waits for it takes it then. That costs the
+//! workers about PAUSE/PERIOD (2.5 %) of their GIL time.
+//!
+//! **Shutdown.** Once it has begun, Rust never enters Python again from a
+//! thread other than the one shutting it down.
 //!
 //! A thread that takes the GIL while the interpreter finalises is ended by
 //! CPython with `pthread_exit`, whose unwinding aborts the process when it
@@ -88,18 +102,117 @@ fn leave() {
 }
 
 /// `Python::attach(f)`, or None when the interpreter is shutting down.
+/// Outside the main thread, waits at the fairness gate first.
 pub(crate) fn attach<R>(f: impl for<'py> FnOnce(Python<'py>) -> R) -> Option<R> {
+    let worker = !super::errors::is_main_thread();
+    if worker {
+        gate::pass();
+    }
     if !enter() {
         return None;
     }
-    struct Leave;
+    struct Leave(bool);
     impl Drop for Leave {
         fn drop(&mut self) {
+            if self.0 {
+                gate::left();
+            }
             leave();
         }
     }
-    let _leave = Leave;
+    if worker {
+        gate::entered();
+    }
+    let _leave = Leave(worker);
     Some(Python::attach(f))
+}
+
+/// Time between two gates.
+const PERIOD: Duration = Duration::from_millis(20);
+/// How long the GIL is left free of the workers at a gate.
+const PAUSE: Duration = Duration::from_micros(500);
+/// The longest a gate stays closed (a Python call that holds the GIL for
+/// long must not stop the other workers longer).
+const MAX_CLOSED: Duration = Duration::from_millis(5);
+
+/// The fairness gate (see the module documentation). Times are nanoseconds
+/// since [`gate::origin`], offset by one so that 0 means "none".
+mod gate {
+    use super::{Duration, Instant, OnceLock, MAX_CLOSED, PAUSE, PERIOD};
+    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::SeqCst};
+
+    /// Workers inside a Python call.
+    static HOLDERS: AtomicUsize = AtomicUsize::new(0);
+    /// When the gate closed (0: open).
+    static CLOSED: AtomicU64 = AtomicU64::new(0);
+    /// Since when no worker has held the GIL while the gate is closed (0: not yet).
+    static FREE_SINCE: AtomicU64 = AtomicU64::new(0);
+    /// When the next gate closes.
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+
+    fn origin() -> Instant {
+        static ORIGIN: OnceLock<Instant> = OnceLock::new();
+        *ORIGIN.get_or_init(Instant::now)
+    }
+
+    fn now() -> u64 {
+        origin().elapsed().as_nanos() as u64 + 1
+    }
+
+    fn nanos(d: Duration) -> u64 {
+        d.as_nanos() as u64
+    }
+
+    fn open(now: u64) {
+        NEXT.store(now + nanos(PERIOD), SeqCst);
+        CLOSED.store(0, SeqCst);
+    }
+
+    /// Returns when this worker may take the GIL.
+    pub(super) fn pass() {
+        loop {
+            let t = now();
+            let closed = CLOSED.load(SeqCst);
+            if closed == 0 {
+                let next = NEXT.load(SeqCst);
+                if next == 0 {
+                    let _ = NEXT.compare_exchange(0, t + nanos(PERIOD), SeqCst, SeqCst);
+                    return;
+                }
+                if t < next || CLOSED.compare_exchange(0, t, SeqCst, SeqCst).is_err() {
+                    return;
+                }
+                FREE_SINCE.store(0, SeqCst);
+                continue;
+            }
+            if t.saturating_sub(closed) >= nanos(MAX_CLOSED) {
+                open(t);
+                return;
+            }
+            if HOLDERS.load(SeqCst) == 0 {
+                let free = FREE_SINCE.load(SeqCst);
+                if free == 0 {
+                    let _ = FREE_SINCE.compare_exchange(0, t, SeqCst, SeqCst);
+                } else if t.saturating_sub(free) >= nanos(PAUSE) {
+                    open(t);
+                    return;
+                }
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+
+    pub(super) fn entered() {
+        HOLDERS.fetch_add(1, SeqCst);
+        // A worker that passed before the gate closed: the pause starts again.
+        if CLOSED.load(SeqCst) != 0 {
+            FREE_SINCE.store(0, SeqCst);
+        }
+    }
+
+    pub(super) fn left() {
+        HOLDERS.fetch_sub(1, SeqCst);
+    }
 }
 
 /// Runs `f` without the GIL (`py.detach`), then returns into Python, unless
