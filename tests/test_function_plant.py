@@ -459,6 +459,19 @@ def test_a_cancel_token_stops_a_run_in_another_thread(what):
     assert token.cancelled
 
 
+def test_a_cancelled_token_stops_monte_carlo_and_a_sweep_on_a_process_pool():
+    token = bomac.CancelToken()
+    token.cancel()
+    with pytest.raises(bomac.Cancelled):
+        bomac.monte_carlo(
+            bomac.presets.turbofan("slc", t_end=0.5), n=2, seed=1, progress=False, cancel=token
+        )
+    with ProcessPoolExecutor(1) as ex, pytest.raises(bomac.Cancelled):
+        bomac.sweep(
+            plant_of(good_f), CTRL, R, 0.01, grid={"plant.eps": [1.0]}, executor=ex, cancel=token
+        )
+
+
 def test_a_cancel_token_pickles_as_a_fresh_token_and_is_checked():
     import pickle
 
@@ -614,7 +627,7 @@ def test_e_and_e_p_are_the_recorded_differences_where_those_are_subnormal():
     x0 = [1e-304, -1e-304]
     res = bomac.simulate(case.plant, case.controller, np.zeros((2001, 2)), dt=1e-3, x0=x0)
     diff = res.x_hat - res.x
-    assert ((diff != 0) & (np.abs(diff) < np.finfo(float).tiny)).any()  # the case at issue
+    assert ((diff != 0) & (np.abs(diff) < np.finfo(float).tiny)).any()  # the case in point
     np.testing.assert_array_equal(res.e_P, diff)  # not flushed to ±0 inside the run
     np.testing.assert_array_equal(res.e, res.x_m - res.x)
 

@@ -432,6 +432,7 @@ def _run_spans(
     however late that is, and no other run is touched."""
     if executor is None:
         for span in spans:
+            _check_cancel(cancel)
             store(span, _run_chunk(chunk(span), *args))
         return
     from collections import deque

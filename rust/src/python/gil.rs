@@ -102,9 +102,10 @@ fn leave() {
 }
 
 /// `Python::attach(f)`, or None when the interpreter is shutting down.
-/// Outside the main thread, waits at the fairness gate first.
+/// Outside the main thread, waits at the fairness gate first (unless it is
+/// inside a Python call already: a callback that runs a simulation).
 pub(crate) fn attach<R>(f: impl for<'py> FnOnce(Python<'py>) -> R) -> Option<R> {
-    let worker = !super::errors::is_main_thread();
+    let worker = !super::errors::is_main_thread() && DEPTH.with(|d| d.get()) == 0;
     if worker {
         gate::pass();
     }

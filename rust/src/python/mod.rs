@@ -314,6 +314,7 @@ fn simulate<'py>(
     let d_flat: Option<Vec<f64>> = d.map(|d| d.as_array().iter().copied().collect());
     let x0 = vec1(&x0);
     let opts = run_options(dt, hold, divergence_bound, &scope, plant.calls_python());
+    scope.check_start(py)?;
     let outcome = detached(py, move || -> crate::Result<_> {
         let mut stepper = Stepper::new(cl, &x0)?;
         run_simulation(

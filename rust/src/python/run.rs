@@ -86,6 +86,17 @@ impl RunScope {
         })
     }
 
+    /// `Cancelled` (at step 0) if a cancel token is set already: a run too
+    /// short to reach its first check must not finish as if not cancelled.
+    pub(crate) fn check_start(&self, py: Python<'_>) -> PyResult<()> {
+        match self.cancelled() {
+            true => Err(self
+                .take_error(py, None, Some((0, 0.0)))
+                .unwrap_or_else(|| Cancelled::new_err("cancelled before the run started"))),
+            false => Ok(()),
+        }
+    }
+
     /// The slot of case `case`, for its plant's callbacks.
     pub(crate) fn slot(self: &Arc<Self>, case: usize) -> CaseSlot {
         CaseSlot {

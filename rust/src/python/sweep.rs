@@ -73,6 +73,7 @@ pub fn sweep<'py>(
         &scope,
         calls_python,
     );
+    scope.check_start(py)?;
     // Indices are per tracked output.
     let n = loops
         .first()
