@@ -232,40 +232,6 @@ def test_steady_state_window_keeps_its_last_sample_at_a_rounded_hold_end():
     assert d["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-12)
 
 
-def test_stability_envelope_time_and_growth_over_the_last_hold():
-    t = np.arange(0, 10001) * 1e-3
-    r = np.zeros(10001)
-    assert metrics.stability(t, 0.05 * np.exp(-t), r) == (
-        True,
-        pytest.approx(math.nan, nan_ok=True),
-        "",
-    )
-    v = metrics.stability(t, 1e-3 * np.exp(t), r, output_names=["N_f"])
-    assert not v.stable and v.t_unstable == pytest.approx(math.log(200.0), abs=1e-3)
-    assert v.reason.startswith("N_f left the ±20 % envelope")
-    # inside the envelope but growing: 1 % at 8 s, 2.7 % at 10 s
-    g = metrics.stability(t, 0.01 * np.exp(np.maximum(t - 8.0, 0.0) / 2.0), r)
-    assert not g.stable and g.t_unstable == pytest.approx(9.0) and "grows" in g.reason
-    # a small residual wobble is not growth (below the floor)
-    w = metrics.stability(t, 1e-4 * (1 + t), r)
-    assert w.stable
-
-
-@pytest.mark.parametrize(
-    "kw, arg",
-    [
-        (dict(envelope_pct=0), "envelope_pct"),
-        (dict(growth=0.5), "growth"),
-        (dict(window=math.nan), "window"),
-        (dict(floor_pct=-1), "floor_pct"),
-    ],
-)
-def test_stability_options_name_the_argument(kw, arg):
-    t = np.linspace(0.0, 1.0, 11)
-    with pytest.raises(ValueError, match=rf"^{arg}: "):
-        metrics.stability(t, t, t, **kw)
-
-
 def test_at_rate_takes_every_kth_sample_and_refuses_a_fractional_step():
     t = np.arange(30001) * 1e-3
     ts, ys = metrics.at_rate(t, 100.0, np.arange(30001.0))
@@ -448,9 +414,77 @@ def test_indices_and_resampling_of_a_run_that_does_not_start_at_zero():
     assert ts.shape == (301,) and ts[0] == 100.0 and ys[1] == y[10]
 
 
-def test_stability_measures_the_error_y_minus_r_not_y():
-    t = np.arange(0, 5001) * 1e-3
-    r = np.full(5001, 0.5)  # a hold well away from trim
-    assert metrics.stability(t, r.copy(), r).stable  # tracking exactly
-    v = metrics.stability(t, r + 0.3, r)  # a 30 % error from the start
-    assert not v.stable and v.t_unstable == 0.0
+# --------------------------------------------------------- result-taking forms
+def _tank_run(reference=None, Lambda=None, t_end=4.0):
+    """A 4-state, 2-input, 2-output plant of the tests' own, its own units."""
+    A = np.array([[-1.0, 0.5, 0, 0], [0, -2.0, 0.3, 0], [0, 0, -1.5, 0.4], [0.1, 0, 0, -3.0]])
+    B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
+    C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
+    Am, Bm = bomac.reference_model(A, B, C, poles=[-3.0, -4.0, -5.0, -6.0])
+    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.2, C=C, Lambda=Lambda,
+                        output_names=["level", "temperature"], output_units=["mm", "degC"],
+                        output_scale=[50.0, 20.0], output_reference=reference)  # fmt: skip
+    _, r = bomac.commands.profile(
+        [(0.0, [0.0, 0.0]), (0.5, [0.0, 0.0]), (1.0, [0.1, -0.05]), (2.5, [0.1, -0.05]),
+         (3.0, [0.05, 0.0])], 1e-3, t_end,
+    )  # fmt: skip
+    return bomac.simulate(plant, bomac.Fixed(A=A, B=B, Am=Am, Bm=Bm), r, dt=1e-3)
+
+
+def test_every_array_taking_function_has_a_result_taking_form():
+    import inspect
+
+    for name in metrics.__all__:
+        f = getattr(metrics, name)
+        if callable(f) and next(iter(inspect.signature(f).parameters)) == "t":
+            form = "result_indices" if name == "tracking_indices" else f"result_{name}"
+            assert form in metrics.__all__, name
+
+
+def test_result_holds_and_ramp_ends_are_those_of_the_command():
+    res = _tank_run()
+    assert metrics.result_hold_segments(res) == metrics.hold_segments(res.t, res.r)
+    got, want = metrics.result_ramp_ends(res), metrics.ramp_ends(res.t, res.r)
+    assert [(i, d.tolist()) for i, d in got] == [(i, d.tolist()) for i, d in want]
+    assert len(got) == 2
+
+
+@pytest.mark.parametrize("reference", [None, [100.0, 40.0]])
+def test_result_hold_errors_are_in_percent_of_the_reference_as_the_indices(reference):
+    res = _tank_run(reference)
+    holds = metrics.result_hold_steady_state_errors(res, steady_window=0.5)
+    raw = metrics.hold_steady_state_errors(res.t, res.y, res.r, steady_window=0.5)
+    ratio = np.array([50.0, 20.0]) / (np.array(reference) if reference else [50.0, 20.0])
+    assert [(a, b) for a, b, _ in holds] == [(a, b) for a, b, _ in raw]
+    for (_, _, p), (_, _, q) in zip(holds, raw):
+        np.testing.assert_allclose(p, q * ratio, rtol=1e-14)
+    idx = metrics.result_indices(res, steady_window=0.5)
+    for j, name in enumerate(("level", "temperature")):
+        worst = max(p[j] for _, _, p in holds)
+        assert idx[name]["steady_state_error_pct"] == pytest.approx(worst, rel=1e-12)
+        assert idx[name]["final_steady_state_error_pct"] == pytest.approx(holds[-1][2][j])
+
+
+@pytest.mark.filterwarnings("ignore:violated")  # the reversed input diverges on purpose
+def test_a_stopped_runs_hold_errors_are_nan_as_its_indices():
+    with pytest.raises(bomac.SimulationDiverged) as info:
+        _tank_run(Lambda=-3.0, t_end=20.0)
+    part = info.value.result
+    holds = metrics.result_hold_steady_state_errors(part)
+    assert holds and all(np.isnan(p).all() for _, _, p in holds)
+    assert metrics.result_hold_segments(part) == metrics.hold_segments(part.t, part.r)
+
+
+def test_result_at_rate_thins_every_array_and_gives_the_tables_indices():
+    res = _tank_run()
+    thin = metrics.result_at_rate(res, 100.0)
+    assert len(thin) == 401 and thin.dt == res.dt and thin.outputs == res.outputs
+    for name in ("x", "u", "y", "r", "dK_x", "Lambda_hat", "limiter", "u_at_limit"):
+        np.testing.assert_array_equal(getattr(thin, name), getattr(res, name)[::10])
+    want = metrics.tracking_indices(
+        *metrics.at_rate(res.t, 100.0, res.y, res.r), [50.0, 20.0], ["level", "temperature"]
+    )
+    assert metrics.result_indices(thin) == want
+    assert len(res) == 4001  # the original is untouched
+    with pytest.raises(ValueError, match="rate_hz"):
+        metrics.result_at_rate(res, 300.0)

@@ -28,6 +28,7 @@ from .errors import (
 from .monte_carlo import monte_carlo
 from .nonlinear import FunctionPlant, Linearization, linearize
 from .plant import Plant
+from .premises import DesignCheck, DesignWarning, check_design
 from .realtime import ClosedLoop, RealTimeController
 from .refmodel import reference_model
 from .results import SimulationResult, load_result
@@ -47,6 +48,9 @@ __all__ = [
     "Cancelled",
     "CancelToken",
     "Case",
+    "check_design",
+    "DesignCheck",
+    "DesignWarning",
     "casefile",
     "commands",
     "engine",

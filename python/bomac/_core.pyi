@@ -26,9 +26,11 @@ __all__ = [
     "engine_a8_schedule",
     "engine_trim",
     "engine_linearize",
+    "engine_derivative",
     "__version__",
     "DEFAULT_DIVERGENCE_BOUND",
     "MAX_THREADS",
+    "INDEX_NAMES",
     "RECORDED_FIELDS",
 ]
 
@@ -37,6 +39,8 @@ __version__: str
 DEFAULT_DIVERGENCE_BOUND: float
 #: Upper bound on the worker threads of a sweep.
 MAX_THREADS: int
+#: The indices a sweep returns per case and output (``bomac.metrics.INDEX_NAMES``).
+INDEX_NAMES: tuple[str, ...]
 #: The arrays a simulate returns, in their order.
 RECORDED_FIELDS: tuple[str, ...]
 
@@ -155,6 +159,7 @@ class LawCore:
         kappa: float,
         lambda_hat0: NDArray[np.float64],
         theta_max: float | None = None,
+        lambda_bounds: tuple[float, ...] | list[float] | None = None,
     ) -> LawCore: ...
     @staticmethod
     def state_space(
@@ -183,6 +188,10 @@ def simulate(
     d: NDArray[np.float64] | None = None,
     cancel: list[CancelToken] | None = None,
 ) -> tuple[dict[str, NDArray[Any]], tuple[int, float, str] | None]: ...
+
+# A (cases, outputs) array per name of INDEX_NAMES, "diverged" and "diverged_t";
+# percentages of `reference` (None: of `scale`), the steady state over the last
+# `steady_window` s of each hold of r (found to `tol`).
 def sweep(
     cases: list[tuple[PlantCore, LawCore]],
     r: NDArray[np.float64],
@@ -193,6 +202,9 @@ def sweep(
     error: str,
     workers: int,
     divergence_bound: float = ...,
+    reference: NDArray[np.float64] | None = None,
+    steady_window: float = ...,
+    tol: float = ...,
     case_offset: int = 0,
     cancel: list[CancelToken] | None = None,
 ) -> dict[str, NDArray[Any]]: ...
@@ -260,3 +272,13 @@ def engine_linearize(
     health: tuple[float, float, float, float] = ...,
     delta: float = ...,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def engine_derivative(
+    mach: float,
+    altitude_m: float,
+    x: NDArray[np.float64],
+    u: NDArray[np.float64],
+    n_f: float | None = None,
+    w_f: float | None = None,
+    a8: float = 1.0,
+    health: tuple[float, float, float, float] = ...,
+) -> NDArray[np.float64]: ...

@@ -12,6 +12,7 @@ import numpy as np
 from . import presets
 from .metrics import limit_indices, result_indices
 from .paper import TABLES
+from .verdicts import stability
 
 __all__ = ["main"]
 
@@ -147,12 +148,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"t_end={res.t[-1]:g} s"
     )
     print("\n".join(_index_table(case, idx)))
+    print(_verdict_line(stability(res, plant=case.plant, controller=case.controller)))
     if res.monitored:
         print("\n".join(_limit_lines(limit_indices(res))))
     if out is not None:
         for path in _write_run(out, case, res, idx):
             print(f"  wrote {path}")
     return 0
+
+
+def _verdict_line(v: Any) -> str:
+    """The stability verdict of a run, one line (docs/theory.md, Stability verdict)."""
+    rate = "" if v.growth_rate != v.growth_rate else f", last-hold growth {v.growth_rate:.3g} 1/s"
+    return f"  stability: {v.verdict}{rate}" + (f" ({v.reason})" if v.reason else "")
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -218,7 +226,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     )
     if unstable:
         print(
-            "  unstable (linear plant, left the envelope): "
+            "  unstable (linear plant; docs/theory.md, Stability verdict): "
             + ", ".join(" ".join(u) for u in unstable)
         )
     # The paper's Tables 1–2: MAE, RMSE and (its "ITAE" column) IAE of 100 Hz samples.
@@ -247,9 +255,16 @@ def _parse_range(text: str) -> tuple[str, np.ndarray]:
         raise argparse.ArgumentTypeError(
             f"START, STOP must be numbers and NUM an integer: {text!r}"
         ) from None
-    if num < 1:
-        raise argparse.ArgumentTypeError(f"NUM must be >= 1: {text!r}")
+    if num < 1 or num > MAX_GRID_POINTS:
+        raise argparse.ArgumentTypeError(f"NUM must be in 1..{MAX_GRID_POINTS}: {text!r}")
     return name.strip(), np.linspace(start, stop, num)
+
+
+#: The most points one --grid axis may have, and the most cases a grid may
+#: make (checked before anything is allocated: 10⁷ cases of a sweep hold
+#: about 2 GB of indices).
+MAX_GRID_POINTS = 10**6
+MAX_GRID_CASES = 10**7
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -266,6 +281,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             ("controller.kappa", np.linspace(0.0005, 0.02, 20)),
         ]
     )
+    cases = int(np.prod([len(v) for v in grid.values()], dtype=object))
+    if cases > MAX_GRID_CASES:
+        from .errors import invalid
+
+        raise invalid("--grid", f"makes {cases} cases, more than {MAX_GRID_CASES}")
     res = sweep(
         case.plant,
         case.controller,
@@ -474,8 +494,9 @@ def _add_sweep(sub: Any) -> None:
         "sweep",
         help="sweep controller/plant parameters in parallel; CSV and heatmaps",
         description="Run the turbofan mission for every combination of the given parameter "
-        "ranges (in parallel, in Rust), write DIR/sweep.csv with MAE/RMSE/ITAE/max "
-        "|e| per output (in its own unit) and, for two parameters, heatmaps of "
+        "ranges (in parallel, in Rust), write DIR/sweep.csv with every tracking index "
+        "per output (MAE, RMSE, IAE, ITAE in its own unit; max dynamic error, overshoot "
+        "and steady-state errors in %) and, for two parameters, heatmaps of "
         "MAE. Default: "
         "20 gamma x 20 kappa values in [0.0005, 0.02].",
     )

@@ -22,7 +22,7 @@ from .errors import invalid
 from .plant import ActuatedPlant
 from .signals import Signals
 from .turbofan_units import SIGNALS
-from .validation import as_array, as_positive
+from .validation import as_array, as_positive, as_vector
 
 __all__ = [
     "EnginePlant",
@@ -294,19 +294,87 @@ class EnginePlant(ActuatedPlant):
         """The steady state this plant is linearised about (x = 0, u = 0)."""
         return trim(self.mach, self.altitude_m, self.N_f, self.W_f, self.A_8, self.health)
 
-    def linearization(self, delta: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) at the trim in the paper's normalised units (central
-        differences of step ``delta`` with the gas path re-solved)."""
+    def linearization(self, delta: float = 1e-4, u0: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) in the paper's normalised units (central differences of step
+        ``delta`` with the gas path re-solved) at the trim, or with ``u0`` at
+        the steady state the engine holds at input ``u0``
+        (:meth:`steady_state`).
+
+        The normalised units about another trim differ from this plant's by
+        an offset only (the scales are the design point's), so the matrices
+        there are this plant's at (x, u) = (steady_state(u0), u0).
+        """
+        delta = as_positive("delta", delta)
+        n_f, w_f, a8 = self.N_f, self.W_f, self.A_8
+        if u0 is not None:
+            n_f, w_f, a8 = None, *self._physical_input(u0)
         A, B = _core.engine_linearize(
+            self.mach, self.altitude_m, n_f, w_f, a8, _health(self.health), delta
+        )
+        return np.asarray(A), np.asarray(B)
+
+    def _physical_input(self, u: Any) -> tuple[float, float]:
+        """(W_f kg/s, A₈/A₈d) of a normalised input u (physical = trim + scale·u)."""
+        ua = as_vector("u0", u, 2)
+        w_f, a8 = (float(v) for v in self.inputs.to_physical(ua[None, :])[0])
+        return w_f, a8 / float(self.inputs.scale[1])  # the A₈ scale is A₈d
+
+    def steady_state(self, u0: Any) -> np.ndarray:
+        """The state x (normalised, about this plant's trim) the engine holds
+        in steady state at the actuator output ``u0``: its trim at that fuel
+        flow and nozzle area.
+
+        Raises
+        ------
+        InvalidInputError
+            The engine has no steady state at ``u0``.
+
+        Examples
+        --------
+        >>> import bomac
+        >>> p = bomac.engine.EnginePlant()
+        >>> [round(float(v), 12) for v in p.steady_state([0.0, 0.0])]
+        [0.0, 0.0]
+        """
+        w_f, a8 = self._physical_input(u0)
+        point = trim(self.mach, self.altitude_m, None, w_f, a8, self.health)
+        speeds = np.array([point["N_f"], point["N_c"]])
+        return np.asarray(self.outputs.to_normalised(speeds[None, :])[0], dtype=float)
+
+    def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:
+        """ẋ of the engine at state ``x`` and actuator output ``u`` (normalised
+        deviations from its trim), the gas path solved there; ``t`` is unused
+        (the engine is autonomous). :func:`bomac.linearize` differentiates it
+        away from the trim.
+
+        Raises
+        ------
+        InvalidInputError
+            The gas path cannot be solved at (x, u).
+
+        Examples
+        --------
+        >>> import bomac
+        >>> p = bomac.engine.EnginePlant()
+        >>> [abs(round(float(v), 9)) for v in p.derivative(0.0, [0.0, 0.0], [0.0, 0.0])]
+        [0.0, 0.0]
+        """
+        xa, ua = as_vector("x", x, 2), as_vector("u", u, 2)
+        dx = _core.engine_derivative(
             self.mach,
             self.altitude_m,
+            np.ascontiguousarray(xa),
+            np.ascontiguousarray(ua),
             self.N_f,
             self.W_f,
             self.A_8,
             _health(self.health),
-            as_positive("delta", delta),
         )
-        return np.asarray(A), np.asarray(B)
+        return np.asarray(dx, dtype=float)
+
+    def output(self, x: Any, u: Any) -> np.ndarray:
+        """The tracked outputs, y = x."""
+        return np.array(as_vector("x", x, 2), dtype=float)
 
     def __repr__(self) -> str:
         worn = "" if self.health == HEALTHY else ", degraded"

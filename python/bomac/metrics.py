@@ -1,6 +1,8 @@
 """Tracking-performance indices (docs/theory.md, "Indices").
 
-Pure numpy; imports only :mod:`bomac.errors`.
+Pure numpy; imports only :mod:`bomac.errors` and, from the Rust core, the
+names of the indices (their one owner: :func:`bomac.sweep` computes the same
+indices there, sample by sample).
 
 All signals are normalised deviations from trim, time first: ``y`` and ``r``
 have shape ``(N+1, q)`` and ``t`` has shape ``(N+1,)``. Multiplied by the
@@ -36,9 +38,8 @@ The ``*_pct`` indices are written for the default reference (the scale);
 with ``reference_values`` each ``y_i - r_i`` in them is
 ``e_i / reference_values[i]``.
 
-:func:`stability` gives a run's verdict: unstable from the first sample where
-an error leaves the envelope ``envelope_pct``, or when the error envelope grows
-over the last hold.
+A run's stability verdict is :func:`bomac.verdicts.stability`, built on
+the holds found here.
 
 A *hold* is a maximal run of at least two consecutive samples over which the
 command is constant in all channels jointly (to within ``tol``).
@@ -47,36 +48,31 @@ command is constant in all channels jointly (to within ``tol``).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
+from ._core import INDEX_NAMES as _CORE_INDEX_NAMES
 from .errors import invalid
 
 __all__ = [
     "INDEX_NAMES",
     "PAPER_RATE_HZ",
-    "Stability",
     "at_rate",
     "hold_segments",
     "hold_steady_state_errors",
-    "stability",
     "ramp_ends",
     "tracking_indices",
     "result_indices",
+    "result_hold_segments",
+    "result_ramp_ends",
+    "result_hold_steady_state_errors",
+    "result_at_rate",
     "limit_indices",
 ]
 
-INDEX_NAMES = (
-    "MAE",
-    "RMSE",
-    "IAE",
-    "ITAE",
-    "max_dynamic_error_pct",
-    "overshoot_pct",
-    "steady_state_error_pct",
-    "final_steady_state_error_pct",
-)
+#: The indices :func:`tracking_indices` gives per output, in order (and
+#: :func:`bomac.sweep` per case and output).
+INDEX_NAMES: tuple[str, ...] = tuple(_CORE_INDEX_NAMES)
 
 #: The sample rate of the paper's Tables 1–2 (3,001 samples over 30 s).
 PAPER_RATE_HZ = 100.0
@@ -339,19 +335,17 @@ def tracking_indices(
     steady = np.max(per_hold, axis=0) if per_hold else np.full(q, np.nan)
     final = per_hold[-1] if per_hold else np.full(q, np.nan)
 
-    out = {}
-    for i, name in enumerate(names):
-        out[name] = {
-            "MAE": float(mae[i]),
-            "RMSE": float(rmse[i]),
-            "IAE": float(iae[i]),
-            "ITAE": float(itae[i]),
-            "max_dynamic_error_pct": float(max_dyn[i]),
-            "overshoot_pct": float(overshoot[i]),
-            "steady_state_error_pct": float(steady[i]),
-            "final_steady_state_error_pct": float(final[i]),
-        }
-    return out
+    values = {
+        "MAE": mae,
+        "RMSE": rmse,
+        "IAE": iae,
+        "ITAE": itae,
+        "max_dynamic_error_pct": max_dyn,
+        "overshoot_pct": overshoot,
+        "steady_state_error_pct": steady,
+        "final_steady_state_error_pct": final,
+    }
+    return {name: {k: float(values[k][i]) for k in INDEX_NAMES} for i, name in enumerate(names)}
 
 
 def _steady(t, dev, i0, i1, window):
@@ -455,6 +449,11 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     outputs ``y`` against ``r``, in the units and with the names of its plant
     (errors scale·(y − r), percentages of each output's reference value).
 
+    A run that stopped (its ``meta["diverged_at"]``, set on the partial
+    result of :class:`~bomac.SimulationDiverged`) has every index NaN, as in
+    sweeps and the report: indices of a record cut short by a divergence
+    would measure the loop before it was lost.
+
     Examples
     --------
     >>> import bomac
@@ -464,6 +463,8 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     (['N_f', 'N_c'], True)
     """
     out = result.outputs
+    if getattr(result, "meta", {}).get("diverged_at") is not None:
+        return {name: dict.fromkeys(INDEX_NAMES, math.nan) for name in out.names}
     return tracking_indices(
         result.t,
         result.y,
@@ -476,123 +477,96 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     )
 
 
-# --------------------------------------------------------------------------
-# stability
-# --------------------------------------------------------------------------
-class Stability(NamedTuple):
-    """A run's stability verdict (:func:`stability`).
-
-    Attributes
-    ----------
-    stable : bool
-    t_unstable : float
-        When the run went unstable, s (NaN if stable).
-    reason : str
-        Why it is unstable ("" if stable).
-    """
-
-    stable: bool
-    t_unstable: float
-    reason: str
-
-
-#: The defaults of :func:`stability`: envelope (% of design), window (s),
-#: growth factor and floor (%), named once so reports can state them.
-STABILITY_ENVELOPE_PCT = 20.0
-STABILITY_WINDOW_S = 1.0
-STABILITY_GROWTH = 1.5
-STABILITY_FLOOR_PCT = 0.5
-
-
-def stability(
-    t,
-    y,
-    r,
-    envelope_pct=STABILITY_ENVELOPE_PCT,
-    window=STABILITY_WINDOW_S,
-    growth=STABILITY_GROWTH,
-    floor_pct=STABILITY_FLOOR_PCT,
-    output_names=None,
-    tol=1e-12,
-):
-    """Is the run stable? Unstable if an error leaves the envelope, or grows at the end.
-
-    Two tests, per output, on the normalised error ``y_i - r_i``:
-
-    * **envelope**: unstable from the first sample where ``100·|y_i - r_i|``
-      exceeds ``envelope_pct`` (default 20 %: far outside any tracking
-      specification; the paper's largest claimed dynamic error is 3 %);
-    * **growth**: on the last hold of the command, if it lasts at least
-      ``2·window`` s, unstable if the largest error over its last ``window``
-      s is more than ``growth`` times the largest over the ``window`` s before
-      and above ``floor_pct`` % (a small residual that wobbles is not
-      growth); ``t_unstable`` is then the start of that last window.
-
-    A run that stopped early (:class:`bomac.SimulationDiverged`) is unstable
-    at the time it stopped; the caller knows that time, this function sees
-    only the samples.
-
-    Parameters
-    ----------
-    t, y, r
-        As in :func:`tracking_indices`.
-    envelope_pct, window, growth, floor_pct : float
-        The thresholds above (all > 0; ``growth`` ≥ 1).
-    output_names : sequence of str, optional
-        Names used in ``reason`` (default ``y1``, ``y2``, ...).
-    tol : float
-        Equality tolerance used to find holds of ``r``.
-
-    Returns
-    -------
-    Stability
+def result_hold_segments(result, tol=1e-12):
+    """:func:`hold_segments` of a result's command: ``(i0, i1)`` index ranges
+    of ``result.t`` over which ``result.r`` is constant.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> t = np.linspace(0.0, 10.0, 1001)
-    >>> r = np.zeros(1001)
-    >>> stability(t, 0.01 * np.exp(-t), r).stable
-    True
-    >>> v = stability(t, 0.01 * np.exp(t), r)      # leaves 20 % at t = ln 20
-    >>> v.stable, round(v.t_unstable, 2), v.reason.split(":")[0]
-    (False, 3.0, 'y1 left the ±20 % envelope')
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> t, r = bomac.commands.step(dt=0.1, t_end=1.0, t_step=0.5, amplitude=1.0)
+    >>> result_hold_segments(bomac.simulate(plant, ctrl, r, dt=0.1))
+    [(0, 4), (5, 10)]
     """
-    t, y, r = _check_run(t, y, r)
-    envelope = _check_positive("envelope_pct", envelope_pct)
-    window = _check_positive("window", window)
-    growth = _check_positive("growth", growth)
-    if growth < 1.0:
-        raise invalid("growth", f"must be >= 1, got {growth}")
-    floor = _check_positive("floor_pct", floor_pct)
-    dev = 100.0 * np.abs(y - r)
-    names = _output_names(output_names, r.shape[1])
-    out = np.nonzero(np.any(dev > envelope, axis=1))[0]
-    if out.size:
-        k = int(out[0])
-        i = int(np.argmax(dev[k] > envelope))
-        return Stability(
-            False,
-            float(t[k]),
-            f"{names[i]} left the ±{envelope:g} % envelope: {dev[k, i]:.3g} % at t = {t[k]:.4g} s",
-        )
-    segments = _holds(r, _check_tol(tol))
-    if segments and t[segments[-1][1]] - t[segments[-1][0]] >= 2.0 * window - 1e-9:
-        i0, i1 = segments[-1]
-        t_end = t[i1]
-        last = (t >= t_end - window) & (np.arange(t.shape[0]) <= i1)
-        prev = (t >= t_end - 2.0 * window) & (t < t_end - window)
-        e_last, e_prev = dev[last].max(axis=0), dev[prev].max(axis=0)
-        grows = (e_last > growth * e_prev) & (e_last > floor)
-        if np.any(grows):
-            i = int(np.argmax(grows))
-            return Stability(
-                False,
-                float(t_end - window),
-                f"{names[i]}'s error grows over the last hold: {e_prev[i]:.3g} % "
-                f"then {e_last[i]:.3g} % in the last {window:g} s",
-            )
-    return Stability(True, math.nan, "")
+    return hold_segments(result.t, result.r, tol)
+
+
+def result_ramp_ends(result, tol=1e-12):
+    """:func:`ramp_ends` of a result's command: ``(i0, direction)`` for every
+    hold of ``result.r`` that a change of the command leads into.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> t, r = bomac.commands.step(dt=0.1, t_end=1.0, t_step=0.5, amplitude=1.0)
+    >>> [(i, d.tolist()) for i, d in result_ramp_ends(bomac.simulate(plant, ctrl, r, dt=0.1))]
+    [(5, [1])]
+    """
+    return ramp_ends(result.t, result.r, tol)
+
+
+def result_hold_steady_state_errors(result, steady_window=1.0, tol=1e-12):
+    """:func:`hold_steady_state_errors` of a result: per hold of its command,
+    ``(t_start, t_end, pct)`` with ``pct`` per output in % of that output's
+    reference value (the ``*_pct`` convention of :func:`result_indices`).
+
+    A run that stopped (``meta["diverged_at"]``) has NaN errors on every
+    hold it reached, as :func:`result_indices` has NaN indices.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1, output_names=["level"],
+    ...                     output_units=["mm"], output_scale=[50.0], output_reference=[100.0])
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> t, r = bomac.commands.step(dt=0.01, t_end=4.0, t_step=2.0, amplitude=0.1)
+    >>> res = bomac.simulate(plant, ctrl, r, dt=0.01)
+    >>> [(a, b, p.round(3).tolist()) for a, b, p in result_hold_steady_state_errors(res)]
+    [(0.0, 1.99, [0.0]), (2.0, 4.0, [1.484])]
+    """
+    out = result.outputs
+    holds = hold_steady_state_errors(result.t, result.y, result.r, steady_window, tol)
+    ratio = np.asarray(out.scale, dtype=float) / np.asarray(out.reference, dtype=float)
+    stopped = (getattr(result, "meta", None) or {}).get("diverged_at") is not None
+    return [(a, b, np.full_like(p, math.nan) if stopped else p * ratio) for a, b, p in holds]
+
+
+def result_at_rate(result, rate_hz):
+    """A copy of a result with every k-th sample, for a sample rate ``rate_hz``
+    (:func:`at_rate` of each of its time-first arrays): the paper's Tables
+    1–2 are ``result_indices(result_at_rate(res, PAPER_RATE_HZ))``.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> res = bomac.simulate(plant, ctrl, np.ones((1001, 1)), dt=1e-3)
+    >>> thin = result_at_rate(res, 100.0)
+    >>> len(thin), thin.x.shape, float(thin.t[-1]), thin.dt
+    (101, (101, 1), 1.0, 0.001)
+    """
+    import dataclasses
+
+    t = np.asarray(result.t)
+    names = [
+        f.name
+        for f in dataclasses.fields(result)
+        if f.name != "t"
+        and isinstance(getattr(result, f.name), np.ndarray)
+        and getattr(result, f.name).shape[:1] == t.shape
+    ]
+    thinned = at_rate(t, rate_hz, *(getattr(result, name) for name in names))
+    return dataclasses.replace(
+        result,
+        t=thinned[0],
+        **dict(zip(names, thinned[1:])),
+        meta=dict(result.meta),
+    )
 
 
 def at_rate(t, rate_hz, *signals):

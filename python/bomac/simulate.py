@@ -3,6 +3,9 @@ and controller (docs/theory.md, "Integration")."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Any, cast
 
 import numpy as np
@@ -10,11 +13,13 @@ import numpy as np
 from . import _core
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
+from .loop import rk4_step_bound
 from .plant import ActuatedPlant
+from .premises import warn_if_violated
 from .results import SimulationResult
 from .validation import as_array, as_int, as_positive, as_vector
 
-__all__ = ["SimulationResult", "simulate", "as_command"]
+__all__ = ["SimulationResult", "simulate", "as_command", "counting_runs", "RunCount"]
 
 #: Default bound on |state| beyond which a run counts as diverged.
 DIVERGENCE_BOUND: float = _core.DEFAULT_DIVERGENCE_BOUND
@@ -69,6 +74,66 @@ def _cancel_tokens(cancel: Any) -> list[_core.CancelToken]:
     if not isinstance(cancel, _core.CancelToken):
         raise invalid("cancel", f"must be a bomac.CancelToken or None, got {type(cancel).__name__}")
     return [cancel]
+
+
+class RunCount:
+    """How many runs :func:`simulate` made inside a :func:`counting_runs`
+    block (``runs``): every run it started, finished or diverged."""
+
+    def __init__(self) -> None:
+        self.runs = 0
+
+
+_COUNTERS: ContextVar[tuple[RunCount, ...]] = ContextVar("bomac_run_counters", default=())
+
+
+@contextmanager
+def counting_runs() -> Iterator[RunCount]:
+    """Counts the runs :func:`simulate` makes in this block (and thread);
+    blocks nest, each counting its own.
+
+    Examples
+    --------
+    >>> import numpy as np, bomac
+    >>> plant = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-20.0, eps=0.1)
+    >>> ctrl = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
+    >>> with counting_runs() as made:
+    ...     for _ in range(3):
+    ...         _ = simulate(plant, ctrl, np.ones((11, 1)), dt=0.01)
+    >>> made.runs
+    3
+    """
+    count = RunCount()
+    token = _COUNTERS.set((*_COUNTERS.get(), count))
+    try:
+        yield count
+    finally:
+        _COUNTERS.reset(token)
+
+
+#: A run that diverges within its first max(EARLY_STEPS, EARLY_FRACTION·N)
+#: steps at a dt above RK4's bound for the loop is told dt may be the cause.
+EARLY_STEPS = 50
+EARLY_FRACTION = 0.01
+
+
+def _dt_hint(plant: Any, controller: Any, dt: float, step: int, r: np.ndarray) -> str:
+    """The hint "dt = … may be too large …" for a run that diverged early at
+    a step above :func:`bomac.loop.rk4_step_bound`, else ""."""
+    steps = r.shape[0] - 1
+    if step > max(EARLY_STEPS, EARLY_FRACTION * steps):
+        return ""
+    try:
+        bound, rate = rk4_step_bound(plant, controller)
+    except Exception:  # noqa: BLE001 - a hint only: never hide the divergence itself
+        return ""
+    if not dt > bound:
+        return ""
+    return (
+        f"; dt = {dt:g} s may be too large for this plant (its fastest linear mode, "
+        f"{rate:.3g} 1/s, needs dt < {bound:.3g} s for RK4 to be stable; "
+        "bomac.suggest_dt(plant, controller, r, dt, tol=...) finds a step for an accuracy)"
+    )
 
 
 def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
@@ -159,6 +224,7 @@ def simulate(
     (2.0, (2001, 2, 2))
     """
     n, m, q = _check_pair(plant, controller)
+    warn_if_violated(plant, controller)
     dt = as_positive("dt", dt)
     if not isinstance(hold, str) or hold not in ("linear", "zero"):
         raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
@@ -182,6 +248,8 @@ def simulate(
                 f"one column per actuator), got {d_arr.shape}",
             )
         d_arr = np.ascontiguousarray(d_arr)
+    for counter in _COUNTERS.get():
+        counter.runs += 1
     arrays, diverged = _core.simulate(
         plant._core(),
         controller._core(),
@@ -218,7 +286,7 @@ def simulate(
         # The partial result says it stopped, and when and why, wherever it
         # goes next (plots mark the stop; saved files keep it).
         result.meta.update(diverged_at=float(t), diverged_step=int(step), diverged_reason=message)
-        err = SimulationDiverged(message)
+        err = SimulationDiverged(message + _dt_hint(plant, controller, dt, int(step), r_arr))
         err.t, err.step, err.result = t, step, result
         raise err
     return result

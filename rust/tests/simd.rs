@@ -1,21 +1,26 @@
 //! The lane path of sweeps (several cases per SIMD lane group) against the
 //! scalar path, case by case: every index to 1e-12 relative, the divergence
 //! step and time exactly, for every adaptive law, case counts that are not
-//! multiples of the lane width, and cases diverging mid-run.
+//! multiples of the lane width, cases diverging mid-run, and the parameter
+//! bounds put back after each step.
 //!
 //! The lane kernel performs each case's scalar operations in the scalar
 //! order; its baseline build rounds as the scalar path does (bit-identical
 //! indices), its AVX2 and AVX-512 builds fuse a·b + c, which changes the last
 //! bits: hence 1e-12 relative.
 
+mod adversarial;
+
 use bomac::closed_loop::ClosedLoop;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
 use bomac::lanes::{self, Work, L};
 use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
 use bomac::simulate::{Hold, RunOptions};
-use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal};
+use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan};
 use bomac::{turbofan, BomacError};
 use nalgebra::DMatrix;
+
+mod direct;
 
 /// What a test case adds to the plain loop.
 #[derive(Clone, Copy, Default)]
@@ -90,6 +95,7 @@ fn synthetic(
         kappa: 0.02 * (1.0 - 0.5 * s),
         lambda_hat0: diag(m, 1.0 + 0.1 * s),
         theta_max: x.projection.then_some(0.05 + 0.2 * s),
+        lambda_bounds: None,
     })
     .unwrap();
     let limits = x.limits.then(|| Limits {
@@ -163,6 +169,7 @@ fn paper(kind: AdaptiveKind, s: f64) -> ClosedLoop<AnyLaw> {
         kappa: 0.02 - 0.0195 * s,
         lambda_hat0: diag(2, 1.0),
         theta_max: None,
+        lambda_bounds: None,
     })
     .unwrap();
     let omega = mat(2, 2, |i, j| 0.3 * s * if i == j { 1.0 } else { -0.5 });
@@ -190,20 +197,21 @@ fn assert_lanes_equal_scalar(
 ) -> Vec<CaseIndices> {
     let ny = bomac::plant::PlantModel::q(&cases[0].plant.dynamics);
     let scale: Vec<f64> = (0..ny).map(|i| 1.0 + 10.0 * i as f64).collect();
-    let lanes = run_cases(cases, x0, r, opts, &scale, signal, 2).unwrap();
+    // Percentages of values other than the scale.
+    let index = IndexOptions {
+        reference: Some((0..ny).map(|i| 0.5 + 20.0 * i as f64).collect()),
+        ..IndexOptions::new(&scale, signal)
+    };
+    let lanes = run_cases(cases, x0, r, opts, &index, 2).unwrap();
+    let q = cases[0].layout.q;
+    let plan = IndexPlan::new(&index, r, q, opts.dt).unwrap();
     for (i, (cl, got)) in cases.iter().zip(&lanes).enumerate() {
-        let want = run_case(cl, x0, r, opts, &scale, signal).unwrap();
+        let want = run_case(cl, x0, r, opts, &plan).unwrap();
         assert_eq!(
             got.diverged, want.diverged,
             "case {i}: divergence step and time"
         );
-        for (name, g, w) in [
-            ("MAE", &got.mae, &want.mae),
-            ("RMSE", &got.rmse, &want.rmse),
-            ("IAE", &got.iae, &want.iae),
-            ("ITAE", &got.itae, &want.itae),
-            ("max_abs", &got.max_abs, &want.max_abs),
-        ] {
+        for ((name, g), (_, w)) in got.by_name().into_iter().zip(want.by_name()) {
             assert_eq!(g.len(), w.len());
             for (a, b) in g.iter().zip(w) {
                 assert!(close(*a, *b), "case {i} {name}: lanes {a:e}, scalar {b:e}");
@@ -242,6 +250,48 @@ fn paper_loop_lanes_equal_scalar_for_every_law() {
                 &r,
             );
             assert!(res.iter().all(|c| c.diverged.is_none() && c.mae[0] > 0.0));
+        }
+    }
+}
+
+#[test]
+fn lanes_equal_the_direct_computation_of_every_index() {
+    // A command with a step, ramps and holds; percentages of values other
+    // than the scale; both error signals; one group of lanes per law.
+    let dt = 1e-3;
+    let r = direct::command(dt);
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let reference = [9000.0, 15000.0];
+    for kind in KINDS {
+        let cases: Vec<_> = (0..L).map(|i| paper(kind, i as f64 / 3.0)).collect();
+        assert_all_in_lanes(&cases);
+        for signal in [ErrorSignal::Command, ErrorSignal::Reference] {
+            let index = IndexOptions {
+                reference: Some(reference.to_vec()),
+                ..IndexOptions::new(&[10065.0, 12832.0], signal)
+            };
+            let got = run_cases(&cases, &[0.0, 0.0], &r, &opts, &index, 1).unwrap();
+            for (i, (cl, got)) in cases.iter().zip(&got).enumerate() {
+                let want = direct::of_run(
+                    cl,
+                    &[0.0, 0.0],
+                    &r,
+                    &opts,
+                    signal == ErrorSignal::Command,
+                    &index.scale,
+                    &reference,
+                    index.steady_window,
+                    index.tol,
+                );
+                for ((name, g), w) in got.by_name().iter().zip(&want) {
+                    for (a, b) in g.iter().zip(w) {
+                        assert!(
+                            direct::close(*a, *b, 1e-12),
+                            "{kind:?} {signal:?} case {i} {name}: lanes {a:e}, direct {b:e}"
+                        );
+                    }
+                }
+            }
         }
     }
 }
@@ -439,9 +489,10 @@ fn errors_on_both_paths(
     r: &[f64],
     opts: &RunOptions,
 ) -> (BomacError, BomacError) {
-    let scale = [1.0, 1.0];
-    let lanes = run_cases(cases, x0, r, opts, &scale, ErrorSignal::Command, 1).unwrap_err();
-    let alone = run_case(&cases[0], x0, r, opts, &scale, ErrorSignal::Command).unwrap_err();
+    let index = IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command);
+    let lanes = run_cases(cases, x0, r, opts, &index, 1).unwrap_err();
+    let plan = IndexPlan::new(&index, r, 2, opts.dt).unwrap();
+    let alone = run_case(&cases[0], x0, r, opts, &plan).unwrap_err();
     (lanes, alone)
 }
 
@@ -477,9 +528,9 @@ fn bad_x0_is_the_same_error_on_both_paths() {
 
 /// A CaseIndices as bits, for exact comparison (NaN included).
 fn bits(c: &CaseIndices) -> Vec<u64> {
-    [&c.mae, &c.rmse, &c.iae, &c.itae, &c.max_abs]
+    c.by_name()
         .iter()
-        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+        .flat_map(|(_, v)| v.iter().map(|x| x.to_bits()))
         .collect()
 }
 
@@ -495,6 +546,13 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
         })
         .collect();
     let opts = RunOptions::new(dt, Hold::Linear);
+    let plan = IndexPlan::new(
+        &IndexOptions::new(&[1.0, 2.0], ErrorSignal::Command),
+        &r,
+        2,
+        dt,
+    )
+    .unwrap();
     let all = Extras {
         limits: true,
         projection: true,
@@ -516,30 +574,13 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
                 other => panic!("expected one lane group, got {other:?}"),
             };
             let run = |isa| {
-                lanes::run_group_on(
-                    isa,
-                    &cases,
-                    key,
-                    &group,
-                    &[0.1, 0.0],
-                    &r,
-                    &opts,
-                    &[1.0, 2.0],
-                    ErrorSignal::Command,
-                )
-                .unwrap()
+                lanes::run_group_on(isa, &cases, key, &group, &[0.1, 0.0], &r, &opts, &plan)
+                    .unwrap()
             };
             // The baseline is unfused: the scalar path's bits, case by case.
             let base = run(lanes::Isa::Baseline);
             for (i, got) in base.iter().enumerate() {
-                let alone = run_case(
-                    &cases[i],
-                    &[0.1, 0.0],
-                    &r,
-                    &opts,
-                    &[1.0, 2.0],
-                    ErrorSignal::Command,
-                );
+                let alone = run_case(&cases[i], &[0.1, 0.0], &r, &opts, &plan);
                 assert_eq!(
                     bits(got),
                     bits(&alone.unwrap()),
@@ -570,17 +611,7 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
     for isa in lanes::Isa::ALL.into_iter().filter(|i| !i.available()) {
         let cases = paper_bomac_lane();
         let key = lanes::lane_key(&cases[0]).unwrap();
-        let err = lanes::run_group_on(
-            isa,
-            &cases,
-            key,
-            &[0],
-            &[0.0, 0.0],
-            &r,
-            &opts,
-            &[1.0, 1.0],
-            ErrorSignal::Command,
-        );
+        let err = lanes::run_group_on(isa, &cases, key, &[0], &[0.0, 0.0], &r, &opts, &plan);
         assert!(
             matches!(err, Err(BomacError::InvalidArgument { .. })),
             "{isa:?}: {err:?}"
@@ -609,4 +640,66 @@ fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
     assert!(e
         .to_string()
         .starts_with("BOMAC_SIMD: must be auto, baseline, avx2 or avx512"));
+}
+
+/// The parameter bounds after each step, per lane: on the adversarial loop
+/// (where the continuous projection alone leaves the θ_max ball and Λ̂
+/// changes sign), θ_max alone, θ_max with Λ̂ bounds, and Λ̂ bounds inside a
+/// wide ball, three lane keys. The lanes equal the scalar path (the baseline
+/// build bit for bit), and differ from the rule without the post-step bound.
+#[test]
+fn lanes_put_the_parameters_back_inside_their_bounds_after_each_step_as_the_scalar_path() {
+    let dt = 1e-3;
+    let r = adversarial::command(dt, 3.0);
+    let x0 = [0.0, 0.0];
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let lam = Some((0.25, 1.6));
+    let mut cases = Vec::new();
+    for (count, theta_max, bounds) in [(5, 0.9, None), (5, 0.9, lam), (3, 3.0, lam)] {
+        for i in 0..count {
+            cases.push(adversarial::closed_loop(
+                i as f64 / 4.0,
+                Some(theta_max),
+                bounds,
+            ));
+        }
+    }
+    assert_all_in_lanes(&cases);
+    let res = assert_lanes_equal_scalar(&cases, &opts, ErrorSignal::Command, &x0, &r);
+    assert!(res.iter().all(|c| c.diverged.is_none()));
+    // The bounds act: without the post-step bound the first case leaves the
+    // ball, and its indices differ.
+    let loose = adversarial::continuous_only(0.0, Some(0.9));
+    let mut st = bomac::closed_loop::Stepper::new(loose.clone(), &x0).unwrap();
+    let rec = bomac::simulate::simulate(&mut st, &x0, &r, None, &opts, 1)
+        .unwrap()
+        .recording;
+    let n = adversarial::max_norms(&rec);
+    assert!(n.iter().any(|n| *n > 1.001 * 0.9), "{n:?}");
+    let scale = [1.0, 11.0];
+    let index = IndexOptions::new(&scale, ErrorSignal::Command);
+    let plan = IndexPlan::new(&index, &r, loose.layout.q, opts.dt).unwrap();
+    let loose = run_case(&loose, &x0, &r, &opts, &plan).unwrap();
+    assert!((loose.mae[0] - res[0].mae[0]).abs() > 1e-6 * res[0].mae[0]);
+    // The baseline build: each lane the scalar path's bits.
+    for w in lanes::plan(&cases) {
+        let Work::Lanes(key, group) = w else {
+            panic!("{w:?} runs alone")
+        };
+        let got = lanes::run_group_on(
+            lanes::Isa::Baseline,
+            &cases,
+            key,
+            &group,
+            &x0,
+            &r,
+            &opts,
+            &plan,
+        )
+        .unwrap();
+        for (g, &i) in got.iter().zip(&group) {
+            let alone = run_case(&cases[i], &x0, &r, &opts, &plan).unwrap();
+            assert_eq!(bits(g), bits(&alone), "baseline lane of case {i}, {key:?}");
+        }
+    }
 }

@@ -90,7 +90,8 @@ impl LawCore {
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (kind, *, am, bm, a_c, b_c, eps_c, k_x, k_r, p, u, gamma_x, gamma_r,
-                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0, theta_max=None))]
+                        gamma_omega, gamma_lambda, gamma, kappa, lambda_hat0, theta_max=None,
+                        lambda_bounds=None))]
     fn adaptive(
         kind: &str,
         am: PyReadonlyArray2<'_, f64>,
@@ -110,7 +111,22 @@ impl LawCore {
         kappa: f64,
         lambda_hat0: PyReadonlyArray2<'_, f64>,
         theta_max: Option<f64>,
+        lambda_bounds: Option<Vec<f64>>,
     ) -> PyResult<Self> {
+        let lambda_bounds = match lambda_bounds.as_deref() {
+            None => None,
+            Some(&[lo, hi]) => Some((lo, hi)),
+            Some(other) => {
+                return Err(crate::BomacError::invalid(
+                    "lambda_bounds",
+                    format!(
+                        "must be a pair (lam_min, lam_max), got {} values",
+                        other.len()
+                    ),
+                )
+                .into())
+            }
+        };
         let params = AdaptiveParams {
             kind: parse_kind(kind)?,
             am: mat(&am),
@@ -129,6 +145,7 @@ impl LawCore {
             kappa,
             lambda_hat0: mat(&lambda_hat0),
             theta_max,
+            lambda_bounds,
         };
         let law = AdaptiveLaw::new(&params)?;
         let reference = ReferenceModel::new(&params.am, &mat(&bm))?;
@@ -356,6 +373,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(engine::engine_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_a8_schedule, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
@@ -363,6 +381,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         crate::simulate::DEFAULT_DIVERGENCE_BOUND,
     )?;
     m.add("MAX_THREADS", crate::sweep::MAX_THREADS)?;
+    m.add(
+        "INDEX_NAMES",
+        pyo3::types::PyTuple::new(py, crate::sweep::INDEX_NAMES)?,
+    )?;
     m.add(
         "RECORDED_FIELDS",
         pyo3::types::PyTuple::new(py, RECORDED_FIELDS)?,

@@ -5,22 +5,29 @@ use super::errors::InvalidInputError;
 use super::run::{CancelToken, RunScope};
 use super::{detached, run_options, LawCore, PlantCore};
 use crate::simulate::Hold;
-use crate::sweep::{run_cases, ErrorSignal};
+use crate::sweep::{run_cases, ErrorSignal, IndexOptions, DEFAULT_HOLD_TOL, DEFAULT_STEADY_WINDOW};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::time::Duration;
 
-/// Runs the cases; returns a dict of (cases, outputs) arrays MAE, RMSE, IAE, ITAE,
-/// max_abs_error, and `diverged` (bool), `diverged_t` (NaN where not). An
-/// exception of a case's Python functions stops every case and is raised,
-/// noted with its time and case number (`case_offset` + its index here); a
-/// signal's exception is raised, and `Cancelled` when one of `cancel` was.
+/// Runs the cases; returns a dict of (cases, outputs) arrays, one per name
+/// of `INDEX_NAMES`, and `diverged` (bool), `diverged_t` (NaN where not).
+/// Percentages are of `reference` (in the units of `scale`; None: of the
+/// scale), steady-state errors over the last `steady_window` s of each hold
+/// of r found to `tol`. An exception of a case's Python functions stops every
+/// case and is raised, noted with its time and case number (`case_offset` +
+/// its index here); a signal's exception is raised, and `Cancelled` when one
+/// of `cancel` was.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (cases, r, x0, dt, hold, scale, error, workers, divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
-                    case_offset=0, cancel=None))]
+#[pyo3(signature = (
+    cases, r, x0, dt, hold, scale, error, workers,
+    divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
+    reference=None, steady_window=DEFAULT_STEADY_WINDOW, tol=DEFAULT_HOLD_TOL,
+    case_offset=0, cancel=None,
+))]
 pub fn sweep<'py>(
     py: Python<'py>,
     cases: Vec<(PyRef<'py, PlantCore>, PyRef<'py, LawCore>)>,
@@ -32,6 +39,9 @@ pub fn sweep<'py>(
     error: &str,
     workers: usize,
     divergence_bound: f64,
+    reference: Option<PyReadonlyArray1<'py, f64>>,
+    steady_window: f64,
+    tol: f64,
     case_offset: usize,
     cancel: Option<Vec<PyRef<'py, CancelToken>>>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -65,7 +75,13 @@ pub fn sweep<'py>(
     }
     let r_flat: Vec<f64> = r.as_array().iter().copied().collect();
     let x0 = super::convert::vec1(&x0);
-    let scale = super::convert::vec1(&scale);
+    let index = IndexOptions {
+        scale: super::convert::vec1(&scale),
+        reference: reference.as_ref().map(super::convert::vec1),
+        signal,
+        steady_window,
+        tol,
+    };
     let opts = run_options(
         dt,
         Hold::parse(hold)?,
@@ -83,7 +99,7 @@ pub fn sweep<'py>(
         })
         .unwrap_or(0);
     let results = run_watching_signals(py, &scope, move || {
-        run_cases(&loops, &x0, &r_flat, &opts, &scale, signal, workers)
+        run_cases(&loops, &x0, &r_flat, &opts, &index, workers)
     })?;
     let stopped = match &results {
         Err(crate::BomacError::Interrupted { step, t }) => Some((*step, *t)),
@@ -95,17 +111,12 @@ pub fn sweep<'py>(
     let results = results?;
     let count = results.len();
     let out = PyDict::new(py);
-    let grid = |f: &dyn Fn(&crate::sweep::CaseIndices) -> &Vec<f64>| -> Vec<f64> {
-        results.iter().flat_map(|c| f(c).iter().copied()).collect()
-    };
-    for (name, data) in [
-        ("MAE", grid(&|c| &c.mae)),
-        ("RMSE", grid(&|c| &c.rmse)),
-        ("IAE", grid(&|c| &c.iae)),
-        ("ITAE", grid(&|c| &c.itae)),
-        ("max_abs_error", grid(&|c| &c.max_abs)),
-    ] {
-        out.set_item(name, PyArray1::from_vec(py, data).reshape([count, n])?)?;
+    for (j, name) in crate::sweep::INDEX_NAMES.iter().enumerate() {
+        let data: Vec<f64> = results
+            .iter()
+            .flat_map(|c| c.by_name()[j].1.iter().copied())
+            .collect();
+        out.set_item(*name, PyArray1::from_vec(py, data).reshape([count, n])?)?;
     }
     let diverged: Vec<bool> = results.iter().map(|c| c.diverged.is_some()).collect();
     let t: Vec<f64> = results
