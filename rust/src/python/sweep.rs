@@ -2,8 +2,9 @@
 //! the GIL released, each reduced to tracking indices.
 
 use super::errors::InvalidInputError;
-use super::{detached, LawCore, PlantCore};
-use crate::simulate::{Hold, RunOptions};
+use super::run::{CancelToken, RunScope};
+use super::{detached, run_options, LawCore, PlantCore};
+use crate::simulate::Hold;
 use crate::sweep::{run_cases, ErrorSignal, IndexOptions, DEFAULT_HOLD_TOL, DEFAULT_STEADY_WINDOW};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -15,13 +16,17 @@ use std::time::Duration;
 /// of `INDEX_NAMES`, and `diverged` (bool), `diverged_t` (NaN where not).
 /// Percentages are of `reference` (in the units of `scale`; None: of the
 /// scale), steady-state errors over the last `steady_window` s of each hold
-/// of r found to `tol`.
+/// of r found to `tol`. An exception of a case's Python functions stops every
+/// case and is raised, noted with its time and case number (`case_offset` +
+/// its index here); a signal's exception is raised, and `Cancelled` when one
+/// of `cancel` was.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (
     cases, r, x0, dt, hold, scale, error, workers,
     divergence_bound=crate::simulate::DEFAULT_DIVERGENCE_BOUND,
     reference=None, steady_window=DEFAULT_STEADY_WINDOW, tol=DEFAULT_HOLD_TOL,
+    case_offset=0, cancel=None,
 ))]
 pub fn sweep<'py>(
     py: Python<'py>,
@@ -37,15 +42,20 @@ pub fn sweep<'py>(
     reference: Option<PyReadonlyArray1<'py, f64>>,
     steady_window: f64,
     tol: f64,
+    case_offset: usize,
+    cancel: Option<Vec<PyRef<'py, CancelToken>>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let signal = ErrorSignal::parse(error)?;
+    // Signals are polled by this thread while the workers run (below).
+    let scope = RunScope::new(cases.len(), cancel.as_deref().unwrap_or(&[]), false);
     let mut loops = Vec::with_capacity(cases.len());
     for (i, (p, l)) in cases.iter().enumerate() {
         loops.push(
-            l.closed_loop(p)
+            l.closed_loop(p, scope.slot(i))
                 .map_err(|e| InvalidInputError::new_err(format!("cases[{i}]: {e}")))?,
         );
     }
+    let calls_python = cases.iter().any(|(p, _)| p.calls_python());
     if let Some(first) = loops.first() {
         let q = first.layout.q;
         if r.as_array().ncols() != q {
@@ -64,10 +74,14 @@ pub fn sweep<'py>(
         steady_window,
         tol,
     };
-    let mut opts = RunOptions::new(dt, Hold::parse(hold)?);
-    opts.divergence_bound = divergence_bound;
-    opts.interrupt = Some(super::errors::flag_interrupt);
-    super::errors::clear_interrupted(py);
+    let opts = run_options(
+        dt,
+        Hold::parse(hold)?,
+        divergence_bound,
+        &scope,
+        calls_python,
+    );
+    scope.check_start(py)?;
     // Indices are per tracked output.
     let n = loops
         .first()
@@ -76,9 +90,17 @@ pub fn sweep<'py>(
             c.plant.dynamics.q()
         })
         .unwrap_or(0);
-    let results = run_watching_signals(py, move || {
+    let results = run_watching_signals(py, &scope, move || {
         run_cases(&loops, &x0, &r_flat, &opts, &index, workers)
     })?;
+    let stopped = match &results {
+        Err(crate::BomacError::Interrupted { step, t }) => Some((*step, *t)),
+        _ => None,
+    };
+    if let Some(err) = scope.take_error(py, Some(case_offset), stopped) {
+        return Err(err);
+    }
+    let results = results?;
     let count = results.len();
     let out = PyDict::new(py);
     for (j, name) in crate::sweep::INDEX_NAMES.iter().enumerate() {
@@ -99,12 +121,14 @@ pub fn sweep<'py>(
 }
 
 /// Runs `work` on a scoped thread while this (the calling) thread polls
-/// Python's signals every 20 ms: on Ctrl-C the workers are told to stop (they
-/// poll a shared flag) and the signal's exception is raised once they have.
+/// Python's signals every 20 ms: on Ctrl-C the run's scope keeps the
+/// signal's exception and stops the workers (they poll it), and this returns
+/// once they have.
 fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
     py: Python<'_>,
+    scope: &RunScope,
     work: F,
-) -> PyResult<T> {
+) -> PyResult<crate::Result<T>> {
     std::thread::scope(|s| {
         let (tx, rx) = channel();
         s.spawn(move || {
@@ -119,12 +143,10 @@ fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
             });
             rx = back;
             match got {
-                Ok(result) => return result.map_err(PyErr::from),
+                Ok(result) => return Ok(result),
                 Err(RecvTimeoutError::Timeout) => {
                     if let Err(signal) = py.check_signals() {
-                        super::errors::set_interrupted();
-                        let _ = detached(py, move || rx.recv());
-                        return Err(signal);
+                        scope.note_signal(signal);
                     }
                 }
                 Err(RecvTimeoutError::Disconnected) => {
