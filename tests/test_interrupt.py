@@ -92,13 +92,19 @@ SCRIPT = textwrap.dedent("""
             "function plant sweep": function_sweep,
             "function plant sweep, thread-pool executor": function_sweep_on_threads,
             "function plant simulate in a thread": function_simulate_in_a_thread}[WHAT]
-    threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+    # Timed from the signal itself: on a loaded machine the timer thread can
+    # start late, which says nothing about how fast the run stops.
+    sent = []
+    def send():
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+    threading.Timer(0.5, send).start()
     t0 = time.perf_counter()
     try:
         work()
         print("finished", time.perf_counter() - t0)
     except KeyboardInterrupt:
-        print("interrupted", time.perf_counter() - t0 - 0.5)
+        print("interrupted", time.perf_counter() - sent[0])
 """)
 
 
