@@ -130,3 +130,26 @@ def test_the_papers_case_violates_nothing():
     case = bomac.presets.turbofan("slc")
     check = bomac.check_design(case.plant, case.controller)
     assert not check.of("violated")
+
+
+def test_what_is_not_a_plant_and_controller_pair_is_refused_by_name():
+    # Found by an adversarial pass: check_design(plant, None) said every premise held.
+    plant, ctrl = process(0.04)
+    with pytest.raises(bomac.InvalidInputError, match="^controller: must be a bomac controller"):
+        bomac.check_design(plant, None)
+    with pytest.raises(bomac.InvalidInputError, match="^plant: must be a bomac plant"):
+        bomac.check_design("hello", ctrl)
+    small = bomac.Plant(A=[[-1.0]], B=[[1.0]], M=-1.0, eps=1.0)
+    with pytest.raises(bomac.InvalidInputError, match="^plant: has n=1, m=1 but the controller"):
+        bomac.check_design(small, ctrl)
+
+
+def test_a_degenerate_design_is_checked_without_raising():
+    # A zero reference-model input (so no adaptation coupling to scale a rate
+    # by) made the rate suggestion divide by zero inside simulate's check.
+    Am = -3.0 * np.eye(3)
+    ctrl = bomac.Mrac(A=A, B=B, M=-20.0, eps=0.04, Am=Am, Bm=np.zeros((3, 2)), Q=10.0,
+                      Gamma_x=1.0, Gamma_r=1.0, Gamma_Omega=1.0)  # fmt: skip
+    plant = bomac.Plant(A=A, B=np.zeros((3, 2)), M=-20.0, eps=0.04)
+    premises.warn_if_violated(plant, ctrl)  # nothing raised
+    assert isinstance(bomac.check_design(plant, ctrl), bomac.DesignCheck)

@@ -206,3 +206,10 @@ def test_a_failed_save_names_the_target_not_its_temporary_file(tmp_path):
         res.save(target)
     assert info.value.filename == str(target) and f"cannot save {target}" in str(info.value)
     assert ".tmp" not in str(info.value)
+
+
+def test_a_device_or_directory_is_not_read_as_a_result(tmp_path):
+    # Found by an adversarial pass: load_result("/dev/zero") read until memory ran out.
+    for path in ("/dev/zero", tmp_path):
+        with pytest.raises(bomac.InvalidInputError, match="is not a regular file"):
+            bomac.load_result(path)

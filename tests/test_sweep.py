@@ -303,3 +303,19 @@ def test_heatmap_labels_each_index_in_its_unit():
     for index, unit in [("MAE", "(bar)"), ("ITAE", "(bar·s²)"), ("overshoot_pct", "(%)")]:
         fig = bomac.plot.sweep_heatmap(res, *names, index=index)
         assert fig.axes[1].get_ylabel() == f"{index} of p {unit}", index
+
+
+def test_a_scale_that_is_not_positive_is_refused():
+    # Found by an adversarial pass: scale=[0.0] gave MAE, RMSE, IAE, ITAE of 0.
+    case = bomac.presets.turbofan("slc", t_end=0.05)
+    for bad in ([0.0, 1.0], [-1.0, 1.0]):
+        with pytest.raises(bomac.InvalidInputError, match="^scale: must be > 0"):
+            bomac.sweep(
+                case.plant,
+                case.controller,
+                case.r,
+                case.dt,
+                scale=bad,
+                progress=False,
+                grid={"controller.gamma": [0.0]},
+            )

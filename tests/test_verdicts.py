@@ -237,3 +237,29 @@ def test_a_growth_ending_exactly_on_the_floor_is_not_counted():
     dev = 0.0005 * np.exp(0.5 * (t - 8.0))  # ends at 0.05 %, the floor
     assert verdicts.stability(t, dev, np.zeros(t.size)).verdict == "stable"
     assert verdicts.stability(t, dev, np.zeros(t.size), floor_pct=0.049).verdict == "unstable"
+
+
+# ---------------------------------------------------------------- inputs that would lie
+@pytest.mark.parametrize(
+    "y, match",
+    [
+        (np.exp(-np.linspace(0, 1, 11)) + 1j, "complex"),
+        (np.ma.masked_array(np.zeros(11), mask=[True] + [False] * 10), "masked"),
+        ("abc", "real numbers"),
+    ],
+)
+def test_complex_masked_or_text_samples_are_refused_by_name(y, match):
+    # Found by an adversarial pass: complex y was read as its real part.
+    t = np.linspace(0.0, 1.0, 11)
+    with pytest.raises(bomac.InvalidInputError, match=f"^y: .*{match}"):
+        verdicts.stability(t, y, np.zeros(11))
+
+
+def test_a_loop_of_other_sizes_than_the_result_is_refused():
+    plant, ctrl = slow_growth_loop()
+    res = bomac.simulate(plant, ctrl, np.zeros((101, 1)), dt=1e-3, x0=[0.005, 0.0])
+    other = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-1.0, eps=1.0)
+    with pytest.raises(bomac.InvalidInputError, match="^plant: has n=2, m=2"):
+        verdicts.stability(res, plant=other, controller=ctrl)
+    with pytest.raises(bomac.InvalidInputError, match="^plant: must be a bomac plant"):
+        verdicts.stability(res, plant="x")

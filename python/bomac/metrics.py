@@ -81,8 +81,21 @@ PAPER_RATE_HZ = 100.0
 # --------------------------------------------------------------------------
 # input checking
 # --------------------------------------------------------------------------
+def _real_array(name, a):
+    """``a`` as a float array, refusing what would lose information quietly:
+    complex values (the imaginary part), a masked array (the mask), text."""
+    if isinstance(a, np.ma.MaskedArray):
+        raise invalid(name, "must be a plain array of real numbers, not a masked array")
+    if np.iscomplexobj(a):
+        raise invalid(name, "must hold real numbers, got complex values")
+    try:
+        return np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        raise invalid(name, f"must hold real numbers, got {type(a).__name__}") from None
+
+
 def _check_t(t):
-    t = np.asarray(t, dtype=float)
+    t = _real_array("t", t)
     if t.ndim != 1:
         raise invalid("t", f"must be 1-D with shape (N+1,), got shape {t.shape}")
     if t.shape[0] < 2:
@@ -95,7 +108,7 @@ def _check_t(t):
 
 
 def _check_signal(name, a, n_samples):
-    a = np.asarray(a, dtype=float)
+    a = _real_array(name, a)
     if a.ndim == 1:
         a = a[:, None]
     if a.ndim != 2:

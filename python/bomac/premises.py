@@ -17,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from .controllers import Controller
+from .errors import invalid
 from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
+from .plant import ActuatedPlant
 
 #: Severities, worst first. "violated": a premise of the law fails outright
 #: (simulate warns); "warning": a premise is weak or a setting is out of
@@ -92,6 +95,33 @@ class DesignCheck:
         return "\n".join(str(f) for f in self.findings)
 
 
+def check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
+    """A bomac plant and controller of the same sizes: their (n, m, q).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``plant`` or ``controller``: not a bomac plant or controller,
+        or sizes that differ.
+    """
+    if not isinstance(plant, ActuatedPlant):
+        raise invalid(
+            "plant",
+            f"must be a bomac plant (Plant, FunctionPlant or an engine), "
+            f"got {type(plant).__name__}",
+        )
+    if not isinstance(controller, Controller):
+        raise invalid(
+            "controller",
+            f"must be a bomac controller (Bomac, Ocm, Mrac, Fixed, "
+            f"StateSpaceController), got {type(controller).__name__}",
+        )
+    n, m, q = controller.sizes
+    if (plant.n, plant.m) != (n, m):
+        raise invalid("plant", f"has n={plant.n}, m={plant.m} but the controller has n={n}, m={m}")
+    return n, m, q
+
+
 def check_design(plant: Any, controller: Any) -> DesignCheck:
     """Check the premises of a controller's law on a plant.
 
@@ -120,6 +150,7 @@ def check_design(plant: Any, controller: Any) -> DesignCheck:
     >>> [(f.severity, f.premise) for f in check.findings]
     [('violated', 'actuator_slower'), ('warning', 'lambda_sign'), ('note', 'full_row_rank')]
     """
+    check_pair(plant, controller)
     found: list[Finding] = []
     design = getattr(controller, "design", None)
     kind = getattr(controller, "kind", "")
@@ -151,7 +182,7 @@ def warn_if_violated(plant: Any, controller: Any, stacklevel: int = 3) -> None:
     if hit is not None and hit[0]() is plant and hit[1]() is controller:
         violated = hit[2]
     else:
-        violated = check_design(plant, controller).of("violated")
+        violated = _violated(plant, controller)
         if len(_RECENT) >= 64:
             _RECENT.clear()
         try:
@@ -160,6 +191,15 @@ def warn_if_violated(plant: Any, controller: Any, stacklevel: int = 3) -> None:
             pass
     for f in violated:
         warnings.warn(str(f), DesignWarning, stacklevel=stacklevel)
+
+
+def _violated(plant: Any, controller: Any) -> tuple[Finding, ...]:
+    """The violated premises, or none where they cannot be evaluated (a
+    degenerate design the run itself will judge: the check only warns)."""
+    try:
+        return check_design(plant, controller).of("violated")
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return ()
 
 
 def _eig(a: np.ndarray) -> np.ndarray:
@@ -281,7 +321,10 @@ def _gamma_scale(controller: Any, d: Any, kind: str) -> list[Finding]:
         if gam is None:
             continue
         coupling = _lam_max(b_c.T @ np.asarray(weight) @ b_c)
-        ratio = eps * math.sqrt(_lam_max(gam) * coupling) / ref
+        rate = _lam_max(gam) * coupling
+        if not (coupling > 0 and ref > 0 and math.isfinite(rate)):
+            continue  # no coupling (or no rate to compare with): nothing to scale
+        ratio = eps * math.sqrt(rate) / ref
         if lo <= ratio <= hi:
             continue
         suggest = (RATE_RATIO_TARGET * ref / eps) ** 2 / coupling

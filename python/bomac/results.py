@@ -335,8 +335,17 @@ def _check_declared_size(path: Any) -> None:
     """Refuses a file whose arrays declare more bytes than the file can hold
     (``save`` writes them uncompressed): a damaged or hostile archive would
     otherwise be expanded in memory before any check."""
+    import stat
     import zipfile
 
+    # A device or a pipe (/dev/zero) has no end to read up to: only a regular
+    # file can be a saved result.
+    try:
+        regular = stat.S_ISREG(os.stat(path).st_mode)
+    except OSError:
+        regular = True  # the read below names what is wrong
+    if not regular:
+        raise invalid("path", f"{path} is not a regular file, so not a bomac result")
     try:
         size = os.path.getsize(path)
         with zipfile.ZipFile(path) as zf:

@@ -15,7 +15,7 @@ from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .loop import rk4_step_bound
 from .plant import ActuatedPlant
-from .premises import warn_if_violated
+from .premises import check_pair, warn_if_violated
 from .results import SimulationResult
 from .validation import as_array, as_int, as_positive, as_vector
 
@@ -136,23 +136,9 @@ def _dt_hint(plant: Any, controller: Any, dt: float, step: int, r: np.ndarray) -
     )
 
 
-def _check_pair(plant: Any, controller: Any) -> tuple[int, int, int]:
-    if not isinstance(plant, ActuatedPlant):
-        raise invalid(
-            "plant",
-            f"must be a bomac plant (Plant, FunctionPlant or an engine), "
-            f"got {type(plant).__name__}",
-        )
-    if not isinstance(controller, Controller):
-        raise invalid(
-            "controller",
-            f"must be a bomac controller (Bomac, Ocm, Mrac, Fixed, "
-            f"StateSpaceController), got {type(controller).__name__}",
-        )
-    n, m, q = controller.sizes
-    if (plant.n, plant.m) != (n, m):
-        raise invalid("plant", f"has n={plant.n}, m={plant.m} but the controller has n={n}, m={m}")
-    return n, m, q
+#: The checked (plant, controller) pair and its sizes (n, m, q); its owner is
+#: bomac.premises, which checks the pair before its premises.
+_check_pair = check_pair
 
 
 def simulate(

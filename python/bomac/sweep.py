@@ -748,6 +748,11 @@ def sweep(
     r_arr = as_command(r, q)
     x0_arr = np.zeros(n) if x0 is None else as_vector("x0", x0, n)
     scale_arr = plant.outputs.scale_array if scale is None else as_vector("scale", scale, ny)
+    if not np.all(scale_arr > 0):
+        raise invalid(
+            "scale",
+            f"must be > 0 (one normalised unit in each output's unit), got {scale_arr.tolist()}",
+        )
     names = _output_names(plant, output_names)
     # A scale other than the plant's own puts the indices in units we do not know.
     own_scale = np.array_equal(scale_arr, plant.outputs.scale_array)

@@ -28,6 +28,7 @@ import numpy as np
 from .errors import invalid
 from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
 from .metrics import _check_positive, _check_run, _check_signal, _check_tol, _holds, _output_names
+from .plant import ActuatedPlant
 
 #: Envelope on the magnitude of y − y_m in % of each output's reference value.
 ENVELOPE_PCT = 20.0
@@ -217,9 +218,26 @@ def _of_result(res, plant, controller, th, output_names, tol):
     per_unit = 100.0 * np.asarray(out.scale, dtype=float) / np.asarray(out.reference, dtype=float)
     err = (y - (ym if has_ym else r)) * per_unit
     abscissa = math.nan
+    if plant is not None or controller is not None:
+        _check_loop_of(res, plant, controller)
     if plant is not None and controller is not None and is_lti(plant, controller):
         abscissa = float(np.max(np.linalg.eigvals(closed_loop_matrix(plant, controller)).real))
     return _verdict(t, err, r, has_ym, names, abscissa, th, tol)
+
+
+def _check_loop_of(res, plant, controller):
+    """``plant`` and ``controller``, when given, are bomac ones of the result's sizes."""
+    if plant is not None and not isinstance(plant, ActuatedPlant):
+        raise invalid("plant", f"must be a bomac plant, got {type(plant).__name__}")
+    if controller is not None and not hasattr(controller, "sizes"):
+        raise invalid("controller", f"must be a bomac controller, got {type(controller).__name__}")
+    n, m = np.shape(res.x)[-1], np.shape(res.u)[-1]
+    for name, obj in (("plant", plant), ("controller", controller)):
+        sizes = (
+            None if obj is None else tuple(obj.sizes if name == "controller" else (obj.n, obj.m))
+        )
+        if sizes is not None and tuple(sizes[:2]) != (n, m):
+            raise invalid(name, f"has n={sizes[0]}, m={sizes[1]} but the result has n={n}, m={m}")
 
 
 def _verdict(t, err, r, model_error, names, abscissa, th, tol):
