@@ -115,3 +115,14 @@ def test_a_grid_axis_or_product_too_large_is_refused_before_allocating(capsys):
     big = ["--grid", "controller.gamma=0:1:10000", "--grid", "controller.kappa=0:1:10000"]
     assert main(["sweep", *big, "--no-progress"]) == 2
     assert "makes 100000000 cases, more than 10000000" in capsys.readouterr().err
+
+
+def test_a_run_of_too_many_steps_or_an_infinite_grid_is_named(capsys):
+    # From an adversarial pass: "Maximum allowed size exceeded", and a NumPy
+    # RuntimeWarning then "must be finite, got nan" for a grid written with inf.
+    assert main(["run", "--t-end", "1e300"]) == 2
+    assert "t_end: is 1e+303 steps of dt = 0.001 s, more than 1e+09" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["sweep", "--grid", "controller.gamma=0.001:inf:3"])
+    err = capsys.readouterr().err
+    assert "START, STOP must be finite" in err and "RuntimeWarning" not in err

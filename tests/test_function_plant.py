@@ -641,3 +641,9 @@ def test_a_decaying_state_freezes_near_1e_305_under_flush_to_zero_as_the_readme_
     last = np.abs(res.x[-3:, 0])
     # In IEEE arithmetic it would be 1e-290·e^-60 ≈ 1e-316 by now, and falling.
     assert np.all(last == last[0]) and 1e-306 < last[0] < 1e-304
+
+
+def test_a_size_beyond_any_plant_is_named():
+    # From an adversarial pass: n = 10**20 failed inside NumPy.
+    with pytest.raises(bomac.InvalidInputError, match=r"^n: must be an integer in \[1, 10000\]"):
+        bomac.FunctionPlant(lambda t, x, u: -x, n=10**20, m=1, M=-20.0, eps=0.1)

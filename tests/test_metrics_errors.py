@@ -95,3 +95,10 @@ def test_each_refusal_names_its_argument_and_says_why(call, name, text):
         call()
     assert info.value.name == name
     assert str(info.value).startswith(f"{name}: {text}")
+
+
+def test_a_window_given_as_text_is_refused_as_in_sweeps():
+    # From an adversarial pass: result_indices(steady_window="1") was accepted.
+    t = np.linspace(0.0, 2.0, 21)
+    with pytest.raises(bomac.InvalidInputError, match="^steady_window: must be a real number"):
+        metrics.tracking_indices(t, np.zeros(21), np.zeros(21), [1.0], steady_window="1")

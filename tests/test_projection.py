@@ -198,3 +198,10 @@ r = [[1.0, -1.0], [1.0, -1.0]]
         bomac.loads_case(text.replace("[0.25, 1.6]", "[1.6, 0.25]"))
     line = text.splitlines().index("lambda_bounds = [0.25, 1.6]") + 1
     assert str(err.value).startswith(f"<string>:{line}: controller.lambda_bounds: must be")
+
+
+def test_lambda_bounds_of_bools_are_not_numbers():
+    # From an adversarial pass: (True, 2) was read as (1, 2).
+    params = bomac.presets.turbofan("slc").controller.params()
+    with pytest.raises(bomac.InvalidInputError, match="^lambda_bounds: must be a pair"):
+        bomac.Bomac(**{**params, "lambda_bounds": (True, 2)})

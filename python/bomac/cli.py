@@ -255,6 +255,8 @@ def _parse_range(text: str) -> tuple[str, np.ndarray]:
         raise argparse.ArgumentTypeError(
             f"START, STOP must be numbers and NUM an integer: {text!r}"
         ) from None
+    if not (np.isfinite(start) and np.isfinite(stop)):
+        raise argparse.ArgumentTypeError(f"START, STOP must be finite: {text!r}")
     if num < 1 or num > MAX_GRID_POINTS:
         raise argparse.ArgumentTypeError(f"NUM must be in 1..{MAX_GRID_POINTS}: {text!r}")
     return name.strip(), np.linspace(start, stop, num)

@@ -15,6 +15,10 @@ from .validation import as_array, as_positive
 __all__ = ["profile", "step", "ramp", "grid"]
 
 
+#: The most steps a command grid may have (10⁹ samples are 8 GB per channel).
+MAX_STEPS = 1e9
+
+
 def grid(dt: Any, t_end: Any) -> np.ndarray:
     """0, dt, …, t_end; ``t_end`` must be a whole number of steps.
 
@@ -25,6 +29,12 @@ def grid(dt: Any, t_end: Any) -> np.ndarray:
     """
     dt = as_positive("dt", dt)
     t_end = as_positive("t_end", t_end)
+    if t_end / dt > MAX_STEPS:
+        raise invalid(
+            "t_end",
+            f"is {t_end / dt:.3g} steps of dt = {dt:g} s, more than {MAX_STEPS:.0e}: "
+            "shorten the run or lengthen dt",
+        )
     steps = int(round(t_end / dt))
     if steps < 1 or abs(steps * dt - t_end) > 1e-9 * max(1.0, t_end):
         raise invalid("t_end", f"must be a whole number of steps dt = {dt}, got {t_end}")

@@ -508,9 +508,13 @@ def _pair(name: str, value: Any) -> tuple[float, ...] | None:
     if value is None:
         return None
     try:
-        arr = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
+        arr = None if raw.dtype.kind not in "iuf" else raw.astype(float)  # no bools, no text
     except (TypeError, ValueError):
         arr = None
+    items = value if isinstance(value, (list, tuple)) else ()
+    if arr is not None and any(isinstance(v, (bool, np.bool_)) for v in items):
+        arr = None  # (True, 2) is not a pair of numbers
     if arr is None or arr.ndim != 1:
         raise invalid(name, f"must be a pair (lam_min, lam_max) of numbers, got {value!r}")
     return tuple(float(v) for v in arr)

@@ -411,6 +411,9 @@ def _output_names(output_names, q):
 
 
 def _check_positive(name, value):
+    # A string or a bool is not a number here, as everywhere else in bomac.
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise invalid(name, f"must be a real number, got {value!r}")
     try:
         value = float(value)
     except (TypeError, ValueError):

@@ -17,8 +17,14 @@ from .validation import as_int, as_positive, as_vector
 __all__ = ["FunctionPlant", "Linearization", "linearize"]
 
 
+#: The most states, inputs or outputs a FunctionPlant may have: far above
+#: any plant a Python callback can drive, and small enough that a mistyped
+#: size is named here rather than failing inside NumPy.
+MAX_SIZE = 10_000
+
+
 def _as_size(name: str, value: Any) -> int:
-    return as_int(name, value, minimum=1)
+    return as_int(name, value, minimum=1, maximum=MAX_SIZE)
 
 
 def returned(which: str, value: Any, size: int) -> np.ndarray:
