@@ -140,7 +140,7 @@ def _diverged_at(result: Any) -> float | None:
 
 def _unstable_at(result: Any) -> float | None:
     """When a run went unstable (``meta["unstable_at"]``, set by the report
-    from :func:`bomac.metrics.stability`), or diverged; None if it is stable."""
+    from :func:`bomac.verdicts.stability`), or diverged; None if it is stable."""
     meta = getattr(result, "meta", None) or {}
     t = meta.get("unstable_at")
     return _diverged_at(result) if t is None else float(t)
