@@ -668,7 +668,7 @@ def sweep(
         The value each output's percentages are of, in the units of
         ``scale``, finite and > 0 (``tracking_indices``' ``reference_values``).
         Default: the plant's ``outputs.reference`` when ``scale`` is the
-        plant's own, else ``scale`` (a percentage is then 100·|y − r|).
+        plant's own, else ``scale`` (a percentage is then 100·abs(y − r)).
     error : {"command", "reference"}
         The error signal every index is of: y − r (the tracked outputs
         against the command; then each case's indices are
