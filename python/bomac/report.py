@@ -23,6 +23,7 @@ import csv
 import json
 import math
 import time
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,7 @@ from .metrics import (
     tracking_indices,
 )
 from .paper import TABLE_RATE_HZ, TABLE_RECORD_S
+from .premises import DesignWarning
 from .report_text import CLAIM_GROUPS, CLAIM_LABELS, Run, Study, claim_checks, write_report
 from .simulate import RunCount, counting_runs
 from .verdicts import stability
@@ -316,7 +318,11 @@ def _run_one(
     )
     run = Run(condition, scenario, controller, plant=plant)
     try:
-        result = case.simulate()
+        # The report states each run's verdict (its eigenvalues included), so
+        # simulate's premise warning would only repeat it between progress lines.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DesignWarning)
+            result = case.simulate()
     except SimulationDiverged as err:
         result = err.result
         run.diverged_at = run.unstable_at = float(err.t)
