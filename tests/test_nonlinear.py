@@ -69,7 +69,7 @@ def test_a_wrong_return_is_a_clear_error():
     "kw, match",
     [
         (dict(f=None), r"^f: must be callable"),
-        (dict(n=0), r"^n: must be an integer >= 1"),
+        (dict(n=0), r"^n: must be an integer in \[1, 10000\]"),
         (dict(h=lambda x, u: x), r"^q: is required with h"),
         (dict(q=3), r"^q: must equal n"),
         (dict(eps=-1.0), r"^eps: "),
