@@ -6,7 +6,7 @@ plant (:class:`bomac.signals.Signals`); a case only reads them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -85,9 +85,7 @@ class Case:
         are unhashable."""
         if not isinstance(other, Case):
             return NotImplemented
-        return type(self) is type(other) and all(
-            values_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)
-        )
+        return values_equal(self, other)  # field by field, same class only
 
     __hash__ = None  # type: ignore[assignment]
 

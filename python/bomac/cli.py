@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -159,12 +160,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _verdict_line(v: Any) -> str:
     """The stability verdict of a run, one line (docs/theory.md, Stability verdict)."""
-    rate = "" if v.growth_rate != v.growth_rate else f", last-hold growth {v.growth_rate:.3g} 1/s"
+    rate = "" if math.isnan(v.growth_rate) else f", last-hold growth {v.growth_rate:.3g} 1/s"
     return f"  stability: {v.verdict}{rate}" + (f" ({v.reason})" if v.reason else "")
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    import math
     import time
 
     from .report import claim_checks, reproduce

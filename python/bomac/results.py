@@ -135,9 +135,7 @@ class SimulationResult:
         are unhashable."""
         if not isinstance(other, SimulationResult):
             return NotImplemented
-        return type(self) is type(other) and all(
-            values_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)
-        )
+        return values_equal(self, other)  # field by field, same class only
 
     __hash__ = None  # type: ignore[assignment]
 

@@ -29,6 +29,7 @@ from .errors import invalid
 from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
 from .metrics import _check_positive, _check_run, _check_signal, _check_tol, _holds, _output_names
 from .plant import ActuatedPlant
+from .validation import as_real
 
 #: Envelope on the magnitude of y − y_m in % of each output's reference value.
 ENVELOPE_PCT = 20.0
@@ -168,7 +169,7 @@ def stability(
     """
     thresholds = dict(
         envelope=_check_positive("envelope_pct", envelope_pct),
-        rate=_check_real("growth_rate_per_s", growth_rate_per_s),
+        rate=as_real("growth_rate_per_s", growth_rate_per_s),
         floor=_check_positive("floor_pct", floor_pct),
         min_fit=_check_positive("min_fit_s", min_fit_s),
     )
@@ -186,16 +187,6 @@ def stability(
     names = _output_names(output_names, r.shape[1])
     err = 100.0 * (y - (r if ym is None else ym))
     return _verdict(t, err, r, ym is not None, names, math.nan, thresholds, tol)
-
-
-def _check_real(name, value):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise invalid(name, f"must be a real number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise invalid(name, f"must be finite, got {value}")
-    return value
 
 
 def _of_result(res, plant, controller, th, output_names, tol):
