@@ -45,7 +45,7 @@ from bench_cases import sweep_case
 from scipy.integrate import solve_ivp
 
 import bomac
-from bomac.bench import median_time, per_call
+from bomac.cli.bench import median_time, per_call
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from reference_numpy import ref_simulate  # noqa: E402  (the independent NumPy loop)
@@ -136,7 +136,7 @@ def numba_peer(repeats: int, t_end: float) -> None:
         "of adjacent runs, and their range; speed-up: 1 thread / 2 threads, likewise)"
     )
     print(
-        f"  {'cases':>6s} {'threads':>7s} {'bomac.sweep':>12s} {'numba':>8s} {'numba/bomac':>12s}"
+        f"  {'cases':>6s} {'threads':>7s} {'bomac._sweep':>12s} {'numba':>8s} {'numba/bomac':>12s}"
         f" {'range':>11s}"
     )
     for n_gamma, n_kappa in PEER_GRIDS:

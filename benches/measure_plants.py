@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 import bomac
-from bomac.bench import median_time as med
+from bomac.cli.bench import median_time as med
 
 case = bomac.presets.turbofan("slc", scenario="uncertain", t_end=35.0)
 p = case.plant

@@ -16,7 +16,7 @@ import numpy as np
 from bench_cases import sweep_case
 
 import bomac
-from bomac.sweep import ParamColumns
+from bomac._sweep import ParamColumns
 
 
 def held_params(res: bomac.SweepResult) -> list[np.ndarray]:

@@ -49,10 +49,10 @@ def test_sweep_100_cases(benchmark, case):
 
 def test_design(benchmark):
     P = bomac.presets.TURBOFAN
-    bomac.design.__globals__["_DESIGN_CACHE"].clear()
+    bomac._design._DESIGN_CACHE.clear()
 
     def fresh():
-        bomac.design.__globals__["_DESIGN_CACHE"].clear()
+        bomac._design._DESIGN_CACHE.clear()
         return bomac.design(P["A"], P["B"], P["M"], P["eps"], P["Am"], P["Bm"], P["Q"], P["W"])
 
     d = benchmark(fresh)

@@ -8,7 +8,7 @@ CARGO_MUTANTS_VERSION=27.1.0
 MUTMUT_VERSION=3.8.1
 
 DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs,rust/src/indices/mod.rs"
-DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/validation.py,python/bomac/design.py"
+DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/_checks.py,python/bomac/_design.py"
 # Unit tests in src, the core's behaviour, the NumPy-reference fixtures and
 # the loop's edges. Not the sweep's (simd, sweep): at opt-level 1 each of those
 # test crates compiles the lane kernel's three builds again for every mutant

@@ -6,7 +6,7 @@ mission's idle: writes docs/figures/reachable_region.png (docs/engine.md).
 
 Every point is a trim of the engine (:func:`bomac.engine.reachable_region`);
 about 1,400 trims, a few seconds. The figure is
-:func:`bomac.plot_engine.reachable_region`, which ``bomac reproduce`` also draws.
+:func:`bomac.turbofan.figures.reachable_region`, which ``bomac reproduce`` also draws.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from bomac.files import save_figure
-from bomac.plot_engine import reachable_region
+from bomac.turbofan.figures import reachable_region
 
 ROOT = Path(__file__).resolve().parents[1]
 

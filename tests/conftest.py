@@ -85,6 +85,6 @@ def _cold_caches_under_mutation():
     """
     if "MUTANT_UNDER_TEST" in os.environ:
         # By module path: ``bomac.design`` the attribute is the function.
-        importlib.import_module("bomac.design")._DESIGN_CACHE.clear()
+        importlib.import_module("bomac._design")._DESIGN_CACHE.clear()
         importlib.import_module("bomac.controllers")._GAIN_CACHE.clear()
     yield

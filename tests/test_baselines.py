@@ -14,8 +14,8 @@ import pytest
 
 import bomac
 import bomac.baselines as bl
-import bomac.turbofan_baselines as tb
-from bomac.atmosphere import similarity_scale
+import bomac.turbofan.baselines as tb
+from bomac.turbofan.atmosphere import similarity_scale
 
 #: The packages of each baseline design.
 LMI = pytest.mark.requires("cvxpy")
@@ -308,7 +308,7 @@ def test_mu_bad_method():
 
 
 # ---------------------------------------------------------------------------
-# the turbofan designs used by bomac.presets (bomac.turbofan_baselines)
+# the turbofan designs used by bomac.presets (bomac.turbofan.baselines)
 # ---------------------------------------------------------------------------
 def test_available_respects_missing_packages(monkeypatch):
     assert set(tb.available()) <= set(tb.KNOWN)

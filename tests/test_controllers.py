@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.presets import TURBOFAN
+from bomac.turbofan.presets import TURBOFAN
 
 
 def test_fixed_equals_a_static_state_space_controller_with_kr_kx():

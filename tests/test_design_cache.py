@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from bomac import turbofan_baselines as turbofan
 from bomac.baselines import LtiController, design_cache
+from bomac.turbofan import baselines as turbofan
 
 
 def _controller(gain):
@@ -39,7 +39,7 @@ def test_a_cached_mu_design_is_read_back_without_redoing_it(tmp_path, monkeypatc
 
 
 def turbofan_inputs():
-    from bomac.presets import TURBOFAN
+    from bomac.turbofan.presets import TURBOFAN
 
     return TURBOFAN["A"], TURBOFAN["B"]
 

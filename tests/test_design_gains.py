@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.design import MATCHING_TOLERANCE, matching21_residual
-from bomac.validation import LruCache
+from bomac._checks import LruCache
+from bomac._design import MATCHING_TOLERANCE, matching21_residual
 from reference_numpy import ref_ideal_gains
 
 A = np.array([[-2.0, 1.0], [0.5, -3.0]])

@@ -1,4 +1,4 @@
-"""bomac.design's model-matching check (19) and the model checks before it.
+"""bomac._design's model-matching check (19) and the model checks before it.
 
 Cases with a known matching residual are built by hand: n = 2 states, one
 input B = e₁, so B K_x can only reach the first row. Am = −4·I and
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.design import MATCHING_TOLERANCE, check_model
-from bomac.validation import require_invertible
+from bomac._checks import require_invertible
+from bomac._design import MATCHING_TOLERANCE, check_model
 
 AM = -4.0 * np.eye(2)
 B1 = np.array([[1.0], [0.0]])
@@ -144,7 +144,7 @@ def test_the_design_keeps_its_weights_and_the_pseudo_inverse():
 
 
 def test_equal_inputs_design_once(monkeypatch):
-    module = importlib.import_module("bomac.design")
+    module = importlib.import_module("bomac._design")
     calls = []
     compute = module._compute_design
 

@@ -2,56 +2,17 @@
 
 import doctest
 import importlib
+import pkgutil
 
 import pytest
 
-MODULES = [
-    "bomac",
-    "bomac.accuracy",
-    "bomac.analysis",
-    "bomac.atmosphere",
-    "bomac.bench",
-    "bomac.casefile",
-    "bomac.controllers",
-    "bomac.design",
-    "bomac.metrics",
-    "bomac.plant",
-    "bomac.plot",
-    "bomac.presets",
-    "bomac.realtime",
-    "bomac.report",
-    "bomac.simulate",
-    "bomac.sweep",
-    "bomac.monte_carlo",
-    "bomac.case",
-    "bomac.commands",
-    "bomac.engine",
-    "bomac.engine_protection",
-    "bomac.protection",
-    "bomac.plot_engine",
-    "bomac.equality",
-    "bomac.errors",
-    "bomac.files",
-    "bomac.interop",
-    "bomac.nonlinear",
-    "bomac.refmodel",
-    "bomac.report_engine",
-    "bomac.report_format",
-    "bomac.report_text",
-    "bomac.report_theory",
-    "bomac.results",
-    "bomac.signals",
-    "bomac.turbofan_baselines",
-    "bomac.turbofan_model",
-    "bomac.turbofan_units",
-    "bomac.validation",
-    "bomac.baselines",
-    "bomac.baselines._deps",
-    "bomac.baselines.lmi",
-    "bomac.baselines.mu",
-    "bomac.baselines.statespace",
-    "bomac.baselines.design_cache",
-]
+import bomac
+
+#: Every module of the package (the compiled core aside): a new module's
+#: examples run without being listed.
+MODULES = ["bomac"] + sorted(
+    m.name for m in pkgutil.walk_packages(bomac.__path__, "bomac.") if m.name != "bomac._core"
+)
 
 
 #: Modules whose examples need an optional extra's packages.
@@ -59,7 +20,7 @@ NEEDS = {
     "bomac.baselines": ("cvxpy", "control", "slycot", "dkpy"),
     "bomac.baselines.lmi": ("cvxpy",),
     "bomac.baselines.mu": ("cvxpy", "control", "slycot", "dkpy"),
-    "bomac.turbofan_baselines": ("cvxpy", "control", "slycot", "dkpy"),
+    "bomac.turbofan.baselines": ("cvxpy", "control", "slycot", "dkpy"),
     "bomac.baselines.statespace": ("control",),
     "bomac.baselines._deps": (),
     "bomac.interop": ("control",),

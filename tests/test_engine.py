@@ -108,7 +108,7 @@ def test_linearize_the_engine_off_its_steady_states_differentiates_the_core_deri
         calls.append((mach, altitude_m, n_f, w_f, a8, health))
         return A @ x + B @ u + np.array([x[0] ** 2, x[0] * u[1]])
 
-    monkeypatch.setattr(bomac._core, "engine_derivative", derivative, raising=False)
+    monkeypatch.setattr(bomac._native, "engine_derivative", derivative)
     x0, u0 = np.array([0.03, -0.01]), np.array([0.05, 0.02])
     lin = bomac.linearize(plant, x0=x0, u0=u0)
     np.testing.assert_allclose(lin.A, A + [[2 * x0[0], 0.0], [u0[1], 0.0]], atol=1e-8)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.presets import TURBOFAN
+from bomac.turbofan.presets import TURBOFAN
 
 
 def test_changing_the_callers_arrays_later_changes_nothing():

@@ -14,7 +14,7 @@ import pytest
 
 import bomac
 from bomac import engine, presets
-from bomac.atmosphere import similarity_scale
+from bomac.turbofan.atmosphere import similarity_scale
 
 CONDITIONS = list(presets.CONDITIONS)
 

@@ -6,7 +6,7 @@ What is pinned how
 ------------------
 * **The design, by value.** Every BLAS-dependent step on the path of
   ``presets.turbofan(...).simulate()`` is one of the :data:`SEAMS`:
-  ``bomac.design._compute_design`` (the BOMAC and the OCM design, behind
+  ``bomac._design._compute_design`` (the BOMAC and the OCM design, behind
   ``bomac.design``'s cache: B⁺, A_P, B_P, K_x, K_r, P, U), ``matching_gains``
   and ``lyapunov`` as ``bomac.controllers`` calls them (``Fixed``'s and
   ``Mrac``'s K_x, K_r; ``Mrac``'s P) and ``bomac.presets.uncertainty_omega``
@@ -122,7 +122,7 @@ SEAMS = (
     # squares of (19) and the Lyapunov solves (39). ``bomac.design`` calls it
     # through its cache (by module attribute, so the patch reaches it).
     Seam(
-        "bomac.design",
+        "bomac._design",
         "_compute_design",
         outputs=lambda d: {
             **{f: getattr(d, f) for f in DESIGN_FIELDS},
@@ -151,7 +151,7 @@ SEAMS = (
     ),
     # The "uncertain" true plant's Ω* = −0.4·(B⁺A)ᵀ (pseudo-inverse, product).
     Seam(
-        "bomac.presets",
+        "bomac.turbofan.presets",
         "uncertainty_omega",
         outputs=lambda Omega: {"Omega": Omega},
         rebuild=lambda Omega, o: _like(Omega, o["Omega"]),
@@ -202,7 +202,7 @@ class SeamLog:
 
 def _clear_caches() -> None:
     # By module path: ``bomac.design`` the attribute is the function.
-    importlib.import_module("bomac.design")._DESIGN_CACHE.clear()
+    importlib.import_module("bomac._design")._DESIGN_CACHE.clear()
     importlib.import_module("bomac.controllers")._GAIN_CACHE.clear()
 
 
@@ -374,7 +374,7 @@ def test_the_injection_reaches_the_runs(stored):
     # zero in exact arithmetic, are ~3e-15 of round-off here; moved by 2⁻⁵⁰
     # (as OpenBLAS's Sandy Bridge kernels round them) they move the run.
     name, make = next(iter(_cases()))
-    path = "bomac.design._compute_design"
+    path = "bomac._design._compute_design"
     nudged = {**stored, path: {}}
     for key, entry in stored[path].items():
         A_P = entry["out"]["A_P"] + 2.0**-50 * (1.0 - np.eye(2))

@@ -6,7 +6,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import bomac
-from bomac.presets import actuator_limits, mission
+from bomac.turbofan.presets import actuator_limits, mission
 
 
 @pytest.fixture(scope="module")

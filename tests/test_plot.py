@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 import bomac
 import bomac.plot
-import bomac.plot_engine
+import bomac.turbofan.figures
 
 DT = 0.01
 A = np.array([[-1.0, 0.5, 0.0, 0.0], [0.0, -2.0, 0.3, 0.0], [0.0, 0.0, -1.5, 0.4], [0.1, 0, 0, -3]])
@@ -124,7 +124,7 @@ def test_the_generic_plot_module_does_not_import_the_papers_preset():
             imported.update(a.name for a in node.names)
         elif isinstance(node, ast.Import):
             imported.update(a.name for a in node.names)
-    assert not {"presets", "bomac.presets", "turbofan_model"} & imported
+    assert not {"presets", "bomac.turbofan.presets", "turbofan_model"} & imported
     for name in ("response", "actuators", "adaptation", "comparison", "monitored"):
         doc = getattr(bomac.plot, name).__doc__
         assert "TurbofanCase" not in doc and "ΔN" not in doc and "kg/s" not in doc, name
@@ -201,7 +201,7 @@ def test_heatmaps_and_the_engine_region_accept_axes():
     assert out is fig
     fig2 = Figure()
     axes = fig2.subplots(1, 1, squeeze=False)[0]
-    out = bomac.plot_engine.reachable_region(
+    out = bomac.turbofan.figures.reachable_region(
         ["slc"], N_f=np.array([0.7, 1.0]), A_8=np.array([0.9, 1.0]), ax=axes
     )
     assert out is fig2

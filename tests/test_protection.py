@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.engine import EnginePlant, default_protection
-from bomac.engine_protection import LIMITS, SCHEDULE_FACTORS, nozzle_range, working_line_ratio
 from bomac.errors import InvalidInputError
 from bomac.protection import Protection, Regulator, Schedule
+from bomac.turbofan.engine import EnginePlant, default_protection
+from bomac.turbofan.protection import LIMITS, SCHEDULE_FACTORS, nozzle_range, working_line_ratio
 
 T = bomac.presets.TURBOFAN
 DT = 1e-3

@@ -19,7 +19,7 @@ import bomac.plot
 import bomac.report
 from bomac import presets
 from bomac.metrics import INDEX_NAMES, tracking_indices
-from bomac.paper import CLAIMS, TABLES
+from bomac.turbofan.paper import CLAIMS, TABLES
 
 DT, T_END = 2e-3, 10.0
 CONTROLLERS = ("bomac", "ocm", "mrac", "fixed")

@@ -6,8 +6,8 @@ import pytest
 
 import bomac
 import bomac.plot
-from bomac.presets import actuator_limits
 from bomac.signals import Signals
+from bomac.turbofan.presets import actuator_limits
 
 CONDITION = (1.0, 10000.0)  # Ma 1.0, 10 km: the engine's trim is far from the paper's design
 

@@ -1,4 +1,4 @@
-"""bomac.simulate's divergence message: a run that blows up within its first
+"""bomac._simulate's divergence message: a run that blows up within its first
 steps at a dt above RK4's bound for the loop says dt may be the cause."""
 
 import numpy as np

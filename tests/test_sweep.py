@@ -38,7 +38,7 @@ def test_sweep_metrics_equal_separate_simulate_runs(case):
         plant = case.plant.replace(eps=c["plant.eps"])
         ctrl = case.controller.replace(gamma=c["controller.gamma"])
         want = direct_indices(plant, ctrl, case)
-        for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
+        for name in bomac._sweep.SWEEP_INDICES:
             # Same trajectory (same Rust step), sums in a different order: round-off only.
             np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=rtol(name))
 
@@ -46,7 +46,7 @@ def test_sweep_metrics_equal_separate_simulate_runs(case):
 def test_the_sweep_indices_are_the_whole_run_indices_named_once():
     from bomac import _core
 
-    assert bomac.sweep.__globals__["SWEEP_INDICES"] == INDEX_NAMES == _core.INDEX_NAMES
+    assert bomac._sweep.SWEEP_INDICES == INDEX_NAMES == _core.INDEX_NAMES
     assert "max_abs_error" not in INDEX_NAMES
 
 
@@ -223,7 +223,7 @@ def test_a_study_holds_one_chunk_of_plants_and_controllers_at_a_time(study, monk
             return made
 
         monkeypatch.setattr(cls, "replace", replace)
-    module = sys.modules["bomac.sweep"]
+    module = sys.modules["bomac._sweep"]
     seen = []
 
     def run_chunk(pairs, *args, _real=module._run_chunk):
@@ -252,7 +252,7 @@ def test_a_study_holds_one_chunk_of_plants_and_controllers_at_a_time(study, monk
 
 
 def test_default_chunks_stay_small_whatever_the_case_count():
-    spans = sys.modules["bomac.sweep"]._spans
+    spans = sys.modules["bomac._sweep"]._spans
     for total, workers in ((10, 2), (1_600, 2), (200_000, 2), (10**7, 1)):
         sizes = [b - a for a, b in spans(total, workers, None)]
         assert sum(sizes) == total and max(sizes) <= 128 * workers  # the documented cap

@@ -44,7 +44,7 @@ def test_every_law_equals_separate_simulate_runs(case, law):
     assert not res.diverged.any()
     for i, c in enumerate(cases):
         want = direct_indices(case.plant.replace(**{k[6:]: v for k, v in c.items()}), ctrl, case)
-        for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
+        for name in bomac._sweep.SWEEP_INDICES:
             # The same floating-point steps; the indices' sums are in another order.
             np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=rtol(name))
 
@@ -156,5 +156,5 @@ def test_the_parameter_bounds_act_in_the_lanes_as_in_separate_simulate_runs():
         if i < 6:
             assert adv.lambda_diagonal(run).min() == 0.25
         want = direct_indices(plant, one, case)
-        for name in bomac.sweep.__globals__["SWEEP_INDICES"]:
+        for name in bomac._sweep.SWEEP_INDICES:
             np.testing.assert_allclose(res.metrics[name][i], want[name], rtol=1e-12)

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac.presets import TURBOFAN
 from bomac.results import ARRAY_FIELDS
+from bomac.turbofan.presets import TURBOFAN
 
 # ------------------------------------------------------------------ baselines
 T = {k: (np.array(v, dtype=float) if isinstance(v, np.ndarray) else v) for k, v in TURBOFAN.items()}

@@ -1,4 +1,4 @@
-"""The checks of bomac.validation and the design helpers called directly,
+"""The checks of bomac._checks and the design helpers called directly,
 outside the design cache: thresholds met exactly and the refusals' names and
 messages."""
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac import validation
-from bomac.design import lyapunov, matching_gains
+from bomac import _checks as validation
+from bomac._design import lyapunov, matching_gains
 
 
 def refusal(call, *args):

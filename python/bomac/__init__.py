@@ -10,13 +10,18 @@ Examples
 (1001, 2)
 """
 
-from . import accuracy, analysis, casefile, commands, engine, metrics, presets, protection
-from ._core import __version__
+import sys as _sys
+
+from . import accuracy, analysis, casefile, commands, metrics, protection, turbofan
+from ._design import Design, check_model, design, ideal_gains, matching_gains
+from ._design import lyapunov as solve_lyapunov
+from ._native import __version__
+from ._simulate import RunCount, counting_runs, simulate
+from ._sweep import SWEEP_INDICES, SweepResult, expand_grid, sweep
 from .accuracy import DtChoice, ErrorEstimate, estimate_error, suggest_dt
 from .case import Case
 from .casefile import load_case, loads_case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
-from .design import Design, design, ideal_gains
 from .errors import (
     Cancelled,
     CancelToken,
@@ -33,8 +38,7 @@ from .realtime import ClosedLoop, RealTimeController
 from .refmodel import reference_model
 from .results import SimulationResult, load_result
 from .signals import Signals
-from .simulate import simulate
-from .sweep import SweepResult, sweep
+from .turbofan import engine, presets
 
 __all__ = [
     "__version__",
@@ -55,6 +59,7 @@ __all__ = [
     "commands",
     "engine",
     "protection",
+    "turbofan",
     "FunctionPlant",
     "Linearization",
     "linearize",
@@ -87,7 +92,22 @@ __all__ = [
     "metrics",
     "presets",
     "simulate",
+    "check_model",
+    "matching_gains",
+    "solve_lyapunov",
+    "RunCount",
+    "counting_runs",
+    "SWEEP_INDICES",
+    "expand_grid",
 ]
+
+
+# The paper's engine and presets live in ``bomac.turbofan``; their public names
+# ``bomac.engine`` and ``bomac.presets`` stay, as these very modules (so
+# ``import bomac.presets`` and ``from bomac.engine import trim`` keep working).
+for _name, _module in (("engine", engine), ("presets", presets)):
+    _sys.modules[f"{__name__}.{_name}"] = _module
+del _name, _module
 
 
 def __getattr__(name: str):

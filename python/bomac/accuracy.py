@@ -24,14 +24,14 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _native
+from ._checks import as_array, as_positive
+from ._simulate import _check_pair, as_command, simulate
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .plant import ActuatedPlant
 from .results import SimulationResult
 from .signals import Signals
-from .simulate import _check_pair, as_command, simulate
-from .validation import as_array, as_positive
 
 __all__ = [
     "ErrorEstimate",
@@ -51,7 +51,9 @@ DT_LADDER = (0.1, 0.05, 0.02, 0.01, 0.005, 0.002, 0.001, 5e-4, 2e-4, 1e-4)
 
 #: The recorded arrays compared by :func:`estimate_error`: every float signal
 #: the core records except the time.
-SIGNALS = tuple(f for f in _core.RECORDED_FIELDS if f not in ("t", "u_at_limit", "u_rate_limited"))
+SIGNALS = tuple(
+    f for f in _native.RECORDED_FIELDS if f not in ("t", "u_at_limit", "u_rate_limited")
+)
 
 #: Keyword arguments of :func:`bomac.simulate` the estimates pass through.
 SIMULATE_KWARGS = ("hold", "x0", "record_every", "divergence_bound", "d")

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ._design import Design, gains_for, warn_if_unmatched
 from .controllers import Bomac
-from .design import Design, gains_for, warn_if_unmatched
 from .errors import invalid
 from .plant import Plant
 from .results import SimulationResult

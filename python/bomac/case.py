@@ -122,7 +122,7 @@ class Case:
 
         Keyword arguments override them (and pass others through).
         """
-        from .simulate import simulate
+        from ._simulate import simulate
 
         kwargs.setdefault("hold", self.hold)
         kwargs.setdefault("x0", self.x0)

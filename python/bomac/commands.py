@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import as_array, as_positive
 from .errors import invalid
-from .validation import as_array, as_positive
 
 __all__ = ["profile", "step", "ramp", "grid"]
 

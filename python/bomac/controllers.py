@@ -17,11 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .design import Design, check_model, design, frozen_copy, lyapunov, matching_gains
-from .equality import content_hash, values_equal
-from .errors import invalid
-from .validation import (
+from . import _native
+from ._checks import (
     LruCache,
     as_matrix,
     as_nonnegative,
@@ -30,6 +27,9 @@ from .validation import (
     require_hurwitz,
     require_spd,
 )
+from ._design import Design, check_model, design, frozen_copy, lyapunov, matching_gains
+from .equality import content_hash, values_equal
+from .errors import invalid
 
 __all__ = [
     "Controller",
@@ -146,7 +146,7 @@ class Controller:
 
     def __init__(self, **params: Any) -> None:
         self._params = params
-        self._core_cache: _core.LawCore | None = None
+        self._core_cache: _native.LawCore | None = None
 
     def params(self) -> dict[str, Any]:
         """The constructor arguments."""
@@ -180,7 +180,7 @@ class Controller:
             return None
         return {name: as_nonnegative(name, value) for name, value in changes.items()}
 
-    def _core_with(self, changes: dict[str, Any]) -> _core.LawCore:
+    def _core_with(self, changes: dict[str, Any]) -> _native.LawCore:
         """The Rust law of ``self.replace(**changes)``; where only
         :attr:`_SCALAR_ARGUMENTS` change, made from this one's in Rust (the
         same law, bit for bit) without a Python copy."""
@@ -215,10 +215,10 @@ class Controller:
         """(n, m, q): states, actuator inputs, commands."""
         return tuple(self._core().sizes)  # type: ignore[return-value]
 
-    def _build(self) -> _core.LawCore:  # pragma: no cover - overridden
+    def _build(self) -> _native.LawCore:  # pragma: no cover - overridden
         raise TypeError(f"{type(self).__name__} cannot be simulated")
 
-    def _core(self) -> _core.LawCore:
+    def _core(self) -> _native.LawCore:
         if self._core_cache is None:
             self._core_cache = self._build()
         return self._core_cache
@@ -275,9 +275,9 @@ class _AdaptiveBase(Controller):
         gamma: float,
         kappa: float,
         Lambda_hat0: np.ndarray,
-    ) -> _core.LawCore:
+    ) -> _native.LawCore:
         d = self.design
-        return _core.LawCore.adaptive(
+        return _native.LawCore.adaptive(
             kind,
             am=d.Am,
             bm=d.Bm,
@@ -395,7 +395,7 @@ class Bomac(_AdaptiveBase):
             # now, so a bad value fails here, not at the first run.
             self._core()
 
-    def _build(self) -> _core.LawCore:
+    def _build(self) -> _native.LawCore:
         d = self.design
         return self._law(
             "bomac",
@@ -485,7 +485,7 @@ class Ocm(_AdaptiveBase):
         self.gamma_ = as_nonnegative("gamma", gamma)
         self.sign_Lambda_ = _signs("sign_Lambda", sign_Lambda, m)
 
-    def _build(self) -> _core.LawCore:
+    def _build(self) -> _native.LawCore:
         d = self.design
         m = d.B.shape[1]
         return self._law(
@@ -619,7 +619,7 @@ class Mrac(_AdaptiveBase):
         self._rates(Gamma_x, Gamma_r, Gamma_Omega)
         self.gamma_ = as_nonnegative("gamma", gamma)
 
-    def _build(self) -> _core.LawCore:
+    def _build(self) -> _native.LawCore:
         d = self.design
         m = d.B.shape[1]
         return self._law("mrac", d.A, d.B, 1.0, d.P, d.U, np.eye(m), self.gamma_, 0.0, np.eye(m))
@@ -673,8 +673,8 @@ class StateSpaceController(Controller):
         self.C_c_ = as_matrix("C_c", C_c, (m, k), allow_empty=True)
         self.label = name or "statespace"
 
-    def _build(self) -> _core.LawCore:
-        return _core.LawCore.state_space(
+    def _build(self) -> _native.LawCore:
+        return _native.LawCore.state_space(
             self.A_c_, self.B_c_, self.C_c_, self.D_c_, self.Am_, self.Bm_
         )
 

@@ -17,7 +17,7 @@ run and surfaces as itself, with a note of the time (and of the case, in a
 sweep).
 """
 
-from ._core import Cancelled, CancelToken, InvalidInputError, SimulationDiverged
+from ._native import Cancelled, CancelToken, InvalidInputError, SimulationDiverged
 
 __all__ = [
     "InvalidInputError",

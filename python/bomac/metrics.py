@@ -51,7 +51,7 @@ import math
 
 import numpy as np
 
-from ._core import INDEX_NAMES as _CORE_INDEX_NAMES
+from ._native import INDEX_NAMES as _CORE_INDEX_NAMES
 from .errors import invalid
 
 __all__ = [

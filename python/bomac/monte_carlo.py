@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import LruCache, as_array, as_int, as_nonnegative
+from ._sweep import LazyCases, SweepResult, sweep
 from .errors import invalid
 from .plant import Plant
-from .sweep import LazyCases, SweepResult, sweep
-from .validation import LruCache, as_array, as_int, as_nonnegative
 
 __all__ = ["monte_carlo"]
 

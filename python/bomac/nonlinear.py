@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _native
+from ._checks import as_int, as_positive, as_vector
 from .errors import InvalidInputError, invalid
 from .plant import ActuatedPlant, Plant
-from .validation import as_int, as_positive, as_vector
 
 __all__ = ["FunctionPlant", "Linearization", "linearize"]
 
@@ -194,7 +194,7 @@ class FunctionPlant(ActuatedPlant):
         return dict(f=self.f, h=self.h, n=self._n, m=self._m, q=self._q, **self._actuator_params())
 
     def _build_core(self) -> Any:
-        return _core.PlantCore.function(
+        return _native.PlantCore.function(
             self.f,
             self.h,
             self._n,

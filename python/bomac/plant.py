@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _native
+from ._checks import as_array, as_int, as_matrix, as_positive, require_hurwitz
 from .equality import content_hash, values_equal
 from .errors import invalid
 from .signals import Signals
-from .validation import as_array, as_int, as_matrix, as_positive, require_hurwitz
 
 __all__ = ["Plant", "ActuatedPlant"]
 
@@ -207,7 +207,7 @@ class ActuatedPlant(abc.ABC):
 
     @abc.abstractmethod
     def _build_core(self) -> Any:
-        """The Rust plant (``_core.PlantCore``) this plant stands for."""
+        """The Rust plant (``_native.PlantCore``) this plant stands for."""
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -398,9 +398,9 @@ class Plant(ActuatedPlant):
             **self._actuator_params(),
         )
 
-    def _build_core(self) -> _core.PlantCore:
+    def _build_core(self) -> _native.PlantCore:
         C = None if self.q == self.n and np.array_equal(self.C, np.eye(self.n)) else self.C
-        return _core.PlantCore(
+        return _native.PlantCore(
             self.A,
             self.B,
             self.M,

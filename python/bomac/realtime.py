@@ -11,17 +11,17 @@ from typing import Any, cast
 
 import numpy as np
 
-from . import _core
+from . import _native
+from ._checks import as_positive, as_vector
+from ._simulate import DIVERGENCE_BOUND, _check_pair
 from .controllers import Controller
 from .errors import invalid
 from .plant import ActuatedPlant
-from .simulate import DIVERGENCE_BOUND, _check_pair
-from .validation import as_positive, as_vector
 
 __all__ = ["ClosedLoop", "RealTimeController"]
 
 
-class ClosedLoop(_core.ClosedLoopCore):
+class ClosedLoop(_native.ClosedLoopCore):
     """The closed loop (plant, actuator, reference model, controller), stepped by hand.
 
     ``step(r)`` advances one RK4 step of length ``dt`` with the command held
@@ -83,7 +83,7 @@ class ClosedLoop(_core.ClosedLoopCore):
         return obj
 
 
-class RealTimeController(_core.RealTimeCore):
+class RealTimeController(_native.RealTimeCore):
     """The controller alone, for a real-time or hardware-in-the-loop loop.
 
     ``step(x_measured, r)`` returns the actuator command v for the measured

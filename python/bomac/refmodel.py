@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import as_matrix, as_vector, require_spd
 from .errors import invalid
-from .validation import as_matrix, as_vector, require_spd
 
 __all__ = ["reference_model"]
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _native
 from .equality import values_equal
 from .errors import InvalidInputError, invalid
 from .signals import NORMALISED, Signals
@@ -21,7 +21,7 @@ __all__ = ["SimulationResult", "load_result"]
 
 #: Array fields, in the order they are saved: those the core records (its
 #: ``RECORDED_FIELDS``), then the command ``r``, added here.
-ARRAY_FIELDS: tuple[str, ...] = (*_core.RECORDED_FIELDS, "r")
+ARRAY_FIELDS: tuple[str, ...] = (*_native.RECORDED_FIELDS, "r")
 
 #: Format tag of saved results (bumped when the layout changes).
 FORMAT = "bomac-result-1"

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from ._checks import as_vector
 from .errors import invalid
-from .validation import as_vector
 
 __all__ = ["Signals", "NORMALISED"]
 

@@ -25,11 +25,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ._checks import as_real
 from .errors import invalid
 from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
 from .metrics import _check_positive, _check_run, _check_signal, _check_tol, _holds, _output_names
 from .plant import ActuatedPlant
-from .validation import as_real
 
 #: Envelope on the magnitude of y − y_m in % of each output's reference value.
 ENVELOPE_PCT = 20.0
@@ -163,9 +163,11 @@ def stability(
     >>> r = np.zeros(1001)
     >>> stability(t, 0.01 * np.exp(-t), r).verdict
     'stable'
-    >>> v = stability(t, 1e-3 * np.exp(0.1 * t) * np.cos(3.0 * t), r)
+    >>> v = stability(t, 1e-2 * np.exp(0.1 * t) * np.cos(3.0 * t), r)
     >>> v.verdict, round(v.growth_rate, 2)
-    ('unstable', 0.1)
+    ('unstable', 0.09)
+    >>> stability(t, 1e-3 * np.exp(0.1 * t) * np.cos(3.0 * t), r).verdict  # ends below 0.05 %
+    'stable'
     """
     thresholds = dict(
         envelope=_check_positive("envelope_pct", envelope_pct),

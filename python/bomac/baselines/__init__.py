@@ -13,23 +13,28 @@ The optional packages are imported only inside those functions; a missing one
 raises :class:`MissingDependencyError` (an ImportError) saying what to install:
 ``pip install 'bomac[baselines]'``.  This subpackage depends on numpy (and
 scipy for μ) and on ``bomac``'s errors, validation and equality only; the designs on
-the paper's turbofan are in :mod:`bomac.turbofan_baselines`, above it.
+the paper's turbofan are in :mod:`bomac.turbofan.baselines`, above it.
 
 Examples
 --------
 >>> import numpy as np
 >>> from bomac import baselines
->>> from bomac.turbofan_model import TURBOFAN
+>>> from bomac.turbofan.model import TURBOFAN
 >>> A, B = TURBOFAN["A"], TURBOFAN["B"]
 >>> c = baselines.design_lmi_ogsc(A, B)
 >>> c.n_inputs, c.n_outputs, c.is_stable(A, B)
 (4, 2, True)
 """
 
-from ._deps import INSTALL_HINT, MissingDependencyError, require
-from .lmi import GainScheduled, design_lmi_gain_scheduled, design_lmi_ogsc, lmi_controller
-from .mu import design_mu, error_feedback_controller, mu_generalized_plant
-from .statespace import BaselineInputError, LtiController
+from ..baselines._deps import INSTALL_HINT, MissingDependencyError, require
+from ..baselines.lmi import (
+    GainScheduled,
+    design_lmi_gain_scheduled,
+    design_lmi_ogsc,
+    lmi_controller,
+)
+from ..baselines.mu import design_mu, error_feedback_controller, mu_generalized_plant
+from ..baselines.statespace import BaselineInputError, LtiController
 
 __all__ = [
     "INSTALL_HINT",

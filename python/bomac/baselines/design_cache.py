@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from ..baselines.statespace import LtiController
 from ..files import write_atomic
-from .statespace import LtiController
 
 __all__ = ["cache_dir", "cached_design"]
 

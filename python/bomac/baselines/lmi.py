@@ -47,11 +47,11 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_matrix, as_positive, as_real
+from ..baselines._deps import require
+from ..baselines.statespace import LtiController, _check_plant
 from ..equality import values_equal
 from ..errors import InvalidInputError, invalid
-from ..validation import as_matrix, as_positive, as_real
-from ._deps import require
-from .statespace import LtiController, _check_plant
 
 __all__ = ["design_lmi_ogsc", "design_lmi_gain_scheduled", "GainScheduled", "lmi_controller"]
 

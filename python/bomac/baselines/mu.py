@@ -68,10 +68,10 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_int, as_nonnegative, as_positive
+from ..baselines._deps import require
+from ..baselines.statespace import LtiController, _check_plant
 from ..errors import invalid
-from ..validation import as_int, as_nonnegative, as_positive
-from ._deps import require
-from .statespace import LtiController, _check_plant
 
 __all__ = ["design_mu", "mu_generalized_plant", "error_feedback_controller"]
 

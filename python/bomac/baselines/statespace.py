@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import as_matrix, as_positive
 from ..equality import values_equal
 from ..errors import InvalidInputError, invalid
-from ..validation import as_matrix, as_positive
 
 __all__ = ["BaselineInputError", "LtiController"]
 

@@ -36,7 +36,7 @@ def isa(altitude_m: float) -> tuple[float, float]:
     """
     h = float(altitude_m)
     if not (-1000.0 <= h <= 20000.0):
-        from .errors import invalid
+        from ..errors import invalid
 
         raise invalid("altitude", f"must be within [-1000, 20000] m, got {h}")
     if h <= H_TROPOPAUSE:
@@ -74,7 +74,7 @@ def total_ratios(mach: float, altitude_m: float) -> tuple[float, float]:
     (0.9316, 0.6324)
     """
     if not (0.0 <= mach <= 5.0):
-        from .errors import invalid
+        from ..errors import invalid
 
         raise invalid("mach", f"must be within [0, 5], got {mach}")
     T, p = isa(altitude_m)

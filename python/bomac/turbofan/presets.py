@@ -15,24 +15,25 @@ from typing import Any
 
 import numpy as np
 
-from . import commands, turbofan_baselines
+from .. import commands
+from ..case import Case
+from ..controllers import Bomac, Controller, Fixed, Mrac, Ocm
+from ..errors import invalid
+from ..plant import Plant
+from ..signals import Signals
+from . import baselines as turbofan_baselines
 from .atmosphere import similarity_scale
-from .case import Case
-from .controllers import Bomac, Controller, Fixed, Mrac, Ocm
-from .errors import invalid
-from .plant import Plant
-from .signals import Signals
 
 # Re-exported: the turbofan's design values and signals are part of this module's API.
-from .turbofan_model import CONDITIONS as CONDITIONS
-from .turbofan_model import TURBOFAN as TURBOFAN
-from .turbofan_units import DESIGN_U as DESIGN_U
-from .turbofan_units import DESIGN_X as DESIGN_X
-from .turbofan_units import INPUT_NAMES as INPUT_NAMES
-from .turbofan_units import INPUT_UNITS as INPUT_UNITS
-from .turbofan_units import OUTPUT_NAMES as OUTPUT_NAMES
-from .turbofan_units import OUTPUT_UNITS as OUTPUT_UNITS
-from .turbofan_units import SIGNALS as SIGNALS
+from .model import CONDITIONS as CONDITIONS
+from .model import TURBOFAN as TURBOFAN
+from .units import DESIGN_U as DESIGN_U
+from .units import DESIGN_X as DESIGN_X
+from .units import INPUT_NAMES as INPUT_NAMES
+from .units import INPUT_UNITS as INPUT_UNITS
+from .units import OUTPUT_NAMES as OUTPUT_NAMES
+from .units import OUTPUT_UNITS as OUTPUT_UNITS
+from .units import SIGNALS as SIGNALS
 
 __all__ = [
     "TURBOFAN",

@@ -21,17 +21,17 @@ from typing import Any, overload
 
 import numpy as np
 
-from . import _core
+from . import _native
+from ._checks import as_int, as_nonnegative, as_positive, as_vector
+from ._simulate import DIVERGENCE_BOUND, _cancel_tokens, _check_pair, as_command
 from .controllers import Controller
 from .errors import Cancelled, invalid
 from .plant import ActuatedPlant
-from .simulate import DIVERGENCE_BOUND, _cancel_tokens, _check_pair, as_command
-from .validation import as_int, as_nonnegative, as_positive, as_vector
 
 __all__ = ["SweepResult", "sweep", "expand_grid", "SWEEP_INDICES"]
 
 #: Upper bound on threads per chunk (a typo like 10**6 must not start a million threads).
-MAX_WORKERS: int = _core.MAX_THREADS
+MAX_WORKERS: int = _native.MAX_THREADS
 
 #: Default cap on the cases per thread of a chunk (the memory of one chunk).
 MAX_CASES_PER_THREAD = 128
@@ -43,7 +43,7 @@ SWEEP_LANES = 4
 #: Indices a sweep computes per case and output: those of
 #: :func:`bomac.metrics.tracking_indices` (:data:`bomac.metrics.INDEX_NAMES`),
 #: named once, in the Rust core that computes them.
-SWEEP_INDICES: tuple[str, ...] = tuple(_core.INDEX_NAMES)
+SWEEP_INDICES: tuple[str, ...] = tuple(_native.INDEX_NAMES)
 
 
 @dataclass
@@ -382,7 +382,7 @@ def _case_cores(
     case: Mapping[str, Any],
     source: str,
     i: int,
-) -> tuple[_core.PlantCore, _core.LawCore]:
+) -> tuple[_native.PlantCore, _native.LawCore]:
     """The Rust plant and law of case ``i``, checked as ``replace`` checks its
     arguments. Overrides of the controller's scalars alone (a γ × κ sweep)
     change a copy of the Rust law and build no Python controller."""
@@ -412,7 +412,7 @@ class _Chunk:
     def __len__(self) -> int:
         return len(self.cases)
 
-    def cores(self) -> list[tuple[_core.PlantCore, _core.LawCore]]:
+    def cores(self) -> list[tuple[_native.PlantCore, _native.LawCore]]:
         return [
             _case_cores(self.plant, self.controller, case, self.source, i)
             for i, case in enumerate(self.cases, start=self.offset)
@@ -430,8 +430,8 @@ def _run_spans(
     chunk: Any,
     args: tuple[Any, ...],
     store: Callable[[tuple[int, int], Any], None],
-    stop: _core.CancelToken,
-    cancel: _core.CancelToken | None,
+    stop: _native.CancelToken,
+    cancel: _native.CancelToken | None,
 ) -> None:
     """Runs the chunks in order, here or on ``executor`` (at most
     ``MAX_IN_FLIGHT`` at a time), handing each chunk's output to ``store``.
@@ -468,14 +468,14 @@ def _run_spans(
         raise
 
 
-def _check_cancel(cancel: _core.CancelToken | None) -> None:
+def _check_cancel(cancel: _native.CancelToken | None) -> None:
     if cancel is not None and cancel.cancelled:
         err = Cancelled("sweep: cancelled")
         err.t = err.step = None  # no one run stopped: the sweep did
         raise err
 
 
-def _result(fut: Any, cancel: _core.CancelToken | None, poll_s: float = 0.05) -> Any:
+def _result(fut: Any, cancel: _native.CancelToken | None, poll_s: float = 0.05) -> Any:
     """``fut.result()``, waited for in short slices: a SIGINT that the OS hands
     to a worker thread wakes nobody blocked on a lock, so the main thread
     returns to Python often enough to run the KeyboardInterrupt handler; and
@@ -501,10 +501,10 @@ def _run_chunk(
     reference: np.ndarray | None,
     steady_window: float,
     tol: float,
-    tokens: list[_core.CancelToken],
+    tokens: list[_native.CancelToken],
 ) -> dict[str, np.ndarray]:
     """Runs one chunk of cases in Rust (module-level so executors can pickle it)."""
-    return _core.sweep(
+    return _native.sweep(
         chunk.cores(),
         r,
         x0,
@@ -631,7 +631,7 @@ def sweep(
     reference: Any = None,
     steady_window: float = 1.0,
     tol: float = 1e-12,
-    cancel: _core.CancelToken | None = None,
+    cancel: _native.CancelToken | None = None,
 ) -> SweepResult:
     """Run many variants of one closed loop in parallel and reduce each to indices.
 
@@ -769,7 +769,7 @@ def sweep(
     total = len(case_seq)
     spans = _spans(total, workers, chunk_size)
     # This sweep's own stop flag (see _run_spans), with the caller's token.
-    stop = _core.CancelToken()
+    stop = _native.CancelToken()
     args = (
         r_arr, x0_arr, dt, hold, scale_arr, error, workers, bound, ref_arr, window, tol,
         [*tokens, stop],

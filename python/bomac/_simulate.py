@@ -10,19 +10,19 @@ from typing import Any, cast
 
 import numpy as np
 
-from . import _core
+from . import _native
+from ._checks import as_array, as_int, as_positive, as_vector
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .loop import rk4_step_bound
 from .plant import ActuatedPlant
 from .premises import check_pair, warn_if_violated
 from .results import SimulationResult
-from .validation import as_array, as_int, as_positive, as_vector
 
 __all__ = ["SimulationResult", "simulate", "as_command", "counting_runs", "RunCount"]
 
 #: Default bound on |state| beyond which a run counts as diverged.
-DIVERGENCE_BOUND: float = _core.DEFAULT_DIVERGENCE_BOUND
+DIVERGENCE_BOUND: float = _native.DEFAULT_DIVERGENCE_BOUND
 
 
 def as_command(r: Any, q: int) -> np.ndarray:
@@ -67,11 +67,11 @@ def as_command(r: Any, q: int) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
-def _cancel_tokens(cancel: Any) -> list[_core.CancelToken]:
+def _cancel_tokens(cancel: Any) -> list[_native.CancelToken]:
     """``cancel`` (None or a :class:`bomac.CancelToken`), checked, as the core's list."""
     if cancel is None:
         return []
-    if not isinstance(cancel, _core.CancelToken):
+    if not isinstance(cancel, _native.CancelToken):
         raise invalid("cancel", f"must be a bomac.CancelToken or None, got {type(cancel).__name__}")
     return [cancel]
 
@@ -151,7 +151,7 @@ def simulate(
     record_every: int = 1,
     divergence_bound: float = DIVERGENCE_BOUND,
     d: Any = None,
-    cancel: _core.CancelToken | None = None,
+    cancel: _native.CancelToken | None = None,
 ) -> SimulationResult:
     """Simulate the closed loop with fixed-step RK4.
 
@@ -236,7 +236,7 @@ def simulate(
         d_arr = np.ascontiguousarray(d_arr)
     for counter in _COUNTERS.get():
         counter.runs += 1
-    arrays, diverged = _core.simulate(
+    arrays, diverged = _native.simulate(
         plant._core(),
         controller._core(),
         r_arr,

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .protection import Protection, Regulator, Schedule
+from .. import _native
+from ..protection import Protection, Regulator, Schedule
 
 __all__ = [
     "LIMITS",
@@ -83,7 +83,7 @@ def working_line_ratio(
     points = []
     for frac in _WORKING_LINE_N_F:
         try:
-            t = _core.engine_trim(0.0, 0.0, 10065.0 * frac, None, 1.0, health)
+            t = _native.engine_trim(0.0, 0.0, 10065.0 * frac, None, 1.0, health)
         except ValueError:
             continue  # a point the engine cannot hold is left out
         ncc, ratio = t["N_c_corrected_pct"], t["W_f"] / t["P_3_kPa"]
@@ -106,8 +106,8 @@ def nozzle_range() -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, .
     >>> all(a < b for a, b in zip(lo, hi))
     True
     """
-    speeds, ratios = _core.engine_a8_schedule()
-    a8d = _core.engine_trim(0.0, 0.0, 10065.0, None, 1.0, (1.0, 1.0, 1.0, 1.0))["A_8_design"]
+    speeds, ratios = _native.engine_a8_schedule()
+    a8d = _native.engine_trim(0.0, 0.0, 10065.0, None, 1.0, (1.0, 1.0, 1.0, 1.0))["A_8_design"]
     pct = tuple(100.0 * s for s in speeds)
     lo = tuple(NOZZLE_RANGE["min"] * r * a8d for r in ratios)
     hi = tuple(NOZZLE_RANGE["max"] * r * a8d for r in ratios)

@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from . import presets
-from .metrics import limit_indices, result_indices
-from .paper import TABLES
-from .verdicts import stability
+from ..metrics import limit_indices, result_indices
+from ..turbofan import presets
+from ..turbofan.paper import TABLES
+from ..verdicts import stability
 
 __all__ = ["main"]
 
@@ -44,7 +44,7 @@ def _load_run_case(args: argparse.Namespace) -> Any:
             # run a different case from the one asked for.
             given = ", ".join(f"--{name.replace('_', '-')}" for name in preset)
             raise ValueError(f"--config: the case file sets the case; drop {given}")
-        from .casefile import load_case
+        from ..casefile import load_case
 
         return load_case(args.config)
     return presets.turbofan(**preset)
@@ -100,8 +100,8 @@ def _write_run(out: Any, case: Any, res: Any, idx: dict[str, dict[str, float]]) 
     """indices.json, indices.csv and response/actuator figures in ``out``."""
     import json
 
-    from .files import save_figure, write_text
-    from .plot import actuators, response
+    from ..files import save_figure, write_text
+    from ..plot import actuators, response
 
     sig = case.outputs
     rows = [dict(output=name, unit=sig.units[i], **idx[name]) for i, name in enumerate(sig.names)]
@@ -138,7 +138,7 @@ def _limit_lines(lim: dict[str, Any]) -> list[str]:
 def _cmd_run(args: argparse.Namespace) -> int:
     out = None
     if args.out is not None:
-        from .files import output_dir
+        from ..files import output_dir
 
         out = output_dir(args.out, "--out")
     case = _load_run_case(args)
@@ -167,7 +167,7 @@ def _verdict_line(v: Any) -> str:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
-    from .report import claim_checks, reproduce
+    from ..report import claim_checks, reproduce
 
     t0 = time.perf_counter()
     rows = reproduce(
@@ -271,8 +271,8 @@ MAX_GRID_CASES = 10**7
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
 
-    from .files import output_dir, save_figure, write_text
-    from .sweep import sweep
+    from .._sweep import sweep
+    from ..files import output_dir, save_figure, write_text
 
     out = output_dir(args.out, "--out")
     case = _load_run_case(args)
@@ -285,7 +285,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     cases = int(np.prod([len(v) for v in grid.values()], dtype=object))
     if cases > MAX_GRID_CASES:
-        from .errors import invalid
+        from ..errors import invalid
 
         raise invalid("--grid", f"makes {cases} cases, more than {MAX_GRID_CASES}")
     res = sweep(
@@ -311,7 +311,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     csv_path = write_text(out / "sweep.csv", "\n".join(lines) + "\n")
     print(f"{len(res)} cases ({int(res.diverged.sum())} diverged) -> {csv_path}")
     if len(names) == 2:
-        from .plot import sweep_heatmap
+        from ..plot import sweep_heatmap
 
         for j, o in enumerate(outputs):
             fig = sweep_heatmap(res, names[0], names[1], index="MAE", output=j)

@@ -22,11 +22,11 @@ import importlib.util
 import sys
 from typing import Any
 
+from ..baselines.statespace import LtiController
+from ..controllers import StateSpaceController
+from ..errors import invalid
 from .atmosphere import similarity_scale
-from .baselines.statespace import LtiController
-from .controllers import StateSpaceController
-from .errors import invalid
-from .turbofan_model import CONDITIONS, TURBOFAN
+from .model import CONDITIONS, TURBOFAN
 
 __all__ = ["KNOWN", "available", "turbofan_design", "turbofan_controller"]
 
@@ -61,7 +61,7 @@ def available() -> tuple:
 
     Examples
     --------
-    >>> from bomac.turbofan_baselines import KNOWN, available
+    >>> from bomac.turbofan.baselines import KNOWN, available
     >>> KNOWN
     ('lmi-ogsc', 'mu-synthesis')
     >>> set(available()) <= set(KNOWN)
@@ -101,7 +101,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
 
     Examples
     --------
-    >>> from bomac.turbofan_baselines import turbofan_design
+    >>> from bomac.turbofan.baselines import turbofan_design
     >>> c = turbofan_design("lmi-ogsc", "ma0.5-h5")
     >>> c.name, c.n_states, c.info["design_point"], round(c.info["schedule_value"], 3)
     ('lmi-ogsc', 2, 'ma0.5-h5', 0.655)
@@ -115,7 +115,7 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
         raise invalid("condition", f"must be one of {sorted(CONDITIONS)}, got {condition!r}")
     A, B = TURBOFAN["A"], TURBOFAN["B"]
     if kind == "lmi-ogsc":
-        from .baselines.lmi import design_lmi_gain_scheduled
+        from ..baselines.lmi import design_lmi_gain_scheduled
 
         gs = _CACHE.get("lmi-ogsc")
         if gs is None:
@@ -128,10 +128,10 @@ def turbofan_design(kind: str, condition: str = "slc") -> LtiController:
         return gs.at(similarity_scale(*CONDITIONS[condition]))
     c = _CACHE.get("mu-synthesis")
     if c is None:
-        from .baselines.design_cache import cached_design
+        from ..baselines.design_cache import cached_design
 
         def design() -> LtiController:
-            from .baselines.mu import design_mu
+            from ..baselines.mu import design_mu
 
             return design_mu(A, B, name="mu-synthesis")
 
@@ -159,7 +159,7 @@ def turbofan_controller(kind: str, condition: str = "slc"):
     Examples
     --------
     >>> import bomac
-    >>> from bomac.turbofan_baselines import turbofan_controller
+    >>> from bomac.turbofan.baselines import turbofan_controller
     >>> ctrl = turbofan_controller("lmi-ogsc", "slc")
     >>> ctrl.label, ctrl.sizes
     ('lmi-ogsc', (2, 2, 2))

@@ -12,9 +12,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import presets
-from .realtime import ClosedLoop, RealTimeController
-from .sweep import sweep
+from .._sweep import sweep
+from ..realtime import ClosedLoop, RealTimeController
+from ..turbofan import presets
 
 __all__ = ["median_time", "per_call", "run_bench"]
 
@@ -109,7 +109,7 @@ def run_bench(sweep_side: int = 10, calls: int = 100_000) -> dict[str, float]:
     The run takes a few seconds, so it is not run here. It returns a dict of
     seconds (per run, per step, per sweep) and the number of sweep cases:
 
-    >>> from bomac.bench import run_bench
+    >>> from bomac.cli.bench import run_bench
     >>> out = run_bench(sweep_side=4, calls=10_000)  # doctest: +SKIP
     >>> sorted(out)  # doctest: +SKIP, +NORMALIZE_WHITESPACE
     ['closed_loop_step_s', 'real_time_step_s', 'simulate_s', 'sweep_1_worker_s',

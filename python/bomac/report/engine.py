@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from . import presets
+from ..turbofan import presets
 
 __all__ = ["engine_scenario", "linearization_table", "engine_section"]
 
@@ -34,7 +34,7 @@ def engine_scenario(linear_scenario: str) -> str:
 
 def linearization_table() -> list[str]:
     """Markdown: the engine's linearisation at SLC full thrust against (47)."""
-    from .engine import EnginePlant
+    from ..turbofan.engine import EnginePlant
 
     A, B = EnginePlant().linearization()
     A47, B47 = presets.TURBOFAN["A"], presets.TURBOFAN["B"]
@@ -58,7 +58,7 @@ def linearization_table() -> list[str]:
 
 
 def _trim_table(conditions: Sequence[str]) -> list[str]:
-    from .engine import trim
+    from ..turbofan.engine import trim
 
     lines = [
         "| condition | N_c at FTS (rpm) | W_f at FTS (kg/s) | T₄ (K) | thrust (kN) | "
@@ -81,7 +81,7 @@ def _trim_table(conditions: Sequence[str]) -> list[str]:
 
 def _units_note() -> list[str]:
     """How the engine's normalised signals map to physical units."""
-    from .engine import EnginePlant
+    from ..turbofan.engine import EnginePlant
 
     slc = EnginePlant()
     out, inp = slc.outputs, slc.inputs
@@ -246,8 +246,8 @@ def _margins_table(rows: Sequence[Mapping[str, Any]]) -> list[str]:
 
 def _engine_claims(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """The paper's claims for BOMAC checked on the engine's nominal runs."""
-    from .report_format import bound_text
-    from .report_text import CLAIM_LABELS, claim_checks
+    from .format import bound_text
+    from .sections import CLAIM_LABELS, claim_checks
 
     engine = [r for r in rows if r["plant"] == "nonlinear" and r["scenario"] == "nominal"]
     checks = claim_checks(engine, "bomac")

@@ -16,13 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .engine_protection import default_protection
-from .errors import invalid
-from .plant import ActuatedPlant
-from .signals import Signals
-from .turbofan_units import SIGNALS
-from .validation import as_array, as_positive, as_vector
+from .. import _native
+from .._checks import as_array, as_positive, as_vector
+from ..errors import invalid
+from ..plant import ActuatedPlant
+from ..signals import Signals
+from .protection import default_protection
+from .units import SIGNALS
 
 __all__ = [
     "EnginePlant",
@@ -127,7 +127,7 @@ def trim(
         N_f = DESIGN_N_F
     mach, altitude = _condition(mach, altitude_m)
     return dict(
-        _core.engine_trim(mach, altitude, N_f, W_f, as_positive("A_8", A_8), _health(health))
+        _native.engine_trim(mach, altitude, N_f, W_f, as_positive("A_8", A_8), _health(health))
     )
 
 
@@ -277,7 +277,7 @@ class EnginePlant(ActuatedPlant):
         )
 
     def _build_core(self) -> Any:
-        return _core.PlantCore.engine(
+        return _native.PlantCore.engine(
             self.mach,
             self.altitude_m,
             _health(self.health),
@@ -308,7 +308,7 @@ class EnginePlant(ActuatedPlant):
         n_f, w_f, a8 = self.N_f, self.W_f, self.A_8
         if u0 is not None:
             n_f, w_f, a8 = None, *self._physical_input(u0)
-        A, B = _core.engine_linearize(
+        A, B = _native.engine_linearize(
             self.mach, self.altitude_m, n_f, w_f, a8, _health(self.health), delta
         )
         return np.asarray(A), np.asarray(B)
@@ -360,7 +360,7 @@ class EnginePlant(ActuatedPlant):
         [0.0, 0.0]
         """
         xa, ua = as_vector("x", x, 2), as_vector("u", u, 2)
-        dx = _core.engine_derivative(
+        dx = _native.engine_derivative(
             self.mach,
             self.altitude_m,
             np.ascontiguousarray(xa),
@@ -391,7 +391,7 @@ class EnginePlant(ActuatedPlant):
 #: beyond the ends, calibrated with the fan (docs/engine.md) and read from the
 #: core, its one owner. Read it through
 #: :func:`a8_on_schedule`, not by index.
-A8_SCHEDULE: tuple[tuple[float, float], ...] = tuple(zip(*_core.engine_a8_schedule()))
+A8_SCHEDULE: tuple[tuple[float, float], ...] = tuple(zip(*_native.engine_a8_schedule()))
 
 #: Idle power setting (ours): the fan at 70 % of its design speed.
 IDLE_N_F = 0.70

@@ -8,8 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MatchingWarning, invalid
-from .validation import (
+from ._checks import (
     LruCache,
     as_matrix,
     as_positive,
@@ -19,6 +18,7 @@ from .validation import (
     require_invertible,
     require_spd,
 )
+from .errors import MatchingWarning, invalid
 
 __all__ = ["Design", "design", "lyapunov", "matching_gains", "ideal_gains", "check_model"]
 

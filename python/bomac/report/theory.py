@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from . import presets
-from .metrics import hold_steady_state_errors
-from .report_format import g
+from ..metrics import hold_steady_state_errors
+from ..turbofan import presets
+from .format import g
 
 #: The γ and κ of the Remark 5 grid (the paper's 0.005 among them).
 REMARK5_VALUES = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
@@ -26,7 +26,7 @@ REMARK5_SCENARIO = "uncertain"
 
 
 def _save(fig: Any, path: Path) -> None:
-    from .files import save_figure
+    from ..files import save_figure
 
     save_figure(fig, path, dpi=110)
     fig.clear()
@@ -45,8 +45,8 @@ def remark5_grid(
     x̂ − x, first output, over the 100 Hz samples of the record (NaN where a
     run diverged).
     """
-    from .errors import SimulationDiverged
-    from .simulate import simulate
+    from .._simulate import simulate
+    from ..errors import SimulationDiverged
 
     case = presets.turbofan("slc", REMARK5_SCENARIO, dt=dt, t_end=t_end)
     every = max(1, int(round(0.01 / dt)))
@@ -79,7 +79,7 @@ def remark5_section(
     """The γ × κ grid, its heat maps and whether Remark 5's trade-off shows."""
     if "slc" not in conds or "bomac" not in ctrls:
         return []
-    from .plot import grid_heatmap
+    from ..plot import grid_heatmap
 
     grid = remark5_grid(dt, t_end)
     L = [
@@ -164,8 +164,8 @@ def claim_causes(
     ]
     if not failing:
         return causes
-    from .errors import SimulationDiverged
-    from .simulate import simulate
+    from .._simulate import simulate
+    from ..errors import SimulationDiverged
 
     worst0: dict[str, np.ndarray] = {}
     for cond in sorted({r["condition"] for r in failing}):
@@ -199,10 +199,10 @@ def theorem_section(
     """V(t) of (51) along BOMAC at SLC, nominal, with the bound (57) and the set (62)."""
     if "slc" not in conds or "bomac" not in ctrls:
         return []
-    from .analysis import lyapunov
-    from .errors import SimulationDiverged
-    from .plot import lyapunov as plot_lyapunov
-    from .simulate import simulate
+    from .._simulate import simulate
+    from ..analysis import lyapunov
+    from ..errors import SimulationDiverged
+    from ..plot import lyapunov as plot_lyapunov
 
     case = presets.turbofan("slc", "nominal", dt=dt, t_end=t_end)
     try:
@@ -211,8 +211,8 @@ def theorem_section(
         )
     except SimulationDiverged as err:
         return ["## Theorem 1 along the paper's case", "", f"(Not analysed: {err}.)", ""]
-    from .controllers import Bomac
-    from .plant import Plant
+    from ..controllers import Bomac
+    from ..plant import Plant
 
     assert isinstance(case.controller, Bomac) and isinstance(case.plant, Plant)
     lv = lyapunov(res, case.controller, case.plant)

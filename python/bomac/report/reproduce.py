@@ -1,21 +1,5 @@
-"""Reproduce the paper's turbofan study: runs, indices, figures and a report.
-
-:func:`reproduce` runs the FTS → idle → FTS mission (section IV of the paper) at every flight
-condition, in every scenario, with every controller, and writes to ``out_dir``:
-
-* ``metrics.json`` and ``metrics.csv`` — one row per condition × scenario ×
-  controller × output with the keys of :data:`ROW_KEYS`;
-* ``figures/*.png`` — the equivalents of the paper's Figs 3–19 and a summary;
-* ``report.md`` — what was run, the figures, our indices beside the paper's
-  Tables 1–2 and the paper's claims checked against our runs.
-
-A run that diverges (:class:`bomac.SimulationDiverged`) gets NaN indices and
-``diverged=True``; the report says when it stopped and goes on.
-
-Our plant is the paper's linear model (47) scaled by flight-condition
-similarity, not the paper's nonlinear engine, so the numbers differ from the
-paper's; nothing is adjusted to match.
-"""
+"""Runs, rows and files of :func:`bomac.report.reproduce` (the package's
+docstring says what it writes)."""
 
 from __future__ import annotations
 
@@ -28,9 +12,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from . import plot, presets
-from .errors import SimulationDiverged, invalid
-from .metrics import (
+from .. import plot
+from .._simulate import RunCount, counting_runs
+from ..errors import SimulationDiverged, invalid
+from ..metrics import (
     INDEX_NAMES,
     at_rate,
     hold_steady_state_errors,
@@ -38,20 +23,13 @@ from .metrics import (
     result_indices,
     tracking_indices,
 )
-from .paper import TABLE_RATE_HZ, TABLE_RECORD_S
-from .premises import DesignWarning
-from .report_text import CLAIM_GROUPS, CLAIM_LABELS, Run, Study, claim_checks, write_report
-from .simulate import RunCount, counting_runs
-from .verdicts import stability
+from ..premises import DesignWarning
+from ..turbofan import presets
+from ..turbofan.paper import TABLE_RATE_HZ, TABLE_RECORD_S
+from ..verdicts import stability
+from .sections import Run, Study, write_report
 
-__all__ = [
-    "ROW_KEYS",
-    "CLAIM_GROUPS",
-    "CLAIM_LABELS",
-    "claim_checks",
-    "reproduce",
-    "write_rows",
-]
+__all__ = ["ROW_KEYS", "PAPER_TABLE_KEYS", "STRESS_MISSIONS", "reproduce", "write_rows"]
 
 #: The paper-comparable indices: MAE, RMSE and IAE of the 100 Hz samples of
 #: the 30 s record (the paper's Tables 1–2; NaN for another record).
@@ -233,7 +211,7 @@ def write_rows(rows: Sequence[Mapping[str, Any]], out_dir: str | Path) -> tuple[
         if missing:
             raise invalid("rows", f"a row lacks the key(s) {sorted(missing)}")
         clean.append({k: _json_value(row[k]) for k in ROW_KEYS})
-    from .files import write_atomic, write_text
+    from ..files import write_atomic, write_text
 
     js = write_text(out / "metrics.json", json.dumps(clean, indent=2, allow_nan=False) + "\n")
 
@@ -283,7 +261,7 @@ def _for_display(result: Any) -> Any:
 
     import numpy as np
 
-    from .results import ARRAY_FIELDS
+    from ..results import ARRAY_FIELDS
 
     if len(result) < 2:
         return result
@@ -298,7 +276,7 @@ def _for_display(result: Any) -> Any:
 
 
 def _save(fig: Any, path: Path) -> None:
-    from .files import save_figure
+    from ..files import save_figure
 
     save_figure(fig, path, dpi=110)
     fig.clear()
@@ -439,7 +417,7 @@ def reproduce(
     )
     kinds = _names("plants", plants, list(presets.PLANTS))
     presets.mission(dt=dt, t_end=t_end)  # checks dt and t_end before any run
-    from .files import exclusive, output_dir
+    from ..files import exclusive, output_dir
 
     out = output_dir(out_dir, "out_dir")  # checked before any work is done
     output_dir(out / "figures", "out_dir")
@@ -526,7 +504,7 @@ def _reproduce_into(
     ``made`` counts the runs as they are made (for the report's header)."""
     from tqdm.auto import tqdm
 
-    from .files import write_manifest
+    from ..files import write_manifest
 
     (out / "manifest.json").unlink(missing_ok=True)  # written last: absent = unfinished
     wall_start = time.time()
@@ -616,7 +594,7 @@ def _summary_figure(out: Path, rows: list[dict[str, Any]]) -> tuple[str, str, st
 
 def _add_theory(study: Study, out: Path) -> None:
     """The report's theory sections: what drives each claim, Theorem 1, Remark 5."""
-    from .report_theory import claim_causes, remark5_section, theorem_section
+    from .theory import claim_causes, remark5_section, theorem_section
 
     conds, ctrls, dt, t_end = study.conditions, study.controllers, study.dt, study.t_end
     study.causes = claim_causes(study.rows, dt, t_end)
@@ -639,7 +617,7 @@ def _engine_study(
     """The engine's runs: rows, and the report section (figures written), with
     the linear study's rows beside them; the runs ``made`` for it go into
     ``counts`` ("engine", "stress")."""
-    from .report_engine import engine_scenario, engine_section
+    from .engine import engine_scenario, engine_section
 
     before = made.runs
     rows: list[dict[str, Any]] = []
@@ -667,7 +645,7 @@ def _engine_study(
                     _save(make(results, case), out / rel)
                     figures.append((rel, f"Engine (ours), {what}: {cond}, {scen}"))
     counts["engine"] = made.runs - before
-    from .plot_engine import reachable_region
+    from ..turbofan.figures import reachable_region
 
     rel = "figures/reachable_region.png"
     _save(reachable_region(conds), out / rel)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from . import presets
+from ..turbofan import presets
 
 
 def g(v: float, digits: int = 6) -> str:
@@ -51,6 +51,6 @@ def bound_text(bound: float, inclusive: bool) -> str:
 def condition_line(cond: str) -> tuple[str, str, str, str]:
     """Name, Mach, altitude (km) and similarity scale of a flight condition."""
     mach, alt = presets.CONDITIONS[cond]
-    from .atmosphere import similarity_scale
+    from ..turbofan.atmosphere import similarity_scale
 
     return (f"`{cond}`", f"{mach:g}", f"{alt / 1000:g}", f"{similarity_scale(mach, alt):.4f}")

@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from . import plot, presets
-from . import verdicts as vd
-from .paper import CLAIMS, DESIGN, TABLE_RATE_HZ, TABLE_RECORD_S, TABLES
-from .report_format import bound_text, condition_line, fmt_matrix, g, md_table, num
-from .simulate import DIVERGENCE_BOUND
+from .. import plot
+from .. import verdicts as vd
+from .._simulate import DIVERGENCE_BOUND
+from ..turbofan import presets
+from ..turbofan.paper import CLAIMS, DESIGN, TABLE_RATE_HZ, TABLE_RECORD_S, TABLES
+from .format import bound_text, condition_line, fmt_matrix, g, md_table, num
 
 
 @dataclass
@@ -96,7 +97,7 @@ CLAIM_LABELS: dict[str, str] = {
 }
 
 
-#: Which of the paper's claim sets (:data:`bomac.paper.CLAIMS`) applies to a condition.
+#: Which of the paper's claim sets (:data:`bomac.turbofan.paper.CLAIMS`) applies to a condition.
 CLAIM_GROUPS: dict[str, str] = {
     "slc": "slc",
     "ma0.5-h5": "high-altitude",
@@ -113,7 +114,7 @@ def _holds(value: float, bound: float, inclusive: bool) -> bool:
 def claim_checks(
     rows: Sequence[Mapping[str, Any]], controller: str = "bomac"
 ) -> list[dict[str, Any]]:
-    """The paper's claims (:data:`bomac.paper.CLAIMS`) checked against rows.
+    """The paper's claims (:data:`bomac.turbofan.paper.CLAIMS`) checked against rows.
 
     SLC claims apply to ``"slc"``, the high-altitude ones to ``"ma0.5-h5"``
     and ``"ma1.0-h10"`` (:data:`CLAIM_GROUPS`). A claim holds when our value
@@ -202,7 +203,7 @@ def _runs_made(s: Study, n_engine: int) -> str:
 
 
 def header(s: Study) -> list[str]:
-    from . import __version__
+    from .._native import __version__
 
     n_engine = len({(r["condition"], r["scenario"], r["controller"]) for r in s.engine_rows})
     return [
@@ -299,7 +300,7 @@ def what_was_run(s: Study) -> list[str]:
 
 def idle_table(conditions: Sequence[str]) -> list[str]:
     """The mission's idle per plant and condition (ours), as a Markdown table."""
-    from . import engine
+    from ..turbofan import engine
 
     rows = []
     for cond in conditions:
@@ -421,7 +422,7 @@ def _parameter_rows(s: Study) -> list[tuple[str, str, str]]:
 
 
 def design_table(s: Study) -> list[str]:
-    from .controllers import Bomac
+    from ..controllers import Bomac
 
     d = Bomac(**presets.TURBOFAN).design
     L = [
@@ -734,7 +735,7 @@ SECTIONS: tuple[Callable[[Study], list[str]], ...] = (
 
 def write_report(path: Path, study: Study) -> Path:
     """Write ``report.md`` (atomically) from the study, section by section."""
-    from .files import write_text
+    from ..files import write_text
 
     lines: list[str] = []
     for section in SECTIONS:

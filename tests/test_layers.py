@@ -1,0 +1,114 @@
+"""The package's floors (docs/development.md, "Layout"): imports run downward
+only, with no circle, and only ``bomac._native`` touches the compiled core.
+
+The graph is read from the sources with ``ast`` (every import, at module level
+or inside a function), so a lazy import that climbs a floor is caught too.
+"""
+
+import ast
+import pathlib
+
+import pytest
+
+import bomac
+
+PACKAGE = pathlib.Path(bomac.__file__).parent
+
+#: The floors, bottom first: a module may import its own floor (without a
+#: circle) or a lower one, never a higher one.
+FLOORS = (
+    ("core door", ("bomac._core", "bomac._native")),
+    ("library", ("bomac",)),  # every module not named below
+    ("figures", ("bomac.plot",)),
+    ("the paper's study", ("bomac.turbofan",)),
+    ("case files", ("bomac.casefile",)),
+    ("report", ("bomac.report",)),
+    ("command line", ("bomac.cli",)),
+)
+
+
+def module_name(path: pathlib.Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def modules() -> dict[str, pathlib.Path]:
+    return {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def imports_of(name: str, path: pathlib.Path, known: set[str]) -> set[str]:
+    """The bomac modules ``name`` imports (a name imported from a package is
+    the submodule when there is one, else the package)."""
+    is_package = path.name == "__init__.py"
+    package = name if is_package else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.split(".")[0] == "bomac"}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                source = ".".join(base + ([node.module] if node.module else []))
+            else:
+                source = node.module or ""
+            if source.split(".")[0] != "bomac":
+                continue
+            for alias in node.names:
+                sub = f"{source}.{alias.name}"
+                found.add(sub if sub in known else source)
+    return found - {name}
+
+
+def graph() -> dict[str, set[str]]:
+    mods = modules()
+    known = set(mods) | {"bomac._core"}
+    return {name: imports_of(name, path, known) for name, path in mods.items()}
+
+
+def floor_of(name: str) -> int:
+    best, depth = 1, 0
+    for level, (_, prefixes) in enumerate(FLOORS):
+        for prefix in prefixes:
+            if (name == prefix or name.startswith(prefix + ".")) and len(prefix) > depth:
+                best, depth = level, len(prefix)
+    return best
+
+
+def test_the_graph_is_read():
+    g = graph()
+    # Known edges, so a reader that found nothing would fail here.
+    assert "bomac._native" in g["bomac.plant"]
+    assert "bomac.turbofan.presets" in g["bomac.report.reproduce"]
+    assert {"bomac.plot", "bomac.turbofan.presets"} <= g["bomac.report.sections"]
+
+
+def test_only_the_core_door_imports_the_compiled_core():
+    g = graph()
+    assert sorted(n for n, deps in g.items() if "bomac._core" in deps) == ["bomac._native"]
+
+
+@pytest.mark.parametrize("name", sorted(n for n in modules() if n != "bomac"))
+def test_no_import_climbs_a_floor(name):
+    # The package's face (bomac/__init__.py) hands every floor's names on;
+    # nothing below may import it.
+    g = graph()
+    up = sorted(d for d in g[name] if d == "bomac" or floor_of(d) > floor_of(name))
+    assert not up, f"{name} (floor {FLOORS[floor_of(name)][0]!r}) imports {up}"
+
+
+def test_no_circle():
+    g = {n: d for n, d in graph().items() if n != "bomac"}
+    state: dict[str, int] = {}
+
+    def visit(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for dep in sorted(g.get(node, ())):
+            if state.get(dep) == 1:
+                raise AssertionError("circle: " + " -> ".join(path[path.index(dep) :] + [dep]))
+            if dep not in state:
+                visit(dep, path + [dep])
+        state[node] = 2
+
+    for node in sorted(g):
+        if node not in state:
+            visit(node, [node])
