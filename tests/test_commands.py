@@ -32,9 +32,15 @@ def test_a_repeated_time_is_a_jump_in_both_modes():
         assert np.all(r[t >= 0.5 - 1e-9] == [2.0, -1.0])
 
 
-def test_step_mode_holds_the_earlier_value():
-    t, r = commands.profile([(0, 0.0), (1, 1.0), (2, 3.0)], dt=0.5, t_end=3.0, hold="step")
+@pytest.mark.parametrize("hold", ["zero", "step"])  # simulate's name, and its former one here
+def test_zero_hold_keeps_the_earlier_value(hold):
+    t, r = commands.profile([(0, 0.0), (1, 1.0), (2, 3.0)], dt=0.5, t_end=3.0, hold=hold)
     assert r[:, 0].tolist() == [0.0, 0.0, 1.0, 1.0, 3.0, 3.0, 3.0]
+
+
+def test_an_unknown_hold_is_refused_in_simulates_words():
+    with pytest.raises(bomac.InvalidInputError, match=r"^hold: must be 'linear' or 'zero'"):
+        commands.profile([(0, 0.0), (1, 1.0)], dt=0.5, hold="cubic")
 
 
 def test_step_and_ramp_closed_form():

@@ -15,6 +15,11 @@ import numpy as np
 from .errors import invalid
 
 __all__ = [
+    "GRID_TOL",
+    "HOLDS",
+    "as_hold",
+    "whole_number",
+    "whole_steps",
     "as_array",
     "as_matrix",
     "as_vector",
@@ -29,6 +34,36 @@ __all__ = [
     "cache_key",
     "LruCache",
 ]
+
+
+#: Relative tolerance of a time on the step grid: t_end within GRID_TOL·max(1, t_end)
+#: of k·dt is k steps (floating-point sums of dt are not exact multiples).
+GRID_TOL = 1e-9
+
+#: How a command is held inside a step, as the core names them (docs/theory.md,
+#: "Integration"): linear between samples, or held at the earlier one.
+HOLDS = ("linear", "zero")
+
+
+def whole_number(x: float) -> int | None:
+    """round(x) when x ≥ 1 is within ``GRID_TOL``·max(1, x) of it, else None
+    (a ratio of two steps)."""
+    k = int(round(x)) if np.isfinite(x) else 0
+    return k if k >= 1 and abs(x - k) <= GRID_TOL * max(1.0, abs(x)) else None
+
+
+def whole_steps(span: float, dt: float) -> int | None:
+    """The number k ≥ 1 of steps dt in ``span`` when k·dt is within
+    ``GRID_TOL``·max(1, span) s of it, else None (a time on the step grid)."""
+    k = int(round(span / dt)) if np.isfinite(span / dt) else 0
+    return k if k >= 1 and abs(k * dt - span) <= GRID_TOL * max(1.0, span) else None
+
+
+def as_hold(hold: Any, name: str = "hold") -> str:
+    """A hold mode, one of :data:`HOLDS`."""
+    if not isinstance(hold, str) or hold not in HOLDS:
+        raise invalid(name, f"must be 'linear' or 'zero', got {hold!r}")
+    return hold
 
 
 def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarray:

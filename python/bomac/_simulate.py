@@ -11,7 +11,7 @@ from typing import Any, cast
 import numpy as np
 
 from . import _native
-from ._checks import as_array, as_int, as_positive, as_vector
+from ._checks import as_array, as_hold, as_int, as_positive, as_vector
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
 from .loop import rk4_step_bound
@@ -212,8 +212,7 @@ def simulate(
     n, m, q = _check_pair(plant, controller)
     warn_if_violated(plant, controller)
     dt = as_positive("dt", dt)
-    if not isinstance(hold, str) or hold not in ("linear", "zero"):
-        raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
+    hold = as_hold(hold)
     record_every = as_int("record_every", record_every, minimum=1)
     divergence_bound = as_positive("divergence_bound", divergence_bound)
     r_arr = as_command(r, q)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from ._checks import as_array, as_positive
+from ._checks import as_array, as_hold, as_positive, whole_number, whole_steps
 from ._simulate import _check_pair, as_command, simulate
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
@@ -194,7 +194,7 @@ def refine_command(r: Any, hold: str = "linear", factor: int = 2) -> np.ndarray:
         arr = arr[:, None]
     if isinstance(factor, bool) or not isinstance(factor, (int, np.integer)) or factor < 1:
         raise invalid("factor", f"must be an integer >= 1, got {factor!r}")
-    hold = _check_hold(hold)
+    hold = as_hold(hold)
     if hold == "zero":
         return np.repeat(arr, factor, axis=0)[: (arr.shape[0] - 1) * factor + 1]
     frac = np.arange(factor) / factor  # positions inside a step
@@ -272,7 +272,7 @@ def estimate_error(
             "has sensor noise (noise_std > 0): its draws are per step, so runs at dt and "
             "dt/2 would not see the same noise; estimate the error without it",
         )
-    hold = _check_hold(kwargs.get("hold", "linear"))
+    hold = as_hold(kwargs.get("hold", "linear"))
     r_arr = as_command(r, controller.sizes[2])
     # simulate checks record_every (and the rest) on the first run.
     coarse = simulate(plant, controller, r_arr, dt=dt, **kwargs)
@@ -369,7 +369,7 @@ def suggest_dt(
     n, m, q = _check_pair(plant, controller)
     dt = as_positive("dt", dt)
     kwargs = _simulate_kwargs(simulate_kwargs)
-    hold = _check_hold(kwargs.get("hold", "linear"))
+    hold = as_hold(kwargs.get("hold", "linear"))
     tol_arr = _tolerance(tol, plant.q)
     r_arr = as_command(r, q)
     d_arr = None if kwargs.get("d") is None else as_array("d", kwargs.pop("d"))
@@ -401,16 +401,14 @@ def _resample(
 ) -> tuple[np.ndarray, np.ndarray | None] | str:
     """r and d on the grid of step h, or why h cannot carry them."""
     t_end = (r.shape[0] - 1) * dt
-    steps = t_end / h
-    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps) or round(steps) < 1:
+    if whole_steps(t_end, h) is None:
         return "does not divide the mission"
-    up, down = dt / h, h / dt
-    if abs(up - round(up)) <= 1e-9 * up and round(up) >= 1:
-        k = int(round(up))
-        return refine_command(r, hold, k), None if d is None else refine_command(d, hold, k)
-    if abs(down - round(down)) > 1e-9 * down:
+    up, down = whole_number(dt / h), whole_number(h / dt)
+    if up is not None:
+        return refine_command(r, hold, up), None if d is None else refine_command(d, hold, up)
+    if down is None:
         return "not a multiple or a divisor of the command's step"
-    k = int(round(down))
+    k = down
     for arr in (r, d):
         if arr is not None and not _represents(arr, k, hold):
             return "cannot describe the command between its samples"
@@ -440,12 +438,6 @@ def _tolerance(tol: Any, q: int) -> np.ndarray:
     if np.any(arr <= 0):
         raise invalid("tol", f"must be > 0, got {tol!r}")
     return np.broadcast_to(arr, (q,))
-
-
-def _check_hold(hold: Any) -> str:
-    if not isinstance(hold, str) or hold not in ("linear", "zero"):
-        raise invalid("hold", f"must be 'linear' or 'zero', got {hold!r}")
-    return hold
 
 
 def _simulate_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:

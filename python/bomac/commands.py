@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ._checks import as_array, as_positive
+from ._checks import GRID_TOL, as_array, as_hold, as_positive, whole_steps
 from .errors import invalid
 
 __all__ = ["profile", "step", "ramp", "grid"]
@@ -35,8 +35,8 @@ def grid(dt: Any, t_end: Any) -> np.ndarray:
             f"is {t_end / dt:.3g} steps of dt = {dt:g} s, more than {MAX_STEPS:.0e}: "
             "shorten the run or lengthen dt",
         )
-    steps = int(round(t_end / dt))
-    if steps < 1 or abs(steps * dt - t_end) > 1e-9 * max(1.0, t_end):
+    steps = whole_steps(t_end, dt)
+    if steps is None:
         raise invalid("t_end", f"must be a whole number of steps dt = {dt}, got {t_end}")
     return np.arange(steps + 1) * dt
 
@@ -47,7 +47,8 @@ def profile(
     """A command through breakpoints ``[(t0, r0), (t1, r1), …]``.
 
     Between breakpoints the command ramps linearly (``hold="linear"``) or
-    keeps the earlier value (``hold="step"``); after the last it holds. Two
+    keeps the earlier value (``hold="zero"``, as :func:`bomac.simulate` names it;
+    ``"step"`` is its former name here, still accepted); after the last it holds. Two
     breakpoints at the same time make a jump there (a step), in either mode.
 
     Parameters
@@ -59,7 +60,7 @@ def profile(
         Sample step, s.
     t_end : float, optional
         End of the command (default: the last breakpoint's time).
-    hold : {"linear", "step"}
+    hold : {"linear", "zero"}
         How the command moves between breakpoints.
 
     Returns
@@ -76,8 +77,7 @@ def profile(
     >>> r.tolist()
     [[0.0, 0.0], [0.0, 0.0], [1.0, -1.0], [1.0, -1.0], [1.0, -1.0]]
     """
-    if hold not in ("linear", "step"):
-        raise invalid("hold", f"must be 'linear' or 'step', got {hold!r}")
+    hold = as_hold("zero" if isinstance(hold, str) and hold == "step" else hold)
     times, values = _breakpoints(points)
     t = grid(dt, times[-1] if t_end is None else t_end)
     if t[-1] < times[-1] - 1e-12:
@@ -165,7 +165,7 @@ def _interpolate(t: np.ndarray, times: np.ndarray, values: np.ndarray, linear: b
     a profile without jumps equals ``np.interp`` bit for bit.
     """
     if not linear:
-        tol = 1e-9 * max(1.0, float(t[-1]))
+        tol = GRID_TOL * max(1.0, float(t[-1]))
         return values[np.searchsorted(times, t + tol, side="right") - 1]
     idx = np.searchsorted(times, t, side="right") - 1
     nxt = np.minimum(idx + 1, times.size - 1)

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
+from ._checks import HOLDS
 from .equality import values_equal
 from .errors import InvalidInputError, invalid
 from .signals import NORMALISED, Signals
@@ -319,7 +320,7 @@ def load_result(path: str | os.PathLike[str]) -> SimulationResult:
     except Exception as exc:  # a damaged file: zip, npy, JSON or header errors alike
         why = f"{type(exc).__name__}: {exc}"
         raise invalid("path", f"cannot read a bomac result from {path}: {why}") from None
-    if fields_["hold"] not in ("linear", "zero"):
+    if not isinstance(fields_["hold"], str) or fields_["hold"] not in HOLDS:
         raise invalid("path", f"{path}: hold must be 'linear' or 'zero', got {fields_['hold']!r}")
     return SimulationResult(**arrays, **fields_)
 

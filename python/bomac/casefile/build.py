@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .._checks import as_array, as_positive, as_vector
+from .._checks import GRID_TOL, as_array, as_hold, as_positive, as_vector, whole_steps
 from ..case import Case
 from ..controllers import Controller, StateSpaceController
 from ..errors import invalid
@@ -48,12 +48,10 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
         raise ctx.error(("case", "name"), f"must be a non-empty string, got {name!r}")
     dt = _call(ctx, "case", lambda: as_positive("dt", sec["dt"]), {"dt"})
     t_end = _call(ctx, "case", lambda: as_positive("t_end", sec["t_end"]), {"t_end"})
-    steps = int(round(t_end / dt))
-    if steps < 1 or abs(steps * dt - t_end) > 1e-9 * max(1.0, t_end):
-        raise ctx.error(("case", "t_end"), f"must be a whole number of steps dt={dt}, got {t_end}")
-    hold = sec.get("hold", "linear")
-    if not isinstance(hold, str) or hold not in ("linear", "zero"):
-        raise ctx.error(("case", "hold"), f"must be 'linear' or 'zero', got {hold!r}")
+    if whole_steps(t_end, dt) is None:
+        why = f"must be a whole number of steps dt = {dt}, got {t_end}"
+        raise ctx.error(("case", "t_end"), why)
+    hold = _call(ctx, "case", lambda: as_hold(sec.get("hold", "linear")), {"hold"})
 
     plant = _build_plant(ctx, doc["plant"])
     controller = _build_controller(ctx, doc["controller"])
@@ -226,7 +224,7 @@ def _build_command(
         raise ctx.error(("command", "t"), f"needs at least 2 knots, got {tk.size}")
     if np.any(np.diff(tk) <= 0):
         raise ctx.error(("command", "t"), "must be strictly increasing")
-    tol = 1e-9 * max(1.0, t_end)
+    tol = GRID_TOL * max(1.0, t_end)
     if abs(tk[0]) > tol:
         raise ctx.error(("command", "t"), f"must start at 0, got {tk[0]:g}")
     if abs(tk[-1] - t_end) > tol:
