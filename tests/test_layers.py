@@ -112,3 +112,36 @@ def test_no_circle():
     for node in sorted(g):
         if node not in state:
             visit(node, [node])
+
+
+#: Code lines (no docstring, blank or comment line) a function may hold; a
+#: longer one says why in a comment containing "long:" on its first line.
+MAX_FUNCTION_LINES = 80
+
+
+def code_lines(source: list[str], fn: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    first = fn.body[0]
+    has_doc = isinstance(first, ast.Expr) and isinstance(
+        getattr(first, "value", None), ast.Constant
+    )
+    start = first.end_lineno if has_doc else first.lineno - 1
+    body = source[start : fn.end_lineno]
+    return sum(1 for line in body if line.strip() and not line.strip().startswith("#"))
+
+
+def test_no_function_is_longer_than_a_screen_without_a_reason():
+    long = []
+    for name, path in modules().items():
+        source = path.read_text().split("\n")
+        for node in ast.walk(ast.parse("\n".join(source))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                reason = "long:" in source[node.lineno - 1]
+                if code_lines(source, node) > MAX_FUNCTION_LINES and not reason:
+                    long.append(f"{name}.{node.name} ({code_lines(source, node)} lines)")
+    assert not long, long
+
+
+def test_the_length_count_skips_docstrings_and_comments():
+    src = 'def f():\n    """Doc.\n\n    More."""\n    # why\n    a = 1\n\n    return a\n'
+    fn = ast.parse(src).body[0]
+    assert code_lines(src.split("\n"), fn) == 2

@@ -653,24 +653,8 @@ def feasible(
         tr = at(a8)
         return np.nan if tr is None else tr["N_c"] / nc_d - N_c
 
-    roots = []
-    for k in range(len(grid) - 1):
-        if not (ok[k] and ok[k + 1]):
-            continue
-        fa, fb = nc[k] - N_c, nc[k + 1] - N_c
-        if fa == 0.0:
-            roots.append(float(grid[k]))
-        elif fa * fb < 0.0:
-            try:
-                from scipy import optimize  # on first use: it is slow to import
-
-                roots.append(float(optimize.brentq(f, grid[k], grid[k + 1], xtol=1e-10)))
-            except ValueError:  # a trim failed inside the bracket
-                continue
-    if ok[-1] and nc[-1] == N_c:
-        roots.append(float(grid[-1]))
     found: list[tuple[float, dict[str, float]]] = []
-    for a in roots:
+    for a in _roots(f, grid, nc - N_c, ok):
         root_trim = at(a)
         if root_trim is not None:
             found.append((a, root_trim))
@@ -687,12 +671,48 @@ def feasible(
         return _result(good, held, N_f, N_c, a8, tr)
     # No A8 gives N_c: say how far the engine gets.
     top = nc[ok].max() < N_c
+    a8, tr, inner = _closest(at, f, grid, nc, ok, trims, top)
+    extreme = "highest" if top else "lowest"
+    scope = "any A8" if inner else f"any A8 in [{lo:g}, {hi:g}]·A8d"
+    reason = (
+        f"{what} is not a steady state {where}: the {extreme} N_c {scope} holds is "
+        f"{100 * tr['N_c'] / nc_d:.1f} % (A8 = {a8:.2f}·A8d, fan SM "
+        f"{tr['fan_surge_margin']:.0f} %)"
+    )
+    return _result(False, reason, N_f, N_c, a8, tr)
+
+
+def _roots(f: Any, grid: np.ndarray, gap: np.ndarray, ok: np.ndarray) -> list[float]:
+    """The A₈ where ``f`` (N_c(A₈) − N_c) is zero: grid points where it is, and
+    Brent's method in each bracket of ``gap`` (f on the grid) that changes sign."""
+    roots = []
+    for k in range(len(grid) - 1):
+        if not (ok[k] and ok[k + 1]):
+            continue
+        if gap[k] == 0.0:
+            roots.append(float(grid[k]))
+        elif gap[k] * gap[k + 1] < 0.0:
+            try:
+                from scipy import optimize  # on first use: it is slow to import
+
+                roots.append(float(optimize.brentq(f, grid[k], grid[k + 1], xtol=1e-10)))
+            except ValueError:  # a trim failed inside the bracket
+                continue
+    if ok[-1] and gap[-1] == 0.0:
+        roots.append(float(grid[-1]))
+    return roots
+
+
+def _closest(
+    at: Any, f: Any, grid: np.ndarray, nc: np.ndarray, ok: np.ndarray, trims: list, top: bool
+) -> tuple[float, dict[str, float], bool]:
+    """(A₈, trim, inner) of the highest N_c (``top``) or the lowest the engine
+    holds, refined between the grid's neighbours when it lies inside the scan."""
     k = int(np.nanargmax(nc) if top else np.nanargmin(nc))
-    a8, closest = float(grid[k]), trims[k]
-    assert closest is not None  # k indexes a valid trim
-    tr = closest
+    a8, tr = float(grid[k]), trims[k]
+    assert tr is not None  # k indexes a valid trim
     sign = -1.0 if top else 1.0
-    inner = 0 < k < len(grid) - 1 and ok[k - 1] and ok[k + 1]
+    inner = bool(0 < k < len(grid) - 1 and ok[k - 1] and ok[k + 1])
     if inner:
         from scipy import optimize  # on first use: it is slow to import
 
@@ -705,14 +725,7 @@ def feasible(
         cand = at(float(best.x))
         if cand is not None and sign * cand["N_c"] <= sign * tr["N_c"]:
             a8, tr = float(best.x), cand
-    extreme = "highest" if top else "lowest"
-    scope = "any A8" if inner else f"any A8 in [{lo:g}, {hi:g}]·A8d"
-    reason = (
-        f"{what} is not a steady state {where}: the {extreme} N_c {scope} holds is "
-        f"{100 * tr['N_c'] / nc_d:.1f} % (A8 = {a8:.2f}·A8d, fan SM "
-        f"{tr['fan_surge_margin']:.0f} %)"
-    )
-    return _result(False, reason, N_f, N_c, a8, tr)
+    return a8, tr, inner
 
 
 def _result(
