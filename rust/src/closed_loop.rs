@@ -5,7 +5,7 @@
 
 use crate::controller::ControlLaw;
 use crate::dims::Dims;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::plant::{LinearPlant, Plant, PlantModel, ReferenceModel};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::rng::Rng;
@@ -69,10 +69,11 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
         if plant.n != n || plant.m != m {
             return Err(BomacError::invalid(
                 "plant",
-                format!(
-                    "has n = {}, m = {} but the controller was designed for n = {n}, m = {m}",
-                    plant.n, plant.m
-                ),
+                InvalidKind::Mismatch {
+                    ours: vec![("n", plant.n), ("m", plant.m)],
+                    other: "the controller",
+                    theirs: vec![("n", n), ("m", m)],
+                },
             ));
         }
         check_reference(&reference, n, q)?;
@@ -109,7 +110,11 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
         if x0.len() != l.n {
             return Err(BomacError::invalid(
                 "x0",
-                format!("expected {} values, got {}", l.n, x0.len()),
+                InvalidKind::Length {
+                    expected: l.n,
+                    got: x0.len(),
+                    each: None,
+                },
             ));
         }
         crate::matrix::check_finite("x0", x0)?;
@@ -200,10 +205,11 @@ pub(crate) fn check_reference(reference: &ReferenceModel, n: usize, q: usize) ->
     if reference.n != n || reference.q != q {
         return Err(BomacError::invalid(
             "reference model",
-            format!(
-                "has n = {}, q = {} but the controller has n = {n}, q = {q}",
-                reference.n, reference.q
-            ),
+            InvalidKind::Mismatch {
+                ours: vec![("n", reference.n), ("q", reference.q)],
+                other: "the controller",
+                theirs: vec![("n", n), ("q", q)],
+            },
         ));
     }
     Ok(())

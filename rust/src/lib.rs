@@ -33,4 +33,4 @@ pub mod testing;
 #[cfg(feature = "python")]
 mod python;
 
-pub use error::{BomacError, Result};
+pub use error::{BomacError, InvalidKind, Result};

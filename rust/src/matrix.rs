@@ -1,7 +1,7 @@
 //! Checked conversion of user matrices (nalgebra) into the flat row-major
 //! storage of the step loop.
 
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 use crate::linalg::to_row_major;
 use nalgebra::DMatrix;
 
@@ -10,11 +10,11 @@ pub fn checked(name: &str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result
     if m.nrows() != rows || m.ncols() != cols {
         return Err(BomacError::invalid(
             name,
-            format!(
-                "expected shape ({rows}, {cols}), got ({}, {})",
-                m.nrows(),
-                m.ncols()
-            ),
+            InvalidKind::Shape {
+                expected: (rows, cols),
+                got: (m.nrows(), m.ncols()),
+                note: None,
+            },
         ));
     }
     check_finite(name, m.as_slice())?;
@@ -26,7 +26,10 @@ pub fn check_finite(name: &str, values: &[f64]) -> Result<()> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(BomacError::invalid(name, "contains NaN or infinite values"))
+        Err(BomacError::invalid(
+            name,
+            InvalidKind::NotFinite { got: None },
+        ))
     }
 }
 
@@ -37,7 +40,7 @@ pub fn check_positive(name: &str, value: f64) -> Result<()> {
     } else {
         Err(BomacError::invalid(
             name,
-            format!("must be a finite number > 0, got {value}"),
+            InvalidKind::NotPositive { got: value },
         ))
     }
 }
@@ -48,7 +51,13 @@ pub fn check_each_in(named: &[(&str, f64)], low: f64, high: f64) -> Result<()> {
         if !(value > low && value <= high) {
             return Err(BomacError::invalid(
                 name,
-                format!("must be in ({low}, {high}], got {value}"),
+                InvalidKind::OutOfRange {
+                    low: Bound::Open(low),
+                    high: Bound::Closed(high),
+                    got: value,
+                    unit: None,
+                    what: None,
+                },
             ));
         }
     }
@@ -62,7 +71,7 @@ pub fn check_nonnegative(name: &str, value: f64) -> Result<()> {
     } else {
         Err(BomacError::invalid(
             name,
-            format!("must be a finite number >= 0, got {value}"),
+            InvalidKind::Negative { got: value },
         ))
     }
 }

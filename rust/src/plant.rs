@@ -9,7 +9,7 @@ pub use linear::LinearPlant;
 pub use model::PlantModel;
 pub use protection::{Protection, Regulator, Schedule, Side};
 
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 use crate::linalg::{matvec, matvec_add};
 use crate::matrix::{check_positive, checked};
 use nalgebra::DMatrix;
@@ -105,27 +105,40 @@ fn check_limits(l: &Limits, m: usize) -> Result<()> {
         if v.len() != m {
             return Err(BomacError::invalid(
                 name,
-                format!("expected {m} values, got {}", v.len()),
+                InvalidKind::Length {
+                    expected: m,
+                    got: v.len(),
+                    each: None,
+                },
             ));
         }
         if v.iter().any(|x| x.is_nan()) {
-            return Err(BomacError::invalid(name, "contains NaN"));
+            return Err(BomacError::invalid(name, InvalidKind::Nan));
         }
     }
     for i in 0..m {
         if l.u_min[i] >= l.u_max[i] {
             return Err(BomacError::invalid(
                 "u_min",
-                format!(
-                    "channel {i}: u_min = {} must be < u_max = {}",
-                    l.u_min[i], l.u_max[i]
-                ),
+                InvalidKind::Order {
+                    low: ("u_min", l.u_min[i]),
+                    high: ("u_max", l.u_max[i]),
+                }
+                .at(format!("channel {i}")),
             ));
         }
         if l.rate[i] <= 0.0 {
+            // > 0, and +inf for no limit.
             return Err(BomacError::invalid(
                 "u_rate",
-                format!("channel {i}: must be > 0, got {}", l.rate[i]),
+                InvalidKind::OutOfRange {
+                    low: Bound::Open(0.0),
+                    high: Bound::Unbounded,
+                    got: l.rate[i],
+                    unit: None,
+                    what: None,
+                }
+                .at(format!("channel {i}")),
             ));
         }
     }
@@ -136,11 +149,23 @@ fn check_noise(noise: &SensorNoise, n: usize) -> Result<()> {
     if noise.std.len() != n {
         return Err(BomacError::invalid(
             "noise_std",
-            format!("expected {n} values, got {}", noise.std.len()),
+            InvalidKind::Length {
+                expected: n,
+                got: noise.std.len(),
+                each: None,
+            },
         ));
     }
-    if noise.std.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
-        return Err(BomacError::invalid("noise_std", "must be finite and >= 0"));
+    if let Some((i, &s)) = noise
+        .std
+        .iter()
+        .enumerate()
+        .find(|(_, s)| !(s.is_finite() && **s >= 0.0))
+    {
+        return Err(BomacError::invalid(
+            "noise_std",
+            InvalidKind::Negative { got: s }.at(format!("state {i}")),
+        ));
     }
     Ok(())
 }
@@ -186,9 +211,9 @@ impl<P: PlantModel> Plant<P> {
             noise: a.noise.clone(),
             act: crate::linalg::to_row_major(&(&a.m * a.eps)),
             act_inv: crate::linalg::to_row_major(
-                &(&a.m * a.eps)
-                    .try_inverse()
-                    .ok_or_else(|| BomacError::invalid("M", "is singular"))?,
+                &(&a.m * a.eps).try_inverse().ok_or_else(|| {
+                    BomacError::invalid("M", InvalidKind::Singular { what: None })
+                })?,
             ),
             protection: None,
             actuator_limited: false,
@@ -217,13 +242,15 @@ impl<P: PlantModel> Plant<P> {
         if let Some(p) = &p {
             let (m, nz) = (self.m, self.dynamics.n_monitored());
             if p.lo.len() != m || p.z.len() != nz {
+                let sizes =
+                    |inputs, monitored| vec![("inputs", inputs), ("monitored outputs", monitored)];
                 return Err(BomacError::invalid(
                     "protection",
-                    format!(
-                        "built for {} inputs and {} monitored outputs, the plant has {m} and {nz}",
-                        p.lo.len(),
-                        p.z.len()
-                    ),
+                    InvalidKind::Mismatch {
+                        ours: sizes(p.lo.len(), p.z.len()),
+                        other: "the plant",
+                        theirs: sizes(m, nz),
+                    },
                 ));
             }
         }

@@ -5,7 +5,7 @@
 use crate::closed_loop::{check_reference, check_state};
 use crate::controller::ControlLaw;
 use crate::dims::Dims;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::matrix::check_finite;
 use crate::plant::ReferenceModel;
 use crate::rk4::{OdeSystem, Rk4};
@@ -81,7 +81,11 @@ impl<C: ControlLaw> HeldController<C> {
         if x0.len() != self.n {
             return Err(BomacError::invalid(
                 "x0",
-                format!("expected {} values, got {}", self.n, x0.len()),
+                InvalidKind::Length {
+                    expected: self.n,
+                    got: x0.len(),
+                    each: None,
+                },
             ));
         }
         check_finite("x0", x0)?;
@@ -114,7 +118,11 @@ impl<C: ControlLaw> HeldController<C> {
             if got != want {
                 return Err(BomacError::invalid(
                     name,
-                    format!("expected {want} values, got {got}"),
+                    InvalidKind::Length {
+                        expected: want,
+                        got,
+                        each: None,
+                    },
                 ));
             }
         }

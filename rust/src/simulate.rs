@@ -4,7 +4,7 @@
 use crate::closed_loop::{StateLayout, Stepper};
 use crate::controller::ControlLaw;
 use crate::dims::Dims;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 use crate::matrix::{check_finite, check_positive};
 use crate::plant::{LinearPlant, Plant, PlantModel};
 use crate::with_dims;
@@ -25,7 +25,10 @@ impl Hold {
             "zero" => Ok(Hold::Zero),
             other => Err(BomacError::invalid(
                 "hold",
-                format!("must be 'linear' or 'zero', got {other:?}"),
+                InvalidKind::Choice {
+                    allowed: &["linear", "zero"],
+                    got: other.to_string(),
+                },
             )),
         }
     }
@@ -198,14 +201,22 @@ pub fn check_command(r: &[f64], q: usize) -> Result<usize> {
     if q == 0 || !r.len().is_multiple_of(q) {
         return Err(BomacError::invalid(
             "r",
-            format!("expected samples of {q} values, got {} values", r.len()),
+            InvalidKind::Samples {
+                width: q,
+                samples: None,
+                got: r.len(),
+            },
         ));
     }
     let samples = r.len() / q;
     if samples < 2 {
         return Err(BomacError::invalid(
             "r",
-            format!("needs at least 2 samples (one step), got {samples}"),
+            InvalidKind::TooFew {
+                min: 2,
+                got: samples,
+                what: "samples (one step)",
+            },
         ));
     }
     check_finite("r", r)?;
@@ -236,11 +247,11 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
             if d.len() != (steps + 1) * m {
                 return Err(BomacError::invalid(
                     "d",
-                    format!(
-                        "expected {} samples of {m} values (as many as r), got {} values",
-                        steps + 1,
-                        d.len()
-                    ),
+                    InvalidKind::Samples {
+                        width: m,
+                        samples: Some(steps + 1),
+                        got: d.len(),
+                    },
                 ));
             }
             check_finite("d", d)?;
@@ -439,19 +450,22 @@ impl Recorder {
     pub fn new(sizes: RecordSizes, steps: usize, every: usize) -> Result<Self> {
         let RecordSizes { n, m, q, ny, nz } = sizes;
         if every == 0 {
-            return Err(BomacError::invalid("record_every", "must be >= 1"));
+            return Err(BomacError::invalid(
+                "record_every",
+                InvalidKind::OutOfRange {
+                    low: Bound::Closed(1.0),
+                    high: Bound::Unbounded,
+                    got: 0.0,
+                    unit: None,
+                    what: None,
+                },
+            ));
         }
         let cap = steps / every + 1;
         let widths = 1 + 6 * n + 4 * m + m * n + m * q + n * m + m * m + 2 * ny + nz;
         let too_big = || {
             let gib = (cap as f64) * (widths as f64) * 8.0 / (1u64 << 30) as f64;
-            BomacError::invalid(
-                "record_every",
-                format!(
-                    "recording {cap} samples needs {gib:.1} GiB, more than can be allocated: \
-                     record every k-th step, or use bomac.sweep for indices only"
-                ),
-            )
+            BomacError::invalid("record_every", InvalidKind::TooLarge { samples: cap, gib })
         };
         let zeros = |k: usize| -> Result<Vec<f64>> {
             let len = cap.checked_mul(k).ok_or_else(too_big)?;

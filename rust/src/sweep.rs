@@ -17,7 +17,7 @@ pub use crate::indices::{
 
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::ControlLaw;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 use crate::indices::Accumulator;
 use crate::lanes::{self, Work};
 use crate::plant::PlantModel;
@@ -72,10 +72,11 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     if index.scale.len() != ny {
         return Err(BomacError::invalid(
             "scale",
-            format!(
-                "expected {ny} values (one per tracked output), got {}",
-                index.scale.len()
-            ),
+            InvalidKind::Length {
+                expected: ny,
+                got: index.scale.len(),
+                each: Some("tracked output"),
+            },
         ));
     }
     // The command's holds, once for every case.
@@ -83,26 +84,40 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     for (i, c) in cases.iter().enumerate() {
         let cl = c.layout;
         if (cl.n, cl.m, cl.q, c.plant.dynamics.q()) != (l.n, l.m, l.q, ny) {
+            let sizes = |n, m, q, outputs| vec![("n", n), ("m", m), ("q", q), ("outputs", outputs)];
             return Err(BomacError::invalid(
                 "cases",
-                format!(
-                    "case {i} has sizes (n, m, q, outputs) {:?}, case 0 has {:?}",
-                    (cl.n, cl.m, cl.q, c.plant.dynamics.q()),
-                    (l.n, l.m, l.q, ny)
-                ),
+                InvalidKind::Mismatch {
+                    ours: sizes(cl.n, cl.m, cl.q, c.plant.dynamics.q()),
+                    other: "case 0",
+                    theirs: sizes(l.n, l.m, l.q, ny),
+                }
+                .at(format!("case {i}")),
             ));
         }
     }
     if !(1..=MAX_THREADS).contains(&threads) {
         return Err(BomacError::invalid(
             "workers",
-            format!("must be in [1, {MAX_THREADS}], got {threads}"),
+            InvalidKind::OutOfRange {
+                low: Bound::Closed(1.0),
+                high: Bound::Closed(MAX_THREADS as f64),
+                got: threads as f64,
+                unit: None,
+                what: None,
+            },
         ));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| BomacError::invalid("workers", format!("cannot start threads: {e}")))?;
+        .map_err(|e| {
+            // Custom: the operating system's refusal, relayed (one site).
+            BomacError::invalid(
+                "workers",
+                InvalidKind::custom(format!("cannot start threads: {e}")),
+            )
+        })?;
     // Lane groups and lone cases; a lane's result does not depend on the
     // other lanes (see `lanes`), so the grouping changes no result.
     let work = lanes::plan(cases);

@@ -366,8 +366,9 @@ fn a_recording_too_large_to_allocate_is_an_error_not_an_abort() {
     // 2⁶⁰ samples: the byte count overflows, or the reservation fails.
     let err = Recorder::new(sizes, 1usize << 60, 1).err();
     assert!(
-        matches!(err, Some(BomacError::InvalidArgument { ref name, ref message })
-                 if name == "record_every" && message.contains("GiB")),
+        matches!(err, Some(BomacError::InvalidArgument { ref name, ref kind })
+                 if name == "record_every" && kind.kind_name() == "too_large"
+                    && kind.to_string().contains("GiB")),
         "{err:?}"
     );
     assert!(Recorder::new(sizes, 1000, 1).is_ok());

@@ -275,9 +275,9 @@ fn bound_states_scales_onto_the_ball_and_clamps_with_the_sign_of_lambda_hat0() {
 #[test]
 fn bad_lambda_bounds_are_refused_naming_them() {
     let refused = |p: &bomac::controller::AdaptiveParams| match AdaptiveLaw::new(p) {
-        Err(BomacError::InvalidArgument { name, message }) => {
-            assert_eq!(name, "lambda_bounds", "{message}");
-            message
+        Err(BomacError::InvalidArgument { name, kind }) => {
+            assert_eq!(name, "lambda_bounds", "{kind}");
+            kind.to_string()
         }
         other => panic!("expected an InvalidArgument, got {other:?}"),
     };

@@ -640,7 +640,7 @@ fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
     let e = Isa::from_name("AVX2").unwrap_err();
     assert!(e
         .to_string()
-        .starts_with("BOMAC_SIMD: must be auto, baseline, avx2 or avx512"));
+        .starts_with("BOMAC_SIMD: must be 'auto', 'baseline', 'avx2' or 'avx512'"));
 }
 
 /// The parameter bounds after each step, per lane: on the adversarial loop

@@ -126,7 +126,10 @@ fn a_plan_made_for_another_run_is_refused() {
     let index = IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command);
     let plan = IndexPlan::new(&index, &r, 2, dt).unwrap();
     let short = &r[..r.len() - 2];
-    for (r, dt) in [(short, dt), (&r[..], 2e-3)] {
+    for (r, dt, says) in [
+        (short, dt, "plan: has samples = 3501"),
+        (&r[..], 2e-3, "plan: made for dt = 0.001"),
+    ] {
         let err = run_case(
             &cl,
             &[0.0, 0.0],
@@ -136,7 +139,7 @@ fn a_plan_made_for_another_run_is_refused() {
         )
         .unwrap_err()
         .to_string();
-        assert!(err.starts_with("plan: made for"), "{err}");
+        assert!(err.starts_with(says), "{err}");
     }
     // A scale of the wrong length, or a bad reference, is refused by name.
     let cases = vec![cl];

@@ -2,7 +2,7 @@
 
 use super::{AdaptiveView, ControlLaw};
 use crate::dims::{Dims, FIXED_SIZES};
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::linalg::{matvec, matvec_add, matvec_t, outer, to_row_major};
 use crate::matrix::{check_nonnegative, check_positive, checked};
 use nalgebra::DMatrix;
@@ -192,26 +192,29 @@ fn lambda_box(
     m: usize,
 ) -> Result<LambdaBox> {
     const NAME: &str = "lambda_bounds";
+    // The three refusals below are Custom: rules of Λ̂'s box alone (which law
+    // estimates Λ̂, the pair's order, Λ̂₀ inside the box with its sign), each
+    // stated at the one place it is checked.
     if kind != AdaptiveKind::Bomac {
         return Err(BomacError::invalid(
             NAME,
-            format!(
+            InvalidKind::custom(format!(
                 "only BOMAC estimates Λ̂ ({} holds it fixed at Lambda_hat0)",
                 if kind == AdaptiveKind::Ocm {
                     "OCM"
                 } else {
                     "MRAC"
                 }
-            ),
+            )),
         ));
     }
     let (lo, hi) = bounds;
     if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo < hi) {
         return Err(BomacError::invalid(
             NAME,
-            format!(
+            InvalidKind::custom(format!(
                 "must be (lam_min, lam_max), finite with 0 < lam_min < lam_max, got ({lo}, {hi})"
-            ),
+            )),
         ));
     }
     let mut out = LambdaBox {
@@ -223,10 +226,10 @@ fn lambda_box(
         if !(lo <= d.abs() && d.abs() <= hi) {
             return Err(BomacError::invalid(
                 NAME,
-                format!(
+                InvalidKind::custom(format!(
                     "bounds |Λ̂ᵢᵢ| to [{lo}, {hi}] with the sign of Λ̂₀ᵢᵢ, but \
                      Lambda_hat0[{i}, {i}] = {d} is outside"
-                ),
+                )),
             ));
         }
         if d > 0.0 {
@@ -436,7 +439,7 @@ impl AdaptiveLaw {
         let am_inv_t =
             p.am.clone()
                 .try_inverse()
-                .ok_or_else(|| BomacError::invalid("Am", "is singular"))?
+                .ok_or_else(|| BomacError::invalid("Am", InvalidKind::Singular { what: None }))?
                 .transpose();
         let a_pred = &p.a_c * p.eps_c - &p.am;
         let mut law = AdaptiveLaw {

@@ -10,7 +10,7 @@ use super::linearize::{eigenvalues, linearize, Mat2, DEFAULT_DELTA};
 use super::params::{EngineParams, Health};
 use super::plant::EnginePlant;
 use super::trim::{trim_on_schedule, TrimPoint};
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 
 /// The paper's (47): A.
 pub const TARGET_A: Mat2 = [[-6.5499, 5.5686], [0.1298, -3.7204]];
@@ -50,7 +50,7 @@ pub fn unit_inertia_rows(params: &EngineParams) -> Result<[[f64; 4]; 2]> {
     p.j_fan = 1.0;
     p.j_core = 1.0;
     let plant = EnginePlant::new(p, FlightCondition::SLS, Health::default())?;
-    let (a, b) = linearize(&plant, DEFAULT_DELTA).map_err(|e| BomacError::invalid("params", e))?;
+    let (a, b) = linearize(&plant, DEFAULT_DELTA).map_err(cannot_linearise)?;
     Ok([
         [a[0][0], a[0][1], b[0][0], b[0][1]],
         [a[1][0], a[1][1], b[1][0], b[1][1]],
@@ -113,7 +113,19 @@ pub fn meets_bounds(a: &Mat2, b: &Mat2) -> bool {
 /// The calibrated linearisation of `params` (its own inertias) at SLC full thrust.
 pub fn linearization_at_design(params: &EngineParams) -> Result<(Mat2, Mat2)> {
     let plant = EnginePlant::new(params.clone(), FlightCondition::SLS, Health::default())?;
-    linearize(&plant, DEFAULT_DELTA).map_err(|e| BomacError::invalid("params", e))
+    linearize(&plant, DEFAULT_DELTA).map_err(cannot_linearise)
+}
+
+/// The parameters give an engine that cannot be linearised at the design
+/// point, for the model's reason.
+fn cannot_linearise(why: String) -> BomacError {
+    BomacError::invalid(
+        "params",
+        InvalidKind::Infeasible {
+            what: "cannot linearise at the design point".into(),
+            why: Some(why),
+        },
+    )
 }
 
 pub use super::fitted::{fitted_values, with_fitted, FIT_PARAMETERS, NP};
@@ -235,7 +247,10 @@ pub fn fit_residuals(anchor: &EngineParams, theta: &[f64; NP]) -> Result<Vec<f64
     if !(j[0] > 0.0 && j[1] > 0.0) {
         return Err(BomacError::invalid(
             "params",
-            "a projected inertia is not positive",
+            InvalidKind::Infeasible {
+                what: "a projected inertia is not positive".into(),
+                why: None,
+            },
         ));
     }
     let (a, b) = scaled(&rows, j);

@@ -12,7 +12,7 @@ use super::gas::{cp, critical_pressure_ratio, flow_function, Ambient, P_SL, T_SL
 use super::maps::{stodola_capacity, turbine_efficiency, CompressorMap, CompressorPoint};
 use super::params::{EngineParams, Health, BURNER_EFFICIENCY, FUEL_LHV, GAMMA_AIR, GAMMA_GAS};
 use super::params::{TurbineShape, MECH_EFFICIENCY, R_GAS};
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 use crate::matrix::check_each_in;
 
 /// Number of gas-path unknowns and residuals.
@@ -159,7 +159,12 @@ impl Engine {
         if !(w25 > 0.0 && t45 > 0.0 && pr_lpt > 1.0) {
             return Err(BomacError::invalid(
                 "design",
-                "the design cycle does not close (core flow, HPT exit temperature or LPT ratio)",
+                InvalidKind::Infeasible {
+                    what: "the design cycle does not close (core flow, HPT exit temperature or \
+                           LPT ratio)"
+                        .into(),
+                    why: None,
+                },
             ));
         }
         let t5 = t45 * turbine_temperature_ratio(pr_lpt, d.lpt_eff);
@@ -169,7 +174,10 @@ impl Engine {
         if w13 <= 0.0 {
             return Err(BomacError::invalid(
                 "design",
-                format!("the design cycle needs a negative bypass flow ({w13} kg/s)"),
+                InvalidKind::Infeasible {
+                    what: format!("the design cycle needs a negative bypass flow ({w13} kg/s)"),
+                    why: None,
+                },
             ));
         }
         let w8 = w4 + w13;
@@ -365,7 +373,7 @@ fn validate(p: &EngineParams) -> Result<()> {
         if !(value.is_finite() && value > 0.0) {
             return Err(BomacError::invalid(
                 name,
-                format!("must be positive and finite, got {value}"),
+                InvalidKind::NotPositive { got: value },
             ));
         }
     }
@@ -373,7 +381,13 @@ fn validate(p: &EngineParams) -> Result<()> {
         if !(value.is_finite() && value > 1.0) {
             return Err(BomacError::invalid(
                 name,
-                format!("must exceed 1, got {value}"),
+                InvalidKind::OutOfRange {
+                    low: Bound::Open(1.0),
+                    high: Bound::Unbounded,
+                    got: value,
+                    unit: None,
+                    what: None,
+                },
             ));
         }
     }
@@ -389,9 +403,16 @@ fn validate(p: &EngineParams) -> Result<()> {
         ("hpc.design_beta", p.hpc.design_beta),
     ] {
         if !(value.is_finite() && value < 1.0) {
+            // Below 1: the choke asymptote.
             return Err(BomacError::invalid(
                 name,
-                format!("must be below 1 (the choke asymptote), got {value}"),
+                InvalidKind::OutOfRange {
+                    low: Bound::Unbounded,
+                    high: Bound::Open(1.0),
+                    got: value,
+                    unit: None,
+                    what: None,
+                },
             ));
         }
     }

@@ -2,7 +2,7 @@
 //! compressible flow function.
 
 use super::params::{GAMMA_AIR, R_GAS};
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 
 /// Sea-level ISA temperature, K [ISA].
 pub const T_SL: f64 = 288.15;
@@ -45,13 +45,25 @@ impl FlightCondition {
         if !(0.0..=MACH_MAX).contains(&mach) {
             return Err(BomacError::invalid(
                 "mach",
-                format!("must be in [0, {MACH_MAX}], got {mach}"),
+                InvalidKind::OutOfRange {
+                    low: Bound::Closed(0.0),
+                    high: Bound::Closed(MACH_MAX),
+                    got: mach,
+                    unit: None,
+                    what: None,
+                },
             ));
         }
         if !(-500.0..=H_MAX).contains(&altitude) {
             return Err(BomacError::invalid(
                 "altitude",
-                format!("must be in [-500, {H_MAX}] m, got {altitude}"),
+                InvalidKind::OutOfRange {
+                    low: Bound::Closed(-500.0),
+                    high: Bound::Closed(H_MAX),
+                    got: altitude,
+                    unit: Some("m"),
+                    what: None,
+                },
             ));
         }
         Ok(FlightCondition { mach, altitude })

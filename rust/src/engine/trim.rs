@@ -7,7 +7,7 @@ use super::gas::{Ambient, FlightCondition};
 use super::newton::{Newton, NewtonOptions};
 use super::params::{a8_schedule, Health};
 use super::solver::{lower_bounds, UPPER_BOUNDS};
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, Bound, InvalidKind, Result};
 
 /// What a trim holds fixed besides A₈.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -179,12 +179,12 @@ pub fn trim(
 fn not_converged(target: TrimTarget, s: f64, e: super::newton::NewtonFailure) -> BomacError {
     BomacError::invalid(
         "target",
-        format!(
-            "trim did not converge at {:.0} % of the way from the design point ({} iterations, residual {:.3e}): {target:?} may be outside the engine's range",
-            100.0 * s,
-            e.iterations,
-            e.residual
-        ),
+        InvalidKind::NotConverged {
+            percent: 100.0 * s,
+            iterations: e.iterations,
+            residual: e.residual,
+            target: format!("{target:?}"),
+        },
     )
 }
 
@@ -202,9 +202,27 @@ fn partway(engine: &Engine, target: TrimTarget, s: f64) -> TrimTarget {
     }
 }
 
-/// A speed within 30–130 % of its design value.
-fn in_range(n: f64, design: f64) -> bool {
-    n.is_finite() && n > 0.3 * design && n < 1.3 * design
+/// `value` (named `what`, in `unit`) in the open interval (low, high).
+fn check_open(
+    what: &'static str,
+    value: f64,
+    low: f64,
+    high: f64,
+    unit: &'static str,
+) -> Result<()> {
+    if value.is_finite() && value > low && value < high {
+        return Ok(());
+    }
+    Err(BomacError::invalid(
+        "target",
+        InvalidKind::OutOfRange {
+            low: Bound::Open(low),
+            high: Bound::Open(high),
+            got: value,
+            unit: Some(unit),
+            what: Some(what),
+        },
+    ))
 }
 
 fn check_target(engine: &Engine, target: TrimTarget, a8_ratio: f64) -> Result<()> {
@@ -212,39 +230,24 @@ fn check_target(engine: &Engine, target: TrimTarget, a8_ratio: f64) -> Result<()
     if !(a8_ratio.is_finite() && a8_ratio > 0.2 && a8_ratio < 3.0) {
         return Err(BomacError::invalid(
             "a8_ratio",
-            format!("A8/A8d must be in (0.2, 3), got {a8_ratio}"),
+            InvalidKind::OutOfRange {
+                low: Bound::Open(0.2),
+                high: Bound::Open(3.0),
+                got: a8_ratio,
+                unit: None,
+                what: Some("A8/A8d"),
+            },
         ));
     }
+    // Speeds within 30–130 % of design, fuel flow below 3× design.
+    let speed = |what, n: f64, design: f64| check_open(what, n, 0.3 * design, 1.3 * design, "rpm");
     match target {
-        TrimTarget::FanSpeed(n)
-            if !(n.is_finite() && n > 0.3 * d.n_fan_rpm && n < 1.3 * d.n_fan_rpm) =>
-        {
-            Err(BomacError::invalid(
-                "target",
-                format!(
-                    "fan speed must be within 30–130 % of {} rpm, got {n}",
-                    d.n_fan_rpm
-                ),
-            ))
+        TrimTarget::FanSpeed(n) => speed("fan speed", n, d.n_fan_rpm),
+        TrimTarget::Speeds { n_fan, n_core } => {
+            speed("N_f", n_fan, d.n_fan_rpm)?;
+            speed("N_c", n_core, d.n_core_rpm)
         }
-        TrimTarget::Speeds { n_fan, n_core }
-            if !(in_range(n_fan, d.n_fan_rpm) && in_range(n_core, d.n_core_rpm)) =>
-        {
-            Err(BomacError::invalid(
-                "target",
-                format!("speeds must be within 30–130 % of design, got N_f = {n_fan}, N_c = {n_core} rpm"),
-            ))
-        }
-        TrimTarget::FuelFlow(f) if !(f.is_finite() && f > 0.0 && f < 3.0 * d.fuel_flow) => {
-            Err(BomacError::invalid(
-                "target",
-                format!(
-                    "fuel flow must be in (0, {}) kg/s, got {f}",
-                    3.0 * d.fuel_flow
-                ),
-            ))
-        }
-        _ => Ok(()),
+        TrimTarget::FuelFlow(f) => check_open("fuel flow", f, 0.0, 3.0 * d.fuel_flow, "kg/s"),
     }
 }
 

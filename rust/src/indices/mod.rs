@@ -21,7 +21,7 @@ mod plan;
 pub use plan::{IndexOptions, IndexPlan, DEFAULT_HOLD_TOL, DEFAULT_STEADY_WINDOW};
 
 use crate::controller::ControlLaw;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::plant::PlantModel;
 use crate::simulate::{Observer, Sample};
 
@@ -62,7 +62,10 @@ impl ErrorSignal {
             "reference" => Ok(ErrorSignal::Reference),
             other => Err(BomacError::invalid(
                 "error",
-                format!("must be 'command' or 'reference', got {other:?}"),
+                InvalidKind::Choice {
+                    allowed: &["command", "reference"],
+                    got: other.to_string(),
+                },
             )),
         }
     }

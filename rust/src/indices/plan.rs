@@ -7,7 +7,7 @@
 //! and a case's accumulator moves to the next span at a known sample.
 
 use super::ErrorSignal;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::matrix::check_finite;
 use crate::simulate::check_command;
 
@@ -102,16 +102,21 @@ impl IndexPlan {
                 if reference.len() != ny {
                     return Err(BomacError::invalid(
                         "reference",
-                        format!(
-                            "expected {ny} values (one per tracked output), got {}",
-                            reference.len()
-                        ),
+                        InvalidKind::Length {
+                            expected: ny,
+                            got: reference.len(),
+                            each: Some("tracked output"),
+                        },
                     ));
                 }
-                if !reference.iter().all(|v| v.is_finite() && *v > 0.0) {
+                if let Some((i, &v)) = reference
+                    .iter()
+                    .enumerate()
+                    .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+                {
                     return Err(BomacError::invalid(
                         "reference",
-                        format!("must be finite and > 0, got {reference:?}"),
+                        InvalidKind::NotPositive { got: v }.at(format!("output {i}")),
                     ));
                 }
                 // |scale|/reference first: exactly 1, so exactly 100, where the
@@ -126,22 +131,25 @@ impl IndexPlan {
         if !(opts.steady_window.is_finite() && opts.steady_window > 0.0) {
             return Err(BomacError::invalid(
                 "steady_window",
-                format!("must be finite and > 0, got {}", opts.steady_window),
+                InvalidKind::NotPositive {
+                    got: opts.steady_window,
+                },
             ));
         }
         if !(opts.tol.is_finite() && opts.tol >= 0.0) {
             return Err(BomacError::invalid(
                 "tol",
-                format!("must be finite and >= 0, got {}", opts.tol),
+                InvalidKind::Negative { got: opts.tol },
             ));
         }
         if opts.signal == ErrorSignal::Command && ny != q {
+            // Custom: the one rule tying the error signal to the sizes.
             return Err(BomacError::invalid(
                 "error",
-                format!(
+                InvalidKind::custom(format!(
                     "'command' compares the tracked outputs y with r and needs one output per \
                      command, got {ny} outputs and q = {q} commands"
-                ),
+                )),
             ));
         }
         let samples = steps + 1;
@@ -219,20 +227,29 @@ impl IndexPlan {
     /// An error unless the plan was made for a run of `steps` steps of `dt`
     /// with `q` commands and `ny` tracked outputs.
     pub(crate) fn check_run(&self, steps: usize, dt: f64, q: usize, ny: usize) -> Result<()> {
-        if (self.samples, self.q, self.ny) != (steps + 1, q, ny)
-            || self.dt.to_bits() != dt.to_bits()
-        {
+        if (self.samples, self.q, self.ny) != (steps + 1, q, ny) {
+            let sizes = |samples, commands, outputs| {
+                vec![
+                    ("samples", samples),
+                    ("commands", commands),
+                    ("outputs", outputs),
+                ]
+            };
             return Err(BomacError::invalid(
                 "plan",
-                format!(
-                    "made for {} samples of {} commands at dt = {} with {} outputs, the run has \
-                     {} samples of {q} commands at dt = {dt} with {ny} outputs",
-                    self.samples,
-                    self.q,
-                    self.dt,
-                    self.ny,
-                    steps + 1
-                ),
+                InvalidKind::Mismatch {
+                    ours: sizes(self.samples, self.q, self.ny),
+                    other: "the run",
+                    theirs: sizes(steps + 1, q, ny),
+                },
+            ));
+        }
+        if self.dt.to_bits() != dt.to_bits() {
+            // Custom: an internal invariant (a plan reused for a run of
+            // another step), the one check of a step against a step.
+            return Err(BomacError::invalid(
+                "plan",
+                InvalidKind::custom(format!("made for dt = {}, the run has dt = {dt}", self.dt)),
             ));
         }
         Ok(())

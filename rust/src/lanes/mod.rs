@@ -26,7 +26,7 @@ mod run;
 
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::indices::{CaseIndices, IndexPlan};
 use crate::plant::PlantModel;
 use crate::simulate::RunOptions;
@@ -141,14 +141,19 @@ impl Isa {
             other => {
                 return Err(BomacError::invalid(
                     SIMD_VARIABLE,
-                    format!("must be auto, baseline, avx2 or avx512, got {other:?}"),
+                    InvalidKind::Choice {
+                        allowed: SIMD_CHOICES,
+                        got: other.to_string(),
+                    },
                 ))
             }
         };
         if !isa.available() {
             return Err(BomacError::invalid(
                 SIMD_VARIABLE,
-                format!("this CPU does not run the {name} build of the lane kernel"),
+                InvalidKind::CpuUnsupported {
+                    build: name.to_string(),
+                },
             ));
         }
         Ok(isa)
@@ -161,9 +166,13 @@ impl Isa {
         match std::env::var(SIMD_VARIABLE) {
             Ok(name) => Isa::from_name(name.trim()),
             Err(std::env::VarError::NotPresent) => Ok(Isa::best()),
-            Err(std::env::VarError::NotUnicode(_)) => Err(BomacError::invalid(
+            // Not UTF-8: the choice refused with the value's lossy text.
+            Err(std::env::VarError::NotUnicode(os)) => Err(BomacError::invalid(
                 SIMD_VARIABLE,
-                "must be auto, baseline, avx2 or avx512, got a value that is not UTF-8",
+                InvalidKind::Choice {
+                    allowed: SIMD_CHOICES,
+                    got: os.to_string_lossy().into_owned(),
+                },
             )),
         }
     }
@@ -171,6 +180,9 @@ impl Isa {
 
 /// The environment variable that picks the lane kernel's build ([`Isa::chosen`]).
 pub const SIMD_VARIABLE: &str = "BOMAC_SIMD";
+
+/// The values [`SIMD_VARIABLE`] may take (empty is "auto").
+pub const SIMD_CHOICES: &[&str] = &["auto", "baseline", "avx2", "avx512"];
 
 /// Runs the lane group `group` (indices into `cases`, 1 to `L` of them, all
 /// of key `key`) on the build `isa` of the kernel, with the indices of
@@ -190,7 +202,9 @@ pub fn run_group_on<C: ControlLaw, P: PlantModel>(
     if !isa.available() {
         return Err(BomacError::invalid(
             "isa",
-            format!("this CPU does not run the {isa:?} build of the lane kernel"),
+            InvalidKind::CpuUnsupported {
+                build: format!("{isa:?}"),
+            },
         ));
     }
     let members: Vec<&ClosedLoop<C, P>> = group.iter().map(|&i| &cases[i]).collect();

@@ -52,7 +52,14 @@ impl LinearPlant {
         let (q, c) = match c {
             Some(c) => {
                 if c.nrows() == 0 {
-                    return Err(crate::BomacError::invalid("C", "needs at least one row"));
+                    return Err(crate::BomacError::invalid(
+                        "C",
+                        crate::InvalidKind::TooFew {
+                            min: 1,
+                            got: 0,
+                            what: "row",
+                        },
+                    ));
                 }
                 (c.nrows(), Some(checked("C", c, c.nrows(), n)?))
             }

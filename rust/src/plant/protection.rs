@@ -24,7 +24,7 @@
 //! from the state at the step's start and held over its RK4 stages: one
 //! control frame.
 
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 
 /// Which side of the command a limiter bounds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,72 +114,76 @@ impl Protection {
         m: usize,
         nz: usize,
     ) -> Result<Self> {
-        let bad =
-            |name: &str, why: String| BomacError::invalid("protection", format!("{name}: {why}"));
+        // "protection: {limiter}: …"
+        let bad = |limiter: &str, kind: InvalidKind| {
+            Err(BomacError::invalid("protection", kind.at(limiter)))
+        };
+        let input = |index| InvalidKind::Index {
+            what: "input",
+            index,
+            count: m,
+        };
+        let output = |index| InvalidKind::Index {
+            what: "monitored output",
+            index,
+            count: nz,
+        };
         for r in &regulators {
             if r.input >= m {
-                return Err(bad(
-                    &r.name,
-                    format!("input {} but the plant has {m}", r.input),
-                ));
+                return bad(&r.name, input(r.input));
             }
             if r.output >= nz {
-                return Err(bad(
-                    &r.name,
-                    format!("monitored output {} but the plant has {nz}", r.output),
-                ));
+                return bad(&r.name, output(r.output));
             }
             if !r.limit.is_finite() {
-                return Err(bad(
-                    &r.name,
-                    format!("limit must be finite, got {}", r.limit),
-                ));
+                let kind = InvalidKind::NotFinite { got: Some(r.limit) };
+                return bad(&r.name, kind.at("limit"));
             }
             if !(r.gain.is_finite() && r.gain > 0.0) {
-                return Err(bad(
-                    &r.name,
-                    format!("gain must be finite and > 0, got {}", r.gain),
-                ));
+                let kind = InvalidKind::NotPositive { got: r.gain };
+                return bad(&r.name, kind.at("gain"));
             }
         }
         for s in &schedules {
             if s.input >= m {
-                return Err(bad(
-                    &s.name,
-                    format!("input {} but the plant has {m}", s.input),
-                ));
+                return bad(&s.name, input(s.input));
             }
             for o in std::iter::once(s.x_output).chain(s.p_output) {
                 if o >= nz {
-                    return Err(bad(
-                        &s.name,
-                        format!("monitored output {o} but the plant has {nz}"),
-                    ));
+                    return bad(&s.name, output(o));
                 }
             }
-            if s.table_x.is_empty() || s.table_x.len() != s.table_y.len() {
-                return Err(bad(
-                    &s.name,
-                    format!(
-                        "table needs as many breakpoints as values, at least one (got {} and {})",
-                        s.table_x.len(),
-                        s.table_y.len()
-                    ),
-                ));
+            if s.table_x.is_empty() {
+                let kind = InvalidKind::TooFew {
+                    min: 1,
+                    got: 0,
+                    what: "breakpoint",
+                };
+                return bad(&s.name, kind.at("table_x"));
             }
-            if s.table_x.iter().chain(&s.table_y).any(|v| !v.is_finite())
-                || s.table_x.windows(2).any(|w| w[1] <= w[0])
-            {
-                return Err(bad(
-                    &s.name,
-                    "table must be finite with increasing breakpoints".into(),
-                ));
+            if s.table_x.len() != s.table_y.len() {
+                let kind = InvalidKind::Length {
+                    expected: s.table_x.len(),
+                    got: s.table_y.len(),
+                    each: Some("breakpoint"),
+                };
+                return bad(&s.name, kind.at("table_y"));
             }
-            if !(s.trim.is_finite() && s.scale.is_finite() && s.scale > 0.0) {
-                return Err(bad(
-                    &s.name,
-                    "trim must be finite and scale finite and > 0".into(),
-                ));
+            for (part, table) in [("table_x", &s.table_x), ("table_y", &s.table_y)] {
+                if table.iter().any(|v| !v.is_finite()) {
+                    return bad(&s.name, InvalidKind::NotFinite { got: None }.at(part));
+                }
+            }
+            if s.table_x.windows(2).any(|w| w[1] <= w[0]) {
+                return bad(&s.name, InvalidKind::NotIncreasing.at("table_x"));
+            }
+            if !s.trim.is_finite() {
+                let kind = InvalidKind::NotFinite { got: Some(s.trim) };
+                return bad(&s.name, kind.at("trim"));
+            }
+            if !(s.scale.is_finite() && s.scale > 0.0) {
+                let kind = InvalidKind::NotPositive { got: s.scale };
+                return bad(&s.name, kind.at("scale"));
             }
         }
         Ok(Protection {

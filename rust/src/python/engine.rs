@@ -1,13 +1,14 @@
 //! The nonlinear turbofan for `bomac.engine`: the plant, its trims and its
 //! linearisation.
 
-use super::errors::InvalidInputError;
+use super::errors::invalid;
 use crate::engine::cycle::Engine;
 use crate::engine::gas::FlightCondition;
 use crate::engine::linearize::{linearize, DEFAULT_DELTA};
 use crate::engine::params::{EngineParams, Health};
 use crate::engine::plant::EnginePlant;
 use crate::engine::trim::{trim, TrimPoint, TrimTarget};
+use crate::error::InvalidKind;
 use crate::plant::PlantModel;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -30,8 +31,10 @@ fn target(n_f: Option<f64>, w_f: Option<f64>) -> PyResult<TrimTarget> {
     match (n_f, w_f) {
         (Some(n), None) => Ok(TrimTarget::FanSpeed(n)),
         (None, Some(w)) => Ok(TrimTarget::FuelFlow(w)),
-        _ => Err(InvalidInputError::new_err(
-            "N_f: give exactly one of N_f (rpm) and W_f (kg/s)",
+        // Custom: the one pair of arguments of which exactly one is given.
+        _ => Err(invalid(
+            "N_f",
+            InvalidKind::custom("give exactly one of N_f (rpm) and W_f (kg/s)"),
         )),
     }
 }
@@ -87,9 +90,13 @@ pub fn engine_trim<'py>(
             "a surge margin is undefined there (the surge line reaches zero flow)".to_string()
         });
         let target = if n_f.is_some() { "N_f" } else { "W_f" };
-        return Err(InvalidInputError::new_err(format!(
-            "{target}: the engine cannot run at the trim found at A8 = {a8}·A8d: {why}"
-        )));
+        return Err(invalid(
+            target,
+            InvalidKind::Infeasible {
+                what: format!("the engine cannot run at the trim found at A8 = {a8}·A8d"),
+                why: Some(why),
+            },
+        ));
     }
     let out = PyDict::new(py);
     out.set_item("N_f", point.op.n_fan)?;
@@ -131,8 +138,16 @@ pub fn engine_linearize<'py>(
 ) -> PyResult<MatrixPair<'py>> {
     crate::matrix::check_positive("delta", delta)?;
     let (engine, point) = trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
-    let (a, b) = linearize(&plant(engine, point), delta)
-        .map_err(|why| InvalidInputError::new_err(format!("x0: cannot linearise here: {why}")))?;
+    let (a, b) = linearize(&plant(engine, point), delta).map_err(|why| {
+        let what = "cannot linearise here".to_string();
+        invalid(
+            "x0",
+            InvalidKind::Infeasible {
+                what,
+                why: Some(why),
+            },
+        )
+    })?;
     let flat = |m: [[f64; 2]; 2]| vec![m[0][0], m[0][1], m[1][0], m[1][1]];
     Ok((
         PyArray1::from_vec(py, flat(a)).reshape([2, 2])?,
@@ -161,10 +176,14 @@ pub fn engine_derivative<'py>(
     let (x, u) = (x.as_slice()?.to_vec(), u.as_slice()?.to_vec());
     for (name, v) in [("x", &x), ("u", &u)] {
         if v.len() != 2 {
-            return Err(InvalidInputError::new_err(format!(
-                "{name}: expected 2 values, got {}",
-                v.len()
-            )));
+            return Err(invalid(
+                name,
+                InvalidKind::Length {
+                    expected: 2,
+                    got: v.len(),
+                    each: None,
+                },
+            ));
         }
         crate::matrix::check_finite(name, v)?;
     }
@@ -176,9 +195,13 @@ pub fn engine_derivative<'py>(
     let mut dx = [0.0; 2];
     p.derivative(0.0, &x, &u, &mut dx);
     if let Some(why) = p.take_failure() {
-        return Err(InvalidInputError::new_err(format!(
-            "x: the engine's gas path cannot be solved at x = {x:?}, u = {u:?}: {why}"
-        )));
+        return Err(invalid(
+            "x",
+            InvalidKind::Infeasible {
+                what: format!("the engine's gas path cannot be solved at x = {x:?}, u = {u:?}"),
+                why: Some(why),
+            },
+        ));
     }
     Ok(PyArray1::from_slice(py, &dx))
 }

@@ -1,19 +1,15 @@
 //! The Python exception classes and the one mapping from [`BomacError`].
 
-use crate::error::BomacError;
+use crate::error::{BomacError, Fact, InvalidKind};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
 use pyo3::PyErr;
 
-// The qualified name is importable (`bomac._core.X`), so instances pickle:
+// The qualified names are importable (`bomac._core.X`), so instances pickle:
 // across a process pool or a Dask cluster they arrive as the same class.
-create_exception!(
-    bomac._core,
-    InvalidInputError,
-    PyValueError,
-    "An argument has the wrong shape, type or value; the message names it."
-);
 create_exception!(
     bomac._core,
     Cancelled,
@@ -28,16 +24,77 @@ create_exception!(
     "A run became non-finite or left the divergence bound."
 );
 
+/// `bomac._core.InvalidInputError(ValueError)`, with `name`, `kind` and
+/// `facts`: a Python class body (`invalid_input.py`, which says why it is
+/// not a `#[pyclass]`), run once in a namespace named `bomac._core`.
+static INVALID_INPUT: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// The class `InvalidInputError` (made on first use; the module adds it at import).
+pub(crate) fn invalid_input_type(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    let ty = INVALID_INPUT.get_or_try_init(py, || -> PyResult<Py<PyType>> {
+        let code = std::ffi::CString::new(include_str!("invalid_input.py"))?;
+        let globals = PyDict::new(py);
+        globals.set_item("__name__", "bomac._core")?;
+        globals.set_item("__builtins__", py.import("builtins")?)?;
+        py.run(&code, Some(&globals), None)?;
+        let class = globals.get_item("InvalidInputError")?.ok_or_else(|| {
+            PyRuntimeError::new_err("invalid_input.py defines no InvalidInputError")
+        })?;
+        Ok(class.cast_into::<PyType>()?.unbind())
+    })?;
+    Ok(ty.bind(py))
+}
+
+/// A fact as a Python value: tuples for lists, a dict for named sizes.
+fn fact_value<'py>(py: Python<'py>, fact: &Fact) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match fact {
+        Fact::None => py.None().into_bound(py),
+        Fact::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Fact::Int(i) => i.into_pyobject(py)?.into_any(),
+        Fact::Real(v) => v.into_pyobject(py)?.into_any(),
+        Fact::Text(s) => s.into_pyobject(py)?.into_any(),
+        Fact::Ints(v) => PyTuple::new(py, v)?.into_any(),
+        Fact::Texts(v) => PyTuple::new(py, v)?.into_any(),
+        Fact::Sizes(v) => {
+            let d = PyDict::new(py);
+            for (k, n) in v {
+                d.set_item(k, n)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// The `InvalidInputError` of argument `name` with `kind`: `message` is the
+/// core's one rendering of it (`BomacError`'s Display), `.kind` and `.facts`
+/// the kind's name and fields.
+fn invalid_input(py: Python<'_>, message: String, name: &str, kind: &InvalidKind) -> PyErr {
+    let build = || -> PyResult<PyErr> {
+        let facts = PyDict::new(py);
+        for (key, fact) in kind.facts() {
+            facts.set_item(key, fact_value(py, &fact)?)?;
+        }
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("name", name)?;
+        kwargs.set_item("kind", kind.kind_name())?;
+        kwargs.set_item("facts", facts)?;
+        let value = invalid_input_type(py)?.call((message,), Some(&kwargs))?;
+        Ok(PyErr::from_value(value))
+    };
+    build().unwrap_or_else(|failed| failed)
+}
+
+/// An `InvalidInputError` raised by the bindings themselves.
+pub(crate) fn invalid(name: &str, kind: InvalidKind) -> PyErr {
+    BomacError::invalid(name, kind).into()
+}
+
 impl From<BomacError> for PyErr {
     fn from(e: BomacError) -> PyErr {
         match e {
-            BomacError::InvalidArgument { ref name, .. } => {
-                let err = InvalidInputError::new_err(e.to_string());
-                // `.name`: the argument, for callers that locate the error.
-                Python::attach(|py| {
-                    let _ = err.value(py).setattr("name", name.as_str());
-                });
-                err
+            BomacError::InvalidArgument { ref name, ref kind } => {
+                let message = e.to_string();
+                Python::attach(|py| invalid_input(py, message, name, kind))
             }
             BomacError::Interrupted { .. } => PyKeyboardInterrupt::new_err(e.to_string()),
             BomacError::Diverged { step, t, .. } => {

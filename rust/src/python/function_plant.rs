@@ -1,9 +1,10 @@
 //! A plant whose f(t, x, u) and h(x, u) are Python callables: the loop stays
 //! in Rust and takes the GIL only inside each call.
 
-use super::errors::InvalidInputError;
+use super::errors::invalid;
 use super::gil;
 use super::run::CaseSlot;
+use crate::error::InvalidKind;
 use crate::plant::{AnyPlant, Plant, PlantModel};
 use numpy::{
     PyArray1, PyArrayDescrMethods, PyReadonlyArray1, PyUntypedArray, PyUntypedArrayMethods,
@@ -72,9 +73,13 @@ impl PyFunctionPlant {
         q: usize,
     ) -> PyResult<Self> {
         if h.is_none() && q != n {
-            return Err(InvalidInputError::new_err(format!(
-                "h: needed when the plant has q = {q} outputs and n = {n} states (without h, y = x)"
-            )));
+            // Custom: the one argument required by the sizes of others.
+            return Err(invalid(
+                "h",
+                InvalidKind::custom(format!(
+                    "needed when the plant has q = {q} outputs and n = {n} states (without h, y = x)"
+                )),
+            ));
         }
         Ok(PyFunctionPlant {
             has_h: h.is_some(),
@@ -160,10 +165,13 @@ impl PyFunctionPlant {
                 func.map(|f| f.clone_ref(py))
             };
             let Some(func) = func else {
-                return Err(Fail::Raised(InvalidInputError::new_err(format!(
-                    "{}: the plant's function was cleared (its plant is being garbage-collected)",
-                    which.name()
-                ))));
+                // Custom: a state of the plant's life, not of any input.
+                return Err(Fail::Raised(invalid(
+                    which.name(),
+                    InvalidKind::custom(
+                        "the plant's function was cleared (its plant is being garbage-collected)",
+                    ),
+                )));
             };
             let xa = PyArray1::from_slice(py, x);
             let ua = PyArray1::from_slice(py, u);
@@ -203,12 +211,14 @@ impl PyFunctionPlant {
 /// types are refused, naming `which`; a non-finite value is a divergence.
 fn copy_result(which: &str, ret: &Bound<'_, PyAny>, out: &mut [f64]) -> Result<(), Fail> {
     let want = out.len();
-    let refuse = |what: String| {
-        let err = InvalidInputError::new_err(format!(
-            "{which}: must return a 1-D float array (or a list) of {want} real numbers, got {what}"
-        ));
-        let _ = err.value(ret.py()).setattr("name", which);
-        Fail::Raised(err)
+    let refuse = |got: String| {
+        Fail::Raised(invalid(
+            which,
+            InvalidKind::ReturnType {
+                expected: format!("a 1-D float array (or a list) of {want} real numbers"),
+                got,
+            },
+        ))
     };
     let py = ret.py();
     if let Ok(list) = ret.cast::<PyList>() {

@@ -14,10 +14,11 @@ mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
+use crate::error::InvalidKind;
 use crate::plant::{AnyPlant, ReferenceModel};
 use crate::simulate::{simulate as run_simulation, Hold, Recording, RunOptions};
 use convert::{mat, vec1};
-use errors::{diverged_info, InvalidInputError, SimulationDiverged};
+use errors::{diverged_info, SimulationDiverged};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 pub(crate) use plant::PlantCore;
 use pyo3::prelude::*;
@@ -77,9 +78,13 @@ fn parse_kind(kind: &str) -> PyResult<AdaptiveKind> {
         "bomac" => Ok(AdaptiveKind::Bomac),
         "ocm" => Ok(AdaptiveKind::Ocm),
         "mrac" => Ok(AdaptiveKind::Mrac),
-        other => Err(InvalidInputError::new_err(format!(
-            "kind: must be 'bomac', 'ocm' or 'mrac', got {other:?}"
-        ))),
+        other => Err(errors::invalid(
+            "kind",
+            InvalidKind::Choice {
+                allowed: &["bomac", "ocm", "mrac"],
+                got: other.to_string(),
+            },
+        )),
     }
 }
 
@@ -117,14 +122,14 @@ impl LawCore {
             None => None,
             Some(&[lo, hi]) => Some((lo, hi)),
             Some(other) => {
-                return Err(crate::BomacError::invalid(
+                return Err(errors::invalid(
                     "lambda_bounds",
-                    format!(
-                        "must be a pair (lam_min, lam_max), got {} values",
-                        other.len()
-                    ),
-                )
-                .into())
+                    InvalidKind::Length {
+                        expected: 2,
+                        got: other.len(),
+                        each: None,
+                    },
+                ))
             }
         };
         let params = AdaptiveParams {
@@ -193,11 +198,11 @@ impl LawCore {
     #[pyo3(signature = (*, gamma=None, kappa=None))]
     fn with_scalars(&self, gamma: Option<f64>, kappa: Option<f64>) -> PyResult<LawCore> {
         let AnyLaw::Adaptive(law) = &self.law else {
-            return Err(crate::error::BomacError::invalid(
+            // Custom: the one setter that exists for one kind of law only.
+            return Err(errors::invalid(
                 "controller",
-                "only an adaptive law has gamma and kappa",
-            )
-            .into());
+                InvalidKind::custom("only an adaptive law has gamma and kappa"),
+            ));
         };
         Ok(LawCore {
             law: AnyLaw::Adaptive(law.with_scalars(gamma, kappa)?),
@@ -311,21 +316,28 @@ fn simulate<'py>(
     let q = cl.layout.q;
     let r_arr = r.as_array();
     if r_arr.ncols() != q {
-        return Err(InvalidInputError::new_err(format!(
-            "r: expected {q} columns (one per command), got {}",
-            r_arr.ncols()
-        )));
+        return Err(errors::invalid(
+            "r",
+            InvalidKind::Columns {
+                expected: q,
+                got: r_arr.ncols(),
+                each: "command",
+            },
+        ));
     }
     let r_flat: Vec<f64> = r_arr.iter().copied().collect();
     if let Some(d) = &d {
         let m = cl.layout.m;
         let (rows, cols) = d.as_array().dim();
         if cols != m || rows != r_arr.nrows() {
-            return Err(InvalidInputError::new_err(format!(
-                "d: expected shape ({}, {m}) (as many samples as r, one column per actuator), \
-                 got ({rows}, {cols})",
-                r_arr.nrows()
-            )));
+            return Err(errors::invalid(
+                "d",
+                InvalidKind::Shape {
+                    expected: (r_arr.nrows(), m),
+                    got: (rows, cols),
+                    note: Some("as many samples as r, one column per actuator"),
+                },
+            ));
         }
     }
     let d_flat: Option<Vec<f64>> = d.map(|d| d.as_array().iter().copied().collect());
@@ -360,7 +372,7 @@ fn simulate<'py>(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     errors::note_main_thread(py)?;
-    m.add("InvalidInputError", py.get_type::<InvalidInputError>())?;
+    m.add("InvalidInputError", errors::invalid_input_type(py)?)?;
     m.add("SimulationDiverged", py.get_type::<SimulationDiverged>())?;
     m.add("Cancelled", py.get_type::<errors::Cancelled>())?;
     m.add_class::<run::CancelToken>()?;

@@ -2,9 +2,10 @@
 //! built by `bomac.Plant`, `bomac.FunctionPlant` and the engine presets.
 
 use super::convert::{mat, vec1};
-use super::errors::InvalidInputError;
+use super::errors::invalid;
 use super::function_plant::PyFunctionPlant;
 use super::run::CaseSlot;
+use crate::error::InvalidKind;
 use crate::plant::{
     ActuatorParams, AnyPlant, Limits, LinearPlant, Plant, Protection, Regulator, Schedule,
     SensorNoise, Side,
@@ -31,9 +32,15 @@ fn side_of(name: &str, side: &str) -> PyResult<Side> {
     match side {
         "upper" => Ok(Side::Upper),
         "lower" => Ok(Side::Lower),
-        other => Err(InvalidInputError::new_err(format!(
-            "protection: {name}: side must be 'upper' or 'lower', got {other:?}"
-        ))),
+        other => Err(invalid(
+            "protection",
+            InvalidKind::Choice {
+                allowed: &["upper", "lower"],
+                got: other.to_string(),
+            }
+            .at("side")
+            .at(name),
+        )),
     }
 }
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
@@ -66,9 +73,11 @@ fn actuator(
             rate: vec1(&rate),
         }),
         _ => {
-            return Err(InvalidInputError::new_err(
-                "u_min: u_min, u_max and u_rate go together (use ±inf for no limit)",
-            ))
+            // Custom: the one group of arguments given all or none.
+            return Err(invalid(
+                "u_min",
+                InvalidKind::custom("u_min, u_max and u_rate go together (use ±inf for no limit)"),
+            ));
         }
     };
     Ok(ActuatorParams {
@@ -202,9 +211,13 @@ impl PlantCore {
             let mut z = [0.0; crate::engine::plant::N_MONITORED];
             model.monitored(&[0.0, 0.0], &[0.0, 0.0], &mut z);
             if let Some(why) = model.take_failure() {
-                return Err(InvalidInputError::new_err(format!(
-                    "A_8: the engine cannot hold its trim at A8 = {a8}·A8d here: {why}"
-                )));
+                return Err(invalid(
+                    "A_8",
+                    InvalidKind::Infeasible {
+                        what: format!("the engine cannot hold its trim at A8 = {a8}·A8d here"),
+                        why: Some(why),
+                    },
+                ));
             }
         }
         let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;

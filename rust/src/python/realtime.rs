@@ -7,7 +7,7 @@ use super::function_plant::PyFunctionPlant;
 use super::{LawCore, PlantCore};
 use crate::closed_loop::Stepper;
 use crate::controller::{AnyLaw, ControlLaw};
-use crate::error::BomacError;
+use crate::error::{BomacError, InvalidKind};
 use crate::realtime::HeldController;
 use numpy::{
     PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyReadonlyArray1, PyUntypedArray,
@@ -27,10 +27,14 @@ fn read_vec(name: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<f64>) -> PyResult<
         out.extend(a.as_array().iter().copied());
         return Ok(());
     }
-    let refuse = |what: String| {
-        Err(super::errors::InvalidInputError::new_err(format!(
-            "{name}: must be a 1-D sequence of real numbers, got {what}"
-        )))
+    let refuse = |got: String| {
+        Err(super::errors::invalid(
+            name,
+            InvalidKind::Type {
+                expected: "a 1-D sequence of real numbers".into(),
+                got,
+            },
+        ))
     };
     if let Ok(arr) = obj.cast::<PyUntypedArray>() {
         let kind = arr.dtype().kind();
@@ -225,11 +229,14 @@ stepped_pymethods! { ClosedLoopCore, stepper;
         let l = self.stepper.cl.layout;
         read_vec("r", r, &mut self.r)?;
         if self.r.len() != l.q {
-            return Err(super::errors::InvalidInputError::new_err(format!(
-                "r: expected {} values, got {}",
-                l.q,
-                self.r.len()
-            )));
+            return Err(super::errors::invalid(
+                "r",
+                InvalidKind::Length {
+                    expected: l.q,
+                    got: self.r.len(),
+                    each: None,
+                },
+            ));
         }
         crate::matrix::check_finite("r", &self.r)?;
         let r = &self.r;

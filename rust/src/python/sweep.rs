@@ -1,9 +1,10 @@
 //! Parallel sweeps: a list of (plant, law) cases run on rayon threads with
 //! the GIL released, each reduced to tracking indices.
 
-use super::errors::InvalidInputError;
+use super::errors::invalid;
 use super::run::{CancelToken, RunScope};
 use super::{detached, run_options, LawCore, PlantCore};
+use crate::error::InvalidKind;
 use crate::simulate::Hold;
 use crate::sweep::{run_cases, ErrorSignal, IndexOptions, DEFAULT_HOLD_TOL, DEFAULT_STEADY_WINDOW};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
@@ -52,17 +53,21 @@ pub fn sweep<'py>(
     for (i, (p, l)) in cases.iter().enumerate() {
         loops.push(
             l.closed_loop(p, scope.slot(i))
-                .map_err(|e| InvalidInputError::new_err(format!("cases[{i}]: {e}")))?,
+                .map_err(|e| e.within("cases", format!("case {i}")))?,
         );
     }
     let calls_python = cases.iter().any(|(p, _)| p.calls_python());
     if let Some(first) = loops.first() {
         let q = first.layout.q;
         if r.as_array().ncols() != q {
-            return Err(InvalidInputError::new_err(format!(
-                "r: expected {q} columns (one per command), got {}",
-                r.as_array().ncols()
-            )));
+            return Err(invalid(
+                "r",
+                InvalidKind::Columns {
+                    expected: q,
+                    got: r.as_array().ncols(),
+                    each: "command",
+                },
+            ));
         }
     }
     let r_flat: Vec<f64> = r.as_array().iter().copied().collect();

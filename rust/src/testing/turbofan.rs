@@ -4,7 +4,7 @@
 
 use crate::closed_loop::ClosedLoop;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw};
-use crate::error::{BomacError, Result};
+use crate::error::{BomacError, InvalidKind, Result};
 use crate::plant::{ActuatorParams, Plant, PlantModel, PlantParams, ReferenceModel};
 use nalgebra::{DMatrix, DVector};
 
@@ -27,10 +27,10 @@ pub fn lyapunov(f: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     // vec(FᵀX) = (I ⊗ Fᵀ) vec X, vec(XF) = (Fᵀ ⊗ I) vec X (column-major vec).
     let k = eye.kronecker(&f.transpose()) + f.transpose().kronecker(&eye);
     let rhs = DVector::from_iterator(n * n, (-q).iter().copied());
-    let x = k
-        .lu()
-        .solve(&rhs)
-        .ok_or_else(|| BomacError::invalid("F", "Lyapunov operator is singular"))?;
+    let x = k.lu().solve(&rhs).ok_or_else(|| {
+        let what = Some("Lyapunov operator");
+        BomacError::invalid("F", InvalidKind::Singular { what })
+    })?;
     let x = DMatrix::from_column_slice(n, n, x.as_slice());
     Ok((&x + x.transpose()) * 0.5)
 }
@@ -59,10 +59,10 @@ pub fn design(
     let a_inv = a
         .clone()
         .try_inverse()
-        .ok_or_else(|| BomacError::invalid("A", "is singular"))?;
+        .ok_or_else(|| BomacError::invalid("A", InvalidKind::Singular { what: None }))?;
     let btb_inv = (b.transpose() * b)
         .try_inverse()
-        .ok_or_else(|| BomacError::invalid("B", "is not of full column rank"))?;
+        .ok_or_else(|| BomacError::invalid("B", InvalidKind::NotFullRank { side: "column" }))?;
     let b_pinv = btb_inv * b.transpose();
     let b_p = &a_inv * b * m;
     let a_p = &b_p * &b_pinv * a;
