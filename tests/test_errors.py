@@ -205,3 +205,127 @@ def test_a_divergence_at_a_huge_time_prints_a_short_time():
     with pytest.raises(bomac.SimulationDiverged) as info:
         bomac.simulate(case.plant, case.controller, np.full((3, 2), -0.3), dt=1e300)
     assert len(str(info.value)) < 300 and "e300" in str(info.value)
+
+
+# ------------------------------------------------------------ structured invalid input
+def _raw_plant_and_law():
+    from bomac import _core
+
+    plant = _core.PlantCore(a=-np.eye(1), b=np.zeros((1, 0)), m=np.zeros((0, 0)), eps=1.0)
+    law = _core.LawCore.state_space(
+        a_c=np.zeros((0, 0)),
+        b_c=np.zeros((0, 2)),
+        c_c=np.zeros((0, 0)),
+        d_c=np.zeros((0, 2)),
+        am=-np.eye(1),
+        bm=np.eye(1),
+    )
+    return plant, law
+
+
+def test_a_rust_raised_error_carries_its_kind_and_facts():
+    from bomac import _core
+
+    with pytest.raises(bomac.InvalidInputError) as info:
+        _core.PlantCore(np.eye(2), np.eye(2), -np.eye(2), -1.0)
+    err = info.value
+    assert isinstance(err, ValueError) and type(err) is bomac.InvalidInputError
+    assert str(err) == "eps: must be a finite number > 0, got -1"
+    assert (err.name, err.kind, err.facts) == ("eps", "not_positive", {"got": -1.0})
+
+
+def test_the_public_api_passes_the_core_s_kind_through():
+    case = bomac.presets.turbofan("slc", t_end=0.1)
+    loop = bomac.ClosedLoop(case.plant, case.controller, dt=1e-3)
+    with pytest.raises(bomac.InvalidInputError) as info:
+        loop.reset([1.0])  # checked by the core only
+    err = info.value
+    assert str(err) == "x0: expected 2 values, got 1"
+    assert (err.name, err.kind) == ("x0", "length")
+    assert err.facts == {"expected": 2, "got": 1, "each": None}
+    with pytest.raises(bomac.InvalidInputError) as info:
+        loop.reset("ab")
+    assert (info.value.kind, info.value.facts["got"]) == ("type", "str")
+
+
+def test_a_wrongly_shaped_argument_is_a_shape_error_with_both_shapes():
+    from bomac import _core
+
+    plant, law = _raw_plant_and_law()
+    with pytest.raises(bomac.InvalidInputError) as info:
+        _core.simulate(plant, law, np.zeros((3, 1)), np.zeros(1), 0.1, d=np.zeros((7, 0)))
+    err = info.value
+    assert (err.name, err.kind) == ("d", "shape")
+    assert err.facts == {
+        "expected": (3, 0),
+        "got": (7, 0),
+        "note": "as many samples as r, one column per actuator",
+    }
+    assert str(err).startswith("d: expected shape (3, 0) (as many samples as r")
+
+
+def test_a_part_of_an_argument_keeps_the_inner_kind_and_gives_the_path():
+    # A sweep case whose law does not fit its plant: "cases: case 1: plant: …".
+    from bomac import _core
+
+    plant, law = _raw_plant_and_law()
+    other = _core.PlantCore(a=-np.eye(2), b=np.zeros((2, 0)), m=np.zeros((0, 0)), eps=1.0)
+    with pytest.raises(bomac.InvalidInputError) as info:
+        _core.sweep(
+            [(plant, law), (other, law)],
+            np.zeros((3, 1)),
+            np.zeros(1),
+            0.1,
+            "linear",
+            np.ones(1),
+            "command",
+            1,
+        )
+    err = info.value
+    assert str(err).startswith("cases: case 1: plant: has n = 2, m = 0 but the controller")
+    assert (err.name, err.kind) == ("cases", "mismatch")
+    assert err.facts["at"] == ("case 1", "plant")
+    assert err.facts["ours"] == {"n": 2, "m": 0} and err.facts["theirs"] == {"n": 1, "m": 0}
+
+
+def test_a_structured_error_pickles_with_name_kind_and_facts():
+    from bomac import _core
+
+    with pytest.raises(bomac.InvalidInputError) as info:
+        _core.PlantCore(np.eye(2), np.eye(2), -np.eye(2), -1.0)
+    err = info.value
+    err.add_note("a note")
+    back = pickle.loads(pickle.dumps(err))
+    assert type(back) is bomac.InvalidInputError and isinstance(back, ValueError)
+    assert str(back) == str(err)
+    assert (back.name, back.kind, back.facts) == (err.name, err.kind, err.facts)
+    assert back.__notes__ == ["a note"]
+
+
+def test_python_raised_errors_are_custom():
+    with pytest.raises(bomac.InvalidInputError) as info:
+        bomac.Plant(A=np.eye(2), B=np.eye(2), M=-1.0, eps=-1.0)
+    err = info.value
+    assert (err.name, err.kind, err.facts) == ("eps", "custom", {})
+    back = pickle.loads(pickle.dumps(err))
+    assert (back.name, back.kind, back.facts) == ("eps", "custom", {})
+
+
+def test_the_class_is_constructible_from_python():
+    err = bomac.InvalidInputError("x: bad")
+    assert isinstance(err, ValueError) and str(err) == "x: bad"
+    assert (err.name, err.kind, err.facts) == (None, "custom", {})
+    facts = {"min": 0.0, "max": None}
+    err = bomac.InvalidInputError("x: bad", name="x", kind="out_of_range", facts=facts)
+    assert (err.name, err.kind, err.facts) == ("x", "out_of_range", facts)
+    assert err.facts is not facts  # a copy
+    back = pickle.loads(pickle.dumps(err))
+    assert (str(back), back.name, back.kind, back.facts) == ("x: bad", "x", "out_of_range", facts)
+    assert bomac.InvalidInputError.__module__ == "bomac._core"
+    made = bomac.errors.invalid("x", "must be even", kind="parity", facts={"got": 3})
+    assert (str(made), made.name, made.kind, made.facts) == (
+        "x: must be even",
+        "x",
+        "parity",
+        {"got": 3},
+    )

@@ -122,7 +122,7 @@ def test_bomac_simd_picks_the_kernel_build_and_refuses_what_it_cannot_run(case, 
             assert np.array_equal(mae, default)
     assert ran[:2] == ["auto", "baseline"]
     monkeypatch.setenv("BOMAC_SIMD", "sse9")
-    with pytest.raises(bomac.InvalidInputError, match=r"^BOMAC_SIMD: must be auto, baseline"):
+    with pytest.raises(bomac.InvalidInputError, match=r"^BOMAC_SIMD: must be 'auto', 'baseline'"):
         sweep_of(case, grid=grid)
 
 

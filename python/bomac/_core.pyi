@@ -6,6 +6,7 @@ consistent shapes; they check shapes and values again and raise
 ``InvalidInputError`` rather than panic.
 """
 
+from collections.abc import Mapping
 from typing import Any, final
 
 import numpy as np
@@ -47,7 +48,18 @@ RECORDED_FIELDS: tuple[str, ...]
 class InvalidInputError(ValueError):
     """An argument has the wrong shape, type or value; the message names it."""
 
-    name: str
+    name: str | None
+    kind: str
+    facts: dict[str, Any]
+    def __init__(
+        self,
+        message: str,
+        *,
+        name: str | None = None,
+        kind: str = "custom",
+        facts: Mapping[str, Any] | None = None,
+    ) -> None: ...
+    def __reduce__(self) -> tuple[type[InvalidInputError], tuple[str], dict[str, Any]]: ...
 
 class SimulationDiverged(RuntimeError):
     """A run became non-finite or left the divergence bound."""

@@ -1,7 +1,10 @@
 """Exception classes of bomac.
 
 ``InvalidInputError`` (a ``ValueError``) is raised for any bad argument, with
-a message that starts with the argument's name. ``SimulationDiverged`` (a
+a message that starts with the argument's name; it also carries ``name``,
+``kind`` (what is wrong: ``"shape"``, ``"not_finite"``, ``"out_of_range"``, …
+for the core's checks, ``"custom"`` for a check stated only in words) and
+``facts`` (a dict of the kind's fields). ``SimulationDiverged`` (a
 ``RuntimeError``) is raised when a run's state becomes non-finite or leaves
 the divergence bound; it carries ``t`` (s), ``step`` and ``result`` (the
 partial :class:`~bomac.SimulationResult` up to the last good sample, from
@@ -17,6 +20,9 @@ run and surfaces as itself, with a note of the time (and of the case, in a
 sweep).
 """
 
+from collections.abc import Mapping
+from typing import Any
+
 from ._core import Cancelled, CancelToken, InvalidInputError, SimulationDiverged
 
 __all__ = [
@@ -30,19 +36,23 @@ __all__ = [
 ]
 
 
-def invalid(name: str, message: str) -> InvalidInputError:
+def invalid(
+    name: str,
+    message: str,
+    *,
+    kind: str = "custom",
+    facts: Mapping[str, Any] | None = None,
+) -> InvalidInputError:
     """An :class:`InvalidInputError` whose message starts with ``name``, which
-    it also carries as ``.name``.
+    it also carries as ``.name``, with ``kind`` and ``facts``.
 
     Examples
     --------
     >>> err = invalid("dt", "must be > 0")
-    >>> str(err), err.name
-    ('dt: must be > 0', 'dt')
+    >>> str(err), err.name, err.kind, err.facts
+    ('dt: must be > 0', 'dt', 'custom', {})
     """
-    err = InvalidInputError(f"{name}: {message}")
-    err.name = name
-    return err
+    return InvalidInputError(f"{name}: {message}", name=name, kind=kind, facts=facts)
 
 
 class MissingDependencyError(ImportError):
