@@ -378,7 +378,13 @@ fn validate(p: &EngineParams) -> Result<()> {
         }
     }
     for (name, value) in [("design.fan_pr", d.fan_pr), ("design.hpc_pr", d.hpc_pr)] {
-        if !(value.is_finite() && value > 1.0) {
+        if !value.is_finite() {
+            return Err(BomacError::invalid(
+                name,
+                InvalidKind::NotFinite { got: Some(value) },
+            ));
+        }
+        if value <= 1.0 {
             return Err(BomacError::invalid(
                 name,
                 InvalidKind::OutOfRange {
@@ -402,7 +408,13 @@ fn validate(p: &EngineParams) -> Result<()> {
         ("fan.design_beta", p.fan.design_beta),
         ("hpc.design_beta", p.hpc.design_beta),
     ] {
-        if !(value.is_finite() && value < 1.0) {
+        if !value.is_finite() {
+            return Err(BomacError::invalid(
+                name,
+                InvalidKind::NotFinite { got: Some(value) },
+            ));
+        }
+        if value >= 1.0 {
             // Below 1: the choke asymptote.
             return Err(BomacError::invalid(
                 name,
