@@ -110,6 +110,33 @@ impl<C: ControlLaw> HeldController<C> {
         v_out: &mut [f64],
     ) -> Result<std::result::Result<(), String>> {
         let (n, m, q) = (self.n, self.m, self.q);
+        with_dims!((n, m, q), d => self.step_with(d, x, r, dt, bound, v_out))
+    }
+
+    /// [`HeldController::step`] with the sizes as `d` (a [`Dims`] that does
+    /// not match the controller's sizes is refused, naming `d`): the
+    /// fixed-size path `step` picks, or [`crate::dims::Dynamic`] to compare.
+    #[inline]
+    pub fn step_with<D: Dims>(
+        &mut self,
+        d: D,
+        x: &[f64],
+        r: &[f64],
+        dt: f64,
+        bound: f64,
+        v_out: &mut [f64],
+    ) -> Result<std::result::Result<(), String>> {
+        let (n, m, q) = (self.n, self.m, self.q);
+        if (d.n(), d.m(), d.q()) != (n, m, q) {
+            return Err(BomacError::invalid(
+                "d",
+                format!(
+                    "sizes {:?} are not the controller's {:?}",
+                    (d.n(), d.m(), d.q()),
+                    (n, m, q)
+                ),
+            ));
+        }
         for (name, got, want) in [("x", x.len(), n), ("r", r.len(), q), ("v", v_out.len(), m)] {
             if got != want {
                 return Err(BomacError::invalid(
@@ -123,12 +150,13 @@ impl<C: ControlLaw> HeldController<C> {
         let _flush = crate::denormals::FlushDenormals::new();
         self.parts.x.copy_from_slice(x);
         self.y_prev.copy_from_slice(&self.y);
-        with_dims!((n, m, q), d => {
-            self.parts.law.control(d, x, r, &self.y[n..], v_out);
-            let mut sys = Held { d, h: &mut self.parts };
-            // The held controller is time-invariant: its clock does not enter.
-            self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);
-        });
+        self.parts.law.control(d, x, r, &self.y[n..], v_out);
+        let mut sys = Held {
+            d,
+            h: &mut self.parts,
+        };
+        // The held controller is time-invariant: its clock does not enter.
+        self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);
         // The law's bounds exactly, as after every step of a whole run.
         self.parts.law.bound_states(&mut self.y[n..]);
         let checked = check_state(&self.y, bound);

@@ -1,7 +1,12 @@
 //! Step-by-step objects: the whole closed loop (`ClosedLoopCore`) and the
 //! controller alone fed a measured state (`RealTimeCore`). One call is one
-//! RK4 step of the same code `simulate` runs, with no allocation inside Rust
-//! beyond the returned numpy array.
+//! RK4 step of the same code `simulate` runs.
+//!
+//! The per-call path is kept short for a real-time loop: a 1-D float64 array
+//! argument is copied straight from its buffer (no conversion, no borrow
+//! registration), the result goes into the caller's `out` array if given (no
+//! allocation at all) or into one new array, and the GIL stays held (a step
+//! takes less than releasing and taking it back would).
 
 use super::function_plant::PyFunctionPlant;
 use super::{LawCore, PlantCore};
@@ -28,9 +33,11 @@ fn read_vec(name: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<f64>) -> PyResult<
         return Ok(());
     }
     let refuse = |what: String| {
-        Err(super::errors::InvalidInputError::new_err(format!(
-            "{name}: must be a 1-D sequence of real numbers, got {what}"
-        )))
+        Err(BomacError::invalid(
+            name,
+            format!("must be a 1-D sequence of real numbers, got {what}"),
+        )
+        .into())
     };
     if let Ok(arr) = obj.cast::<PyUntypedArray>() {
         let kind = arr.dtype().kind();
@@ -55,6 +62,115 @@ fn read_vec(name: &str, obj: &Bound<'_, PyAny>, out: &mut Vec<f64>) -> PyResult<
             }
             Err(_) => refuse(obj.get_type().name()?.to_string()),
         },
+    }
+}
+
+/// A vector argument of exactly `dst.len()` finite values, copied into `dst`.
+///
+/// The real-time path: a 1-D float64 array of native byte order (any stride,
+/// aligned or not) is read straight from its buffer; anything else goes
+/// through [`read_vec`] into `spare` (a list, another dtype, …) and is then
+/// checked the same way.
+fn read_exact(
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    dst: &mut [f64],
+    spare: &mut Vec<f64>,
+) -> PyResult<()> {
+    if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        let len = a.len();
+        if len != dst.len() {
+            return Err(wrong_len(name, dst.len(), len));
+        }
+        let stride = a.strides()[0];
+        let base = a.data().cast::<u8>().cast_const();
+        for (i, d) in dst.iter_mut().enumerate() {
+            // SAFETY: `a` is a live 1-D float64 array of `len` entries `stride`
+            // bytes apart, so entry i < len is in its buffer; it is read
+            // unaligned (numpy allows unaligned arrays) and copied at once,
+            // with the GIL held, as numpy's own C functions read an array.
+            // No Rust reference to the buffer is made, so a rust-numpy
+            // borrow elsewhere is not aliased.
+            *d = unsafe {
+                base.offset(i as isize * stride)
+                    .cast::<f64>()
+                    .read_unaligned()
+            };
+        }
+    } else {
+        read_vec(name, obj, spare)?;
+        if spare.len() != dst.len() {
+            return Err(wrong_len(name, dst.len(), spare.len()));
+        }
+        dst.copy_from_slice(spare);
+    }
+    Ok(crate::matrix::check_finite(name, dst)?)
+}
+
+fn wrong_len(name: &str, want: usize, got: usize) -> PyErr {
+    BomacError::invalid(name, format!("expected {want} values, got {got}")).into()
+}
+
+/// The `out` argument of a step: a writeable, C-contiguous float64 array of
+/// shape (len,), else an `InvalidInputError` naming `out`.
+fn out_array<'a, 'py>(
+    out: &'a Bound<'py, PyAny>,
+    len: usize,
+) -> PyResult<&'a Bound<'py, PyArray1<f64>>> {
+    let refuse = |got: String| -> PyResult<&'a Bound<'py, PyArray1<f64>>> {
+        Err(BomacError::invalid(
+            "out",
+            format!("must be a writeable C-contiguous float64 array of shape ({len},), got {got}"),
+        )
+        .into())
+    };
+    let Ok(a) = out.cast::<PyArray1<f64>>() else {
+        return match out.cast::<PyUntypedArray>() {
+            Ok(u) => refuse(format!(
+                "an array of dtype {} and shape {:?}",
+                u.dtype(),
+                u.shape()
+            )),
+            Err(_) => refuse(out.get_type().name()?.to_string()),
+        };
+    };
+    if a.len() != len {
+        return refuse(format!("shape ({},)", a.len()));
+    }
+    if !a.is_c_contiguous() {
+        return refuse("a non-contiguous array".to_string());
+    }
+    // SAFETY: reads the flags of a live array object.
+    let flags = unsafe { (*numpy::npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags };
+    if flags & numpy::npyffi::NPY_ARRAY_WRITEABLE == 0 {
+        return refuse("a read-only array".to_string());
+    }
+    Ok(a)
+}
+
+/// `values` as the step's result: written into `out` (checked by
+/// [`out_array`] first) and returned, or as a new array.
+fn give<'py>(
+    py: Python<'py>,
+    values: &[f64],
+    out: Option<&Bound<'py, PyArray1<f64>>>,
+) -> Bound<'py, PyArray1<f64>> {
+    match out {
+        Some(a) => {
+            // SAFETY: `a` passed `out_array`: a writeable C-contiguous buffer of
+            // `values.len()` float64s, written as bytes (it may be unaligned);
+            // `values` is this object's own memory, so the two cannot overlap.
+            // As in `read_exact`, no Rust reference to the buffer is made.
+            unsafe {
+                std::ptr::copy_nonoverlapping(
+                    values.as_ptr().cast::<u8>(),
+                    a.data().cast::<u8>(),
+                    std::mem::size_of_val(values),
+                )
+            };
+            a.clone()
+        }
+        None => PyArray1::from_slice(py, values),
     }
 }
 
@@ -163,10 +279,15 @@ macro_rules! stepped_pymethods {
 pub struct ClosedLoopCore {
     stepper: Stepper<AnyLaw, crate::plant::AnyPlant>,
     clock: Clock,
+    /// The held command (q values) and the scratch of a non-array argument.
     r: Vec<f64>,
+    spare: Vec<f64>,
     /// Where the plant's Python functions keep an exception until `step`
     /// raises it.
     scope: std::sync::Arc<super::run::RunScope>,
+    /// Whether the plant calls Python (only then can `scope` hold one: a
+    /// step of any other plant skips looking).
+    calls_python: bool,
 }
 
 impl ClosedLoopCore {
@@ -190,16 +311,22 @@ stepped_pymethods! { ClosedLoopCore, stepper;
         let clock = Clock::new(&x0, dt, divergence_bound)?;
         let scope = super::run::RunScope::new(1, &[], false);
         let mut cl = law.closed_loop(plant, scope.slot(0))?;
-        if let Some(model) = PyFunctionPlant::of_mut(&mut cl.plant) {
-            // This object reports the functions to the collector, as its plant does.
-            model.own_references(py);
-        }
+        let calls_python = match PyFunctionPlant::of_mut(&mut cl.plant) {
+            Some(model) => {
+                // This object reports the functions to the collector, as its plant does.
+                model.own_references(py);
+                true
+            }
+            None => false,
+        };
         let q = cl.layout.q;
         Ok(ClosedLoopCore {
             stepper: Stepper::new(cl, &clock.x0)?,
             clock,
-            r: Vec::with_capacity(q),
+            r: vec![0.0; q],
+            spare: Vec::new(),
             scope,
+            calls_python,
         })
     }
 
@@ -216,32 +343,30 @@ stepped_pymethods! { ClosedLoopCore, stepper;
         }
     }
 
-    /// One RK4 step with the command held at `r`; returns the new x.
+    /// One RK4 step with the command held at `r`; returns the new x (in
+    /// `out` if given: a writeable C-contiguous float64 array of shape (n,)).
+    #[pyo3(signature = (r, out=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         r: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let l = self.stepper.cl.layout;
-        read_vec("r", r, &mut self.r)?;
-        if self.r.len() != l.q {
-            return Err(super::errors::InvalidInputError::new_err(format!(
-                "r: expected {} values, got {}",
-                l.q,
-                self.r.len()
-            )));
-        }
-        crate::matrix::check_finite("r", &self.r)?;
+        read_exact("r", r, &mut self.r, &mut self.spare)?;
+        let out = out.map(|o| out_array(o, l.n)).transpose()?;
         let r = &self.r;
         let (dt, bound) = (self.clock.dt, self.clock.bound);
         let checked = self.stepper.step_checked(dt, [r, r, r], bound);
         // An exception of the plant's functions (the step was undone) is
         // raised as itself, KeyboardInterrupt and SystemExit included.
-        if let Some(err) = self.scope.take_error(py, None, None) {
-            return Err(err);
+        if self.calls_python {
+            if let Some(err) = self.scope.take_error(py, None, None) {
+                return Err(err);
+            }
         }
         self.clock.tick(checked)?;
-        Ok(self.part(py, l.x, l.n))
+        Ok(give(py, &self.stepper.y[l.x..l.x + l.n], out))
     }
 
     #[getter]
@@ -306,9 +431,12 @@ fn adaptive_dict<'py>(
 pub struct RealTimeCore {
     held: HeldController<AnyLaw>,
     clock: Clock,
+    /// The held measurement (n) and command (q), the command v (m), and the
+    /// scratch of a non-array argument.
     x: Vec<f64>,
     r: Vec<f64>,
     v: Vec<f64>,
+    spare: Vec<f64>,
 }
 
 stepped_pymethods! { RealTimeCore, held;
@@ -326,25 +454,32 @@ stepped_pymethods! { RealTimeCore, held;
         Ok(RealTimeCore {
             held,
             clock,
-            x: Vec::with_capacity(n),
-            r: Vec::with_capacity(q),
+            x: vec![0.0; n],
+            r: vec![0.0; q],
             v: vec![0.0; m],
+            spare: Vec::new(),
         })
     }
 
-    /// v for the measured x and command r; then one controller step.
+    /// v for the measured x and command r; then one controller step. v is
+    /// written into `out` if given (a writeable C-contiguous float64 array of
+    /// shape (m,)) and returned.
+    #[pyo3(signature = (x, r, out=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
         r: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        read_vec("x", x, &mut self.x)?;
-        read_vec("r", r, &mut self.r)?;
+        read_exact("x", x, &mut self.x, &mut self.spare)?;
+        read_exact("r", r, &mut self.r, &mut self.spare)?;
+        let out = out.map(|o| out_array(o, self.v.len())).transpose()?;
         let (dt, bound) = (self.clock.dt, self.clock.bound);
         let checked = self.held.step(&self.x, &self.r, dt, bound, &mut self.v)?;
+        // A divergence (the step undone) raises with `out` untouched.
         self.clock.tick(checked)?;
-        Ok(PyArray1::from_slice(py, &self.v))
+        Ok(give(py, &self.v, out))
     }
 
     #[getter]
