@@ -24,6 +24,10 @@ pub struct HeldParts<C> {
 struct Held<'a, D, C> {
     d: D,
     h: &'a mut HeldParts<C>,
+    /// The command at the start of the step, computed already for the
+    /// caller: the first stage (same state, x and r) takes it instead of
+    /// computing it again.
+    v0: Option<&'a [f64]>,
 }
 
 impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
@@ -34,7 +38,10 @@ impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
         let (xm, c) = y.split_at(n);
         let (dxm, dc) = dy.split_at_mut(n);
         let h = &mut *self.h;
-        h.law.control(d, &h.x, r, c, &mut h.v);
+        match self.v0.take() {
+            Some(v0) => h.v.copy_from_slice(v0),
+            None => h.law.control(d, &h.x, r, c, &mut h.v),
+        }
         h.reference.deriv(n, q, xm, r, dxm);
         h.law.derivative(d, &h.x, xm, r, &h.v, c, dc);
     }
@@ -154,6 +161,7 @@ impl<C: ControlLaw> HeldController<C> {
         let mut sys = Held {
             d,
             h: &mut self.parts,
+            v0: Some(v_out),
         };
         // The held controller is time-invariant: its clock does not enter.
         self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);

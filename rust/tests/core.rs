@@ -480,3 +480,87 @@ fn rk4_evaluates_its_stages_at_the_start_middle_and_end_of_the_step() {
     // A stage at a wrong time (t − h/2, t·h/2, t·h, ...) misses by ≥ 1e-2.
     assert_abs_diff_eq!(y[0], 1.0, epsilon = 1e-14);
 }
+
+#[test]
+fn the_real_time_step_is_rk4_of_the_held_law_and_its_paths_agree() {
+    // The step written out here from the law's parts (the command recomputed
+    // at every stage) against HeldController::step, which takes the first
+    // stage's command from the one it returns: the same bits; and the
+    // fixed-size path against the dynamic one, also to the bit.
+    use bomac::controller::ControlLaw;
+    use bomac::realtime::HeldController;
+    use bomac::rk4::{OdeSystem, Rk4};
+    struct Written<'a> {
+        am: &'a DMatrix<f64>,
+        bm: &'a DMatrix<f64>,
+        law: &'a mut AnyLaw,
+        x: &'a [f64],
+        v: Vec<f64>,
+    }
+    impl OdeSystem for Written<'_> {
+        fn deriv(&mut self, _t: f64, r: &[f64], y: &[f64], dy: &mut [f64]) {
+            let d = Dynamic { n: 2, m: 2, q: 2 };
+            let (xm, c) = y.split_at(2);
+            let (dxm, dc) = dy.split_at_mut(2);
+            self.law.control(d, self.x, r, c, &mut self.v);
+            // ẋₘ = Aₘxₘ + Bₘr, each product summed from 0 as the core does.
+            for (i, dxi) in dxm.iter_mut().enumerate() {
+                let row =
+                    |a: &DMatrix<f64>, u: &[f64]| (0..2).fold(0.0, |s, j| s + a[(i, j)] * u[j]);
+                *dxi = row(self.am, xm);
+                *dxi += row(self.bm, r);
+            }
+            self.law.derivative(d, self.x, xm, r, &self.v, c, dc);
+        }
+    }
+    let (am, bm) = turbofan::reference();
+    let reference = ReferenceModel::new(&am, &bm).unwrap();
+    let mut law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
+    let mut fixed = HeldController::new(reference.clone(), law.clone(), &[0.0, 0.0]).unwrap();
+    let mut dynamic = fixed.clone();
+    let mut y = fixed.y.clone();
+    let mut rk4 = Rk4::new(y.len());
+    let d = Dynamic { n: 2, m: 2, q: 2 };
+    let (mut v_fixed, mut v_dynamic, mut v_written) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    for k in 0..500 {
+        let s = (k as f64 * 0.05).sin();
+        let (x, r) = ([0.02 * s, -0.01 * s], [-0.1 * s, -0.05]);
+        law.control(d, &x, &r, &y[2..], &mut v_written);
+        let mut sys = Written {
+            am: &am,
+            bm: &bm,
+            law: &mut law,
+            x: &x,
+            v: vec![0.0; 2],
+        };
+        rk4.step(&mut sys, 0.0, &mut y, 1e-3, [&r, &r, &r]);
+        law.bound_states(&mut y[2..]);
+        fixed
+            .step(&x, &r, 1e-3, 1e6, &mut v_fixed)
+            .unwrap()
+            .unwrap();
+        dynamic
+            .step_with(d, &x, &r, 1e-3, 1e6, &mut v_dynamic)
+            .unwrap()
+            .unwrap();
+        assert_eq!(v_fixed, v_written, "step {k}: v");
+        assert_eq!(fixed.y, y, "step {k}: state");
+        assert_eq!(
+            (v_dynamic, &dynamic.y),
+            (v_fixed, &fixed.y),
+            "step {k}: paths"
+        );
+    }
+    // Sizes that are not the controller's are refused, naming them.
+    let wrong = Dynamic { n: 2, m: 2, q: 1 };
+    let err = fixed.step_with(wrong, &[0.0; 2], &[0.0], 1e-3, 1e6, &mut v_fixed);
+    assert!(
+        matches!(err, Err(BomacError::InvalidArgument { ref name, .. }) if name == "d"),
+        "{err:?}"
+    );
+    let err = fixed.step(&[0.0; 2], &[0.0; 2], 1e-3, 1e6, &mut [0.0; 3]);
+    assert!(
+        matches!(err, Err(BomacError::InvalidArgument { ref name, .. }) if name == "v"),
+        "{err:?}"
+    );
+}

@@ -61,6 +61,42 @@ fn real_time_controller_step_allocates_nothing() {
 }
 
 #[test]
+fn the_real_time_step_allocates_nothing_at_any_size_on_either_path() {
+    // The whole per-call path of `RealTimeController.step` below the
+    // argument conversion: the size checks, the finite checks, the undo copy,
+    // the RK4 step, the law's bounds and the divergence check; at the paper's
+    // size on the fixed and the dynamic path, at other fixed sizes and at one
+    // without a fixed path (5, 2, 3), over steps whose state moves (x and r
+    // change every call).
+    use bomac::dims::Dynamic;
+    use bomac::realtime::HeldController;
+    for (n, m, q) in [(2, 2, 2), (3, 2, 2), (4, 4, 4), (5, 2, 3)] {
+        let cl = bomac::testing::synthetic::closed_loop(n, m, q).unwrap();
+        let mut rt = HeldController::new(cl.reference, cl.law, &vec![0.0; n]).unwrap();
+        let (mut x, mut r, mut v) = (vec![0.0; n], vec![0.0; q], vec![0.0; m]);
+        let d = Dynamic { n, m, q };
+        let allocated = common::allocations_in(|| {
+            for k in 0..2_000 {
+                let s = (k as f64 * 1e-2).sin();
+                x.iter_mut()
+                    .enumerate()
+                    .for_each(|(i, xi)| *xi = 0.01 * s * (i + 1) as f64);
+                r.iter_mut().for_each(|ri| *ri = -0.1 * s);
+                rt.step(&x, &r, 1e-3, 1e6, &mut v).unwrap().unwrap();
+                rt.step_with(d, &x, &r, 1e-3, 1e6, &mut v).unwrap().unwrap();
+            }
+        });
+        assert_eq!(
+            allocated,
+            0,
+            "the real-time step allocated at {:?}",
+            (n, m, q)
+        );
+        assert!(v.iter().all(|v| v.is_finite()) && v.iter().any(|v| *v != 0.0));
+    }
+}
+
+#[test]
 fn the_engine_in_the_closed_loop_allocates_nothing_per_step() {
     use bomac::engine::gas::FlightCondition;
     use bomac::engine::params::{EngineParams, Health};
