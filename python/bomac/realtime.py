@@ -2,7 +2,10 @@
 controller alone inside a real-time (hardware-in-the-loop) loop.
 
 Both are thin subclasses of Rust classes: ``step`` goes straight to Rust, with
-no Python code on the per-call path.
+no Python code on the per-call path. A 1-D float64 array argument is read in
+place (no conversion); ``out=`` takes the result into an array of the
+caller's, so a step allocates nothing. See ``RealTimeController`` for what a
+hardware-in-the-loop rig should do.
 """
 
 from __future__ import annotations
@@ -24,9 +27,13 @@ __all__ = ["ClosedLoop", "RealTimeController"]
 class ClosedLoop(_core.ClosedLoopCore):
     """The closed loop (plant, actuator, reference model, controller), stepped by hand.
 
-    ``step(r)`` advances one RK4 step of length ``dt`` with the command held
-    at ``r`` (zero-order hold) and returns x. N calls reproduce
-    ``simulate(..., hold="zero")`` exactly.
+    ``step(r, out=None)`` advances one RK4 step of length ``dt`` with the
+    command held at ``r`` (zero-order hold) and returns x: a new array, or
+    ``out`` itself, written in place (a writeable C-contiguous float64 array
+    of shape (n,); anything else raises ``InvalidInputError`` naming ``out``,
+    before the step). N calls reproduce ``simulate(..., hold="zero")``
+    exactly. For a tight loop pass ``r`` as a float64 array and an ``out``
+    allocated once (see ``RealTimeController``).
 
     Parameters
     ----------
@@ -86,10 +93,33 @@ class ClosedLoop(_core.ClosedLoopCore):
 class RealTimeController(_core.RealTimeCore):
     """The controller alone, for a real-time or hardware-in-the-loop loop.
 
-    ``step(x_measured, r)`` returns the actuator command v for the measured
-    state and the current command, then integrates the reference model,
-    predictor and adaptive parameters over one step ``dt`` (RK4) with x and r
-    held. Send v to the actuator until the next call.
+    ``step(x_measured, r, out=None)`` returns the actuator command v for the
+    measured state and the current command, then integrates the reference
+    model, predictor and adaptive parameters over one step ``dt`` (RK4) with x
+    and r held. Send v to the actuator until the next call. v is a new array,
+    or ``out`` itself, written in place: a writeable C-contiguous float64
+    array of shape (m,) (anything else raises ``InvalidInputError`` naming
+    ``out``, before the step; ``out`` may be ``x``, which is read first).
+
+    Every call checks its arguments (x of n and r of q finite values, else
+    ``InvalidInputError`` naming ``x`` or ``r``) and takes lists, tuples and
+    other real dtypes too; a 1-D float64 array is read in place, any stride.
+    The GIL stays held during a step (a step is shorter than releasing it).
+
+    In a real-time or hardware-in-the-loop rig:
+
+    - allocate x, r and v once as float64 arrays (``np.zeros(n)``, …), write
+      the measurement into x in place (``x[:] = ...``) and call
+      ``ctrl.step(x, r, out=v)``: the call then allocates nothing, neither in
+      Python nor in Rust;
+    - before the loop, ``gc.collect(); gc.freeze(); gc.disable()`` (the
+      collector otherwise runs on the loop's other allocations, a pause of
+      tens of µs to ms), and ``gc.enable()`` after;
+    - pin the process to one core (``os.sched_setaffinity(0, {cpu})``);
+    - a ``SimulationDiverged`` leaves the controller in its last good state
+      and ``out`` untouched: keep the last command or fall back.
+
+    ``benches/realtime_latency.py`` measures the per-call distribution.
 
     Parameters
     ----------
@@ -112,6 +142,10 @@ class RealTimeController(_core.RealTimeCore):
     >>> v = ctrl.step([0.0, 0.0], [-0.1, -0.05])
     >>> v.shape
     (2,)
+    >>> import numpy as np
+    >>> x, r, out = np.zeros(2), np.array([-0.1, -0.05]), np.empty(2)
+    >>> ctrl.step(x, r, out=out) is out
+    True
     """
 
     controller: Controller
