@@ -24,6 +24,10 @@ pub struct HeldParts<C> {
 struct Held<'a, D, C> {
     d: D,
     h: &'a mut HeldParts<C>,
+    /// The command at the start of the step, computed already for the
+    /// caller: the first stage (same state, x and r) takes it instead of
+    /// computing it again.
+    v0: Option<&'a [f64]>,
 }
 
 impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
@@ -34,7 +38,10 @@ impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
         let (xm, c) = y.split_at(n);
         let (dxm, dc) = dy.split_at_mut(n);
         let h = &mut *self.h;
-        h.law.control(d, &h.x, r, c, &mut h.v);
+        match self.v0.take() {
+            Some(v0) => h.v.copy_from_slice(v0),
+            None => h.law.control(d, &h.x, r, c, &mut h.v),
+        }
         h.reference.deriv(n, q, xm, r, dxm);
         h.law.derivative(d, &h.x, xm, r, &h.v, c, dc);
     }
@@ -114,6 +121,35 @@ impl<C: ControlLaw> HeldController<C> {
         v_out: &mut [f64],
     ) -> Result<std::result::Result<(), String>> {
         let (n, m, q) = (self.n, self.m, self.q);
+        with_dims!((n, m, q), d => self.step_with(d, x, r, dt, bound, v_out))
+    }
+
+    /// [`HeldController::step`] with the sizes as `d` (a [`Dims`] that does
+    /// not match the controller's sizes is refused, naming `d`): the
+    /// fixed-size path `step` picks, or [`crate::dims::Dynamic`] to compare.
+    #[inline]
+    pub fn step_with<D: Dims>(
+        &mut self,
+        d: D,
+        x: &[f64],
+        r: &[f64],
+        dt: f64,
+        bound: f64,
+        v_out: &mut [f64],
+    ) -> Result<std::result::Result<(), String>> {
+        let (n, m, q) = (self.n, self.m, self.q);
+        if (d.n(), d.m(), d.q()) != (n, m, q) {
+            // Custom: an internal invariant (the caller picks `d` from the
+            // controller's own sizes), not a user's input.
+            return Err(BomacError::invalid(
+                "d",
+                InvalidKind::custom(format!(
+                    "sizes {:?} are not the controller's {:?}",
+                    (d.n(), d.m(), d.q()),
+                    (n, m, q)
+                )),
+            ));
+        }
         for (name, got, want) in [("x", x.len(), n), ("r", r.len(), q), ("v", v_out.len(), m)] {
             if got != want {
                 return Err(BomacError::invalid(
@@ -131,12 +167,14 @@ impl<C: ControlLaw> HeldController<C> {
         let _flush = crate::denormals::FlushDenormals::new();
         self.parts.x.copy_from_slice(x);
         self.y_prev.copy_from_slice(&self.y);
-        with_dims!((n, m, q), d => {
-            self.parts.law.control(d, x, r, &self.y[n..], v_out);
-            let mut sys = Held { d, h: &mut self.parts };
-            // The held controller is time-invariant: its clock does not enter.
-            self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);
-        });
+        self.parts.law.control(d, x, r, &self.y[n..], v_out);
+        let mut sys = Held {
+            d,
+            h: &mut self.parts,
+            v0: Some(v_out),
+        };
+        // The held controller is time-invariant: its clock does not enter.
+        self.rk4.step(&mut sys, 0.0, &mut self.y, dt, [r, r, r]);
         // The law's bounds exactly, as after every step of a whole run.
         self.parts.law.bound_states(&mut self.y[n..]);
         let checked = check_state(&self.y, bound);
