@@ -12,12 +12,14 @@ from typing import Any
 
 import numpy as np
 
+from . import _native
 from .errors import invalid
 
 __all__ = [
     "GRID_TOL",
     "HOLDS",
     "as_hold",
+    "as_error_signal",
     "whole_number",
     "whole_steps",
     "as_array",
@@ -42,7 +44,7 @@ GRID_TOL = 1e-9
 
 #: How a command is held inside a step, as the core names them (docs/theory.md,
 #: "Integration"): linear between samples, or held at the earlier one.
-HOLDS = ("linear", "zero")
+HOLDS: tuple[str, ...] = _native.HOLDS
 
 
 def whole_number(x: float) -> int | None:
@@ -59,11 +61,14 @@ def whole_steps(span: float, dt: float) -> int | None:
     return k if k >= 1 and abs(k * dt - span) <= GRID_TOL * max(1.0, span) else None
 
 
-def as_hold(hold: Any, name: str = "hold") -> str:
-    """A hold mode, one of :data:`HOLDS`."""
-    if not isinstance(hold, str) or hold not in HOLDS:
-        raise invalid(name, f"must be 'linear' or 'zero', got {hold!r}")
-    return hold
+def as_hold(hold: Any) -> str:
+    """A hold mode, one of :data:`HOLDS`, checked by the core (its rule, its words)."""
+    return _native.check_hold(hold)
+
+
+def as_error_signal(error: Any) -> str:
+    """A sweep's error signal, ``"command"`` or ``"reference"``, checked by the core."""
+    return _native.check_error_signal(error)
 
 
 def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarray:

@@ -33,6 +33,15 @@ __all__ = [
     "MAX_THREADS",
     "INDEX_NAMES",
     "RECORDED_FIELDS",
+    "HOLDS",
+    "ERROR_SIGNALS",
+    "LANE_WIDTH",
+    "HOLD_TOL",
+    "STEADY_WINDOW_S",
+    "check_hold",
+    "check_error_signal",
+    "isa",
+    "total_ratios",
 ]
 
 __version__: str
@@ -44,6 +53,11 @@ MAX_THREADS: int
 INDEX_NAMES: tuple[str, ...]
 #: The arrays a simulate returns, in their order.
 RECORDED_FIELDS: tuple[str, ...]
+HOLDS: tuple[str, ...]
+ERROR_SIGNALS: tuple[str, ...]
+LANE_WIDTH: int
+HOLD_TOL: float
+STEADY_WINDOW_S: float
 
 class InvalidInputError(ValueError):
     """An argument has the wrong shape, type or value; the message names it."""
@@ -269,6 +283,10 @@ class RealTimeCore(_SteppedCore):
 # tuple or constant default); the defaults are health=(1.0, 1.0, 1.0, 1.0) and
 # delta=1e-4.
 def engine_a8_schedule() -> tuple[list[float], list[float]]: ...
+def check_hold(value: object) -> str: ...
+def check_error_signal(value: object) -> str: ...
+def isa(altitude_m: float) -> tuple[float, float]: ...
+def total_ratios(mach: float, altitude_m: float) -> tuple[float, float]: ...
 def engine_trim(
     mach: float,
     altitude_m: float,

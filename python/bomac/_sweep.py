@@ -22,7 +22,7 @@ from typing import Any, overload
 import numpy as np
 
 from . import _native
-from ._checks import as_hold, as_int, as_nonnegative, as_positive, as_vector
+from ._checks import as_error_signal, as_hold, as_int, as_nonnegative, as_positive, as_vector
 from ._simulate import DIVERGENCE_BOUND, _cancel_tokens, _check_pair, as_command
 from .controllers import Controller
 from .errors import Cancelled, invalid
@@ -731,8 +731,7 @@ def sweep(
     case_seq = _case_source(grid, cases)
     dt = as_positive("dt", dt)
     hold = as_hold(hold)
-    if not isinstance(error, str) or error not in ("command", "reference"):
-        raise invalid("error", f"must be 'command' or 'reference', got {error!r}")
+    error = as_error_signal(error)
     ny = plant.q
     if error == "command" and q != ny:
         raise invalid(

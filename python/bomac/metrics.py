@@ -51,6 +51,7 @@ import math
 
 import numpy as np
 
+from ._native import HOLD_TOL, STEADY_WINDOW_S
 from ._native import INDEX_NAMES as _CORE_INDEX_NAMES
 from .errors import invalid
 
@@ -167,7 +168,7 @@ def _ramp_ends(r, tol, segments):
     return ends
 
 
-def hold_segments(t, r, tol=1e-12):
+def hold_segments(t, r, tol=HOLD_TOL):
     """Find the holds of a command: runs where it is constant.
 
     Parameters
@@ -207,7 +208,7 @@ def hold_segments(t, r, tol=1e-12):
     return _holds(r, tol)
 
 
-def ramp_ends(t, r, tol=1e-12):
+def ramp_ends(t, r, tol=HOLD_TOL):
     """Where a change of the command ends and a hold begins.
 
     Parameters
@@ -253,7 +254,14 @@ def ramp_ends(t, r, tol=1e-12):
 # indices
 # --------------------------------------------------------------------------
 def tracking_indices(
-    t, y, r, design_values, output_names=None, steady_window=1.0, tol=1e-12, reference_values=None
+    t,
+    y,
+    r,
+    design_values,
+    output_names=None,
+    steady_window=STEADY_WINDOW_S,
+    tol=HOLD_TOL,
+    reference_values=None,
 ):
     """Tracking indices of every output y against its command r.
 
@@ -427,7 +435,7 @@ def _check_window(steady_window):
     return _check_positive("steady_window", steady_window)
 
 
-def hold_steady_state_errors(t, y, r, steady_window=1.0, tol=1e-12):
+def hold_steady_state_errors(t, y, r, steady_window=STEADY_WINDOW_S, tol=HOLD_TOL):
     """The steady-state error of every hold of the command.
 
     Parameters
@@ -460,7 +468,7 @@ def hold_steady_state_errors(t, y, r, steady_window=1.0, tol=1e-12):
     ]
 
 
-def result_indices(result, steady_window=1.0, tol=1e-12):
+def result_indices(result, steady_window=STEADY_WINDOW_S, tol=HOLD_TOL):
     """:func:`tracking_indices` of a :class:`~bomac.SimulationResult`: its
     outputs ``y`` against ``r``, in the units and with the names of its plant
     (errors scale·(y − r), percentages of each output's reference value).
@@ -493,7 +501,7 @@ def result_indices(result, steady_window=1.0, tol=1e-12):
     )
 
 
-def result_hold_segments(result, tol=1e-12):
+def result_hold_segments(result, tol=HOLD_TOL):
     """:func:`hold_segments` of a result's command: ``(i0, i1)`` index ranges
     of ``result.t`` over which ``result.r`` is constant.
 
@@ -509,7 +517,7 @@ def result_hold_segments(result, tol=1e-12):
     return hold_segments(result.t, result.r, tol)
 
 
-def result_ramp_ends(result, tol=1e-12):
+def result_ramp_ends(result, tol=HOLD_TOL):
     """:func:`ramp_ends` of a result's command: ``(i0, direction)`` for every
     hold of ``result.r`` that a change of the command leads into.
 
@@ -525,7 +533,7 @@ def result_ramp_ends(result, tol=1e-12):
     return ramp_ends(result.t, result.r, tol)
 
 
-def result_hold_steady_state_errors(result, steady_window=1.0, tol=1e-12):
+def result_hold_steady_state_errors(result, steady_window=STEADY_WINDOW_S, tol=HOLD_TOL):
     """:func:`hold_steady_state_errors` of a result: per hold of its command,
     ``(t_start, t_end, pct)`` with ``pct`` per output in % of that output's
     reference value (the ``*_pct`` convention of :func:`result_indices`).

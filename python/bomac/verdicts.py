@@ -28,7 +28,15 @@ import numpy as np
 from ._checks import as_real
 from .errors import invalid
 from .loop import EIGENVALUE_TOL, closed_loop_matrix, is_lti
-from .metrics import _check_positive, _check_run, _check_signal, _check_tol, _holds, _output_names
+from .metrics import (
+    HOLD_TOL,
+    _check_positive,
+    _check_run,
+    _check_signal,
+    _check_tol,
+    _holds,
+    _output_names,
+)
 from .plant import ActuatedPlant
 
 #: Envelope on the magnitude of y − y_m in % of each output's reference value.
@@ -123,7 +131,7 @@ def stability(
     floor_pct: float = FLOOR_PCT,
     min_fit_s: float = MIN_FIT_S,
     output_names: Any = None,
-    tol: float = 1e-12,
+    tol: float = HOLD_TOL,
 ) -> Stability:
     """Is the run stable? The verdict of docs/theory.md, "Stability verdict".
 

@@ -214,7 +214,7 @@ fn sizes(s: &[(&'static str, usize)]) -> String {
 }
 
 /// "'a'", "'a' or 'b'", "'a', 'b' or 'c'"
-fn choices(allowed: &[&str]) -> String {
+pub(crate) fn choices(allowed: &[&str]) -> String {
     let quoted: Vec<String> = allowed.iter().map(|a| format!("'{a}'")).collect();
     match quoted.split_last() {
         None => String::new(),

@@ -19,6 +19,9 @@ pub enum Hold {
 }
 
 impl Hold {
+    /// The modes' names, as `hold=` takes them (exported to Python).
+    pub const NAMES: [&'static str; 2] = ["linear", "zero"];
+
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "linear" => Ok(Hold::Linear),
@@ -26,7 +29,7 @@ impl Hold {
             other => Err(BomacError::invalid(
                 "hold",
                 InvalidKind::Choice {
-                    allowed: &["linear", "zero"],
+                    allowed: &Self::NAMES,
                     got: other.to_string(),
                 },
             )),

@@ -83,6 +83,21 @@ pub fn isa(h: f64) -> (f64, f64) {
     }
 }
 
+/// θₜ = Tₜ/T_SL and δₜ = pₜ/p_SL at a flight condition: the ISA's static
+/// state raised isentropically by the flight Mach number (no inlet loss), as
+/// the corrected-parameter scale of the linear model needs (section IV).
+pub fn total_ratios(cond: FlightCondition) -> (f64, f64) {
+    let (t, p) = isa(cond.altitude);
+    // 1 + (γ−1)/2·M², grouped as 0.2·(M·M): the linear model's pinned runs
+    // were made with this rounding (total_temperature_ratio groups the
+    // engine's (0.2·M)·M, which its own pins hold).
+    let k = 1.0 + 0.5 * (GAMMA_AIR - 1.0) * (cond.mach * cond.mach);
+    (
+        t / T_SL * k,
+        p / P_SL * k.powf(GAMMA_AIR / (GAMMA_AIR - 1.0)),
+    )
+}
+
 /// Total-to-static temperature ratio at Mach `mach`.
 #[inline]
 pub fn total_temperature_ratio(mach: f64, gamma: f64) -> f64 {

@@ -54,6 +54,9 @@ pub enum ErrorSignal {
 }
 
 impl ErrorSignal {
+    /// The signals' names, as the sweep's `error=` takes them (exported).
+    pub const NAMES: [&'static str; 2] = ["command", "reference"];
+
     /// The signal named `name`, "command" or "reference" (the sweep's
     /// `error` argument).
     pub fn parse(name: &str) -> Result<Self> {
@@ -63,7 +66,7 @@ impl ErrorSignal {
             other => Err(BomacError::invalid(
                 "error",
                 InvalidKind::Choice {
-                    allowed: &["command", "reference"],
+                    allowed: &Self::NAMES,
                     got: other.to_string(),
                 },
             )),

@@ -2,6 +2,7 @@
 //! in (to nalgebra / flat vectors) and handed back as new numpy arrays; long
 //! runs release the GIL. The numerics live in the pure-Rust modules.
 
+mod checks;
 mod convert;
 mod engine;
 mod errors;
@@ -387,6 +388,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_a8_schedule, m)?)?;
+    m.add_function(wrap_pyfunction!(checks::check_hold, m)?)?;
+    m.add_function(wrap_pyfunction!(checks::check_error_signal, m)?)?;
+    m.add_function(wrap_pyfunction!(checks::isa, m)?)?;
+    m.add_function(wrap_pyfunction!(checks::total_ratios, m)?)?;
+    m.add(
+        "HOLDS",
+        pyo3::types::PyTuple::new(py, crate::simulate::Hold::NAMES)?,
+    )?;
+    m.add(
+        "ERROR_SIGNALS",
+        pyo3::types::PyTuple::new(py, crate::indices::ErrorSignal::NAMES)?,
+    )?;
+    m.add("LANE_WIDTH", crate::lanes::L)?;
+    m.add("HOLD_TOL", crate::indices::DEFAULT_HOLD_TOL)?;
+    m.add("STEADY_WINDOW_S", crate::indices::DEFAULT_STEADY_WINDOW)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
         "DEFAULT_DIVERGENCE_BOUND",
