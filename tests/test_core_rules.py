@@ -45,9 +45,8 @@ def test_index_defaults_come_from_the_core():
     t = np.linspace(0.0, 2.0, 201)
     r = np.where(t < 1.0, 0.0, 1e-13)[:, None]  # a change below the core's tolerance
     assert _native.HOLD_TOL == 1e-12
-    assert bomac.metrics.hold_segments(t, r) == bomac.metrics.hold_segments(
-        t, r, tol=_native.HOLD_TOL
-    )
+    default = bomac.metrics.hold_segments(t, r)
+    assert default == bomac.metrics.hold_segments(t, r, tol=_native.HOLD_TOL)
     assert len(default) == 1  # one hold: 1e-13 is no move
 
 
