@@ -4,7 +4,7 @@ Times, on the same machine in one run (medians of repeats):
 
 - the 35 s FTS -> idle -> FTS mission at 1 kHz (35,000 RK4 steps) with
   ``bomac.simulate``, a plain NumPy RK4 loop of the same equations
-  (``tests/reference_numpy.py``), and ``scipy.integrate.solve_ivp`` (RK45,
+  (``tests/support/reference_numpy.py``), and ``scipy.integrate.solve_ivp`` (RK45,
   rtol 1e-6) on a NumPy right-hand side;
 - a sweep of 50 γ × 50 κ = 2,500 cases of that mission with 1 and 2 workers
   (interleaved repeats, medians);
@@ -47,7 +47,7 @@ from scipy.integrate import solve_ivp
 import bomac
 from bomac.cli.bench import median_time, per_call
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "support"))
 from reference_numpy import ref_simulate  # noqa: E402  (the independent NumPy loop)
 
 

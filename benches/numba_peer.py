@@ -1,7 +1,7 @@
 """A numba peer of bomac's sweep: the paper's 2×2 BOMAC loop by hand, in numba.
 
 Written from the equations of docs/theory.md ("Closed loop", "Adaptive laws",
-"Integration") and the plain-NumPy reference ``tests/reference_numpy.py``,
+"Integration") and the plain-NumPy reference ``tests/support/reference_numpy.py``,
 never from the Rust core: plant (1), slow actuator (2), reference model (3),
 predictor (25)·ε, the command (18)–(20) and the real-time BOMAL law (43), with
 every 2×2 product written out in scalars. Classic fixed-step RK4 over the 24
@@ -28,7 +28,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "support"))
 from reference_numpy import ref_design  # noqa: E402  (independent of bomac)
 
 #: Number of integrated states: x, u, x_m, x̂ (2 each), ΔK_x, ΔK_r, Ω_P, Λ̂ (4 each).

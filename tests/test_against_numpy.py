@@ -1,6 +1,6 @@
 """Compare the bomac package against the independent NumPy reference.
 
-The reference (tests/reference_numpy.py) is written from the paper's equations
+The reference (tests/support/reference_numpy.py) is written from the paper's equations
 and the documented behaviour of the extensions (limits, projection, noise,
 disturbance), never from the package.
 Relative error per array: max|a - b| / max(1, max|b|), b = reference.
@@ -12,28 +12,20 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import bomac  # a missing build is an error here, never a skip
-from reference_cases import paper_case, random_case, run_package, run_reference
+from reference_cases import (
+    ARRAYS,
+    TOL_SIM,
+    paper_case,
+    random_case,
+    rel_err,
+    run_package,
+    run_reference,
+)
 from reference_numpy import ref_design, ref_ideal_gains, ref_simulate
 
-# Both sides integrate the same RK4 steps in float64 with differently ordered
-# sums (the package folds Omega* into A once, keeps row-major kernels): they
-# differ by round-off amplified by the adaptive loop, measured at <= 1e-12 on
-# these cases (pytest -s prints it); 1e-9 leaves room for that and for BLAS
-# differences, while any change to the law moves the arrays by far more.
-TOL_SIM = 1e-9
 TOL_DESIGN = 1e-12
 
-ARRAYS = ["t", "x", "u", "v", "x_m", "x_hat", "e", "e_P", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
 STATE = ["x", "u", "x_m", "x_hat", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
-
-
-def rel_err(a, b):
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    assert a.shape == b.shape, (a.shape, b.shape)
-    if b.size == 0:
-        return 0.0
-    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
 
 
 RANDOM_SIZES = [(3, 2, 2, 11), (3, 1, 3, 12), (1, 1, 1, 13), (4, 2, 3, 14)]

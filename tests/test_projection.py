@@ -1,7 +1,7 @@
 """The parameter bounds hold at every sample (docs/theory.md, "Projection bound
 θ_max"): ‖θ‖_F ≤ theta_max for θ in ΔK_x, ΔK_r, Ω_P, Λ̂ − Λ̂(0), and each
 diagonal entry of Λ̂, times the sign of Λ̂(0)'s, in ``lambda_bounds``, on an
-adversarial loop of the tests' own (tests/adversarial_case.py) at several
+adversarial loop of the tests' own (tests/support/adversarial_case.py) at several
 steps, in ``simulate``, the step-by-step ``ClosedLoop`` and
 ``RealTimeController``; a run that never reaches them is the run without them
 bit for bit; bad bounds are refused naming ``lambda_bounds``."""

@@ -128,7 +128,7 @@ def test_bomac_simd_picks_the_kernel_build_and_refuses_what_it_cannot_run(case, 
 
 @pytest.mark.filterwarnings("ignore::bomac.DesignWarning")
 def test_the_parameter_bounds_act_in_the_lanes_as_in_separate_simulate_runs():
-    # tests/adversarial_case.py: without the post-step bound theta_max = 0.9
+    # tests/support/adversarial_case.py: without the post-step bound theta_max = 0.9
     # is overshot at this step (|Lambda_hat - I| up to 1.14, Lambda_hat_ii < 0).
     dt = 1e-3
     case = SimpleNamespace(

@@ -1,7 +1,7 @@
 //! The core against trajectories of the independent NumPy reference.
 //!
-//! `rust/tests/fixtures/*.txt` are written by `tests/make_rust_fixtures.py`
-//! from `tests/reference_numpy.py` (the law (43), the predictor (25), the
+//! `rust/tests/fixtures/*.txt` are written by `tests/support/make_rust_fixtures.py`
+//! from `tests/support/reference_numpy.py` (the law (43), the predictor (25), the
 //! plant (1) with its slow actuator (2), RK4, and the extensions: actuator
 //! limits, projection, seeded sensor noise, input disturbance, LTI
 //! controllers). Each fixture holds the inputs of one run and the reference's
@@ -57,7 +57,7 @@ impl Fixture {
     fn load(name: &str) -> Fixture {
         let path = fixtures_dir().join(format!("{name}.txt"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-            panic!("{}: {e} (run tests/make_rust_fixtures.py)", path.display())
+            panic!("{}: {e} (run tests/support/make_rust_fixtures.py)", path.display())
         });
         let mut strings = HashMap::new();
         let mut mats = HashMap::new();

@@ -1,6 +1,6 @@
 """The paper's case, bit for bit, on any CPU: every recorded array and every
 index of each preset run, flown on a stored design, against the one golden
-file ``tests/golden/paper_case.json``.
+file ``tests/study/golden/paper_case.json``.
 
 What is pinned how
 ------------------
@@ -44,7 +44,7 @@ in its last bits; every test here must still pass).
 
 A refactor must leave all of this unchanged. A change that is meant to alter
 a result (a new default, a corrected equation, a change to the design)
-regenerates the file with ``python tests/test_pinned_results.py --write``
+regenerates the file with ``python tests/study/test_pinned_results.py --write``
 and says why in its commit. A new BLAS-dependent step on the path needs a
 seam here: outside the seams it would make the runs differ on another
 kernel family (as ``OPENBLAS_CORETYPE=SandyBridge`` shows).
@@ -319,7 +319,7 @@ def _injected(stored: dict, name: str, run: Callable[[], Any]) -> Any:
         out = run()
     assert not log.misses, (
         f"{name}: no stored design for {log.misses}; if the change is meant, "
-        f"regenerate with python tests/test_pinned_results.py --write"
+        f"regenerate with python tests/study/test_pinned_results.py --write"
     )
     return out
 
@@ -453,7 +453,7 @@ def test_local_design_agrees_with_stored(stored):
         # exactly the stored ones on any CPU.
         assert stored.get(path, {}).keys() == local.get(path, {}).keys(), (
             f"{path}: the pinned cases call it with other inputs than those stored; "
-            f"regenerate with python tests/test_pinned_results.py --write"
+            f"regenerate with python tests/study/test_pinned_results.py --write"
         )
     for path, entries in stored.items():
         for key, entry in entries.items():
@@ -551,7 +551,7 @@ def _dumps(data: dict) -> str:
 
 if __name__ == "__main__":
     if sys.argv[1:] not in (["--write"], ["--write-engine"]):
-        sys.exit("usage: python tests/test_pinned_results.py --write | --write-engine")
+        sys.exit("usage: python tests/study/test_pinned_results.py --write | --write-engine")
     GOLDEN_DIR.mkdir(exist_ok=True)
     if sys.argv[1] == "--write":
         GOLDEN.write_text(_dumps(compute()))

@@ -7,7 +7,8 @@ number of steps) and a seed from which the matrices are drawn: Hurwitz A, Am,
 M with a negative-definite symmetric part; B of full column rank; SPD Q, W and
 adaptation rates; a true plant perturbed from the nominal one.  The package
 (``bomac.simulate``) and the independent reference (``reference_numpy``) must
-agree on every recorded array to the tolerance of ``test_against_numpy``.
+agree on every recorded array to the tolerance of ``test_against_numpy``
+(``reference_cases.TOL_SIM``).
 
 ``BOMAC_PROPERTY_SCALE=20`` multiplies the example count.
 """
@@ -21,8 +22,15 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
-from reference_cases import hurwitz, random_gains, run_package, run_reference
-from test_against_numpy import ARRAYS, TOL_SIM, rel_err
+from reference_cases import (
+    ARRAYS,
+    TOL_SIM,
+    hurwitz,
+    random_gains,
+    rel_err,
+    run_package,
+    run_reference,
+)
 
 SCALE = float(os.environ.get("BOMAC_PROPERTY_SCALE", "1"))
 KINDS = ("bomac", "ocm", "mrac", "fixed", "statespace")

@@ -3,7 +3,8 @@
 One definition serves the fixture generator (``make_rust_fixtures.py``, whose
 fixtures ``cargo test`` checks), the NumPy comparison tests
 (``test_against_numpy.py``) and the property tests
-(``test_reference_properties.py``), so all of them check the same cases.
+(``properties/test_reference_properties.py``), so all of them check the same
+cases, to the same tolerance (:data:`TOL_SIM`, :func:`rel_err`).
 
 A case is a dict: ``ctrl`` (the design-family arguments of :class:`bomac.Bomac`),
 ``plant`` (those of :class:`bomac.Plant`), the command ``r``, ``dt``, ``x0``
@@ -17,6 +18,28 @@ from __future__ import annotations
 import numpy as np
 
 from reference_numpy import ref_simulate
+
+#: Both sides integrate the same RK4 steps in float64 with differently ordered
+#: sums (the package folds Omega* into A once, keeps row-major kernels): they
+#: differ by round-off amplified by the adaptive loop, measured at <= 1e-12 on
+#: these cases (``pytest -s tests/test_against_numpy.py`` prints it); 1e-9
+#: leaves room for that and for BLAS differences, while any change to the law
+#: moves the arrays by far more.
+TOL_SIM = 1e-9
+
+#: The recorded arrays compared with the reference.
+ARRAYS = ["t", "x", "u", "v", "x_m", "x_hat", "e", "e_P", "dK_x", "dK_r", "Omega_P", "Lambda_hat"]
+
+
+def rel_err(a, b):
+    """max|a - b| / max(1, max|b|), b the reference (0 for empty arrays)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    if b.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
+
 
 #: The paper's turbofan model (section IV), (47).
 PAPER_A = np.array([[-6.5499, 5.5686], [0.1298, -3.7204]])
