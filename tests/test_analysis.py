@@ -11,7 +11,7 @@ import pytest
 
 import bomac
 from bomac.analysis import ideal_parameters, lyapunov
-from test_design_gains import m_below_n_case
+from builders import m_below_n_case
 
 # ----------------------------------------------------------------------------
 # scalar plant, n = m = q = 1

@@ -14,15 +14,6 @@ def test_profile_without_jumps_is_numpys_interp_bit_for_bit():
     assert np.array_equal(r[:, 0], want)
 
 
-def test_turbofan_mission_is_a_profile():
-    _, frac = commands.profile([(0, 0.0), (5, 0.0), (10, 1.0), (20, 1.0), (25, 0.0)], 1e-3, 35.0)
-    # An explicit idle, and the default: (47)'s own idle.
-    t, r = bomac.presets.mission(dt=1e-3, t_end=35.0, idle=(-0.30, -0.15))
-    assert np.array_equal(r, frac * np.array([-0.30, -0.15]))
-    t, r = bomac.presets.mission(dt=1e-3, t_end=35.0)
-    assert np.array_equal(r, frac * np.array(bomac.presets.idle_command()))
-
-
 def test_a_repeated_time_is_a_jump_in_both_modes():
     for hold in ("linear", "step"):
         t, r = commands.profile(

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import bomac
+from bomac import _core
 from bomac.turbofan.presets import TURBOFAN
 
 
@@ -143,3 +144,39 @@ def test_the_rust_law_takes_new_scalars_only_on_an_adaptive_law():
     with pytest.raises(bomac.InvalidInputError, match=r"^controller: only an adaptive") as err:
         fixed.with_scalars(gamma=0.01)
     assert err.value.name == "controller"
+
+
+# ---------------------------------------------------------------- the raw law
+# The core's own refusal, without the Python checks in front of it.
+
+
+def _raw_law(gamma=0.0, kappa=0.0):
+    I2 = np.eye(2)
+    return _core.LawCore.adaptive(
+        kind="bomac",
+        am=-10 * I2,
+        bm=10 * I2,
+        a_c=-20 * I2,
+        b_c=I2,
+        eps_c=0.1,
+        k_x=I2,
+        k_r=I2,
+        p=I2,
+        u=I2,
+        gamma_x=I2,
+        gamma_r=I2,
+        gamma_omega=I2,
+        gamma_lambda=I2,
+        gamma=gamma,
+        kappa=kappa,
+        lambda_hat0=I2,
+    )
+
+
+@pytest.mark.parametrize(
+    "name, value", [("gamma", -1e-9), ("kappa", -1e-9), ("gamma", np.nan), ("kappa", np.inf)]
+)
+def test_raw_core_rejects_negative_or_non_finite_gamma_and_kappa(name, value):
+    assert _raw_law().sizes == (2, 2, 2)
+    with pytest.raises(bomac.InvalidInputError, match=rf"^{name}: "):
+        _raw_law(**{name: value})

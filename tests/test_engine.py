@@ -1,14 +1,17 @@
 """bomac.engine: trims that tell the truth (finite margins, negative where
-surged, or a refusal that says why), and an EnginePlant that refuses a trim
-it cannot hold."""
+surged, or a refusal that says why), an EnginePlant that refuses a trim it
+cannot hold, and the feasibility check of a held pair of speeds (a fold no
+nozzle area passes, a margin below the minimum) with the region it reaches."""
 
 import itertools
 import math
 
+import numpy as np
 import pytest
 
 import bomac
-from bomac import engine
+from bomac import engine, presets
+from builders import engine_design
 
 #: Corners of the envelope and the inputs (ours): Mach, altitude m, N_f as a
 #: fraction of design, A8/A8d, health.
@@ -126,3 +129,74 @@ def test_the_core_derivative_agrees_with_the_linearisation_at_steady_states():
     ref = bomac.linearize(plant)
     np.testing.assert_allclose(near.A, ref.A, rtol=1e-4, atol=1e-6)
     np.testing.assert_allclose(near.B, ref.B, rtol=1e-4, atol=1e-6)
+
+
+# ------------------------------------------------- feasibility and reachable region
+
+
+@pytest.mark.parametrize("condition", list(presets.CONDITIONS))
+def test_the_feasibility_check_refuses_the_legacy_idle_and_says_why(condition):
+    mach, alt = presets.CONDITIONS[condition]
+    res = engine.feasible(0.70, 0.85, mach, alt)
+    assert not res.feasible and not bool(res)
+    assert "is not a steady state" in res.reason and "the highest N_c any A8 holds" in res.reason
+    # The fold: an independent scan over A8 at N_f = 70 % tops out at the
+    # N_c the check reports, below 85 %, with the fan margin small there.
+    scan = []
+    for a8 in np.arange(0.50, 1.201, 0.01):
+        try:
+            tr = engine.trim(mach, alt, N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
+        except ValueError:
+            continue
+        if min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0:  # not surged
+            scan.append((tr["N_c"] / engine_design()["N_c"], a8, tr["fan_surge_margin"]))
+    top, a8_top, fan_top = max(scan)
+    assert top < 0.85
+    assert res.trim is not None and res.trim["N_c"] / engine_design()["N_c"] >= top - 1e-9
+    assert abs(res.A_8 - a8_top) < 0.02
+    assert f"{100 * res.trim['N_c'] / engine_design()['N_c']:.1f} %" in res.reason
+    assert fan_top < 20.0  # the fan margin collapses at the fold
+
+
+def test_a_held_pair_below_the_minimum_margin_is_refused_with_the_margin():
+    # N_c between the working line and the fold: a trim exists, with the
+    # nozzle closed, but the fan margin falls below a strict minimum. The
+    # fold's N_c comes from an independent scan over A8.
+    wl = engine.working_line_trim(0.70)["N_c"] / engine_design()["N_c"]
+    scan = []
+    for a8 in np.arange(0.70, 1.101, 0.01):
+        try:
+            tr = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
+        except ValueError:
+            continue
+        if min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0:  # not surged
+            scan.append(tr["N_c"] / engine_design()["N_c"])
+    between = wl + 0.5 * (max(scan) - wl)
+    res = engine.feasible(0.70, between, min_margin=30.0)
+    assert res.trim is not None and not res.feasible
+    assert res.fan_surge_margin < 30.0
+    assert "holds" in res.reason and "fan surge margin is below 30 %" in res.reason
+    assert engine.feasible(0.70, between, min_margin=5.0).feasible
+
+
+def test_the_a8_schedule_is_read_through_one_function():
+    speeds, ratios = zip(*engine.A8_SCHEDULE)
+    assert list(speeds) == sorted(speeds)
+    for sp, ratio in engine.A8_SCHEDULE:
+        assert engine.a8_on_schedule(sp) == pytest.approx(ratio)
+    assert engine.a8_on_schedule(speeds[0] - 1.0) == ratios[0]  # held beyond the ends
+
+
+def test_the_reachable_region_contains_the_working_line_and_not_the_legacy_idle():
+    nf = np.array([0.70, 0.85, 1.00])
+    a8 = np.arange(0.60, 1.301, 0.02)
+    reg = engine.reachable_region(0.0, 0.0, nf, a8)
+    assert reg.N_c.shape == (3, a8.size)
+    j = int(np.argmin(np.abs(a8 - 1.0)))
+    assert reg.N_c[2, j] == pytest.approx(1.0, abs=1e-9)  # the design point
+    at_a8d = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=1.0)
+    assert reg.N_c[0, j] == pytest.approx(at_a8d["N_c"] / engine_design()["N_c"], rel=1e-9)
+    assert np.nanmax(reg.N_c[0]) < 0.85  # the legacy idle is outside the region
+    finite = np.isfinite(reg.N_f)
+    np.testing.assert_allclose(reg.N_f[finite], np.broadcast_to(nf[:, None], finite.shape)[finite])
+    assert np.all(np.isfinite(reg.fan_surge_margin) == finite)

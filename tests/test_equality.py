@@ -1,8 +1,8 @@
 """Value equality (``==`` on contents, NaN equal to NaN at the same place) of
-results, cases, plants and controllers, checked by round trips (save/load,
-pickle, building twice, replace with the same values) and by one entry
-changed; hashes consistent with it (immutable plants and controllers hash
-their contents, results and cases are unhashable)."""
+results, plants and controllers (that of cases is in test_case.py), checked by
+round trips (save/load, pickle, building twice, replace with the same values)
+and by one entry changed; hashes consistent with it (immutable plants and
+controllers hash their contents, results are unhashable)."""
 
 import dataclasses
 import pickle
@@ -13,13 +13,11 @@ import pytest
 import bomac
 from bomac.baselines import GainScheduled, LtiController
 from bomac.equality import content_hash, values_equal
+from builders import tank_design, tank_plant
 
 A2 = np.array([[-1.0, 0.5], [0.0, -2.0]])
 B2 = np.array([[1.0], [0.5]])
 C2 = np.array([[1.0, 0.0]])
-A4 = np.array([[-1.0, 0.5, 0, 0], [0, -2.0, 0.3, 0], [0, 0, -1.5, 0.4], [0.1, 0, 0, -3.0]])
-B4 = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
-C4 = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
 DT = 0.01
 
 
@@ -27,18 +25,6 @@ def plant2(**kw):
     args = dict(A=A2, B=B2, M=-20.0, eps=0.2, C=C2, output_names=["level"],
                 output_units=["mm"], output_scale=[50.0], output_trim=[400.0])  # fmt: skip
     return bomac.Plant(**{**args, **kw})
-
-
-def design4(**kw):
-    Am, Bm = bomac.reference_model(A4, B4, C4, poles=[-3.0, -4.0, -5.0, -6.0])
-    args = dict(A=A4, B=B4, M=-20.0, eps=0.3, Am=Am, Bm=Bm, Q=10.0, W=100.0,
-                Gamma_x=20.0, Gamma_r=20.0, Gamma_Omega=20.0, Gamma_Lambda=10.0,
-                gamma=0.01, kappa=0.01)  # fmt: skip
-    return {**args, **kw}
-
-
-def plant4(**kw):
-    return bomac.Plant(**{**dict(A=A4, B=B4, M=-20.0, eps=0.3, C=C4), **kw})
 
 
 def _flow(t, x, u):  # module level: pickles by reference
@@ -52,7 +38,7 @@ def _other_flow(t, x, u):
 @pytest.fixture(scope="module")
 def run4():
     _, r = bomac.commands.step(dt=DT, t_end=2.0, t_step=0.2, amplitude=[0.1, -0.05])
-    return bomac.simulate(plant4(), bomac.Bomac(**design4()), r, dt=DT), r
+    return bomac.simulate(tank_plant(), bomac.Bomac(**tank_design()), r, dt=DT), r
 
 
 # ------------------------------------------------------------------ helpers
@@ -101,33 +87,8 @@ def test_a_stopped_runs_partial_result_round_trips(tmp_path):
     assert part == bomac.load_result(part.save(tmp_path / "part"))
 
 
-# ------------------------------------------------------------------ cases
-def test_cases_equal_when_built_twice_or_replaced_with_the_same_values():
-    def build(**kw):
-        t, r = bomac.commands.step(dt=DT, t_end=1.0, t_step=0.1, amplitude=[0.1, -0.05])
-        args = dict(plant=plant4(), controller=bomac.Bomac(**design4()), dt=DT, t=t, r=r,
-                    name="tank")  # fmt: skip
-        return bomac.Case(**{**args, **kw})
-
-    case = build()
-    assert case == build() and case == dataclasses.replace(case, dt=DT, name="tank")
-    assert case == pickle.loads(pickle.dumps(case))
-    r = case.r.copy()
-    r[7, 1] += 1e-9
-    assert case != dataclasses.replace(case, r=r)
-    assert case != build(controller=bomac.Bomac(**design4(gamma=0.02)))
-    assert case != build(plant=plant4(eps=0.25)) and case != build(x0=np.zeros(4))
-    with pytest.raises(TypeError, match="unhashable"):
-        hash(case)
-
-
-def test_the_paper_case_equals_itself_built_twice():
-    a, b = (bomac.presets.turbofan("slc", t_end=1.0) for _ in range(2))
-    assert a == b and a != bomac.presets.turbofan("slc", "uncertain", t_end=1.0)
-
-
 # ------------------------------------------------------------------ plants
-@pytest.mark.parametrize("make", [plant2, plant4])
+@pytest.mark.parametrize("make", [plant2, tank_plant])
 def test_plants_equal_by_contents_with_a_consistent_hash(make):
     p = make()
     for twin in (make(), pickle.loads(pickle.dumps(p)), p.replace(eps=p.eps)):
@@ -155,12 +116,12 @@ def test_an_engine_plant_equals_by_its_parameters():
     assert p == twin and hash(p) == hash(twin) and p == pickle.loads(pickle.dumps(p))
     assert p != p.replace(altitude_m=5001.0) and p != p.replace(health=bomac.engine.DEGRADED)
     assert p != p.with_protection(bomac.engine.default_protection(p))
-    assert p != plant4(eps=0.1, M=-20.0)
+    assert p != tank_plant(eps=0.1, M=-20.0)
 
 
 # ------------------------------------------------------------------ controllers
 def _controllers(**kw):
-    d = design4(**kw)
+    d = tank_design(**kw)
     return {
         "bomac": bomac.Bomac(**d),
         "ocm": bomac.Ocm(**d),
@@ -180,7 +141,7 @@ def test_controllers_equal_when_built_twice_pickled_or_replaced_the_same(kind):
         assert c == twin and hash(c) == hash(twin)
     changed = _controllers(gamma=0.02)[kind] if kind != "fixed" else None
     if kind == "fixed":
-        Am = design4()["Am"].copy()
+        Am = tank_design()["Am"].copy()
         Am[0, 0] -= 1e-9
         changed = c.replace(Am=Am)
     assert c != changed
@@ -188,14 +149,18 @@ def test_controllers_equal_when_built_twice_pickled_or_replaced_the_same(kind):
 
 
 def test_controller_equality_is_of_the_law_not_of_the_arguments_form():
-    assert bomac.Bomac(**design4(Gamma_x=20.0)) == bomac.Bomac(**design4(Gamma_x=20 * np.eye(4)))
-    assert bomac.Bomac(**design4()).replace(gamma=0.02) == bomac.Bomac(**design4(gamma=0.02))
-    assert bomac.Bomac(**design4()) != bomac.Ocm(**design4())  # same arguments, another law
+    assert bomac.Bomac(**tank_design(Gamma_x=20.0)) == bomac.Bomac(
+        **tank_design(Gamma_x=20 * np.eye(4))
+    )
+    assert bomac.Bomac(**tank_design()).replace(gamma=0.02) == bomac.Bomac(
+        **tank_design(gamma=0.02)
+    )
+    assert bomac.Bomac(**tank_design()) != bomac.Ocm(**tank_design())  # same arguments, another law
     G = 20.0 * np.eye(4)
-    c = bomac.Bomac(**design4(Gamma_x=G))
+    c = bomac.Bomac(**tank_design(Gamma_x=G))
     before = hash(c)
     G[0, 0] = 5.0  # the caller's array changes; the controller (and its hash) does not
-    assert hash(c) == before and c == bomac.Bomac(**design4())
+    assert hash(c) == before and c == bomac.Bomac(**tank_design())
 
 
 def test_lti_baselines_equal_by_contents():

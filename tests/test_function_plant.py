@@ -22,6 +22,7 @@ import pytest
 
 import bomac
 from bomac import _core
+from builders import local_cluster
 
 CTRL = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
 R = np.ones((201, 1))  # 200 steps of 0.01 s
@@ -73,21 +74,11 @@ def test_an_exception_in_f_surfaces_from_a_sweep_with_its_case(where):
 @pytest.mark.requires("distributed")
 def test_an_exception_in_f_surfaces_from_a_sweep_on_dask():
     import cloudpickle
-    import distributed
 
     # The workers are other processes: send this module's functions by value.
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
     try:
-        with (
-            distributed.LocalCluster(
-                n_workers=1,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-            ) as cluster,
-            distributed.Client(cluster) as client,
-        ):
+        with local_cluster(1) as client:
             with pytest.raises(ZeroDivisionError, match="the model broke") as info:
                 bomac.sweep(
                     plant_of(good_f),

@@ -1,12 +1,19 @@
-"""Tests of bomac.metrics on synthetic signals with answers worked out by hand."""
+"""Tests of bomac.metrics: on synthetic signals with answers worked out by hand,
+at its edges (the ends of holds and windows, thresholds met exactly, the
+smallest inputs, input dtypes), and every refusal (the error class, the
+argument it names, ``err.name``, and what its message says, so a wrong name or
+a lost message is a test failure rather than a silent change).
+"""
 
 import math
+import types
 
 import numpy as np
 import pytest
 
 import bomac
 import bomac.metrics as metrics
+from builders import TANK_A, TANK_B, tank_plant, tank_reference_model
 
 hold_segments = metrics.hold_segments
 ramp_ends = metrics.ramp_ends
@@ -416,19 +423,16 @@ def test_indices_and_resampling_of_a_run_that_does_not_start_at_zero():
 
 # --------------------------------------------------------- result-taking forms
 def _tank_run(reference=None, Lambda=None, t_end=4.0):
-    """A 4-state, 2-input, 2-output plant of the tests' own, its own units."""
-    A = np.array([[-1.0, 0.5, 0, 0], [0, -2.0, 0.3, 0], [0, 0, -1.5, 0.4], [0.1, 0, 0, -3.0]])
-    B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
-    C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
-    Am, Bm = bomac.reference_model(A, B, C, poles=[-3.0, -4.0, -5.0, -6.0])
-    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.2, C=C, Lambda=Lambda,
-                        output_names=["level", "temperature"], output_units=["mm", "degC"],
-                        output_scale=[50.0, 20.0], output_reference=reference)  # fmt: skip
+    """A run of the tests' tank under fixed gains, in units of its own."""
+    Am, Bm = tank_reference_model()
+    plant = tank_plant(eps=0.2, Lambda=Lambda,
+                       output_names=["level", "temperature"], output_units=["mm", "degC"],
+                       output_scale=[50.0, 20.0], output_reference=reference)  # fmt: skip
     _, r = bomac.commands.profile(
         [(0.0, [0.0, 0.0]), (0.5, [0.0, 0.0]), (1.0, [0.1, -0.05]), (2.5, [0.1, -0.05]),
          (3.0, [0.05, 0.0])], 1e-3, t_end,
     )  # fmt: skip
-    return bomac.simulate(plant, bomac.Fixed(A=A, B=B, Am=Am, Bm=Bm), r, dt=1e-3)
+    return bomac.simulate(plant, bomac.Fixed(A=TANK_A, B=TANK_B, Am=Am, Bm=Bm), r, dt=1e-3)
 
 
 def test_every_array_taking_function_has_a_result_taking_form():
@@ -488,3 +492,286 @@ def test_result_at_rate_thins_every_array_and_gives_the_tables_indices():
     assert len(res) == 4001  # the original is untouched
     with pytest.raises(ValueError, match="rate_hz"):
         metrics.result_at_rate(res, 300.0)
+
+
+# --------------------------------------------------------------------------------------
+# bomac.metrics at its edges: the ends of holds and windows, thresholds met
+# exactly, the smallest inputs, and input dtypes.
+#
+# Signals are built on grids of binary fractions (dt = 1/128 s) and errors of
+# exactly representable sizes where a test sits on a boundary, so that each
+# expected answer is exact rather than a matter of rounding.
+
+
+DT = 1.0 / 128.0
+
+
+def grid(t_end, t0=0.0):
+    """t0, t0 + 1/128, ..., t_end (all exact in binary)."""
+    return t0 + np.arange(int(round((t_end - t0) * 128)) + 1) * DT
+
+
+# ---------------------------------------------------------------- holds
+def test_a_change_of_exactly_tol_is_no_change_and_tol_zero_means_exact_equality():
+    t = np.arange(4.0)
+    assert metrics.hold_segments(t, [0.0, 0.5, 1.0, 3.0], tol=0.5) == [(0, 2)]
+    assert metrics.hold_segments(t, [0.0, 0.0, 1.0, 1.0], tol=0.0) == [(0, 1), (2, 3)]
+
+
+def test_a_hold_starting_at_sample_1_has_the_direction_of_the_first_change():
+    ends = metrics.ramp_ends(np.arange(4.0), [0.0, 1.0, 1.0, 1.0])
+    assert [(i, d.tolist()) for i, d in ends] == [(1, [1])]
+
+
+def test_direction_is_the_last_real_change_of_each_channel_with_tol_zero():
+    # channel 0 moves first and then stands still while channel 1 moves
+    r = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 1.0]])
+    ends = metrics.ramp_ends(np.arange(4.0), r, tol=0.0)
+    assert [(i, d.tolist()) for i, d in ends] == [(2, [1, 1])]
+
+
+# ---------------------------------------------------------------- indices
+def test_two_samples_are_enough():
+    d = metrics.tracking_indices([0.0, 1.0], [0.01, 0.01], [0.0, 0.0], [100.0])["y1"]
+    # |e| = 1 at both samples: IAE = 2 samples × 1 × dt, ITAE = ∫₀¹ t dt
+    assert d == {
+        "MAE": 1.0,
+        "RMSE": 1.0,
+        "IAE": 2.0,
+        "ITAE": 0.5,
+        "max_dynamic_error_pct": 1.0,
+        "overshoot_pct": 0.0,
+        "steady_state_error_pct": 1.0,
+        "final_steady_state_error_pct": 1.0,
+    }
+
+
+def test_overshoot_and_steady_state_stop_at_the_last_sample_of_the_hold():
+    # holds (1, 3) arrived at moving up and (4, 7) moving down
+    t = np.arange(8.0)
+    r = np.array([0.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    dev = np.zeros(8)
+    dev[3] = 0.02  # last sample of the first hold: counts for it
+    dev[4] = 0.05  # first sample of the next hold, against its travel
+    d = metrics.tracking_indices(t, r + dev, r, [1.0])["y1"]
+    assert d["overshoot_pct"] == pytest.approx(2.0, rel=1e-12)
+    assert d["steady_state_error_pct"] == pytest.approx(2.0, rel=1e-12)
+    holds = metrics.hold_steady_state_errors(t, r + dev, r)
+    np.testing.assert_allclose([p[0] for _, _, p in holds], [2.0, 0.0], atol=1e-12)
+
+
+def test_a_window_shorter_than_a_step_keeps_only_the_last_sample():
+    t = np.arange(6.0)
+    dev = np.array([0.0, 0.0, 0.0, 0.0, 0.03, 0.01])
+    ((_, _, pct),) = metrics.hold_steady_state_errors(t, dev, np.zeros(6), steady_window=0.5)
+    assert pct[0] == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "t_end, early, counts",
+    [
+        # the slack is 1e-9·max(1, |t|) s: 1e-9 s near t = 1, 1e-6 s near t = 1000
+        (1.0, 0.5e-9, True),
+        (1.0, 1.5e-9, False),
+        (1000.0, 0.5e-6, True),
+        (1000.0, 1.5e-6, False),
+    ],
+)
+def test_a_sample_just_before_the_window_counts_only_within_the_rounding_slack(
+    t_end, early, counts
+):
+    start = t_end - 0.5  # window 0.5 s
+    t = np.array([t_end - 2.0, start - early, start + 0.25, t_end])
+    dev = np.array([0.01, 0.02, 0.01, 0.01])
+    ((_, _, pct),) = metrics.hold_steady_state_errors(t, dev, np.zeros(4), steady_window=0.5)
+    assert pct[0] == pytest.approx(2.0 if counts else 1.0, rel=1e-12)
+
+
+def test_the_default_window_is_one_second():
+    t = np.arange(11) * 0.5  # 0 .. 5 s, one hold
+    dev = np.full(11, 0.01)
+    dev[7] = 0.03  # t = 3.5: inside the last 2 s, not the last 1 s
+    ((_, _, pct),) = metrics.hold_steady_state_errors(t, dev, np.zeros(11))
+    assert pct[0] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_inputs_of_other_dtypes_give_the_float64_answer_of_their_values():
+    rng = np.random.default_rng(3)
+    # from 0.1 s: t_N − t_0 is not exact in single precision (Sterbenz does not apply)
+    t = (np.arange(2001) * 1e-3 + 0.1).astype(np.float32)
+    r = np.repeat(np.array([[0.0, 0.1], [0.2, -0.1]]), [1000, 1001], axis=0).astype(np.float32)
+    y = (r + 0.01 * rng.standard_normal(r.shape)).astype(np.float32)
+    as64 = [np.asarray(a, dtype=np.float64) for a in (t, y, r)]
+    dv = np.array([10065.3, 12832.7])
+    want = metrics.tracking_indices(*as64, dv)
+    # float32 samples: computed on their float64 values, not in single precision
+    assert metrics.tracking_indices(t, y, r, dv) == want
+    # an extended-precision design value is rounded to float64 first
+    assert metrics.tracking_indices(*as64, dv.astype(np.longdouble)) == want
+
+
+def test_result_indices_passes_its_signals_and_options_on():
+    t = np.arange(17) * 0.25  # 0 .. 4 s
+    r = np.interp(t, [0.0, 1.0, 2.0, 4.0], [0.0, 0.0, 0.5, 0.5])[:, None]
+    dev = np.full((17, 1), 0.01)
+    dev[10] = 0.03  # t = 2.5, in the last hold but not its last second
+    res = types.SimpleNamespace(
+        t=t, y=r + dev, r=r, outputs=types.SimpleNamespace(scale=[50.0], names=("N",))
+    )
+    default = metrics.result_indices(res)
+    assert default == metrics.tracking_indices(t, r + dev, r, [50.0], ["N"], 1.0, 1e-12)
+    assert default["N"]["final_steady_state_error_pct"] == pytest.approx(1.0, rel=1e-12)
+    assert default["N"]["overshoot_pct"] == pytest.approx(3.0, rel=1e-12)
+    other = metrics.result_indices(res, steady_window=2.0, tol=1.0)
+    assert other == metrics.tracking_indices(t, r + dev, r, [50.0], ["N"], 2.0, 1.0)
+    assert other != default
+
+
+# ---------------------------------------------------------------- at_rate
+def test_at_rate_at_the_sample_rate_itself_returns_every_sample():
+    t = np.arange(11) * 1e-3
+    ts, ys = metrics.at_rate(t, 1000.0, np.arange(11.0))
+    np.testing.assert_array_equal(ts, t)
+    np.testing.assert_array_equal(ys, np.arange(11.0))
+
+
+def test_at_rate_tolerates_a_millionth_of_a_step_and_no_more():
+    t = np.arange(1001) * 1e-3
+    (ts,) = metrics.at_rate(t, 100.0 * (1 + 5e-7))
+    assert ts.shape == (101,)
+    with pytest.raises(ValueError, match="^rate_hz: "):
+        metrics.at_rate(t, 100.0 * (1 + 2e-6))
+
+
+# --------------------------------------------------------------------------------------
+# Every refusal of bomac.metrics: the error class, the argument it names
+# (``err.name``) and what its message says, so a wrong name or a lost message
+# is a test failure rather than a silent change.
+
+
+T = np.linspace(0.0, 1.0, 11)
+R = np.zeros((11, 2))
+Y = R + 0.01
+DV = [10065.0, 12832.0]
+
+
+def _indices(**kw):
+    args = dict(t=T, y=Y, r=R, design_values=DV)
+    args.update(kw)
+    return lambda: metrics.tracking_indices(**args)
+
+
+CASES = [
+    # (call, argument named, how the message goes on after "name: ")
+    (_indices(t=T[:, None]), "t", "must be 1-D with shape (N+1,), got shape (11, 1)"),
+    (
+        _indices(t=T[:1], y=Y[:1], r=R[:1]),
+        "t",
+        "must have at least 2 samples, got 1",
+    ),
+    (_indices(t=np.r_[T[:-1], np.inf]), "t", "must contain only finite values"),
+    (_indices(t=T[::-1].copy()), "t", "must be strictly increasing"),
+    (
+        _indices(r=np.zeros((11, 2, 1))),
+        "r",
+        "must have shape (N+1, q) or (N+1,), got shape (11, 2, 1)",
+    ),
+    (_indices(r=R[:-1]), "r", "must have 11 rows (one per sample of t), got shape (10, 2)"),
+    (
+        _indices(y=np.zeros((11, 0)), r=np.zeros((11, 0)), design_values=[]),
+        "r",
+        "must have at least one channel, got shape (11, 0)",
+    ),
+    (_indices(y=np.full((11, 2), np.nan)), "y", "must contain only finite values"),
+    (
+        _indices(y=Y[:, :1]),
+        "y",
+        "must have the same shape as r (11, 2) (one tracked output per command: "
+        "pass res.y, not res.x), got shape (11, 1)",
+    ),
+    (
+        _indices(design_values=[1.0]),
+        "design_values",
+        "must have shape (2,) (one per output), got shape (1,)",
+    ),
+    (
+        _indices(design_values=[1.0, 0.0]),
+        "design_values",
+        "must be finite and > 0, got [1.0, 0.0]",
+    ),
+    (_indices(tol="close"), "tol", "must be a real number, got 'close'"),
+    (_indices(tol=-1.0), "tol", "must be finite and >= 0, got -1.0"),
+    (_indices(steady_window=[1.0, 2.0]), "steady_window", "must be a real number, got [1.0, 2.0]"),
+    (_indices(steady_window=0.0), "steady_window", "must be finite and > 0, got 0.0"),
+    (_indices(output_names="ab"), "output_names", "must be a sequence of strings, not a str"),
+    (_indices(output_names=["a"]), "output_names", "must have 2 entries (one per output), got 1"),
+    (_indices(output_names=["a", 2]), "output_names", "must contain only strings"),
+    (_indices(output_names=["a", "a"]), "output_names", "must be unique"),
+    (lambda: metrics.at_rate(T, 0.0), "rate_hz", "must be finite and > 0, got 0.0"),
+    (
+        lambda: metrics.at_rate(T, 3.0),
+        "rate_hz",
+        "must divide the sample rate 10 Hz into whole steps, got 3 Hz",
+    ),
+    (
+        lambda: metrics.at_rate(T, 5.0, np.zeros(11), np.zeros(10)),
+        "signals[1]",
+        "must have 11 samples, got shape (10,)",
+    ),
+    (lambda: metrics.hold_segments(T, R, tol=np.nan), "tol", "must be finite and >= 0, got nan"),
+    (lambda: metrics.ramp_ends(T, np.zeros((11, 1, 1))), "r", "must have shape (N+1, q)"),
+    (
+        lambda: metrics.hold_steady_state_errors(T, Y, R, steady_window=np.inf),
+        "steady_window",
+        "must be finite and > 0, got inf",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    "call, name, text", CASES, ids=[f"{c[1]}-{i}" for i, c in enumerate(CASES)]
+)
+def test_each_refusal_names_its_argument_and_says_why(call, name, text):
+    with pytest.raises(bomac.InvalidInputError) as info:
+        call()
+    assert info.value.name == name
+    assert str(info.value).startswith(f"{name}: {text}")
+
+
+def test_a_window_given_as_text_is_refused_as_in_sweeps():
+    # From an adversarial pass: result_indices(steady_window="1") was accepted.
+    t = np.linspace(0.0, 2.0, 21)
+    with pytest.raises(bomac.InvalidInputError, match="^steady_window: must be a real number"):
+        metrics.tracking_indices(t, np.zeros(21), np.zeros(21), [1.0], steady_window="1")
+
+
+# --------------------------------------------------------------------------------------
+# The steady-state window's first and last samples under rounding in t, which
+# once went unchecked: each value worked out by hand.
+
+
+def _hold_with_one_error(at):
+    """A 1.501 s hold of r = 0 on a 1 ms grid (t = k * 1e-3) with a 1 %
+    error at sample ``at`` and none elsewhere."""
+    t = 1e-3 * np.arange(1502)
+    r = np.zeros((t.size, 1))
+    x = r.copy()
+    x[at] = 0.01
+    return t, x, r
+
+
+def test_steady_state_window_includes_its_first_sample_despite_rounding_in_t():
+    # The 1 s window of a hold ending at t = 1.501 starts at 0.501 = t[501].
+    # In float64, t[1501] - 1.0 = 0.5010000000000001 > t[501], so without a
+    # rounding slack the window would lose its first sample and report 0 %.
+    t, x, r = _hold_with_one_error(501)
+    assert t[1501] - 1.0 > t[501]  # the rounding this is about
+    ind = tracking_indices(t, x, r, [1.0])["y1"]
+    assert ind["steady_state_error_pct"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_steady_state_window_excludes_the_sample_before_it():
+    t, x, r = _hold_with_one_error(500)  # t = 0.500 is outside [0.501, 1.501]
+    ind = tracking_indices(t, x, r, [1.0])["y1"]
+    assert ind["steady_state_error_pct"] == 0.0
+    assert ind["max_dynamic_error_pct"] == pytest.approx(1.0, rel=1e-12)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import bomac
+from builders import TANK_A, TANK_B, tank_plant, tank_reference_model
 from sweep_checks import case_sweep, direct_indices, rtol
 
 
@@ -106,26 +107,21 @@ def test_a_monte_carlo_result_pickles_with_its_draws(case):
 
 
 # ---------------------------------------------------------------- the defaults
-A4 = np.array([[-1.0, 0.5, 0, 0], [0, -2.0, 0.3, 0], [0, 0, -1.5, 0.4], [0.1, 0, 0, -3.0]])
-B4 = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
-C4 = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
-
-
 @pytest.fixture(scope="module")
 def tank():
     """A 4-state, 2-input, 2-output plant of the tests' own under fixed gains."""
-    Am, Bm = bomac.reference_model(A4, B4, C4, poles=[-3.0, -4.0, -5.0, -6.0])
-    plant = bomac.Plant(A=A4, B=B4, M=-20.0, eps=0.2, C=C4)
+    Am, Bm = tank_reference_model()
+    plant = tank_plant(eps=0.2)
     t, r = bomac.commands.step(dt=0.01, t_end=3.0, t_step=0.2, amplitude=[0.1, -0.05])
-    ctrl = bomac.Fixed(A=A4, B=B4, Am=Am, Bm=Bm)
+    ctrl = bomac.Fixed(A=TANK_A, B=TANK_B, Am=Am, Bm=Bm)
     return bomac.Case(plant=plant, controller=ctrl, dt=0.01, t=t, r=r, name="tank")
 
 
 def test_by_default_a_plant_is_not_scaled_only_its_uncertainty_and_actuator_drawn(tank):
     mc = bomac.monte_carlo(tank, n=8, seed=4, progress=False)
     # No flight-condition scale: A and B are the plant's own in every draw.
-    assert all(np.array_equal(A, A4) for A in mc.params["plant.A"])
-    assert all(np.array_equal(B, B4) for B in mc.params["plant.B"])
+    assert all(np.array_equal(A, TANK_A) for A in mc.params["plant.A"])
+    assert all(np.array_equal(B, TANK_B) for B in mc.params["plant.B"])
     np.testing.assert_array_equal(mc.params["scale"], np.ones(8))
     # The documented Ω* and ε draws, from the same generator without a scale.
     draws, _ = draws_by_hand(tank, 8, 4, scale_range=None)

@@ -11,29 +11,12 @@ import pytest
 
 import bomac
 from bomac.cli import main
+from builders import plant_3x2x2, plant_4x1x1
 from reference_numpy import ref_simulate
 
 #: Relative agreement with the reference: both run the same RK4 in float64, so
 #: only the order of floating-point operations differs (measured ~1e-15).
 TOL = 1e-10
-
-
-def plant_3x2x2():
-    """3 states, 2 inputs, 2 tracked outputs (the first and third state)."""
-    A = np.array([[-2.0, 1.0, 0.0], [0.5, -3.0, 1.0], [0.0, 0.4, -1.5]])
-    B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0]])
-    C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    return A, B, C
-
-
-def plant_4x1x1():
-    """4 states, 1 input, 1 output: a chain of lags."""
-    A = np.array(
-        [[-1.0, 0.0, 0.0, 0.0], [1.0, -2.0, 0.0, 0.0], [0.0, 1.0, -3.0, 0.0], [0.0, 0.0, 1.0, -4.0]]
-    )
-    B = np.array([[1.0], [0.0], [0.0], [0.0]])
-    C = np.array([[0.0, 0.0, 0.0, 1.0]])
-    return A, B, C
 
 
 #: plant, reference poles, step, adaptation rate (the lag chain's states are up
@@ -273,28 +256,3 @@ def test_figures_carry_the_case_names_and_units(tmp_path):
     assert [a.get_ylabel() for a in fig.axes] == ["u1 (normalised)", "u2 (normalised)"]
     fig = bomac.plot.comparison({"bomac": res}, case)
     assert "rpm" not in " ".join(a.get_ylabel() for a in fig.axes)
-
-
-def test_a_plant_without_names_says_normalised():
-    A, B, C = plant_4x1x1()
-    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.1, C=C)
-    assert plant.outputs.names == ("y1",) and plant.outputs.units == ("normalised",)
-    assert plant.inputs.names == ("u1",)
-    assert "q=1" in repr(plant)
-
-
-@pytest.mark.parametrize(
-    "bad, match",
-    [
-        (dict(C=np.ones((2, 4))), r"^C: expected shape"),
-        (dict(C=np.zeros((0, 3))), r"^C: "),
-        (dict(output_names=["a"]), r"^output_names: expected 3 entries"),
-        (dict(output_names=["a", "a", "b"]), r"^output_names: names must be distinct"),
-        (dict(output_scale=[1.0, -1.0, 1.0]), r"^output_scale: must all be > 0"),
-        (dict(input_units="kg"), r"^input_units: must be a sequence"),
-    ],
-)
-def test_bad_outputs_name_the_argument(bad, match):
-    A, B, _ = plant_3x2x2()
-    with pytest.raises(bomac.InvalidInputError, match=match):
-        bomac.Plant(A=A, B=B, M=-20.0, eps=0.1, **bad)

@@ -18,21 +18,14 @@ from matplotlib.figure import Figure
 import bomac
 import bomac.plot
 import bomac.turbofan.figures
+from builders import tank_design, tank_plant
 
 DT = 0.01
-A = np.array([[-1.0, 0.5, 0.0, 0.0], [0.0, -2.0, 0.3, 0.0], [0.0, 0.0, -1.5, 0.4], [0.1, 0, 0, -3]])
-B = np.array([[1.0, 0.0], [0.2, 0.5], [0.0, 1.0], [0.3, 0.2]])
-C = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
 
 
 def _tank(Lambda=None):
-    """A 4-state, 2-input, 2-output plant with names, units and trims of its own."""
-    plant = bomac.Plant(
-        A=A,
-        B=B,
-        M=-20.0,
-        eps=0.3,
-        C=C,
+    """The tests' tank with names, units and trims of its own, and its design."""
+    plant = tank_plant(
         Lambda=Lambda,
         output_names=["level", "temperature"],
         output_units=["mm", "degC"],
@@ -42,11 +35,7 @@ def _tank(Lambda=None):
         input_units=["l/min", "kW"],
         input_scale=[10.0, 2.0],
     )
-    Am, Bm = bomac.reference_model(A, B, C, poles=[-3.0, -4.0, -5.0, -6.0])
-    design = dict(A=A, B=B, M=-20.0, eps=0.3, Am=Am, Bm=Bm, Q=10.0, W=100.0,
-                  Gamma_x=20.0, Gamma_r=20.0, Gamma_Omega=20.0, Gamma_Lambda=10.0,
-                  gamma=0.01, kappa=0.01)  # fmt: skip
-    return plant, design
+    return plant, tank_design()
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ import bomac
 import bomac.plot
 from bomac.signals import Signals
 from bomac.turbofan.presets import actuator_limits
+from builders import pass_through
 
 CONDITION = (1.0, 10000.0)  # Ma 1.0, 10 km: the engine's trim is far from the paper's design
 
@@ -26,14 +27,6 @@ def point():
     """The engine's trim at the condition, solved by the module-level function
     (not through the plant's signals)."""
     return bomac.engine.trim(*CONDITION)
-
-
-def open_loop(v: np.ndarray) -> bomac.StateSpaceController:
-    """v = r: the command goes straight to the actuator (no feedback)."""
-    D = np.hstack([np.eye(2), np.zeros((2, 2))])
-    return bomac.StateSpaceController(
-        np.zeros((0, 0)), np.zeros((0, 4)), np.zeros((2, 0)), D, Am=-np.eye(2), Bm=np.eye(2)
-    )
 
 
 # ------------------------------------------------------------------ Signals
@@ -78,27 +71,6 @@ def test_signals_saved_without_trim_load_with_trim_zero():
     s = Signals(names=("a",), units=("m",), scale=(3.0,))
     assert s.trim == (0.0,) and s.reference == (3.0,)
     assert s == Signals.make("output", 1, names=["a"], units=["m"], scale=[3.0])
-
-
-def test_plant_keywords_round_trip_through_replace():
-    p = bomac.Plant(
-        A=-np.eye(1),
-        B=np.eye(1),
-        M=-20.0,
-        eps=0.1,
-        output_units=["deg"],
-        output_scale=[2.0],
-        output_trim=[5.0],
-        output_reference=[90.0],
-        input_trim=[0.3],
-    )
-    q = p.replace(eps=0.05)
-    assert q.outputs == p.outputs and q.inputs == p.inputs
-    assert q.outputs.trim == (5.0,) and q.outputs.reference == (90.0,) and q.inputs.trim == (0.3,)
-    f = bomac.FunctionPlant(
-        lambda t, x, u: -x + u, n=1, m=1, M=-20.0, eps=0.1, output_trim=[1.5], input_trim=[2.5]
-    )
-    assert f.outputs.trim == (1.5,) and f.replace(eps=0.2).inputs.trim == (2.5,)
 
 
 # ---------------------------------------------------------- the linear case
@@ -174,7 +146,7 @@ def test_engine_physical_values_are_the_engines_steady_state(engine):
     # physical N_f, N_c the result shows. Wrong trims or scales (e.g. the
     # paper's 0.298058 m² for A8d) would not close this loop.
     u = np.array([0.02, 0.05])
-    res = bomac.simulate(engine, open_loop(u), np.tile(u, (12001, 1)), dt=1e-3, record_every=100)
+    res = bomac.simulate(engine, pass_through(), np.tile(u, (12001, 1)), dt=1e-3, record_every=100)
     assert np.abs(res.y[-1] - res.y[-2]).max() < 1e-8  # settled
     end = res.to_pandas().iloc[-1]
     steady = bomac.engine.trim(
@@ -185,7 +157,7 @@ def test_engine_physical_values_are_the_engines_steady_state(engine):
 
 
 def test_to_pandas_in_both_unit_systems_by_hand(engine, point):
-    res = bomac.simulate(engine, open_loop(np.zeros(2)), np.tile([0.01, -0.02], (301, 1)), dt=1e-3)
+    res = bomac.simulate(engine, pass_through(), np.tile([0.01, -0.02], (301, 1)), dt=1e-3)
     phys, norm = res.to_pandas(), res.to_pandas(units="normalised")
     assert list(phys.columns[:6]) == [
         "N_f (rpm)",
@@ -228,7 +200,7 @@ def test_actuator_limits_on_the_engine_use_its_trim_and_a8d(engine, point):
     # The limit holds in m²: drive A8 open loop past it.
     limited = engine.replace(**actuator_limits(A_8=(lo, hi), plant=engine))
     u = np.array([0.0, 0.3])
-    res = bomac.simulate(limited, open_loop(u), np.tile(u, (3001, 1)), dt=1e-3)
+    res = bomac.simulate(limited, pass_through(), np.tile(u, (3001, 1)), dt=1e-3)
     a8 = res.to_pandas()["A_8 (m²)"].to_numpy()
     assert a8.max() == pytest.approx(hi, rel=1e-12) and res.u_at_limit[-1, 1]
 

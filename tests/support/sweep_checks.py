@@ -1,10 +1,12 @@
 """What the sweep and Monte Carlo tests share: a sweep of a preset case as the
 case itself scales and names its indices, and what they compare a study's
 indices with: the same indices computed from a separate recorded ``simulate``
-run; and a small plant of the tests' own with a command that has a step,
-ramps and holds."""
+run; a small plant of the tests' own with a command that has a step,
+ramps and holds; and what a case diverging mid-run beside others must give,
+on the scalar path as in the lanes."""
 
 import numpy as np
+import pytest
 
 import bomac
 from bomac.metrics import INDEX_NAMES, result_indices, tracking_indices
@@ -115,3 +117,24 @@ def own_command(dt=2e-3):
         t_end=7.5,
     )
     return r
+
+
+def assert_diverges_mid_run_beside_the_others(plant, controller, cases, dt=2e-3):
+    """Sweeps ``cases`` of ``plant`` on :func:`own_command`, exactly one of
+    them with an unstable ``"plant.A"``: that case diverges mid-run (after the
+    step at 1 s, before the end at 7.5 s) at the time ``simulate`` stops at,
+    with every index NaN; each other case has the ``result_indices`` of its own
+    ``simulate`` run."""
+    r = own_command(dt)
+    (bad,) = [i for i, c in enumerate(cases) if "plant.A" in c]
+    res = bomac.sweep(plant, controller, r, dt, cases=cases, progress=False)
+    assert res.diverged.tolist() == [i == bad for i in range(len(cases))]
+    with pytest.raises(bomac.SimulationDiverged) as err:
+        bomac.simulate(plant.replace(A=cases[bad]["plant.A"]), controller, r, dt=dt)
+    assert 1.0 < err.value.t < 7.0 and res.diverged_t[bad] == err.value.t
+    for name in INDEX_NAMES:
+        assert np.isnan(res.metrics[name][bad]).all(), name
+    for i, c in enumerate(cases):
+        if i != bad:
+            case_plant = plant.replace(**{k.split(".")[1]: v for k, v in c.items()})
+            assert_equals_result_indices(res, i, case_plant, controller, r, dt)

@@ -1,5 +1,7 @@
-"""Real-world plant effects: actuator position and rate limits,
-sensor noise, input disturbance, and bounded adaptation when limits bite."""
+"""bomac.plant: the linear plant's outputs and their names, keywords kept
+through ``replace``, and real-world effects: actuator position and rate
+limits (stopping the actuator in every RK4 stage), sensor noise, input
+disturbance, and bounded adaptation when limits bite."""
 
 import numpy as np
 import pytest
@@ -7,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 import bomac
 from bomac.turbofan.presets import actuator_limits, mission
+from builders import pass_through, plant_3x2x2, plant_4x1x1
 
 
 @pytest.fixture(scope="module")
@@ -166,3 +169,80 @@ def test_input_disturbance_matches_an_independent_integration():
 def test_bad_effect_parameters_name_the_argument(kw, name):
     with pytest.raises(bomac.InvalidInputError, match=rf"^{name}\b"):
         bomac.Plant(A=-np.eye(2), B=np.eye(2), M=-20.0, eps=0.1, **kw)
+
+
+# ------------------------------------------------------------ outputs and names
+
+
+def test_a_plant_without_names_says_normalised():
+    A, B, C = plant_4x1x1()
+    plant = bomac.Plant(A=A, B=B, M=-20.0, eps=0.1, C=C)
+    assert plant.outputs.names == ("y1",) and plant.outputs.units == ("normalised",)
+    assert plant.inputs.names == ("u1",)
+    assert "q=1" in repr(plant)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (dict(C=np.ones((2, 4))), r"^C: expected shape"),
+        (dict(C=np.zeros((0, 3))), r"^C: "),
+        (dict(output_names=["a"]), r"^output_names: expected 3 entries"),
+        (dict(output_names=["a", "a", "b"]), r"^output_names: names must be distinct"),
+        (dict(output_scale=[1.0, -1.0, 1.0]), r"^output_scale: must all be > 0"),
+        (dict(input_units="kg"), r"^input_units: must be a sequence"),
+    ],
+)
+def test_bad_outputs_name_the_argument(bad, match):
+    A, B, _ = plant_3x2x2()
+    with pytest.raises(bomac.InvalidInputError, match=match):
+        bomac.Plant(A=A, B=B, M=-20.0, eps=0.1, **bad)
+
+
+def test_plant_keywords_round_trip_through_replace():
+    p = bomac.Plant(
+        A=-np.eye(1),
+        B=np.eye(1),
+        M=-20.0,
+        eps=0.1,
+        output_units=["deg"],
+        output_scale=[2.0],
+        output_trim=[5.0],
+        output_reference=[90.0],
+        input_trim=[0.3],
+    )
+    q = p.replace(eps=0.05)
+    assert q.outputs == p.outputs and q.inputs == p.inputs
+    assert q.outputs.trim == (5.0,) and q.outputs.reference == (90.0,) and q.inputs.trim == (0.3,)
+    f = bomac.FunctionPlant(
+        lambda t, x, u: -x + u, n=1, m=1, M=-20.0, eps=0.1, output_trim=[1.5], input_trim=[2.5]
+    )
+    assert f.outputs.trim == (1.5,) and f.replace(eps=0.2).inputs.trim == (2.5,)
+
+
+# ---------------------------------------------------- the position limit in RK4
+
+
+def test_position_limit_stops_the_actuator_in_every_rk4_stage():
+    """Two coupled actuator channels, u' = M (u - v), M = [[-1, 0.2], [0.3, -1]],
+    v = r = (1, 0): channel 0 runs into u_max = 0.5 and must rest there with
+    u0' = 0 in every RK4 stage (not only be clipped after the step). Then
+    channel 1 obeys the linear u1' = -(u1 - u1*), u1* = -0.3 (0.5 - 1) / -1 = -0.15,
+    exactly, and RK4 multiplies u1 - u1* by g(-dt), the degree-4 Taylor
+    polynomial of exp(-dt), every step. Were stage values of u0 allowed past
+    the bound, the coupling M[1, 0] would carry that into u1."""
+    M = np.array([[-1.0, 0.2], [0.3, -1.0]])
+    plant = bomac.Plant(A=-np.eye(2), B=np.eye(2), M=M, eps=1.0, u_max=[0.5, np.inf])
+    ctrl = pass_through()  # v = r
+    dt, N = 1e-2, 400
+    r = np.tile([1.0, 0.0], (N + 1, 1))
+    res = bomac.simulate(plant, ctrl, r, dt=dt, hold="zero")
+    k0 = int(np.argmax(res.u[:, 0] >= 0.5))
+    assert 0 < k0 < N // 2
+    assert np.all(res.u[k0:, 0] == 0.5)
+    g = 1 - dt + dt**2 / 2 - dt**3 / 6 + dt**4 / 24
+    steps = np.arange(N + 1 - k0)
+    u_star = -0.15
+    want = u_star + (res.u[k0, 1] - u_star) * g**steps
+    np.testing.assert_allclose(res.u[k0:, 1], want, rtol=0, atol=1e-14)
+    assert abs(res.u[k0, 1] - u_star) > 0.02  # u1 is still moving: the test bites

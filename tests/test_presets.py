@@ -1,5 +1,6 @@
-"""Missions the plant can hold: the idle of each plant is one of its steady
-states with margin, and a command it cannot hold is refused with the reason.
+"""bomac.turbofan.presets: the missions the plant can hold (the idle of each
+plant is one of its steady states with margin, and a command it cannot hold is
+refused with the reason), and the mission as a command profile.
 
 The checks are independent of the functions under test: the linear idle
 against a closed-form solve of (47)'s steady state, the engine's against a
@@ -13,8 +14,9 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac import engine, presets
+from bomac import commands, engine, presets
 from bomac.turbofan.atmosphere import similarity_scale
+from builders import engine_design, pass_through
 
 CONDITIONS = list(presets.CONDITIONS)
 
@@ -24,8 +26,13 @@ def _idle_hold(case: presets.TurbofanCase) -> np.ndarray:
     return case.r[np.searchsorted(case.t, 15.0)]
 
 
-def _design() -> dict:
-    return engine.trim(0.0, 0.0, N_f=engine.DESIGN_N_F, A_8=1.0)
+def test_turbofan_mission_is_a_profile():
+    _, frac = commands.profile([(0, 0.0), (5, 0.0), (10, 1.0), (20, 1.0), (25, 0.0)], 1e-3, 35.0)
+    # An explicit idle, and the default: (47)'s own idle.
+    t, r = presets.mission(dt=1e-3, t_end=35.0, idle=(-0.30, -0.15))
+    assert np.array_equal(r, frac * np.array([-0.30, -0.15]))
+    t, r = presets.mission(dt=1e-3, t_end=35.0)
+    assert np.array_equal(r, frac * np.array(presets.idle_command()))
 
 
 # --- the linear model (47) -----------------------------------------------------------
@@ -104,7 +111,7 @@ def engine_idle(request):
     """The engine case's idle at a condition, in physical units, and its plant."""
     case = presets.turbofan(request.param, plant="nonlinear", t_end=30.0)
     plant = case.plant
-    here, design = plant.trim(), _design()
+    here, design = plant.trim(), engine_design()
     idle = _idle_hold(case)
     N_f = here["N_f"] + idle[0] * design["N_f"]
     N_c = here["N_c"] + idle[1] * design["N_c"]
@@ -113,13 +120,13 @@ def engine_idle(request):
 
 def test_engine_idle_is_70_percent_fan_speed(engine_idle):
     _, _, _, N_f, _ = engine_idle
-    assert N_f == pytest.approx(0.70 * _design()["N_f"], rel=1e-12)
+    assert N_f == pytest.approx(0.70 * engine_design()["N_f"], rel=1e-12)
 
 
 def test_engine_idle_is_a_trim_with_margin(engine_idle):
     condition, plant, idle, N_f, N_c = engine_idle
     mach, alt = presets.CONDITIONS[condition]
-    a8 = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / _design()["N_f"], mach, alt))
+    a8 = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / engine_design()["N_f"], mach, alt))
     at_speed = engine.trim(mach, alt, N_f=N_f, A_8=a8)
     # The other trim target: fuel flow given, both speeds solved for.
     by_fuel = engine.trim(mach, alt, W_f=at_speed["W_f"], A_8=a8)
@@ -129,7 +136,7 @@ def test_engine_idle_is_a_trim_with_margin(engine_idle):
     assert by_fuel["fan_surge_margin"] >= 15.0
     assert by_fuel["hpc_surge_margin"] >= 15.0
     # Below the legacy idle's N_c: that one is past what any nozzle holds.
-    assert N_c / _design()["N_c"] < 1 + presets.LEGACY_IDLE[1]
+    assert N_c / engine_design()["N_c"] < 1 + presets.LEGACY_IDLE[1]
 
 
 def test_engine_is_at_rest_at_its_idle_with_the_idle_inputs(engine_idle):
@@ -142,21 +149,14 @@ def test_engine_is_at_rest_at_its_idle_with_the_idle_inputs(engine_idle):
     # actuator (5 ms) has moved the fuel flow from its trim to idle.
     condition, plant, idle, N_f, N_c = engine_idle
     mach, alt = presets.CONDITIONS[condition]
-    design = _design()
+    design = engine_design()
     a8 = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / design["N_f"], mach, alt))
     idle_fuel = engine.trim(mach, alt, N_f=N_f, A_8=a8)["W_f"]
     near = engine.EnginePlant(mach, alt, N_f=0.71 * engine.DESIGN_N_F, A_8=a8, M=-20.0, eps=50.0)
     here = near.trim()
     x_idle = [(N_f - here["N_f"]) / design["N_f"], (N_c - here["N_c"]) / design["N_c"]]
     u_idle = [(idle_fuel - here["W_f"]) / design["W_f"], 0.0]
-    hold = bomac.StateSpaceController(  # v = r: a static controller, no states
-        A_c=np.zeros((0, 0)),
-        B_c=np.zeros((0, 4)),
-        C_c=np.zeros((2, 0)),
-        D_c=np.hstack([np.eye(2), np.zeros((2, 2))]),
-        Am=-np.eye(2),
-        Bm=np.eye(2),
-    )
+    hold = pass_through()  # v = r: a static controller, no states
     res = bomac.simulate(near, hold, np.tile(u_idle, (2001, 1)), dt=1e-3, x0=x_idle)
     drift = np.abs(res.x[-1] - x_idle).max()
     assert drift < 1e-4, f"{condition}: drifted {drift:.2e} from the idle in 2 s"
@@ -167,58 +167,13 @@ def test_engine_is_at_rest_at_its_idle_with_the_idle_inputs(engine_idle):
 def test_the_feasibility_check_accepts_the_engine_idle(engine_idle):
     condition, plant, idle, N_f, N_c = engine_idle
     mach, alt = presets.CONDITIONS[condition]
-    d = _design()
+    d = engine_design()
     res = engine.feasible(N_f / d["N_f"], N_c / d["N_c"], mach, alt)
     assert res.feasible and bool(res)
     scheduled = engine.a8_on_schedule(engine.corrected_fan_speed(N_f / d["N_f"], mach, alt))
     assert res.A_8 == pytest.approx(scheduled, abs=1e-6)  # the schedule's nozzle
     assert min(res.fan_surge_margin, res.hpc_surge_margin) >= 15.0
     assert res.reason.startswith(f"N_c {100 * N_c / d['N_c']:.1f} % at N_f 70.0 % holds")
-
-
-@pytest.mark.parametrize("condition", CONDITIONS)
-def test_the_feasibility_check_refuses_the_legacy_idle_and_says_why(condition):
-    mach, alt = presets.CONDITIONS[condition]
-    res = engine.feasible(0.70, 0.85, mach, alt)
-    assert not res.feasible and not bool(res)
-    assert "is not a steady state" in res.reason and "the highest N_c any A8 holds" in res.reason
-    # The fold: an independent scan over A8 at N_f = 70 % tops out at the
-    # N_c the check reports, below 85 %, with the fan margin small there.
-    scan = []
-    for a8 in np.arange(0.50, 1.201, 0.01):
-        try:
-            tr = engine.trim(mach, alt, N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
-        except ValueError:
-            continue
-        if min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0:  # not surged
-            scan.append((tr["N_c"] / _design()["N_c"], a8, tr["fan_surge_margin"]))
-    top, a8_top, fan_top = max(scan)
-    assert top < 0.85
-    assert res.trim is not None and res.trim["N_c"] / _design()["N_c"] >= top - 1e-9
-    assert abs(res.A_8 - a8_top) < 0.02
-    assert f"{100 * res.trim['N_c'] / _design()['N_c']:.1f} %" in res.reason
-    assert fan_top < 20.0  # the fan margin collapses at the fold
-
-
-def test_a_held_pair_below_the_minimum_margin_is_refused_with_the_margin():
-    # N_c between the working line and the fold: a trim exists, with the
-    # nozzle closed, but the fan margin falls below a strict minimum. The
-    # fold's N_c comes from an independent scan over A8.
-    wl = engine.working_line_trim(0.70)["N_c"] / _design()["N_c"]
-    scan = []
-    for a8 in np.arange(0.70, 1.101, 0.01):
-        try:
-            tr = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=float(a8))
-        except ValueError:
-            continue
-        if min(tr["fan_surge_margin"], tr["hpc_surge_margin"]) >= 0:  # not surged
-            scan.append(tr["N_c"] / _design()["N_c"])
-    between = wl + 0.5 * (max(scan) - wl)
-    res = engine.feasible(0.70, between, min_margin=30.0)
-    assert res.trim is not None and not res.feasible
-    assert res.fan_surge_margin < 30.0
-    assert "holds" in res.reason and "fan surge margin is below 30 %" in res.reason
-    assert engine.feasible(0.70, between, min_margin=5.0).feasible
 
 
 def test_the_engine_preset_refuses_the_legacy_idle_before_the_run():
@@ -242,26 +197,3 @@ def test_feasibility_rejects_bad_input():
         presets.idle_command("engine")
     with pytest.raises(bomac.InvalidInputError, match="^idle"):
         presets.turbofan(idle=(0.1, 0.2, 0.3))
-
-
-def test_the_a8_schedule_is_read_through_one_function():
-    speeds, ratios = zip(*engine.A8_SCHEDULE)
-    assert list(speeds) == sorted(speeds)
-    for sp, ratio in engine.A8_SCHEDULE:
-        assert engine.a8_on_schedule(sp) == pytest.approx(ratio)
-    assert engine.a8_on_schedule(speeds[0] - 1.0) == ratios[0]  # held beyond the ends
-
-
-def test_the_reachable_region_contains_the_working_line_and_not_the_legacy_idle():
-    nf = np.array([0.70, 0.85, 1.00])
-    a8 = np.arange(0.60, 1.301, 0.02)
-    reg = engine.reachable_region(0.0, 0.0, nf, a8)
-    assert reg.N_c.shape == (3, a8.size)
-    j = int(np.argmin(np.abs(a8 - 1.0)))
-    assert reg.N_c[2, j] == pytest.approx(1.0, abs=1e-9)  # the design point
-    at_a8d = engine.trim(N_f=0.70 * engine.DESIGN_N_F, A_8=1.0)
-    assert reg.N_c[0, j] == pytest.approx(at_a8d["N_c"] / _design()["N_c"], rel=1e-9)
-    assert np.nanmax(reg.N_c[0]) < 0.85  # the legacy idle is outside the region
-    finite = np.isfinite(reg.N_f)
-    np.testing.assert_allclose(reg.N_f[finite], np.broadcast_to(nf[:, None], finite.shape)[finite])
-    assert np.all(np.isfinite(reg.fan_surge_margin) == finite)
