@@ -72,10 +72,17 @@ def tiny(replace=None, delete=(), insert=None):
 
 
 def error_of(text, source="case.toml"):
+    """The message of the refusal of ``text``, which must be located: the
+    message starts with its ``source`` and ``line`` (None for the whole file),
+    and its ``name`` is its dotted ``key`` ("" for the whole file)."""
     with pytest.raises(bomac.InvalidInputError) as info:
         loads_case(text, source=source)
-    assert isinstance(info.value, ValueError)
-    return str(info.value)
+    err, msg = info.value, str(info.value)
+    assert err.source == source
+    where = f"{source}:" if err.line is None else f"{source}:{err.line}:"
+    assert msg.startswith(where), (where, msg)
+    assert err.name == (err.key or "")
+    return msg
 
 
 # ------------------------------------------------------------ the example file

@@ -87,8 +87,8 @@ def expect_invalid(name: str, fn, *args, **kwargs):
             warnings.simplefilter("ignore")
             fn(*args, **kwargs)
     except bomac.InvalidInputError as err:
-        assert isinstance(err, ValueError)
         assert re.match(named(name), str(err)), f"message does not start with {name!r}: {err}"
+        assert err.name == name, f"err.name is {err.name!r}, not {name!r}: {err}"
         return err
     except Exception as err:  # noqa: BLE001 - which exception is the point
         raise AssertionError(
@@ -784,7 +784,7 @@ def reversed_b():
 
 
 def _check_diverged(err, dt, t_end):
-    assert isinstance(err, RuntimeError)
+    # Caught as SimulationDiverged: that it is a RuntimeError is test_exception_classes.
     assert isinstance(err.t, float)
     assert isinstance(err.step, int) and not isinstance(err.step, bool)
     assert 0 < err.t < t_end

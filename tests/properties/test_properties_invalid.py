@@ -313,9 +313,10 @@ def test_invalid_inputs_rejected_with_invalid_input_error(cfg, data):
         assert outcome == "invalid", (
             f"{target}.{name} ({label}) = {bad!r} was not rejected: {outcome} {value!r}"
         )
-        assert isinstance(value, ValueError)
-        if label in NAMED_BY_MESSAGE:  # the message starts with the argument's name
-            assert str(value).startswith(f"{name}:"), (label, name, str(value))
+        # Every refusal names what it refuses, as its message's first word.
+        assert str(value).startswith(f"{value.name}: "), (label, value.name, str(value))
+        if label in NAMED_BY_MESSAGE:  # ... and that is the corrupted argument
+            assert value.name == name, (label, name, str(value))
     elif outcome == "ok" and label != "huge":
         steps = np.asarray(kw["sim"]["r"]).shape[0] - 1
         check_result(value, {**cfg, **kw}, steps // kw["sim"]["record_every"] + 1)
