@@ -17,7 +17,7 @@ DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/_checks.py,python/bomac/_
 # Every selection is built with --features testing (the tests' fixtures).
 DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges"
 # The pytest files that exercise metrics, validation and design.
-DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_metrics_edges.py,tests/test_metrics_errors.py,tests/test_verdicts.py,tests/test_validation.py,tests/test_immutability.py,tests/test_design_cache.py,tests/test_design_gains.py,tests/test_validation_units.py,tests/test_design_matching.py,tests/test_against_numpy.py"
+DEFAULT_PY_TESTS="tests/test_metrics.py,tests/test_verdicts.py,tests/test_validation.py,tests/test_immutability.py,tests/test_baselines_design_cache.py,tests/test_design.py,tests/test_validation_units.py,tests/test_against_numpy.py"
 
 usage() {
     cat <<EOF
