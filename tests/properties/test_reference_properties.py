@@ -173,6 +173,17 @@ def test_package_equals_reference_on_random_valid_configurations(cfg):
     # amplifies round-off beyond any fixed tolerance (measured: 1e-9 after
     # 300 steps): compare only runs whose signals stay in a meaningful range.
     assume(all(np.all(np.isfinite(ref[k])) and np.max(np.abs(ref[k])) < 3.0 for k in ARRAYS))
+    # An ill-conditioned run (e.g. one riding the θ_max sphere with an
+    # adaptation too fast for RK4 at this dt, where the projection's on/off
+    # switch turns round-off into a difference that grows ×3 a step) differs
+    # from itself under a 2⁻⁵⁰ change of its command: no two implementations
+    # can agree there to a fixed tolerance. Compare only runs that agree with
+    # themselves to 1 % of it.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with np.errstate(all="ignore"):
+            nudged = _reference({**cfg, "r": cfg["r"] * (1.0 + 2.0**-50)})
+    assume(all(rel_err(nudged[k], ref[k]) <= 0.01 * TOL_SIM for k in ARRAYS))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = _package(cfg)
@@ -181,3 +192,20 @@ def test_package_equals_reference_on_random_valid_configurations(cfg):
     assert not bad, f"package and reference differ: {bad}"
     if "u_min" in cfg["ext"]:
         assert np.all(res.u >= cfg["ext"]["u_min"]) and np.all(res.u <= cfg["ext"]["u_max"])
+
+
+def test_a_run_riding_the_bound_too_fast_for_its_step_is_ill_conditioned():
+    # Found by the property above: Λ̂ − Λ̂₀, Ω_P and ΔK_r all on the θ_max
+    # sphere for 20 steps, where round-off grows ×3 a step; package and
+    # reference then differ by 1.5e-8, and so does the reference from itself
+    # under a 2⁻⁵⁰ nudge of r, which the property's filter excludes.
+    flags = dict.fromkeys(
+        ("omega", "lambda", "lambda_hat0", "position", "rate", "noise", "C"), False
+    )
+    cfg = make_config(4, 4, 1, "bomac", "linear", {**flags, "x0": True, "projection": True,
+                                                    "disturbance": True}, 100, 642)  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = _reference(cfg)
+        nudged = _reference({**cfg, "r": cfg["r"] * (1.0 + 2.0**-50)})
+    assert rel_err(nudged["Lambda_hat"], ref["Lambda_hat"]) > 0.01 * TOL_SIM
