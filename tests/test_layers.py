@@ -7,6 +7,7 @@ or inside a function), so a lazy import that climbs a floor is caught too.
 
 import ast
 import pathlib
+import re
 
 import pytest
 
@@ -145,3 +146,41 @@ def test_the_length_count_skips_docstrings_and_comments():
     src = 'def f():\n    """Doc.\n\n    More."""\n    # why\n    a = 1\n\n    return a\n'
     fn = ast.parse(src).body[0]
     assert code_lines(src.split("\n"), fn) == 2
+
+
+RUST_SRC = pathlib.Path(__file__).resolve().parents[1] / "rust" / "src"
+RUST_FN = re.compile(r"^(\s*)(?:pub(?:\([a-z]+\))? )?(?:const )?(?:unsafe )?fn (\w+)")
+
+
+def rust_functions(path: pathlib.Path):
+    """(name, first line, code lines, reason given) of each function in a Rust
+    file: from its `fn` line to the `}` at its indent; a reason is a comment
+    with "long:" in the five lines above it."""
+    lines = path.read_text().split("\n")
+    for i, line in enumerate(lines):
+        m = RUST_FN.match(line)
+        if not m or line.rstrip().endswith(";"):
+            continue
+        end = next(
+            (j for j in range(i + 1, len(lines)) if lines[j].rstrip() == m.group(1) + "}"), i
+        )
+        body = lines[i : end + 1]
+        code = sum(1 for x in body if x.strip() and not x.strip().startswith("//"))
+        reason = any("long:" in x for x in lines[max(0, i - 5) : i])
+        yield m.group(2), i + 1, code, reason
+
+
+def test_no_rust_function_is_longer_than_a_screen_without_a_reason():
+    long = [
+        f"{path.relative_to(RUST_SRC)}:{line} {name} ({code} lines)"
+        for path in sorted(RUST_SRC.rglob("*.rs"))
+        for name, line, code, reason in rust_functions(path)
+        if code > MAX_FUNCTION_LINES and not reason
+    ]
+    assert not long, long
+
+
+def test_the_rust_length_count_finds_a_long_function(tmp_path):
+    src = tmp_path / "a.rs"
+    src.write_text("fn f() {\n" + "    let a = 1;\n" * 81 + "}\n// long: why\nfn g() {\n}\n")
+    assert [(n, c, r) for n, _, c, r in rust_functions(src)] == [("f", 83, False), ("g", 2, True)]

@@ -224,6 +224,7 @@ pub(crate) fn choices(allowed: &[&str]) -> String {
 }
 
 impl fmt::Display for InvalidKind {
+    // long: one arm per kind, the one place a message is worded.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use InvalidKind as K;
         match self {
@@ -431,6 +432,7 @@ impl InvalidKind {
 
     /// The kind's fields by name (Python's `.facts`); under parts, the inner
     /// kind's plus `at`, the path of parts.
+    // long: one arm per kind (the fields of each, by name).
     pub fn facts(&self) -> Vec<(&'static str, Fact)> {
         use Fact as F;
         use InvalidKind as K;
@@ -628,6 +630,7 @@ mod tests {
     }
 
     #[test]
+    // long: a table, one case per kind.
     fn each_kind_renders_as_documented() {
         use InvalidKind as K;
         let cases: Vec<(K, &str, &str)> = vec![

@@ -67,35 +67,10 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
         return Ok(Vec::new());
     };
     let l = first.layout;
-    let ny = first.plant.dynamics.q();
     check_command(r, l.q)?;
-    if index.scale.len() != ny {
-        return Err(BomacError::invalid(
-            "scale",
-            InvalidKind::Length {
-                expected: ny,
-                got: index.scale.len(),
-                each: Some("tracked output"),
-            },
-        ));
-    }
+    check_sizes(cases, index)?;
     // The command's holds, once for every case.
     let plan = IndexPlan::new(index, r, l.q, opts.dt)?;
-    for (i, c) in cases.iter().enumerate() {
-        let cl = c.layout;
-        if (cl.n, cl.m, cl.q, c.plant.dynamics.q()) != (l.n, l.m, l.q, ny) {
-            let sizes = |n, m, q, outputs| vec![("n", n), ("m", m), ("q", q), ("outputs", outputs)];
-            return Err(BomacError::invalid(
-                "cases",
-                InvalidKind::Mismatch {
-                    ours: sizes(cl.n, cl.m, cl.q, c.plant.dynamics.q()),
-                    other: "case 0",
-                    theirs: sizes(l.n, l.m, l.q, ny),
-                }
-                .at(format!("case {i}")),
-            ));
-        }
-    }
     if !(1..=MAX_THREADS).contains(&threads) {
         return Err(BomacError::invalid(
             "workers",
@@ -146,4 +121,41 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
         .into_iter()
         .map(|c| c.expect("every case is in one unit of work"))
         .collect())
+}
+
+/// Every case has case 0's sizes (n, m, q and tracked outputs), and the
+/// scale one entry per tracked output.
+fn check_sizes<C: ControlLaw, P: PlantModel>(
+    cases: &[ClosedLoop<C, P>],
+    index: &IndexOptions,
+) -> Result<()> {
+    let first = &cases[0];
+    let l = first.layout;
+    let ny = first.plant.dynamics.q();
+    if index.scale.len() != ny {
+        return Err(BomacError::invalid(
+            "scale",
+            InvalidKind::Length {
+                expected: ny,
+                got: index.scale.len(),
+                each: Some("tracked output"),
+            },
+        ));
+    }
+    for (i, c) in cases.iter().enumerate() {
+        let cl = c.layout;
+        if (cl.n, cl.m, cl.q, c.plant.dynamics.q()) != (l.n, l.m, l.q, ny) {
+            let sizes = |n, m, q, outputs| vec![("n", n), ("m", m), ("q", q), ("outputs", outputs)];
+            return Err(BomacError::invalid(
+                "cases",
+                InvalidKind::Mismatch {
+                    ours: sizes(cl.n, cl.m, cl.q, c.plant.dynamics.q()),
+                    other: "case 0",
+                    theirs: sizes(l.n, l.m, l.q, ny),
+                }
+                .at(format!("case {i}")),
+            ));
+        }
+    }
+    Ok(())
 }

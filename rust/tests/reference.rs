@@ -57,7 +57,10 @@ impl Fixture {
     fn load(name: &str) -> Fixture {
         let path = fixtures_dir().join(format!("{name}.txt"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-            panic!("{}: {e} (run tests/support/make_rust_fixtures.py)", path.display())
+            panic!(
+                "{}: {e} (run tests/support/make_rust_fixtures.py)",
+                path.display()
+            )
         });
         let mut strings = HashMap::new();
         let mut mats = HashMap::new();

@@ -630,6 +630,9 @@ impl AdaptiveLaw {
     /// The controller-state derivative with `buf` as scratch.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
+    // long: (43)'s terms in the paper's order over one shared scratch; split,
+    // each part would take the same dozen slices, and the lanes' twin
+    // (`lanes::kernel`) must keep this order to equal it bit for bit.
     fn derivative_in<D: Dims>(
         &self,
         d: D,

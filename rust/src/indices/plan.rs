@@ -96,38 +96,7 @@ impl IndexPlan {
         let steps = check_command(r, q)?;
         let ny = opts.scale.len();
         check_finite("scale", &opts.scale)?;
-        let pct = match &opts.reference {
-            None => vec![100.0; ny],
-            Some(reference) => {
-                if reference.len() != ny {
-                    return Err(BomacError::invalid(
-                        "reference",
-                        InvalidKind::Length {
-                            expected: ny,
-                            got: reference.len(),
-                            each: Some("tracked output"),
-                        },
-                    ));
-                }
-                if let Some((i, &v)) = reference
-                    .iter()
-                    .enumerate()
-                    .find(|(_, v)| !(v.is_finite() && **v > 0.0))
-                {
-                    return Err(BomacError::invalid(
-                        "reference",
-                        InvalidKind::NotPositive { got: v }.at(format!("output {i}")),
-                    ));
-                }
-                // |scale|/reference first: exactly 1, so exactly 100, where the
-                // reference is the scale.
-                opts.scale
-                    .iter()
-                    .zip(reference)
-                    .map(|(s, rv)| 100.0 * (s.abs() / rv))
-                    .collect()
-            }
-        };
+        let pct = percentages(&opts.scale, opts.reference.as_deref())?;
         if !(opts.steady_window.is_finite() && opts.steady_window > 0.0) {
             return Err(BomacError::invalid(
                 "steady_window",
@@ -178,17 +147,7 @@ impl IndexPlan {
             }
             dir.fill(0.0);
             if i0 > 0 && overshoot_defined {
-                // Per channel, the sign of its last change between the
-                // previous hold and this one (`ramp_ends`).
-                for (ch, d) in dir.iter_mut().enumerate() {
-                    for k in (prev_end..i0).rev() {
-                        let change = r[(k + 1) * q + ch] - r[k * q + ch];
-                        if change.abs() > opts.tol {
-                            *d = if change > 0.0 { 1.0 } else { -1.0 };
-                            break;
-                        }
-                    }
-                }
+                last_changes(r, q, prev_end..i0, opts.tol, &mut dir);
             }
             let j0 = window_start(i0, i1, dt, opts.steady_window);
             if i0 < j0 {
@@ -303,6 +262,57 @@ fn window_start(i0: usize, i1: usize, dt: f64, window: f64) -> usize {
         j += 1;
     }
     j
+}
+
+/// 100·|scale|/reference per output (100 without a reference): what turns a
+/// normalised |y − r| into a percentage of the output's reference value.
+fn percentages(scale: &[f64], reference: Option<&[f64]>) -> Result<Vec<f64>> {
+    Ok(match reference {
+        None => vec![100.0; scale.len()],
+        Some(reference) => {
+            if reference.len() != scale.len() {
+                return Err(BomacError::invalid(
+                    "reference",
+                    InvalidKind::Length {
+                        expected: scale.len(),
+                        got: reference.len(),
+                        each: Some("tracked output"),
+                    },
+                ));
+            }
+            if let Some((i, &v)) = reference
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+            {
+                return Err(BomacError::invalid(
+                    "reference",
+                    InvalidKind::NotPositive { got: v }.at(format!("output {i}")),
+                ));
+            }
+            // |scale|/reference first: exactly 1, so exactly 100, where the
+            // reference is the scale.
+            scale
+                .iter()
+                .zip(reference)
+                .map(|(s, rv)| 100.0 * (s.abs() / rv))
+                .collect()
+        }
+    })
+}
+
+/// Per channel, the sign of its last change over the samples `span` (the
+/// ramp before a hold, `ramp_ends`), into `dir` (left 0 where none exceeds tol).
+fn last_changes(r: &[f64], q: usize, span: std::ops::Range<usize>, tol: f64, dir: &mut [f64]) {
+    for (ch, d) in dir.iter_mut().enumerate() {
+        for k in span.clone().rev() {
+            let change = r[(k + 1) * q + ch] - r[k * q + ch];
+            if change.abs() > tol {
+                *d = if change > 0.0 { 1.0 } else { -1.0 };
+                break;
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -206,6 +206,8 @@ impl LaneLoop {
     /// The controller-state derivative (`AdaptiveLaw::derivative_in`).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // the deriv's signals, one slice each
+                                         // long: the lane twin of `AdaptiveLaw::derivative_in`, in its order term
+                                         // by term (the bit-equality tests hold it to that).
     fn law<const N: usize, const M: usize, const Q: usize, const F: bool>(
         &self,
         x: &[V],

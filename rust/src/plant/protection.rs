@@ -107,6 +107,8 @@ fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> f64 {
 
 impl Protection {
     /// Checks every limiter against the plant's m inputs and nz monitored outputs.
+    // long: every rule of a limiter table checked in one pass, in the
+    // order docs/engine.md lists them.
     pub fn new(
         regulators: Vec<Regulator>,
         schedules: Vec<Schedule>,

@@ -209,6 +209,8 @@ impl PyFunctionPlant {
 /// numeric dtype, or a list or tuple of real numbers, of `out.len()` values.
 /// Bytes, strings, complex, object and masked arrays, other shapes and other
 /// types are refused, naming `which`; a non-finite value is a divergence.
+// long: one branch per kind of return value Python may hand back (array,
+// list, tuple, scalar and each refused type), each with its own message.
 fn copy_result(which: &str, ret: &Bound<'_, PyAny>, out: &mut [f64]) -> Result<(), Fail> {
     let want = out.len();
     let refuse = |got: String| {

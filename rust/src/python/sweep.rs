@@ -29,6 +29,8 @@ use std::time::Duration;
     reference=None, steady_window=DEFAULT_STEADY_WINDOW, tol=DEFAULT_HOLD_TOL,
     case_offset=0, cancel=None,
 ))]
+// long: the binding converts each of its fourteen arguments once, in the
+// signature's order, then releases the GIL for the run.
 pub fn sweep<'py>(
     py: Python<'py>,
     cases: Vec<(PyRef<'py, PlantCore>, PyRef<'py, LawCore>)>,
