@@ -33,7 +33,7 @@ def test_errors_raised_in_rust_carry_the_name_too():
     from bomac import _core
 
     with pytest.raises(bomac.InvalidInputError) as info:
-        _core.PlantCore(np.eye(2), np.eye(2), -np.eye(2), -1.0)
+        _core.PlantCore(np.eye(2), np.eye(2), _core.ActuatorCore(-np.eye(2), -1.0))
     assert info.value.name == "eps"
     assert type(pickle.loads(pickle.dumps(info.value))) is bomac.InvalidInputError
 
@@ -211,7 +211,9 @@ def test_a_divergence_at_a_huge_time_prints_a_short_time():
 def _raw_plant_and_law():
     from bomac import _core
 
-    plant = _core.PlantCore(a=-np.eye(1), b=np.zeros((1, 0)), m=np.zeros((0, 0)), eps=1.0)
+    plant = _core.PlantCore(
+        a=-np.eye(1), b=np.zeros((1, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
+    )
     law = _core.LawCore.state_space(
         a_c=np.zeros((0, 0)),
         b_c=np.zeros((0, 2)),
@@ -227,7 +229,7 @@ def test_a_rust_raised_error_carries_its_kind_and_facts():
     from bomac import _core
 
     with pytest.raises(bomac.InvalidInputError) as info:
-        _core.PlantCore(np.eye(2), np.eye(2), -np.eye(2), -1.0)
+        _core.PlantCore(np.eye(2), np.eye(2), _core.ActuatorCore(-np.eye(2), -1.0))
     err = info.value
     assert isinstance(err, ValueError) and type(err) is bomac.InvalidInputError
     assert str(err) == "eps: must be a finite number > 0, got -1"
@@ -269,7 +271,9 @@ def test_a_part_of_an_argument_keeps_the_inner_kind_and_gives_the_path():
     from bomac import _core
 
     plant, law = _raw_plant_and_law()
-    other = _core.PlantCore(a=-np.eye(2), b=np.zeros((2, 0)), m=np.zeros((0, 0)), eps=1.0)
+    other = _core.PlantCore(
+        a=-np.eye(2), b=np.zeros((2, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
+    )
     with pytest.raises(bomac.InvalidInputError) as info:
         _core.sweep(
             [(plant, law), (other, law)],
@@ -292,7 +296,7 @@ def test_a_structured_error_pickles_with_name_kind_and_facts():
     from bomac import _core
 
     with pytest.raises(bomac.InvalidInputError) as info:
-        _core.PlantCore(np.eye(2), np.eye(2), -np.eye(2), -1.0)
+        _core.PlantCore(np.eye(2), np.eye(2), _core.ActuatorCore(-np.eye(2), -1.0))
     err = info.value
     err.add_note("a note")
     back = pickle.loads(pickle.dumps(err))

@@ -606,7 +606,9 @@ def test_ctrl_c_twice_with_a_run_in_flight_exits_without_a_crash(work, sigints):
 
 # ------------------------------------------------------------ raw core checks
 def test_the_raw_core_checks_the_disturbance_rows_when_m_is_zero():
-    plant = _core.PlantCore(a=-np.eye(1), b=np.zeros((1, 0)), m=np.zeros((0, 0)), eps=1.0)
+    plant = _core.PlantCore(
+        a=-np.eye(1), b=np.zeros((1, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
+    )
     law = _core.LawCore.state_space(
         a_c=np.zeros((0, 0)),
         b_c=np.zeros((0, 2)),

@@ -45,6 +45,12 @@ from property_strategies import (
 
 
 # ================================================== 5. raw bomac._core fuzzing
+def _plant_core(a, b, m, eps, omega=None, lambda_=None, c=None, **options):
+    """The raw PlantCore of the loose arguments drawn: M, eps and the options
+    through an ActuatorCore (each alone may be at fault)."""
+    return _core.PlantCore(a, b, _core.ActuatorCore(m, eps, **options), omega, lambda_, c=c)
+
+
 def _good_array(draw, shape, kind="rand"):
     arr = draw(hnp.arrays(np.float64, shape, elements=fl(-1.0, 1.0)))
     if len(shape) == 2 and shape[0] == shape[1]:
@@ -144,7 +150,7 @@ def _raw_vector(size):
 def _static_loop(d_c=0.0):
     """A raw 1-state plant (A = M = −1, B = 1, ε = 1) and a static state-space law
     for it (k = 0 states, D_c = d_c everywhere, Am = −1, Bm = 1)."""
-    plant = _core.PlantCore(a=-np.eye(1), b=np.eye(1), m=-np.eye(1), eps=1.0)
+    plant = _core.PlantCore(a=-np.eye(1), b=np.eye(1), actuator=_core.ActuatorCore(-np.eye(1), 1.0))
     law = _core.LawCore.state_space(
         a_c=np.zeros((0, 0)),
         b_c=np.zeros((0, 2)),
@@ -203,7 +209,6 @@ def test_raw_core_never_panics(data):
                     [
                         np.full(pm + 1, 1.0),
                         np.full(max(pm, 1), np.nan),
-                        None,
                         np.ones((pm, 1)),
                         np.zeros(max(pm, 1)) if which == "u_rate" else np.full(max(pm, 1), np.nan),
                     ]
@@ -231,7 +236,7 @@ def test_raw_core_never_panics(data):
             st.sampled_from([0, 1, 2**64 - 1] + ([-1, 2**64] if std_fault else []))
         )
         extra_fault = extra_fault or std_fault
-    ok_p, plant = raw(_core.PlantCore, **pkw)
+    ok_p, plant = raw(_plant_core, **pkw)
     if pfault is None and not extra_fault:
         assert ok_p, f"valid PlantCore rejected: {plant}"
     else:
@@ -438,8 +443,7 @@ def test_raw_core_memory_layouts_identical(cfg, data):
         return _core.PlantCore(
             a=f(plant.A),
             b=f(plant.B),
-            m=f(plant.M),
-            eps=plant.eps,
+            actuator=_core.ActuatorCore(f(plant.M), plant.eps),
             omega=f(plant.Omega),
             lambda_=f(plant.Lambda),
         )

@@ -19,6 +19,7 @@ from ._native import __version__
 from ._simulate import RunCount, counting_runs, simulate
 from ._sweep import SWEEP_INDICES, SweepResult, expand_grid, sweep
 from .accuracy import DtChoice, ErrorEstimate, estimate_error, suggest_dt
+from .actuator import Actuator
 from .case import Case
 from .casefile import load_case, loads_case
 from .controllers import Bomac, Controller, Fixed, Mrac, Ocm, StateSpaceController
@@ -43,6 +44,7 @@ from .turbofan import engine, presets
 __all__ = [
     "__version__",
     "accuracy",
+    "Actuator",
     "analysis",
     "DtChoice",
     "ErrorEstimate",

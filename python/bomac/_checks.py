@@ -21,6 +21,7 @@ __all__ = [
     "whole_number",
     "whole_steps",
     "as_array",
+    "as_float64",
     "as_matrix",
     "as_vector",
     "as_real",
@@ -66,7 +67,9 @@ def as_hold(hold: Any, name: str = "hold") -> str:
     return hold
 
 
-def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarray:
+def _as_float_array(
+    name: str, value: Any, allow_inf: bool = False, check_values: bool = True
+) -> np.ndarray:
     if value is None:
         raise invalid(name, "is required, got None")
     if isinstance(value, (bool, np.bool_)):
@@ -86,6 +89,8 @@ def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarra
     # plant or controller that was validated and built from it.
     arr = np.array(arr, dtype=np.float64, order="C", copy=True)
     arr.setflags(write=False)
+    if not check_values:
+        return arr
     if arr.size and np.any(np.isnan(arr)):
         raise invalid(name, "contains NaN or infinite values" if not allow_inf else "contains NaN")
     if arr.size and not allow_inf and not np.all(np.isfinite(arr)):
@@ -96,6 +101,12 @@ def _as_float_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarra
 def as_array(name: str, value: Any, allow_inf: bool = False) -> np.ndarray:
     """A finite (or, with ``allow_inf``, non-NaN) real float64 array of any shape."""
     return _as_float_array(name, value, allow_inf)
+
+
+def as_float64(name: str, value: Any) -> np.ndarray:
+    """A real float64 array of any shape, its values unchecked: for the core,
+    which checks them (the actuator's, ``bomac.Actuator``)."""
+    return _as_float_array(name, value, check_values=False)
 
 
 def as_matrix(

@@ -18,6 +18,7 @@ __all__ = [
     "SimulationDiverged",
     "Cancelled",
     "CancelToken",
+    "ActuatorCore",
     "PlantCore",
     "LawCore",
     "ClosedLoopCore",
@@ -87,20 +88,26 @@ class CancelToken:
 # pyo3 classes are final unless declared `subclass`; those are disjoint bases
 # (their instances have no __dict__ to share a layout with another base).
 @final
+class ActuatorCore:
+    # The options by name (u_min, u_max, u_rate, noise_std, noise_seed; None:
+    # the default), so a new option needs no new signature; an unknown name
+    # is refused (kind "choice").
+    def __init__(self, M: NDArray[np.float64] | float, eps: float, **options: Any) -> None: ...
+    @property
+    def m(self) -> int: ...
+    @property
+    def options(self) -> dict[str, Any]: ...
+    def for_plant(self, n: int, m: int) -> NDArray[np.float64]: ...
+
+@final
 class PlantCore:
     def __new__(
         cls,
         a: NDArray[np.float64],
         b: NDArray[np.float64],
-        m: NDArray[np.float64],
-        eps: float,
+        actuator: ActuatorCore,
         omega: NDArray[np.float64] | None = None,
         lambda_: NDArray[np.float64] | None = None,
-        u_min: NDArray[np.float64] | None = None,
-        u_max: NDArray[np.float64] | None = None,
-        u_rate: NDArray[np.float64] | None = None,
-        noise_std: NDArray[np.float64] | None = None,
-        noise_seed: int = 0,
         c: NDArray[np.float64] | None = None,
     ) -> PlantCore: ...
     @staticmethod
@@ -110,13 +117,7 @@ class PlantCore:
         n: int,
         m: int,
         q: int,
-        m_act: NDArray[np.float64],
-        eps: float,
-        u_min: NDArray[np.float64] | None = None,
-        u_max: NDArray[np.float64] | None = None,
-        u_rate: NDArray[np.float64] | None = None,
-        noise_std: NDArray[np.float64] | None = None,
-        noise_seed: int = 0,
+        actuator: ActuatorCore,
     ) -> PlantCore: ...
     @staticmethod
     def engine(
@@ -126,13 +127,7 @@ class PlantCore:
         n_f: float | None,
         w_f: float | None,
         a8: float,
-        m_act: NDArray[np.float64],
-        eps: float,
-        u_min: NDArray[np.float64] | None = None,
-        u_max: NDArray[np.float64] | None = None,
-        u_rate: NDArray[np.float64] | None = None,
-        noise_std: NDArray[np.float64] | None = None,
-        noise_seed: int = 0,
+        actuator: ActuatorCore,
         flag_limits: bool = False,
     ) -> PlantCore: ...
     def with_protection(

@@ -105,6 +105,9 @@ class FunctionPlant(ActuatedPlant):
         As in :class:`Plant`: physical value = trim + scale·y.
     input_names, input_units, input_scale, input_trim, input_reference
         As in :class:`Plant`.
+    actuator : Actuator, optional
+        The actuator as one :class:`bomac.Actuator` instead of M, eps, …, as
+        in :class:`Plant`.
 
     Notes
     -----
@@ -128,15 +131,15 @@ class FunctionPlant(ActuatedPlant):
         f: Callable[..., Any],
         n: int,
         m: int,
-        M: Any,
-        eps: Any,
+        M: Any = None,
+        eps: Any = None,
         h: Callable[..., Any] | None = None,
         q: int | None = None,
         u_min: Any = None,
         u_max: Any = None,
         u_rate: Any = None,
         noise_std: Any = None,
-        noise_seed: int = 0,
+        noise_seed: Any = None,
         output_names: Any = None,
         output_units: Any = None,
         output_scale: Any = None,
@@ -147,6 +150,7 @@ class FunctionPlant(ActuatedPlant):
         input_trim: Any = None,
         output_reference: Any = None,
         input_reference: Any = None,
+        actuator: Any = None,
     ) -> None:
         if not callable(f):
             raise invalid("f", f"must be callable f(t, x, u), got {type(f).__name__}")
@@ -161,7 +165,20 @@ class FunctionPlant(ActuatedPlant):
         self._q = _as_size("q", q)
         if h is None and self._q != self._n:
             raise invalid("q", f"must equal n = {self._n} without h (then y = x), got {q}")
-        self._init_actuator(self._n, self._m, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
+        self._init_actuator(
+            self._n,
+            self._m,
+            actuator,
+            dict(
+                M=M,
+                eps=eps,
+                u_min=u_min,
+                u_max=u_max,
+                u_rate=u_rate,
+                noise_std=noise_std,
+                noise_seed=noise_seed,
+            ),
+        )
         self._init_signals(
             self._q,
             self._m,
@@ -195,14 +212,7 @@ class FunctionPlant(ActuatedPlant):
 
     def _build_core(self) -> Any:
         return _native.PlantCore.function(
-            self.f,
-            self.h,
-            self._n,
-            self._m,
-            self._q,
-            self.M,
-            self.eps,
-            **self._actuator_core_args(),
+            self.f, self.h, self._n, self._m, self._q, self.actuator._core
         )
 
     def derivative(self, t: float, x: Any, u: Any) -> np.ndarray:

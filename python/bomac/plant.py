@@ -5,29 +5,33 @@ from __future__ import annotations
 
 import abc
 import copy
+import dataclasses
 from typing import Any
 
 import numpy as np
 
 from . import _native
-from ._checks import as_array, as_int, as_matrix, as_positive, require_hurwitz
+from ._checks import as_float64, as_matrix
+from .actuator import Actuator
 from .equality import content_hash, values_equal
 from .errors import invalid
 from .signals import Signals
 
-__all__ = ["Plant", "ActuatedPlant"]
+__all__ = ["Plant", "ActuatedPlant", "ACTUATOR_FIELDS", "actuator_of"]
 
 
-def _per_channel(name: str, value: Any, size: int, default: float) -> np.ndarray:
-    """A per-channel vector; a scalar broadcasts, None means ``default``."""
-    if value is None:
-        return np.full(size, default)
-    arr = as_array(name, value, allow_inf=True)
-    if arr.ndim == 0:
-        return np.full(size, float(arr))
-    if arr.shape != (size,):
-        raise invalid(name, f"expected a scalar or {size} values, got shape {arr.shape}")
-    return arr
+#: The loose actuator arguments every plant kind takes, as :class:`Actuator` names them.
+ACTUATOR_FIELDS = tuple(f.name for f in dataclasses.fields(Actuator))
+
+
+def actuator_of(m: int, options: dict[str, Any]) -> Actuator:
+    """The :class:`Actuator` of a plant of ``m`` inputs from its loose
+    arguments: a number M is M·I (the plants' convention; an Actuator's own
+    number M is 1×1)."""
+    M = as_float64("M", options.get("M"))
+    if M.ndim == 0:
+        M = float(M) * np.eye(m)
+    return Actuator(**{**options, "M": M})
 
 
 class ActuatedPlant(abc.ABC):
@@ -44,36 +48,70 @@ class ActuatedPlant(abc.ABC):
         self,
         n: int,
         m: int,
-        M: Any,
-        eps: Any,
-        u_min: Any,
-        u_max: Any,
-        u_rate: Any,
-        noise_std: Any,
-        noise_seed: Any,
+        actuator: Any,
+        loose: dict[str, Any],
+        defaults: dict[str, Any] | None = None,
     ) -> None:
-        self.M = as_matrix("M", M, (m, m), identity_size=m)
-        require_hurwitz("M", self.M)
-        self.eps = as_positive("eps", eps)
-        self.u_min = _per_channel("u_min", u_min, m, -np.inf)
-        self.u_max = _per_channel("u_max", u_max, m, np.inf)
-        self.u_rate = _per_channel("u_rate", u_rate, m, np.inf)
-        bad = np.flatnonzero(~(self.u_min < self.u_max))
-        if bad.size:
+        """``self.actuator``: ``actuator`` (an :class:`Actuator`), or the one
+        of the loose arguments that are not None (over ``defaults``), not
+        both; checked by the core against n states and m inputs."""
+        given = {k: v for k, v in loose.items() if v is not None}
+        if actuator is None:
+            actuator = actuator_of(m, {**(defaults or {}), **given})
+        elif not isinstance(actuator, Actuator):
+            got = type(actuator).__name__
             raise invalid(
-                "u_min",
-                f"must be < u_max in every channel (channel {bad[0]}: "
-                f"{self.u_min[bad[0]]} >= {self.u_max[bad[0]]})",
+                "actuator",
+                f"must be a bomac.Actuator, got {got}",
+                kind="type",
+                facts={"expected": "a bomac.Actuator", "got": got},
             )
-        if np.any(self.u_rate <= 0):
-            raise invalid("u_rate", f"must be > 0, got {self.u_rate}")
-        self.noise_std = _per_channel("noise_std", noise_std, n, 0.0)
-        if not np.all(np.isfinite(self.noise_std)) or np.any(self.noise_std < 0):
-            raise invalid("noise_std", f"must be finite and >= 0, got {self.noise_std}")
-        self.noise_seed = as_int("noise_seed", noise_seed, minimum=0, maximum=2**64 - 1)
-        for arr in (self.u_min, self.u_max, self.u_rate, self.noise_std):
-            arr.setflags(write=False)  # validated once, then built lazily: keep it as checked
+        elif given:
+            # Custom: the one argument that stands for a group of others.
+            raise invalid(
+                "actuator",
+                f"is given with {', '.join(sorted(given))}: give the actuator or its "
+                "loose arguments, not both",
+            )
+        self.actuator: Actuator = actuator
+        self._noise_std = actuator._core.for_plant(n, m)
+        self._noise_std.setflags(write=False)
         self._core_cache: Any = None
+
+    @property
+    def M(self) -> np.ndarray:
+        """The actuator matrix (m×m)."""
+        return self.actuator.M
+
+    @property
+    def eps(self) -> float:
+        """The actuator time-scale ratio ε."""
+        return self.actuator.eps
+
+    @property
+    def u_min(self) -> np.ndarray:
+        """Position limits, lower (m,): -inf for none."""
+        return self.actuator.u_min
+
+    @property
+    def u_max(self) -> np.ndarray:
+        """Position limits, upper (m,): inf for none."""
+        return self.actuator.u_max
+
+    @property
+    def u_rate(self) -> np.ndarray:
+        """Rate limits (m,): inf for none."""
+        return self.actuator.u_rate
+
+    @property
+    def noise_std(self) -> np.ndarray:
+        """Sensor noise std per state (n,): 0 for none."""
+        return self._noise_std
+
+    @property
+    def noise_seed(self) -> int:
+        """Seed of the sensor noise."""
+        return self.actuator.noise_seed
 
     def _init_signals(
         self,
@@ -99,14 +137,9 @@ class ActuatedPlant(abc.ABC):
 
     def _actuator_params(self) -> dict[str, Any]:
         o, i = self.outputs, self.inputs
+        # noise_std per state, as the plant sees it
         return dict(
-            M=self.M,
-            eps=self.eps,
-            u_min=self.u_min,
-            u_max=self.u_max,
-            u_rate=self.u_rate,
-            noise_std=self.noise_std,
-            noise_seed=self.noise_seed,
+            **{**self.actuator.options(), "noise_std": self.noise_std},
             output_names=o.names,
             output_units=o.units,
             output_scale=o.scale,
@@ -117,18 +150,6 @@ class ActuatedPlant(abc.ABC):
             input_scale=i.scale,
             input_trim=i.trim,
             input_reference=i.reference,
-        )
-
-    def _actuator_core_args(self) -> dict[str, Any]:
-        """u_min, u_max, u_rate, noise_std, noise_seed as the core's plant
-        constructors take them (None: no limits, no noise)."""
-        lim = self.has_limits
-        return dict(
-            u_min=self.u_min if lim else None,
-            u_max=self.u_max if lim else None,
-            u_rate=self.u_rate if lim else None,
-            noise_std=self.noise_std if np.any(self.noise_std > 0) else None,
-            noise_seed=self.noise_seed,
         )
 
     @property
@@ -150,7 +171,8 @@ class ActuatedPlant(abc.ABC):
         """Constructor arguments, for :meth:`replace` and case files."""
 
     def replace(self, **changes: Any) -> Any:
-        """A copy with some constructor arguments changed.
+        """A copy with some constructor arguments changed (``actuator`` too,
+        or any of its fields by name).
 
         Examples
         --------
@@ -159,12 +181,21 @@ class ActuatedPlant(abc.ABC):
         >>> p.replace(eps=0.05).eps
         0.05
         """
-        unknown = set(changes) - set(self.params())
+        params = self.params()
+        unknown = set(changes) - set(params) - {"actuator"}
         if unknown:
             raise invalid(
-                "plant", f"has no field(s) {sorted(unknown)}; fields are {sorted(self.params())}"
+                "plant", f"has no field(s) {sorted(unknown)}; fields are {sorted(params)}"
             )
-        new = type(self)(**{**self.params(), **changes})
+        # The actuator's fields go to the actuator (so every option it has
+        # comes along), as one argument; given with `actuator`, the
+        # constructor refuses them.
+        loose = {k: changes.pop(k) for k in ACTUATOR_FIELDS if k in changes}
+        if "actuator" not in changes:
+            changes["actuator"] = actuator_of(self.m, {**self.actuator.options(), **loose})
+            loose = {}
+        base = {k: v for k, v in params.items() if k not in ACTUATOR_FIELDS}
+        new = type(self)(**{**base, **changes, **loose})
         if self.protection is not None and "protection" not in self.params():
             new = new.with_protection(self.protection)
         return new
@@ -244,9 +275,11 @@ class Plant(ActuatedPlant):
     B : (n, m) array_like
         True input matrix.
     M : (m, m) array_like or float
-        Hurwitz actuator matrix (scalar means scalar·I).
+        Hurwitz actuator matrix (scalar means scalar·I); required unless
+        ``actuator`` is given.
     eps : float
-        True actuator time-scale ratio ε > 0 (smaller is slower).
+        True actuator time-scale ratio ε > 0 (smaller is slower); required
+        unless ``actuator`` is given.
     Omega : (n, m) array_like, optional
         Matched uncertainty Ω* (default 0).
     Lambda : (m, m) array_like or float, optional
@@ -264,7 +297,7 @@ class Plant(ActuatedPlant):
         Standard deviation of zero-mean Gaussian sensor noise on the x the
         controller measures (drawn once per step, held over it; default none).
     noise_seed : int
-        Seed of the sensor noise.
+        Seed of the sensor noise (default 0).
     output_names, output_units : sequence of str, optional
         Per tracked output (default ``y1…yq``, normalised units).
     output_scale : (q,) array_like, optional
@@ -276,6 +309,10 @@ class Plant(ActuatedPlant):
         The value each output's percentages are of, > 0 (default the scale).
     input_names, input_units, input_scale, input_trim, input_reference
         The same for the actuator inputs (default ``u1…um``).
+    actuator : Actuator, optional
+        M, eps, the limits and the noise as one :class:`bomac.Actuator`,
+        instead of the loose arguments (giving both is refused).
+        ``plant.actuator`` is the plant's either way.
 
     Notes
     -----
@@ -296,15 +333,15 @@ class Plant(ActuatedPlant):
         self,
         A: Any,
         B: Any,
-        M: Any,
-        eps: Any,
+        M: Any = None,
+        eps: Any = None,
         Omega: Any = None,
         Lambda: Any = None,
         u_min: Any = None,
         u_max: Any = None,
         u_rate: Any = None,
         noise_std: Any = None,
-        noise_seed: int = 0,
+        noise_seed: Any = None,
         C: Any = None,
         output_names: Any = None,
         output_units: Any = None,
@@ -316,6 +353,7 @@ class Plant(ActuatedPlant):
         input_trim: Any = None,
         output_reference: Any = None,
         input_reference: Any = None,
+        actuator: Actuator | None = None,
     ) -> None:
         A = as_matrix("A", A)
         n = A.shape[0]
@@ -331,7 +369,20 @@ class Plant(ActuatedPlant):
             raise invalid("C", "needs at least one row (one tracked output)")
         for arr in (self.Omega, self.Lambda, self.C):
             arr.setflags(write=False)
-        self._init_actuator(n, m, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
+        self._init_actuator(
+            n,
+            m,
+            actuator,
+            dict(
+                M=M,
+                eps=eps,
+                u_min=u_min,
+                u_max=u_max,
+                u_rate=u_rate,
+                noise_std=noise_std,
+                noise_seed=noise_seed,
+            ),
+        )
         self._init_signals(
             self.C.shape[0],
             m,
@@ -400,16 +451,7 @@ class Plant(ActuatedPlant):
 
     def _build_core(self) -> _native.PlantCore:
         C = None if self.q == self.n and np.array_equal(self.C, np.eye(self.n)) else self.C
-        return _native.PlantCore(
-            self.A,
-            self.B,
-            self.M,
-            self.eps,
-            self.Omega,
-            self.Lambda,
-            c=C,
-            **self._actuator_core_args(),
-        )
+        return _native.PlantCore(self.A, self.B, self.actuator._core, self.Omega, self.Lambda, c=C)
 
     def __repr__(self) -> str:
         omega = "" if not np.any(self.Omega) else ", Omega≠0"

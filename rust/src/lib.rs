@@ -33,4 +33,10 @@ pub mod testing;
 #[cfg(feature = "python")]
 mod python;
 
+/// The actuator options' parse (`python/actuator.rs`, its plain-Rust half)
+/// on its own, so its unit tests run under `cargo test` without Python.
+#[cfg(all(test, not(feature = "python")))]
+#[path = "python/actuator.rs"]
+mod actuator_parse;
+
 pub use error::{BomacError, InvalidKind, Result};

@@ -86,14 +86,89 @@ impl PlantParams {
     }
 }
 
+/// The sensor noise's standard deviation as an actuator holds it, before it
+/// meets a plant: one for every state, or one per state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoiseStd {
+    All(f64),
+    PerState(Vec<f64>),
+}
+
 /// The actuator and sensor parts shared by every plant: M (m×m), ε, limits
-/// and noise.
-#[derive(Clone, Debug)]
+/// and noise. An option is a field here, with its default in
+/// [`ActuatorParams::new`] (outside the crate the only way to build one:
+/// `non_exhaustive`, so a new field breaks no caller), its check in
+/// [`ActuatorParams::check_against`], and it acts in [`Plant::deriv`] (or,
+/// for the noise, through [`Plant::with_dynamics`] in the stepper); it is
+/// parsed by name in `python/actuator.rs`.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ActuatorParams {
     pub m: DMatrix<f64>,
     pub eps: f64,
     pub limits: Option<Limits>,
-    pub noise: Option<SensorNoise>,
+    /// None: no noise (nor does an all-zero std make any).
+    pub noise: Option<NoiseStd>,
+    pub noise_seed: u64,
+}
+
+impl ActuatorParams {
+    /// M and ε, without limits or noise.
+    pub fn new(m: DMatrix<f64>, eps: f64) -> Self {
+        ActuatorParams {
+            m,
+            eps,
+            limits: None,
+            noise: None,
+            noise_seed: 0,
+        }
+    }
+
+    /// Checks what needs no plant: M square and finite, ε > 0, one limit
+    /// per input (u_min < u_max, rate > 0, no NaN) and noise std finite ≥ 0.
+    pub fn check(&self) -> Result<()> {
+        self.check_against(self.m.nrows(), None)
+    }
+
+    /// [`ActuatorParams::check`] against a plant of `m` inputs and (when
+    /// given) `n` states: M is m×m and a per-state noise std has n values.
+    pub fn check_against(&self, m: usize, n: Option<usize>) -> Result<()> {
+        checked("M", &self.m, m, m)?;
+        check_positive("eps", self.eps)?;
+        if let Some(l) = &self.limits {
+            check_limits(l, m)?;
+        }
+        if let Some(noise) = &self.noise {
+            check_noise(noise, n)?;
+        }
+        Ok(())
+    }
+
+    /// The limits a plant applies: None when no limit is finite.
+    fn plant_limits(&self) -> Option<Limits> {
+        self.limits.clone().filter(|l| {
+            l.u_min
+                .iter()
+                .chain(&l.u_max)
+                .chain(&l.rate)
+                .any(|v| v.is_finite())
+        })
+    }
+
+    /// The sensor noise of a plant of `n` states (checked against a plant of
+    /// `m` inputs and n states first): None without noise or when every std is 0.
+    pub fn noise_for(&self, n: usize, m: usize) -> Result<Option<SensorNoise>> {
+        self.check_against(m, Some(n))?;
+        let std = match &self.noise {
+            None => return Ok(None),
+            Some(NoiseStd::All(s)) => vec![*s; n],
+            Some(NoiseStd::PerState(v)) => v.clone(),
+        };
+        Ok(std.iter().any(|s| *s != 0.0).then_some(SensorNoise {
+            std,
+            seed: self.noise_seed,
+        }))
+    }
 }
 
 fn check_limits(l: &Limits, m: usize) -> Result<()> {
@@ -145,29 +220,35 @@ fn check_limits(l: &Limits, m: usize) -> Result<()> {
     Ok(())
 }
 
-fn check_noise(noise: &SensorNoise, n: usize) -> Result<()> {
-    if noise.std.len() != n {
-        return Err(BomacError::invalid(
+/// Finite ≥ 0, and one per state of a plant of `n` states (when given).
+fn check_noise(noise: &NoiseStd, n: Option<usize>) -> Result<()> {
+    let bad = |s: f64| !(s.is_finite() && s >= 0.0);
+    match noise {
+        NoiseStd::All(s) if bad(*s) => Err(BomacError::invalid(
             "noise_std",
-            InvalidKind::Length {
-                expected: n,
-                got: noise.std.len(),
-                each: None,
-            },
-        ));
+            InvalidKind::Negative { got: *s },
+        )),
+        NoiseStd::All(_) => Ok(()),
+        NoiseStd::PerState(std) => {
+            if let Some(n) = n.filter(|n| *n != std.len()) {
+                return Err(BomacError::invalid(
+                    "noise_std",
+                    InvalidKind::Length {
+                        expected: n,
+                        got: std.len(),
+                        each: None,
+                    },
+                ));
+            }
+            match std.iter().enumerate().find(|(_, s)| bad(**s)) {
+                Some((i, &s)) => Err(BomacError::invalid(
+                    "noise_std",
+                    InvalidKind::Negative { got: s }.at(format!("state {i}")),
+                )),
+                None => Ok(()),
+            }
+        }
     }
-    if let Some((i, &s)) = noise
-        .std
-        .iter()
-        .enumerate()
-        .find(|(_, s)| !(s.is_finite() && **s >= 0.0))
-    {
-        return Err(BomacError::invalid(
-            "noise_std",
-            InvalidKind::Negative { got: s }.at(format!("state {i}")),
-        ));
-    }
-    Ok(())
 }
 
 impl Plant<LinearPlant> {
@@ -180,13 +261,14 @@ impl Plant<LinearPlant> {
             p.lambda.as_ref(),
             p.c.as_ref(),
         )?;
+        let noise = p.noise.as_ref();
         Plant::with_dynamics(
             dynamics,
             &ActuatorParams {
-                m: p.m.clone(),
-                eps: p.eps,
                 limits: p.limits.clone(),
-                noise: p.noise.clone(),
+                noise: noise.map(|s| NoiseStd::PerState(s.std.clone())),
+                noise_seed: noise.map_or(0, |s| s.seed),
+                ..ActuatorParams::new(p.m.clone(), p.eps)
             },
         )
     }
@@ -196,19 +278,12 @@ impl<P: PlantModel> Plant<P> {
     /// Any dynamics behind the slow actuator (2).
     pub fn with_dynamics(dynamics: P, a: &ActuatorParams) -> Result<Self> {
         let (n, m) = (dynamics.n(), dynamics.m());
-        checked("M", &a.m, m, m)?;
-        check_positive("eps", a.eps)?;
-        if let Some(l) = &a.limits {
-            check_limits(l, m)?;
-        }
-        if let Some(noise) = &a.noise {
-            check_noise(noise, n)?;
-        }
+        let noise = a.noise_for(n, m)?;
         Ok(Plant {
             n,
             m,
-            limits: a.limits.clone(),
-            noise: a.noise.clone(),
+            limits: a.plant_limits(),
+            noise,
             act: crate::linalg::to_row_major(&(&a.m * a.eps)),
             act_inv: crate::linalg::to_row_major(
                 &(&a.m * a.eps).try_inverse().ok_or_else(|| {

@@ -72,12 +72,7 @@ fn quartic_stepper(fail_above: f64) -> Stepper<AnyLaw, Quartic> {
             fail_above,
             failed: false,
         },
-        &ActuatorParams {
-            m: DMatrix::from_element(1, 1, -1.0),
-            eps: 1.0,
-            limits: None,
-            noise: None,
-        },
+        &ActuatorParams::new(DMatrix::from_element(1, 1, -1.0), 1.0),
     )
     .unwrap();
     let cl = ClosedLoop::new(plant, scalar_reference(), zero_law(1, 1, 1)).unwrap();
@@ -396,12 +391,7 @@ impl PlantModel for NanOutputs {
 fn nan_outputs_loop(nan_above: f64) -> ClosedLoop<AnyLaw, NanOutputs> {
     let plant = Plant::with_dynamics(
         NanOutputs { nan_above },
-        &ActuatorParams {
-            m: DMatrix::from_element(1, 1, -1.0),
-            eps: 1.0,
-            limits: None,
-            noise: None,
-        },
+        &ActuatorParams::new(DMatrix::from_element(1, 1, -1.0), 1.0),
     )
     .unwrap();
     ClosedLoop::new(plant, scalar_reference(), zero_law(1, 1, 1)).unwrap()

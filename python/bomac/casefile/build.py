@@ -107,6 +107,10 @@ def _build_case(ctx: _Context, doc: dict[str, Any]) -> Case:
 
 def _build_plant(ctx: _Context, sec: dict[str, Any]) -> Plant:
     required, optional = _signature(Plant)
+    # A case file gives the actuator by its loose keys, M and eps required
+    # (never as one bomac.Actuator).
+    required += [k for k in ("M", "eps") if k not in required]
+    optional = [k for k in optional if k not in ("M", "eps", "actuator")]
     _check_keys(ctx, ("plant",), sec, required + optional, required)
     kwargs = {k: ctx.number(("plant", k), v) for k, v in sec.items()}
     return _call(ctx, "plant", lambda: Plant(**kwargs), set(required + optional))

@@ -200,7 +200,11 @@ class EnginePlant(ActuatedPlant):
     A_8 : float
         Nozzle area at trim as a fraction of its design value.
     M, eps, u_min, u_max, u_rate, noise_std, noise_seed
-        The slow actuator, limits and sensor noise, as in :class:`bomac.Plant`.
+        The slow actuator, limits and sensor noise, as in :class:`bomac.Plant`
+        (M default −20·I, eps 0.1).
+    actuator : Actuator, optional
+        The actuator as one :class:`bomac.Actuator` instead of M, eps, …, as
+        in :class:`bomac.Plant`.
 
     Examples
     --------
@@ -221,15 +225,16 @@ class EnginePlant(ActuatedPlant):
         N_f: float | None = None,
         W_f: float | None = None,
         A_8: float = 1.0,
-        M: Any = -20.0,
-        eps: Any = 0.1,
+        M: Any = None,
+        eps: Any = None,
         u_min: Any = None,
         u_max: Any = None,
         u_rate: Any = None,
         noise_std: Any = None,
-        noise_seed: int = 0,
+        noise_seed: Any = None,
         on_limit: str = "stop",
         protection: Any = None,
+        actuator: Any = None,
     ) -> None:
         if on_limit not in ON_LIMIT:
             raise invalid("on_limit", f"must be one of {list(ON_LIMIT)}, got {on_limit!r}")
@@ -240,7 +245,21 @@ class EnginePlant(ActuatedPlant):
             N_f = DESIGN_N_F
         self.N_f, self.W_f = N_f, W_f
         self.A_8 = as_positive("A_8", A_8)
-        self._init_actuator(2, 2, M, eps, u_min, u_max, u_rate, noise_std, noise_seed)
+        self._init_actuator(
+            2,
+            2,
+            actuator,
+            dict(
+                M=M,
+                eps=eps,
+                u_min=u_min,
+                u_max=u_max,
+                u_rate=u_rate,
+                noise_std=noise_std,
+                noise_seed=noise_seed,
+            ),
+            defaults=dict(M=-20.0, eps=0.1),
+        )
         self._core()  # trims now, so a condition the engine cannot hold fails here
         self.outputs, self.inputs = engine_signals(self.trim())
         self.monitored_labels = MONITORED
@@ -284,9 +303,7 @@ class EnginePlant(ActuatedPlant):
             self.N_f,
             self.W_f,
             self.A_8,
-            self.M,
-            self.eps,
-            **self._actuator_core_args(),
+            self.actuator._core,
             flag_limits=self.on_limit == "flag",
         )
 

@@ -2,6 +2,7 @@
 //! in (to nalgebra / flat vectors) and handed back as new numpy arrays; long
 //! runs release the GIL. The numerics live in the pure-Rust modules.
 
+mod actuator;
 mod convert;
 mod engine;
 mod errors;
@@ -377,6 +378,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Cancelled", py.get_type::<errors::Cancelled>())?;
     m.add_class::<run::CancelToken>()?;
     gil::register(m)?;
+    m.add_class::<actuator::ActuatorCore>()?;
     m.add_class::<PlantCore>()?;
     m.add_class::<LawCore>()?;
     m.add_class::<realtime::ClosedLoopCore>()?;

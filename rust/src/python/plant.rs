@@ -1,15 +1,13 @@
 //! `PlantCore`: the true plant (any dynamics) behind the slow actuator, as
 //! built by `bomac.Plant`, `bomac.FunctionPlant` and the engine presets.
 
-use super::convert::{mat, vec1};
+use super::actuator::ActuatorCore;
+use super::convert::mat;
 use super::errors::invalid;
 use super::function_plant::PyFunctionPlant;
 use super::run::CaseSlot;
 use crate::error::InvalidKind;
-use crate::plant::{
-    ActuatorParams, AnyPlant, Limits, LinearPlant, Plant, Protection, Regulator, Schedule,
-    SensorNoise, Side,
-};
+use crate::plant::{AnyPlant, LinearPlant, Plant, Protection, Regulator, Schedule, Side};
 
 /// A regulator as Python passes it: (name, input, output, limit, is_max, gain, side).
 type RegulatorSpec = (String, usize, usize, f64, bool, f64, String);
@@ -43,52 +41,18 @@ fn side_of(name: &str, side: &str) -> PyResult<Side> {
         )),
     }
 }
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::{PyTraverseError, PyVisit};
 
-/// The true plant and its actuator (already validated by the Python layer;
-/// checked again here so no input can reach a panic). Not `Clone`: a copy
+/// The true plant and its actuator (an `ActuatorCore`, checked when it was
+/// built; checked against the dynamics here, so no input can reach a panic). Not `Clone`: a copy
 /// that becomes another Python object must own its references to a callback
 /// plant's functions (see `with_protection`).
 #[pyclass(module = "bomac._core", name = "PlantCore", frozen)]
 pub struct PlantCore {
     /// Never run itself: each run takes a copy ([`PlantCore::for_run`]).
     pub(crate) inner: Plant<AnyPlant>,
-}
-
-/// The actuator's limits (all three or none) and sensor noise.
-fn actuator(
-    m: PyReadonlyArray2<'_, f64>,
-    eps: f64,
-    limits: [Option<PyReadonlyArray1<'_, f64>>; 3],
-    noise_std: Option<PyReadonlyArray1<'_, f64>>,
-    noise_seed: u64,
-) -> PyResult<ActuatorParams> {
-    let limits = match limits {
-        [None, None, None] => None,
-        [Some(lo), Some(hi), Some(rate)] => Some(Limits {
-            u_min: vec1(&lo),
-            u_max: vec1(&hi),
-            rate: vec1(&rate),
-        }),
-        _ => {
-            // Custom: the one group of arguments given all or none.
-            return Err(invalid(
-                "u_min",
-                InvalidKind::custom("u_min, u_max and u_rate go together (use ±inf for no limit)"),
-            ));
-        }
-    };
-    Ok(ActuatorParams {
-        m: mat(&m),
-        eps,
-        limits,
-        noise: noise_std.map(|s| SensorNoise {
-            std: vec1(&s),
-            seed: noise_seed,
-        }),
-    })
 }
 
 impl PlantCore {
@@ -110,25 +74,16 @@ impl PlantCore {
 
 #[pymethods]
 impl PlantCore {
-    /// The linear plant (1). Limits are in the normalised units of u (±inf
-    /// for none); all three or none. `noise_std` is per state; `c` (q×n) the
-    /// output matrix (None: y = x).
+    /// The linear plant (1) behind `actuator`; `c` (q×n) the output matrix
+    /// (None: y = x).
     #[new]
-    #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (a, b, m, eps, omega=None, lambda_=None, u_min=None, u_max=None,
-                        u_rate=None, noise_std=None, noise_seed=0, c=None))]
+    #[pyo3(signature = (a, b, actuator, omega=None, lambda_=None, c=None))]
     fn new(
         a: PyReadonlyArray2<'_, f64>,
         b: PyReadonlyArray2<'_, f64>,
-        m: PyReadonlyArray2<'_, f64>,
-        eps: f64,
+        actuator: &ActuatorCore,
         omega: Option<PyReadonlyArray2<'_, f64>>,
         lambda_: Option<PyReadonlyArray2<'_, f64>>,
-        u_min: Option<PyReadonlyArray1<'_, f64>>,
-        u_max: Option<PyReadonlyArray1<'_, f64>>,
-        u_rate: Option<PyReadonlyArray1<'_, f64>>,
-        noise_std: Option<PyReadonlyArray1<'_, f64>>,
-        noise_seed: u64,
         c: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<Self> {
         let (omega, lambda, c) = (
@@ -143,48 +98,36 @@ impl PlantCore {
             lambda.as_ref(),
             c.as_ref(),
         )?;
-        let act = actuator(m, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
-            inner: Plant::with_dynamics(AnyPlant::Linear(dynamics), &act)?,
+            inner: Plant::with_dynamics(AnyPlant::Linear(dynamics), &actuator.params)?,
         })
     }
 
     /// A plant ẋ = f(t, x, u) with outputs y = h(x, u) (None: y = x) given
-    /// as Python callables of NumPy arrays.
+    /// as Python callables of NumPy arrays, behind `actuator`.
     #[staticmethod]
-    #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (f, h, n, m, q, m_act, eps, u_min=None, u_max=None, u_rate=None,
-                        noise_std=None, noise_seed=0))]
+    #[pyo3(signature = (f, h, n, m, q, actuator))]
     fn function(
         f: Py<PyAny>,
         h: Option<Py<PyAny>>,
         n: usize,
         m: usize,
         q: usize,
-        m_act: PyReadonlyArray2<'_, f64>,
-        eps: f64,
-        u_min: Option<PyReadonlyArray1<'_, f64>>,
-        u_max: Option<PyReadonlyArray1<'_, f64>>,
-        u_rate: Option<PyReadonlyArray1<'_, f64>>,
-        noise_std: Option<PyReadonlyArray1<'_, f64>>,
-        noise_seed: u64,
+        actuator: &ActuatorCore,
     ) -> PyResult<Self> {
         let model = PyFunctionPlant::new(f, h, n, m, q)?;
-        let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
-            inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
+            inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &actuator.params)?,
         })
     }
 
     /// The nonlinear turbofan at (mach, altitude_m) with engine health
     /// factors, about its trim at fan speed `n_f` rpm (or fuel flow `w_f`)
     /// with A₈ = `a8`·A₈d: x, u are the paper's normalised deviations from
-    /// that trim.
+    /// that trim, behind `actuator`.
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (mach, altitude_m, health, n_f, w_f, a8, m_act, eps, u_min=None,
-                        u_max=None, u_rate=None, noise_std=None, noise_seed=0,
-                        flag_limits=false))]
+    #[pyo3(signature = (mach, altitude_m, health, n_f, w_f, a8, actuator, flag_limits=false))]
     fn engine(
         mach: f64,
         altitude_m: f64,
@@ -192,13 +135,7 @@ impl PlantCore {
         n_f: Option<f64>,
         w_f: Option<f64>,
         a8: f64,
-        m_act: PyReadonlyArray2<'_, f64>,
-        eps: f64,
-        u_min: Option<PyReadonlyArray1<'_, f64>>,
-        u_max: Option<PyReadonlyArray1<'_, f64>>,
-        u_rate: Option<PyReadonlyArray1<'_, f64>>,
-        noise_std: Option<PyReadonlyArray1<'_, f64>>,
-        noise_seed: u64,
+        actuator: &ActuatorCore,
         flag_limits: bool,
     ) -> PyResult<Self> {
         let (engine, point) = super::engine::trimmed(mach, altitude_m, health, n_f, w_f, a8)?;
@@ -220,9 +157,8 @@ impl PlantCore {
                 ));
             }
         }
-        let act = actuator(m_act, eps, [u_min, u_max, u_rate], noise_std, noise_seed)?;
         Ok(PlantCore {
-            inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &act)?,
+            inner: Plant::with_dynamics(AnyPlant::Model(Box::new(model)), &actuator.params)?,
         })
     }
 

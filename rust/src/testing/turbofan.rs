@@ -145,12 +145,7 @@ pub fn closed_loop() -> Result<ClosedLoop<AnyLaw>> {
 /// nonlinear engine, behind the paper's actuator (M = −20·I, ε = 0.1, no
 /// limits, no noise).
 pub fn bomac_flying<P: PlantModel>(dynamics: P) -> Result<ClosedLoop<AnyLaw, P>> {
-    let act = ActuatorParams {
-        m: DMatrix::identity(2, 2) * -20.0,
-        eps: EPS,
-        limits: None,
-        noise: None,
-    };
+    let act = ActuatorParams::new(DMatrix::identity(2, 2) * -20.0, EPS);
     let (am, bm) = reference();
     ClosedLoop::new(
         Plant::with_dynamics(dynamics, &act)?,
