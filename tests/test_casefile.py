@@ -472,7 +472,7 @@ def test_dotted_and_inline_keys_get_their_lines():
         "plant.eps = -0.1",
     ]  # line 4
     text = "\n".join(dotted + TINY_LINES[:5] + TINY_LINES[11:]) + "\n"
-    assert error_of(text).startswith("case.toml:4: plant.eps: must be > 0")
+    assert error_of(text).startswith("case.toml:4: plant.eps: must be a finite number > 0")
     # [controller] as an inline table on line 2 (top level, before the first table).
     inline = (
         'controller = { kind = "fixed", A = [[-1.0]], B = [[1.0]], Am = [[2.0]], Bm = [[2.0]] }'

@@ -308,11 +308,11 @@ def test_a_structured_error_pickles_with_name_kind_and_facts():
 
 def test_python_raised_errors_are_custom():
     with pytest.raises(bomac.InvalidInputError) as info:
-        bomac.Plant(A=np.eye(2), B=np.eye(2), M=-1.0, eps=-1.0)
+        bomac.Plant(A=np.eye(2), B=np.eye(2), M=1.0, eps=1.0)  # not Hurwitz: Python's check
     err = info.value
-    assert (err.name, err.kind, err.facts) == ("eps", "custom", {})
+    assert (err.name, err.kind, err.facts) == ("M", "custom", {})
     back = pickle.loads(pickle.dumps(err))
-    assert (back.name, back.kind, back.facts) == ("eps", "custom", {})
+    assert (back.name, back.kind, back.facts) == ("M", "custom", {})
 
 
 def test_the_class_is_constructible_from_python():

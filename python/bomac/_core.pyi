@@ -91,8 +91,8 @@ class CancelToken:
 class ActuatorCore:
     # The options by name (u_min, u_max, u_rate, noise_std, noise_seed; None:
     # the default), so a new option needs no new signature; an unknown name
-    # is refused (kind "choice").
-    def __init__(self, M: NDArray[np.float64] | float, eps: float, **options: Any) -> None: ...
+    # is refused (kind "choice"). pyo3 builds in __new__ (stubtest checks it).
+    def __new__(cls, M: NDArray[np.float64], eps: float, **options: Any) -> ActuatorCore: ...
     @property
     def m(self) -> int: ...
     @property

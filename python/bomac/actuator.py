@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -87,6 +87,9 @@ class Actuator:
     u_rate: np.ndarray
     noise_std: Any
     noise_seed: int
+    if TYPE_CHECKING:  # not a field: equality and pickling are of the fields
+        #: The checked core, built once.
+        _core: _native.ActuatorCore
 
     def __init__(
         self,

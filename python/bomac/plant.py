@@ -57,7 +57,8 @@ class ActuatedPlant(abc.ABC):
         both; checked by the core against n states and m inputs."""
         given = {k: v for k, v in loose.items() if v is not None}
         if actuator is None:
-            actuator = actuator_of(m, {**(defaults or {}), **given})
+            # M and eps are required: absent, they are refused by name.
+            actuator = actuator_of(m, {"M": None, "eps": None, **(defaults or {}), **given})
         elif not isinstance(actuator, Actuator):
             got = type(actuator).__name__
             raise invalid(

@@ -197,8 +197,8 @@ mod bindings {
 
     /// A Python value as the parse reads it.
     fn read(value: &Bound<'_, PyAny>) -> Value {
-        if value.is_instance_of::<PyBool>() {
-            return Value::Other("bool".into());
+        if value.is_instance_of::<PyBool>() || value.is_none() {
+            return Value::Other(if value.is_none() { "None" } else { "bool" }.into());
         }
         if let Ok(arr) = value.cast::<PyArrayDyn<f64>>() {
             let Ok(ro) = arr.try_readonly() else {
