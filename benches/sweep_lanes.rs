@@ -5,8 +5,8 @@
 //! thread with the sweep's indices accumulated. Throughput is in steps·cases,
 //! so 1e3 / (Melem/s) is ns per RK4 step per case.
 
-use bomac::lanes::{self, Work};
 use bomac::simulate::{Hold, RunOptions};
+use bomac::sweep::lanes::{self, Work};
 use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
 use bomac::testing::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};

@@ -7,13 +7,13 @@ set -euo pipefail
 CARGO_MUTANTS_VERSION=27.1.0
 MUTMUT_VERSION=3.8.1
 
-DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant.rs,rust/src/simulate.rs,rust/src/sweep.rs,rust/src/indices/mod.rs"
+DEFAULT_RUST_FILES="rust/src/controller/adaptive.rs,rust/src/controller/state_space.rs,rust/src/rk4.rs,rust/src/closed_loop.rs,rust/src/plant/linear.rs,rust/src/plant/mod.rs,rust/src/simulate.rs,rust/src/sweep/mod.rs,rust/src/sweep/indices/mod.rs"
 DEFAULT_PY_FILES="python/bomac/metrics.py,python/bomac/_checks.py,python/bomac/_design.py"
 # Unit tests in src, the core's behaviour, the NumPy-reference fixtures and
 # the loop's edges. Not the sweep's (simd, sweep): at opt-level 1 each of those
 # test crates compiles the lane kernel's three builds again for every mutant
 # (over 18 min per mutant on one core, seen 2026-12-17); add them with
-# --cargo-tests for rust/src/sweep.rs, rust/src/indices/ and rust/src/lanes/.
+# --cargo-tests for rust/src/sweep/ (mod.rs, indices/, lanes/).
 # Every selection is built with --features testing (the tests' fixtures).
 DEFAULT_CARGO_TESTS="--lib --test core --test reference --test loop_edges"
 # The pytest files that exercise metrics, validation and design.

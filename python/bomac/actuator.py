@@ -5,7 +5,7 @@ The core checks it (``rust/src/python/actuator.rs``, ``ActuatorCore``) when
 it is built; Python converts the arguments to numbers and arrays and checks
 only what the core cannot see (M Hurwitz). A new option is a field here, its
 parse in ``actuator.rs`` and a field of ``ActuatorParams`` in
-``rust/src/plant.rs`` (docs/development.md, "An actuator option").
+``rust/src/plant/mod.rs`` (docs/development.md, "An actuator option").
 """
 
 from __future__ import annotations

@@ -17,8 +17,6 @@ pub mod denormals;
 pub mod dims;
 pub mod engine;
 pub mod error;
-pub mod indices;
-pub mod lanes;
 pub mod linalg;
 pub mod matrix;
 pub mod plant;

@@ -129,8 +129,8 @@ fn a_sweep_case_allocates_nothing_per_step_on_either_path() {
     // The indices' accumulators (every index, the command's holds read from
     // the plan made once per sweep): a run of twice the steps, on the scalar
     // path and in a lane group, allocates what the shorter one does.
-    use bomac::lanes::{self, Work};
     use bomac::simulate::{Hold, RunOptions};
+    use bomac::sweep::lanes::{self, Work};
     use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
     let cases: Vec<_> = (0..lanes::L)
         .map(|_| turbofan::closed_loop().unwrap())

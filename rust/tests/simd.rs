@@ -13,9 +13,9 @@ mod adversarial;
 
 use bomac::closed_loop::ClosedLoop;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
-use bomac::lanes::{self, Work, L};
 use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
 use bomac::simulate::{Hold, RunOptions};
+use bomac::sweep::lanes::{self, Work, L};
 use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan};
 use bomac::testing::turbofan;
 use bomac::BomacError;
@@ -323,7 +323,7 @@ fn other_sizes_limits_projection_and_output_matrix() {
             ..Extras::default()
         },
     ];
-    for (n, m, q) in bomac::lanes::LANE_SIZES {
+    for (n, m, q) in bomac::sweep::lanes::LANE_SIZES {
         for kind in KINDS {
             for x in extras {
                 let ny = x.c_rows.unwrap_or(n);

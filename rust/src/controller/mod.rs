@@ -61,7 +61,7 @@ pub trait ControlLaw: Send {
     /// The adaptive parameters, for controllers that have them.
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>>;
     /// The law as an [`AdaptiveLaw`], if it is one: sweeps integrate those
-    /// several cases at a time (`crate::lanes`).
+    /// several cases at a time (`crate::sweep::lanes`).
     fn as_adaptive(&self) -> Option<&AdaptiveLaw> {
         None
     }

@@ -49,7 +49,7 @@ pub trait PlantModel: Send {
         None
     }
     /// The model as a [`LinearPlant`], if it is one: sweeps integrate those
-    /// several cases at a time (`crate::lanes`).
+    /// several cases at a time (`crate::sweep::lanes`).
     fn as_linear(&self) -> Option<&super::LinearPlant> {
         None
     }

@@ -4,7 +4,7 @@
 //! constructors.
 //!
 //! An option is parsed here ([`parse`], one arm and its name in
-//! [`OPTIONS`]), is a field of [`ActuatorParams`] (`rust/src/plant.rs`,
+//! [`OPTIONS`]), is a field of [`ActuatorParams`] (`rust/src/plant/mod.rs`,
 //! which checks it and where it acts) and is handed back to Python by
 //! [`options`]. The parse is plain Rust over [`Value`]s, so its unit tests
 //! run under `cargo test` without Python (`lib.rs` compiles this file alone

@@ -5,8 +5,8 @@
 use super::errors::invalid;
 use crate::engine::gas::{self, FlightCondition};
 use crate::error::InvalidKind;
-use crate::indices::ErrorSignal;
 use crate::simulate::Hold;
+use crate::sweep::indices::ErrorSignal;
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 

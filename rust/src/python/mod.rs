@@ -400,11 +400,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add(
         "ERROR_SIGNALS",
-        pyo3::types::PyTuple::new(py, crate::indices::ErrorSignal::NAMES)?,
+        pyo3::types::PyTuple::new(py, crate::sweep::indices::ErrorSignal::NAMES)?,
     )?;
-    m.add("LANE_WIDTH", crate::lanes::L)?;
-    m.add("HOLD_TOL", crate::indices::DEFAULT_HOLD_TOL)?;
-    m.add("STEADY_WINDOW_S", crate::indices::DEFAULT_STEADY_WINDOW)?;
+    m.add("LANE_WIDTH", crate::sweep::lanes::L)?;
+    m.add("HOLD_TOL", crate::sweep::indices::DEFAULT_HOLD_TOL)?;
+    m.add(
+        "STEADY_WINDOW_S",
+        crate::sweep::indices::DEFAULT_STEADY_WINDOW,
+    )?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
         "DEFAULT_DIVERGENCE_BOUND",

@@ -4,24 +4,27 @@
 //!
 //! The indices are those of a whole run (`bomac.metrics.tracking_indices`,
 //! docs/theory.md "Indices"), of the error signal the sweep measures
-//! ([`ErrorSignal`]), defined and accumulated in [`crate::indices`]; the
+//! ([`ErrorSignal`]), defined and accumulated in [`crate::sweep::indices`]; the
 //! command's holds are found once per sweep ([`IndexPlan`]). This module
-//! dispatches the cases: to SIMD lanes ([`crate::lanes`]) or alone
+//! dispatches the cases: to SIMD lanes ([`crate::sweep::lanes`]) or alone
 //! ([`run_case`]). Imports run one way: `sweep` → `lanes` → `indices`, and
 //! `sweep` → `indices`.
 
-pub use crate::indices::{
+pub use crate::sweep::indices::{
     CaseIndices, ErrorSignal, IndexOptions, IndexPlan, DEFAULT_HOLD_TOL, DEFAULT_STEADY_WINDOW,
     INDEX_COUNT, INDEX_NAMES,
 };
 
+pub mod indices;
+pub mod lanes;
+
 use crate::closed_loop::{ClosedLoop, Stepper};
 use crate::controller::ControlLaw;
 use crate::error::{BomacError, Bound, InvalidKind, Result};
-use crate::indices::Accumulator;
-use crate::lanes::{self, Work};
 use crate::plant::PlantModel;
 use crate::simulate::{check_command, run, RunOptions};
+use indices::Accumulator;
+use lanes::Work;
 use rayon::prelude::*;
 
 /// Upper bound on worker threads (a typo must not start a million threads).
@@ -52,7 +55,7 @@ pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
 /// Runs every case on `threads` worker threads (rayon). Results are in case
 /// order and do not depend on the thread count or on the other cases: a case
 /// runs in a SIMD lane beside cases of the same structure where the lane
-/// kernel applies ([`crate::lanes`]; the same operations as [`run_case`],
+/// kernel applies ([`crate::sweep::lanes`]; the same operations as [`run_case`],
 /// fused a·b + c on CPUs with FMA, so equal to it within the last bits; the
 /// build is [`lanes::Isa::chosen`]), else alone, as [`run_case`].
 pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(

@@ -11,9 +11,9 @@ use super::{L, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
 use crate::error::Result;
-use crate::indices::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 use crate::plant::PlantModel;
 use crate::simulate::{check_command, Hold, RunOptions};
+use crate::sweep::indices::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 
 /// The sweep's running sums of one tracked output (`indices::Accumulator`), per lane.
 #[derive(Clone, Copy, Default)]
