@@ -11,7 +11,7 @@ records only those samples (bomac with ``record_every``, solve_ivp with
 solve_ivp needs the closed loop's right-hand side: by default the numba kernel
 of ``benches/numba_peer.py`` (compiled once, before timing), so the comparison
 is of the integrators rather than of Python arithmetic; ``--rhs numpy`` uses
-the plain NumPy one of ``benches/compare.py`` instead (much slower per
+the plain NumPy one of ``benches/bench_cases.py`` instead (much slower per
 evaluation).
 
 LSODA's default ``max_step`` is unusable here: the first 5 s are an exact
@@ -44,7 +44,7 @@ from scipy.integrate import solve_ivp
 import bomac
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import numpy_rhs  # noqa: E402  (the plain NumPy right-hand side)
+from bench_cases import numpy_rhs  # noqa: E402  (the plain NumPy right-hand side)
 
 BOMAC_DTS = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2)
 REF_DT = 1e-5
