@@ -45,7 +45,7 @@ from bench_cases import numpy_rhs, sweep_case
 from scipy.integrate import solve_ivp
 
 import bomac
-from bomac.cli.bench import median_time, per_call
+from bomac.cli.bench import machine, median_time, per_call
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "support"))
 from reference_numpy import ref_simulate  # noqa: E402  (the independent NumPy loop)
@@ -255,6 +255,7 @@ def main() -> None:
         memory_flatness(*args.cases) if args.only == "memory" else step_flatness()
         return
     case = bomac.presets.turbofan("slc", t_end=35.0)  # the mission the README quotes
+    print(f"on {machine()}")
     print(
         f"bomac {bomac.__version__}; mission {case.t[-1]:g} s at dt = {case.dt} s "
         f"({len(case.t) - 1} steps)"

@@ -20,23 +20,12 @@ from __future__ import annotations
 import argparse
 import gc
 import os
-import platform
 import time
 
 import numpy as np
 
 import bomac
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+from bomac.cli.bench import machine
 
 
 def stepper(kind: str, case):
@@ -93,10 +82,7 @@ def main() -> None:
     pinned = f"pinned to CPU {args.cpu}" if args.cpu is not None else "not pinned"
     if args.fifo is not None:
         pinned += f", SCHED_FIFO {args.fifo}"
-    print(
-        f"CPU: {cpu_name()}; {pinned}; {args.calls} calls of each, "
-        f"in {args.blocks} interleaved blocks"
-    )
+    print(f"{machine()}; {pinned}; {args.calls} calls of each, in {args.blocks} interleaved blocks")
     print(
         f"{'step':32s} {'GC':7s} {'p50':>7s} {'p99':>7s} {'p99.9':>7s} {'max':>8s}  µs"
         "   p99/p50 p99.9/p50"

@@ -52,3 +52,18 @@ def test_index_defaults_come_from_the_core():
 
 def test_the_lane_width_is_exported():
     assert _native.LANE_WIDTH in (4, 8)
+
+
+def test_the_sweep_kernel_build_is_the_one_a_sweep_would_pick(monkeypatch):
+    monkeypatch.setenv("BOMAC_SIMD", "baseline")
+    assert _native.simd_kernel() == "baseline"
+    monkeypatch.delenv("BOMAC_SIMD")
+    assert _native.simd_kernel() in ("baseline", "avx2", "avx512")  # this CPU's best
+    monkeypatch.setenv("BOMAC_SIMD", "sse9")
+    with pytest.raises(bomac.InvalidInputError, match="^BOMAC_SIMD: must be 'auto'") as e:
+        _native.simd_kernel()
+    assert e.value.kind == "choice"
+    from bomac.cli.bench import machine
+
+    monkeypatch.setenv("BOMAC_SIMD", "baseline")
+    assert machine().endswith("sweep kernel baseline")

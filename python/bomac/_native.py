@@ -32,6 +32,7 @@ from ._core import (
     engine_linearize,
     engine_trim,
     isa,
+    simd_kernel,
     simulate,
     sweep,
     total_ratios,
@@ -65,6 +66,7 @@ __all__ = [
     "engine_derivative",
     "engine_linearize",
     "engine_trim",
+    "simd_kernel",
     "simulate",
     "sweep",
 ]

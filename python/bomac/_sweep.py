@@ -38,7 +38,7 @@ MAX_CASES_PER_THREAD = 128
 
 #: Cases the Rust sweep integrates at once, one SIMD lane each (the lane
 #: kernel's width, see docs/theory.md); default chunks hold whole groups.
-SWEEP_LANES = 4
+SWEEP_LANES: int = _native.LANE_WIDTH
 
 #: Indices a sweep computes per case and output: those of
 #: :func:`bomac.metrics.tracking_indices` (:data:`bomac.metrics.INDEX_NAMES`),

@@ -331,9 +331,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import run_bench
+    from .bench import machine, run_bench
 
-    print("timing on this machine (medians; the machine may be shared and noisy) ...")
+    print(f"timing on {machine()} (medians; the machine may be shared and noisy) ...")
     b = run_bench(sweep_side=args.sweep_side)
     n = int(b["sweep_cases"])
     print(f"simulate, 30 s mission at 1 kHz   {b['simulate_s'] * 1e3:8.2f} ms")

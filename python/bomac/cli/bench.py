@@ -6,12 +6,15 @@ criterion benchmark of one Rust step is ``cargo bench``.
 
 from __future__ import annotations
 
+import os
+import platform
 import statistics
 import time
 from collections.abc import Callable
 
 import numpy as np
 
+from .. import _native
 from .._sweep import sweep
 from ..realtime import ClosedLoop, RealTimeController
 from ..turbofan import presets
@@ -85,6 +88,30 @@ def per_call(fn: Callable[[], object], calls: int, repeats: int = 5) -> float:
             fn()
 
     return median_time(block, repeats) / calls
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo, else the platform's)."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def machine() -> str:
+    """What a figure was measured on: the CPU, its cores and the sweep's SIMD
+    kernel build (the CPU's best, or ``BOMAC_SIMD``'s choice).
+
+    Examples
+    --------
+    >>> "sweep kernel" in machine()
+    True
+    """
+    return f"{cpu_name()}, {os.cpu_count()} cores, sweep kernel {_native.simd_kernel()}"
 
 
 def run_bench(sweep_side: int = 10, calls: int = 100_000) -> dict[str, float]:

@@ -386,6 +386,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<realtime::RealTimeCore>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::simd_kernel, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_derivative, m)?)?;

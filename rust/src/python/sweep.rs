@@ -165,3 +165,11 @@ fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
         }
     })
 }
+
+/// The lane kernel's build a sweep uses here: "baseline", "avx2" or
+/// "avx512" (the CPU's best, or `BOMAC_SIMD`'s choice; refused as a sweep
+/// would refuse it).
+#[pyfunction]
+pub fn simd_kernel() -> PyResult<&'static str> {
+    Ok(crate::sweep::lanes::Isa::chosen()?.name())
+}

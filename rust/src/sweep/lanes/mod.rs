@@ -130,6 +130,15 @@ impl Isa {
             .unwrap_or(&Isa::Baseline)
     }
 
+    /// The build's name, as [`SIMD_VARIABLE`] takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Baseline => "baseline",
+            Isa::Avx2 => "avx2",
+            Isa::Avx512 => "avx512",
+        }
+    }
+
     /// The build named `name` ("baseline", "avx2", "avx512"; "auto" or ""
     /// for [`Isa::best`]), if this CPU runs it.
     pub fn from_name(name: &str) -> Result<Isa> {
