@@ -7,6 +7,7 @@ set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 out=${1:-/tmp/bomac_c_loop}
 mkdir -p "$out"
+rm -f "$out/vec.txt"  # gcc appends to its -fopt-info file
 gcc -O3 -march=native -shared -fPIC -fopt-info-vec-optimized="$out/vec.txt" \
     -o "$out/loop.so" "$here/loop.c" -lm
 echo "$out/loop.so"

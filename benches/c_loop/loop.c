@@ -383,22 +383,18 @@ run_group(const int W, const double *restrict c, const double *restrict prm, dou
         for (int j = 0; j < NS * W; j++)
             s[j] += sixth * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
 
-        /* divergence: any state non-finite or beyond the bound */
-        double big[MAXW], tot[MAXW];
-        for (int l = 0; l < W; l++) big[l] = tot[l] = 0.0;
+        /* divergence: any state non-finite or beyond the bound (a NaN fails a <= bound) */
+        double out[MAXW];
+        for (int l = 0; l < W; l++) out[l] = 0.0;
         for (int j = 0; j < NS; j++) {
 #pragma GCC ivdep
-            for (int l = 0; l < W; l++) {
-                const double a = fabs(s[j * W + l]);
-                big[l] = a > big[l] ? a : big[l];
-                tot[l] += a;
-            }
+            for (int l = 0; l < W; l++) out[l] += fabs(s[j * W + l]) <= bound ? 0.0 : 1.0;
         }
         int bad = 0;
-        for (int l = 0; l < W; l++) bad |= !(big[l] <= bound) || isnan(tot[l]);
+        for (int l = 0; l < W; l++) bad |= out[l] != 0.0;
         if (bad) {
             for (int l = 0; l < W; l++)
-                if ((!(big[l] <= bound) || isnan(tot[l])) && div_step[l] < 0) {
+                if (out[l] != 0.0 && div_step[l] < 0) {
                     div_step[l] = k + 1;
                     live--;
                 }
