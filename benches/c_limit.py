@@ -322,9 +322,7 @@ def main(argv: list[str] | None = None) -> None:
             times[name].append(time.perf_counter() - t0)
 
     per = {k: statistics.median(v) / (runs[k][1] * steps) * 1e9 for k, v in times.items()}
-    print(
-        f"\nns per RK4 step (per case for sweeps), median of {args.repeats} interleaved repeats:"
-    )
+    print(f"\nns per RK4 step (per case for sweeps), median of {args.repeats} interleaved repeats:")
     for k, v in per.items():
         print(f"  {k:40s} {v:9.1f}")
 
@@ -341,9 +339,7 @@ def main(argv: list[str] | None = None) -> None:
     ]
     print("\nbomac / C, per step (median of the repeats' ratios; their range):")
     for a, b in pairs:
-        ratios = [
-            (ta / runs[a][1]) / (tb / runs[b][1]) for ta, tb in zip(times[a], times[b])
-        ]
+        ratios = [(ta / runs[a][1]) / (tb / runs[b][1]) for ta, tb in zip(times[a], times[b])]
         print(
             f"  {a:40s} / {b:38s} {statistics.median(ratios):6.2f}"
             f"  ({min(ratios):.2f}-{max(ratios):.2f})"
