@@ -323,7 +323,8 @@ impl LaneLoop {
     }
 
     /// The controller's bounds after a step (`AdaptiveLaw::bound_states`):
-    /// the θ_max balls, then Λ̂'s diagonal clamped into its intervals.
+    /// the θ_max balls, then Λ̂'s diagonal clamped into its intervals. A
+    /// twin on lanes, in the scalar law's order, to equal it bit for bit.
     #[inline(always)]
     fn bound_states<const N: usize, const M: usize, const Q: usize>(&self, c: &mut [V]) {
         let Parts(_, dk_x, dk_r, omega, lam) = layout(N, M, Q).parts_mut(c);
@@ -379,7 +380,9 @@ impl Stages {
     }
 
     /// One RK4 step of every lane (`Rk4::step`), then the position limits
-    /// and the law's bounds (`Stepper::after_step`).
+    /// and the law's bounds (`Stepper::after_step`). A twin of `Rk4::step`,
+    /// not a caller: it keeps the scalar step's operation order statement for
+    /// statement so each lane equals the scalar run bit for bit.
     #[inline(always)]
     pub fn step<const N: usize, const M: usize, const Q: usize, const F: bool, D: Deriv>(
         &mut self,
