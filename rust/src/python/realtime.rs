@@ -10,7 +10,7 @@
 
 use super::function_plant::PyFunctionPlant;
 use super::{LawCore, PlantCore};
-use crate::closed_loop::Stepper;
+use crate::closed_loop::{StateLayout, Stepper};
 use crate::controller::{AnyLaw, ControlLaw};
 use crate::error::{BomacError, InvalidKind};
 use crate::realtime::HeldController;
@@ -302,8 +302,14 @@ pub struct ClosedLoopCore {
 }
 
 impl ClosedLoopCore {
-    /// `len` entries of the closed-loop state from `at`, as a new array.
-    fn part<'py>(&self, py: Python<'py>, at: usize, len: usize) -> Bound<'py, PyArray1<f64>> {
+    /// The part of the closed-loop state that `pick` names in its layout
+    /// (where it starts, how long it is), as a new array.
+    fn part<'py>(
+        &self,
+        py: Python<'py>,
+        pick: fn(&StateLayout) -> (usize, usize),
+    ) -> Bound<'py, PyArray1<f64>> {
+        let (at, len) = pick(&self.stepper.cl.layout);
         PyArray1::from_slice(py, &self.stepper.y[at..at + len])
     }
 }
@@ -382,18 +388,15 @@ stepped_pymethods! { ClosedLoopCore, stepper;
 
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let l = self.stepper.cl.layout;
-        self.part(py, l.x, l.n)
+        self.part(py, |l| (l.x, l.n))
     }
     #[getter]
     fn u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let l = self.stepper.cl.layout;
-        self.part(py, l.u, l.m)
+        self.part(py, |l| (l.u, l.m))
     }
     #[getter]
     fn x_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let l = self.stepper.cl.layout;
-        self.part(py, l.xm, l.n)
+        self.part(py, |l| (l.xm, l.n))
     }
     /// The whole closed-loop state [x, u, x_m, controller state].
     #[getter]
