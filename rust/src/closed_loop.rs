@@ -3,7 +3,7 @@
 //!
 //! State layout: y = [x (n), u (m), xₘ (n), controller state].
 
-use crate::controller::ControlLaw;
+use crate::controller::{ControlLaw, LawSignals};
 use crate::dims::Dims;
 use crate::error::{BomacError, InvalidKind, Result};
 use crate::plant::{LinearPlant, Plant, PlantModel, ReferenceModel};
@@ -181,9 +181,21 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
                 self.dv[j] = self.v[j] - self.v_ach[j];
             }
             self.law.hedge(d, c, &self.dv, dxm);
-            self.law.derivative(d, xs, xm, r, &self.v_ach, c, dc);
+            let s = LawSignals {
+                x: xs,
+                xm,
+                r,
+                v: &self.v_ach,
+            };
+            self.law.derivative(d, s, c, dc);
         } else {
-            self.law.derivative(d, xs, xm, r, &self.v, c, dc);
+            let s = LawSignals {
+                x: xs,
+                xm,
+                r,
+                v: &self.v,
+            };
+            self.law.derivative(d, s, c, dc);
         }
     }
 }

@@ -3,7 +3,7 @@
 //! adaptive parameters over one step with x and r held (RK4).
 
 use crate::closed_loop::{check_reference, check_state};
-use crate::controller::ControlLaw;
+use crate::controller::{ControlLaw, LawSignals};
 use crate::dims::Dims;
 use crate::error::{BomacError, InvalidKind, Result};
 use crate::matrix::check_finite;
@@ -43,7 +43,13 @@ impl<D: Dims, C: ControlLaw> OdeSystem for Held<'_, D, C> {
             None => h.law.control(d, &h.x, r, c, &mut h.v),
         }
         h.reference.deriv(n, q, xm, r, dxm);
-        h.law.derivative(d, &h.x, xm, r, &h.v, c, dc);
+        let s = LawSignals {
+            x: &h.x,
+            xm,
+            r,
+            v: &h.v,
+        };
+        h.law.derivative(d, s, c, dc);
     }
 }
 

@@ -488,7 +488,7 @@ fn the_real_time_step_is_rk4_of_the_held_law_and_its_paths_agree() {
     // at every stage) against HeldController::step, which takes the first
     // stage's command from the one it returns: the same bits; and the
     // fixed-size path against the dynamic one, also to the bit.
-    use bomac::controller::ControlLaw;
+    use bomac::controller::{ControlLaw, LawSignals};
     use bomac::realtime::HeldController;
     use bomac::rk4::{OdeSystem, Rk4};
     struct Written<'a> {
@@ -511,7 +511,13 @@ fn the_real_time_step_is_rk4_of_the_held_law_and_its_paths_agree() {
                 *dxi = row(self.am, xm);
                 *dxi += row(self.bm, r);
             }
-            self.law.derivative(d, self.x, xm, r, &self.v, c, dc);
+            let s = LawSignals {
+                x: self.x,
+                xm,
+                r,
+                v: &self.v,
+            };
+            self.law.derivative(d, s, c, dc);
         }
     }
     let (am, bm) = turbofan::reference();

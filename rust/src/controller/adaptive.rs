@@ -1,6 +1,6 @@
 //! The adaptive family: BOMAL (43), OCM (24) and MRAC, on one state layout.
 
-use super::{AdaptiveView, ControlLaw};
+use super::{AdaptiveView, ControlLaw, LawSignals};
 use crate::dims::{Dims, FIXED_SIZES};
 use crate::error::{BomacError, InvalidKind, Result};
 use crate::linalg::{matvec, matvec_add, matvec_t, outer, to_row_major};
@@ -548,25 +548,16 @@ impl ControlLaw for AdaptiveLaw {
     }
 
     #[inline(always)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
+    fn derivative<D: Dims>(&mut self, d: D, s: LawSignals<'_>, c: &[f64], dc: &mut [f64]) {
         let (n, m, q) = (d.n(), d.m(), d.q());
         if D::FIXED && Workspace::len(n, m, q) <= STACK_SCRATCH {
             // Compile-time sizes: scratch on the stack, which LLVM keeps in
             // registers instead of storing and reloading every intermediate.
             let mut local = [0.0; STACK_SCRATCH];
-            self.derivative_in(d, &mut local, x, xm, r, v, c, dc);
+            self.derivative_in(d, &mut local, s, c, dc);
         } else {
             let mut buf = std::mem::take(&mut self.ws.buf);
-            self.derivative_in(d, &mut buf, x, xm, r, v, c, dc);
+            self.derivative_in(d, &mut buf, s, c, dc);
             self.ws.buf = buf;
         }
     }
@@ -629,7 +620,6 @@ impl ControlLaw for AdaptiveLaw {
 impl AdaptiveLaw {
     /// The controller-state derivative with `buf` as scratch.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
     // long: (43)'s terms in the paper's order over one shared scratch; split,
     // each part would take the same dozen slices, and the lanes' twin
     // (`lanes::kernel`) must keep this order to equal it bit for bit.
@@ -637,10 +627,7 @@ impl AdaptiveLaw {
         &self,
         d: D,
         buf: &mut [f64],
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
+        s: LawSignals<'_>,
         c: &[f64],
         dc: &mut [f64],
     ) {
@@ -648,7 +635,7 @@ impl AdaptiveLaw {
         let l = layout(n, m, q);
         let eps = self.eps;
         let ws = Workspace::split(buf, n, m, q);
-        let (x, xm, r, v) = (&x[..n], &xm[..n], &r[..q], &v[..m]);
+        let (x, xm, r, v) = (&s.x[..n], &s.xm[..n], &s.r[..q], &s.v[..m]);
         let Parts(x_hat, dk_x, dk_r, omega, lam) = l.parts(c);
         let Parts(dxh, dkx, dkr, dom, dlam) = l.parts_mut(dc);
 

@@ -21,6 +21,17 @@ pub struct AdaptiveView<'a> {
     pub lambda_hat: &'a [f64],
 }
 
+/// What a law's derivative reads besides its own state: the measured plant
+/// state x, the reference model's xₘ, the command r and the command v the
+/// law adapts on.
+#[derive(Clone, Copy, Debug)]
+pub struct LawSignals<'a> {
+    pub x: &'a [f64],
+    pub xm: &'a [f64],
+    pub r: &'a [f64],
+    pub v: &'a [f64],
+}
+
 /// A controller: v = control(x, r, c), ċ = derivative(x, xₘ, r, v, c).
 ///
 /// `c` is the controller's own state, integrated by RK4 with the rest of the
@@ -36,17 +47,7 @@ pub trait ControlLaw: Send {
     /// The actuator command v.
     fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]);
     /// The controller-state derivative.
-    #[allow(clippy::too_many_arguments)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    );
+    fn derivative<D: Dims>(&mut self, d: D, s: LawSignals<'_>, c: &[f64], dc: &mut [f64]);
     /// Pseudo-control hedging: subtracts from the reference model's ẋₘ the
     /// law's own estimate of the effect of `dv`, the part of the command the
     /// limits took (docs/theory.md, "Limit protection"). Laws without a
@@ -102,17 +103,8 @@ impl ControlLaw for AnyLaw {
         forward!(self, l => l.control(d, x, r, c, v))
     }
     #[inline(always)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
-        forward!(self, l => l.derivative(d, x, xm, r, v, c, dc))
+    fn derivative<D: Dims>(&mut self, d: D, s: LawSignals<'_>, c: &[f64], dc: &mut [f64]) {
+        forward!(self, l => l.derivative(d, s, c, dc))
     }
     #[inline(always)]
     fn hedge<D: Dims>(&self, d: D, c: &[f64], dv: &[f64], dxm: &mut [f64]) {

@@ -1,6 +1,6 @@
 //! LTI controllers with input [r; x] and output v.
 
-use super::{AdaptiveView, ControlLaw};
+use super::{AdaptiveView, ControlLaw, LawSignals};
 use crate::dims::Dims;
 use crate::error::Result;
 use crate::linalg::{matvec, matvec_add};
@@ -81,19 +81,10 @@ impl ControlLaw for StateSpaceLaw {
         matvec_add(&self.c, m, self.nc, c, v);
     }
     #[inline(always)]
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        _xm: &[f64],
-        r: &[f64],
-        _v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
+    fn derivative<D: Dims>(&mut self, d: D, s: LawSignals<'_>, c: &[f64], dc: &mut [f64]) {
         let (n, q) = (d.n(), d.q());
-        self.input[..q].copy_from_slice(&r[..q]);
-        self.input[q..q + n].copy_from_slice(&x[..n]);
+        self.input[..q].copy_from_slice(&s.r[..q]);
+        self.input[q..q + n].copy_from_slice(&s.x[..n]);
         matvec(&self.a, self.nc, self.nc, c, dc);
         matvec_add(&self.b, self.nc, q + n, &self.input, dc);
     }

@@ -9,8 +9,8 @@
 #![allow(dead_code)] // each test crate uses its own part
 
 use bomac::closed_loop::ClosedLoop;
-use bomac::controller::ControlLaw;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AdaptiveView, AnyLaw};
+use bomac::controller::{ControlLaw, LawSignals};
 use bomac::dims::Dims;
 use bomac::plant::{Plant, PlantParams, ReferenceModel};
 use bomac::simulate::Recording;
@@ -182,17 +182,8 @@ impl ControlLaw for ContinuousOnly {
     fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
         self.0.control(d, x, r, c, v)
     }
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
-        self.0.derivative(d, x, xm, r, v, c, dc)
+    fn derivative<D: Dims>(&mut self, d: D, s: LawSignals<'_>, c: &[f64], dc: &mut [f64]) {
+        self.0.derivative(d, s, c, dc)
     }
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
         self.0.adaptive_view(c)
