@@ -8,8 +8,8 @@
 mod adversarial;
 
 use adversarial::{
-    closed_loop, closed_loop_at, command, continuous_only, lambda_diag_range, max_norms, params,
-    ContinuousOnly,
+    closed_loop, closed_loop_of, command, continuous_only, lambda_diag_range, max_norms, params,
+    params_at, ContinuousOnly,
 };
 use bomac::closed_loop::{ClosedLoop, Stepper};
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AnyLaw, ControlLaw};
@@ -120,9 +120,16 @@ fn a_run_that_never_reaches_the_bounds_is_the_run_without_them_bit_for_bit() {
         assert_same_bits(&free, &far, "theta_max = 1e3");
         // The ball θ_max = 0.05 acts and bounds (0.01, 10) on Λ̂ never do:
         // at rates 0.01 times as high no RK4 stage takes Λ̂ far from I.
-        let ball = run(closed_loop_at(0.0, 0.01, Some(0.05), None), dt, 1.0);
+        let ball = run(
+            closed_loop_of(&params_at(0.0, 0.01, Some(0.05), None), AnyLaw::Adaptive),
+            dt,
+            1.0,
+        );
         let both = run(
-            closed_loop_at(0.0, 0.01, Some(0.05), Some((0.01, 10.0))),
+            closed_loop_of(
+                &params_at(0.0, 0.01, Some(0.05), Some((0.01, 10.0))),
+                AnyLaw::Adaptive,
+            ),
             dt,
             1.0,
         );

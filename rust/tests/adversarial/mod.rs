@@ -88,22 +88,19 @@ pub fn closed_loop(
     theta_max: Option<f64>,
     lambda_bounds: Option<(f64, f64)>,
 ) -> ClosedLoop<AnyLaw> {
-    closed_loop_at(s, 1.0, theta_max, lambda_bounds)
+    closed_loop_of(&params(s, theta_max, lambda_bounds), AnyLaw::Adaptive)
 }
 
-/// The closed loop of [`params_at`].
-pub fn closed_loop_at(
-    s: f64,
-    rate: f64,
-    theta_max: Option<f64>,
-    lambda_bounds: Option<(f64, f64)>,
-) -> ClosedLoop<AnyLaw> {
-    let p = params_at(s, rate, theta_max, lambda_bounds);
-    let law = AdaptiveLaw::new(&p).unwrap();
+/// The adversarial plant and reference model under the law of `p`, wrapped
+/// by `law` (`AnyLaw::Adaptive`, [`ContinuousOnly`]).
+pub fn closed_loop_of<C: ControlLaw>(
+    p: &AdaptiveParams,
+    law: impl FnOnce(AdaptiveLaw) -> C,
+) -> ClosedLoop<C> {
     ClosedLoop::new(
         plant(),
         ReferenceModel::new(&p.am, &diag(2, 4.0)).unwrap(),
-        AnyLaw::Adaptive(law),
+        law(AdaptiveLaw::new(p).unwrap()),
     )
     .unwrap()
 }
@@ -192,11 +189,5 @@ impl ControlLaw for ContinuousOnly {
 
 /// The adversarial loop with [`ContinuousOnly`] in place of the law.
 pub fn continuous_only(s: f64, theta_max: Option<f64>) -> ClosedLoop<ContinuousOnly> {
-    let p = params(s, theta_max, None);
-    ClosedLoop::new(
-        plant(),
-        ReferenceModel::new(&p.am, &diag(2, 4.0)).unwrap(),
-        ContinuousOnly(AdaptiveLaw::new(&p).unwrap()),
-    )
-    .unwrap()
+    closed_loop_of(&params(s, theta_max, None), ContinuousOnly)
 }
