@@ -376,11 +376,7 @@ fn a_recording_too_large_to_allocate_is_an_error_not_an_abort() {
 
 #[test]
 fn step_by_step_objects_undo_a_diverged_step() {
-    use bomac::realtime::HeldController;
-    let (am, bm) = turbofan::reference();
-    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-    let mut rt =
-        HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0]).unwrap();
+    let mut rt = turbofan::held_controller().unwrap();
     let r = [-0.1, -0.05];
     let mut v = [0.0; 2];
     for _ in 0..5 {

@@ -42,13 +42,7 @@ fn dynamic_size_path_allocates_nothing_either() {
 
 #[test]
 fn real_time_controller_step_allocates_nothing() {
-    use bomac::controller::{AdaptiveKind, AnyLaw};
-    use bomac::plant::ReferenceModel;
-    use bomac::realtime::HeldController;
-    let (am, bm) = turbofan::reference();
-    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-    let mut rt =
-        HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0]).unwrap();
+    let mut rt = turbofan::held_controller().unwrap();
     let (x, r) = ([0.01, -0.02], [-0.1, -0.05]);
     let mut v = [0.0; 2];
     let allocated = common::allocations_in(|| {

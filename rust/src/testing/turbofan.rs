@@ -6,6 +6,7 @@ use crate::closed_loop::ClosedLoop;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw};
 use crate::error::{BomacError, InvalidKind, Result};
 use crate::plant::{ActuatorParams, Plant, PlantModel, PlantParams, ReferenceModel};
+use crate::realtime::HeldController;
 use nalgebra::{DMatrix, DVector};
 
 /// Nominal A of (47).
@@ -139,6 +140,14 @@ pub fn closed_loop() -> Result<ClosedLoop<AnyLaw>> {
         ReferenceModel::new(&am, &bm)?,
         AnyLaw::Adaptive(law(AdaptiveKind::Bomac)?),
     )
+}
+
+/// The paper's BOMAC alone, its reference model and law held from x₀ = 0
+/// (the real-time controller).
+pub fn held_controller() -> Result<HeldController<AnyLaw>> {
+    let (am, bm) = reference();
+    let law = AnyLaw::Adaptive(law(AdaptiveKind::Bomac)?);
+    HeldController::new(ReferenceModel::new(&am, &bm)?, law, &[0.0, 0.0])
 }
 
 /// The paper's BOMAC (designed on (47)) flying other dynamics, e.g. the
