@@ -376,11 +376,7 @@ fn a_recording_too_large_to_allocate_is_an_error_not_an_abort() {
 
 #[test]
 fn step_by_step_objects_undo_a_diverged_step() {
-    use bomac::realtime::HeldController;
-    let (am, bm) = turbofan::reference();
-    let law = AnyLaw::Adaptive(turbofan::law(AdaptiveKind::Bomac).unwrap());
-    let mut rt =
-        HeldController::new(ReferenceModel::new(&am, &bm).unwrap(), law, &[0.0, 0.0]).unwrap();
+    let mut rt = turbofan::held_controller().unwrap();
     let r = [-0.1, -0.05];
     let mut v = [0.0; 2];
     for _ in 0..5 {
@@ -488,7 +484,7 @@ fn the_real_time_step_is_rk4_of_the_held_law_and_its_paths_agree() {
     // at every stage) against HeldController::step, which takes the first
     // stage's command from the one it returns: the same bits; and the
     // fixed-size path against the dynamic one, also to the bit.
-    use bomac::controller::ControlLaw;
+    use bomac::controller::{ControlLaw, LawSignals};
     use bomac::realtime::HeldController;
     use bomac::rk4::{OdeSystem, Rk4};
     struct Written<'a> {
@@ -511,7 +507,13 @@ fn the_real_time_step_is_rk4_of_the_held_law_and_its_paths_agree() {
                 *dxi = row(self.am, xm);
                 *dxi += row(self.bm, r);
             }
-            self.law.derivative(d, self.x, xm, r, &self.v, c, dc);
+            let s = LawSignals {
+                x: self.x,
+                xm,
+                r,
+                v: &self.v,
+            };
+            self.law.derivative(d, s, c, dc);
         }
     }
     let (am, bm) = turbofan::reference();

@@ -9,8 +9,8 @@
 #![allow(dead_code)] // each test crate uses its own part
 
 use bomac::closed_loop::ClosedLoop;
-use bomac::controller::ControlLaw;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AdaptiveView, AnyLaw};
+use bomac::controller::{ControlLaw, LawSignals};
 use bomac::dims::Dims;
 use bomac::plant::{Plant, PlantParams, ReferenceModel};
 use bomac::simulate::Recording;
@@ -88,22 +88,19 @@ pub fn closed_loop(
     theta_max: Option<f64>,
     lambda_bounds: Option<(f64, f64)>,
 ) -> ClosedLoop<AnyLaw> {
-    closed_loop_at(s, 1.0, theta_max, lambda_bounds)
+    closed_loop_of(&params(s, theta_max, lambda_bounds), AnyLaw::Adaptive)
 }
 
-/// The closed loop of [`params_at`].
-pub fn closed_loop_at(
-    s: f64,
-    rate: f64,
-    theta_max: Option<f64>,
-    lambda_bounds: Option<(f64, f64)>,
-) -> ClosedLoop<AnyLaw> {
-    let p = params_at(s, rate, theta_max, lambda_bounds);
-    let law = AdaptiveLaw::new(&p).unwrap();
+/// The adversarial plant and reference model under the law of `p`, wrapped
+/// by `law` (`AnyLaw::Adaptive`, [`ContinuousOnly`]).
+pub fn closed_loop_of<C: ControlLaw>(
+    p: &AdaptiveParams,
+    law: impl FnOnce(AdaptiveLaw) -> C,
+) -> ClosedLoop<C> {
     ClosedLoop::new(
         plant(),
         ReferenceModel::new(&p.am, &diag(2, 4.0)).unwrap(),
-        AnyLaw::Adaptive(law),
+        law(AdaptiveLaw::new(p).unwrap()),
     )
     .unwrap()
 }
@@ -182,17 +179,8 @@ impl ControlLaw for ContinuousOnly {
     fn control<D: Dims>(&self, d: D, x: &[f64], r: &[f64], c: &[f64], v: &mut [f64]) {
         self.0.control(d, x, r, c, v)
     }
-    fn derivative<D: Dims>(
-        &mut self,
-        d: D,
-        x: &[f64],
-        xm: &[f64],
-        r: &[f64],
-        v: &[f64],
-        c: &[f64],
-        dc: &mut [f64],
-    ) {
-        self.0.derivative(d, x, xm, r, v, c, dc)
+    fn derivative<D: Dims>(&mut self, d: D, s: LawSignals<'_>, c: &[f64], dc: &mut [f64]) {
+        self.0.derivative(d, s, c, dc)
     }
     fn adaptive_view<'a>(&self, c: &'a [f64]) -> Option<AdaptiveView<'a>> {
         self.0.adaptive_view(c)
@@ -201,11 +189,5 @@ impl ControlLaw for ContinuousOnly {
 
 /// The adversarial loop with [`ContinuousOnly`] in place of the law.
 pub fn continuous_only(s: f64, theta_max: Option<f64>) -> ClosedLoop<ContinuousOnly> {
-    let p = params(s, theta_max, None);
-    ClosedLoop::new(
-        plant(),
-        ReferenceModel::new(&p.am, &diag(2, 4.0)).unwrap(),
-        ContinuousOnly(AdaptiveLaw::new(&p).unwrap()),
-    )
-    .unwrap()
+    closed_loop_of(&params(s, theta_max, None), ContinuousOnly)
 }
