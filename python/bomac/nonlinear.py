@@ -12,7 +12,7 @@ import numpy as np
 from . import _native
 from ._checks import as_int, as_positive, as_vector
 from .errors import InvalidInputError, invalid
-from .plant import ActuatedPlant, Plant
+from .plant import ACTUATOR_ARGUMENTS, SIGNAL_ARGUMENTS, ActuatedPlant, Plant, arguments_in
 
 __all__ = ["FunctionPlant", "Linearization", "linearize"]
 
@@ -169,29 +169,12 @@ class FunctionPlant(ActuatedPlant):
             self._n,
             self._m,
             actuator,
-            dict(
-                M=M,
-                eps=eps,
-                u_min=u_min,
-                u_max=u_max,
-                u_rate=u_rate,
-                noise_std=noise_std,
-                noise_seed=noise_seed,
-            ),
+            arguments_in(locals(), ACTUATOR_ARGUMENTS),
         )
         self._init_signals(
             self._q,
             self._m,
-            output_names,
-            output_units,
-            output_scale,
-            input_names,
-            input_units,
-            input_scale,
-            output_trim,
-            input_trim,
-            output_reference,
-            input_reference,
+            arguments_in(locals(), SIGNAL_ARGUMENTS),
         )
 
     @property

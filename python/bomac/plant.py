@@ -34,6 +34,20 @@ def actuator_of(m: int, options: dict[str, Any]) -> Actuator:
     return Actuator(**{**options, "M": M})
 
 
+#: The loose actuator arguments of every plant kind (an :class:`Actuator`'s fields).
+ACTUATOR_ARGUMENTS = ("M", "eps", "u_min", "u_max", "u_rate", "noise_std", "noise_seed")
+
+#: The signal arguments of the plants whose names, units and scales are the user's.
+SIGNAL_PARTS = ("names", "units", "scale", "trim", "reference")
+SIGNAL_ARGUMENTS = tuple(f"{kind}_{part}" for kind in ("output", "input") for part in SIGNAL_PARTS)
+
+
+def arguments_in(scope: dict[str, Any], names: tuple[str, ...]) -> dict[str, Any]:
+    """The arguments ``names`` of a constructor's ``locals()``: passed on by
+    name, so the signature is not typed out again at every call."""
+    return {k: scope[k] for k in names}
+
+
 class ActuatedPlant(abc.ABC):
     """What every plant shares: the slow actuator u̇ = ε M (u − v) of (2) with
     optional limits, sensor noise, and the names, units and scales of its
@@ -114,27 +128,14 @@ class ActuatedPlant(abc.ABC):
         """Seed of the sensor noise."""
         return self.actuator.noise_seed
 
-    def _init_signals(
-        self,
-        q: int,
-        m: int,
-        output_names: Any,
-        output_units: Any,
-        output_scale: Any,
-        input_names: Any,
-        input_units: Any,
-        input_scale: Any,
-        output_trim: Any = None,
-        input_trim: Any = None,
-        output_reference: Any = None,
-        input_reference: Any = None,
-    ) -> None:
-        self.outputs = Signals.make(
-            "output", q, output_names, output_units, output_scale, output_trim, output_reference
-        )
-        self.inputs = Signals.make(
-            "input", m, input_names, input_units, input_scale, input_trim, input_reference
-        )
+    def _init_signals(self, q: int, m: int, given: dict[str, Any]) -> None:
+        """``outputs`` and ``inputs`` from the :data:`SIGNAL_ARGUMENTS` in ``given``."""
+
+        def make(kind: str, size: int) -> Signals:
+            return Signals.make(kind, size, *(given[f"{kind}_{p}"] for p in SIGNAL_PARTS))
+
+        self.outputs = make("output", q)
+        self.inputs = make("input", m)
 
     def _actuator_params(self) -> dict[str, Any]:
         o, i = self.outputs, self.inputs
@@ -374,29 +375,12 @@ class Plant(ActuatedPlant):
             n,
             m,
             actuator,
-            dict(
-                M=M,
-                eps=eps,
-                u_min=u_min,
-                u_max=u_max,
-                u_rate=u_rate,
-                noise_std=noise_std,
-                noise_seed=noise_seed,
-            ),
+            arguments_in(locals(), ACTUATOR_ARGUMENTS),
         )
         self._init_signals(
             self.C.shape[0],
             m,
-            output_names,
-            output_units,
-            output_scale,
-            input_names,
-            input_units,
-            input_scale,
-            output_trim,
-            input_trim,
-            output_reference,
-            input_reference,
+            arguments_in(locals(), SIGNAL_ARGUMENTS),
         )
 
     @property
