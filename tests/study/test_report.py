@@ -787,7 +787,7 @@ def test_the_stability_table_agrees_with_eigenvalues_and_fitted_growth(tmp_path)
 # ---------------------------------------------------------------- run counts
 @pytest.mark.slow  # a study of its own (10–25 s on 2 cores)
 def test_the_header_counts_every_run_made(tmp_path, monkeypatch):
-    import bomac._core as core
+    import bomac._native as core  # the one door to the compiled core
 
     made = []
     real = core.simulate
