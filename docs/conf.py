@@ -43,9 +43,11 @@ html_static_path: list[str] = []
 
 #: The public submodules that have a page under api/ (the names of
 #: bomac.__all__ and of each of these modules' __all__ must all be documented).
+# The public submodules (the private _simulate, _sweep and _design hand their
+# public names to bomac itself, which is checked above them).
 SUBMODULES = ("presets", "commands", "metrics", "accuracy", "casefile", "engine", "plot", "report",
-              "baselines", "sweep", "monte_carlo", "design", "results", "nonlinear", "realtime",
-              "controllers", "plant", "signals", "atmosphere")
+              "baselines", "monte_carlo", "results", "nonlinear", "realtime",
+              "controllers", "plant", "signals", "turbofan.atmosphere")
 
 _log = logging.getLogger(__name__)
 

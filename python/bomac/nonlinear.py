@@ -12,7 +12,7 @@ import numpy as np
 from . import _native
 from ._checks import as_int, as_positive, as_vector
 from .errors import InvalidInputError, invalid
-from .plant import ACTUATOR_ARGUMENTS, SIGNAL_ARGUMENTS, ActuatedPlant, Plant, arguments_in
+from .plant import ACTUATOR_FIELDS, SIGNAL_ARGUMENTS, ActuatedPlant, Plant, arguments_in
 
 __all__ = ["FunctionPlant", "Linearization", "linearize"]
 
@@ -169,7 +169,7 @@ class FunctionPlant(ActuatedPlant):
             self._n,
             self._m,
             actuator,
-            arguments_in(locals(), ACTUATOR_ARGUMENTS),
+            arguments_in(locals(), ACTUATOR_FIELDS),
         )
         self._init_signals(
             self._q,

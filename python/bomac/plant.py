@@ -17,7 +17,7 @@ from .equality import content_hash, values_equal
 from .errors import invalid
 from .signals import Signals
 
-__all__ = ["Plant", "ActuatedPlant", "ACTUATOR_FIELDS", "actuator_of"]
+__all__ = ["Plant", "ActuatedPlant"]
 
 
 #: The loose actuator arguments every plant kind takes, as :class:`Actuator` names them.
@@ -33,9 +33,6 @@ def actuator_of(m: int, options: dict[str, Any]) -> Actuator:
         M = float(M) * np.eye(m)
     return Actuator(**{**options, "M": M})
 
-
-#: The loose actuator arguments of every plant kind (an :class:`Actuator`'s fields).
-ACTUATOR_ARGUMENTS = ("M", "eps", "u_min", "u_max", "u_rate", "noise_std", "noise_seed")
 
 #: The signal arguments of the plants whose names, units and scales are the user's.
 SIGNAL_PARTS = ("names", "units", "scale", "trim", "reference")
@@ -375,7 +372,7 @@ class Plant(ActuatedPlant):
             n,
             m,
             actuator,
-            arguments_in(locals(), ACTUATOR_ARGUMENTS),
+            arguments_in(locals(), ACTUATOR_FIELDS),
         )
         self._init_signals(
             self.C.shape[0],

@@ -19,7 +19,7 @@ import numpy as np
 from .. import _native
 from .._checks import as_array, as_positive, as_vector
 from ..errors import invalid
-from ..plant import ACTUATOR_ARGUMENTS, ActuatedPlant, arguments_in
+from ..plant import ACTUATOR_FIELDS, ActuatedPlant, arguments_in
 from ..signals import Signals
 from .protection import default_protection
 from .units import SIGNALS
@@ -249,7 +249,7 @@ class EnginePlant(ActuatedPlant):
             2,
             2,
             actuator,
-            arguments_in(locals(), ACTUATOR_ARGUMENTS),
+            arguments_in(locals(), ACTUATOR_FIELDS),
             defaults=dict(M=-20.0, eps=0.1),
         )
         self._core()  # trims now, so a condition the engine cannot hold fails here
