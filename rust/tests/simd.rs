@@ -621,6 +621,34 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
 }
 
 #[test]
+fn a_malformed_lane_group_is_refused_not_a_panic() {
+    let dt = 2e-3;
+    let r = vec![0.0; 2 * 11];
+    let opts = RunOptions::new(dt, Hold::Linear);
+    let plan = IndexPlan::new(
+        &IndexOptions::new(&[1.0, 1.0], ErrorSignal::Command),
+        &r,
+        2,
+        dt,
+    )
+    .unwrap();
+    let mut cases = paper_bomac_lane();
+    // A case of another lane key: MRAC's law beside BOMAC's.
+    cases.push(paper(AdaptiveKind::Mrac, 0.0));
+    let key = lanes::lane_key(&cases[0]).unwrap();
+    assert_ne!(lanes::lane_key(&cases[L]), Some(key));
+    let too_many: Vec<usize> = (0..=L).map(|i| i % L).collect();
+    for group in [vec![], too_many, vec![L + 3], vec![0, L]] {
+        let isa = lanes::Isa::Baseline;
+        let err = lanes::run_group_on(isa, &cases, key, &group, &[0.0, 0.0], &r, &opts, &plan);
+        match err {
+            Err(BomacError::InvalidArgument { ref name, .. }) => assert_eq!(name, "group"),
+            other => panic!("group {group:?}: {other:?}"),
+        }
+    }
+}
+
+#[test]
 fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
     use lanes::Isa;
     assert_eq!(Isa::from_name("auto").unwrap(), Isa::best());

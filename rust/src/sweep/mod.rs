@@ -122,6 +122,8 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     }
     Ok(out
         .into_iter()
+        // `lanes::plan` puts every case in exactly one unit of work, and each
+        // unit returns one result per case (or the error above): never None.
         .map(|c| c.expect("every case is in one unit of work"))
         .collect())
 }

@@ -193,6 +193,38 @@ pub const SIMD_VARIABLE: &str = "BOMAC_SIMD";
 /// The values [`SIMD_VARIABLE`] may take (empty is "auto").
 pub const SIMD_CHOICES: &[&str] = &["auto", "baseline", "avx2", "avx512"];
 
+/// The cases of `group`, checked to be what [`LaneLoop::new`] and the kernel
+/// rely on: 1 to `L` indices into `cases`, every case of lane key `key`
+/// ([`plan`] makes only such groups; a caller of [`run_group_on`] may not).
+fn group_members<'a, C: ControlLaw, P: PlantModel>(
+    cases: &'a [ClosedLoop<C, P>],
+    key: LaneKey,
+    group: &[usize],
+) -> Result<Vec<&'a ClosedLoop<C, P>>> {
+    // Custom: a lane group is the sweep's own unit of work, not a user's
+    // input; these refuse a Rust caller's malformed group instead of panicking.
+    if !(1..=L).contains(&group.len()) {
+        return Err(BomacError::invalid(
+            "group",
+            InvalidKind::custom(format!("must hold 1 to {L} cases, got {}", group.len())),
+        ));
+    }
+    group
+        .iter()
+        .map(|&i| match cases.get(i) {
+            Some(c) if lane_key(c) == Some(key) => Ok(c),
+            Some(_) => Err(BomacError::invalid(
+                "group",
+                InvalidKind::custom(format!("case {i} is not of the group's lane key")),
+            )),
+            None => Err(BomacError::invalid(
+                "group",
+                InvalidKind::custom(format!("case {i} is past the {} cases", cases.len())),
+            )),
+        })
+        .collect()
+}
+
 /// Runs the lane group `group` (indices into `cases`, 1 to `L` of them, all
 /// of key `key`) on the build `isa` of the kernel, with the indices of
 /// `plan` (made for this command and step); one [`CaseIndices`] per case, in
@@ -212,11 +244,11 @@ pub fn run_group_on<C: ControlLaw, P: PlantModel>(
         return Err(BomacError::invalid(
             "isa",
             InvalidKind::CpuUnsupported {
-                build: format!("{isa:?}"),
+                build: isa.name().to_string(),
             },
         ));
     }
-    let members: Vec<&ClosedLoop<C, P>> = group.iter().map(|&i| &cases[i]).collect();
+    let members = group_members(cases, key, group)?;
     let lp = LaneLoop::new(key, &members);
     let a = Args {
         lp: &lp,

@@ -154,8 +154,8 @@ impl LaneLoop {
         debug_assert!(cases.iter().all(|c| lane_key(c) == Some(key)));
         // `lane_key` groups only adaptive laws on linear plants, with limits,
         // an output matrix, a projection bound or Λ̂ bounds exactly where the
-        // key says:
-        // the unwraps below cannot fail for a case of this key.
+        // key says, and `run_group_on` (the one caller) refuses a group that
+        // is not all of this key: the unwraps below cannot fail.
         let laws: Vec<&AdaptiveLaw> = cases.iter().map(|c| c.law.as_adaptive().unwrap()).collect();
         let plants: Vec<&LinearPlant> = cases
             .iter()
