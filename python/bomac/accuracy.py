@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from ._checks import as_array, as_hold, as_positive, whole_number, whole_steps
+from ._checks import as_array, as_hold, as_positive, whole_number
 from ._simulate import _check_pair, as_command, simulate
 from .controllers import Controller
 from .errors import SimulationDiverged, invalid
@@ -401,7 +401,7 @@ def _resample(
 ) -> tuple[np.ndarray, np.ndarray | None] | str:
     """r and d on the grid of step h, or why h cannot carry them."""
     t_end = (r.shape[0] - 1) * dt
-    if whole_steps(t_end, h) is None:
+    if whole_number(t_end / h) is None:  # a whole number of steps h, ≥ 1
         return "does not divide the mission"
     up, down = whole_number(dt / h), whole_number(h / dt)
     if up is not None:

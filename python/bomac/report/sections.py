@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import plot
 from .. import verdicts as vd
+from .._checks import whole_number
 from .._simulate import DIVERGENCE_BOUND
 from ..turbofan import presets
 from ..turbofan.paper import CLAIMS, DESIGN, TABLE_RATE_HZ, TABLE_RECORD_S, TABLES
@@ -173,7 +174,7 @@ def claim_checks(
 def _paper_rate_ok(s: Study) -> bool:
     """Whether the runs' record holds the paper's 100 Hz samples of 0–30 s."""
     k = 1.0 / (TABLE_RATE_HZ * s.dt)
-    return abs(k - round(k)) < 1e-9 * k and abs(s.t_end - TABLE_RECORD_S) < 1e-12
+    return whole_number(k) is not None and abs(s.t_end - TABLE_RECORD_S) < 1e-12
 
 
 # ----------------------------------------------------------------------------
