@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import bomac
+from builders import raw_zero_input_loop
 
 
 def _diverge():
@@ -208,23 +209,6 @@ def test_a_divergence_at_a_huge_time_prints_a_short_time():
 
 
 # ------------------------------------------------------------ structured invalid input
-def _raw_plant_and_law():
-    from bomac import _core
-
-    plant = _core.PlantCore(
-        a=-np.eye(1), b=np.zeros((1, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
-    )
-    law = _core.LawCore.state_space(
-        a_c=np.zeros((0, 0)),
-        b_c=np.zeros((0, 2)),
-        c_c=np.zeros((0, 0)),
-        d_c=np.zeros((0, 2)),
-        am=-np.eye(1),
-        bm=np.eye(1),
-    )
-    return plant, law
-
-
 def test_a_rust_raised_error_carries_its_kind_and_facts():
     from bomac import _core
 
@@ -253,7 +237,7 @@ def test_the_public_api_passes_the_core_s_kind_through():
 def test_a_wrongly_shaped_argument_is_a_shape_error_with_both_shapes():
     from bomac import _core
 
-    plant, law = _raw_plant_and_law()
+    plant, law = raw_zero_input_loop()
     with pytest.raises(bomac.InvalidInputError) as info:
         _core.simulate(plant, law, np.zeros((3, 1)), np.zeros(1), 0.1, d=np.zeros((7, 0)))
     err = info.value
@@ -270,7 +254,7 @@ def test_a_part_of_an_argument_keeps_the_inner_kind_and_gives_the_path():
     # A sweep case whose law does not fit its plant: "cases: case 1: plant: …".
     from bomac import _core
 
-    plant, law = _raw_plant_and_law()
+    plant, law = raw_zero_input_loop()
     other = _core.PlantCore(
         a=-np.eye(2), b=np.zeros((2, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
     )

@@ -22,7 +22,7 @@ import pytest
 
 import bomac
 from bomac import _core
-from builders import local_cluster
+from builders import local_cluster, raw_zero_input_loop
 
 CTRL = bomac.Fixed(A=[[-1.0]], B=[[1.0]], Am=[[-2.0]], Bm=[[2.0]])
 R = np.ones((201, 1))  # 200 steps of 0.01 s
@@ -597,17 +597,7 @@ def test_ctrl_c_twice_with_a_run_in_flight_exits_without_a_crash(work, sigints):
 
 # ------------------------------------------------------------ raw core checks
 def test_the_raw_core_checks_the_disturbance_rows_when_m_is_zero():
-    plant = _core.PlantCore(
-        a=-np.eye(1), b=np.zeros((1, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
-    )
-    law = _core.LawCore.state_space(
-        a_c=np.zeros((0, 0)),
-        b_c=np.zeros((0, 2)),
-        c_c=np.zeros((0, 0)),
-        d_c=np.zeros((0, 2)),
-        am=-np.eye(1),
-        bm=np.eye(1),
-    )
+    plant, law = raw_zero_input_loop()
     r = np.zeros((3, 1))
     _core.simulate(plant, law, r, np.zeros(1), 0.1, d=np.zeros((3, 0)))
     with pytest.raises(bomac.InvalidInputError, match=r"^d: expected shape \(3, 0\)"):

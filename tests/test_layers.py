@@ -6,6 +6,7 @@ or inside a function), so a lazy import that climbs a floor is caught too.
 """
 
 import ast
+import functools
 import pathlib
 import re
 
@@ -33,6 +34,7 @@ def module_name(path: pathlib.Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
+@functools.cache  # read once per test run: every test below walks the same tree
 def modules() -> dict[str, pathlib.Path]:
     return {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
 
@@ -60,6 +62,7 @@ def imports_of(name: str, path: pathlib.Path, known: set[str]) -> set[str]:
     return found - {name}
 
 
+@functools.cache
 def graph() -> dict[str, set[str]]:
     mods = modules()
     known = set(mods) | {"bomac._core"}

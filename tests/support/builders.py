@@ -108,3 +108,22 @@ def tank_design(**kw):
                 Gamma_x=20.0, Gamma_r=20.0, Gamma_Omega=20.0, Gamma_Lambda=10.0,
                 gamma=0.01, kappa=0.01)  # fmt: skip
     return {**args, **kw}
+
+
+def raw_zero_input_loop():
+    """A raw-core plant with one state and no input, and a state-space law of
+    no state for it: the smallest pair the core accepts (m = 0)."""
+    from bomac import _core
+
+    plant = _core.PlantCore(
+        a=-np.eye(1), b=np.zeros((1, 0)), actuator=_core.ActuatorCore(np.zeros((0, 0)), 1.0)
+    )
+    law = _core.LawCore.state_space(
+        a_c=np.zeros((0, 0)),
+        b_c=np.zeros((0, 2)),
+        c_c=np.zeros((0, 0)),
+        d_c=np.zeros((0, 2)),
+        am=-np.eye(1),
+        bm=np.eye(1),
+    )
+    return plant, law
