@@ -23,6 +23,8 @@ from ..plant import Plant
 from ..signals import Signals
 from . import baselines as turbofan_baselines
 from .atmosphere import similarity_scale
+from .health import HEALTH_RANGE as HEALTH_RANGE
+from .health import health_monte_carlo as health_monte_carlo
 
 # Re-exported: the turbofan's design values and signals are part of this module's API.
 from .model import CONDITIONS as CONDITIONS
@@ -51,6 +53,8 @@ __all__ = [
     "MISSION_T_END",
     "uncertainty_omega",
     "TURBOFAN_DRAW",
+    "HEALTH_RANGE",
+    "health_monte_carlo",
 ]
 
 #: Idle power setting (ours): the fan at 70 % of its design speed. The idle
