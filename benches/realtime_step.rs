@@ -10,8 +10,8 @@
 //! `cargo bench --features testing --bench realtime_tail`.
 
 use bomac::closed_loop::Stepper;
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AnyLaw};
-use bomac::plant::ReferenceModel;
 use bomac::realtime::HeldController;
 use bomac::testing::turbofan;
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -11,8 +11,8 @@
 //! scheduler does not move it mid-measurement.
 
 use bomac::closed_loop::Stepper;
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AnyLaw};
-use bomac::plant::ReferenceModel;
 use bomac::realtime::HeldController;
 use bomac::testing::turbofan;
 use std::hint::black_box;

@@ -3,10 +3,10 @@
 //!
 //! State layout: y = [x (n), u (m), xₘ (n), controller state].
 
-use crate::controller::{ControlLaw, LawSignals};
+use crate::controller::{ControlLaw, LawSignals, ReferenceModel};
 use crate::dims::Dims;
 use crate::error::{BomacError, InvalidKind, Result};
-use crate::plant::{LinearPlant, Plant, PlantModel, ReferenceModel};
+use crate::plant::{LinearPlant, Plant, PlantModel};
 use crate::rk4::{OdeSystem, Rk4};
 use crate::rng::Rng;
 use crate::with_dims;
@@ -76,7 +76,7 @@ impl<C: ControlLaw, P: PlantModel> ClosedLoop<C, P> {
                 },
             ));
         }
-        check_reference(&reference, n, q)?;
+        reference.check_sizes(n, q)?;
         let layout = StateLayout::new(n, m, q, law.n_states());
         let has_noise = plant
             .noise
@@ -210,21 +210,6 @@ fn measured<'a>(noisy: bool, x: &'a [f64], noise: &[f64], buf: &'a mut [f64]) ->
         *b = xi + ni;
     }
     buf
-}
-
-/// Checks that a reference model has the controller's n and q.
-pub(crate) fn check_reference(reference: &ReferenceModel, n: usize, q: usize) -> Result<()> {
-    if reference.n != n || reference.q != q {
-        return Err(BomacError::invalid(
-            "reference model",
-            InvalidKind::Mismatch {
-                ours: vec![("n", reference.n), ("q", reference.q)],
-                other: "the controller",
-                theirs: vec![("n", n), ("q", q)],
-            },
-        ));
-    }
-    Ok(())
 }
 
 /// The closed loop seen by RK4 at a given size type `D`.

@@ -2,12 +2,12 @@
 //! measured x, returns v, and integrates the reference model, predictor and
 //! adaptive parameters over one step with x and r held (RK4).
 
-use crate::closed_loop::{check_reference, check_state};
+use crate::closed_loop::check_state;
+use crate::controller::ReferenceModel;
 use crate::controller::{ControlLaw, LawSignals};
 use crate::dims::Dims;
 use crate::error::{BomacError, InvalidKind, Result};
 use crate::matrix::check_finite;
-use crate::plant::ReferenceModel;
 use crate::rk4::{OdeSystem, Rk4};
 use crate::with_dims;
 
@@ -69,7 +69,7 @@ pub struct HeldController<C> {
 impl<C: ControlLaw> HeldController<C> {
     pub fn new(reference: ReferenceModel, law: C, x0: &[f64]) -> Result<Self> {
         let (n, m, q) = law.sizes();
-        check_reference(&reference, n, q)?;
+        reference.check_sizes(n, q)?;
         let len = n + law.n_states();
         let mut s = HeldController {
             parts: HeldParts {

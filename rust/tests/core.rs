@@ -3,10 +3,11 @@
 
 use approx::assert_abs_diff_eq;
 use bomac::closed_loop::{ClosedLoop, Stepper};
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
 use bomac::dims::Dynamic;
 use bomac::error::BomacError;
-use bomac::plant::{Plant, PlantParams, ReferenceModel};
+use bomac::plant::{Plant, PlantParams};
 use bomac::simulate::{simulate, Hold, RunOptions, RunOutcome};
 use bomac::testing::turbofan;
 use nalgebra::DMatrix;

@@ -7,11 +7,9 @@
 
 use approx::assert_abs_diff_eq;
 use bomac::closed_loop::{ClosedLoop, Stepper};
-use bomac::controller::{AdaptiveKind, AnyLaw, StateSpaceLaw};
+use bomac::controller::{AdaptiveKind, AnyLaw, ReferenceModel, StateSpaceLaw};
 use bomac::error::BomacError;
-use bomac::plant::{
-    ActuatorParams, Limits, Plant, PlantModel, PlantParams, ReferenceModel, SensorNoise,
-};
+use bomac::plant::{ActuatorParams, Limits, Plant, PlantModel, PlantParams, SensorNoise};
 use bomac::simulate::{simulate, Hold, RunOptions};
 use bomac::testing::turbofan;
 use nalgebra::DMatrix;

@@ -12,8 +12,8 @@ use adversarial::{
     params_at, ContinuousOnly,
 };
 use bomac::closed_loop::{ClosedLoop, Stepper};
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AnyLaw, ControlLaw};
-use bomac::plant::ReferenceModel;
 use bomac::realtime::HeldController;
 use bomac::simulate::{simulate, Hold, Recording, RunOptions};
 use bomac::BomacError;

@@ -12,8 +12,9 @@
 //! `m key rows cols v v ...` (row-major) per line, `#` comments.
 
 use bomac::closed_loop::{ClosedLoop, Stepper};
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
-use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
+use bomac::plant::{Limits, Plant, PlantParams, SensorNoise};
 use bomac::simulate::{simulate, Hold, Recording, RunOptions};
 use nalgebra::DMatrix;
 use std::collections::HashMap;

@@ -12,8 +12,9 @@
 mod adversarial;
 
 use bomac::closed_loop::ClosedLoop;
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
-use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
+use bomac::plant::{Limits, Plant, PlantParams, SensorNoise};
 use bomac::simulate::{Hold, RunOptions};
 use bomac::sweep::lanes::{self, Work, L};
 use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan};

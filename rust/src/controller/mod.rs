@@ -1,13 +1,16 @@
 //! The controller interface the integrator is generic over, and its
 //! implementations: the adaptive family (BOMAL, OCM, MRAC) in [`adaptive`]
 //! and LTI state-space controllers (which include the fixed gain K_x, K_r) in
-//! [`state_space`]; [`AnyLaw`] holds either.
+//! [`state_space`]; [`AnyLaw`] holds either. The reference model the laws
+//! track ([`ReferenceModel`]) is here too.
 
 mod adaptive;
+mod reference;
 mod state_space;
 
 pub(crate) use adaptive::{layout, Parts, ON_BOUND};
 pub use adaptive::{AdaptiveKind, AdaptiveLaw, AdaptiveParams};
+pub use reference::ReferenceModel;
 pub use state_space::StateSpaceLaw;
 
 use crate::dims::Dims;

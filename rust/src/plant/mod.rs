@@ -1,4 +1,5 @@
-//! The true plant with its slow actuator, and the reference model.
+//! The true plant with its slow actuator (the reference model is the
+//! controller's: `crate::controller::ReferenceModel`).
 
 pub mod any;
 pub mod linear;
@@ -10,7 +11,7 @@ pub use model::PlantModel;
 pub use protection::{Protection, Regulator, Schedule, Side};
 
 use crate::error::{BomacError, Bound, InvalidKind, Result};
-use crate::linalg::{matvec, matvec_add};
+use crate::linalg::matvec;
 use crate::matrix::{check_positive, checked};
 use nalgebra::DMatrix;
 
@@ -458,33 +459,5 @@ impl<P: PlantModel> Plant<P> {
             }
             rate[i] = raw.abs() > l.rate[i];
         }
-    }
-}
-
-/// The reference model ẋₘ = Aₘxₘ + Bₘr.
-#[derive(Clone, Debug)]
-pub struct ReferenceModel {
-    pub(crate) n: usize,
-    pub(crate) q: usize,
-    pub(crate) am: Vec<f64>,
-    pub(crate) bm: Vec<f64>,
-}
-
-impl ReferenceModel {
-    pub fn new(am: &DMatrix<f64>, bm: &DMatrix<f64>) -> Result<Self> {
-        let n = am.nrows();
-        let q = bm.ncols();
-        Ok(ReferenceModel {
-            n,
-            q,
-            am: checked("Am", am, n, n)?,
-            bm: checked("Bm", bm, n, q)?,
-        })
-    }
-
-    #[inline(always)]
-    pub(crate) fn deriv(&self, n: usize, q: usize, xm: &[f64], r: &[f64], dxm: &mut [f64]) {
-        matvec(&self.am, n, n, xm, dxm);
-        matvec_add(&self.bm, n, q, r, dxm);
     }
 }

@@ -15,9 +15,10 @@ mod run;
 mod sweep;
 
 use crate::closed_loop::{ClosedLoop, Stepper};
+use crate::controller::ReferenceModel;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
 use crate::error::InvalidKind;
-use crate::plant::{AnyPlant, ReferenceModel};
+use crate::plant::AnyPlant;
 use crate::simulate::{simulate as run_simulation, Hold, Recording, RunOptions};
 use convert::{mat, vec1};
 use errors::{diverged_info, SimulationDiverged};

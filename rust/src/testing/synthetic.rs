@@ -4,9 +4,10 @@
 //! than the paper's; it models no particular plant.
 
 use crate::closed_loop::ClosedLoop;
+use crate::controller::ReferenceModel;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw};
 use crate::error::Result;
-use crate::plant::{Plant, PlantParams, ReferenceModel};
+use crate::plant::{Plant, PlantParams};
 use nalgebra::DMatrix;
 
 /// The synthetic loop with n states, m actuators and q commands (each ≥ 1).

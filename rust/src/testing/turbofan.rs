@@ -3,9 +3,10 @@
 //! criterion benchmark, independent of the Python design layer.
 
 use crate::closed_loop::ClosedLoop;
+use crate::controller::ReferenceModel;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw};
 use crate::error::{BomacError, InvalidKind, Result};
-use crate::plant::{ActuatorParams, Plant, PlantModel, PlantParams, ReferenceModel};
+use crate::plant::{ActuatorParams, Plant, PlantModel, PlantParams};
 use crate::realtime::HeldController;
 use nalgebra::{DMatrix, DVector};
 

@@ -9,10 +9,11 @@
 #![allow(dead_code)] // each test crate uses its own part
 
 use bomac::closed_loop::ClosedLoop;
+use bomac::controller::ReferenceModel;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AdaptiveView, AnyLaw};
 use bomac::controller::{ControlLaw, LawSignals};
 use bomac::dims::Dims;
-use bomac::plant::{Plant, PlantParams, ReferenceModel};
+use bomac::plant::{Plant, PlantParams};
 use bomac::simulate::Recording;
 use nalgebra::DMatrix;
 
