@@ -21,10 +21,16 @@ Times, on the same machine in one run (medians of repeats):
   ns per RK4 step per case (``--only peer``; needs numba, the ``bench`` extra;
   not part of the default run).
 
-``--all`` adds, in the same process, the peer, the plants beyond the linear
-one (``benches/measure_plants.py``) and the work-precision comparison with
-``bomac.estimate_error`` (``benches/work_precision.py``): every figure of the
-README's speed tables but the criterion ones (``cargo bench``) from one run.
+``--all`` adds, in the same run, the peer, the plants beyond the linear
+one (``benches/measure_plants.py``), the work-precision comparison with
+``bomac.estimate_error`` (``benches/work_precision.py``), the studies on the
+nonlinear engine (``benches/engine_study.py``: a 64-case engine sweep on 1
+and 2 workers, the Python share of a study, the 1,000-draw engine-health
+Monte Carlo), the real-time latency table (``benches/realtime_latency.py``,
+p50/p99/p99.9/max, in a child process pinned to one core) and the C limit
+line (``benches/c_limit.py``, needs gcc): every figure of the README's speed
+tables but the criterion ones (``cargo bench``) from one run. Every section
+names the CPU and the sweep kernel's build (its SIMD level) it ran on.
 
 Run: ``python benches/compare.py`` (``--quick`` for a smaller sweep; ``--only
 memory``, ``--only flatness`` or ``--only peer`` for one comparison; ``--all``
@@ -34,6 +40,7 @@ for everything; the 200,000-case runs take several minutes each).
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -361,6 +368,19 @@ def the_rest(args: argparse.Namespace) -> None:
     import work_precision
 
     work_precision.main(["--repeats", str(args.repeats)])
+    print("\nstudies on the nonlinear engine (benches/engine_study.py):")
+    import engine_study
+
+    engine_study.main(["--repeats", str(args.repeats)])
+    print("\nreal-time latency (benches/realtime_latency.py, its own process, pinned):")
+    sys.stdout.flush()
+    cpu = str(max(0, (os.cpu_count() or 1) - 1))  # the last core: the shell's is often 0
+    latency = [sys.executable, str(here / "realtime_latency.py"), "--calls", "300000", "--cpu", cpu]
+    subprocess.run(latency, check=True)
+    print("\nthe C limit line (benches/c_limit.py):")
+    import c_limit
+
+    c_limit.main(["--repeats", str(max(args.repeats, 5))])
 
 
 if __name__ == "__main__":

@@ -64,13 +64,13 @@ def measure(step, calls: int) -> np.ndarray:
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=1_000_000, help="calls per kind and GC mode")
     ap.add_argument("--blocks", type=int, default=10, help="interleaved blocks per kind")
     ap.add_argument("--cpu", type=int, default=None, help="pin to this core")
     ap.add_argument("--fifo", type=int, default=None, help="SCHED_FIFO at this priority")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
     if args.fifo is not None:
