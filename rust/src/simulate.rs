@@ -145,6 +145,14 @@ pub trait Observer<C, P = LinearPlant> {
     /// Whether `Sample::monitored` is needed (a nonlinear model may have to
     /// solve its gas path again for them).
     const NEEDS_MONITORED: bool = true;
+    /// Whether sample k will be looked at. A sample that is not skips the
+    /// control evaluation for v that only an observer reads; everything
+    /// else (outputs, the divergence test) runs at every sample all the
+    /// same, so the run itself does not change.
+    #[inline(always)]
+    fn wants(&self, _k: usize) -> bool {
+        true
+    }
     fn observe(&mut self, law: &C, s: &Sample<'_, P>);
 }
 
@@ -282,7 +290,7 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     let mut outs = Outputs::new(&stepper.cl.plant);
     fill(0, &mut in1);
     stepper.cl.control_into(&stepper.y, &in1, &mut v);
-    show(obs, stepper, &mut outs, (0, 0.0), &v, &r[..q])?;
+    show(obs, stepper, &mut outs, (0, 0.0), &v, &r[..q], obs.wants(0))?;
     for k in 0..steps {
         opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
@@ -309,19 +317,20 @@ pub fn run<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
                 reason,
             });
         }
-        if O::NEEDS_V {
+        let wanted = obs.wants(k + 1);
+        if O::NEEDS_V && wanted {
             stepper.cl.control_into(&stepper.y, &in1, &mut v);
         }
-        show(obs, stepper, &mut outs, (k + 1, t), &v, &in1[..q])?;
+        show(obs, stepper, &mut outs, (k + 1, t), &v, &in1[..q], wanted)?;
     }
     Ok(steps)
 }
 
 /// Shows `obs` sample k at time t of `stepper`'s current state, with the
-/// command r and actuator command v (the outputs filled in first). Tracked
-/// outputs that are not finite (a model's h returned NaN) stop the run as a
-/// non-finite state does: the sample is not shown, and the reason is the
-/// plant's if it gave one.
+/// command r and actuator command v (the outputs filled in first), if the
+/// observer `wanted` it. Tracked outputs that are not finite (a model's h
+/// returned NaN) stop the run as a non-finite state does, wanted or not: the
+/// sample is not shown, and the reason is the plant's if it gave one.
 #[inline(always)]
 fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     obs: &mut O,
@@ -330,7 +339,12 @@ fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
     (k, t): (usize, f64),
     v: &[f64],
     r: &[f64],
+    wanted: bool,
 ) -> Result<()> {
+    // The frame and the monitored outputs are evaluated at every sample,
+    // wanted or not: on the engine each is a gas-path solve that moves the
+    // solver's warm start, so skipping one would change the next step's bits
+    // and make a run depend on what is recorded.
     stepper.refresh_frame();
     outs.fill(stepper, O::NEEDS_MONITORED);
     if !outs.finite() {
@@ -338,6 +352,9 @@ fn show<C: ControlLaw, P: PlantModel, O: Observer<C, P>>(
             .take_plant_failure()
             .unwrap_or_else(|| "the tracked outputs y became non-finite".to_string());
         return Err(BomacError::Diverged { step: k, t, reason });
+    }
+    if !wanted {
+        return Ok(());
     }
     obs.observe(
         &stepper.cl.law,
@@ -443,6 +460,8 @@ impl RecordSizes {
 pub struct Recorder {
     pub rec: Recording,
     every: usize,
+    /// The next sample to record (a count, not a k % every per sample).
+    next: usize,
 }
 
 impl Recorder {
@@ -520,6 +539,7 @@ impl Recorder {
                 limiter: owners()?,
             },
             every,
+            next: 0,
         })
     }
 }
@@ -584,10 +604,16 @@ impl Recorder {
 }
 
 impl<C: ControlLaw, P: PlantModel> Observer<C, P> for Recorder {
+    #[inline(always)]
+    fn wants(&self, k: usize) -> bool {
+        k == self.next
+    }
+
     fn observe(&mut self, law: &C, s: &Sample<'_, P>) {
-        if !s.k.is_multiple_of(self.every) {
+        if s.k != self.next {
             return;
         }
+        self.next += self.every;
         let l = s.layout;
         with_dims!((l.n, l.m, l.q), d => self.record(d, law, s))
     }
