@@ -261,10 +261,24 @@ def monte_carlo(
     eps_lohi = _positive_range("eps_range", eps_range)
     scale_lohi = None if scale_range is None else _positive_range("scale_range", scale_range)
     draws = PlantDraws(np.random.default_rng(seed), base, n, omega_bound, eps_lohi, scale_lohi)
+    return sweep_draws(case, draws, workers, progress, executor, **sweep_kw)
+
+
+def sweep_draws(
+    case: Any,
+    draws: LazyCases,
+    workers: int | None,
+    progress: bool,
+    executor: Any,
+    **sweep_kw: Any,
+) -> SweepResult:
+    """A study's draws of ``case`` run as a :func:`sweep` of its plant,
+    controller, command and step, its indices scaled and named as the case's
+    own (``design_x``, ``output_names``) unless ``sweep_kw`` says otherwise."""
     sweep_kw.setdefault("scale", getattr(case, "design_x", None))
     sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
     return sweep(
-        base,
+        case.plant,
         case.controller,
         case.r,
         case.dt,

@@ -18,8 +18,9 @@ from typing import Any
 import numpy as np
 
 from .._checks import as_int
-from .._sweep import LazyCases, SweepResult, sweep
+from .._sweep import LazyCases, SweepResult
 from ..errors import invalid
+from ..monte_carlo import sweep_draws
 from .engine import HEALTHY, EnginePlant
 
 __all__ = ["HEALTH_RANGE", "HealthDraws", "health_monte_carlo"]
@@ -173,16 +174,4 @@ def health_monte_carlo(
             f"or bomac.monte_carlo for the linear model)",
         )
     draws = HealthDraws(n, seed, health_range, base=plant.health)
-    sweep_kw.setdefault("scale", getattr(case, "design_x", None))
-    sweep_kw.setdefault("output_names", getattr(case, "output_names", None))
-    return sweep(
-        plant,
-        case.controller,
-        case.r,
-        case.dt,
-        cases=draws,
-        workers=workers,
-        progress=progress,
-        executor=executor,
-        **sweep_kw,
-    )
+    return sweep_draws(case, draws, workers, progress, executor, **sweep_kw)
