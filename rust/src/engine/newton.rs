@@ -94,7 +94,7 @@ impl<const N: usize> Lu<N> {
 
 /// max |r_i|, NaN-propagating.
 #[inline]
-fn max_abs<const N: usize>(r: &[f64; N]) -> f64 {
+pub fn max_abs<const N: usize>(r: &[f64; N]) -> f64 {
     let mut m = 0.0f64;
     for v in r {
         if !v.is_finite() {

@@ -172,7 +172,9 @@ impl EnginePlant {
         let health = self.trim.health;
         let path = &mut self.solver.path;
         self.engine.gas_path(&self.ambient, &health, &op, v, path);
-        (path.residual, self.accelerations(&op))
+        let terms = (path.residual, self.accelerations(&op));
+        self.solver.forget();
+        terms
     }
 
     /// dx/dt from the current gas path at `op`.

@@ -8,7 +8,7 @@
 
 use super::cycle::{Engine, GasPath, Operating, NV};
 use super::gas::{Ambient, T_SL};
-use super::newton::{Newton, NewtonFailure, NewtonOptions};
+use super::newton::{max_abs, Newton, NewtonFailure, NewtonOptions};
 use super::params::Health;
 
 /// (60/2π)²: converts ΔP/(J N) from rad²/s² to rpm²/s² units.
@@ -47,6 +47,37 @@ pub struct GasPathSolver {
     sensitivity_at: u64,
     /// Unknowns and residual of the last attempt.
     candidate: ([f64; NV], [f64; NV]),
+    /// Where `path` was last evaluated (unknowns, operating point): it is
+    /// the gas path there, so `accept` need not evaluate it again.
+    path_at: ([f64; NV], Operating),
+    /// The last accepted solution, to answer a solve at exactly its point
+    /// without a gas-path evaluation (see [`GasPathSolver::reuse`]).
+    solved: Option<Solved>,
+}
+
+/// A converged solution and everything its gas path was evaluated with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Solved {
+    op: Operating,
+    amb: Ambient,
+    health: Health,
+    v: [f64; NV],
+    /// The gas path at `v`, surge margins included.
+    path: GasPath,
+}
+
+/// Bit equality of two operating points (-0.0 ≠ 0.0, NaN never matches).
+fn same_operating(a: &Operating, b: &Operating) -> bool {
+    a.n_fan.to_bits() == b.n_fan.to_bits()
+        && a.n_core.to_bits() == b.n_core.to_bits()
+        && a.fuel.to_bits() == b.fuel.to_bits()
+        && a.a8.to_bits() == b.a8.to_bits()
+        && !(a.n_fan.is_nan() || a.n_core.is_nan() || a.fuel.is_nan() || a.a8.is_nan())
+}
+
+/// Bit equality of two sets of unknowns (NaN never matches).
+fn same_unknowns(a: &[f64; NV], b: &[f64; NV]) -> bool {
+    (0..NV).all(|i| a[i].to_bits() == b[i].to_bits() && !a[i].is_nan())
 }
 
 /// Drivers of the gas path as ratios to design.
@@ -101,6 +132,8 @@ impl GasPathSolver {
             sensitivity: [[0.0; NV]; NV],
             sensitivity_at: u64::MAX,
             candidate: ([1.0; NV], [0.0; NV]),
+            path_at: ([f64::NAN; NV], operating(engine, &[f64::NAN; NV])),
+            solved: None,
         }
     }
 
@@ -110,6 +143,14 @@ impl GasPathSolver {
         self.path = path;
         self.drivers = drivers(engine, op);
         self.sensitivity_at = u64::MAX;
+        self.forget();
+    }
+
+    /// Forgets the last solution's gas path (after `path` was overwritten
+    /// by an evaluation that was not a solve, e.g. `raw_terms`).
+    pub fn forget(&mut self) {
+        self.path_at.0 = [f64::NAN; NV];
+        self.solved = None;
     }
 
     /// Solves the gas path at `op` from the predicted warm start. If that
@@ -124,6 +165,9 @@ impl GasPathSolver {
         health: &Health,
         op: &Operating,
     ) -> Result<usize, NewtonFailure> {
+        if self.reuse(amb, health, op) {
+            return Ok(0);
+        }
         let w = drivers(engine, op);
         let start = self.predict(&w);
         let mut result = self.attempt(engine, amb, health, op, start);
@@ -145,9 +189,43 @@ impl GasPathSolver {
             Err(_) => {
                 self.newton.reset_jacobian();
                 self.sensitivity_at = u64::MAX;
+                self.solved = None;
             }
         }
         result
+    }
+
+    /// Answers a solve at exactly the last solution's point from memory
+    /// (the protection's frame and RK4's first stage share the step's
+    /// start, docs/engine.md §2). The full solve would find the same thing:
+    /// its predicted start is the last solution (the drivers have not moved),
+    /// the residual there is the stored one, within tolerance, so Newton
+    /// stops after that one evaluation, and `accept` changes nothing (no
+    /// driver step for the secant update, the sensitivity is current).
+    fn reuse(&mut self, amb: &Ambient, health: &Health, op: &Operating) -> bool {
+        let Some(s) = &self.solved else {
+            return false;
+        };
+        let mut clamped = self.v;
+        for i in 0..NV {
+            clamped[i] = clamped[i].clamp(self.newton.lower[i], self.newton.upper[i]);
+        }
+        let hit = same_operating(&s.op, op)
+            && s.amb == *amb
+            && s.health == *health
+            && same_unknowns(&s.v, &self.v)
+            && same_unknowns(&clamped, &self.v)
+            && max_abs(&s.path.residual) <= self.newton.options.tol
+            && self.sensitivity_at == self.newton.refreshes;
+        if hit {
+            // `thrust` is not part of the gas path (only `finish` sets it).
+            let thrust = self.path.thrust;
+            self.path = s.path;
+            self.path.thrust = thrust;
+            self.newton.last_iterations = 0;
+            self.newton.last_evaluations = 0;
+        }
+        hit
     }
 
     /// One Newton solve from `start`; the answer is left in `self.candidate`.
@@ -161,10 +239,11 @@ impl GasPathSolver {
     ) -> Result<usize, NewtonFailure> {
         let mut v = start;
         let mut r = [0.0; NV];
-        let path = &mut self.path;
+        let (path, path_at) = (&mut self.path, &mut self.path_at);
         let result = self.newton.solve(
             |v, r| {
                 let ok = engine.gas_path(amb, health, op, v, path);
+                *path_at = (*v, *op);
                 *r = path.residual;
                 ok
             },
@@ -210,9 +289,22 @@ impl GasPathSolver {
         self.drivers = *w;
         if self.sensitivity_at != self.newton.refreshes {
             self.update_sensitivity(engine, amb, health, &r);
-            engine.gas_path(amb, health, op, &self.v, &mut self.path);
+            // Only after a continuation is the path at another point.
+            let (at_v, at_op) = &self.path_at;
+            if !(same_unknowns(at_v, &self.v) && same_operating(at_op, op)) {
+                engine.gas_path(amb, health, op, &self.v, &mut self.path);
+                self.path_at = (self.v, *op);
+            }
         }
         engine.surge_margins(&mut self.path);
+        let (at_v, at_op) = &self.path_at;
+        self.solved = (same_unknowns(at_v, &self.v) && same_operating(at_op, op)).then_some(Solved {
+            op: *op,
+            amb: *amb,
+            health: *health,
+            v: self.v,
+            path: self.path,
+        });
     }
 
     /// The previous solution moved along dv/dw, inside the bounds.
