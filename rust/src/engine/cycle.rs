@@ -27,6 +27,59 @@ pub struct Operating {
     pub a8: f64,
 }
 
+/// The stages of the gas path in order, each reading only the unknowns and
+/// inputs named and the stages before it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stage {
+    /// v₀, N_f, ambient, health.
+    Fan,
+    /// v₁, N_c.
+    Hpc,
+    /// Burner, HPT and LPT: v₂, v₃, W_f.
+    Turbines,
+    /// Ducts, mixer, nozzle and shafts: A₈.
+    Nozzle,
+    /// Nothing changed.
+    None,
+}
+
+/// Everything a gas-path evaluation reads (the engine aside): where a
+/// stored gas path was evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaluatedAt {
+    pub v: [f64; NV],
+    pub op: Operating,
+    pub amb: Ambient,
+    pub health: Health,
+}
+
+/// Bit equality (a NaN equals only the same NaN: the evaluation is a
+/// function of its inputs' bits).
+#[inline]
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits()
+}
+
+impl EvaluatedAt {
+    /// The first stage a gas path evaluated at `self` must recompute to be
+    /// the one at `next`: every stage before it read the same bits.
+    pub fn first_change(&self, next: &EvaluatedAt) -> Stage {
+        let (a, b) = (self, next);
+        let same_conditions = a.amb == b.amb && a.health == b.health;
+        if !(same_conditions && same(a.op.n_fan, b.op.n_fan) && same(a.v[0], b.v[0])) {
+            Stage::Fan
+        } else if !(same(a.op.n_core, b.op.n_core) && same(a.v[1], b.v[1])) {
+            Stage::Hpc
+        } else if !(same(a.op.fuel, b.op.fuel) && same(a.v[2], b.v[2]) && same(a.v[3], b.v[3])) {
+            Stage::Turbines
+        } else if !same(a.op.a8, b.op.a8) {
+            Stage::Nozzle
+        } else {
+            Stage::None
+        }
+    }
+}
+
 /// Everything one gas-path evaluation computes (SI units).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GasPath {
@@ -240,41 +293,71 @@ impl Engine {
         v: &[f64; NV],
         out: &mut GasPath,
     ) -> bool {
-        self.compressors(amb, health, op, v, out);
-        self.hot_section(op, v, out);
-        self.mixer_and_nozzle(amb, op, out);
-        self.shafts(amb, op, out);
-        domain_violation(out).is_none()
+        self.gas_path_from(Stage::Fan, amb, health, op, v, out)
     }
 
-    /// Fan (one map for core and bypass streams) and HPC.
-    fn compressors(
+    /// The gas path from stage `from` on, with the earlier stages' results
+    /// already in `out` from an evaluation whose inputs to them were the
+    /// same (see [`EvaluatedAt::first_change`]): the same bits as
+    /// [`Engine::gas_path`], for a fraction of the cost when only a late
+    /// unknown or input moved (Jacobian and sensitivity columns).
+    pub fn gas_path_from(
         &self,
+        from: Stage,
         amb: &Ambient,
         health: &Health,
         op: &Operating,
         v: &[f64; NV],
         out: &mut GasPath,
-    ) {
+    ) -> bool {
+        // A kept compressor point reads as a fresh one: surge margin 0.
+        if from <= Stage::Fan {
+            self.fan(amb, health, op, v, out);
+        } else {
+            out.fan.surge_margin = 0.0;
+        }
+        if from <= Stage::Hpc {
+            self.hpc(amb, health, op, v, out);
+        } else {
+            out.hpc.surge_margin = 0.0;
+        }
+        if from <= Stage::Turbines {
+            self.hot_section(op, v, out);
+        }
+        if from <= Stage::Nozzle {
+            self.mixer_and_nozzle(amb, op, out);
+            self.shafts(amb, op, out);
+        }
+        domain_violation(out).is_none()
+    }
+
+    /// Fan (one map for core and bypass streams).
+    fn fan(&self, amb: &Ambient, health: &Health, op: &Operating, v: &[f64; NV], out: &mut GasPath) {
         let s = &self.design;
-        let cpa = cp(GAMMA_AIR);
         let (theta2, delta2) = (amb.t2 / T_SL, amb.p2 / P_SL);
         let n_fan_map = op.n_fan / theta2.sqrt() / s.nc_fan;
         let mut fan = self.fan_map.point(v[0], n_fan_map);
         fan.eff *= health.fan_eff;
         let w2 = health.fan_flow * fan.m * s.wc_fan * delta2 / theta2.sqrt();
         let t13 = amb.t2 * compressor_temperature_ratio(fan.pr, fan.eff);
-        let p13 = amb.p2 * fan.pr;
+        (out.fan, out.n_fan_map) = (fan, n_fan_map);
+        (out.w2, out.t13, out.p13) = (w2, t13, amb.p2 * fan.pr);
+        out.power_fan = w2 * cp(GAMMA_AIR) * (t13 - amb.t2);
+    }
+
+    /// HPC, behind the fan's core stream.
+    fn hpc(&self, _amb: &Ambient, health: &Health, op: &Operating, v: &[f64; NV], out: &mut GasPath) {
+        let s = &self.design;
+        let (t13, p13) = (out.t13, out.p13);
         let theta25 = t13 / T_SL;
         let n_hpc_map = op.n_core / theta25.sqrt() / s.nc_hpc;
         let mut hpc = self.hpc_map.point(v[1], n_hpc_map);
         hpc.eff *= health.hpc_eff;
         let w25 = health.hpc_flow * hpc.m * s.wc_hpc * (p13 / P_SL) / theta25.sqrt();
         let t3 = t13 * compressor_temperature_ratio(hpc.pr, hpc.eff);
-        (out.fan, out.hpc, out.n_fan_map, out.n_hpc_map) = (fan, hpc, n_fan_map, n_hpc_map);
-        (out.w2, out.w25, out.t13, out.t3, out.p13, out.p3) = (w2, w25, t13, t3, p13, p13 * hpc.pr);
-        out.power_fan = w2 * cpa * (t13 - amb.t2);
-        out.power_hpc = w25 * cpa * (t3 - t13);
+        (out.hpc, out.n_hpc_map) = (hpc, n_hpc_map);
+        (out.w25, out.t3, out.p3) = (w25, t3, p13 * hpc.pr);
+        out.power_hpc = w25 * cp(GAMMA_AIR) * (t3 - t13);
     }
 
     /// Burner (fuel flow is the input, T4 follows from the energy balance),

@@ -162,7 +162,11 @@ impl<const N: usize> Newton<N> {
     {
         let mut jac = [[0.0; N]; N];
         let mut r = [0.0; N];
-        for j in 0..N {
+        // Last unknown first: a residual whose late unknowns enter only its
+        // late stages (the gas path's) can then recompute only those for
+        // each column; the columns are independent, so the order does not
+        // change the Jacobian.
+        for j in (0..N).rev() {
             let mut h = self.options.fd_step * v[j].abs().max(1.0);
             if v[j] + h > self.upper[j] {
                 h = -h;

@@ -6,7 +6,7 @@
 //! w = (N_f, N_c, W_f, A₈): the four evaluations of one RK4 step are close,
 //! so the predicted start is already within O(|Δw|²) of the answer.
 
-use super::cycle::{Engine, GasPath, Operating, NV};
+use super::cycle::{Engine, EvaluatedAt, GasPath, Operating, Stage, NV};
 use super::gas::{Ambient, T_SL};
 use super::newton::{max_abs, Newton, NewtonFailure, NewtonOptions};
 use super::params::Health;
@@ -37,7 +37,8 @@ pub struct GasPathSolver {
     /// The last solution (warm start of the next solve).
     pub v: [f64; NV],
     /// The gas path at the last solution (thrust is only set by
-    /// [`Engine::finish`]).
+    /// [`Engine::finish`]). Whoever writes it other than the solver calls
+    /// [`GasPathSolver::forget`]: the solver reuses its stages.
     pub path: GasPath,
     /// Drivers of the last solution, as ratios to design.
     drivers: [f64; NV],
@@ -47,37 +48,36 @@ pub struct GasPathSolver {
     sensitivity_at: u64,
     /// Unknowns and residual of the last attempt.
     candidate: ([f64; NV], [f64; NV]),
-    /// Where `path` was last evaluated (unknowns, operating point): it is
-    /// the gas path there, so `accept` need not evaluate it again.
-    path_at: ([f64; NV], Operating),
+    /// Where `path` was last evaluated (None once it was overwritten from
+    /// outside a solve): the next evaluation recomputes only the stages
+    /// whose inputs changed, and `accept` none if it is at the solution.
+    path_at: Option<EvaluatedAt>,
     /// The last accepted solution, to answer a solve at exactly its point
     /// without a gas-path evaluation (see [`GasPathSolver::reuse`]).
     solved: Option<Solved>,
 }
 
-/// A converged solution and everything its gas path was evaluated with.
+/// A converged solution: where it was evaluated, and its gas path there,
+/// surge margins included.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Solved {
-    op: Operating,
-    amb: Ambient,
-    health: Health,
-    v: [f64; NV],
-    /// The gas path at `v`, surge margins included.
+    at: EvaluatedAt,
     path: GasPath,
 }
 
-/// Bit equality of two operating points (-0.0 ≠ 0.0, NaN never matches).
-fn same_operating(a: &Operating, b: &Operating) -> bool {
-    a.n_fan.to_bits() == b.n_fan.to_bits()
-        && a.n_core.to_bits() == b.n_core.to_bits()
-        && a.fuel.to_bits() == b.fuel.to_bits()
-        && a.a8.to_bits() == b.a8.to_bits()
-        && !(a.n_fan.is_nan() || a.n_core.is_nan() || a.fuel.is_nan() || a.a8.is_nan())
+/// Evaluates the gas path at `at` into `path`, which holds the one at
+/// `last` (if known): only the stages whose inputs changed are recomputed,
+/// which gives the same bits as a full evaluation.
+#[inline]
+fn evaluate(engine: &Engine, at: EvaluatedAt, path: &mut GasPath, last: &mut Option<EvaluatedAt>) -> bool {
+    let from = last.map_or(Stage::Fan, |l| l.first_change(&at));
+    *last = Some(at);
+    engine.gas_path_from(from, &at.amb, &at.health, &at.op, &at.v, path)
 }
 
-/// Bit equality of two sets of unknowns (NaN never matches).
-fn same_unknowns(a: &[f64; NV], b: &[f64; NV]) -> bool {
-    (0..NV).all(|i| a[i].to_bits() == b[i].to_bits() && !a[i].is_nan())
+/// Whether the gas path evaluated at `last` is the one at `at`.
+fn is_at(last: &Option<EvaluatedAt>, at: &EvaluatedAt) -> bool {
+    last.is_some_and(|l| l.first_change(at) == Stage::None)
 }
 
 /// Drivers of the gas path as ratios to design.
@@ -132,7 +132,7 @@ impl GasPathSolver {
             sensitivity: [[0.0; NV]; NV],
             sensitivity_at: u64::MAX,
             candidate: ([1.0; NV], [0.0; NV]),
-            path_at: ([f64::NAN; NV], operating(engine, &[f64::NAN; NV])),
+            path_at: None,
             solved: None,
         }
     }
@@ -149,7 +149,7 @@ impl GasPathSolver {
     /// Forgets the last solution's gas path (after `path` was overwritten
     /// by an evaluation that was not a solve, e.g. `raw_terms`).
     pub fn forget(&mut self) {
-        self.path_at.0 = [f64::NAN; NV];
+        self.path_at = None;
         self.solved = None;
     }
 
@@ -210,17 +210,20 @@ impl GasPathSolver {
         for i in 0..NV {
             clamped[i] = clamped[i].clamp(self.newton.lower[i], self.newton.upper[i]);
         }
-        let hit = same_operating(&s.op, op)
-            && s.amb == *amb
-            && s.health == *health
-            && same_unknowns(&s.v, &self.v)
-            && same_unknowns(&clamped, &self.v)
+        let at = EvaluatedAt {
+            v: self.v,
+            op: *op,
+            amb: *amb,
+            health: *health,
+        };
+        let hit = s.at.first_change(&at) == Stage::None
+            && clamped.iter().zip(&self.v).all(|(c, v)| c.to_bits() == v.to_bits())
             && max_abs(&s.path.residual) <= self.newton.options.tol
             && self.sensitivity_at == self.newton.refreshes;
         if hit {
             // `thrust` is not part of the gas path (only `finish` sets it).
             let thrust = self.path.thrust;
-            self.path = s.path;
+            (self.path, self.path_at) = (s.path, Some(s.at));
             self.path.thrust = thrust;
             self.newton.last_iterations = 0;
             self.newton.last_evaluations = 0;
@@ -242,8 +245,13 @@ impl GasPathSolver {
         let (path, path_at) = (&mut self.path, &mut self.path_at);
         let result = self.newton.solve(
             |v, r| {
-                let ok = engine.gas_path(amb, health, op, v, path);
-                *path_at = (*v, *op);
+                let at = EvaluatedAt {
+                    v: *v,
+                    op: *op,
+                    amb: *amb,
+                    health: *health,
+                };
+                let ok = evaluate(engine, at, path, path_at);
                 *r = path.residual;
                 ok
             },
@@ -287,22 +295,20 @@ impl GasPathSolver {
         self.secant_update(w, &v);
         self.v = v;
         self.drivers = *w;
-        if self.sensitivity_at != self.newton.refreshes {
-            self.update_sensitivity(engine, amb, health, &r);
-            // Only after a continuation is the path at another point.
-            let (at_v, at_op) = &self.path_at;
-            if !(same_unknowns(at_v, &self.v) && same_operating(at_op, op)) {
-                engine.gas_path(amb, health, op, &self.v, &mut self.path);
-                self.path_at = (self.v, *op);
-            }
-        }
-        engine.surge_margins(&mut self.path);
-        let (at_v, at_op) = &self.path_at;
-        self.solved = (same_unknowns(at_v, &self.v) && same_operating(at_op, op)).then_some(Solved {
+        let at = EvaluatedAt {
+            v,
             op: *op,
             amb: *amb,
             health: *health,
-            v: self.v,
+        };
+        if self.sensitivity_at != self.newton.refreshes {
+            self.update_sensitivity(engine, amb, health, &r);
+            // Only after a continuation is the path at another point.
+            evaluate(engine, at, &mut self.path, &mut self.path_at);
+        }
+        engine.surge_margins(&mut self.path);
+        self.solved = is_at(&self.path_at, &at).then_some(Solved {
+            at,
             path: self.path,
         });
     }
@@ -356,13 +362,20 @@ impl GasPathSolver {
         health: &Health,
         r: &[f64; NV],
     ) {
-        let mut scratch = self.path;
-        for j in 0..NV {
+        let (mut scratch, mut scratch_at) = (self.path, self.path_at);
+        // Last driver first: A₈ then W_f, N_c, N_f, each column then
+        // recomputes only the stages from its driver's on.
+        for j in (0..NV).rev() {
             let mut w = self.drivers;
             let h = SENSITIVITY_STEP * w[j].abs().max(1.0);
             w[j] += h;
-            let op = operating(engine, &w);
-            let ok = engine.gas_path(amb, health, &op, &self.v, &mut scratch);
+            let at = EvaluatedAt {
+                v: self.v,
+                op: operating(engine, &w),
+                amb: *amb,
+                health: *health,
+            };
+            let ok = evaluate(engine, at, &mut scratch, &mut scratch_at);
             let mut col = [0.0; NV];
             for i in 0..NV {
                 col[i] = -(scratch.residual[i] - r[i]) / h;
