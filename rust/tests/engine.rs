@@ -3,7 +3,7 @@
 //! conditions, failure reasons, ISA, and no allocation in `derivative`.
 
 use bomac::engine::calibration::{self, meets_bounds, TARGET_A, TARGET_B};
-use bomac::engine::cycle::{Engine, GasPath};
+use bomac::engine::cycle::{Engine, GasPath, Operating};
 use bomac::engine::gas::{self, cp, Ambient};
 use bomac::engine::linearize::{eigenvalues, linearize, linearize_implicit, DEFAULT_DELTA};
 use bomac::engine::params::{
@@ -999,4 +999,92 @@ fn outputs_are_the_speeds_and_a_failure_is_kept_until_taken() {
     assert_eq!(plant.failure(), Some(first.as_str()));
     assert_eq!(plant.take_failure(), Some(first));
     assert!(plant.failure().is_none());
+}
+
+/// The gas path from the first stage whose inputs changed, on top of the
+/// stored path, is bit for bit the full evaluation, for a change in each
+/// stage's unknown or input (docs/engine.md §2).
+#[test]
+fn a_gas_path_from_its_first_changed_stage_is_the_full_evaluation() {
+    use bomac::engine::cycle::{EvaluatedAt, Stage};
+    let plant = sls_plant();
+    let (e, amb, health) = (&plant.engine, plant.ambient, plant.trim.health);
+    let base = EvaluatedAt {
+        v: plant.trim.v,
+        op: plant.trim.op,
+        amb,
+        health,
+    };
+    let mut moves: Vec<(Stage, EvaluatedAt)> = Vec::new();
+    for (i, stage) in [Stage::Fan, Stage::Hpc, Stage::Turbines, Stage::Turbines]
+        .into_iter()
+        .enumerate()
+    {
+        let mut at = base;
+        at.v[i] *= 1.0 + 1e-3;
+        moves.push((stage, at));
+    }
+    let ops: [(Stage, fn(&mut Operating)); 4] = [
+        (Stage::Fan, |op| op.n_fan *= 0.99),
+        (Stage::Hpc, |op| op.n_core *= 0.99),
+        (Stage::Turbines, |op| op.fuel *= 0.99),
+        (Stage::Nozzle, |op| op.a8 *= 1.01),
+    ];
+    for (stage, change) in ops {
+        let mut at = base;
+        change(&mut at.op);
+        moves.push((stage, at));
+    }
+    let mut at = base;
+    at.health.hpc_eff = 0.97;
+    moves.push((Stage::Fan, at));
+    moves.push((Stage::None, base));
+    for (stage, at) in moves {
+        assert_eq!(base.first_change(&at), stage, "{at:?}");
+        let mut stored = GasPath::default();
+        e.gas_path(&amb, &health, &base.op, &base.v, &mut stored);
+        let ok = e.gas_path_from(stage, &at.amb, &at.health, &at.op, &at.v, &mut stored);
+        let mut full = GasPath::default();
+        assert_eq!(ok, e.gas_path(&at.amb, &at.health, &at.op, &at.v, &mut full));
+        assert_eq!(format!("{stored:?}"), format!("{full:?}"), "{stage:?}");
+    }
+}
+
+/// The solver's memory (the last solution, the stored path's stages) is
+/// never used for another point: along a sequence of evaluations at the same
+/// and at new states, after `raw_terms` overwrote the path and after the
+/// health changed, every result is bit for bit that of a copy that forgot
+/// it first.
+#[test]
+fn the_solvers_memory_is_never_used_for_another_point() {
+    let mut plant = sls_plant();
+    let (x1, u1) = ([-0.01, -0.004], [-0.03, 0.01]);
+    let (x2, u2) = ([-0.0101, -0.004], [-0.03, 0.01]);
+    let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let mut check = |plant: &mut EnginePlant, x: &[f64; 2], u: &[f64; 2]| {
+        let mut fresh = plant.clone();
+        fresh.solver.forget();
+        let (mut dx, mut dx_fresh) = ([0.0; 2], [0.0; 2]);
+        let (mut z, mut z_fresh) = ([0.0; 9], [0.0; 9]);
+        plant.monitored(x, u, &mut z);
+        plant.derivative(0.0, x, u, &mut dx);
+        fresh.monitored(x, u, &mut z_fresh);
+        fresh.solver.forget();
+        fresh.derivative(0.0, x, u, &mut dx_fresh);
+        assert_eq!(bits(&dx), bits(&dx_fresh), "{x:?} {u:?}");
+        assert_eq!(bits(&z), bits(&z_fresh), "{x:?} {u:?}");
+        assert_eq!(plant.solver.path, fresh.solver.path);
+        assert!(dx.iter().all(|v| v.is_finite()));
+        dx
+    };
+    let first = check(&mut plant, &x1, &u1);
+    check(&mut plant, &x1, &u1);
+    let moved = check(&mut plant, &x2, &u2);
+    assert_ne!(bits(&first), bits(&moved));
+    let v = plant.solver.v.map(|v| v * 1.01);
+    plant.raw_terms(&v, &x2, &u2);
+    check(&mut plant, &x2, &u2);
+    plant.trim.health.fan_eff = 0.97;
+    let degraded = check(&mut plant, &x2, &u2);
+    assert_ne!(bits(&degraded), bits(&moved));
 }

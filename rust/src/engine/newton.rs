@@ -144,6 +144,11 @@ impl<const N: usize> Newton<N> {
         }
     }
 
+    /// Whether a frozen Jacobian is at hand.
+    pub fn has_jacobian(&self) -> bool {
+        self.lu.is_some()
+    }
+
     /// Forgets the frozen Jacobian (e.g. after the operating point jumped).
     pub fn reset_jacobian(&mut self) {
         self.lu = None;

@@ -200,8 +200,10 @@ impl GasPathSolver {
     /// start, docs/engine.md §2). The full solve would find the same thing:
     /// its predicted start is the last solution (the drivers have not moved),
     /// the residual there is the stored one, within tolerance, so Newton
-    /// stops after that one evaluation, and `accept` changes nothing (no
-    /// driver step for the secant update, the sensitivity is current).
+    /// stops after that one evaluation, and `accept` changes nothing: no
+    /// driver step for the secant update, and a sensitivity that is not
+    /// current failed to update at this very point with this very Jacobian
+    /// (nothing touched the Newton since), so it would fail again.
     fn reuse(&mut self, amb: &Ambient, health: &Health, op: &Operating) -> bool {
         let Some(s) = &self.solved else {
             return false;
@@ -218,8 +220,7 @@ impl GasPathSolver {
         };
         let hit = s.at.first_change(&at) == Stage::None
             && clamped.iter().zip(&self.v).all(|(c, v)| c.to_bits() == v.to_bits())
-            && max_abs(&s.path.residual) <= self.newton.options.tol
-            && self.sensitivity_at == self.newton.refreshes;
+            && max_abs(&s.path.residual) <= self.newton.options.tol;
         if hit {
             // `thrust` is not part of the gas path (only `finish` sets it).
             let thrust = self.path.thrust;
@@ -362,6 +363,12 @@ impl GasPathSolver {
         health: &Health,
         r: &[f64; NV],
     ) {
+        // Without a frozen Jacobian no column can be solved for: spare the
+        // evaluations (the update fails either way).
+        if !self.newton.has_jacobian() {
+            self.sensitivity_at = u64::MAX;
+            return;
+        }
         let (mut scratch, mut scratch_at) = (self.path, self.path_at);
         // Last driver first: A₈ then W_f, N_c, N_f, each column then
         // recomputes only the stages from its driver's on.
