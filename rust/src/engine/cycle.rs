@@ -429,8 +429,15 @@ impl Engine {
         out.thrust = net_thrust(amb, out.w2, out.w8, out.t8, out.p8, op.a8, out.gamma8);
     }
 
-    /// Surge margins only: what `derivative` checks (thrust waits for
-    /// `monitored`).
+    /// Whether both compressors are certainly clear of surge (margins ≥ 0),
+    /// mostly without computing the margins: see
+    /// [`CompressorMap::clear_of_surge`].
+    pub fn clear_of_surge(&self, out: &GasPath) -> bool {
+        self.fan_map.clear_of_surge(&out.fan, out.n_fan_map)
+            && self.hpc_map.clear_of_surge(&out.hpc, out.n_hpc_map)
+    }
+
+    /// Surge margins only (thrust waits for `monitored`).
     pub fn surge_margins(&self, out: &mut GasPath) {
         out.fan.surge_margin = self.fan_map.surge_margin_at(&out.fan, out.n_fan_map);
         out.hpc.surge_margin = self.hpc_map.surge_margin_at(&out.hpc, out.n_hpc_map);

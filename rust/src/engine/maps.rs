@@ -26,6 +26,10 @@ pub struct CompressorPoint {
     pub eff: f64,
     /// Surge margin, % (SAE form at constant corrected speed).
     pub surge_margin: f64,
+    /// The spine at the point's speed in map coordinates, N^b and N^(ab),
+    /// as the speed line was read (from one logarithm).
+    pub spine_m: f64,
+    pub spine_p: f64,
 }
 
 /// A compressor map scaled to its design PR and efficiency.
@@ -44,6 +48,8 @@ pub struct CompressorMap {
     /// the one through the design speed line's point of the shape's design
     /// surge margin.
     surge_beta: f64,
+    /// ln(1 − β_s), for [`CompressorMap::clear_of_surge`].
+    ln_surge_gap: f64,
 }
 
 impl CompressorMap {
@@ -56,9 +62,11 @@ impl CompressorMap {
             p_map_design: 1.0 + 2.0 * shape.k * (1.0 - shape.design_beta).ln(),
             m_map_design: 1.0 + shape.design_beta * shape.k,
             surge_beta: -1.0,
+            ln_surge_gap: 2f64.ln(),
         };
         map.eff_norm = map.eff_factor(map.p_map_design, map.m_map_design);
         map.surge_beta = map.beta_for_design_margin();
+        map.ln_surge_gap = (1.0 - map.surge_beta).ln();
         map
     }
 
@@ -96,12 +104,19 @@ impl CompressorMap {
     /// Flow on the speed line N at normalised pressure rise p.
     #[inline]
     pub fn flow(&self, p: f64, n: f64) -> f64 {
+        self.flow_and_spine(p, n).0
+    }
+
+    /// The flow, and the spine (N^b, N^(ab)) it is read from.
+    #[inline]
+    fn flow_and_spine(&self, p: f64, n: f64) -> (f64, f64, f64) {
         let s = &self.shape;
         // N^b and N^(ab) from one logarithm.
         let ln_n = n.ln();
         let spine_m = (s.b * ln_n).exp();
         let spine_p = (s.a * s.b * ln_n).exp();
-        spine_m + s.k * (1.0 - ((p - spine_p) / (2.0 * n * s.k)).exp())
+        let m = spine_m + s.k * (1.0 - ((p - spine_p) / (2.0 * n * s.k)).exp());
+        (m, spine_m, spine_p)
     }
 
     /// TASOPT efficiency shape (unscaled): 1 − C|p/m^(a+da−1) − m|^c − D|m/m_o − 1|^d.
@@ -119,7 +134,7 @@ impl CompressorMap {
     /// [`CompressorMap::surge_margin_at`].
     pub fn point(&self, p: f64, n: f64) -> CompressorPoint {
         let p_map = p * self.p_map_design;
-        let m_map = self.flow(p_map, n);
+        let (m_map, spine_m, spine_p) = self.flow_and_spine(p_map, n);
         let pr = 1.0 + p * (self.pr_design - 1.0);
         let eff = self.eff_design * self.eff_factor(p_map, m_map) / self.eff_norm;
         CompressorPoint {
@@ -127,6 +142,8 @@ impl CompressorMap {
             m: m_map / self.m_map_design,
             eff,
             surge_margin: 0.0,
+            spine_m,
+            spine_p,
         }
     }
 
@@ -140,6 +157,28 @@ impl CompressorMap {
     /// Surge margin (%) of a point read at corrected speed n.
     pub fn surge_margin_at(&self, pt: &CompressorPoint, n: f64) -> f64 {
         self.surge_margin(pt.pr, pt.m * self.m_map_design, n)
+    }
+
+    /// Whether the surge margin of `pt`, read at corrected speed n, is
+    /// certainly non-negative: true only where `surge_margin_at(pt, n)` is
+    /// ≥ 0 (so not NaN). It uses the spine the point was read on instead of
+    /// the margin's own powers of N, which agree with them to ~1e-12
+    /// relative, and says true only where that puts the margin clearly
+    /// (1e-3 %) above 0 without cancellation in m_s; false leaves the
+    /// answer to the margin itself. The dynamics check surge this way at
+    /// every solve and compute the margin only for the monitored outputs.
+    pub fn clear_of_surge(&self, pt: &CompressorPoint, n: f64) -> bool {
+        let s = &self.shape;
+        // With β_s ≤ 0 the surge pressure rise adds positive terms.
+        if self.surge_beta > 0.0 {
+            return false;
+        }
+        let m_surge = pt.spine_m + self.surge_beta * s.k;
+        let p_surge = pt.spine_p + 2.0 * n * s.k * self.ln_surge_gap;
+        let pr_surge = 1.0 + p_surge / self.p_map_design * (self.pr_design - 1.0);
+        let m = pt.m * self.m_map_design;
+        let margin = (pr_surge / pt.pr * m / m_surge - 1.0) * 100.0;
+        m_surge > 1e-3 * pt.spine_m && margin > 1e-3
     }
 
     /// Surge margin (%) = (PR_s/PR · m/m_s − 1)·100 at constant speed, with
@@ -217,6 +256,29 @@ mod tests {
         let s = FAN_TASOPT;
         let p = n.powf(s.a * s.b) + 2.0 * n * s.k * (1.0 - (m - n.powf(s.b)) / s.k).ln();
         assert!((map.flow(p, n) - m).abs() < 1e-12);
+    }
+
+    #[test]
+    fn clear_of_surge_only_where_the_margin_is_not_negative() {
+        // Across each map, and finely about its surge line: never clear at
+        // a negative or NaN margin, always clear where the margin is plain.
+        for shape in [FAN_TASOPT, HPC_TASOPT] {
+            let map = CompressorMap::new(shape, 4.0, 0.89);
+            let mut near = 0;
+            for i in 0..=120 {
+                let n = 0.3 + 0.9 * i as f64 / 120.0;
+                for j in 0..=400 {
+                    let p = 0.05 + 2.5 * j as f64 / 400.0;
+                    let pt = map.point(p, n);
+                    let margin = map.surge_margin_at(&pt, n);
+                    let clear = map.clear_of_surge(&pt, n);
+                    assert!(!clear || margin >= 0.0, "n {n} p {p}: {margin}");
+                    assert!(clear || !(margin > 1e-2), "n {n} p {p}: {margin}");
+                    near += usize::from(margin.abs() < 1.0);
+                }
+            }
+            assert!(near > 10, "the grid crosses the surge line ({near})");
+        }
     }
 
     #[test]

@@ -147,6 +147,12 @@ impl EnginePlant {
                 FLAMEOUT_FAR * p.w25
             ));
         }
+        if self.engine.clear_of_surge(p) {
+            return Ok(());
+        }
+        // Near (or past) a surge line: the margins themselves decide.
+        let mut p = *p;
+        self.engine.surge_margins(&mut p);
         // NaN (no surge line at that speed) fails too.
         if p.fan.surge_margin.is_nan() || p.fan.surge_margin < 0.0 {
             return Err(format!(

@@ -36,8 +36,8 @@ pub struct GasPathSolver {
     pub newton: Newton<NV>,
     /// The last solution (warm start of the next solve).
     pub v: [f64; NV],
-    /// The gas path at the last solution (thrust is only set by
-    /// [`Engine::finish`]). Whoever writes it other than the solver calls
+    /// The gas path at the last solution (surge margins and thrust are only
+    /// set by [`Engine::finish`]). Whoever writes it other than the solver calls
     /// [`GasPathSolver::forget`]: the solver reuses its stages.
     pub path: GasPath,
     /// Drivers of the last solution, as ratios to design.
@@ -57,8 +57,7 @@ pub struct GasPathSolver {
     solved: Option<Solved>,
 }
 
-/// A converged solution: where it was evaluated, and its gas path there,
-/// surge margins included.
+/// A converged solution: where it was evaluated, and its gas path there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Solved {
     at: EvaluatedAt,
@@ -307,7 +306,6 @@ impl GasPathSolver {
             // Only after a continuation is the path at another point.
             evaluate(engine, at, &mut self.path, &mut self.path_at);
         }
-        engine.surge_margins(&mut self.path);
         self.solved = is_at(&self.path_at, &at).then_some(Solved {
             at,
             path: self.path,
