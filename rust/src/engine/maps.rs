@@ -202,11 +202,29 @@ impl CompressorMap {
 /// (TASOPT's exponents are), which is several times cheaper than powf.
 #[inline]
 fn power(x: f64, e: f64) -> f64 {
-    if e == e.trunc() && (0.0..=8.0).contains(&e) {
-        x.powi(e as i32)
+    // `e as u32` truncates, so this is e == trunc(e) without a libm call.
+    if (0.0..=8.0).contains(&e) && (e as u32) as f64 == e {
+        powi_by_squaring(x, e as u32)
     } else {
         x.powf(e)
     }
+}
+
+/// x^n by binary powering in the order of the runtime's `powi`
+/// (`__powidf2`: y = x if n is odd, then x ← x², y ← y·x for each further
+/// set bit), so the same bits as `x.powi(n)`, inline instead of a call.
+#[inline]
+fn powi_by_squaring(mut x: f64, mut n: u32) -> f64 {
+    let mut y = if n % 2 == 1 { x } else { 1.0 };
+    n >>= 1;
+    while n > 0 {
+        x *= x;
+        if n % 2 == 1 {
+            y *= x;
+        }
+        n >>= 1;
+    }
+    y
 }
 
 /// Turbine polytropic efficiency with TASOPT fall-off, at pressure ratio
@@ -279,6 +297,18 @@ mod tests {
             }
             assert!(near > 10, "the grid crosses the surge line ({near})");
         }
+    }
+
+    #[test]
+    fn inline_powers_are_powi_bit_for_bit() {
+        for n in 0..=8 {
+            for k in 0..200 {
+                let x = 1e-3 + 0.0173 * k as f64;
+                let (ours, runtime) = (power(x, n as f64), x.powi(n as i32));
+                assert_eq!(ours.to_bits(), runtime.to_bits(), "{x}^{n}");
+            }
+        }
+        assert_eq!(power(0.7, 2.5).to_bits(), 0.7f64.powf(2.5).to_bits());
     }
 
     #[test]
