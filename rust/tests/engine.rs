@@ -1061,7 +1061,7 @@ fn the_solvers_memory_is_never_used_for_another_point() {
     let (x1, u1) = ([-0.01, -0.004], [-0.03, 0.01]);
     let (x2, u2) = ([-0.0101, -0.004], [-0.03, 0.01]);
     let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-    let mut check = |plant: &mut EnginePlant, x: &[f64; 2], u: &[f64; 2]| {
+    let check = |plant: &mut EnginePlant, x: &[f64; 2], u: &[f64; 2]| {
         let mut fresh = plant.clone();
         fresh.solver.forget();
         let (mut dx, mut dx_fresh) = ([0.0; 2], [0.0; 2]);
