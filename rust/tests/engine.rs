@@ -1045,7 +1045,10 @@ fn a_gas_path_from_its_first_changed_stage_is_the_full_evaluation() {
         e.gas_path(&amb, &health, &base.op, &base.v, &mut stored);
         let ok = e.gas_path_from(stage, &at.amb, &at.health, &at.op, &at.v, &mut stored);
         let mut full = GasPath::default();
-        assert_eq!(ok, e.gas_path(&at.amb, &at.health, &at.op, &at.v, &mut full));
+        assert_eq!(
+            ok,
+            e.gas_path(&at.amb, &at.health, &at.op, &at.v, &mut full)
+        );
         assert_eq!(format!("{stored:?}"), format!("{full:?}"), "{stage:?}");
     }
 }

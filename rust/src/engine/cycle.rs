@@ -317,7 +317,7 @@ impl Engine {
             out.fan.surge_margin = 0.0;
         }
         if from <= Stage::Hpc {
-            self.hpc(amb, health, op, v, out);
+            self.hpc(health, op, v, out);
         } else {
             out.hpc.surge_margin = 0.0;
         }
@@ -332,7 +332,14 @@ impl Engine {
     }
 
     /// Fan (one map for core and bypass streams).
-    fn fan(&self, amb: &Ambient, health: &Health, op: &Operating, v: &[f64; NV], out: &mut GasPath) {
+    fn fan(
+        &self,
+        amb: &Ambient,
+        health: &Health,
+        op: &Operating,
+        v: &[f64; NV],
+        out: &mut GasPath,
+    ) {
         let s = &self.design;
         let (theta2, delta2) = (amb.t2 / T_SL, amb.p2 / P_SL);
         let n_fan_map = op.n_fan / theta2.sqrt() / s.nc_fan;
@@ -346,7 +353,7 @@ impl Engine {
     }
 
     /// HPC, behind the fan's core stream.
-    fn hpc(&self, _amb: &Ambient, health: &Health, op: &Operating, v: &[f64; NV], out: &mut GasPath) {
+    fn hpc(&self, health: &Health, op: &Operating, v: &[f64; NV], out: &mut GasPath) {
         let s = &self.design;
         let (t13, p13) = (out.t13, out.p13);
         let theta25 = t13 / T_SL;

@@ -68,7 +68,12 @@ struct Solved {
 /// `last` (if known): only the stages whose inputs changed are recomputed,
 /// which gives the same bits as a full evaluation.
 #[inline]
-fn evaluate(engine: &Engine, at: EvaluatedAt, path: &mut GasPath, last: &mut Option<EvaluatedAt>) -> bool {
+fn evaluate(
+    engine: &Engine,
+    at: EvaluatedAt,
+    path: &mut GasPath,
+    last: &mut Option<EvaluatedAt>,
+) -> bool {
     let from = last.map_or(Stage::Fan, |l| l.first_change(&at));
     *last = Some(at);
     engine.gas_path_from(from, &at.amb, &at.health, &at.op, &at.v, path)
@@ -218,7 +223,10 @@ impl GasPathSolver {
             health: *health,
         };
         let hit = s.at.first_change(&at) == Stage::None
-            && clamped.iter().zip(&self.v).all(|(c, v)| c.to_bits() == v.to_bits())
+            && clamped
+                .iter()
+                .zip(&self.v)
+                .all(|(c, v)| c.to_bits() == v.to_bits())
             && max_abs(&s.path.residual) <= self.newton.options.tol;
         if hit {
             // `thrust` is not part of the gas path (only `finish` sets it).
