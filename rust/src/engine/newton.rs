@@ -94,7 +94,7 @@ impl<const N: usize> Lu<N> {
 
 /// max |r_i|, NaN-propagating.
 #[inline]
-fn max_abs<const N: usize>(r: &[f64; N]) -> f64 {
+pub fn max_abs<const N: usize>(r: &[f64; N]) -> f64 {
     let mut m = 0.0f64;
     for v in r {
         if !v.is_finite() {
@@ -144,6 +144,11 @@ impl<const N: usize> Newton<N> {
         }
     }
 
+    /// Whether a frozen Jacobian is at hand.
+    pub fn has_jacobian(&self) -> bool {
+        self.lu.is_some()
+    }
+
     /// Forgets the frozen Jacobian (e.g. after the operating point jumped).
     pub fn reset_jacobian(&mut self) {
         self.lu = None;
@@ -162,7 +167,11 @@ impl<const N: usize> Newton<N> {
     {
         let mut jac = [[0.0; N]; N];
         let mut r = [0.0; N];
-        for j in 0..N {
+        // Last unknown first: a residual whose late unknowns enter only its
+        // late stages (the gas path's) can then recompute only those for
+        // each column; the columns are independent, so the order does not
+        // change the Jacobian.
+        for j in (0..N).rev() {
             let mut h = self.options.fd_step * v[j].abs().max(1.0);
             if v[j] + h > self.upper[j] {
                 h = -h;

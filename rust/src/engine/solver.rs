@@ -6,9 +6,9 @@
 //! w = (N_f, N_c, W_f, A₈): the four evaluations of one RK4 step are close,
 //! so the predicted start is already within O(|Δw|²) of the answer.
 
-use super::cycle::{Engine, GasPath, Operating, NV};
+use super::cycle::{Engine, EvaluatedAt, GasPath, Operating, Stage, NV};
 use super::gas::{Ambient, T_SL};
-use super::newton::{Newton, NewtonFailure, NewtonOptions};
+use super::newton::{max_abs, Newton, NewtonFailure, NewtonOptions};
 use super::params::Health;
 
 /// (60/2π)²: converts ΔP/(J N) from rad²/s² to rpm²/s² units.
@@ -36,8 +36,9 @@ pub struct GasPathSolver {
     pub newton: Newton<NV>,
     /// The last solution (warm start of the next solve).
     pub v: [f64; NV],
-    /// The gas path at the last solution (thrust is only set by
-    /// [`Engine::finish`]).
+    /// The gas path at the last solution (surge margins and thrust are only
+    /// set by [`Engine::finish`]). Whoever writes it other than the solver calls
+    /// [`GasPathSolver::forget`]: the solver reuses its stages.
     pub path: GasPath,
     /// Drivers of the last solution, as ratios to design.
     drivers: [f64; NV],
@@ -47,6 +48,40 @@ pub struct GasPathSolver {
     sensitivity_at: u64,
     /// Unknowns and residual of the last attempt.
     candidate: ([f64; NV], [f64; NV]),
+    /// Where `path` was last evaluated (None once it was overwritten from
+    /// outside a solve): the next evaluation recomputes only the stages
+    /// whose inputs changed, and `accept` none if it is at the solution.
+    path_at: Option<EvaluatedAt>,
+    /// The last accepted solution, to answer a solve at exactly its point
+    /// without a gas-path evaluation (see [`GasPathSolver::reuse`]).
+    solved: Option<Solved>,
+}
+
+/// A converged solution: where it was evaluated, and its gas path there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Solved {
+    at: EvaluatedAt,
+    path: GasPath,
+}
+
+/// Evaluates the gas path at `at` into `path`, which holds the one at
+/// `last` (if known): only the stages whose inputs changed are recomputed,
+/// which gives the same bits as a full evaluation.
+#[inline]
+fn evaluate(
+    engine: &Engine,
+    at: EvaluatedAt,
+    path: &mut GasPath,
+    last: &mut Option<EvaluatedAt>,
+) -> bool {
+    let from = last.map_or(Stage::Fan, |l| l.first_change(&at));
+    *last = Some(at);
+    engine.gas_path_from(from, &at.amb, &at.health, &at.op, &at.v, path)
+}
+
+/// Whether the gas path evaluated at `last` is the one at `at`.
+fn is_at(last: &Option<EvaluatedAt>, at: &EvaluatedAt) -> bool {
+    last.is_some_and(|l| l.first_change(at) == Stage::None)
 }
 
 /// Drivers of the gas path as ratios to design.
@@ -101,6 +136,8 @@ impl GasPathSolver {
             sensitivity: [[0.0; NV]; NV],
             sensitivity_at: u64::MAX,
             candidate: ([1.0; NV], [0.0; NV]),
+            path_at: None,
+            solved: None,
         }
     }
 
@@ -110,6 +147,14 @@ impl GasPathSolver {
         self.path = path;
         self.drivers = drivers(engine, op);
         self.sensitivity_at = u64::MAX;
+        self.forget();
+    }
+
+    /// Forgets the last solution's gas path (after `path` was overwritten
+    /// by an evaluation that was not a solve, e.g. `raw_terms`).
+    pub fn forget(&mut self) {
+        self.path_at = None;
+        self.solved = None;
     }
 
     /// Solves the gas path at `op` from the predicted warm start. If that
@@ -124,6 +169,9 @@ impl GasPathSolver {
         health: &Health,
         op: &Operating,
     ) -> Result<usize, NewtonFailure> {
+        if self.reuse(amb, health, op) {
+            return Ok(0);
+        }
         let w = drivers(engine, op);
         let start = self.predict(&w);
         let mut result = self.attempt(engine, amb, health, op, start);
@@ -145,9 +193,50 @@ impl GasPathSolver {
             Err(_) => {
                 self.newton.reset_jacobian();
                 self.sensitivity_at = u64::MAX;
+                self.solved = None;
             }
         }
         result
+    }
+
+    /// Answers a solve at exactly the last solution's point from memory
+    /// (the protection's frame and RK4's first stage share the step's
+    /// start, docs/engine.md §2). The full solve would find the same thing:
+    /// its predicted start is the last solution (the drivers have not moved),
+    /// the residual there is the stored one, within tolerance, so Newton
+    /// stops after that one evaluation, and `accept` changes nothing: no
+    /// driver step for the secant update, and a sensitivity that is not
+    /// current failed to update at this very point with this very Jacobian
+    /// (nothing touched the Newton since), so it would fail again.
+    fn reuse(&mut self, amb: &Ambient, health: &Health, op: &Operating) -> bool {
+        let Some(s) = &self.solved else {
+            return false;
+        };
+        let mut clamped = self.v;
+        for i in 0..NV {
+            clamped[i] = clamped[i].clamp(self.newton.lower[i], self.newton.upper[i]);
+        }
+        let at = EvaluatedAt {
+            v: self.v,
+            op: *op,
+            amb: *amb,
+            health: *health,
+        };
+        let hit = s.at.first_change(&at) == Stage::None
+            && clamped
+                .iter()
+                .zip(&self.v)
+                .all(|(c, v)| c.to_bits() == v.to_bits())
+            && max_abs(&s.path.residual) <= self.newton.options.tol;
+        if hit {
+            // `thrust` is not part of the gas path (only `finish` sets it).
+            let thrust = self.path.thrust;
+            (self.path, self.path_at) = (s.path, Some(s.at));
+            self.path.thrust = thrust;
+            self.newton.last_iterations = 0;
+            self.newton.last_evaluations = 0;
+        }
+        hit
     }
 
     /// One Newton solve from `start`; the answer is left in `self.candidate`.
@@ -161,10 +250,16 @@ impl GasPathSolver {
     ) -> Result<usize, NewtonFailure> {
         let mut v = start;
         let mut r = [0.0; NV];
-        let path = &mut self.path;
+        let (path, path_at) = (&mut self.path, &mut self.path_at);
         let result = self.newton.solve(
             |v, r| {
-                let ok = engine.gas_path(amb, health, op, v, path);
+                let at = EvaluatedAt {
+                    v: *v,
+                    op: *op,
+                    amb: *amb,
+                    health: *health,
+                };
+                let ok = evaluate(engine, at, path, path_at);
                 *r = path.residual;
                 ok
             },
@@ -208,11 +303,21 @@ impl GasPathSolver {
         self.secant_update(w, &v);
         self.v = v;
         self.drivers = *w;
+        let at = EvaluatedAt {
+            v,
+            op: *op,
+            amb: *amb,
+            health: *health,
+        };
         if self.sensitivity_at != self.newton.refreshes {
             self.update_sensitivity(engine, amb, health, &r);
-            engine.gas_path(amb, health, op, &self.v, &mut self.path);
+            // Only after a continuation is the path at another point.
+            evaluate(engine, at, &mut self.path, &mut self.path_at);
         }
-        engine.surge_margins(&mut self.path);
+        self.solved = is_at(&self.path_at, &at).then_some(Solved {
+            at,
+            path: self.path,
+        });
     }
 
     /// The previous solution moved along dv/dw, inside the bounds.
@@ -264,13 +369,26 @@ impl GasPathSolver {
         health: &Health,
         r: &[f64; NV],
     ) {
-        let mut scratch = self.path;
-        for j in 0..NV {
+        // Without a frozen Jacobian no column can be solved for: spare the
+        // evaluations (the update fails either way).
+        if !self.newton.has_jacobian() {
+            self.sensitivity_at = u64::MAX;
+            return;
+        }
+        let (mut scratch, mut scratch_at) = (self.path, self.path_at);
+        // Last driver first: A₈ then W_f, N_c, N_f, each column then
+        // recomputes only the stages from its driver's on.
+        for j in (0..NV).rev() {
             let mut w = self.drivers;
             let h = SENSITIVITY_STEP * w[j].abs().max(1.0);
             w[j] += h;
-            let op = operating(engine, &w);
-            let ok = engine.gas_path(amb, health, &op, &self.v, &mut scratch);
+            let at = EvaluatedAt {
+                v: self.v,
+                op: operating(engine, &w),
+                amb: *amb,
+                health: *health,
+            };
+            let ok = evaluate(engine, at, &mut scratch, &mut scratch_at);
             let mut col = [0.0; NV];
             for i in 0..NV {
                 col[i] = -(scratch.residual[i] - r[i]) / h;
