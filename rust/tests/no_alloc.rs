@@ -126,15 +126,15 @@ fn a_sweep_case_allocates_nothing_per_step_on_either_path() {
     use bomac::simulate::{Hold, RunOptions};
     use bomac::sweep::lanes::{self, Work};
     use bomac::sweep::{run_case, ErrorSignal, IndexOptions, IndexPlan};
-    let cases: Vec<_> = (0..lanes::L)
+    let isa = lanes::Isa::best();
+    let cases: Vec<_> = (0..isa.width())
         .map(|_| turbofan::closed_loop().unwrap())
         .collect();
-    let (key, group) = match &lanes::plan(&cases)[..] {
+    let (key, group) = match &lanes::plan(&cases, isa.width())[..] {
         [Work::Lanes(key, group)] => (*key, group.clone()),
         other => panic!("expected one lane group, got {other:?}"),
     };
     let index = IndexOptions::new(&[10065.0, 12832.0], ErrorSignal::Command);
-    let isa = lanes::Isa::best();
     let count = |t_end: f64| {
         let dt = 1e-3;
         let r = turbofan::mission(dt, t_end);

@@ -7,7 +7,9 @@
 //! The lane kernel performs each case's scalar operations in the scalar
 //! order; its baseline build rounds as the scalar path does (bit-identical
 //! indices), its AVX2 and AVX-512 builds fuse a·b + c, which changes the last
-//! bits: hence 1e-12 relative.
+//! bits: hence 1e-12 relative. Every comparison runs on every build this CPU
+//! has at both lane widths (`run_cases_at`, `run_group_at`: the width-8
+//! kernel is tested without AVX-512 too); a lane's bits depend on neither.
 
 mod adversarial;
 
@@ -15,8 +17,10 @@ use bomac::closed_loop::ClosedLoop;
 use bomac::controller::{AdaptiveKind, AdaptiveLaw, AdaptiveParams, AnyLaw, StateSpaceLaw};
 use bomac::plant::{Limits, Plant, PlantParams, ReferenceModel, SensorNoise};
 use bomac::simulate::{Hold, RunOptions};
-use bomac::sweep::lanes::{self, Work, L};
-use bomac::sweep::{run_case, run_cases, CaseIndices, ErrorSignal, IndexOptions, IndexPlan};
+use bomac::sweep::lanes::{self, Isa, Work, NARROW, WIDE, WIDTHS};
+use bomac::sweep::{
+    run_case, run_cases, run_cases_at, CaseIndices, ErrorSignal, IndexOptions, IndexPlan,
+};
 use bomac::testing::turbofan;
 use bomac::BomacError;
 use nalgebra::DMatrix;
@@ -188,7 +192,40 @@ fn close(a: f64, b: f64) -> bool {
     (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
 }
 
-/// run_cases (lanes) against run_case (scalar) case by case.
+/// Every (build, width) this CPU runs the lane kernel at: each available
+/// build at each of [`WIDTHS`], the baseline first.
+fn every_build() -> Vec<(Isa, usize)> {
+    let isas = Isa::ALL.into_iter().filter(|i| i.available());
+    isas.flat_map(|i| WIDTHS.map(|w| (i, w))).collect()
+}
+
+/// The lane runs of every (build, width) against each other: the FMA builds
+/// agree bit for bit at every width, and the baseline's bits do not depend
+/// on the width either.
+fn assert_builds_agree(runs: &[((Isa, usize), Vec<CaseIndices>)]) {
+    let of = |fused: bool| {
+        runs.iter()
+            .filter(move |((i, _), _)| (*i != Isa::Baseline) == fused)
+    };
+    for fused in [false, true] {
+        let mut them = of(fused);
+        let Some((first, want)) = them.next() else {
+            continue;
+        };
+        for (build, got) in them {
+            let (g, w): (Vec<_>, Vec<_>) = (
+                got.iter().map(bits).collect(),
+                want.iter().map(bits).collect(),
+            );
+            assert_eq!(g, w, "{build:?} against {first:?}");
+        }
+    }
+}
+
+/// run_cases_at (lanes) on every (build, width) against run_case (scalar)
+/// case by case: the baseline bit for bit, the FMA builds to 1e-12; and
+/// run_cases (the chosen build) equal to its own build's run. Returns
+/// run_cases's indices.
 fn assert_lanes_equal_scalar(
     cases: &[ClosedLoop<AnyLaw>],
     opts: &RunOptions,
@@ -203,31 +240,56 @@ fn assert_lanes_equal_scalar(
         reference: Some((0..ny).map(|i| 0.5 + 20.0 * i as f64).collect()),
         ..IndexOptions::new(&scale, signal)
     };
-    let lanes = run_cases(cases, x0, r, opts, &index, 2).unwrap();
     let q = cases[0].layout.q;
     let plan = IndexPlan::new(&index, r, q, opts.dt).unwrap();
-    for (i, (cl, got)) in cases.iter().zip(&lanes).enumerate() {
-        let want = run_case(cl, x0, r, opts, &plan).unwrap();
-        assert_eq!(
-            got.diverged, want.diverged,
-            "case {i}: divergence step and time"
-        );
-        for ((name, g), (_, w)) in got.by_name().into_iter().zip(want.by_name()) {
-            assert_eq!(g.len(), w.len());
-            for (a, b) in g.iter().zip(w) {
-                assert!(close(*a, *b), "case {i} {name}: lanes {a:e}, scalar {b:e}");
+    let want: Vec<_> = cases
+        .iter()
+        .map(|cl| run_case(cl, x0, r, opts, &plan).unwrap())
+        .collect();
+    let mut runs = Vec::new();
+    for (isa, width) in every_build() {
+        let lanes = run_cases_at(cases, x0, r, opts, &index, 2, isa, width).unwrap();
+        for (i, (got, want)) in lanes.iter().zip(&want).enumerate() {
+            let at = format!("case {i}, {isa:?} at {width} lanes");
+            assert_eq!(
+                got.diverged, want.diverged,
+                "{at}: divergence step and time"
+            );
+            if isa == Isa::Baseline {
+                assert_eq!(bits(got), bits(want), "{at}: the scalar path's bits");
+            }
+            for ((name, g), (_, w)) in got.by_name().into_iter().zip(want.by_name()) {
+                assert_eq!(g.len(), w.len());
+                for (a, b) in g.iter().zip(w) {
+                    assert!(close(*a, *b), "{at} {name}: lanes {a:e}, scalar {b:e}");
+                }
             }
         }
+        runs.push(((isa, width), lanes));
     }
+    assert_builds_agree(&runs);
+    let chosen = Isa::chosen().unwrap();
+    let lanes = run_cases(cases, x0, r, opts, &index, 2).unwrap();
+    let own = runs
+        .iter()
+        .find(|(b, _)| *b == (chosen, chosen.width()))
+        .unwrap();
+    let (g, w): (Vec<_>, Vec<_>) = (
+        lanes.iter().map(bits).collect(),
+        own.1.iter().map(bits).collect(),
+    );
+    assert_eq!(g, w, "run_cases against its build {chosen:?}");
     lanes
 }
 
-/// Every case of `cases` goes through the lanes (none runs alone).
+/// Every case of `cases` goes through the lanes (none runs alone), at either width.
 fn assert_all_in_lanes<C: bomac::controller::ControlLaw, P: bomac::plant::PlantModel>(
     cases: &[ClosedLoop<C, P>],
 ) {
-    for w in lanes::plan(cases) {
-        assert!(matches!(w, Work::Lanes(..)), "{w:?} runs alone");
+    for width in WIDTHS {
+        for w in lanes::plan(cases, width) {
+            assert!(matches!(w, Work::Lanes(..)), "{w:?} runs alone");
+        }
     }
 }
 
@@ -263,15 +325,19 @@ fn lanes_equal_the_direct_computation_of_every_index() {
     let r = direct::command(dt);
     let opts = RunOptions::new(dt, Hold::Linear);
     let reference = [9000.0, 15000.0];
-    for kind in KINDS {
-        let cases: Vec<_> = (0..L).map(|i| paper(kind, i as f64 / 3.0)).collect();
+    // Every (build, width) once, the laws in turn (each law on at least one).
+    for ((isa, width), kind) in every_build().into_iter().zip(KINDS.into_iter().cycle()) {
+        // One full group at the width.
+        let cases: Vec<_> = (0..width)
+            .map(|i| paper(kind, i as f64 / (width - 1) as f64))
+            .collect();
         assert_all_in_lanes(&cases);
         for signal in [ErrorSignal::Command, ErrorSignal::Reference] {
             let index = IndexOptions {
                 reference: Some(reference.to_vec()),
                 ..IndexOptions::new(&[10065.0, 12832.0], signal)
             };
-            let got = run_cases(&cases, &[0.0, 0.0], &r, &opts, &index, 1).unwrap();
+            let got = run_cases_at(&cases, &[0.0, 0.0], &r, &opts, &index, 1, isa, width).unwrap();
             for (i, (cl, got)) in cases.iter().zip(&got).enumerate() {
                 let want = direct::of_run(
                     cl,
@@ -288,7 +354,7 @@ fn lanes_equal_the_direct_computation_of_every_index() {
                     for (a, b) in g.iter().zip(w) {
                         assert!(
                             direct::close(*a, *b, 1e-12),
-                            "{kind:?} {signal:?} case {i} {name}: lanes {a:e}, direct {b:e}"
+                            "{kind:?} {signal:?} {isa:?} at {width}, case {i} {name}: lanes {a:e}, direct {b:e}"
                         );
                     }
                 }
@@ -332,7 +398,7 @@ fn other_sizes_limits_projection_and_output_matrix() {
                 } else {
                     ErrorSignal::Reference
                 };
-                // 6 cases: groups of 4 and 2.
+                // 6 cases: groups of 4 and 2 (or one of 6 at 8 lanes).
                 let cases: Vec<_> = (0..6)
                     .map(|i| synthetic(kind, n, m, q, i as f64 / 5.0, x))
                     .collect();
@@ -356,7 +422,8 @@ fn a_case_diverging_mid_run_leaves_its_lane_alone() {
     let r = turbofan::mission(dt, 3.0);
     for kind in KINDS {
         // An unstable plant in some lanes of each group (5 cases: 4 + 1 alone,
-        // 9: 4 + 4 + 1); the bound is low enough to be crossed mid-run.
+        // 9: 4 + 4 + 1; at 8 lanes 5, and 8 + 1); the bound is low enough to
+        // be crossed mid-run.
         for count in [5, 9] {
             let cases: Vec<_> = (0..count)
                 .map(|i| {
@@ -423,21 +490,25 @@ fn cases_the_lanes_do_not_cover_run_alone() {
         ClosedLoop::new(c.plant.clone(), c.reference.clone(), AnyLaw::StateSpace(ss)).unwrap()
     };
     // Five lane-able cases among the others: one group of 4, the fifth in a
-    // group of its own; a 3×2×2 loop has no lane kernel.
+    // group of its own (at 8 lanes one group of 5); a 3×2×2 loop has no lane kernel.
     let big = synthetic(AdaptiveKind::Mrac, 3, 2, 2, 0.0, Extras::default());
     assert!(lanes::lane_key(&big).is_none());
     let cases = vec![base(), noisy, base(), fixed_gain, base(), base(), base()];
-    let plan = lanes::plan(&cases);
-    assert_eq!(
-        plan.iter().filter(|w| matches!(w, Work::Alone(_))).count(),
-        2,
-        "{plan:?}"
-    );
-    assert!(plan.contains(&Work::Lanes(
-        lanes::lane_key(&cases[0]).unwrap(),
-        vec![0, 2, 4, 5]
-    )));
-    assert!(plan.contains(&Work::Lanes(lanes::lane_key(&cases[0]).unwrap(), vec![6])));
+    let key = lanes::lane_key(&cases[0]).unwrap();
+    for (width, groups) in [
+        (NARROW, vec![vec![0, 2, 4, 5], vec![6]]),
+        (WIDE, vec![vec![0, 2, 4, 5, 6]]),
+    ] {
+        let plan = lanes::plan(&cases, width);
+        assert_eq!(
+            plan.iter().filter(|w| matches!(w, Work::Alone(_))).count(),
+            2,
+            "{plan:?}"
+        );
+        for g in groups {
+            assert!(plan.contains(&Work::Lanes(key, g)), "{width}: {plan:?}");
+        }
+    }
     let r = turbofan::mission(1e-3, 1.0);
     assert_lanes_equal_scalar(
         &cases,
@@ -455,29 +526,27 @@ fn cases_of_different_structure_form_separate_groups() {
         limits: true,
         ..Extras::default()
     };
-    let cases: Vec<_> = (0..2 * L)
-        .map(|i| {
-            with(
-                if i % 2 == 0 { lim } else { Extras::default() },
-                i as f64 / 8.0,
-            )
-        })
-        .collect();
-    let plan = lanes::plan(&cases);
-    assert_eq!(plan.len(), 2, "{plan:?}");
-    assert!(plan.contains(&Work::Lanes(
-        lanes::lane_key(&cases[0]).unwrap(),
-        vec![0, 2, 4, 6]
-    )));
-    assert!(plan.contains(&Work::Lanes(
-        lanes::lane_key(&cases[1]).unwrap(),
-        vec![1, 3, 5, 7]
-    )));
+    for width in WIDTHS {
+        let cases: Vec<_> = (0..2 * width)
+            .map(|i| {
+                with(
+                    if i % 2 == 0 { lim } else { Extras::default() },
+                    i as f64 / 16.0,
+                )
+            })
+            .collect();
+        let plan = lanes::plan(&cases, width);
+        assert_eq!(plan.len(), 2, "{plan:?}");
+        let evens: Vec<usize> = (0..width).map(|i| 2 * i).collect();
+        let odds: Vec<usize> = evens.iter().map(|i| i + 1).collect();
+        assert!(plan.contains(&Work::Lanes(lanes::lane_key(&cases[0]).unwrap(), evens)));
+        assert!(plan.contains(&Work::Lanes(lanes::lane_key(&cases[1]).unwrap(), odds)));
+    }
 }
 
-/// L paper loops of BOMAC (s = i/4), one group of lanes.
+/// NARROW paper loops of BOMAC (s = i/4), one group of lanes.
 fn paper_bomac_lane() -> Vec<ClosedLoop<AnyLaw>> {
-    (0..L)
+    (0..NARROW)
         .map(|i| paper(AdaptiveKind::Bomac, i as f64 / 4.0))
         .collect()
 }
@@ -559,64 +628,67 @@ fn kernel_builds_agree_the_baseline_bit_for_bit_with_the_scalar_path() {
         projection: true,
         ..Extras::default()
     };
-    let available: Vec<_> = lanes::Isa::ALL
-        .into_iter()
-        .filter(|i| i.available())
-        .collect();
-    assert_eq!(available[0], lanes::Isa::Baseline);
-    assert!(lanes::Isa::best().available());
+    let available: Vec<_> = Isa::ALL.into_iter().filter(|i| i.available()).collect();
+    assert_eq!(available[0], Isa::Baseline);
+    assert!(Isa::best().available());
     for kind in KINDS {
         for x in [Extras::default(), all] {
-            let cases: Vec<_> = (0..L)
-                .map(|i| synthetic(kind, 2, 2, 2, i as f64 / 4.0, x))
-                .collect();
-            let (key, group) = match &lanes::plan(&cases)[..] {
-                [Work::Lanes(key, group)] => (*key, group.clone()),
-                other => panic!("expected one lane group, got {other:?}"),
-            };
-            let run = |isa| {
-                lanes::run_group_on(isa, &cases, key, &group, &[0.1, 0.0], &r, &opts, &plan)
-                    .unwrap()
-            };
-            // The baseline is unfused: the scalar path's bits, case by case.
-            let base = run(lanes::Isa::Baseline);
-            for (i, got) in base.iter().enumerate() {
-                let alone = run_case(&cases[i], &[0.1, 0.0], &r, &opts, &plan);
-                assert_eq!(
-                    bits(got),
-                    bits(&alone.unwrap()),
-                    "baseline lane {i}, {kind:?}"
-                );
-                assert!(got.mae.iter().all(|&x| x > 0.0));
-            }
-            // The FMA builds: within 1e-12 of the baseline, and equal to each other.
-            let fused: Vec<_> = available[1..].iter().map(|&isa| run(isa)).collect();
-            for (isa, got) in available[1..].iter().zip(&fused) {
-                for (g, b) in got.iter().zip(&base) {
-                    for (x, y) in bits(g).into_iter().zip(bits(b)) {
-                        let (x, y) = (f64::from_bits(x), f64::from_bits(y));
-                        assert!(
-                            close(x, y),
-                            "{isa:?} {kind:?}: {x:e} against the baseline's {y:e}"
-                        );
-                    }
+            let mut runs = Vec::new();
+            for width in WIDTHS {
+                let cases: Vec<_> = (0..width)
+                    .map(|i| synthetic(kind, 2, 2, 2, i as f64 / WIDE as f64, x))
+                    .collect();
+                let (key, group) = match &lanes::plan(&cases, width)[..] {
+                    [Work::Lanes(key, group)] => (*key, group.clone()),
+                    other => panic!("expected one lane group, got {other:?}"),
+                };
+                let run = |isa| {
+                    let (x0, opts) = (&[0.1, 0.0], &opts);
+                    lanes::run_group_at(isa, width, &cases, key, &group, x0, &r, opts, &plan)
+                        .unwrap()
+                };
+                // The baseline is unfused: the scalar path's bits, case by case.
+                let base = run(Isa::Baseline);
+                for (i, got) in base.iter().enumerate() {
+                    let alone = run_case(&cases[i], &[0.1, 0.0], &r, &opts, &plan);
+                    let at = format!("baseline lane {i} of {width}, {kind:?}");
+                    assert_eq!(bits(got), bits(&alone.unwrap()), "{at}");
+                    assert!(got.mae.iter().all(|&x| x > 0.0));
                 }
+                // The FMA builds: within 1e-12 of the baseline.
+                for &isa in &available[1..] {
+                    let got = run(isa);
+                    for (g, b) in got.iter().zip(&base) {
+                        for (x, y) in bits(g).into_iter().zip(bits(b)) {
+                            let (x, y) = (f64::from_bits(x), f64::from_bits(y));
+                            let at = format!("{isa:?} at {width}, {kind:?}");
+                            assert!(close(x, y), "{at}: {x:e} against the baseline's {y:e}");
+                        }
+                    }
+                    // The first 4 cases are the same at both widths.
+                    runs.push(((isa, width), got[..NARROW].to_vec()));
+                }
+                runs.push(((Isa::Baseline, width), base[..NARROW].to_vec()));
             }
-            for pair in fused.windows(2) {
-                let a: Vec<_> = pair[0].iter().map(bits).collect();
-                let b: Vec<_> = pair[1].iter().map(bits).collect();
-                assert_eq!(a, b, "the FMA builds differ, {kind:?}");
-            }
+            // The FMA builds equal each other, and the baseline itself, at either width.
+            assert_builds_agree(&runs);
         }
     }
-    for isa in lanes::Isa::ALL.into_iter().filter(|i| !i.available()) {
-        let cases = paper_bomac_lane();
-        let key = lanes::lane_key(&cases[0]).unwrap();
-        let err = lanes::run_group_on(isa, &cases, key, &[0], &[0.0, 0.0], &r, &opts, &plan);
+    let cases = paper_bomac_lane();
+    let key = lanes::lane_key(&cases[0]).unwrap();
+    let (x0, r0) = (&[0.0, 0.0], &r);
+    for isa in Isa::ALL.into_iter().filter(|i| !i.available()) {
+        let err = lanes::run_group_on(isa, &cases, key, &[0], x0, r0, &opts, &plan);
         assert!(
             matches!(err, Err(BomacError::InvalidArgument { .. })),
             "{isa:?}: {err:?}"
         );
+    }
+    // A width no build is compiled at.
+    let err = lanes::run_group_at(Isa::Baseline, 3, &cases, key, &[0], x0, r0, &opts, &plan);
+    match err {
+        Err(BomacError::InvalidArgument { ref name, .. }) => assert_eq!(name, "width"),
+        other => panic!("width 3: {other:?}"),
     }
 }
 
@@ -636,21 +708,23 @@ fn a_malformed_lane_group_is_refused_not_a_panic() {
     // A case of another lane key: MRAC's law beside BOMAC's.
     cases.push(paper(AdaptiveKind::Mrac, 0.0));
     let key = lanes::lane_key(&cases[0]).unwrap();
-    assert_ne!(lanes::lane_key(&cases[L]), Some(key));
-    let too_many: Vec<usize> = (0..=L).map(|i| i % L).collect();
-    for group in [vec![], too_many, vec![L + 3], vec![0, L]] {
-        let isa = lanes::Isa::Baseline;
-        let err = lanes::run_group_on(isa, &cases, key, &group, &[0.0, 0.0], &r, &opts, &plan);
-        match err {
-            Err(BomacError::InvalidArgument { ref name, .. }) => assert_eq!(name, "group"),
-            other => panic!("group {group:?}: {other:?}"),
+    let l = NARROW;
+    assert_ne!(lanes::lane_key(&cases[l]), Some(key));
+    for width in WIDTHS {
+        let too_many: Vec<usize> = (0..=width).map(|i| i % l).collect();
+        for group in [vec![], too_many, vec![l + 3], vec![0, l]] {
+            let (isa, x0) = (Isa::Baseline, &[0.0, 0.0]);
+            let err = lanes::run_group_at(isa, width, &cases, key, &group, x0, &r, &opts, &plan);
+            match err {
+                Err(BomacError::InvalidArgument { ref name, .. }) => assert_eq!(name, "group"),
+                other => panic!("group {group:?} at {width}: {other:?}"),
+            }
         }
     }
 }
 
 #[test]
 fn a_kernel_build_is_chosen_by_name_and_a_bad_name_is_refused() {
-    use lanes::Isa;
     assert_eq!(Isa::from_name("auto").unwrap(), Isa::best());
     assert_eq!(Isa::from_name("").unwrap(), Isa::best());
     assert_eq!(Isa::from_name("baseline").unwrap(), Isa::Baseline);
@@ -710,25 +784,20 @@ fn lanes_put_the_parameters_back_inside_their_bounds_after_each_step_as_the_scal
     let plan = IndexPlan::new(&index, &r, loose.layout.q, opts.dt).unwrap();
     let loose = run_case(&loose, &x0, &r, &opts, &plan).unwrap();
     assert!((loose.mae[0] - res[0].mae[0]).abs() > 1e-6 * res[0].mae[0]);
-    // The baseline build: each lane the scalar path's bits.
-    for w in lanes::plan(&cases) {
-        let Work::Lanes(key, group) = w else {
-            panic!("{w:?} runs alone")
-        };
-        let got = lanes::run_group_on(
-            lanes::Isa::Baseline,
-            &cases,
-            key,
-            &group,
-            &x0,
-            &r,
-            &opts,
-            &plan,
-        )
-        .unwrap();
-        for (g, &i) in got.iter().zip(&group) {
-            let alone = run_case(&cases[i], &x0, &r, &opts, &plan).unwrap();
-            assert_eq!(bits(g), bits(&alone), "baseline lane of case {i}, {key:?}");
+    // The baseline build at either width: each lane the scalar path's bits.
+    for width in WIDTHS {
+        for w in lanes::plan(&cases, width) {
+            let Work::Lanes(key, group) = w else {
+                panic!("{w:?} runs alone")
+            };
+            let (isa, x0) = (Isa::Baseline, &x0);
+            let got =
+                lanes::run_group_at(isa, width, &cases, key, &group, x0, &r, &opts, &plan).unwrap();
+            for (g, &i) in got.iter().zip(&group) {
+                let alone = run_case(&cases[i], x0, &r, &opts, &plan).unwrap();
+                let at = format!("baseline lane of case {i} at {width}, {key:?}");
+                assert_eq!(bits(g), bits(&alone), "{at}");
+            }
         }
     }
 }

@@ -403,7 +403,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "ERROR_SIGNALS",
         pyo3::types::PyTuple::new(py, crate::sweep::indices::ErrorSignal::NAMES)?,
     )?;
-    m.add("LANE_WIDTH", crate::sweep::lanes::L)?;
+    m.add("LANE_WIDTH", crate::sweep::lanes::WIDE)?;
     m.add("HOLD_TOL", crate::sweep::indices::DEFAULT_HOLD_TOL)?;
     m.add(
         "STEADY_WINDOW_S",

@@ -57,7 +57,8 @@ pub fn run_case<C: ControlLaw + Clone, P: PlantModel + Clone>(
 /// runs in a SIMD lane beside cases of the same structure where the lane
 /// kernel applies ([`crate::sweep::lanes`]; the same operations as [`run_case`],
 /// fused a·b + c on CPUs with FMA, so equal to it within the last bits; the
-/// build is [`lanes::Isa::chosen`]), else alone, as [`run_case`].
+/// build is [`lanes::Isa::chosen`], its groups of [`lanes::Isa::width`]
+/// cases), else alone, as [`run_case`].
 pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     cases: &[ClosedLoop<C, P>],
     x0: &[f64],
@@ -65,6 +66,40 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
     opts: &RunOptions,
     index: &IndexOptions,
     threads: usize,
+) -> Result<Vec<CaseIndices>> {
+    let isa = lanes::Isa::chosen()?;
+    run_on(cases, x0, r, opts, index, threads, isa, isa.width())
+}
+
+/// [`run_cases`] on the lane kernel's build `isa` at `width` lanes (one of
+/// [`lanes::WIDTHS`]) instead of the chosen build at its width: the tests
+/// run whole sweeps at both widths on every build this CPU has.
+#[cfg(feature = "testing")]
+#[allow(clippy::too_many_arguments)]
+pub fn run_cases_at<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
+    cases: &[ClosedLoop<C, P>],
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    index: &IndexOptions,
+    threads: usize,
+    isa: lanes::Isa,
+    width: usize,
+) -> Result<Vec<CaseIndices>> {
+    run_on(cases, x0, r, opts, index, threads, isa, width)
+}
+
+/// [`run_cases`] with the lane groups of `width` cases run on build `isa`.
+#[allow(clippy::too_many_arguments)]
+fn run_on<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
+    cases: &[ClosedLoop<C, P>],
+    x0: &[f64],
+    r: &[f64],
+    opts: &RunOptions,
+    index: &IndexOptions,
+    threads: usize,
+    isa: lanes::Isa,
+    width: usize,
 ) -> Result<Vec<CaseIndices>> {
     let Some(first) = cases.first() else {
         return Ok(Vec::new());
@@ -98,13 +133,12 @@ pub fn run_cases<C: ControlLaw + Clone + Sync, P: PlantModel + Clone + Sync>(
         })?;
     // Lane groups and lone cases; a lane's result does not depend on the
     // other lanes (see `lanes`), so the grouping changes no result.
-    let work = lanes::plan(cases);
-    let isa = lanes::Isa::chosen()?;
+    let work = lanes::plan(cases, width);
     let done: Vec<Vec<CaseIndices>> = pool.install(|| {
         work.par_iter()
             .map(|w| match w {
                 Work::Lanes(key, group) => {
-                    lanes::run_group_on(isa, cases, *key, group, x0, r, opts, &plan)
+                    lanes::run_group_at(isa, width, cases, *key, group, x0, r, opts, &plan)
                 }
                 Work::Alone(i) => run_case(&cases[*i], x0, r, opts, &plan).map(|c| vec![c]),
             })

@@ -1,4 +1,4 @@
-//! The parameters of up to [`L`] closed loops, interleaved entry by entry
+//! The parameters of up to `W` closed loops, interleaved entry by entry
 //! (structure of arrays): entry i of a matrix is a [`V`] holding case l's
 //! value in lane l. Every parameter is per lane, so cases may differ in any
 //! of them (γ, κ, the gains, the plant's A, B, ε, …); only the sizes and the
@@ -9,7 +9,7 @@
 //! constant offset from one pointer, with no length to check, which saves a
 //! load and a compare per matrix-vector product.
 
-use super::{L, LANE_SIZES, V};
+use super::{LANE_SIZES, V};
 use crate::closed_loop::ClosedLoop;
 use crate::controller::{AdaptiveKind, AdaptiveLaw, ControlLaw};
 use crate::plant::{LinearPlant, PlantModel};
@@ -20,7 +20,7 @@ use crate::plant::{LinearPlant, PlantModel};
 pub const MAX_ENTRIES: usize = 4;
 
 /// One matrix (or vector) of the lanes, row-major, padded with zeros.
-pub type Mat = [V; MAX_ENTRIES];
+pub type Mat<const W: usize> = [V<W>; MAX_ENTRIES];
 
 const _: () = {
     let mut i = 0;
@@ -80,59 +80,59 @@ pub fn lane_key<C: ControlLaw, P: PlantModel>(cl: &ClosedLoop<C, P>) -> Option<L
 }
 
 /// Position and rate limits per channel, per lane.
-pub struct LaneLimits {
-    pub u_min: Mat,
-    pub u_max: Mat,
-    pub rate: Mat,
+pub struct LaneLimits<const W: usize> {
+    pub u_min: Mat<W>,
+    pub u_max: Mat<W>,
+    pub rate: Mat<W>,
 }
 
-/// Up to `L` closed loops of one [`LaneKey`], parameters per lane.
-pub struct LaneLoop {
+/// Up to `W` closed loops of one [`LaneKey`], parameters per lane.
+pub struct LaneLoop<const W: usize> {
     pub key: LaneKey,
     // The plant (1) with its actuator (2).
-    pub a_eff: Mat,
-    pub b_eff: Mat,
-    pub act: Mat,
-    pub c: Option<Mat>,
-    pub limits: Option<LaneLimits>,
+    pub a_eff: Mat<W>,
+    pub b_eff: Mat<W>,
+    pub act: Mat<W>,
+    pub c: Option<Mat<W>>,
+    pub limits: Option<LaneLimits<W>>,
     // The reference model.
-    pub ref_am: Mat,
-    pub ref_bm: Mat,
+    pub ref_am: Mat<W>,
+    pub ref_bm: Mat<W>,
     // The adaptive law (43) / (24), as `AdaptiveLaw` holds it.
-    pub eps: V,
-    pub am: Mat,
-    pub a_pred: Mat,
-    pub b_c: Mat,
-    pub k_x: Mat,
-    pub k_r: Mat,
-    pub p: Mat,
-    pub u: Mat,
-    pub c1: Mat,
-    pub c2: Mat,
-    pub c3: Mat,
-    pub gamma_x: Mat,
-    pub gamma_r: Mat,
-    pub gamma_omega: Mat,
-    pub gamma_lambda: Mat,
-    pub lambda_hat0: Mat,
-    pub theta_max: Option<V>,
+    pub eps: V<W>,
+    pub am: Mat<W>,
+    pub a_pred: Mat<W>,
+    pub b_c: Mat<W>,
+    pub k_x: Mat<W>,
+    pub k_r: Mat<W>,
+    pub p: Mat<W>,
+    pub u: Mat<W>,
+    pub c1: Mat<W>,
+    pub c2: Mat<W>,
+    pub c3: Mat<W>,
+    pub gamma_x: Mat<W>,
+    pub gamma_r: Mat<W>,
+    pub gamma_omega: Mat<W>,
+    pub gamma_lambda: Mat<W>,
+    pub lambda_hat0: Mat<W>,
+    pub theta_max: Option<V<W>>,
     /// The interval of each diagonal entry of Λ̂ (`AdaptiveLaw::lambda_box`),
     /// per lane: entry i of `lo` and `hi` is that of Λ̂ᵢᵢ.
-    pub lambda_box: Option<LaneBox>,
+    pub lambda_box: Option<LaneBox<W>>,
 }
 
 /// The intervals of Λ̂'s diagonal entries, per lane.
-pub struct LaneBox {
-    pub lo: Mat,
-    pub hi: Mat,
+pub struct LaneBox<const W: usize> {
+    pub lo: Mat<W>,
+    pub hi: Mat<W>,
 }
 
 /// Interleaves one parameter of the cases (at most [`MAX_ENTRIES`] values,
 /// as the lane key guarantees); lanes past the last case repeat it (their
 /// results are dropped).
-fn interleave<T>(cases: &[&T], get: impl Fn(&T) -> &[f64]) -> Mat {
-    let mut out = [[0.0; L]; MAX_ENTRIES];
-    for l in 0..L {
+fn interleave<T, const W: usize>(cases: &[&T], get: impl Fn(&T) -> &[f64]) -> Mat<W> {
+    let mut out = [[0.0; W]; MAX_ENTRIES];
+    for l in 0..W {
         let src = get(cases[l.min(cases.len() - 1)]);
         debug_assert!(src.len() <= MAX_ENTRIES);
         for (o, s) in out.iter_mut().zip(src) {
@@ -143,14 +143,14 @@ fn interleave<T>(cases: &[&T], get: impl Fn(&T) -> &[f64]) -> Mat {
 }
 
 /// One scalar per lane.
-fn per_lane<T>(cases: &[&T], get: impl Fn(&T) -> f64) -> V {
+fn per_lane<T, const W: usize>(cases: &[&T], get: impl Fn(&T) -> f64) -> V<W> {
     std::array::from_fn(|l| get(cases[l.min(cases.len() - 1)]))
 }
 
-impl LaneLoop {
-    /// The lanes of 1 to `L` cases that all have lane key `key`.
+impl<const W: usize> LaneLoop<W> {
+    /// The lanes of 1 to `W` cases that all have lane key `key`.
     pub fn new<C: ControlLaw, P: PlantModel>(key: LaneKey, cases: &[&ClosedLoop<C, P>]) -> Self {
-        debug_assert!((1..=L).contains(&cases.len()));
+        debug_assert!((1..=W).contains(&cases.len()));
         debug_assert!(cases.iter().all(|c| lane_key(c) == Some(key)));
         // `lane_key` groups only adaptive laws on linear plants, with limits,
         // an output matrix, a projection bound or Λ̂ bounds exactly where the

@@ -7,7 +7,7 @@
 use super::kernel::{Deriv, Sizes, Stages, MAX_LEN};
 use super::ops::{matvec, splat};
 use super::params::{LaneLoop, Mat, MAX_ENTRIES};
-use super::{L, V};
+use super::V;
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
 use crate::error::Result;
@@ -16,33 +16,48 @@ use crate::simulate::{check_command, Hold, RunOptions};
 use crate::sweep::indices::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 
 /// The sweep's running sums of one tracked output (`indices::Accumulator`), per lane.
-#[derive(Clone, Copy, Default)]
-struct OutputSums {
-    sum_abs: V,
-    sum_sq: V,
-    itae: V,
-    max_dev: V,
-    overshoot: V,
+#[derive(Clone, Copy)]
+struct OutputSums<const W: usize> {
+    sum_abs: V<W>,
+    sum_sq: V<W>,
+    itae: V<W>,
+    max_dev: V<W>,
+    overshoot: V<W>,
     /// The current hold's steady-state maximum, the worst of the holds
     /// closed so far and the last one's.
-    steady: V,
-    steady_worst: V,
-    steady_last: V,
-    prev_tae: V,
+    steady: V<W>,
+    steady_worst: V<W>,
+    steady_last: V<W>,
+    prev_tae: V<W>,
+}
+
+impl<const W: usize> OutputSums<W> {
+    /// Every sum 0 (`Default` is not derived for arrays of a generic length).
+    const ZERO: Self = OutputSums {
+        sum_abs: [0.0; W],
+        sum_sq: [0.0; W],
+        itae: [0.0; W],
+        max_dev: [0.0; W],
+        overshoot: [0.0; W],
+        steady: [0.0; W],
+        steady_worst: [0.0; W],
+        steady_last: [0.0; W],
+        prev_tae: [0.0; W],
+    };
 }
 
 /// The running sums of every tracked output, in fixed arrays (at most
 /// [`MAX_ENTRIES`] outputs, as the lane key guarantees) so the sample's loops
 /// compile to a few vector operations per output with no length to check,
 /// and where the run is in the plan's spans (`indices::Accumulator`).
-struct LaneSums {
+struct LaneSums<const W: usize> {
     count: usize,
     ny: usize,
-    per_output: [OutputSums; MAX_ENTRIES],
+    per_output: [OutputSums<W>; MAX_ENTRIES],
     /// Tracked outputs y and what they are compared with: r, or the
     /// reference model's h(xₘ).
-    out: Mat,
-    target: Mat,
+    out: Mat<W>,
+    target: Mat<W>,
     /// The current span, the sample that starts the next, its steady-state
     /// weight and its ramp direction per output.
     span: usize,
@@ -51,16 +66,16 @@ struct LaneSums {
     dir: [f64; MAX_ENTRIES],
 }
 
-impl LaneSums {
+impl<const W: usize> LaneSums<W> {
     fn new(plan: &IndexPlan) -> Self {
         let ny = plan.ny;
         debug_assert!(ny <= MAX_ENTRIES);
         let mut acc = LaneSums {
             count: 0,
             ny,
-            per_output: [OutputSums::default(); MAX_ENTRIES],
-            out: [[0.0; L]; MAX_ENTRIES],
-            target: [[0.0; L]; MAX_ENTRIES],
+            per_output: [OutputSums::ZERO; MAX_ENTRIES],
+            out: [[0.0; W]; MAX_ENTRIES],
+            target: [[0.0; W]; MAX_ENTRIES],
             span: 0,
             span_end: 0,
             steady: 0.0,
@@ -92,26 +107,26 @@ impl LaneSums {
             for s in &mut self.per_output[..self.ny] {
                 s.steady_worst = max(s.steady, s.steady_worst);
                 s.steady_last = s.steady;
-                s.steady = [0.0; L];
+                s.steady = [0.0; W];
             }
         }
     }
 }
 
 /// What every sample needs besides the state.
-struct Observe<'a> {
-    lp: &'a LaneLoop,
+struct Observe<'a, const W: usize> {
+    lp: &'a LaneLoop<W>,
     plan: &'a IndexPlan,
 }
 
-impl Observe<'_> {
+impl<const W: usize> Observe<'_, W> {
     /// y = C x (or x), as `LinearPlant::outputs`.
     #[inline(always)]
-    fn outputs<const N: usize>(&self, x: &[V], out: &mut [V]) {
+    fn outputs<const N: usize>(&self, x: &[V<W>], out: &mut [V<W>]) {
         match &self.lp.c {
             None => out[..N].copy_from_slice(&x[..N]),
             // C x in the scalar path's order and roundings, whatever the build.
-            Some(c) => matvec::<false>(c, self.lp.key.ny, N, x, out),
+            Some(c) => matvec::<false, W>(c, self.lp.key.ny, N, x, out),
         }
     }
 
@@ -125,10 +140,10 @@ impl Observe<'_> {
     #[inline(always)]
     fn sample<const N: usize, const M: usize>(
         &self,
-        acc: &mut LaneSums,
+        acc: &mut LaneSums<W>,
         k: usize,
         t: f64,
-        y: &[V],
+        y: &[V<W>],
         r: &[f64],
     ) {
         let plan = self.plan;
@@ -160,22 +175,22 @@ impl Observe<'_> {
             // One lane-wide operation at a time (each a vector instruction);
             // written as one loop over the lanes, LLVM kept the maxima scalar.
             let scale = scale.abs();
-            let dev: V = std::array::from_fn(|l| out[l] - target[l]);
-            let a: V = std::array::from_fn(|l| dev[l].abs());
+            let dev: V<W> = std::array::from_fn(|l| out[l] - target[l]);
+            let a: V<W> = std::array::from_fn(|l| dev[l].abs());
             // |dev|·|scale| is |dev·scale|, bit for bit.
-            let e: V = std::array::from_fn(|l| a[l] * scale);
-            for l in 0..L {
+            let e: V<W> = std::array::from_fn(|l| a[l] * scale);
+            for l in 0..W {
                 s.sum_abs[l] += e[l];
             }
-            for l in 0..L {
+            for l in 0..W {
                 s.sum_sq[l] += e[l] * e[l];
             }
             s.max_dev = max(a, s.max_dev);
             s.overshoot = max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
             s.steady = max(std::array::from_fn(|l| w * a[l]), s.steady);
-            let tae: V = std::array::from_fn(|l| t * e[l]);
+            let tae: V<W> = std::array::from_fn(|l| t * e[l]);
             if trapezoid {
-                for l in 0..L {
+                for l in 0..W {
                     s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
                 }
             }
@@ -190,14 +205,14 @@ impl Observe<'_> {
 /// written as the select, LLVM stored it back with a masked store of the
 /// lanes that changed (`vmaskmovpd`, slow on AMD) instead of a max.
 #[inline(always)]
-fn max(a: V, b: V) -> V {
+fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_loadu_pd, _mm_max_pd, _mm_storeu_pd};
-        let mut out = [0.0; L];
-        for h in (0..L).step_by(2) {
+        let mut out = [0.0; W];
+        for h in (0..W).step_by(2) {
             // SAFETY: SSE2 is in x86-64's baseline, and every pointer is to
-            // two f64 inside an array of L.
+            // two f64 inside an array of W.
             unsafe {
                 let m = _mm_max_pd(_mm_loadu_pd(a[h..].as_ptr()), _mm_loadu_pd(b[h..].as_ptr()));
                 _mm_storeu_pd(out[h..].as_mut_ptr(), m);
@@ -218,11 +233,11 @@ fn max(a: V, b: V) -> V {
 /// instead, with a shuffle per entry.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // the NaN-catching negation is the point
-fn outside(y: &[V], bound: f64) -> [bool; L] {
-    let mut largest = [0.0; L];
-    let mut total = [0.0; L];
+fn outside<const W: usize>(y: &[V<W>], bound: f64) -> [bool; W] {
+    let mut largest = [0.0; W];
+    let mut total = [0.0; W];
     for v in y {
-        for l in 0..L {
+        for l in 0..W {
             let a = v[l].abs();
             largest[l] = if a > largest[l] { a } else { largest[l] };
             total[l] += a;
@@ -233,14 +248,14 @@ fn outside(y: &[V], bound: f64) -> [bool; L] {
 
 /// The initial state of every lane, from each case's own `initial_state`
 /// (lanes past the last case repeat it).
-fn initial_state<C: ControlLaw, P: PlantModel>(
+fn initial_state<C: ControlLaw, P: PlantModel, const W: usize>(
     cases: &[&ClosedLoop<C, P>],
     x0: &[f64],
     len: usize,
-) -> Result<[V; MAX_LEN]> {
-    let mut y = [[0.0; L]; MAX_LEN];
+) -> Result<[V<W>; MAX_LEN]> {
+    let mut y = [[0.0; W]; MAX_LEN];
     let mut one = vec![0.0; len];
-    for l in 0..L {
+    for l in 0..W {
         cases[l.min(cases.len() - 1)].initial_state(x0, &mut one)?;
         for (yi, v) in y[..len].iter_mut().zip(&one) {
             yi[l] = *v;
@@ -249,7 +264,7 @@ fn initial_state<C: ControlLaw, P: PlantModel>(
     Ok(y)
 }
 
-/// Runs the lanes of `cases` (1 to L of them, all of `lp`'s key) over the
+/// Runs the lanes of `cases` (1 to W of them, all of `lp`'s key) over the
 /// command r with the indices of `plan`; one [`CaseIndices`] per case, as
 /// `sweep::run_case` gives it.
 #[inline(always)]
@@ -260,10 +275,11 @@ pub fn run_lanes<
     const N: usize,
     const M: usize,
     const Q: usize,
+    const W: usize,
     const F: bool,
     D: Deriv,
 >(
-    lp: &LaneLoop,
+    lp: &LaneLoop<W>,
     cases: &[&ClosedLoop<C, P>],
     x0: &[f64],
     r: &[f64],
@@ -281,7 +297,7 @@ pub fn run_lanes<
     let obs = Observe { lp, plan };
     let mut acc = LaneSums::new(plan);
     let (mut in0, mut in_mid, mut in1) = ([0.0; Q], [0.0; Q], [0.0; Q]);
-    let mut diverged: [Option<(usize, f64)>; L] = [None; L];
+    let mut diverged: [Option<(usize, f64)>; W] = [None; W];
     let live = cases.len();
     let dt = opts.dt;
     in1.copy_from_slice(&r[..Q]);
@@ -324,7 +340,7 @@ pub fn run_lanes<
 }
 
 /// Lane l's indices (`Accumulator::finish`) of a run it finished.
-fn finish(acc: &LaneSums, plan: &IndexPlan, l: usize) -> CaseIndices {
+fn finish<const W: usize>(acc: &LaneSums<W>, plan: &IndexPlan, l: usize) -> CaseIndices {
     let totals = acc.per_output[..acc.ny].iter().map(|s| Totals {
         sum_abs: s.sum_abs[l],
         sum_sq: s.sum_sq[l],
@@ -352,8 +368,8 @@ mod tests {
         // Entries just inside a bound near f64::MAX: their sum overflows to
         // +∞, which must not read as a non-finite state.
         let big = 0.9 * f64::MAX;
-        let y = [[big; L], [-big; L], [big; L]];
-        assert_eq!(outside(&y, f64::MAX), [false; L]);
-        assert_eq!(outside(&y, 0.5 * f64::MAX), [true; L]);
+        let y = [[big; 4], [-big; 4], [big; 4]];
+        assert_eq!(outside(&y, f64::MAX), [false; 4]);
+        assert_eq!(outside(&y, 0.5 * f64::MAX), [true; 4]);
     }
 }
