@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import bomac
-from bomac import _checks, _native
+from bomac import _checks, _native, _sweep
 
 
 def test_the_hold_modes_are_the_cores():
@@ -50,8 +50,16 @@ def test_index_defaults_come_from_the_core():
     assert len(default) == 1  # one hold: 1e-13 is no move
 
 
-def test_the_lane_width_is_exported():
-    assert _native.LANE_WIDTH in (4, 8)
+def test_the_lane_width_is_exported(monkeypatch):
+    assert _native.MAX_LANE_WIDTH == 8
+    assert _sweep.SWEEP_LANES == _native.MAX_LANE_WIDTH
+    monkeypatch.setenv("BOMAC_SIMD", "baseline")
+    assert _native.lane_width() == 4
+    monkeypatch.delenv("BOMAC_SIMD")
+    assert _native.lane_width() == (8 if _native.simd_kernel() == "avx512" else 4)
+    monkeypatch.setenv("BOMAC_SIMD", "sse9")
+    with pytest.raises(bomac.InvalidInputError, match="^BOMAC_SIMD: must be 'auto'"):
+        _native.lane_width()
 
 
 def test_the_sweep_kernel_build_is_the_one_a_sweep_would_pick(monkeypatch):

@@ -36,10 +36,11 @@ __all__ = [
     "RECORDED_FIELDS",
     "HOLDS",
     "ERROR_SIGNALS",
-    "LANE_WIDTH",
+    "MAX_LANE_WIDTH",
     "HOLD_TOL",
     "STEADY_WINDOW_S",
     "simd_kernel",
+    "lane_width",
     "check_hold",
     "check_error_signal",
     "isa",
@@ -57,7 +58,8 @@ INDEX_NAMES: tuple[str, ...]
 RECORDED_FIELDS: tuple[str, ...]
 HOLDS: tuple[str, ...]
 ERROR_SIGNALS: tuple[str, ...]
-LANE_WIDTH: int
+#: The most cases a sweep's lane group holds, of any kernel build (AVX-512's 8).
+MAX_LANE_WIDTH: int
 HOLD_TOL: float
 STEADY_WINDOW_S: float
 
@@ -280,6 +282,9 @@ class RealTimeCore(_SteppedCore):
 # delta=1e-4.
 def engine_a8_schedule() -> tuple[list[float], list[float]]: ...
 def simd_kernel() -> str: ...
+
+#: Cases per lane group of the build simd_kernel() names (8 on AVX-512, else 4).
+def lane_width() -> int: ...
 def check_hold(value: object) -> str: ...
 def check_error_signal(value: object) -> str: ...
 def isa(altitude_m: float) -> tuple[float, float]: ...

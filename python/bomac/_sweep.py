@@ -36,9 +36,11 @@ MAX_WORKERS: int = _native.MAX_THREADS
 #: Default cap on the cases per thread of a chunk (the memory of one chunk).
 MAX_CASES_PER_THREAD = 128
 
-#: Cases the Rust sweep integrates at once, one SIMD lane each (the lane
-#: kernel's width, see docs/theory.md); default chunks hold whole groups.
-SWEEP_LANES: int = _native.LANE_WIDTH
+#: The most cases the Rust sweep integrates at once, one SIMD lane each: its
+#: kernel's AVX-512 build runs 8, the others 4 (``_native.lane_width()`` is
+#: the width a sweep here runs at; docs/theory.md). Default chunks hold whole
+#: groups of either width, whichever build ``BOMAC_SIMD`` picks.
+SWEEP_LANES: int = _native.MAX_LANE_WIDTH
 
 #: Indices a sweep computes per case and output: those of
 #: :func:`bomac.metrics.tracking_indices` (:data:`bomac.metrics.INDEX_NAMES`),
@@ -580,7 +582,7 @@ def _spans(total: int, workers: int, chunk_size: Any) -> list[tuple[int, int]]:
         # MAX_CASES_PER_THREAD per thread (a chunk's plants and controllers
         # are in memory at once), each a whole number of cases per thread, so
         # no thread idles at the end of a chunk, and of lane groups per
-        # thread (the Rust sweep integrates SWEEP_LANES cases at once).
+        # thread (the Rust sweep integrates up to SWEEP_LANES cases at once).
         per_thread = math.ceil(total / (20 * workers))
         per_thread = SWEEP_LANES * math.ceil(per_thread / SWEEP_LANES)
         chunk_size = workers * min(per_thread, MAX_CASES_PER_THREAD)

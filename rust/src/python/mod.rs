@@ -387,6 +387,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::simd_kernel, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::lane_width, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_trim, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_linearize, m)?)?;
     m.add_function(wrap_pyfunction!(engine::engine_derivative, m)?)?;
@@ -403,7 +404,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "ERROR_SIGNALS",
         pyo3::types::PyTuple::new(py, crate::sweep::indices::ErrorSignal::NAMES)?,
     )?;
-    m.add("LANE_WIDTH", crate::sweep::lanes::WIDE)?;
+    m.add("MAX_LANE_WIDTH", crate::sweep::lanes::WIDE)?;
     m.add("HOLD_TOL", crate::sweep::indices::DEFAULT_HOLD_TOL)?;
     m.add(
         "STEADY_WINDOW_S",

@@ -173,3 +173,10 @@ fn run_watching_signals<T: Send, F: Send + FnOnce() -> crate::Result<T>>(
 pub fn simd_kernel() -> PyResult<&'static str> {
     Ok(crate::sweep::lanes::Isa::chosen()?.name())
 }
+
+/// Cases per lane group of that build, the width its sweeps run at: 8 on
+/// AVX-512, 4 on the others (refused as [`simd_kernel`] refuses).
+#[pyfunction]
+pub fn lane_width() -> PyResult<usize> {
+    Ok(crate::sweep::lanes::Isa::chosen()?.width())
+}
