@@ -268,7 +268,8 @@ impl<const W: usize> LaneLoop<W> {
         if predictor {
             for j in 0..M {
                 for l in 0..W {
-                    tmp_m[j][l] = -(lam_v[j][l] + 2.0 * lam_o[j][l]);
+                    // 2·Λ̂Ω_Pᵀx is exact, so fusing it keeps every build's bits.
+                    tmp_m[j][l] = -madd::<F>(2.0, lam_o[j][l], lam_v[j][l]);
                 }
             }
             matvec::<F, W>(&self.u, N, N, &e_p, &mut s2);

@@ -64,6 +64,8 @@ struct LaneSums<const W: usize> {
     span_end: usize,
     steady: f64,
     dir: [f64; MAX_ENTRIES],
+    /// |scale| per output (the plan's, in a fixed array: no length to check).
+    scale: [f64; MAX_ENTRIES],
 }
 
 impl<const W: usize> LaneSums<W> {
@@ -80,7 +82,11 @@ impl<const W: usize> LaneSums<W> {
             span_end: 0,
             steady: 0.0,
             dir: [0.0; MAX_ENTRIES],
+            scale: [0.0; MAX_ENTRIES],
         };
+        for (a, s) in acc.scale.iter_mut().zip(&plan.scale[..ny]) {
+            *a = s.abs();
+        }
         acc.enter(plan, 0);
         acc
     }
@@ -109,6 +115,50 @@ impl<const W: usize> LaneSums<W> {
                 s.steady_last = s.steady;
                 s.steady = [0.0; W];
             }
+        }
+    }
+}
+
+impl<const W: usize> LaneSums<W> {
+    /// The running sums of the first `rows` outputs (of at most `R`, a
+    /// compile-time bound, so the loop over outputs is unrolled and each
+    /// output's update is a few lane-wide instructions) at sample k, time t,
+    /// from `out` and `target`: `Accumulator::observe`'s operations in its order.
+    #[inline(always)]
+    fn update<const R: usize>(&mut self, rows: usize, k: usize, t: f64, dt: f64) {
+        let half_dt = 0.5 * dt;
+        let w = self.steady;
+        // The k > 0 test outside the lane loops: with it inside, LLVM kept
+        // the lanes scalar.
+        let trapezoid = k > 0;
+        for o in 0..R.min(MAX_ENTRIES) {
+            if o == rows {
+                break;
+            }
+            let (s, out, target) = (&mut self.per_output[o], &self.out[o], &self.target[o]);
+            let (scale, dir) = (self.scale[o], self.dir[o]);
+            // One lane-wide operation at a time (each a vector instruction);
+            // written as one loop over the lanes, LLVM kept the maxima scalar.
+            let dev: V<W> = std::array::from_fn(|l| out[l] - target[l]);
+            let a: V<W> = std::array::from_fn(|l| dev[l].abs());
+            // |dev|·|scale| is |dev·scale|, bit for bit.
+            let e: V<W> = std::array::from_fn(|l| a[l] * scale);
+            for l in 0..W {
+                s.sum_abs[l] += e[l];
+            }
+            for l in 0..W {
+                s.sum_sq[l] += e[l] * e[l];
+            }
+            s.max_dev = max(a, s.max_dev);
+            s.overshoot = max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
+            s.steady = max(std::array::from_fn(|l| w * a[l]), s.steady);
+            let tae: V<W> = std::array::from_fn(|l| t * e[l]);
+            if trapezoid {
+                for l in 0..W {
+                    s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
+                }
+            }
+            s.prev_tae = tae;
         }
     }
 }
@@ -160,41 +210,11 @@ impl<const W: usize> Observe<'_, W> {
             }
             ErrorSignal::Reference => self.outputs::<N>(&y[N + M..2 * N + M], &mut acc.target),
         }
-        let half_dt = 0.5 * plan.dt;
-        let w = acc.steady;
-        let rows = acc.per_output[..ny]
-            .iter_mut()
-            .zip(&acc.out[..ny])
-            .zip(&acc.target[..ny])
-            .zip(&plan.scale[..ny])
-            .zip(&acc.dir[..ny]);
-        // The k > 0 test outside the lane loops: with it inside, LLVM kept
-        // the lanes scalar.
-        let trapezoid = k > 0;
-        for ((((s, out), target), scale), dir) in rows {
-            // One lane-wide operation at a time (each a vector instruction);
-            // written as one loop over the lanes, LLVM kept the maxima scalar.
-            let scale = scale.abs();
-            let dev: V<W> = std::array::from_fn(|l| out[l] - target[l]);
-            let a: V<W> = std::array::from_fn(|l| dev[l].abs());
-            // |dev|·|scale| is |dev·scale|, bit for bit.
-            let e: V<W> = std::array::from_fn(|l| a[l] * scale);
-            for l in 0..W {
-                s.sum_abs[l] += e[l];
-            }
-            for l in 0..W {
-                s.sum_sq[l] += e[l] * e[l];
-            }
-            s.max_dev = max(a, s.max_dev);
-            s.overshoot = max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
-            s.steady = max(std::array::from_fn(|l| w * a[l]), s.steady);
-            let tae: V<W> = std::array::from_fn(|l| t * e[l]);
-            if trapezoid {
-                for l in 0..W {
-                    s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
-                }
-            }
-            s.prev_tae = tae;
+        // y = x: exactly N outputs, a loop of fixed length; with C, at most
+        // MAX_ENTRIES, a fixed bound (unrolled) with the count checked.
+        match self.lp.c {
+            None => acc.update::<N>(N, k, t, plan.dt),
+            Some(_) => acc.update::<MAX_ENTRIES>(ny, k, t, plan.dt),
         }
         acc.count += 1;
     }
