@@ -361,6 +361,12 @@ pub trait Deriv {
         y: &[V<W>],
         dy: &mut [V<W>],
     );
+
+    /// `if a > b { a } else { b }` per lane (the sample's running maxima) in
+    /// the build's widest max instruction: built from SSE2's two-lane max,
+    /// an AVX2 build assembled each vector from halves (`vinsertf128`,
+    /// `vextractf128`).
+    fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W>;
 }
 
 /// RK4 stage buffers of one lane group, on the stack for the run.

@@ -436,6 +436,11 @@ impl Deriv for BaselineDeriv {
     ) {
         deriv_baseline::<N, M, Q, W>(lp, r, y, dy)
     }
+
+    #[inline(always)]
+    fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
+        run::max(a, b)
+    }
 }
 
 #[inline(never)]
@@ -453,7 +458,10 @@ fn deriv_baseline<const N: usize, const M: usize, const Q: usize, const W: usize
 /// `$deriv`, compiled with the same features and reached through `$marker`
 /// only from `$run`.
 macro_rules! x86_build {
-    ($(#[$doc:meta])* $build:ident, $run:ident, $marker:ident, $deriv:ident, $features:literal) => {
+    (
+        $(#[$doc:meta])* $build:ident, $run:ident, $marker:ident, $deriv:ident, $max:ident,
+        $features:literal
+    ) => {
         $(#[$doc])*
         #[cfg(target_arch = "x86_64")]
         struct $build;
@@ -509,6 +517,12 @@ macro_rules! x86_build {
                 // has these features.
                 unsafe { $deriv::<N, M, Q, W>(lp, r, y, dy) }
             }
+
+            #[inline(always)]
+            fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
+                // SAFETY: as `deriv`.
+                unsafe { $max(a, b) }
+            }
         }
 
         #[cfg(target_arch = "x86_64")]
@@ -531,6 +545,7 @@ x86_build!(
     run_avx2,
     Avx2Deriv,
     deriv_avx2,
+    max_avx2,
     "avx2,fma"
 );
 x86_build!(
@@ -539,5 +554,53 @@ x86_build!(
     run_avx512,
     Avx512Deriv,
     deriv_avx512,
+    max_avx512,
     "avx512f,avx512vl,avx2,fma"
 );
+
+/// [`Deriv::max`] of the AVX2 build: `vmaxpd` on 4 lanes at a time (`maxpd`
+/// returns b where a > b fails, the select's result). Every width is a
+/// multiple of 4 ([`WIDTHS`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn max_avx2<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
+    use std::arch::x86_64::{_mm256_loadu_pd, _mm256_max_pd, _mm256_storeu_pd};
+    const { assert!(W % 4 == 0) };
+    let mut out = [0.0; W];
+    for h in (0..W).step_by(4) {
+        // SAFETY: every pointer is to four f64 inside an array of W.
+        unsafe {
+            let m = _mm256_max_pd(
+                _mm256_loadu_pd(a[h..].as_ptr()),
+                _mm256_loadu_pd(b[h..].as_ptr()),
+            );
+            _mm256_storeu_pd(out[h..].as_mut_ptr(), m);
+        }
+    }
+    out
+}
+
+/// [`Deriv::max`] of the AVX-512 build: one 512-bit `vmaxpd` per 8 lanes,
+/// the 256-bit one at 4.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+#[inline]
+fn max_avx512<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
+    use std::arch::x86_64::{_mm512_loadu_pd, _mm512_max_pd, _mm512_storeu_pd};
+    if W % 8 != 0 {
+        return max_avx2(a, b);
+    }
+    let mut out = [0.0; W];
+    for h in (0..W).step_by(8) {
+        // SAFETY: every pointer is to eight f64 inside an array of W.
+        unsafe {
+            let m = _mm512_max_pd(
+                _mm512_loadu_pd(a[h..].as_ptr()),
+                _mm512_loadu_pd(b[h..].as_ptr()),
+            );
+            _mm512_storeu_pd(out[h..].as_mut_ptr(), m);
+        }
+    }
+    out
+}

@@ -125,7 +125,7 @@ impl<const W: usize> LaneSums<W> {
     /// output's update is a few lane-wide instructions) at sample k, time t,
     /// from `out` and `target`: `Accumulator::observe`'s operations in its order.
     #[inline(always)]
-    fn update<const R: usize>(&mut self, rows: usize, k: usize, t: f64, dt: f64) {
+    fn update<D: Deriv, const R: usize>(&mut self, rows: usize, k: usize, t: f64, dt: f64) {
         let half_dt = 0.5 * dt;
         let w = self.steady;
         // The k > 0 test outside the lane loops: with it inside, LLVM kept
@@ -149,9 +149,10 @@ impl<const W: usize> LaneSums<W> {
             for l in 0..W {
                 s.sum_sq[l] += e[l] * e[l];
             }
-            s.max_dev = max(a, s.max_dev);
-            s.overshoot = max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
-            s.steady = max(std::array::from_fn(|l| w * a[l]), s.steady);
+            // The build's max: one instruction per register of lanes.
+            s.max_dev = D::max(a, s.max_dev);
+            s.overshoot = D::max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
+            s.steady = D::max(std::array::from_fn(|l| w * a[l]), s.steady);
             let tae: V<W> = std::array::from_fn(|l| t * e[l]);
             if trapezoid {
                 for l in 0..W {
@@ -182,13 +183,13 @@ impl<const W: usize> Observe<'_, W> {
 
     /// Sample k at time t with command r_k (`Accumulator::observe`): the
     /// same operations in the same order, lane by lane. The running maxima
-    /// are [`max`], `if e > max`, which is the scalar path's `f64::max` here:
+    /// are the build's [`Deriv::max`], `if e > max`, which is the scalar path's `f64::max` here:
     /// e is finite in every lane still running (a lane with a non-finite
     /// state was marked diverged before this sample, and its sums are
     /// dropped). At the first sample of a span (`span_end`) the plan's next
     /// span's steady-state weight and ramp directions are taken up.
     #[inline(always)]
-    fn sample<const N: usize, const M: usize>(
+    fn sample<const N: usize, const M: usize, D: Deriv>(
         &self,
         acc: &mut LaneSums<W>,
         k: usize,
@@ -213,8 +214,8 @@ impl<const W: usize> Observe<'_, W> {
         // y = x: exactly N outputs, a loop of fixed length; with C, at most
         // MAX_ENTRIES, a fixed bound (unrolled) with the count checked.
         match self.lp.c {
-            None => acc.update::<N>(N, k, t, plan.dt),
-            Some(_) => acc.update::<MAX_ENTRIES>(ny, k, t, plan.dt),
+            None => acc.update::<D, N>(N, k, t, plan.dt),
+            Some(_) => acc.update::<D, MAX_ENTRIES>(ny, k, t, plan.dt),
         }
         acc.count += 1;
     }
@@ -225,7 +226,7 @@ impl<const W: usize> Observe<'_, W> {
 /// written as the select, LLVM stored it back with a masked store of the
 /// lanes that changed (`vmaskmovpd`, slow on AMD) instead of a max.
 #[inline(always)]
-fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
+pub fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_loadu_pd, _mm_max_pd, _mm_storeu_pd};
@@ -321,7 +322,7 @@ pub fn run_lanes<
     let live = cases.len();
     let dt = opts.dt;
     in1.copy_from_slice(&r[..Q]);
-    obs.sample::<N, M>(&mut acc, 0, 0.0, &y, &in1);
+    obs.sample::<N, M, D>(&mut acc, 0, 0.0, &y, &in1);
     for k in 0..steps {
         opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
@@ -347,7 +348,7 @@ pub fn run_lanes<
                 break;
             }
         }
-        obs.sample::<N, M>(&mut acc, k + 1, t, &y, &in1);
+        obs.sample::<N, M, D>(&mut acc, k + 1, t, &y, &in1);
     }
     // The last span ends with the run (a lane still running has seen every sample).
     acc.close_span(plan);
