@@ -566,7 +566,7 @@ x86_build!(
 #[inline]
 fn max_avx2<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
     use std::arch::x86_64::{_mm256_loadu_pd, _mm256_max_pd, _mm256_storeu_pd};
-    const { assert!(W % 4 == 0) };
+    const { assert!(W.is_multiple_of(4)) };
     let mut out = [0.0; W];
     for h in (0..W).step_by(4) {
         // SAFETY: every pointer is to four f64 inside an array of W.
@@ -588,7 +588,7 @@ fn max_avx2<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
 #[inline]
 fn max_avx512<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
     use std::arch::x86_64::{_mm512_loadu_pd, _mm512_max_pd, _mm512_storeu_pd};
-    if W % 8 != 0 {
+    if !W.is_multiple_of(8) {
         return max_avx2(a, b);
     }
     let mut out = [0.0; W];
