@@ -7,7 +7,7 @@
 use super::kernel::{Deriv, Sizes, Stages, MAX_LEN};
 use super::ops::{matvec, splat};
 use super::params::{LaneLoop, Mat, MAX_ENTRIES};
-use super::{L, V};
+use super::V;
 use crate::closed_loop::ClosedLoop;
 use crate::controller::ControlLaw;
 use crate::error::Result;
@@ -16,56 +16,77 @@ use crate::simulate::{check_command, Hold, RunOptions};
 use crate::sweep::indices::{CaseIndices, ErrorSignal, IndexPlan, Totals};
 
 /// The sweep's running sums of one tracked output (`indices::Accumulator`), per lane.
-#[derive(Clone, Copy, Default)]
-struct OutputSums {
-    sum_abs: V,
-    sum_sq: V,
-    itae: V,
-    max_dev: V,
-    overshoot: V,
+#[derive(Clone, Copy)]
+struct OutputSums<const W: usize> {
+    sum_abs: V<W>,
+    sum_sq: V<W>,
+    itae: V<W>,
+    max_dev: V<W>,
+    overshoot: V<W>,
     /// The current hold's steady-state maximum, the worst of the holds
     /// closed so far and the last one's.
-    steady: V,
-    steady_worst: V,
-    steady_last: V,
-    prev_tae: V,
+    steady: V<W>,
+    steady_worst: V<W>,
+    steady_last: V<W>,
+    prev_tae: V<W>,
+}
+
+impl<const W: usize> OutputSums<W> {
+    /// Every sum 0 (`Default` is not derived for arrays of a generic length).
+    const ZERO: Self = OutputSums {
+        sum_abs: [0.0; W],
+        sum_sq: [0.0; W],
+        itae: [0.0; W],
+        max_dev: [0.0; W],
+        overshoot: [0.0; W],
+        steady: [0.0; W],
+        steady_worst: [0.0; W],
+        steady_last: [0.0; W],
+        prev_tae: [0.0; W],
+    };
 }
 
 /// The running sums of every tracked output, in fixed arrays (at most
 /// [`MAX_ENTRIES`] outputs, as the lane key guarantees) so the sample's loops
 /// compile to a few vector operations per output with no length to check,
 /// and where the run is in the plan's spans (`indices::Accumulator`).
-struct LaneSums {
+struct LaneSums<const W: usize> {
     count: usize,
     ny: usize,
-    per_output: [OutputSums; MAX_ENTRIES],
+    per_output: [OutputSums<W>; MAX_ENTRIES],
     /// Tracked outputs y and what they are compared with: r, or the
     /// reference model's h(xₘ).
-    out: Mat,
-    target: Mat,
+    out: Mat<W>,
+    target: Mat<W>,
     /// The current span, the sample that starts the next, its steady-state
     /// weight and its ramp direction per output.
     span: usize,
     span_end: usize,
     steady: f64,
     dir: [f64; MAX_ENTRIES],
+    /// |scale| per output (the plan's, in a fixed array: no length to check).
+    scale: [f64; MAX_ENTRIES],
 }
 
-impl LaneSums {
+impl<const W: usize> LaneSums<W> {
     fn new(plan: &IndexPlan) -> Self {
         let ny = plan.ny;
         debug_assert!(ny <= MAX_ENTRIES);
         let mut acc = LaneSums {
             count: 0,
             ny,
-            per_output: [OutputSums::default(); MAX_ENTRIES],
-            out: [[0.0; L]; MAX_ENTRIES],
-            target: [[0.0; L]; MAX_ENTRIES],
+            per_output: [OutputSums::ZERO; MAX_ENTRIES],
+            out: [[0.0; W]; MAX_ENTRIES],
+            target: [[0.0; W]; MAX_ENTRIES],
             span: 0,
             span_end: 0,
             steady: 0.0,
             dir: [0.0; MAX_ENTRIES],
+            scale: [0.0; MAX_ENTRIES],
         };
+        for (a, s) in acc.scale.iter_mut().zip(&plan.scale[..ny]) {
+            *a = s.abs();
+        }
         acc.enter(plan, 0);
         acc
     }
@@ -92,43 +113,88 @@ impl LaneSums {
             for s in &mut self.per_output[..self.ny] {
                 s.steady_worst = max(s.steady, s.steady_worst);
                 s.steady_last = s.steady;
-                s.steady = [0.0; L];
+                s.steady = [0.0; W];
             }
         }
     }
 }
 
+impl<const W: usize> LaneSums<W> {
+    /// The running sums of the first `rows` outputs (of at most `R`, a
+    /// compile-time bound, so the loop over outputs is unrolled and each
+    /// output's update is a few lane-wide instructions) at sample k, time t,
+    /// from `out` and `target`: `Accumulator::observe`'s operations in its order.
+    #[inline(always)]
+    fn update<D: Deriv, const R: usize>(&mut self, rows: usize, k: usize, t: f64, dt: f64) {
+        let half_dt = 0.5 * dt;
+        let w = self.steady;
+        // The k > 0 test outside the lane loops: with it inside, LLVM kept
+        // the lanes scalar.
+        let trapezoid = k > 0;
+        for o in 0..R.min(MAX_ENTRIES) {
+            if o == rows {
+                break;
+            }
+            let (s, out, target) = (&mut self.per_output[o], &self.out[o], &self.target[o]);
+            let (scale, dir) = (self.scale[o], self.dir[o]);
+            // One lane-wide operation at a time (each a vector instruction);
+            // written as one loop over the lanes, LLVM kept the maxima scalar.
+            let dev: V<W> = std::array::from_fn(|l| out[l] - target[l]);
+            let a: V<W> = std::array::from_fn(|l| dev[l].abs());
+            // |dev|·|scale| is |dev·scale|, bit for bit.
+            let e: V<W> = std::array::from_fn(|l| a[l] * scale);
+            for l in 0..W {
+                s.sum_abs[l] += e[l];
+            }
+            for l in 0..W {
+                s.sum_sq[l] += e[l] * e[l];
+            }
+            // The build's max: one instruction per register of lanes.
+            s.max_dev = D::max(a, s.max_dev);
+            s.overshoot = D::max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
+            s.steady = D::max(std::array::from_fn(|l| w * a[l]), s.steady);
+            let tae: V<W> = std::array::from_fn(|l| t * e[l]);
+            if trapezoid {
+                for l in 0..W {
+                    s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
+                }
+            }
+            s.prev_tae = tae;
+        }
+    }
+}
+
 /// What every sample needs besides the state.
-struct Observe<'a> {
-    lp: &'a LaneLoop,
+struct Observe<'a, const W: usize> {
+    lp: &'a LaneLoop<W>,
     plan: &'a IndexPlan,
 }
 
-impl Observe<'_> {
+impl<const W: usize> Observe<'_, W> {
     /// y = C x (or x), as `LinearPlant::outputs`.
     #[inline(always)]
-    fn outputs<const N: usize>(&self, x: &[V], out: &mut [V]) {
+    fn outputs<const N: usize>(&self, x: &[V<W>], out: &mut [V<W>]) {
         match &self.lp.c {
             None => out[..N].copy_from_slice(&x[..N]),
             // C x in the scalar path's order and roundings, whatever the build.
-            Some(c) => matvec::<false>(c, self.lp.key.ny, N, x, out),
+            Some(c) => matvec::<false, W>(c, self.lp.key.ny, N, x, out),
         }
     }
 
     /// Sample k at time t with command r_k (`Accumulator::observe`): the
     /// same operations in the same order, lane by lane. The running maxima
-    /// are [`max`], `if e > max`, which is the scalar path's `f64::max` here:
+    /// are the build's [`Deriv::max`], `if e > max`, which is the scalar path's `f64::max` here:
     /// e is finite in every lane still running (a lane with a non-finite
     /// state was marked diverged before this sample, and its sums are
     /// dropped). At the first sample of a span (`span_end`) the plan's next
     /// span's steady-state weight and ramp directions are taken up.
     #[inline(always)]
-    fn sample<const N: usize, const M: usize>(
+    fn sample<const N: usize, const M: usize, D: Deriv>(
         &self,
-        acc: &mut LaneSums,
+        acc: &mut LaneSums<W>,
         k: usize,
         t: f64,
-        y: &[V],
+        y: &[V<W>],
         r: &[f64],
     ) {
         let plan = self.plan;
@@ -145,41 +211,11 @@ impl Observe<'_> {
             }
             ErrorSignal::Reference => self.outputs::<N>(&y[N + M..2 * N + M], &mut acc.target),
         }
-        let half_dt = 0.5 * plan.dt;
-        let w = acc.steady;
-        let rows = acc.per_output[..ny]
-            .iter_mut()
-            .zip(&acc.out[..ny])
-            .zip(&acc.target[..ny])
-            .zip(&plan.scale[..ny])
-            .zip(&acc.dir[..ny]);
-        // The k > 0 test outside the lane loops: with it inside, LLVM kept
-        // the lanes scalar.
-        let trapezoid = k > 0;
-        for ((((s, out), target), scale), dir) in rows {
-            // One lane-wide operation at a time (each a vector instruction);
-            // written as one loop over the lanes, LLVM kept the maxima scalar.
-            let scale = scale.abs();
-            let dev: V = std::array::from_fn(|l| out[l] - target[l]);
-            let a: V = std::array::from_fn(|l| dev[l].abs());
-            // |dev|·|scale| is |dev·scale|, bit for bit.
-            let e: V = std::array::from_fn(|l| a[l] * scale);
-            for l in 0..L {
-                s.sum_abs[l] += e[l];
-            }
-            for l in 0..L {
-                s.sum_sq[l] += e[l] * e[l];
-            }
-            s.max_dev = max(a, s.max_dev);
-            s.overshoot = max(std::array::from_fn(|l| dir * dev[l]), s.overshoot);
-            s.steady = max(std::array::from_fn(|l| w * a[l]), s.steady);
-            let tae: V = std::array::from_fn(|l| t * e[l]);
-            if trapezoid {
-                for l in 0..L {
-                    s.itae[l] += half_dt * (s.prev_tae[l] + tae[l]);
-                }
-            }
-            s.prev_tae = tae;
+        // y = x: exactly N outputs, a loop of fixed length; with C, at most
+        // MAX_ENTRIES, a fixed bound (unrolled) with the count checked.
+        match self.lp.c {
+            None => acc.update::<D, N>(N, k, t, plan.dt),
+            Some(_) => acc.update::<D, MAX_ENTRIES>(ny, k, t, plan.dt),
         }
         acc.count += 1;
     }
@@ -190,14 +226,14 @@ impl Observe<'_> {
 /// written as the select, LLVM stored it back with a masked store of the
 /// lanes that changed (`vmaskmovpd`, slow on AMD) instead of a max.
 #[inline(always)]
-fn max(a: V, b: V) -> V {
+pub fn max<const W: usize>(a: V<W>, b: V<W>) -> V<W> {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_loadu_pd, _mm_max_pd, _mm_storeu_pd};
-        let mut out = [0.0; L];
-        for h in (0..L).step_by(2) {
+        let mut out = [0.0; W];
+        for h in (0..W).step_by(2) {
             // SAFETY: SSE2 is in x86-64's baseline, and every pointer is to
-            // two f64 inside an array of L.
+            // two f64 inside an array of W.
             unsafe {
                 let m = _mm_max_pd(_mm_loadu_pd(a[h..].as_ptr()), _mm_loadu_pd(b[h..].as_ptr()));
                 _mm_storeu_pd(out[h..].as_mut_ptr(), m);
@@ -218,11 +254,11 @@ fn max(a: V, b: V) -> V {
 /// instead, with a shuffle per entry.
 #[inline(always)]
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // the NaN-catching negation is the point
-fn outside(y: &[V], bound: f64) -> [bool; L] {
-    let mut largest = [0.0; L];
-    let mut total = [0.0; L];
+fn outside<const W: usize>(y: &[V<W>], bound: f64) -> [bool; W] {
+    let mut largest = [0.0; W];
+    let mut total = [0.0; W];
     for v in y {
-        for l in 0..L {
+        for l in 0..W {
             let a = v[l].abs();
             largest[l] = if a > largest[l] { a } else { largest[l] };
             total[l] += a;
@@ -233,14 +269,14 @@ fn outside(y: &[V], bound: f64) -> [bool; L] {
 
 /// The initial state of every lane, from each case's own `initial_state`
 /// (lanes past the last case repeat it).
-fn initial_state<C: ControlLaw, P: PlantModel>(
+fn initial_state<C: ControlLaw, P: PlantModel, const W: usize>(
     cases: &[&ClosedLoop<C, P>],
     x0: &[f64],
     len: usize,
-) -> Result<[V; MAX_LEN]> {
-    let mut y = [[0.0; L]; MAX_LEN];
+) -> Result<[V<W>; MAX_LEN]> {
+    let mut y = [[0.0; W]; MAX_LEN];
     let mut one = vec![0.0; len];
-    for l in 0..L {
+    for l in 0..W {
         cases[l.min(cases.len() - 1)].initial_state(x0, &mut one)?;
         for (yi, v) in y[..len].iter_mut().zip(&one) {
             yi[l] = *v;
@@ -249,7 +285,7 @@ fn initial_state<C: ControlLaw, P: PlantModel>(
     Ok(y)
 }
 
-/// Runs the lanes of `cases` (1 to L of them, all of `lp`'s key) over the
+/// Runs the lanes of `cases` (1 to W of them, all of `lp`'s key) over the
 /// command r with the indices of `plan`; one [`CaseIndices`] per case, as
 /// `sweep::run_case` gives it.
 #[inline(always)]
@@ -260,10 +296,11 @@ pub fn run_lanes<
     const N: usize,
     const M: usize,
     const Q: usize,
+    const W: usize,
     const F: bool,
     D: Deriv,
 >(
-    lp: &LaneLoop,
+    lp: &LaneLoop<W>,
     cases: &[&ClosedLoop<C, P>],
     x0: &[f64],
     r: &[f64],
@@ -281,11 +318,11 @@ pub fn run_lanes<
     let obs = Observe { lp, plan };
     let mut acc = LaneSums::new(plan);
     let (mut in0, mut in_mid, mut in1) = ([0.0; Q], [0.0; Q], [0.0; Q]);
-    let mut diverged: [Option<(usize, f64)>; L] = [None; L];
+    let mut diverged: [Option<(usize, f64)>; W] = [None; W];
     let live = cases.len();
     let dt = opts.dt;
     in1.copy_from_slice(&r[..Q]);
-    obs.sample::<N, M>(&mut acc, 0, 0.0, &y, &in1);
+    obs.sample::<N, M, D>(&mut acc, 0, 0.0, &y, &in1);
     for k in 0..steps {
         opts.poll_interrupt(k)?;
         std::mem::swap(&mut in0, &mut in1);
@@ -311,7 +348,7 @@ pub fn run_lanes<
                 break;
             }
         }
-        obs.sample::<N, M>(&mut acc, k + 1, t, &y, &in1);
+        obs.sample::<N, M, D>(&mut acc, k + 1, t, &y, &in1);
     }
     // The last span ends with the run (a lane still running has seen every sample).
     acc.close_span(plan);
@@ -324,7 +361,7 @@ pub fn run_lanes<
 }
 
 /// Lane l's indices (`Accumulator::finish`) of a run it finished.
-fn finish(acc: &LaneSums, plan: &IndexPlan, l: usize) -> CaseIndices {
+fn finish<const W: usize>(acc: &LaneSums<W>, plan: &IndexPlan, l: usize) -> CaseIndices {
     let totals = acc.per_output[..acc.ny].iter().map(|s| Totals {
         sum_abs: s.sum_abs[l],
         sum_sq: s.sum_sq[l],
@@ -352,8 +389,8 @@ mod tests {
         // Entries just inside a bound near f64::MAX: their sum overflows to
         // +∞, which must not read as a non-finite state.
         let big = 0.9 * f64::MAX;
-        let y = [[big; L], [-big; L], [big; L]];
-        assert_eq!(outside(&y, f64::MAX), [false; L]);
-        assert_eq!(outside(&y, 0.5 * f64::MAX), [true; L]);
+        let y = [[big; 4], [-big; 4], [big; 4]];
+        assert_eq!(outside(&y, f64::MAX), [false; 4]);
+        assert_eq!(outside(&y, 0.5 * f64::MAX), [true; 4]);
     }
 }
