@@ -1024,7 +1024,8 @@ fn a_gas_path_from_its_first_changed_stage_is_the_full_evaluation() {
         at.v[i] *= 1.0 + 1e-3;
         moves.push((stage, at));
     }
-    let ops: [(Stage, fn(&mut Operating)); 4] = [
+    type Change = fn(&mut Operating);
+    let ops: [(Stage, Change); 4] = [
         (Stage::Fan, |op| op.n_fan *= 0.99),
         (Stage::Hpc, |op| op.n_core *= 0.99),
         (Stage::Turbines, |op| op.fuel *= 0.99),

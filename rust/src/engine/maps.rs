@@ -291,7 +291,11 @@ mod tests {
                     let margin = map.surge_margin_at(&pt, n);
                     let clear = map.clear_of_surge(&pt, n);
                     assert!(!clear || margin >= 0.0, "n {n} p {p}: {margin}");
-                    assert!(clear || !(margin > 1e-2), "n {n} p {p}: {margin}");
+                    // NaN counts as "not clear" too: only a margin known > 1e-2 must be clear.
+                    assert!(
+                        clear || margin <= 1e-2 || margin.is_nan(),
+                        "n {n} p {p}: {margin}"
+                    );
                     near += usize::from(margin.abs() < 1.0);
                 }
             }
@@ -304,7 +308,7 @@ mod tests {
         for n in 0..=8 {
             for k in 0..200 {
                 let x = 1e-3 + 0.0173 * k as f64;
-                let (ours, runtime) = (power(x, n as f64), x.powi(n as i32));
+                let (ours, runtime) = (power(x, n as f64), x.powi(n));
                 assert_eq!(ours.to_bits(), runtime.to_bits(), "{x}^{n}");
             }
         }
