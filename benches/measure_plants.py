@@ -36,15 +36,18 @@ engb = bomac.presets.turbofan("slc", controller="bomac", plant="nonlinear", t_en
 
 
 def run_b():
+    """Steps the BOMAC engine run made: the whole mission, or up to its stop."""
     try:
         engb.simulate()
     except bomac.SimulationDiverged as e:
         return e.step
+    return len(engb.t) - 1
 
 
 k = run_b()
 tb = med(run_b, 3)
-print(f"engine mission with BOMAC: stops at step {k}; {tb / k * 1e6:.2f} us/step")
+flown = "flies the whole mission" if k == len(engb.t) - 1 else f"stops at step {k}"
+print(f"engine mission with BOMAC (recorded): {flown}; {tb / k * 1e6:.2f} us/step")
 grid = {"plant.eps": np.linspace(0.06, 0.12, 8)}
 r = eng.r
 
