@@ -262,16 +262,7 @@ pub fn run_group_on<C: ControlLaw, P: PlantModel>(
     opts: &RunOptions,
     plan: &IndexPlan,
 ) -> Result<Vec<CaseIndices>> {
-    let g = Group {
-        cases,
-        key,
-        group,
-        x0,
-        r,
-        opts,
-        plan,
-    };
-    g.run(isa, isa.width())
+    run_group_at(isa, isa.width(), cases, key, group, x0, r, opts, plan)
 }
 
 /// [`run_group_on`] at `width` lanes: the build's own width ([`Isa::width`];
