@@ -75,6 +75,14 @@ MONITORED = (
 )
 
 
+def check_factors(name: str, factors: Mapping[str, Any]) -> None:
+    """Refuses, as argument ``name``, a key of ``factors`` that is not a
+    health factor of the engine (``HEALTHY``'s keys)."""
+    unknown = sorted(set(factors) - set(HEALTHY))
+    if unknown:
+        raise invalid(name, f"unknown factor(s) {unknown}; factors are {sorted(HEALTHY)}")
+
+
 def _health(health: Mapping[str, float] | None) -> tuple[float, float, float, float]:
     h = dict(HEALTHY)
     if health is not None:
@@ -82,9 +90,7 @@ def _health(health: Mapping[str, float] | None) -> tuple[float, float, float, fl
             raise invalid(
                 "health", f"must be a dict of {sorted(HEALTHY)}, got {type(health).__name__}"
             )
-        unknown = sorted(set(health) - set(HEALTHY))
-        if unknown:
-            raise invalid("health", f"unknown factor(s) {unknown}; factors are {sorted(HEALTHY)}")
+        check_factors("health", health)
         h.update({k: float(v) for k, v in health.items()})
     return h["fan_eff"], h["fan_flow"], h["hpc_eff"], h["hpc_flow"]
 

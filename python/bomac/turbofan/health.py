@@ -21,7 +21,7 @@ from .._checks import as_int
 from .._sweep import LazyCases, SweepResult
 from ..errors import invalid
 from ..monte_carlo import sweep_draws
-from .engine import HEALTHY, EnginePlant
+from .engine import HEALTHY, EnginePlant, check_factors
 
 __all__ = ["HEALTH_RANGE", "HealthDraws", "health_monte_carlo"]
 
@@ -42,9 +42,7 @@ def _check_range(health_range: Any) -> dict[str, tuple[float, float]]:
             "health_range",
             f"must be a non-empty dict of factor -> (low, high), factors {sorted(HEALTHY)}",
         )
-    unknown = sorted(set(health_range) - set(HEALTHY))
-    if unknown:
-        raise invalid("health_range", f"unknown factor(s) {unknown}; factors are {sorted(HEALTHY)}")
+    check_factors("health_range", health_range)
     out = {}
     for name in HEALTHY:  # the engine's factor order, whatever the caller's
         if name not in health_range:
